@@ -1,0 +1,200 @@
+//! Diagnostics: what is wrong, where, and what was expected.
+//!
+//! Core produces [`Diagnostic`]s and renders nothing: the CLI turns them into
+//! compiler-style text or JSON, the language server into LSP diagnostics.
+//! Every [`Code`] is a stable kebab-case string; `docs/diagnostics.md` documents
+//! each once.
+
+use std::fmt;
+
+use crate::span::Span;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Severity {
+    Error,
+    Warning,
+    Info,
+}
+
+impl Severity {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+            Severity::Info => "info",
+        }
+    }
+}
+
+macro_rules! codes {
+    ($($(#[$doc:meta])* $variant:ident = $name:literal,)*) => {
+        /// The stable identity of a kind of diagnostic.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+        pub enum Code {
+            $($(#[$doc])* $variant,)*
+        }
+
+        impl Code {
+            /// Every code, in documentation order.
+            pub const ALL: &'static [Code] = &[$(Code::$variant,)*];
+
+            /// The code as it appears in output: stable, kebab-case.
+            pub fn as_str(self) -> &'static str {
+                match self {
+                    $(Code::$variant => $name,)*
+                }
+            }
+        }
+    };
+}
+
+codes! {
+    /// The text does not follow the grammar: an unexpected or missing token.
+    SyntaxError = "syntax-error",
+    /// The file holds no `machine` declaration.
+    MissingMachine = "missing-machine",
+    /// The file holds more than one `machine` declaration.
+    DuplicateMachine = "duplicate-machine",
+    /// The machine declares no states.
+    MissingStates = "missing-states",
+    /// The machine has no `transition` block.
+    MissingTransition = "missing-transition",
+    /// The machine has more than one `transition` block.
+    DuplicateTransition = "duplicate-transition",
+    /// More than one `start` declaration.
+    DuplicateStart = "duplicate-start",
+    /// Two declarations share a name (names are unique across kinds).
+    DuplicateDeclaration = "duplicate-declaration",
+    /// A `let` reuses the name of a declaration or of a `let` in scope.
+    ShadowedName = "shadowed-name",
+    /// A name that no declaration or `let` in scope defines.
+    UnknownName = "unknown-name",
+    /// `start` or `final` names something that is not a declared state.
+    UnknownState = "unknown-state",
+    /// A call to a function that is not a built-in.
+    UnknownFunction = "unknown-function",
+    /// A field other than `.x` or `.y`, or a field of something not a `vec2`.
+    UnknownField = "unknown-field",
+    /// A built-in called with the wrong number of arguments.
+    WrongArgumentCount = "wrong-argument-count",
+    /// An expression of one type where another is required.
+    TypeMismatch = "type-mismatch",
+    /// `return` of something that is not a state.
+    ReturnNotState = "return-not-state",
+    /// `a < b < c`: comparisons do not chain.
+    ChainedComparison = "chained-comparison",
+    /// A parameter initializer or bound that is not a constant expression.
+    NotConstant = "not-constant",
+    /// A constant expression that has no finite value (e.g. division by zero).
+    InvalidConstant = "invalid-constant",
+    /// Parameter bounds with `lo > hi`.
+    InvalidBounds = "invalid-bounds",
+    /// A parameter whose value lies outside its bounds.
+    ParamOutOfBounds = "param-out-of-bounds",
+    /// An input, var, parameter or `let` that nothing reads.
+    UnusedDeclaration = "unused-declaration",
+    /// A state that is neither the start state nor returned anywhere.
+    UnreachableState = "unreachable-state",
+    /// Statements after a `return` in the same block.
+    UnreachableCode = "unreachable-code",
+}
+
+impl fmt::Display for Code {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// A secondary location with a message of its own.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Label {
+    pub span: Span,
+    pub message: String,
+}
+
+/// One replacement of source text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TextEdit {
+    pub span: Span,
+    pub replacement: String,
+}
+
+/// A mechanical fix a tool may offer (editors show it as a quick fix).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Fix {
+    pub message: String,
+    pub edits: Vec<TextEdit>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Diagnostic {
+    pub code: Code,
+    pub severity: Severity,
+    /// What is wrong and what was expected; lower case, no trailing period.
+    pub message: String,
+    /// Where it is wrong.
+    pub span: Span,
+    /// What the primary location's underline says, if anything.
+    pub span_label: Option<String>,
+    pub labels: Vec<Label>,
+    pub notes: Vec<String>,
+    pub fix: Option<Fix>,
+}
+
+impl Diagnostic {
+    pub fn new(
+        code: Code,
+        severity: Severity,
+        span: Span,
+        message: impl Into<String>,
+    ) -> Diagnostic {
+        Diagnostic {
+            code,
+            severity,
+            message: message.into(),
+            span,
+            span_label: None,
+            labels: Vec::new(),
+            notes: Vec::new(),
+            fix: None,
+        }
+    }
+
+    pub fn error(code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::new(code, Severity::Error, span, message)
+    }
+
+    pub fn warning(code: Code, span: Span, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::new(code, Severity::Warning, span, message)
+    }
+
+    pub fn with_span_label(mut self, message: impl Into<String>) -> Diagnostic {
+        self.span_label = Some(message.into());
+        self
+    }
+
+    pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Diagnostic {
+        self.labels.push(Label {
+            span,
+            message: message.into(),
+        });
+        self
+    }
+
+    pub fn with_note(mut self, note: impl Into<String>) -> Diagnostic {
+        self.notes.push(note.into());
+        self
+    }
+
+    pub fn with_fix(mut self, message: impl Into<String>, edits: Vec<TextEdit>) -> Diagnostic {
+        self.fix = Some(Fix {
+            message: message.into(),
+            edits,
+        });
+        self
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.severity == Severity::Error
+    }
+}

@@ -1,0 +1,482 @@
+//! The concrete evaluator: the next state for one trace element, in f64.
+//!
+//! This is the semantics every other stage must agree with: the repair's
+//! verification re-runs corrections through it. `&&` and `||` short-circuit,
+//! so a right operand that would fail (a division by zero, say) is never
+//! evaluated when the left decides. Run-time errors are values, never panics.
+//! Binding a trace element to the machine ([`bind`]) is separate from
+//! evaluating it ([`next_state`]), so that evaluating many parameter sets on
+//! one element does not look names up again.
+
+use std::fmt;
+
+use nalgebra::Vector2;
+
+use crate::builtins::Builtin;
+use crate::machine::{Axis, Expr, ExprKind, Machine, StateId, Stmt};
+use crate::span::Span;
+use crate::syntax::ast::{BinaryOp, UnaryOp};
+use crate::trace::{TraceElement, TraceValue};
+use crate::types::Type;
+
+/// A run-time value.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Value {
+    Num(f64),
+    Bool(bool),
+    Vec2(Vector2<f64>),
+    State(StateId),
+}
+
+/// A trace element bound to a machine: the current state and every input and
+/// var by id, type-checked against the declarations.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Env {
+    pub state: StateId,
+    pub inputs: Vec<Value>,
+    pub vars: Vec<Value>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalError {
+    pub kind: EvalErrorKind,
+    /// Where in the machine: the expression that failed, or the declaration
+    /// of the missing or ill-typed input or var.
+    pub span: Span,
+}
+
+/// Whether a slot of the trace element is an input or a program variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SlotKind {
+    Input,
+    Var,
+}
+
+impl SlotKind {
+    fn as_str(self) -> &'static str {
+        match self {
+            SlotKind::Input => "input",
+            SlotKind::Var => "var",
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum EvalErrorKind {
+    DivisionByZero,
+    /// A function applied outside its domain: `sqrt(-1)`, `ln(0)`, `asin(2)`,
+    /// `clamp(x, 1, 0)`.
+    Domain {
+        function: Builtin,
+        argument: f64,
+    },
+    /// Arithmetic that gave no number (`inf - inf`).
+    NotANumber,
+    MissingValue {
+        slot: SlotKind,
+        name: String,
+    },
+    IllTyped {
+        slot: SlotKind,
+        name: String,
+        expected: Type,
+        found: &'static str,
+    },
+    UnknownState {
+        name: String,
+    },
+    /// The parameter slice does not match the machine's parameters.
+    WrongParamCount {
+        expected: usize,
+        found: usize,
+    },
+    /// The machine has errors and cannot be run.
+    NotRunnable,
+}
+
+impl fmt::Display for EvalError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.kind {
+            EvalErrorKind::DivisionByZero => write!(f, "division by zero"),
+            EvalErrorKind::Domain { function, argument } => {
+                write!(f, "`{}` is undefined for {argument}", function.name())
+            }
+            EvalErrorKind::NotANumber => write!(f, "the arithmetic here gives no number (NaN)"),
+            EvalErrorKind::MissingValue { slot, name } => {
+                write!(f, "the trace element has no {} `{name}`", slot.as_str())
+            }
+            EvalErrorKind::IllTyped {
+                slot,
+                name,
+                expected,
+                found,
+            } => {
+                write!(
+                    f,
+                    "{} `{name}` should be a `{expected}`, but the trace element has {found}",
+                    slot.as_str()
+                )
+            }
+            EvalErrorKind::UnknownState { name } => {
+                write!(
+                    f,
+                    "the trace element's state `{name}` is not a state of this machine"
+                )
+            }
+            EvalErrorKind::WrongParamCount { expected, found } => {
+                write!(f, "expected {expected} parameter values, got {found}")
+            }
+            EvalErrorKind::NotRunnable => {
+                write!(f, "the machine has errors and cannot be evaluated")
+            }
+        }
+    }
+}
+
+impl std::error::Error for EvalError {}
+
+/// Binds `element` to `machine`: looks up the state and every declared input
+/// and var, checking their types. Extra keys in the element are ignored.
+pub fn bind(machine: &Machine, element: &TraceElement) -> Result<Env, EvalError> {
+    let state = machine
+        .state_named(&element.state)
+        .ok_or_else(|| EvalError {
+            kind: EvalErrorKind::UnknownState {
+                name: element.state.clone(),
+            },
+            span: machine.name_span,
+        })?;
+    let slots = |slots: &[crate::machine::Slot],
+                 values: &std::collections::BTreeMap<String, TraceValue>,
+                 kind| {
+        slots
+            .iter()
+            .map(|slot| {
+                let value = values.get(&slot.name).ok_or_else(|| EvalError {
+                    kind: EvalErrorKind::MissingValue {
+                        slot: kind,
+                        name: slot.name.clone(),
+                    },
+                    span: slot.span,
+                })?;
+                convert(value, slot.ty).ok_or_else(|| EvalError {
+                    kind: EvalErrorKind::IllTyped {
+                        slot: kind,
+                        name: slot.name.clone(),
+                        expected: slot.ty,
+                        found: value.describe(),
+                    },
+                    span: slot.span,
+                })
+            })
+            .collect::<Result<Vec<Value>, EvalError>>()
+    };
+    Ok(Env {
+        state,
+        inputs: slots(&machine.inputs, &element.inputs, SlotKind::Input)?,
+        vars: slots(&machine.vars, &element.vars, SlotKind::Var)?,
+    })
+}
+
+fn convert(value: &TraceValue, ty: Type) -> Option<Value> {
+    match (value, ty) {
+        (TraceValue::Num(x), Type::Num) if x.is_finite() => Some(Value::Num(*x)),
+        (TraceValue::Bool(b), Type::Bool) => Some(Value::Bool(*b)),
+        (TraceValue::Vec2([x, y]), Type::Vec2) if x.is_finite() && y.is_finite() => {
+            Some(Value::Vec2(Vector2::new(*x, *y)))
+        }
+        _ => None,
+    }
+}
+
+/// The state the transition function returns for `env`, with the parameters
+/// at `params` (indexed by [`crate::machine::ParamId`]).
+pub fn next_state(machine: &Machine, params: &[f64], env: &Env) -> Result<StateId, EvalError> {
+    if params.len() != machine.params.len() {
+        return Err(EvalError {
+            kind: EvalErrorKind::WrongParamCount {
+                expected: machine.params.len(),
+                found: params.len(),
+            },
+            span: machine.name_span,
+        });
+    }
+    let mut evaluator = Evaluator {
+        params,
+        env,
+        lets: vec![None; machine.lets.len()],
+    };
+    Ok(evaluator.block(&machine.transition)?.unwrap_or(env.state))
+}
+
+/// [`bind`] then [`next_state`].
+pub fn step(
+    machine: &Machine,
+    params: &[f64],
+    element: &TraceElement,
+) -> Result<StateId, EvalError> {
+    next_state(machine, params, &bind(machine, element)?)
+}
+
+/// One evaluation of the transition function.
+struct Evaluator<'a> {
+    /// Parameter values by id.
+    params: &'a [f64],
+    /// The bound trace element.
+    env: &'a Env,
+    /// The value of every `let` evaluated so far, by id.
+    lets: Vec<Option<Value>>,
+}
+
+impl Evaluator<'_> {
+    fn block(&mut self, stmts: &[Stmt]) -> Result<Option<StateId>, EvalError> {
+        for stmt in stmts {
+            match stmt {
+                Stmt::Let { id, value, .. } => {
+                    let value = self.expr(value)?;
+                    self.lets[id.index()] = Some(value);
+                }
+                Stmt::If {
+                    condition,
+                    then,
+                    otherwise,
+                    ..
+                } => {
+                    let branch = if self.bool(condition)? {
+                        then
+                    } else {
+                        otherwise
+                    };
+                    if let Some(state) = self.block(branch)? {
+                        return Ok(Some(state));
+                    }
+                }
+                Stmt::Return { value, .. } => match self.expr(value)? {
+                    Value::State(state) => return Ok(Some(state)),
+                    _ => return Err(not_runnable(value.span)),
+                },
+            }
+        }
+        Ok(None)
+    }
+
+    fn bool(&mut self, expr: &Expr) -> Result<bool, EvalError> {
+        match self.expr(expr)? {
+            Value::Bool(b) => Ok(b),
+            _ => Err(not_runnable(expr.span)),
+        }
+    }
+
+    fn num(&mut self, expr: &Expr) -> Result<f64, EvalError> {
+        match self.expr(expr)? {
+            Value::Num(x) => Ok(x),
+            _ => Err(not_runnable(expr.span)),
+        }
+    }
+
+    fn vec2(&mut self, expr: &Expr) -> Result<Vector2<f64>, EvalError> {
+        match self.expr(expr)? {
+            Value::Vec2(v) => Ok(v),
+            _ => Err(not_runnable(expr.span)),
+        }
+    }
+
+    fn expr(&mut self, expr: &Expr) -> Result<Value, EvalError> {
+        let span = expr.span;
+        let value = match &expr.kind {
+            ExprKind::Num(x) => Value::Num(*x),
+            ExprKind::Bool(b) => Value::Bool(*b),
+            ExprKind::State(id) => Value::State(*id),
+            ExprKind::CurrentState => Value::State(self.env.state),
+            ExprKind::Input(id) => self.env.inputs[id.index()],
+            ExprKind::Var(id) => self.env.vars[id.index()],
+            ExprKind::Param(id) => Value::Num(self.params[id.index()]),
+            ExprKind::Let(id) => self.lets[id.index()].ok_or_else(|| not_runnable(span))?,
+            ExprKind::Unary(UnaryOp::Not, operand) => Value::Bool(!self.bool(operand)?),
+            ExprKind::Unary(UnaryOp::Neg, operand) => match self.expr(operand)? {
+                Value::Num(x) => Value::Num(-x),
+                Value::Vec2(v) => Value::Vec2(-v),
+                _ => return Err(not_runnable(span)),
+            },
+            ExprKind::Binary(op, left, right) => self.binary(*op, left, right, span)?,
+            ExprKind::Field(value, axis) => {
+                let v = self.vec2(value)?;
+                Value::Num(match axis {
+                    Axis::X => v.x,
+                    Axis::Y => v.y,
+                })
+            }
+            ExprKind::Call(builtin, args) => self.call(*builtin, args, span)?,
+            ExprKind::Error => return Err(not_runnable(span)),
+        };
+        check_number(value, span)
+    }
+
+    fn binary(
+        &mut self,
+        op: BinaryOp,
+        left: &Expr,
+        right: &Expr,
+        span: Span,
+    ) -> Result<Value, EvalError> {
+        Ok(match op {
+            BinaryOp::And => Value::Bool(self.bool(left)? && self.bool(right)?),
+            BinaryOp::Or => Value::Bool(self.bool(left)? || self.bool(right)?),
+            BinaryOp::Eq | BinaryOp::Ne => {
+                let equal = match (self.expr(left)?, self.expr(right)?) {
+                    (Value::Num(a), Value::Num(b)) => a == b,
+                    (Value::Bool(a), Value::Bool(b)) => a == b,
+                    (Value::State(a), Value::State(b)) => a == b,
+                    _ => return Err(not_runnable(span)),
+                };
+                Value::Bool(equal == (op == BinaryOp::Eq))
+            }
+            BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => {
+                let (a, b) = (self.num(left)?, self.num(right)?);
+                Value::Bool(match op {
+                    BinaryOp::Lt => a < b,
+                    BinaryOp::Le => a <= b,
+                    BinaryOp::Gt => a > b,
+                    _ => a >= b,
+                })
+            }
+            BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div => {
+                let (a, b) = (self.expr(left)?, self.expr(right)?);
+                arithmetic(op, a, b)
+                    .ok_or_else(|| not_runnable(span))?
+                    .map_err(|kind| EvalError {
+                        kind,
+                        span: right.span,
+                    })?
+            }
+        })
+    }
+
+    fn call(&mut self, builtin: Builtin, args: &[Expr], span: Span) -> Result<Value, EvalError> {
+        let domain = |argument: f64| EvalError {
+            kind: EvalErrorKind::Domain {
+                function: builtin,
+                argument,
+            },
+            span,
+        };
+        let num = |this: &mut Self, i: usize| match args.get(i) {
+            Some(arg) => this.num(arg),
+            None => Err(not_runnable(span)),
+        };
+        let vec = |this: &mut Self, i: usize| match args.get(i) {
+            Some(arg) => this.vec2(arg),
+            None => Err(not_runnable(span)),
+        };
+        Ok(Value::Num(match builtin {
+            Builtin::Abs => num(self, 0)?.abs(),
+            Builtin::Min => num(self, 0)?.min(num(self, 1)?),
+            Builtin::Max => num(self, 0)?.max(num(self, 1)?),
+            Builtin::Clamp => {
+                let (x, lo, hi) = (num(self, 0)?, num(self, 1)?, num(self, 2)?);
+                if lo > hi {
+                    return Err(EvalError {
+                        kind: EvalErrorKind::Domain {
+                            function: builtin,
+                            argument: lo,
+                        },
+                        span,
+                    });
+                }
+                x.max(lo).min(hi)
+            }
+            Builtin::Dot => vec(self, 0)?.dot(&vec(self, 1)?),
+            Builtin::Cross => {
+                let (a, b) = (vec(self, 0)?, vec(self, 1)?);
+                a.x * b.y - a.y * b.x
+            }
+            Builtin::Vec2 => return Ok(Value::Vec2(Vector2::new(num(self, 0)?, num(self, 1)?))),
+            Builtin::Sqrt => {
+                let x = num(self, 0)?;
+                if x < 0.0 {
+                    return Err(domain(x));
+                }
+                x.sqrt()
+            }
+            Builtin::Exp => num(self, 0)?.exp(),
+            Builtin::Ln => {
+                let x = num(self, 0)?;
+                if x <= 0.0 {
+                    return Err(domain(x));
+                }
+                x.ln()
+            }
+            Builtin::Sin => num(self, 0)?.sin(),
+            Builtin::Cos => num(self, 0)?.cos(),
+            Builtin::Tan => num(self, 0)?.tan(),
+            Builtin::Asin | Builtin::Acos => {
+                let x = num(self, 0)?;
+                if !(-1.0..=1.0).contains(&x) {
+                    return Err(domain(x));
+                }
+                if builtin == Builtin::Asin {
+                    x.asin()
+                } else {
+                    x.acos()
+                }
+            }
+            Builtin::Atan => num(self, 0)?.atan(),
+            Builtin::Atan2 => {
+                let y = num(self, 0)?;
+                y.atan2(num(self, 1)?)
+            }
+            Builtin::Norm => vec(self, 0)?.norm(),
+            Builtin::Dist => (vec(self, 0)? - vec(self, 1)?).norm(),
+            Builtin::AngleMod => angle_mod(num(self, 0)?),
+            Builtin::Floor => num(self, 0)?.floor(),
+            Builtin::Ceil => num(self, 0)?.ceil(),
+        }))
+    }
+}
+
+/// `a op b` for the arithmetic operators: `None` for ill-typed operands.
+fn arithmetic(op: BinaryOp, a: Value, b: Value) -> Option<Result<Value, EvalErrorKind>> {
+    use Value::{Num, Vec2};
+    let value = match (op, a, b) {
+        (BinaryOp::Add, Num(a), Num(b)) => Num(a + b),
+        (BinaryOp::Sub, Num(a), Num(b)) => Num(a - b),
+        (BinaryOp::Mul, Num(a), Num(b)) => Num(a * b),
+        (BinaryOp::Add, Vec2(a), Vec2(b)) => Vec2(a + b),
+        (BinaryOp::Sub, Vec2(a), Vec2(b)) => Vec2(a - b),
+        (BinaryOp::Mul, Num(a), Vec2(b)) | (BinaryOp::Mul, Vec2(b), Num(a)) => Vec2(b * a),
+        (BinaryOp::Div, _, Num(b)) if b == 0.0 => return Some(Err(EvalErrorKind::DivisionByZero)),
+        (BinaryOp::Div, Num(a), Num(b)) => Num(a / b),
+        (BinaryOp::Div, Vec2(a), Num(b)) => Vec2(a / b),
+        _ => return None,
+    };
+    Some(Ok(value))
+}
+
+/// Maps an angle to (-pi, pi].
+pub fn angle_mod(angle: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    angle - TAU * ((angle - PI) / TAU).ceil()
+}
+
+fn check_number(value: Value, span: Span) -> Result<Value, EvalError> {
+    let nan = match value {
+        Value::Num(x) => x.is_nan(),
+        Value::Vec2(v) => v.x.is_nan() || v.y.is_nan(),
+        Value::Bool(_) | Value::State(_) => false,
+    };
+    if nan {
+        Err(EvalError {
+            kind: EvalErrorKind::NotANumber,
+            span,
+        })
+    } else {
+        Ok(value)
+    }
+}
+
+fn not_runnable(span: Span) -> EvalError {
+    EvalError {
+        kind: EvalErrorKind::NotRunnable,
+        span,
+    }
+}

@@ -1,0 +1,279 @@
+//! Syntax errors: one diagnostic per ERROR or MISSING node, saying what the
+//! parser expected there and what it found instead.
+//!
+//! The expected set comes from the parse table: the symbols valid in the parse
+//! state right after the last good token, grouped into words a user knows
+//! ("an expression", "a declaration") instead of a list of forty tokens.
+
+use std::collections::BTreeSet;
+
+use tree_sitter::{Language, Node, Tree};
+
+use crate::diagnostic::{Code, Diagnostic};
+use crate::span::Span;
+
+pub(super) fn collect(tree: &Tree, text: &str) -> Vec<Diagnostic> {
+    let mut diagnostics = Vec::new();
+    let root = tree.root_node();
+    if !root.has_error() {
+        return diagnostics;
+    }
+    let language = tree.language();
+    let mut stack = vec![root];
+    while let Some(node) = stack.pop() {
+        if node.is_error() {
+            diagnostics.push(unexpected(&language, node, text));
+        } else if node.is_missing() {
+            diagnostics.push(missing(node, text));
+        } else if node.has_error() {
+            // Push in reverse so that errors come out in source order.
+            for i in (0..node.child_count()).rev() {
+                if let Some(child) = node.child(i as _) {
+                    stack.push(child);
+                }
+            }
+        }
+    }
+    diagnostics
+}
+
+/// A MISSING node: the parser inserted a token to recover.
+fn missing(node: Node<'_>, text: &str) -> Diagnostic {
+    let what = if node.kind() == "identifier" && !names_only(node) {
+        "an expression".to_owned()
+    } else {
+        describe(node.kind(), node.is_named())
+    };
+    let found = next_token(node, text);
+    let message = format!("expected {what}, found {}", found.description);
+    // Point at the end of the token before, where the missing one belongs:
+    // `let x = 1` + newline + `return` should underline after `1`, not `return`.
+    let at = previous_leaf(node).map_or(node.start_byte(), |leaf| leaf.end_byte());
+    Diagnostic::error(Code::SyntaxError, Span::empty(at), message)
+        .with_span_label(format!("expected {what} here"))
+}
+
+/// An ERROR node: tokens the parser could not fit anywhere.
+fn unexpected(language: &Language, node: Node<'_>, text: &str) -> Diagnostic {
+    let found = first_token(node, text);
+    // The state in which the parser met the unexpected token; 0 is the error
+    // state, which says nothing.
+    let state = [
+        Some(first_leaf(node).parse_state()),
+        previous_leaf(node).map(|leaf| leaf.next_parse_state()),
+    ]
+    .into_iter()
+    .flatten()
+    .find(|&state| state != 0);
+    let expected = state.and_then(|state| expected_in_state(language, state));
+    let span = if node.start_byte() == node.end_byte() {
+        Span::empty(node.start_byte())
+    } else {
+        found.span
+    };
+    let message = match &expected {
+        Some(expected) => format!("expected {expected}, found {}", found.description),
+        None => format!("unexpected {}", found.description),
+    };
+    let mut diagnostic = Diagnostic::error(Code::SyntaxError, span, message);
+    diagnostic = diagnostic.with_span_label(format!("unexpected {}", found.description));
+    if node.end_byte() > found.span.end {
+        diagnostic = diagnostic.with_label(
+            Span::new(node.start_byte(), node.end_byte()),
+            "the parser skipped this text",
+        );
+    }
+    diagnostic
+}
+
+struct Found {
+    description: String,
+    span: Span,
+}
+
+fn first_leaf(node: Node<'_>) -> Node<'_> {
+    let mut leaf = node;
+    while let Some(child) = leaf.child(0) {
+        leaf = child;
+    }
+    leaf
+}
+
+fn first_token(node: Node<'_>, text: &str) -> Found {
+    describe_token(first_leaf(node), text)
+}
+
+fn next_token(node: Node<'_>, text: &str) -> Found {
+    let mut current = node;
+    loop {
+        if let Some(sibling) = current.next_sibling() {
+            let mut leaf = sibling;
+            while let Some(child) = leaf.child(0) {
+                leaf = child;
+            }
+            return describe_token(leaf, text);
+        }
+        match current.parent() {
+            Some(parent) => current = parent,
+            None => {
+                return Found {
+                    description: "end of file".to_owned(),
+                    span: Span::empty(text.len()),
+                };
+            }
+        }
+    }
+}
+
+fn describe_token(leaf: Node<'_>, text: &str) -> Found {
+    let span = Span::new(leaf.start_byte(), leaf.end_byte());
+    if span.is_empty() {
+        return Found {
+            description: "end of file".to_owned(),
+            span,
+        };
+    }
+    let token = &text[span.range()];
+    let description = match leaf.kind() {
+        "line_comment" | "block_comment" | "doc_comment" => "a comment".to_owned(),
+        _ => {
+            let shown: String = token.chars().take(24).collect();
+            format!("`{shown}`")
+        }
+    };
+    Found { description, span }
+}
+
+/// The last leaf before `node` in source order, skipping comments.
+fn previous_leaf(node: Node<'_>) -> Option<Node<'_>> {
+    let mut current = node;
+    loop {
+        match current.prev_sibling() {
+            Some(sibling) => {
+                let mut leaf = sibling;
+                while leaf.child_count() > 0 {
+                    leaf = leaf.child(leaf.child_count() - 1)?;
+                }
+                if leaf.is_extra() || leaf.is_missing() || leaf.start_byte() == leaf.end_byte() {
+                    current = sibling;
+                    continue;
+                }
+                return Some(leaf);
+            }
+            None => current = current.parent()?,
+        }
+    }
+}
+
+/// The tokens valid in `state`, in words.
+fn expected_in_state(language: &Language, state: u16) -> Option<String> {
+    let iterator = language.lookahead_iterator(state)?;
+    let mut tokens = BTreeSet::new();
+    for symbol in iterator {
+        if !language.node_kind_is_visible(symbol) {
+            continue;
+        }
+        let Some(kind) = language.node_kind_for_id(symbol) else {
+            continue;
+        };
+        let named = language.node_kind_is_named(symbol);
+        // Named symbols other than these two are rules, not tokens; their
+        // first tokens are in the set already.
+        if named && !matches!(kind, "identifier" | "number") {
+            continue;
+        }
+        if kind != "end" {
+            tokens.insert((named, kind));
+        }
+    }
+    let names = group(&tokens);
+    match names.len() {
+        0 => None,
+        1 => Some(names[0].clone()),
+        2 => Some(format!("{} or {}", names[0], names[1])),
+        _ => {
+            let (last, rest) = names.split_last()?;
+            Some(format!("one of {}, or {last}", rest.join(", ")))
+        }
+    }
+}
+
+const EXPRESSION_STARTS: &[&str] = &[
+    "identifier",
+    "number",
+    "(",
+    "-",
+    "!",
+    "true",
+    "false",
+    "pi",
+    "state",
+];
+const DECLARATION_STARTS: &[&str] = &[
+    "states",
+    "start",
+    "final",
+    "input",
+    "var",
+    "param",
+    "transition",
+];
+const STATEMENT_STARTS: &[&str] = &["let", "if", "return"];
+const BINARY_OPERATORS: &[&str] = &[
+    "||", "&&", "==", "!=", "<", "<=", ">", ">=", "+", "-", "*", "/",
+];
+
+/// Names a set of tokens the way a user thinks of it.
+fn group(tokens: &BTreeSet<(bool, &str)>) -> Vec<String> {
+    let kinds: BTreeSet<&str> = tokens.iter().map(|&(_, kind)| kind).collect();
+    let has_all = |set: &[&str]| set.iter().all(|kind| kinds.contains(kind));
+    let mut covered = BTreeSet::new();
+    let mut names = Vec::new();
+    for (set, name) in [
+        (DECLARATION_STARTS, "a declaration"),
+        (STATEMENT_STARTS, "a statement"),
+        (EXPRESSION_STARTS, "an expression"),
+        (BINARY_OPERATORS, "an operator"),
+    ] {
+        if has_all(set) {
+            names.push(name.to_owned());
+            covered.extend(set.iter().copied());
+        }
+    }
+    // `.field` is part of "an operator" for a user reading "expected an operator".
+    if covered.contains("+") {
+        covered.insert(".");
+        covered.insert("(");
+    }
+    for &(named, kind) in tokens {
+        if covered.contains(kind) {
+            continue;
+        }
+        names.push(describe(kind, named));
+    }
+    names
+}
+
+/// Whether `node` sits where only a name may stand (a declared name, a
+/// function, a field), as opposed to where any expression may.
+fn names_only(node: Node<'_>) -> bool {
+    let Some(parent) = node.parent() else {
+        return false;
+    };
+    let index = (0..parent.child_count()).find(|&i| parent.child(i) == Some(node));
+    let field = index.and_then(|i| parent.field_name_for_child(i as u32));
+    matches!(field, Some("name" | "state" | "function" | "field"))
+}
+
+fn describe(kind: &str, named: bool) -> String {
+    if !named {
+        return format!("`{kind}`");
+    }
+    match kind {
+        "identifier" => "a name".to_owned(),
+        "number" => "a number".to_owned(),
+        "primitive_type" => "a type (`num`, `bool` or `vec2`)".to_owned(),
+        "boolean" => "`true` or `false`".to_owned(),
+        other => format!("{}", other.replace('_', " ")),
+    }
+}
