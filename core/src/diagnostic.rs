@@ -65,6 +65,8 @@ codes! {
     DuplicateStart = "duplicate-start",
     /// Two declarations share a name (names are unique across kinds).
     DuplicateDeclaration = "duplicate-declaration",
+    /// A keyword used as a name (`states start;`).
+    KeywordAsName = "keyword-as-name",
     /// A `let` reuses the name of a declaration or of a `let` in scope.
     ShadowedName = "shadowed-name",
     /// A name that no declaration or `let` in scope defines.

@@ -97,6 +97,7 @@ pub fn analyze(text: &str) -> Analysis {
 pub fn check(file: ast::SourceFile, syntax_errors: Vec<Diagnostic>) -> Analysis {
     let has_syntax_errors = !syntax_errors.is_empty();
     let mut checker = Checker::new(has_syntax_errors);
+    checker.names_in_errors = file.names_in_errors.clone();
     checker.diagnostics = syntax_errors;
     let machine = match file.machines.as_slice() {
         [] => {
@@ -165,6 +166,8 @@ pub(super) struct Checker {
     occurrences: Vec<Occurrence>,
     /// The first `states` declaration, where a quick fix declares a new state.
     first_states_decl: Option<Span>,
+    /// Names in text the parser skipped: never reported as unknown.
+    names_in_errors: Vec<String>,
 }
 
 impl Checker {
@@ -184,7 +187,15 @@ impl Checker {
             returned: Vec::new(),
             occurrences: Vec::new(),
             first_states_decl: None,
+            names_in_errors: Vec::new(),
         }
+    }
+
+    /// Whether `name` may have been declared in text lost to a syntax error.
+    fn maybe_lost(&self, name: &str) -> bool {
+        self.names_in_errors
+            .binary_search_by(|n| n.as_str().cmp(name))
+            .is_ok()
     }
 
     fn error(&mut self, diagnostic: Diagnostic) {
@@ -208,8 +219,27 @@ impl Checker {
         *self.uses.entry(symbol).or_default() += 1;
     }
 
+    /// Reports a keyword used as a name; the grammar's context-aware lexer
+    /// accepts one wherever the keyword itself could not stand.
+    fn reject_keyword(&mut self, name: &ast::Ident) -> bool {
+        if !KEYWORDS.contains(&name.text.as_str()) {
+            return false;
+        }
+        let diagnostic = Diagnostic::error(
+            Code::KeywordAsName,
+            name.span,
+            format!("`{}` is a keyword and cannot be used as a name", name.text),
+        )
+        .with_note(format!("the keywords are {}", list(KEYWORDS)));
+        self.error(diagnostic);
+        true
+    }
+
     /// Adds a machine-level name; reports a duplicate and returns false.
     fn declare(&mut self, name: &ast::Ident, symbol: Symbol) -> bool {
+        if self.reject_keyword(name) {
+            return false;
+        }
         if let Some(first) = self.globals.get(&name.text) {
             let diagnostic = Diagnostic::error(
                 Code::DuplicateDeclaration,
@@ -509,6 +539,30 @@ fn make_slot(slot: &ast::Slot, item: &ast::Decl) -> Slot {
 fn keyword_span(decl: Span, keyword: &str) -> Span {
     Span::new(decl.start, decl.start + keyword.len())
 }
+
+/// The reserved words of SPEC §1 (and the type names).
+const KEYWORDS: &[&str] = &[
+    "machine",
+    "states",
+    "start",
+    "final",
+    "input",
+    "var",
+    "param",
+    "transition",
+    "let",
+    "if",
+    "else",
+    "return",
+    "state",
+    "true",
+    "false",
+    "in",
+    "pi",
+    "num",
+    "bool",
+    "vec2",
+];
 
 /// `A`, `A and B`, `A, B and C`, with backticks.
 pub(crate) fn list(names: &[&str]) -> String {

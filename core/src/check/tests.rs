@@ -757,3 +757,32 @@ fn constants_evaluate() {
     let bounds = machine.params[1].bounds.expect("bounds");
     assert_eq!((bounds.lo, bounds.hi), (-10.0, 250.0));
 }
+
+#[test]
+fn keyword_as_name() {
+    check(
+        "machine M {\n  states A, start;\n  transition {\n    let if = 1;\n    return A;\n  }\n}\n",
+        expect![[r#"
+        error[keyword-as-name] 2:13: `start` is a keyword and cannot be used as a name
+          at `start`
+          note: the keywords are `machine`, `states`, `start`, `final`, `input`, `var`, `param`, `transition`, `let`, `if`, `else`, `return`, `state`, `true`, `false`, `in`, `pi`, `num`, `bool` and `vec2`
+        error[keyword-as-name] 4:9: `if` is a keyword and cannot be used as a name
+          at `if`
+          note: the keywords are `machine`, `states`, `start`, `final`, `input`, `var`, `param`, `transition`, `let`, `if`, `else`, `return`, `state`, `true`, `false`, `in`, `pi`, `num`, `bool` and `vec2`
+        warning[unused-declaration] 4:9: `let if` is never used
+          at `if`
+    "#]],
+    );
+}
+
+#[test]
+fn syntax_errors_do_not_make_lost_names_unknown() {
+    check(
+        "machine M {\n  states A, B\n  param k = 1;\n  transition {\n    if (k > 0) { return B; }\n  }\n}\n",
+        expect![[r#"
+        error[syntax-error] 3:3: expected `,` or `;`, found `param`
+          at `param`: unexpected `param`
+          3:3 `param k = 1`: the parser skipped this text
+    "#]],
+    );
+}

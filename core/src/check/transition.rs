@@ -59,7 +59,8 @@ impl Checker {
                     span: name.span,
                 });
                 self.define(name.span, Symbol::Let(id));
-                if let Some(global) = self.globals.get(&name.text).copied() {
+                if self.reject_keyword(name) {
+                } else if let Some(global) = self.globals.get(&name.text).copied() {
                     let diagnostic = Diagnostic::error(
                         Code::ShadowedName,
                         name.span,
@@ -137,8 +138,10 @@ impl Checker {
         // that declares it, since that is what the user most likely meant.
         if let ast::ExprKind::Name(name) = &value.kind {
             if self.lookup(&name.text).is_none() {
-                let diagnostic = self.unknown_return_state(name);
-                self.error(diagnostic);
+                if !self.maybe_lost(&name.text) {
+                    let diagnostic = self.unknown_return_state(name);
+                    self.error(diagnostic);
+                }
                 return Expr {
                     kind: ExprKind::Error,
                     ty: Type::Error,
@@ -278,8 +281,10 @@ impl Checker {
 
     fn name(&mut self, name: &ast::Ident) -> Option<Expr> {
         let Some(symbol) = self.lookup(&name.text) else {
-            let diagnostic = self.unknown_name(name);
-            self.error(diagnostic);
+            if !self.maybe_lost(&name.text) {
+                let diagnostic = self.unknown_name(name);
+                self.error(diagnostic);
+            }
             return None;
         };
         self.reference(name.span, symbol);

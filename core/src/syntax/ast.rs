@@ -12,6 +12,10 @@ use crate::span::Span;
 pub struct SourceFile {
     /// Every `machine` in the file; a valid file has exactly one.
     pub machines: Vec<MachineDecl>,
+    /// Names that occur inside text the parser skipped (sorted, unique). A
+    /// declaration lost to a syntax error may have declared one of them, so
+    /// the checker does not call them unknown.
+    pub names_in_errors: Vec<String>,
 }
 
 /// A name as written, with its span.

@@ -27,7 +27,16 @@ pub fn lower(tree: &Tree, text: &str) -> SourceFile {
             _ => docs.clear(),
         }
     }
-    SourceFile { machines }
+    let mut names_in_errors = Vec::new();
+    if root.has_error() {
+        lowerer.names_in_errors(root, &mut names_in_errors);
+        names_in_errors.sort();
+        names_in_errors.dedup();
+    }
+    SourceFile {
+        machines,
+        names_in_errors,
+    }
 }
 
 fn children(node: Node<'_>) -> impl Iterator<Item = Node<'_>> {
@@ -71,6 +80,23 @@ struct Lowerer<'t> {
 impl<'t> Lowerer<'t> {
     fn text(&self, node: Node<'_>) -> &'t str {
         &self.text[node.byte_range()]
+    }
+
+    /// Collects the identifiers inside ERROR nodes under `node`.
+    fn names_in_errors(&self, node: Node<'_>, names: &mut Vec<String>) {
+        for child in children(node) {
+            if child.is_error() {
+                let mut stack = vec![child];
+                while let Some(inner) = stack.pop() {
+                    if inner.kind() == "identifier" && !inner.is_missing() {
+                        names.push(self.text(inner).to_owned());
+                    }
+                    stack.extend(children(inner));
+                }
+            } else if child.has_error() {
+                self.names_in_errors(child, names);
+            }
+        }
     }
 
     fn ident(&self, node: Option<Node<'_>>) -> Option<Ident> {

@@ -480,3 +480,6 @@ fn not_runnable(span: Span) -> EvalError {
         span,
     }
 }
+
+#[cfg(test)]
+mod tests;
