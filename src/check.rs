@@ -54,14 +54,16 @@ pub fn run(paths: &[PathBuf], format: Format, color: ColorMode) -> Outcome {
                 .and_then(|()| writeln!(out))
         }
         Format::Human => {
-            let mut out = render::stdout(color);
-            human(&mut out, &reports, files.len(), errors, warnings)
+            let writer = render::stdout(color);
+            let mut buffer = writer.buffer();
+            human(&mut buffer, &reports, files.len(), errors, warnings)
+                .and_then(|()| writer.print(&buffer))
         }
     };
-    if let Err(error) = written {
-        if error.kind() != std::io::ErrorKind::BrokenPipe {
-            return usage_error(&format!("cannot write the report: {error}"));
-        }
+    if let Err(error) = written
+        && error.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        return usage_error(&format!("cannot write the report: {error}"));
     }
     if files.is_empty() {
         eprintln!("warning: no .rsm files found");

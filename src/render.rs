@@ -54,8 +54,10 @@ pub fn json_diagnostics(report: &FileReport<'_>) -> Vec<JsonDiagnostic> {
         .collect()
 }
 
-/// A terminal writer on stdout that colours as `mode` says.
-pub fn stdout(mode: ColorMode) -> termcolor::StandardStream {
+/// A buffered writer for stdout that colours as `mode` says. Reports are
+/// rendered into its buffers and printed whole, so a closed pipe shows up as
+/// an I/O error of its own kind rather than a formatting error.
+pub fn stdout(mode: ColorMode) -> termcolor::BufferWriter {
     let choice = match mode {
         ColorMode::Always => termcolor::ColorChoice::Always,
         ColorMode::Never => termcolor::ColorChoice::Never,
@@ -64,7 +66,7 @@ pub fn stdout(mode: ColorMode) -> termcolor::StandardStream {
         }
         ColorMode::Auto => termcolor::ColorChoice::Never,
     };
-    termcolor::StandardStream::stdout(choice)
+    termcolor::BufferWriter::stdout(choice)
 }
 
 /// Writes every diagnostic of `report` with source snippets.

@@ -14,19 +14,19 @@ use crate::syntax::ast::{BinaryOp, Expr, ExprKind, UnaryOp};
 pub(crate) fn eval(
     expr: &Expr,
     describe: &dyn Fn(&str) -> Option<&'static str>,
-) -> Result<f64, Option<Diagnostic>> {
+) -> Result<f64, Option<Box<Diagnostic>>> {
     let value = eval_inner(expr, describe)?;
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(Some(
+        Err(Some(Box::new(
             Diagnostic::error(
                 Code::InvalidConstant,
                 expr.span,
                 "this constant is not a finite number",
             )
             .with_span_label(format!("evaluates to {value}")),
-        ))
+        )))
     }
 }
 
@@ -35,9 +35,9 @@ const NOTE: &str = "a constant is built from numbers, `pi`, unary `-`, `+ - * /`
 fn eval_inner(
     expr: &Expr,
     describe: &dyn Fn(&str) -> Option<&'static str>,
-) -> Result<f64, Option<Diagnostic>> {
+) -> Result<f64, Option<Box<Diagnostic>>> {
     let not_constant = |label: String| {
-        Err(Some(
+        Err(Some(Box::new(
             Diagnostic::error(
                 Code::NotConstant,
                 expr.span,
@@ -45,7 +45,7 @@ fn eval_inner(
             )
             .with_span_label(label)
             .with_note(NOTE),
-        ))
+        )))
     };
     match &expr.kind {
         ExprKind::Number(value) => Ok(*value),
@@ -72,14 +72,14 @@ fn eval_inner(
                 BinaryOp::Sub => l - r,
                 BinaryOp::Mul => l * r,
                 _ if r == 0.0 => {
-                    return Err(Some(
+                    return Err(Some(Box::new(
                         Diagnostic::error(
                             Code::InvalidConstant,
                             expr.span,
                             "division by zero in a constant",
                         )
                         .with_label(right.span, "this is zero"),
-                    ));
+                    )));
                 }
                 _ => l / r,
             })

@@ -352,10 +352,10 @@ impl Checker {
         };
         let mut final_ids = Vec::new();
         for name in finals {
-            if let Some(id) = self.state_ref(name, "final") {
-                if !final_ids.contains(&id) {
-                    final_ids.push(id);
-                }
+            if let Some(id) = self.state_ref(name, "final")
+                && !final_ids.contains(&id)
+            {
+                final_ids.push(id);
             }
         }
 
@@ -449,17 +449,17 @@ impl Checker {
     }
 
     fn param(&mut self, decl: &ast::ParamDecl, item: &ast::Decl) -> Param {
-        if let Some(annotation) = decl.ty {
-            if annotation.ty != ast::TypeName::Num {
-                let diagnostic = Diagnostic::error(
-                    Code::TypeMismatch,
-                    annotation.span,
-                    format!("expected `num`, found `{}`", Type::from(annotation.ty)),
-                )
-                .with_span_label("parameters are real numbers")
-                .with_note("write `param NAME = VALUE;` or `param NAME: num = VALUE;`");
-                self.error(diagnostic);
-            }
+        if let Some(annotation) = decl.ty
+            && annotation.ty != ast::TypeName::Num
+        {
+            let diagnostic = Diagnostic::error(
+                Code::TypeMismatch,
+                annotation.span,
+                format!("expected `num`, found `{}`", Type::from(annotation.ty)),
+            )
+            .with_span_label("parameters are real numbers")
+            .with_note("write `param NAME = VALUE;` or `param NAME: num = VALUE;`");
+            self.error(diagnostic);
         }
         let value = self.constant(&decl.value).unwrap_or(0.0);
         let bounds = decl.bounds.as_ref().and_then(|bounds| {
@@ -516,7 +516,7 @@ impl Checker {
         match consteval::eval(expr, &describe) {
             Ok(value) => Some(value),
             Err(diagnostic) => {
-                self.diagnostics.extend(diagnostic);
+                self.diagnostics.extend(diagnostic.map(|d| *d));
                 None
             }
         }

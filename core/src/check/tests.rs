@@ -92,12 +92,10 @@ fn syntax_error_missing_semicolon() {
     check(
         "machine M {\n  states A, B\n  transition { return A; }\n}\n",
         expect![[r#"
-        error[syntax-error] 3:3: expected `,` or `;`, found `transition`
-          at `transition`: unexpected `transition`
-          3:3 `transition { return A`: the parser skipped this text
-        error[syntax-error] 4:1: expected `machine`, found `}`
-          at `}`: unexpected `}`
-    "#]],
+            error[syntax-error] 3:3: expected `,` or `;`, found `transition`
+              at `transition`: unexpected `transition`
+              3:3 `transition { return A`: the parser skipped this text
+        "#]],
     );
 }
 

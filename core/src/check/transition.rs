@@ -136,18 +136,18 @@ impl Checker {
     fn return_value(&mut self, value: &ast::Expr) -> Expr {
         // A misspelt state in `return` gets the states as candidates and a fix
         // that declares it, since that is what the user most likely meant.
-        if let ast::ExprKind::Name(name) = &value.kind {
-            if self.lookup(&name.text).is_none() {
-                if !self.maybe_lost(&name.text) {
-                    let diagnostic = self.unknown_return_state(name);
-                    self.error(diagnostic);
-                }
-                return Expr {
-                    kind: ExprKind::Error,
-                    ty: Type::Error,
-                    span: value.span,
-                };
+        if let ast::ExprKind::Name(name) = &value.kind
+            && self.lookup(&name.text).is_none()
+        {
+            if !self.maybe_lost(&name.text) {
+                let diagnostic = self.unknown_return_state(name);
+                self.error(diagnostic);
             }
+            return Expr {
+                kind: ExprKind::Error,
+                ty: Type::Error,
+                span: value.span,
+            };
         }
         let checked = self.expr(value);
         if let ExprKind::State(id) = checked.kind {

@@ -444,7 +444,7 @@ fn arithmetic(op: BinaryOp, a: Value, b: Value) -> Option<Result<Value, EvalErro
         (BinaryOp::Add, Vec2(a), Vec2(b)) => Vec2(a + b),
         (BinaryOp::Sub, Vec2(a), Vec2(b)) => Vec2(a - b),
         (BinaryOp::Mul, Num(a), Vec2(b)) | (BinaryOp::Mul, Vec2(b), Num(a)) => Vec2(b * a),
-        (BinaryOp::Div, _, Num(b)) if b == 0.0 => return Some(Err(EvalErrorKind::DivisionByZero)),
+        (BinaryOp::Div, _, Num(0.0)) => return Some(Err(EvalErrorKind::DivisionByZero)),
         (BinaryOp::Div, Num(a), Num(b)) => Num(a / b),
         (BinaryOp::Div, Vec2(a), Num(b)) => Vec2(a / b),
         _ => return None,

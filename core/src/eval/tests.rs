@@ -57,11 +57,8 @@ fn sample_trace_evaluates_everywhere() {
     for line in trace.lines() {
         let element = element(line);
         let next = step(&machine, &machine.param_values(), &element).expect("evaluates");
-        let expected = if element.state == "START" {
-            "GOTO"
-        } else {
-            "GOTO"
-        };
+        // Every element of run1 is START or GOTO with the kick not yet allowed.
+        let expected = "GOTO";
         assert_eq!(machine.state(next).name, expected, "t={}", element.t);
     }
 }

@@ -49,7 +49,7 @@ pub enum DeclKind {
     Final(Vec<Ident>),
     Input(Slot),
     Var(Slot),
-    Param(ParamDecl),
+    Param(Box<ParamDecl>),
     Transition(Block),
 }
 

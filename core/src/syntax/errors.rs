@@ -22,7 +22,11 @@ pub(super) fn collect(tree: &Tree, text: &str) -> Vec<Diagnostic> {
     let mut stack = vec![root];
     while let Some(node) = stack.pop() {
         if node.is_error() {
-            diagnostics.push(unexpected(&language, node, text));
+            // A lone `}` after an earlier error is that error's echo: the
+            // parser skipped the `{` it closes.
+            if diagnostics.is_empty() || !only_closing_braces(node) {
+                diagnostics.push(unexpected(&language, node, text));
+            }
         } else if node.is_missing() {
             diagnostics.push(missing(node, text));
         } else if node.has_error() {
@@ -35,6 +39,15 @@ pub(super) fn collect(tree: &Tree, text: &str) -> Vec<Diagnostic> {
         }
     }
     diagnostics
+}
+
+fn only_closing_braces(node: Node<'_>) -> bool {
+    let mut cursor = node.walk();
+    let kids: Vec<Node<'_>> = node
+        .children(&mut cursor)
+        .filter(|kid| !kid.is_extra())
+        .collect();
+    !kids.is_empty() && kids.iter().all(|kid| kid.kind() == "}")
 }
 
 /// A MISSING node: the parser inserted a token to recover.
@@ -55,16 +68,25 @@ fn missing(node: Node<'_>, text: &str) -> Diagnostic {
 
 /// An ERROR node: tokens the parser could not fit anywhere.
 fn unexpected(language: &Language, node: Node<'_>, text: &str) -> Diagnostic {
-    let found = first_token(node, text);
-    // The state in which the parser met the unexpected token; 0 is the error
-    // state, which says nothing.
-    let state = [
-        Some(first_leaf(node).parse_state()),
-        previous_leaf(node).map(|leaf| leaf.next_parse_state()),
-    ]
-    .into_iter()
-    .flatten()
-    .find(|&state| state != 0);
+    // Where inside the skipped text the parse actually went wrong: in
+    // `if (k > 0 { ... }` it is the `{`, where a `)` was expected, and not the
+    // `if` where the skipped text starts.
+    let (offender, state) = match first_invalid_child(language, node) {
+        Some((child, state)) => (child, Some(state)),
+        None => {
+            // The state in which the parser met the first skipped token; 0
+            // is the error state, which says nothing.
+            let state = [
+                Some(first_leaf(node).parse_state()),
+                previous_leaf(node).map(|leaf| leaf.next_parse_state()),
+            ]
+            .into_iter()
+            .flatten()
+            .find(|&state| state != 0);
+            (node, state)
+        }
+    };
+    let found = first_token(offender, text);
     let expected = state.and_then(|state| expected_in_state(language, state));
     let span = if node.start_byte() == node.end_byte() {
         Span::empty(node.start_byte())
@@ -84,6 +106,38 @@ fn unexpected(language: &Language, node: Node<'_>, text: &str) -> Diagnostic {
         );
     }
     diagnostic
+}
+
+/// Replays the parse over the ERROR node's children from the state of the
+/// first one, and returns the first child that is not valid in the state
+/// reached, with that state.
+fn first_invalid_child<'t>(language: &Language, node: Node<'t>) -> Option<(Node<'t>, u16)> {
+    let mut cursor = node.walk();
+    let kids: Vec<Node<'t>> = node
+        .children(&mut cursor)
+        .filter(|kid| !kid.is_extra())
+        .collect();
+    let mut state = first_leaf(*kids.first()?).parse_state();
+    for kid in kids {
+        if state == 0 {
+            return None;
+        }
+        let token = first_leaf(kid);
+        if token.is_error() || kid.is_error() {
+            return None;
+        }
+        if !valid_in(language, state, token.kind_id()) {
+            return Some((kid, state));
+        }
+        state = language.next_state(state, kid.grammar_id());
+    }
+    None
+}
+
+fn valid_in(language: &Language, state: u16, symbol: u16) -> bool {
+    language
+        .lookahead_iterator(state)
+        .is_some_and(|mut symbols| symbols.any(|s| s == symbol))
 }
 
 struct Found {
@@ -274,6 +328,6 @@ fn describe(kind: &str, named: bool) -> String {
         "number" => "a number".to_owned(),
         "primitive_type" => "a type (`num`, `bool` or `vec2`)".to_owned(),
         "boolean" => "`true` or `false`".to_owned(),
-        other => format!("{}", other.replace('_', " ")),
+        other => other.replace('_', " "),
     }
 }

@@ -39,8 +39,20 @@ pub fn lower(tree: &Tree, text: &str) -> SourceFile {
     }
 }
 
+/// The children of `node` in order. A cursor, not `Node::child(i)`, which
+/// walks the siblings from the start on every call.
 fn children(node: Node<'_>) -> impl Iterator<Item = Node<'_>> {
-    (0..node.child_count()).filter_map(move |i| node.child(i as _))
+    let mut cursor = node.walk();
+    let mut started = false;
+    std::iter::from_fn(move || {
+        let moved = if started {
+            cursor.goto_next_sibling()
+        } else {
+            started = true;
+            cursor.goto_first_child()
+        };
+        moved.then(|| cursor.node())
+    })
 }
 
 fn span(node: Node<'_>) -> Span {
@@ -167,7 +179,7 @@ impl<'t> Lowerer<'t> {
             "final_declaration" => DeclKind::Final(names("state")),
             "input_declaration" => DeclKind::Input(self.slot(node)?),
             "var_declaration" => DeclKind::Var(self.slot(node)?),
-            "param_declaration" => DeclKind::Param(ParamDecl {
+            "param_declaration" => DeclKind::Param(Box::new(ParamDecl {
                 name: self.ident(node.child_by_field_name("name"))?,
                 ty: self.type_annotation(node),
                 value: self.expr_field(node, "value"),
@@ -176,7 +188,7 @@ impl<'t> Lowerer<'t> {
                     hi: self.expr_field(bounds, "hi"),
                     span: span(bounds),
                 }),
-            }),
+            })),
             "transition_declaration" => {
                 DeclKind::Transition(self.block(node.child_by_field_name("body")?))
             }

@@ -1,0 +1,186 @@
+//! End-to-end tests of the built `srtr` binary: exit codes, output shapes,
+//! and where errors are reported.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn srtr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_srtr"))
+        .args(args)
+        .current_dir(root())
+        .env("NO_COLOR", "1")
+        .output()
+        .expect("the srtr binary runs")
+}
+
+fn stdout(output: &Output) -> String {
+    String::from_utf8(output.stdout.clone()).expect("UTF-8 output")
+}
+
+fn stderr(output: &Output) -> String {
+    String::from_utf8(output.stderr.clone()).expect("UTF-8 output")
+}
+
+/// A fresh folder under the target directory for one test's files.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("create scratch folder");
+    dir
+}
+
+#[test]
+fn check_samples_is_clean() {
+    let output = srtr(&["check", "samples"]);
+    assert_eq!(
+        output.status.code(),
+        Some(0),
+        "{}{}",
+        stdout(&output),
+        stderr(&output)
+    );
+    assert!(
+        stdout(&output).contains("no problems found"),
+        "{}",
+        stdout(&output)
+    );
+}
+
+#[test]
+fn check_syntax_error_reports_file_line_column_and_expectation() {
+    let output = srtr(&["check", "tests/fixtures/check/syntax_error.rsm"]);
+    assert_eq!(output.status.code(), Some(1));
+    let out = stdout(&output);
+    assert!(
+        out.contains("error[syntax-error]: expected an operator or `)`, found `{`"),
+        "{out}"
+    );
+    assert!(
+        out.contains("tests/fixtures/check/syntax_error.rsm:5:15"),
+        "{out}"
+    );
+}
+
+#[test]
+fn check_json_has_the_spec_shape() {
+    let output = srtr(&[
+        "check",
+        "--format",
+        "json",
+        "tests/fixtures/check/syntax_error.rsm",
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON on stdout");
+    assert_eq!(
+        json,
+        serde_json::json!([{
+            "file": "tests/fixtures/check/syntax_error.rsm",
+            "line": 5,
+            "column": 15,
+            "end_line": 5,
+            "end_column": 16,
+            "severity": "error",
+            "code": "syntax-error",
+            "message": "expected an operator or `)`, found `{`"
+        }])
+    );
+}
+
+#[test]
+fn check_json_of_a_clean_file_is_an_empty_list() {
+    let output = srtr(&["check", "--format", "json", "samples/fig3/attacker.rsm"]);
+    assert_eq!(output.status.code(), Some(0));
+    let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON on stdout");
+    assert_eq!(json, serde_json::json!([]));
+}
+
+#[test]
+fn warnings_alone_exit_zero() {
+    let output = srtr(&["check", "tests/fixtures/check/warning_only.rsm"]);
+    assert_eq!(output.status.code(), Some(0));
+    let out = stdout(&output);
+    assert!(
+        out.contains("warning[unreachable-state]: state `C` is never entered"),
+        "{out}"
+    );
+    assert!(out.contains("checked 1 file: 1 warning"), "{out}");
+}
+
+#[test]
+fn folders_are_searched_recursively() {
+    let dir = scratch("recursive");
+    std::fs::create_dir_all(dir.join("a/b")).expect("mkdir");
+    std::fs::create_dir_all(dir.join("target")).expect("mkdir");
+    let good = std::fs::read_to_string(root().join("samples/fig3/attacker.rsm")).expect("sample");
+    std::fs::write(dir.join("a/b/good.rsm"), &good).expect("write");
+    std::fs::write(
+        dir.join("a/bad.rsm"),
+        "machine M { states A; transition { return Z; } }\n",
+    )
+    .expect("write");
+    // Build output is never searched.
+    std::fs::write(dir.join("target/ignored.rsm"), "not rsm at all").expect("write");
+    std::fs::write(dir.join("notes.txt"), "not rsm").expect("write");
+    let output = srtr(&[
+        "check",
+        "--format",
+        "json",
+        dir.to_str().expect("UTF-8 path"),
+    ]);
+    assert_eq!(output.status.code(), Some(1));
+    let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(json.len(), 1, "{json:?}");
+    assert!(
+        json[0]["file"]
+            .as_str()
+            .expect("file")
+            .ends_with("a/bad.rsm")
+    );
+    assert_eq!(json[0]["code"], "unknown-name");
+}
+
+#[test]
+fn missing_path_is_an_io_error() {
+    let output = srtr(&["check", "does/not/exist.rsm"]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(stderr(&output).contains("cannot read `does/not/exist.rsm`: no such file or folder"));
+}
+
+#[test]
+fn non_utf8_file_is_an_io_error() {
+    let dir = scratch("non_utf8");
+    let path = dir.join("latin1.rsm");
+    std::fs::write(&path, b"machine M { states \xe9; }").expect("write");
+    let output = srtr(&["check", path.to_str().expect("UTF-8 path")]);
+    assert_eq!(output.status.code(), Some(2));
+    assert!(
+        stderr(&output).contains("not valid UTF-8 (invalid byte at offset 19)"),
+        "{}",
+        stderr(&output)
+    );
+}
+
+#[test]
+fn usage_errors_exit_two() {
+    let output = srtr(&["check", "--format", "xml", "samples"]);
+    assert_eq!(output.status.code(), Some(2));
+    let output = srtr(&["frobnicate"]);
+    assert_eq!(output.status.code(), Some(2));
+}
+
+#[test]
+fn version_and_help_exit_zero() {
+    let output = srtr(&["--version"]);
+    assert_eq!(output.status.code(), Some(0));
+    assert_eq!(
+        stdout(&output).trim(),
+        format!("srtr {}", env!("CARGO_PKG_VERSION"))
+    );
+    let output = srtr(&["check", "--help"]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(stdout(&output).contains("--format"));
+}
