@@ -19,9 +19,11 @@ pub(crate) fn similar<'a>(
         } else {
             edit_distance(name, candidate)
         };
+        // Ties go to the alphabetically first candidate, so the answer does
+        // not depend on the order the candidates come in.
         if distance <= limit
             && distance < name.chars().count()
-            && best.is_none_or(|(d, _)| distance < d)
+            && best.is_none_or(|(d, c)| (distance, candidate) < (d, c))
         {
             best = Some((distance, candidate));
         }
@@ -65,6 +67,12 @@ mod tests {
         assert_eq!(similar("viewAngle", names), Some("viewAng"));
         assert_eq!(similar("speed", names), None);
         assert_eq!(similar("maxDist", names), None);
+    }
+
+    #[test]
+    fn ties_do_not_depend_on_order() {
+        assert_eq!(similar("ab", ["ac", "aa"]), Some("aa"));
+        assert_eq!(similar("ab", ["aa", "ac"]), Some("aa"));
     }
 
     #[test]

@@ -784,3 +784,47 @@ fn syntax_errors_do_not_make_lost_names_unknown() {
     "#]],
     );
 }
+
+/// Every `## code` section of docs/diagnostics.md has an example that gives
+/// that code, so the documentation cannot drift from the checker.
+#[test]
+fn documented_examples_give_their_code() {
+    let docs = include_str!("../../../docs/diagnostics.md");
+    let mut documented = Vec::new();
+    for section in docs.split("\n## ").skip(1) {
+        let code = section
+            .lines()
+            .next()
+            .unwrap_or_default()
+            .trim()
+            .trim_matches('`');
+        let Some(known) = crate::diagnostic::Code::ALL
+            .iter()
+            .find(|c| c.as_str() == code)
+        else {
+            continue;
+        };
+        documented.push(*known);
+        let example = section
+            .split("```rsm\n")
+            .nth(1)
+            .and_then(|rest| rest.split("```").next())
+            .unwrap_or_else(|| panic!("`{code}` has no rsm example"));
+        let analysis = crate::analyze(example);
+        assert!(
+            analysis.diagnostics.iter().any(|d| d.code == *known),
+            "the example of `{code}` gives {:?}",
+            analysis
+                .diagnostics
+                .iter()
+                .map(|d| d.code.as_str())
+                .collect::<Vec<_>>()
+        );
+    }
+    for code in crate::diagnostic::Code::ALL {
+        assert!(
+            documented.contains(code),
+            "`{code}` is not documented in docs/diagnostics.md"
+        );
+    }
+}
