@@ -119,10 +119,7 @@ impl Checker {
             None => Vec::new(),
             Some(ast::Else::Block(block)) => self.block(block),
             Some(ast::Else::If(nested, else_span)) => {
-                let mark = self.scope_log.len();
-                let nested = self.if_statement(nested, Span::new(else_span.start, else_span.end));
-                debug_assert_eq!(mark, self.scope_log.len());
-                vec![nested]
+                vec![self.if_statement(nested, *else_span)]
             }
         };
         Stmt::If {
