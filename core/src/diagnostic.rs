@@ -99,6 +99,10 @@ codes! {
     UnreachableState = "unreachable-state",
     /// Statements after a `return` in the same block.
     UnreachableCode = "unreachable-code",
+    /// A parameter that reaches a transcendental function: repairs keep it.
+    UnrepairableParameter = "unrepairable-parameter",
+    /// Repairable parameters multiplied together (or a division by one).
+    NonlinearRepair = "nonlinear-repair",
 }
 
 impl fmt::Display for Code {

@@ -393,6 +393,8 @@ impl Checker {
         };
         if !self.has_syntax_errors {
             self.lint(&machine);
+            self.diagnostics
+                .extend(crate::repairability::analyze(&machine).diagnostics(&machine));
         }
         Some(machine)
     }

@@ -78,12 +78,16 @@ fn body(transition: &str) -> String {
 }
 
 #[test]
-fn fig3_sample_is_clean() {
+fn fig3_sample_has_only_its_unrepairable_note() {
     check(
         include_str!("../../../samples/fig3/attacker.rsm"),
         expect![[r#"
-        ok
-    "#]],
+            info[unrepairable-parameter] 19:9: parameter `viewAng` cannot be repaired: it reaches `sin`, which the solver cannot reason about exactly
+              at `viewAng`: kept at its current value in every repair
+              30:7 `let maxYLoc = maxDist * sin(viewAng);`: flows into `maxYLoc`
+              30:31 `sin(viewAng)`: `sin` is transcendental
+              note: repairs treat it as a constant; the other parameters are repaired around it
+        "#]],
     );
 }
 

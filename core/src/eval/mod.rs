@@ -353,89 +353,97 @@ impl Evaluator<'_> {
     }
 
     fn call(&mut self, builtin: Builtin, args: &[Expr], span: Span) -> Result<Value, EvalError> {
-        let domain = |argument: f64| EvalError {
-            kind: EvalErrorKind::Domain {
-                function: builtin,
-                argument,
-            },
-            span,
-        };
-        let num = |this: &mut Self, i: usize| match args.get(i) {
-            Some(arg) => this.num(arg),
-            None => Err(not_runnable(span)),
-        };
-        let vec = |this: &mut Self, i: usize| match args.get(i) {
-            Some(arg) => this.vec2(arg),
-            None => Err(not_runnable(span)),
-        };
-        Ok(Value::Num(match builtin {
-            Builtin::Abs => num(self, 0)?.abs(),
-            Builtin::Min => num(self, 0)?.min(num(self, 1)?),
-            Builtin::Max => num(self, 0)?.max(num(self, 1)?),
-            Builtin::Clamp => {
-                let (x, lo, hi) = (num(self, 0)?, num(self, 1)?, num(self, 2)?);
-                if lo > hi {
-                    return Err(EvalError {
-                        kind: EvalErrorKind::Domain {
-                            function: builtin,
-                            argument: lo,
-                        },
-                        span,
-                    });
-                }
-                x.max(lo).min(hi)
-            }
-            Builtin::Dot => vec(self, 0)?.dot(&vec(self, 1)?),
-            Builtin::Cross => {
-                let (a, b) = (vec(self, 0)?, vec(self, 1)?);
-                a.x * b.y - a.y * b.x
-            }
-            Builtin::Vec2 => return Ok(Value::Vec2(Vector2::new(num(self, 0)?, num(self, 1)?))),
-            Builtin::Sqrt => {
-                let x = num(self, 0)?;
-                if x < 0.0 {
-                    return Err(domain(x));
-                }
-                x.sqrt()
-            }
-            Builtin::Exp => num(self, 0)?.exp(),
-            Builtin::Ln => {
-                let x = num(self, 0)?;
-                if x <= 0.0 {
-                    return Err(domain(x));
-                }
-                x.ln()
-            }
-            Builtin::Sin => num(self, 0)?.sin(),
-            Builtin::Cos => num(self, 0)?.cos(),
-            Builtin::Tan => num(self, 0)?.tan(),
-            Builtin::Asin | Builtin::Acos => {
-                let x = num(self, 0)?;
-                if !(-1.0..=1.0).contains(&x) {
-                    return Err(domain(x));
-                }
-                if builtin == Builtin::Asin {
-                    x.asin()
-                } else {
-                    x.acos()
-                }
-            }
-            Builtin::Atan => num(self, 0)?.atan(),
-            Builtin::Atan2 => {
-                let y = num(self, 0)?;
-                y.atan2(num(self, 1)?)
-            }
-            Builtin::Norm => vec(self, 0)?.norm(),
-            Builtin::Dist => (vec(self, 0)? - vec(self, 1)?).norm(),
-            Builtin::AngleMod => angle_mod(num(self, 0)?),
-            Builtin::Floor => num(self, 0)?.floor(),
-            Builtin::Ceil => num(self, 0)?.ceil(),
-        }))
+        let mut values = [Value::Num(0.0); 3];
+        if args.len() > values.len() {
+            return Err(not_runnable(span));
+        }
+        for (slot, arg) in values.iter_mut().zip(args) {
+            *slot = self.expr(arg)?;
+        }
+        apply_builtin(builtin, &values[..args.len()], span)
     }
 }
 
+/// `builtin(args)` on evaluated arguments; `span` is the call's, for errors.
+pub(crate) fn apply_builtin(
+    builtin: Builtin,
+    args: &[Value],
+    span: Span,
+) -> Result<Value, EvalError> {
+    let domain = |argument: f64| EvalError {
+        kind: EvalErrorKind::Domain {
+            function: builtin,
+            argument,
+        },
+        span,
+    };
+    let num = |i: usize| match args.get(i) {
+        Some(Value::Num(x)) => Ok(*x),
+        _ => Err(not_runnable(span)),
+    };
+    let vec = |i: usize| match args.get(i) {
+        Some(Value::Vec2(v)) => Ok(*v),
+        _ => Err(not_runnable(span)),
+    };
+    let value = Value::Num(match builtin {
+        Builtin::Abs => num(0)?.abs(),
+        Builtin::Min => num(0)?.min(num(1)?),
+        Builtin::Max => num(0)?.max(num(1)?),
+        Builtin::Clamp => {
+            let (x, lo, hi) = (num(0)?, num(1)?, num(2)?);
+            if lo > hi {
+                return Err(domain(lo));
+            }
+            x.max(lo).min(hi)
+        }
+        Builtin::Dot => vec(0)?.dot(&vec(1)?),
+        Builtin::Cross => {
+            let (a, b) = (vec(0)?, vec(1)?);
+            a.x * b.y - a.y * b.x
+        }
+        Builtin::Vec2 => return check_number(Value::Vec2(Vector2::new(num(0)?, num(1)?)), span),
+        Builtin::Sqrt => {
+            let x = num(0)?;
+            if x < 0.0 {
+                return Err(domain(x));
+            }
+            x.sqrt()
+        }
+        Builtin::Exp => num(0)?.exp(),
+        Builtin::Ln => {
+            let x = num(0)?;
+            if x <= 0.0 {
+                return Err(domain(x));
+            }
+            x.ln()
+        }
+        Builtin::Sin => num(0)?.sin(),
+        Builtin::Cos => num(0)?.cos(),
+        Builtin::Tan => num(0)?.tan(),
+        Builtin::Asin | Builtin::Acos => {
+            let x = num(0)?;
+            if !(-1.0..=1.0).contains(&x) {
+                return Err(domain(x));
+            }
+            if builtin == Builtin::Asin {
+                x.asin()
+            } else {
+                x.acos()
+            }
+        }
+        Builtin::Atan => num(0)?.atan(),
+        Builtin::Atan2 => num(0)?.atan2(num(1)?),
+        Builtin::Norm => vec(0)?.norm(),
+        Builtin::Dist => (vec(0)? - vec(1)?).norm(),
+        Builtin::AngleMod => angle_mod(num(0)?),
+        Builtin::Floor => num(0)?.floor(),
+        Builtin::Ceil => num(0)?.ceil(),
+    });
+    check_number(value, span)
+}
+
 /// `a op b` for the arithmetic operators: `None` for ill-typed operands.
-fn arithmetic(op: BinaryOp, a: Value, b: Value) -> Option<Result<Value, EvalErrorKind>> {
+pub(crate) fn arithmetic(op: BinaryOp, a: Value, b: Value) -> Option<Result<Value, EvalErrorKind>> {
     use Value::{Num, Vec2};
     let value = match (op, a, b) {
         (BinaryOp::Add, Num(a), Num(b)) => Num(a + b),
@@ -458,7 +466,7 @@ pub fn angle_mod(angle: f64) -> f64 {
     angle - TAU * ((angle - PI) / TAU).ceil()
 }
 
-fn check_number(value: Value, span: Span) -> Result<Value, EvalError> {
+pub(crate) fn check_number(value: Value, span: Span) -> Result<Value, EvalError> {
     let nan = match value {
         Value::Num(x) => x.is_nan(),
         Value::Vec2(v) => v.x.is_nan() || v.y.is_nan(),
@@ -474,7 +482,7 @@ fn check_number(value: Value, span: Span) -> Result<Value, EvalError> {
     }
 }
 
-fn not_runnable(span: Span) -> EvalError {
+pub(crate) fn not_runnable(span: Span) -> EvalError {
     EvalError {
         kind: EvalErrorKind::NotRunnable,
         span,
