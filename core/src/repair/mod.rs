@@ -64,3 +64,528 @@ impl Default for Options {
         }
     }
 }
+
+mod boxes;
+pub mod formula;
+pub mod problem;
+mod smt;
+mod verify;
+
+use std::time::{Duration, Instant};
+
+use crate::eval::{self, Env, EvalError};
+use crate::machine::{Machine, ParamId, StateId};
+use crate::repairability::Repairabilities;
+use crate::residual::{self, Residual};
+use formula::Formula;
+use problem::{Problem, ProblemParam, Solution, SolveError};
+
+/// One correction: at trace element `t` of `trace`, the transition function
+/// should return `expected`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CorrectionInput {
+    pub trace: String,
+    pub t: u64,
+    pub env: Env,
+    pub expected: StateId,
+}
+
+/// A trace whose other timesteps the report checks for changed outcomes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TraceSteps {
+    pub name: String,
+    pub steps: Vec<(u64, Env)>,
+}
+
+/// What came of a repair.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// New parameter values; at least one changed.
+    Repaired,
+    /// The best values are the current ones.
+    Unchanged,
+    /// Corrections are violated and none of them can hold: each is
+    /// impossible or impossible within the bounds.
+    Infeasible,
+    /// The solver ran out of time; the values are the best found, if any.
+    Timeout,
+}
+
+impl Status {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Status::Repaired => "repaired",
+            Status::Unchanged => "unchanged",
+            Status::Infeasible => "infeasible",
+            Status::Timeout => "timeout",
+        }
+    }
+}
+
+/// Which solver answered.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Engine {
+    /// No correction mentions a repairable parameter.
+    None,
+    /// The exact threshold solver (every atom bounds one parameter).
+    Thresholds,
+    /// Z3's optimizer on the linear encoding.
+    Z3Optimize,
+    /// Bisection with Z3's solver on a nonlinear encoding.
+    Z3Bisection,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Change {
+    pub param: ParamId,
+    pub old: f64,
+    pub new: f64,
+}
+
+/// Why a correction is violated after the repair.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Unsatisfied {
+    /// No path of the residual returns the expected state (or every such
+    /// path is contradictory); these are the states it can return.
+    Impossible { can_return: Vec<StateId> },
+    /// It could hold, but not with the parameters inside their bounds.
+    OutsideBounds,
+    /// It could hold alone, but the optimum leaves it violated: satisfying
+    /// it costs more than the penalty, or conflicts with other corrections.
+    /// `cost` is the cheapest change that satisfies it alone, when known.
+    NotWorthIt { cost: Option<f64> },
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct CorrectionOutcome {
+    pub trace: String,
+    pub t: u64,
+    pub expected: StateId,
+    /// What the machine returns with the old values, and with the new.
+    pub before: StateId,
+    pub after: StateId,
+    pub satisfied: bool,
+    pub unsatisfied: Option<Unsatisfied>,
+    /// The residual it was encoded from.
+    pub residual: Residual,
+}
+
+/// How many other timesteps of a trace change outcome with the new values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Impact {
+    pub trace: String,
+    /// The timesteps examined (every step that is not a correction).
+    pub examined: usize,
+    /// The timesteps whose next state differs, in order.
+    pub changed: Vec<u64>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Repair {
+    pub status: Status,
+    pub changes: Vec<Change>,
+    /// Every parameter's value after the repair, by [`ParamId`].
+    pub values: Vec<f64>,
+    pub corrections: Vec<CorrectionOutcome>,
+    /// Σ H·[violated] + Σ w_p·|δ_p| at the reported values.
+    pub objective: f64,
+    /// The objective of leaving everything unchanged.
+    pub objective_unchanged: f64,
+    pub solve_ms: f64,
+    pub engine: Engine,
+    pub proven_optimal: bool,
+    pub impact: Vec<Impact>,
+    /// Whether the problem had products of parameters.
+    pub nonlinear: bool,
+}
+
+/// A correction that cannot be evaluated at all.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RepairError {
+    pub trace: String,
+    pub t: u64,
+    pub error: EvalError,
+}
+
+impl std::fmt::Display for RepairError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} t={}: {}", self.trace, self.t, self.error)
+    }
+}
+
+impl std::error::Error for RepairError {}
+
+/// The weight of a parameter's change under `cost`.
+pub fn weight(cost: CostMode, value: f64, bounds: Option<(f64, f64)>) -> f64 {
+    let relative = 1.0 / value.abs().max(0.001);
+    match (cost, bounds) {
+        (CostMode::Absolute, _) => 1.0,
+        (CostMode::Relative, _) => relative,
+        (CostMode::Range, Some((lo, hi))) if hi > lo => 1.0 / (hi - lo),
+        (CostMode::Range, _) => relative,
+    }
+}
+
+/// Repairs `machine`'s parameters from `corrections` (SPEC §4).
+pub fn repair(
+    machine: &Machine,
+    repairability: &Repairabilities,
+    corrections: &[CorrectionInput],
+    traces: &[TraceSteps],
+    options: &Options,
+) -> Result<Repair, RepairError> {
+    let started = Instant::now();
+    let deadline = started + Duration::from_millis(options.timeout_ms);
+    let old = machine.param_values();
+    let symbolic = |id: ParamId| repairability.is_repairable(id);
+    let mut residuals = Vec::with_capacity(corrections.len());
+    let mut before = Vec::with_capacity(corrections.len());
+    for c in corrections {
+        let error = |error| RepairError {
+            trace: c.trace.clone(),
+            t: c.t,
+            error,
+        };
+        before.push(eval::next_state(machine, &old, &c.env).map_err(error)?);
+        residuals.push(residual::residual(machine, &old, &symbolic, &c.env).map_err(error)?);
+    }
+    let formulas: Vec<Formula> = residuals
+        .iter()
+        .zip(corrections)
+        .map(|(r, c)| formula::returns(r, c.expected))
+        .collect();
+
+    // The parameters any correction mentions.
+    let mut ids: Vec<ParamId> = formulas.iter().flat_map(Formula::params).collect();
+    ids.sort();
+    ids.dedup();
+    let problem = Problem {
+        params: ids
+            .iter()
+            .map(|&id| {
+                let p = machine.param(id);
+                let bounds = p.bounds.map(|b| (b.lo, b.hi));
+                ProblemParam {
+                    id,
+                    value: p.value,
+                    lo: bounds.map_or(f64::NEG_INFINITY, |b| b.0),
+                    hi: bounds.map_or(f64::INFINITY, |b| b.1),
+                    weight: weight(options.cost, p.value, bounds),
+                }
+            })
+            .collect(),
+        corrections: formulas.clone(),
+        penalty: options.penalty,
+    };
+    let nonlinear = formulas.iter().any(|f| {
+        f.atoms()
+            .iter()
+            .any(|a| has_product(&a.left) || has_product(&a.right))
+    });
+
+    let zeros = vec![0.0; problem.params.len()];
+    let unchanged_satisfied: Vec<bool> = before
+        .iter()
+        .zip(corrections)
+        .map(|(b, c)| *b == c.expected)
+        .collect();
+    let objective_unchanged = problem.objective(&zeros, &unchanged_satisfied);
+
+    let box_corrections = if nonlinear {
+        None
+    } else {
+        boxes::boxes_of(&problem)
+    };
+    let (engine, result) = if problem.params.is_empty() {
+        (
+            Engine::None,
+            Ok(Solution {
+                deltas: Vec::new(),
+                satisfied: unchanged_satisfied.clone(),
+                objective: objective_unchanged,
+                proven_optimal: true,
+            }),
+        )
+    } else if let Some(boxes) = &box_corrections {
+        (Engine::Thresholds, boxes::solve(&problem, boxes, deadline))
+    } else {
+        let remaining = deadline.saturating_duration_since(Instant::now());
+        let engine = if nonlinear {
+            Engine::Z3Bisection
+        } else {
+            Engine::Z3Optimize
+        };
+        (engine, smt::solve(&problem, nonlinear, remaining))
+    };
+    let (solution, timed_out) = match result {
+        Ok(solution) => (Some(solution), false),
+        Err(SolveError::Timeout(best)) => (best, true),
+        Err(SolveError::Failed(_)) => (None, false),
+    };
+    let solve_ms = started.elapsed().as_secs_f64() * 1000.0;
+
+    // Round and verify against the concrete evaluator.
+    let (values, proven_optimal) = match &solution {
+        Some(solution) => (
+            round_and_verify(machine, &old, &problem, solution, corrections),
+            solution.proven_optimal,
+        ),
+        None => (old.clone(), false),
+    };
+    let mut outcomes = Vec::with_capacity(corrections.len());
+    let mut satisfied_flags = Vec::with_capacity(corrections.len());
+    for (i, c) in corrections.iter().enumerate() {
+        let after = eval::next_state(machine, &values, &c.env).unwrap_or(before[i]);
+        let satisfied = after == c.expected;
+        satisfied_flags.push(satisfied);
+        let unsatisfied = (!satisfied).then(|| {
+            explain(
+                &problem,
+                box_corrections.is_some(),
+                i,
+                &residuals[i],
+                deadline,
+            )
+        });
+        outcomes.push(CorrectionOutcome {
+            trace: c.trace.clone(),
+            t: c.t,
+            expected: c.expected,
+            before: before[i],
+            after,
+            satisfied,
+            unsatisfied,
+            residual: residuals[i].clone(),
+        });
+    }
+    let changes: Vec<Change> = ids
+        .iter()
+        .filter(|id| values[id.index()] != old[id.index()])
+        .map(|&id| Change {
+            param: id,
+            old: old[id.index()],
+            new: values[id.index()],
+        })
+        .collect();
+    let deltas: Vec<f64> = problem
+        .params
+        .iter()
+        .map(|p| values[p.id.index()] - p.value)
+        .collect();
+    let objective = problem.objective(&deltas, &satisfied_flags);
+    let status = if timed_out {
+        Status::Timeout
+    } else if !changes.is_empty() {
+        Status::Repaired
+    } else if outcomes.iter().any(|o| !o.satisfied)
+        && outcomes.iter().all(|o| {
+            matches!(
+                o.unsatisfied,
+                None | Some(Unsatisfied::Impossible { .. } | Unsatisfied::OutsideBounds)
+            )
+        })
+    {
+        Status::Infeasible
+    } else {
+        Status::Unchanged
+    };
+    let impact = if changes.is_empty() {
+        traces
+            .iter()
+            .map(|trace| Impact {
+                trace: trace.name.clone(),
+                examined: 0,
+                changed: Vec::new(),
+            })
+            .collect()
+    } else {
+        impact(machine, &old, &values, corrections, traces)
+    };
+    Ok(Repair {
+        status,
+        changes,
+        values,
+        corrections: outcomes,
+        objective,
+        objective_unchanged,
+        solve_ms,
+        engine,
+        proven_optimal,
+        impact,
+        nonlinear,
+    })
+}
+
+fn has_product(sym: &residual::Sym) -> bool {
+    formula::linear(sym).is_none() && {
+        // Piecewise functions are linear with case splits; products and
+        // divisions by parameters are not.
+        fn product(sym: &residual::Sym) -> bool {
+            use crate::syntax::ast::BinaryOp;
+            use residual::Sym;
+            match sym {
+                Sym::Binary(op @ (BinaryOp::Mul | BinaryOp::Div), a, b) => {
+                    let mut left = Vec::new();
+                    let mut right = Vec::new();
+                    formula::collect_params(a, &mut left);
+                    formula::collect_params(b, &mut right);
+                    (!right.is_empty() && (*op == BinaryOp::Div || !left.is_empty()))
+                        || product(a)
+                        || product(b)
+                }
+                Sym::Binary(_, a, b) => product(a) || product(b),
+                Sym::Neg(a) | Sym::Not(a) => product(a),
+                Sym::Call(_, args) => args.iter().any(|a| product(a)),
+                _ => false,
+            }
+        }
+        product(sym)
+    }
+}
+
+/// The reported values: the shortest verified decimals (see [`verify`]).
+fn round_and_verify(
+    machine: &Machine,
+    old: &[f64],
+    problem: &Problem,
+    solution: &Solution,
+    corrections: &[CorrectionInput],
+) -> Vec<f64> {
+    let candidates: Vec<Vec<f64>> = problem
+        .params
+        .iter()
+        .zip(&solution.deltas)
+        .map(|(p, d)| verify::candidates(p.value, *d, p.lo, p.hi))
+        .collect();
+    let mut choice = vec![0usize; candidates.len()];
+    let must_hold: Vec<usize> = (0..corrections.len())
+        .filter(|&i| solution.satisfied.get(i).copied().unwrap_or(false))
+        .collect();
+    let mentions: Vec<Vec<usize>> = problem
+        .corrections
+        .iter()
+        .map(|f| {
+            f.params()
+                .iter()
+                .filter_map(|id| problem.params.iter().position(|p| p.id == *id))
+                .collect()
+        })
+        .collect();
+    let values_for = |choice: &[usize]| {
+        let mut values = old.to_vec();
+        for (dim, p) in problem.params.iter().enumerate() {
+            values[p.id.index()] = candidates[dim][choice[dim]];
+        }
+        values
+    };
+    let max_rounds: usize = candidates.iter().map(Vec::len).sum::<usize>() + 1;
+    for _ in 0..max_rounds {
+        let values = values_for(&choice);
+        let failing: Vec<usize> = must_hold
+            .iter()
+            .copied()
+            .filter(|&i| {
+                eval::next_state(machine, &values, &corrections[i].env).ok()
+                    != Some(corrections[i].expected)
+            })
+            .collect();
+        if failing.is_empty() {
+            return values;
+        }
+        let mut advanced = false;
+        for i in failing {
+            for &dim in &mentions[i] {
+                if choice[dim] + 1 < candidates[dim].len() {
+                    choice[dim] += 1;
+                    advanced = true;
+                }
+            }
+        }
+        if !advanced {
+            break;
+        }
+    }
+    // Nothing shorter verifies: report the optimum itself; corrections it
+    // does not satisfy in f64 are reported as violated.
+    let last: Vec<usize> = candidates.iter().map(|c| c.len() - 1).collect();
+    values_for(&last)
+}
+
+/// Why correction `i` is violated after the repair.
+fn explain(
+    problem: &Problem,
+    thresholds: bool,
+    i: usize,
+    residual: &Residual,
+    deadline: Instant,
+) -> Unsatisfied {
+    let impossible = || Unsatisfied::Impossible {
+        can_return: residual.returnable_states(),
+    };
+    if problem.corrections[i] == Formula::Const(false) {
+        return impossible();
+    }
+    if thresholds && let Some(alone) = boxes::alone(problem, i) {
+        return match alone {
+            boxes::Alone::Contradictory => impossible(),
+            boxes::Alone::OutsideBounds => Unsatisfied::OutsideBounds,
+            boxes::Alone::Cost(cost) => Unsatisfied::NotWorthIt { cost: Some(cost) },
+        };
+    }
+    let budget = deadline
+        .saturating_duration_since(Instant::now())
+        .max(Duration::from_millis(200));
+    match smt::satisfiable_alone(problem, i, budget) {
+        Some(false) => {
+            let mut unbounded = problem.clone();
+            for p in &mut unbounded.params {
+                p.lo = f64::NEG_INFINITY;
+                p.hi = f64::INFINITY;
+            }
+            match smt::satisfiable_alone(&unbounded, i, budget) {
+                Some(false) => impossible(),
+                _ => Unsatisfied::OutsideBounds,
+            }
+        }
+        _ => Unsatisfied::NotWorthIt { cost: None },
+    }
+}
+
+/// The other timesteps whose outcome the new values change.
+fn impact(
+    machine: &Machine,
+    old: &[f64],
+    new: &[f64],
+    corrections: &[CorrectionInput],
+    traces: &[TraceSteps],
+) -> Vec<Impact> {
+    traces
+        .iter()
+        .map(|trace| {
+            let mut examined = 0;
+            let mut changed = Vec::new();
+            for (t, env) in &trace.steps {
+                if corrections
+                    .iter()
+                    .any(|c| c.t == *t && c.trace == trace.name)
+                {
+                    continue;
+                }
+                examined += 1;
+                let a = eval::next_state(machine, old, env).ok();
+                let b = eval::next_state(machine, new, env).ok();
+                if a != b {
+                    changed.push(*t);
+                }
+            }
+            Impact {
+                trace: trace.name.clone(),
+                examined,
+                changed,
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests;

@@ -26,7 +26,7 @@ use crate::machine::{Axis, Expr, ExprKind, Machine, ParamId, StateId, Stmt};
 use crate::span::Span;
 use crate::syntax::ast::{BinaryOp, UnaryOp};
 
-pub use print::PrintedResidual;
+pub use print::{PrintedResidual, expression};
 
 /// A symbolic expression over the repairable parameters: a number or a
 /// boolean that depends on them. Shared, so `let`s used twice cost nothing.

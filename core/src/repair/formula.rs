@@ -1,0 +1,375 @@
+//! From a residual and an expected state to φ: the condition on the
+//! repairable parameters under which the residual returns that state
+//! (SPEC §4), in negation normal form over comparison atoms.
+//!
+//! Short-circuit semantics carry over exactly: a condition is split into
+//! "evaluates to true" and "evaluates to false", and a path through a
+//! run-time error satisfies neither.
+
+use std::sync::Arc;
+
+use crate::machine::{ParamId, StateId};
+use crate::residual::{RStmt, Residual, Sym};
+use crate::syntax::ast::BinaryOp;
+
+/// A condition on the parameters. Plain data: it crosses threads.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Formula {
+    Const(bool),
+    Atom(Atom),
+    And(Vec<Formula>),
+    Or(Vec<Formula>),
+}
+
+/// `left op right` over numbers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Atom {
+    pub left: Arc<Sym>,
+    pub op: Cmp,
+    pub right: Arc<Sym>,
+}
+
+/// The comparisons an atom makes; `>` and `>=` are written with the sides
+/// swapped.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Cmp {
+    Lt,
+    Le,
+    Eq,
+    Ne,
+}
+
+impl Formula {
+    fn and(parts: Vec<Formula>) -> Formula {
+        let mut out = Vec::with_capacity(parts.len());
+        for part in parts {
+            match part {
+                Formula::Const(true) => {}
+                Formula::Const(false) => return Formula::Const(false),
+                Formula::And(inner) => out.extend(inner),
+                other => out.push(other),
+            }
+        }
+        match out.len() {
+            0 => Formula::Const(true),
+            1 => out.pop().unwrap_or(Formula::Const(true)),
+            _ => Formula::And(out),
+        }
+    }
+
+    fn or(parts: Vec<Formula>) -> Formula {
+        let mut out = Vec::with_capacity(parts.len());
+        for part in parts {
+            match part {
+                Formula::Const(false) => {}
+                Formula::Const(true) => return Formula::Const(true),
+                Formula::Or(inner) => out.extend(inner),
+                other => out.push(other),
+            }
+        }
+        match out.len() {
+            0 => Formula::Const(false),
+            1 => out.pop().unwrap_or(Formula::Const(false)),
+            _ => Formula::Or(out),
+        }
+    }
+
+    /// Every atom, in order.
+    pub fn atoms(&self) -> Vec<&Atom> {
+        let mut out = Vec::new();
+        fn walk<'a>(f: &'a Formula, out: &mut Vec<&'a Atom>) {
+            match f {
+                Formula::Const(_) => {}
+                Formula::Atom(atom) => out.push(atom),
+                Formula::And(parts) | Formula::Or(parts) => parts.iter().for_each(|p| walk(p, out)),
+            }
+        }
+        walk(self, &mut out);
+        out
+    }
+
+    /// The parameters it mentions, sorted.
+    pub fn params(&self) -> Vec<ParamId> {
+        let mut out = Vec::new();
+        for atom in self.atoms() {
+            collect_params(&atom.left, &mut out);
+            collect_params(&atom.right, &mut out);
+        }
+        out.sort();
+        out.dedup();
+        out
+    }
+
+    /// Evaluates it at concrete parameter values (f64). Used to check the
+    /// encodings against one another in tests and to count what a solution
+    /// satisfies.
+    pub fn holds(&self, params: &[f64]) -> bool {
+        match self {
+            Formula::Const(b) => *b,
+            Formula::Atom(atom) => match (value(&atom.left, params), value(&atom.right, params)) {
+                (Some(a), Some(b)) => match atom.op {
+                    Cmp::Lt => a < b,
+                    Cmp::Le => a <= b,
+                    Cmp::Eq => a == b,
+                    Cmp::Ne => a != b,
+                },
+                _ => false,
+            },
+            Formula::And(parts) => parts.iter().all(|p| p.holds(params)),
+            Formula::Or(parts) => parts.iter().any(|p| p.holds(params)),
+        }
+    }
+}
+
+pub(crate) fn collect_params(sym: &Sym, out: &mut Vec<ParamId>) {
+    match sym {
+        Sym::Param(id) => out.push(*id),
+        Sym::Neg(a) | Sym::Not(a) => collect_params(a, out),
+        Sym::Binary(_, a, b) => {
+            collect_params(a, out);
+            collect_params(b, out);
+        }
+        Sym::Call(_, args) => args.iter().for_each(|a| collect_params(a, out)),
+        Sym::Num(_) | Sym::Bool(_) | Sym::Fail(_) => {}
+    }
+}
+
+/// A numeric symbolic expression at concrete parameter values.
+pub(crate) fn value(sym: &Sym, params: &[f64]) -> Option<f64> {
+    use crate::builtins::Builtin;
+    Some(match sym {
+        Sym::Num(x) => *x,
+        Sym::Param(id) => *params.get(id.index())?,
+        Sym::Neg(a) => -value(a, params)?,
+        Sym::Binary(op, a, b) => {
+            let (a, b) = (value(a, params)?, value(b, params)?);
+            match op {
+                BinaryOp::Add => a + b,
+                BinaryOp::Sub => a - b,
+                BinaryOp::Mul => a * b,
+                BinaryOp::Div if b != 0.0 => a / b,
+                _ => return None,
+            }
+        }
+        Sym::Call(builtin, args) => {
+            let arg = |i: usize| args.get(i).and_then(|a| value(a, params));
+            match builtin {
+                Builtin::Abs => arg(0)?.abs(),
+                Builtin::Min => arg(0)?.min(arg(1)?),
+                Builtin::Max => arg(0)?.max(arg(1)?),
+                Builtin::Clamp => {
+                    let (x, lo, hi) = (arg(0)?, arg(1)?, arg(2)?);
+                    if lo > hi {
+                        return None;
+                    }
+                    x.max(lo).min(hi)
+                }
+                _ => return None,
+            }
+        }
+        Sym::Bool(_) | Sym::Not(_) | Sym::Fail(_) => return None,
+    })
+}
+
+/// φ: the residual returns `expected`.
+pub fn returns(residual: &Residual, expected: StateId) -> Formula {
+    block(&residual.body, expected).0
+}
+
+/// (returns `expected`, falls through without returning).
+fn block(stmts: &[RStmt], expected: StateId) -> (Formula, Formula) {
+    let mut returns = Vec::new();
+    // The condition under which control reaches the current statement.
+    let mut reach = Vec::new();
+    for stmt in stmts {
+        let (r, through) = match stmt {
+            RStmt::Return(state) => (Formula::Const(*state == expected), Formula::Const(false)),
+            RStmt::Fail(_) => (Formula::Const(false), Formula::Const(false)),
+            RStmt::If {
+                condition,
+                then,
+                otherwise,
+            } => {
+                let (t, f) = (truth(condition, true), truth(condition, false));
+                let (then_r, then_through) = block(then, expected);
+                let (else_r, else_through) = block(otherwise, expected);
+                (
+                    Formula::or(vec![
+                        Formula::and(vec![t.clone(), then_r]),
+                        Formula::and(vec![f.clone(), else_r]),
+                    ]),
+                    Formula::or(vec![
+                        Formula::and(vec![t, then_through]),
+                        Formula::and(vec![f, else_through]),
+                    ]),
+                )
+            }
+        };
+        let mut path = reach.clone();
+        path.push(r);
+        returns.push(Formula::and(path));
+        reach.push(through);
+        if matches!(reach.last(), Some(Formula::Const(false))) {
+            break;
+        }
+    }
+    (Formula::or(returns), Formula::and(reach))
+}
+
+/// The condition under which `sym` evaluates (without error) to `want`.
+fn truth(sym: &Sym, want: bool) -> Formula {
+    match sym {
+        Sym::Bool(b) => Formula::Const(*b == want),
+        Sym::Not(a) => truth(a, !want),
+        Sym::Fail(_) => Formula::Const(false),
+        Sym::Binary(BinaryOp::And, a, b) => {
+            if want {
+                Formula::and(vec![truth(a, true), truth(b, true)])
+            } else {
+                Formula::or(vec![
+                    truth(a, false),
+                    Formula::and(vec![truth(a, true), truth(b, false)]),
+                ])
+            }
+        }
+        Sym::Binary(BinaryOp::Or, a, b) => {
+            if want {
+                Formula::or(vec![
+                    truth(a, true),
+                    Formula::and(vec![truth(a, false), truth(b, true)]),
+                ])
+            } else {
+                Formula::and(vec![truth(a, false), truth(b, false)])
+            }
+        }
+        Sym::Binary(op @ (BinaryOp::Eq | BinaryOp::Ne), a, b) if is_bool(a) || is_bool(b) => {
+            let equal = (*op == BinaryOp::Eq) == want;
+            if equal {
+                Formula::or(vec![
+                    Formula::and(vec![truth(a, true), truth(b, true)]),
+                    Formula::and(vec![truth(a, false), truth(b, false)]),
+                ])
+            } else {
+                Formula::or(vec![
+                    Formula::and(vec![truth(a, true), truth(b, false)]),
+                    Formula::and(vec![truth(a, false), truth(b, true)]),
+                ])
+            }
+        }
+        Sym::Binary(op, a, b) => {
+            let atom = |left: &Arc<Sym>, op, right: &Arc<Sym>| {
+                Formula::Atom(Atom {
+                    left: left.clone(),
+                    op,
+                    right: right.clone(),
+                })
+            };
+            match (op, want) {
+                (BinaryOp::Lt, true) | (BinaryOp::Ge, false) => atom(a, Cmp::Lt, b),
+                (BinaryOp::Le, true) | (BinaryOp::Gt, false) => atom(a, Cmp::Le, b),
+                (BinaryOp::Gt, true) | (BinaryOp::Le, false) => atom(b, Cmp::Lt, a),
+                (BinaryOp::Ge, true) | (BinaryOp::Lt, false) => atom(b, Cmp::Le, a),
+                (BinaryOp::Eq, true) | (BinaryOp::Ne, false) => atom(a, Cmp::Eq, b),
+                (BinaryOp::Ne, true) | (BinaryOp::Eq, false) => atom(a, Cmp::Ne, b),
+                // Arithmetic is not a condition; a checked machine never
+                // gets here.
+                _ => Formula::Const(false),
+            }
+        }
+        Sym::Num(_) | Sym::Param(_) | Sym::Neg(_) | Sym::Call(..) => Formula::Const(false),
+    }
+}
+
+fn is_bool(sym: &Sym) -> bool {
+    match sym {
+        Sym::Bool(_) | Sym::Not(_) | Sym::Fail(_) => true,
+        Sym::Binary(op, ..) => !matches!(
+            op,
+            BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div
+        ),
+        Sym::Num(_) | Sym::Param(_) | Sym::Neg(_) | Sym::Call(..) => false,
+    }
+}
+
+/// `Σ coeffs·p + constant`, when a numeric expression is linear.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Linear {
+    /// Sorted by parameter, no zero coefficients.
+    pub coeffs: Vec<(ParamId, f64)>,
+    pub constant: f64,
+}
+
+impl Linear {
+    fn constant(c: f64) -> Linear {
+        Linear {
+            coeffs: Vec::new(),
+            constant: c,
+        }
+    }
+
+    fn scale(mut self, k: f64) -> Linear {
+        for (_, c) in &mut self.coeffs {
+            *c *= k;
+        }
+        self.coeffs.retain(|(_, c)| *c != 0.0);
+        self.constant *= k;
+        self
+    }
+
+    fn add(self, other: Linear, sign: f64) -> Linear {
+        let mut coeffs = self.coeffs;
+        for (p, c) in other.coeffs {
+            match coeffs.iter_mut().find(|(q, _)| *q == p) {
+                Some((_, existing)) => *existing += sign * c,
+                None => coeffs.push((p, sign * c)),
+            }
+        }
+        coeffs.retain(|(_, c)| *c != 0.0);
+        coeffs.sort_by_key(|(p, _)| *p);
+        Linear {
+            coeffs,
+            constant: self.constant + sign * other.constant,
+        }
+    }
+}
+
+/// The linear form of a numeric expression, or `None` when it has products
+/// of parameters, divisions by them or piecewise functions of them.
+pub fn linear(sym: &Sym) -> Option<Linear> {
+    Some(match sym {
+        Sym::Num(x) => Linear::constant(*x),
+        Sym::Param(id) => Linear {
+            coeffs: vec![(*id, 1.0)],
+            constant: 0.0,
+        },
+        Sym::Neg(a) => linear(a)?.scale(-1.0),
+        Sym::Binary(BinaryOp::Add, a, b) => linear(a)?.add(linear(b)?, 1.0),
+        Sym::Binary(BinaryOp::Sub, a, b) => linear(a)?.add(linear(b)?, -1.0),
+        Sym::Binary(BinaryOp::Mul, a, b) => {
+            let (a, b) = (linear(a)?, linear(b)?);
+            if a.coeffs.is_empty() {
+                b.scale(a.constant)
+            } else if b.coeffs.is_empty() {
+                a.scale(b.constant)
+            } else {
+                return None;
+            }
+        }
+        Sym::Binary(BinaryOp::Div, a, b) => {
+            let (a, b) = (linear(a)?, linear(b)?);
+            if b.coeffs.is_empty() && b.constant != 0.0 {
+                a.scale(1.0 / b.constant)
+            } else {
+                return None;
+            }
+        }
+        _ => return None,
+    })
+}
+
+impl Atom {
+    /// `left - right` in linear form, if linear.
+    pub fn difference(&self) -> Option<Linear> {
+        Some(linear(&self.left)?.add(linear(&self.right)?, -1.0))
+    }
+}

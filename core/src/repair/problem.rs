@@ -1,0 +1,86 @@
+//! The repair problem as plain data (SPEC §4, the paper's Figure 5): what
+//! the encoders and solvers take and give back. Nothing here knows a solver.
+
+use super::formula::Formula;
+use crate::machine::ParamId;
+
+/// One parameter a repair may change.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ProblemParam {
+    pub id: ParamId,
+    /// P(p), the current value.
+    pub value: f64,
+    /// Bounds on the new value P(p) + δ_p; infinite when there are none.
+    pub lo: f64,
+    pub hi: f64,
+    /// w_p in the objective.
+    pub weight: f64,
+}
+
+/// minimize Σ_i H·[φ_i violated] + Σ_p w_p·|δ_p| subject to the bounds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    pub params: Vec<ProblemParam>,
+    /// φ_i over the parameters (by id; each id is one of `params`).
+    pub corrections: Vec<Formula>,
+    /// H.
+    pub penalty: f64,
+}
+
+/// An assignment of δ and what it satisfies, as a solver claims it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Solution {
+    /// δ_p by index into [`Problem::params`].
+    pub deltas: Vec<f64>,
+    /// By correction.
+    pub satisfied: Vec<bool>,
+    pub objective: f64,
+    /// False when the solver could not prove optimality (a nonlinear
+    /// problem, or the best found before a timeout).
+    pub proven_optimal: bool,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum SolveError {
+    /// Out of time; the best solution found so far, if any.
+    Timeout(Option<Solution>),
+    /// The solver gave up (`unknown`) or failed; the message says why.
+    Failed(String),
+}
+
+impl Problem {
+    /// Bounds on δ_p: `[lo - P, hi - P]`.
+    pub fn delta_bounds(&self, dim: usize) -> (f64, f64) {
+        let p = &self.params[dim];
+        (p.lo - p.value, p.hi - p.value)
+    }
+
+    /// The margin that turns `δ < k` into `δ ≤ k - m`: far above f64
+    /// resolution at the parameter's scale, far below any tolerance a
+    /// repair reports.
+    pub fn margin(&self, dim: usize, k: f64) -> f64 {
+        let p = &self.params[dim];
+        1e-9 * p.value.abs().max((p.value + k).abs()).max(1.0)
+    }
+
+    /// Σ H·[violated] + Σ w|δ|.
+    pub fn objective(&self, deltas: &[f64], satisfied: &[bool]) -> f64 {
+        let violated = satisfied.iter().filter(|s| !**s).count() as f64;
+        self.penalty * violated
+            + self
+                .params
+                .iter()
+                .zip(deltas)
+                .map(|(p, d)| p.weight * d.abs())
+                .sum::<f64>()
+    }
+
+    /// The parameter values for δ, by index into `params`.
+    pub fn values(&self, deltas: &[f64]) -> Vec<f64> {
+        self.params
+            .iter()
+            .zip(deltas)
+            .map(|(p, d)| p.value + d)
+            .collect()
+    }
+}
