@@ -5,12 +5,18 @@
 
 mod check;
 mod files;
+mod load;
+mod params;
 mod render;
+mod repair;
+mod residual;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use srtr_core::repair::CostMode;
+use srtr_core::workspace::{CorrectionSpec, TraceSpec};
 
 /// Repair the parameters of robot state machines from a few corrections.
 #[derive(Debug, Parser)]
@@ -39,6 +45,93 @@ enum Command {
         #[arg(long, value_enum, default_value_t = Format::Human)]
         format: Format,
     },
+
+    /// List each parameter with its value, bounds and repairability.
+    ///
+    /// PATH is an .rsm file, a srtr.toml, or a folder holding one.
+    Params {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        #[arg(long, value_enum, default_value_t = Format::Human)]
+        format: Format,
+    },
+
+    /// Print the residual transition function at one timestep of a trace.
+    ///
+    /// Inputs, vars, the state and unrepairable parameters take their
+    /// values at t=T; repairable parameters stay symbolic.
+    Residual {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        /// The trace: `[NAME=]FILE`, or the name of a trace of srtr.toml
+        /// (default: the project's only trace).
+        #[arg(long, value_name = "[NAME=]FILE")]
+        trace: Option<TraceSpec>,
+
+        /// The timestep.
+        #[arg(long, value_name = "T")]
+        at: u64,
+
+        #[arg(long, value_enum, default_value_t = Format::Human)]
+        format: Format,
+    },
+
+    /// Repair the parameters from the corrections of srtr.toml and those given.
+    ///
+    /// Nothing is written without --write. Exits 0 when every correction
+    /// holds with the reported values, 1 when some correction stays
+    /// violated (or the solver timed out).
+    Repair(RepairArgs),
+}
+
+#[derive(Debug, Args)]
+struct RepairArgs {
+    #[arg(value_name = "PATH", default_value = ".")]
+    path: PathBuf,
+
+    /// Add a trace: `[NAME=]FILE` (the name defaults to the file's stem).
+    #[arg(long = "trace", value_name = "[NAME=]FILE")]
+    traces: Vec<TraceSpec>,
+
+    /// Add a correction: at T of trace NAME the machine should return STATE.
+    #[arg(long = "correct", value_name = "[NAME:]T=STATE")]
+    corrections: Vec<CorrectionSpec>,
+
+    /// H, what leaving one correction violated costs (default: srtr.toml's, or 1).
+    #[arg(long, value_name = "H", value_parser = positive_number)]
+    penalty: Option<f64>,
+
+    /// How a parameter's change is weighed (default: srtr.toml's, or absolute).
+    #[arg(long, value_parser = cost_mode)]
+    cost: Option<CostMode>,
+
+    /// Give up after N milliseconds (default: srtr.toml's, or 10000).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    timeout_ms: Option<u64>,
+
+    /// Rewrite the changed constants in the .rsm file, atomically.
+    #[arg(long, conflicts_with = "diff")]
+    write: bool,
+
+    /// Print the change as a unified diff (the report goes to stderr).
+    #[arg(long)]
+    diff: bool,
+
+    #[arg(long, value_enum, default_value_t = Format::Human)]
+    format: Format,
+}
+
+fn positive_number(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x.is_finite() && x > 0.0 => Ok(x),
+        _ => Err(format!("expected a positive number, found `{s}`")),
+    }
+}
+
+fn cost_mode(s: &str) -> Result<CostMode, String> {
+    s.parse()
 }
 
 /// How a command reports.
@@ -87,6 +180,30 @@ fn main() -> ExitCode {
     };
     let outcome = match cli.command {
         Command::Check { paths, format } => check::run(&paths, format, cli.color),
+        Command::Params { path, format } => params::run(&path, format, cli.color),
+        Command::Residual {
+            path,
+            trace,
+            at,
+            format,
+        } => residual::run(&path, trace.as_ref(), at, format, cli.color),
+        Command::Repair(args) => repair::run(&repair::Args {
+            path: &args.path,
+            traces: &args.traces,
+            corrections: &args.corrections,
+            penalty: args.penalty,
+            cost: args.cost,
+            timeout_ms: args.timeout_ms,
+            output: if args.write {
+                repair::Output::Write
+            } else if args.diff {
+                repair::Output::Diff
+            } else {
+                repair::Output::Report
+            },
+            format: args.format,
+            color: cli.color,
+        }),
     };
     outcome.into()
 }

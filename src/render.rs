@@ -69,6 +69,19 @@ pub fn stdout(mode: ColorMode) -> termcolor::BufferWriter {
     termcolor::BufferWriter::stdout(choice)
 }
 
+/// Like [`stdout`], for stderr.
+pub fn stderr(mode: ColorMode) -> termcolor::BufferWriter {
+    let choice = match mode {
+        ColorMode::Always => termcolor::ColorChoice::Always,
+        ColorMode::Never => termcolor::ColorChoice::Never,
+        ColorMode::Auto if std::io::IsTerminal::is_terminal(&std::io::stderr()) => {
+            termcolor::ColorChoice::Auto
+        }
+        ColorMode::Auto => termcolor::ColorChoice::Never,
+    };
+    termcolor::BufferWriter::stderr(choice)
+}
+
 /// Writes every diagnostic of `report` with source snippets.
 pub fn human(
     writer: &mut dyn termcolor::WriteColor,

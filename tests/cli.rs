@@ -91,11 +91,23 @@ fn check_json_has_the_spec_shape() {
 }
 
 #[test]
-fn check_json_of_a_clean_file_is_an_empty_list() {
+fn check_json_of_a_clean_file_has_only_its_info_note() {
     let output = srtr(&["check", "--format", "json", "samples/fig3/attacker.rsm"]);
     assert_eq!(output.status.code(), Some(0));
     let json: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON on stdout");
-    assert_eq!(json, serde_json::json!([]));
+    assert_eq!(
+        json,
+        serde_json::json!([{
+            "file": "samples/fig3/attacker.rsm",
+            "line": 19,
+            "column": 9,
+            "end_line": 19,
+            "end_column": 16,
+            "severity": "info",
+            "code": "unrepairable-parameter",
+            "message": "parameter `viewAng` cannot be repaired: it reaches `sin`, which the solver cannot reason about exactly"
+        }])
+    );
 }
 
 #[test]
@@ -133,6 +145,7 @@ fn folders_are_searched_recursively() {
     ]);
     assert_eq!(output.status.code(), Some(1));
     let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    let json: Vec<_> = json.into_iter().filter(|d| d["severity"] != "info").collect();
     assert_eq!(json.len(), 1, "{json:?}");
     assert!(
         json[0]["file"]

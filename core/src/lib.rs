@@ -9,9 +9,11 @@
 pub mod builtins;
 pub mod check;
 pub mod diagnostic;
+pub mod edit;
 pub mod eval;
 pub mod machine;
 pub mod number;
+pub mod project;
 pub mod repair;
 pub mod repairability;
 pub mod residual;
@@ -19,5 +21,6 @@ pub mod span;
 pub mod syntax;
 pub mod trace;
 pub mod types;
+pub mod workspace;
 
 pub use check::{Analysis, analyze};

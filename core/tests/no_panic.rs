@@ -144,6 +144,11 @@ proptest! {
 fn samples_are_clean() {
     for sample in SAMPLES {
         let analysis = srtr_core::analyze(sample);
-        assert_eq!(analysis.diagnostics, vec![]);
+        let problems: Vec<_> = analysis
+            .diagnostics
+            .iter()
+            .filter(|d| d.severity != srtr_core::diagnostic::Severity::Info)
+            .collect();
+        assert_eq!(problems, Vec::<&srtr_core::diagnostic::Diagnostic>::new());
     }
 }

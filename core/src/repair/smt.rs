@@ -93,7 +93,7 @@ impl Encoding {
                 bounds.push(new.le(&rational(p.hi)?));
             }
             bounds.push(abs[i].ge(&deltas[i]));
-            bounds.push(abs[i].ge(&deltas[i].unary_minus()));
+            bounds.push(abs[i].ge(deltas[i].unary_minus()));
         }
         let current: Vec<f64> = {
             let mut values = Vec::new();

@@ -4,5 +4,9 @@
 //! by `t` come with the traces work.
 
 mod element;
+mod jsonl;
+mod sequence;
 
 pub use element::{TraceElement, TraceValue};
+pub use jsonl::{parse_jsonl, read_jsonl};
+pub use sequence::{Trace, TraceError};

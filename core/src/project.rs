@@ -1,0 +1,1314 @@
+//! The project file `srtr.toml` (SPEC §6): which machine, which traces, which
+//! corrections, and how to repair.
+//!
+//! [`parse`] reads the text with toml's span-keeping `DeTable` rather than
+//! serde derive, so that every error points at the key or value at fault and
+//! says what was expected in srtr's words. Paths are resolved against the
+//! project file's directory but not opened: the caller reads the machine and
+//! the traces, and then [`Project::check_corrections`] checks the corrections
+//! against them. [`find`] and [`load`] are the only functions here that touch
+//! the file system.
+
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::fmt;
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use toml::Spanned;
+use toml::de::{DeTable, DeValue};
+
+use crate::machine::Machine;
+use crate::repair::{CostMode, Options};
+use crate::span::{LineCol, LineIndex, Span};
+use crate::trace::Trace;
+
+/// The name of the project file.
+pub const FILE_NAME: &str = "srtr.toml";
+
+/// A parsed `srtr.toml`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Project {
+    /// The `srtr.toml` itself.
+    pub path: PathBuf,
+    /// Its text, which every span points into.
+    pub source: String,
+    /// The machine's `.rsm` file, resolved against the project's directory.
+    pub machine: PathBuf,
+    /// The value of `machine`.
+    pub machine_span: Span,
+    pub repair: RepairSettings,
+    /// In source order.
+    pub traces: Vec<TraceRef>,
+    /// In source order; no two name the same trace and `t`.
+    pub corrections: Vec<Correction>,
+}
+
+/// `[repair]`: what the file sets; the rest takes [`Options::default`].
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RepairSettings {
+    /// H; positive and finite.
+    pub penalty: Option<f64>,
+    pub cost: Option<CostMode>,
+    /// Positive.
+    pub timeout_ms: Option<u64>,
+}
+
+impl RepairSettings {
+    /// The settings with defaults for what the file leaves out.
+    pub fn options(&self) -> Options {
+        let defaults = Options::default();
+        Options {
+            penalty: self.penalty.unwrap_or(defaults.penalty),
+            cost: self.cost.unwrap_or(defaults.cost),
+            timeout_ms: self.timeout_ms.unwrap_or(defaults.timeout_ms),
+        }
+    }
+}
+
+/// One entry of `[traces]`: `name = "path"` or `name = { path, topic }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TraceRef {
+    pub name: String,
+    /// Resolved against the project's directory.
+    pub path: PathBuf,
+    /// The MCAP topic, when not the default.
+    pub topic: Option<String>,
+    /// The name, as the key of the entry.
+    pub span: Span,
+}
+
+/// One `[[corrections]]` table: at `t` of `trace` the machine should go to
+/// `expect`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Correction {
+    /// A name of `[traces]`.
+    pub trace: String,
+    pub t: u64,
+    /// The name of the state the machine should return.
+    pub expect: String,
+    pub note: Option<String>,
+    /// The `[[corrections]]` header, or the inline table.
+    pub span: Span,
+    pub trace_span: Span,
+    pub t_span: Span,
+    pub expect_span: Span,
+}
+
+/// Something wrong with a project file: where, and what was expected.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ProjectError {
+    /// The `srtr.toml`.
+    pub path: PathBuf,
+    /// The key or value at fault; `None` when the file could not be read.
+    pub span: Option<Span>,
+    /// Where `span` starts, 1-based, for [`fmt::Display`] (which has no
+    /// source text to compute it from).
+    pub line_col: Option<LineCol>,
+    pub message: String,
+}
+
+impl fmt::Display for ProjectError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line_col {
+            Some(LineCol { line, column }) => write!(
+                f,
+                "{}:{line}:{column}: {}",
+                self.path.display(),
+                self.message
+            ),
+            None => write!(f, "{}: {}", self.path.display(), self.message),
+        }
+    }
+}
+
+impl std::error::Error for ProjectError {}
+
+/// The nearest `srtr.toml` in the directory of `start` (a file or a
+/// directory) or above it, as Cargo finds `Cargo.toml`. The search starts
+/// from the canonical directory, so `..` and symbolic links mean what they
+/// mean to the file system, and the path returned is absolute.
+pub fn find(start: &Path) -> Option<PathBuf> {
+    let directory = if start.is_dir() {
+        start
+    } else {
+        start.parent()?
+    };
+    let directory = if directory.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        directory
+    };
+    let directory = std::fs::canonicalize(directory).ok()?;
+    directory
+        .ancestors()
+        .map(|ancestor| ancestor.join(FILE_NAME))
+        .find(|candidate| candidate.is_file())
+}
+
+/// Reads and parses the project file at `path`.
+pub fn load(path: &Path) -> Result<Project, ProjectError> {
+    let text = std::fs::read_to_string(path).map_err(|error| ProjectError {
+        path: path.to_owned(),
+        span: None,
+        line_col: None,
+        message: format!("cannot read the project file: {error}"),
+    })?;
+    parse(path, &text)
+}
+
+/// Parses `text`, the contents of the project file at `path`. The error is
+/// the first problem found: TOML syntax first, then the keys of each table
+/// in source order, `[[corrections]]` last (they name `[traces]`).
+pub fn parse(path: &Path, text: &str) -> Result<Project, ProjectError> {
+    let reader = Reader::new(path, text);
+    let document = DeTable::parse(text).map_err(|error| {
+        let span = error.span().unwrap_or(0..0);
+        let mut message = error.message().to_owned();
+        // toml says only "duplicate key"; which one is worth saying.
+        if message == "duplicate key"
+            && let Some(key) = text.get(span.clone())
+        {
+            message = format!("duplicate key `{}`", key.trim_matches(['"', '\'']));
+        }
+        reader.error(span, message)
+    })?;
+    reader.project(document.get_ref())
+}
+
+impl Project {
+    /// Checks every correction against the machine and the loaded traces:
+    /// the trace exists, has an element at `t`, and `expect` is a state.
+    pub fn check_corrections(
+        &self,
+        machine: &Machine,
+        traces: &[(String, Trace)],
+    ) -> Vec<ProjectError> {
+        let reader = Reader::new(&self.path, &self.source);
+        let trace_names: Vec<&str> = traces.iter().map(|(name, _)| name.as_str()).collect();
+        let state_names: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
+        let mut errors = Vec::new();
+        for correction in &self.corrections {
+            match traces.iter().find(|(name, _)| *name == correction.trace) {
+                None => errors.push(reader.error(
+                    correction.trace_span.range(),
+                    unknown_trace(&correction.trace, &trace_names),
+                )),
+                Some((name, trace)) => {
+                    if trace.get(correction.t).is_none() {
+                        errors.push(reader.error(
+                            correction.t_span.range(),
+                            missing_timestep(name, trace, correction.t),
+                        ));
+                    }
+                }
+            }
+            if machine.state_named(&correction.expect).is_none() {
+                let mut message = format!(
+                    "`{}` is not a state of `{}`; expected one of {}",
+                    correction.expect,
+                    machine.name,
+                    quoted(&state_names)
+                );
+                if let Some(similar) =
+                    crate::check::similar(&correction.expect, state_names.iter().copied())
+                {
+                    message += &format!("; did you mean `{similar}`?");
+                }
+                errors.push(reader.error(correction.expect_span.range(), message));
+            }
+        }
+        errors
+    }
+}
+
+const TOP_KEYS: [&str; 4] = ["machine", "repair", "traces", "corrections"];
+const REPAIR_KEYS: [&str; 3] = ["penalty", "cost", "timeout_ms"];
+const TRACE_KEYS: [&str; 2] = ["path", "topic"];
+const CORRECTION_KEYS: [&str; 4] = ["trace", "t", "expect", "note"];
+
+type Key<'i> = Spanned<Cow<'i, str>>;
+type Value<'i> = Spanned<DeValue<'i>>;
+
+/// One project file being read.
+struct Reader<'a> {
+    /// The `srtr.toml`, for errors.
+    path: &'a Path,
+    /// Its text, for positions and for quoting values.
+    source: &'a str,
+    index: LineIndex,
+    /// What relative paths are relative to.
+    directory: &'a Path,
+}
+
+impl<'a> Reader<'a> {
+    fn new(path: &'a Path, source: &'a str) -> Reader<'a> {
+        Reader {
+            path,
+            source,
+            index: LineIndex::new(source),
+            directory: path.parent().unwrap_or(Path::new("")),
+        }
+    }
+
+    fn error(&self, span: Range<usize>, message: impl Into<String>) -> ProjectError {
+        let span = Span::from(span);
+        ProjectError {
+            path: self.path.to_owned(),
+            span: Some(span),
+            line_col: Some(self.index.line_col(self.source, span.start)),
+            message: message.into(),
+        }
+    }
+
+    fn project(&self, root: &DeTable<'_>) -> Result<Project, ProjectError> {
+        let mut machine = None;
+        let mut repair = RepairSettings::default();
+        let mut traces = Vec::new();
+        let mut corrections = None;
+        for (key, value) in in_source_order(root) {
+            match key.get_ref().as_ref() {
+                "machine" => {
+                    let text =
+                        self.non_empty_string(value, "`machine`", "the path of the `.rsm` file")?;
+                    machine = Some((self.directory.join(text), Span::from(value.span())));
+                }
+                "repair" => repair = self.repair(value)?,
+                "traces" => traces = self.traces(value)?,
+                "corrections" => corrections = Some(value),
+                _ => return Err(self.unknown_key(key, None, &TOP_KEYS)),
+            }
+        }
+        let Some((machine, machine_span)) = machine else {
+            return Err(self.error(0..0, "missing key `machine`, the path of the `.rsm` file"));
+        };
+        let corrections = match corrections {
+            Some(value) => self.corrections(value, &traces)?,
+            None => Vec::new(),
+        };
+        Ok(Project {
+            path: self.path.to_owned(),
+            source: self.source.to_owned(),
+            machine,
+            machine_span,
+            repair,
+            traces,
+            corrections,
+        })
+    }
+
+    fn repair(&self, value: &Value<'_>) -> Result<RepairSettings, ProjectError> {
+        let table = self.table(value, "`repair`")?;
+        let mut settings = RepairSettings::default();
+        for (key, value) in in_source_order(table) {
+            match key.get_ref().as_ref() {
+                "penalty" => {
+                    let penalty = number(value.get_ref()).filter(|p| p.is_finite() && *p > 0.0);
+                    let Some(penalty) = penalty else {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`penalty` must be a positive finite number, found {}",
+                                self.found(value)
+                            ),
+                        ));
+                    };
+                    settings.penalty = Some(penalty);
+                }
+                "cost" => {
+                    let cost = value.get_ref().as_str().and_then(|s| s.parse().ok());
+                    let Some(cost) = cost else {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`cost` must be `absolute`, `relative` or `range`, found {}",
+                                self.found(value)
+                            ),
+                        ));
+                    };
+                    settings.cost = Some(cost);
+                }
+                "timeout_ms" => {
+                    let timeout = integer(value.get_ref())
+                        .filter(|&ms| ms > 0)
+                        .and_then(|ms| u64::try_from(ms).ok());
+                    let Some(timeout) = timeout else {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`timeout_ms` must be a positive integer (milliseconds), found {}",
+                                self.found(value)
+                            ),
+                        ));
+                    };
+                    settings.timeout_ms = Some(timeout);
+                }
+                _ => return Err(self.unknown_key(key, Some("`[repair]`"), &REPAIR_KEYS)),
+            }
+        }
+        Ok(settings)
+    }
+
+    fn traces(&self, value: &Value<'_>) -> Result<Vec<TraceRef>, ProjectError> {
+        let table = self.table(value, "`traces`")?;
+        in_source_order(table)
+            .map(|(key, value)| self.trace(key, value))
+            .collect()
+    }
+
+    fn trace(&self, key: &Key<'_>, value: &Value<'_>) -> Result<TraceRef, ProjectError> {
+        let name = key.get_ref().as_ref();
+        if name.is_empty()
+            || !name
+                .chars()
+                .all(|c| c.is_alphanumeric() || matches!(c, '_' | '-' | '.'))
+        {
+            return Err(self.error(
+                key.span(),
+                format!(
+                    "trace name {:?} must be letters, digits, `_`, `-` and `.`, so that \
+                     `--correct NAME:T=STATE` can name it",
+                    name
+                ),
+            ));
+        }
+        let (path, topic) = match value.get_ref() {
+            DeValue::String(_) => {
+                let text = self.non_empty_string(
+                    value,
+                    &format!("trace `{name}`"),
+                    "the path of the trace file",
+                )?;
+                (self.directory.join(text), None)
+            }
+            DeValue::Table(table) => {
+                let mut path = None;
+                let mut topic = None;
+                for (entry_key, entry) in in_source_order(table) {
+                    match entry_key.get_ref().as_ref() {
+                        "path" => {
+                            let text = self.non_empty_string(
+                                entry,
+                                &format!("`path` of trace `{name}`"),
+                                "the path of the trace file",
+                            )?;
+                            path = Some(self.directory.join(text));
+                        }
+                        "topic" => {
+                            let text = self.non_empty_string(
+                                entry,
+                                &format!("`topic` of trace `{name}`"),
+                                "the MCAP topic",
+                            )?;
+                            topic = Some(text.to_owned());
+                        }
+                        _ => {
+                            return Err(self.unknown_key(
+                                entry_key,
+                                Some(&format!("trace `{name}`")),
+                                &TRACE_KEYS,
+                            ));
+                        }
+                    }
+                }
+                let Some(path) = path else {
+                    return Err(self.error(
+                        value.span(),
+                        format!("missing key `path` in trace `{name}`"),
+                    ));
+                };
+                (path, topic)
+            }
+            _ => {
+                return Err(self.error(
+                    value.span(),
+                    format!(
+                        "trace `{name}` must be a path or a table `{{ path = \"…\", topic = \"…\" }}`, \
+                         found {}",
+                        self.found(value)
+                    ),
+                ));
+            }
+        };
+        Ok(TraceRef {
+            name: name.to_owned(),
+            path,
+            topic,
+            span: Span::from(key.span()),
+        })
+    }
+
+    fn corrections(
+        &self,
+        value: &Value<'_>,
+        traces: &[TraceRef],
+    ) -> Result<Vec<Correction>, ProjectError> {
+        let items = match value.get_ref() {
+            DeValue::Array(items) => items,
+            _ => {
+                return Err(self.error(
+                    value.span(),
+                    format!(
+                        "`corrections` must be an array of tables (`[[corrections]]`), found {}",
+                        self.found(value)
+                    ),
+                ));
+            }
+        };
+        let trace_names: Vec<&str> = traces.iter().map(|trace| trace.name.as_str()).collect();
+        let mut corrections: Vec<Correction> = Vec::new();
+        let mut seen: BTreeMap<(&str, u64), Span> = BTreeMap::new();
+        for item in items.iter() {
+            let correction = self.correction(item)?;
+            if !trace_names.contains(&correction.trace.as_str()) {
+                return Err(self.error(
+                    correction.trace_span.range(),
+                    unknown_trace(&correction.trace, &trace_names),
+                ));
+            }
+            corrections.push(correction);
+        }
+        for correction in &corrections {
+            let key = (correction.trace.as_str(), correction.t);
+            if let Some(first) = seen.get(&key) {
+                let first = self.index.line_col(self.source, first.start);
+                return Err(self.error(
+                    correction.span.range(),
+                    format!(
+                        "a second correction for trace `{}` at t {}; the first is on line {}",
+                        correction.trace, correction.t, first.line
+                    ),
+                ));
+            }
+            seen.insert(key, correction.span);
+        }
+        Ok(corrections)
+    }
+
+    fn correction(&self, item: &Value<'_>) -> Result<Correction, ProjectError> {
+        let DeValue::Table(table) = item.get_ref() else {
+            return Err(self.error(
+                item.span(),
+                format!(
+                    "a correction must be a table with `trace`, `t` and `expect`, found {}",
+                    self.found(item)
+                ),
+            ));
+        };
+        let mut trace = None;
+        let mut t = None;
+        let mut expect = None;
+        let mut note = None;
+        for (key, value) in in_source_order(table) {
+            let span = Span::from(value.span());
+            match key.get_ref().as_ref() {
+                "trace" => {
+                    let text = self.non_empty_string(value, "`trace`", "a name from `[traces]`")?;
+                    trace = Some((text.to_owned(), span));
+                }
+                "t" => {
+                    let Some(timestep) =
+                        integer(value.get_ref()).and_then(|t| u64::try_from(t).ok())
+                    else {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`t` must be a non-negative integer, found {}",
+                                self.found(value)
+                            ),
+                        ));
+                    };
+                    t = Some((timestep, span));
+                }
+                "expect" => {
+                    let text = self.non_empty_string(value, "`expect`", "the name of a state")?;
+                    expect = Some((text.to_owned(), span));
+                }
+                "note" => {
+                    let DeValue::String(text) = value.get_ref() else {
+                        return Err(self.error(
+                            value.span(),
+                            format!("`note` must be a string, found {}", self.found(value)),
+                        ));
+                    };
+                    note = Some(text.to_string());
+                }
+                _ => {
+                    return Err(self.unknown_key(key, Some("`[[corrections]]`"), &CORRECTION_KEYS));
+                }
+            }
+        }
+        let missing = |key: &str| {
+            self.error(
+                item.span(),
+                format!("missing key `{key}` in `[[corrections]]`"),
+            )
+        };
+        let (trace, trace_span) = trace.ok_or_else(|| missing("trace"))?;
+        let (t, t_span) = t.ok_or_else(|| missing("t"))?;
+        let (expect, expect_span) = expect.ok_or_else(|| missing("expect"))?;
+        Ok(Correction {
+            trace,
+            t,
+            expect,
+            note,
+            span: Span::from(item.span()),
+            trace_span,
+            t_span,
+            expect_span,
+        })
+    }
+
+    /// The table of `value`, or an error naming `what`.
+    fn table<'v, 'i>(
+        &self,
+        value: &'v Value<'i>,
+        what: &str,
+    ) -> Result<&'v DeTable<'i>, ProjectError> {
+        match value.get_ref() {
+            DeValue::Table(table) => Ok(table),
+            _ => Err(self.error(
+                value.span(),
+                format!("{what} must be a table, found {}", self.found(value)),
+            )),
+        }
+    }
+
+    /// The string of `value`, which must not be empty; `key` names the
+    /// value in errors and `what` says what the string means.
+    fn non_empty_string<'v>(
+        &self,
+        value: &'v Value<'_>,
+        key: &str,
+        what: &str,
+    ) -> Result<&'v str, ProjectError> {
+        match value.get_ref() {
+            DeValue::String(text) if !text.is_empty() => Ok(text.as_ref()),
+            DeValue::String(_) => {
+                Err(self.error(value.span(), format!("{key} must not be empty ({what})")))
+            }
+            _ => Err(self.error(
+                value.span(),
+                format!(
+                    "{key} must be a string ({what}), found {}",
+                    self.found(value)
+                ),
+            )),
+        }
+    }
+
+    fn unknown_key(&self, key: &Key<'_>, within: Option<&str>, known: &[&str]) -> ProjectError {
+        let within = within.map(|w| format!(" in {w}")).unwrap_or_default();
+        self.error(
+            key.span(),
+            format!(
+                "unknown key `{}`{within}; expected one of {}",
+                key.get_ref(),
+                quoted(known)
+            ),
+        )
+    }
+
+    /// What the file has where something else was expected: a scalar as it
+    /// is written, a table or an array by its kind.
+    fn found(&self, value: &Value<'_>) -> String {
+        match value.get_ref() {
+            DeValue::Table(_) => "a table".to_owned(),
+            DeValue::Array(_) => "an array".to_owned(),
+            _ => match self.source.get(value.span()) {
+                Some(text) if !text.trim().is_empty() => text.trim().to_owned(),
+                _ => "nothing".to_owned(),
+            },
+        }
+    }
+}
+
+/// The entries of `table` in the order they appear in the file (toml keeps
+/// them sorted by key), so that the first error reported is the first one.
+fn in_source_order<'t, 'i>(
+    table: &'t DeTable<'i>,
+) -> impl Iterator<Item = (&'t Key<'i>, &'t Value<'i>)> {
+    let mut entries: Vec<(&Key<'i>, &Value<'i>)> = table.iter().collect();
+    entries.sort_by_key(|(key, _)| (key.span().start, key.span().end));
+    entries.into_iter()
+}
+
+/// A TOML integer as a number wide enough for any of them.
+fn integer(value: &DeValue<'_>) -> Option<i128> {
+    let integer = value.as_integer()?;
+    i128::from_str_radix(integer.as_str(), integer.radix()).ok()
+}
+
+/// A TOML integer or float as an f64 (NaN and infinities included: the
+/// caller decides whether they are acceptable).
+fn number(value: &DeValue<'_>) -> Option<f64> {
+    match value {
+        DeValue::Integer(_) => integer(value).map(|i| i as f64),
+        DeValue::Float(float) => float.as_str().parse().ok(),
+        _ => None,
+    }
+}
+
+/// `` `a`, `b`, `c` ``.
+fn quoted(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|name| format!("`{name}`")).collect();
+    quoted.join(", ")
+}
+
+fn unknown_trace(name: &str, defined: &[&str]) -> String {
+    if defined.is_empty() {
+        format!("correction names trace `{name}`, but `[traces]` defines none")
+    } else {
+        format!(
+            "correction names trace `{name}`, which `[traces]` does not define (defined: {})",
+            defined.join(", ")
+        )
+    }
+}
+
+/// Why `t` is not in `trace`, with the timesteps that are.
+fn missing_timestep(name: &str, trace: &Trace, t: u64) -> String {
+    let Some((first, last)) = trace.t_range() else {
+        return format!("trace `{name}` has no t {t}: it is empty");
+    };
+    let nearest = match trace.nearest(t) {
+        (Some(below), Some(above)) => format!("the nearest are t {below} and t {above}"),
+        (Some(only), None) | (None, Some(only)) => format!("the nearest is t {only}"),
+        (None, None) => "it has none".to_owned(),
+    };
+    format!("trace `{name}` has no t {t}: it runs from t {first} to t {last}; {nearest}")
+}
+
+#[cfg(test)]
+mod tests {
+    use expect_test::{Expect, expect};
+
+    use super::*;
+    use crate::trace::TraceElement;
+
+    /// The project of `text`, as if it were `project/srtr.toml`.
+    fn parse_ok(text: &str) -> Project {
+        match parse(Path::new("project/srtr.toml"), text) {
+            Ok(project) => project,
+            Err(error) => panic!("expected a project, got {error}"),
+        }
+    }
+
+    /// An error as the CLI prints it, and the text its span covers.
+    fn render(error: &ProjectError, source: &str) -> String {
+        let covered = error
+            .span
+            .and_then(|span| source.get(span.range()))
+            .unwrap_or("");
+        format!("{error}\n  at `{covered}`\n")
+    }
+
+    /// Parses `text` and snapshots its error.
+    fn check_error(text: &str, expect: Expect) {
+        match parse(Path::new("srtr.toml"), text) {
+            Ok(project) => panic!("expected an error, got {project:?}"),
+            Err(error) => expect.assert_eq(&render(&error, text)),
+        }
+    }
+
+    const SPEC_EXAMPLE: &str = r#"machine = "attacker.rsm"
+
+[repair]
+penalty = 1.0          # H
+cost = "absolute"      # or "relative", "range"
+timeout_ms = 10000
+
+[traces]
+run1 = "traces/run1.jsonl"
+game3 = { path = "traces/game3.mcap", topic = "/attacker/trace" }
+
+[[corrections]]
+trace = "run1"
+t = 5
+expect = "KICK"
+note = "should have kicked: ball right in front"   # optional
+"#;
+
+    #[test]
+    fn reads_the_spec_example() {
+        let project = parse_ok(SPEC_EXAMPLE);
+        let at = |span: Span| &SPEC_EXAMPLE[span.range()];
+        assert_eq!(project.path, Path::new("project/srtr.toml"));
+        assert_eq!(project.source, SPEC_EXAMPLE);
+        assert_eq!(project.machine, Path::new("project/attacker.rsm"));
+        assert_eq!(at(project.machine_span), "\"attacker.rsm\"");
+        assert_eq!(
+            project.repair,
+            RepairSettings {
+                penalty: Some(1.0),
+                cost: Some(CostMode::Absolute),
+                timeout_ms: Some(10_000),
+            }
+        );
+        assert_eq!(
+            project.traces,
+            [
+                TraceRef {
+                    name: "run1".to_owned(),
+                    path: PathBuf::from("project/traces/run1.jsonl"),
+                    topic: None,
+                    span: project.traces[0].span,
+                },
+                TraceRef {
+                    name: "game3".to_owned(),
+                    path: PathBuf::from("project/traces/game3.mcap"),
+                    topic: Some("/attacker/trace".to_owned()),
+                    span: project.traces[1].span,
+                },
+            ]
+        );
+        assert_eq!(at(project.traces[0].span), "run1");
+        assert_eq!(at(project.traces[1].span), "game3");
+        let [correction] = project.corrections.as_slice() else {
+            panic!("one correction: {:?}", project.corrections);
+        };
+        assert_eq!(correction.trace, "run1");
+        assert_eq!(correction.t, 5);
+        assert_eq!(correction.expect, "KICK");
+        assert_eq!(
+            correction.note.as_deref(),
+            Some("should have kicked: ball right in front")
+        );
+        assert_eq!(at(correction.span), "[[corrections]]");
+        assert_eq!(at(correction.trace_span), "\"run1\"");
+        assert_eq!(at(correction.t_span), "5");
+        assert_eq!(at(correction.expect_span), "\"KICK\"");
+    }
+
+    #[test]
+    fn only_the_machine_is_required() {
+        let project = parse_ok("machine = \"m.rsm\"\n");
+        assert_eq!(project.repair, RepairSettings::default());
+        assert_eq!(project.repair.options(), Options::default());
+        assert!(project.traces.is_empty());
+        assert!(project.corrections.is_empty());
+    }
+
+    #[test]
+    fn settings_fill_in_defaults() {
+        let project = parse_ok("machine = \"m.rsm\"\n[repair]\ncost = \"range\"\npenalty = 10\n");
+        assert_eq!(
+            project.repair.options(),
+            Options {
+                penalty: 10.0,
+                cost: CostMode::Range,
+                timeout_ms: Options::default().timeout_ms,
+            }
+        );
+        let project = parse_ok("machine = \"m.rsm\"\nrepair = { timeout_ms = 1_000 }\n");
+        assert_eq!(project.repair.timeout_ms, Some(1000));
+        assert_eq!(project.repair.options().penalty, 1.0);
+    }
+
+    #[test]
+    fn paths_resolve_against_the_project_directory() {
+        let text = "machine = \"../m.rsm\"\n[traces]\na = \"/abs/a.jsonl\"\n";
+        let project = parse(Path::new("srtr.toml"), text).expect("parses");
+        assert_eq!(project.machine, Path::new("../m.rsm"));
+        let project = parse(Path::new("/work/p/srtr.toml"), text).expect("parses");
+        assert_eq!(project.machine, Path::new("/work/p/../m.rsm"));
+        assert_eq!(project.traces[0].path, Path::new("/abs/a.jsonl"));
+    }
+
+    #[test]
+    fn corrections_may_be_inline_and_keep_source_order() {
+        let text = r#"machine = "m.rsm"
+traces = { b = "b.jsonl", a = "a.jsonl" }
+corrections = [
+  { trace = "b", t = 9, expect = "X" },
+  { trace = "a", t = 0x10, expect = "Y" },
+]
+"#;
+        let project = parse_ok(text);
+        let names: Vec<&str> = project.traces.iter().map(|t| t.name.as_str()).collect();
+        assert_eq!(names, ["b", "a"]);
+        let corrections: Vec<(&str, u64)> = project
+            .corrections
+            .iter()
+            .map(|c| (c.trace.as_str(), c.t))
+            .collect();
+        assert_eq!(corrections, [("b", 9), ("a", 16)]);
+        assert_eq!(
+            &text[project.corrections[0].span.range()],
+            r#"{ trace = "b", t = 9, expect = "X" }"#
+        );
+    }
+
+    #[test]
+    fn trace_tables_may_be_written_as_sections() {
+        let project =
+            parse_ok("machine = \"m.rsm\"\n[traces.game3]\npath = \"g.mcap\"\ntopic = \"/t\"\n");
+        assert_eq!(project.traces[0].name, "game3");
+        assert_eq!(project.traces[0].topic.as_deref(), Some("/t"));
+    }
+
+    #[test]
+    fn syntax_errors() {
+        check_error(
+            "machine = \n",
+            expect![[r#"
+                srtr.toml:1:11: string values must be quoted, expected literal string
+                  at ``
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair\npenalty = 1\n",
+            expect![[r#"
+                srtr.toml:2:8: unclosed table, expected `]`
+                  at ``
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\npenalty = 1\n[repair]\n",
+            expect![[r#"
+                srtr.toml:4:2: duplicate key `repair`
+                  at `repair`
+            "#]],
+        );
+        check_error(
+            "machine = \"a\"\nmachine = \"b\"\n",
+            expect![[r#"
+                srtr.toml:2:1: duplicate key `machine`
+                  at `machine`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn missing_machine() {
+        check_error(
+            "[repair]\npenalty = 2\n",
+            expect![[r#"
+                srtr.toml:1:1: missing key `machine`, the path of the `.rsm` file
+                  at ``
+            "#]],
+        );
+        check_error(
+            "machine = 3\n",
+            expect![[r#"
+                srtr.toml:1:11: `machine` must be a string (the path of the `.rsm` file), found 3
+                  at `3`
+            "#]],
+        );
+        check_error(
+            "machine = ''\n",
+            expect![[r#"
+                srtr.toml:1:11: `machine` must not be empty (the path of the `.rsm` file)
+                  at `''`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn unknown_keys() {
+        check_error(
+            "machine = \"m.rsm\"\ntrace = {}\n",
+            expect![[r#"
+                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`
+                  at `trace`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\npenalti = 2\n",
+            expect![[r#"
+                srtr.toml:3:1: unknown key `penalti` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`
+                  at `penalti`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[traces]\ng = { path = \"g.mcap\", topik = \"/t\" }\n",
+            expect![[r#"
+                srtr.toml:3:24: unknown key `topik` in trace `g`; expected one of `path`, `topic`
+                  at `topik`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[traces]\nr = \"r.jsonl\"\n[[corrections]]\ntrace = \"r\"\nt = 1\nexpected = \"A\"\n",
+            expect![[r#"
+                srtr.toml:7:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `expect`, `note`
+                  at `expected`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn the_first_problem_in_the_file_is_reported() {
+        // `b` sorts before `z`, but `z` comes first in the file.
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\nzeta = 1\nbeta = 2\n",
+            expect![[r#"
+                srtr.toml:3:1: unknown key `zeta` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`
+                  at `zeta`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn bad_repair_settings() {
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\npenalty = -1\n",
+            expect![[r#"
+                srtr.toml:3:11: `penalty` must be a positive finite number, found -1
+                  at `-1`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\npenalty = 0.0\n",
+            expect![[r#"
+                srtr.toml:3:11: `penalty` must be a positive finite number, found 0.0
+                  at `0.0`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\npenalty = inf\n",
+            expect![[r#"
+                srtr.toml:3:11: `penalty` must be a positive finite number, found inf
+                  at `inf`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\npenalty = nan\n",
+            expect![[r#"
+                srtr.toml:3:11: `penalty` must be a positive finite number, found nan
+                  at `nan`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\npenalty = \"1\"\n",
+            expect![[r#"
+                srtr.toml:3:11: `penalty` must be a positive finite number, found "1"
+                  at `"1"`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\ncost = \"foo\"\n",
+            expect![[r#"
+                srtr.toml:3:8: `cost` must be `absolute`, `relative` or `range`, found "foo"
+                  at `"foo"`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\ntimeout_ms = 0\n",
+            expect![[r#"
+                srtr.toml:3:14: `timeout_ms` must be a positive integer (milliseconds), found 0
+                  at `0`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\ntimeout_ms = 1.5\n",
+            expect![[r#"
+                srtr.toml:3:14: `timeout_ms` must be a positive integer (milliseconds), found 1.5
+                  at `1.5`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\nrepair = [1, 2]\n",
+            expect![[r#"
+                srtr.toml:2:10: `repair` must be a table, found an array
+                  at `[1, 2]`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn bad_traces() {
+        check_error(
+            "machine = \"m.rsm\"\n[traces]\nrun1 = 3\n",
+            expect![[r#"
+                srtr.toml:3:8: trace `run1` must be a path or a table `{ path = "…", topic = "…" }`, found 3
+                  at `3`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[traces]\nrun1 = { topic = \"/t\" }\n",
+            expect![[r#"
+                srtr.toml:3:8: missing key `path` in trace `run1`
+                  at `{ topic = "/t" }`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[traces]\nrun1 = \"\"\n",
+            expect![[r#"
+                srtr.toml:3:8: trace `run1` must not be empty (the path of the trace file)
+                  at `""`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[traces]\n\"run:1\" = \"r.jsonl\"\n",
+            expect![[r#"
+                srtr.toml:3:1: trace name "run:1" must be letters, digits, `_`, `-` and `.`, so that `--correct NAME:T=STATE` can name it
+                  at `"run:1"`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\ntraces = \"r.jsonl\"\n",
+            expect![[r#"
+                srtr.toml:2:10: `traces` must be a table, found "r.jsonl"
+                  at `"r.jsonl"`
+            "#]],
+        );
+    }
+
+    /// A project with trace `run1` and one correction whose body is `body`.
+    fn correction(body: &str) -> String {
+        format!("machine = \"m.rsm\"\n[traces]\nrun1 = \"r.jsonl\"\n[[corrections]]\n{body}")
+    }
+
+    #[test]
+    fn bad_corrections() {
+        check_error(
+            &correction("trace = \"run1\"\nt = -1\nexpect = \"KICK\"\n"),
+            expect![[r#"
+                srtr.toml:6:5: `t` must be a non-negative integer, found -1
+                  at `-1`
+            "#]],
+        );
+        check_error(
+            &correction("trace = \"run1\"\nt = 5.0\nexpect = \"KICK\"\n"),
+            expect![[r#"
+                srtr.toml:6:5: `t` must be a non-negative integer, found 5.0
+                  at `5.0`
+            "#]],
+        );
+        check_error(
+            &correction("trace = \"run1\"\nt = \"5\"\nexpect = \"KICK\"\n"),
+            expect![[r#"
+                srtr.toml:6:5: `t` must be a non-negative integer, found "5"
+                  at `"5"`
+            "#]],
+        );
+        check_error(
+            &correction("trace = \"run1\"\nexpect = \"KICK\"\n"),
+            expect![[r#"
+                srtr.toml:4:1: missing key `t` in `[[corrections]]`
+                  at `[[corrections]]`
+            "#]],
+        );
+        check_error(
+            &correction("trace = \"run1\"\nt = 5\nexpect = 1\n"),
+            expect![[r#"
+                srtr.toml:7:10: `expect` must be a string (the name of a state), found 1
+                  at `1`
+            "#]],
+        );
+        check_error(
+            &correction("trace = \"run1\"\nt = 5\nexpect = \"A\"\nnote = false\n"),
+            expect![[r#"
+                srtr.toml:8:8: `note` must be a string, found false
+                  at `false`
+            "#]],
+        );
+        check_error(
+            &correction("trace = \"run2\"\nt = 5\nexpect = \"KICK\"\n"),
+            expect![[r#"
+                srtr.toml:5:9: correction names trace `run2`, which `[traces]` does not define (defined: run1)
+                  at `"run2"`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[[corrections]]\ntrace = \"run1\"\nt = 5\nexpect = \"KICK\"\n",
+            expect![[r#"
+                srtr.toml:3:9: correction names trace `run1`, but `[traces]` defines none
+                  at `"run1"`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[corrections]\ntrace = \"run1\"\n",
+            expect![[r#"
+                srtr.toml:2:1: `corrections` must be an array of tables (`[[corrections]]`), found a table
+                  at `[corrections]`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\ncorrections = [1]\n",
+            expect![[r#"
+                srtr.toml:2:16: a correction must be a table with `trace`, `t` and `expect`, found 1
+                  at `1`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn duplicate_corrections() {
+        check_error(
+            &correction(
+                "trace = \"run1\"\nt = 5\nexpect = \"KICK\"\n\n[[corrections]]\ntrace = \"run1\"\nt = 5\nexpect = \"GOTO\"\n",
+            ),
+            expect![[r#"
+                srtr.toml:9:1: a second correction for trace `run1` at t 5; the first is on line 4
+                  at `[[corrections]]`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn errors_without_a_span_have_no_position() {
+        let error = load(Path::new("/nonexistent/srtr.toml")).expect_err("no such file");
+        assert_eq!(error.span, None);
+        assert!(
+            error
+                .to_string()
+                .starts_with("/nonexistent/srtr.toml: cannot read the project file: "),
+            "{error}"
+        );
+    }
+
+    #[test]
+    fn columns_count_characters() {
+        check_error(
+            "# Größe\nmachine = \"m.rsm\" # π\n[repair]\n\"größe\" = 1\n",
+            expect![[r#"
+                srtr.toml:4:1: unknown key `größe` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`
+                  at `"größe"`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\ncost = \"größer\" # ä\n",
+            expect![[r#"
+                srtr.toml:3:8: `cost` must be `absolute`, `relative` or `range`, found "größer"
+                  at `"größer"`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn find_walks_up_to_the_nearest_project() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let root = fs_canonical(dir.path());
+        let nested = root.join("a").join("b");
+        std::fs::create_dir_all(&nested).expect("mkdir");
+        std::fs::write(nested.join("m.rsm"), "").expect("write");
+        assert_eq!(find(&nested.join("m.rsm")), None);
+
+        std::fs::write(root.join(FILE_NAME), "machine = \"a/b/m.rsm\"\n").expect("write");
+        assert_eq!(find(&nested.join("m.rsm")), Some(root.join(FILE_NAME)));
+        assert_eq!(find(&nested), Some(root.join(FILE_NAME)));
+        assert_eq!(find(&root.join(FILE_NAME)), Some(root.join(FILE_NAME)));
+
+        // The nearest wins, and a directory named `srtr.toml` does not count.
+        std::fs::write(root.join("a").join(FILE_NAME), "machine = \"b/m.rsm\"\n").expect("write");
+        std::fs::create_dir(nested.join(FILE_NAME)).expect("mkdir");
+        assert_eq!(
+            find(&nested.join("m.rsm")),
+            Some(root.join("a").join(FILE_NAME))
+        );
+        // `..` means the parent on disk.
+        assert_eq!(
+            find(&nested.join("..").join("..").join("m.rsm")),
+            Some(root.join(FILE_NAME))
+        );
+
+        let project = load(&root.join("a").join(FILE_NAME)).expect("loads");
+        assert_eq!(project.machine, root.join("a").join("b/m.rsm"));
+    }
+
+    fn fs_canonical(path: &Path) -> PathBuf {
+        std::fs::canonicalize(path).expect("canonical")
+    }
+
+    const MACHINE: &str = "machine Attacker {
+  states START, GOTO, KICK, END;
+  input x: num;
+  param k = 1;
+  transition {
+    if (x > k) { return KICK; }
+    return GOTO;
+  }
+}
+";
+
+    fn trace(ts: &[u64]) -> Trace {
+        let elements = ts
+            .iter()
+            .map(|&t| TraceElement {
+                t,
+                state: "GOTO".to_owned(),
+                inputs: Default::default(),
+                vars: Default::default(),
+                stamp: None,
+            })
+            .collect();
+        Trace::from_elements("r.jsonl", elements).expect("increasing")
+    }
+
+    /// The errors of checking the corrections of `text` against [`MACHINE`]
+    /// and the traces.
+    fn check_corrections(text: &str, traces: &[(String, Trace)], expect: Expect) {
+        let project = parse(Path::new("srtr.toml"), text).expect("parses");
+        let machine = crate::analyze(MACHINE).machine.expect("a machine");
+        let errors = project.check_corrections(&machine, traces);
+        let rendered: String = errors.iter().map(|e| render(e, text)).collect();
+        expect.assert_eq(if rendered.is_empty() {
+            "ok\n"
+        } else {
+            &rendered
+        });
+    }
+
+    fn corrections(list: &[(&str, u64, &str)]) -> String {
+        let mut text =
+            "machine = \"m.rsm\"\n[traces]\nrun1 = \"r1.jsonl\"\nrun2 = \"r2.jsonl\"\n".to_owned();
+        for (trace, t, expect) in list {
+            text +=
+                &format!("[[corrections]]\ntrace = \"{trace}\"\nt = {t}\nexpect = \"{expect}\"\n");
+        }
+        text
+    }
+
+    #[test]
+    fn corrections_that_fit() {
+        check_corrections(
+            &corrections(&[("run1", 5, "KICK"), ("run1", 0, "GOTO")]),
+            &[("run1".to_owned(), trace(&[0, 5]))],
+            expect![[r#"
+                ok
+            "#]],
+        );
+    }
+
+    #[test]
+    fn corrections_that_do_not_fit() {
+        check_corrections(
+            &corrections(&[
+                ("run1", 6, "KICK"),
+                ("run1", 50, "KIK"),
+                ("run2", 0, "kick"),
+                ("run1", 1, "JUMP"),
+            ]),
+            &[("run1".to_owned(), trace(&[2, 5, 8, 40]))],
+            expect![[r#"
+                srtr.toml:7:5: trace `run1` has no t 6: it runs from t 2 to t 40; the nearest are t 5 and t 8
+                  at `6`
+                srtr.toml:11:5: trace `run1` has no t 50: it runs from t 2 to t 40; the nearest is t 40
+                  at `50`
+                srtr.toml:12:10: `KIK` is not a state of `Attacker`; expected one of `START`, `GOTO`, `KICK`, `END`; did you mean `KICK`?
+                  at `"KIK"`
+                srtr.toml:14:9: correction names trace `run2`, which `[traces]` does not define (defined: run1)
+                  at `"run2"`
+                srtr.toml:16:10: `kick` is not a state of `Attacker`; expected one of `START`, `GOTO`, `KICK`, `END`; did you mean `KICK`?
+                  at `"kick"`
+                srtr.toml:19:5: trace `run1` has no t 1: it runs from t 2 to t 40; the nearest is t 2
+                  at `1`
+                srtr.toml:20:10: `JUMP` is not a state of `Attacker`; expected one of `START`, `GOTO`, `KICK`, `END`
+                  at `"JUMP"`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn a_correction_on_an_empty_trace() {
+        check_corrections(
+            &corrections(&[("run1", 3, "KICK")]),
+            &[("run1".to_owned(), trace(&[]))],
+            expect![[r#"
+                srtr.toml:7:5: trace `run1` has no t 3: it is empty
+                  at `3`
+            "#]],
+        );
+    }
+}

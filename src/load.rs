@@ -1,0 +1,146 @@
+//! Opening a workspace for `params`, `residual` and `repair`, and presenting
+//! the reasons one cannot be opened: compiler-style, with the snippet of the
+//! file at fault.
+
+use std::path::Path;
+
+use codespan_reporting::diagnostic as cs;
+use codespan_reporting::files::SimpleFile;
+use codespan_reporting::term::{self, termcolor::WriteColor};
+use srtr_core::workspace::{CorrectionSpec, ElementError, LoadError, TraceSpec, Workspace};
+
+use crate::render::{self, FileReport};
+use crate::{ColorMode, Outcome};
+
+/// The path as the user should see it: relative to the current folder when
+/// it is below it.
+pub fn shown(path: &Path) -> String {
+    let relative = std::env::current_dir()
+        .ok()
+        .and_then(|cwd| path.strip_prefix(&cwd).ok().map(Path::to_path_buf));
+    let path = relative.unwrap_or_else(|| path.to_path_buf());
+    // `./a/../b.rsm` as `b.rsm` would be wrong with symbolic links; only
+    // the harmless `.` components go.
+    let cleaned: std::path::PathBuf = path
+        .components()
+        .filter(|c| !matches!(c, std::path::Component::CurDir))
+        .collect();
+    if cleaned.as_os_str().is_empty() {
+        ".".to_owned()
+    } else {
+        cleaned.display().to_string()
+    }
+}
+
+/// Opens PATH and adds the command line's traces and corrections.
+pub fn open(
+    path: &Path,
+    traces: &[TraceSpec],
+    corrections: &[CorrectionSpec],
+) -> Result<Workspace, LoadError> {
+    let mut workspace = Workspace::open(path)?;
+    workspace.machine()?;
+    for spec in traces {
+        workspace.add_trace(spec)?;
+    }
+    for spec in corrections {
+        workspace.add_correction(spec)?;
+    }
+    Ok(workspace)
+}
+
+/// Reports `error` on stderr; the outcome it means.
+pub fn report(error: &LoadError, color: ColorMode) -> Outcome {
+    let writer = render::stderr(color);
+    let mut buffer = writer.buffer();
+    let outcome = match error {
+        // The machine or the data is wrong: findings, not a usage error.
+        LoadError::Machine { .. } | LoadError::Element { .. } | LoadError::Corrections(_) => {
+            Outcome::Findings
+        }
+        _ => Outcome::Failed,
+    };
+    let _ = write_error(&mut buffer, error).and_then(|()| writer.print(&buffer));
+    outcome
+}
+
+fn write_error(out: &mut dyn WriteColor, error: &LoadError) -> std::io::Result<()> {
+    let config = term::Config::default();
+    match error {
+        LoadError::Machine {
+            path,
+            source,
+            diagnostics,
+        } => {
+            render::human(
+                out,
+                &FileReport {
+                    name: shown(path),
+                    text: source,
+                    diagnostics,
+                },
+            )?;
+            let n = diagnostics.len();
+            writeln!(
+                out,
+                "error: {} has {n} error{}; fix {} first (see `srtr check`)",
+                shown(path),
+                if n == 1 { "" } else { "s" },
+                if n == 1 { "it" } else { "them" }
+            )
+        }
+        LoadError::Element(e) => {
+            let ElementError {
+                trace,
+                trace_path,
+                t,
+                machine_path,
+                source,
+                error,
+            } = &**e;
+            let name = shown(machine_path);
+            let file = SimpleFile::new(name.as_str(), source.as_str());
+            let diagnostic = cs::Diagnostic::error()
+                .with_message(format!(
+                    "{} (trace `{trace}`, {}, t={t})",
+                    error,
+                    shown(trace_path)
+                ))
+                .with_labels(vec![cs::Label::primary((), error.span.range())]);
+            term::emit_to_write_style(out, &config, &file, &diagnostic)
+                .map_err(std::io::Error::other)
+        }
+        LoadError::Project(error) => project_error(out, error),
+        LoadError::Corrections(errors) => {
+            for error in errors {
+                project_error(out, error)?;
+            }
+            Ok(())
+        }
+        LoadError::Trace(error) => writeln!(out, "error: {error}"),
+        LoadError::Io { path, message } => writeln!(out, "error: {}: {message}", shown(path)),
+        LoadError::Usage(message) => writeln!(out, "error: {message}"),
+    }
+}
+
+/// A project-file error with its snippet, when the file can be read again.
+fn project_error(
+    out: &mut dyn WriteColor,
+    error: &srtr_core::project::ProjectError,
+) -> std::io::Result<()> {
+    let text = error
+        .span
+        .and_then(|_| std::fs::read_to_string(&error.path).ok());
+    match (error.span, text) {
+        (Some(span), Some(text)) if span.end <= text.len() => {
+            let name = shown(&error.path);
+            let file = SimpleFile::new(name.as_str(), text.as_str());
+            let diagnostic = cs::Diagnostic::error()
+                .with_message(&error.message)
+                .with_labels(vec![cs::Label::primary((), span.range())]);
+            term::emit_to_write_style(out, &term::Config::default(), &file, &diagnostic)
+                .map_err(std::io::Error::other)
+        }
+        _ => writeln!(out, "error: {}: {}", shown(&error.path), error.message),
+    }
+}

@@ -1,0 +1,101 @@
+//! `srtr params PATH`: each parameter with its value, bounds, repairability
+//! and the reason.
+
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+use srtr_core::number::format_number;
+use srtr_core::repairability::{self, Repairability};
+
+use crate::{ColorMode, Format, Outcome, load};
+
+#[derive(Serialize)]
+struct JsonParam {
+    name: String,
+    value: f64,
+    repairable: bool,
+    reason: Option<String>,
+}
+
+pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
+    let workspace = match load::open(path, &[], &[]) {
+        Ok(w) => w,
+        Err(error) => return load::report(&error, color),
+    };
+    let Ok(machine) = workspace.machine() else {
+        return Outcome::Failed;
+    };
+    let analysis = repairability::analyze(machine);
+    let reason = |i: usize| match &analysis.params[i] {
+        Repairability::Repairable => None,
+        Repairability::Unrepairable(reason) => Some(reason.describe(machine, &workspace.source)),
+    };
+    let mut out = std::io::stdout().lock();
+    let written = match format {
+        Format::Json => {
+            let params: Vec<JsonParam> = machine
+                .params
+                .iter()
+                .enumerate()
+                .map(|(i, p)| JsonParam {
+                    name: p.name.clone(),
+                    value: p.value,
+                    repairable: analysis.params[i].is_repairable(),
+                    reason: reason(i),
+                })
+                .collect();
+            serde_json::to_writer_pretty(&mut out, &params)
+                .map_err(std::io::Error::other)
+                .and_then(|()| writeln!(out))
+        }
+        Format::Human => (|| {
+            writeln!(
+                out,
+                "{} ({}): {} parameter{}",
+                machine.name,
+                load::shown(&workspace.machine_path),
+                machine.params.len(),
+                if machine.params.len() == 1 { "" } else { "s" }
+            )?;
+            let width = machine
+                .params
+                .iter()
+                .map(|p| p.name.len())
+                .max()
+                .unwrap_or(0);
+            for (i, p) in machine.params.iter().enumerate() {
+                let initializer = workspace.source.get(p.value_span.range()).unwrap_or("");
+                let mut value = format_number(p.value);
+                if initializer.trim() != value {
+                    value = format!("{value} (= {})", initializer.trim());
+                }
+                let bounds = p
+                    .bounds
+                    .map(|b| format!(" in [{}, {}]", format_number(b.lo), format_number(b.hi)))
+                    .unwrap_or_default();
+                let verdict = match reason(i) {
+                    None => "repairable".to_owned(),
+                    Some(reason) => format!("unrepairable: {reason}"),
+                };
+                writeln!(out, "  {:width$}  {value}{bounds}", p.name)?;
+                writeln!(out, "  {:width$}  {verdict}", "")?;
+            }
+            if analysis.is_nonlinear() {
+                writeln!(
+                    out,
+                    "note: repairable parameters meet in a product; repairs are nonlinear (see `srtr check`)"
+                )?;
+            }
+            Ok(())
+        })(),
+    };
+    match written {
+        Ok(()) => Outcome::Clean,
+        Err(error) if error.kind() == std::io::ErrorKind::BrokenPipe => Outcome::Clean,
+        Err(error) => {
+            eprintln!("error: cannot write the report: {error}");
+            Outcome::Failed
+        }
+    }
+}

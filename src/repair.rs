@@ -1,0 +1,476 @@
+//! `srtr repair`: new parameter values from the corrections, as a report a
+//! roboticist reads (or JSON), a diff, or the rewritten file.
+
+use std::io::Write;
+use std::path::Path;
+
+use serde::Serialize;
+use srtr_core::edit;
+use srtr_core::machine::Machine;
+use srtr_core::number::format_number;
+use srtr_core::repair::{self, CostMode, Engine, Options, Repair, Status, Unsatisfied};
+use srtr_core::repairability::{self, Repairabilities, Repairability};
+use srtr_core::workspace::{CorrectionSpec, Origin, TraceSpec, Workspace};
+
+use crate::{ColorMode, Format, Outcome, load};
+
+/// What to do with the new values.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Output {
+    Report,
+    Diff,
+    Write,
+}
+
+pub struct Args<'a> {
+    pub path: &'a Path,
+    pub traces: &'a [TraceSpec],
+    pub corrections: &'a [CorrectionSpec],
+    pub penalty: Option<f64>,
+    pub cost: Option<CostMode>,
+    pub timeout_ms: Option<u64>,
+    pub output: Output,
+    pub format: Format,
+    pub color: ColorMode,
+}
+
+#[derive(Serialize)]
+struct JsonRepair {
+    status: &'static str,
+    changes: Vec<JsonChange>,
+    corrections: Vec<JsonCorrection>,
+    objective: f64,
+    solve_ms: f64,
+    proven_optimal: bool,
+    impact: Vec<JsonImpact>,
+    written: bool,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    diff: Option<String>,
+}
+
+#[derive(Serialize)]
+struct JsonChange {
+    param: String,
+    old: f64,
+    new: f64,
+}
+
+#[derive(Serialize)]
+struct JsonCorrection {
+    trace: String,
+    t: u64,
+    expect: String,
+    before: String,
+    after: String,
+    satisfied: bool,
+    reason: Option<String>,
+}
+
+#[derive(Serialize)]
+struct JsonImpact {
+    trace: String,
+    examined: usize,
+    changed: Vec<u64>,
+}
+
+pub fn run(args: &Args<'_>) -> Outcome {
+    let workspace = match load::open(args.path, args.traces, args.corrections) {
+        Ok(w) => w,
+        Err(error) => return load::report(&error, args.color),
+    };
+    let Ok(machine) = workspace.machine() else {
+        return Outcome::Failed;
+    };
+    let options = Options {
+        penalty: args.penalty.unwrap_or(workspace.options.penalty),
+        cost: args.cost.unwrap_or(workspace.options.cost),
+        timeout_ms: args.timeout_ms.unwrap_or(workspace.options.timeout_ms),
+    };
+    if workspace.corrections.is_empty() {
+        eprintln!(
+            "error: no corrections: add `[[corrections]]` to srtr.toml or pass `--correct [TRACE:]T=STATE`"
+        );
+        return Outcome::Failed;
+    }
+    let inputs = match workspace.correction_inputs() {
+        Ok(inputs) => inputs,
+        Err(error) => return load::report(&error, args.color),
+    };
+    let steps = match workspace.trace_steps() {
+        Ok(steps) => steps,
+        Err(error) => return load::report(&error, args.color),
+    };
+    let analysis = repairability::analyze(machine);
+    let result = match repair::repair(machine, &analysis, &inputs, &steps, &options) {
+        Ok(result) => result,
+        Err(error) => {
+            let trace_path = workspace
+                .trace(&error.trace)
+                .map(|t| t.path().to_owned())
+                .unwrap_or_default();
+            return load::report(
+                &srtr_core::workspace::LoadError::Element(Box::new(
+                    srtr_core::workspace::ElementError {
+                        trace: error.trace,
+                        trace_path,
+                        t: error.t,
+                        machine_path: workspace.machine_path.clone(),
+                        source: workspace.source.clone(),
+                        error: error.error,
+                    },
+                )),
+                args.color,
+            );
+        }
+    };
+
+    let new_values: Vec<_> = result.changes.iter().map(|c| (c.param, c.new)).collect();
+    let edits = edit::param_edits(machine, &new_values);
+    let new_source = edit::apply(&workspace.source, &edits);
+    let shown = load::shown(&workspace.machine_path);
+    let diff = (args.output == Output::Diff).then(|| {
+        edit::unified_diff(
+            &format!("a/{shown}"),
+            &format!("b/{shown}"),
+            &workspace.source,
+            &new_source,
+        )
+    });
+    let mut written = false;
+    if args.output == Output::Write && result.status == Status::Repaired && !edits.is_empty() {
+        if let Err(error) = edit::write_atomic(&workspace.machine_path, new_source.as_bytes()) {
+            eprintln!("error: cannot write {shown}: {error}");
+            return Outcome::Failed;
+        }
+        written = true;
+    }
+
+    let printed = match args.format {
+        Format::Json => json(machine, &result, written, diff),
+        Format::Human => {
+            let report = human(
+                &workspace,
+                machine,
+                &analysis,
+                &options,
+                &result,
+                args.output,
+                written,
+            );
+            match diff {
+                // The diff alone on stdout, so that it can be piped to
+                // `git apply`; the report goes to stderr.
+                Some(diff) => {
+                    eprint!("{report}");
+                    let mut out = std::io::stdout().lock();
+                    out.write_all(diff.as_bytes())
+                }
+                None => std::io::stdout().lock().write_all(report.as_bytes()),
+            }
+        }
+    };
+    if let Err(error) = printed
+        && error.kind() != std::io::ErrorKind::BrokenPipe
+    {
+        eprintln!("error: cannot write the report: {error}");
+        return Outcome::Failed;
+    }
+    let all_hold = result.corrections.iter().all(|c| c.satisfied);
+    if all_hold && result.status != Status::Timeout {
+        Outcome::Clean
+    } else {
+        Outcome::Findings
+    }
+}
+
+fn json(
+    machine: &Machine,
+    result: &Repair,
+    written: bool,
+    diff: Option<String>,
+) -> std::io::Result<()> {
+    let state = |id| machine.state(id).name.clone();
+    let report = JsonRepair {
+        status: result.status.as_str(),
+        changes: result
+            .changes
+            .iter()
+            .map(|c| JsonChange {
+                param: machine.param(c.param).name.clone(),
+                old: c.old,
+                new: c.new,
+            })
+            .collect(),
+        corrections: result
+            .corrections
+            .iter()
+            .map(|c| JsonCorrection {
+                trace: c.trace.clone(),
+                t: c.t,
+                expect: state(c.expected),
+                before: state(c.before),
+                after: state(c.after),
+                satisfied: c.satisfied,
+                reason: c
+                    .unsatisfied
+                    .as_ref()
+                    .map(|u| why(machine, u, result.corrections.len())),
+            })
+            .collect(),
+        objective: tidy(result.objective),
+        solve_ms: result.solve_ms,
+        proven_optimal: result.proven_optimal,
+        impact: result
+            .impact
+            .iter()
+            .map(|i| JsonImpact {
+                trace: i.trace.clone(),
+                examined: i.examined,
+                changed: i.changed.clone(),
+            })
+            .collect(),
+        written,
+        diff,
+    };
+    let mut out = std::io::stdout().lock();
+    serde_json::to_writer_pretty(&mut out, &report).map_err(std::io::Error::other)?;
+    writeln!(out)
+}
+
+/// `x` without the last bits of f64 noise (`0.010000000000005116` is the
+/// objective of a change from 80 to 80.01).
+fn tidy(x: f64) -> f64 {
+    format!("{x:.12e}").parse().unwrap_or(x)
+}
+
+/// Why a correction is violated, in a sentence.
+fn why(machine: &Machine, unsatisfied: &Unsatisfied, corrections: usize) -> String {
+    match unsatisfied {
+        Unsatisfied::Impossible { can_return } => {
+            let states: Vec<&str> = can_return
+                .iter()
+                .map(|s| machine.state(*s).name.as_str())
+                .collect();
+            format!(
+                "impossible: no parameter values make the machine return it here; it can only return {}",
+                or_list(&states)
+            )
+        }
+        Unsatisfied::OutsideBounds => {
+            "impossible within the parameters' bounds (`in [LO, HI]`)".to_owned()
+        }
+        Unsatisfied::NotWorthIt { cost } => {
+            let cost = cost
+                .map(|c| format!(" (satisfying it alone costs {})", short(c)))
+                .unwrap_or_default();
+            if corrections > 1 {
+                format!(
+                    "left violated: it conflicts with other corrections or costs more than the penalty{cost}"
+                )
+            } else {
+                format!("left violated: the change it needs costs more than the penalty{cost}")
+            }
+        }
+    }
+}
+
+fn or_list(items: &[&str]) -> String {
+    match items {
+        [] => "nothing (every path fails)".to_owned(),
+        [one] => one.to_string(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+/// A number for reading: 4 significant digits.
+fn short(x: f64) -> String {
+    if x == 0.0 {
+        return "0".into();
+    }
+    let digits = 4 - 1 - x.abs().log10().floor() as i32;
+    if digits > 0 {
+        let text = format!("{:.*}", digits as usize, x);
+        let text = text.trim_end_matches('0').trim_end_matches('.');
+        text.to_owned()
+    } else {
+        format!("{}", x.round())
+    }
+}
+
+fn human(
+    workspace: &Workspace,
+    machine: &Machine,
+    analysis: &Repairabilities,
+    options: &Options,
+    result: &Repair,
+    output: Output,
+    written: bool,
+) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let n = result.corrections.len();
+    let shown = load::shown(&workspace.machine_path);
+    let _ = writeln!(
+        out,
+        "Repair of {} ({shown}) from {n} correction{}",
+        machine.name,
+        if n == 1 { "" } else { "s" }
+    );
+    let engine = match result.engine {
+        Engine::None => "no solver needed",
+        Engine::Thresholds => "exact threshold solver",
+        Engine::Z3Optimize => "Z3 optimizer",
+        Engine::Z3Bisection => "Z3 with bisection (nonlinear)",
+    };
+    let _ = writeln!(
+        out,
+        "  penalty {}, cost {}, {engine}, {} ms{}",
+        format_number(options.penalty),
+        options.cost,
+        short(result.solve_ms),
+        if result.proven_optimal {
+            ""
+        } else {
+            ", not proven optimal"
+        }
+    );
+
+    let _ = writeln!(out);
+    if result.changes.is_empty() {
+        let _ = writeln!(out, "No parameter changes.");
+    } else {
+        let _ = writeln!(out, "Changed:");
+        let width = result
+            .changes
+            .iter()
+            .map(|c| machine.param(c.param).name.len())
+            .max()
+            .unwrap_or(0);
+        for c in &result.changes {
+            let delta = c.new - c.old;
+            let sign = if delta > 0.0 { "+" } else { "-" };
+            let _ = writeln!(
+                out,
+                "  {:width$}  {} → {}  (Δ {sign}{})",
+                machine.param(c.param).name,
+                format_number(c.old),
+                format_number(c.new),
+                short(delta.abs()),
+            );
+        }
+    }
+    let unchanged: Vec<&str> = machine
+        .params
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| {
+            analysis.params[*i].is_repairable()
+                && !result.changes.iter().any(|c| c.param.index() == *i)
+        })
+        .map(|(_, p)| p.name.as_str())
+        .collect();
+    if !unchanged.is_empty() {
+        let _ = writeln!(out, "Unchanged: {}", unchanged.join(", "));
+    }
+    for (i, r) in analysis.params.iter().enumerate() {
+        if let Repairability::Unrepairable(reason) = r {
+            let _ = writeln!(
+                out,
+                "Not repairable: {} ({}; `{}` is transcendental)",
+                machine.params[i].name,
+                reason.describe(machine, &workspace.source),
+                reason.function.name()
+            );
+        }
+    }
+
+    let _ = writeln!(out);
+    let _ = writeln!(out, "Corrections:");
+    for (c, info) in result.corrections.iter().zip(&workspace.corrections) {
+        let mark = if c.satisfied { "✓" } else { "✗" };
+        let state = |id| machine.state(id).name.as_str();
+        let origin = match info.origin {
+            Origin::CommandLine => " (--correct)",
+            Origin::Project { .. } => "",
+        };
+        let change = if c.before == c.after && c.satisfied {
+            format!("already {}", state(c.after))
+        } else if c.before == c.after {
+            format!("still {}", state(c.after))
+        } else {
+            format!("{} → {}", state(c.before), state(c.after))
+        };
+        let _ = writeln!(
+            out,
+            "  {mark} {} t={}{origin}: expect {}, {change}",
+            c.trace,
+            c.t,
+            state(c.expected)
+        );
+        if let Some(note) = &info.note {
+            let _ = writeln!(out, "      note: {note}");
+        }
+        if let Some(u) = &c.unsatisfied {
+            let _ = writeln!(out, "      {}", why(machine, u, n));
+        }
+    }
+    if !result.impact.is_empty() && !result.changes.is_empty() {
+        let _ = writeln!(out);
+        let _ = writeln!(out, "Other timesteps whose outcome changes:");
+        for i in &result.impact {
+            let list = if i.changed.is_empty() {
+                String::new()
+            } else {
+                let shown: Vec<String> = i
+                    .changed
+                    .iter()
+                    .take(10)
+                    .map(|t| format!("t={t}"))
+                    .collect();
+                let more = if i.changed.len() > 10 {
+                    format!(", … {} more", i.changed.len() - 10)
+                } else {
+                    String::new()
+                };
+                format!(" ({}{more})", shown.join(", "))
+            };
+            let _ = writeln!(
+                out,
+                "  {}: {} of {}{list}",
+                i.trace,
+                i.changed.len(),
+                i.examined
+            );
+        }
+    }
+
+    let _ = writeln!(out);
+    let summary = match result.status {
+        Status::Repaired => "repaired",
+        Status::Unchanged => "unchanged: the current values are the best",
+        Status::Infeasible => "infeasible: no parameter values satisfy the violated corrections",
+        Status::Timeout => "timeout: the solver ran out of time (raise --timeout-ms)",
+    };
+    let _ = writeln!(
+        out,
+        "status: {summary}; objective {} (unchanged: {})",
+        short(result.objective),
+        short(result.objective_unchanged)
+    );
+    if result.status == Status::Repaired {
+        match output {
+            Output::Write if written => {
+                let _ = writeln!(out, "wrote {shown}");
+            }
+            Output::Write => {}
+            Output::Diff => {}
+            Output::Report => {
+                let _ = writeln!(
+                    out,
+                    "nothing written: pass --write to rewrite the constants, or --diff to see the change"
+                );
+            }
+        }
+    }
+    out
+}
