@@ -145,7 +145,10 @@ fn folders_are_searched_recursively() {
     ]);
     assert_eq!(output.status.code(), Some(1));
     let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
-    let json: Vec<_> = json.into_iter().filter(|d| d["severity"] != "info").collect();
+    let json: Vec<_> = json
+        .into_iter()
+        .filter(|d| d["severity"] != "info")
+        .collect();
     assert_eq!(json.len(), 1, "{json:?}");
     assert!(
         json[0]["file"]

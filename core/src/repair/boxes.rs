@@ -34,8 +34,9 @@ pub(crate) struct Interval {
 pub(crate) type Bx = Vec<Interval>;
 
 /// Largest number of boxes a single correction may expand to before the
-/// problem is handed to the SMT solver instead.
-const MAX_BOXES: usize = 4096;
+/// problem is handed to the SMT solver instead (the search keeps a
+/// correction's live boxes as a 64-bit mask).
+const MAX_BOXES: usize = 64;
 
 /// The boxes of each correction, if every atom bounds one parameter and the
 /// expansion stays small. Boxes are clipped to the bounds.
@@ -46,7 +47,8 @@ pub(crate) fn boxes_of(problem: &Problem) -> Option<Vec<Vec<Bx>>> {
         .map(|formula| {
             let mut boxes = dnf(problem, formula)?;
             boxes.retain_mut(|b| clip(problem, b));
-            Some(boxes)
+            let boxes = without_subsumed(boxes);
+            (boxes.len() <= MAX_BOXES).then_some(boxes)
         })
         .collect()
 }
@@ -174,6 +176,30 @@ fn dnf(problem: &Problem, formula: &Formula) -> Option<Vec<Bx>> {
     })
 }
 
+/// Whether box `a` lies inside box `b` (an unconstrained dimension of `b`
+/// contains anything).
+fn inside(a: &Bx, b: &Bx) -> bool {
+    b.iter().all(|bi| {
+        a.iter()
+            .find(|ai| ai.dim == bi.dim)
+            .is_some_and(|ai| bi.lo <= ai.lo && ai.hi <= bi.hi)
+    })
+}
+
+/// The union without boxes that another box of it contains: the same set,
+/// fewer boxes (`x ≤ 3 ∪ x ≤ 5` is `x ≤ 5`).
+fn without_subsumed(boxes: Vec<Bx>) -> Vec<Bx> {
+    let mut kept: Vec<Bx> = Vec::with_capacity(boxes.len());
+    for b in boxes {
+        if kept.iter().any(|k| inside(&b, k)) {
+            continue;
+        }
+        kept.retain(|k| !inside(k, &b));
+        kept.push(b);
+    }
+    kept
+}
+
 fn intersect(a: &Bx, b: &Bx) -> Option<Bx> {
     let mut out = a.clone();
     for iv in b {
@@ -295,6 +321,107 @@ pub(crate) fn solve(
     }
 }
 
+/// Whether `objective` beats `best` by more than rounding.
+fn improves(best: f64, objective: f64) -> bool {
+    !best.is_finite() || objective < best - 1e-12 * best.abs().max(1.0)
+}
+
+/// The values of an interval's dimension worth trying for it: an optimum
+/// moves a parameter away from 0 only as far as the nearest end of an
+/// interval it needs, so `lo` when it lies above 0 and `hi` when below.
+fn toward(iv: Interval) -> Option<f64> {
+    if iv.lo > 0.0 && iv.lo.is_finite() {
+        Some(iv.lo)
+    } else if iv.hi < 0.0 && iv.hi.is_finite() {
+        Some(iv.hi)
+    } else {
+        None
+    }
+}
+
+/// A segment tree over candidate values: range add, and the global maximum
+/// with its position (the leftmost on ties). Bottom-up, without pushing
+/// adds down: each node holds the maximum of its subtree including the adds
+/// applied to the whole subtree.
+struct MaxTree {
+    size: usize,
+    /// (maximum of the subtree, position of a leaf reaching it).
+    best: Vec<(f64, u32)>,
+    /// What was added to the whole subtree of each node.
+    added: Vec<f64>,
+}
+
+impl MaxTree {
+    fn new(initial: &[f64]) -> MaxTree {
+        let mut tree = MaxTree {
+            size: 0,
+            best: Vec::new(),
+            added: Vec::new(),
+        };
+        tree.reset(initial);
+        tree
+    }
+
+    fn reset(&mut self, initial: &[f64]) {
+        let size = initial.len().max(1).next_power_of_two();
+        self.size = size;
+        self.best.clear();
+        self.best.resize(2 * size, (f64::NEG_INFINITY, 0));
+        self.added.clear();
+        self.added.resize(2 * size, 0.0);
+        for (i, v) in initial.iter().enumerate() {
+            self.best[size + i] = (*v, i as u32);
+        }
+        for i in (1..size).rev() {
+            self.pull(i);
+        }
+    }
+
+    fn pull(&mut self, i: usize) {
+        let (a, b) = (self.best[2 * i], self.best[2 * i + 1]);
+        let m = if b.0 > a.0 { b } else { a };
+        self.best[i] = (m.0 + self.added[i], m.1);
+    }
+
+    /// Adds `v` to the leaves `from..to`.
+    fn add(&mut self, from: usize, to: usize, v: f64) {
+        let to = to.min(self.size);
+        if from >= to {
+            return;
+        }
+        let (mut l, mut r) = (from + self.size, to + self.size);
+        let (l0, r0) = (l, r - 1);
+        while l < r {
+            if l & 1 == 1 {
+                self.best[l].0 += v;
+                self.added[l] += v;
+                l += 1;
+            }
+            if r & 1 == 1 {
+                r -= 1;
+                self.best[r].0 += v;
+                self.added[r] += v;
+            }
+            l >>= 1;
+            r >>= 1;
+        }
+        let (mut a, mut b) = (l0 >> 1, r0 >> 1);
+        while a > 0 {
+            self.pull(a);
+            if b != a {
+                self.pull(b);
+            }
+            a >>= 1;
+            b >>= 1;
+        }
+    }
+
+    fn max(&self) -> (f64, usize) {
+        let (v, i) = self.best[1];
+        (v, i as usize)
+    }
+}
+
 fn contains(b: &Bx, point: &[f64]) -> bool {
     b.iter()
         .all(|iv| iv.lo <= point[iv.dim] && point[iv.dim] <= iv.hi)
@@ -307,7 +434,9 @@ struct Search<'a> {
     /// The group's dimensions in search order; the last is swept.
     order: Vec<usize>,
     /// For each correction and box, the deepest level it constrains.
-    last_level: Vec<Vec<usize>>,
+    /// For each correction and level, the boxes that constrain nothing
+    /// below that level: one of them alive means the correction holds.
+    done: Vec<Vec<u64>>,
     members: &'a [usize],
     best: f64,
     best_assign: Vec<f64>,
@@ -315,13 +444,95 @@ struct Search<'a> {
     deadline: Instant,
     nodes: u64,
     timed_out: bool,
+    /// The last two dimensions' candidates, for [`Search::plane`].
+    plane: Option<Plane>,
+    tree: MaxTree,
 }
 
-/// A correction still undecided at a node, with the boxes still possible.
-#[derive(Clone, Debug)]
+/// Candidates of the last two dimensions and every box as index ranges
+/// into them, computed once per search.
+struct Plane {
+    /// Sorted, with 0: every value either dimension's optimum can take.
+    ys: Vec<f64>,
+    zs: Vec<f64>,
+    /// `-w_z·|z|` for each of `zs`.
+    z_costs: Vec<f64>,
+    /// For each correction and box: `[y from, y to, z from, z to]`, the
+    /// half-open ranges of candidates inside the box.
+    rects: Vec<Vec<[u32; 4]>>,
+}
+
+impl Plane {
+    fn new(
+        problem: &Problem,
+        corrections: &[Vec<Bx>],
+        members: &[usize],
+        y_dim: usize,
+        z_dim: usize,
+    ) -> Plane {
+        let mut ys = vec![0.0];
+        let mut zs = vec![0.0];
+        for &i in members {
+            for iv in corrections[i].iter().flatten() {
+                if iv.dim == y_dim {
+                    ys.extend(toward(*iv));
+                } else if iv.dim == z_dim {
+                    zs.extend(toward(*iv));
+                }
+            }
+        }
+        for v in [&mut ys, &mut zs] {
+            v.sort_unstable_by(f64::total_cmp);
+            v.dedup();
+        }
+        let range = |values: &[f64], b: &Bx, dim: usize| match b.iter().find(|iv| iv.dim == dim) {
+            None => (0, values.len() as u32),
+            Some(iv) => (
+                values.partition_point(|&v| v < iv.lo) as u32,
+                values.partition_point(|&v| v <= iv.hi) as u32,
+            ),
+        };
+        let rects = corrections
+            .iter()
+            .map(|boxes| {
+                boxes
+                    .iter()
+                    .map(|b| {
+                        let (y0, y1) = range(&ys, b, y_dim);
+                        let (z0, z1) = range(&zs, b, z_dim);
+                        [y0, y1, z0, z1]
+                    })
+                    .collect()
+            })
+            .collect();
+        let wz = problem.params[z_dim].weight;
+        let z_costs = zs.iter().map(|z| -wz * z.abs()).collect();
+        Plane {
+            ys,
+            zs,
+            z_costs,
+            rects,
+        }
+    }
+}
+
+/// A correction still undecided at a node, with the boxes still possible
+/// (bit `b` for box `b`).
+#[derive(Clone, Copy, Debug)]
 struct Active {
     correction: usize,
-    boxes: Vec<u32>,
+    boxes: u64,
+}
+
+/// The set bits of a mask, lowest first.
+fn bits(mut mask: u64) -> impl Iterator<Item = u32> {
+    std::iter::from_fn(move || {
+        (mask != 0).then(|| {
+            let b = mask.trailing_zeros();
+            mask &= mask - 1;
+            b
+        })
+    })
 }
 
 impl<'a> Search<'a> {
@@ -333,12 +544,14 @@ impl<'a> Search<'a> {
         deadline: Instant,
     ) -> Self {
         let dims = problem.params.len();
-        // Sweep the dimension with the most distinct endpoints last: the
-        // sweep handles many candidates at once.
+        // Branch on the dimensions with the fewest candidates; the plane
+        // and the sweep at the end handle many candidates at once.
         let mut endpoints = vec![0usize; dims];
         for &i in members {
             for iv in corrections[i].iter().flatten() {
-                endpoints[iv.dim] += 1;
+                if toward(*iv).is_some() {
+                    endpoints[iv.dim] += 1;
+                }
             }
         }
         let mut order = group.to_vec();
@@ -347,20 +560,34 @@ impl<'a> Search<'a> {
         for (level, &d) in order.iter().enumerate() {
             level_of[d] = level;
         }
-        let last_level = corrections
+        let done = corrections
             .iter()
             .map(|boxes| {
-                boxes
-                    .iter()
-                    .map(|b| b.iter().map(|iv| level_of[iv.dim]).max().unwrap_or(0))
+                (0..order.len())
+                    .map(|level| {
+                        boxes.iter().enumerate().fold(0u64, |mask, (i, b)| {
+                            let last = b.iter().map(|iv| level_of[iv.dim]).max().unwrap_or(0);
+                            if last <= level && i < 64 {
+                                mask | 1 << i
+                            } else {
+                                mask
+                            }
+                        })
+                    })
                     .collect()
             })
             .collect();
+        let plane = (order.len() >= 2).then(|| {
+            let n = order.len();
+            Plane::new(problem, corrections, members, order[n - 2], order[n - 1])
+        });
         Search {
             problem,
             corrections,
             order,
-            last_level,
+            plane,
+            tree: MaxTree::new(&[]),
+            done,
             members,
             best: f64::INFINITY,
             best_assign: vec![0.0; dims],
@@ -377,7 +604,10 @@ impl<'a> Search<'a> {
             .iter()
             .map(|&i| Active {
                 correction: i,
-                boxes: (0..self.corrections[i].len() as u32).collect(),
+                boxes: match self.corrections[i].len() {
+                    64.. => u64::MAX,
+                    n => (1u64 << n) - 1,
+                },
             })
             .collect();
         self.node(0, 0.0, 0, active);
@@ -391,57 +621,83 @@ impl<'a> Search<'a> {
     }
 
     fn improves(&self, objective: f64) -> bool {
-        !self.best.is_finite() || objective < self.best - 1e-12 * self.best.abs().max(1.0)
+        improves(self.best, objective)
     }
 
-    fn node(&mut self, level: usize, cost: f64, violated: usize, active: Vec<Active>) {
+    /// Searches the subproblem below `level`; returns a lower bound on its
+    /// optimum (exact when it beat the incumbent).
+    fn node(&mut self, level: usize, cost: f64, violated: usize, active: Vec<Active>) -> f64 {
         self.nodes += 1;
-        if self.nodes.is_multiple_of(1024) && Instant::now() > self.deadline {
+        if self.nodes.is_multiple_of(64) && Instant::now() > self.deadline {
             self.timed_out = true;
         }
-        if self.timed_out {
-            return;
-        }
         let h = self.problem.penalty;
+        if self.timed_out {
+            return cost + h * violated as f64;
+        }
         if level + 1 == self.order.len() {
-            self.sweep(level, cost, violated, &active);
-            return;
+            return self.sweep(level, cost, violated, &active);
         }
         let dim = self.order[level];
         let w = self.problem.params[dim].weight;
-        let mut candidates = vec![0.0];
+        if level + 2 == self.order.len()
+            && let Some(bound) = self.plane(level, cost, violated, &active)
+        {
+            return bound;
+        }
+        // Candidates with the number of boxes that come alive there.
+        let mut candidates: Vec<(f64, usize)> = vec![(0.0, 0)];
         for a in &active {
-            for &b in &a.boxes {
-                if let Some(iv) = self.interval(a.correction, b, dim) {
-                    candidates.extend([iv.lo, iv.hi].into_iter().filter(|v| v.is_finite()));
+            for b in bits(a.boxes) {
+                if let Some(v) = self.interval(a.correction, b, dim).and_then(toward) {
+                    candidates.push((v, 1));
                 }
             }
         }
-        candidates.sort_by(|x, y| x.abs().total_cmp(&y.abs()).then(x.total_cmp(y)));
-        candidates.dedup();
-        for v in candidates {
+        candidates.sort_by(|x, y| x.0.abs().total_cmp(&y.0.abs()).then(x.0.total_cmp(&y.0)));
+        candidates.dedup_by(|later, earlier| {
+            if later.0 == earlier.0 {
+                earlier.1 += later.1;
+                true
+            } else {
+                false
+            }
+        });
+        // Moving from a solved candidate v to v' further out on the same
+        // side costs w·(|v'| - |v|) more and can satisfy at most one more
+        // correction per box that comes alive in between, so the optimum at
+        // v' is at least optimum(v) + w·(|v'| - |v|) - H·(boxes). Per side:
+        // (bound at the last solved candidate, its |v|, boxes since).
+        let mut sides = [(f64::NEG_INFINITY, 0.0_f64, 0usize); 2];
+        let mut lower = f64::INFINITY;
+        for (v, alive) in candidates {
             let c = cost + w * v.abs();
             if !self.improves(c + h * violated as f64) {
+                lower = lower.min(c + h * violated as f64);
                 break;
+            }
+            let side = usize::from(v < 0.0);
+            if v != 0.0 {
+                let (last, last_v, boxes) = &mut sides[side];
+                *boxes += alive;
+                let bound = *last + w * (v.abs() - *last_v) - h * *boxes as f64;
+                if !self.improves(bound) {
+                    lower = lower.min(bound);
+                    continue;
+                }
             }
             let mut next = Vec::with_capacity(active.len());
             let mut nv = violated;
             for a in &active {
-                let kept: Vec<u32> = a
-                    .boxes
-                    .iter()
-                    .copied()
+                let kept = bits(a.boxes)
                     .filter(|&b| {
                         self.interval(a.correction, b, dim)
                             .is_none_or(|iv| iv.lo <= v && v <= iv.hi)
                     })
-                    .collect();
-                if kept.is_empty() {
+                    .fold(0u64, |mask, b| mask | 1 << b);
+                if kept == 0 {
                     nv += 1;
-                } else if kept
-                    .iter()
-                    .any(|&b| self.last_level[a.correction][b as usize] <= level)
-                {
+                } else if kept & self.done[a.correction][level] != 0 {
                     // A box with nothing left to constrain: it holds.
                 } else {
                     next.push(Active {
@@ -450,24 +706,192 @@ impl<'a> Search<'a> {
                     });
                 }
             }
-            if !self.improves(c + h * nv as f64) {
-                continue;
-            }
-            self.assign[dim] = v;
-            if next.is_empty() {
+            let solved = if !self.improves(c + h * nv as f64) {
+                c + h * nv as f64
+            } else if next.is_empty() {
+                self.assign[dim] = v;
                 self.record(level, c + h * nv as f64);
+                self.assign[dim] = 0.0;
+                c + h * nv as f64
             } else {
-                self.node(level + 1, c, nv, next);
+                self.assign[dim] = v;
+                let bound = self.node(level + 1, c, nv, next);
+                self.assign[dim] = 0.0;
+                bound
+            };
+            lower = lower.min(solved);
+            if v == 0.0 {
+                sides = [(solved, 0.0, 0); 2];
+            } else {
+                sides[side] = (solved, v.abs(), 0);
             }
-            self.assign[dim] = 0.0;
             if self.timed_out {
-                return;
+                break;
             }
         }
+        lower.min(self.best)
+    }
+
+    /// The last two dimensions, exactly: a sweep over the candidates of the
+    /// first with a segment tree over the candidates of the second holding,
+    /// for each, the number of corrections covered (by inclusion–exclusion
+    /// over each correction's boxes) times H, less the cost. Returns a lower
+    /// bound on the subproblem's optimum, or `None` when a correction has
+    /// too many boxes for inclusion–exclusion (the caller then branches).
+    fn plane(
+        &mut self,
+        level: usize,
+        cost: f64,
+        violated: usize,
+        active: &[Active],
+    ) -> Option<f64> {
+        const MAX_BOXES: usize = 6;
+        let plane = self.plane.as_ref()?;
+        let (y_dim, z_dim) = (self.order[level], self.order[level + 1]);
+        let (wy, wz) = (
+            self.problem.params[y_dim].weight,
+            self.problem.params[z_dim].weight,
+        );
+        let h = self.problem.penalty;
+        // (y index, z from, z to, sign): +sign from `y from`, -sign from `y to`.
+        let mut events: Vec<(u32, u32, u32, i32)> = Vec::with_capacity(active.len() * 4);
+        for a in active {
+            let mut boxes = [[0u32; 4]; MAX_BOXES];
+            let mut len = 0;
+            for b in bits(a.boxes) {
+                let r = plane.rects[a.correction][b as usize];
+                if r[0] >= r[1] || r[2] >= r[3] {
+                    continue;
+                }
+                let within = |a: &[u32; 4], b: &[u32; 4]| {
+                    b[0] <= a[0] && a[1] <= b[1] && b[2] <= a[2] && a[3] <= b[3]
+                };
+                if boxes[..len].iter().any(|k| within(&r, k)) {
+                    continue;
+                }
+                let mut kept = 0;
+                for i in 0..len {
+                    if !within(&boxes[i], &r) {
+                        boxes[kept] = boxes[i];
+                        kept += 1;
+                    }
+                }
+                len = kept;
+                if len == MAX_BOXES {
+                    return None;
+                }
+                boxes[len] = r;
+                len += 1;
+            }
+            // Inclusion–exclusion: every non-empty subset's intersection,
+            // with sign (-1)^(size + 1).
+            for subset in 1u32..(1 << len) {
+                let mut r = [0, u32::MAX, 0, u32::MAX];
+                for (i, b) in boxes[..len].iter().enumerate() {
+                    if subset & (1 << i) != 0 {
+                        r[0] = r[0].max(b[0]);
+                        r[1] = r[1].min(b[1]);
+                        r[2] = r[2].max(b[2]);
+                        r[3] = r[3].min(b[3]);
+                    }
+                }
+                if r[0] < r[1] && r[2] < r[3] {
+                    let sign = if subset.count_ones() % 2 == 1 { 1 } else { -1 };
+                    events.push((r[0], r[2], r[3], sign));
+                    if (r[1] as usize) < plane.ys.len() {
+                        events.push((r[1], r[2], r[3], -sign));
+                    }
+                }
+            }
+        }
+        // Counting sort by y index: linear in the events.
+        let mut starts = vec![0usize; plane.ys.len() + 1];
+        for e in &events {
+            starts[e.0 as usize + 1] += 1;
+        }
+        for i in 1..starts.len() {
+            starts[i] += starts[i - 1];
+        }
+        let mut sorted = vec![(0u32, 0u32, 0u32, 0i32); events.len()];
+        for e in &events {
+            let slot = &mut starts[e.0 as usize];
+            sorted[*slot] = *e;
+            *slot += 1;
+        }
+        let events = sorted;
+        let incumbent = self.best;
+        let kz = plane.zs.len() as u32;
+        // Events at the first y build the tree's initial values through a
+        // difference array; events over every z are a scalar, not a range.
+        let mut flat = 0.0;
+        let mut diff = vec![0.0; plane.zs.len() + 1];
+        let mut next = 0;
+        while next < events.len() && events[next].0 == 0 {
+            let (_, from, to, sign) = events[next];
+            if from == 0 && to == kz {
+                flat += h * sign as f64;
+            } else {
+                diff[from as usize] += h * sign as f64;
+                diff[to as usize] -= h * sign as f64;
+            }
+            next += 1;
+        }
+        let mut initial = plane.z_costs.clone();
+        let mut running = 0.0;
+        for (value, d) in initial.iter_mut().zip(&diff) {
+            running += d;
+            *value += running;
+        }
+        let tree = &mut self.tree;
+        tree.reset(&initial);
+        let n = active.len() as f64;
+        let mut best_here: Option<(f64, f64, f64)> = None;
+        for (i, &y) in plane.ys.iter().enumerate() {
+            while next < events.len() && events[next].0 as usize <= i {
+                let (_, from, to, sign) = events[next];
+                if from == 0 && to == kz {
+                    flat += h * sign as f64;
+                } else {
+                    tree.add(from as usize, to as usize, h * sign as f64);
+                }
+                next += 1;
+            }
+            let base = cost + wy * y.abs() + h * (violated as f64 + n);
+            if !improves(incumbent, base - h * n) {
+                continue;
+            }
+            let (gain, index) = tree.max();
+            let objective = base - gain - flat;
+            let z = plane.zs[index];
+            let better = match best_here {
+                None => true,
+                Some((o, by, bz)) => {
+                    let eps = 1e-12 * o.abs().max(1.0);
+                    objective < o - eps
+                        || (objective <= o + eps
+                            && wy * y.abs() + wz * z.abs() < wy * by.abs() + wz * bz.abs())
+                }
+            };
+            if better {
+                best_here = Some((objective, y, z));
+            }
+        }
+        let entry_best = self.best;
+        if let Some((objective, y, z)) = best_here
+            && self.improves(objective)
+        {
+            self.assign[y_dim] = y;
+            self.assign[z_dim] = z;
+            self.record(level + 1, objective);
+            self.assign[y_dim] = 0.0;
+            self.assign[z_dim] = 0.0;
+        }
+        // Values of y skipped could not beat the incumbent at entry.
+        Some(best_here.map_or(entry_best, |(o, ..)| o.min(entry_best)))
     }
 
     /// The last dimension: every active box is now an interval on it.
-    fn sweep(&mut self, level: usize, cost: f64, violated: usize, active: &[Active]) {
+    fn sweep(&mut self, level: usize, cost: f64, violated: usize, active: &[Active]) -> f64 {
         let dim = self.order[level];
         let w = self.problem.params[dim].weight;
         let h = self.problem.penalty;
@@ -475,10 +899,8 @@ impl<'a> Search<'a> {
         let mut his = Vec::new();
         let mut candidates = vec![0.0];
         for a in active {
-            let mut intervals: Vec<(f64, f64)> = a
-                .boxes
-                .iter()
-                .filter_map(|&b| self.interval(a.correction, b, dim))
+            let mut intervals: Vec<(f64, f64)> = bits(a.boxes)
+                .filter_map(|b| self.interval(a.correction, b, dim))
                 .map(|iv| (iv.lo, iv.hi))
                 .collect();
             intervals.sort_by(|x, y| x.0.total_cmp(&y.0));
@@ -524,6 +946,7 @@ impl<'a> Search<'a> {
             self.record(level, objective);
             self.assign[dim] = 0.0;
         }
+        best_here.map_or(f64::INFINITY, |(o, _)| o)
     }
 
     fn record(&mut self, level: usize, objective: f64) {
@@ -531,5 +954,157 @@ impl<'a> Search<'a> {
         for (i, &d) in self.order.iter().enumerate() {
             self.best_assign[d] = if i <= level { self.assign[d] } else { 0.0 };
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::repair::problem::ProblemParam;
+    use std::time::Duration;
+
+    /// A fixed stream of numbers (xorshift64*).
+    struct Rng(u64);
+
+    impl Rng {
+        fn below(&mut self, n: u64) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 32) % n
+        }
+
+        fn int(&mut self, lo: i64, hi: i64) -> f64 {
+            (lo + self.below((hi - lo + 1) as u64) as i64) as f64
+        }
+    }
+
+    fn random_problem(rng: &mut Rng) -> (Problem, Vec<Vec<Bx>>) {
+        let dims = 1 + rng.below(4) as usize;
+        let params = (0..dims)
+            .map(|d| ProblemParam {
+                id: ParamId(d as u32),
+                value: 0.0,
+                lo: f64::NEG_INFINITY,
+                hi: f64::INFINITY,
+                weight: [1.0, 0.5, 2.0][rng.below(3) as usize],
+            })
+            .collect();
+        let corrections = (0..1 + rng.below(7))
+            .map(|_| {
+                (0..1 + rng.below(3))
+                    .map(|_| {
+                        let mut b: Bx = Vec::new();
+                        for dim in 0..dims {
+                            if rng.below(3) == 0 {
+                                continue;
+                            }
+                            let (a, c) = (rng.int(-5, 5), rng.int(-5, 5));
+                            let (lo, hi) = (a.min(c), a.max(c));
+                            b.push(match rng.below(3) {
+                                0 => Interval {
+                                    dim,
+                                    lo: f64::NEG_INFINITY,
+                                    hi,
+                                },
+                                1 => Interval {
+                                    dim,
+                                    lo,
+                                    hi: f64::INFINITY,
+                                },
+                                _ => Interval { dim, lo, hi },
+                            });
+                        }
+                        b
+                    })
+                    .collect()
+            })
+            .collect();
+        let problem = Problem {
+            params,
+            corrections: Vec::new(),
+            penalty: [0.5, 1.0, 3.0][rng.below(3) as usize],
+        };
+        (problem, corrections)
+    }
+
+    /// The minimum over every combination of 0 and every endpoint.
+    fn brute_force(problem: &Problem, corrections: &[Vec<Bx>]) -> f64 {
+        let dims = problem.params.len();
+        let candidates: Vec<Vec<f64>> = (0..dims)
+            .map(|d| {
+                let mut c = vec![0.0];
+                for iv in corrections.iter().flatten().flatten() {
+                    if iv.dim == d {
+                        c.extend([iv.lo, iv.hi].into_iter().filter(|v| v.is_finite()));
+                    }
+                }
+                c
+            })
+            .collect();
+        let mut best = f64::INFINITY;
+        let mut index = vec![0usize; dims];
+        loop {
+            let point: Vec<f64> = (0..dims).map(|d| candidates[d][index[d]]).collect();
+            let satisfied: Vec<bool> = corrections
+                .iter()
+                .map(|boxes| boxes.iter().any(|b| contains(b, &point)))
+                .collect();
+            best = best.min(problem.objective(&point, &satisfied));
+            let mut d = 0;
+            while d < dims {
+                index[d] += 1;
+                if index[d] < candidates[d].len() {
+                    break;
+                }
+                index[d] = 0;
+                d += 1;
+            }
+            if d == dims {
+                return best;
+            }
+        }
+    }
+
+    #[test]
+    fn the_search_finds_the_exhaustive_optimum() {
+        let mut rng = Rng(0x1234_5678_9abc_def1);
+        for case in 0..3000 {
+            let (problem, corrections) = random_problem(&mut rng);
+            let far = Instant::now() + Duration::from_secs(60);
+            let found = solve(&problem, &corrections, far).expect("no timeout");
+            let expected = brute_force(&problem, &corrections);
+            assert!(
+                (found.objective - expected).abs() < 1e-9,
+                "case {case}: search {} vs exhaustive {expected}\n{problem:?}\n{corrections:?}\n{found:?}",
+                found.objective
+            );
+        }
+    }
+
+    #[test]
+    fn subsumed_boxes_go() {
+        let iv = |lo, hi| Interval { dim: 0, lo, hi };
+        let kept = without_subsumed(vec![
+            vec![iv(f64::NEG_INFINITY, 3.0)],
+            vec![iv(f64::NEG_INFINITY, 5.0)],
+            vec![iv(7.0, 8.0)],
+        ]);
+        assert_eq!(
+            kept,
+            vec![vec![iv(f64::NEG_INFINITY, 5.0)], vec![iv(7.0, 8.0)]]
+        );
+    }
+
+    #[test]
+    fn the_tree_adds_ranges_and_finds_the_maximum() {
+        let mut tree = MaxTree::new(&[-3.0, -1.0, 0.0, -2.0, -5.0]);
+        assert_eq!(tree.max(), (0.0, 2));
+        tree.add(0, 2, 2.5);
+        assert_eq!(tree.max(), (1.5, 1));
+        tree.add(1, 5, -1.0);
+        assert_eq!(tree.max(), (0.5, 1));
+        tree.add(4, 5, 10.0);
+        assert_eq!(tree.max(), (4.0, 4));
     }
 }

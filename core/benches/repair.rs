@@ -1,0 +1,165 @@
+//! Benchmarks of the repair (issue targets, fig3 attacker with generated
+//! traces): end to end — residuals, encoding, solving, verification and
+//! rounding — with 40 corrections ≤ 5 ms median; the curve for 1, 10, 100,
+//! 1,000 and 10,000 corrections with 10,000 ≤ 3 s; one residual ≤ 50 µs.
+//!
+//! `cargo bench -p srtr-core --bench repair`.
+//!
+//! The generated corrections are what a roboticist would give: timesteps of
+//! a GOTO approach with the ball at random places, each labelled with the
+//! state a better-tuned machine (aimMargin 0.09, maxDist 95, kickTimeout 1.5)
+//! returns there. Most say "keep going" (the current behaviour), some say
+//! "kick" where the current parameters do not, a few say "don't kick" where
+//! they do. The seed is fixed, so every run solves the same problems.
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use srtr_core::eval::{self, Env};
+use srtr_core::machine::Machine;
+use srtr_core::repair::{self, CorrectionInput, Options, Status};
+use srtr_core::repairability;
+use srtr_core::residual;
+use srtr_core::trace::{TraceElement, TraceValue};
+
+const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
+
+/// xorshift64*: a fixed, dependency-free stream of numbers.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next()
+    }
+}
+
+fn element(rng: &mut Rng, t: u64) -> TraceElement {
+    let distance = rng.range(10.0, 130.0);
+    let bearing = rng.range(-0.6, 0.6);
+    let robot_ang = rng.range(-3.0, 3.0);
+    let time = t as f64 * 0.1;
+    let num = TraceValue::Num;
+    TraceElement {
+        t,
+        state: "GOTO".into(),
+        inputs: [
+            (
+                "ballLoc".to_owned(),
+                TraceValue::Vec2([
+                    distance * (robot_ang + bearing).cos(),
+                    distance * (robot_ang + bearing).sin(),
+                ]),
+            ),
+            ("robotLoc".to_owned(), TraceValue::Vec2([0.0, 0.0])),
+            ("robotAng".to_owned(), num(robot_ang)),
+            (
+                "targetAng".to_owned(),
+                num(robot_ang + rng.range(-0.15, 0.15)),
+            ),
+            ("time".to_owned(), num(time)),
+        ]
+        .into_iter()
+        .collect(),
+        vars: [
+            ("lastKick".to_owned(), num(time - rng.range(0.5, 4.0))),
+            ("timeInKick".to_owned(), num(0.0)),
+        ]
+        .into_iter()
+        .collect(),
+        stamp: None,
+    }
+}
+
+fn corrections(machine: &Machine, n: usize) -> Vec<CorrectionInput> {
+    let mut rng = Rng(0x5eed_1234_abcd_9876);
+    let mut better = machine.param_values();
+    for (name, value) in [("aimMargin", 0.09), ("maxDist", 95.0), ("kickTimeout", 1.5)] {
+        better[machine.param_named(name).expect("fig3 parameter").index()] = value;
+    }
+    (0..n as u64)
+        .map(|t| {
+            let env = eval::bind(machine, &element(&mut rng, t)).expect("binds");
+            let expected = eval::next_state(machine, &better, &env).expect("evaluates");
+            CorrectionInput {
+                trace: "generated".into(),
+                t,
+                env,
+                expected,
+            }
+        })
+        .collect()
+}
+
+fn median(samples: &mut [Duration]) -> Duration {
+    samples.sort();
+    samples[samples.len() / 2]
+}
+
+fn main() {
+    let analysis = srtr_core::analyze(FIG3);
+    let machine = analysis.runnable().expect("fig3 checks clean");
+    let rep = repairability::analyze(machine);
+
+    // One residual.
+    let env: Env = corrections(machine, 1)[0].env.clone();
+    let values = machine.param_values();
+    let symbolic = |id| rep.is_repairable(id);
+    let mut samples: Vec<Duration> = (0..20_000)
+        .map(|_| {
+            let start = Instant::now();
+            black_box(residual::residual(machine, &values, &symbolic, black_box(&env)).ok());
+            start.elapsed()
+        })
+        .collect();
+    println!(
+        "{:<44} median {:>12?}",
+        "one residual (fig3, GOTO)",
+        median(&mut samples)
+    );
+
+    for n in [1, 10, 40, 100, 1_000, 10_000] {
+        let inputs = corrections(machine, n);
+        let kicks = inputs
+            .iter()
+            .filter(|c| machine.state(c.expected).name == "KICK")
+            .count();
+        let runs = match n {
+            0..=100 => 200,
+            101..=1_000 => 20,
+            _ => 5,
+        };
+        let mut last = None;
+        let mut samples: Vec<Duration> = (0..runs)
+            .map(|_| {
+                let start = Instant::now();
+                let r = repair::repair(machine, &rep, black_box(&inputs), &[], &Options::default())
+                    .expect("repair runs");
+                let elapsed = start.elapsed();
+                last = Some(r);
+                elapsed
+            })
+            .collect();
+        let r = last.expect("at least one run");
+        assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");
+        let satisfied = r.corrections.iter().filter(|c| c.satisfied).count();
+        let changes: Vec<String> = r
+            .changes
+            .iter()
+            .map(|c| format!("{} {}→{}", machine.param(c.param).name, c.old, c.new))
+            .collect();
+        println!(
+            "{:<44} median {:>12?}   ({runs} runs; {kicks} kick, {satisfied}/{n} hold after; {:?} {})",
+            format!("repair end to end, {n} corrections"),
+            median(&mut samples),
+            r.engine,
+            changes.join(", ")
+        );
+    }
+}
