@@ -332,10 +332,40 @@ pub fn repair(
         ),
         None => (old.clone(), false),
     };
+    // Never report something worse than changing nothing: a solver's claim
+    // that does not survive the concrete re-check falls back to it.
+    let assess = |values: &[f64]| -> (Vec<StateId>, f64) {
+        let after: Vec<StateId> = corrections
+            .iter()
+            .enumerate()
+            .map(|(i, c)| eval::next_state(machine, values, &c.env).unwrap_or(before[i]))
+            .collect();
+        let satisfied: Vec<bool> = after
+            .iter()
+            .zip(corrections)
+            .map(|(a, c)| *a == c.expected)
+            .collect();
+        let deltas: Vec<f64> = problem
+            .params
+            .iter()
+            .map(|p| values[p.id.index()] - p.value)
+            .collect();
+        (after, problem.objective(&deltas, &satisfied))
+    };
+    let (mut values, mut proven_optimal) = (values, proven_optimal);
+    let (mut afters, objective) = assess(&values);
+    let objective = if objective > objective_unchanged {
+        values = old.clone();
+        proven_optimal = false;
+        afters = before.clone();
+        objective_unchanged
+    } else {
+        objective
+    };
     let mut outcomes = Vec::with_capacity(corrections.len());
     let mut satisfied_flags = Vec::with_capacity(corrections.len());
     for (i, c) in corrections.iter().enumerate() {
-        let after = eval::next_state(machine, &values, &c.env).unwrap_or(before[i]);
+        let after = afters[i];
         let satisfied = after == c.expected;
         satisfied_flags.push(satisfied);
         let unsatisfied = (!satisfied).then(|| {
@@ -367,12 +397,6 @@ pub fn repair(
             new: values[id.index()],
         })
         .collect();
-    let deltas: Vec<f64> = problem
-        .params
-        .iter()
-        .map(|p| values[p.id.index()] - p.value)
-        .collect();
-    let objective = problem.objective(&deltas, &satisfied_flags);
     let status = if timed_out {
         Status::Timeout
     } else if !changes.is_empty() {

@@ -31,11 +31,37 @@ pub(crate) fn solve(
     nonlinear: bool,
     timeout: Duration,
 ) -> Result<Solution, SolveError> {
+    let deadline = Instant::now() + timeout;
     let encoding = Encoding::new(problem)?;
+    let zero = zero_solution(problem);
     if nonlinear {
-        encoding.bisect(problem, timeout)
-    } else {
-        encoding.optimize(problem, timeout)
+        return encoding.bisect(problem, deadline, zero, false);
+    }
+    // Z3 4.8.12's optimizer is sometimes wrong (notes/toolchain.md): its
+    // answer is only a starting point, which the plain solver then proves
+    // optimal (no assignment is cheaper) or improves on.
+    let start = match encoding.optimize(problem, timeout) {
+        Ok(solution) if solution.objective < zero.objective => solution,
+        Ok(_) | Err(SolveError::Failed(_)) => zero,
+        Err(SolveError::Timeout(_)) => return Err(SolveError::Timeout(Some(zero))),
+    };
+    encoding.bisect(problem, deadline, start, true)
+}
+
+/// δ = 0 and what it satisfies.
+fn zero_solution(problem: &Problem) -> Solution {
+    let zero = vec![0.0; problem.params.len()];
+    let values = by_id(problem, &problem.values(&zero));
+    let satisfied: Vec<bool> = problem
+        .corrections
+        .iter()
+        .map(|f| f.holds(&values))
+        .collect();
+    Solution {
+        objective: problem.objective(&zero, &satisfied),
+        deltas: zero,
+        satisfied,
+        proven_optimal: false,
     }
 }
 
@@ -167,34 +193,39 @@ impl Encoding {
         }
     }
 
-    /// Bisection on the objective with the plain solver, for nonlinear
-    /// problems: the incumbent starts at δ = 0.
-    fn bisect(&self, problem: &Problem, timeout: Duration) -> Result<Solution, SolveError> {
-        let deadline = Instant::now() + timeout;
-        let zero = vec![0.0; problem.params.len()];
-        let values = problem.values(&zero);
-        let satisfied: Vec<bool> = problem
-            .corrections
-            .iter()
-            .map(|f| f.holds(&by_id(problem, &values)))
-            .collect();
-        let mut best = Solution {
-            objective: problem.objective(&zero, &satisfied),
-            deltas: zero,
-            satisfied,
-            proven_optimal: false,
-        };
+    /// Bisection on the objective with the plain solver, from `start`:
+    /// each step asks for an assignment with objective at most a target
+    /// between the best lower bound and the incumbent. With `proves` (linear
+    /// arithmetic, where the solver is complete) the first target is just
+    /// below the incumbent, and an `unsat` there proves it optimal.
+    fn bisect(
+        &self,
+        problem: &Problem,
+        deadline: Instant,
+        start: Solution,
+        proves: bool,
+    ) -> Result<Solution, SolveError> {
+        let mut best = start;
+        best.proven_optimal = false;
         let mut lo = 0.0_f64;
-        for _ in 0..40 {
+        let mut first = proves;
+        for _ in 0..60 {
             let hi = best.objective;
-            if hi - lo <= 1e-6 * hi.max(1.0) {
+            let tolerance = 1e-6 * hi.max(1.0);
+            if hi - lo <= tolerance {
+                best.proven_optimal = proves;
                 break;
             }
             let now = Instant::now();
             if now >= deadline {
                 return Err(SolveError::Timeout(Some(best)));
             }
-            let target = (lo + hi) / 2.0;
+            let target = if first {
+                (hi - tolerance).max(lo)
+            } else {
+                (lo + hi) / 2.0
+            };
+            first = false;
             let solver = Solver::new();
             let mut params = Params::new();
             params.set_u32("timeout", millis(deadline - now));
@@ -216,7 +247,8 @@ impl Encoding {
                     if candidate.objective < best.objective {
                         best = candidate;
                     } else {
-                        // f64 rounding of the model: treat as reaching the target.
+                        // Only f64 rounding of the model separates it from
+                        // the target.
                         lo = target;
                     }
                 }

@@ -270,3 +270,57 @@ fn the_report_counts_changed_timesteps() {
     assert_eq!(r.impact[0].examined, 2);
     assert_eq!(r.impact[0].changed, vec![6]);
 }
+
+#[test]
+fn the_thresholds_solver_and_z3_find_the_same_optimum() {
+    // Random threshold corrections of a three-parameter machine: both
+    // engines must reach the same objective (up to their margins).
+    let text = "machine P { states A, B, C; input x: num; input y: num;
+  param p0 = 1 in [-4, 4]; param p1 = -1; param p2 = 2;
+  transition {
+    if (x <= p0 && y < p1) { return B; }
+    else if (x > p2 || y >= p0 + 1) { return C; }
+    return A;
+  } }";
+    let m = machine(text);
+    let rep = repairability::analyze(&m);
+    let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
+    let mut next = |n: u64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        seed % n
+    };
+    for case in 0..40 {
+        let mut formulas = Vec::new();
+        for _ in 0..1 + next(6) {
+            let (x, y) = (next(17) as f64 * 0.5 - 4.0, next(17) as f64 * 0.5 - 4.0);
+            let expected = ["A", "B", "C"][next(3) as usize];
+            let c = correction(
+                &m,
+                0,
+                &format!(r#"{{"t":0,"state":"A","inputs":{{"x":{x},"y":{y}}}}}"#),
+                expected,
+            );
+            let r = residual::residual(&m, &m.param_values(), &|id| rep.is_repairable(id), &c.env)
+                .expect("residual");
+            formulas.push(formula::returns(&r, c.expected));
+        }
+        let penalty = [0.5, 1.0, 3.0][next(3) as usize];
+        let problem = problem_of(&m, &formulas, penalty);
+        if problem.params.is_empty() {
+            continue;
+        }
+        let boxes = boxes::boxes_of(&problem).expect("threshold atoms");
+        let far = Instant::now() + Duration::from_secs(30);
+        let exact = boxes::solve(&problem, &boxes, far).expect("solves");
+        let z3 = smt::solve(&problem, false, Duration::from_secs(30)).expect("z3 solves");
+        assert!(
+            (exact.objective - z3.objective).abs() < 1e-5,
+            "case {case}: thresholds {} vs z3 {}\n{problem:?}",
+            exact.objective,
+            z3.objective
+        );
+        assert!(z3.proven_optimal, "case {case}");
+    }
+}
