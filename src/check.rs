@@ -50,7 +50,7 @@ pub fn run(paths: &[PathBuf], format: Format, color: ColorMode) -> Outcome {
             let all: Vec<_> = reports.iter().flat_map(render::json_diagnostics).collect();
             let mut out = std::io::stdout().lock();
             serde_json::to_writer_pretty(&mut out, &all)
-                .map_err(std::io::Error::other)
+                .map_err(std::io::Error::from)
                 .and_then(|()| writeln!(out))
         }
         Format::Human => {

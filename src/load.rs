@@ -54,10 +54,9 @@ pub fn report(error: &LoadError, color: ColorMode) -> Outcome {
     let writer = render::stderr(color);
     let mut buffer = writer.buffer();
     let outcome = match error {
-        // The machine or the data is wrong: findings, not a usage error.
-        LoadError::Machine { .. } | LoadError::Element { .. } | LoadError::Corrections(_) => {
-            Outcome::Findings
-        }
+        // The machine is wrong, or fails on the data: findings, as in
+        // `srtr check`. A broken project file or trace is a usage error.
+        LoadError::Machine { .. } | LoadError::Element(_) => Outcome::Findings,
         _ => Outcome::Failed,
     };
     let _ = write_error(&mut buffer, error).and_then(|()| writer.print(&buffer));
@@ -117,7 +116,15 @@ fn write_error(out: &mut dyn WriteColor, error: &LoadError) -> std::io::Result<(
             }
             Ok(())
         }
-        LoadError::Trace(error) => writeln!(out, "error: {error}"),
+        LoadError::Trace(error) => match error.line {
+            Some(line) => writeln!(
+                out,
+                "error: {}:{line}: {}",
+                shown(&error.path),
+                error.message
+            ),
+            None => writeln!(out, "error: {}: {}", shown(&error.path), error.message),
+        },
         LoadError::Io { path, message } => writeln!(out, "error: {}: {message}", shown(path)),
         LoadError::Usage(message) => writeln!(out, "error: {message}"),
     }

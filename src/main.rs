@@ -100,7 +100,7 @@ struct RepairArgs {
     corrections: Vec<CorrectionSpec>,
 
     /// H, what leaving one correction violated costs (default: srtr.toml's, or 1).
-    #[arg(long, value_name = "H", value_parser = positive_number)]
+    #[arg(long, value_name = "H", value_parser = positive_number, allow_negative_numbers = true)]
     penalty: Option<f64>,
 
     /// How a parameter's change is weighed (default: srtr.toml's, or absolute).
@@ -108,7 +108,12 @@ struct RepairArgs {
     cost: Option<CostMode>,
 
     /// Give up after N milliseconds (default: srtr.toml's, or 10000).
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    #[arg(
+        long,
+        value_name = "N",
+        value_parser = clap::value_parser!(u64).range(1..),
+        allow_negative_numbers = true
+    )]
     timeout_ms: Option<u64>,
 
     /// Rewrite the changed constants in the .rsm file, atomically.

@@ -46,7 +46,7 @@ pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
                 })
                 .collect();
             serde_json::to_writer_pretty(&mut out, &params)
-                .map_err(std::io::Error::other)
+                .map_err(std::io::Error::from)
                 .and_then(|()| writeln!(out))
         }
         Format::Human => (|| {

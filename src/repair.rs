@@ -146,7 +146,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
     }
 
     let printed = match args.format {
-        Format::Json => json(machine, &result, written, diff),
+        Format::Json => json(machine, &result, options.penalty, written, diff),
         Format::Human => {
             let report = human(
                 &workspace,
@@ -186,6 +186,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
 fn json(
     machine: &Machine,
     result: &Repair,
+    penalty: f64,
     written: bool,
     diff: Option<String>,
 ) -> std::io::Result<()> {
@@ -214,7 +215,7 @@ fn json(
                 reason: c
                     .unsatisfied
                     .as_ref()
-                    .map(|u| why(machine, u, result.corrections.len())),
+                    .map(|u| why(machine, u, result.corrections.len(), penalty)),
             })
             .collect(),
         objective: tidy(result.objective),
@@ -233,7 +234,7 @@ fn json(
         diff,
     };
     let mut out = std::io::stdout().lock();
-    serde_json::to_writer_pretty(&mut out, &report).map_err(std::io::Error::other)?;
+    serde_json::to_writer_pretty(&mut out, &report).map_err(std::io::Error::from)?;
     writeln!(out)
 }
 
@@ -244,7 +245,7 @@ fn tidy(x: f64) -> f64 {
 }
 
 /// Why a correction is violated, in a sentence.
-fn why(machine: &Machine, unsatisfied: &Unsatisfied, corrections: usize) -> String {
+fn why(machine: &Machine, unsatisfied: &Unsatisfied, corrections: usize, penalty: f64) -> String {
     match unsatisfied {
         Unsatisfied::Impossible { can_return } => {
             let states: Vec<&str> = can_return
@@ -259,17 +260,21 @@ fn why(machine: &Machine, unsatisfied: &Unsatisfied, corrections: usize) -> Stri
         Unsatisfied::OutsideBounds => {
             "impossible within the parameters' bounds (`in [LO, HI]`)".to_owned()
         }
-        Unsatisfied::NotWorthIt { cost } => {
-            let cost = cost
-                .map(|c| format!(" (satisfying it alone costs {})", short(c)))
-                .unwrap_or_default();
-            if corrections > 1 {
-                format!(
-                    "left violated: it conflicts with other corrections or costs more than the penalty{cost}"
-                )
-            } else {
-                format!("left violated: the change it needs costs more than the penalty{cost}")
-            }
+        Unsatisfied::NotWorthIt { cost: Some(cost) } if *cost >= penalty => format!(
+            "left violated: the change it needs costs {}, more than the penalty {}",
+            short(*cost),
+            format_number(penalty)
+        ),
+        Unsatisfied::NotWorthIt { cost: Some(cost) } => format!(
+            "left violated: it conflicts with other corrections (alone, it would cost {})",
+            short(*cost)
+        ),
+        Unsatisfied::NotWorthIt { cost: None } if corrections > 1 => {
+            "left violated: it conflicts with other corrections or costs more than the penalty"
+                .to_owned()
+        }
+        Unsatisfied::NotWorthIt { cost: None } => {
+            "left violated: the change it needs costs more than the penalty".to_owned()
         }
     }
 }
@@ -411,7 +416,7 @@ fn human(
             let _ = writeln!(out, "      note: {note}");
         }
         if let Some(u) = &c.unsatisfied {
-            let _ = writeln!(out, "      {}", why(machine, u, n));
+            let _ = writeln!(out, "      {}", why(machine, u, n, options.penalty));
         }
     }
     if !result.impact.is_empty() && !result.changes.is_empty() {

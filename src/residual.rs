@@ -33,6 +33,15 @@ pub fn run(
     };
     let name = match traces.first() {
         Some(spec) => workspace.add_trace(spec),
+        None if workspace.traces.len() > 1 => Err(LoadError::Usage(format!(
+            "several traces ({}): pick one with `--trace NAME`",
+            workspace
+                .traces
+                .iter()
+                .map(|(n, _)| format!("`{n}`"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        ))),
         None => workspace.default_trace(),
     };
     let name = match name {
@@ -93,7 +102,7 @@ pub fn run(
                 params,
             },
         )
-        .map_err(std::io::Error::other)
+        .map_err(std::io::Error::from)
         .and_then(|()| writeln!(out)),
         Format::Human => (|| {
             writeln!(
