@@ -353,15 +353,29 @@ pub fn repair(
         (after, problem.objective(&deltas, &satisfied))
     };
     let (mut values, mut proven_optimal) = (values, proven_optimal);
-    let (mut afters, objective) = assess(&values);
-    let objective = if objective > objective_unchanged {
+    let (mut afters, mut objective) = assess(&values);
+    if objective > objective_unchanged
+        && let Some(solution) = &solution
+    {
+        // Rounding may cost more than a tiny penalty is worth: the optimum
+        // itself (the last candidate of every parameter) then.
+        let mut exact = old.clone();
+        for (p, d) in problem.params.iter().zip(&solution.deltas) {
+            exact[p.id.index()] = p.value + d;
+        }
+        let (exact_afters, exact_objective) = assess(&exact);
+        if exact_objective <= objective_unchanged {
+            values = exact;
+            afters = exact_afters;
+            objective = exact_objective;
+        }
+    }
+    if objective > objective_unchanged {
         values = old.clone();
         proven_optimal = false;
         afters = before.clone();
-        objective_unchanged
-    } else {
-        objective
-    };
+        objective = objective_unchanged;
+    }
     let mut outcomes = Vec::with_capacity(corrections.len());
     let mut satisfied_flags = Vec::with_capacity(corrections.len());
     for (i, c) in corrections.iter().enumerate() {
