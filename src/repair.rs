@@ -260,20 +260,20 @@ fn why(machine: &Machine, unsatisfied: &Unsatisfied, corrections: usize, penalty
         Unsatisfied::OutsideBounds => {
             "impossible within the parameters' bounds (`in [LO, HI]`)".to_owned()
         }
-        Unsatisfied::NotWorthIt { cost: Some(cost) } if *cost >= penalty => format!(
+        Unsatisfied::CostsMoreThanPenalty { cost } => format!(
             "left violated: the change it needs costs {}, more than the penalty {}",
             short(*cost),
             format_number(penalty)
         ),
-        Unsatisfied::NotWorthIt { cost: Some(cost) } => format!(
+        Unsatisfied::Conflicts { cost } => format!(
             "left violated: it conflicts with other corrections (alone, it would cost {})",
             short(*cost)
         ),
-        Unsatisfied::NotWorthIt { cost: None } if corrections > 1 => {
+        Unsatisfied::NotWorthIt if corrections > 1 => {
             "left violated: it conflicts with other corrections or costs more than the penalty"
                 .to_owned()
         }
-        Unsatisfied::NotWorthIt { cost: None } => {
+        Unsatisfied::NotWorthIt => {
             "left violated: the change it needs costs more than the penalty".to_owned()
         }
     }

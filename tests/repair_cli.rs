@@ -649,10 +649,12 @@ fn with_project(name: &str, toml: &str) -> (Output, String) {
     );
     write(&dir.join("srtr.toml"), toml);
     let output = srtr(&["repair", arg(&dir)]);
-    let shown = dir
-        .join("srtr.toml")
+    // The CLI shows paths below the working folder (the repository root)
+    // relative to it, and others as they are.
+    let file = dir.join("srtr.toml");
+    let shown = file
         .strip_prefix(root())
-        .expect("scratch is below the root")
+        .unwrap_or(&file)
         .display()
         .to_string();
     (output, shown)

@@ -2,9 +2,17 @@
 //!
 //! Source text flows through [`syntax`] (tree-sitter parse, lowering to core's
 //! syntax tree) and [`check`] (names, types, constants, lints) into a
-//! [`machine::Machine`], which [`eval`] runs on one trace element. Core does
-//! no I/O of its own and renders nothing: diagnostics are data
-//! ([`diagnostic::Diagnostic`]) that the CLI and the language server present.
+//! [`machine::Machine`], which [`eval`] runs on one trace element. From the
+//! machine, [`repairability`] says which parameters a repair may change,
+//! [`residual`] partially evaluates the transition function at one trace
+//! element, and [`repair`] turns residuals and corrections into verified new
+//! values, which [`edit`] writes back into the source.
+//!
+//! Core renders nothing: diagnostics, reports and errors are data that the
+//! CLI and the language server present. The only file system access is in
+//! [`workspace`] and the functions it calls: [`project::find`] and
+//! [`project::load`], the trace readers of [`trace`], and
+//! [`edit::write_atomic`].
 
 pub mod builtins;
 pub mod check;

@@ -150,10 +150,16 @@ pub enum Unsatisfied {
     Impossible { can_return: Vec<StateId> },
     /// It could hold, but not with the parameters inside their bounds.
     OutsideBounds,
-    /// It could hold alone, but the optimum leaves it violated: satisfying
-    /// it costs more than the penalty, or conflicts with other corrections.
-    /// `cost` is the cheapest change that satisfies it alone, when known.
-    NotWorthIt { cost: Option<f64> },
+    /// Satisfying it alone needs a change costing `cost` (Σ w_p·|δ_p|),
+    /// at least the penalty H: the optimum leaves it violated.
+    CostsMoreThanPenalty { cost: f64 },
+    /// Alone it would cost only `cost`, less than the penalty, so the
+    /// optimum leaves it violated for the sake of other corrections.
+    Conflicts { cost: f64 },
+    /// It could hold alone, but the optimum leaves it violated: it costs
+    /// more than the penalty or conflicts with other corrections (the SMT
+    /// route does not tell which).
+    NotWorthIt,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -226,7 +232,8 @@ pub fn weight(cost: CostMode, value: f64, bounds: Option<(f64, f64)>) -> f64 {
     }
 }
 
-/// Repairs `machine`'s parameters from `corrections` (SPEC §4).
+/// Repairs `machine`'s parameters from `corrections` (SPEC §4): residuals
+/// and their formulas, the solver, then rounding checked by the evaluator.
 pub fn repair(
     machine: &Machine,
     repairability: &Repairabilities,
@@ -236,6 +243,41 @@ pub fn repair(
 ) -> Result<Repair, RepairError> {
     let started = Instant::now();
     let deadline = started + Duration::from_millis(options.timeout_ms);
+    let encoded = encode(machine, repairability, corrections, options)?;
+    let solved = solve(&encoded, deadline);
+    let solve_ms = started.elapsed().as_secs_f64() * 1000.0;
+    let verified = verify(machine, &encoded, &solved, corrections);
+    Ok(report(
+        machine,
+        &encoded,
+        &solved,
+        verified,
+        corrections,
+        traces,
+        solve_ms,
+        deadline,
+    ))
+}
+
+/// The corrections as a [`Problem`], with what the machine does now.
+struct Encoded {
+    /// The current value of every parameter, by id.
+    old: Vec<f64>,
+    /// What the machine returns at each correction with `old`.
+    before: Vec<StateId>,
+    residuals: Vec<Residual>,
+    problem: Problem,
+    nonlinear: bool,
+    /// The objective of changing nothing.
+    objective_unchanged: f64,
+}
+
+fn encode(
+    machine: &Machine,
+    repairability: &Repairabilities,
+    corrections: &[CorrectionInput],
+    options: &Options,
+) -> Result<Encoded, RepairError> {
     let old = machine.param_values();
     let symbolic = |id: ParamId| repairability.is_repairable(id);
     let mut residuals = Vec::with_capacity(corrections.len());
@@ -254,11 +296,15 @@ pub fn repair(
         .zip(corrections)
         .map(|(r, c)| formula::returns(r, c.expected))
         .collect();
-
-    // The parameters any correction mentions.
+    // The parameters any correction mentions; the others keep δ = 0.
     let mut ids: Vec<ParamId> = formulas.iter().flat_map(Formula::params).collect();
     ids.sort();
     ids.dedup();
+    let nonlinear = formulas.iter().any(|f| {
+        f.atoms()
+            .iter()
+            .any(|a| has_product(&a.left) || has_product(&a.right))
+    });
     let problem = Problem {
         params: ids
             .iter()
@@ -274,144 +320,200 @@ pub fn repair(
                 }
             })
             .collect(),
-        corrections: formulas.clone(),
+        corrections: formulas,
         penalty: options.penalty,
     };
-    let nonlinear = formulas.iter().any(|f| {
-        f.atoms()
-            .iter()
-            .any(|a| has_product(&a.left) || has_product(&a.right))
-    });
-
-    let zeros = vec![0.0; problem.params.len()];
-    let unchanged_satisfied: Vec<bool> = before
+    let unchanged: Vec<bool> = before
         .iter()
         .zip(corrections)
         .map(|(b, c)| *b == c.expected)
         .collect();
-    let objective_unchanged = problem.objective(&zeros, &unchanged_satisfied);
+    let objective_unchanged = problem.objective(&vec![0.0; problem.params.len()], &unchanged);
+    Ok(Encoded {
+        old,
+        before,
+        residuals,
+        problem,
+        nonlinear,
+        objective_unchanged,
+    })
+}
 
-    let box_corrections = if nonlinear {
+/// What the solver claims.
+struct Solved {
+    engine: Engine,
+    /// `None` when the solver failed or timed out without an answer.
+    solution: Option<Solution>,
+    timed_out: bool,
+    /// Whether the threshold solver applied (it also explains violations).
+    thresholds: bool,
+}
+
+fn solve(encoded: &Encoded, deadline: Instant) -> Solved {
+    let problem = &encoded.problem;
+    let boxes = if encoded.nonlinear {
         None
     } else {
-        boxes::boxes_of(&problem)
+        boxes::boxes_of(problem)
     };
     let (engine, result) = if problem.params.is_empty() {
-        (
-            Engine::None,
-            Ok(Solution {
-                deltas: Vec::new(),
-                satisfied: unchanged_satisfied.clone(),
-                objective: objective_unchanged,
-                proven_optimal: true,
-            }),
-        )
-    } else if let Some(boxes) = &box_corrections {
-        (Engine::Thresholds, boxes::solve(&problem, boxes, deadline))
+        let satisfied = problem.corrections.iter().map(|f| f.holds(&[])).collect();
+        let solution = Solution {
+            deltas: Vec::new(),
+            satisfied,
+            objective: encoded.objective_unchanged,
+            proven_optimal: true,
+        };
+        (Engine::None, Ok(solution))
+    } else if let Some(boxes) = &boxes {
+        (Engine::Thresholds, boxes::solve(problem, boxes, deadline))
+    } else if encoded.nonlinear {
+        let remaining = deadline.saturating_duration_since(Instant::now());
+        (Engine::Z3Bisection, smt::solve(problem, true, remaining))
     } else {
         let remaining = deadline.saturating_duration_since(Instant::now());
-        let engine = if nonlinear {
-            Engine::Z3Bisection
-        } else {
-            Engine::Z3Optimize
-        };
-        (engine, smt::solve(&problem, nonlinear, remaining))
+        (Engine::Z3Optimize, smt::solve(problem, false, remaining))
     };
     let (solution, timed_out) = match result {
         Ok(solution) => (Some(solution), false),
         Err(SolveError::Timeout(best)) => (best, true),
         Err(SolveError::Failed(_)) => (None, false),
     };
-    let solve_ms = started.elapsed().as_secs_f64() * 1000.0;
+    Solved {
+        engine,
+        solution,
+        timed_out,
+        thresholds: boxes.is_some(),
+    }
+}
 
-    // Round and verify against the concrete evaluator.
-    let (values, proven_optimal) = match &solution {
-        Some(solution) => (
-            round_and_verify(machine, &old, &problem, solution, corrections),
-            solution.proven_optimal,
-        ),
-        None => (old.clone(), false),
-    };
-    // Never report something worse than changing nothing: a solver's claim
-    // that does not survive the concrete re-check falls back to it.
-    let assess = |values: &[f64]| -> (Vec<StateId>, f64) {
-        let after: Vec<StateId> = corrections
+/// The values to report, checked by the evaluator.
+struct Verified {
+    /// Every parameter, by id.
+    values: Vec<f64>,
+    /// What the machine returns at each correction with `values` (`None`
+    /// for a run-time error, which satisfies nothing).
+    after: Vec<Option<StateId>>,
+    objective: f64,
+    proven_optimal: bool,
+}
+
+/// Rounds the solver's answer and re-checks it; never returns something
+/// worse than changing nothing (a claim that does not survive the concrete
+/// re-check falls back to the unrounded optimum, then to the current values).
+fn verify(
+    machine: &Machine,
+    encoded: &Encoded,
+    solved: &Solved,
+    corrections: &[CorrectionInput],
+) -> Verified {
+    let problem = &encoded.problem;
+    let assess = |values: Vec<f64>, proven_optimal: bool| {
+        let after: Vec<Option<StateId>> = corrections
             .iter()
-            .enumerate()
-            .map(|(i, c)| eval::next_state(machine, values, &c.env).unwrap_or(before[i]))
+            .map(|c| eval::next_state(machine, &values, &c.env).ok())
             .collect();
         let satisfied: Vec<bool> = after
             .iter()
             .zip(corrections)
-            .map(|(a, c)| *a == c.expected)
+            .map(|(a, c)| *a == Some(c.expected))
             .collect();
         let deltas: Vec<f64> = problem
             .params
             .iter()
             .map(|p| values[p.id.index()] - p.value)
             .collect();
-        (after, problem.objective(&deltas, &satisfied))
-    };
-    let (mut values, mut proven_optimal) = (values, proven_optimal);
-    let (mut afters, mut objective) = assess(&values);
-    if objective > objective_unchanged
-        && let Some(solution) = &solution
-    {
-        // Rounding may cost more than a tiny penalty is worth: the optimum
-        // itself (the last candidate of every parameter) then.
-        let mut exact = old.clone();
-        for (p, d) in problem.params.iter().zip(&solution.deltas) {
-            exact[p.id.index()] = p.value + d;
-        }
-        let (exact_afters, exact_objective) = assess(&exact);
-        if exact_objective <= objective_unchanged {
-            values = exact;
-            afters = exact_afters;
-            objective = exact_objective;
-        }
-    }
-    if objective > objective_unchanged {
-        values = old.clone();
-        proven_optimal = false;
-        afters = before.clone();
-        objective = objective_unchanged;
-    }
-    let mut outcomes = Vec::with_capacity(corrections.len());
-    let mut satisfied_flags = Vec::with_capacity(corrections.len());
-    for (i, c) in corrections.iter().enumerate() {
-        let after = afters[i];
-        let satisfied = after == c.expected;
-        satisfied_flags.push(satisfied);
-        let unsatisfied = (!satisfied).then(|| {
-            explain(
-                &problem,
-                box_corrections.is_some(),
-                i,
-                &residuals[i],
-                deadline,
-            )
-        });
-        outcomes.push(CorrectionOutcome {
-            trace: c.trace.clone(),
-            t: c.t,
-            expected: c.expected,
-            before: before[i],
+        Verified {
+            objective: problem.objective(&deltas, &satisfied),
+            values,
             after,
-            satisfied,
-            unsatisfied,
-            residual: residuals[i].clone(),
-        });
+            proven_optimal,
+        }
+    };
+    let unchanged = || {
+        let mut v = assess(encoded.old.clone(), false);
+        v.objective = v.objective.min(encoded.objective_unchanged);
+        v
+    };
+    let Some(solution) = &solved.solution else {
+        return unchanged();
+    };
+    let rounded = assess(
+        round_and_verify(machine, &encoded.old, problem, solution, corrections),
+        solution.proven_optimal,
+    );
+    if rounded.objective <= encoded.objective_unchanged {
+        return rounded;
     }
-    let changes: Vec<Change> = ids
+    // Rounding may cost more than a small penalty is worth.
+    let mut exact = encoded.old.clone();
+    for (p, d) in problem.params.iter().zip(&solution.deltas) {
+        exact[p.id.index()] = p.value + d;
+    }
+    let exact = assess(exact, solution.proven_optimal);
+    if exact.objective <= encoded.objective_unchanged {
+        exact
+    } else {
+        unchanged()
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn report(
+    machine: &Machine,
+    encoded: &Encoded,
+    solved: &Solved,
+    verified: Verified,
+    corrections: &[CorrectionInput],
+    traces: &[TraceSteps],
+    solve_ms: f64,
+    deadline: Instant,
+) -> Repair {
+    let Verified {
+        values,
+        after,
+        objective,
+        proven_optimal,
+    } = verified;
+    let outcomes: Vec<CorrectionOutcome> = corrections
         .iter()
-        .filter(|id| values[id.index()] != old[id.index()])
-        .map(|&id| Change {
-            param: id,
-            old: old[id.index()],
-            new: values[id.index()],
+        .enumerate()
+        .map(|(i, c)| {
+            let satisfied = after[i] == Some(c.expected);
+            let unsatisfied = (!satisfied).then(|| {
+                explain(
+                    &encoded.problem,
+                    solved.thresholds,
+                    i,
+                    &encoded.residuals[i],
+                    deadline,
+                )
+            });
+            CorrectionOutcome {
+                trace: c.trace.clone(),
+                t: c.t,
+                expected: c.expected,
+                before: encoded.before[i],
+                after: after[i].unwrap_or(encoded.before[i]),
+                satisfied,
+                unsatisfied,
+                residual: encoded.residuals[i].clone(),
+            }
         })
         .collect();
-    let status = if timed_out {
+    let old = &encoded.old;
+    let changes: Vec<Change> = encoded
+        .problem
+        .params
+        .iter()
+        .filter(|p| values[p.id.index()] != old[p.id.index()])
+        .map(|p| Change {
+            param: p.id,
+            old: old[p.id.index()],
+            new: values[p.id.index()],
+        })
+        .collect();
+    let status = if solved.timed_out {
         Status::Timeout
     } else if !changes.is_empty() {
         Status::Repaired
@@ -437,21 +539,21 @@ pub fn repair(
             })
             .collect()
     } else {
-        impact(machine, &old, &values, corrections, traces)
+        impact(machine, old, &values, corrections, traces)
     };
-    Ok(Repair {
+    Repair {
         status,
         changes,
         values,
         corrections: outcomes,
         objective,
-        objective_unchanged,
+        objective_unchanged: encoded.objective_unchanged,
         solve_ms,
-        engine,
+        engine: solved.engine,
         proven_optimal,
         impact,
-        nonlinear,
-    })
+        nonlinear: encoded.nonlinear,
+    }
 }
 
 fn has_product(sym: &residual::Sym) -> bool {
@@ -567,7 +669,10 @@ fn explain(
         return match alone {
             boxes::Alone::Contradictory => impossible(),
             boxes::Alone::OutsideBounds => Unsatisfied::OutsideBounds,
-            boxes::Alone::Cost(cost) => Unsatisfied::NotWorthIt { cost: Some(cost) },
+            boxes::Alone::Cost(cost) if cost >= problem.penalty => {
+                Unsatisfied::CostsMoreThanPenalty { cost }
+            }
+            boxes::Alone::Cost(cost) => Unsatisfied::Conflicts { cost },
         };
     }
     let budget = deadline
@@ -585,7 +690,7 @@ fn explain(
                 _ => Unsatisfied::OutsideBounds,
             }
         }
-        _ => Unsatisfied::NotWorthIt { cost: None },
+        _ => Unsatisfied::NotWorthIt,
     }
 }
 

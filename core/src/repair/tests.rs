@@ -134,7 +134,7 @@ fn conflicting_corrections_follow_the_penalty() {
     assert!(!r.corrections[2].satisfied);
     assert!(matches!(
         r.corrections[2].unsatisfied,
-        Some(Unsatisfied::NotWorthIt { .. })
+        Some(Unsatisfied::CostsMoreThanPenalty { .. } | Unsatisfied::Conflicts { .. })
     ));
 
     let r = run(&m, &[a, b, c], Options::default());

@@ -1,7 +1,9 @@
 //! Traces: the recorded inputs, program variables and states of a run.
 //!
-//! For now only the element type of SPEC §5; the readers with random access
-//! by `t` come with the traces work.
+//! A [`TraceElement`] is one timestep in the shape of SPEC §5; a [`Trace`]
+//! holds a whole trace, found by `t`. JSON Lines traces are read whole by
+//! [`read_jsonl`]; MCAP and an indexed random-access reader come with the
+//! traces work, behind the same [`Trace`] API.
 
 mod element;
 mod jsonl;
