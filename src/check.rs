@@ -1,21 +1,38 @@
-//! `srtr check`: parse, type-check and analyse every machine under PATH.
+//! `srtr check`: every machine under PATH parsed, type-checked and analysed,
+//! and every project's recorded corrections evaluated with the current
+//! parameters (the pre-commit and CI gate, SPEC §7).
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use codespan_reporting::term::termcolor::WriteColor;
-use srtr_core::diagnostic::Severity;
+use serde::Serialize;
+use srtr_core::diagnostic::{Code, Severity};
+use srtr_core::gate;
 
-use crate::render::{self, FileReport};
-use crate::{ColorMode, Format, Outcome};
+use crate::render::{self, FileReport, JsonDiagnostic};
+use crate::{ColorMode, Outcome};
 
-pub fn run(paths: &[PathBuf], format: Format, color: ColorMode) -> Outcome {
-    let files = match crate::files::rsm_files(paths) {
-        Ok(files) => files,
+/// How `check` reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum CheckFormat {
+    /// Compiler-style messages with source snippets.
+    Human,
+    /// A list of `{file, line, column, end_line, end_column, severity, code, message}`.
+    Json,
+    /// GitHub Actions workflow commands (`::error file=…,line=…::…`).
+    Github,
+    /// SARIF 2.1.0, for code-scanning tools.
+    Sarif,
+}
+
+pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: ColorMode) -> Outcome {
+    let found = match crate::files::check_inputs(paths) {
+        Ok(found) => found,
         Err(message) => return usage_error(&message),
     };
-    let mut sources = Vec::with_capacity(files.len());
-    for path in &files {
+    let mut sources = Vec::with_capacity(found.machines.len());
+    for path in &found.machines {
         match crate::files::read_source(path) {
             Ok(text) => sources.push((path, text)),
             Err(message) => return usage_error(&message),
@@ -25,39 +42,67 @@ pub fn run(paths: &[PathBuf], format: Format, color: ColorMode) -> Outcome {
         .iter()
         .map(|(_, text)| srtr_core::analyze(text))
         .collect();
-    let reports: Vec<FileReport<'_>> = sources
+    let projects: Vec<gate::ProjectCheck> = found
+        .projects
+        .iter()
+        .map(|p| gate::check_project(p))
+        .collect();
+    let mut reports: Vec<FileReport<'_>> = sources
         .iter()
         .zip(&analyses)
         .map(|((path, text), analysis)| FileReport {
-            name: path.display().to_string(),
+            name: crate::load::shown(path),
             text,
             diagnostics: &analysis.diagnostics,
         })
         .collect();
+    reports.extend(projects.iter().map(|p| FileReport {
+        name: crate::load::shown(&p.path),
+        text: &p.source,
+        diagnostics: &p.diagnostics,
+    }));
 
     let count = |severity| {
-        analyses
+        reports
             .iter()
-            .flat_map(|a| &a.diagnostics)
+            .flat_map(|r| r.diagnostics)
             .filter(|d| d.severity == severity)
             .count()
     };
     let errors = count(Severity::Error);
     let warnings = count(Severity::Warning);
+    let corrections: usize = projects.iter().map(|p| p.corrections).sum();
 
+    let mut out = std::io::stdout().lock();
     let written = match format {
-        Format::Json => {
+        CheckFormat::Json => {
             let all: Vec<_> = reports.iter().flat_map(render::json_diagnostics).collect();
-            let mut out = std::io::stdout().lock();
             serde_json::to_writer_pretty(&mut out, &all)
                 .map_err(std::io::Error::from)
                 .and_then(|()| writeln!(out))
         }
-        Format::Human => {
+        CheckFormat::Github => {
+            let all: Vec<_> = reports.iter().flat_map(render::json_diagnostics).collect();
+            github(&mut out, &all)
+        }
+        CheckFormat::Sarif => {
+            let all: Vec<_> = reports.iter().flat_map(render::json_diagnostics).collect();
+            serde_json::to_writer_pretty(&mut out, &sarif(&all))
+                .map_err(std::io::Error::from)
+                .and_then(|()| writeln!(out))
+        }
+        CheckFormat::Human => {
+            drop(out);
             let writer = render::stdout(color);
             let mut buffer = writer.buffer();
-            human(&mut buffer, &reports, files.len(), errors, warnings)
-                .and_then(|()| writer.print(&buffer))
+            let summary = Summary {
+                files: found.machines.len(),
+                projects: projects.len(),
+                corrections,
+                errors,
+                warnings,
+            };
+            human(&mut buffer, &reports, &summary).and_then(|()| writer.print(&buffer))
         }
     };
     if let Err(error) = written
@@ -65,39 +110,242 @@ pub fn run(paths: &[PathBuf], format: Format, color: ColorMode) -> Outcome {
     {
         return usage_error(&format!("cannot write the report: {error}"));
     }
-    if files.is_empty() {
-        eprintln!("warning: no .rsm files found");
+    if found.machines.is_empty() && found.projects.is_empty() {
+        eprintln!("warning: no .rsm files or srtr.toml projects found");
     }
-    if errors > 0 {
+    if errors > 0 && !exit_zero {
         Outcome::Findings
     } else {
         Outcome::Clean
     }
 }
 
+struct Summary {
+    files: usize,
+    projects: usize,
+    corrections: usize,
+    errors: usize,
+    warnings: usize,
+}
+
+fn plural(n: usize, word: &str) -> String {
+    format!("{n} {word}{}", if n == 1 { "" } else { "s" })
+}
+
 fn human(
     out: &mut dyn WriteColor,
     reports: &[FileReport<'_>],
-    files: usize,
-    errors: usize,
-    warnings: usize,
+    summary: &Summary,
 ) -> std::io::Result<()> {
     for report in reports {
         render::human(out, report)?;
     }
-    let plural = |n: usize, word: &str| format!("{n} {word}{}", if n == 1 { "" } else { "s" });
-    let checked = plural(files, "file");
-    match (errors, warnings) {
-        (0, 0) => writeln!(out, "checked {checked}: no problems found"),
-        (0, w) => writeln!(out, "checked {checked}: {}", plural(w, "warning")),
-        (e, 0) => writeln!(out, "checked {checked}: {}", plural(e, "error")),
-        (e, w) => writeln!(
-            out,
-            "checked {checked}: {}, {}",
-            plural(e, "error"),
-            plural(w, "warning")
-        ),
+    let mut checked = plural(summary.files, "file");
+    if summary.projects > 0 {
+        checked += &format!(
+            " and {} ({})",
+            plural(summary.projects, "project"),
+            plural(summary.corrections, "correction")
+        );
     }
+    let found = match (summary.errors, summary.warnings) {
+        (0, 0) => "no problems found".to_owned(),
+        (0, w) => plural(w, "warning"),
+        (e, 0) => plural(e, "error"),
+        (e, w) => format!("{}, {}", plural(e, "error"), plural(w, "warning")),
+    };
+    writeln!(out, "checked {checked}: {found}")
+}
+
+/// GitHub workflow commands: one annotation per diagnostic.
+fn github(out: &mut dyn Write, all: &[JsonDiagnostic]) -> std::io::Result<()> {
+    for d in all {
+        let command = match d.severity {
+            "error" => "error",
+            "warning" => "warning",
+            _ => "notice",
+        };
+        writeln!(
+            out,
+            "::{command} file={},line={},col={},endLine={},endColumn={},title={}::{}",
+            escape_property(&d.file),
+            d.line,
+            d.column,
+            d.end_line,
+            d.end_column,
+            escape_property(&format!("srtr {}", d.code)),
+            escape_data(&d.message)
+        )?;
+    }
+    Ok(())
+}
+
+/// Workflow command data: `%`, CR and LF escaped.
+fn escape_data(s: &str) -> String {
+    s.replace('%', "%25")
+        .replace('\r', "%0D")
+        .replace('\n', "%0A")
+}
+
+/// Workflow command properties: also `:` and `,`.
+fn escape_property(s: &str) -> String {
+    escape_data(s).replace(':', "%3A").replace(',', "%2C")
+}
+
+#[derive(Serialize)]
+struct Sarif {
+    #[serde(rename = "$schema")]
+    schema: &'static str,
+    version: &'static str,
+    runs: Vec<SarifRun>,
+}
+
+#[derive(Serialize)]
+struct SarifRun {
+    tool: SarifTool,
+    results: Vec<SarifResult>,
+}
+
+#[derive(Serialize)]
+struct SarifTool {
+    driver: SarifDriver,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SarifDriver {
+    name: &'static str,
+    version: &'static str,
+    information_uri: &'static str,
+    rules: Vec<SarifRule>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SarifRule {
+    id: &'static str,
+    short_description: SarifText,
+    help_uri: String,
+}
+
+#[derive(Serialize)]
+struct SarifText {
+    text: String,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SarifResult {
+    rule_id: &'static str,
+    rule_index: usize,
+    level: &'static str,
+    message: SarifText,
+    locations: Vec<SarifLocation>,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SarifLocation {
+    physical_location: SarifPhysical,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SarifPhysical {
+    artifact_location: SarifArtifact,
+    region: SarifRegion,
+}
+
+#[derive(Serialize)]
+struct SarifArtifact {
+    uri: String,
+}
+
+#[derive(Serialize)]
+#[serde(rename_all = "camelCase")]
+struct SarifRegion {
+    start_line: usize,
+    start_column: usize,
+    end_line: usize,
+    end_column: usize,
+}
+
+/// SARIF 2.1.0: every code is a rule with a stable id (the code) and its
+/// index in `Code::ALL`.
+fn sarif(all: &[JsonDiagnostic]) -> Sarif {
+    let rules = Code::ALL
+        .iter()
+        .map(|code| SarifRule {
+            id: code.as_str(),
+            short_description: SarifText {
+                text: code.summary().to_owned(),
+            },
+            help_uri: format!(
+                "https://example.invalid/srtr/docs/diagnostics.md#{}",
+                code.as_str()
+            ),
+        })
+        .collect();
+    let results = all
+        .iter()
+        .map(|d| SarifResult {
+            rule_id: d.code,
+            rule_index: Code::ALL
+                .iter()
+                .position(|c| c.as_str() == d.code)
+                .unwrap_or(0),
+            level: match d.severity {
+                "error" => "error",
+                "warning" => "warning",
+                _ => "note",
+            },
+            message: SarifText {
+                text: d.message.clone(),
+            },
+            locations: vec![SarifLocation {
+                physical_location: SarifPhysical {
+                    artifact_location: SarifArtifact { uri: uri(&d.file) },
+                    region: SarifRegion {
+                        start_line: d.line,
+                        start_column: d.column,
+                        end_line: d.end_line,
+                        end_column: d.end_column,
+                    },
+                },
+            }],
+        })
+        .collect();
+    Sarif {
+        schema: "https://json.schemastore.org/sarif-2.1.0.json",
+        version: "2.1.0",
+        runs: vec![SarifRun {
+            tool: SarifTool {
+                driver: SarifDriver {
+                    name: "srtr",
+                    version: env!("CARGO_PKG_VERSION"),
+                    information_uri: "https://example.invalid/srtr",
+                    rules,
+                },
+            },
+            results,
+        }],
+    }
+}
+
+/// A relative path as a URI reference (forward slashes, spaces and `%`
+/// escaped).
+fn uri(file: &str) -> String {
+    let path = Path::new(file);
+    let text: Vec<String> = path
+        .components()
+        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+        .collect();
+    let joined = if path.is_absolute() {
+        format!("file://{}", file.replace('\\', "/"))
+    } else {
+        text.join("/")
+    };
+    joined.replace('%', "%25").replace(' ', "%20")
 }
 
 fn usage_error(message: &str) -> Outcome {

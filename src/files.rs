@@ -7,22 +7,50 @@ use std::path::{Path, PathBuf};
 /// Folders never searched: build output and dependencies.
 const SKIPPED_FOLDERS: &[&str] = &["target", "node_modules"];
 
-/// Every `.rsm` file that `paths` name: files as given, folders searched
-/// recursively in sorted order (hidden folders and build output skipped).
-pub fn rsm_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
-    let mut found = Vec::new();
+/// What `srtr check` works on: machines and project files.
+#[derive(Debug, Default)]
+pub struct CheckInputs {
+    pub machines: Vec<PathBuf>,
+    pub projects: Vec<PathBuf>,
+}
+
+/// The `.rsm` files and `srtr.toml` projects that `paths` name: folders are
+/// searched recursively for both; a `.rsm` file is that machine alone (its
+/// project's corrections are checked when the folder or the `srtr.toml` is
+/// given).
+pub fn check_inputs(paths: &[PathBuf]) -> Result<CheckInputs, String> {
+    let mut found = CheckInputs::default();
+    let push = |list: &mut Vec<PathBuf>, path: PathBuf| {
+        if !list.contains(&path) {
+            list.push(path);
+        }
+    };
     for path in paths {
         let metadata = fs::metadata(path).map_err(|error| cannot_read(path, &error))?;
         if metadata.is_dir() {
-            walk(path, &mut found).map_err(|(path, error)| cannot_read(&path, &error))?;
+            let mut files = Vec::new();
+            walk(path, &mut files).map_err(|(path, error)| cannot_read(&path, &error))?;
+            for file in files {
+                if file.extension().is_some_and(|e| e == "rsm") {
+                    push(&mut found.machines, file);
+                } else {
+                    push(&mut found.projects, file);
+                }
+            }
+        } else if path
+            .file_name()
+            .is_some_and(|n| n == srtr_core::project::FILE_NAME)
+        {
+            push(&mut found.projects, path.clone());
         } else {
-            found.push(path.clone());
+            push(&mut found.machines, path.clone());
         }
     }
-    found.dedup();
     Ok(found)
 }
 
+/// Every `.rsm` and `srtr.toml` file below `folder`, in sorted order,
+/// skipping hidden folders and build output.
 fn walk(folder: &Path, found: &mut Vec<PathBuf>) -> Result<(), (PathBuf, io::Error)> {
     let entries = fs::read_dir(folder).map_err(|error| (folder.to_owned(), error))?;
     let mut entries: Vec<_> = entries
@@ -38,7 +66,9 @@ fn walk(folder: &Path, found: &mut Vec<PathBuf>) -> Result<(), (PathBuf, io::Err
             if !name.starts_with('.') && !SKIPPED_FOLDERS.contains(&name.as_ref()) {
                 walk(&path, found)?;
             }
-        } else if path.extension().is_some_and(|ext| ext == "rsm") {
+        } else if path.extension().is_some_and(|ext| ext == "rsm")
+            || name == srtr_core::project::FILE_NAME
+        {
             found.push(path);
         }
     }

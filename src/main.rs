@@ -32,18 +32,25 @@ struct Cli {
 
 #[derive(Debug, Subcommand)]
 enum Command {
-    /// Parse, type-check and analyse machines; report every problem.
+    /// Check machines and their recorded corrections; report every problem.
     ///
-    /// PATH is an .rsm file or a folder, searched recursively for .rsm files
-    /// (default: the current folder). Exits 1 when any error is found.
+    /// PATH is an .rsm file, a srtr.toml or a folder, searched recursively
+    /// for both (default: the current folder). Machines are parsed,
+    /// type-checked and analysed; every project's corrections are evaluated
+    /// with the current parameters, and each violated one is an error at its
+    /// line in srtr.toml. No solver runs. Exits 1 when any error is found.
     Check {
         /// Files or folders to check.
         #[arg(value_name = "PATH", default_value = ".")]
         paths: Vec<PathBuf>,
 
         /// Output format.
-        #[arg(long, value_enum, default_value_t = Format::Human)]
-        format: Format,
+        #[arg(long, value_enum, default_value_t = check::CheckFormat::Human)]
+        format: check::CheckFormat,
+
+        /// Exit 0 even when errors are found (usage and I/O errors still exit 2).
+        #[arg(long)]
+        exit_zero: bool,
     },
 
     /// List each parameter with its value, bounds and repairability.
@@ -184,7 +191,11 @@ fn main() -> ExitCode {
         }
     };
     let outcome = match cli.command {
-        Command::Check { paths, format } => check::run(&paths, format, cli.color),
+        Command::Check {
+            paths,
+            format,
+            exit_zero,
+        } => check::run(&paths, format, exit_zero, cli.color),
         Command::Params { path, format } => params::run(&path, format, cli.color),
         Command::Residual {
             path,

@@ -34,8 +34,10 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 #[test]
-fn check_samples_is_clean() {
-    let output = srtr(&["check", "samples"]);
+fn check_of_the_sample_machine_alone_is_clean() {
+    // An .rsm path is that machine alone; its project's corrections are
+    // checked when the folder or srtr.toml is given (tests/check_gate.rs).
+    let output = srtr(&["check", "samples/fig3/attacker.rsm"]);
     assert_eq!(
         output.status.code(),
         Some(0),
@@ -44,7 +46,7 @@ fn check_samples_is_clean() {
         stderr(&output)
     );
     assert!(
-        stdout(&output).contains("no problems found"),
+        stdout(&output).contains("checked 1 file: no problems found"),
         "{}",
         stdout(&output)
     );

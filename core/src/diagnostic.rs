@@ -27,11 +27,11 @@ impl Severity {
 }
 
 macro_rules! codes {
-    ($($(#[$doc:meta])* $variant:ident = $name:literal,)*) => {
+    ($($(#[doc = $doc:literal])* $variant:ident = $name:literal,)*) => {
         /// The stable identity of a kind of diagnostic.
         #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
         pub enum Code {
-            $($(#[$doc])* $variant,)*
+            $($(#[doc = $doc])* $variant,)*
         }
 
         impl Code {
@@ -42,6 +42,14 @@ macro_rules! codes {
             pub fn as_str(self) -> &'static str {
                 match self {
                     $(Code::$variant => $name,)*
+                }
+            }
+
+            /// One sentence on what the code means (its doc comment), for
+            /// rule descriptions such as SARIF's.
+            pub fn summary(self) -> &'static str {
+                match self {
+                    $(Code::$variant => concat!($($doc),*).trim(),)*
                 }
             }
         }
@@ -103,6 +111,12 @@ codes! {
     UnrepairableParameter = "unrepairable-parameter",
     /// Repairable parameters multiplied together (or a division by one).
     NonlinearRepair = "nonlinear-repair",
+    /// A project file (`srtr.toml`) that cannot be read, parsed or resolved:
+    /// a bad key or value, a missing trace, a correction naming an unknown
+    /// trace, timestep or state.
+    InvalidProject = "invalid-project",
+    /// A recorded correction that the current parameters violate.
+    ViolatedCorrection = "violated-correction",
 }
 
 impl fmt::Display for Code {

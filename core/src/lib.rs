@@ -19,6 +19,7 @@ pub mod check;
 pub mod diagnostic;
 pub mod edit;
 pub mod eval;
+pub mod gate;
 pub mod machine;
 pub mod number;
 pub mod project;

@@ -809,6 +809,11 @@ fn documented_examples_give_their_code() {
             continue;
         };
         documented.push(*known);
+        // Project-file codes are shown with a srtr.toml example; the
+        // binary's tests check those.
+        if !section.contains("```rsm\n") && section.contains("```toml\n") {
+            continue;
+        }
         let example = section
             .split("```rsm\n")
             .nth(1)

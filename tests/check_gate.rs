@@ -1,0 +1,195 @@
+//! `srtr check` as the pre-commit and CI gate: recorded corrections
+//! evaluated with the current parameters, in every output format.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+fn srtr(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_srtr"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("run srtr")
+}
+
+fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("check_gate_{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("traces")).expect("create scratch folder");
+    for file in ["attacker.rsm", "srtr.toml", "traces/run1.jsonl"] {
+        std::fs::copy(root().join("samples/fig3").join(file), dir.join(file)).expect("copy");
+    }
+    dir
+}
+
+fn arg(path: &Path) -> &str {
+    path.to_str().expect("UTF-8 path")
+}
+
+#[test]
+fn the_unrepaired_sample_violates_its_correction() {
+    let output = srtr(&["check", "samples"]);
+    assert_eq!(output.status.code(), Some(1));
+    let out = stdout(&output);
+    assert!(
+        out.contains("error[violated-correction]: correction violated: at run1 t=5 the machine returns `GOTO`, not `KICK`"),
+        "{out}"
+    );
+    assert!(out.contains("samples/fig3/srtr.toml:15:10"), "{out}");
+    assert!(
+        out.contains("the correction says: should have kicked"),
+        "{out}"
+    );
+    assert!(
+        out.contains("checked 1 file and 1 project (1 correction): 1 error"),
+        "{out}"
+    );
+    // --exit-zero reports the same and exits 0.
+    let output = srtr(&["check", "samples", "--exit-zero"]);
+    assert_eq!(output.status.code(), Some(0));
+    assert!(stdout(&output).contains("violated-correction"));
+}
+
+#[test]
+fn after_the_repair_the_gate_passes_and_a_later_change_fails_it() {
+    let dir = scratch("repaired");
+    let output = srtr(&["repair", arg(&dir), "--write"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stdout(&output));
+    let output = srtr(&["check", arg(&dir)]);
+    assert_eq!(output.status.code(), Some(0), "{}", stdout(&output));
+    assert!(stdout(&output).contains("(1 correction): no problems found"));
+
+    // Someone lowers maxDist again: the recorded correction breaks.
+    let machine = dir.join("attacker.rsm");
+    let text = std::fs::read_to_string(&machine).expect("read");
+    std::fs::write(&machine, text.replace("maxDist = 80.01", "maxDist = 79")).expect("write");
+    let output = srtr(&["check", arg(&dir.join("srtr.toml")), "--format", "json"]);
+    assert_eq!(output.status.code(), Some(1));
+    let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    let errors: Vec<_> = json.iter().filter(|d| d["severity"] == "error").collect();
+    assert_eq!(errors.len(), 1, "{json:?}");
+    assert_eq!(errors[0]["code"], "violated-correction");
+    assert_eq!(errors[0]["line"], 15);
+    assert_eq!(errors[0]["column"], 10);
+    assert!(
+        errors[0]["file"]
+            .as_str()
+            .expect("file")
+            .ends_with("srtr.toml")
+    );
+}
+
+#[test]
+fn github_annotations_point_at_the_correction() {
+    let output = srtr(&["check", "samples/fig3", "--format", "github"]);
+    assert_eq!(output.status.code(), Some(1));
+    let out = stdout(&output);
+    assert!(
+        out.lines().any(|l| l
+            == "::error file=samples/fig3/srtr.toml,line=15,col=10,endLine=15,endColumn=16,title=srtr violated-correction::correction violated: at run1 t=5 the machine returns `GOTO`, not `KICK`"),
+        "{out}"
+    );
+    assert!(
+        out.lines()
+            .any(|l| l.starts_with("::notice file=samples/fig3/attacker.rsm,line=19")),
+        "{out}"
+    );
+}
+
+#[test]
+fn sarif_has_stable_rule_ids_and_locations() {
+    let output = srtr(&["check", "samples/fig3", "--format", "sarif"]);
+    assert_eq!(output.status.code(), Some(1));
+    let sarif: serde_json::Value = serde_json::from_slice(&output.stdout).expect("JSON");
+    assert_eq!(sarif["version"], "2.1.0");
+    let run = &sarif["runs"][0];
+    assert_eq!(run["tool"]["driver"]["name"], "srtr");
+    let rules = run["tool"]["driver"]["rules"].as_array().expect("rules");
+    let results = run["results"].as_array().expect("results");
+    let violated = results
+        .iter()
+        .find(|r| r["ruleId"] == "violated-correction")
+        .expect("the violated correction");
+    assert_eq!(violated["level"], "error");
+    let index = violated["ruleIndex"].as_u64().expect("index") as usize;
+    assert_eq!(rules[index]["id"], "violated-correction");
+    let location = &violated["locations"][0]["physicalLocation"];
+    assert_eq!(
+        location["artifactLocation"]["uri"],
+        "samples/fig3/srtr.toml"
+    );
+    assert_eq!(location["region"]["startLine"], 15);
+    assert_eq!(location["region"]["startColumn"], 10);
+    let note = results
+        .iter()
+        .find(|r| r["ruleId"] == "unrepairable-parameter")
+        .expect("the note");
+    assert_eq!(note["level"], "note");
+}
+
+#[test]
+fn project_problems_are_diagnostics_at_their_line() {
+    let dir = scratch("broken");
+    let toml = std::fs::read_to_string(dir.join("srtr.toml")).expect("read");
+    std::fs::write(dir.join("srtr.toml"), toml.replace("t = 5", "t = 42")).expect("write");
+    let output = srtr(&["check", arg(&dir), "--format", "json"]);
+    assert_eq!(output.status.code(), Some(1));
+    let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    let errors: Vec<_> = json.iter().filter(|d| d["severity"] == "error").collect();
+    assert_eq!(errors.len(), 1, "{json:?}");
+    assert_eq!(errors[0]["code"], "invalid-project");
+    assert_eq!(errors[0]["line"], 14);
+    let message = errors[0]["message"].as_str().expect("message");
+    assert!(message.contains("has no t 42"), "{message}");
+
+    // An unreadable trace is reported on its [traces] entry.
+    std::fs::write(dir.join("srtr.toml"), &toml).expect("write");
+    std::fs::write(
+        dir.join("traces/run1.jsonl"),
+        "{\"t\": 0, \"state\": \"START\"}\nnot json\n",
+    )
+    .expect("write");
+    let output = srtr(&["check", arg(&dir), "--format", "json"]);
+    assert_eq!(output.status.code(), Some(1));
+    let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    let errors: Vec<_> = json.iter().filter(|d| d["severity"] == "error").collect();
+    assert_eq!(errors.len(), 1, "{json:?}");
+    assert_eq!(errors[0]["line"], 10);
+    let message = errors[0]["message"].as_str().expect("message");
+    assert!(message.contains("cannot read trace `run1`"), "{message}");
+    assert!(message.contains("run1.jsonl:2:"), "{message}");
+}
+
+#[test]
+fn a_machine_with_errors_is_reported_once_and_its_corrections_wait() {
+    let dir = scratch("machine_errors");
+    let machine = dir.join("attacker.rsm");
+    let text = std::fs::read_to_string(&machine).expect("read");
+    std::fs::write(&machine, text.replace("return KICK;", "return KIKC;")).expect("write");
+    let output = srtr(&["check", arg(&dir), "--format", "json"]);
+    assert_eq!(output.status.code(), Some(1));
+    let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    let codes: Vec<&str> = json
+        .iter()
+        .filter(|d| d["severity"] == "error")
+        .map(|d| d["code"].as_str().expect("code"))
+        .collect();
+    assert_eq!(codes, ["unknown-name"]);
+}
+
+#[test]
+fn pre_commit_hook_is_declared() {
+    let hooks =
+        std::fs::read_to_string(root().join(".pre-commit-hooks.yaml")).expect("the hook file");
+    assert!(hooks.contains("id: srtr-check"), "{hooks}");
+    assert!(hooks.contains("entry: srtr check"), "{hooks}");
+    assert!(hooks.contains("pass_filenames: false"), "{hooks}");
+}
