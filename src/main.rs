@@ -10,6 +10,7 @@ mod params;
 mod render;
 mod repair;
 mod residual;
+mod trace;
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -91,6 +92,56 @@ enum Command {
     /// holds with the reported values, 1 when some correction stays
     /// violated (or the solver timed out).
     Repair(RepairArgs),
+
+    /// Summarise a trace, print a machine's trace-element schema, or
+    /// convert a trace between JSON Lines and MCAP.
+    #[command(subcommand)]
+    Trace(TraceCommand),
+}
+
+#[derive(Debug, Subcommand)]
+enum TraceCommand {
+    /// Elements, timesteps, states, inputs and duration of a trace.
+    Info {
+        /// A `.jsonl` or `.mcap` trace.
+        file: PathBuf,
+
+        /// The MCAP topic (default `/srtr/trace`).
+        #[arg(long)]
+        topic: Option<String>,
+
+        #[arg(long, value_enum, default_value_t = Format::Human)]
+        format: Format,
+    },
+
+    /// The JSON Schema of one trace element of a machine (SPEC §5).
+    ///
+    /// PATH is an .rsm file, a srtr.toml, or a folder holding one.
+    Schema {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+    },
+
+    /// Convert a trace between JSON Lines and MCAP, losslessly.
+    ///
+    /// The output format follows OUTPUT's extension (.jsonl or .mcap).
+    Convert {
+        input: PathBuf,
+        output: PathBuf,
+
+        /// The MCAP topic to read or write (default `/srtr/trace`).
+        #[arg(long)]
+        topic: Option<String>,
+
+        /// A machine (.rsm, srtr.toml or folder) whose element schema an MCAP
+        /// output carries; without it, a generic element schema.
+        #[arg(long, value_name = "PATH")]
+        machine: Option<PathBuf>,
+
+        /// Replace OUTPUT if it exists.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 #[derive(Debug, Args)]
@@ -203,6 +254,26 @@ fn main() -> ExitCode {
             at,
             format,
         } => residual::run(&path, trace.as_ref(), at, format, cli.color),
+        Command::Trace(TraceCommand::Info {
+            file,
+            topic,
+            format,
+        }) => trace::info(&file, topic.as_deref(), format, cli.color),
+        Command::Trace(TraceCommand::Schema { path }) => trace::schema(&path, cli.color),
+        Command::Trace(TraceCommand::Convert {
+            input,
+            output,
+            topic,
+            machine,
+            force,
+        }) => trace::convert(&trace::ConvertArgs {
+            input: &input,
+            output: &output,
+            topic: topic.as_deref(),
+            machine: machine.as_deref(),
+            force,
+            color: cli.color,
+        }),
         Command::Repair(args) => repair::run(&repair::Args {
             path: &args.path,
             traces: &args.traces,

@@ -28,7 +28,8 @@ fn main() {
             );
         }
         std::fs::write(dir.join("traces/run1.jsonl"), trace).expect("write trace");
-        let mut toml = String::from("machine = \"attacker.rsm\"\n\n[traces]\nrun1 = \"traces/run1.jsonl\"\n");
+        let mut toml =
+            String::from("machine = \"attacker.rsm\"\n\n[traces]\nrun1 = \"traces/run1.jsonl\"\n");
         for c in 0..10 {
             let _ = write!(
                 toml,

@@ -106,7 +106,7 @@ fn evaluate(project: &Project, evaluated: &mut usize) -> Vec<Diagnostic> {
     };
     let mut traces: Vec<(String, Trace)> = Vec::new();
     for trace in &project.traces {
-        match read_trace(&trace.path) {
+        match read_trace(&trace.path, trace.topic.as_deref()) {
             Ok(t) => traces.push((trace.name.clone(), t)),
             Err(error) => {
                 // Paths as the project file writes them.

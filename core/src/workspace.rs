@@ -190,15 +190,12 @@ fn is_name(s: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
 }
 
-/// Reads a trace file, by its extension.
-pub fn read_trace(path: &Path) -> Result<Trace, LoadError> {
+/// Reads a trace file, by its extension: JSON Lines (`.jsonl`, `.ndjson`)
+/// or MCAP (`.mcap`, on `topic` or the default `/srtr/trace`).
+pub fn read_trace(path: &Path, topic: Option<&str>) -> Result<Trace, LoadError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some("jsonl") | Some("ndjson") => trace::read_jsonl(path).map_err(LoadError::Trace),
-        Some("mcap") => Err(LoadError::Io {
-            path: path.to_owned(),
-            message: "MCAP traces are not supported yet; convert the trace to JSON Lines (.jsonl)"
-                .into(),
-        }),
+        Some("mcap") => trace::read_mcap(path, topic).map_err(LoadError::Trace),
         _ => Err(LoadError::Io {
             path: path.to_owned(),
             message: "expected a trace file ending in `.jsonl` or `.mcap`".into(),
@@ -253,7 +250,10 @@ impl Workspace {
         let mut traces = Vec::new();
         if let Some(project) = &project {
             for trace in &project.traces {
-                traces.push((trace.name.clone(), read_trace(&trace.path)?));
+                traces.push((
+                    trace.name.clone(),
+                    read_trace(&trace.path, trace.topic.as_deref())?,
+                ));
             }
         }
         let options = project
@@ -328,7 +328,7 @@ impl Workspace {
                     LoadError::Usage(format!("`{}` is not a file", spec.file.display()))
                 })?,
         };
-        let trace = read_trace(&spec.file)?;
+        let trace = read_trace(&spec.file, None)?;
         match self.traces.iter_mut().find(|(n, _)| *n == name) {
             Some(existing) => existing.1 = trace,
             None => self.traces.push((name.clone(), trace)),

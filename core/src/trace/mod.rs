@@ -1,14 +1,25 @@
 //! Traces: the recorded inputs, program variables and states of a run.
 //!
 //! A [`TraceElement`] is one timestep in the shape of SPEC §5; a [`Trace`]
-//! holds a whole trace, found by `t`. JSON Lines traces are read whole by
-//! [`read_jsonl`]; MCAP and an indexed random-access reader come with the
-//! traces work, behind the same [`Trace`] API.
+//! holds a whole trace, found by `t`. [`read_jsonl`] and [`read_mcap`] read
+//! a file whole into a [`Trace`]; [`McapTrace`] looks elements up in an MCAP
+//! file through its indexes, decompressing one chunk at a time.
+//! [`TraceWriter`] records traces (robot side, once per tick),
+//! [`element_schema`] is the JSON Schema of a machine's element, and
+//! [`Summary`] is what `srtr trace info` shows.
 
 mod element;
 mod jsonl;
+mod mcap;
+mod schema;
 mod sequence;
+mod summary;
+mod writer;
 
+pub use self::mcap::{DEFAULT_TOPIC, McapInfo, McapTrace, read_mcap, read_mcap_with_info};
 pub use element::{TraceElement, TraceValue};
 pub use jsonl::{parse_jsonl, read_jsonl};
+pub use schema::{element_schema, generic_element_schema};
 pub use sequence::{Trace, TraceError};
+pub use summary::Summary;
+pub use writer::{CHUNK_SIZE, TraceFormat, TraceWriter};

@@ -1,6 +1,6 @@
 //! A whole trace in memory: its elements in order of `t`, found by `t`.
 //!
-//! Readers ([`super::read_jsonl`], and the MCAP reader to come) produce a
+//! Readers ([`super::read_jsonl`], [`super::read_mcap`]) produce a
 //! [`Trace`]; everything downstream asks it for elements by timestep and never
 //! sees how they were stored. The API is kept small on purpose so that an
 //! indexed, random-access reader can replace the `Vec` behind it. This module

@@ -1,0 +1,185 @@
+//! Benchmarks of random access to an MCAP trace (issue targets, on a
+//! 1,000,000-element trace of the fig3 attacker in zstd chunks:
+//! `McapTrace::open` ≤ 50 ms median; `get` of a random `t` ≤ 2 ms median,
+//! which decompresses one chunk; `get` of another element of the chunk last
+//! read ≤ 50 µs median; peak resident memory ≤ 100 MB).
+//!
+//! `cargo bench -p srtr-core --bench traces` writes the trace to a temporary
+//! file, then prints the median, minimum and maximum of each, and the peak
+//! resident memory of the whole run (`VmHWM`, writing included). The file was
+//! just written, so reads come from the page cache: these are CPU costs, not
+//! disk latencies.
+
+use std::collections::BTreeMap;
+use std::hint::black_box;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+use srtr_core::trace::{McapTrace, TraceElement, TraceFormat, TraceValue, TraceWriter};
+
+const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
+const ELEMENTS: u64 = 1_000_000;
+
+/// A plausible element of the fig3 attacker at timestep `t`: a robot
+/// circling towards a moving ball, recorded at 60 Hz with stamps.
+fn element(t: u64) -> TraceElement {
+    let time = t as f64 / 60.0;
+    let ball = [
+        30.0 + 5.0 * (time * 0.3).sin(),
+        40.0 + 5.0 * (time * 0.2).cos(),
+    ];
+    let robot = [
+        ball[0] - 20.0 * (time * 0.05).cos(),
+        ball[1] - 20.0 * (time * 0.05).sin(),
+    ];
+    let robot_angle = (time * 0.07).sin() * std::f64::consts::PI;
+    let state = match t % 600 {
+        0 => "START",
+        1..=500 => "GOTO",
+        501..=598 => "KICK",
+        _ => "END",
+    };
+    let last_kick = (t / 600 * 600) as f64 / 60.0;
+    TraceElement {
+        t,
+        state: state.to_owned(),
+        inputs: BTreeMap::from([
+            ("ballLoc".to_owned(), TraceValue::Vec2(ball)),
+            ("robotLoc".to_owned(), TraceValue::Vec2(robot)),
+            ("robotAng".to_owned(), TraceValue::Num(robot_angle)),
+            (
+                "targetAng".to_owned(),
+                TraceValue::Num((ball[1] - robot[1]).atan2(ball[0] - robot[0])),
+            ),
+            ("time".to_owned(), TraceValue::Num(time)),
+        ]),
+        vars: BTreeMap::from([
+            ("lastKick".to_owned(), TraceValue::Num(last_kick)),
+            (
+                "timeInKick".to_owned(),
+                TraceValue::Num(if state == "KICK" {
+                    time - last_kick
+                } else {
+                    0.0
+                }),
+            ),
+        ]),
+        stamp: Some(1_700_000_000.0 + time),
+    }
+}
+
+/// The median, minimum and maximum of `samples`, printed.
+fn report(name: &str, mut samples: Vec<Duration>, target: Duration) {
+    samples.sort();
+    let median = samples[samples.len() / 2];
+    let verdict = if median <= target {
+        "ok"
+    } else {
+        "OVER TARGET"
+    };
+    println!(
+        "{name:<44} median {:>11?}   min {:>11?}   max {:>11?}   ({} runs; target {:?}: {verdict})",
+        median,
+        samples[0],
+        samples[samples.len() - 1],
+        samples.len(),
+        target,
+    );
+}
+
+/// A small xorshift generator: the benchmark needs no statistical quality.
+struct Random(u64);
+
+impl Random {
+    fn below(&mut self, bound: u64) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0 % bound
+    }
+}
+
+/// The peak resident memory of this process, in kB.
+fn peak_resident_kb() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|line| line.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn write_trace(path: &Path) {
+    let analysis = srtr_core::analyze(FIG3);
+    let machine = analysis.runnable().expect("fig3 checks clean");
+    let schema = srtr_core::trace::element_schema(machine);
+    let start = Instant::now();
+    let mut writer =
+        TraceWriter::create(path, TraceFormat::Mcap, None, Some(schema)).expect("creates");
+    for t in 0..ELEMENTS {
+        writer.write(&element(t)).expect("writes");
+    }
+    writer.finish().expect("finishes");
+    let size = std::fs::metadata(path).expect("written").len();
+    println!(
+        "wrote {ELEMENTS} elements in {:.2?}: {:.1} MB ({:.0} bytes an element)",
+        start.elapsed(),
+        size as f64 / 1e6,
+        size as f64 / ELEMENTS as f64
+    );
+}
+
+fn main() {
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let path = dir.path().join("fig3.mcap");
+    write_trace(&path);
+
+    let samples: Vec<Duration> = (0..60)
+        .map(|_| {
+            let start = Instant::now();
+            black_box(McapTrace::open(&path, None).expect("opens"));
+            start.elapsed()
+        })
+        .collect();
+    report("McapTrace::open", samples, Duration::from_millis(50));
+
+    let mut trace = McapTrace::open(&path, None).expect("opens");
+    assert_eq!(trace.len() as u64, ELEMENTS);
+    assert!(!trace.indexed_by_scan());
+    let expected = element(123_456);
+    assert_eq!(trace.get(123_456).expect("reads"), Some(expected));
+
+    let mut random = Random(0x9E37_79B9_7F4A_7C15);
+    let mut random_samples = Vec::new();
+    let mut same_chunk_samples = Vec::new();
+    for _ in 0..400 {
+        let t = random.below(ELEMENTS - 1);
+        let start = Instant::now();
+        let found = trace.get(black_box(t)).expect("reads");
+        random_samples.push(start.elapsed());
+        assert!(found.is_some());
+        // The neighbour is in the same chunk, but for the rare chunk end.
+        let start = Instant::now();
+        let found = trace.get(black_box(t + 1)).expect("reads");
+        same_chunk_samples.push(start.elapsed());
+        assert!(found.is_some());
+    }
+    report(
+        "McapTrace::get, random t (one chunk)",
+        random_samples,
+        Duration::from_millis(2),
+    );
+    report(
+        "McapTrace::get, t in the chunk last read",
+        same_chunk_samples,
+        Duration::from_micros(50),
+    );
+
+    match peak_resident_kb() {
+        Some(kb) => {
+            let mb = kb as f64 / 1024.0;
+            let verdict = if mb <= 100.0 { "ok" } else { "OVER TARGET" };
+            println!(
+                "peak resident memory (VmHWM)                 {mb:.1} MB (target 100 MB: {verdict})"
+            );
+        }
+        None => println!("peak resident memory: /proc/self/status has no VmHWM"),
+    }
+}

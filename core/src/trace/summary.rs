@@ -1,0 +1,94 @@
+//! What `srtr trace info` says about a trace: its size, timesteps, states,
+//! inputs and duration.
+
+use std::collections::BTreeMap;
+
+use super::{Trace, TraceValue};
+
+/// A summary of one trace.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Summary {
+    pub elements: usize,
+    /// First and last `t`.
+    pub t_range: Option<(u64, u64)>,
+    /// Timesteps missing between the first and the last (gaps are allowed).
+    pub gaps: u64,
+    /// Every state recorded, with how many elements are in it, by name.
+    pub states: BTreeMap<String, usize>,
+    /// Every input and var, with the kinds of values recorded for it.
+    pub inputs: BTreeMap<String, Vec<&'static str>>,
+    pub vars: BTreeMap<String, Vec<&'static str>>,
+    /// First and last `stamp`, in seconds, when the elements have stamps.
+    pub stamps: Option<(f64, f64)>,
+}
+
+impl Summary {
+    pub fn of(trace: &Trace) -> Summary {
+        let mut states: BTreeMap<String, usize> = BTreeMap::new();
+        let mut inputs: BTreeMap<String, Vec<&'static str>> = BTreeMap::new();
+        let mut vars: BTreeMap<String, Vec<&'static str>> = BTreeMap::new();
+        let mut stamps: Option<(f64, f64)> = None;
+        for element in trace.iter() {
+            *states.entry(element.state.clone()).or_default() += 1;
+            for (slots, values) in [(&mut inputs, &element.inputs), (&mut vars, &element.vars)] {
+                for (name, value) in values {
+                    let kinds = slots.entry(name.clone()).or_default();
+                    let kind = kind(value);
+                    if !kinds.contains(&kind) {
+                        kinds.push(kind);
+                    }
+                }
+            }
+            if let Some(stamp) = element.stamp {
+                stamps = Some(match stamps {
+                    None => (stamp, stamp),
+                    Some((lo, hi)) => (lo.min(stamp), hi.max(stamp)),
+                });
+            }
+        }
+        let t_range = trace.t_range();
+        let gaps = t_range.map_or(0, |(first, last)| {
+            (last - first + 1).saturating_sub(trace.len() as u64)
+        });
+        Summary {
+            elements: trace.len(),
+            t_range,
+            gaps,
+            states,
+            inputs,
+            vars,
+            stamps,
+        }
+    }
+}
+
+/// The RSM type a recorded value fits, or what it is.
+fn kind(value: &TraceValue) -> &'static str {
+    match value {
+        TraceValue::Bool(_) => "bool",
+        TraceValue::Num(_) => "num",
+        TraceValue::Vec2(_) => "vec2",
+        TraceValue::Other(_) => "other",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn summarises_the_fig3_trace() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/fig3/traces/run1.jsonl");
+        let trace = crate::trace::read_jsonl(&path).expect("reads");
+        let s = Summary::of(&trace);
+        assert_eq!(s.elements, 9);
+        assert_eq!(s.t_range, Some((0, 8)));
+        assert_eq!(s.gaps, 0);
+        assert_eq!(s.states.get("GOTO"), Some(&8));
+        assert_eq!(s.states.get("START"), Some(&1));
+        assert_eq!(s.inputs["ballLoc"], vec!["vec2"]);
+        assert_eq!(s.vars["lastKick"], vec!["num"]);
+        assert_eq!(s.stamps, Some((0.0, 8.0)));
+    }
+}
