@@ -77,7 +77,11 @@ fn main() -> ExitCode {
                 return ExitCode::FAILURE;
             }
         };
-        time_in_kick = if next == "KICK" { time_in_kick + 0.1 } else { 0.0 };
+        time_in_kick = if next == "KICK" {
+            time_in_kick + 0.1
+        } else {
+            0.0
+        };
         state = next;
         if state == "GOTO" {
             robot[0] = (robot[0] + 4.0).min(0.0);

@@ -66,6 +66,6 @@ impl Checker {
     }
 
     fn is_used(&self, symbol: Symbol) -> bool {
-        self.uses.get(&symbol).is_some_and(|&n| n > 0)
+        self.used.contains(symbol)
     }
 }

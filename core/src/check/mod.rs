@@ -135,6 +135,44 @@ pub fn check(file: ast::SourceFile, syntax_errors: Vec<Diagnostic>) -> Analysis 
     }
 }
 
+/// Which inputs, vars, parameters and `let`s some expression reads, by id:
+/// the lints report the others as unused. Flags in vectors rather than a map,
+/// since every name in the transition function marks one.
+#[derive(Debug, Default)]
+struct Used {
+    inputs: Vec<bool>,
+    vars: Vec<bool>,
+    params: Vec<bool>,
+    lets: Vec<bool>,
+}
+
+impl Used {
+    fn insert(&mut self, symbol: Symbol) {
+        let (flags, index) = match symbol {
+            Symbol::Input(id) => (&mut self.inputs, id.index()),
+            Symbol::Var(id) => (&mut self.vars, id.index()),
+            Symbol::Param(id) => (&mut self.params, id.index()),
+            Symbol::Let(id) => (&mut self.lets, id.index()),
+            Symbol::Machine | Symbol::State(_) | Symbol::Builtin(_) => return,
+        };
+        if flags.len() <= index {
+            flags.resize(index + 1, false);
+        }
+        flags[index] = true;
+    }
+
+    fn contains(&self, symbol: Symbol) -> bool {
+        let (flags, index) = match symbol {
+            Symbol::Input(id) => (&self.inputs, id.index()),
+            Symbol::Var(id) => (&self.vars, id.index()),
+            Symbol::Param(id) => (&self.params, id.index()),
+            Symbol::Let(id) => (&self.lets, id.index()),
+            Symbol::Machine | Symbol::State(_) | Symbol::Builtin(_) => return false,
+        };
+        flags.get(index).copied().unwrap_or(false)
+    }
+}
+
 /// One machine-level declaration as the namespace sees it.
 #[derive(Clone, Copy, Debug)]
 struct Global {
@@ -157,10 +195,10 @@ pub(super) struct Checker {
     lets: Vec<Let>,
     /// `let`s in scope, by name; no shadowing means one per name.
     scope: HashMap<String, LetId>,
-    /// Names added to `scope`, popped at the end of their block.
-    scope_log: Vec<String>,
-    /// How often each symbol is read.
-    uses: HashMap<Symbol, usize>,
+    /// The `let`s added to `scope`, popped at the end of their block.
+    scope_log: Vec<LetId>,
+    /// The symbols some expression reads.
+    used: Used,
     /// For each state, whether some `return` names it.
     returned: Vec<bool>,
     occurrences: Vec<Occurrence>,
@@ -183,7 +221,7 @@ impl Checker {
             lets: Vec::new(),
             scope: HashMap::new(),
             scope_log: Vec::new(),
-            uses: HashMap::new(),
+            used: Used::default(),
             returned: Vec::new(),
             occurrences: Vec::new(),
             first_states_decl: None,
@@ -216,7 +254,7 @@ impl Checker {
             symbol,
             is_definition: false,
         });
-        *self.uses.entry(symbol).or_default() += 1;
+        self.used.insert(symbol);
     }
 
     /// Reports a keyword used as a name; the grammar's context-aware lexer
@@ -268,6 +306,19 @@ impl Checker {
 
     fn machine(&mut self, decl: &ast::MachineDecl) -> Option<Machine> {
         self.define(decl.name.span, Symbol::Machine);
+        // Sized once: a big machine would otherwise grow the map many times.
+        let names: usize = decl
+            .decls
+            .iter()
+            .map(|item| match &item.kind {
+                ast::DeclKind::States(names) => names.len(),
+                ast::DeclKind::Input(_) | ast::DeclKind::Var(_) | ast::DeclKind::Param(_) => 1,
+                ast::DeclKind::Start(_)
+                | ast::DeclKind::Final(_)
+                | ast::DeclKind::Transition(_) => 0,
+            })
+            .sum();
+        self.globals.reserve(names);
         let mut start: Option<&ast::Ident> = None;
         let mut finals: Vec<&ast::Ident> = Vec::new();
         let mut transition: Option<(&ast::Block, Span)> = None;

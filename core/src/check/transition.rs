@@ -42,8 +42,8 @@ impl Checker {
             }
             stmts.push(checked);
         }
-        for name in self.scope_log.drain(mark..) {
-            self.scope.remove(&name);
+        for id in self.scope_log.drain(mark..) {
+            self.scope.remove(&self.lets[id.index()].name);
         }
         stmts
     }
@@ -51,14 +51,18 @@ impl Checker {
     fn statement(&mut self, stmt: &ast::Stmt) -> Stmt {
         match &stmt.kind {
             ast::StmtKind::Let { name, value } => {
-                let value = self.expr(value);
+                // Expressions declare no `let`s, so the id is known before the
+                // value is checked, and the definition goes before the uses
+                // in the value: symbols come out in source order, which makes
+                // sorting them cheap.
                 let id = LetId(self.lets.len() as u32);
+                self.define(name.span, Symbol::Let(id));
+                let value = self.expr(value);
                 self.lets.push(Let {
                     name: name.text.clone(),
                     ty: value.ty,
                     span: name.span,
                 });
-                self.define(name.span, Symbol::Let(id));
                 if self.reject_keyword(name) {
                 } else if let Some(global) = self.globals.get(&name.text).copied() {
                     let diagnostic = Diagnostic::error(
@@ -84,7 +88,7 @@ impl Checker {
                     self.error(diagnostic);
                 } else {
                     self.scope.insert(name.text.clone(), id);
-                    self.scope_log.push(name.text.clone());
+                    self.scope_log.push(id);
                 }
                 Stmt::Let {
                     id,
@@ -567,8 +571,17 @@ impl Checker {
     }
 
     fn call(&mut self, function: &ast::Ident, args: &[ast::Expr], span: Span) -> Expr {
+        let builtin = Builtin::from_name(&function.text);
+        if let Some(builtin) = builtin {
+            // Before the arguments' symbols, in source order (see `let`).
+            self.occurrences.push(super::Occurrence {
+                span: function.span,
+                symbol: Symbol::Builtin(builtin),
+                is_definition: false,
+            });
+        }
         let args: Vec<Expr> = args.iter().map(|arg| self.expr(arg)).collect();
-        let Some(builtin) = Builtin::from_name(&function.text) else {
+        let Some(builtin) = builtin else {
             let diagnostic = self.unknown_function(function);
             self.error(diagnostic);
             return Expr {
@@ -577,11 +590,6 @@ impl Checker {
                 span,
             };
         };
-        self.occurrences.push(super::Occurrence {
-            span: function.span,
-            symbol: Symbol::Builtin(builtin),
-            is_definition: false,
-        });
         let params = builtin.params();
         if params.len() != args.len() {
             let plural = if params.len() == 1 { "" } else { "s" };

@@ -5,25 +5,38 @@
 //! out, since [`super::errors`] reports every ERROR and MISSING node. Well-formed
 //! declarations that error recovery wrapped inside an ERROR node are still
 //! lowered, so one typo does not make every later use of a name "unknown".
+//!
+//! Kinds and fields are compared as the ids the language gives them, looked
+//! up once per lowering: `Node::kind` measures a C string on every call, and
+//! `child_by_field_name` compares the field name with each of the grammar's
+//! field names before it looks at a child, which made lowering cost half as
+//! much as parsing.
 
-use tree_sitter::{Node, Tree};
+use std::num::NonZeroU16 as FieldId;
+
+use tree_sitter::{Language, Node, Tree};
 
 use super::ast::{self, *};
 use crate::span::Span;
 
 /// Lowers a parsed tree of `text`.
 pub fn lower(tree: &Tree, text: &str) -> SourceFile {
-    let lowerer = Lowerer { text };
+    let language = tree.language();
+    let lowerer = Lowerer {
+        text,
+        kinds: Kinds::of(&language),
+        fields: Fields::of(&language),
+    };
     let root = tree.root_node();
     let mut machines = Vec::new();
     let mut docs = DocComments::default();
     for child in children(root) {
-        match child.kind() {
-            "doc_comment" => docs.push(lowerer.text(child)),
-            "machine_declaration" => {
+        match lowerer.kind(child) {
+            Kind::DocComment => docs.push(lowerer.text(child)),
+            Kind::MachineDeclaration => {
                 machines.push(lowerer.machine(child, docs.take()));
             }
-            "line_comment" | "block_comment" => {}
+            Kind::LineComment | Kind::BlockComment => {}
             _ => docs.clear(),
         }
     }
@@ -55,8 +68,152 @@ fn children(node: Node<'_>) -> impl Iterator<Item = Node<'_>> {
     })
 }
 
+/// The child of `node` in `field`, the first if there are several.
+fn child(node: Node<'_>, field: FieldId) -> Option<Node<'_>> {
+    node.child_by_field_id(field.get())
+}
+
 fn span(node: Node<'_>) -> Span {
     Span::new(node.start_byte(), node.end_byte())
+}
+
+/// Declares `Kind`, the node kinds that lowering tells apart, with the name
+/// of each in the grammar.
+macro_rules! kinds {
+    ($($kind:ident = $name:literal,)+) => {
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        enum Kind {
+            /// A kind that lowering does not look for.
+            Other,
+            /// An ERROR node.
+            Error,
+            $($kind,)+
+        }
+
+        const KIND_NAMES: &[(Kind, &str)] = &[$((Kind::$kind, $name),)+];
+    };
+}
+
+kinds! {
+    DocComment = "doc_comment",
+    LineComment = "line_comment",
+    BlockComment = "block_comment",
+    MachineDeclaration = "machine_declaration",
+    StatesDeclaration = "states_declaration",
+    StartDeclaration = "start_declaration",
+    FinalDeclaration = "final_declaration",
+    InputDeclaration = "input_declaration",
+    VarDeclaration = "var_declaration",
+    ParamDeclaration = "param_declaration",
+    TransitionDeclaration = "transition_declaration",
+    Block = "block",
+    LetStatement = "let_statement",
+    IfStatement = "if_statement",
+    ReturnStatement = "return_statement",
+    Identifier = "identifier",
+    Number = "number",
+    Boolean = "boolean",
+    Pi = "pi",
+    CurrentState = "current_state",
+    ParenthesizedExpression = "parenthesized_expression",
+    UnaryExpression = "unary_expression",
+    BinaryExpression = "binary_expression",
+    FieldExpression = "field_expression",
+    CallExpression = "call_expression",
+}
+
+/// The [`Kind`] of every node kind id of the language.
+#[derive(Debug)]
+struct Kinds {
+    by_id: Vec<Kind>,
+    /// The id of ERROR nodes, which lies past the language's other kinds.
+    error: u16,
+}
+
+impl Kinds {
+    fn of(language: &Language) -> Kinds {
+        let mut by_id = vec![Kind::Other; language.node_kind_count()];
+        for &(kind, name) in KIND_NAMES {
+            // 0 is the id of the end of input, which no name maps to.
+            let id = usize::from(language.id_for_node_kind(name, true));
+            assert!(
+                id != 0 && id < by_id.len(),
+                "grammar.js defines every node kind that lowering reads, but not `{name}`"
+            );
+            by_id[id] = kind;
+        }
+        Kinds {
+            by_id,
+            error: language.id_for_node_kind("ERROR", true),
+        }
+    }
+
+    fn get(&self, id: u16) -> Kind {
+        if id == self.error {
+            return Kind::Error;
+        }
+        self.by_id
+            .get(usize::from(id))
+            .copied()
+            .unwrap_or(Kind::Other)
+    }
+}
+
+/// The ids of the grammar's fields.
+#[derive(Debug)]
+struct Fields {
+    name: FieldId,
+    body: FieldId,
+    state: FieldId,
+    ty: FieldId,
+    value: FieldId,
+    bounds: FieldId,
+    lo: FieldId,
+    hi: FieldId,
+    condition: FieldId,
+    consequence: FieldId,
+    alternative: FieldId,
+    expression: FieldId,
+    operator: FieldId,
+    operand: FieldId,
+    left: FieldId,
+    right: FieldId,
+    field: FieldId,
+    function: FieldId,
+    arguments: FieldId,
+    argument: FieldId,
+}
+
+impl Fields {
+    fn of(language: &Language) -> Fields {
+        let id = |name: &str| {
+            language
+                .field_id_for_name(name)
+                .expect("grammar.js defines every field that lowering reads")
+        };
+        Fields {
+            name: id("name"),
+            body: id("body"),
+            state: id("state"),
+            ty: id("type"),
+            value: id("value"),
+            bounds: id("bounds"),
+            lo: id("lo"),
+            hi: id("hi"),
+            condition: id("condition"),
+            consequence: id("consequence"),
+            alternative: id("alternative"),
+            expression: id("expression"),
+            operator: id("operator"),
+            operand: id("operand"),
+            left: id("left"),
+            right: id("right"),
+            field: id("field"),
+            function: id("function"),
+            arguments: id("arguments"),
+            argument: id("argument"),
+        }
+    }
 }
 
 /// Consecutive `///` lines waiting for the declaration they document.
@@ -87,11 +244,17 @@ impl DocComments {
 
 struct Lowerer<'t> {
     text: &'t str,
+    kinds: Kinds,
+    fields: Fields,
 }
 
 impl<'t> Lowerer<'t> {
     fn text(&self, node: Node<'_>) -> &'t str {
         &self.text[node.byte_range()]
+    }
+
+    fn kind(&self, node: Node<'_>) -> Kind {
+        self.kinds.get(node.kind_id())
     }
 
     /// Collects the identifiers inside ERROR nodes under `node`.
@@ -100,7 +263,7 @@ impl<'t> Lowerer<'t> {
             if child.is_error() {
                 let mut stack = vec![child];
                 while let Some(inner) = stack.pop() {
-                    if inner.kind() == "identifier" && !inner.is_missing() {
+                    if self.kind(inner) == Kind::Identifier && !inner.is_missing() {
                         names.push(self.text(inner).to_owned());
                     }
                     stack.extend(children(inner));
@@ -113,7 +276,7 @@ impl<'t> Lowerer<'t> {
 
     fn ident(&self, node: Option<Node<'_>>) -> Option<Ident> {
         let node = node?;
-        if node.kind() != "identifier" || node.is_missing() || node.is_error() {
+        if self.kind(node) != Kind::Identifier || node.is_missing() || node.is_error() {
             return None;
         }
         Some(Ident {
@@ -124,13 +287,13 @@ impl<'t> Lowerer<'t> {
 
     fn machine(&self, node: Node<'_>, docs: Option<String>) -> MachineDecl {
         let name = self
-            .ident(node.child_by_field_name("name"))
+            .ident(child(node, self.fields.name))
             .unwrap_or_else(|| Ident {
                 text: String::new(),
                 span: Span::empty(node.start_byte()),
             });
         let mut decls = Vec::new();
-        if let Some(body) = node.child_by_field_name("body") {
+        if let Some(body) = child(node, self.fields.body) {
             self.declarations(body, &mut decls);
         }
         MachineDecl {
@@ -145,10 +308,10 @@ impl<'t> Lowerer<'t> {
     fn declarations(&self, parent: Node<'_>, decls: &mut Vec<Decl>) {
         let mut docs = DocComments::default();
         for child in children(parent) {
-            match child.kind() {
-                "doc_comment" => docs.push(self.text(child)),
-                "line_comment" | "block_comment" => {}
-                "ERROR" => {
+            match self.kind(child) {
+                Kind::DocComment => docs.push(self.text(child)),
+                Kind::LineComment | Kind::BlockComment => {}
+                Kind::Error => {
                     docs.clear();
                     self.declarations(child, decls);
                 }
@@ -167,30 +330,31 @@ impl<'t> Lowerer<'t> {
     }
 
     fn declaration(&self, node: Node<'_>) -> Option<DeclKind> {
-        let names = |field: &str| -> Vec<Ident> {
+        let fields = &self.fields;
+        let names = |field: FieldId| -> Vec<Ident> {
             let mut cursor = node.walk();
-            node.children_by_field_name(field, &mut cursor)
+            node.children_by_field_id(field, &mut cursor)
                 .filter_map(|n| self.ident(Some(n)))
                 .collect()
         };
-        Some(match node.kind() {
-            "states_declaration" => DeclKind::States(names("name")),
-            "start_declaration" => DeclKind::Start(self.ident(node.child_by_field_name("state"))?),
-            "final_declaration" => DeclKind::Final(names("state")),
-            "input_declaration" => DeclKind::Input(self.slot(node)?),
-            "var_declaration" => DeclKind::Var(self.slot(node)?),
-            "param_declaration" => DeclKind::Param(Box::new(ParamDecl {
-                name: self.ident(node.child_by_field_name("name"))?,
+        Some(match self.kind(node) {
+            Kind::StatesDeclaration => DeclKind::States(names(fields.name)),
+            Kind::StartDeclaration => DeclKind::Start(self.ident(child(node, fields.state))?),
+            Kind::FinalDeclaration => DeclKind::Final(names(fields.state)),
+            Kind::InputDeclaration => DeclKind::Input(self.slot(node)?),
+            Kind::VarDeclaration => DeclKind::Var(self.slot(node)?),
+            Kind::ParamDeclaration => DeclKind::Param(Box::new(ParamDecl {
+                name: self.ident(child(node, fields.name))?,
                 ty: self.type_annotation(node),
-                value: self.expr_field(node, "value"),
-                bounds: node.child_by_field_name("bounds").map(|bounds| Bounds {
-                    lo: self.expr_field(bounds, "lo"),
-                    hi: self.expr_field(bounds, "hi"),
+                value: self.expr_field(node, fields.value),
+                bounds: child(node, fields.bounds).map(|bounds| Bounds {
+                    lo: self.expr_field(bounds, fields.lo),
+                    hi: self.expr_field(bounds, fields.hi),
                     span: span(bounds),
                 }),
             })),
-            "transition_declaration" => {
-                DeclKind::Transition(self.block(node.child_by_field_name("body")?))
+            Kind::TransitionDeclaration => {
+                DeclKind::Transition(self.block(child(node, fields.body)?))
             }
             _ => return None,
         })
@@ -198,13 +362,13 @@ impl<'t> Lowerer<'t> {
 
     fn slot(&self, node: Node<'_>) -> Option<Slot> {
         Some(Slot {
-            name: self.ident(node.child_by_field_name("name"))?,
+            name: self.ident(child(node, self.fields.name))?,
             ty: self.type_annotation(node),
         })
     }
 
     fn type_annotation(&self, node: Node<'_>) -> Option<TypeAnnotation> {
-        let ty = node.child_by_field_name("type")?;
+        let ty = child(node, self.fields.ty)?;
         let name = match self.text(ty) {
             "num" => TypeName::Num,
             "bool" => TypeName::Bool,
@@ -228,7 +392,7 @@ impl<'t> Lowerer<'t> {
 
     fn statements(&self, parent: Node<'_>, stmts: &mut Vec<Stmt>) {
         for child in children(parent) {
-            if child.kind() == "ERROR" {
+            if self.kind(child) == Kind::Error {
                 self.statements(child, stmts);
             } else if let Some(kind) = self.statement(child) {
                 stmts.push(Stmt {
@@ -240,41 +404,43 @@ impl<'t> Lowerer<'t> {
     }
 
     fn statement(&self, node: Node<'_>) -> Option<StmtKind> {
-        Some(match node.kind() {
-            "let_statement" => StmtKind::Let {
-                name: self.ident(node.child_by_field_name("name"))?,
-                value: self.expr_field(node, "value"),
+        Some(match self.kind(node) {
+            Kind::LetStatement => StmtKind::Let {
+                name: self.ident(child(node, self.fields.name))?,
+                value: self.expr_field(node, self.fields.value),
             },
-            "if_statement" => StmtKind::If(self.if_statement(node)),
-            "return_statement" => StmtKind::Return(self.expr_field(node, "value")),
+            Kind::IfStatement => StmtKind::If(self.if_statement(node)),
+            Kind::ReturnStatement => StmtKind::Return(self.expr_field(node, self.fields.value)),
             _ => return None,
         })
     }
 
     fn if_statement(&self, node: Node<'_>) -> IfStmt {
-        let consequence = match node.child_by_field_name("consequence") {
+        let consequence = match child(node, self.fields.consequence) {
             Some(block) => self.block(block),
             None => Block {
                 stmts: Vec::new(),
                 span: Span::empty(node.end_byte()),
             },
         };
-        let alternative = node.child_by_field_name("alternative").and_then(|clause| {
-            children(clause).find_map(|child| match child.kind() {
-                "if_statement" => Some(Else::If(Box::new(self.if_statement(child)), span(clause))),
-                "block" => Some(Else::Block(self.block(child))),
+        let alternative = child(node, self.fields.alternative).and_then(|clause| {
+            children(clause).find_map(|child| match self.kind(child) {
+                Kind::IfStatement => {
+                    Some(Else::If(Box::new(self.if_statement(child)), span(clause)))
+                }
+                Kind::Block => Some(Else::Block(self.block(child))),
                 _ => None,
             })
         });
         IfStmt {
-            condition: self.expr_field(node, "condition"),
+            condition: self.expr_field(node, self.fields.condition),
             consequence,
             alternative,
         }
     }
 
-    fn expr_field(&self, node: Node<'_>, field: &str) -> Expr {
-        match node.child_by_field_name(field) {
+    fn expr_field(&self, node: Node<'_>, field: FieldId) -> Expr {
+        match child(node, field) {
             Some(child) => self.expr(child),
             None => Expr {
                 kind: ExprKind::Error,
@@ -296,33 +462,34 @@ impl<'t> Lowerer<'t> {
     }
 
     fn expr_kind(&self, node: Node<'_>) -> ExprKind {
-        let boxed = |field: &str| Box::new(self.expr_field(node, field));
-        match node.kind() {
-            "number" => match self.text(node).parse::<f64>() {
+        let fields = &self.fields;
+        let boxed = |field: FieldId| Box::new(self.expr_field(node, field));
+        match self.kind(node) {
+            Kind::Number => match self.text(node).parse::<f64>() {
                 Ok(value) => ExprKind::Number(value),
                 Err(_) => ExprKind::Error,
             },
-            "boolean" => ExprKind::Bool(self.text(node) == "true"),
-            "pi" => ExprKind::Pi,
-            "current_state" => ExprKind::CurrentState,
-            "identifier" => match self.ident(Some(node)) {
+            Kind::Boolean => ExprKind::Bool(self.text(node) == "true"),
+            Kind::Pi => ExprKind::Pi,
+            Kind::CurrentState => ExprKind::CurrentState,
+            Kind::Identifier => match self.ident(Some(node)) {
                 Some(ident) => ExprKind::Name(ident),
                 None => ExprKind::Error,
             },
-            "parenthesized_expression" => ExprKind::Paren(boxed("expression")),
-            "unary_expression" => {
-                let op = match node.child_by_field_name("operator").map(|op| self.text(op)) {
+            Kind::ParenthesizedExpression => ExprKind::Paren(boxed(fields.expression)),
+            Kind::UnaryExpression => {
+                let op = match child(node, fields.operator).map(|op| self.text(op)) {
                     Some("-") => UnaryOp::Neg,
                     Some("!") => UnaryOp::Not,
                     _ => return ExprKind::Error,
                 };
                 ExprKind::Unary {
                     op,
-                    operand: boxed("operand"),
+                    operand: boxed(fields.operand),
                 }
             }
-            "binary_expression" => {
-                let Some(operator) = node.child_by_field_name("operator") else {
+            Kind::BinaryExpression => {
+                let Some(operator) = child(node, fields.operator) else {
                     return ExprKind::Error;
                 };
                 let Some(op) = ast::binary_op(self.text(operator)) else {
@@ -331,26 +498,26 @@ impl<'t> Lowerer<'t> {
                 ExprKind::Binary {
                     op,
                     op_span: span(operator),
-                    left: boxed("left"),
-                    right: boxed("right"),
+                    left: boxed(fields.left),
+                    right: boxed(fields.right),
                 }
             }
-            "field_expression" => match self.ident(node.child_by_field_name("field")) {
+            Kind::FieldExpression => match self.ident(child(node, fields.field)) {
                 Some(field) => ExprKind::Field {
-                    value: boxed("value"),
+                    value: boxed(fields.value),
                     field,
                 },
                 None => ExprKind::Error,
             },
-            "call_expression" => {
-                let Some(function) = self.ident(node.child_by_field_name("function")) else {
+            Kind::CallExpression => {
+                let Some(function) = self.ident(child(node, fields.function)) else {
                     return ExprKind::Error;
                 };
-                let args = match node.child_by_field_name("arguments") {
+                let args = match child(node, fields.arguments) {
                     Some(arguments) => {
                         let mut cursor = arguments.walk();
                         arguments
-                            .children_by_field_name("argument", &mut cursor)
+                            .children_by_field_id(fields.argument, &mut cursor)
                             .map(|arg| self.expr(arg))
                             .collect()
                     }
