@@ -1,4 +1,5 @@
-//! Reading a JSON Lines trace (SPEC §5), one element a line, fully into memory.
+//! Reading a JSON Lines trace (SPEC §5), one element a line: fully into
+//! memory ([`read_jsonl`]), or through an index of lines ([`JsonlTrace`]).
 //!
 //! Each line is parsed straight into a [`TraceElement`]; only when that fails
 //! is the line parsed again as a plain JSON value, to say which field is
@@ -6,9 +7,21 @@
 //! skipped, a UTF-8 byte order mark and CRLF line ends are accepted. Whether
 //! the states and inputs fit a machine is not checked here: the reader knows
 //! no machine.
+//!
+//! [`JsonlTrace::open`] reads the file once, keeping for each element only
+//! its `t`, where its line starts and how long it is; a line is parsed in
+//! full only when [`JsonlTrace::get`] asks for it. Opening checks what
+//! [`read_jsonl`] checks, with the same messages, except for values nested in
+//! `inputs` and `vars`, which are only skipped (a number too large for an
+//! `f64` among them is reported by `get`, naming the line).
 
-use std::path::Path;
+use std::fmt;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use std::path::{Path, PathBuf};
 
+use serde::Deserialize;
+use serde::de::{self, Deserializer, IgnoredAny, MapAccess, Visitor};
 use serde_json::Value;
 
 use super::sequence::order_problem;
@@ -66,6 +79,242 @@ pub fn parse_jsonl(path: &Path, text: &str) -> Result<Trace, TraceError> {
     }
     // The loop has already checked the order, with line numbers.
     Trace::from_elements(path, elements)
+}
+
+/// A JSON Lines trace opened for random access by `t`: see the module
+/// documentation. The file stays open; a lookup reads one line.
+pub struct JsonlTrace {
+    path: PathBuf,
+    file: File,
+    /// `(t, byte offset, length)` of each element's line, in order of `t`;
+    /// the length leaves out the line end.
+    index: Vec<(u64, u64, u32)>,
+    /// `(i, n)`: `n` lines before element `i`, and before every later element
+    /// up to the next entry, are blank. Empty when no line is blank.
+    blanks: Vec<(usize, usize)>,
+    /// The line last read, kept for its capacity.
+    buffer: Vec<u8>,
+}
+
+/// The fields of an element, checked for their types without being kept.
+#[derive(Deserialize)]
+#[allow(dead_code)] // Read only to check the types.
+struct Head {
+    t: u64,
+    state: AnyString,
+    #[serde(default)]
+    inputs: AnyObject,
+    #[serde(default)]
+    vars: AnyObject,
+    #[serde(default)]
+    stamp: Option<f64>,
+}
+
+/// A JSON string, not kept.
+struct AnyString;
+
+impl<'de> Deserialize<'de> for AnyString {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<AnyString, D::Error> {
+        struct StringVisitor;
+        impl Visitor<'_> for StringVisitor {
+            type Value = AnyString;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a string")
+            }
+            fn visit_str<E: de::Error>(self, _: &str) -> Result<AnyString, E> {
+                Ok(AnyString)
+            }
+        }
+        deserializer.deserialize_str(StringVisitor)
+    }
+}
+
+/// A JSON object, whatever its values, not kept.
+#[derive(Default)]
+struct AnyObject;
+
+impl<'de> Deserialize<'de> for AnyObject {
+    fn deserialize<D: Deserializer<'de>>(deserializer: D) -> Result<AnyObject, D::Error> {
+        struct ObjectVisitor;
+        impl<'de> Visitor<'de> for ObjectVisitor {
+            type Value = AnyObject;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("an object")
+            }
+            fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<AnyObject, A::Error> {
+                while map.next_entry::<IgnoredAny, IgnoredAny>()?.is_some() {}
+                Ok(AnyObject)
+            }
+        }
+        deserializer.deserialize_map(ObjectVisitor)
+    }
+}
+
+impl JsonlTrace {
+    /// Opens the trace at `path` and indexes it, reading it once; errors are
+    /// those of [`read_jsonl`], naming the same line.
+    pub fn open(path: &Path) -> Result<JsonlTrace, TraceError> {
+        let io_error = |io_error: std::io::Error| TraceError {
+            path: path.to_owned(),
+            line: None,
+            message: format!("cannot read the trace: {io_error}"),
+        };
+        let file = File::open(path).map_err(io_error)?;
+        let mut reader = BufReader::with_capacity(1 << 20, file);
+        let mut index: Vec<(u64, u64, u32)> = Vec::new();
+        let mut blanks: Vec<(usize, usize)> = Vec::new();
+        let mut blank_count = 0;
+        let mut previous_line = 0;
+        let mut buffer = Vec::new();
+        let mut offset: u64 = 0;
+        let mut line_number = 0;
+        loop {
+            buffer.clear();
+            let read = reader.read_until(b'\n', &mut buffer).map_err(io_error)?;
+            if read == 0 {
+                break;
+            }
+            line_number += 1;
+            let line_offset = offset;
+            offset += read as u64;
+            let error = |message: String| TraceError {
+                path: path.to_owned(),
+                line: Some(line_number),
+                message,
+            };
+            let raw = buffer.strip_suffix(b"\n").unwrap_or(&buffer);
+            let raw = raw.strip_suffix(b"\r").unwrap_or(raw);
+            let text = std::str::from_utf8(raw).map_err(|utf8_error| {
+                error(format!(
+                    "invalid UTF-8 at byte {} of the line: a trace must be UTF-8 text",
+                    utf8_error.valid_up_to() + 1
+                ))
+            })?;
+            let (start, text) = match text.strip_prefix('\u{feff}') {
+                Some(rest) if line_number == 1 => (line_offset + 3, rest),
+                _ => (line_offset, text),
+            };
+            if text.trim().is_empty() {
+                blank_count += 1;
+                continue;
+            }
+            let t = match serde_json::from_str::<Head>(text) {
+                Ok(head) => head.t,
+                // Parse again, the slow way, for the message `read_jsonl` gives.
+                Err(head_error) => {
+                    return Err(error(match parse_element(text) {
+                        Err(message) => message,
+                        Ok(_) => format!("not a trace element: {}", without_position(&head_error)),
+                    }));
+                }
+            };
+            if let Some(&(previous, _, _)) = index.last()
+                && let Some(problem) = order_problem(previous, t)
+            {
+                return Err(error(format!("{problem} (line {previous_line})")));
+            }
+            let length = u32::try_from(text.len()).map_err(|_| {
+                error(format!(
+                    "the line is {} bytes long: at most {} are supported",
+                    text.len(),
+                    u32::MAX
+                ))
+            })?;
+            if blank_count > blanks.last().map_or(0, |&(_, count)| count) {
+                blanks.push((index.len(), blank_count));
+            }
+            previous_line = line_number;
+            index.push((t, start, length));
+        }
+        index.shrink_to_fit();
+        Ok(JsonlTrace {
+            path: path.to_owned(),
+            file: reader.into_inner(),
+            index,
+            blanks,
+            buffer: Vec::new(),
+        })
+    }
+
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The number of elements.
+    pub fn len(&self) -> usize {
+        self.index.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.index.is_empty()
+    }
+
+    /// The first and the last `t`, or `None` for an empty trace.
+    pub fn t_range(&self) -> Option<(u64, u64)> {
+        Some((self.index.first()?.0, self.index.last()?.0))
+    }
+
+    /// The timesteps present just below and just above `t` (both strictly),
+    /// as [`Trace::nearest`] gives them.
+    pub fn nearest(&self, t: u64) -> (Option<u64>, Option<u64>) {
+        let below = self.index.partition_point(|&(other, _, _)| other < t);
+        let above = self.index.partition_point(|&(other, _, _)| other <= t);
+        let before = below
+            .checked_sub(1)
+            .and_then(|position| self.index.get(position))
+            .map(|&(other, _, _)| other);
+        let after = self.index.get(above).map(|&(other, _, _)| other);
+        (before, after)
+    }
+
+    /// The element recorded at timestep `t`, if there is one: its line is
+    /// read and parsed. Errors name the line; they arise when the values in
+    /// `inputs` or `vars` do not parse, or when the file changed since it
+    /// was opened.
+    pub fn get(&mut self, t: u64) -> Result<Option<TraceElement>, TraceError> {
+        let Ok(position) = self.index.binary_search_by_key(&t, |&(other, _, _)| other) else {
+            return Ok(None);
+        };
+        let (_, offset, length) = self.index[position];
+        let line = self.line_of(position);
+        let error = |message: String| TraceError {
+            path: self.path.clone(),
+            line: Some(line),
+            message,
+        };
+        self.buffer.resize(length as usize, 0);
+        self.file
+            .seek(SeekFrom::Start(offset))
+            .and_then(|_| self.file.read_exact(&mut self.buffer))
+            .map_err(|io_error| error(format!("cannot read the trace: {io_error}")))?;
+        let changed = || error("the file has changed since it was opened".to_owned());
+        let text = std::str::from_utf8(&self.buffer).map_err(|_| changed())?;
+        let element = parse_element(text).map_err(error)?;
+        if element.t != t {
+            return Err(changed());
+        }
+        Ok(Some(element))
+    }
+
+    /// The 1-based line of element `position`.
+    fn line_of(&self, position: usize) -> usize {
+        let runs = self.blanks.partition_point(|&(first, _)| first <= position);
+        let blank = runs
+            .checked_sub(1)
+            .and_then(|run| self.blanks.get(run))
+            .map_or(0, |&(_, count)| count);
+        position + 1 + blank
+    }
+}
+
+impl fmt::Debug for JsonlTrace {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("JsonlTrace")
+            .field("path", &self.path)
+            .field("len", &self.index.len())
+            .field("t_range", &self.t_range())
+            .finish()
+    }
 }
 
 /// One line as an element, or what is wrong with it.
@@ -384,5 +633,196 @@ mod tests {
         }
         let error = parse("{\"t\": 18446744073709551616, \"state\": \"A\"}").expect_err("too big");
         assert_eq!(error.path, PathBuf::from("run.jsonl"));
+    }
+
+    /// Writes `text` to `run.jsonl` in a new temporary directory and opens it.
+    fn open_text(text: &[u8]) -> (tempfile::TempDir, PathBuf, Result<JsonlTrace, TraceError>) {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = dir.path().join("run.jsonl");
+        std::fs::write(&path, text).expect("write");
+        let opened = JsonlTrace::open(&path);
+        (dir, path, opened)
+    }
+
+    /// The error of opening `text`, as the CLI prints it, without the directory.
+    fn open_error(text: &str) -> String {
+        match open_text(text.as_bytes()) {
+            (_, _, Ok(trace)) => panic!("expected an error, indexed {} elements", trace.len()),
+            (_, path, Err(error)) => {
+                error
+                    .to_string()
+                    .replacen(&path.display().to_string(), "run.jsonl", 1)
+            }
+        }
+    }
+
+    #[test]
+    fn the_index_agrees_with_read_jsonl() {
+        let texts = [
+            "",
+            "\n\n",
+            "{\"t\": 5, \"state\": \"GOTO\", \"inputs\": {\"ballLoc\": [30, 40], \"p\": [1, 2, 3], \"q\": \"x\"}, \"vars\": {\"lastKick\": 2}}\n",
+            "\u{feff}{\"t\": 0, \"state\": \"A\"}\r\n\r\n   \n{\"t\": 3, \"state\": \"B\", \"stamp\": 0.5}\r\n",
+            "{\"t\": 1, \"state\": \"A\"}\n{\"t\": 2, \"state\": \"A\"}",
+            "{\"t\": 0, \"state\": \"A\", \"robot\": \"r2\", \"stamp\": null}\n\n\n{\"t\": 10, \"state\": \"ä\"}\n",
+            "{\"t\": 0, \"state\": \"A\"}\n{\"t\": 1 \"state\": \"A\"}\n",
+            "{\"t\": 0, \"state\": \"A\"",
+            "{\"t\": 0, \"state\": \"A\"} x",
+            "{\"state\": \"ä\" \"t\": 1}",
+            "{\"state\": \"A\"}",
+            "{\"t\": -1, \"state\": \"A\"}",
+            "{\"t\": 1.5, \"state\": \"A\"}",
+            "{\"t\": \"5\", \"state\": \"A\"}",
+            "{\"t\": 1}",
+            "{\"t\": 1, \"state\": 3}",
+            "{\"t\": 1, \"state\": \"A\", \"inputs\": [1, 2]}",
+            "{\"t\": 1, \"state\": \"A\", \"vars\": null}",
+            "{\"t\": 1, \"state\": \"A\", \"stamp\": \"now\"}",
+            "{\"t\": 1, \"t\": 2, \"state\": \"A\"}",
+            "[1, 2, 3]",
+            "{\"t\": 1, \"state\": \"A\"}\n\n{\"t\": 7, \"state\": \"A\"}\n{\"t\": 4, \"state\": \"A\"}\n",
+            "{\"t\": 7, \"state\": \"A\"}\n{\"t\": 7, \"state\": \"B\"}\n",
+            "\0",
+            "{",
+            "}",
+            "\"",
+            "{\"t\":",
+            "{\"t\": 1e400, \"state\": \"A\"}",
+            "{\"t\": 18446744073709551616, \"state\": \"A\"}",
+            "null",
+            "\r",
+            "\u{feff}",
+            " \u{feff}{\"t\": 0, \"state\": \"A\"}",
+        ];
+        for text in texts {
+            let (_dir, path, opened) = open_text(text.as_bytes());
+            match (opened, parse_jsonl(&path, text)) {
+                (Ok(mut indexed), Ok(whole)) => {
+                    assert_eq!(indexed.len(), whole.len(), "{text:?}");
+                    assert_eq!(indexed.t_range(), whole.t_range(), "{text:?}");
+                    for t in 0..12 {
+                        assert_eq!(indexed.get(t).expect("reads").as_ref(), whole.get(t));
+                        assert_eq!(indexed.nearest(t), whole.nearest(t));
+                    }
+                }
+                (Err(indexed), Err(whole)) => assert_eq!(indexed, whole, "{text:?}"),
+                (indexed, whole) => panic!("{text:?}: {indexed:?} but {whole:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn opening_names_the_line_at_fault() {
+        assert_eq!(
+            open_error(
+                "{\"t\": 0, \"state\": \"A\"}\n\n{\"t\": 1, \"state\": \"A\"}\n{\"t\": 2 \"state\": \"A\"}\n"
+            ),
+            "run.jsonl:4: malformed JSON at column 9: expected `,` or `}`"
+        );
+        assert_eq!(
+            open_error("{\"t\": 3, \"state\": \"A\"}\n{\"t\": 2, \"state\": \"A\"}\n"),
+            "run.jsonl:2: t 2 after t 3: timesteps must increase strictly (line 1)"
+        );
+        assert_eq!(
+            open_error("{\"t\": 0, \"state\": \"A\"}\n{\"state\": \"A\"}\n"),
+            "run.jsonl:2: missing `t`: expected a non-negative integer timestep"
+        );
+        assert_eq!(
+            open_error(
+                "{\"t\": 0, \"state\": \"A\"}\n{\"t\": 1, \"state\": \"A\", \"inputs\": {\"x\": [1, 2}}"
+            ),
+            "run.jsonl:2: malformed JSON at column 45: expected `,` or `]`"
+        );
+    }
+
+    #[test]
+    fn a_truncated_last_line_reads_when_it_is_whole() {
+        let (_dir, _path, opened) =
+            open_text(b"{\"t\": 0, \"state\": \"A\"}\n{\"t\": 1, \"state\": \"B\"}");
+        let mut trace = opened.expect("the last line is whole");
+        assert_eq!(trace.len(), 2);
+        assert_eq!(
+            trace.get(1).expect("reads").map(|e| e.state),
+            Some("B".to_owned())
+        );
+        assert_eq!(
+            open_error("{\"t\": 0, \"state\": \"A\"}\n{\"t\": 1, \"state\": \"B"),
+            "run.jsonl:2: malformed JSON at column 20: EOF while parsing a string"
+        );
+    }
+
+    #[test]
+    fn looks_up_lines_after_a_bom_crlf_and_blank_lines() {
+        let text = "\u{feff}{\"t\": 2, \"state\": \"A\"}\r\n\r\n\n{\"t\": 5, \"state\": \"B\", \"stamp\": 0.25}\r\n\n{\"t\": 9, \"state\": \"C\"}";
+        let (_dir, path, opened) = open_text(text.as_bytes());
+        let mut trace = opened.expect("opens");
+        let whole = parse_jsonl(&path, text).expect("reads");
+        assert_eq!(trace.path(), path);
+        assert!(!trace.is_empty());
+        assert_eq!(trace.t_range(), Some((2, 9)));
+        assert_eq!(trace.nearest(5), (Some(2), Some(9)));
+        assert_eq!(trace.nearest(0), (None, Some(2)));
+        assert_eq!(trace.nearest(u64::MAX), (Some(9), None));
+        for t in [9, 2, 5, 3] {
+            assert_eq!(trace.get(t).expect("reads").as_ref(), whole.get(t), "t {t}");
+        }
+        assert_eq!(trace.line_of(0), 1);
+        assert_eq!(trace.line_of(1), 4);
+        assert_eq!(trace.line_of(2), 6);
+        assert!(format!("{trace:?}").contains("len: 3"));
+    }
+
+    #[test]
+    fn get_names_the_line_of_values_it_could_not_skip() {
+        // Opening skips the values of `inputs` without converting numbers.
+        let text = "{\"t\": 0, \"state\": \"A\"}\n\n\n{\"t\": 1, \"state\": \"A\", \"inputs\": {\"x\": 1e400}}\n";
+        let (_dir, path, opened) = open_text(text.as_bytes());
+        let mut trace = opened.expect("opens");
+        assert!(trace.get(0).expect("reads").is_some());
+        let error = trace.get(1).expect_err("1e400 is no f64");
+        let whole = parse_jsonl(&path, text).expect_err("1e400 is no f64");
+        assert_eq!(error, whole);
+        assert_eq!(error.line, Some(4));
+    }
+
+    #[test]
+    fn get_notices_a_changed_file() {
+        let (_dir, path, opened) =
+            open_text(b"{\"t\": 0, \"state\": \"A\"}\n{\"t\": 1, \"state\": \"A\"}\n");
+        let mut trace = opened.expect("opens");
+        std::fs::write(
+            &path,
+            "{\"t\": 0, \"state\": \"A\"}\n{\"t\": 2, \"state\": \"A\"}\n",
+        )
+        .expect("rewrite");
+        let error = trace.get(1).expect_err("changed");
+        assert_eq!(error.line, Some(2));
+        assert_eq!(error.message, "the file has changed since it was opened");
+        std::fs::write(&path, "").expect("truncate");
+        let error = trace.get(0).expect_err("truncated");
+        assert_eq!(error.line, Some(1));
+        assert!(
+            error.message.starts_with("cannot read the trace: "),
+            "{}",
+            error.message
+        );
+    }
+
+    #[test]
+    fn opening_reports_io_and_utf8_errors_as_read_jsonl_does() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let missing = dir.path().join("missing.jsonl");
+        let error = JsonlTrace::open(&missing).expect_err("no such file");
+        assert_eq!(error.line, None);
+        assert!(error.message.starts_with("cannot read the trace: "));
+
+        for bytes in [
+            &b"{\"t\": 0, \"state\": \"A\"}\n{\"t\": 1, \"state\": \"\xff\"}\n"[..],
+            &b"\xef\xbb\xbf{\"t\": 0, \"state\": \"\xc3\"}"[..],
+        ] {
+            let (_dir, path, opened) = open_text(bytes);
+            let error = opened.expect_err("not UTF-8");
+            assert_eq!(error, read_jsonl(&path).expect_err("not UTF-8"));
+        }
     }
 }

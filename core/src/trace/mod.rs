@@ -9,6 +9,7 @@
 //! [`Summary`] is what `srtr trace info` shows.
 
 mod element;
+mod file;
 mod jsonl;
 mod mcap;
 mod schema;
@@ -18,7 +19,8 @@ mod writer;
 
 pub use self::mcap::{DEFAULT_TOPIC, McapInfo, McapTrace, read_mcap, read_mcap_with_info};
 pub use element::{TraceElement, TraceValue};
-pub use jsonl::{parse_jsonl, read_jsonl};
+pub use file::TraceFile;
+pub use jsonl::{JsonlTrace, parse_jsonl, read_jsonl};
 pub use schema::{element_schema, generic_element_schema};
 pub use sequence::{Trace, TraceError};
 pub use summary::Summary;

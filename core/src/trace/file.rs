@@ -1,0 +1,222 @@
+//! One random-access interface over both trace formats: [`TraceFile`]
+//! opens a JSON Lines or MCAP trace by its extension and finds elements by
+//! `t` without reading the whole file into memory.
+
+use std::path::Path;
+
+use super::{JsonlTrace, McapTrace, TraceElement, TraceError, TraceFormat};
+
+/// A trace file opened for random access by `t`, in either format.
+#[derive(Debug)]
+pub enum TraceFile {
+    Jsonl(JsonlTrace),
+    Mcap(McapTrace),
+}
+
+impl TraceFile {
+    /// Opens the trace at `path` by its extension: `.jsonl` or `.ndjson`
+    /// (JSON Lines, `topic` unused) or `.mcap` (channel `topic`, default
+    /// [`super::DEFAULT_TOPIC`]), in any case.
+    pub fn open(path: &Path, topic: Option<&str>) -> Result<TraceFile, TraceError> {
+        match TraceFormat::from_path(path) {
+            Some(TraceFormat::Jsonl) => JsonlTrace::open(path).map(TraceFile::Jsonl),
+            Some(TraceFormat::Mcap) => McapTrace::open(path, topic).map(TraceFile::Mcap),
+            None => Err(TraceError {
+                path: path.to_owned(),
+                line: None,
+                message: "cannot tell the trace format: expected a file ending in `.jsonl`, \
+                          `.ndjson` or `.mcap`"
+                    .to_owned(),
+            }),
+        }
+    }
+
+    /// The element recorded at timestep `t`, if there is one.
+    pub fn get(&mut self, t: u64) -> Result<Option<TraceElement>, TraceError> {
+        match self {
+            TraceFile::Jsonl(trace) => trace.get(t),
+            TraceFile::Mcap(trace) => trace.get(t),
+        }
+    }
+
+    /// The number of elements.
+    pub fn len(&self) -> usize {
+        match self {
+            TraceFile::Jsonl(trace) => trace.len(),
+            TraceFile::Mcap(trace) => trace.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The first and the last `t`, or `None` for an empty trace.
+    pub fn t_range(&self) -> Option<(u64, u64)> {
+        match self {
+            TraceFile::Jsonl(trace) => trace.t_range(),
+            TraceFile::Mcap(trace) => trace.t_range(),
+        }
+    }
+
+    pub fn path(&self) -> &Path {
+        match self {
+            TraceFile::Jsonl(trace) => trace.path(),
+            TraceFile::Mcap(trace) => trace.path(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+    use std::path::PathBuf;
+
+    use super::*;
+    use crate::trace::{Trace, TraceValue, TraceWriter, read_jsonl, read_mcap};
+
+    /// Checks that `file` holds exactly the elements of `trace`, by `t`,
+    /// including the timesteps in between and around that hold none.
+    fn assert_same(file: &mut TraceFile, trace: &Trace) {
+        assert_eq!(file.len(), trace.len());
+        assert_eq!(file.is_empty(), trace.is_empty());
+        assert_eq!(file.t_range(), trace.t_range());
+        assert_eq!(file.path(), trace.path());
+        let last = trace.t_range().map_or(0, |(_, last)| last);
+        for t in 0..=last + 2 {
+            let found = file.get(t).expect("reads");
+            assert_eq!(found.as_ref(), trace.get(t), "t {t}");
+        }
+        assert_eq!(file.get(u64::MAX).expect("reads"), None);
+    }
+
+    fn element(t: u64) -> TraceElement {
+        let x = t as f64 * 0.1;
+        TraceElement {
+            t,
+            state: if t.is_multiple_of(7) { "KICK" } else { "GOTO" }.to_owned(),
+            inputs: BTreeMap::from([
+                ("ballLoc".to_owned(), TraceValue::Vec2([x.sin(), x.cos()])),
+                ("time".to_owned(), TraceValue::Num(x / 3.0)),
+                ("ok".to_owned(), TraceValue::Bool(t.is_multiple_of(2))),
+            ]),
+            vars: BTreeMap::from([("lastKick".to_owned(), TraceValue::Num(1.0 / (t + 1) as f64))]),
+            stamp: (!t.is_multiple_of(3)).then_some(1_700_000_000.0 + x),
+        }
+    }
+
+    /// Writes elements at timesteps with gaps, enough for several MCAP chunks.
+    fn write(path: &Path, format: TraceFormat) {
+        let mut writer = TraceWriter::create(path, format, None, None).expect("creates");
+        for t in (0..6000).filter(|t| t % 5 != 3) {
+            writer.write(&element(t)).expect("writes");
+        }
+        writer.finish().expect("finishes");
+    }
+
+    #[test]
+    fn the_fig3_sample_reads_as_read_jsonl_reads_it() {
+        let path =
+            PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../samples/fig3/traces/run1.jsonl");
+        let trace = read_jsonl(&path).expect("the sample reads");
+        let mut file = TraceFile::open(&path, None).expect("the sample opens");
+        assert!(matches!(file, TraceFile::Jsonl(_)));
+        assert!(!file.is_empty());
+        assert_same(&mut file, &trace);
+    }
+
+    #[test]
+    fn written_traces_read_back_in_both_formats() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        for name in ["run.jsonl", "run.NDJSON", "run.mcap"] {
+            let path = dir.path().join(name);
+            let format = TraceFormat::from_path(&path).expect("a trace extension");
+            write(&path, format);
+            let trace = match format {
+                TraceFormat::Jsonl => read_jsonl(&path),
+                TraceFormat::Mcap => read_mcap(&path, None),
+            }
+            .expect("reads whole");
+            assert_eq!(trace.len(), 4800, "{name}");
+            let mut file = TraceFile::open(&path, None).expect("opens");
+            assert_eq!(
+                matches!(file, TraceFile::Mcap(_)),
+                format == TraceFormat::Mcap
+            );
+            assert_same(&mut file, &trace);
+            // Backwards and jumping about, as an evaluator may.
+            for t in [5999, 0, 3001, 2, 5998, 1] {
+                assert_eq!(file.get(t).expect("reads").as_ref(), trace.get(t));
+            }
+        }
+    }
+
+    #[test]
+    fn empty_traces_open() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        for name in ["empty.jsonl", "empty.mcap"] {
+            let path = dir.path().join(name);
+            let format = TraceFormat::from_path(&path).expect("a trace extension");
+            TraceWriter::create(&path, format, None, None)
+                .expect("creates")
+                .finish()
+                .expect("finishes");
+            let mut file = TraceFile::open(&path, None).expect("opens");
+            assert!(file.is_empty(), "{name}");
+            assert_eq!(file.t_range(), None);
+            assert_eq!(file.get(0).expect("reads"), None);
+        }
+    }
+
+    #[test]
+    fn the_extension_decides_and_errors_pass_through() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = dir.path().join("run.txt");
+        std::fs::write(&path, "{\"t\": 0, \"state\": \"A\"}\n").expect("write");
+        let error = TraceFile::open(&path, None).expect_err("not a trace extension");
+        assert_eq!(error.path, path);
+        assert_eq!(
+            error.message,
+            "cannot tell the trace format: expected a file ending in `.jsonl`, `.ndjson` or `.mcap`"
+        );
+
+        let path = dir.path().join("bad.jsonl");
+        std::fs::write(
+            &path,
+            "{\"t\": 0, \"state\": \"A\"}\n{\"t\": 1 \"state\": \"A\"}\n",
+        )
+        .expect("write");
+        let error = TraceFile::open(&path, None).expect_err("malformed line 2");
+        assert_eq!(error.line, Some(2));
+        assert_eq!(
+            error.message,
+            "malformed JSON at column 9: expected `,` or `}`"
+        );
+
+        // A JSON Lines file named `.mcap` is not an MCAP file.
+        let path = dir.path().join("lies.mcap");
+        std::fs::write(&path, "{\"t\": 0, \"state\": \"A\"}\n").expect("write");
+        let error = TraceFile::open(&path, None).expect_err("not MCAP");
+        assert_eq!(
+            error.message,
+            "not an MCAP file: it does not start with the MCAP magic bytes"
+        );
+
+        let path = dir.path().join("missing.mcap");
+        let error = TraceFile::open(&path, None).expect_err("no such file");
+        assert!(error.message.starts_with("cannot read the trace: "));
+    }
+
+    #[test]
+    fn an_mcap_topic_is_passed_on() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = dir.path().join("robot.mcap");
+        let mut writer = TraceWriter::create(&path, TraceFormat::Mcap, Some("/robot/trace"), None)
+            .expect("creates");
+        writer.write(&element(4)).expect("writes");
+        writer.finish().expect("finishes");
+        let mut file = TraceFile::open(&path, Some("/robot/trace")).expect("opens");
+        assert_eq!(file.get(4).expect("reads"), Some(element(4)));
+        assert!(TraceFile::open(&path, None).is_err());
+    }
+}
