@@ -9,8 +9,8 @@
 //! Kinds and fields are compared as the ids the language gives them, looked
 //! up once per lowering: `Node::kind` measures a C string on every call, and
 //! `child_by_field_name` compares the field name with each of the grammar's
-//! field names before it looks at a child, which made lowering cost half as
-//! much as parsing.
+//! field names before it looks at a child. By name, lowering took half again
+//! as long.
 
 use std::num::NonZeroU16 as FieldId;
 
