@@ -646,6 +646,9 @@ fn read_metadata(
     };
     let mut bytes = vec![0; length];
     source.read_at(index.offset, &mut bytes)?;
+    if records_fit(&bytes).is_err() {
+        return Ok(None);
+    }
     Ok(match mcap::read::LinearReader::sans_magic(&bytes).next() {
         Some(Ok(Record::Metadata(metadata))) => Some(metadata),
         _ => None,
@@ -923,6 +926,8 @@ fn stream_file(
             op::CHUNK => {
                 chunks += 1;
                 let place = format!("chunk at byte {record_offset}");
+                lengths_fit(op::CHUNK, body)
+                    .map_err(|m| error_at(&path, format!("{place}: {m}")))?;
                 match mcap::parse_record(op::CHUNK, body) {
                     Ok(Record::Chunk { header, .. }) => {
                         if !header.compression.is_empty() {
@@ -1001,6 +1006,140 @@ fn stream_file(
     })
 }
 
+/// Checks that every length-prefixed field of a record fits in its body,
+/// before the `mcap` crate parses it: the crate reserves a string's length
+/// up front, so a corrupt length of gigabytes would allocate gigabytes (found
+/// by the `mcap_trace` fuzz target).
+fn lengths_fit(opcode: u8, body: &[u8]) -> Result<(), String> {
+    struct Fields<'a> {
+        rest: &'a [u8],
+    }
+    impl Fields<'_> {
+        fn skip(&mut self, n: usize) -> Result<(), String> {
+            if self.rest.len() < n {
+                return Err("the record is shorter than its fields".to_owned());
+            }
+            self.rest = &self.rest[n..];
+            Ok(())
+        }
+        fn length(&mut self) -> Result<usize, String> {
+            let bytes: [u8; 4] = self
+                .rest
+                .get(..4)
+                .and_then(|b| b.try_into().ok())
+                .ok_or_else(|| "the record is shorter than its fields".to_owned())?;
+            self.rest = &self.rest[4..];
+            let n = u32::from_le_bytes(bytes) as usize;
+            if n > self.rest.len() {
+                return Err(format!(
+                    "a field claims {n} bytes but the record has only {} left",
+                    self.rest.len()
+                ));
+            }
+            Ok(n)
+        }
+        fn string(&mut self) -> Result<(), String> {
+            let n = self.length()?;
+            self.skip(n)
+        }
+        /// A map of strings to strings, prefixed by its length in bytes.
+        fn string_map(&mut self) -> Result<(), String> {
+            let n = self.length()?;
+            let mut inner = Fields {
+                rest: &self.rest[..n],
+            };
+            while !inner.rest.is_empty() {
+                inner.string()?;
+                inner.string()?;
+            }
+            self.skip(n)
+        }
+        /// A map or array of fixed-size entries, prefixed by its length.
+        fn block(&mut self) -> Result<(), String> {
+            let n = self.length()?;
+            self.skip(n)
+        }
+    }
+    let mut f = Fields { rest: body };
+    match opcode {
+        op::HEADER => {
+            f.string()?;
+            f.string()
+        }
+        op::SCHEMA => {
+            f.skip(2)?;
+            f.string()?;
+            f.string()?;
+            f.block()
+        }
+        op::CHANNEL => {
+            f.skip(4)?;
+            f.string()?;
+            f.string()?;
+            f.string_map()
+        }
+        op::CHUNK => {
+            f.skip(28)?;
+            f.string()?;
+            f.skip(8)
+        }
+        op::CHUNK_INDEX => {
+            f.skip(32)?;
+            f.block()?;
+            f.skip(8)?;
+            f.string()?;
+            f.skip(16)
+        }
+        op::ATTACHMENT_INDEX => {
+            f.skip(40)?;
+            f.string()?;
+            f.string()
+        }
+        op::STATISTICS => {
+            f.skip(8 + 2 + 4 * 4 + 16)?;
+            f.block()
+        }
+        op::METADATA => {
+            f.string()?;
+            f.string_map()
+        }
+        op::METADATA_INDEX => {
+            f.skip(16)?;
+            f.string()
+        }
+        op::MESSAGE_INDEX => {
+            f.skip(2)?;
+            f.block()
+        }
+        _ => Ok(()),
+    }
+}
+
+/// `bytes` as a run of records whose fields all fit (see [`lengths_fit`]).
+fn records_fit(bytes: &[u8]) -> Result<(), String> {
+    let mut rest = bytes;
+    while !rest.is_empty() {
+        if rest.len() < 9 {
+            return Err("a record is cut short".to_owned());
+        }
+        let opcode = rest[0];
+        let mut length = [0u8; 8];
+        length.copy_from_slice(&rest[1..9]);
+        let length = u64::from_le_bytes(length);
+        let Some(body) = usize::try_from(length)
+            .ok()
+            .and_then(|n| rest.get(9..9usize.checked_add(n)?))
+        else {
+            return Err(format!(
+                "a record claims {length} bytes, more than are left"
+            ));
+        };
+        lengths_fit(opcode, body)?;
+        rest = &rest[9 + body.len()..];
+    }
+    Ok(())
+}
+
 /// The channels and schemas met so far in a scan, and the trace channel.
 struct Channels<'t> {
     topic: &'t str,
@@ -1021,6 +1160,7 @@ impl<'t> Channels<'t> {
 
     /// Learns a schema or channel record.
     fn add(&mut self, opcode: u8, body: &[u8]) -> Result<(), String> {
+        lengths_fit(opcode, body)?;
         match mcap::parse_record(opcode, body) {
             Ok(Record::Schema { header, .. }) => {
                 self.schemas.insert(
@@ -1296,6 +1436,12 @@ fn read_summary(source: &mut Source, footer: &Footer) -> Result<Option<SummaryDa
         data_end: footer.summary_start,
         ..SummaryData::default()
     };
+    records_fit(&bytes).map_err(|m| {
+        source.error(format!(
+            "corrupt summary section (at byte {}): {m}",
+            footer.summary_start
+        ))
+    })?;
     for record in mcap::read::LinearReader::sans_magic(&bytes) {
         let record = record.map_err(|mcap_error| {
             source.error(format!(
@@ -2658,5 +2804,21 @@ mod tests {
             let dir = tempfile::tempdir().expect("a temporary directory");
             read_anything(&dir.path().join("damaged.mcap"), &bytes);
         }
+    }
+}
+
+#[cfg(test)]
+mod fuzz_regressions {
+    use super::*;
+
+    /// Found by the `mcap_trace` fuzz target: a chunk header whose
+    /// compression string claims ~2.9 GB made the `mcap` crate allocate it.
+    #[test]
+    fn a_huge_string_length_is_an_error_not_an_allocation() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../tests/fixtures/traces/fuzz-oom-chunk-string.mcap");
+        let error = read_mcap(&path, None).expect_err("corrupt");
+        assert!(error.message.contains("claims"), "{error}");
+        let _ = McapTrace::open(&path, None);
     }
 }
