@@ -1,0 +1,100 @@
+//! MCAP files agree with an independent implementation, Python's `mcap`
+//! package (installed by scripts/test): it reads what srtr writes, and srtr
+//! reads what it writes following SPEC §5 — the same repair either way.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+fn run(program: &str, args: &[&str]) -> Output {
+    Command::new(program)
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap_or_else(|e| panic!("run {program}: {e}"))
+}
+
+fn ok(output: &Output) -> String {
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&output.stdout),
+        String::from_utf8_lossy(&output.stderr)
+    );
+    assert_eq!(output.status.code(), Some(0), "{text}");
+    text
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("mcap_interop_{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("traces")).expect("create scratch folder");
+    for file in ["attacker.rsm", "srtr.toml", "traces/run1.jsonl"] {
+        std::fs::copy(root().join("samples/fig3").join(file), dir.join(file)).expect("copy");
+    }
+    dir
+}
+
+fn arg(path: &Path) -> &str {
+    path.to_str().expect("UTF-8 path")
+}
+
+const SCRIPT: &str = "tests/interop/mcap_interop.py";
+const SRTR: &str = env!("CARGO_BIN_EXE_srtr");
+
+#[test]
+fn python_reads_what_srtr_writes() {
+    let dir = scratch("python_reads");
+    let mcap = dir.join("traces/run1.mcap");
+    ok(&run(
+        SRTR,
+        &[
+            "trace",
+            "convert",
+            arg(&dir.join("traces/run1.jsonl")),
+            arg(&mcap),
+            "--machine",
+            arg(&dir),
+        ],
+    ));
+    let out = ok(&run("python3", &[SCRIPT, "read", arg(&mcap), "9"]));
+    assert!(out.contains("ok: 9 messages"), "{out}");
+}
+
+#[test]
+fn srtr_reads_what_python_writes() {
+    let dir = scratch("srtr_reads");
+    let mcap = dir.join("traces/python.mcap");
+    ok(&run(
+        "python3",
+        &[
+            SCRIPT,
+            "write",
+            arg(&dir.join("traces/run1.jsonl")),
+            arg(&mcap),
+            "/attacker/trace",
+        ],
+    ));
+    let info = ok(&run(
+        SRTR,
+        &["trace", "info", arg(&mcap), "--topic", "/attacker/trace"],
+    ));
+    assert!(info.contains("elements  9 (t = 0..=8)"), "{info}");
+    // The same repair as from the JSONL form, through a project naming the topic.
+    let toml = std::fs::read_to_string(dir.join("srtr.toml")).expect("read");
+    std::fs::write(
+        dir.join("srtr.toml"),
+        toml.replace(
+            "run1 = \"traces/run1.jsonl\"",
+            "run1 = { path = \"traces/python.mcap\", topic = \"/attacker/trace\" }",
+        ),
+    )
+    .expect("write");
+    let report = ok(&run(SRTR, &["repair", arg(&dir), "--format", "json"]));
+    let json: serde_json::Value = serde_json::from_str(report.trim_end()).expect("JSON");
+    assert_eq!(json["changes"][0]["param"], "maxDist");
+    assert_eq!(json["changes"][0]["new"], 80.01);
+    assert_eq!(json["impact"][0]["examined"], 8);
+}
