@@ -104,21 +104,8 @@ pub fn run(args: &Args<'_>) -> Outcome {
     let result = match repair::repair(machine, &analysis, &inputs, &steps, &options) {
         Ok(result) => result,
         Err(error) => {
-            let trace_path = workspace
-                .trace(&error.trace)
-                .map(|t| t.path().to_owned())
-                .unwrap_or_default();
             return load::report(
-                &srtr_core::workspace::LoadError::Element(Box::new(
-                    srtr_core::workspace::ElementError {
-                        trace: error.trace,
-                        trace_path,
-                        t: error.t,
-                        machine_path: workspace.machine_path.clone(),
-                        source: workspace.source.clone(),
-                        error: error.error,
-                    },
-                )),
+                &workspace.element_error(&error.trace, error.t, error.error),
                 args.color,
             );
         }

@@ -66,23 +66,7 @@ pub fn run(
     let result = residual::residual(machine, &values, &|id| analysis.is_repairable(id), &env);
     let residual = match result {
         Ok(r) => r,
-        Err(error) => {
-            let trace_path = workspace
-                .trace(&name)
-                .map(|t| t.path().to_owned())
-                .unwrap_or_default();
-            return load::report(
-                &LoadError::Element(Box::new(srtr_core::workspace::ElementError {
-                    trace: name,
-                    trace_path,
-                    t: at,
-                    machine_path: workspace.machine_path.clone(),
-                    source: workspace.source.clone(),
-                    error,
-                })),
-                color,
-            );
-        }
+        Err(error) => return load::report(&workspace.element_error(&name, at, error), color),
     };
     let text = residual.print(machine).to_string();
     let params: Vec<String> = residual
@@ -138,13 +122,10 @@ fn missing_timestep(workspace: &srtr_core::workspace::Workspace, name: &str, at:
         .flatten()
         .map(|t| format!("t={t}"))
         .collect();
-    let range = trace
-        .t_range()
-        .map(|(a, b)| format!("t = {a}..={b}"))
-        .unwrap_or_else(|| "no elements".into());
     LoadError::Usage(format!(
-        "{}: no element at t={at} (the trace has {range}{})",
+        "{}: no element at t={at} (the trace has {}{})",
         load::shown(trace.path()),
+        trace.range_text(),
         if nearest.is_empty() {
             String::new()
         } else {

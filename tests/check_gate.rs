@@ -1,37 +1,12 @@
 //! `srtr check` as the pre-commit and CI gate: recorded corrections
 //! evaluated with the current parameters, in every output format.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
-}
+use common::{arg, root, srtr, stdout};
 
-fn srtr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_srtr"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run srtr")
-}
-
-fn stdout(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("check_gate_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(dir.join("traces")).expect("create scratch folder");
-    for file in ["attacker.rsm", "srtr.toml", "traces/run1.jsonl"] {
-        std::fs::copy(root().join("samples/fig3").join(file), dir.join(file)).expect("copy");
-    }
-    dir
-}
-
-fn arg(path: &Path) -> &str {
-    path.to_str().expect("UTF-8 path")
+fn scratch(name: &str) -> std::path::PathBuf {
+    common::fig3_copy(&format!("check_gate_{name}"))
 }
 
 #[test]

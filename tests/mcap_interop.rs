@@ -2,43 +2,20 @@
 //! package (installed by scripts/test): it reads what srtr writes, and srtr
 //! reads what it writes following SPEC §5 — the same repair either way.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
-}
+mod common;
 
-fn run(program: &str, args: &[&str]) -> Output {
-    Command::new(program)
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap_or_else(|e| panic!("run {program}: {e}"))
-}
+use common::{arg, run};
 
 fn ok(output: &Output) -> String {
-    let text = format!(
-        "{}{}",
-        String::from_utf8_lossy(&output.stdout),
-        String::from_utf8_lossy(&output.stderr)
-    );
+    let text = format!("{}{}", common::stdout(output), common::stderr(output));
     assert_eq!(output.status.code(), Some(0), "{text}");
     text
 }
 
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("mcap_interop_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(dir.join("traces")).expect("create scratch folder");
-    for file in ["attacker.rsm", "srtr.toml", "traces/run1.jsonl"] {
-        std::fs::copy(root().join("samples/fig3").join(file), dir.join(file)).expect("copy");
-    }
-    dir
-}
-
-fn arg(path: &Path) -> &str {
-    path.to_str().expect("UTF-8 path")
+fn scratch(name: &str) -> std::path::PathBuf {
+    common::fig3_copy(&format!("mcap_interop_{name}"))
 }
 
 const SCRIPT: &str = "tests/interop/mcap_interop.py";

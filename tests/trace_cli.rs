@@ -1,41 +1,15 @@
 //! `srtr trace info|schema|convert`, and the same results from the JSON Lines
 //! and MCAP forms of one trace.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Output;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
-}
+mod common;
 
-fn srtr(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_srtr"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run srtr")
-}
+use common::{arg, root, srtr, stderr, stdout};
 
-fn stdout(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stdout).into_owned()
-}
-
-fn stderr(output: &Output) -> String {
-    String::from_utf8_lossy(&output.stderr).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("trace_cli_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(dir.join("traces")).expect("create scratch folder");
-    for file in ["attacker.rsm", "srtr.toml", "traces/run1.jsonl"] {
-        std::fs::copy(root().join("samples/fig3").join(file), dir.join(file)).expect("copy");
-    }
-    dir
-}
-
-fn arg(path: &Path) -> &str {
-    path.to_str().expect("UTF-8 path")
+fn scratch(name: &str) -> std::path::PathBuf {
+    common::fig3_copy(&format!("trace_cli_{name}"))
 }
 
 fn json(output: &Output) -> serde_json::Value {

@@ -378,14 +378,11 @@ impl Workspace {
             )));
         };
         if recorded.get(spec.t).is_none() {
-            let range = recorded
-                .t_range()
-                .map(|(a, b)| format!("t = {a}..={b}"))
-                .unwrap_or_else(|| "no elements".into());
             return Err(LoadError::Usage(format!(
-                "trace `{trace}` ({}) has no element at t={} (it has {range})",
+                "trace `{trace}` ({}) has no element at t={} (it has {})",
                 recorded.path().display(),
-                spec.t
+                spec.t,
+                recorded.range_text()
             )));
         }
         let expected = machine.state_named(&spec.expect).ok_or_else(|| {
@@ -413,7 +410,8 @@ impl Workspace {
         Ok(())
     }
 
-    fn element_error(&self, trace: &str, t: u64, error: EvalError) -> LoadError {
+    /// `error` of the machine at `trace`/`t`, with the places to show.
+    pub fn element_error(&self, trace: &str, t: u64, error: EvalError) -> LoadError {
         LoadError::Element(Box::new(ElementError {
             trace: trace.to_owned(),
             trace_path: self

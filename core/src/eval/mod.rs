@@ -267,13 +267,6 @@ impl Evaluator<'_> {
         }
     }
 
-    fn num(&mut self, expr: &Expr) -> Result<f64, EvalError> {
-        match self.expr(expr)? {
-            Value::Num(x) => Ok(x),
-            _ => Err(not_runnable(expr.span)),
-        }
-    }
-
     fn vec2(&mut self, expr: &Expr) -> Result<Vector2<f64>, EvalError> {
         match self.expr(expr)? {
             Value::Vec2(v) => Ok(v),
@@ -319,37 +312,14 @@ impl Evaluator<'_> {
         right: &Expr,
         span: Span,
     ) -> Result<Value, EvalError> {
-        Ok(match op {
-            BinaryOp::And => Value::Bool(self.bool(left)? && self.bool(right)?),
-            BinaryOp::Or => Value::Bool(self.bool(left)? || self.bool(right)?),
-            BinaryOp::Eq | BinaryOp::Ne => {
-                let equal = match (self.expr(left)?, self.expr(right)?) {
-                    (Value::Num(a), Value::Num(b)) => a == b,
-                    (Value::Bool(a), Value::Bool(b)) => a == b,
-                    (Value::State(a), Value::State(b)) => a == b,
-                    _ => return Err(not_runnable(span)),
-                };
-                Value::Bool(equal == (op == BinaryOp::Eq))
-            }
-            BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => {
-                let (a, b) = (self.num(left)?, self.num(right)?);
-                Value::Bool(match op {
-                    BinaryOp::Lt => a < b,
-                    BinaryOp::Le => a <= b,
-                    BinaryOp::Gt => a > b,
-                    _ => a >= b,
-                })
-            }
-            BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div => {
+        match op {
+            BinaryOp::And => Ok(Value::Bool(self.bool(left)? && self.bool(right)?)),
+            BinaryOp::Or => Ok(Value::Bool(self.bool(left)? || self.bool(right)?)),
+            _ => {
                 let (a, b) = (self.expr(left)?, self.expr(right)?);
-                arithmetic(op, a, b)
-                    .ok_or_else(|| not_runnable(span))?
-                    .map_err(|kind| EvalError {
-                        kind,
-                        span: right.span,
-                    })?
+                binary_values(op, a, b, span, right.span)
             }
-        })
+        }
     }
 
     fn call(&mut self, builtin: Builtin, args: &[Expr], span: Span) -> Result<Value, EvalError> {
@@ -440,6 +410,58 @@ pub(crate) fn apply_builtin(
         Builtin::Ceil => num(0)?.ceil(),
     });
     check_number(value, span)
+}
+
+/// `a op b` on evaluated operands, for every operator (`&&` and `||`
+/// without their short circuit: the caller decides whether the right operand
+/// is evaluated). `span` is the whole expression's, `right_span` the right
+/// operand's, which a division by zero points at.
+pub(crate) fn binary_values(
+    op: BinaryOp,
+    a: Value,
+    b: Value,
+    span: Span,
+    right_span: Span,
+) -> Result<Value, EvalError> {
+    use BinaryOp::*;
+    let value = match op {
+        Eq | Ne => {
+            let equal = match (a, b) {
+                (Value::Num(a), Value::Num(b)) => a == b,
+                (Value::Bool(a), Value::Bool(b)) => a == b,
+                (Value::State(a), Value::State(b)) => a == b,
+                _ => return Err(not_runnable(span)),
+            };
+            Value::Bool(equal == (op == Eq))
+        }
+        Lt | Le | Gt | Ge => match (a, b) {
+            (Value::Num(a), Value::Num(b)) => Value::Bool(compare(op, a, b)),
+            _ => return Err(not_runnable(span)),
+        },
+        And | Or => match (a, b) {
+            (Value::Bool(a), Value::Bool(b)) => {
+                Value::Bool(if op == And { a && b } else { a || b })
+            }
+            _ => return Err(not_runnable(span)),
+        },
+        Add | Sub | Mul | Div => arithmetic(op, a, b)
+            .ok_or_else(|| not_runnable(span))?
+            .map_err(|kind| EvalError {
+                kind,
+                span: right_span,
+            })?,
+    };
+    Ok(value)
+}
+
+/// `a op b` for the ordering comparisons.
+pub(crate) fn compare(op: BinaryOp, a: f64, b: f64) -> bool {
+    match op {
+        BinaryOp::Lt => a < b,
+        BinaryOp::Le => a <= b,
+        BinaryOp::Gt => a > b,
+        _ => a >= b,
+    }
 }
 
 /// `a op b` for the arithmetic operators: `None` for ill-typed operands.

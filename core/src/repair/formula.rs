@@ -136,36 +136,27 @@ pub(crate) fn collect_params(sym: &Sym, out: &mut Vec<ParamId>) {
 
 /// A numeric symbolic expression at concrete parameter values.
 pub(crate) fn value(sym: &Sym, params: &[f64]) -> Option<f64> {
-    use crate::builtins::Builtin;
+    use crate::eval::{self, Value};
+    let number = |v: Value| match v {
+        Value::Num(x) => Some(x),
+        _ => None,
+    };
+    // The evaluator's own arithmetic and built-ins, so that a formula holds
+    // exactly when the machine agrees.
     Some(match sym {
         Sym::Num(x) => *x,
         Sym::Param(id) => *params.get(id.index())?,
         Sym::Neg(a) => -value(a, params)?,
         Sym::Binary(op, a, b) => {
             let (a, b) = (value(a, params)?, value(b, params)?);
-            match op {
-                BinaryOp::Add => a + b,
-                BinaryOp::Sub => a - b,
-                BinaryOp::Mul => a * b,
-                BinaryOp::Div if b != 0.0 => a / b,
-                _ => return None,
-            }
+            number(eval::arithmetic(*op, Value::Num(a), Value::Num(b))?.ok()?)?
         }
         Sym::Call(builtin, args) => {
-            let arg = |i: usize| args.get(i).and_then(|a| value(a, params));
-            match builtin {
-                Builtin::Abs => arg(0)?.abs(),
-                Builtin::Min => arg(0)?.min(arg(1)?),
-                Builtin::Max => arg(0)?.max(arg(1)?),
-                Builtin::Clamp => {
-                    let (x, lo, hi) = (arg(0)?, arg(1)?, arg(2)?);
-                    if lo > hi {
-                        return None;
-                    }
-                    x.max(lo).min(hi)
-                }
-                _ => return None,
-            }
+            let args: Vec<Value> = args
+                .iter()
+                .map(|a| value(a, params).map(Value::Num))
+                .collect::<Option<_>>()?;
+            number(eval::apply_builtin(*builtin, &args, crate::span::Span::default()).ok()?)?
         }
         Sym::Bool(_) | Sym::Not(_) | Sym::Fail(_) => return None,
     })

@@ -72,7 +72,13 @@ pub(crate) fn satisfiable_alone(
     correction: usize,
     timeout: Duration,
 ) -> Option<bool> {
-    let encoding = Encoding::new(problem).ok()?;
+    // Encode this one correction, not the whole problem.
+    let alone = Problem {
+        params: problem.params.clone(),
+        corrections: vec![problem.corrections.get(correction)?.clone()],
+        penalty: problem.penalty,
+    };
+    let encoding = Encoding::new(&alone).ok()?;
     let solver = Solver::new();
     let mut params = Params::new();
     params.set_u32("timeout", millis(timeout));
@@ -80,7 +86,7 @@ pub(crate) fn satisfiable_alone(
     for bound in &encoding.bounds {
         solver.assert(bound);
     }
-    solver.assert(&encoding.phis[correction]);
+    solver.assert(&encoding.phis[0]);
     match solver.check() {
         SatResult::Sat => Some(true),
         SatResult::Unsat => Some(false),
@@ -121,17 +127,7 @@ impl Encoding {
             bounds.push(abs[i].ge(&deltas[i]));
             bounds.push(abs[i].ge(deltas[i].unary_minus()));
         }
-        let current: Vec<f64> = {
-            let mut values = Vec::new();
-            for p in &problem.params {
-                let i = p.id.index();
-                if values.len() <= i {
-                    values.resize(i + 1, 0.0);
-                }
-                values[i] = p.value;
-            }
-            values
-        };
+        let current = by_id(problem, &problem.values(&vec![0.0; problem.params.len()]));
         let mut terms = TermBuilder {
             problem,
             deltas: &deltas,

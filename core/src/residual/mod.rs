@@ -373,8 +373,8 @@ impl Peval<'_> {
     ) -> Result<PVal, EvalError> {
         use BinaryOp::*;
         if let (PVal::Known(a), PVal::Known(b)) = (&a, &b) {
-            return self
-                .concrete_binary(op, *a, *b, span, right_span)
+            return eval::binary_values(op, *a, *b, span, right_span)
+                .and_then(|v| eval::check_number(v, span))
                 .map(PVal::Known);
         }
         let sym = |op, l, r| Arc::new(Sym::Binary(op, l, r));
@@ -456,45 +456,6 @@ impl Peval<'_> {
         })
     }
 
-    fn concrete_binary(
-        &self,
-        op: BinaryOp,
-        a: Value,
-        b: Value,
-        span: Span,
-        right_span: Span,
-    ) -> Result<Value, EvalError> {
-        use BinaryOp::*;
-        let value = match op {
-            Eq | Ne => {
-                let equal = match (a, b) {
-                    (Value::Num(a), Value::Num(b)) => a == b,
-                    (Value::Bool(a), Value::Bool(b)) => a == b,
-                    (Value::State(a), Value::State(b)) => a == b,
-                    _ => return Err(eval::not_runnable(span)),
-                };
-                Value::Bool(equal == (op == Eq))
-            }
-            Lt | Le | Gt | Ge => match (a, b) {
-                (Value::Num(a), Value::Num(b)) => Value::Bool(compare(op, a, b)),
-                _ => return Err(eval::not_runnable(span)),
-            },
-            And | Or => match (a, b) {
-                (Value::Bool(a), Value::Bool(b)) => {
-                    Value::Bool(if op == And { a && b } else { a || b })
-                }
-                _ => return Err(eval::not_runnable(span)),
-            },
-            Add | Sub | Mul | Div => eval::arithmetic(op, a, b)
-                .ok_or_else(|| eval::not_runnable(span))?
-                .map_err(|kind| EvalError {
-                    kind,
-                    span: right_span,
-                })?,
-        };
-        eval::check_number(value, span)
-    }
-
     fn call(&self, builtin: Builtin, args: Vec<PVal>, span: Span) -> Result<PVal, EvalError> {
         if args.iter().all(|a| matches!(a, PVal::Known(_))) {
             let values: Vec<Value> = args
@@ -542,15 +503,6 @@ impl Peval<'_> {
             // a caller that ignores it gets here.
             _ => return Err(eval::not_runnable(span)),
         })
-    }
-}
-
-fn compare(op: BinaryOp, a: f64, b: f64) -> bool {
-    match op {
-        BinaryOp::Lt => a < b,
-        BinaryOp::Le => a <= b,
-        BinaryOp::Gt => a > b,
-        _ => a >= b,
     }
 }
 

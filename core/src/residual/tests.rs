@@ -145,7 +145,7 @@ fn evaluate(residual: &Residual, params: &[f64]) -> Option<StateId> {
                         BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge,
                         Value::Num(a),
                         Value::Num(b),
-                    ) => Value::Bool(compare(*op, a, b)),
+                    ) => Value::Bool(eval::compare(*op, a, b)),
                     (BinaryOp::Eq, a, b) => Value::Bool(a == b),
                     (BinaryOp::Ne, a, b) => Value::Bool(a != b),
                     _ => eval::arithmetic(*op, a, b)?.ok()?,

@@ -73,6 +73,14 @@ impl Trace {
         Some((self.elements.first()?.t, self.elements.last()?.t))
     }
 
+    /// The range of `t` for messages: `t = 0..=8`, or `no elements`.
+    pub fn range_text(&self) -> String {
+        match self.t_range() {
+            Some((first, last)) => format!("t = {first}..={last}"),
+            None => "no elements".to_owned(),
+        }
+    }
+
     /// The timesteps present just below and just above `t` (both strictly),
     /// for saying "there is no t 6; t 5 and t 8 are" when `t` is missing.
     pub fn nearest(&self, t: u64) -> (Option<u64>, Option<u64>) {

@@ -1,0 +1,50 @@
+//! Helpers shared by the end-to-end tests: running the built binary from the
+//! repository root and making scratch copies of the fig3 project.
+
+// Each test binary uses its own subset.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+/// `srtr ARGS…` run from the repository root.
+pub fn srtr(args: &[&str]) -> Output {
+    run(env!("CARGO_BIN_EXE_srtr"), args)
+}
+
+/// Any program run from the repository root.
+pub fn run(program: &str, args: &[&str]) -> Output {
+    Command::new(program)
+        .args(args)
+        .current_dir(root())
+        .output()
+        .unwrap_or_else(|e| panic!("run {program}: {e}"))
+}
+
+pub fn stdout(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stdout).into_owned()
+}
+
+pub fn stderr(output: &Output) -> String {
+    String::from_utf8_lossy(&output.stderr).into_owned()
+}
+
+/// A fresh folder `NAME` under the target's temporary folder holding a copy
+/// of the fig3 project (machine, srtr.toml, trace).
+pub fn fig3_copy(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("traces")).expect("create scratch folder");
+    for file in ["attacker.rsm", "srtr.toml", "traces/run1.jsonl"] {
+        std::fs::copy(root().join("samples/fig3").join(file), dir.join(file)).expect("copy");
+    }
+    dir
+}
+
+pub fn arg(path: &Path) -> &str {
+    path.to_str().expect("UTF-8 path")
+}
