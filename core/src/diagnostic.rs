@@ -132,12 +132,7 @@ pub struct Label {
     pub message: String,
 }
 
-/// One replacement of source text.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct TextEdit {
-    pub span: Span,
-    pub replacement: String,
-}
+pub use crate::edit::TextEdit;
 
 /// A mechanical fix a tool may offer (editors show it as a quick fix).
 #[derive(Clone, Debug, PartialEq)]

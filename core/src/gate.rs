@@ -5,17 +5,17 @@
 //! Problems with the project itself — a key it does not know, a trace it
 //! cannot read, a correction naming a trace, timestep or state that does not
 //! exist — are diagnostics too (`invalid-project`), so that a pre-commit hook
-//! or a CI annotation points at the line to fix. No solver runs here.
+//! or a CI annotation points at the line to fix. Traces are opened for random
+//! access ([`Session`]): only the corrections' elements are read. No solver
+//! runs here.
 
 use std::path::{Path, PathBuf};
 
 use crate::check::analyze;
 use crate::diagnostic::{Code, Diagnostic};
-use crate::eval;
 use crate::project::{self, Project};
+use crate::session::Session;
 use crate::span::Span;
-use crate::trace::Trace;
-use crate::workspace::{LoadError, read_trace};
 
 /// What the gate found in one project file.
 #[derive(Debug)]
@@ -75,7 +75,7 @@ pub fn check_project(path: &Path) -> ProjectCheck {
         }
     };
     out.machine = Some(project.machine.clone());
-    out.diagnostics = evaluate(&project, &mut out.corrections);
+    out.diagnostics = evaluate(project, &mut out.corrections);
     out
 }
 
@@ -83,125 +83,25 @@ fn invalid(span: Span, message: impl Into<String>) -> Diagnostic {
     Diagnostic::error(Code::InvalidProject, span, message)
 }
 
-fn evaluate(project: &Project, evaluated: &mut usize) -> Vec<Diagnostic> {
-    let mut diagnostics = Vec::new();
+/// The project's diagnostics against the machine it names, read from disk.
+fn evaluate(project: Project, evaluated: &mut usize) -> Vec<Diagnostic> {
     let source = match std::fs::read_to_string(&project.machine) {
         Ok(text) => text,
         Err(error) => {
-            diagnostics.push(invalid(
+            return vec![invalid(
                 project.machine_span,
                 format!(
                     "cannot read the machine `{}`: {error}",
                     project.machine.display()
                 ),
-            ));
-            return diagnostics;
+            )];
         }
     };
     let analysis = analyze(&source);
-    let Some(machine) = analysis.runnable() else {
-        // The machine's errors are reported on the .rsm file; without a
-        // runnable machine there is nothing to evaluate.
-        return diagnostics;
-    };
-    let mut traces: Vec<(String, Trace)> = Vec::new();
-    for trace in &project.traces {
-        match read_trace(&trace.path, trace.topic.as_deref()) {
-            Ok(t) => traces.push((trace.name.clone(), t)),
-            Err(error) => {
-                // Paths as the project file writes them.
-                let directory = project.path.parent().unwrap_or(Path::new(""));
-                let why = match error {
-                    LoadError::Trace(mut e) => {
-                        if let Ok(relative) = e.path.strip_prefix(directory) {
-                            e.path = relative.to_path_buf();
-                        }
-                        e.to_string()
-                    }
-                    other => other.to_string(),
-                };
-                diagnostics.push(invalid(
-                    trace.span,
-                    format!("cannot read trace `{}`: {why}", trace.name),
-                ));
-            }
-        }
-    }
-    let readable = |name: &str| traces.iter().any(|(n, _)| n == name);
-    // A correction of a trace that could not be read is not blamed for it.
-    let unreadable: Vec<Span> = project
-        .corrections
-        .iter()
-        .filter(|c| !readable(&c.trace) && project.traces.iter().any(|t| t.name == c.trace))
-        .map(|c| c.trace_span)
-        .collect();
-    for error in project.check_corrections(machine, &traces) {
-        let span = error.span.unwrap_or_default();
-        if !unreadable.contains(&span) {
-            diagnostics.push(invalid(span, error.message));
-        }
-    }
-    let broken: Vec<Span> = diagnostics.iter().map(|d| d.span).collect();
-    let params = machine.param_values();
-    for correction in &project.corrections {
-        let spans = [
-            correction.trace_span,
-            correction.t_span,
-            correction.expect_span,
-        ];
-        if !readable(&correction.trace) || spans.iter().any(|s| broken.contains(s)) {
-            continue;
-        }
-        let (Some(element), Some(expected)) = (
-            traces
-                .iter()
-                .find(|(n, _)| *n == correction.trace)
-                .and_then(|(_, t)| t.get(correction.t)),
-            machine.state_named(&correction.expect),
-        ) else {
-            continue;
-        };
-        *evaluated += 1;
-        let at = format!("{} t={}", correction.trace, correction.t);
-        let result =
-            eval::bind(machine, element).and_then(|env| eval::next_state(machine, &params, &env));
-        match result {
-            Ok(actual) if actual == expected => {}
-            Ok(actual) => {
-                let mut d = Diagnostic::error(
-                    Code::ViolatedCorrection,
-                    correction.expect_span,
-                    format!(
-                        "correction violated: at {at} the machine returns `{}`, not `{}`",
-                        machine.state(actual).name,
-                        correction.expect
-                    ),
-                )
-                .with_span_label(format!(
-                    "expected here; the machine returns `{}`",
-                    machine.state(actual).name
-                ))
-                .with_label(correction.span, "this correction");
-                if let Some(note) = &correction.note {
-                    d = d.with_note(format!("the correction says: {note}"));
-                }
-                diagnostics.push(d.with_note(
-                    "the current parameters break it; `srtr repair` finds values that satisfy it",
-                ));
-            }
-            Err(error) => {
-                diagnostics.push(
-                    Diagnostic::error(
-                        Code::ViolatedCorrection,
-                        correction.t_span,
-                        format!("correction violated: at {at} the machine fails: {error}"),
-                    )
-                    .with_label(correction.span, "this correction"),
-                );
-            }
-        }
-    }
-    diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
+    // The machine's errors are reported on the .rsm file; without a
+    // runnable machine only the traces are checked.
+    let (diagnostics, count) = Session::open(project).diagnostics(analysis.runnable());
+    *evaluated = count;
     diagnostics
 }
 

@@ -26,6 +26,7 @@ pub mod project;
 pub mod repair;
 pub mod repairability;
 pub mod residual;
+pub mod session;
 pub mod span;
 pub mod syntax;
 pub mod trace;

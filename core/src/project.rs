@@ -184,24 +184,47 @@ impl Project {
         machine: &Machine,
         traces: &[(String, Trace)],
     ) -> Vec<ProjectError> {
+        self.check_corrections_with(machine, &mut |name, t| {
+            let (_, trace) = traces.iter().find(|(n, _)| n == name)?;
+            Some(if trace.get(t).is_some() {
+                Timestep::Present
+            } else {
+                Timestep::Missing {
+                    range: trace.t_range(),
+                    nearest: trace.nearest(t),
+                }
+            })
+        })
+    }
+
+    /// [`Project::check_corrections`] for traces held some other way:
+    /// `lookup(trace, t)` says whether the trace is loaded (`None` if not)
+    /// and whether it has an element at `t`.
+    pub fn check_corrections_with(
+        &self,
+        machine: &Machine,
+        lookup: &mut dyn FnMut(&str, u64) -> Option<Timestep>,
+    ) -> Vec<ProjectError> {
         let reader = Reader::new(&self.path, &self.source);
-        let trace_names: Vec<&str> = traces.iter().map(|(name, _)| name.as_str()).collect();
+        let trace_names: Vec<&str> = self
+            .traces
+            .iter()
+            .map(|t| t.name.as_str())
+            .filter(|name| lookup(name, 0).is_some())
+            .collect();
         let state_names: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
         let mut errors = Vec::new();
         for correction in &self.corrections {
-            match traces.iter().find(|(name, _)| *name == correction.trace) {
+            match lookup(&correction.trace, correction.t) {
                 None => errors.push(reader.error(
                     correction.trace_span.range(),
                     unknown_trace(&correction.trace, &trace_names),
                 )),
-                Some((name, trace)) => {
-                    if trace.get(correction.t).is_none() {
-                        errors.push(reader.error(
-                            correction.t_span.range(),
-                            missing_timestep(name, trace, correction.t),
-                        ));
-                    }
-                }
+                Some(Timestep::Present) => {}
+                Some(Timestep::Missing { range, nearest }) => errors.push(reader.error(
+                    correction.t_span.range(),
+                    missing_timestep(&correction.trace, range, nearest, correction.t),
+                )),
             }
             if machine.state_named(&correction.expect).is_none() {
                 let mut message = format!(
@@ -220,6 +243,18 @@ impl Project {
         }
         errors
     }
+}
+
+/// Whether a loaded trace has an element at some `t`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Timestep {
+    Present,
+    /// No element at `t`: the trace's first and last `t`, and the nearest
+    /// timesteps below and above, where the reader knows them.
+    Missing {
+        range: Option<(u64, u64)>,
+        nearest: (Option<u64>, Option<u64>),
+    },
 }
 
 const TOP_KEYS: [&str; 4] = ["machine", "repair", "traces", "corrections"];
@@ -666,17 +701,22 @@ fn unknown_trace(name: &str, defined: &[&str]) -> String {
     }
 }
 
-/// Why `t` is not in `trace`, with the timesteps that are.
-fn missing_timestep(name: &str, trace: &Trace, t: u64) -> String {
-    let Some((first, last)) = trace.t_range() else {
+/// Why `t` is not in trace `name`, with the timesteps that are.
+fn missing_timestep(
+    name: &str,
+    range: Option<(u64, u64)>,
+    nearest: (Option<u64>, Option<u64>),
+    t: u64,
+) -> String {
+    let Some((first, last)) = range else {
         return format!("trace `{name}` has no t {t}: it is empty");
     };
-    let nearest = match trace.nearest(t) {
-        (Some(below), Some(above)) => format!("the nearest are t {below} and t {above}"),
-        (Some(only), None) | (None, Some(only)) => format!("the nearest is t {only}"),
-        (None, None) => "it has none".to_owned(),
+    let nearest = match nearest {
+        (Some(below), Some(above)) => format!("; the nearest are t {below} and t {above}"),
+        (Some(only), None) | (None, Some(only)) => format!("; the nearest is t {only}"),
+        (None, None) => String::new(),
     };
-    format!("trace `{name}` has no t {t}: it runs from t {first} to t {last}; {nearest}")
+    format!("trace `{name}` has no t {t}: it runs from t {first} to t {last}{nearest}")
 }
 
 #[cfg(test)]

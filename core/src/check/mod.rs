@@ -489,7 +489,7 @@ impl Checker {
                             format!("replace with `{similar}`"),
                             vec![crate::diagnostic::TextEdit {
                                 span: name.span,
-                                replacement: similar.to_owned(),
+                                new_text: similar.to_owned(),
                             }],
                         );
                 } else {

@@ -44,7 +44,7 @@ fn render(text: &str) -> String {
             let edits: Vec<String> = fix
                 .edits
                 .iter()
-                .map(|e| format!("{} {:?}", at(e.span), e.replacement))
+                .map(|e| format!("{} {:?}", at(e.span), e.new_text))
                 .collect();
             out += &format!("  fix: {} ({})\n", fix.message, edits.join(", "));
         }

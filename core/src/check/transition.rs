@@ -196,7 +196,7 @@ impl Checker {
                     format!("replace with `{similar}`"),
                     vec![TextEdit {
                         span: name.span,
-                        replacement: similar.to_owned(),
+                        new_text: similar.to_owned(),
                     }],
                 );
         } else {
@@ -208,7 +208,7 @@ impl Checker {
                     format!("declare state `{}`", name.text),
                     vec![TextEdit {
                         span: at,
-                        replacement: format!(", {}", name.text),
+                        new_text: format!(", {}", name.text),
                     }],
                 );
             }
@@ -332,7 +332,7 @@ impl Checker {
                     format!("replace with `{similar}`"),
                     vec![TextEdit {
                         span: name.span,
-                        replacement: similar.to_owned(),
+                        new_text: similar.to_owned(),
                     }],
                 );
         }
@@ -662,7 +662,7 @@ impl Checker {
                     format!("replace with `{similar}`"),
                     vec![TextEdit {
                         span: function.span,
-                        replacement: similar.to_owned(),
+                        new_text: similar.to_owned(),
                     }],
                 );
         } else {

@@ -13,7 +13,7 @@ use std::fmt;
 use nalgebra::Vector2;
 
 use crate::builtins::Builtin;
-use crate::machine::{Axis, Expr, ExprKind, Machine, StateId, Stmt};
+use crate::machine::{Axis, Expr, ExprKind, LetId, Machine, StateId, Stmt};
 use crate::span::Span;
 use crate::syntax::ast::{BinaryOp, UnaryOp};
 use crate::trace::{TraceElement, TraceValue};
@@ -205,8 +205,47 @@ pub fn next_state(machine: &Machine, params: &[f64], env: &Env) -> Result<StateI
         params,
         env,
         lets: vec![None; machine.lets.len()],
+        log: None,
     };
     Ok(evaluator.block(&machine.transition)?.unwrap_or(env.state))
+}
+
+/// What one evaluation did, step by step: what a debugger paused at this
+/// trace element would show.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Explanation {
+    /// Every `let` evaluated, in evaluation order.
+    pub lets: Vec<(LetId, Value)>,
+    /// Every `if` whose condition was evaluated: its span and whether the
+    /// `then` branch was taken.
+    pub branches: Vec<(Span, bool)>,
+    /// The state returned, or the error that stopped the evaluation (the
+    /// steps before it are kept).
+    pub result: Result<StateId, EvalError>,
+}
+
+/// [`next_state`], recording every `let` value and every branch taken.
+pub fn explain(machine: &Machine, params: &[f64], env: &Env) -> Explanation {
+    let mut log = Explanation {
+        lets: Vec::new(),
+        branches: Vec::new(),
+        result: Ok(env.state),
+    };
+    if params.len() != machine.params.len() {
+        log.result = next_state(machine, params, env);
+        return log;
+    }
+    let mut evaluator = Evaluator {
+        params,
+        env,
+        lets: vec![None; machine.lets.len()],
+        log: Some(&mut log),
+    };
+    let result = evaluator
+        .block(&machine.transition)
+        .map(|state| state.unwrap_or(env.state));
+    log.result = result;
+    log
 }
 
 /// [`bind`] then [`next_state`].
@@ -226,6 +265,8 @@ struct Evaluator<'a> {
     env: &'a Env,
     /// The value of every `let` evaluated so far, by id.
     lets: Vec<Option<Value>>,
+    /// Where [`explain`] records the steps.
+    log: Option<&'a mut Explanation>,
 }
 
 impl Evaluator<'_> {
@@ -235,18 +276,21 @@ impl Evaluator<'_> {
                 Stmt::Let { id, value, .. } => {
                     let value = self.expr(value)?;
                     self.lets[id.index()] = Some(value);
+                    if let Some(log) = self.log.as_deref_mut() {
+                        log.lets.push((*id, value));
+                    }
                 }
                 Stmt::If {
                     condition,
                     then,
                     otherwise,
-                    ..
+                    span,
                 } => {
-                    let branch = if self.bool(condition)? {
-                        then
-                    } else {
-                        otherwise
-                    };
+                    let taken = self.bool(condition)?;
+                    if let Some(log) = self.log.as_deref_mut() {
+                        log.branches.push((*span, taken));
+                    }
+                    let branch = if taken { then } else { otherwise };
                     if let Some(state) = self.block(branch)? {
                         return Ok(Some(state));
                     }

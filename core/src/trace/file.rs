@@ -65,6 +65,16 @@ impl TraceFile {
             TraceFile::Mcap(trace) => trace.path(),
         }
     }
+
+    /// The timesteps nearest to `t` below and above it, where the index
+    /// knows them without reading elements: a JSON Lines index does, an
+    /// MCAP index (by chunk) does not and answers `(None, None)`.
+    pub fn nearest(&self, t: u64) -> (Option<u64>, Option<u64>) {
+        match self {
+            TraceFile::Jsonl(trace) => trace.nearest(t),
+            TraceFile::Mcap(_) => (None, None),
+        }
+    }
 }
 
 #[cfg(test)]
