@@ -20,6 +20,7 @@ pub mod diagnostic;
 pub mod edit;
 pub mod eval;
 pub mod gate;
+pub mod ide;
 pub mod machine;
 pub mod number;
 pub mod project;

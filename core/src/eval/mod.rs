@@ -216,9 +216,12 @@ pub fn next_state(machine: &Machine, params: &[f64], env: &Env) -> Result<StateI
 pub struct Explanation {
     /// Every `let` evaluated, in evaluation order.
     pub lets: Vec<(LetId, Value)>,
-    /// Every `if` whose condition was evaluated: its span and whether the
-    /// `then` branch was taken.
+    /// Every `if` condition evaluated: its span and its value (whether the
+    /// `then` branch was taken).
     pub branches: Vec<(Span, bool)>,
+    /// The `return` statement that ended the evaluation; `None` when it fell
+    /// off the end (the state stays) or failed.
+    pub returned: Option<Span>,
     /// The state returned, or the error that stopped the evaluation (the
     /// steps before it are kept).
     pub result: Result<StateId, EvalError>,
@@ -229,6 +232,7 @@ pub fn explain(machine: &Machine, params: &[f64], env: &Env) -> Explanation {
     let mut log = Explanation {
         lets: Vec::new(),
         branches: Vec::new(),
+        returned: None,
         result: Ok(env.state),
     };
     if params.len() != machine.params.len() {
@@ -284,19 +288,24 @@ impl Evaluator<'_> {
                     condition,
                     then,
                     otherwise,
-                    span,
+                    ..
                 } => {
                     let taken = self.bool(condition)?;
                     if let Some(log) = self.log.as_deref_mut() {
-                        log.branches.push((*span, taken));
+                        log.branches.push((condition.span, taken));
                     }
                     let branch = if taken { then } else { otherwise };
                     if let Some(state) = self.block(branch)? {
                         return Ok(Some(state));
                     }
                 }
-                Stmt::Return { value, .. } => match self.expr(value)? {
-                    Value::State(state) => return Ok(Some(state)),
+                Stmt::Return { value, span } => match self.expr(value)? {
+                    Value::State(state) => {
+                        if let Some(log) = self.log.as_deref_mut() {
+                            log.returned = Some(*span);
+                        }
+                        return Ok(Some(state));
+                    }
                     _ => return Err(not_runnable(value.span)),
                 },
             }
