@@ -49,6 +49,13 @@ pub fn check_inputs(paths: &[PathBuf]) -> Result<CheckInputs, String> {
     Ok(found)
 }
 
+/// The machines that `paths` name, for `srtr fmt`: the `.rsm` files of
+/// [`check_inputs`]. A `srtr.toml` named on its own is not RSM and is
+/// skipped; any other file named on its own is taken for a machine.
+pub fn machines(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
+    Ok(check_inputs(paths)?.machines)
+}
+
 /// Every `.rsm` and `srtr.toml` file below `folder`, in sorted order,
 /// skipping hidden folders and build output.
 fn walk(folder: &Path, found: &mut Vec<PathBuf>) -> Result<(), (PathBuf, io::Error)> {

@@ -5,6 +5,7 @@
 
 mod check;
 mod files;
+mod fmt;
 mod load;
 mod params;
 mod render;
@@ -52,6 +53,23 @@ enum Command {
         /// Exit 0 even when errors are found (usage and I/O errors still exit 2).
         #[arg(long)]
         exit_zero: bool,
+    },
+
+    /// Rewrite machines in the canonical layout, or check that they are in it.
+    ///
+    /// PATH is an .rsm file or a folder, searched recursively for .rsm
+    /// files (default: the current folder). Only whitespace changes: tokens,
+    /// numbers and comments stay as written. A file with syntax errors is
+    /// reported and left alone (exit 2).
+    Fmt {
+        /// Files or folders to format.
+        #[arg(value_name = "PATH", default_value = ".")]
+        paths: Vec<PathBuf>,
+
+        /// Write nothing: print a unified diff of each file that would
+        /// change, and exit 1 if any would.
+        #[arg(long)]
+        check: bool,
     },
 
     /// List each parameter with its value, bounds and repairability.
@@ -247,6 +265,14 @@ fn main() -> ExitCode {
             format,
             exit_zero,
         } => check::run(&paths, format, exit_zero, cli.color),
+        Command::Fmt { paths, check } => fmt::run(
+            &paths,
+            if check {
+                fmt::Mode::Check
+            } else {
+                fmt::Mode::Write
+            },
+        ),
         Command::Params { path, format } => params::run(&path, format, cli.color),
         Command::Residual {
             path,

@@ -19,6 +19,7 @@ pub mod check;
 pub mod diagnostic;
 pub mod edit;
 pub mod eval;
+pub mod format;
 pub mod gate;
 pub mod ide;
 pub mod machine;
