@@ -72,6 +72,17 @@ enum Command {
         check: bool,
     },
 
+    /// Run the language server on stdin and stdout (LSP 3.17).
+    ///
+    /// Editors start this: the VS Code extension and Neovim's LSP client.
+    /// It offers diagnostics, repairability highlighting, residual hovers at
+    /// a selected trace timestep and the repair code action (SPEC §8).
+    Lsp {
+        /// Accepted for clients that pass it; stdio is the only transport.
+        #[arg(long)]
+        stdio: bool,
+    },
+
     /// List each parameter with its value, bounds and repairability.
     ///
     /// PATH is an .rsm file, a srtr.toml, or a folder holding one.
@@ -273,6 +284,13 @@ fn main() -> ExitCode {
                 fmt::Mode::Write
             },
         ),
+        Command::Lsp { stdio: _ } => match srtr_lsp::run_stdio() {
+            Ok(()) => Outcome::Clean,
+            Err(error) => {
+                eprintln!("error: cannot start the language server: {error}");
+                Outcome::Failed
+            }
+        },
         Command::Params { path, format } => params::run(&path, format, cli.color),
         Command::Residual {
             path,

@@ -25,6 +25,7 @@ pub mod ide;
 pub mod machine;
 pub mod number;
 pub mod project;
+pub mod project_edit;
 pub mod repair;
 pub mod repairability;
 pub mod residual;

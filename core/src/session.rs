@@ -9,7 +9,7 @@
 //! runs a solver or renders anything.
 
 use std::path::Path;
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use crate::diagnostic::{Code, Diagnostic};
 use crate::eval::{self, EvalError};
@@ -29,8 +29,11 @@ pub struct Session {
 #[derive(Debug)]
 struct OpenTrace {
     name: String,
-    /// The reader, behind a lock because a lookup moves its cache.
-    file: Result<Mutex<TraceFile>, TraceError>,
+    path: std::path::PathBuf,
+    topic: Option<String>,
+    /// The reader, behind a lock because a lookup moves its cache; shared
+    /// with the next session of the same project when the trace stays.
+    file: Result<Arc<Mutex<TraceFile>>, TraceError>,
 }
 
 /// A correction of the project that names a readable trace, an element that
@@ -65,12 +68,36 @@ impl Session {
     /// Opens every trace of `project` (a trace that cannot be opened is
     /// kept as its error, reported by [`Session::diagnostics`]).
     pub fn open(project: Project) -> Session {
+        Session::reopen(project, None)
+    }
+
+    /// [`Session::open`], keeping the open readers of `previous` for the
+    /// traces that have the same name, file and topic: an edit of the
+    /// project file does not re-index its traces. A trace whose file
+    /// changed on disk must be opened afresh (pass `None`).
+    pub fn reopen(project: Project, previous: Option<&Session>) -> Session {
         let traces = project
             .traces
             .iter()
-            .map(|reference| OpenTrace {
-                name: reference.name.clone(),
-                file: TraceFile::open(&reference.path, reference.topic.as_deref()).map(Mutex::new),
+            .map(|reference| {
+                let kept = previous.and_then(|p| {
+                    p.traces.iter().find(|t| {
+                        t.name == reference.name
+                            && t.path == reference.path
+                            && t.topic == reference.topic
+                            && t.file.is_ok()
+                    })
+                });
+                OpenTrace {
+                    name: reference.name.clone(),
+                    path: reference.path.clone(),
+                    topic: reference.topic.clone(),
+                    file: match kept {
+                        Some(t) => t.file.clone(),
+                        None => TraceFile::open(&reference.path, reference.topic.as_deref())
+                            .map(|f| Arc::new(Mutex::new(f))),
+                    },
+                }
             })
             .collect();
         Session { project, traces }
@@ -130,7 +157,28 @@ impl Session {
             .collect()
     }
 
-    /// The element of `correction`, bound to `machine`.
+    /// The timestep an editor selects first: the first correction that can
+    /// be evaluated, else the first element of the first trace.
+    pub fn default_selection(&self, machine: &Machine) -> Option<(String, u64)> {
+        if let Some(c) = self.corrections(machine).into_iter().next() {
+            return Some((c.trace, c.t));
+        }
+        let name = self.trace_names().find(|n| self.t_range(n).is_some())?;
+        Some((name.to_owned(), self.t_range(name)?.0))
+    }
+
+    /// The state the project's correction at `trace`/`t` expects, if there
+    /// is one naming a state of `machine` (the last, if several).
+    pub fn expected_at(&self, machine: &Machine, trace: &str, t: u64) -> Option<StateId> {
+        self.project
+            .corrections
+            .iter()
+            .rev()
+            .find(|c| c.trace == trace && c.t == t)
+            .and_then(|c| machine.state_named(&c.expect))
+    }
+
+    /// The element of `trace` at `t`, bound to `machine`.
     pub fn env(&self, machine: &Machine, trace: &str, t: u64) -> Result<eval::Env, ElementProblem> {
         match self.element(trace, t).map_err(ElementProblem::Trace)? {
             Some(element) => eval::bind(machine, &element).map_err(ElementProblem::Eval),

@@ -1,0 +1,74 @@
+//! Core's data as LSP types: diagnostics, edits, spans.
+
+use srtr_core::diagnostic::{self, Code, Severity};
+use srtr_core::edit::TextEdit as CoreEdit;
+use srtr_core::span::Span;
+use tower_lsp_server::ls_types::{
+    Diagnostic, DiagnosticRelatedInformation, DiagnosticSeverity, DiagnosticTag, Location,
+    NumberOrString, Range, TextEdit, Uri,
+};
+
+use crate::position::LineIndex;
+
+/// A text with its line index, for converting spans.
+#[derive(Clone, Copy, Debug)]
+pub struct Text<'a> {
+    pub text: &'a str,
+    pub index: &'a LineIndex,
+}
+
+impl Text<'_> {
+    pub fn range(&self, span: Span) -> Range {
+        self.index.range(self.text, span)
+    }
+
+    pub fn edit(&self, edit: &CoreEdit) -> TextEdit {
+        TextEdit::new(self.range(edit.span), edit.new_text.clone())
+    }
+}
+
+/// A core diagnostic of the document `uri` (whose text is `text`).
+pub fn diagnostic(uri: &Uri, text: Text<'_>, d: &diagnostic::Diagnostic) -> Diagnostic {
+    let mut message = d.message.clone();
+    for note in &d.notes {
+        message.push_str("\nnote: ");
+        message.push_str(note);
+    }
+    let mut related: Vec<DiagnosticRelatedInformation> = d
+        .labels
+        .iter()
+        .map(|label| DiagnosticRelatedInformation {
+            location: Location::new(uri.clone(), text.range(label.span)),
+            message: label.message.clone(),
+        })
+        .collect();
+    if let Some(label) = &d.span_label {
+        related.insert(
+            0,
+            DiagnosticRelatedInformation {
+                location: Location::new(uri.clone(), text.range(d.span)),
+                message: label.clone(),
+            },
+        );
+    }
+    let tags = matches!(
+        d.code,
+        Code::UnusedDeclaration | Code::UnreachableState | Code::UnreachableCode
+    )
+    .then(|| vec![DiagnosticTag::UNNECESSARY]);
+    Diagnostic {
+        range: text.range(d.span),
+        severity: Some(match d.severity {
+            Severity::Error => DiagnosticSeverity::ERROR,
+            Severity::Warning => DiagnosticSeverity::WARNING,
+            Severity::Info => DiagnosticSeverity::INFORMATION,
+        }),
+        code: Some(NumberOrString::String(d.code.as_str().to_owned())),
+        code_description: None,
+        source: Some("srtr".to_owned()),
+        message,
+        related_information: (!related.is_empty()).then_some(related),
+        tags,
+        data: None,
+    }
+}

@@ -1,0 +1,204 @@
+//! `textDocument/codeAction` and `codeAction/resolve`: quick fixes from the
+//! diagnostics' fixes, "Repair parameters from N corrections", and "Add
+//! correction at t=T: expect S" at the selected timestep.
+//!
+//! The repair runs the solver, so the action carries only `data` when the
+//! client can resolve its edit later; the server computes the edit in
+//! `spawn_blocking` when the user picks it.
+
+use std::collections::HashMap;
+
+use serde::{Deserialize, Serialize};
+use srtr_core::edit::param_edits;
+use srtr_core::project_edit::with_correction;
+use srtr_core::repair::{self, Status};
+use tower_lsp_server::ls_types::{
+    CodeAction, CodeActionDisabled, CodeActionKind, CodeActionOrCommand, Range, TextEdit, Uri,
+    WorkspaceEdit,
+};
+
+use super::formatting::minimal_edit_of;
+use crate::convert::{self, Text};
+use crate::position::LineIndex;
+use crate::world::MachineSnapshot;
+
+pub const REPAIR_KIND: &str = "refactor.rewrite.repair";
+
+/// What a repair action carries until it is resolved.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, Eq)]
+pub struct RepairData {
+    pub uri: Uri,
+    pub version: i32,
+}
+
+pub fn actions(
+    snapshot: &MachineSnapshot,
+    range: Range,
+    resolve_later: bool,
+) -> Vec<CodeActionOrCommand> {
+    let doc = &snapshot.doc;
+    let Some(syntax) = &doc.machine else {
+        return Vec::new();
+    };
+    let span = doc.index.span(&doc.text, range);
+    let text = Text {
+        text: &doc.text,
+        index: &doc.index,
+    };
+    let mut out = Vec::new();
+    for d in &syntax.analysis.diagnostics {
+        let Some(fix) = &d.fix else { continue };
+        if d.span.end < span.start || d.span.start > span.end {
+            continue;
+        }
+        out.push(CodeActionOrCommand::CodeAction(CodeAction {
+            title: fix.message.clone(),
+            kind: Some(CodeActionKind::QUICKFIX),
+            diagnostics: Some(vec![convert::diagnostic(&doc.uri, text, d)]),
+            edit: Some(workspace_edit(
+                doc.uri.clone(),
+                fix.edits.iter().map(|e| text.edit(e)).collect(),
+            )),
+            is_preferred: Some(true),
+            ..CodeAction::default()
+        }));
+    }
+    let Some((machine, _)) = snapshot.runnable() else {
+        return out;
+    };
+    let Some(session) = snapshot.session() else {
+        return out;
+    };
+    let corrections = session.corrections(machine).len();
+    if corrections > 0 {
+        let title = format!(
+            "Repair parameters from {corrections} correction{}",
+            if corrections == 1 { "" } else { "s" }
+        );
+        let data = RepairData {
+            uri: doc.uri.clone(),
+            version: doc.version,
+        };
+        let mut action = CodeAction {
+            title,
+            kind: Some(CodeActionKind::new(REPAIR_KIND)),
+            data: serde_json::to_value(&data).ok(),
+            ..CodeAction::default()
+        };
+        if !resolve_later {
+            match repair_edit(snapshot) {
+                Ok((edit, _)) => action.edit = Some(edit),
+                Err(reason) => action.disabled = Some(CodeActionDisabled { reason }),
+            }
+        }
+        out.push(CodeActionOrCommand::CodeAction(action));
+    }
+    if let Some(moment) = snapshot.moment() {
+        let project = snapshot
+            .project
+            .as_ref()
+            .expect("a moment comes from a project");
+        if let Some(uri) = Uri::from_file_path(&project.path) {
+            let index = LineIndex::new(&project.source);
+            let next = moment.next();
+            for (i, state) in machine.states.iter().enumerate() {
+                let id = srtr_core::machine::StateId(i as u32);
+                if moment.expected == Some(id) || (moment.expected.is_none() && next == Some(id)) {
+                    continue;
+                }
+                let Ok(new) =
+                    with_correction(&project.source, &moment.trace, moment.t, &state.name)
+                else {
+                    continue;
+                };
+                let verb = if moment.expected.is_some() {
+                    "Change"
+                } else {
+                    "Add"
+                };
+                out.push(CodeActionOrCommand::CodeAction(CodeAction {
+                    title: format!("{verb} correction at t={}: expect {}", moment.t, state.name),
+                    kind: Some(CodeActionKind::REFACTOR_REWRITE),
+                    edit: Some(workspace_edit(
+                        uri.clone(),
+                        vec![minimal_edit_of(&project.source, &index, &new)],
+                    )),
+                    ..CodeAction::default()
+                }));
+            }
+        }
+    }
+    out
+}
+
+fn workspace_edit(uri: Uri, edits: Vec<TextEdit>) -> WorkspaceEdit {
+    WorkspaceEdit {
+        changes: Some(HashMap::from([(uri, edits)])),
+        document_changes: None,
+        change_annotations: None,
+    }
+}
+
+/// Runs the repair on the snapshot: the edit of the changed constants and a
+/// one-line report. Blocking (it runs the solver).
+pub fn repair_edit(snapshot: &MachineSnapshot) -> Result<(WorkspaceEdit, String), String> {
+    let doc = &snapshot.doc;
+    let (machine, repairability) = snapshot
+        .runnable()
+        .ok_or("the machine has errors; fix them first")?;
+    let project = snapshot
+        .project
+        .as_ref()
+        .ok_or("no project names this machine")?;
+    let session = project.session().ok_or("the project file has errors")?;
+    let inputs = session.correction_inputs(machine).map_err(|(c, problem)| {
+        format!(
+            "cannot evaluate the correction at {} t={}: {problem}",
+            c.trace, c.t
+        )
+    })?;
+    if inputs.is_empty() {
+        return Err("the project has no corrections to repair from".into());
+    }
+    let options = session.project.repair.options();
+    let outcome = repair::repair(machine, repairability, &inputs, &[], &options)
+        .map_err(|e| e.to_string())?;
+    let changes: Vec<_> = outcome.changes.iter().map(|c| (c.param, c.new)).collect();
+    let edits = param_edits(machine, &changes);
+    let satisfied = outcome.corrections.iter().filter(|c| c.satisfied).count();
+    let summary = match outcome.status {
+        Status::Repaired | Status::Timeout if !edits.is_empty() => format!(
+            "{}; {satisfied} of {} corrections hold",
+            outcome
+                .changes
+                .iter()
+                .map(|c| format!(
+                    "{} {} → {}",
+                    machine.param(c.param).name,
+                    srtr_core::number::format_number(c.old),
+                    srtr_core::number::format_number(c.new)
+                ))
+                .collect::<Vec<_>>()
+                .join(", "),
+            inputs.len()
+        ),
+        Status::Unchanged => return Err("every correction already holds: nothing to change".into()),
+        Status::Infeasible => {
+            return Err(
+                "no parameter values satisfy the corrections (see `srtr repair` for why)".into(),
+            );
+        }
+        _ => {
+            return Err(format!(
+                "the repair found nothing to change ({})",
+                outcome.status.as_str()
+            ));
+        }
+    };
+    let text = Text {
+        text: &doc.text,
+        index: &doc.index,
+    };
+    let edits = edits.iter().map(|e| text.edit(e)).collect();
+    Ok((workspace_edit(doc.uri.clone(), edits), summary))
+}

@@ -1,0 +1,93 @@
+//! `textDocument/codeLens`: over `transition`, what the machine does at the
+//! selected timestep ("run1 t=5: GOTO → GOTO, expected KICK ✗"); over each
+//! correction in `srtr.toml`, the same for that correction, with the
+//! command that selects it.
+
+use serde_json::json;
+use tower_lsp_server::ls_types::{CodeLens, Command, Range};
+
+use crate::capabilities::command;
+use crate::position::LineIndex;
+use crate::world::{MachineSnapshot, ProjectSnapshot, Selection, moment_at};
+
+pub fn machine(snapshot: &MachineSnapshot) -> Vec<CodeLens> {
+    let doc = &snapshot.doc;
+    let Some(machine) = doc
+        .machine
+        .as_ref()
+        .and_then(|m| m.analysis.machine.as_ref())
+    else {
+        return Vec::new();
+    };
+    if machine.transition_span.is_empty() {
+        return Vec::new();
+    }
+    let start = doc.index.position(&doc.text, machine.transition_span.start);
+    let range = Range::new(start, start);
+    let selection = snapshot.selection();
+    let title = match (snapshot.moment(), snapshot.runnable()) {
+        (Some(moment), Some((machine, _))) => moment.summary(machine),
+        _ => snapshot.no_moment(),
+    };
+    vec![CodeLens {
+        range,
+        command: Some(Command {
+            title,
+            command: command::SELECT_TIMESTEP.to_owned(),
+            arguments: Some(vec![json!({
+                "uri": doc.uri,
+                "trace": selection.as_ref().map(|s| s.trace.clone()),
+                "t": selection.as_ref().map(|s| s.t),
+            })]),
+        }),
+        data: None,
+    }]
+}
+
+pub fn project(snapshot: &ProjectSnapshot) -> Vec<CodeLens> {
+    let entry = &snapshot.entry;
+    let Some(session) = entry.session() else {
+        return Vec::new();
+    };
+    let runnable = snapshot.runnable();
+    let index = LineIndex::new(&entry.source);
+    session
+        .project
+        .corrections
+        .iter()
+        .map(|c| {
+            let start = index.position(&entry.source, c.span.start);
+            let selection = Selection {
+                trace: c.trace.clone(),
+                t: c.t,
+            };
+            let title = match &runnable {
+                Some((machine, repairability)) => {
+                    match moment_at(machine, repairability, session, &selection) {
+                        Some(moment) => moment.summary(machine),
+                        None => format!("{} t={}: no such element", c.trace, c.t),
+                    }
+                }
+                None => format!("{} t={}: the machine has errors", c.trace, c.t),
+            };
+            let selected = snapshot.selection.as_ref() == Some(&selection);
+            CodeLens {
+                range: Range::new(start, start),
+                command: Some(Command {
+                    title: if selected {
+                        format!("{title} (selected)")
+                    } else {
+                        title
+                    },
+                    command: command::SELECT_TIMESTEP.to_owned(),
+                    arguments: Some(vec![json!({
+                        "project": entry.path,
+                        "trace": c.trace,
+                        "t": c.t,
+                    })]),
+                }),
+                data: None,
+            }
+        })
+        .collect()
+}

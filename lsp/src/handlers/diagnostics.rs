@@ -1,0 +1,65 @@
+//! The diagnostics to publish: a machine's as `srtr check` gives them, and a
+//! project file's (its own problems and the violated corrections, evaluated
+//! against the machine as the editor has it).
+
+use srtr_core::diagnostic::{Code, Diagnostic as CoreDiagnostic};
+use srtr_core::span::Span;
+use tower_lsp_server::ls_types::{Diagnostic, Uri};
+
+use crate::convert::{self, Text};
+use crate::document::Document;
+use crate::position::LineIndex;
+use crate::world::ProjectSnapshot;
+
+pub fn machine(doc: &Document) -> Vec<Diagnostic> {
+    let Some(syntax) = &doc.machine else {
+        return Vec::new();
+    };
+    let text = Text {
+        text: &doc.text,
+        index: &doc.index,
+    };
+    syntax
+        .analysis
+        .diagnostics
+        .iter()
+        .map(|d| convert::diagnostic(&doc.uri, text, d))
+        .collect()
+}
+
+pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
+    let entry = &snapshot.entry;
+    let index = LineIndex::new(&entry.source);
+    let text = Text {
+        text: &entry.source,
+        index: &index,
+    };
+    let core: Vec<CoreDiagnostic> = match &entry.loaded {
+        Err(error) => vec![CoreDiagnostic::error(
+            Code::InvalidProject,
+            error.span.unwrap_or(Span::empty(0)),
+            error.message.clone(),
+        )],
+        Ok(session) => {
+            let machine = snapshot.machine.as_ref().and_then(|(_, a)| a.runnable());
+            let mut out = session.diagnostics(machine).0;
+            if snapshot.machine.is_none() {
+                out.insert(
+                    0,
+                    CoreDiagnostic::error(
+                        Code::InvalidProject,
+                        session.project.machine_span,
+                        format!(
+                            "cannot read the machine `{}`",
+                            session.project.machine.display()
+                        ),
+                    ),
+                );
+            }
+            out
+        }
+    };
+    core.iter()
+        .map(|d| convert::diagnostic(uri, text, d))
+        .collect()
+}

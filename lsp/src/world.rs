@@ -1,0 +1,277 @@
+//! The server's state: open documents, the projects they belong to, and
+//! the selected trace timestep of each project.
+//!
+//! Handlers never work on the state itself. A state-changing handler takes
+//! the write lock, swaps in new `Arc`s and drops the lock; a read-only
+//! handler takes a [`MachineSnapshot`] or [`ProjectSnapshot`] (cheap `Arc`
+//! clones) under the read lock and drops the lock before doing any work.
+//! Nothing here is held across an `.await`.
+
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use srtr_core::check::{Analysis, analyze};
+use srtr_core::ide::Moment;
+use srtr_core::machine::Machine;
+use srtr_core::project::{self, ProjectError};
+use srtr_core::repairability::{self, Repairabilities};
+use srtr_core::session::Session;
+use tower_lsp_server::ls_types::Uri;
+
+use crate::document::{Document, Kind};
+
+/// A trace timestep: the selection of a project.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Selection {
+    pub trace: String,
+    pub t: u64,
+}
+
+/// One `srtr.toml` as the server last read it.
+#[derive(Debug)]
+pub struct ProjectEntry {
+    pub path: PathBuf,
+    /// Its text (the editor's, when the file is open), which spans point into.
+    pub source: String,
+    pub loaded: Result<Session, ProjectError>,
+}
+
+impl ProjectEntry {
+    /// Reads (or takes) the project text and opens its traces. Blocking.
+    pub fn load(path: &Path, text: Option<String>) -> ProjectEntry {
+        let source = match text {
+            Some(text) => Ok(text),
+            None => std::fs::read_to_string(path).map_err(|e| ProjectError {
+                path: path.to_owned(),
+                span: None,
+                line_col: None,
+                message: format!("cannot read the project file: {e}"),
+            }),
+        };
+        match source {
+            Ok(source) => ProjectEntry {
+                path: path.to_owned(),
+                loaded: project::parse(path, &source).map(Session::open),
+                source,
+            },
+            Err(error) => ProjectEntry {
+                path: path.to_owned(),
+                source: String::new(),
+                loaded: Err(error),
+            },
+        }
+    }
+
+    pub fn session(&self) -> Option<&Session> {
+        self.loaded.as_ref().ok()
+    }
+
+    /// Whether the project's machine is the file at `machine`.
+    pub fn is_for(&self, machine: &Path) -> bool {
+        self.session()
+            .is_some_and(|s| same_file(&s.project.machine, machine))
+    }
+
+    /// Whether the project reads `path` (a trace, or its machine).
+    pub fn reads(&self, path: &Path) -> bool {
+        self.session().is_some_and(|s| {
+            same_file(&s.project.machine, path)
+                || s.project.traces.iter().any(|t| same_file(&t.path, path))
+        })
+    }
+}
+
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    a == b
+        || std::fs::canonicalize(a)
+            .ok()
+            .is_some_and(|a| Some(a) == std::fs::canonicalize(b).ok())
+}
+
+/// What the client can do, from `initialize`.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ClientSupport {
+    /// `codeAction/resolve` may fill in `edit`.
+    pub resolve_edit: bool,
+    /// `window/workDoneProgress/create`.
+    pub work_done_progress: bool,
+    pub code_lens_refresh: bool,
+    pub inlay_hint_refresh: bool,
+    pub semantic_tokens_refresh: bool,
+    /// Dynamic registration of `workspace/didChangeWatchedFiles`.
+    pub watch_files: bool,
+}
+
+#[derive(Debug, Default)]
+pub struct World {
+    pub documents: HashMap<Uri, Arc<Document>>,
+    /// By project file path.
+    pub projects: HashMap<PathBuf, Arc<ProjectEntry>>,
+    /// By project file path.
+    pub selections: HashMap<PathBuf, Selection>,
+    pub client: ClientSupport,
+    /// The last semantic tokens sent, by document, for deltas.
+    pub tokens: HashMap<Uri, (String, Vec<u32>)>,
+    pub next_result_id: u64,
+}
+
+/// A machine document with what surrounds it.
+#[derive(Clone, Debug)]
+pub struct MachineSnapshot {
+    pub doc: Arc<Document>,
+    pub project: Option<Arc<ProjectEntry>>,
+    pub selection: Option<Selection>,
+}
+
+/// A project file with the machine it names.
+#[derive(Clone, Debug)]
+pub struct ProjectSnapshot {
+    pub entry: Arc<ProjectEntry>,
+    /// The machine's text and analysis: the editor's if it is open.
+    pub machine: Option<(String, Arc<Analysis>)>,
+    pub selection: Option<Selection>,
+}
+
+impl World {
+    pub fn document(&self, uri: &Uri) -> Option<Arc<Document>> {
+        self.documents.get(uri).cloned()
+    }
+
+    /// The project whose machine is `path`, among those loaded.
+    pub fn project_of(&self, path: &Path) -> Option<Arc<ProjectEntry>> {
+        self.projects.values().find(|p| p.is_for(path)).cloned()
+    }
+
+    pub fn machine_snapshot(&self, uri: &Uri) -> Option<MachineSnapshot> {
+        let doc = self.document(uri)?;
+        if doc.kind != Kind::Machine {
+            return None;
+        }
+        let project = doc.path.as_deref().and_then(|p| self.project_of(p));
+        let selection = project
+            .as_ref()
+            .and_then(|p| self.selections.get(&p.path).cloned());
+        Some(MachineSnapshot {
+            doc,
+            project,
+            selection,
+        })
+    }
+
+    pub fn project_snapshot(&self, path: &Path) -> Option<ProjectSnapshot> {
+        let entry = self.projects.get(path)?.clone();
+        let machine = entry
+            .session()
+            .and_then(|s| self.machine_text(&s.project.machine));
+        Some(ProjectSnapshot {
+            selection: self.selections.get(path).cloned(),
+            entry,
+            machine,
+        })
+    }
+
+    /// The open document at `path`, if any.
+    pub fn document_at(&self, path: &Path) -> Option<Arc<Document>> {
+        self.documents
+            .values()
+            .find(|d| d.path.as_deref().is_some_and(|p| same_file(p, path)))
+            .cloned()
+    }
+
+    /// A machine's text and analysis: the open document's, else the file's.
+    pub fn machine_text(&self, path: &Path) -> Option<(String, Arc<Analysis>)> {
+        if let Some(doc) = self.document_at(path) {
+            let analysis = doc.machine.as_ref()?.analysis.clone();
+            return Some((doc.text.clone(), analysis));
+        }
+        let text = std::fs::read_to_string(path).ok()?;
+        let analysis = Arc::new(analyze(&text));
+        Some((text, analysis))
+    }
+
+    pub fn next_result_id(&mut self) -> String {
+        self.next_result_id += 1;
+        self.next_result_id.to_string()
+    }
+}
+
+impl MachineSnapshot {
+    pub fn analysis(&self) -> Option<&Analysis> {
+        self.doc.machine.as_ref().map(|m| &*m.analysis)
+    }
+
+    pub fn runnable(&self) -> Option<(&Machine, &Repairabilities)> {
+        let syntax = self.doc.machine.as_ref()?;
+        Some((
+            syntax.analysis.runnable()?,
+            syntax.repairability.as_deref()?,
+        ))
+    }
+
+    pub fn session(&self) -> Option<&Session> {
+        self.project.as_ref()?.session()
+    }
+
+    /// The selected timestep, or the default one.
+    pub fn selection(&self) -> Option<Selection> {
+        if let Some(selection) = &self.selection {
+            return Some(selection.clone());
+        }
+        let (machine, _) = self.runnable()?;
+        let (trace, t) = self.session()?.default_selection(machine)?;
+        Some(Selection { trace, t })
+    }
+
+    /// The machine at the selected timestep.
+    pub fn moment(&self) -> Option<Moment> {
+        let (machine, repairability) = self.runnable()?;
+        moment_at(machine, repairability, self.session()?, &self.selection()?)
+    }
+
+    /// Why [`MachineSnapshot::moment`] is `None`, for the hover.
+    pub fn no_moment(&self) -> String {
+        if self.runnable().is_none() {
+            return "The machine has errors; fix them to see its residual.".into();
+        }
+        let Some(project) = &self.project else {
+            return format!(
+                "No project names this machine: add a `{}` with `machine` and `[traces]` to see residuals.",
+                project::FILE_NAME
+            );
+        };
+        if let Err(error) = &project.loaded {
+            return format!("The project file has an error: {}", error.message);
+        }
+        match self.selection() {
+            None => "The project has no readable trace.".into(),
+            Some(s) => format!("Trace `{}` has no element at t={}.", s.trace, s.t),
+        }
+    }
+}
+
+impl ProjectSnapshot {
+    pub fn runnable(&self) -> Option<(&Machine, Repairabilities)> {
+        let (_, analysis) = self.machine.as_ref()?;
+        let machine = analysis.runnable()?;
+        Some((machine, repairability::analyze(machine)))
+    }
+}
+
+/// `machine` at `selection` of `session`, with the correction there.
+pub fn moment_at(
+    machine: &Machine,
+    repairability: &Repairabilities,
+    session: &Session,
+    selection: &Selection,
+) -> Option<Moment> {
+    let element = session.element(&selection.trace, selection.t).ok()??;
+    let expected = session.expected_at(machine, &selection.trace, selection.t);
+    Some(Moment::new(
+        machine,
+        repairability,
+        &selection.trace,
+        &element,
+        expected,
+    ))
+}

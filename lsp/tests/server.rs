@@ -1,0 +1,922 @@
+//! The server in process, over a duplex pipe: every feature of SPEC §8 on
+//! the fig3 sample, with whole JSON messages compared where they are the
+//! contract.
+
+mod support;
+
+use std::path::Path;
+
+use expect_test::expect;
+use serde_json::{Value, json};
+use support::{TestClient, apply_edits, fig3_copy, full_capabilities, uri};
+use tokio::io::{DuplexStream, ReadHalf, WriteHalf};
+
+type Client = TestClient<ReadHalf<DuplexStream>, WriteHalf<DuplexStream>>;
+
+fn start() -> Client {
+    let (client_end, server_end) = tokio::io::duplex(1 << 20);
+    let (server_read, server_write) = tokio::io::split(server_end);
+    tokio::spawn(srtr_lsp::serve(server_read, server_write));
+    let (read, write) = tokio::io::split(client_end);
+    TestClient::new(read, write)
+}
+
+/// A started server with fig3 open; the machine's URI and the project's.
+async fn fig3(
+    capabilities: Value,
+) -> (
+    Client,
+    tempfile::TempDir,
+    std::path::PathBuf,
+    String,
+    String,
+) {
+    let (dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(capabilities, &root).await;
+    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
+    let project = uri(&root.join("srtr.toml"));
+    // The project's diagnostics come once the project is loaded.
+    client.diagnostics(&project).await;
+    (client, dir, root, machine, project)
+}
+
+fn position(text: &str, needle: &str, nth: usize) -> Value {
+    let offset = text
+        .match_indices(needle)
+        .nth(nth)
+        .expect("the needle is there")
+        .0;
+    let line = text[..offset].matches('\n').count();
+    let column = text[..offset]
+        .rsplit('\n')
+        .next()
+        .unwrap_or("")
+        .encode_utf16()
+        .count();
+    json!({ "line": line, "character": column })
+}
+
+fn at(uri: &str, text: &str, needle: &str) -> Value {
+    json!({ "textDocument": { "uri": uri }, "position": position(text, needle, 0) })
+}
+
+const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
+
+#[tokio::test]
+async fn initialize_announces_the_capabilities() {
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    let result = client.initialize(json!({}), &root).await;
+    expect![[r#"
+        {
+          "capabilities": {
+            "codeActionProvider": {
+              "codeActionKinds": [
+                "quickfix",
+                "refactor.rewrite",
+                "refactor.rewrite.repair"
+              ],
+              "resolveProvider": true,
+              "workDoneProgress": true
+            },
+            "codeLensProvider": {
+              "resolveProvider": false
+            },
+            "definitionProvider": true,
+            "documentFormattingProvider": true,
+            "documentSymbolProvider": true,
+            "executeCommandProvider": {
+              "commands": [
+                "srtr.selectTimestep",
+                "srtr.listTimesteps",
+                "srtr.showResidual",
+                "srtr.repair",
+                "srtr.addCorrection"
+              ]
+            },
+            "foldingRangeProvider": true,
+            "hoverProvider": true,
+            "inlayHintProvider": true,
+            "positionEncoding": "utf-16",
+            "referencesProvider": true,
+            "renameProvider": {
+              "prepareProvider": true
+            },
+            "semanticTokensProvider": {
+              "full": {
+                "delta": true
+              },
+              "legend": {
+                "tokenModifiers": [
+                  "declaration",
+                  "readonly",
+                  "documentation",
+                  "defaultLibrary",
+                  "repairable",
+                  "unrepairable"
+                ],
+                "tokenTypes": [
+                  "keyword",
+                  "number",
+                  "comment",
+                  "type",
+                  "namespace",
+                  "enumMember",
+                  "variable",
+                  "parameter",
+                  "function",
+                  "property"
+                ]
+              },
+              "range": true
+            },
+            "textDocumentSync": {
+              "change": 2,
+              "openClose": true,
+              "save": true
+            }
+          },
+          "serverInfo": {
+            "name": "srtr",
+            "version": "0.1.0"
+          }
+        }"#]]
+    .assert_eq(&serde_json::to_string_pretty(&result).expect("prints"));
+    client.shutdown().await;
+}
+
+#[tokio::test]
+async fn diagnostics_follow_every_change() {
+    let (mut client, _dir, _root, machine, _) = fig3(full_capabilities()).await;
+    // The sample has only info diagnostics (viewAng is unrepairable).
+    let initial = client.diagnostics_of(&machine, 1).await;
+    let codes: Vec<&str> = initial.iter().filter_map(|d| d["code"].as_str()).collect();
+    assert_eq!(codes, ["unrepairable-parameter"], "{initial:?}");
+    // Inject an error: `maxDist` misspelled in the transition.
+    let use_of = position(FIG3, "norm(relLoc) < maxDist", 0);
+    let line = use_of["line"].as_u64().expect("a line");
+    let column = use_of["character"].as_u64().expect("a column") + "norm(relLoc) < ".len() as u64;
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": machine, "version": 2 },
+                "contentChanges": [{
+                    "range": { "start": { "line": line, "character": column }, "end": { "line": line, "character": column + 7 } },
+                    "text": "maxDis",
+                }],
+            }),
+        )
+        .await;
+    let diagnostics = client.diagnostics_of(&machine, 2).await;
+    let error = diagnostics
+        .iter()
+        .find(|d| d["severity"] == 1)
+        .expect("an error for the unknown name");
+    assert_eq!(error["code"], "unknown-name");
+    assert_eq!(error["source"], "srtr");
+    assert!(
+        error["message"]
+            .as_str()
+            .expect("a message")
+            .starts_with("unknown name `maxDis`"),
+        "{error}"
+    );
+    assert_eq!(
+        error["range"]["start"],
+        json!({ "line": line, "character": column })
+    );
+    // The quick fix offers the similar name.
+    let actions = client
+        .request(
+            "textDocument/codeAction",
+            json!({
+                "textDocument": { "uri": machine },
+                "range": error["range"],
+                "context": { "diagnostics": [error] },
+            }),
+        )
+        .await;
+    let fix = actions
+        .as_array()
+        .expect("actions")
+        .iter()
+        .find(|a| a["kind"] == "quickfix")
+        .expect("a quick fix");
+    assert_eq!(fix["title"], "replace with `maxDist`");
+    let edits = fix["edit"]["changes"][&machine].as_array().expect("edits");
+    assert_eq!(edits[0]["newText"], "maxDist");
+    // Undo: the error goes.
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": machine, "version": 3 },
+                "contentChanges": [{ "text": FIG3 }],
+            }),
+        )
+        .await;
+    let diagnostics = client.diagnostics_of(&machine, 3).await;
+    assert!(
+        diagnostics.iter().all(|d| d["severity"] != 1),
+        "{diagnostics:?}"
+    );
+}
+
+#[tokio::test]
+async fn violated_corrections_show_on_the_project_file() {
+    let (dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(full_capabilities(), &root).await;
+    client.open(&root.join("attacker.rsm"), "rsm").await;
+    let project = uri(&root.join("srtr.toml"));
+    let diagnostics = client.diagnostics(&project).await;
+    assert_eq!(diagnostics.len(), 1, "{diagnostics:?}");
+    let d = &diagnostics[0];
+    assert_eq!(d["code"], "violated-correction");
+    assert_eq!(
+        d["message"].as_str().expect("a message").lines().next(),
+        Some("correction violated: at run1 t=5 the machine returns `GOTO`, not `KICK`")
+    );
+    let toml = std::fs::read_to_string(root.join("srtr.toml")).expect("reads");
+    assert_eq!(d["range"]["start"], position(&toml, "\"KICK\"", 0));
+    drop(dir);
+}
+
+/// The semantic tokens of `data` as `(text, type, modifiers)`.
+fn decode(text: &str, data: &[Value], legend: &Value) -> Vec<(String, String, Vec<String>)> {
+    let types = legend["tokenTypes"].as_array().expect("types");
+    let modifiers = legend["tokenModifiers"].as_array().expect("modifiers");
+    let lines: Vec<&str> = text.split('\n').collect();
+    let (mut line, mut start) = (0usize, 0usize);
+    data.chunks(5)
+        .map(|c| {
+            let n = |i: usize| c[i].as_u64().expect("a number") as usize;
+            if n(0) > 0 {
+                line += n(0);
+                start = n(1);
+            } else {
+                start += n(1);
+            }
+            let utf16: Vec<u16> = lines[line].encode_utf16().collect();
+            let token = String::from_utf16_lossy(&utf16[start..start + n(2)]);
+            let mods = (0..modifiers.len())
+                .filter(|b| n(4) & (1 << b) != 0)
+                .map(|b| modifiers[b].as_str().expect("a name").to_owned())
+                .collect();
+            (
+                token,
+                types[n(3)].as_str().expect("a name").to_owned(),
+                mods,
+            )
+        })
+        .collect()
+}
+
+#[tokio::test]
+async fn semantic_tokens_mark_repairability_full_range_and_delta() {
+    let (mut client, _dir, root, machine, _) = fig3(full_capabilities()).await;
+    let legend = client.initialize_result_legend(&root).await;
+    let full = client
+        .request(
+            "textDocument/semanticTokens/full",
+            json!({ "textDocument": { "uri": machine } }),
+        )
+        .await;
+    let tokens = decode(FIG3, full["data"].as_array().expect("data"), &legend);
+    let of = |name: &str| -> Vec<Vec<String>> {
+        tokens
+            .iter()
+            .filter(|t| t.0 == name)
+            .map(|t| t.2.clone())
+            .collect()
+    };
+    assert!(
+        of("maxDist")
+            .iter()
+            .all(|m| m.contains(&"repairable".to_owned())),
+        "{:?}",
+        of("maxDist")
+    );
+    assert_eq!(of("maxDist").len(), 3);
+    assert!(
+        of("viewAng")
+            .iter()
+            .all(|m| m.contains(&"unrepairable".to_owned()))
+    );
+    let kick = tokens.iter().find(|t| t.0 == "KICK").expect("a state");
+    assert_eq!(
+        (kick.1.as_str(), kick.2.clone()),
+        ("enumMember", vec!["declaration".to_owned()])
+    );
+    assert!(
+        tokens
+            .iter()
+            .any(|t| t.0 == "transition" && t.1 == "keyword")
+    );
+    assert!(
+        tokens
+            .iter()
+            .any(|t| t.0.starts_with("/// Largest") && t.1 == "comment")
+    );
+
+    // A range: only the tokens inside it.
+    let range = client
+        .request(
+            "textDocument/semanticTokens/range",
+            json!({
+                "textDocument": { "uri": machine },
+                "range": { "start": position(FIG3, "param maxDist", 0), "end": position(FIG3, "param viewAng", 0) },
+            }),
+        )
+        .await;
+    let in_range: Vec<String> = decode(FIG3, range["data"].as_array().expect("data"), &legend)
+        .into_iter()
+        .map(|t| t.0)
+        .collect();
+    assert_eq!(
+        in_range,
+        [
+            "param",
+            "maxDist",
+            "80",
+            "in",
+            "0",
+            "500",
+            "// optional physical bounds"
+        ]
+    );
+
+    // Rename `maxDist` by an edit; the delta rebuilds the new tokens.
+    let line = position(FIG3, "param maxDist", 0)["line"].clone();
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": machine, "version": 2 },
+                "contentChanges": [{
+                    "range": { "start": { "line": line, "character": 8 }, "end": { "line": line, "character": 8 } },
+                    "text": "// ",
+                }],
+            }),
+        )
+        .await;
+    let edited = {
+        let mut lines: Vec<String> = FIG3.split('\n').map(str::to_owned).collect();
+        let l = line.as_u64().expect("a line") as usize;
+        lines[l].insert_str(8, "// ");
+        lines.join("\n")
+    };
+    let delta = client
+        .request(
+            "textDocument/semanticTokens/full/delta",
+            json!({ "textDocument": { "uri": machine }, "previousResultId": full["resultId"] }),
+        )
+        .await;
+    let edits = delta["edits"].as_array().expect("a delta");
+    let mut data: Vec<Value> = full["data"].as_array().expect("data").clone();
+    for edit in edits.iter().rev() {
+        let start = edit["start"].as_u64().expect("start") as usize;
+        let count = edit["deleteCount"].as_u64().expect("count") as usize;
+        let new: Vec<Value> = edit["data"].as_array().cloned().unwrap_or_default();
+        data.splice(start..start + count, new);
+    }
+    let fresh = client
+        .request(
+            "textDocument/semanticTokens/full",
+            json!({ "textDocument": { "uri": machine } }),
+        )
+        .await;
+    assert_eq!(data, *fresh["data"].as_array().expect("data"));
+    assert!(
+        decode(&edited, &data, &legend)
+            .iter()
+            .any(|t| t.0.starts_with("// maxDist") && t.1 == "comment")
+    );
+    // An unknown previous id gets the full tokens.
+    let full_again = client
+        .request(
+            "textDocument/semanticTokens/full/delta",
+            json!({ "textDocument": { "uri": machine }, "previousResultId": "nope" }),
+        )
+        .await;
+    assert!(full_again["data"].is_array());
+}
+
+fn markdown(hover: &Value) -> &str {
+    hover["contents"]["value"]
+        .as_str()
+        .unwrap_or_else(|| panic!("a markdown hover: {hover}"))
+}
+
+#[tokio::test]
+async fn hovers_parameters_inputs_states_and_the_residual() {
+    let (mut client, _dir, root, machine, project) = fig3(full_capabilities()).await;
+    let hover = client
+        .request("textDocument/hover", at(&machine, FIG3, "maxDist = 80"))
+        .await;
+    expect![[r#"
+        ```rsm
+        param maxDist = 80 in [0, 500]
+        ```
+
+        Value: `80` · bounds: [0, 500]
+
+        **Repairable**: a repair may change it."#]]
+    .assert_eq(markdown(&hover));
+    let hover = client
+        .request("textDocument/hover", at(&machine, FIG3, "viewAng = "))
+        .await;
+    assert!(
+        markdown(&hover)
+            .contains("**Not repairable**: `viewAng → maxYLoc = maxDist * sin(viewAng)`"),
+        "{hover}"
+    );
+    // An input, at the selected timestep (the first correction, t=5).
+    let hover = client
+        .request("textDocument/hover", at(&machine, FIG3, "ballLoc: vec2"))
+        .await;
+    assert!(
+        markdown(&hover).ends_with("At run1 t=5: `(30, 40)`"),
+        "{hover}"
+    );
+    // Inside the transition: the residual, the state returned, the correction.
+    let hover = client
+        .request("textDocument/hover", at(&machine, FIG3, "return KICK"))
+        .await;
+    expect![[r#"
+        **run1 t=5: GOTO → GOTO, expected KICK ✗**
+
+        Residual (repairable parameters kept symbolic):
+
+        ```rsm
+        if (0.05235987755982988 < aimMargin && 50 < maxDist && 40 < maxDist * 0.49999999999999994 && 5 > 2 + kickTimeout) {
+          return KICK;
+        } else {
+          return GOTO;
+        }
+        ```"#]]
+    .assert_eq(markdown(&hover));
+    assert_eq!(hover["range"]["start"], position(FIG3, "return KICK", 0));
+    // A state: its transitions.
+    let hover = client
+        .request("textDocument/hover", at(&machine, FIG3, "KICK, END"))
+        .await;
+    assert!(
+        markdown(&hover).contains("Entered from: `GOTO`  \nLeaves to: `END`"),
+        "{hover}"
+    );
+    // On the correction in srtr.toml: its residual.
+    let toml = std::fs::read_to_string(root.join("srtr.toml")).expect("reads");
+    client.open(&root.join("srtr.toml"), "toml").await;
+    let hover = client
+        .request(
+            "textDocument/hover",
+            at(&project, &toml, "expect = \"KICK\""),
+        )
+        .await;
+    assert!(
+        markdown(&hover).starts_with("**run1 t=5: GOTO → GOTO, expected KICK ✗**"),
+        "{hover}"
+    );
+    // Outside the transition and off any name: nothing.
+    let hover = client
+        .request("textDocument/hover", at(&machine, FIG3, "  start START"))
+        .await;
+    assert_eq!(hover, Value::Null);
+}
+
+#[tokio::test]
+async fn the_selected_timestep_drives_lens_hints_and_hover() {
+    let (mut client, _dir, _root, machine, _) = fig3(full_capabilities()).await;
+    let lenses = client
+        .request(
+            "textDocument/codeLens",
+            json!({ "textDocument": { "uri": machine } }),
+        )
+        .await;
+    assert_eq!(
+        lenses[0]["command"]["title"],
+        "run1 t=5: GOTO → GOTO, expected KICK ✗"
+    );
+    assert_eq!(
+        lenses[0]["range"]["start"],
+        position(FIG3, "transition {", 0)
+    );
+
+    let hints = client
+        .request(
+            "textDocument/inlayHint",
+            json!({ "textDocument": { "uri": machine }, "range": { "start": { "line": 0, "character": 0 }, "end": { "line": 99, "character": 0 } } }),
+        )
+        .await;
+    let labels: Vec<&str> = hints
+        .as_array()
+        .expect("hints")
+        .iter()
+        .map(|h| h["label"].as_str().expect("a label"))
+        .collect();
+    assert_eq!(
+        labels,
+        [
+            "⇒ false",
+            "⇒ true",
+            "relLoc = (30, 40)",
+            "aimErr = 0.0523599",
+            "robotYAxis = (0, -1)",
+            "relLocY = -40",
+            "maxYLoc = 40",
+            "⇒ false",
+            "← returned at run1 t=5"
+        ]
+    );
+
+    client.forget();
+    let status = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "t": 2 }] }),
+        )
+        .await;
+    assert_eq!(status["t"], 2);
+    assert_eq!(status["summary"], "run1 t=2: GOTO → GOTO");
+    // The client is asked to refresh the lenses and hints.
+    assert!(
+        client
+            .server_requests
+            .iter()
+            .any(|r| r["method"] == "workspace/codeLens/refresh")
+    );
+    let lenses = client
+        .request(
+            "textDocument/codeLens",
+            json!({ "textDocument": { "uri": machine } }),
+        )
+        .await;
+    assert_eq!(lenses[0]["command"]["title"], "run1 t=2: GOTO → GOTO");
+    let hover = client
+        .request("textDocument/hover", at(&machine, FIG3, "return KICK"))
+        .await;
+    assert!(
+        markdown(&hover).starts_with("**run1 t=2: GOTO → GOTO**"),
+        "{hover}"
+    );
+
+    let error = client
+        .request_raw(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "t": 99 }] }),
+        )
+        .await;
+    assert_eq!(
+        error["error"]["message"],
+        "trace `run1` has no element at t=99 (it runs from t=0 to t=8)"
+    );
+    let error = client
+        .request_raw(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run9", "t": 1 }] }),
+        )
+        .await;
+    assert_eq!(
+        error["error"]["message"],
+        "the project has no trace `run9` (traces: `run1`)"
+    );
+
+    let list = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.listTimesteps", "arguments": [{ "uri": machine }] }),
+        )
+        .await;
+    assert_eq!(
+        list["corrections"][0],
+        json!({ "trace": "run1", "t": 5, "expect": "KICK", "state": "GOTO", "note": list["corrections"][0]["note"] })
+    );
+    assert_eq!(list["selected"], json!({ "trace": "run1", "t": 2 }));
+    assert_eq!(
+        list["traces"][0]["timesteps"]
+            .as_array()
+            .expect("listed")
+            .len(),
+        9
+    );
+    assert_eq!(list["states"], json!(["START", "GOTO", "KICK", "END"]));
+    let residual = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.showResidual", "arguments": [{ "uri": machine }] }),
+        )
+        .await;
+    assert!(
+        residual["text"]
+            .as_str()
+            .expect("text")
+            .starts_with("// run1 t=2: GOTO → GOTO\n"),
+        "{residual}"
+    );
+}
+
+/// The repair action as the client gets it, resolved if need be.
+async fn repair_action(client: &mut Client, machine: &str) -> Value {
+    let actions = client
+        .request(
+            "textDocument/codeAction",
+            json!({
+                "textDocument": { "uri": machine },
+                "range": { "start": position(FIG3, "transition", 0), "end": position(FIG3, "transition", 0) },
+                "context": { "diagnostics": [] },
+            }),
+        )
+        .await;
+    let action = actions
+        .as_array()
+        .expect("actions")
+        .iter()
+        .find(|a| a["title"] == "Repair parameters from 1 correction")
+        .expect("the repair action")
+        .clone();
+    assert_eq!(action["kind"], "refactor.rewrite.repair");
+    action
+}
+
+fn check_repaired(text: &str) {
+    let analysis = srtr_core::analyze(text);
+    let machine = analysis.runnable().expect("still valid");
+    let changed: Vec<(String, f64)> = machine
+        .params
+        .iter()
+        .filter(|p| {
+            let old = srtr_core::analyze(FIG3);
+            let old = old
+                .runnable()
+                .expect("valid")
+                .params
+                .iter()
+                .find(|o| o.name == p.name)
+                .map(|o| o.value);
+            old != Some(p.value)
+        })
+        .map(|p| (p.name.clone(), p.value))
+        .collect();
+    assert_eq!(changed.len(), 1, "{changed:?}");
+    assert_eq!(changed[0].0, "maxDist");
+    assert!(changed[0].1 > 80.0 && changed[0].1 <= 80.08, "{changed:?}");
+}
+
+#[tokio::test]
+async fn the_repair_action_resolves_to_an_edit_of_maxdist_only() {
+    let (mut client, _dir, _root, machine, _) = fig3(full_capabilities()).await;
+    let action = repair_action(&mut client, &machine).await;
+    assert!(
+        action.get("edit").is_none(),
+        "computed only when resolved: {action}"
+    );
+    client.forget();
+    let resolved = client.request("codeAction/resolve", action).await;
+    let edits = resolved["edit"]["changes"][&machine]
+        .as_array()
+        .expect("edits");
+    assert_eq!(edits.len(), 1);
+    check_repaired(&apply_edits(FIG3, edits));
+    // It reported progress.
+    assert!(
+        client
+            .server_requests
+            .iter()
+            .any(|r| r["method"] == "window/workDoneProgress/create")
+    );
+    let progress: Vec<&Value> = client
+        .notifications
+        .iter()
+        .filter(|n| n["method"] == "$/progress")
+        .collect();
+    assert_eq!(
+        progress.first().map(|p| &p["params"]["value"]["kind"]),
+        Some(&json!("begin"))
+    );
+    assert_eq!(
+        progress.last().map(|p| &p["params"]["value"]["kind"]),
+        Some(&json!("end"))
+    );
+}
+
+#[tokio::test]
+async fn a_client_without_resolve_gets_the_edit_at_once() {
+    let (mut client, _dir, _root, machine, _) = fig3(json!({})).await;
+    let action = repair_action(&mut client, &machine).await;
+    let edits = action["edit"]["changes"][&machine]
+        .as_array()
+        .expect("edits");
+    check_repaired(&apply_edits(FIG3, edits));
+    // The command form applies the edit through the client.
+    client.forget();
+    let result = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.repair", "arguments": [{ "uri": machine }] }),
+        )
+        .await;
+    assert_eq!(result["applied"], true);
+    assert!(
+        result["summary"]
+            .as_str()
+            .expect("a summary")
+            .starts_with("maxDist 80 → 80.0"),
+        "{result}"
+    );
+    let apply = client
+        .server_requests
+        .iter()
+        .find(|r| r["method"] == "workspace/applyEdit")
+        .expect("an applyEdit request");
+    check_repaired(&apply_edits(
+        FIG3,
+        apply["params"]["edit"]["changes"][&machine]
+            .as_array()
+            .expect("edits"),
+    ));
+}
+
+#[tokio::test]
+async fn add_correction_edits_the_project_file_and_keeps_its_formatting() {
+    let (mut client, _dir, root, machine, project) = fig3(full_capabilities()).await;
+    let toml = std::fs::read_to_string(root.join("srtr.toml")).expect("reads");
+    client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "t": 7 }] }),
+        )
+        .await;
+    let actions = client
+        .request(
+            "textDocument/codeAction",
+            json!({
+                "textDocument": { "uri": machine },
+                "range": { "start": { "line": 0, "character": 0 }, "end": { "line": 0, "character": 0 } },
+                "context": { "diagnostics": [] },
+            }),
+        )
+        .await;
+    let titles: Vec<&str> = actions
+        .as_array()
+        .expect("actions")
+        .iter()
+        .map(|a| a["title"].as_str().expect("a title"))
+        .collect();
+    assert_eq!(
+        titles,
+        [
+            "Repair parameters from 1 correction",
+            "Add correction at t=7: expect START",
+            "Add correction at t=7: expect KICK",
+            "Add correction at t=7: expect END"
+        ]
+    );
+    let add = &actions[3];
+    let edits = add["edit"]["changes"][&project]
+        .as_array()
+        .expect("edits of srtr.toml");
+    let new = apply_edits(&toml, edits);
+    assert!(new.starts_with(&toml), "only appended:\n{new}");
+    assert_eq!(
+        &new[toml.len()..],
+        "\n[[corrections]]\ntrace = \"run1\"\nt = 7\nexpect = \"END\"\n"
+    );
+    // The command form applies it through the client.
+    client.forget();
+    let result = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.addCorrection", "arguments": [{ "uri": machine, "expect": "KICK" }] }),
+        )
+        .await;
+    assert_eq!(result["applied"], true);
+    let error = client
+        .request_raw(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.addCorrection", "arguments": [{ "uri": machine, "expect": "KIK" }] }),
+        )
+        .await;
+    assert_eq!(
+        error["error"]["message"],
+        "`KIK` is not a state of `Attacker`; expected one of `START`, `GOTO`, `KICK`, `END`"
+    );
+}
+
+#[tokio::test]
+async fn navigation_symbols_folding_and_formatting() {
+    let (mut client, _dir, root, machine, project) = fig3(full_capabilities()).await;
+    let definition = client
+        .request("textDocument/definition", at(&machine, FIG3, "maxDist &&"))
+        .await;
+    assert_eq!(
+        definition["range"]["start"],
+        position(FIG3, "maxDist = 80", 0)
+    );
+    let mut params = at(&machine, FIG3, "maxDist = 80");
+    params["context"] = json!({ "includeDeclaration": true });
+    let references = client.request("textDocument/references", params).await;
+    assert_eq!(references.as_array().expect("references").len(), 3);
+
+    // Renaming a state renames the corrections that expect it too.
+    let mut params = at(&machine, FIG3, "KICK;");
+    params["newName"] = json!("SHOOT");
+    let prepared = client
+        .request("textDocument/prepareRename", at(&machine, FIG3, "KICK;"))
+        .await;
+    assert_eq!(prepared["start"], position(FIG3, "KICK;", 0));
+    let edit = client.request("textDocument/rename", params).await;
+    let renamed = apply_edits(
+        FIG3,
+        edit["changes"][&machine].as_array().expect("machine edits"),
+    );
+    assert_eq!(renamed, FIG3.replace("KICK", "SHOOT"));
+    let toml = std::fs::read_to_string(root.join("srtr.toml")).expect("reads");
+    let toml_renamed = apply_edits(
+        &toml,
+        edit["changes"][&project].as_array().expect("project edits"),
+    );
+    assert_eq!(toml_renamed, toml.replace("\"KICK\"", "\"SHOOT\""));
+    let mut params = at(&machine, FIG3, "KICK;");
+    params["newName"] = json!("GOTO");
+    let error = client.request_raw("textDocument/rename", params).await;
+    assert_eq!(error["error"]["message"], "`GOTO` is already declared");
+
+    let symbols = client
+        .request(
+            "textDocument/documentSymbol",
+            json!({ "textDocument": { "uri": machine } }),
+        )
+        .await;
+    assert_eq!(symbols[0]["name"], "Attacker");
+    let children: Vec<&str> = symbols[0]["children"]
+        .as_array()
+        .expect("children")
+        .iter()
+        .map(|c| c["name"].as_str().expect("a name"))
+        .collect();
+    assert_eq!(children.len(), 16, "{children:?}");
+    assert_eq!(children[13], "viewAng");
+
+    let folds = client
+        .request(
+            "textDocument/foldingRange",
+            json!({ "textDocument": { "uri": machine } }),
+        )
+        .await;
+    assert_eq!(folds[0]["startLine"], 1);
+    assert_eq!(folds.as_array().expect("folds").len(), 7);
+
+    let edits = client
+        .request("textDocument/formatting", json!({ "textDocument": { "uri": machine }, "options": { "tabSize": 2, "insertSpaces": true } }))
+        .await;
+    assert_eq!(edits, json!([]), "the sample is canonical");
+    let messy = FIG3.replace("  param kickTimeout = 2;", "param   kickTimeout=2 ;");
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({ "textDocument": { "uri": machine, "version": 2 }, "contentChanges": [{ "text": messy }] }),
+        )
+        .await;
+    let edits = client
+        .request("textDocument/formatting", json!({ "textDocument": { "uri": machine }, "options": { "tabSize": 2, "insertSpaces": true } }))
+        .await;
+    assert_eq!(apply_edits(&messy, edits.as_array().expect("edits")), FIG3);
+}
+
+#[tokio::test]
+async fn requests_for_documents_not_open_answer_nothing() {
+    let (mut client, _dir, root, _, _) = fig3(full_capabilities()).await;
+    let other = uri(&root.join("other.rsm"));
+    let position =
+        json!({ "textDocument": { "uri": other }, "position": { "line": 0, "character": 0 } });
+    assert_eq!(
+        client.request("textDocument/hover", position.clone()).await,
+        Value::Null
+    );
+    assert_eq!(
+        client.request("textDocument/definition", position).await,
+        Value::Null
+    );
+    assert_eq!(
+        client
+            .request(
+                "textDocument/semanticTokens/full",
+                json!({ "textDocument": { "uri": other } })
+            )
+            .await,
+        Value::Null
+    );
+    let warning = client
+        .notification("window/logMessage", |p| p["type"] == 2)
+        .await;
+    assert!(
+        warning["message"]
+            .as_str()
+            .expect("a message")
+            .contains("which is not open")
+    );
+    let _ = Path::new("");
+}
