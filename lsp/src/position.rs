@@ -137,7 +137,11 @@ mod tests {
 
     fn round_trip(text: &str) {
         let index = LineIndex::new(text);
-        for (offset, _) in text.char_indices().chain([(text.len(), ' ')]) {
+        for (offset, c) in text.char_indices().chain([(text.len(), ' ')]) {
+            // Between `\r` and `\n` is no place a cursor can be.
+            if c == '\n' && text[..offset].ends_with('\r') {
+                continue;
+            }
             let position = index.position(text, offset);
             assert_eq!(index.offset(text, position), offset, "{text:?} at {offset}");
         }

@@ -937,3 +937,46 @@ impl LanguageServer for Server {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use tower_lsp_server::LspService;
+    use tower_lsp_server::jsonrpc::ErrorCode;
+
+    use super::*;
+
+    #[tokio::test]
+    async fn a_panicking_handler_becomes_an_error_and_the_server_lives_on() {
+        let (service, socket) = LspService::new(Server::new);
+        // Take what the server sends (its log lines), as a client would.
+        let logs = tokio::spawn(futures::StreamExt::collect::<Vec<_>>(socket));
+        let server = service.inner();
+        let error = server
+            .guarded("hover", || -> u8 { panic!("boom") })
+            .await
+            .expect_err("the panic is an error");
+        assert_eq!(error.code, ErrorCode::InternalError);
+        assert_eq!(
+            error.message,
+            "srtr: the hover handler failed (this is a bug): boom"
+        );
+        let error = server
+            .blocking("repair", || -> u8 { panic!("bang {}", 1) })
+            .await
+            .expect_err("the panic is an error");
+        assert_eq!(
+            error.message,
+            "srtr: the repair handler failed (this is a bug): bang 1"
+        );
+        // A poisoned lock does not stop later handlers.
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            server.write(|_| panic!("while writing"));
+        }));
+        assert_eq!(server.read(|w| w.documents.len()), 0);
+        assert_eq!(server.guarded("x", || 7).await.ok(), Some(7));
+        drop(service);
+        let logs = logs.await.expect("collects");
+        let text = format!("{logs:?}");
+        assert!(text.contains("the hover handler failed"), "{text}");
+    }
+}

@@ -247,7 +247,13 @@ pub fn full_capabilities() -> Value {
 pub fn fig3_copy() -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let root = dir.path().canonicalize().expect("canonical").join("fig3");
-    let sample = Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/fig3");
+    // This file serves the lsp crate's tests and the root package's.
+    let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let sample = if manifest.join("samples").is_dir() {
+        manifest.join("samples/fig3")
+    } else {
+        manifest.join("../samples/fig3")
+    };
     copy_dir(&sample, &root);
     (dir, root)
 }
