@@ -12,44 +12,12 @@ use std::time::{Duration, Instant};
 use srtr_core::eval;
 use srtr_core::trace::TraceElement;
 
+mod fixtures;
+
+use fixtures::generated_machine;
+
 const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
 const TAU5: &str = r#"{"t": 5, "state": "GOTO", "inputs": {"ballLoc": [30, 40], "robotLoc": [0, 0], "robotAng": 0, "targetAng": 0.05235987755982988, "time": 5}, "vars": {"lastKick": 2, "timeInKick": 0}}"#;
-
-/// A machine of about `lines` lines shaped like the fig3 attacker, repeated:
-/// each state has a branch of `let`s and a guarded `return`, with parameters
-/// of its own, at the sample's density of tokens per line.
-fn generated_machine(lines: usize) -> String {
-    let branches = lines / 12;
-    let mut text = String::from("/// Generated for benchmarks.\nmachine Big {\n");
-    let states: Vec<String> = (0..branches).map(|i| format!("S{i}")).collect();
-    text += &format!("  states {};\n", states.join(", "));
-    text += "  input ballLoc: vec2;\n  input robotLoc: vec2;\n  input robotAng: num;\n  input time: num;\n  var lastKick: num;\n";
-    for i in 0..branches {
-        text += &format!(
-            "  param maxDist{i} = {} in [0, 500];\n  param timeout{i} = 2;\n",
-            80 + i % 7
-        );
-    }
-    text += "  transition {\n";
-    for i in 0..branches {
-        let next = (i + 1) % branches;
-        let keyword = if i == 0 { "if" } else { "}\n    if" };
-        text += &format!(
-            "    {keyword} (state == S{i}) {{
-      let rel{i} = ballLoc - robotLoc;
-      let axis{i} = vec2(sin(robotAng), -cos(robotAng));
-      let relY{i} = dot(axis{i}, rel{i});
-      if (norm(rel{i}) < maxDist{i} &&
-          abs(relY{i}) < maxDist{i} / 2 &&
-          time > lastKick + timeout{i}) {{
-        return S{next};
-      }}
-"
-        );
-    }
-    text += "    }\n    return state;\n  }\n}\n";
-    text
-}
 
 fn measure(name: &str, iterations: usize, mut f: impl FnMut()) {
     // Warm up caches and the allocator.

@@ -12,63 +12,18 @@
 //! just written, so reads come from the page cache: these are CPU costs, not
 //! disk latencies.
 
-use std::collections::BTreeMap;
 use std::hint::black_box;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use srtr_core::trace::{JsonlTrace, McapTrace, TraceElement, TraceFormat, TraceValue, TraceWriter};
+use srtr_core::trace::{JsonlTrace, McapTrace, TraceFormat, TraceWriter};
+
+mod fixtures;
+
+use fixtures::element;
 
 const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
 const ELEMENTS: u64 = 1_000_000;
-
-/// A plausible element of the fig3 attacker at timestep `t`: a robot
-/// circling towards a moving ball, recorded at 60 Hz with stamps.
-fn element(t: u64) -> TraceElement {
-    let time = t as f64 / 60.0;
-    let ball = [
-        30.0 + 5.0 * (time * 0.3).sin(),
-        40.0 + 5.0 * (time * 0.2).cos(),
-    ];
-    let robot = [
-        ball[0] - 20.0 * (time * 0.05).cos(),
-        ball[1] - 20.0 * (time * 0.05).sin(),
-    ];
-    let robot_angle = (time * 0.07).sin() * std::f64::consts::PI;
-    let state = match t % 600 {
-        0 => "START",
-        1..=500 => "GOTO",
-        501..=598 => "KICK",
-        _ => "END",
-    };
-    let last_kick = (t / 600 * 600) as f64 / 60.0;
-    TraceElement {
-        t,
-        state: state.to_owned(),
-        inputs: BTreeMap::from([
-            ("ballLoc".to_owned(), TraceValue::Vec2(ball)),
-            ("robotLoc".to_owned(), TraceValue::Vec2(robot)),
-            ("robotAng".to_owned(), TraceValue::Num(robot_angle)),
-            (
-                "targetAng".to_owned(),
-                TraceValue::Num((ball[1] - robot[1]).atan2(ball[0] - robot[0])),
-            ),
-            ("time".to_owned(), TraceValue::Num(time)),
-        ]),
-        vars: BTreeMap::from([
-            ("lastKick".to_owned(), TraceValue::Num(last_kick)),
-            (
-                "timeInKick".to_owned(),
-                TraceValue::Num(if state == "KICK" {
-                    time - last_kick
-                } else {
-                    0.0
-                }),
-            ),
-        ]),
-        stamp: Some(1_700_000_000.0 + time),
-    }
-}
 
 /// The median, minimum and maximum of `samples`, printed.
 fn report(name: &str, mut samples: Vec<Duration>, target: Duration) {

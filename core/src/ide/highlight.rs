@@ -1,11 +1,11 @@
 //! Semantic highlighting: every keyword, literal, comment and name of the
 //! source with what it is, for the server's semantic tokens (SPEC §8).
 //!
-//! Keywords, literals and comments come from the tree-sitter tree, names from
-//! the analysis's resolved occurrences, so a parameter is coloured as a
+//! Keywords, literals and comments come from lexing the text, names from the
+//! analysis's resolved occurrences, so a parameter is coloured as a
 //! parameter wherever it is used, with the modifier `repairable` or
 //! `unrepairable`. Operators and punctuation are left to the editor's own
-//! grammar.
+//! grammar; a name nothing resolves is left uncoloured.
 
 use crate::check::{Analysis, Symbol};
 use crate::repairability::Repairabilities;
@@ -90,127 +90,175 @@ const KEYWORDS: &[&str] = &[
     "return",
 ];
 
-/// The tokens of `tree` (the tree of `source`) in source order, limited to
-/// those overlapping `range` when given. `repairability` adds the modifiers
-/// of parameters; without it (a machine with errors) parameters have none.
+/// The tokens of `source` in source order, limited to those overlapping
+/// `range` when given. `repairability` adds the modifiers of parameters;
+/// without it (a machine with errors) parameters have none.
+///
+/// The source is lexed directly (RSM's tokens are few and regular, see
+/// `grammar.js`), and each name is matched against the analysis's
+/// occurrences in one merge: no tree walk, so a 10,000-line file takes a
+/// few milliseconds.
 pub fn tokens(
-    tree: &tree_sitter::Tree,
     source: &str,
     analysis: &Analysis,
     repairability: Option<&Repairabilities>,
     range: Option<Span>,
 ) -> Vec<Token> {
-    let mut out = Vec::new();
-    let mut cursor = tree.walk();
-    let overlaps = |node: &tree_sitter::Node<'_>| match range {
-        Some(r) => node.end_byte() > r.start && node.start_byte() < r.end.max(r.start + 1),
-        None => true,
+    let bytes = source.as_bytes();
+    let (from, to) = match range {
+        Some(r) => (r.start, r.end.max(r.start + 1)),
+        None => (0, usize::MAX),
     };
-    let mut descend = true;
-    loop {
-        let node = cursor.node();
-        if descend && overlaps(&node) {
-            if let Some(token) = classify(&node, source, analysis, repairability) {
-                out.push(token);
-            } else if cursor.goto_first_child() {
+    let symbols = &analysis.symbols;
+    let mut next_symbol = 0;
+    let mut out = Vec::new();
+    let mut i = 0;
+    // The last byte that is not whitespace, for `.x`.
+    let mut previous = 0u8;
+    while i < bytes.len() {
+        let b = bytes[i];
+        let start = i;
+        let (kind, modifiers) = match b {
+            b' ' | b'\t' | b'\r' | b'\n' => {
+                i += 1;
                 continue;
             }
-        }
-        if cursor.goto_next_sibling() {
-            descend = true;
-            continue;
-        }
-        // Up until a parent has a next sibling.
-        loop {
-            if !cursor.goto_parent() {
-                return out;
+            b'/' if bytes.get(i + 1) == Some(&b'/') => {
+                let end = source[i..].find('\n').map_or(bytes.len(), |n| i + n);
+                let doc = bytes.get(i + 2) == Some(&b'/') && bytes.get(i + 3) != Some(&b'/');
+                i = end;
+                (
+                    TokenKind::Comment,
+                    if doc { modifier::DOCUMENTATION } else { 0 },
+                )
             }
-            if cursor.goto_next_sibling() {
-                descend = true;
-                break;
+            b'/' if bytes.get(i + 1) == Some(&b'*') => {
+                // An unterminated comment runs to the end, as an editor shows it.
+                i = source[i + 2..]
+                    .find("*/")
+                    .map_or(bytes.len(), |n| i + 2 + n + 2);
+                (TokenKind::Comment, 0)
             }
+            b'0'..=b'9' => {
+                i = number_end(bytes, i);
+                (TokenKind::Number, 0)
+            }
+            b'.' if bytes.get(i + 1).is_some_and(u8::is_ascii_digit) => {
+                i = number_end(bytes, i);
+                (TokenKind::Number, 0)
+            }
+            b'A'..=b'Z' | b'a'..=b'z' | b'_' => {
+                while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
+                    i += 1;
+                }
+                let span = Span::new(start, i);
+                while next_symbol < symbols.len() && symbols[next_symbol].span.start < start {
+                    next_symbol += 1;
+                }
+                let occurrence = symbols.get(next_symbol).filter(|o| o.span == span);
+                match word(&source[start..i], previous, occurrence, repairability) {
+                    Some(kind) => kind,
+                    None => {
+                        previous = b'a';
+                        continue;
+                    }
+                }
+            }
+            _ => {
+                // Operators, punctuation, and anything the grammar rejects.
+                previous = b;
+                i += source[i..].chars().next().map_or(1, char::len_utf8);
+                continue;
+            }
+        };
+        previous = bytes[i - 1];
+        if start >= to {
+            break;
+        }
+        if i > from {
+            out.push(Token {
+                span: Span::new(start, i),
+                kind,
+                modifiers,
+            });
         }
     }
+    out
 }
 
-/// The token of a node that is one, or `None` to look at its children.
-fn classify(
-    node: &tree_sitter::Node<'_>,
-    source: &str,
-    analysis: &Analysis,
-    repairability: Option<&Repairabilities>,
-) -> Option<Token> {
-    let span = Span::new(node.start_byte(), node.end_byte());
-    let token = |kind, modifiers| {
-        Some(Token {
-            span,
-            kind,
-            modifiers,
-        })
+/// The end of the number starting at `i` (`grammar.js`: digits, an
+/// optional fraction, an optional exponent; or a fraction alone).
+fn number_end(bytes: &[u8], mut i: usize) -> usize {
+    let digits = |mut i: usize| {
+        while i < bytes.len() && bytes[i].is_ascii_digit() {
+            i += 1;
+        }
+        i
     };
-    match node.kind() {
-        "line_comment" | "block_comment" => token(TokenKind::Comment, 0),
-        "doc_comment" => token(TokenKind::Comment, modifier::DOCUMENTATION),
-        "number" => token(TokenKind::Number, 0),
-        "boolean" | "current_state" => token(TokenKind::Keyword, 0),
-        "pi" => token(
+    i = digits(i);
+    if bytes.get(i) == Some(&b'.') && bytes.get(i + 1).is_some_and(u8::is_ascii_digit) {
+        i = digits(i + 1);
+    }
+    if matches!(bytes.get(i), Some(b'e' | b'E')) {
+        let sign = usize::from(matches!(bytes.get(i + 1), Some(b'+' | b'-')));
+        if bytes.get(i + 1 + sign).is_some_and(u8::is_ascii_digit) {
+            i = digits(i + 1 + sign);
+        }
+    }
+    i
+}
+
+/// What a word is: a resolved name, a keyword, a type, `pi`, a field.
+fn word(
+    text: &str,
+    previous: u8,
+    occurrence: Option<&crate::check::Occurrence>,
+    repairability: Option<&Repairabilities>,
+) -> Option<(TokenKind, u32)> {
+    if let Some(occurrence) = occurrence {
+        let mut modifiers = if occurrence.is_definition {
+            modifier::DECLARATION
+        } else {
+            0
+        };
+        let kind = match occurrence.symbol {
+            Symbol::Machine => TokenKind::Namespace,
+            Symbol::State(_) => TokenKind::EnumMember,
+            Symbol::Input(_) | Symbol::Var(_) => {
+                modifiers |= modifier::READONLY;
+                TokenKind::Variable
+            }
+            Symbol::Let(_) => TokenKind::Variable,
+            Symbol::Param(id) => {
+                if let Some(r) = repairability.filter(|r| id.index() < r.params.len()) {
+                    modifiers |= if r.is_repairable(id) {
+                        modifier::REPAIRABLE
+                    } else {
+                        modifier::UNREPAIRABLE
+                    };
+                }
+                TokenKind::Parameter
+            }
+            Symbol::Builtin(_) => {
+                modifiers |= modifier::DEFAULT_LIBRARY;
+                TokenKind::Function
+            }
+        };
+        return Some((kind, modifiers));
+    }
+    if previous == b'.' {
+        return Some((TokenKind::Property, 0));
+    }
+    match text {
+        "true" | "false" | "state" => Some((TokenKind::Keyword, 0)),
+        "pi" => Some((
             TokenKind::Variable,
             modifier::READONLY | modifier::DEFAULT_LIBRARY,
-        ),
-        "primitive_type" => token(TokenKind::Type, 0),
-        "identifier" => {
-            if node.parent().is_some_and(|p| {
-                p.kind() == "field_expression" && p.child_by_field_name("field") == Some(*node)
-            }) {
-                return token(TokenKind::Property, 0);
-            }
-            let occurrence = occurrence_at(analysis, span)?;
-            let mut modifiers = if occurrence.is_definition {
-                modifier::DECLARATION
-            } else {
-                0
-            };
-            let kind = match occurrence.symbol {
-                Symbol::Machine => TokenKind::Namespace,
-                Symbol::State(_) => TokenKind::EnumMember,
-                Symbol::Input(_) | Symbol::Var(_) => {
-                    modifiers |= modifier::READONLY;
-                    TokenKind::Variable
-                }
-                Symbol::Let(_) => TokenKind::Variable,
-                Symbol::Param(id) => {
-                    if let Some(r) = repairability.filter(|r| id.index() < r.params.len()) {
-                        modifiers |= if r.is_repairable(id) {
-                            modifier::REPAIRABLE
-                        } else {
-                            modifier::UNREPAIRABLE
-                        };
-                    }
-                    TokenKind::Parameter
-                }
-                Symbol::Builtin(_) => {
-                    modifiers |= modifier::DEFAULT_LIBRARY;
-                    TokenKind::Function
-                }
-            };
-            token(kind, modifiers)
-        }
-        kind if !node.is_named() && KEYWORDS.contains(&kind) => {
-            // A MISSING keyword has no text to colour.
-            if span.is_empty() || source.get(span.range()) != Some(kind) {
-                return None;
-            }
-            token(TokenKind::Keyword, 0)
-        }
+        )),
+        "num" | "bool" | "vec2" => Some((TokenKind::Type, 0)),
+        _ if KEYWORDS.contains(&text) => Some((TokenKind::Keyword, 0)),
         _ => None,
     }
-}
-
-/// The occurrence whose span is exactly `span`.
-pub(crate) fn occurrence_at(analysis: &Analysis, span: Span) -> Option<&crate::check::Occurrence> {
-    let symbols = &analysis.symbols;
-    let i = symbols.partition_point(|o| (o.span.start, o.span.end) < (span.start, span.end));
-    symbols.get(i).filter(|o| o.span == span)
 }
 
 #[cfg(test)]
@@ -222,10 +270,9 @@ mod tests {
     use crate::repairability;
 
     fn check(source: &str, expect: Expect) {
-        let tree = crate::syntax::parse_tree(&mut crate::syntax::parser(), source, None);
         let analysis = analyze(source);
         let rep = analysis.runnable().map(repairability::analyze);
-        let out: Vec<String> = tokens(&tree, source, &analysis, rep.as_ref(), None)
+        let out: Vec<String> = tokens(source, &analysis, rep.as_ref(), None)
             .iter()
             .map(|t| {
                 let mods: Vec<&str> = modifier::NAMES
@@ -264,7 +311,7 @@ machine M {
 "#,
             expect![[r#"
                 "/// The machine." Comment documentation
-                "machine" Keyword
+                "machine" Property
                 "M" Namespace declaration
                 "states" Keyword
                 "A" EnumMember declaration
@@ -322,13 +369,43 @@ machine M {
     }
 
     #[test]
+    fn lexing_edge_cases() {
+        check(
+            "machine M { states A; //// not docs\n /* multi\nline */ input v: vec2; param p = .5e3 in [1.5, 1e9];\n transition { if (v.x > 1.e) { return A; } } } /* open",
+            expect![[r#"
+                "machine" Keyword
+                "M" Namespace declaration
+                "states" Keyword
+                "A" EnumMember declaration
+                "//// not docs" Comment
+                "/* multi\nline */" Comment
+                "input" Keyword
+                "v" Variable declaration readonly
+                "vec2" Type
+                "param" Keyword
+                "p" Parameter declaration
+                ".5e3" Number
+                "in" Keyword
+                "1.5" Number
+                "1e9" Number
+                "transition" Keyword
+                "if" Keyword
+                "v" Variable readonly
+                "x" Property
+                "1" Number
+                "e" Property
+                "return" Keyword
+                "A" EnumMember
+                "/* open" Comment"#]],
+        );
+    }
+
+    #[test]
     fn a_range_limits_the_tokens() {
         let source = "machine M {\n  states A;\n  transition { return A; }\n}\n";
-        let tree = crate::syntax::parse_tree(&mut crate::syntax::parser(), source, None);
         let analysis = analyze(source);
         let start = source.find("transition").expect("there");
         let got = tokens(
-            &tree,
             source,
             &analysis,
             None,

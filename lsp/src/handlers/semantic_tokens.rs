@@ -5,7 +5,6 @@
 //! is three tokens), so clients without multi-line token support work.
 
 use srtr_core::ide::{TokenKind, highlight};
-use srtr_core::span::Span;
 use tower_lsp_server::ls_types::{Range, SemanticTokensEdit};
 
 use crate::document::Document;
@@ -18,7 +17,6 @@ pub fn encode(doc: &Document, range: Option<Range>) -> Vec<u32> {
     };
     let span = range.map(|r| doc.index.span(&doc.text, r));
     let tokens = highlight::tokens(
-        &syntax.tree,
         &doc.text,
         &syntax.analysis,
         syntax.repairability.as_deref(),
@@ -26,30 +24,55 @@ pub fn encode(doc: &Document, range: Option<Range>) -> Vec<u32> {
     );
     let mut data = Vec::with_capacity(tokens.len() * 5);
     let (mut last_line, mut last_start) = (0u32, 0u32);
+    // Tokens come in order: walk the lines along with them.
+    let mut line = 0;
+    let lines = doc.index.line_count();
     for token in tokens {
         let kind = TokenKind::ALL
             .iter()
             .position(|k| *k == token.kind)
             .unwrap_or(0) as u32;
-        let first = doc.index.line_of(token.span.start);
-        let last = doc.index.line_of(token.span.end);
-        for line in first..=last {
-            let start = token.span.start.max(doc.index.line_start(line));
-            let end = token.span.end.min(doc.index.content_end(&doc.text, line));
-            if end <= start {
-                continue;
+        while line + 1 < lines && doc.index.line_start(line + 1) <= token.span.start {
+            line += 1;
+        }
+        let mut piece_line = line;
+        let mut start = token.span.start;
+        // One piece per line the token covers.
+        while start < token.span.end {
+            let line_start = doc.index.line_start(piece_line);
+            let end = token
+                .span
+                .end
+                .min(doc.index.content_end(&doc.text, piece_line));
+            if end > start {
+                let prefix = doc.text.get(line_start..start).unwrap_or("");
+                let piece = doc.text.get(start..end).unwrap_or("");
+                let column = if prefix.is_ascii() {
+                    prefix.len() as u32
+                } else {
+                    utf16_len(prefix)
+                };
+                let length = if piece.is_ascii() {
+                    piece.len() as u32
+                } else {
+                    utf16_len(piece)
+                };
+                let at = piece_line as u32;
+                let delta_line = at - last_line;
+                let delta_start = if delta_line == 0 {
+                    column - last_start
+                } else {
+                    column
+                };
+                data.extend([delta_line, delta_start, length, kind, token.modifiers]);
+                last_line = at;
+                last_start = column;
             }
-            let position = doc.index.position(&doc.text, start);
-            let length = utf16_len(doc.text.get(Span::new(start, end).range()).unwrap_or(""));
-            let delta_line = position.line - last_line;
-            let delta_start = if delta_line == 0 {
-                position.character - last_start
-            } else {
-                position.character
-            };
-            data.extend([delta_line, delta_start, length, kind, token.modifiers]);
-            last_line = position.line;
-            last_start = position.character;
+            if piece_line + 1 >= lines {
+                break;
+            }
+            piece_line += 1;
+            start = doc.index.line_start(piece_line);
         }
     }
     data
@@ -135,6 +158,30 @@ mod tests {
             out.splice(start..start + edit.delete_count as usize, data);
         }
         out
+    }
+
+    #[test]
+    fn multi_line_tokens_split_per_line_in_utf16() {
+        let text = "machine M { states A; /* é𝜃\r\n  x */ transition { return A; } }";
+        let doc = crate::document::Document::open(
+            "file:///m.rsm".parse().expect("a URI"),
+            None,
+            1,
+            text.to_owned(),
+        );
+        let data = encode(&doc, None);
+        let comment = TokenKind::ALL
+            .iter()
+            .position(|k| *k == TokenKind::Comment)
+            .expect("a kind") as u32;
+        let pieces: Vec<&[u32]> = data.chunks(5).filter(|c| c[3] == comment).collect();
+        // `/* é𝜃` is 6 UTF-16 units, 3 columns after `A`; then `  x */`.
+        assert_eq!(
+            pieces,
+            [&[0, 3, 6, comment, 0][..], &[1, 0, 6, comment, 0][..]]
+        );
+        let last = &data[data.len() - 5..];
+        assert_eq!(last[0], 0, "on the comment's second line");
     }
 
     #[test]

@@ -1,0 +1,245 @@
+//! Benchmarks that drive the server in process over a pipe, as an editor
+//! does, against the targets:
+//!
+//! - semantic tokens (full) of a 10,000-line machine ≤ 20 ms median;
+//! - a keystroke in a 1,000-line machine to its published diagnostics
+//!   ≤ 30 ms median;
+//! - the residual hover at any t of a 1,000,000-element MCAP trace
+//!   ≤ 10 ms median (each hover after selecting a random timestep).
+//!
+//! `cargo bench -p srtr-lsp --bench server`. Times include the JSON-RPC
+//! round trip (serialization, the pipe, deserialization) of this client.
+
+#[path = "../../core/benches/fixtures/mod.rs"]
+mod fixtures;
+#[path = "../tests/support/mod.rs"]
+mod support;
+
+use std::time::{Duration, Instant};
+
+use serde_json::{Value, json};
+use srtr_core::trace::{TraceFormat, TraceWriter};
+use support::{TestClient, full_capabilities, uri};
+use tokio::io::{DuplexStream, ReadHalf, WriteHalf};
+
+type Client = TestClient<ReadHalf<DuplexStream>, WriteHalf<DuplexStream>>;
+
+const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
+
+fn start() -> Client {
+    let (client_end, server_end) = tokio::io::duplex(1 << 24);
+    let (server_read, server_write) = tokio::io::split(server_end);
+    tokio::spawn(srtr_lsp::serve(server_read, server_write));
+    let (read, write) = tokio::io::split(client_end);
+    TestClient::new(read, write)
+}
+
+fn report(name: &str, mut samples: Vec<Duration>, target: Duration) {
+    samples.sort();
+    let median = samples[samples.len() / 2];
+    let verdict = if median <= target {
+        "ok"
+    } else {
+        "OVER TARGET"
+    };
+    println!(
+        "{name:<52} median {:>10.2?}  min {:>10.2?}  max {:>10.2?}  ({} runs; target {target:?}: {verdict})",
+        median,
+        samples[0],
+        samples[samples.len() - 1],
+        samples.len(),
+    );
+}
+
+async fn semantic_tokens(dir: &std::path::Path) {
+    let text = fixtures::generated_machine(10_000);
+    let lines = text.lines().count();
+    // The handler alone, without the protocol.
+    let doc = srtr_lsp::document::Document::open(
+        uri(&dir.join("big.rsm")).parse().expect("a URI"),
+        Some("rsm"),
+        1,
+        text.clone(),
+    );
+    let samples = (0..40)
+        .map(|_| {
+            let start = Instant::now();
+            std::hint::black_box(srtr_lsp::handlers::semantic_tokens::encode(&doc, None));
+            start.elapsed()
+        })
+        .collect();
+    report(
+        &format!("semantic tokens, encoding alone, {lines} lines"),
+        samples,
+        Duration::from_millis(20),
+    );
+    let mut client = start();
+    client.initialize(full_capabilities(), dir).await;
+    let uri = client.open_text(&dir.join("big.rsm"), "rsm", &text).await;
+    let params = json!({ "textDocument": { "uri": uri } });
+    let first = client
+        .request("textDocument/semanticTokens/full", params.clone())
+        .await;
+    let tokens = first["data"].as_array().map_or(0, |d| d.len() / 5);
+    let mut samples = Vec::new();
+    for _ in 0..40 {
+        let start = Instant::now();
+        let result = client
+            .request("textDocument/semanticTokens/full", params.clone())
+            .await;
+        samples.push(start.elapsed());
+        assert!(result["data"].is_array());
+        client.forget();
+    }
+    report(
+        &format!("semantic tokens, full, {lines} lines ({tokens} tokens)"),
+        samples,
+        Duration::from_millis(20),
+    );
+    client.shutdown().await;
+}
+
+async fn keystroke(dir: &std::path::Path) {
+    let text = fixtures::generated_machine(1_000);
+    let lines = text.lines().count();
+    let mut client = start();
+    client.initialize(full_capabilities(), dir).await;
+    let uri = client.open_text(&dir.join("keys.rsm"), "rsm", &text).await;
+    client.diagnostics_of(&uri, 1).await;
+    // Type into the value of the first parameter: `80` → `801` → `80`, ...
+    let offset = text.find("= 80").expect("a parameter") + 4;
+    let line = text[..offset].matches('\n').count();
+    let character = offset - text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let mut samples = Vec::new();
+    for version in 2..82i64 {
+        let change = if version % 2 == 0 {
+            json!({ "range": { "start": { "line": line, "character": character }, "end": { "line": line, "character": character } }, "text": "1" })
+        } else {
+            json!({ "range": { "start": { "line": line, "character": character }, "end": { "line": line, "character": character + 1 } }, "text": "" })
+        };
+        let start = Instant::now();
+        client
+            .notify(
+                "textDocument/didChange",
+                json!({ "textDocument": { "uri": uri, "version": version }, "contentChanges": [change] }),
+            )
+            .await;
+        client.diagnostics_of(&uri, version).await;
+        samples.push(start.elapsed());
+        client.forget();
+    }
+    report(
+        &format!("keystroke to published diagnostics, {lines} lines"),
+        samples,
+        Duration::from_millis(30),
+    );
+    client.shutdown().await;
+}
+
+async fn residual_hover(dir: &std::path::Path) {
+    const ELEMENTS: u64 = 1_000_000;
+    let project = dir.join("hover");
+    std::fs::create_dir_all(&project).expect("creates");
+    std::fs::write(project.join("attacker.rsm"), FIG3).expect("writes");
+    let trace = project.join("long.mcap");
+    let started = Instant::now();
+    let mut writer = TraceWriter::create(&trace, TraceFormat::Mcap, None, None).expect("creates");
+    for t in 0..ELEMENTS {
+        writer.write(&fixtures::element(t)).expect("writes");
+    }
+    writer.finish().expect("finishes");
+    println!(
+        "wrote a {ELEMENTS}-element MCAP trace in {:.1?} ({:.0} MB)",
+        started.elapsed(),
+        std::fs::metadata(&trace).expect("written").len() as f64 / 1e6
+    );
+    std::fs::write(
+        project.join("srtr.toml"),
+        "machine = \"attacker.rsm\"\n\n[traces]\nlong = \"long.mcap\"\n\n[[corrections]]\ntrace = \"long\"\nt = 300\nexpect = \"KICK\"\n",
+    )
+    .expect("writes");
+    let mut client = start();
+    client.initialize(full_capabilities(), &project).await;
+    let machine = client.open(&project.join("attacker.rsm"), "rsm").await;
+    client.diagnostics(&uri(&project.join("srtr.toml"))).await;
+    let offset = FIG3.find("return KICK").expect("there");
+    let line = FIG3[..offset].matches('\n').count();
+    let hover =
+        json!({ "textDocument": { "uri": machine }, "position": { "line": line, "character": 8 } });
+    let mut random = 0x9E37_79B9_7F4A_7C15u64;
+    let (mut cold, mut warm, mut selects) = (Vec::new(), Vec::new(), Vec::new());
+    for _ in 0..60 {
+        random ^= random << 13;
+        random ^= random >> 7;
+        random ^= random << 17;
+        let t = random % ELEMENTS;
+        let start_select = Instant::now();
+        client
+            .request(
+                "workspace/executeCommand",
+                json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "long", "t": t }] }),
+            )
+            .await;
+        let select_time = start_select.elapsed();
+        client.forget();
+        let start = Instant::now();
+        let result: Value = client.request("textDocument/hover", hover.clone()).await;
+        cold.push(start.elapsed());
+        selects.push(select_time + start.elapsed());
+        assert!(
+            result["contents"]["value"]
+                .as_str()
+                .is_some_and(|m| m.contains(&format!("long t={t}"))),
+            "{result}"
+        );
+        let start = Instant::now();
+        client.request("textDocument/hover", hover.clone()).await;
+        warm.push(start.elapsed());
+    }
+    report(
+        "select a random t, then hover (1M MCAP)",
+        selects,
+        Duration::from_millis(10),
+    );
+    report(
+        "residual hover after selecting a random t (1M MCAP)",
+        cold,
+        Duration::from_millis(10),
+    );
+    report(
+        "residual hover again at the same t",
+        warm,
+        Duration::from_millis(10),
+    );
+    client.shutdown().await;
+}
+
+fn main() {
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+        .expect("a runtime");
+    let dir = tempfile::tempdir().expect("a temporary directory");
+    let dir = dir.path().canonicalize().expect("canonical");
+    // `cargo bench -p srtr-lsp --bench server -- tokens` runs only the
+    // benchmarks whose name contains an argument (`tokens`, `keystroke`,
+    // `hover`); flags cargo passes (`--bench`) are ignored.
+    let filters: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with("--"))
+        .collect();
+    let wanted =
+        |name: &str| filters.is_empty() || filters.iter().any(|f| name.contains(f.as_str()));
+    runtime.block_on(async {
+        if wanted("tokens") {
+            semantic_tokens(&dir).await;
+        }
+        if wanted("keystroke") {
+            keystroke(&dir).await;
+        }
+        if wanted("hover") {
+            residual_hover(&dir).await;
+        }
+    });
+}
