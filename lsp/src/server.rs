@@ -12,7 +12,7 @@
 use std::future::Future;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, PoisonError, RwLock};
 
 use serde_json::{Value, json};
@@ -276,9 +276,13 @@ impl Server {
             ),
             None => None,
         };
+        // Dropping this future (`$/cancelRequest`) sets the flag through
+        // the guard, and the solver stops at its next look.
+        let cancel = Arc::new(AtomicBool::new(false));
+        let _guard = CancelOnDrop(cancel.clone());
         let result = self
             .blocking("repair", move || {
-                handlers::code_action::repair_edit(&snapshot)
+                handlers::code_action::repair_edit(&snapshot, Some(&cancel))
             })
             .await;
         if let Some(progress) = progress {
@@ -290,6 +294,15 @@ impl Server {
             progress.finish_with_message(message).await;
         }
         result
+    }
+}
+
+/// Sets its flag when dropped: a cancelled request's work stops.
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
     }
 }
 

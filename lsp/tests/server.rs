@@ -920,3 +920,91 @@ async fn requests_for_documents_not_open_answer_nothing() {
     );
     let _ = Path::new("");
 }
+
+#[tokio::test]
+async fn watched_project_and_trace_files_reload() {
+    let (mut client, _dir, root, machine, project) = fig3(full_capabilities()).await;
+    // The server asked to watch the project files and traces.
+    let registration = client
+        .server_requests
+        .iter()
+        .find(|r| r["method"] == "client/registerCapability")
+        .expect("a registration")
+        .clone();
+    let watchers = &registration["params"]["registrations"][0]["registerOptions"]["watchers"];
+    assert_eq!(watchers[0]["globPattern"], "**/srtr.toml");
+
+    // A second correction written to disk (the file is not open).
+    let toml_path = root.join("srtr.toml");
+    let toml = std::fs::read_to_string(&toml_path).expect("reads");
+    std::fs::write(
+        &toml_path,
+        format!("{toml}\n[[corrections]]\ntrace = \"run1\"\nt = 6\nexpect = \"KICK\"\n"),
+    )
+    .expect("writes");
+    client.forget();
+    client
+        .notify(
+            "workspace/didChangeWatchedFiles",
+            json!({ "changes": [{ "uri": project, "type": 2 }] }),
+        )
+        .await;
+    let diagnostics = client.diagnostics(&project).await;
+    assert_eq!(diagnostics.len(), 2, "{diagnostics:?}");
+    let action = repair_action_titled(
+        &mut client,
+        &machine,
+        "Repair parameters from 2 corrections",
+    )
+    .await;
+    assert_eq!(action["kind"], "refactor.rewrite.repair");
+
+    // The trace rewritten so that t=5 and t=6 are gone: both corrections
+    // now name missing timesteps.
+    let trace_path = root.join("traces/run1.jsonl");
+    let trace = std::fs::read_to_string(&trace_path).expect("reads");
+    let kept: Vec<&str> = trace
+        .lines()
+        .filter(|l| !l.starts_with("{\"t\": 5,") && !l.starts_with("{\"t\": 6,"))
+        .collect();
+    std::fs::write(&trace_path, kept.join("\n") + "\n").expect("writes");
+    client.forget();
+    client
+        .notify(
+            "workspace/didChangeWatchedFiles",
+            json!({ "changes": [{ "uri": uri(&trace_path), "type": 2 }] }),
+        )
+        .await;
+    let diagnostics = client.diagnostics(&project).await;
+    let messages: Vec<&str> = diagnostics
+        .iter()
+        .map(|d| d["message"].as_str().expect("a message"))
+        .collect();
+    assert_eq!(
+        messages,
+        [
+            "trace `run1` has no t 5: it runs from t 0 to t 8; the nearest are t 4 and t 7",
+            "trace `run1` has no t 6: it runs from t 0 to t 8; the nearest are t 4 and t 7"
+        ]
+    );
+}
+
+async fn repair_action_titled(client: &mut Client, machine: &str, title: &str) -> Value {
+    let actions = client
+        .request(
+            "textDocument/codeAction",
+            json!({
+                "textDocument": { "uri": machine },
+                "range": { "start": { "line": 0, "character": 0 }, "end": { "line": 0, "character": 0 } },
+                "context": { "diagnostics": [] },
+            }),
+        )
+        .await;
+    actions
+        .as_array()
+        .expect("actions")
+        .iter()
+        .find(|a| a["title"] == title)
+        .unwrap_or_else(|| panic!("no {title:?} in {actions}"))
+        .clone()
+}

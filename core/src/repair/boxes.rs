@@ -15,6 +15,7 @@
 //! every interval is closed and the optimum is attained. Tests compare the
 //! result with exhaustive enumeration and with Z3.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use super::formula::{Cmp, Formula};
@@ -237,6 +238,7 @@ pub(crate) fn solve(
     problem: &Problem,
     corrections: &[Vec<Bx>],
     deadline: Instant,
+    cancel: Option<&AtomicBool>,
 ) -> Result<Solution, SolveError> {
     let dims = problem.params.len();
     // Group the dimensions that corrections link.
@@ -296,7 +298,7 @@ pub(crate) fn solve(
         if members.is_empty() {
             continue;
         }
-        let mut search = Search::new(problem, corrections, group, members, deadline);
+        let mut search = Search::new(problem, corrections, group, members, deadline, cancel);
         search.run();
         timed_out |= search.timed_out;
         for &d in group {
@@ -442,6 +444,8 @@ struct Search<'a> {
     best_assign: Vec<f64>,
     assign: Vec<f64>,
     deadline: Instant,
+    /// Set by the caller to stop the search as a timeout would.
+    cancel: Option<&'a AtomicBool>,
     nodes: u64,
     timed_out: bool,
     /// The last two dimensions' candidates, for [`Search::plane`].
@@ -542,6 +546,7 @@ impl<'a> Search<'a> {
         group: &[usize],
         members: &'a [usize],
         deadline: Instant,
+        cancel: Option<&'a AtomicBool>,
     ) -> Self {
         let dims = problem.params.len();
         // Branch on the dimensions with the fewest candidates; the plane
@@ -593,6 +598,7 @@ impl<'a> Search<'a> {
             best_assign: vec![0.0; dims],
             assign: vec![0.0; dims],
             deadline,
+            cancel,
             nodes: 0,
             timed_out: false,
         }
@@ -628,7 +634,10 @@ impl<'a> Search<'a> {
     /// optimum (exact when it beat the incumbent).
     fn node(&mut self, level: usize, cost: f64, violated: usize, active: Vec<Active>) -> f64 {
         self.nodes += 1;
-        if self.nodes.is_multiple_of(64) && Instant::now() > self.deadline {
+        // The flag costs nothing to read; the clock is read every 64 nodes.
+        if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+            || (self.nodes.is_multiple_of(64) && Instant::now() > self.deadline)
+        {
             self.timed_out = true;
         }
         let h = self.problem.penalty;
@@ -1072,7 +1081,7 @@ mod tests {
         for case in 0..3000 {
             let (problem, corrections) = random_problem(&mut rng);
             let far = Instant::now() + Duration::from_secs(60);
-            let found = solve(&problem, &corrections, far).expect("no timeout");
+            let found = solve(&problem, &corrections, far, None).expect("no timeout");
             let expected = brute_force(&problem, &corrections);
             assert!(
                 (found.objective - expected).abs() < 1e-9,
@@ -1080,6 +1089,28 @@ mod tests {
                 found.objective
             );
         }
+    }
+
+    #[test]
+    fn a_cancelled_search_stops_like_a_timeout() {
+        let mut rng = Rng(0x0bad_cafe_f00d_0001);
+        let cancel = AtomicBool::new(true);
+        let far = Instant::now() + Duration::from_secs(60);
+        let mut searched = 0;
+        for _ in 0..200 {
+            let (problem, corrections) = random_problem(&mut rng);
+            if let Ok(found) = solve(&problem, &corrections, far, Some(&cancel)) {
+                // Decided without a search (every group trivial).
+                assert!((found.objective - brute_force(&problem, &corrections)).abs() < 1e-9);
+            } else {
+                searched += 1;
+            }
+        }
+        assert!(searched > 100, "{searched} of 200 searches saw the flag");
+        let unset = AtomicBool::new(false);
+        let (problem, corrections) = random_problem(&mut rng);
+        let found = solve(&problem, &corrections, far, Some(&unset)).expect("not cancelled");
+        assert!((found.objective - brute_force(&problem, &corrections)).abs() < 1e-9);
     }
 
     #[test]

@@ -71,6 +71,7 @@ pub mod problem;
 mod smt;
 mod verify;
 
+use std::sync::atomic::AtomicBool;
 use std::time::{Duration, Instant};
 
 use crate::eval::{self, Env, EvalError};
@@ -241,10 +242,24 @@ pub fn repair(
     traces: &[TraceSteps],
     options: &Options,
 ) -> Result<Repair, RepairError> {
+    repair_cancellable(machine, repairability, corrections, traces, options, None)
+}
+
+/// [`repair`], stopping early (as on a timeout: the best values found so
+/// far, `Status::Timeout`) once `cancel` is set. The exact solver looks at
+/// the flag as often as at the clock; Z3 between its checks.
+pub fn repair_cancellable(
+    machine: &Machine,
+    repairability: &Repairabilities,
+    corrections: &[CorrectionInput],
+    traces: &[TraceSteps],
+    options: &Options,
+    cancel: Option<&AtomicBool>,
+) -> Result<Repair, RepairError> {
     let started = Instant::now();
     let deadline = started + Duration::from_millis(options.timeout_ms);
     let encoded = encode(machine, repairability, corrections, options)?;
-    let solved = solve(&encoded, deadline);
+    let solved = solve(&encoded, deadline, cancel);
     let solve_ms = started.elapsed().as_secs_f64() * 1000.0;
     let verified = verify(machine, &encoded, &solved, corrections);
     Ok(report(
@@ -349,7 +364,7 @@ struct Solved {
     thresholds: bool,
 }
 
-fn solve(encoded: &Encoded, deadline: Instant) -> Solved {
+fn solve(encoded: &Encoded, deadline: Instant, cancel: Option<&AtomicBool>) -> Solved {
     let problem = &encoded.problem;
     let boxes = if encoded.nonlinear {
         None
@@ -366,13 +381,22 @@ fn solve(encoded: &Encoded, deadline: Instant) -> Solved {
         };
         (Engine::None, Ok(solution))
     } else if let Some(boxes) = &boxes {
-        (Engine::Thresholds, boxes::solve(problem, boxes, deadline))
+        (
+            Engine::Thresholds,
+            boxes::solve(problem, boxes, deadline, cancel),
+        )
     } else if encoded.nonlinear {
         let remaining = deadline.saturating_duration_since(Instant::now());
-        (Engine::Z3Bisection, smt::solve(problem, true, remaining))
+        (
+            Engine::Z3Bisection,
+            smt::solve(problem, true, remaining, cancel),
+        )
     } else {
         let remaining = deadline.saturating_duration_since(Instant::now());
-        (Engine::Z3Optimize, smt::solve(problem, false, remaining))
+        (
+            Engine::Z3Optimize,
+            smt::solve(problem, false, remaining, cancel),
+        )
     };
     let (solution, timed_out) = match result {
         Ok(solution) => (Some(solution), false),

@@ -13,6 +13,7 @@
 //! are solved by bisection on the objective with the plain solver, and the
 //! result is marked as not proven optimal.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use z3::ast::{Bool, Real};
@@ -30,12 +31,13 @@ pub(crate) fn solve(
     problem: &Problem,
     nonlinear: bool,
     timeout: Duration,
+    cancel: Option<&AtomicBool>,
 ) -> Result<Solution, SolveError> {
     let deadline = Instant::now() + timeout;
     let encoding = Encoding::new(problem)?;
     let zero = zero_solution(problem);
     if nonlinear {
-        return encoding.bisect(problem, deadline, zero, false);
+        return encoding.bisect(problem, deadline, cancel, zero, false);
     }
     // Z3 4.8.12's optimizer is sometimes wrong (notes/toolchain.md): its
     // answer is only a starting point, which the plain solver then proves
@@ -45,7 +47,7 @@ pub(crate) fn solve(
         Ok(_) | Err(SolveError::Failed(_)) => zero,
         Err(SolveError::Timeout(_)) => return Err(SolveError::Timeout(Some(zero))),
     };
-    encoding.bisect(problem, deadline, start, true)
+    encoding.bisect(problem, deadline, cancel, start, true)
 }
 
 /// δ = 0 and what it satisfies.
@@ -198,6 +200,7 @@ impl Encoding {
         &self,
         problem: &Problem,
         deadline: Instant,
+        cancel: Option<&AtomicBool>,
         start: Solution,
         proves: bool,
     ) -> Result<Solution, SolveError> {
@@ -213,7 +216,7 @@ impl Encoding {
                 break;
             }
             let now = Instant::now();
-            if now >= deadline {
+            if now >= deadline || cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                 return Err(SolveError::Timeout(Some(best)));
             }
             let target = if first {

@@ -7,6 +7,7 @@
 //! `spawn_blocking` when the user picks it.
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use serde::{Deserialize, Serialize};
 use srtr_core::edit::param_edits;
@@ -86,7 +87,7 @@ pub fn actions(
             ..CodeAction::default()
         };
         if !resolve_later {
-            match repair_edit(snapshot) {
+            match repair_edit(snapshot, None) {
                 Ok((edit, _)) => action.edit = Some(edit),
                 Err(reason) => action.disabled = Some(CodeActionDisabled { reason }),
             }
@@ -140,8 +141,12 @@ fn workspace_edit(uri: Uri, edits: Vec<TextEdit>) -> WorkspaceEdit {
 }
 
 /// Runs the repair on the snapshot: the edit of the changed constants and a
-/// one-line report. Blocking (it runs the solver).
-pub fn repair_edit(snapshot: &MachineSnapshot) -> Result<(WorkspaceEdit, String), String> {
+/// one-line report. Blocking (it runs the solver); stops early when
+/// `cancel` is set.
+pub fn repair_edit(
+    snapshot: &MachineSnapshot,
+    cancel: Option<&AtomicBool>,
+) -> Result<(WorkspaceEdit, String), String> {
     let doc = &snapshot.doc;
     let (machine, repairability) = snapshot
         .runnable()
@@ -161,8 +166,12 @@ pub fn repair_edit(snapshot: &MachineSnapshot) -> Result<(WorkspaceEdit, String)
         return Err("the project has no corrections to repair from".into());
     }
     let options = session.project.repair.options();
-    let outcome = repair::repair(machine, repairability, &inputs, &[], &options)
-        .map_err(|e| e.to_string())?;
+    let outcome =
+        repair::repair_cancellable(machine, repairability, &inputs, &[], &options, cancel)
+            .map_err(|e| e.to_string())?;
+    if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+        return Err("the repair was cancelled".into());
+    }
     let changes: Vec<_> = outcome.changes.iter().map(|c| (c.param, c.new)).collect();
     let edits = param_edits(machine, &changes);
     let satisfied = outcome.corrections.iter().filter(|c| c.satisfied).count();
@@ -201,4 +210,45 @@ pub fn repair_edit(snapshot: &MachineSnapshot) -> Result<(WorkspaceEdit, String)
     };
     let edits = edits.iter().map(|e| text.edit(e)).collect();
     Ok((workspace_edit(doc.uri.clone(), edits), summary))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::Path;
+    use std::sync::Arc;
+
+    use super::*;
+    use crate::document::Document;
+    use crate::world::ProjectEntry;
+
+    fn fig3() -> MachineSnapshot {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../samples/fig3")
+            .canonicalize()
+            .expect("the sample exists");
+        let path = root.join("attacker.rsm");
+        let text = std::fs::read_to_string(&path).expect("reads");
+        let uri = Uri::from_file_path(&path).expect("a file URI");
+        MachineSnapshot {
+            doc: Arc::new(Document::open(uri, Some("rsm"), 1, text)),
+            project: Some(Arc::new(ProjectEntry::load(&root.join("srtr.toml"), None))),
+            selection: None,
+        }
+    }
+
+    #[test]
+    fn the_repair_changes_maxdist_and_stops_when_cancelled() {
+        let snapshot = fig3();
+        let (edit, summary) = repair_edit(&snapshot, None).expect("repairs");
+        assert!(summary.starts_with("maxDist 80 → 80.0"), "{summary}");
+        assert_eq!(
+            edit.changes.expect("changes").values().next().map(Vec::len),
+            Some(1)
+        );
+        let cancelled = AtomicBool::new(true);
+        assert_eq!(
+            repair_edit(&snapshot, Some(&cancelled)).expect_err("cancelled"),
+            "the repair was cancelled"
+        );
+    }
 }
