@@ -1008,3 +1008,44 @@ async fn repair_action_titled(client: &mut Client, machine: &str, title: &str) -
         .unwrap_or_else(|| panic!("no {title:?} in {actions}"))
         .clone()
 }
+
+#[tokio::test]
+async fn a_quick_fix_declares_a_missing_state() {
+    let (mut client, _dir, _root, machine, _) = fig3(full_capabilities()).await;
+    let broken = FIG3.replace("return END;", "return DONE;");
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({ "textDocument": { "uri": machine, "version": 2 }, "contentChanges": [{ "text": broken }] }),
+        )
+        .await;
+    let diagnostics = client.diagnostics_of(&machine, 2).await;
+    let error = diagnostics
+        .iter()
+        .find(|d| d["severity"] == 1)
+        .expect("an unknown state")
+        .clone();
+    let actions = client
+        .request(
+            "textDocument/codeAction",
+            json!({ "textDocument": { "uri": machine }, "range": error["range"], "context": { "diagnostics": [error] } }),
+        )
+        .await;
+    let fix = actions
+        .as_array()
+        .expect("actions")
+        .iter()
+        .find(|a| a["kind"] == "quickfix")
+        .expect("a quick fix")
+        .clone();
+    assert_eq!(fix["title"], "declare state `DONE`");
+    let fixed = apply_edits(
+        &broken,
+        fix["edit"]["changes"][&machine].as_array().expect("edits"),
+    );
+    assert!(
+        fixed.contains("states START, GOTO, KICK, END, DONE;"),
+        "{fixed}"
+    );
+    assert!(!srtr_core::analyze(&fixed).has_errors());
+}
