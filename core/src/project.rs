@@ -55,6 +55,16 @@ pub struct RepairSettings {
 }
 
 impl RepairSettings {
+    /// These settings, with `fallback`'s for what these leave out (the
+    /// project file's over an editor's).
+    pub fn or(self, fallback: RepairSettings) -> RepairSettings {
+        RepairSettings {
+            penalty: self.penalty.or(fallback.penalty),
+            cost: self.cost.or(fallback.cost),
+            timeout_ms: self.timeout_ms.or(fallback.timeout_ms),
+        }
+    }
+
     /// The settings with defaults for what the file leaves out.
     pub fn options(&self) -> Options {
         let defaults = Options::default();

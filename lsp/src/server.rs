@@ -362,7 +362,21 @@ async fn answer<T>(future: impl Future<Output = Result<T>>) -> Result<T> {
 impl LanguageServer for Server {
     async fn initialize(&self, params: InitializeParams) -> Result<InitializeResult> {
         let support = client_support(&params.capabilities);
-        self.write(|w| w.client = support);
+        let (repair, problems) = params
+            .initialization_options
+            .as_ref()
+            .and_then(|o| o.get("repair"))
+            .map(crate::world::editor_repair)
+            .unwrap_or_default();
+        self.write(|w| {
+            w.client = support;
+            w.editor_repair = repair;
+        });
+        for problem in problems {
+            self.client
+                .show_message(MessageType::WARNING, format!("srtr: {problem}"))
+                .await;
+        }
         Ok(InitializeResult {
             capabilities: capabilities::server_capabilities(),
             server_info: Some(ServerInfo {
@@ -488,6 +502,19 @@ impl LanguageServer for Server {
     }
 
     async fn did_save(&self, _: DidSaveTextDocumentParams) {}
+
+    async fn did_change_configuration(&self, params: DidChangeConfigurationParams) {
+        let Some(repair) = params.settings.get("srtr").and_then(|s| s.get("repair")) else {
+            return;
+        };
+        let (repair, problems) = crate::world::editor_repair(repair);
+        self.write(|w| w.editor_repair = repair);
+        for problem in problems {
+            self.client
+                .show_message(MessageType::WARNING, format!("srtr: {problem}"))
+                .await;
+        }
+    }
 
     async fn did_close(&self, params: DidCloseTextDocumentParams) {
         let uri = params.text_document.uri;

@@ -14,7 +14,8 @@ use std::sync::Arc;
 use srtr_core::check::{Analysis, analyze};
 use srtr_core::ide::Moment;
 use srtr_core::machine::Machine;
-use srtr_core::project::{self, ProjectError};
+use srtr_core::project::{self, ProjectError, RepairSettings};
+use srtr_core::repair::CostMode;
 use srtr_core::repairability::{self, Repairabilities};
 use srtr_core::session::Session;
 use tower_lsp_server::ls_types::Uri;
@@ -114,6 +115,41 @@ pub struct World {
     /// The last semantic tokens sent, by document, for deltas.
     pub tokens: HashMap<Uri, (String, Vec<u32>)>,
     pub next_result_id: u64,
+    /// The editor's repair settings; a project's `[repair]` wins over them.
+    pub editor_repair: RepairSettings,
+}
+
+/// The editor's repair settings from `{ penalty, cost, timeoutMs }`
+/// (`initializationOptions.repair`, or `srtr.repair` of the client's
+/// settings). Values that are not valid are ignored, each with a message.
+pub fn editor_repair(value: &serde_json::Value) -> (RepairSettings, Vec<String>) {
+    let mut settings = RepairSettings::default();
+    let mut problems = Vec::new();
+    if let Some(penalty) = value.get("penalty").filter(|v| !v.is_null()) {
+        match penalty.as_f64() {
+            Some(h) if h > 0.0 && h.is_finite() => settings.penalty = Some(h),
+            _ => problems.push(format!(
+                "srtr.repair.penalty must be a positive number, not {penalty}"
+            )),
+        }
+    }
+    if let Some(cost) = value.get("cost").filter(|v| !v.is_null()) {
+        match cost.as_str().map(str::parse::<CostMode>) {
+            Some(Ok(mode)) => settings.cost = Some(mode),
+            _ => problems.push(format!(
+                "srtr.repair.cost must be \"absolute\", \"relative\" or \"range\", not {cost}"
+            )),
+        }
+    }
+    if let Some(timeout) = value.get("timeoutMs").filter(|v| !v.is_null()) {
+        match timeout.as_u64() {
+            Some(ms) if ms > 0 => settings.timeout_ms = Some(ms),
+            _ => problems.push(format!(
+                "srtr.repair.timeoutMs must be a positive integer, not {timeout}"
+            )),
+        }
+    }
+    (settings, problems)
 }
 
 /// A machine document with what surrounds it.
@@ -122,6 +158,8 @@ pub struct MachineSnapshot {
     pub doc: Arc<Document>,
     pub project: Option<Arc<ProjectEntry>>,
     pub selection: Option<Selection>,
+    /// The editor's repair settings.
+    pub editor_repair: RepairSettings,
 }
 
 /// A project file with the machine it names.
@@ -156,6 +194,7 @@ impl World {
             doc,
             project,
             selection,
+            editor_repair: self.editor_repair,
         })
     }
 
@@ -274,4 +313,49 @@ pub fn moment_at(
         &element,
         expected,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::json;
+
+    use super::*;
+
+    #[test]
+    fn editor_repair_settings_are_checked() {
+        let (settings, problems) =
+            editor_repair(&json!({ "penalty": 0.5, "cost": "range", "timeoutMs": 250 }));
+        assert_eq!(
+            settings,
+            RepairSettings {
+                penalty: Some(0.5),
+                cost: Some(CostMode::Range),
+                timeout_ms: Some(250),
+            }
+        );
+        assert!(problems.is_empty());
+        let (settings, problems) =
+            editor_repair(&json!({ "penalty": -1, "cost": "cheap", "timeoutMs": 0, "other": 1 }));
+        assert_eq!(settings, RepairSettings::default());
+        assert_eq!(
+            problems,
+            [
+                "srtr.repair.penalty must be a positive number, not -1",
+                "srtr.repair.cost must be \"absolute\", \"relative\" or \"range\", not \"cheap\"",
+                "srtr.repair.timeoutMs must be a positive integer, not 0"
+            ]
+        );
+        // The project file's settings win.
+        let project = RepairSettings {
+            penalty: Some(2.0),
+            ..RepairSettings::default()
+        };
+        let merged = project.or(RepairSettings {
+            penalty: Some(0.5),
+            cost: Some(CostMode::Relative),
+            timeout_ms: None,
+        });
+        assert_eq!(merged.penalty, Some(2.0));
+        assert_eq!(merged.cost, Some(CostMode::Relative));
+    }
 }

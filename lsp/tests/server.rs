@@ -1049,3 +1049,53 @@ async fn a_quick_fix_declares_a_missing_state() {
     );
     assert!(!srtr_core::analyze(&fixed).has_errors());
 }
+
+#[tokio::test]
+async fn the_editors_repair_settings_apply_where_the_project_sets_none() {
+    let (_dir, root) = fig3_copy();
+    // A project without `[repair]`.
+    let toml = std::fs::read_to_string(root.join("srtr.toml")).expect("reads");
+    let from = toml.find("[repair]").expect("a repair table");
+    let to = toml.find("[traces]").expect("traces");
+    std::fs::write(
+        root.join("srtr.toml"),
+        format!("{}{}", &toml[..from], &toml[to..]),
+    )
+    .expect("writes");
+    let mut client = start();
+    client
+        .request(
+            "initialize",
+            json!({
+                "processId": null,
+                "rootUri": uri(&root),
+                "capabilities": {},
+                "initializationOptions": { "repair": { "penalty": 1e-12 } },
+            }),
+        )
+        .await;
+    client.notify("initialized", json!({})).await;
+    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
+    client.diagnostics(&uri(&root.join("srtr.toml"))).await;
+    // Even the least move of maxDist (past 80, by about 1e-10) costs more
+    // than H = 1e-12.
+    let action = repair_action(&mut client, &machine).await;
+    assert_eq!(
+        action["disabled"]["reason"],
+        "changing nothing is the best repair: satisfying the corrections would cost more than leaving them violated (penalty 1e-12); see `srtr repair`"
+    );
+    // The editor's settings change.
+    client
+        .notify(
+            "workspace/didChangeConfiguration",
+            json!({ "settings": { "srtr": { "repair": { "penalty": 1 } } } }),
+        )
+        .await;
+    let action = repair_action(&mut client, &machine).await;
+    check_repaired(&apply_edits(
+        FIG3,
+        action["edit"]["changes"][&machine]
+            .as_array()
+            .expect("edits"),
+    ));
+}

@@ -165,7 +165,7 @@ pub fn repair_edit(
     if inputs.is_empty() {
         return Err("the project has no corrections to repair from".into());
     }
-    let options = session.project.repair.options();
+    let options = session.project.repair.or(snapshot.editor_repair).options();
     let outcome =
         repair::repair_cancellable(machine, repairability, &inputs, &[], &options, cancel)
             .map_err(|e| e.to_string())?;
@@ -191,7 +191,15 @@ pub fn repair_edit(
                 .join(", "),
             inputs.len()
         ),
-        Status::Unchanged => return Err("every correction already holds: nothing to change".into()),
+        Status::Unchanged if satisfied == inputs.len() => {
+            return Err("every correction already holds: nothing to change".into());
+        }
+        Status::Unchanged => {
+            return Err(format!(
+                "changing nothing is the best repair: satisfying the corrections would cost more than leaving them violated (penalty {}); see `srtr repair`",
+                srtr_core::number::format_number(options.penalty)
+            ));
+        }
         Status::Infeasible => {
             return Err(
                 "no parameter values satisfy the corrections (see `srtr repair` for why)".into(),
@@ -233,6 +241,7 @@ mod tests {
             doc: Arc::new(Document::open(uri, Some("rsm"), 1, text)),
             project: Some(Arc::new(ProjectEntry::load(&root.join("srtr.toml"), None))),
             selection: None,
+            editor_repair: Default::default(),
         }
     }
 
