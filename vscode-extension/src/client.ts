@@ -1,0 +1,60 @@
+// The language client: how `srtr lsp` is started, which documents it gets,
+// what it is told at start (the repair settings), and the one piece of
+// middleware — code lenses whose `srtr.selectTimestep` becomes a client-side
+// command (timesteps.ts says why).
+
+import * as vscode from "vscode";
+import * as lc from "vscode-languageclient/node";
+
+import { Config, SECTION } from "./config";
+import { rewriteLensCommand } from "./timesteps";
+
+export interface ClientHooks {
+    /** Lenses arrived for a document: the selection may have changed. */
+    onLenses(document: vscode.TextDocument): void;
+}
+
+export function createClient(
+    serverPath: string,
+    config: Config,
+    outputChannel: vscode.OutputChannel,
+    hooks: ClientHooks,
+): lc.LanguageClient {
+    const executable: lc.Executable = {
+        command: serverPath,
+        args: ["lsp"],
+        transport: lc.TransportKind.stdio,
+        options: { env: { ...process.env, RUST_BACKTRACE: process.env["RUST_BACKTRACE"] ?? "1" } },
+    };
+    const serverOptions: lc.ServerOptions = { run: executable, debug: executable };
+    const clientOptions: lc.LanguageClientOptions = {
+        documentSelector: [
+            { scheme: "file", language: "rsm" },
+            { scheme: "untitled", language: "rsm" },
+            // The project file, whatever language another extension gives it.
+            { scheme: "file", pattern: "**/srtr.toml" },
+        ],
+        // Read by the server at start; `synchronize.configurationSection`
+        // sends `settings.srtr.*` again on every change
+        // (workspace/didChangeConfiguration).
+        initializationOptions: { repair: config.repair },
+        synchronize: {
+            configurationSection: SECTION,
+            fileEvents: vscode.workspace.createFileSystemWatcher("**/{srtr.toml,*.jsonl,*.ndjson,*.mcap}"),
+        },
+        outputChannel,
+        traceOutputChannel: outputChannel,
+        middleware: {
+            provideCodeLenses: async (document, token, next) => {
+                const lenses = await next(document, token);
+                if (!lenses) return lenses;
+                for (const lens of lenses) {
+                    if (lens.command) lens.command = rewriteLensCommand(lens.command);
+                }
+                hooks.onLenses(document);
+                return lenses;
+            },
+        },
+    };
+    return new lc.LanguageClient(SECTION, "SRTR Language Server", serverOptions, clientOptions);
+}

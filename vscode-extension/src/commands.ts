@@ -1,0 +1,221 @@
+// The commands of the palette and of the lenses, one factory per command:
+// each takes the Ctx and returns the handler VS Code runs. They call the
+// server's commands (lsp_ext.ts) and show what comes back.
+
+import * as fs from "node:fs";
+import * as vscode from "vscode";
+
+import type { Ctx } from "./ctx";
+import * as ext from "./lsp_ext";
+import { findProjectFile } from "./project";
+import { ResidualProvider } from "./residual";
+import { parseTimestep, stateItems, timestepItems, type PickItem } from "./timesteps";
+
+export type Factory = (ctx: Ctx) => (...args: unknown[]) => Promise<void>;
+
+/** An error of a command, shown to the user; the server's message when it sent one. */
+function showError(what: string, error: unknown): void {
+    const message = error instanceof Error ? error.message : String(error);
+    void vscode.window.showErrorMessage(`SRTR: ${what}: ${message}`);
+}
+
+/** The machine of a command, or a message saying to open one. */
+function machineOrSay(ctx: Ctx): vscode.Uri | undefined {
+    const machine = ctx.machine();
+    if (!machine) void vscode.window.showWarningMessage("SRTR: open a .rsm machine first");
+    return machine;
+}
+
+interface TimestepQuickPickItem extends vscode.QuickPickItem {
+    item?: PickItem;
+}
+
+function toQuickPick(item: PickItem): TimestepQuickPickItem {
+    if (item.kind === "separator") return { label: item.label, kind: vscode.QuickPickItemKind.Separator };
+    if (item.kind === "ask") return { label: item.label, description: item.description, item };
+    return {
+        label: item.label,
+        description: item.description,
+        ...(item.detail ? { detail: item.detail } : {}),
+        item,
+    };
+}
+
+/** Shows the quick pick and resolves to the chosen row (undefined if dismissed). */
+function pick(items: PickItem[]): Promise<PickItem | undefined> {
+    return new Promise((resolve) => {
+        const quickPick = vscode.window.createQuickPick<TimestepQuickPickItem>();
+        quickPick.title = "SRTR: Select Trace Timestep";
+        quickPick.placeholder = "A correction, or a timestep of a trace (type to filter by trace, t or state)";
+        quickPick.matchOnDescription = true;
+        quickPick.items = items.map(toQuickPick);
+        const selected = quickPick.items.find((q) => q.item?.kind === "timestep" && q.item.selected);
+        if (selected) quickPick.activeItems = [selected];
+        let chosen: PickItem | undefined;
+        quickPick.onDidAccept(() => {
+            chosen = quickPick.selectedItems[0]?.item;
+            quickPick.hide();
+        });
+        quickPick.onDidHide(() => {
+            quickPick.dispose();
+            resolve(chosen);
+        });
+        quickPick.show();
+    });
+}
+
+async function selectTimestep(ctx: Ctx, machine: vscode.Uri, target: ext.Timestep): Promise<void> {
+    const status = await ctx.execute<ext.SelectionStatus>(ext.SELECT_TIMESTEP, {
+        uri: ctx.protocolUri(machine),
+        trace: target.trace,
+        t: target.t,
+    });
+    ctx.selectionChanged(status);
+}
+
+/** "SRTR: Select Trace Timestep", also what the lens over `transition` runs. */
+export const pickTimestep: Factory = (ctx) => async (argument?: unknown) => {
+    let machine: vscode.Uri | undefined;
+    if (typeof argument === "object" && argument !== null && typeof (argument as { uri?: unknown }).uri === "string") {
+        machine = ctx.codeUri((argument as { uri: string }).uri);
+    } else {
+        machine = machineOrSay(ctx);
+    }
+    if (!machine) return;
+    try {
+        const listing = await ctx.execute<ext.TimestepListing>(ext.LIST_TIMESTEPS, { uri: ctx.protocolUri(machine) });
+        if (!listing || listing.traces.length === 0) {
+            void vscode.window.showInformationMessage(
+                "SRTR: no project with traces names this machine: add a srtr.toml beside it with `machine = \"…\"` and a [traces] table",
+            );
+            return;
+        }
+        const choice = await pick(timestepItems(listing));
+        if (!choice || choice.kind === "separator") return;
+        let target: ext.Timestep;
+        if (choice.kind === "ask") {
+            const input = await vscode.window.showInputBox({
+                title: `SRTR: a timestep of ${choice.trace}`,
+                prompt: `t from ${choice.first} to ${choice.last}`,
+                validateInput: (text) => {
+                    const parsed = parseTimestep(text, choice.first, choice.last);
+                    return typeof parsed === "string" ? parsed : undefined;
+                },
+            });
+            if (input === undefined) return;
+            const t = parseTimestep(input, choice.first, choice.last);
+            if (typeof t === "string") return;
+            target = { trace: choice.trace, t };
+        } else {
+            target = choice.target;
+        }
+        await selectTimestep(ctx, machine, target);
+    } catch (error) {
+        showError("selecting a trace timestep", error);
+    }
+};
+
+/** What the lenses over corrections in srtr.toml run: select that correction. */
+export const selectCorrection: Factory = (ctx) => async (argument?: unknown) => {
+    if (typeof argument !== "object" || argument === null) return;
+    try {
+        const status = await ctx.execute<ext.SelectionStatus>(ext.SELECT_TIMESTEP, argument);
+        ctx.selectionChanged(status);
+        if (status?.summary) vscode.window.setStatusBarMessage(`SRTR: ${status.summary}`, 4_000);
+    } catch (error) {
+        showError("selecting the correction", error);
+    }
+};
+
+/** "SRTR: Repair Parameters": the server repairs and applies the edit itself. */
+export const repairParameters: Factory = (ctx) => async () => {
+    const machine = machineOrSay(ctx);
+    if (!machine) return;
+    try {
+        const result = await vscode.window.withProgress(
+            { location: vscode.ProgressLocation.Notification, title: "SRTR: repairing parameters", cancellable: true },
+            (_progress, token) => ctx.execute<ext.RepairResult>(ext.REPAIR, { uri: ctx.protocolUri(machine) }, token),
+        );
+        if (!result) {
+            void vscode.window.showWarningMessage("SRTR: the server could not repair this machine (is it open?)");
+        } else if (result.applied) {
+            void vscode.window.showInformationMessage(`SRTR: repaired: ${result.summary}`);
+        } else {
+            void vscode.window.showWarningMessage(`SRTR: the repair was not applied: ${result.summary}`);
+        }
+    } catch (error) {
+        showError("repair", error);
+    }
+};
+
+/** "SRTR: Add Correction at Selected Timestep": asks for the expected state. */
+export const addCorrectionHere: Factory = (ctx) => async () => {
+    const machine = machineOrSay(ctx);
+    if (!machine) return;
+    try {
+        const uri = ctx.protocolUri(machine);
+        const status = await ctx.execute<ext.SelectionStatus>(ext.SELECT_TIMESTEP, { uri });
+        if (!status || status.trace === null || status.t === null) {
+            const choice = await vscode.window.showWarningMessage("SRTR: select a trace timestep first", "Select Trace Timestep");
+            if (choice) await vscode.commands.executeCommand("srtr.pickTimestep");
+            return;
+        }
+        const listing = await ctx.execute<ext.TimestepListing>(ext.LIST_TIMESTEPS, { uri });
+        const states = listing?.states ?? [];
+        if (states.length === 0) {
+            void vscode.window.showWarningMessage("SRTR: the machine has errors; fix them before adding a correction");
+            return;
+        }
+        const chosen = await vscode.window.showQuickPick(stateItems(states, status.state), {
+            title: `SRTR: at ${status.trace} t=${status.t} the machine should return…`,
+            placeHolder: status.summary ?? undefined,
+        });
+        if (!chosen) return;
+        const project =
+            machine.scheme === "file"
+                ? findProjectFile(machine.fsPath, (p) => {
+                      try {
+                          return fs.statSync(p).isFile();
+                      } catch {
+                          return false;
+                      }
+                  })
+                : undefined;
+        const wasDirty = vscode.workspace.textDocuments.find((d) => d.uri.fsPath === project)?.isDirty ?? false;
+        const result = await ctx.execute<ext.AddCorrectionResult>(ext.ADD_CORRECTION, { uri, expect: chosen.label });
+        if (!result?.applied) {
+            void vscode.window.showWarningMessage("SRTR: the correction was not added");
+            return;
+        }
+        // The edit leaves srtr.toml open and modified; keep it as the user
+        // would expect a recorded correction to be: saved, unless they had
+        // unsaved changes of their own there.
+        const document = vscode.workspace.textDocuments.find((d) => d.uri.fsPath === project);
+        if (document && document.isDirty && !wasDirty) await document.save();
+        void vscode.window.showInformationMessage(
+            `SRTR: added a correction at ${status.trace} t=${status.t}: expect ${chosen.label}`,
+        );
+    } catch (error) {
+        showError("adding a correction", error);
+    }
+};
+
+/** "SRTR: Restart Server". */
+export const restartServer: Factory = (ctx) => async () => {
+    if (await ctx.restart()) vscode.window.setStatusBarMessage("SRTR: language server restarted", 3_000);
+};
+
+/** "SRTR: Show Residual": a read-only RSM document beside the machine. */
+export const openResidual: Factory = (ctx) => async () => {
+    const machine = machineOrSay(ctx);
+    if (!machine) return;
+    try {
+        const uri = ResidualProvider.uriFor(machine);
+        ctx.residuals.refresh();
+        const document = await vscode.workspace.openTextDocument(uri);
+        if (document.languageId !== "rsm") await vscode.languages.setTextDocumentLanguage(document, "rsm");
+        await vscode.window.showTextDocument(document, { viewColumn: vscode.ViewColumn.Beside, preview: true, preserveFocus: true });
+    } catch (error) {
+        showError("showing the residual", error);
+    }
+};

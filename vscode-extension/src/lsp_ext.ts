@@ -1,0 +1,70 @@
+// The server's `workspace/executeCommand` commands: their names, arguments
+// and answers, mirroring lsp/src/capabilities.rs and
+// lsp/src/handlers/command.rs. Types only, so the pure modules can use them.
+
+export const SELECT_TIMESTEP = "srtr.selectTimestep";
+export const LIST_TIMESTEPS = "srtr.listTimesteps";
+export const SHOW_RESIDUAL = "srtr.showResidual";
+export const REPAIR = "srtr.repair";
+export const ADD_CORRECTION = "srtr.addCorrection";
+
+/** A trace timestep: what `srtr.selectTimestep` selects. */
+export interface Timestep {
+    trace: string;
+    t: number;
+}
+
+/** `srtr.selectTimestep {uri, trace?, t?}`: the selection after the command. */
+export interface SelectionStatus {
+    trace: string | null;
+    t: number | null;
+    /** The state recorded in the trace there. */
+    state: string | null;
+    /** "run1 t=5: GOTO → GOTO, expected KICK ✗" */
+    summary: string | null;
+}
+
+/** One trace of `srtr.listTimesteps`. */
+export interface TraceListing {
+    name: string;
+    len: number;
+    first: number | null;
+    last: number | null;
+    /** Every timestep with its recorded state; null when the trace is too long to list. */
+    timesteps: { t: number; state: string }[] | null;
+}
+
+/** One correction of the project, with the state recorded at its timestep. */
+export interface CorrectionListing {
+    trace: string;
+    t: number;
+    expect: string;
+    state: string | null;
+    note: string | null;
+}
+
+/** `srtr.listTimesteps {uri}`. */
+export interface TimestepListing {
+    traces: TraceListing[];
+    corrections: CorrectionListing[];
+    selected: Timestep | null;
+    /** The machine's states, in declaration order. */
+    states: string[];
+}
+
+/** `srtr.showResidual {uri}`. */
+export interface Residual {
+    text: string;
+    summary: string | null;
+}
+
+/** `srtr.repair {uri}`: the server applied (or tried to) the edit itself. */
+export interface RepairResult {
+    applied: boolean;
+    summary: string;
+}
+
+/** `srtr.addCorrection {uri, expect, trace?, t?}`. */
+export interface AddCorrectionResult {
+    applied: boolean;
+}
