@@ -5,7 +5,7 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use common::{arg, srtr, stderr, stdout};
+use common::{arg, shown, srtr, stderr, stdout};
 
 const FIG3: &str = include_str!("../samples/fig3/attacker.rsm");
 
@@ -44,7 +44,7 @@ fn check_on_a_messy_file_prints_a_diff_exits_1_and_writes_nothing() {
     let output = srtr(&["fmt", "--check", arg(&dir)]);
     assert_eq!(output.status.code(), Some(1), "{}", stderr(&output));
     let diff = stdout(&output);
-    let shown = arg(&machine);
+    let shown = shown(&machine);
     assert!(
         diff.starts_with(&format!("--- a/{shown}\n+++ b/{shown}\n@@ ")),
         "{diff}"
@@ -69,7 +69,7 @@ fn without_check_the_file_is_rewritten_and_then_passes_the_check() {
     assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
     assert_eq!(stdout(&output), "");
     // One line per rewritten file; the tidy one is not mentioned.
-    assert_eq!(stderr(&output), format!("formatted {}\n", arg(&messy)));
+    assert_eq!(stderr(&output), format!("formatted {}\n", shown(&messy)));
     assert_eq!(read(&messy), FIG3);
     assert_eq!(read(&tidy), FIG3);
 
@@ -103,7 +103,7 @@ fn a_syntax_error_exits_2_naming_file_line_and_column_and_the_rest_is_formatted(
         stderr(&output),
         format!(
             "error: {}:3:3: cannot format: expected `,` or `;`, found `start`\n",
-            arg(&broken)
+            shown(&broken)
         )
     );
     assert!(
@@ -115,7 +115,7 @@ fn a_syntax_error_exits_2_naming_file_line_and_column_and_the_rest_is_formatted(
     let output = srtr(&["fmt", arg(&dir)]);
     assert_eq!(output.status.code(), Some(2));
     assert!(
-        stderr(&output).contains(&format!("formatted {}", arg(&messy))),
+        stderr(&output).contains(&format!("formatted {}", shown(&messy))),
         "{}",
         stderr(&output)
     );

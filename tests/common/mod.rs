@@ -45,6 +45,16 @@ pub fn fig3_copy(name: &str) -> PathBuf {
     dir
 }
 
+/// `path` as the binary shows it: relative to the repository root (its
+/// working directory in these tests) when it lies below it.
+#[allow(dead_code)] // Not every test file compares shown paths.
+pub fn shown(path: &Path) -> String {
+    path.strip_prefix(root())
+        .unwrap_or(path)
+        .display()
+        .to_string()
+}
+
 pub fn arg(path: &Path) -> &str {
     path.to_str().expect("UTF-8 path")
 }
