@@ -11,7 +11,7 @@ fn scratch(name: &str) -> std::path::PathBuf {
 
 #[test]
 fn the_unrepaired_sample_violates_its_correction() {
-    let output = srtr(&["check", "samples"]);
+    let output = srtr(&["check", "samples/fig3"]);
     assert_eq!(output.status.code(), Some(1));
     let out = stdout(&output);
     assert!(
@@ -28,7 +28,7 @@ fn the_unrepaired_sample_violates_its_correction() {
         "{out}"
     );
     // --exit-zero reports the same and exits 0.
-    let output = srtr(&["check", "samples", "--exit-zero"]);
+    let output = srtr(&["check", "samples/fig3", "--exit-zero"]);
     assert_eq!(output.status.code(), Some(0));
     assert!(stdout(&output).contains("violated-correction"));
 }
