@@ -1,7 +1,11 @@
-//! End to end with a real editor: a headless Neovim runs
-//! `tests/editors/neovim/e2e.lua` against `srtr lsp` on a copy of fig3. The
-//! script checks what the client receives (diagnostics, the residual hover,
-//! the repair code action); this side checks the file Neovim wrote.
+//! End to end with a real editor: a headless Neovim loads the plugin of
+//! `editors/neovim` and runs `tests/editors/neovim/e2e.lua` against `srtr
+//! lsp` on a copy of fig3. The script checks what the client receives and
+//! what the plugin does (filetype detection starting the server, the
+//! diagnostics, the residual hover, the repair, the commands, the highlight
+//! groups, the tree-sitter queries); this side checks the files Neovim
+//! wrote. Neovim 0.7.2 takes the plugin's `vim.lsp.start_client` path,
+//! 0.11 its `vim.lsp.start` path.
 //!
 //! The Neovim is found, never skipped: `scripts/test` installs Debian's
 //! `neovim` package (0.7.2 on Debian 12, the oldest client we support) and
@@ -179,6 +183,7 @@ fn run_e2e(nvim: &Path, name: &str, env: &[(&str, &str)]) -> Run {
         std::fs::create_dir_all(xdg.join(sub)).expect("create XDG folders");
     }
     let script = common::root().join("tests/editors/neovim/e2e.lua");
+    let plugin = common::root().join("editors/neovim");
     // A Lua error outside the script's own xpcall (a syntax error) must end
     // Neovim too.
     let load = "lua local ok, e = pcall(dofile, os.getenv('SRTR_E2E_SCRIPT')) \
@@ -195,6 +200,7 @@ fn run_e2e(nvim: &Path, name: &str, env: &[(&str, &str)]) -> Run {
         .env("SRTR_E2E_DIR", &project)
         .env("SRTR_E2E_LOG", dir.join("e2e.log"))
         .env("SRTR_E2E_SCRIPT", &script)
+        .env("SRTR_E2E_PLUGIN", &plugin)
         .env("XDG_CONFIG_HOME", xdg.join("config"))
         .env("XDG_DATA_HOME", xdg.join("data"))
         .env("XDG_STATE_HOME", xdg.join("state"))
@@ -231,9 +237,11 @@ fn run_e2e(nvim: &Path, name: &str, env: &[(&str, &str)]) -> Run {
 }
 
 const FIG3: &str = include_str!("../samples/fig3/attacker.rsm");
+const FIG3_PROJECT: &str = include_str!("../samples/fig3/srtr.toml");
 
-/// The run passed, and the file on disk is fig3 with only the `80` of
-/// `param maxDist = 80` replaced by a number in (80, 80.08].
+/// The run passed; the file on disk is fig3 with only the `80` of
+/// `param maxDist = 80` replaced by a number in (80, 80.08]; srtr.toml has
+/// the correction the script added (run1 t=2: expect END) appended.
 fn assert_repaired(run: &Run, expect_in_log: &[&str]) {
     let report = run.report();
     assert!(
@@ -274,14 +282,19 @@ fn assert_repaired(run: &Run, expect_in_log: &[&str]) {
         value > 80.0 && value <= 80.08,
         "maxDist = {literal}, expected in (80, 80.08]\n{report}"
     );
-    // The other files of the project are as they were.
-    for file in ["srtr.toml", "traces/run1.jsonl"] {
-        assert_eq!(
-            std::fs::read(run.project.join(file)).expect("read"),
-            std::fs::read(common::root().join("samples/fig3").join(file)).expect("read"),
-            "{file} changed\n{report}"
-        );
-    }
+
+    // :SrtrAddCorrection appended a table, keeping the file as written.
+    let project = std::fs::read_to_string(run.project.join("srtr.toml")).expect("read back");
+    assert_eq!(
+        project,
+        format!("{FIG3_PROJECT}\n[[corrections]]\ntrace = \"run1\"\nt = 2\nexpect = \"END\"\n"),
+        "srtr.toml\n{report}"
+    );
+    assert_eq!(
+        std::fs::read(run.project.join("traces/run1.jsonl")).expect("read"),
+        std::fs::read(common::root().join("samples/fig3/traces/run1.jsonl")).expect("read"),
+        "the trace changed\n{report}"
+    );
     eprintln!(
         "maxDist 80 → {literal} in {:.2} s; log: {}",
         run.elapsed.as_secs_f64(),
@@ -289,36 +302,168 @@ fn assert_repaired(run: &Run, expect_in_log: &[&str]) {
     );
 }
 
-/// The issue's scenario with Debian's Neovim: diagnostics (and an injected
-/// error undone), the residual hover, the repair action resolved with
-/// `codeAction/resolve` (0.7.2 announces resolveSupport), `:write`.
+/// The tree-sitter parser of `grammar/` built as Neovim loads one:
+/// `parser/rsm.so` in a folder to put on the runtimepath (what
+/// nvim-treesitter's install does with `src/parser.c`).
+fn build_parser(dir: &Path) -> PathBuf {
+    let parser = dir.join("parser");
+    std::fs::create_dir_all(&parser).expect("create the parser folder");
+    let src = common::root().join("grammar/src");
+    let cc = std::env::var("CC").unwrap_or_else(|_| "cc".to_owned());
+    let started = Instant::now();
+    let output = Command::new(&cc)
+        .args(["-shared", "-fPIC", "-O1", "-I"])
+        .arg(&src)
+        .arg(src.join("parser.c"))
+        .arg("-o")
+        .arg(parser.join("rsm.so"))
+        .output()
+        .unwrap_or_else(|e| panic!("run {cc} to build the tree-sitter parser: {e}"));
+    assert!(
+        output.status.success(),
+        "{cc} could not build grammar/src/parser.c:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    eprintln!(
+        "parser/rsm.so built in {:.2} s",
+        started.elapsed().as_secs_f64()
+    );
+    dir.to_path_buf()
+}
+
+/// The issue's scenario with Debian's Neovim through the plugin's
+/// `vim.lsp.start_client` fallback: diagnostics (and an injected error
+/// undone), the residual hover, the repair action resolved with
+/// `codeAction/resolve` (0.7.2 announces resolveSupport), `:write`, then
+/// `:SrtrSelectTimestep run1 2`, `:SrtrAddCorrection END`,
+/// `:SrtrShowResidual`, `:SrtrRestart`.
 #[test]
-fn debian_neovim_repairs_fig3_through_the_code_action() {
+fn debian_neovim_repairs_fig3_through_the_plugin() {
     let (nvim, version) = debian_nvim();
     eprintln!("Neovim {version:?} at {}", nvim.display());
     let run = run_e2e(&nvim, "neovim-e2e", &[]);
-    assert_repaired(&run, &["\"repair\": \"resolved\""]);
+    let start = if version >= (0, 8, 0) {
+        "\"start\": \"vim.lsp.start\""
+    } else {
+        "\"start\": \"vim.lsp.start_client\""
+    };
+    assert_repaired(&run, &["\"repair\": \"resolved\"", start]);
 }
 
-/// The same with resolveSupport taken out of the client's capabilities: the
-/// server puts the edit in the action itself.
+/// With resolveSupport taken out of the capabilities given to `setup`, the
+/// server puts the edit in the action itself; `:SrtrRepair` then repairs
+/// through `workspace/applyEdit`, and the commands pick with
+/// `vim.ui.select`.
 #[test]
-fn debian_neovim_without_resolve_support_gets_the_edit_at_once() {
+fn debian_neovim_without_resolve_support_repairs_with_the_command() {
     let (nvim, _) = debian_nvim();
-    let run = run_e2e(&nvim, "neovim-e2e-inline", &[("SRTR_E2E_RESOLVE", "0")]);
-    assert_repaired(&run, &["\"repair\": \"inline\""]);
+    let run = run_e2e(
+        &nvim,
+        "neovim-e2e-command",
+        &[
+            ("SRTR_E2E_RESOLVE", "0"),
+            ("SRTR_E2E_REPAIR", "command"),
+            ("SRTR_E2E_PICK", "1"),
+        ],
+    );
+    assert_repaired(
+        &run,
+        &[
+            "\"repair\": \"inline, then :SrtrRepair\"",
+            "\"vim.ui.select\"",
+        ],
+    );
 }
 
-/// With Neovim 0.11 the script also reads the semantic tokens the client
-/// decoded: `repairable` on maxDist, `unrepairable` on viewAng.
+/// With Neovim 0.11 the script also reads what the client decoded and drew:
+/// `repairable` on maxDist and `unrepairable` on viewAng in the semantic
+/// tokens, with the plugin's highlight groups; the inlay hint of `relLoc`;
+/// and the captures of the plugin's tree-sitter queries with the parser of
+/// `grammar/`.
 #[test]
-fn neovim_0_11_shows_repairability_in_semantic_tokens() {
+fn neovim_0_11_shows_repairability_inlay_hints_and_tree_sitter_highlights() {
     let (nvim, version) = tokens_nvim();
     eprintln!("Neovim {version:?} at {}", nvim.display());
+    let parser =
+        build_parser(&Path::new(env!("CARGO_TARGET_TMPDIR")).join("neovim-e2e-tokens-parser"));
+    let parser = parser.to_str().expect("a UTF-8 path");
     let run = run_e2e(
         &nvim,
         "neovim-e2e-tokens",
-        &[("SRTR_E2E_SEMANTIC_TOKENS", "1")],
+        &[
+            ("SRTR_E2E_SEMANTIC_TOKENS", "1"),
+            ("SRTR_E2E_PARSER", parser),
+        ],
     );
-    assert_repaired(&run, &["\"semantic tokens\"", "\"repair\": \"resolved\""]);
+    assert_repaired(
+        &run,
+        &[
+            "\"semantic tokens\"",
+            "\"highlight groups\"",
+            "\"inlay hints\"",
+            "\"captures\"",
+            "\"repair\": \"resolved\"",
+            "\"start\": \"vim.lsp.start\"",
+        ],
+    );
+}
+
+/// Neovim 0.11 with `:SrtrRepair` and the pickers.
+#[test]
+fn neovim_0_11_repairs_with_the_command() {
+    let (nvim, _) = tokens_nvim();
+    let run = run_e2e(
+        &nvim,
+        "neovim-e2e-tokens-command",
+        &[("SRTR_E2E_REPAIR", "command"), ("SRTR_E2E_PICK", "1")],
+    );
+    assert_repaired(
+        &run,
+        &[
+            "\"repair\": \"resolved, then :SrtrRepair\"",
+            "\"vim.ui.select\"",
+        ],
+    );
+}
+
+/// The plugin ships copies of the grammar's queries (a runtimepath needs
+/// `queries/rsm/`, and symlinks do not survive every checkout); they must
+/// not drift.
+#[test]
+fn the_plugins_queries_are_the_grammars() {
+    let root = common::root();
+    let mut names: Vec<String> = std::fs::read_dir(root.join("grammar/queries"))
+        .expect("grammar/queries")
+        .map(|e| {
+            e.expect("an entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    names.sort();
+    let mut copies: Vec<String> = std::fs::read_dir(root.join("editors/neovim/queries/rsm"))
+        .expect("editors/neovim/queries/rsm")
+        .map(|e| {
+            e.expect("an entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    copies.sort();
+    assert_eq!(
+        copies, names,
+        "editors/neovim/queries/rsm lists other files"
+    );
+    for name in names {
+        assert_eq!(
+            std::fs::read_to_string(root.join("editors/neovim/queries/rsm").join(&name))
+                .expect("read the copy"),
+            std::fs::read_to_string(root.join("grammar/queries").join(&name))
+                .expect("read the grammar's"),
+            "editors/neovim/queries/rsm/{name} differs from grammar/queries/{name}: \
+             copy it again (cp grammar/queries/*.scm editors/neovim/queries/rsm/)"
+        );
+    }
 }

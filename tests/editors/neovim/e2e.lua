@@ -1,18 +1,35 @@
--- End-to-end test of `srtr lsp` with a real Neovim client (tests/neovim.rs
--- runs it). Works with Neovim 0.7.2 (Debian 12's package) and 0.11.
+-- End-to-end test of the Neovim plugin (editors/neovim) and `srtr lsp` in a
+-- real Neovim (tests/neovim.rs runs it). Works with Neovim 0.7.2 (Debian
+-- 12's package), where the plugin starts the client with
+-- vim.lsp.start_client and buf_attach_client, and 0.11, where it uses
+-- vim.lsp.start.
 --
 --   SRTR_BIN=target/debug/srtr SRTR_E2E_DIR=<copy of samples/fig3> \
---   SRTR_E2E_LOG=<log file> nvim --headless -u NONE -i NONE -n \
---     -c 'luafile tests/editors/neovim/e2e.lua'
+--   SRTR_E2E_PLUGIN=editors/neovim SRTR_E2E_LOG=<log file> \
+--   nvim --headless -u NONE -i NONE -n -c 'luafile tests/editors/neovim/e2e.lua'
 --
--- It opens attacker.rsm, waits for the published diagnostics, breaks a name
--- and undoes it, hovers the residual, asks for the repair code action
--- (resolving it if the server deferred the edit), applies the edit and
--- writes the file; the Rust side then checks the new constant on disk. With
--- SRTR_E2E_SEMANTIC_TOKENS=1 (Neovim >= 0.9) it also checks the
--- repairability modifiers of the client-side semantic tokens. With
--- SRTR_E2E_RESOLVE=0 the client does not announce codeAction resolveSupport,
--- so the server must put the repair's edit in the action itself.
+-- It puts the plugin on the runtimepath, calls require("srtr").setup(), and
+-- `:edit`s attacker.rsm: filetype detection starts the server. It waits
+-- for the published diagnostics, breaks a name and undoes it, hovers the
+-- residual, repairs (the code action, or :SrtrRepair) and writes the file;
+-- selects run1 t=2 and adds a correction there (:SrtrSelectTimestep,
+-- :SrtrAddCorrection, with arguments or through vim.ui.select), writes
+-- srtr.toml, shows the residual, restarts the server and shuts it down. The
+-- Rust side then checks both files on disk.
+--
+-- Switches (environment):
+--   SRTR_E2E_SEMANTIC_TOKENS=1  (Neovim >= 0.9) the repairability modifiers
+--     of the client-side semantic tokens, the plugin's highlight groups and
+--     the inlay hints;
+--   SRTR_E2E_RESOLVE=0  the client announces no codeAction resolveSupport
+--     (through setup's capabilities), so the server must put the repair's
+--     edit in the action itself;
+--   SRTR_E2E_REPAIR=command  repair with :SrtrRepair (workspace/applyEdit)
+--     rather than by applying the code action;
+--   SRTR_E2E_PICK=1  run :SrtrSelectTimestep and :SrtrAddCorrection without
+--     arguments, choosing in a stand-in for vim.ui.select;
+--   SRTR_E2E_PARSER=<folder with parser/rsm.so>  (Neovim 0.11) the
+--     tree-sitter parser of grammar/ with the plugin's queries/rsm.
 --
 -- A Lua error does not end a headless Neovim: everything runs in xpcall,
 -- a watchdog ends a hung run, and any failure exits through `cquit 1`.
@@ -20,9 +37,13 @@
 
 local bin = assert(os.getenv('SRTR_BIN'), 'SRTR_BIN: the srtr binary')
 local dir = assert(os.getenv('SRTR_E2E_DIR'), 'SRTR_E2E_DIR: a copy of samples/fig3')
+local plugin = assert(os.getenv('SRTR_E2E_PLUGIN'), 'SRTR_E2E_PLUGIN: editors/neovim')
 local log_path = assert(os.getenv('SRTR_E2E_LOG'), 'SRTR_E2E_LOG: where to write the log')
 local check_tokens = os.getenv('SRTR_E2E_SEMANTIC_TOKENS') == '1'
 local announce_resolve = os.getenv('SRTR_E2E_RESOLVE') ~= '0'
+local repair_by_command = os.getenv('SRTR_E2E_REPAIR') == 'command'
+local pick = os.getenv('SRTR_E2E_PICK') == '1'
+local parser_dir = os.getenv('SRTR_E2E_PARSER')
 local WAIT_MS = 15000
 local REPAIR_MS = 30000
 local WATCHDOG_MS = 50000
@@ -68,17 +89,22 @@ watchdog:start(WATCHDOG_MS, 0, vim.schedule_wrap(function()
   fail('watchdog: the test did not finish in ' .. WATCHDOG_MS .. ' ms')
 end))
 
--- Every publishDiagnostics the server sends, by URI: the last one and the
--- whole history. The default handler still runs (vim.diagnostic is checked
--- too).
+-- Every publishDiagnostics the server sends, by URI: the last one. The
+-- default handler still runs (vim.diagnostic is checked too). The plugin
+-- sets no handlers, so the client falls back to these global ones.
 local published = {}
-local history = {}
-
-local function on_publish(err, result, ctx, config)
+local default_publish = vim.lsp.handlers['textDocument/publishDiagnostics']
+vim.lsp.handlers['textDocument/publishDiagnostics'] = function(err, result, ctx, config)
   log('publishDiagnostics', result)
   published[result.uri] = result
-  history[#history + 1] = result
-  return vim.lsp.diagnostic.on_publish_diagnostics(err, result, ctx, config)
+  return default_publish(err, result, ctx, config)
+end
+local progress = {}
+local default_progress = vim.lsp.handlers['$/progress']
+vim.lsp.handlers['$/progress'] = function(err, result, ctx, config)
+  log('$/progress', result)
+  progress[#progress + 1] = result.value.kind
+  return default_progress(err, result, ctx, config)
 end
 
 local function codes(result, severity)
@@ -124,6 +150,94 @@ local function request(buf, method, params, ms)
   return answer.result
 end
 
+local function messages()
+  return vim.fn.execute('messages')
+end
+
+-- Waits for `needle` in :messages, where the plugin's commands echo.
+local function wait_for_message(needle, ms)
+  wait_for('the message ' .. needle, function()
+    return messages():find(needle, 1, true) ~= nil
+  end, ms)
+  log('message', needle)
+end
+
+local function buffer_named(path)
+  for _, b in ipairs(vim.api.nvim_list_bufs()) do
+    if vim.api.nvim_buf_get_name(b) == path then
+      return b
+    end
+  end
+  return nil
+end
+
+local function hover_markdown(buf, uri)
+  local hover = request(buf, 'textDocument/hover', {
+    textDocument = { uri = uri },
+    position = find(buf, 'return KICK'),
+  })
+  check(hover ~= nil and type(hover.contents) == 'table', 'a hover', hover)
+  check(hover.contents.kind == 'markdown' and type(hover.contents.value) == 'string',
+    'a markdown hover', hover)
+  return hover.contents.value
+end
+
+-- nvim-lspconfig's registration, against a stand-in for lspconfig: the
+-- module fails with a clear message without lspconfig, and registers
+-- `configs.srtr` with it.
+local function check_lspconfig(machine_path)
+  local ok, err = pcall(require, 'srtr.lspconfig')
+  check(not ok and tostring(err):find('nvim-lspconfig is not installed', 1, true) ~= nil,
+    'srtr.lspconfig without lspconfig says so', err)
+  -- Lua 5.1 remembers the failed load; forget it.
+  package.loaded['srtr.lspconfig'] = nil
+  local configs = {}
+  package.preload['lspconfig.configs'] = function()
+    return configs
+  end
+  package.preload['lspconfig.util'] = function()
+    return {
+      root_pattern = function(...)
+        local markers = { ... }
+        return function(path)
+          return require('srtr').root_dir(path, markers)
+        end
+      end,
+    }
+  end
+  local registered = require('srtr.lspconfig')
+  check(registered == configs.srtr, 'srtr.lspconfig registers configs.srtr', configs)
+  local default = registered.default_config
+  check(vim.deep_equal(default.cmd, { 'srtr', 'lsp' }) and vim.deep_equal(default.filetypes, { 'rsm' }),
+    'the lspconfig default config', default)
+  check(default.root_dir(machine_path) == dir, 'lspconfig finds the root by srtr.toml',
+    default.root_dir(machine_path))
+  for _, name in ipairs({ 'lspconfig.configs', 'lspconfig.util', 'srtr.lspconfig' }) do
+    package.preload[name] = nil
+    package.loaded[name] = nil
+  end
+  log('lspconfig', 'registered')
+end
+
+-- doc/srtr.txt builds its tags (in a copy: plugin managers write doc/tags
+-- next to it), with one for every command and for setup.
+local function check_help()
+  local copy = vim.fn.tempname()
+  vim.fn.mkdir(copy .. '/doc', 'p')
+  vim.fn.writefile(vim.fn.readfile(plugin .. '/doc/srtr.txt'), copy .. '/doc/srtr.txt')
+  vim.cmd('helptags ' .. vim.fn.fnameescape(copy .. '/doc'))
+  local tags = {}
+  for _, line in ipairs(vim.fn.readfile(copy .. '/doc/tags')) do
+    tags[#tags + 1] = vim.split(line, '\t', { plain = true })[1]
+  end
+  for _, tag in ipairs({ 'srtr.txt', 'srtr.setup()', 'srtr-lspconfig', 'srtr-treesitter',
+      'srtr-highlights', ':SrtrSelectTimestep', ':SrtrRepair', ':SrtrAddCorrection',
+      ':SrtrShowResidual', ':SrtrRestart', 'SrtrRepairable', 'SrtrUnrepairable' }) do
+    check(has(tags, tag), 'doc/srtr.txt has the tag ' .. tag, tags)
+  end
+  log('help tags', #tags)
+end
+
 local function main()
   -- Every RPC message goes to the client's log (printed on failure).
   vim.lsp.set_log_level('debug')
@@ -131,59 +245,76 @@ local function main()
     version = vim.version(),
     semantic_tokens = check_tokens,
     resolve = announce_resolve,
+    repair = repair_by_command and 'command' or 'action',
+    pick = pick,
+    parser = parser_dir,
     lsp_log = vim.lsp.get_log_path(),
   })
   local machine_path = dir .. '/attacker.rsm'
-  local project_uri = vim.uri_from_fname(dir .. '/srtr.toml')
+  local project_path = dir .. '/srtr.toml'
+  local project_uri = vim.uri_from_fname(project_path)
 
-  vim.cmd('edit ' .. vim.fn.fnameescape(machine_path))
+  -- 0. The plugin, as a user's config loads it (`-u NONE` turned filetype
+  -- detection off; a user's Neovim has it on).
+  vim.opt.rtp:prepend(plugin)
+  vim.cmd('filetype plugin on')
+  if check_tokens then
+    -- A user's own look for unrepairable parameters, defined before setup,
+    -- wins over the plugin's default.
+    vim.api.nvim_set_hl(0, 'SrtrUnrepairable', { bold = true })
+  end
+  local capabilities = nil
+  if not announce_resolve then
+    capabilities = vim.lsp.protocol.make_client_capabilities()
+    capabilities.textDocument.codeAction.resolveSupport = nil
+  end
+  local attached = {}
+  local exits = {}
+  require('srtr').setup({
+    cmd = { bin, 'lsp' },
+    capabilities = capabilities,
+    on_attach = function(client, bufnr)
+      attached[#attached + 1] = { client = client.id, buf = bufnr }
+    end,
+    on_exit = function(code, signal, client_id)
+      exits[client_id] = { code = code, signal = signal }
+    end,
+  })
+  check(vim.fn.exists(':SrtrSelectTimestep') == 2 and vim.fn.exists(':SrtrRepair') == 2
+      and vim.fn.exists(':SrtrAddCorrection') == 2 and vim.fn.exists(':SrtrShowResidual') == 2
+      and vim.fn.exists(':SrtrRestart') == 2,
+    'setup defines the commands')
+  check_lspconfig(machine_path)
+  check_help()
+
+  vim.cmd('edit attacker.rsm')
   local buf = vim.api.nvim_get_current_buf()
-  vim.bo[buf].filetype = 'rsm'
+  check(vim.api.nvim_buf_get_name(buf) == machine_path, 'the buffer is attacker.rsm',
+    vim.api.nvim_buf_get_name(buf))
+  check(vim.bo[buf].filetype == 'rsm', 'ftdetect/rsm.vim sets filetype rsm', vim.bo[buf].filetype)
+  check(vim.bo[buf].commentstring == '// %s', 'ftplugin/rsm.vim sets commentstring',
+    vim.bo[buf].commentstring)
   local machine_uri = vim.uri_from_bufnr(buf)
   local original = vim.api.nvim_buf_get_lines(buf, 0, -1, true)
 
-  local exited = nil
-  local capabilities = vim.lsp.protocol.make_client_capabilities()
-  if not announce_resolve then
-    capabilities.textDocument.codeAction.resolveSupport = nil
-  end
-  local progress = {}
-  local config = {
-    name = 'srtr',
-    cmd = { bin, 'lsp' },
-    root_dir = dir,
-    capabilities = capabilities,
-    handlers = {
-      ['textDocument/publishDiagnostics'] = on_publish,
-      ['$/progress'] = function(err, result, ctx, cfg)
-        log('$/progress', result)
-        progress[#progress + 1] = result.value.kind
-        return vim.lsp.handlers['$/progress'](err, result, ctx, cfg)
-      end,
-    },
-    on_exit = function(code, signal)
-      exited = { code = code, signal = signal }
-    end,
-  }
-  local client_id
-  if vim.fn.has('nvim-0.10') == 1 then
-    -- vim.lsp.start_client is deprecated from 0.11 on.
-    client_id = vim.lsp.start(config, { bufnr = buf })
-    check(client_id ~= nil, 'vim.lsp.start failed')
-  else
-    client_id = vim.lsp.start_client(config)
-    check(client_id ~= nil, 'vim.lsp.start_client failed')
-    check(vim.lsp.buf_attach_client(buf, client_id), 'vim.lsp.buf_attach_client failed')
-  end
+  wait_for('the plugin to start and attach the server', function()
+    return #attached > 0
+  end)
+  local client_id = attached[1].client
+  check(attached[1].buf == buf, 'on_attach gets the buffer', attached)
   wait_for('the server to initialize', function()
     local client = vim.lsp.get_client_by_id(client_id)
     return client ~= nil and client.initialized
   end)
   local client = vim.lsp.get_client_by_id(client_id)
+  check(client.name == 'srtr', 'the client is named srtr', client.name)
+  check(client.config.root_dir == dir, 'the root is the folder of srtr.toml', client.config.root_dir)
   log('initialized', {
+    start = vim.lsp.start and 'vim.lsp.start' or 'vim.lsp.start_client',
     server_capabilities = client.server_capabilities or client.resolved_capabilities,
     offset_encoding = client.offset_encoding,
-    code_action_client = config.capabilities.textDocument.codeAction,
+    code_action_client = client.config.capabilities
+      and client.config.capabilities.textDocument.codeAction,
   })
 
   -- 1. The sample's diagnostics: one note on viewAng, no errors.
@@ -251,46 +382,144 @@ local function main()
   end)
 
   -- 4. Hover inside the transition: the residual at the selected timestep.
-  local hover = request(buf, 'textDocument/hover', {
-    textDocument = { uri = machine_uri },
-    position = find(buf, 'return KICK'),
-  })
-  check(hover ~= nil and type(hover.contents) == 'table', 'a hover', hover)
-  local markdown = hover.contents.value
-  check(hover.contents.kind == 'markdown' and type(markdown) == 'string', 'a markdown hover', hover)
+  local markdown = hover_markdown(buf, machine_uri)
   check(markdown:find('run1 t=5: GOTO → GOTO, expected KICK ✗', 1, true) ~= nil,
     'the hover names the timestep and the violated correction', markdown)
   check(markdown:find('Residual', 1, true) ~= nil, 'the hover shows the residual', markdown)
   check(markdown:find('40 < maxDist * 0.49999999999999994', 1, true) ~= nil,
     'the residual keeps maxDist symbolic', markdown)
 
-  -- 5. Semantic tokens in the client (Neovim >= 0.9 only).
+  -- 5. Semantic tokens, the plugin's highlight groups and inlay hints in
+  -- the client (Neovim >= 0.9 only).
   if check_tokens then
     local st = vim.lsp.semantic_tokens
     check(st ~= nil and st.get_at_pos ~= nil, 'this Neovim has vim.lsp.semantic_tokens')
-    local function modifiers_at(needle, shift)
-      local pos = find(buf, needle, shift)
+    -- Tokens of an older version (the broken text of step 3, where no
+    -- parameter is analysed) may still be shown: wait for the ones that
+    -- say what is expected, for at most WAIT_MS.
+    local function tokens_at(needle, expected)
+      local pos = find(buf, needle)
       local found
-      wait_for('semantic tokens at ' .. needle, function()
+      local ok = vim.wait(WAIT_MS, function()
         local tokens = st.get_at_pos(buf, pos.line, pos.character)
-        if tokens and #tokens > 0 then
-          found = tokens
+        found = tokens and tokens[1]
+        return found ~= nil and expected(found.modifiers or {})
+      end, 20)
+      log('semantic tokens', { needle = needle, tokens = found })
+      return ok, found and found.modifiers
+    end
+    local ok, declared = tokens_at('maxDist = 80', function(m)
+      return m.repairable and not m.unrepairable
+    end)
+    check(ok, 'maxDist is repairable', declared)
+    local used
+    ok, used = tokens_at('maxDist &&', function(m)
+      return m.repairable
+    end)
+    check(ok, 'every use of maxDist is repairable', used)
+    local view
+    ok, view = tokens_at('viewAng = ', function(m)
+      return m.unrepairable and not m.repairable
+    end)
+    check(ok, 'viewAng is unrepairable', view)
+
+    -- The client marks the tokens as the window is drawn. The extmarks use
+    -- the `.rsm` groups, which resolve to the plugin's defaults (or the
+    -- user's own).
+    wait_for('the tokens to be drawn', function()
+      vim.cmd('redraw!')
+      local tokens = st.get_at_pos(buf, find(buf, 'maxDist = 80').line, 8)
+      return tokens ~= nil and tokens[1] ~= nil and tokens[1].marked
+    end)
+    local function groups_at(needle)
+      local pos = find(buf, needle)
+      local out = {}
+      for _, entry in ipairs(vim.inspect_pos(buf, pos.line, pos.character).semantic_tokens) do
+        out[entry.opts.hl_group] = entry.opts.hl_group_link
+      end
+      log('highlight groups', { needle = needle, groups = out })
+      return out
+    end
+    local at_max = groups_at('maxDist = 80')
+    check(at_max['@lsp.mod.repairable.rsm'] == 'SrtrRepairable'
+      and at_max['@lsp.typemod.parameter.repairable.rsm'] == 'SrtrRepairable',
+      'maxDist is drawn with SrtrRepairable', at_max)
+    local at_view = groups_at('viewAng = ')
+    check(at_view['@lsp.mod.unrepairable.rsm'] == 'SrtrUnrepairable', 'viewAng is drawn with SrtrUnrepairable',
+      at_view)
+    local repairable = vim.api.nvim_get_hl(0, { name = 'SrtrRepairable' })
+    check(repairable.underline and repairable.fg ~= nil, 'SrtrRepairable: underlined and coloured',
+      repairable)
+    local kept = vim.api.nvim_get_hl(0, { name = 'SrtrUnrepairable' })
+    check(kept.bold and not kept.italic, "the user's SrtrUnrepairable is kept", kept)
+    -- A colourscheme clears every group; the plugin's defaults come back.
+    vim.cmd('colorscheme default')
+    local unrepairable = vim.api.nvim_get_hl(0, { name = 'SrtrUnrepairable' })
+    check(unrepairable.italic and not unrepairable.bold, 'SrtrUnrepairable after :colorscheme',
+      unrepairable)
+    check(vim.api.nvim_get_hl(0, { name = '@lsp.mod.repairable' }).link == 'SrtrRepairable',
+      '@lsp.mod.repairable links to SrtrRepairable after :colorscheme')
+
+    -- Inlay hints: the values of the lets at run1 t=5.
+    vim.lsp.inlay_hint.enable(true, { bufnr = buf })
+    local hint_line = find(buf, 'let relLoc').line
+    local labels = {}
+    wait_for('the inlay hint of relLoc', function()
+      labels = {}
+      for _, item in ipairs(vim.lsp.inlay_hint.get({ bufnr = buf })) do
+        local label = item.inlay_hint.label
+        if type(label) == 'table' then
+          local parts = {}
+          for _, part in ipairs(label) do
+            parts[#parts + 1] = part.value
+          end
+          label = table.concat(parts)
+        end
+        labels[#labels + 1] = { line = item.inlay_hint.position.line, label = label }
+      end
+      for _, hint in ipairs(labels) do
+        if hint.line == hint_line and hint.label:find('relLoc = (30, 40)', 1, true) then
           return true
         end
-        return false
-      end)
-      log('semantic tokens', { needle = needle, tokens = found })
-      return found[1].modifiers or {}
-    end
-    local declared = modifiers_at('maxDist = 80')
-    check(declared.repairable and not declared.unrepairable, 'maxDist is repairable', declared)
-    local used = modifiers_at('maxDist &&')
-    check(used.repairable, 'every use of maxDist is repairable', used)
-    local view = modifiers_at('viewAng = ')
-    check(view.unrepairable and not view.repairable, 'viewAng is unrepairable', view)
+      end
+      return false
+    end)
+    log('inlay hints', labels)
+
+    -- Neovim 0.11's own configuration file for vim.lsp.enable("srtr").
+    local native = vim.lsp.config and vim.lsp.config.srtr
+    check(native ~= nil and vim.deep_equal(native.cmd, { 'srtr', 'lsp' })
+        and vim.deep_equal(native.filetypes, { 'rsm' }),
+      'lsp/srtr.lua configures vim.lsp.config.srtr', native)
   end
 
-  -- 6. The repair code action at the transition.
+  -- 6. The tree-sitter parser of grammar/ and the plugin's queries.
+  if parser_dir ~= nil then
+    vim.opt.rtp:append(parser_dir)
+    vim.treesitter.language.add('rsm')
+    for _, kind in ipairs({ 'highlights', 'locals', 'tags' }) do
+      check(vim.treesitter.query.get('rsm', kind) ~= nil, 'queries/rsm/' .. kind .. '.scm parses')
+    end
+    vim.treesitter.start(buf, 'rsm')
+    vim.treesitter.get_parser(buf, 'rsm'):parse()
+    local function captures_at(needle, shift)
+      local pos = find(buf, needle, shift)
+      local names = {}
+      for _, capture in ipairs(vim.treesitter.get_captures_at_pos(buf, pos.line, pos.character)) do
+        names[#names + 1] = capture.capture
+      end
+      log('captures', { needle = needle, captures = names })
+      return names
+    end
+    check(has(captures_at('machine Attacker'), 'keyword'), 'machine is a keyword')
+    check(has(captures_at('Attacker {'), 'module'), 'the machine name is a module')
+    check(has(captures_at('maxDist = 80'), 'variable.parameter'), 'maxDist is a parameter')
+    check(has(captures_at('KICK, END'), 'constant'), 'KICK is a constant')
+    check(has(captures_at('/// Largest'), 'comment.documentation'), 'a doc comment')
+    check(has(captures_at('sin(viewAng)'), 'function.builtin'), 'sin is a builtin')
+  end
+
+  -- 7. The repair: the code action at the transition, or :SrtrRepair.
   local at = find(buf, 'transition')
   local actions = request(buf, 'textDocument/codeAction', {
     textDocument = { uri = machine_uri },
@@ -307,29 +536,46 @@ local function main()
   check(repair ~= nil, 'the repair action is offered', actions)
   check(repair.kind == 'refactor.rewrite.repair', 'the repair action kind', repair)
   -- The server computes the edit only when resolved for a client that
-  -- announces resolveSupport for `edit` (Neovim 0.7.2 does), and at once
-  -- for any other client.
-  local resolve_support = capabilities.textDocument.codeAction.resolveSupport
+  -- announces resolveSupport for `edit` (Neovim 0.7.2 and 0.11 do), and at
+  -- once for any other client.
+  local resolve_support = client.config.capabilities
+    and client.config.capabilities.textDocument.codeAction.resolveSupport
+  if resolve_support == nil and announce_resolve then
+    resolve_support = vim.lsp.protocol.make_client_capabilities().textDocument.codeAction.resolveSupport
+  end
   local resolves = resolve_support ~= nil
     and vim.tbl_contains(resolve_support.properties or {}, 'edit')
+  check(resolves == announce_resolve, 'the client announces resolveSupport as set up', resolve_support)
   local path
   if resolves then
     check(repair.edit == nil, 'the edit waits for codeAction/resolve', repair)
     path = 'resolved'
-    repair = request(buf, 'codeAction/resolve', repair, REPAIR_MS)
-    check(repair ~= nil and repair.edit ~= nil, 'codeAction/resolve gives the edit', repair)
-    wait_for('the repair progress to end', function()
-      return progress[1] == 'begin' and progress[#progress] == 'end'
-    end)
   else
     check(repair.edit ~= nil, 'without resolveSupport the action carries its edit', repair)
     path = 'inline'
   end
-  log('repair action', { path = path, resolve_support = resolve_support, edit = repair.edit })
 
   published[project_uri] = nil
   published[machine_uri] = nil
-  vim.lsp.util.apply_workspace_edit(repair.edit, 'utf-16')
+  if repair_by_command then
+    path = path .. ', then :SrtrRepair'
+    vim.cmd('SrtrRepair')
+    wait_for_message('srtr: maxDist 80 → 80.0', REPAIR_MS)
+    wait_for_message('; 1 of 1 corrections hold')
+  else
+    if resolves then
+      repair = request(buf, 'codeAction/resolve', repair, REPAIR_MS)
+      check(repair ~= nil and repair.edit ~= nil, 'codeAction/resolve gives the edit', repair)
+    end
+    vim.lsp.util.apply_workspace_edit(repair.edit, 'utf-16')
+  end
+  if resolves or repair_by_command then
+    -- The repair ran now, with progress.
+    wait_for('the repair progress to end', function()
+      return progress[1] == 'begin' and progress[#progress] == 'end'
+    end)
+  end
+  log('repair', { path = path, resolve_support = resolve_support, edit = repair.edit })
   local after = vim.api.nvim_buf_get_lines(buf, 0, -1, true)
   local changed = {}
   for i = 1, math.max(#after, #original) do
@@ -340,6 +586,7 @@ local function main()
   log('edited lines', changed)
   check(#changed == 1 and vim.startswith(changed[1].after, '  param maxDist = 80.'),
     'the edit changes only the maxDist line', changed)
+  check(vim.bo[buf].modified, 'the repair is in the buffer, not yet written')
   vim.cmd('silent write')
   check(not vim.bo[buf].modified, 'the buffer is written')
 
@@ -355,13 +602,163 @@ local function main()
   check(vim.deep_equal(codes(published[machine_uri]), { 'unrepairable-parameter' }),
     'the repaired machine has only its note', published[machine_uri])
 
-  -- 7. Shut the server down; it exits cleanly.
-  vim.lsp.stop_client(client_id)
-  wait_for('the server to exit', function()
-    return exited ~= nil
+  -- 8. Completion of the commands' arguments, from the server's lists.
+  local traces = vim.fn.getcompletion('SrtrSelectTimestep ', 'cmdline')
+  check(vim.deep_equal(traces, { 'run1' }), 'the traces complete', traces)
+  local steps = vim.fn.getcompletion('SrtrSelectTimestep run1 ', 'cmdline')
+  check(steps[1] == '5' and has(steps, '2'), 'the timesteps complete, corrections first', steps)
+  local states = vim.fn.getcompletion('SrtrAddCorrection ', 'cmdline')
+  check(vim.deep_equal(states, { 'START', 'GOTO', 'KICK', 'END' }), 'the states complete', states)
+
+  -- 9. Select run1 t=2, and add a correction there expecting END.
+  local picks = {}
+  local choose = nil
+  if pick then
+    vim.ui.select = function(items, opts, on_choice)
+      local labels = {}
+      for i, item in ipairs(items) do
+        labels[i] = opts.format_item and opts.format_item(item) or tostring(item)
+      end
+      picks[#picks + 1] = { prompt = opts.prompt, kind = opts.kind, labels = labels }
+      log('vim.ui.select', picks[#picks])
+      local index = choose(labels)
+      on_choice(items[index], index)
+    end
+  end
+  if pick then
+    choose = function(labels)
+      for i, label in ipairs(labels) do
+        if vim.startswith(label, 'run1 t=2: ') then
+          return i
+        end
+      end
+    end
+    vim.cmd('SrtrSelectTimestep')
+  else
+    vim.cmd('SrtrSelectTimestep run1 2')
+  end
+  wait_for_message('srtr: run1 t=2: GOTO → GOTO')
+  if pick then
+    local labels = picks[1].labels
+    check(vim.startswith(labels[1],
+        'run1 t=5: GOTO, expected KICK (selected)  — should have kicked'),
+      'the correction comes first, marked as selected', labels)
+    check(labels[2] == 'run1 t=0: START' and labels[4] == 'run1 t=2: GOTO',
+      'then every timestep with its recorded state', labels)
+  end
+  markdown = hover_markdown(buf, machine_uri)
+  check(markdown:find('run1 t=2: GOTO → GOTO', 1, true) ~= nil,
+    'the hover follows the selection', markdown)
+
+  if pick then
+    choose = function(labels)
+      return vim.fn.index(labels, 'END') + 1
+    end
+    vim.cmd('SrtrAddCorrection')
+  else
+    vim.cmd('SrtrAddCorrection END')
+  end
+  wait_for_message('srtr: correction at run1 t=2: expect END')
+  if pick then
+    check(vim.deep_equal(picks[2].labels, { 'START', 'GOTO', 'KICK', 'END' })
+        and picks[2].prompt == 'Expected state at run1 t=2',
+      'the states to expect', picks[2])
+  end
+  local toml = buffer_named(project_path)
+  check(toml ~= nil, 'workspace/applyEdit opened srtr.toml')
+  check(vim.bo[toml].modified, 'the correction is in the buffer of srtr.toml')
+  local toml_text = table.concat(vim.api.nvim_buf_get_lines(toml, 0, -1, true), '\n')
+  check(toml_text:find('t = 2\nexpect = "END"', 1, true) ~= nil, 'the new correction', toml_text)
+  check(vim.bo[toml].filetype == 'toml', 'srtr.toml is filetype toml', vim.bo[toml].filetype)
+  wait_for('the plugin to attach srtr.toml to the same client', function()
+    return vim.lsp.buf_is_attached(toml, client_id)
   end)
-  log('server exited', exited)
-  check(exited.code == 0 and (exited.signal or 0) == 0, 'the server exits with status 0', exited)
+  check(#require('srtr').clients() == 1, 'one client for the root', require('srtr').clients())
+  vim.api.nvim_buf_call(toml, function()
+    vim.cmd('silent write')
+  end)
+  check(not vim.bo[toml].modified, 'srtr.toml is written')
+  -- The server checks the buffer's text as it changes (the plugin attached
+  -- srtr.toml), so this may have come before the write.
+  wait_for('the new correction to be checked', function()
+    local now = published[project_uri]
+    return vim.deep_equal(codes(now), { 'violated-correction' })
+      and vim.startswith(now.diagnostics[1].message,
+        'correction violated: at run1 t=2 the machine returns `GOTO`, not `END`')
+  end)
+  markdown = hover_markdown(buf, machine_uri)
+  check(markdown:find('run1 t=2: GOTO → GOTO, expected END ✗', 1, true) ~= nil,
+    'the hover shows the new correction', markdown)
+
+  -- 10. The residual in a read-only scratch buffer.
+  vim.cmd('SrtrShowResidual')
+  local residual
+  wait_for('the residual buffer', function()
+    residual = buffer_named('srtr://residual/attacker.rsm')
+    return residual ~= nil and vim.api.nvim_buf_line_count(residual) > 1
+  end)
+  local residual_lines = vim.api.nvim_buf_get_lines(residual, 0, -1, true)
+  log('residual', residual_lines)
+  check(residual_lines[1] == '// run1 t=2: GOTO → GOTO, expected END ✗', 'the residual says where',
+    residual_lines)
+  check(table.concat(residual_lines, '\n'):find('maxDist', 1, true) ~= nil,
+    'the residual keeps maxDist', residual_lines)
+  check(vim.bo[residual].filetype == 'rsm' and vim.bo[residual].buftype == 'nofile'
+      and not vim.bo[residual].modifiable,
+    'the residual buffer: rsm, scratch, read-only')
+  check(vim.api.nvim_get_current_buf() == residual, 'the residual is shown')
+  check(#require('srtr').clients(residual) == 0, 'no server attaches to the residual')
+  vim.cmd('close')
+  check(vim.api.nvim_get_current_buf() == buf, 'back in attacker.rsm')
+
+  -- Later than all of the above, the server still has the new correction:
+  -- nothing older overwrote it (the didOpen of srtr.toml, sent just before
+  -- the edit's didChange, must not win over it).
+  check(vim.deep_equal(codes(published[project_uri]), { 'violated-correction' })
+      and vim.startswith(published[project_uri].diagnostics[1].message,
+        'correction violated: at run1 t=2 the machine returns `GOTO`, not `END`'),
+    'the last diagnostics of srtr.toml are those of its newest text', published[project_uri])
+
+  -- 11. :SrtrRestart: the server exits cleanly and a new one attaches to
+  -- both buffers.
+  published[machine_uri] = nil
+  vim.cmd('SrtrRestart')
+  wait_for('the old server to exit', function()
+    return exits[client_id] ~= nil
+  end)
+  check(exits[client_id].code == 0 and (exits[client_id].signal or 0) == 0,
+    'the old server exits with status 0', exits[client_id])
+  wait_for_message('srtr: restarted (1 server)')
+  local new_client
+  wait_for('a new client for attacker.rsm', function()
+    new_client = require('srtr').clients(buf)[1]
+    return new_client ~= nil and new_client.id ~= client_id
+  end)
+  check(vim.lsp.buf_is_attached(toml, new_client.id), 'and for srtr.toml')
+  wait_for('diagnostics from the new server', function()
+    return published[machine_uri] ~= nil
+  end)
+
+  -- 12. :checkhealth srtr finds the server and the queries.
+  vim.cmd('checkhealth srtr')
+  local report = table.concat(vim.api.nvim_buf_get_lines(0, 0, -1, true), '\n')
+  log('checkhealth', report)
+  check(report:find('srtr 0.1.0', 1, true) ~= nil and report:find('queries/rsm/highlights.scm', 1, true),
+    ':checkhealth srtr', report)
+
+  -- 13. Shut the server down; it exits cleanly.
+  vim.lsp.stop_client(new_client.id)
+  wait_for('the server to exit', function()
+    return exits[new_client.id] ~= nil
+  end)
+  log('server exited', exits[new_client.id])
+  check(exits[new_client.id].code == 0 and (exits[new_client.id].signal or 0) == 0,
+    'the server exits with status 0', exits[new_client.id])
+
+  -- Nothing the plugin did warned or failed along the way.
+  local said = messages()
+  check(not said:find('deprecated', 1, true) and not said:find('E%d+:') and not said:find('W%d+:'),
+    'no warnings or errors in :messages', said)
 
   finished = true
   watchdog:stop()
