@@ -12,7 +12,12 @@
 //! repairs; this crate only calls it.
 
 pub mod attacker;
+pub mod deflector;
+pub mod docker;
+pub mod experiments;
+pub mod export;
 pub mod oracle;
+pub mod progress;
 pub mod repair;
 pub mod rng;
 pub mod runner;

@@ -1,180 +1,186 @@
-//! The `srtr-sim` binary: the paper's experiments as subcommands.
+//! The `srtr-sim` binary: the SRTR paper's experiments as subcommands
+//! (`table2`, `table1`, `fig7`, `fig8`) and `corrections`, which writes an
+//! oracle's corrections and their traces into a sample's `srtr.toml`.
+//!
+//! Argument parsing and printing only; the work is in the library.
 
-use srtr_sim::attacker::Attacker;
-use srtr_sim::rng::Rng;
-use srtr_sim::runner::{Behavior, Gap, Runner};
-use srtr_sim::{oracle, repair};
+use std::path::PathBuf;
+use std::process::ExitCode;
 
-fn main() {
-    let runner = Runner::new(Attacker).expect("machine");
-    let n: usize = std::env::args()
-        .nth(1)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(200);
-    let k: usize = std::env::args()
-        .nth(2)
-        .and_then(|s| s.parse().ok())
-        .unwrap_or(2);
-    let tests: Vec<_> = (0..n)
-        .map(|i| runner.behavior.scenario(&mut Rng::derive(1, i as u64)))
-        .collect();
-    let params = runner.baseline();
-    let options =
-        repair::options_from_project("attacker", include_str!("../../attacker/srtr.toml"))
-            .expect("opts");
-    if std::env::var("ORACLE").is_ok() {
-        let mut hist = std::collections::BTreeMap::new();
-        for s in tests.iter().take(150) {
-            let f = oracle::find(&runner, &params, s, Gap::Test, &options).expect("o");
-            let key = match f {
-                None => "none".to_owned(),
-                Some(f) => format!(
-                    "{}->{}",
-                    runner.state_name(f.actual),
-                    runner.state_name(f.expected)
-                ),
-            };
-            *hist.entry(key).or_insert(0) += 1;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use srtr_sim::experiments::{self, MachineKind, Table2Config};
+use srtr_sim::export;
+use srtr_sim::progress::Progress;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "srtr-sim",
+    version,
+    about = "Reproduce the SRTR paper's experiments in simulation"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+enum Format {
+    Human,
+    Json,
+}
+
+#[derive(Args, Debug, Clone)]
+struct Common {
+    /// CI-sized run: small scenario sets (seconds, not minutes).
+    #[arg(long)]
+    quick: bool,
+    /// Seeds every scenario, subset and noise sample.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, value_enum, default_value_t = Format::Human)]
+    format: Format,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Table 2: baseline versus repaired success rates per machine.
+    Table2 {
+        #[command(flatten)]
+        common: Common,
+        /// Only these machines (default: all three).
+        #[arg(long = "machine")]
+        machines: Vec<MachineKind>,
+        /// Corrections per machine (default: the paper's 2, 3, 3).
+        #[arg(long)]
+        corrections: Option<usize>,
+        /// Test scenarios per machine (default: 100 quick, 5000 full).
+        #[arg(long)]
+        scenarios: Option<usize>,
+    },
+    /// Find corrections with the oracle and write them, with their traces
+    /// (MCAP), into a sample's folder and srtr.toml.
+    Corrections {
+        machine: MachineKind,
+        /// The sample folder (default: samples/<machine>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// How many (default: the paper's).
+        #[arg(long)]
+        count: Option<usize>,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("error: {message}");
+            ExitCode::from(2)
         }
-        println!("{hist:?}");
-        return;
     }
-    if let Ok(which) = std::env::var("SERIES") {
-        use srtr_sim::runner::Record;
-        let which: usize = which.parse().expect("n");
-        let mut count = 0;
-        for s in &tests {
-            let e = runner
-                .run(
-                    &params,
-                    s,
-                    Gap::Test,
-                    Record {
-                        steps: true,
-                        worlds: true,
-                    },
-                )
-                .expect("run");
-            if e.success() || e.ticks < 599 {
-                continue;
+}
+
+fn run(command: Command) -> Result<(), String> {
+    match command {
+        Command::Table2 {
+            common,
+            machines,
+            corrections,
+            scenarios,
+        } => {
+            let mut config = if common.quick {
+                Table2Config::quick(common.seed)
+            } else {
+                Table2Config::full(common.seed)
+            };
+            config.corrections = corrections;
+            if let Some(n) = scenarios {
+                config.scenarios = n;
             }
-            count += 1;
-            if count != which {
-                continue;
-            }
-            println!("{s:?}");
-            for (st, w) in e.steps.iter().zip(&e.worlds).step_by(6) {
-                let sc = &w.soccer;
-                let seen = sc.perceived();
-                let to_goal = srtr_sim::soccer::Soccer::goal() - seen.ball.pos;
-                let aim = srtr_core::eval::angle_mod(to_goal.y.atan2(to_goal.x) - seen.robot.angle);
-                let rel = seen.robot.local(seen.ball.pos);
+            let machines = if machines.is_empty() {
+                MachineKind::ALL.to_vec()
+            } else {
+                machines
+            };
+            let json = common.format == Format::Json;
+            let rows = experiments::table2(&machines, &config, Progress::new(json))
+                .map_err(|e| e.to_string())?;
+            if json {
+                let object: serde_json::Map<String, serde_json::Value> = rows
+                    .iter()
+                    .map(|row| {
+                        serde_json::to_value(row)
+                            .map(|v| (row.machine.name().to_owned(), v))
+                            .map_err(|e| e.to_string())
+                    })
+                    .collect::<Result<_, _>>()?;
                 println!(
-                    "t={:3} {:9} held={} aim={:+.3} turn={:+.3} lat={:+.3} dist={:.3} ballspd={:.2} robot=({:.2},{:.2})",
-                    st.t,
-                    runner.state_name(st.next),
-                    sc.held,
-                    aim,
-                    seen.robot.turn_rate,
-                    rel.y,
-                    (seen.ball.pos - seen.robot.pos).norm(),
-                    seen.ball.vel.norm(),
-                    sc.robot.pos.x,
-                    sc.robot.pos.y
+                    "{}",
+                    serde_json::to_string_pretty(&object).map_err(|e| e.to_string())?
                 );
-            }
-            return;
-        }
-        return;
-    }
-    if std::env::var("PROBE").is_ok() {
-        use srtr_sim::runner::Record;
-        let mut hist = std::collections::BTreeMap::new();
-        for s in &tests {
-            let e = runner
-                .run(
-                    &params,
-                    s,
-                    Gap::Test,
-                    Record {
-                        steps: true,
-                        worlds: true,
-                    },
-                )
-                .expect("run");
-            if e.success() {
-                continue;
-            }
-            let w = e.worlds.last().expect("w");
-            let states: Vec<String> = {
-                let mut v: Vec<String> = Vec::new();
-                for st in &e.steps {
-                    let n = runner.state_name(st.next).to_owned();
-                    if v.last() != Some(&n) {
-                        v.push(n);
-                    }
+            } else {
+                println!(
+                    "{:<10} {:>6} {:>11} {:>9} {:>9} {:>8}   paper (baseline → SRTR, corrections)",
+                    "RSM", "params", "corrections", "tests", "baseline", "SRTR"
+                );
+                for row in &rows {
+                    println!(
+                        "{:<10} {:>6} {:>11} {:>9} {:>8.1}% {:>7.1}%   {:.0}% → {:.0}% with {}",
+                        row.machine.name(),
+                        row.params,
+                        row.corrections,
+                        row.scenarios,
+                        100.0 * row.baseline,
+                        100.0 * row.repaired,
+                        100.0 * row.paper.baseline,
+                        100.0 * row.paper.repaired,
+                        row.paper.corrections
+                    );
                 }
-                v
-            };
-            let key = format!(
-                "{} held={} kicked={} out={} timeout={}",
-                states.join(">"),
-                w.soccer.held,
-                w.soccer.kicked,
-                w.soccer.out,
-                e.ticks >= 599
-            );
-            *hist.entry(key).or_insert(0) += 1;
+                for row in &rows {
+                    let changes: Vec<String> = row
+                        .changes
+                        .iter()
+                        .map(|c| format!("{} {} → {}", c.param, c.old, c.new))
+                        .collect();
+                    println!(
+                        "{}: {} ({}); baseline in the tuning world {:.1}%; oracle {:.0} ms, repair {:.2} ms",
+                        row.machine.name(),
+                        row.status,
+                        if changes.is_empty() {
+                            "no change".to_owned()
+                        } else {
+                            changes.join(", ")
+                        },
+                        100.0 * row.baseline_tuning_world,
+                        row.oracle_ms,
+                        row.solve_ms
+                    );
+                }
+            }
+            Ok(())
         }
-        for (k, v) in hist {
-            println!("{v:4} {k}");
+        Command::Corrections {
+            machine,
+            out,
+            seed,
+            count,
+        } => {
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("samples/{}", machine.name())));
+            let written = export::write_corrections(
+                machine,
+                &out,
+                seed,
+                count.unwrap_or(machine.paper_corrections()),
+            )
+            .map_err(|e| e.to_string())?;
+            for line in written {
+                println!("{line}");
+            }
+            Ok(())
         }
-        return;
-    }
-    let mut corrections = Vec::new();
-    let t0 = std::time::Instant::now();
-    for i in 0..200u64 {
-        if corrections.len() >= k {
-            break;
-        }
-        let s = runner.behavior.scenario(&mut Rng::derive(2, i));
-        if let Some(found) =
-            oracle::find(&runner, &params, &s, Gap::Test, &options).expect("oracle")
-        {
-            println!(
-                "train {i}: {:?} t={} {} -> {} (replays {})",
-                s,
-                found.t,
-                runner.state_name(found.actual),
-                runner.state_name(found.expected),
-                found.replays
-            );
-            corrections.push(repair::Correction {
-                trace: format!("train{i}"),
-                found,
-            });
-        }
-    }
-    println!("oracle {:?}", t0.elapsed());
-    let mut options = options;
-    if let Ok(h) = std::env::var("H") {
-        options.penalty = h.parse().expect("h");
-    }
-    let r = repair::repair(&runner, &params, &corrections, &options).expect("repair");
-    println!(
-        "{:?} {:?} solve {} ms",
-        r.status,
-        r.changes
-            .iter()
-            .map(|c| (runner.machine.param(c.param).name.clone(), c.old, c.new))
-            .collect::<Vec<_>>(),
-        r.solve_ms
-    );
-    for (name, p) in [("baseline", &params), ("repaired", &r.values)] {
-        println!(
-            "{name}: tuning {:.3} test {:.3}",
-            runner.success_rate(p, &tests, Gap::Tuning).expect("x"),
-            runner.success_rate(p, &tests, Gap::Test).expect("x")
-        );
     }
 }

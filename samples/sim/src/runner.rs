@@ -355,3 +355,75 @@ impl<B: Behavior> Runner<B> {
 pub fn vec2(v: Vector2<f64>) -> Value {
     Value::Vec2(v)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::attacker::Attacker;
+    use crate::docker::Docker;
+
+    #[test]
+    fn an_episode_is_deterministic_for_its_scenario() {
+        let runner = Runner::new(Attacker).expect("the attacker binds");
+        let scenario = runner.behavior.scenario(&mut Rng::derive(3, 9));
+        let params = runner.baseline();
+        let record = Record {
+            steps: true,
+            worlds: false,
+        };
+        let a = runner
+            .run(&params, &scenario, Gap::Test, record)
+            .expect("runs");
+        let b = runner
+            .run(&params, &scenario, Gap::Test, record)
+            .expect("runs");
+        assert_eq!(a.outcome, b.outcome);
+        assert_eq!(a.steps, b.steps);
+    }
+
+    #[test]
+    fn a_replay_from_a_snapshot_matches_the_original() {
+        let runner = Runner::new(Docker).expect("the docker binds");
+        let scenario = runner.behavior.scenario(&mut Rng::derive(3, 1));
+        let params = runner.baseline();
+        let record = Record {
+            steps: true,
+            worlds: true,
+        };
+        let whole = runner
+            .run(&params, &scenario, Gap::Test, record)
+            .expect("runs");
+        let i = whole.steps.len() / 2;
+        let replay = runner
+            .run_from(
+                &params,
+                whole.worlds[i].clone(),
+                whole.states[i],
+                whole.steps[i].t,
+                None,
+                record,
+            )
+            .expect("replays");
+        assert_eq!(replay.steps[..], whole.steps[i..]);
+        assert_eq!(replay.outcome, whole.outcome);
+    }
+
+    #[test]
+    fn trace_elements_have_the_machine_s_shape() {
+        let runner = Runner::new(Attacker).expect("the attacker binds");
+        let scenario = runner.behavior.scenario(&mut Rng::derive(3, 2));
+        let record = Record {
+            steps: true,
+            worlds: false,
+        };
+        let episode = runner
+            .run(&runner.baseline(), &scenario, Gap::Test, record)
+            .expect("runs");
+        let element = runner.element(&episode.steps[0]);
+        assert_eq!(element.state, "Start");
+        assert_eq!(element.inputs.len(), runner.machine.inputs.len());
+        assert_eq!(element.vars.len(), runner.machine.vars.len());
+        let env = srtr_core::eval::bind(&runner.machine, &element).expect("binds back");
+        assert_eq!(env, episode.steps[0].env);
+    }
+}
