@@ -34,6 +34,7 @@ export default tseslint.config(
                 clearTimeout: "readonly",
                 Buffer: "readonly",
                 URL: "readonly",
+                fetch: "readonly",
             },
         },
     },

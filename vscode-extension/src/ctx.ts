@@ -86,8 +86,12 @@ export class Ctx {
         }
         this.output.appendLine(`Using ${found.candidate.path} (${found.version}, from ${found.candidate.source})`);
         const client = createClient(found.candidate.path, this.config, this.output, {
+            // The server asks for lenses again whenever the selection, the
+            // project or the machine changed: the moment to refresh what
+            // depends on them.
             onLenses: (document) => {
                 if (vscode.window.activeTextEditor?.document === document) this.scheduleStatus();
+                this.residuals.refreshFor(document.uri);
             },
         });
         this.client = client;

@@ -41,6 +41,15 @@ export class ResidualProvider implements vscode.TextDocumentContentProvider {
         }
     }
 
+    /** The same, for the open residual documents of one machine. */
+    refreshFor(machine: vscode.Uri): void {
+        for (const document of vscode.workspace.textDocuments) {
+            if (document.uri.scheme === RESIDUAL_SCHEME && document.uri.query === machine.toString()) {
+                this.changed.fire(document.uri);
+            }
+        }
+    }
+
     dispose(): void {
         this.changed.dispose();
     }

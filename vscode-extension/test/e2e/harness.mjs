@@ -1,0 +1,182 @@
+// Runs a real VS Code for the end-to-end test: code-server (installed by
+// scripts/install-e2e.sh into a cache outside the repository) with the built
+// .vsix installed and the real `srtr` binary as its server, and Debian's
+// Chromium driven by playwright-core. Everything it writes (HOME, XDG_*,
+// TMPDIR, the user data and extensions) is under one temp folder; code-server
+// is stopped by its PID (its process group). No network but 127.0.0.1.
+
+import { spawn, execFileSync } from "node:child_process";
+import { cpSync, createWriteStream, existsSync, mkdirSync, mkdtempSync, rmSync, writeFileSync } from "node:fs";
+import { createServer } from "node:net";
+import { tmpdir } from "node:os";
+import { dirname, join } from "node:path";
+import { fileURLToPath } from "node:url";
+import { chromium } from "playwright-core";
+
+const here = dirname(fileURLToPath(import.meta.url));
+export const extensionRoot = join(here, "..", "..");
+export const repoRoot = join(extensionRoot, "..");
+export const artifacts = process.env.SRTR_E2E_ARTIFACTS ?? join(repoRoot, "target", "e2e-artifacts");
+
+/** Fails with a message a person can act on. */
+function need(condition, message) {
+    if (!condition) throw new Error(message);
+}
+
+/** The srtr binary: $SRTR_BIN, else target/debug/srtr, else target/release/srtr. */
+export function srtrBinary() {
+    const candidates = [process.env.SRTR_BIN, join(repoRoot, "target", "debug", "srtr"), join(repoRoot, "target", "release", "srtr")];
+    const found = candidates.find((p) => p && existsSync(p));
+    need(found, "no srtr binary: run `cargo build` first (or set SRTR_BIN)");
+    return found;
+}
+
+/** code-server's entry script: $SRTR_CODE_SERVER, else what scripts/install-e2e.sh installs. */
+export function codeServerEntry() {
+    if (process.env.SRTR_CODE_SERVER) return process.env.SRTR_CODE_SERVER;
+    const out = execFileSync(join(extensionRoot, "scripts", "install-e2e.sh"), { encoding: "utf8", stdio: ["ignore", "pipe", "inherit"], timeout: 600_000 });
+    return out.trim().split("\n").at(-1);
+}
+
+function freePort() {
+    return new Promise((resolve, reject) => {
+        const server = createServer();
+        server.once("error", reject);
+        server.listen(0, "127.0.0.1", () => {
+            const { port } = server.address();
+            server.close(() => resolve(port));
+        });
+    });
+}
+
+async function waitFor(what, check, timeoutMs) {
+    const deadline = Date.now() + timeoutMs;
+    let last;
+    while (Date.now() < deadline) {
+        try {
+            if (await check()) return;
+        } catch (error) {
+            last = error;
+        }
+        await new Promise((r) => setTimeout(r, 200));
+    }
+    throw new Error(`timed out after ${timeoutMs} ms waiting for ${what}${last ? `: ${last.message}` : ""}`);
+}
+
+/**
+ * Starts code-server on a copy of `sampleDir` with the extension installed
+ * and `settings` as the user's settings. Returns { url, workspace, page, stop }.
+ */
+export async function launch({ sampleDir, settings, vsix }) {
+    need(existsSync(vsix), `no ${vsix}: run \`npm run package\` in vscode-extension first`);
+    need(existsSync("/usr/bin/chromium"), "no /usr/bin/chromium: run scripts/install-e2e.sh (apt-get install chromium)");
+    const entry = codeServerEntry();
+    need(entry && existsSync(entry), `code-server is not installed (${entry})`);
+
+    const root = mkdtempSync(join(tmpdir(), "srtr-e2e-"));
+    const dirs = {
+        home: join(root, "home"),
+        config: join(root, "config"),
+        data: join(root, "data"),
+        cache: join(root, "cache"),
+        tmp: join(root, "tmp"),
+        userData: join(root, "user-data"),
+        extensions: join(root, "extensions"),
+        workspace: join(root, "fig3"),
+    };
+    for (const dir of Object.values(dirs)) mkdirSync(dir, { recursive: true });
+    cpSync(sampleDir, dirs.workspace, { recursive: true });
+    mkdirSync(join(dirs.userData, "User"), { recursive: true });
+    writeFileSync(join(dirs.userData, "User", "settings.json"), JSON.stringify(settings, null, 2));
+
+    const env = {
+        PATH: process.env.PATH,
+        HOME: dirs.home,
+        XDG_CONFIG_HOME: dirs.config,
+        XDG_DATA_HOME: dirs.data,
+        XDG_CACHE_HOME: dirs.cache,
+        XDG_RUNTIME_DIR: dirs.tmp,
+        TMPDIR: dirs.tmp,
+        LANG: "C.UTF-8",
+        RUST_BACKTRACE: "1",
+    };
+    const common = ["--user-data-dir", dirs.userData, "--extensions-dir", dirs.extensions];
+    execFileSync(process.execPath, [entry, ...common, "--install-extension", vsix], { env, stdio: "pipe", timeout: 120_000 });
+
+    rmSync(artifacts, { recursive: true, force: true });
+    mkdirSync(artifacts, { recursive: true });
+    const log = createWriteStream(join(artifacts, "code-server.log"));
+    const port = await freePort();
+    const server = spawn(
+        process.execPath,
+        [
+            entry,
+            "--bind-addr", `127.0.0.1:${port}`,
+            "--auth", "none",
+            "--disable-telemetry",
+            "--disable-update-check",
+            "--disable-workspace-trust",
+            "--disable-getting-started-override",
+            ...common,
+            dirs.workspace,
+        ],
+        { env, detached: true, stdio: ["ignore", "pipe", "pipe"] },
+    );
+    server.stdout.pipe(log);
+    server.stderr.pipe(log);
+    const url = `http://127.0.0.1:${port}`;
+    let browser;
+    const stop = async () => {
+        await browser?.close().catch(() => undefined);
+        if (server.exitCode === null) {
+            try {
+                process.kill(-server.pid, "SIGTERM");
+            } catch {
+                // already gone
+            }
+            const exited = await Promise.race([
+                new Promise((r) => server.once("exit", () => r(true))),
+                new Promise((r) => setTimeout(() => r(false), 5_000)),
+            ]);
+            if (!exited) {
+                try {
+                    process.kill(-server.pid, "SIGKILL");
+                } catch {
+                    // already gone
+                }
+            }
+        }
+        log.end();
+        // The extension host's logs, with the "SRTR Language Server" output.
+        const logs = join(dirs.userData, "logs");
+        if (existsSync(logs)) cpSync(logs, join(artifacts, "logs"), { recursive: true });
+        rmSync(root, { recursive: true, force: true, maxRetries: 3 });
+    };
+    try {
+        await waitFor("code-server to answer", async () => (await fetch(`${url}/healthz`)).ok, 60_000);
+        browser = await chromium.launch({
+            executablePath: "/usr/bin/chromium",
+            headless: true,
+            env: { ...env, HOME: dirs.home },
+            timeout: 60_000,
+            args: [
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-quic",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                "--no-first-run",
+                "--disable-dev-shm-usage",
+            ],
+        });
+        const context = await browser.newContext({ viewport: { width: 1280, height: 820 }, deviceScaleFactor: 1 });
+        const page = await context.newPage();
+        page.setDefaultTimeout(30_000);
+        await page.goto(`${url}/?folder=${encodeURIComponent(dirs.workspace)}`, { timeout: 60_000 });
+        return { url, workspace: dirs.workspace, userData: dirs.userData, page, stop };
+    } catch (error) {
+        await stop();
+        throw error;
+    }
+}
