@@ -50,10 +50,14 @@ local WATCHDOG_MS = 50000
 
 local log_file = assert(io.open(log_path, 'w'))
 
+local started = (vim.uv or vim.loop).hrtime()
+
+-- One JSON line: the event, its data, and the milliseconds since the start.
 local function log(event, data)
-  local ok, line = pcall(vim.fn.json_encode, { event = event, data = data })
+  local ms = math.floor(((vim.uv or vim.loop).hrtime() - started) / 1e6)
+  local ok, line = pcall(vim.fn.json_encode, { event = event, data = data, ms = ms })
   if not ok then
-    line = vim.fn.json_encode({ event = event, data = vim.inspect(data) })
+    line = vim.fn.json_encode({ event = event, data = vim.inspect(data), ms = ms })
   end
   log_file:write(line, '\n')
   log_file:flush()
@@ -759,6 +763,16 @@ local function main()
   local said = messages()
   check(not said:find('deprecated', 1, true) and not said:find('E%d+:') and not said:find('W%d+:'),
     'no warnings or errors in :messages', said)
+
+  -- 14. Without the binary, opening a machine says what to do, and starts
+  -- nothing. (Last: after an error message Neovim waits a second before
+  -- it redraws.)
+  require('srtr').setup({ cmd = { dir .. '/no-such-srtr', 'lsp' } })
+  local orphan = vim.api.nvim_create_buf(true, false)
+  vim.api.nvim_buf_set_name(orphan, dir .. '/other.rsm')
+  vim.bo[orphan].filetype = 'rsm'
+  wait_for_message('no-such-srtr` is not an executable program')
+  check(#require('srtr').clients() == 0, 'no client without a server')
 
   finished = true
   watchdog:stop()

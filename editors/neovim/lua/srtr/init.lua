@@ -110,7 +110,9 @@ local function server_found(cmd)
   end
   if not warned_missing then
     warned_missing = true
-    vim.notify(
+    -- Scheduled: an error message raised inside the FileType autocommand
+    -- would abort whatever loaded the buffer (on 0.7, even a Lua caller).
+    vim.schedule_wrap(vim.notify)(
       string.format(
         'srtr: `%s` is not an executable program, so the RSM language server does not start. '
           .. 'Install srtr (`cargo install --path .` in its repository) or pass its path: '
