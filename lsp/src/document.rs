@@ -5,10 +5,12 @@
 //! tree is edited and reparsed incrementally), so a handler holding an
 //! `Arc<Document>` works on a consistent snapshot while edits go on.
 
+use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
 use srtr_core::check::{self, Analysis};
+use srtr_core::machine::ParamId;
 use srtr_core::repairability::{self, Repairabilities};
 use srtr_core::syntax;
 use tower_lsp_server::ls_types::{TextDocumentContentChangeEvent, Uri};
@@ -62,12 +64,26 @@ pub struct MachineSyntax {
     pub analysis: Arc<Analysis>,
     /// Present when the machine has no errors.
     pub repairability: Option<Arc<Repairabilities>>,
+    /// Whether each parameter, by name, was repairable when the machine
+    /// last had no errors: what highlighting shows while it has some.
+    pub last_repairable: Arc<HashMap<String, bool>>,
+}
+
+impl MachineSyntax {
+    /// Whether parameter `id` is repairable, or was when last known.
+    pub fn repairable(&self, id: ParamId) -> Option<bool> {
+        if let Some(r) = &self.repairability {
+            return r.params.get(id.index()).map(|p| p.is_repairable());
+        }
+        let name = &self.analysis.machine.as_ref()?.params.get(id.index())?.name;
+        self.last_repairable.get(name).copied()
+    }
 }
 
 impl Document {
     pub fn open(uri: Uri, language_id: Option<&str>, version: i32, text: String) -> Document {
         let kind = Kind::of(&uri, language_id);
-        let machine = (kind == Kind::Machine).then(|| analyse(&text, None));
+        let machine = (kind == Kind::Machine).then(|| analyse(&text, None, None));
         Document {
             path: uri.to_file_path().map(|p| p.into_owned()),
             uri,
@@ -113,7 +129,8 @@ impl Document {
                 }
             }
         }
-        let machine = (self.kind == Kind::Machine).then(|| analyse(&text, tree.as_ref()));
+        let previous = self.machine.as_ref().map(|m| m.last_repairable.clone());
+        let machine = (self.kind == Kind::Machine).then(|| analyse(&text, tree.as_ref(), previous));
         Document {
             uri: self.uri.clone(),
             path: self.path.clone(),
@@ -133,18 +150,35 @@ fn point(index: &LineIndex, text: &str, offset: usize) -> Point {
     Point::new(row, offset - index.line_start(row))
 }
 
-/// Parses (incrementally from `old`, already edited) and checks `text`.
-fn analyse(text: &str, old: Option<&tree_sitter::Tree>) -> MachineSyntax {
+/// Parses (incrementally from `old`, already edited) and checks `text`;
+/// `previous` is the last known repairability, kept while `text` has errors.
+fn analyse(
+    text: &str,
+    old: Option<&tree_sitter::Tree>,
+    previous: Option<Arc<HashMap<String, bool>>>,
+) -> MachineSyntax {
     let tree = syntax::parse_tree(&mut syntax::parser(), text, old);
     let errors = syntax::syntax_errors(&tree, text);
     let analysis = check::check(syntax::lower(&tree, text), errors);
     let repairability = analysis
         .runnable()
         .map(|machine| Arc::new(repairability::analyze(machine)));
+    let last_repairable = match (&repairability, analysis.runnable()) {
+        (Some(r), Some(machine)) => Arc::new(
+            machine
+                .params
+                .iter()
+                .zip(&r.params)
+                .map(|(p, r)| (p.name.clone(), r.is_repairable()))
+                .collect(),
+        ),
+        _ => previous.unwrap_or_default(),
+    };
     MachineSyntax {
         tree,
         analysis: Arc::new(analysis),
         repairability,
+        last_repairable,
     }
 }
 

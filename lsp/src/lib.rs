@@ -34,5 +34,7 @@ pub fn run_stdio() -> std::io::Result<()> {
         .enable_all()
         .build()?;
     runtime.block_on(serve(tokio::io::stdin(), tokio::io::stdout()));
+    // A repair still running after `exit` does not keep the process.
+    runtime.shutdown_timeout(std::time::Duration::from_millis(200));
     Ok(())
 }

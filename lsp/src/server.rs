@@ -122,23 +122,33 @@ impl Server {
     /// (Re)reads the project file at `path` (the editor's text if open),
     /// keeping the open traces unless `traces_changed`.
     async fn reload_project(&self, path: PathBuf, traces_changed: bool) {
-        let text = self.read(|w| w.document_at(&path).map(|d| d.text.clone()));
-        let previous = self.read(|w| w.projects.get(&path).cloned());
+        let (text, previous, generation) = self.write(|w| {
+            let generation = w.project_generations.entry(path.clone()).or_default();
+            *generation += 1;
+            let generation = *generation;
+            (
+                w.document_at(&path).map(|d| (d.text.clone(), d.version)),
+                w.projects.get(&path).cloned(),
+                generation,
+            )
+        });
         let load_path = path.clone();
         let entry = self
             .blocking("project", move || {
-                let mut entry = ProjectEntry::load(&load_path, text);
-                if let (Ok(project), Some(previous)) = (&entry.loaded, &previous)
-                    && !traces_changed
-                    && let Some(old) = previous.session()
-                {
-                    entry.loaded = Ok(Session::reopen(project.project.clone(), Some(old)));
-                }
-                entry
+                let reuse = if traces_changed {
+                    None
+                } else {
+                    previous.as_ref().and_then(|p| p.session())
+                };
+                ProjectEntry::load(&load_path, text, reuse)
             })
             .await;
         if let Ok(entry) = entry {
             self.write(|w| {
+                // A later reload started since: its result is the one to keep.
+                if w.project_generations.get(&path) != Some(&generation) {
+                    return;
+                }
                 w.projects.insert(path.clone(), Arc::new(entry));
                 // A selection the project no longer has goes back to the default.
                 if let Some(selection) = w.selections.get(&path).cloned() {
@@ -192,7 +202,8 @@ impl Server {
         let Some(uri) = Uri::from_file_path(path) else {
             return;
         };
-        let version = self.read(|w| w.document_at(path).map(|d| d.version));
+        // The version the entry was read from, not the document's newest.
+        let version = snapshot.entry.version;
         let for_uri = uri.clone();
         if let Ok(diagnostics) = self
             .blocking("diagnostics", move || {
@@ -213,7 +224,10 @@ impl Server {
 
     /// Asks the client to ask again for what depends on the selection.
     async fn refresh(&self) {
-        let support = self.read(|w| w.client);
+        let (support, shutting_down) = self.read(|w| (w.client, w.shutting_down));
+        if shutting_down {
+            return;
+        }
         if support.code_lens_refresh {
             let _ = self.client.code_lens_refresh().await;
         }
@@ -420,6 +434,7 @@ impl LanguageServer for Server {
     }
 
     async fn shutdown(&self) -> Result<()> {
+        self.write(|w| w.shutting_down = true);
         Ok(())
     }
 

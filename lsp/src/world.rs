@@ -35,12 +35,21 @@ pub struct ProjectEntry {
     pub path: PathBuf,
     /// Its text (the editor's, when the file is open), which spans point into.
     pub source: String,
+    /// The version of the open document `source` is, if it is one.
+    pub version: Option<i32>,
     pub loaded: Result<Session, ProjectError>,
 }
 
 impl ProjectEntry {
-    /// Reads (or takes) the project text and opens its traces. Blocking.
-    pub fn load(path: &Path, text: Option<String>) -> ProjectEntry {
+    /// Reads (or takes) the project text and opens its traces, keeping the
+    /// readers of `previous` for traces that stay the same. Blocking.
+    pub fn load(
+        path: &Path,
+        text: Option<(String, i32)>,
+        previous: Option<&Session>,
+    ) -> ProjectEntry {
+        let version = text.as_ref().map(|(_, v)| *v);
+        let text = text.map(|(t, _)| t);
         let source = match text {
             Some(text) => Ok(text),
             None => std::fs::read_to_string(path).map_err(|e| ProjectError {
@@ -53,12 +62,14 @@ impl ProjectEntry {
         match source {
             Ok(source) => ProjectEntry {
                 path: path.to_owned(),
-                loaded: project::parse(path, &source).map(Session::open),
+                loaded: project::parse(path, &source).map(|p| Session::reopen(p, previous)),
                 source,
+                version,
             },
             Err(error) => ProjectEntry {
                 path: path.to_owned(),
                 source: String::new(),
+                version,
                 loaded: Err(error),
             },
         }
@@ -117,6 +128,11 @@ pub struct World {
     pub next_result_id: u64,
     /// The editor's repair settings; a project's `[repair]` wins over them.
     pub editor_repair: RepairSettings,
+    /// How many reloads of each project have been started: only the
+    /// newest one's result is kept, whatever order they finish in.
+    pub project_generations: HashMap<PathBuf, u64>,
+    /// Set by `shutdown`: no more requests to the client.
+    pub shutting_down: bool,
 }
 
 /// The editor's repair settings from `{ penalty, cost, timeoutMs }`

@@ -1099,3 +1099,29 @@ async fn the_editors_repair_settings_apply_where_the_project_sets_none() {
             .expect("edits"),
     ));
 }
+
+#[tokio::test]
+async fn the_newest_project_text_wins_whatever_order_reloads_finish_in() {
+    let (mut client, _dir, root, _machine, project) = fig3(full_capabilities()).await;
+    let toml = std::fs::read_to_string(root.join("srtr.toml")).expect("reads");
+    let added = format!("{toml}\n[[corrections]]\ntrace = \"run1\"\nt = 2\nexpect = \"KICK\"\n");
+    // Opened and changed at once, as an editor applying an edit does.
+    client
+        .open_text(&root.join("srtr.toml"), "toml", &toml)
+        .await;
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({ "textDocument": { "uri": project, "version": 2 }, "contentChanges": [{ "text": added }] }),
+        )
+        .await;
+    let diagnostics = client.diagnostics_of(&project, 2).await;
+    assert_eq!(diagnostics.len(), 2, "{diagnostics:?}");
+    let lenses = client
+        .request(
+            "textDocument/codeLens",
+            json!({ "textDocument": { "uri": project } }),
+        )
+        .await;
+    assert_eq!(lenses.as_array().expect("lenses").len(), 2);
+}

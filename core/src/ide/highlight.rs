@@ -8,7 +8,7 @@
 //! grammar; a name nothing resolves is left uncoloured.
 
 use crate::check::{Analysis, Symbol};
-use crate::repairability::Repairabilities;
+use crate::machine::ParamId;
 use crate::span::Span;
 
 /// What a token is; the server maps each to an LSP token type.
@@ -91,8 +91,9 @@ const KEYWORDS: &[&str] = &[
 ];
 
 /// The tokens of `source` in source order, limited to those overlapping
-/// `range` when given. `repairability` adds the modifiers of parameters;
-/// without it (a machine with errors) parameters have none.
+/// `range` when given. `repairable(id)` gives the modifier of a parameter
+/// (`None`: neither; an editor passes the last known answer while the
+/// machine has errors, so the colours do not flicker as the user types).
 ///
 /// The source is lexed directly (RSM's tokens are few and regular, see
 /// `grammar.js`), and each name is matched against the analysis's
@@ -101,7 +102,7 @@ const KEYWORDS: &[&str] = &[
 pub fn tokens(
     source: &str,
     analysis: &Analysis,
-    repairability: Option<&Repairabilities>,
+    repairable: &dyn Fn(ParamId) -> Option<bool>,
     range: Option<Span>,
 ) -> Vec<Token> {
     let bytes = source.as_bytes();
@@ -156,7 +157,7 @@ pub fn tokens(
                     next_symbol += 1;
                 }
                 let occurrence = symbols.get(next_symbol).filter(|o| o.span == span);
-                match word(&source[start..i], previous, occurrence, repairability) {
+                match word(&source[start..i], previous, occurrence, repairable) {
                     Some(kind) => kind,
                     None => {
                         previous = b'a';
@@ -213,7 +214,7 @@ fn word(
     text: &str,
     previous: u8,
     occurrence: Option<&crate::check::Occurrence>,
-    repairability: Option<&Repairabilities>,
+    repairable: &dyn Fn(ParamId) -> Option<bool>,
 ) -> Option<(TokenKind, u32)> {
     if let Some(occurrence) = occurrence {
         let mut modifiers = if occurrence.is_definition {
@@ -230,12 +231,10 @@ fn word(
             }
             Symbol::Let(_) => TokenKind::Variable,
             Symbol::Param(id) => {
-                if let Some(r) = repairability.filter(|r| id.index() < r.params.len()) {
-                    modifiers |= if r.is_repairable(id) {
-                        modifier::REPAIRABLE
-                    } else {
-                        modifier::UNREPAIRABLE
-                    };
+                match repairable(id) {
+                    Some(true) => modifiers |= modifier::REPAIRABLE,
+                    Some(false) => modifiers |= modifier::UNREPAIRABLE,
+                    None => {}
                 }
                 TokenKind::Parameter
             }
@@ -272,7 +271,8 @@ mod tests {
     fn check(source: &str, expect: Expect) {
         let analysis = analyze(source);
         let rep = analysis.runnable().map(repairability::analyze);
-        let out: Vec<String> = tokens(source, &analysis, rep.as_ref(), None)
+        let repairable = |id| rep.as_ref().map(|r| r.is_repairable(id));
+        let out: Vec<String> = tokens(source, &analysis, &repairable, None)
             .iter()
             .map(|t| {
                 let mods: Vec<&str> = modifier::NAMES
@@ -408,7 +408,7 @@ machine M {
         let got = tokens(
             source,
             &analysis,
-            None,
+            &|_| None,
             Some(Span::new(start, source.len())),
         );
         let texts: Vec<&str> = got.iter().map(|t| &source[t.span.range()]).collect();

@@ -239,7 +239,11 @@ mod tests {
         let uri = Uri::from_file_path(&path).expect("a file URI");
         MachineSnapshot {
             doc: Arc::new(Document::open(uri, Some("rsm"), 1, text)),
-            project: Some(Arc::new(ProjectEntry::load(&root.join("srtr.toml"), None))),
+            project: Some(Arc::new(ProjectEntry::load(
+                &root.join("srtr.toml"),
+                None,
+                None,
+            ))),
             selection: None,
             editor_repair: Default::default(),
         }

@@ -45,9 +45,59 @@ pub fn minimal_edit_of(old: &str, index: &crate::position::LineIndex, new: &str)
         .take_while(|total| *total <= max_suffix)
         .last()
         .unwrap_or(0);
-    let span = Span::new(prefix, old.len() - suffix);
-    TextEdit::new(
-        index.range(old, span),
-        new[prefix..new.len() - suffix].to_owned(),
-    )
+    let mut span = Span::new(prefix, old.len() - suffix);
+    let mut inserted = new[prefix..new.len() - suffix].to_owned();
+    // Appending lines to a text that ends in a newline: insert before that
+    // newline, newline first. The same text results, and clients that add
+    // a blank line at an insertion past the last line (Neovim 0.8–0.11,
+    // neovim/neovim#40133) get it right.
+    if span.is_empty()
+        && span.start == old.len()
+        && old.ends_with('\n')
+        && !old.ends_with("\r\n")
+        && inserted.ends_with('\n')
+    {
+        inserted.pop();
+        inserted.insert(0, '\n');
+        span = Span::empty(span.start - 1);
+    }
+    TextEdit::new(index.range(old, span), inserted)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::position::LineIndex;
+
+    fn apply(old: &str, edit: &TextEdit) -> String {
+        let index = LineIndex::new(old);
+        let span = index.span(old, edit.range);
+        let mut out = old.to_owned();
+        out.replace_range(span.range(), &edit.new_text);
+        out
+    }
+
+    #[test]
+    fn minimal_edits_rebuild_the_new_text() {
+        for (old, new) in [
+            ("a = 1\n", "a = 1\n\n[[c]]\nt = 2\n"),
+            ("a = 1\nb = 2\n", "a = 1\nb = 3\n"),
+            ("é𝜃 = 1\n", "é𝜃 = 2\n"),
+            ("x", "xy"),
+            ("a\r\n", "a\r\nb\r\n"),
+            ("same\n", "same\n"),
+            ("", "new\n"),
+        ] {
+            let edit = minimal_edit_of(old, &LineIndex::new(old), new);
+            assert_eq!(apply(old, &edit), new, "{old:?} → {new:?}");
+        }
+        // An append goes before the last newline, not on the line past it.
+        let old = "a = 1\n";
+        let edit = minimal_edit_of(old, &LineIndex::new(old), "a = 1\nb = 2\n");
+        assert_eq!(
+            edit.range.start,
+            tower_lsp_server::ls_types::Position::new(0, 5)
+        );
+        assert_eq!(edit.new_text, "\nb = 2");
+    }
 }

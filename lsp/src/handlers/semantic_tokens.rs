@@ -4,6 +4,8 @@
 //! five numbers each, one token per line (a block comment over three lines
 //! is three tokens), so clients without multi-line token support work.
 
+#[cfg(test)]
+use srtr_core::ide::highlight::modifier;
 use srtr_core::ide::{TokenKind, highlight};
 use tower_lsp_server::ls_types::{Range, SemanticTokensEdit};
 
@@ -19,7 +21,7 @@ pub fn encode(doc: &Document, range: Option<Range>) -> Vec<u32> {
     let tokens = highlight::tokens(
         &doc.text,
         &syntax.analysis,
-        syntax.repairability.as_deref(),
+        &|id| syntax.repairable(id),
         span,
     );
     let mut data = Vec::with_capacity(tokens.len() * 5);
@@ -182,6 +184,53 @@ mod tests {
         );
         let last = &data[data.len() - 5..];
         assert_eq!(last[0], 0, "on the comment's second line");
+    }
+
+    #[test]
+    fn parameters_keep_their_last_known_repairability_while_broken() {
+        let text = "machine M { states A; param p = 1; param q = 2; transition { if (p > sin(q)) { return A; } } }";
+        let doc = crate::document::Document::open(
+            "file:///m.rsm".parse().expect("a URI"),
+            None,
+            1,
+            text.to_owned(),
+        );
+        let modifiers = |doc: &crate::document::Document| -> Vec<u32> {
+            let parameter = TokenKind::ALL
+                .iter()
+                .position(|k| *k == TokenKind::Parameter)
+                .expect("a kind") as u32;
+            encode(doc, None)
+                .chunks(5)
+                .filter(|c| c[3] == parameter)
+                .map(|c| c[4] & (modifier::REPAIRABLE | modifier::UNREPAIRABLE))
+                .collect()
+        };
+        let expected = [
+            modifier::REPAIRABLE,
+            modifier::UNREPAIRABLE,
+            modifier::REPAIRABLE,
+            modifier::UNREPAIRABLE,
+        ];
+        assert_eq!(modifiers(&doc), expected);
+        // Half-typed: `return A` without its `;`.
+        let broken = doc.changed(
+            2,
+            &[tower_lsp_server::ls_types::TextDocumentContentChangeEvent {
+                range: None,
+                range_length: None,
+                text: text.replace("return A;", "return A"),
+            }],
+        );
+        assert!(
+            broken
+                .machine
+                .as_ref()
+                .expect("a machine")
+                .repairability
+                .is_none()
+        );
+        assert_eq!(modifiers(&broken), expected);
     }
 
     #[test]
