@@ -4,6 +4,7 @@
 
 import * as fs from "node:fs";
 import * as vscode from "vscode";
+import { ErrorCodes, ResponseError } from "vscode-languageclient/node";
 
 import type { Ctx } from "./ctx";
 import * as ext from "./lsp_ext";
@@ -144,7 +145,14 @@ export const repairParameters: Factory = (ctx) => async () => {
             void vscode.window.showWarningMessage(`SRTR: the repair was not applied: ${result.summary}`);
         }
     } catch (error) {
-        showError("repair", error);
+        // The server refuses with invalid-params and a reason when there is
+        // nothing to repair, the corrections are impossible or it timed out:
+        // an answer, not a failure.
+        if (error instanceof ResponseError && error.code === ErrorCodes.InvalidParams) {
+            void vscode.window.showWarningMessage(`SRTR: no repair: ${error.message}`);
+        } else {
+            showError("repair", error);
+        }
     }
 };
 

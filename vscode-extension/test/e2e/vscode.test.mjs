@@ -6,7 +6,7 @@
 // palette, type an error. Screenshots go to target/e2e-artifacts/.
 
 import assert from "node:assert/strict";
-import { readFileSync } from "node:fs";
+import { readdirSync, readFileSync } from "node:fs";
 import { join } from "node:path";
 import { after, before, describe, it } from "node:test";
 
@@ -98,7 +98,11 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
             vsix: join(extensionRoot, "srtr.vsix"),
             settings: {
                 "srtr.server.path": srtrBinary(),
-                "srtr.trace.server": "messages",
+                "srtr.trace.server": "verbose",
+                // Sent to the server; samples/fig3's [repair] table wins over them.
+                "srtr.repair.penalty": 2,
+                "srtr.repair.cost": "relative",
+                "srtr.repair.timeoutMs": 5000,
                 "workbench.colorTheme": "Default Dark Modern",
                 "workbench.startupEditor": "none",
                 "workbench.tips.enabled": false,
@@ -267,6 +271,18 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
         const after = readFileSync(project, "utf8");
         assert.ok(after.startsWith(before), after);
         assert.equal(after.slice(before.length), '\n[[corrections]]\ntrace = "run1"\nt = 7\nexpect = "KICK"\n');
+        // The server reads the new project: the lens now shows the correction.
+        await page.locator(".codelens-decoration", { hasText: "run1 t=7: GOTO → KICK, expected KICK ✓" }).waitFor();
+    });
+
+    it("runs the repair from the palette and says why nothing changes", async () => {
+        await runCommand("SRTR: Repair Parameters");
+        // maxDist is repaired already and the new correction holds: the
+        // server says there is nothing to do, and the extension shows why.
+        const toast = page.locator(".notification-toast", { hasText: /SRTR: (repaired|no repair): / }).last();
+        await toast.waitFor({ timeout: 60_000 });
+        assert.match(await toast.innerText(), /SRTR: no repair: .*holds/);
+        await shot("12b-repair-command");
     });
 
     it("shows a diagnostic for a typed error", async () => {
@@ -303,5 +319,20 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
         await closeWidgets();
         await goTo({ line: 1, column: 1 });
         await shot("13-repairability-light", editorPart());
+    });
+
+    it("sends the repair settings at start and with every change of settings", () => {
+        // The protocol log ("srtr.trace.server": "verbose") of the output channel.
+        const logs = join(vscode.userData, "logs");
+        const log = readdirSync(logs, { recursive: true }).find((p) => String(p).endsWith("SRTR Language Server.log"));
+        assert.ok(log, "no log of the SRTR Language Server output");
+        const text = readFileSync(join(logs, String(log)), "utf8");
+        const repair = /"repair": \{\s*"penalty": 2,\s*"cost": "relative",\s*"timeoutMs": 5000\s*\}/;
+        const initialize = text.slice(text.indexOf("Sending request 'initialize"));
+        assert.match(initialize.slice(0, initialize.indexOf("[Trace")), /"initializationOptions": \{\s*"repair"/);
+        assert.match(initialize, repair);
+        const change = text.slice(text.indexOf("Sending notification 'workspace/didChangeConfiguration'"));
+        assert.match(change.slice(0, 600), /"settings": \{\s*"srtr": \{/);
+        assert.match(change.slice(0, 600), repair);
     });
 });
