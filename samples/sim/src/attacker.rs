@@ -4,12 +4,14 @@
 //! The robot starts at the centre spot facing the goal; the ball starts
 //! anywhere on the field, lying still or rolling in any direction. Success
 //! is a goal within ten seconds. Each state's controller:
-//! - GoTo: drive behind the ball (as seen from the goal), take it on the
-//!   dribbler, then turn towards the goal holding it;
-//! - Intercept: chase a ball rolling away, aiming at where it will be (under
-//!   the planning model's friction) and matching its velocity, and take it;
-//! - Catch: move onto the ball's path and face it, to receive it;
-//! - Kick: lunge forward with the kicker armed, steering towards the goal;
+//! - GoTo and Intercept: get just behind the ball as seen from the goal,
+//!   facing the goal, aiming at where the ball will be (under the planning
+//!   model's friction) and matching its velocity; GoTo, holding the ball on
+//!   the dribbler, turns towards the goal;
+//! - Catch: move onto the ball's path and face it, to take it on the
+//!   dribbler;
+//! - Kick: drive through the ball's contact point with the kicker armed,
+//!   turning towards the goal;
 //! - Start and End: stand still.
 //!
 //! The reality gap: the test world's ball rolls further (friction 0.3 instead
@@ -202,8 +204,9 @@ impl Behavior for Attacker {
                 kick: false,
                 dribble: true,
             },
-            Mode::GoTo => approach(&robot, ball.pos, Vector2::zeros(), to_goal),
-            Mode::Intercept => {
+            // GoTo and Intercept share the controller: aim at where the ball
+            // will be and match its velocity (zero for a ball lying still).
+            Mode::GoTo | Mode::Intercept => {
                 let lead = (ball.pos - robot.pos).norm() / PLANNING.robot_speed;
                 let future = soccer::predict(&ball, PLANNING.ball_friction, lead);
                 let speed = ball.vel.norm();
@@ -229,8 +232,13 @@ impl Behavior for Attacker {
                     dribble: true,
                 }
             }
+            // Drive through the ball's contact point, steering onto it.
             Mode::Kick => Command {
-                vel: robot.heading() * 0.6 + ball.vel,
+                vel: {
+                    let through = ball.pos - to_goal * (REACH - 0.03) - robot.pos;
+                    let distance = through.norm().max(1e-9);
+                    through / distance * 0.7 + ball.vel
+                },
                 turn_rate: soccer::turn_to(&robot, goal_angle),
                 kick: true,
                 dribble: false,

@@ -366,3 +366,580 @@ impl RateCache {
         Ok(rate)
     }
 }
+
+/// The sizes of a Figure 8 run.
+#[derive(Clone, Copy, Debug)]
+pub struct Fig8Config {
+    pub seed: u64,
+    /// Cell size (m) of the grid of initial ball positions.
+    pub cell: f64,
+    /// Initial velocity directions per position, evenly spread.
+    pub angles: usize,
+    /// The ball's initial speed (m/s).
+    pub speed: f64,
+}
+
+impl Fig8Config {
+    pub fn quick(seed: u64) -> Fig8Config {
+        Fig8Config {
+            seed,
+            cell: 1.0,
+            angles: 6,
+            speed: 1.0,
+        }
+    }
+
+    pub fn full(seed: u64) -> Fig8Config {
+        Fig8Config {
+            seed,
+            cell: 0.5,
+            angles: 12,
+            speed: 1.0,
+        }
+    }
+}
+
+/// Figure 8: attacker success by initial ball position, before and after
+/// the repair with the paper's two corrections.
+#[derive(Clone, Debug, Serialize)]
+pub struct Fig8 {
+    pub cell: f64,
+    pub angles: usize,
+    pub speed: f64,
+    /// (x, y, baseline success, repaired success) per cell.
+    pub cells: Vec<(f64, f64, f64, f64)>,
+    pub baseline: f64,
+    pub repaired: f64,
+    /// Where the ball started in the corrections' training scenarios.
+    pub corrections: Vec<(f64, f64)>,
+    pub changes: Vec<ParamChange>,
+}
+
+pub fn fig8(config: &Fig8Config, progress: Progress) -> Result<Fig8, SimError> {
+    use crate::soccer::{FIELD_HALF_LENGTH, FIELD_HALF_WIDTH};
+    let kind = MachineKind::Attacker;
+    let runner = Runner::new(Attacker)?;
+    let repaired = repair_baseline(
+        kind,
+        &runner,
+        config.seed,
+        kind.paper_corrections(),
+        200,
+        progress,
+    )?;
+    let marks = repaired
+        .corrections
+        .iter()
+        .map(|(i, _)| {
+            let s = train_scenario(&runner.behavior, config.seed, *i);
+            (s.ball.x, s.ball.y)
+        })
+        .collect();
+    let mut centres = Vec::new();
+    let nx = (2.0 * FIELD_HALF_LENGTH / config.cell).floor() as usize;
+    let ny = (2.0 * FIELD_HALF_WIDTH / config.cell).floor() as usize;
+    for ix in 0..nx {
+        for iy in 0..ny {
+            let x = -FIELD_HALF_LENGTH + config.cell * (ix as f64 + 0.5);
+            let y = -FIELD_HALF_WIDTH + config.cell * (iy as f64 + 0.5);
+            // The robot stands at the centre spot.
+            if (x * x + y * y).sqrt() > 0.3 {
+                centres.push((x, y));
+            }
+        }
+    }
+    let bar = progress.bar(
+        (2 * centres.len() * config.angles) as u64,
+        "attacker: heat map runs",
+    );
+    let baseline = runner.baseline();
+    let cells = centres
+        .par_iter()
+        .enumerate()
+        .map(|(c, &(x, y))| {
+            let scenarios: Vec<_> = (0..config.angles)
+                .map(|a| {
+                    let angle = std::f64::consts::TAU * a as f64 / config.angles as f64;
+                    let noise = Rng::derive(config.seed, (c * config.angles + a) as u64).next_u64();
+                    Attacker::scenario_at(nalgebra::Vector2::new(x, y), config.speed, angle, noise)
+                })
+                .collect();
+            let count = |params: &[f64]| -> Result<f64, SimError> {
+                let mut ok = 0;
+                for s in &scenarios {
+                    ok += runner
+                        .run(params, s, Gap::Test, crate::runner::Record::default())?
+                        .success() as usize;
+                    bar.inc(1);
+                }
+                Ok(ok as f64 / scenarios.len() as f64)
+            };
+            Ok((x, y, count(&baseline)?, count(&repaired.repair.values)?))
+        })
+        .collect::<Result<Vec<_>, SimError>>()?;
+    bar.finish_and_clear();
+    let mean = |f: fn(&(f64, f64, f64, f64)) -> f64| {
+        cells.iter().map(f).sum::<f64>() / cells.len().max(1) as f64
+    };
+    Ok(Fig8 {
+        cell: config.cell,
+        angles: config.angles,
+        speed: config.speed,
+        baseline: mean(|c| c.2),
+        repaired: mean(|c| c.3),
+        corrections: marks,
+        changes: changes(&runner, &repaired.repair),
+        cells,
+    })
+}
+
+impl Fig8 {
+    pub fn draw(&self, path: &std::path::Path) -> Result<(), SimError> {
+        let before: Vec<_> = self.cells.iter().map(|c| (c.0, c.1, c.2)).collect();
+        let after: Vec<_> = self.cells.iter().map(|c| (c.0, c.1, c.3)).collect();
+        crate::plot::heat_maps(
+            path,
+            self.cell,
+            &[
+                crate::plot::HeatMap {
+                    title: "(a) baseline parameters",
+                    cells: &before,
+                    marks: &[],
+                },
+                crate::plot::HeatMap {
+                    title: "(b) SRTR-adjusted parameters",
+                    cells: &after,
+                    marks: &self.corrections,
+                },
+            ],
+        )
+    }
+}
+
+/// The sizes of a Figure 7 run.
+#[derive(Clone, Debug)]
+pub struct Fig7Config {
+    pub seed: u64,
+    /// The training set: one correction from each of this many failed runs.
+    pub training: usize,
+    /// The numbers of corrections to try.
+    pub counts: Vec<usize>,
+    /// Random subsets per number.
+    pub subsets: usize,
+    pub scenarios: usize,
+}
+
+impl Fig7Config {
+    pub fn quick(seed: u64) -> Fig7Config {
+        Fig7Config {
+            seed,
+            training: 40,
+            counts: vec![1, 2, 4, 8, 16, 32, 40],
+            subsets: 5,
+            scenarios: 50,
+        }
+    }
+
+    pub fn full(seed: u64) -> Fig7Config {
+        Fig7Config {
+            seed,
+            training: 40,
+            counts: (1..=40).collect(),
+            subsets: 50,
+            scenarios: 150,
+        }
+    }
+}
+
+/// One trial of Figure 7.
+#[derive(Clone, Debug, Serialize)]
+pub struct Fig7Trial {
+    pub corrections: usize,
+    pub success: f64,
+    pub solve_ms: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Fig7Summary {
+    pub corrections: usize,
+    pub success_mean: f64,
+    /// The 99 % confidence interval of the mean (normal approximation).
+    pub success_ci99: (f64, f64),
+    pub solve_ms_mean: f64,
+    pub solve_ms_ci99: (f64, f64),
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Fig7 {
+    pub training: usize,
+    pub subsets: usize,
+    pub scenarios: usize,
+    pub baseline: f64,
+    pub trials: Vec<Fig7Trial>,
+    pub summary: Vec<Fig7Summary>,
+}
+
+fn mean_ci99(values: &[f64]) -> (f64, (f64, f64)) {
+    let n = values.len().max(1) as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    let half = 2.576 * (var / n).sqrt();
+    (mean, (mean - half, mean + half))
+}
+
+pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
+    let kind = MachineKind::Attacker;
+    let runner = Runner::new(Attacker)?;
+    let options = kind.options()?;
+    let baseline = runner.baseline();
+    let (training, _) = collect_corrections(
+        &runner,
+        &baseline,
+        config.seed,
+        config.training,
+        config.training * 10,
+        &options,
+        progress,
+    )?;
+    let training: Vec<Correction> = training.into_iter().map(|(_, c)| c).collect();
+    let tests = test_scenarios(&runner.behavior, config.seed, config.scenarios);
+    let available = training.len();
+    let jobs: Vec<(usize, usize)> = config
+        .counts
+        .iter()
+        .flat_map(|&n| (0..config.subsets).map(move |s| (n.min(available), s)))
+        .collect();
+    let cache = RateCache::default();
+    let bar = progress.bar(jobs.len() as u64, "attacker: Figure 7 trials");
+    let trials = jobs
+        .par_iter()
+        .map(|&(n, s)| {
+            let mut rng = Rng::derive(config.seed, (3 << 40) + (n as u64) * 1000 + s as u64);
+            let subset: Vec<Correction> = rng
+                .subset(training.len(), n)
+                .into_iter()
+                .map(|i| training[i].clone())
+                .collect();
+            let repaired = repair::repair(&runner, &baseline, &subset, &options)?;
+            let success = cache.get_or_measure(&repaired.values, || {
+                runner.success_rate_sequential(&repaired.values, &tests, Gap::Test)
+            })?;
+            bar.inc(1);
+            Ok(Fig7Trial {
+                corrections: n,
+                success,
+                solve_ms: repaired.solve_ms,
+            })
+        })
+        .collect::<Result<Vec<_>, SimError>>()?;
+    bar.finish_and_clear();
+    let mut counts: Vec<usize> = trials.iter().map(|t| t.corrections).collect();
+    counts.sort();
+    counts.dedup();
+    let summary = counts
+        .iter()
+        .map(|&n| {
+            let of = |f: fn(&Fig7Trial) -> f64| -> Vec<f64> {
+                trials
+                    .iter()
+                    .filter(|t| t.corrections == n)
+                    .map(f)
+                    .collect()
+            };
+            let (success_mean, success_ci99) = mean_ci99(&of(|t| t.success));
+            let (solve_ms_mean, solve_ms_ci99) = mean_ci99(&of(|t| t.solve_ms));
+            Fig7Summary {
+                corrections: n,
+                success_mean,
+                success_ci99,
+                solve_ms_mean,
+                solve_ms_ci99,
+            }
+        })
+        .collect();
+    Ok(Fig7 {
+        training: training.len(),
+        subsets: config.subsets,
+        scenarios: tests.len(),
+        baseline: runner.success_rate(&baseline, &tests, Gap::Test)?,
+        trials,
+        summary,
+    })
+}
+
+impl Fig7 {
+    pub fn draw(&self, path: &std::path::Path) -> Result<(), SimError> {
+        let success: Vec<(f64, f64)> = self
+            .trials
+            .iter()
+            .map(|t| (t.corrections as f64, t.success))
+            .collect();
+        let time: Vec<(f64, f64)> = self
+            .trials
+            .iter()
+            .map(|t| (t.corrections as f64, t.solve_ms / 1000.0))
+            .collect();
+        let success_mean: Vec<_> = self
+            .summary
+            .iter()
+            .map(|s| {
+                (
+                    s.corrections as f64,
+                    s.success_mean,
+                    s.success_ci99.0,
+                    s.success_ci99.1,
+                )
+            })
+            .collect();
+        let time_mean: Vec<_> = self
+            .summary
+            .iter()
+            .map(|s| {
+                (
+                    s.corrections as f64,
+                    s.solve_ms_mean / 1000.0,
+                    s.solve_ms_ci99.0 / 1000.0,
+                    s.solve_ms_ci99.1 / 1000.0,
+                )
+            })
+            .collect();
+        crate::plot::scaling(
+            path,
+            &[
+                crate::plot::Scaling {
+                    title: "(a) success rate",
+                    y_label: "success rate",
+                    points: &success,
+                    mean: &success_mean,
+                },
+                crate::plot::Scaling {
+                    title: "(b) solver time",
+                    y_label: "solver time (s)",
+                    points: &time,
+                    mean: &time_mean,
+                },
+            ],
+        )
+    }
+}
+
+/// The sizes of a Table 1 run.
+#[derive(Clone, Copy, Debug)]
+pub struct Table1Config {
+    pub seed: u64,
+    /// Grid levels per parameter.
+    pub levels: usize,
+    /// Training scenarios each grid point is simulated on (the paper: 13).
+    pub training: usize,
+    pub scenarios: usize,
+}
+
+impl Table1Config {
+    pub fn quick(seed: u64) -> Table1Config {
+        Table1Config {
+            seed,
+            levels: 3,
+            training: 13,
+            scenarios: 100,
+        }
+    }
+
+    pub fn full(seed: u64) -> Table1Config {
+        Table1Config {
+            seed,
+            levels: 5,
+            training: 13,
+            scenarios: 2000,
+        }
+    }
+}
+
+/// The attacker's parameters that decide transitions into Kick: the ones
+/// Table 1's grid search covers.
+pub const KICK_PARAMS: [&str; 6] = [
+    "kickDist",
+    "aimMargin",
+    "kickWidth",
+    "maxTurnRate",
+    "interceptAimMargin",
+    "maxRelSpeed",
+];
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Table1Method {
+    pub method: String,
+    pub success: f64,
+    pub cpu_seconds: Option<f64>,
+    pub params: Vec<ParamChange>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Table1 {
+    pub levels: usize,
+    pub grid_points: usize,
+    pub training: usize,
+    pub scenarios: usize,
+    pub methods: Vec<Table1Method>,
+    /// CPU seconds the grid search would take at finer grids, at the
+    /// measured cost per grid point: (levels, points, CPU hours).
+    pub extrapolation: Vec<(usize, f64, f64)>,
+    pub srtr_solver_ms: f64,
+    pub srtr_oracle_cpu_seconds: f64,
+}
+
+pub fn table1(config: &Table1Config, progress: Progress) -> Result<Table1, SimError> {
+    let kind = MachineKind::Attacker;
+    let runner = Runner::new(Attacker)?;
+    let baseline = runner.baseline();
+    let tests = test_scenarios(&runner.behavior, config.seed, config.scenarios);
+    let ids = KICK_PARAMS
+        .iter()
+        .map(|name| {
+            runner
+                .machine
+                .param_named(name)
+                .ok_or_else(|| SimError(format!("the attacker has no parameter `{name}`")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let axes: Vec<Vec<f64>> = ids
+        .iter()
+        .map(|&id| {
+            let p = runner.machine.param(id);
+            let (lo, hi) = p.bounds.map_or((0.0, 2.0 * p.value), |b| (b.lo, b.hi));
+            (0..config.levels)
+                .map(|k| lo + (hi - lo) * (k as f64 + 0.5) / config.levels as f64)
+                .collect()
+        })
+        .collect();
+    let points = axes.iter().map(Vec::len).product::<usize>();
+    let training: Vec<_> = (0..config.training)
+        .map(|i| train_scenario(&runner.behavior, config.seed, i))
+        .collect();
+    let bar = progress.bar(points as u64, "attacker: grid search");
+    let (best, grid_cpu) = crate::cpu::measure(|| {
+        (0..points)
+            .into_par_iter()
+            .map(|index| {
+                let mut params = baseline.clone();
+                let mut rest = index;
+                for (axis, &id) in axes.iter().zip(&ids) {
+                    params[id.index()] = axis[rest % axis.len()];
+                    rest /= axis.len();
+                }
+                let rate = runner.success_rate_sequential(&params, &training, Gap::Test);
+                bar.inc(1);
+                rate.map(|r| (r, index, params))
+            })
+            .try_reduce_with(|a, b| {
+                // The best rate; ties go to the lower index, so the result
+                // does not depend on the order the threads finish in.
+                Ok(if b.0 > a.0 || (b.0 == a.0 && b.1 < a.1) {
+                    b
+                } else {
+                    a
+                })
+            })
+    });
+    bar.finish_and_clear();
+    let (_, _, grid_params) = best.ok_or_else(|| SimError("the grid is empty".to_owned()))??;
+    let (repaired, srtr_cpu) = crate::cpu::measure(|| {
+        repair_baseline(
+            kind,
+            &runner,
+            config.seed,
+            kind.paper_corrections(),
+            200,
+            Progress::hidden(),
+        )
+    });
+    let repaired = repaired?;
+    let as_changes = |values: &[f64]| -> Vec<ParamChange> {
+        ids.iter()
+            .map(|&id| ParamChange {
+                param: runner.machine.param(id).name.clone(),
+                old: baseline[id.index()],
+                new: values[id.index()],
+            })
+            .collect()
+    };
+    let bar = progress.bar(3 * tests.len() as u64, "attacker: test runs");
+    let methods = vec![
+        Table1Method {
+            method: "initial parameters".to_owned(),
+            success: rate_with_bar(&runner, &baseline, &tests, Gap::Test, &bar)?,
+            cpu_seconds: None,
+            params: as_changes(&baseline),
+        },
+        Table1Method {
+            method: format!(
+                "exhaustive search ({} levels, {points} points)",
+                config.levels
+            ),
+            success: rate_with_bar(&runner, &grid_params, &tests, Gap::Test, &bar)?,
+            cpu_seconds: Some(grid_cpu),
+            params: as_changes(&grid_params),
+        },
+        Table1Method {
+            method: format!("SRTR ({} corrections)", repaired.corrections.len()),
+            success: rate_with_bar(&runner, &repaired.repair.values, &tests, Gap::Test, &bar)?,
+            cpu_seconds: Some(repaired.repair.solve_ms / 1000.0),
+            params: as_changes(&repaired.repair.values),
+        },
+    ];
+    bar.finish_and_clear();
+    let per_point = grid_cpu / points.max(1) as f64;
+    let extrapolation = [10usize, 20, 50]
+        .iter()
+        .map(|&levels| {
+            let n = (levels as f64).powi(KICK_PARAMS.len() as i32);
+            (levels, n, n * per_point / 3600.0)
+        })
+        .collect();
+    Ok(Table1 {
+        levels: config.levels,
+        grid_points: points,
+        training: config.training,
+        scenarios: tests.len(),
+        methods,
+        extrapolation,
+        srtr_solver_ms: repaired.repair.solve_ms,
+        srtr_oracle_cpu_seconds: srtr_cpu,
+    })
+}
+
+/// The success rates, in the tuning and the test world, of `kind`'s
+/// parameters with `overrides` applied.
+pub fn evaluate(
+    kind: MachineKind,
+    overrides: &[(String, f64)],
+    seed: u64,
+    scenarios: usize,
+) -> Result<(f64, f64), SimError> {
+    fn rates<B: Behavior>(
+        runner: Runner<B>,
+        overrides: &[(String, f64)],
+        seed: u64,
+        scenarios: usize,
+    ) -> Result<(f64, f64), SimError> {
+        let mut params = runner.baseline();
+        for (name, value) in overrides {
+            let id = runner.machine.param_named(name).ok_or_else(|| {
+                SimError(format!(
+                    "the {} has no parameter `{name}`",
+                    runner.behavior.name()
+                ))
+            })?;
+            params[id.index()] = *value;
+        }
+        let tests = test_scenarios(&runner.behavior, seed, scenarios);
+        Ok((
+            runner.success_rate(&params, &tests, Gap::Tuning)?,
+            runner.success_rate(&params, &tests, Gap::Test)?,
+        ))
+    }
+    match kind {
+        MachineKind::Attacker => rates(Runner::new(Attacker)?, overrides, seed, scenarios),
+        MachineKind::Deflector => rates(Runner::new(Deflector)?, overrides, seed, scenarios),
+        MachineKind::Docker => rates(Runner::new(Docker)?, overrides, seed, scenarios),
+    }
+}

@@ -12,11 +12,13 @@
 //! repairs; this crate only calls it.
 
 pub mod attacker;
+pub mod cpu;
 pub mod deflector;
 pub mod docker;
 pub mod experiments;
 pub mod export;
 pub mod oracle;
+pub mod plot;
 pub mod progress;
 pub mod repair;
 pub mod rng;

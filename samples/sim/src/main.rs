@@ -57,6 +57,53 @@ enum Command {
         #[arg(long)]
         scenarios: Option<usize>,
     },
+    /// Figure 8: attacker success over initial ball positions, before and
+    /// after the repair, as an SVG heat map.
+    Fig8 {
+        #[command(flatten)]
+        common: Common,
+        /// Where to write the figure.
+        #[arg(long, default_value = "docs/results/fig8.svg")]
+        out: PathBuf,
+    },
+    /// Figure 7: success rate and solver time against the number of
+    /// corrections (random subsets of a training set), as an SVG plot.
+    Fig7 {
+        #[command(flatten)]
+        common: Common,
+        #[arg(long, default_value = "docs/results/fig7.svg")]
+        out: PathBuf,
+        /// Random subsets per number of corrections (default: 5 quick, 50
+        /// full).
+        #[arg(long)]
+        subsets: Option<usize>,
+        /// Test scenarios (default: 50 quick, 150 full).
+        #[arg(long)]
+        scenarios: Option<usize>,
+    },
+    /// Table 1: SRTR versus exhaustive grid search over the attacker's
+    /// kick-related parameters.
+    Table1 {
+        #[command(flatten)]
+        common: Common,
+        /// Grid levels per parameter (default: 3 quick, 5 full).
+        #[arg(long)]
+        levels: Option<usize>,
+        /// Test scenarios (default: 100 quick, 2000 full).
+        #[arg(long)]
+        scenarios: Option<usize>,
+    },
+    /// The success rate of a machine's parameters (the source's, with
+    /// `--set NAME=VALUE` overrides) in the tuning and the test world.
+    Eval {
+        machine: MachineKind,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value_t = 500)]
+        scenarios: usize,
+    },
     /// Find corrections with the oracle and write them, with their traces
     /// (MCAP), into a sample's folder and srtr.toml.
     Corrections {
@@ -141,26 +188,170 @@ fn run(command: Command) -> Result<(), String> {
                     );
                 }
                 for row in &rows {
-                    let changes: Vec<String> = row
-                        .changes
-                        .iter()
-                        .map(|c| format!("{} {} → {}", c.param, c.old, c.new))
-                        .collect();
                     println!(
                         "{}: {} ({}); baseline in the tuning world {:.1}%; oracle {:.0} ms, repair {:.2} ms",
                         row.machine.name(),
                         row.status,
-                        if changes.is_empty() {
-                            "no change".to_owned()
-                        } else {
-                            changes.join(", ")
-                        },
+                        describe(&row.changes),
                         100.0 * row.baseline_tuning_world,
                         row.oracle_ms,
                         row.solve_ms
                     );
                 }
             }
+            Ok(())
+        }
+        Command::Fig8 { common, out } => {
+            let config = if common.quick {
+                experiments::Fig8Config::quick(common.seed)
+            } else {
+                experiments::Fig8Config::full(common.seed)
+            };
+            let json = common.format == Format::Json;
+            let fig = experiments::fig8(&config, Progress::new(json)).map_err(|e| e.to_string())?;
+            create_parent(&out)?;
+            fig.draw(&out).map_err(|e| e.to_string())?;
+            if json {
+                print_json(&fig)?;
+            } else {
+                println!(
+                    "Figure 8: {} positions × {} directions at {} m/s; success {:.1}% → {:.1}% ({}); wrote {}",
+                    fig.cells.len(),
+                    fig.angles,
+                    fig.speed,
+                    100.0 * fig.baseline,
+                    100.0 * fig.repaired,
+                    describe(&fig.changes),
+                    out.display()
+                );
+            }
+            Ok(())
+        }
+        Command::Fig7 {
+            common,
+            out,
+            subsets,
+            scenarios,
+        } => {
+            let mut config = if common.quick {
+                experiments::Fig7Config::quick(common.seed)
+            } else {
+                experiments::Fig7Config::full(common.seed)
+            };
+            if let Some(n) = subsets {
+                config.subsets = n;
+            }
+            if let Some(n) = scenarios {
+                config.scenarios = n;
+            }
+            let json = common.format == Format::Json;
+            let fig = experiments::fig7(&config, Progress::new(json)).map_err(|e| e.to_string())?;
+            create_parent(&out)?;
+            fig.draw(&out).map_err(|e| e.to_string())?;
+            if json {
+                print_json(&fig)?;
+            } else {
+                println!(
+                    "Figure 7: {} training corrections, {} subsets each, {} test scenarios; baseline {:.1}%",
+                    fig.training,
+                    fig.subsets,
+                    fig.scenarios,
+                    100.0 * fig.baseline
+                );
+                println!(
+                    "{:>11} {:>9} {:>17} {:>12}",
+                    "corrections", "success", "99% CI", "solver ms"
+                );
+                for s in &fig.summary {
+                    println!(
+                        "{:>11} {:>8.1}% {:>7.1}%–{:>5.1}% {:>12.3}",
+                        s.corrections,
+                        100.0 * s.success_mean,
+                        100.0 * s.success_ci99.0,
+                        100.0 * s.success_ci99.1,
+                        s.solve_ms_mean
+                    );
+                }
+                println!("wrote {}", out.display());
+            }
+            Ok(())
+        }
+        Command::Table1 {
+            common,
+            levels,
+            scenarios,
+        } => {
+            let mut config = if common.quick {
+                experiments::Table1Config::quick(common.seed)
+            } else {
+                experiments::Table1Config::full(common.seed)
+            };
+            if let Some(n) = levels {
+                config.levels = n;
+            }
+            if let Some(n) = scenarios {
+                config.scenarios = n;
+            }
+            let json = common.format == Format::Json;
+            let table =
+                experiments::table1(&config, Progress::new(json)).map_err(|e| e.to_string())?;
+            if json {
+                print_json(&table)?;
+            } else {
+                println!(
+                    "Table 1: {} test scenarios; grid of {} levels over {} parameters, each point simulated on {} training scenarios",
+                    table.scenarios,
+                    table.levels,
+                    experiments::KICK_PARAMS.len(),
+                    table.training
+                );
+                println!("{:<44} {:>8} {:>14}", "method", "success", "CPU time");
+                for m in &table.methods {
+                    let cpu = match m.cpu_seconds {
+                        Some(s) if s < 1.0 => format!("{:.1} ms", s * 1000.0),
+                        Some(s) => format!("{s:.1} s"),
+                        None => "—".to_owned(),
+                    };
+                    println!("{:<44} {:>7.1}% {:>14}", m.method, 100.0 * m.success, cpu);
+                }
+                println!(
+                    "SRTR's oracle (finding the corrections in simulation) took {:.1} CPU s",
+                    table.srtr_oracle_cpu_seconds
+                );
+                for (levels, points, hours) in &table.extrapolation {
+                    println!(
+                        "a grid of {levels} levels ({points:.2e} points) would take {hours:.1} CPU hours"
+                    );
+                }
+            }
+            Ok(())
+        }
+        Command::Eval {
+            machine,
+            set,
+            seed,
+            scenarios,
+        } => {
+            let overrides = set
+                .iter()
+                .map(|s| {
+                    let (name, value) = s
+                        .split_once('=')
+                        .ok_or_else(|| format!("`--set {s}`: expected NAME=VALUE"))?;
+                    let value: f64 = value
+                        .parse()
+                        .map_err(|_| format!("`--set {s}`: `{value}` is not a number"))?;
+                    Ok((name.to_owned(), value))
+                })
+                .collect::<Result<Vec<_>, String>>()?;
+            let (tuning, test) = experiments::evaluate(machine, &overrides, seed, scenarios)
+                .map_err(|e| e.to_string())?;
+            println!(
+                "{}: success {:.1}% in the tuning world, {:.1}% in the test world ({scenarios} scenarios)",
+                machine.name(),
+                100.0 * tuning,
+                100.0 * test
+            );
             Ok(())
         }
         Command::Corrections {
@@ -183,4 +374,32 @@ fn run(command: Command) -> Result<(), String> {
             Ok(())
         }
     }
+}
+
+fn print_json(value: &impl serde::Serialize) -> Result<(), String> {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(value).map_err(|e| e.to_string())?
+    );
+    Ok(())
+}
+
+fn create_parent(path: &std::path::Path) -> Result<(), String> {
+    match path.parent() {
+        Some(dir) if !dir.as_os_str().is_empty() => {
+            std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))
+        }
+        _ => Ok(()),
+    }
+}
+
+fn describe(changes: &[experiments::ParamChange]) -> String {
+    if changes.is_empty() {
+        return "no change".to_owned();
+    }
+    changes
+        .iter()
+        .map(|c| format!("{} {} → {}", c.param, c.old, c.new))
+        .collect::<Vec<_>>()
+        .join(", ")
 }

@@ -320,6 +320,24 @@ impl<B: Behavior> Runner<B> {
         Ok(successes as f64 / scenarios.len() as f64)
     }
 
+    /// [`Runner::success_rate`] on the calling thread, for callers that
+    /// parallelise over something else.
+    pub fn success_rate_sequential(
+        &self,
+        params: &[f64],
+        scenarios: &[B::Scenario],
+        gap: Gap,
+    ) -> Result<f64, SimError> {
+        if scenarios.is_empty() {
+            return Ok(0.0);
+        }
+        let mut successes = 0;
+        for s in scenarios {
+            successes += self.run(params, s, gap, Record::default())?.success() as usize;
+        }
+        Ok(successes as f64 / scenarios.len() as f64)
+    }
+
     /// The step as a SPEC §5 trace element, stamped at `t · dt` seconds.
     pub fn element(&self, step: &Step) -> TraceElement {
         let convert = |value: &Value| match *value {
