@@ -925,12 +925,8 @@ async fn requests_for_documents_not_open_answer_nothing() {
 async fn watched_project_and_trace_files_reload() {
     let (mut client, _dir, root, machine, project) = fig3(full_capabilities()).await;
     // The server asked to watch the project files and traces.
-    let registration = client
-        .server_requests
-        .iter()
-        .find(|r| r["method"] == "client/registerCapability")
-        .expect("a registration")
-        .clone();
+    // Sent from a task after `initialized`: wait for it.
+    let registration = client.server_request("client/registerCapability").await;
     let watchers = &registration["params"]["registrations"][0]["registerOptions"]["watchers"];
     assert_eq!(watchers[0]["globPattern"], "**/srtr.toml");
 
@@ -1124,4 +1120,28 @@ async fn the_newest_project_text_wins_whatever_order_reloads_finish_in() {
         )
         .await;
     assert_eq!(lenses.as_array().expect("lenses").len(), 2);
+}
+
+#[tokio::test]
+async fn the_selection_shows_the_recorded_state_while_the_machine_has_errors() {
+    let (mut client, _dir, _root, machine, _) = fig3(full_capabilities()).await;
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({ "textDocument": { "uri": machine, "version": 2 }, "contentChanges": [{ "text": FIG3.replace("return END;", "return END") }] }),
+        )
+        .await;
+    client.diagnostics_of(&machine, 2).await;
+    let status = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "t": 2 }] }),
+        )
+        .await;
+    assert_eq!(status["state"], "GOTO");
+    assert_eq!(
+        status["summary"],
+        Value::Null,
+        "no summary without a runnable machine"
+    );
 }

@@ -85,7 +85,11 @@ pub fn selection_status(snapshot: &MachineSnapshot) -> Value {
     json!({
         "trace": selection.as_ref().map(|s| s.trace.clone()),
         "t": selection.as_ref().map(|s| s.t),
-        "state": snapshot.moment().map(|m| m.recorded),
+        // The state the trace records, whether or not the machine has errors.
+        "state": selection
+            .as_ref()
+            .and_then(|s| snapshot.session()?.element(&s.trace, s.t).ok().flatten())
+            .map(|e| e.state),
         "summary": summary,
     })
 }

@@ -146,6 +146,21 @@ impl<R: AsyncRead + Unpin, W: AsyncWrite + Unpin> TestClient<R, W> {
         }
     }
 
+    /// Waits for a request `method` from the server (one already received
+    /// counts; it is answered either way).
+    pub async fn server_request(&mut self, method: &str) -> Value {
+        loop {
+            if let Some(request) = self.server_requests.iter().find(|r| r["method"] == method) {
+                return request.clone();
+            }
+            let message = self
+                .receive()
+                .await
+                .expect("the server sends it before closing");
+            self.dispatch(message).await;
+        }
+    }
+
     /// The diagnostics published for `uri` next (the newest first if some
     /// are already in).
     pub async fn diagnostics(&mut self, uri: &str) -> Vec<Value> {
