@@ -11,7 +11,7 @@
 //! otherwise is a failed docking.
 //!
 //! The reality gap: the test robot's wheels slip more (angular acceleration
-//! 6 instead of 20 rad/s²) and its localisation lags by 2 ticks (0.1 s).
+//! 6 instead of 20 rad/s²) and its localisation lags by 3 ticks (0.15 s).
 //! Turning in place then overshoots the tuning world's narrow dead band on
 //! every try, and the robot rocks between S1Left and S1Right for ever.
 
@@ -45,7 +45,7 @@ pub const TUNING_PHYSICS: Physics = Physics {
 pub const TEST_PHYSICS: Physics = Physics {
     accel: 1.0,
     turn_accel: 6.0,
-    latency: 2,
+    latency: 3,
 };
 
 #[derive(Clone, Copy, Debug, PartialEq)]
