@@ -166,6 +166,9 @@ pub struct Table2Row {
     pub baseline: f64,
     pub repaired: f64,
     pub corrections: usize,
+    /// How many of them the repaired parameters satisfy (the repair may
+    /// leave one violated when it costs more than the penalty H).
+    pub satisfied: usize,
     pub scenarios: usize,
     /// The baseline in the world it was tuned in, on the same scenarios.
     pub baseline_tuning_world: f64,
@@ -286,6 +289,12 @@ fn table2_row<B: Behavior>(
         baseline: rate(&baseline, Gap::Test)?,
         repaired: rate(&repaired.repair.values, Gap::Test)?,
         corrections: repaired.corrections.len(),
+        satisfied: repaired
+            .repair
+            .corrections
+            .iter()
+            .filter(|c| c.satisfied)
+            .count(),
         scenarios: tests.len(),
         baseline_tuning_world: rate(&baseline, Gap::Tuning)?,
         changes: changes(&runner, &repaired.repair),

@@ -189,10 +189,12 @@ fn run(command: Command) -> Result<(), String> {
                 }
                 for row in &rows {
                     println!(
-                        "{}: {} ({}); baseline in the tuning world {:.1}%; oracle {:.0} ms, repair {:.2} ms",
+                        "{}: {} ({}); {} of {} corrections satisfied; baseline in the tuning world {:.1}%; oracle {:.0} ms, repair {:.2} ms",
                         row.machine.name(),
                         row.status,
                         describe(&row.changes),
+                        row.satisfied,
+                        row.corrections,
                         100.0 * row.baseline_tuning_world,
                         row.oracle_ms,
                         row.solve_ms
