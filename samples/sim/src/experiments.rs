@@ -930,16 +930,7 @@ pub fn evaluate(
         seed: u64,
         scenarios: usize,
     ) -> Result<(f64, f64), SimError> {
-        let mut params = runner.baseline();
-        for (name, value) in overrides {
-            let id = runner.machine.param_named(name).ok_or_else(|| {
-                SimError(format!(
-                    "the {} has no parameter `{name}`",
-                    runner.behavior.name()
-                ))
-            })?;
-            params[id.index()] = *value;
-        }
+        let params = with_overrides(&runner, overrides)?;
         let tests = test_scenarios(&runner.behavior, seed, scenarios);
         Ok((
             runner.success_rate(&params, &tests, Gap::Tuning)?,
@@ -951,4 +942,22 @@ pub fn evaluate(
         MachineKind::Deflector => rates(Runner::new(Deflector)?, overrides, seed, scenarios),
         MachineKind::Docker => rates(Runner::new(Docker)?, overrides, seed, scenarios),
     }
+}
+
+/// The baseline parameters with `overrides` (by name) applied.
+pub fn with_overrides<B: Behavior>(
+    runner: &Runner<B>,
+    overrides: &[(String, f64)],
+) -> Result<Vec<f64>, SimError> {
+    let mut params = runner.baseline();
+    for (name, value) in overrides {
+        let id = runner.machine.param_named(name).ok_or_else(|| {
+            SimError(format!(
+                "the {} has no parameter `{name}`",
+                runner.behavior.name()
+            ))
+        })?;
+        params[id.index()] = *value;
+    }
+    Ok(params)
 }

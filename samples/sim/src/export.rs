@@ -16,6 +16,65 @@ use crate::experiments::{self, MachineKind};
 use crate::progress::Progress;
 use crate::runner::{Behavior, Runner, SimError};
 
+/// Runs one episode of `kind` (test scenario `index` of `seed`, in `gap`'s
+/// world, with `overrides` on the baseline parameters) and writes its trace
+/// to `path` (`.mcap` or `.jsonl`); returns whether it succeeded and how
+/// many ticks it ran.
+pub fn write_episode(
+    kind: MachineKind,
+    path: &Path,
+    seed: u64,
+    index: usize,
+    gap: crate::runner::Gap,
+    overrides: &[(String, f64)],
+) -> Result<(bool, u64), SimError> {
+    fn write<B: Behavior>(
+        runner: &Runner<B>,
+        path: &Path,
+        seed: u64,
+        index: usize,
+        gap: crate::runner::Gap,
+        overrides: &[(String, f64)],
+    ) -> Result<(bool, u64), SimError> {
+        let params = experiments::with_overrides(runner, overrides)?;
+        let scenario = experiments::test_scenarios(&runner.behavior, seed, index + 1)
+            .pop()
+            .ok_or_else(|| SimError("no scenario".to_owned()))?;
+        let record = crate::runner::Record {
+            steps: true,
+            worlds: false,
+        };
+        let episode = runner.run(&params, &scenario, gap, record)?;
+        write_trace(runner, path, &episode.steps)?;
+        Ok((episode.success(), episode.ticks))
+    }
+    match kind {
+        MachineKind::Attacker => write(&Runner::new(Attacker)?, path, seed, index, gap, overrides),
+        MachineKind::Deflector => {
+            write(&Runner::new(Deflector)?, path, seed, index, gap, overrides)
+        }
+        MachineKind::Docker => write(&Runner::new(Docker)?, path, seed, index, gap, overrides),
+    }
+}
+
+/// Writes `steps` as a trace of `runner`'s machine, in the format of
+/// `path`'s extension.
+pub fn write_trace<B: Behavior>(
+    runner: &Runner<B>,
+    path: &Path,
+    steps: &[crate::runner::Step],
+) -> Result<(), SimError> {
+    let io = |e: &dyn std::fmt::Display| SimError(format!("{}: {e}", path.display()));
+    let format =
+        TraceFormat::from_path(path).ok_or_else(|| io(&"expected a `.mcap` or `.jsonl` file"))?;
+    let mut writer = TraceWriter::create(path, format, None, Some(element_schema(&runner.machine)))
+        .map_err(|e| io(&e))?;
+    for step in steps {
+        writer.write(&runner.element(step)).map_err(|e| io(&e))?;
+    }
+    writer.finish().map_err(|e| io(&e))
+}
+
 /// Finds `count` corrections for `kind`'s baseline and writes them into
 /// the sample folder `out`; returns one line per file written.
 pub fn write_corrections(
@@ -63,19 +122,7 @@ fn write_for<B: Behavior>(
     toml.push_str("\n\n[traces]\n");
     for (_, c) in &corrections {
         let path = traces.join(format!("{}.mcap", c.trace));
-        let mut writer = TraceWriter::create(
-            &path,
-            TraceFormat::Mcap,
-            None,
-            Some(element_schema(&runner.machine)),
-        )
-        .map_err(|e| io("trace", &e))?;
-        for step in &c.found.steps {
-            writer
-                .write(&runner.element(step))
-                .map_err(|e| io("trace", &e))?;
-        }
-        writer.finish().map_err(|e| io("trace", &e))?;
+        write_trace(runner, &path, &c.found.steps)?;
         lines.push(format!("wrote {}", path.display()));
         let _ = writeln!(toml, "{} = \"traces/{}.mcap\"", c.trace, c.trace);
     }

@@ -104,6 +104,23 @@ enum Command {
         #[arg(long, default_value_t = 500)]
         scenarios: usize,
     },
+    /// Run one test scenario and write its trace (MCAP or JSON Lines, by
+    /// the extension).
+    Episode {
+        machine: MachineKind,
+        /// Which test scenario of the seed.
+        #[arg(long, default_value_t = 0)]
+        scenario: usize,
+        /// Run in the tuning world instead of the test world.
+        #[arg(long)]
+        tuning: bool,
+        #[arg(long = "set", value_name = "NAME=VALUE")]
+        set: Vec<String>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Find corrections with the oracle and write them, with their traces
     /// (MCAP), into a sample's folder and srtr.toml.
     Corrections {
@@ -328,24 +345,37 @@ fn run(command: Command) -> Result<(), String> {
             }
             Ok(())
         }
+        Command::Episode {
+            machine,
+            scenario,
+            tuning,
+            set,
+            seed,
+            out,
+        } => {
+            let gap = if tuning {
+                srtr_sim::runner::Gap::Tuning
+            } else {
+                srtr_sim::runner::Gap::Test
+            };
+            let (success, ticks) =
+                export::write_episode(machine, &out, seed, scenario, gap, &overrides(&set)?)
+                    .map_err(|e| e.to_string())?;
+            println!(
+                "{} test scenario {scenario}: {} after {ticks} ticks; wrote {}",
+                machine.name(),
+                if success { "success" } else { "failure" },
+                out.display()
+            );
+            Ok(())
+        }
         Command::Eval {
             machine,
             set,
             seed,
             scenarios,
         } => {
-            let overrides = set
-                .iter()
-                .map(|s| {
-                    let (name, value) = s
-                        .split_once('=')
-                        .ok_or_else(|| format!("`--set {s}`: expected NAME=VALUE"))?;
-                    let value: f64 = value
-                        .parse()
-                        .map_err(|_| format!("`--set {s}`: `{value}` is not a number"))?;
-                    Ok((name.to_owned(), value))
-                })
-                .collect::<Result<Vec<_>, String>>()?;
+            let overrides = overrides(&set)?;
             let (tuning, test) = experiments::evaluate(machine, &overrides, seed, scenarios)
                 .map_err(|e| e.to_string())?;
             println!(
@@ -404,4 +434,19 @@ fn describe(changes: &[experiments::ParamChange]) -> String {
         .map(|c| format!("{} {} → {}", c.param, c.old, c.new))
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// `--set NAME=VALUE` arguments.
+fn overrides(set: &[String]) -> Result<Vec<(String, f64)>, String> {
+    set.iter()
+        .map(|s| {
+            let (name, value) = s
+                .split_once('=')
+                .ok_or_else(|| format!("`--set {s}`: expected NAME=VALUE"))?;
+            let value: f64 = value
+                .parse()
+                .map_err(|_| format!("`--set {s}`: `{value}` is not a number"))?;
+            Ok((name.to_owned(), value))
+        })
+        .collect()
 }

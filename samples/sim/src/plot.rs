@@ -130,6 +130,7 @@ pub fn scaling(path: &Path, panels: &[Scaling<'_>]) -> Result<(), SimError> {
             .map_err(error)?;
         chart
             .configure_mesh()
+            .light_line_style(WHITE)
             .x_desc("number of corrections")
             .y_desc(panel.y_label)
             .draw()
