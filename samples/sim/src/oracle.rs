@@ -158,3 +158,72 @@ fn repairable<B: Behavior>(
     .map_err(|e| SimError(format!("{} oracle: {e}", runner.behavior.name())))?;
     Ok(outcome.corrections.iter().all(|c| c.satisfied))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::deflector::Deflector;
+    use crate::experiments::{self, MachineKind};
+
+    #[test]
+    fn a_correction_saves_its_episode() {
+        let runner = Runner::new(Deflector).expect("the deflector binds");
+        let options = MachineKind::Deflector
+            .options()
+            .expect("its srtr.toml parses");
+        let params = runner.baseline();
+        let mut saw_correction = false;
+        for i in 0..20 {
+            let scenario = experiments::train_scenario(&runner.behavior, 1, i);
+            let found = find(&runner, &params, &scenario, Gap::Test, &options).expect("runs");
+            let episode = runner
+                .run(&params, &scenario, Gap::Test, Record::default())
+                .expect("runs");
+            match found {
+                None => {}
+                Some(found) => {
+                    assert!(!episode.success());
+                    assert_ne!(found.expected, found.actual);
+                    assert!(found.t >= found.first_t);
+                    assert!(found.t < found.first_t + found.stretch as u64);
+                    // Forcing the correction alone turns the failure into a
+                    // success.
+                    let whole = runner
+                        .run(
+                            &params,
+                            &scenario,
+                            Gap::Test,
+                            Record {
+                                steps: false,
+                                worlds: true,
+                            },
+                        )
+                        .expect("runs");
+                    let i = found.t as usize;
+                    let replay = runner
+                        .run_from(
+                            &params,
+                            whole.worlds[i].clone(),
+                            whole.states[i],
+                            found.t,
+                            Some((found.t, found.expected)),
+                            Record::default(),
+                        )
+                        .expect("replays");
+                    assert!(replay.success());
+                    saw_correction = true;
+                }
+            }
+        }
+        assert!(saw_correction);
+        // In the tuning world the baseline works, so there is nothing to correct.
+        let scenario = experiments::train_scenario(&runner.behavior, 1, 0);
+        let tuned = runner
+            .run(&params, &scenario, Gap::Tuning, Record::default())
+            .expect("runs");
+        if tuned.success() {
+            let found = find(&runner, &params, &scenario, Gap::Tuning, &options).expect("runs");
+            assert!(found.is_none());
+        }
+    }
+}
