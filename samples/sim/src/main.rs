@@ -1,6 +1,8 @@
 //! The `srtr-sim` binary: the SRTR paper's experiments as subcommands
-//! (`table2`, `table1`, `fig7`, `fig8`) and `corrections`, which writes an
-//! oracle's corrections and their traces into a sample's `srtr.toml`.
+//! (`table2`, `table1`, `fig7`, `fig8`); `corrections`, which writes an
+//! oracle's corrections and their traces into a sample's `srtr.toml`;
+//! `eval`, which measures parameter values; and `episode`, which records
+//! one run as a trace.
 //!
 //! Argument parsing and printing only; the work is in the library.
 
