@@ -14,6 +14,7 @@ use std::collections::HashMap;
 use std::sync::Mutex;
 use std::time::Instant;
 
+use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::Serialize;
 use srtr_core::repair::Options;
@@ -282,7 +283,7 @@ fn table2_row<B: Behavior>(
         3 * tests.len() as u64,
         &format!("{}: test runs", kind.name()),
     );
-    let rate = |params: &[f64], gap| rate_with_bar(&runner, params, &tests, gap, &bar);
+    let rate = |params: &[f64], gap| success_rate(&runner, params, &tests, gap, &bar);
     let row = Table2Row {
         machine: kind,
         params: runner.machine.params.len(),
@@ -329,13 +330,14 @@ pub fn changes<B: Behavior>(
         .collect()
 }
 
-/// [`Runner::success_rate`], advancing `bar` once per episode.
-pub fn rate_with_bar<B: Behavior>(
+/// The success rate of `params` on `scenarios` in `gap`'s world, the
+/// episodes in parallel, advancing `bar` once per episode.
+pub fn success_rate<B: Behavior>(
     runner: &Runner<B>,
     params: &[f64],
     scenarios: &[B::Scenario],
     gap: Gap,
-    bar: &indicatif::ProgressBar,
+    bar: &ProgressBar,
 ) -> Result<f64, SimError> {
     if scenarios.is_empty() {
         return Ok(0.0);
@@ -631,7 +633,7 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
                 .collect();
             let repaired = repair::repair(&runner, &baseline, &subset, &options)?;
             let success = cache.get_or_measure(&repaired.values, || {
-                runner.success_rate_sequential(&repaired.values, &tests, Gap::Test)
+                runner.success_rate(&repaired.values, &tests, Gap::Test)
             })?;
             bar.inc(1);
             Ok(Fig7Trial {
@@ -670,7 +672,13 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
         training: training.len(),
         subsets: config.subsets,
         scenarios: tests.len(),
-        baseline: runner.success_rate(&baseline, &tests, Gap::Test)?,
+        baseline: success_rate(
+            &runner,
+            &baseline,
+            &tests,
+            Gap::Test,
+            &ProgressBar::hidden(),
+        )?,
         trials,
         summary,
     })
@@ -835,7 +843,7 @@ pub fn table1(config: &Table1Config, progress: Progress) -> Result<Table1, SimEr
                     params[id.index()] = axis[rest % axis.len()];
                     rest /= axis.len();
                 }
-                let rate = runner.success_rate_sequential(&params, &training, Gap::Test);
+                let rate = runner.success_rate(&params, &training, Gap::Test);
                 bar.inc(1);
                 rate.map(|r| (r, index, params))
             })
@@ -875,7 +883,7 @@ pub fn table1(config: &Table1Config, progress: Progress) -> Result<Table1, SimEr
     let methods = vec![
         Table1Method {
             method: "initial parameters".to_owned(),
-            success: rate_with_bar(&runner, &baseline, &tests, Gap::Test, &bar)?,
+            success: success_rate(&runner, &baseline, &tests, Gap::Test, &bar)?,
             cpu_seconds: None,
             params: as_changes(&baseline),
         },
@@ -884,13 +892,13 @@ pub fn table1(config: &Table1Config, progress: Progress) -> Result<Table1, SimEr
                 "exhaustive search ({} levels, {points} points)",
                 config.levels
             ),
-            success: rate_with_bar(&runner, &grid_params, &tests, Gap::Test, &bar)?,
+            success: success_rate(&runner, &grid_params, &tests, Gap::Test, &bar)?,
             cpu_seconds: Some(grid_cpu),
             params: as_changes(&grid_params),
         },
         Table1Method {
             method: format!("SRTR ({} corrections)", repaired.corrections.len()),
-            success: rate_with_bar(&runner, &repaired.repair.values, &tests, Gap::Test, &bar)?,
+            success: success_rate(&runner, &repaired.repair.values, &tests, Gap::Test, &bar)?,
             cpu_seconds: Some(repaired.repair.solve_ms / 1000.0),
             params: as_changes(&repaired.repair.values),
         },
@@ -933,8 +941,14 @@ pub fn evaluate(
         let params = with_overrides(&runner, overrides)?;
         let tests = test_scenarios(&runner.behavior, seed, scenarios);
         Ok((
-            runner.success_rate(&params, &tests, Gap::Tuning)?,
-            runner.success_rate(&params, &tests, Gap::Test)?,
+            success_rate(
+                &runner,
+                &params,
+                &tests,
+                Gap::Tuning,
+                &ProgressBar::hidden(),
+            )?,
+            success_rate(&runner, &params, &tests, Gap::Test, &ProgressBar::hidden())?,
         ))
     }
     match kind {

@@ -299,30 +299,10 @@ impl<B: Behavior> Runner<B> {
         Ok(episode)
     }
 
-    /// The success rate of `params` on `scenarios` in `gap`'s world.
+    /// The success rate of `params` on `scenarios` in `gap`'s world, on
+    /// the calling thread ([`crate::experiments::success_rate`] runs them
+    /// in parallel).
     pub fn success_rate(
-        &self,
-        params: &[f64],
-        scenarios: &[B::Scenario],
-        gap: Gap,
-    ) -> Result<f64, SimError> {
-        use rayon::prelude::*;
-        if scenarios.is_empty() {
-            return Ok(0.0);
-        }
-        let successes = scenarios
-            .par_iter()
-            .map(|s| {
-                self.run(params, s, gap, Record::default())
-                    .map(|e| e.success() as usize)
-            })
-            .try_reduce(|| 0, |a, b| Ok(a + b))?;
-        Ok(successes as f64 / scenarios.len() as f64)
-    }
-
-    /// [`Runner::success_rate`] on the calling thread, for callers that
-    /// parallelise over something else.
-    pub fn success_rate_sequential(
         &self,
         params: &[f64],
         scenarios: &[B::Scenario],
