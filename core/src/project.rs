@@ -194,7 +194,8 @@ impl Project {
         machine: &Machine,
         traces: &[(String, Trace)],
     ) -> Vec<ProjectError> {
-        self.check_corrections_with(machine, &mut |name, t| {
+        let loaded: Vec<&str> = traces.iter().map(|(name, _)| name.as_str()).collect();
+        self.check_corrections_with(machine, &loaded, &mut |name, t| {
             let (_, trace) = traces.iter().find(|(n, _)| n == name)?;
             Some(if trace.get(t).is_some() {
                 Timestep::Present
@@ -208,11 +209,13 @@ impl Project {
     }
 
     /// [`Project::check_corrections`] for traces held some other way:
-    /// `lookup(trace, t)` says whether the trace is loaded (`None` if not)
-    /// and whether it has an element at `t`.
+    /// `loaded` names the traces that could be read, and `lookup(trace, t)`
+    /// says whether a trace is loaded (`None` if not) and whether it has an
+    /// element at `t`.
     pub fn check_corrections_with(
         &self,
         machine: &Machine,
+        loaded: &[&str],
         lookup: &mut dyn FnMut(&str, u64) -> Option<Timestep>,
     ) -> Vec<ProjectError> {
         let reader = Reader::new(&self.path, &self.source);
@@ -220,7 +223,7 @@ impl Project {
             .traces
             .iter()
             .map(|t| t.name.as_str())
-            .filter(|name| lookup(name, 0).is_some())
+            .filter(|name| loaded.contains(name))
             .collect();
         let state_names: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
         let mut errors = Vec::new();

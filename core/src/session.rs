@@ -141,26 +141,29 @@ impl Session {
     /// The corrections that can be evaluated against `machine`, in project
     /// order.
     pub fn corrections(&self, machine: &Machine) -> Vec<ResolvedCorrection> {
-        self.project
-            .corrections
-            .iter()
-            .enumerate()
-            .filter_map(|(index, c)| {
-                let expected = machine.state_named(&c.expect)?;
-                matches!(self.element(&c.trace, c.t), Ok(Some(_))).then(|| ResolvedCorrection {
-                    index,
-                    trace: c.trace.clone(),
-                    t: c.t,
-                    expected,
-                })
-            })
+        (0..self.project.corrections.len())
+            .filter_map(|index| self.resolve(machine, index))
             .collect()
+    }
+
+    /// Correction `index` of the project, if it can be evaluated.
+    fn resolve(&self, machine: &Machine, index: usize) -> Option<ResolvedCorrection> {
+        let c = self.project.corrections.get(index)?;
+        let expected = machine.state_named(&c.expect)?;
+        matches!(self.element(&c.trace, c.t), Ok(Some(_))).then(|| ResolvedCorrection {
+            index,
+            trace: c.trace.clone(),
+            t: c.t,
+            expected,
+        })
     }
 
     /// The timestep an editor selects first: the first correction that can
     /// be evaluated, else the first element of the first trace.
     pub fn default_selection(&self, machine: &Machine) -> Option<(String, u64)> {
-        if let Some(c) = self.corrections(machine).into_iter().next() {
+        // The first that evaluates, reading elements only up to it.
+        if let Some(c) = (0..self.project.corrections.len()).find_map(|i| self.resolve(machine, i))
+        {
             return Some((c.trace, c.t));
         }
         let name = self.trace_names().find(|n| self.t_range(n).is_some())?;
@@ -261,7 +264,11 @@ impl Session {
                 },
             })
         };
-        for error in self.project.check_corrections_with(machine, &mut lookup) {
+        let loaded: Vec<&str> = self.trace_names().collect();
+        for error in self
+            .project
+            .check_corrections_with(machine, &loaded, &mut lookup)
+        {
             let span = error.span.unwrap_or_default();
             if !unreadable.contains(&span) {
                 diagnostics.push(invalid(span, error.message));

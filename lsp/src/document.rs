@@ -17,6 +17,7 @@ use tower_lsp_server::ls_types::{TextDocumentContentChangeEvent, Uri};
 use tree_sitter::{InputEdit, Point};
 
 use crate::position::LineIndex;
+use crate::world::canonical;
 
 /// What a document is to the server.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -49,6 +50,8 @@ pub struct Document {
     pub uri: Uri,
     /// The file it is, for `file:` URIs.
     pub path: Option<PathBuf>,
+    /// `path` with links resolved, to compare with the paths projects name.
+    pub canonical: Option<PathBuf>,
     pub kind: Kind,
     pub version: i32,
     pub text: String,
@@ -84,8 +87,10 @@ impl Document {
     pub fn open(uri: Uri, language_id: Option<&str>, version: i32, text: String) -> Document {
         let kind = Kind::of(&uri, language_id);
         let machine = (kind == Kind::Machine).then(|| analyse(&text, None, None));
+        let path = uri.to_file_path().map(|p| p.into_owned());
         Document {
-            path: uri.to_file_path().map(|p| p.into_owned()),
+            canonical: path.as_deref().map(canonical),
+            path,
             uri,
             kind,
             version,
@@ -134,6 +139,7 @@ impl Document {
         Document {
             uri: self.uri.clone(),
             path: self.path.clone(),
+            canonical: self.canonical.clone(),
             kind: self.kind,
             version,
             text,

@@ -9,7 +9,6 @@
 //! guarded: a panic becomes an error response and a log line, and the
 //! server lives on.
 
-use std::future::Future;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -162,9 +161,10 @@ impl Server {
         }
     }
 
-    /// Finds and loads the project of the machine at `path`, if not loaded.
-    async fn discover_project(&self, path: &Path) {
-        if self.read(|w| w.project_of(path).is_some()) {
+    /// Finds and loads the project of the machine at `path` (as the client
+    /// names it; `canonical` with links resolved), if not loaded.
+    async fn discover_project(&self, path: &Path, canonical: &Path) {
+        if self.read(|w| w.project_of(canonical).is_some()) {
             return;
         }
         let start = path.to_owned();
@@ -235,25 +235,21 @@ impl Server {
         }
     }
 
-    /// Everything that depends on the project at `path` changed.
+    /// Everything that depends on the project at `path` changed: its own
+    /// diagnostics, and the lenses and hints of its machine (whose
+    /// diagnostics depend on the machine's text alone).
     async fn project_changed(&self, path: &Path) {
         self.publish_project(path).await;
-        let machines: Vec<Uri> = self.read(|w| {
-            w.documents
-                .values()
-                .filter(|d| d.kind == Kind::Machine)
-                .filter(|d| {
-                    d.path
-                        .as_deref()
-                        .is_some_and(|p| w.projects.get(path).is_some_and(|e| e.is_for(p)))
-                })
-                .map(|d| d.uri.clone())
-                .collect()
-        });
-        for uri in machines {
-            self.publish_machine(&uri).await;
-        }
         self.refresh().await;
+    }
+
+    /// Sends `edit` to the client; whether it was applied.
+    async fn apply(&self, edit: WorkspaceEdit) -> bool {
+        self.client
+            .apply_edit(edit)
+            .await
+            .map(|r| r.applied)
+            .unwrap_or(false)
     }
 
     fn progress_token(&self) -> ProgressToken {
@@ -367,11 +363,6 @@ fn client_support(capabilities: &ClientCapabilities) -> ClientSupport {
     }
 }
 
-/// Runs a handler future; used to keep the trait methods one line each.
-async fn answer<T>(future: impl Future<Output = Result<T>>) -> Result<T> {
-    future.await
-}
-
 impl LanguageServer for Server {
     async fn initialize(&self, params: InitializeParams) -> Result<InitializeResult> {
         let support = client_support(&params.capabilities);
@@ -453,10 +444,10 @@ impl LanguageServer for Server {
         let Ok(doc) = opened else { return };
         self.write(|w| w.documents.insert(uri.clone(), doc.clone()));
         match (doc.kind, doc.path.clone()) {
-            (Kind::Machine, path) => {
+            (Kind::Machine, _) => {
                 self.publish_machine(&uri).await;
-                if let Some(path) = path {
-                    self.discover_project(&path).await;
+                if let (Some(path), Some(canonical)) = (&doc.path, &doc.canonical) {
+                    self.discover_project(path, canonical).await;
                     if let Some(project) = self.project_of_machine(&uri) {
                         self.project_changed(&project).await;
                     }
@@ -699,7 +690,7 @@ impl LanguageServer for Server {
         let for_actions = snapshot.clone();
         let mut actions = self
             .blocking("codeAction", move || {
-                handlers::code_action::actions(&for_actions, range, true)
+                handlers::code_action::actions(&for_actions, range)
             })
             .await?;
         if !resolve_later {
@@ -788,10 +779,10 @@ impl LanguageServer for Server {
             self.not_open(&position.text_document.uri).await;
             return Ok(None);
         };
-        answer(self.guarded("definition", || {
+        self.guarded("definition", || {
             handlers::definition::definition(&doc, position.position)
                 .map(GotoDefinitionResponse::Scalar)
-        }))
+        })
         .await
     }
 
@@ -882,7 +873,7 @@ impl LanguageServer for Server {
                 let entry = w.projects.get(project)?;
                 w.documents
                     .values()
-                    .find(|d| d.path.as_deref().is_some_and(|p| entry.is_for(p)))
+                    .find(|d| d.canonical.as_deref().is_some_and(|p| entry.is_for(p)))
                     .map(|d| d.uri.clone())
             }),
             (None, None) => self.read(|w| {
@@ -949,12 +940,7 @@ impl LanguageServer for Server {
                 let token = params.work_done_progress_params.work_done_token;
                 match self.repair_with_progress(snapshot, token).await? {
                     Ok((edit, summary)) => {
-                        let applied = self
-                            .client
-                            .apply_edit(edit)
-                            .await
-                            .map(|r| r.applied)
-                            .unwrap_or(false);
+                        let applied = self.apply(edit).await;
                         Ok(Some(json!({ "applied": applied, "summary": summary })))
                     }
                     Err(reason) => Err(jsonrpc::Error::invalid_params(reason)),
@@ -976,13 +962,7 @@ impl LanguageServer for Server {
                         handlers::command::add_correction(&snapshot, &expect)
                     })
                     .await??;
-                let applied = self
-                    .client
-                    .apply_edit(edit)
-                    .await
-                    .map(|r| r.applied)
-                    .unwrap_or(false);
-                Ok(Some(json!({ "applied": applied })))
+                Ok(Some(json!({ "applied": self.apply(edit).await })))
             }
             other => Err(jsonrpc::Error::invalid_params(format!(
                 "unknown command `{other}`; the commands are {}",

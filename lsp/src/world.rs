@@ -37,6 +37,8 @@ pub struct ProjectEntry {
     pub source: String,
     /// The version of the open document `source` is, if it is one.
     pub version: Option<i32>,
+    /// The project's machine, canonical, when the file parses.
+    pub machine: Option<PathBuf>,
     pub loaded: Result<Session, ProjectError>,
 }
 
@@ -60,16 +62,21 @@ impl ProjectEntry {
             }),
         };
         match source {
-            Ok(source) => ProjectEntry {
-                path: path.to_owned(),
-                loaded: project::parse(path, &source).map(|p| Session::reopen(p, previous)),
-                source,
-                version,
-            },
+            Ok(source) => {
+                let loaded = project::parse(path, &source).map(|p| Session::reopen(p, previous));
+                ProjectEntry {
+                    path: path.to_owned(),
+                    machine: loaded.as_ref().ok().map(|s| canonical(&s.project.machine)),
+                    loaded,
+                    source,
+                    version,
+                }
+            }
             Err(error) => ProjectEntry {
                 path: path.to_owned(),
                 source: String::new(),
                 version,
+                machine: None,
                 loaded: Err(error),
             },
         }
@@ -79,10 +86,9 @@ impl ProjectEntry {
         self.loaded.as_ref().ok()
     }
 
-    /// Whether the project's machine is the file at `machine`.
+    /// Whether the project's machine is the file at `machine` (canonical).
     pub fn is_for(&self, machine: &Path) -> bool {
-        self.session()
-            .is_some_and(|s| same_file(&s.project.machine, machine))
+        self.machine.as_deref() == Some(machine)
     }
 
     /// Whether the project reads `path` (a trace, or its machine).
@@ -92,6 +98,11 @@ impl ProjectEntry {
                 || s.project.traces.iter().any(|t| same_file(&t.path, path))
         })
     }
+}
+
+/// `path` with links resolved, or as it is when it does not exist.
+pub fn canonical(path: &Path) -> PathBuf {
+    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned())
 }
 
 pub fn same_file(a: &Path, b: &Path) -> bool {
@@ -192,7 +203,7 @@ impl World {
         self.documents.get(uri).cloned()
     }
 
-    /// The project whose machine is `path`, among those loaded.
+    /// The project whose machine is `path` (canonical), among those loaded.
     pub fn project_of(&self, path: &Path) -> Option<Arc<ProjectEntry>> {
         self.projects.values().find(|p| p.is_for(path)).cloned()
     }
@@ -202,7 +213,7 @@ impl World {
         if doc.kind != Kind::Machine {
             return None;
         }
-        let project = doc.path.as_deref().and_then(|p| self.project_of(p));
+        let project = doc.canonical.as_deref().and_then(|p| self.project_of(p));
         let selection = project
             .as_ref()
             .and_then(|p| self.selections.get(&p.path).cloned());
@@ -228,9 +239,10 @@ impl World {
 
     /// The open document at `path`, if any.
     pub fn document_at(&self, path: &Path) -> Option<Arc<Document>> {
+        let path = canonical(path);
         self.documents
             .values()
-            .find(|d| d.path.as_deref().is_some_and(|p| same_file(p, path)))
+            .find(|d| d.canonical.as_ref() == Some(&path))
             .cloned()
     }
 

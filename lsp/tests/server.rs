@@ -4,8 +4,6 @@
 
 mod support;
 
-use std::path::Path;
-
 use expect_test::expect;
 use serde_json::{Value, json};
 use support::{TestClient, apply_edits, fig3_copy, full_capabilities, uri};
@@ -188,19 +186,14 @@ async fn diagnostics_follow_every_change() {
         json!({ "line": line, "character": column })
     );
     // The quick fix offers the similar name.
-    let actions = client
-        .request(
-            "textDocument/codeAction",
-            json!({
-                "textDocument": { "uri": machine },
-                "range": error["range"],
-                "context": { "diagnostics": [error] },
-            }),
-        )
-        .await;
+    let actions = code_actions(
+        &mut client,
+        &machine,
+        &error["range"],
+        std::slice::from_ref(error),
+    )
+    .await;
     let fix = actions
-        .as_array()
-        .expect("actions")
         .iter()
         .find(|a| a["kind"] == "quickfix")
         .expect("a quick fix");
@@ -618,27 +611,38 @@ async fn the_selected_timestep_drives_lens_hints_and_hover() {
     );
 }
 
-/// The repair action as the client gets it, resolved if need be.
-async fn repair_action(client: &mut Client, machine: &str) -> Value {
+/// The code actions at `range` of the document `uri`.
+async fn code_actions(
+    client: &mut Client,
+    uri: &str,
+    range: &Value,
+    diagnostics: &[Value],
+) -> Vec<Value> {
     let actions = client
         .request(
             "textDocument/codeAction",
-            json!({
-                "textDocument": { "uri": machine },
-                "range": { "start": position(FIG3, "transition", 0), "end": position(FIG3, "transition", 0) },
-                "context": { "diagnostics": [] },
-            }),
+            json!({ "textDocument": { "uri": uri }, "range": range, "context": { "diagnostics": diagnostics } }),
         )
         .await;
+    actions.as_array().cloned().unwrap_or_default()
+}
+
+/// The repair action titled `title` at the transition, as the client gets
+/// it (resolved or not).
+async fn repair_action_titled(client: &mut Client, machine: &str, title: &str) -> Value {
+    let at = position(FIG3, "transition", 0);
+    let actions = code_actions(client, machine, &json!({ "start": at, "end": at }), &[]).await;
     let action = actions
-        .as_array()
-        .expect("actions")
         .iter()
-        .find(|a| a["title"] == "Repair parameters from 1 correction")
-        .expect("the repair action")
+        .find(|a| a["title"] == title)
+        .unwrap_or_else(|| panic!("no {title:?} in {actions:?}"))
         .clone();
     assert_eq!(action["kind"], "refactor.rewrite.repair");
     action
+}
+
+async fn repair_action(client: &mut Client, machine: &str) -> Value {
+    repair_action_titled(client, machine, "Repair parameters from 1 correction").await
 }
 
 fn check_repaired(text: &str) {
@@ -749,19 +753,15 @@ async fn add_correction_edits_the_project_file_and_keeps_its_formatting() {
             json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "t": 7 }] }),
         )
         .await;
-    let actions = client
-        .request(
-            "textDocument/codeAction",
-            json!({
-                "textDocument": { "uri": machine },
-                "range": { "start": { "line": 0, "character": 0 }, "end": { "line": 0, "character": 0 } },
-                "context": { "diagnostics": [] },
-            }),
-        )
-        .await;
+    let start = json!({ "line": 0, "character": 0 });
+    let actions = code_actions(
+        &mut client,
+        &machine,
+        &json!({ "start": start, "end": start }),
+        &[],
+    )
+    .await;
     let titles: Vec<&str> = actions
-        .as_array()
-        .expect("actions")
         .iter()
         .map(|a| a["title"].as_str().expect("a title"))
         .collect();
@@ -918,7 +918,6 @@ async fn requests_for_documents_not_open_answer_nothing() {
             .expect("a message")
             .contains("which is not open")
     );
-    let _ = Path::new("");
 }
 
 #[tokio::test]
@@ -985,26 +984,6 @@ async fn watched_project_and_trace_files_reload() {
     );
 }
 
-async fn repair_action_titled(client: &mut Client, machine: &str, title: &str) -> Value {
-    let actions = client
-        .request(
-            "textDocument/codeAction",
-            json!({
-                "textDocument": { "uri": machine },
-                "range": { "start": { "line": 0, "character": 0 }, "end": { "line": 0, "character": 0 } },
-                "context": { "diagnostics": [] },
-            }),
-        )
-        .await;
-    actions
-        .as_array()
-        .expect("actions")
-        .iter()
-        .find(|a| a["title"] == title)
-        .unwrap_or_else(|| panic!("no {title:?} in {actions}"))
-        .clone()
-}
-
 #[tokio::test]
 async fn a_quick_fix_declares_a_missing_state() {
     let (mut client, _dir, _root, machine, _) = fig3(full_capabilities()).await;
@@ -1021,15 +1000,14 @@ async fn a_quick_fix_declares_a_missing_state() {
         .find(|d| d["severity"] == 1)
         .expect("an unknown state")
         .clone();
-    let actions = client
-        .request(
-            "textDocument/codeAction",
-            json!({ "textDocument": { "uri": machine }, "range": error["range"], "context": { "diagnostics": [error] } }),
-        )
-        .await;
+    let actions = code_actions(
+        &mut client,
+        &machine,
+        &error["range"],
+        std::slice::from_ref(&error),
+    )
+    .await;
     let fix = actions
-        .as_array()
-        .expect("actions")
         .iter()
         .find(|a| a["kind"] == "quickfix")
         .expect("a quick fix")

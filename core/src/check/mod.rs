@@ -594,7 +594,7 @@ fn keyword_span(decl: Span, keyword: &str) -> Span {
 }
 
 /// The reserved words of SPEC §1 (and the type names).
-const KEYWORDS: &[&str] = &[
+pub(crate) const KEYWORDS: &[&str] = &[
     "machine",
     "states",
     "start",

@@ -7,7 +7,7 @@
 //! `unrepairable`. Operators and punctuation are left to the editor's own
 //! grammar; a name nothing resolves is left uncoloured.
 
-use crate::check::{Analysis, Symbol};
+use crate::check::{Analysis, KEYWORDS, Symbol};
 use crate::machine::ParamId;
 use crate::span::Span;
 
@@ -73,22 +73,6 @@ pub struct Token {
     /// [`modifier`] bits.
     pub modifiers: u32,
 }
-
-const KEYWORDS: &[&str] = &[
-    "machine",
-    "states",
-    "start",
-    "final",
-    "input",
-    "var",
-    "param",
-    "transition",
-    "let",
-    "in",
-    "if",
-    "else",
-    "return",
-];
 
 /// The tokens of `source` in source order, limited to those overlapping
 /// `range` when given. `repairable(id)` gives the modifier of a parameter
@@ -255,6 +239,7 @@ fn word(
             modifier::READONLY | modifier::DEFAULT_LIBRARY,
         )),
         "num" | "bool" | "vec2" => Some((TokenKind::Type, 0)),
+        // The other reserved words are keywords; those above come first.
         _ if KEYWORDS.contains(&text) => Some((TokenKind::Keyword, 0)),
         _ => None,
     }

@@ -7,7 +7,7 @@
 //! not touch the project file (the server adds those edits).
 
 use crate::builtins::Builtin;
-use crate::check::{Analysis, Occurrence, Symbol};
+use crate::check::{Analysis, KEYWORDS, Occurrence, Symbol};
 use crate::edit::TextEdit;
 use crate::span::Span;
 
@@ -114,33 +114,10 @@ fn is_identifier(name: &str) -> bool {
         && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
 }
 
-/// Keywords, literals and built-in names.
+/// Keywords, literals, type names, the fields `x` and `y`, and built-in
+/// names.
 fn is_reserved(name: &str) -> bool {
-    const WORDS: &[&str] = &[
-        "machine",
-        "states",
-        "start",
-        "final",
-        "input",
-        "var",
-        "param",
-        "transition",
-        "let",
-        "in",
-        "if",
-        "else",
-        "return",
-        "state",
-        "true",
-        "false",
-        "pi",
-        "num",
-        "bool",
-        "vec2",
-        "x",
-        "y",
-    ];
-    WORDS.contains(&name) || Builtin::from_name(name).is_some()
+    KEYWORDS.contains(&name) || matches!(name, "x" | "y") || Builtin::from_name(name).is_some()
 }
 
 #[cfg(test)]

@@ -2,9 +2,9 @@
 //! diagnostics' fixes, "Repair parameters from N corrections", and "Add
 //! correction at t=T: expect S" at the selected timestep.
 //!
-//! The repair runs the solver, so the action carries only `data` when the
-//! client can resolve its edit later; the server computes the edit in
-//! `spawn_blocking` when the user picks it.
+//! The repair runs the solver, so the action carries only `data`; the
+//! server computes its edit with [`repair_edit`] in `spawn_blocking`, when
+//! the user picks it or, for clients that cannot resolve, right away.
 
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,8 +14,7 @@ use srtr_core::edit::param_edits;
 use srtr_core::project_edit::with_correction;
 use srtr_core::repair::{self, Status};
 use tower_lsp_server::ls_types::{
-    CodeAction, CodeActionDisabled, CodeActionKind, CodeActionOrCommand, Range, TextEdit, Uri,
-    WorkspaceEdit,
+    CodeAction, CodeActionKind, CodeActionOrCommand, Range, TextEdit, Uri, WorkspaceEdit,
 };
 
 use super::formatting::minimal_edit_of;
@@ -32,11 +31,7 @@ pub struct RepairData {
     pub version: i32,
 }
 
-pub fn actions(
-    snapshot: &MachineSnapshot,
-    range: Range,
-    resolve_later: bool,
-) -> Vec<CodeActionOrCommand> {
+pub fn actions(snapshot: &MachineSnapshot, range: Range) -> Vec<CodeActionOrCommand> {
     let doc = &snapshot.doc;
     let Some(syntax) = &doc.machine else {
         return Vec::new();
@@ -80,19 +75,14 @@ pub fn actions(
             uri: doc.uri.clone(),
             version: doc.version,
         };
-        let mut action = CodeAction {
+        // The edit comes with `codeAction/resolve`, or the server adds it
+        // for clients that cannot resolve.
+        out.push(CodeActionOrCommand::CodeAction(CodeAction {
             title,
             kind: Some(CodeActionKind::new(REPAIR_KIND)),
             data: serde_json::to_value(&data).ok(),
             ..CodeAction::default()
-        };
-        if !resolve_later {
-            match repair_edit(snapshot, None) {
-                Ok((edit, _)) => action.edit = Some(edit),
-                Err(reason) => action.disabled = Some(CodeActionDisabled { reason }),
-            }
-        }
-        out.push(CodeActionOrCommand::CodeAction(action));
+        }));
     }
     if let Some(moment) = snapshot.moment() {
         let project = snapshot

@@ -106,18 +106,7 @@ pub fn delta(old: &[u32], new: &[u32]) -> Vec<SemanticTokensEdit> {
     vec![SemanticTokensEdit {
         start: start as u32,
         delete_count: delete as u32,
-        data: Some(
-            insert
-                .chunks(5)
-                .map(|c| tower_lsp_server::ls_types::SemanticToken {
-                    delta_line: c[0],
-                    delta_start: c[1],
-                    length: c[2],
-                    token_type: c[3],
-                    token_modifiers_bitset: c[4],
-                })
-                .collect(),
-        ),
+        data: Some(to_tokens(insert)),
     }]
 }
 
