@@ -2,6 +2,7 @@
 //! and every project's recorded corrections evaluated with the current
 //! parameters (the pre-commit and CI gate, SPEC §7).
 
+use std::collections::HashSet;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -31,21 +32,33 @@ pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: Color
         Ok(found) => found,
         Err(message) => return usage_error(&message),
     };
+    let projects: Vec<gate::ProjectCheck> = found
+        .projects
+        .iter()
+        .map(|p| gate::check_project(p))
+        .collect();
     let mut sources = Vec::with_capacity(found.machines.len());
     for path in &found.machines {
         match crate::files::read_source(path) {
-            Ok(text) => sources.push((path, text)),
+            Ok(text) => sources.push((path.clone(), text)),
             Err(message) => return usage_error(&message),
+        }
+    }
+    // A project's machine is checked with it, wherever it lies: named by
+    // its srtr.toml, or outside the folder, its errors must not go unseen.
+    // One it cannot read is an error on the project already.
+    let mut seen: HashSet<PathBuf> = found.machines.iter().map(|p| canonical(p)).collect();
+    for machine in projects.iter().filter_map(|p| p.machine.as_ref()) {
+        if !seen.insert(canonical(machine)) {
+            continue;
+        }
+        if let Ok(text) = crate::files::read_source(machine) {
+            sources.push((machine.clone(), text));
         }
     }
     let analyses: Vec<_> = sources
         .iter()
         .map(|(_, text)| srtr_core::analyze(text))
-        .collect();
-    let projects: Vec<gate::ProjectCheck> = found
-        .projects
-        .iter()
-        .map(|p| gate::check_project(p))
         .collect();
     let mut reports: Vec<FileReport<'_>> = sources
         .iter()
@@ -96,7 +109,7 @@ pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: Color
             let writer = render::stdout(color);
             let mut buffer = writer.buffer();
             let summary = Summary {
-                files: found.machines.len(),
+                files: sources.len(),
                 projects: projects.len(),
                 corrections,
                 errors,
@@ -118,6 +131,12 @@ pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: Color
     } else {
         Outcome::Clean
     }
+}
+
+/// `path` with symbolic links and `..` resolved, for telling whether two
+/// names are one file; as it is when it cannot be resolved.
+fn canonical(path: &Path) -> PathBuf {
+    path.canonicalize().unwrap_or_else(|_| path.to_owned())
 }
 
 struct Summary {

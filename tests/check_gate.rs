@@ -143,6 +143,15 @@ fn project_problems_are_diagnostics_at_their_line() {
     assert!(message.contains("run1.jsonl:2:"), "{message}");
 }
 
+/// The codes of the errors in a JSON report.
+fn error_codes(output: &std::process::Output) -> Vec<String> {
+    let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    json.iter()
+        .filter(|d| d["severity"] == "error")
+        .map(|d| d["code"].as_str().expect("code").to_owned())
+        .collect()
+}
+
 #[test]
 fn a_machine_with_errors_is_reported_once_and_its_corrections_wait() {
     let dir = scratch("machine_errors");
@@ -151,13 +160,81 @@ fn a_machine_with_errors_is_reported_once_and_its_corrections_wait() {
     std::fs::write(&machine, text.replace("return KICK;", "return KIKC;")).expect("write");
     let output = srtr(&["check", arg(&dir), "--format", "json"]);
     assert_eq!(output.status.code(), Some(1));
-    let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
-    let codes: Vec<&str> = json
-        .iter()
-        .filter(|d| d["severity"] == "error")
-        .map(|d| d["code"].as_str().expect("code"))
-        .collect();
-    assert_eq!(codes, ["unknown-name"]);
+    assert_eq!(
+        error_codes(&output),
+        ["unknown-name", "unchecked-corrections"]
+    );
+}
+
+/// The gate never passes a machine it could not check: named by its
+/// srtr.toml alone, the project's broken machine is reported and fails it.
+#[test]
+fn a_project_named_by_its_file_checks_its_machine_too() {
+    let dir = scratch("named_by_file");
+    let machine = dir.join("attacker.rsm");
+    let text = std::fs::read_to_string(&machine).expect("read");
+    let broken = text.replace("param kickTimeout = 2;", "param kickTimeout = ;");
+    assert_ne!(broken, text);
+    std::fs::write(&machine, broken).expect("write");
+
+    let output = srtr(&["check", arg(&dir.join("srtr.toml"))]);
+    let out = stdout(&output);
+    assert_eq!(output.status.code(), Some(1), "{out}");
+    assert!(out.contains("error[syntax-error]"), "{out}");
+    assert!(out.contains("attacker.rsm:"), "{out}");
+    assert!(
+        out.contains(
+            "error[unchecked-corrections]: the 1 correction was not checked: \
+             the machine `attacker.rsm` has errors"
+        ),
+        "{out}"
+    );
+    assert!(
+        out.contains("checked 1 file and 1 project (0 corrections): 2 errors"),
+        "{out}"
+    );
+
+    // The intact machine, named the same way, is checked with it, once.
+    std::fs::write(&machine, &text).expect("write");
+    let output = srtr(&["check", arg(&dir.join("srtr.toml")), arg(&machine)]);
+    let out = stdout(&output);
+    assert_eq!(output.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("checked 1 file and 1 project (1 correction): 1 error"),
+        "{out}"
+    );
+}
+
+#[test]
+fn a_machine_outside_the_checked_folder_is_checked_with_its_project() {
+    let dir = scratch("outside");
+    std::fs::create_dir_all(dir.join("machines")).expect("mkdir");
+    std::fs::create_dir_all(dir.join("project")).expect("mkdir");
+    let text = std::fs::read_to_string(dir.join("attacker.rsm")).expect("read");
+    std::fs::write(
+        dir.join("machines/attacker.rsm"),
+        text.replace("param kickTimeout = 2;", "param kickTimeout = ;"),
+    )
+    .expect("write");
+    std::fs::remove_file(dir.join("attacker.rsm")).expect("rm");
+    std::fs::rename(dir.join("traces"), dir.join("project/traces")).expect("mv");
+    let project = std::fs::read_to_string(dir.join("srtr.toml")).expect("read");
+    std::fs::write(
+        dir.join("project/srtr.toml"),
+        project.replace(
+            "machine = \"attacker.rsm\"",
+            "machine = \"../machines/attacker.rsm\"",
+        ),
+    )
+    .expect("write");
+    std::fs::remove_file(dir.join("srtr.toml")).expect("rm");
+
+    let output = srtr(&["check", arg(&dir.join("project")), "--format", "json"]);
+    assert_eq!(output.status.code(), Some(1), "{}", stdout(&output));
+    assert_eq!(
+        error_codes(&output),
+        ["syntax-error", "unchecked-corrections"]
+    );
 }
 
 #[test]

@@ -117,6 +117,9 @@ codes! {
     InvalidProject = "invalid-project",
     /// A recorded correction that the current parameters violate.
     ViolatedCorrection = "violated-correction",
+    /// Corrections that could not be evaluated because the project's
+    /// machine has errors.
+    UncheckedCorrections = "unchecked-corrections",
 }
 
 impl fmt::Display for Code {

@@ -33,8 +33,9 @@ pub struct ProjectCheck {
 
 /// Checks the project file at `path`: parses it, reads its machine and
 /// traces, and evaluates every correction. The machine's own diagnostics are
-/// not included (check the `.rsm` for those); a machine with errors leaves
-/// its corrections unevaluated.
+/// not included: the caller checks the `.rsm` ([`ProjectCheck::machine`])
+/// for those. A machine with errors leaves the corrections unevaluated, and
+/// that is an error here too: the gate never passes what it did not check.
 pub fn check_project(path: &Path) -> ProjectCheck {
     let mut out = ProjectCheck {
         path: path.to_owned(),
@@ -98,10 +99,36 @@ fn evaluate(project: Project, evaluated: &mut usize) -> Vec<Diagnostic> {
         }
     };
     let analysis = analyze(&source);
+    let machine_span = project.machine_span;
+    let directory = project.path.parent().unwrap_or(Path::new(""));
+    let machine_name = project
+        .machine
+        .strip_prefix(directory)
+        .unwrap_or(&project.machine)
+        .display()
+        .to_string();
+    let pending = project.corrections.len();
     // The machine's errors are reported on the .rsm file; without a
     // runnable machine only the traces are checked.
-    let (diagnostics, count) = Session::open(project).diagnostics(analysis.runnable());
+    let machine = analysis.runnable();
+    let (mut diagnostics, count) = Session::open(project).diagnostics(machine);
     *evaluated = count;
+    if machine.is_none() {
+        diagnostics.insert(
+            0,
+            Diagnostic::error(
+                Code::UncheckedCorrections,
+                machine_span,
+                format!(
+                    "{} not checked: the machine `{machine_name}` has errors",
+                    match pending {
+                        1 => "the 1 correction was".to_owned(),
+                        n => format!("the {n} corrections were"),
+                    }
+                ),
+            ),
+        );
+    }
     diagnostics
 }
 

@@ -121,6 +121,16 @@ impl Session {
         self.file(name).and_then(Result::ok).map_or(0, |f| f.len())
     }
 
+    /// Every timestep of trace `name`, in order (none when it is not open).
+    /// Costs a read of the whole index, and for MCAP of every chunk: for
+    /// listing short traces, not for walking long ones.
+    pub fn timesteps(&self, name: &str) -> Result<Vec<u64>, TraceError> {
+        match self.file(name) {
+            Some(Ok(mut file)) => file.timesteps(),
+            _ => Ok(Vec::new()),
+        }
+    }
+
     /// The element of trace `name` at `t`: `Ok(None)` when the trace is not
     /// open or has no element there.
     pub fn element(&self, name: &str, t: u64) -> Result<Option<TraceElement>, TraceError> {

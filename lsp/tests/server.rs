@@ -1123,3 +1123,48 @@ async fn the_selection_shows_the_recorded_state_while_the_machine_has_errors() {
         "no summary without a runnable machine"
     );
 }
+
+/// A sparse trace — nanosecond stamps used as `t` — spans up to 2^64 values
+/// of `t`: listing its timesteps walks the elements it holds, not its range,
+/// and the server still answers afterwards.
+#[tokio::test]
+async fn list_timesteps_answers_at_once_on_a_sparse_trace() {
+    let (dir, root) = fig3_copy();
+    let trace = root.join("traces/run1.jsonl");
+    let text = std::fs::read_to_string(&trace).expect("reads");
+    let last = text.lines().last().expect("a last line");
+    let sparse = text.replace(
+        last,
+        &last.replacen("\"t\": 8", "\"t\": 1000000000000000", 1),
+    );
+    assert_ne!(sparse, text, "the last element moved to t = 10^15");
+    std::fs::write(&trace, sparse).expect("writes");
+    let mut client = start();
+    client.initialize(full_capabilities(), &root).await;
+    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
+    client.diagnostics(&uri(&root.join("srtr.toml"))).await;
+
+    let list = tokio::time::timeout(
+        std::time::Duration::from_secs(30),
+        client.request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.listTimesteps", "arguments": [{ "uri": machine }] }),
+        ),
+    )
+    .await
+    .expect("srtr.listTimesteps answers");
+    let listed: Vec<u64> = list["traces"][0]["timesteps"]
+        .as_array()
+        .expect("listed")
+        .iter()
+        .map(|step| step["t"].as_u64().expect("a t"))
+        .collect();
+    assert_eq!(listed, [0, 1, 2, 3, 4, 5, 6, 7, 1_000_000_000_000_000]);
+    assert_eq!(list["traces"][0]["last"], 1_000_000_000_000_000_u64);
+    let hover = client
+        .request("textDocument/hover", at(&machine, FIG3, "return KICK"))
+        .await;
+    assert!(!hover.is_null(), "the server still answers");
+    client.shutdown().await;
+    drop(dir);
+}

@@ -59,6 +59,14 @@ impl TraceFile {
         }
     }
 
+    /// Every timestep, in order (for an MCAP trace, each chunk is read once).
+    pub fn timesteps(&mut self) -> Result<Vec<u64>, TraceError> {
+        match self {
+            TraceFile::Jsonl(trace) => Ok(trace.timesteps()),
+            TraceFile::Mcap(trace) => trace.timesteps(),
+        }
+    }
+
     pub fn path(&self) -> &Path {
         match self {
             TraceFile::Jsonl(trace) => trace.path(),
@@ -92,6 +100,8 @@ mod tests {
         assert_eq!(file.is_empty(), trace.is_empty());
         assert_eq!(file.t_range(), trace.t_range());
         assert_eq!(file.path(), trace.path());
+        let timesteps: Vec<u64> = trace.iter().map(|e| e.t).collect();
+        assert_eq!(file.timesteps().expect("lists"), timesteps);
         let last = trace.t_range().map_or(0, |(_, last)| last);
         for t in 0..=last + 2 {
             let found = file.get(t).expect("reads");

@@ -254,6 +254,11 @@ impl JsonlTrace {
         Some((self.index.first()?.0, self.index.last()?.0))
     }
 
+    /// Every timestep, in order, from the index.
+    pub fn timesteps(&self) -> Vec<u64> {
+        self.index.iter().map(|&(t, _, _)| t).collect()
+    }
+
     /// The timesteps present just below and just above `t` (both strictly),
     /// as [`Trace::nearest`] gives them.
     pub fn nearest(&self, t: u64) -> (Option<u64>, Option<u64>) {

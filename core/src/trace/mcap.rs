@@ -294,6 +294,19 @@ impl McapTrace {
         self.indexed_by_scan
     }
 
+    /// Every timestep, in order. The index knows only each block's first
+    /// `t`, so each block is decompressed once: a cost in the trace's size.
+    pub fn timesteps(&mut self) -> Result<Vec<u64>, TraceError> {
+        let mut all = Vec::with_capacity(self.len);
+        for block in 0..self.blocks.len() {
+            self.load(block)?;
+            if let Some(loaded) = &self.cache {
+                all.extend(loaded.messages.iter().map(|message| message.t));
+            }
+        }
+        Ok(all)
+    }
+
     /// The element recorded at timestep `t`, if there is one. Errors are
     /// about the chunk that would hold it: corrupt, or holding a message
     /// that is not a trace element.

@@ -111,11 +111,13 @@ pub fn list_timesteps(snapshot: &MachineSnapshot) -> Value {
         .map(|name| {
             let range = session.t_range(name);
             let len = session.len(name);
+            // The timesteps the trace holds, not every t in its range: a
+            // sparse trace (nanosecond stamps as `t`) spans up to 2^64.
             let timesteps: Option<Vec<Value>> = (len <= LIST_LIMIT).then(|| {
-                let Some((first, last)) = range else {
-                    return Vec::new();
-                };
-                (first..=last)
+                session
+                    .timesteps(name)
+                    .unwrap_or_default()
+                    .into_iter()
                     .filter_map(|t| session.element(name, t).ok().flatten())
                     .map(|e| json!({ "t": e.t, "state": e.state }))
                     .collect()

@@ -69,9 +69,10 @@ async function waitFor(what, check, timeoutMs) {
  */
 export async function launch({ sampleDir, settings, vsix }) {
     need(existsSync(vsix), `no ${vsix}: run \`npm run package\` in vscode-extension first`);
-    need(existsSync("/usr/bin/chromium"), "no /usr/bin/chromium: run scripts/install-e2e.sh (apt-get install chromium)");
+    // The installer also installs Chromium: run it before checking for either.
     const entry = codeServerEntry();
-    need(entry && existsSync(entry), `code-server is not installed (${entry})`);
+    need(entry && existsSync(entry), `code-server is not installed (${entry}): run vscode-extension/scripts/install-e2e.sh`);
+    need(existsSync("/usr/bin/chromium"), "no /usr/bin/chromium: run vscode-extension/scripts/install-e2e.sh (apt-get install chromium)");
 
     const root = mkdtempSync(join(tmpdir(), "srtr-e2e-"));
     const dirs = {
