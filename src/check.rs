@@ -37,11 +37,14 @@ pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: Color
         .iter()
         .map(|p| gate::check_project(p))
         .collect();
+    // A file that cannot be read stops nothing else: every other file is
+    // still checked and reported, and the run then fails (exit 2).
+    let mut unreadable = Vec::new();
     let mut sources = Vec::with_capacity(found.machines.len());
     for path in &found.machines {
         match crate::files::read_source(path) {
             Ok(text) => sources.push((path.clone(), text)),
-            Err(message) => return usage_error(&message),
+            Err(message) => unreadable.push(message),
         }
     }
     // A project's machine is checked with it, wherever it lies: named by
@@ -125,6 +128,12 @@ pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: Color
     }
     if found.machines.is_empty() && found.projects.is_empty() {
         eprintln!("warning: no .rsm files or srtr.toml projects found");
+    }
+    if !unreadable.is_empty() {
+        for message in &unreadable {
+            eprintln!("error: {message}");
+        }
+        return Outcome::Failed;
     }
     if errors > 0 && !exit_zero {
         Outcome::Findings

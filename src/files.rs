@@ -4,6 +4,8 @@ use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
 
+use srtr_core::source_file::{self, Kind};
+
 /// Folders never searched: build output and dependencies.
 const SKIPPED_FOLDERS: &[&str] = &["target", "node_modules"];
 
@@ -84,14 +86,7 @@ fn walk(folder: &Path, found: &mut Vec<PathBuf>) -> Result<(), (PathBuf, io::Err
 
 /// Reads a source file as UTF-8 text.
 pub fn read_source(path: &Path) -> Result<String, String> {
-    let bytes = fs::read(path).map_err(|error| cannot_read(path, &error))?;
-    String::from_utf8(bytes).map_err(|error| {
-        format!(
-            "{}: the file is not valid UTF-8 (invalid byte at offset {})",
-            path.display(),
-            error.utf8_error().valid_up_to()
-        )
-    })
+    source_file::read_text(path, Kind::Machine).map_err(|error| cannot_read(path, &error))
 }
 
 fn cannot_read(path: &Path, error: &io::Error) -> String {

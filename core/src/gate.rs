@@ -15,6 +15,7 @@ use crate::check::analyze;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::project::{self, Project};
 use crate::session::Session;
+use crate::source_file::{self, Kind};
 use crate::span::Span;
 
 /// What the gate found in one project file.
@@ -44,20 +45,8 @@ pub fn check_project(path: &Path) -> ProjectCheck {
         diagnostics: Vec::new(),
         corrections: 0,
     };
-    let source = match std::fs::read(path) {
-        Ok(bytes) => match String::from_utf8(bytes) {
-            Ok(text) => text,
-            Err(error) => {
-                out.diagnostics.push(invalid(
-                    Span::empty(0),
-                    format!(
-                        "the project file is not UTF-8 text (invalid byte at offset {})",
-                        error.utf8_error().valid_up_to()
-                    ),
-                ));
-                return out;
-            }
-        },
+    let source = match source_file::read_text(path, Kind::Project) {
+        Ok(text) => text,
         Err(error) => {
             out.diagnostics.push(invalid(
                 Span::empty(0),
@@ -86,7 +75,7 @@ fn invalid(span: Span, message: impl Into<String>) -> Diagnostic {
 
 /// The project's diagnostics against the machine it names, read from disk.
 fn evaluate(project: Project, evaluated: &mut usize) -> Vec<Diagnostic> {
-    let source = match std::fs::read_to_string(&project.machine) {
+    let source = match source_file::read_text(&project.machine, Kind::Machine) {
         Ok(text) => text,
         Err(error) => {
             return vec![invalid(

@@ -12,7 +12,8 @@
 //! CLI and the language server present. The only file system access is in
 //! [`workspace`] and the functions it calls: [`project::find`] and
 //! [`project::load`], the trace readers of [`trace`], and
-//! [`edit::write_atomic`].
+//! [`edit::write_atomic`]. Every file a user names is opened through
+//! [`source_file`]: regular files only, within a size cap.
 
 pub mod builtins;
 pub mod check;
@@ -30,6 +31,7 @@ pub mod repair;
 pub mod repairability;
 pub mod residual;
 pub mod session;
+pub mod source_file;
 pub mod span;
 pub mod syntax;
 pub mod trace;

@@ -158,12 +158,14 @@ pub fn find(start: &Path) -> Option<PathBuf> {
 
 /// Reads and parses the project file at `path`.
 pub fn load(path: &Path) -> Result<Project, ProjectError> {
-    let text = std::fs::read_to_string(path).map_err(|error| ProjectError {
-        path: path.to_owned(),
-        span: None,
-        line_col: None,
-        message: format!("cannot read the project file: {error}"),
-    })?;
+    let text = crate::source_file::read_text(path, crate::source_file::Kind::Project).map_err(
+        |error| ProjectError {
+            path: path.to_owned(),
+            span: None,
+            line_col: None,
+            message: format!("cannot read the project file: {error}"),
+        },
+    )?;
     parse(path, &text)
 }
 

@@ -225,7 +225,9 @@ impl Workspace {
             let project = project::load(path).map_err(LoadError::Project)?;
             (project.machine.clone(), Some(project))
         } else if path.extension().is_some_and(|e| e == "rsm") {
-            if !path.is_file() {
+            // Not `is_file`: a FIFO or a device is refused by the read,
+            // which says what it is.
+            if !path.exists() {
                 return Err(io("no such file".into()));
             }
             let project = match project::find(path) {
@@ -474,10 +476,13 @@ impl Workspace {
 }
 
 fn read_source(path: &Path) -> Result<String, LoadError> {
-    let bytes = std::fs::read(path).map_err(|e| LoadError::Io {
-        path: path.to_owned(),
-        message: format!("cannot read the machine: {e}"),
-    })?;
+    let bytes =
+        crate::source_file::read_bytes(path, crate::source_file::Kind::Machine).map_err(|e| {
+            LoadError::Io {
+                path: path.to_owned(),
+                message: format!("cannot read the machine: {e}"),
+            }
+        })?;
     String::from_utf8(bytes).map_err(|e| LoadError::Io {
         path: path.to_owned(),
         message: format!(

@@ -18,6 +18,7 @@ use srtr_core::project::{self, ProjectError, RepairSettings};
 use srtr_core::repair::CostMode;
 use srtr_core::repairability::{self, Repairabilities};
 use srtr_core::session::Session;
+use srtr_core::source_file::{self, Kind as FileKind};
 use tower_lsp_server::ls_types::Uri;
 
 use crate::document::{Document, Kind};
@@ -54,7 +55,7 @@ impl ProjectEntry {
         let text = text.map(|(t, _)| t);
         let source = match text {
             Some(text) => Ok(text),
-            None => std::fs::read_to_string(path).map_err(|e| ProjectError {
+            None => source_file::read_text(path, FileKind::Project).map_err(|e| ProjectError {
                 path: path.to_owned(),
                 span: None,
                 line_col: None,
@@ -252,7 +253,7 @@ impl World {
             let analysis = doc.machine.as_ref()?.analysis.clone();
             return Some((doc.text.clone(), analysis));
         }
-        let text = std::fs::read_to_string(path).ok()?;
+        let text = source_file::read_text(path, FileKind::Machine).ok()?;
         let analysis = Arc::new(analyze(&text));
         Some((text, analysis))
     }

@@ -26,10 +26,16 @@ use serde_json::Value;
 
 use super::sequence::order_problem;
 use super::{Trace, TraceElement, TraceError};
+use crate::source_file::TRACE_LINE_CAP;
 
 /// Reads and parses the JSON Lines trace at `path`.
 pub fn read_jsonl(path: &Path) -> Result<Trace, TraceError> {
-    let bytes = std::fs::read(path).map_err(|error| TraceError {
+    let read = || -> std::io::Result<Vec<u8>> {
+        let mut bytes = Vec::new();
+        crate::source_file::open_regular(path)?.read_to_end(&mut bytes)?;
+        Ok(bytes)
+    };
+    let bytes = read().map_err(|error| TraceError {
         path: path.to_owned(),
         line: None,
         message: format!("cannot read the trace: {error}"),
@@ -59,15 +65,18 @@ pub fn parse_jsonl(path: &Path, text: &str) -> Result<Trace, TraceError> {
     let mut previous_line = 0;
     for (index, line) in text.split('\n').enumerate() {
         let line_number = index + 1;
-        let line = line.strip_suffix('\r').unwrap_or(line);
-        if line.trim().is_empty() {
-            continue;
-        }
         let error = |message: String| TraceError {
             path: path.to_owned(),
             line: Some(line_number),
             message,
         };
+        if line.len() as u64 >= TRACE_LINE_CAP {
+            return Err(error(line_too_long()));
+        }
+        let line = line.strip_suffix('\r').unwrap_or(line);
+        if line.trim().is_empty() {
+            continue;
+        }
         let element = parse_element(line).map_err(error)?;
         if let Some(previous) = elements.last()
             && let Some(problem) = order_problem(previous.t, element.t)
@@ -79,6 +88,13 @@ pub fn parse_jsonl(path: &Path, text: &str) -> Result<Trace, TraceError> {
     }
     // The loop has already checked the order, with line numbers.
     Trace::from_elements(path, elements)
+}
+
+fn line_too_long() -> String {
+    format!(
+        "the line is longer than {} MiB, the most one element may be",
+        TRACE_LINE_CAP >> 20
+    )
 }
 
 /// A JSON Lines trace opened for random access by `t`: see the module
@@ -159,7 +175,7 @@ impl JsonlTrace {
             line: None,
             message: format!("cannot read the trace: {io_error}"),
         };
-        let file = File::open(path).map_err(io_error)?;
+        let file = crate::source_file::open_regular(path).map_err(io_error)?;
         let mut reader = BufReader::with_capacity(1 << 20, file);
         let mut index: Vec<(u64, u64, u32)> = Vec::new();
         let mut blanks: Vec<(usize, usize)> = Vec::new();
@@ -170,11 +186,22 @@ impl JsonlTrace {
         let mut line_number = 0;
         loop {
             buffer.clear();
-            let read = reader.read_until(b'\n', &mut buffer).map_err(io_error)?;
+            // One byte past the cap tells a line over it from one at it.
+            let read = (&mut reader)
+                .take(TRACE_LINE_CAP + 1)
+                .read_until(b'\n', &mut buffer)
+                .map_err(io_error)?;
             if read == 0 {
                 break;
             }
             line_number += 1;
+            if read as u64 > TRACE_LINE_CAP {
+                return Err(TraceError {
+                    path: path.to_owned(),
+                    line: Some(line_number),
+                    message: line_too_long(),
+                });
+            }
             let line_offset = offset;
             offset += read as u64;
             let error = |message: String| TraceError {

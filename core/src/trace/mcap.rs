@@ -1310,7 +1310,7 @@ impl Source {
     fn open(path: &Path) -> Result<Source, TraceError> {
         let error =
             |io_error: io::Error| error_at(path, format!("cannot read the trace: {io_error}"));
-        let file = File::open(path).map_err(error)?;
+        let file = crate::source_file::open_regular(path).map_err(error)?;
         let len = file.metadata().map_err(error)?.len();
         Ok(Source {
             path: path.to_owned(),

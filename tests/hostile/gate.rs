@@ -1,0 +1,38 @@
+//! The gate never goes green by mistake.
+
+use crate::common::arg;
+use crate::{bounded, expect, fig3};
+
+/// Issue 17, 1: a broken machine named through its `srtr.toml` fails the
+/// gate, in every output format.
+#[test]
+fn a_broken_machine_fails_the_gate_however_the_project_is_named() {
+    let dir = fig3("gate_broken_machine");
+    let machine = dir.join("attacker.rsm");
+    let text = std::fs::read_to_string(&machine).expect("reads");
+    std::fs::write(
+        &machine,
+        text.replace("param kickTimeout = 2;", "param kickTimeout = ;"),
+    )
+    .expect("writes");
+    let project = dir.join("srtr.toml");
+    for named in [arg(&project), arg(&dir)] {
+        for format in ["human", "json", "github", "sarif"] {
+            let output = bounded(&["check", named, "--format", format]);
+            expect(&output, 1, &["syntax-error", "unchecked-corrections"]);
+        }
+    }
+}
+
+/// A project whose machine cannot be read at all fails the gate too.
+#[test]
+fn a_missing_machine_fails_the_gate() {
+    let dir = fig3("gate_missing_machine");
+    std::fs::remove_file(dir.join("attacker.rsm")).expect("removes");
+    let output = bounded(&["check", arg(&dir.join("srtr.toml"))]);
+    expect(
+        &output,
+        1,
+        &["invalid-project", "cannot read the machine", "srtr.toml:2:"],
+    );
+}
