@@ -270,7 +270,26 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
-    let outcome = match cli.command {
+    // Every command runs on a thread whose stack holds a machine nested as
+    // deep as core analyses (syntax::MAX_DEPTH), so deep input gets a
+    // `too-deep` error at worst, never a stack overflow.
+    let worker = std::thread::Builder::new()
+        .name("srtr".to_owned())
+        .stack_size(srtr_core::syntax::STACK_SIZE)
+        .spawn(move || run(cli));
+    match worker.map(std::thread::JoinHandle::join) {
+        Ok(Ok(outcome)) => outcome.into(),
+        // The panic has printed its message.
+        Ok(Err(_)) => ExitCode::from(101),
+        Err(error) => {
+            eprintln!("error: cannot start a thread: {error}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run(cli: Cli) -> Outcome {
+    match cli.command {
         Command::Check {
             paths,
             format,
@@ -335,6 +354,5 @@ fn main() -> ExitCode {
             format: args.format,
             color: cli.color,
         }),
-    };
-    outcome.into()
+    }
 }

@@ -176,7 +176,7 @@ fn non_utf8_file_is_an_io_error() {
     let output = srtr(&["check", path.to_str().expect("UTF-8 path")]);
     assert_eq!(output.status.code(), Some(2));
     assert!(
-        stderr(&output).contains("not valid UTF-8 (invalid byte at offset 19)"),
+        stderr(&output).contains("not UTF-8 text (invalid byte at offset 19)"),
         "{}",
         stderr(&output)
     );

@@ -14,6 +14,10 @@ fn ok(output: &Output) -> String {
     text
 }
 
+fn python(args: &[&str]) -> Output {
+    common::python3().args(args).output().expect("python3 runs")
+}
+
 fn scratch(name: &str) -> std::path::PathBuf {
     common::fig3_copy(&format!("mcap_interop_{name}"))
 }
@@ -36,7 +40,7 @@ fn python_reads_what_srtr_writes() {
             arg(&dir),
         ],
     ));
-    let out = ok(&run("python3", &[SCRIPT, "read", arg(&mcap), "9"]));
+    let out = ok(&python(&[SCRIPT, "read", arg(&mcap), "9"]));
     assert!(out.contains("ok: 9 messages"), "{out}");
 }
 
@@ -44,16 +48,13 @@ fn python_reads_what_srtr_writes() {
 fn srtr_reads_what_python_writes() {
     let dir = scratch("srtr_reads");
     let mcap = dir.join("traces/python.mcap");
-    ok(&run(
-        "python3",
-        &[
-            SCRIPT,
-            "write",
-            arg(&dir.join("traces/run1.jsonl")),
-            arg(&mcap),
-            "/attacker/trace",
-        ],
-    ));
+    ok(&python(&[
+        SCRIPT,
+        "write",
+        arg(&dir.join("traces/run1.jsonl")),
+        arg(&mcap),
+        "/attacker/trace",
+    ]));
     let info = ok(&run(
         SRTR,
         &["trace", "info", arg(&mcap), "--topic", "/attacker/trace"],

@@ -120,6 +120,9 @@ codes! {
     /// Corrections that could not be evaluated because the project's
     /// machine has errors.
     UncheckedCorrections = "unchecked-corrections",
+    /// Nesting deeper than srtr analyses: blocks, `else if`s and operands,
+    /// or `let`s built on `let`s once substituted.
+    TooDeep = "too-deep",
 }
 
 impl fmt::Display for Code {

@@ -30,8 +30,12 @@ pub async fn serve(input: impl AsyncRead + Unpin, output: impl AsyncWrite) {
 
 /// `srtr lsp`: serves on stdin and stdout.
 pub fn run_stdio() -> std::io::Result<()> {
+    // Analyses, hovers and repairs run on these threads: each gets the stack
+    // a machine nested as deep as core analyses needs.
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
+        .thread_stack_size(srtr_core::syntax::STACK_SIZE)
+        .max_blocking_threads(8)
         .build()?;
     runtime.block_on(serve(tokio::io::stdin(), tokio::io::stdout()));
     // A repair still running after `exit` does not keep the process.

@@ -195,7 +195,12 @@ impl Server {
     }
 
     async fn publish_project(&self, path: &Path) {
-        let Some(snapshot) = self.read(|w| w.project_snapshot(path)) else {
+        let Some((snapshot, publish)) = self.write(|w| {
+            let snapshot = w.project_snapshot(path)?;
+            let publish = w.project_publishes.entry(path.to_owned()).or_default();
+            *publish += 1;
+            Some((snapshot, *publish))
+        }) else {
             return;
         };
         let Some(uri) = Uri::from_file_path(path) else {
@@ -209,6 +214,7 @@ impl Server {
                 handlers::diagnostics::project(&for_uri, &snapshot)
             })
             .await
+            && self.read(|w| w.project_publishes.get(path) == Some(&publish))
         {
             self.client
                 .publish_diagnostics(uri, diagnostics, version)

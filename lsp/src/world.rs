@@ -143,6 +143,10 @@ pub struct World {
     /// How many reloads of each project have been started: only the
     /// newest one's result is kept, whatever order they finish in.
     pub project_generations: HashMap<PathBuf, u64>,
+    /// For each project, a count of the diagnostics computations started:
+    /// one that finishes after a later one started publishes nothing, so an
+    /// older text's diagnostics never replace a newer one's.
+    pub project_publishes: HashMap<PathBuf, u64>,
     /// Set by `shutdown`: no more requests to the client.
     pub shutting_down: bool,
 }

@@ -700,9 +700,14 @@ async fn the_repair_action_resolves_to_an_edit_of_maxdist_only() {
         progress.first().map(|p| &p["params"]["value"]["kind"]),
         Some(&json!("begin"))
     );
+    // The server ends the progress before it answers, but the transport
+    // may write the answer first: wait for the end.
+    let end = client
+        .notification("$/progress", |p| p["value"]["kind"] == "end")
+        .await;
     assert_eq!(
-        progress.last().map(|p| &p["params"]["value"]["kind"]),
-        Some(&json!("end"))
+        end["value"]["message"],
+        "maxDist 80 → 80.01; 1 of 1 corrections hold"
     );
 }
 

@@ -25,6 +25,30 @@ pub fn run(program: &str, args: &[&str]) -> Output {
         .unwrap_or_else(|e| panic!("run {program}: {e}"))
 }
 
+/// Python 3 with the PyPI packages scripts/test installs on its path: they
+/// go to `$SRTR_PYTHON_TARGET`, by default `~/.cache/srtr-python`
+/// (scripts/lib/install.sh), so that a plain `cargo test` finds them too.
+pub fn python3() -> Command {
+    let target = std::env::var_os("SRTR_PYTHON_TARGET")
+        .map(PathBuf::from)
+        .or_else(|| {
+            let cache = std::env::var_os("XDG_CACHE_HOME")
+                .map(PathBuf::from)
+                .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".cache")))?;
+            Some(cache.join("srtr-python"))
+        });
+    let mut paths: Vec<PathBuf> = target.into_iter().collect();
+    if let Some(existing) = std::env::var_os("PYTHONPATH") {
+        paths.extend(std::env::split_paths(&existing));
+    }
+    let mut command = Command::new("python3");
+    if let Ok(joined) = std::env::join_paths(paths) {
+        command.env("PYTHONPATH", joined);
+    }
+    command.current_dir(root());
+    command
+}
+
 pub fn stdout(output: &Output) -> String {
     String::from_utf8_lossy(&output.stdout).into_owned()
 }

@@ -94,7 +94,10 @@ pub fn analyze(text: &str) -> Analysis {
 /// Checks a lowered file. `syntax_errors` are the parse's diagnostics: they
 /// are kept, and their presence silences the lints that broken text would
 /// make noisy (unused or unreachable things).
-pub fn check(file: ast::SourceFile, syntax_errors: Vec<Diagnostic>) -> Analysis {
+pub fn check(file: ast::SourceFile, mut syntax_errors: Vec<Diagnostic>) -> Analysis {
+    if let Some(span) = file.too_deep {
+        syntax_errors.push(too_deep_in_source(span));
+    }
     let has_syntax_errors = !syntax_errors.is_empty();
     let mut checker = Checker::new(has_syntax_errors);
     checker.names_in_errors = file.names_in_errors.clone();
@@ -133,6 +136,22 @@ pub fn check(file: ast::SourceFile, syntax_errors: Vec<Diagnostic>) -> Analysis 
         symbols,
         diagnostics,
     }
+}
+
+fn too_deep_in_source(span: Span) -> Diagnostic {
+    Diagnostic::error(
+        Code::TooDeep,
+        span,
+        format!(
+            "this nests deeper than {} levels, the most srtr analyses",
+            syntax::MAX_DEPTH
+        ),
+    )
+    .with_span_label("too deep")
+    .with_note(
+        "every block, `else if` and operand is one level; split the expression \
+         or the `if` chain with `let`s or flatter conditions",
+    )
 }
 
 /// Which inputs, vars, parameters and `let`s some expression reads, by id:
@@ -193,6 +212,9 @@ pub(super) struct Checker {
     vars: Vec<Slot>,
     params: Vec<Param>,
     lets: Vec<Let>,
+    /// The depth of each `let`'s value with the `let`s it uses substituted;
+    /// `None` past `MAX_DEPTH` (reported once, at the first such `let`).
+    let_depths: Vec<Option<usize>>,
     /// `let`s in scope, by name; no shadowing means one per name.
     scope: HashMap<String, LetId>,
     /// The `let`s added to `scope`, popped at the end of their block.
@@ -219,6 +241,7 @@ impl Checker {
             vars: Vec::new(),
             params: Vec::new(),
             lets: Vec::new(),
+            let_depths: Vec::new(),
             scope: HashMap::new(),
             scope_log: Vec::new(),
             used: Used::default(),

@@ -809,6 +809,11 @@ fn documented_examples_give_their_code() {
             continue;
         };
         documented.push(*known);
+        // No small example nests 10,000 levels: `too_deep_*` below and the
+        // hostile suite check it.
+        if *known == crate::diagnostic::Code::TooDeep {
+            continue;
+        }
         // Project-file codes are shown with a srtr.toml example; the
         // binary's tests check those.
         if !section.contains("```rsm\n") && section.contains("```toml\n") {
@@ -836,4 +841,75 @@ fn documented_examples_give_their_code() {
             "`{code}` is not documented in docs/diagnostics.md"
         );
     }
+}
+
+/// `f` on a thread with the stack every analysing thread gets.
+fn with_stack<T: Send + 'static>(f: impl FnOnce() -> T + Send + 'static) -> T {
+    std::thread::Builder::new()
+        .stack_size(crate::syntax::STACK_SIZE)
+        .spawn(f)
+        .expect("spawns")
+        .join()
+        .expect("no panic")
+}
+
+fn parenthesized(n: usize) -> String {
+    format!(
+        "machine M {{\n  states A, B;\n  input x: num;\n  transition {{\n    if ({}x{} > 0) {{ return B; }}\n    return A;\n  }}\n}}\n",
+        "(".repeat(n),
+        ")".repeat(n)
+    )
+}
+
+fn too_deep(analysis: &crate::Analysis) -> Vec<&crate::diagnostic::Diagnostic> {
+    analysis
+        .diagnostics
+        .iter()
+        .filter(|d| d.code == crate::diagnostic::Code::TooDeep)
+        .collect()
+}
+
+#[test]
+fn too_deep_is_one_error_past_the_limit_and_none_within_it() {
+    with_stack(|| {
+        let within = crate::analyze(&parenthesized(crate::syntax::MAX_DEPTH - 10));
+        assert!(too_deep(&within).is_empty());
+        assert!(within.runnable().is_some(), "{:?}", within.diagnostics);
+
+        let text = parenthesized(3 * crate::syntax::MAX_DEPTH);
+        let past = crate::analyze(&text);
+        let deep = too_deep(&past);
+        assert_eq!(deep.len(), 1);
+        assert_eq!(deep[0].severity, crate::diagnostic::Severity::Error);
+        assert_eq!(
+            deep[0].message,
+            "this nests deeper than 10000 levels, the most srtr analyses"
+        );
+        // At the first node past the limit: inside the parentheses.
+        assert!(text[deep[0].span.range()].starts_with('('));
+        assert!(past.runnable().is_none());
+    });
+}
+
+#[test]
+fn too_deep_counts_lets_with_the_lets_they_use_substituted() {
+    with_stack(|| {
+        let mut lets = String::from("let a0 = x;\n");
+        for i in 1..12_000 {
+            lets.push_str(&format!("let a{i} = a{} + 1;\n", i - 1));
+        }
+        let text = format!(
+            "machine M {{\n  states A, B;\n  input x: num;\n  transition {{\n{lets}    if (a11999 > 0) {{ return B; }}\n    return A;\n  }}\n}}\n"
+        );
+        let analysis = crate::analyze(&text);
+        let deep = too_deep(&analysis);
+        assert_eq!(deep.len(), 1, "one report, not one per later `let`");
+        assert!(
+            deep[0]
+                .message
+                .starts_with("`a10000` nests deeper than 10000 levels"),
+            "{}",
+            deep[0].message
+        );
+    });
 }

@@ -8,15 +8,19 @@ use crate::builtins::Builtin;
 use crate::diagnostic::{Code, Diagnostic, TextEdit};
 use crate::machine::{Axis, Expr, ExprKind, Let, LetId, Stmt};
 use crate::span::Span;
+use crate::syntax::MAX_DEPTH;
 use crate::syntax::ast::{self, BinaryOp, UnaryOp};
 use crate::types::Type;
 
 impl Checker {
     pub(super) fn transition(&mut self, block: &ast::Block) -> Vec<Stmt> {
-        self.block(block)
+        self.block(block).0
     }
 
-    fn block(&mut self, block: &ast::Block) -> Vec<Stmt> {
+    /// The block's statements, and whether every path through it returns.
+    /// Each statement says so as it is checked, bottom up: asking again at
+    /// every level would make nested `if`s quadratic.
+    fn block(&mut self, block: &ast::Block) -> (Vec<Stmt>, bool) {
         let mark = self.scope_log.len();
         let mut stmts = Vec::with_capacity(block.stmts.len());
         let mut ended_by: Option<Span> = None;
@@ -36,8 +40,8 @@ impl Checker {
             }
             // Unreachable statements are checked all the same, so their
             // errors show too.
-            let checked = self.statement(stmt);
-            if ended_by.is_none() && always_returns(&checked) {
+            let (checked, returns) = self.statement(stmt);
+            if ended_by.is_none() && returns {
                 ended_by = Some(stmt.span);
             }
             stmts.push(checked);
@@ -45,10 +49,11 @@ impl Checker {
         for id in self.scope_log.drain(mark..) {
             self.scope.remove(&self.lets[id.index()].name);
         }
-        stmts
+        (stmts, ended_by.is_some())
     }
 
-    fn statement(&mut self, stmt: &ast::Stmt) -> Stmt {
+    /// The checked statement, and whether every path through it returns.
+    fn statement(&mut self, stmt: &ast::Stmt) -> (Stmt, bool) {
         match &stmt.kind {
             ast::StmtKind::Let { name, value } => {
                 // Expressions declare no `let`s, so the id is known before the
@@ -58,6 +63,30 @@ impl Checker {
                 let id = LetId(self.lets.len() as u32);
                 self.define(name.span, Symbol::Let(id));
                 let value = self.expr(value);
+                // A residual substitutes the `let`s a value uses: its depth
+                // is the depth with them substituted, which a chain of
+                // `let`s grows past what the source shows.
+                // A `let` built on one already too deep is not reported again.
+                let substituted = substituted_depth(&value, &self.let_depths);
+                let depth = substituted.filter(|&depth| depth <= MAX_DEPTH);
+                self.let_depths.push(depth);
+                if substituted.is_some() && depth.is_none() {
+                    let diagnostic = Diagnostic::error(
+                        Code::TooDeep,
+                        value.span,
+                        format!(
+                            "`{}` nests deeper than {MAX_DEPTH} levels once the `let`s it uses \
+                             are substituted, the most srtr analyses",
+                            name.text
+                        ),
+                    )
+                    .with_span_label("too deep with its `let`s substituted")
+                    .with_note(
+                        "each `let` built on another adds its depth to it; \
+                         combine fewer of them into one value",
+                    );
+                    self.error(diagnostic);
+                }
                 self.lets.push(Let {
                     name: name.text.clone(),
                     ty: value.ty,
@@ -90,24 +119,26 @@ impl Checker {
                     self.scope.insert(name.text.clone(), id);
                     self.scope_log.push(id);
                 }
-                Stmt::Let {
+                let stmt = Stmt::Let {
                     id,
                     value,
                     span: stmt.span,
-                }
+                };
+                (stmt, false)
             }
             ast::StmtKind::If(if_stmt) => self.if_statement(if_stmt, stmt.span),
             ast::StmtKind::Return(value) => {
                 let checked = self.return_value(value);
-                Stmt::Return {
+                let stmt = Stmt::Return {
                     value: checked,
                     span: stmt.span,
-                }
+                };
+                (stmt, true)
             }
         }
     }
 
-    fn if_statement(&mut self, if_stmt: &ast::IfStmt, span: Span) -> Stmt {
+    fn if_statement(&mut self, if_stmt: &ast::IfStmt, span: Span) -> (Stmt, bool) {
         let condition = self.expr(&if_stmt.condition);
         if !condition.ty.fits(Type::Bool) {
             let diagnostic = Diagnostic::error(
@@ -118,20 +149,22 @@ impl Checker {
             .with_span_label("the condition of an `if` must be a `bool`");
             self.error(diagnostic);
         }
-        let then = self.block(&if_stmt.consequence);
-        let otherwise = match &if_stmt.alternative {
-            None => Vec::new(),
+        let (then, then_returns) = self.block(&if_stmt.consequence);
+        let (otherwise, otherwise_returns) = match &if_stmt.alternative {
+            None => (Vec::new(), false),
             Some(ast::Else::Block(block)) => self.block(block),
             Some(ast::Else::If(nested, else_span)) => {
-                vec![self.if_statement(nested, *else_span)]
+                let (nested, returns) = self.if_statement(nested, *else_span);
+                (vec![nested], returns)
             }
         };
-        Stmt::If {
+        let stmt = Stmt::If {
             condition,
             then,
             otherwise,
             span,
-        }
+        };
+        (stmt, then_returns && otherwise_returns)
     }
 
     fn return_value(&mut self, value: &ast::Expr) -> Expr {
@@ -675,12 +708,34 @@ impl Checker {
 }
 
 /// Whether every path through `stmt` ends in a `return`.
-fn always_returns(stmt: &Stmt) -> bool {
-    match stmt {
-        Stmt::Return { .. } => true,
-        Stmt::Let { .. } => false,
-        Stmt::If {
-            then, otherwise, ..
-        } => then.iter().any(always_returns) && otherwise.iter().any(always_returns),
-    }
+/// The depth of `expr` with every `let` it reads replaced by its value, each
+/// of whose depth is in `lets` (`None`: too deep, and reported); `None` when
+/// it reads such a `let`. The recursion is as deep as the source expression,
+/// which lowering keeps within [`MAX_DEPTH`].
+fn substituted_depth(expr: &Expr, lets: &[Option<usize>]) -> Option<usize> {
+    let children = match &expr.kind {
+        ExprKind::Let(id) => return lets.get(id.index()).copied().unwrap_or(Some(1)),
+        ExprKind::Unary(_, operand) | ExprKind::Field(operand, _) => {
+            substituted_depth(operand, lets)?
+        }
+        ExprKind::Binary(_, left, right) => {
+            substituted_depth(left, lets)?.max(substituted_depth(right, lets)?)
+        }
+        ExprKind::Call(_, args) => {
+            let mut deepest = 0;
+            for arg in args {
+                deepest = deepest.max(substituted_depth(arg, lets)?);
+            }
+            deepest
+        }
+        ExprKind::Num(_)
+        | ExprKind::Bool(_)
+        | ExprKind::State(_)
+        | ExprKind::CurrentState
+        | ExprKind::Input(_)
+        | ExprKind::Var(_)
+        | ExprKind::Param(_)
+        | ExprKind::Error => 0,
+    };
+    Some(children + 1)
 }

@@ -40,8 +40,17 @@ pub enum Cmp {
 }
 
 impl Formula {
+    /// The conjunction of `parts`, flattened. The first part's own list is
+    /// extended in place, so a left-nested chain costs its length, not its
+    /// square.
     fn and(parts: Vec<Formula>) -> Formula {
-        let mut out = Vec::with_capacity(parts.len());
+        let mut parts = parts.into_iter();
+        let mut out = match parts.next() {
+            Some(Formula::And(inner)) => inner,
+            Some(Formula::Const(true)) | None => Vec::new(),
+            Some(Formula::Const(false)) => return Formula::Const(false),
+            Some(other) => vec![other],
+        };
         for part in parts {
             match part {
                 Formula::Const(true) => {}
@@ -57,8 +66,15 @@ impl Formula {
         }
     }
 
+    /// The disjunction of `parts`, flattened like [`Formula::and`].
     fn or(parts: Vec<Formula>) -> Formula {
-        let mut out = Vec::with_capacity(parts.len());
+        let mut parts = parts.into_iter();
+        let mut out = match parts.next() {
+            Some(Formula::Or(inner)) => inner,
+            Some(Formula::Const(false)) | None => Vec::new(),
+            Some(Formula::Const(true)) => return Formula::Const(true),
+            Some(other) => vec![other],
+        };
         for part in parts {
             match part {
                 Formula::Const(false) => {}
@@ -181,7 +197,11 @@ fn block(stmts: &[RStmt], expected: StateId) -> (Formula, Formula) {
                 then,
                 otherwise,
             } => {
-                let (t, f) = (truth(condition, true), truth(condition, false));
+                let Truth {
+                    when_true: t,
+                    when_false: f,
+                    ..
+                } = truth(condition);
                 let (then_r, then_through) = block(then, expected);
                 let (else_r, else_through) = block(otherwise, expected);
                 (
@@ -207,44 +227,93 @@ fn block(stmts: &[RStmt], expected: StateId) -> (Formula, Formula) {
     (Formula::or(returns), Formula::and(reach))
 }
 
-/// The condition under which `sym` evaluates (without error) to `want`.
-fn truth(sym: &Sym, want: bool) -> Formula {
+/// The conditions under which a boolean [`Sym`] evaluates, without error,
+/// to true and to false, and whether it can fail (a [`Sym::Fail`] reachable
+/// through its connectives). Without a failure the two are complements.
+struct Truth {
+    when_true: Formula,
+    when_false: Formula,
+    can_fail: bool,
+}
+
+/// Both conditions of `sym` at once, each node visited once: asking for
+/// one polarity at a time visits the left operand of a chain of `&&`s
+/// again at every level, and the formula grows with the square of its
+/// length. The guard that short-circuiting needs (`a && b` is false when
+/// `a` is, or when `a` is true and `b` false) is only written out when `a`
+/// can fail; otherwise `a` true is what `a` false leaves.
+fn truth(sym: &Sym) -> Truth {
+    let known = |b: bool| Truth {
+        when_true: Formula::Const(b),
+        when_false: Formula::Const(!b),
+        can_fail: false,
+    };
     match sym {
-        Sym::Bool(b) => Formula::Const(*b == want),
-        Sym::Not(a) => truth(a, !want),
-        Sym::Fail(_) => Formula::Const(false),
+        Sym::Bool(b) => known(*b),
+        Sym::Not(a) => {
+            let a = truth(a);
+            Truth {
+                when_true: a.when_false,
+                when_false: a.when_true,
+                can_fail: a.can_fail,
+            }
+        }
+        Sym::Fail(_) => Truth {
+            when_true: Formula::Const(false),
+            when_false: Formula::Const(false),
+            can_fail: true,
+        },
         Sym::Binary(BinaryOp::And, a, b) => {
-            if want {
-                Formula::and(vec![truth(a, true), truth(b, true)])
-            } else {
+            let (a, b) = (truth(a), truth(b));
+            let when_false = if a.can_fail {
                 Formula::or(vec![
-                    truth(a, false),
-                    Formula::and(vec![truth(a, true), truth(b, false)]),
+                    a.when_false,
+                    Formula::and(vec![a.when_true.clone(), b.when_false]),
                 ])
+            } else {
+                Formula::or(vec![a.when_false, b.when_false])
+            };
+            Truth {
+                when_true: Formula::and(vec![a.when_true, b.when_true]),
+                when_false,
+                can_fail: a.can_fail || b.can_fail,
             }
         }
         Sym::Binary(BinaryOp::Or, a, b) => {
-            if want {
+            let (a, b) = (truth(a), truth(b));
+            let when_true = if a.can_fail {
                 Formula::or(vec![
-                    truth(a, true),
-                    Formula::and(vec![truth(a, false), truth(b, true)]),
+                    a.when_true,
+                    Formula::and(vec![a.when_false.clone(), b.when_true]),
                 ])
             } else {
-                Formula::and(vec![truth(a, false), truth(b, false)])
+                Formula::or(vec![a.when_true, b.when_true])
+            };
+            Truth {
+                when_true,
+                when_false: Formula::and(vec![a.when_false, b.when_false]),
+                can_fail: a.can_fail || b.can_fail,
             }
         }
         Sym::Binary(op @ (BinaryOp::Eq | BinaryOp::Ne), a, b) if is_bool(a) || is_bool(b) => {
-            let equal = (*op == BinaryOp::Eq) == want;
-            if equal {
-                Formula::or(vec![
-                    Formula::and(vec![truth(a, true), truth(b, true)]),
-                    Formula::and(vec![truth(a, false), truth(b, false)]),
-                ])
+            let (a, b) = (truth(a), truth(b));
+            let same = Formula::or(vec![
+                Formula::and(vec![a.when_true.clone(), b.when_true.clone()]),
+                Formula::and(vec![a.when_false.clone(), b.when_false.clone()]),
+            ]);
+            let different = Formula::or(vec![
+                Formula::and(vec![a.when_true, b.when_false]),
+                Formula::and(vec![a.when_false, b.when_true]),
+            ]);
+            let (when_true, when_false) = if *op == BinaryOp::Eq {
+                (same, different)
             } else {
-                Formula::or(vec![
-                    Formula::and(vec![truth(a, true), truth(b, false)]),
-                    Formula::and(vec![truth(a, false), truth(b, true)]),
-                ])
+                (different, same)
+            };
+            Truth {
+                when_true,
+                when_false,
+                can_fail: a.can_fail || b.can_fail,
             }
         }
         Sym::Binary(op, a, b) => {
@@ -255,19 +324,28 @@ fn truth(sym: &Sym, want: bool) -> Formula {
                     right: right.clone(),
                 })
             };
-            match (op, want) {
-                (BinaryOp::Lt, true) | (BinaryOp::Ge, false) => atom(a, Cmp::Lt, b),
-                (BinaryOp::Le, true) | (BinaryOp::Gt, false) => atom(a, Cmp::Le, b),
-                (BinaryOp::Gt, true) | (BinaryOp::Le, false) => atom(b, Cmp::Lt, a),
-                (BinaryOp::Ge, true) | (BinaryOp::Lt, false) => atom(b, Cmp::Le, a),
-                (BinaryOp::Eq, true) | (BinaryOp::Ne, false) => atom(a, Cmp::Eq, b),
-                (BinaryOp::Ne, true) | (BinaryOp::Eq, false) => atom(a, Cmp::Ne, b),
+            let (when_true, when_false) = match op {
+                BinaryOp::Lt => (atom(a, Cmp::Lt, b), atom(b, Cmp::Le, a)),
+                BinaryOp::Le => (atom(a, Cmp::Le, b), atom(b, Cmp::Lt, a)),
+                BinaryOp::Gt => (atom(b, Cmp::Lt, a), atom(a, Cmp::Le, b)),
+                BinaryOp::Ge => (atom(b, Cmp::Le, a), atom(a, Cmp::Lt, b)),
+                BinaryOp::Eq => (atom(a, Cmp::Eq, b), atom(a, Cmp::Ne, b)),
+                BinaryOp::Ne => (atom(a, Cmp::Ne, b), atom(a, Cmp::Eq, b)),
                 // Arithmetic is not a condition; a checked machine never
                 // gets here.
-                _ => Formula::Const(false),
+                _ => (Formula::Const(false), Formula::Const(false)),
+            };
+            Truth {
+                when_true,
+                when_false,
+                can_fail: false,
             }
         }
-        Sym::Num(_) | Sym::Param(_) | Sym::Neg(_) | Sym::Call(..) => Formula::Const(false),
+        Sym::Num(_) | Sym::Param(_) | Sym::Neg(_) | Sym::Call(..) => Truth {
+            when_true: Formula::Const(false),
+            when_false: Formula::Const(false),
+            can_fail: false,
+        },
     }
 }
 

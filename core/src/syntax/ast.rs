@@ -16,6 +16,9 @@ pub struct SourceFile {
     /// declaration lost to a syntax error may have declared one of them, so
     /// the checker does not call them unknown.
     pub names_in_errors: Vec<String>,
+    /// The first node that lay deeper than [`super::MAX_DEPTH`] levels and
+    /// was not lowered (the checker reports `too-deep` there).
+    pub too_deep: Option<crate::span::Span>,
 }
 
 /// A name as written, with its span.

@@ -12,10 +12,12 @@
 //! field names before it looks at a child. By name, lowering took half again
 //! as long.
 
+use std::cell::Cell;
 use std::num::NonZeroU16 as FieldId;
 
 use tree_sitter::{Language, Node, Tree};
 
+use super::MAX_DEPTH;
 use super::ast::{self, *};
 use crate::span::Span;
 
@@ -26,6 +28,8 @@ pub fn lower(tree: &Tree, text: &str) -> SourceFile {
         text,
         kinds: Kinds::of(&language),
         fields: Fields::of(&language),
+        depth: Cell::new(0),
+        too_deep: Cell::new(None),
     };
     let root = tree.root_node();
     let mut machines = Vec::new();
@@ -49,6 +53,7 @@ pub fn lower(tree: &Tree, text: &str) -> SourceFile {
     SourceFile {
         machines,
         names_in_errors,
+        too_deep: lowerer.too_deep.get(),
     }
 }
 
@@ -246,9 +251,31 @@ struct Lowerer<'t> {
     text: &'t str,
     kinds: Kinds,
     fields: Fields,
+    /// How many blocks, `else if`s and expressions the lowering is inside.
+    depth: Cell<usize>,
+    /// The first node lowering did not enter because it lay deeper than
+    /// [`MAX_DEPTH`].
+    too_deep: Cell<Option<Span>>,
 }
 
 impl<'t> Lowerer<'t> {
+    /// Runs `f` one level deeper, or, past [`MAX_DEPTH`], records `node`
+    /// as too deep and returns `None` without entering it: every later stage
+    /// then walks a tree at most [`MAX_DEPTH`] deep.
+    fn nested<T>(&self, node: Node<'_>, f: impl FnOnce() -> T) -> Option<T> {
+        let depth = self.depth.get();
+        if depth >= MAX_DEPTH {
+            if self.too_deep.get().is_none() {
+                self.too_deep.set(Some(span(node)));
+            }
+            return None;
+        }
+        self.depth.set(depth + 1);
+        let out = f();
+        self.depth.set(depth);
+        Some(out)
+    }
+
     fn text(&self, node: Node<'_>) -> &'t str {
         &self.text[node.byte_range()]
     }
@@ -257,20 +284,20 @@ impl<'t> Lowerer<'t> {
         self.kinds.get(node.kind_id())
     }
 
-    /// Collects the identifiers inside ERROR nodes under `node`.
+    /// Collects the identifiers inside ERROR nodes under `node`: a loop,
+    /// not a recursion, since the tree may be any depth.
     fn names_in_errors(&self, node: Node<'_>, names: &mut Vec<String>) {
-        for child in children(node) {
-            if child.is_error() {
-                let mut stack = vec![child];
-                while let Some(inner) = stack.pop() {
-                    if self.kind(inner) == Kind::Identifier && !inner.is_missing() {
-                        names.push(self.text(inner).to_owned());
-                    }
-                    stack.extend(children(inner));
+        let mut stack: Vec<(Node<'_>, bool)> = children(node).map(|c| (c, false)).collect();
+        while let Some((node, in_error)) = stack.pop() {
+            let in_error = in_error || node.is_error();
+            if in_error {
+                if self.kind(node) == Kind::Identifier && !node.is_missing() {
+                    names.push(self.text(node).to_owned());
                 }
-            } else if child.has_error() {
-                self.names_in_errors(child, names);
+            } else if !node.has_error() {
+                continue;
             }
+            stack.extend(children(node).map(|c| (c, in_error)));
         }
     }
 
@@ -383,7 +410,7 @@ impl<'t> Lowerer<'t> {
 
     fn block(&self, node: Node<'_>) -> Block {
         let mut stmts = Vec::new();
-        self.statements(node, &mut stmts);
+        self.nested(node, || self.statements(node, &mut stmts));
         Block {
             stmts,
             span: span(node),
@@ -393,7 +420,7 @@ impl<'t> Lowerer<'t> {
     fn statements(&self, parent: Node<'_>, stmts: &mut Vec<Stmt>) {
         for child in children(parent) {
             if self.kind(child) == Kind::Error {
-                self.statements(child, stmts);
+                self.nested(child, || self.statements(child, stmts));
             } else if let Some(kind) = self.statement(child) {
                 stmts.push(Stmt {
                     kind,
@@ -425,9 +452,9 @@ impl<'t> Lowerer<'t> {
         };
         let alternative = child(node, self.fields.alternative).and_then(|clause| {
             children(clause).find_map(|child| match self.kind(child) {
-                Kind::IfStatement => {
-                    Some(Else::If(Box::new(self.if_statement(child)), span(clause)))
-                }
+                Kind::IfStatement => self
+                    .nested(child, || self.if_statement(child))
+                    .map(|inner| Else::If(Box::new(inner), span(clause))),
                 Kind::Block => Some(Else::Block(self.block(child))),
                 _ => None,
             })
@@ -453,7 +480,8 @@ impl<'t> Lowerer<'t> {
         let kind = if node.is_missing() || node.is_error() {
             ExprKind::Error
         } else {
-            self.expr_kind(node)
+            self.nested(node, || self.expr_kind(node))
+                .unwrap_or(ExprKind::Error)
         };
         Expr {
             kind,

@@ -10,6 +10,18 @@ mod lower;
 
 use crate::diagnostic::Diagnostic;
 
+/// How deep a machine may nest: every block, `else if` and operand is one
+/// level, and so is a `let` that another uses, once substituted. Past it the
+/// checker reports `too-deep` (docs/diagnostics.md), and no later stage
+/// walks the deeper part; every walk of the syntax tree, the machine and
+/// residuals stays within a stack of [`STACK_SIZE`] at this depth.
+pub const MAX_DEPTH: usize = 10_000;
+
+/// The stack of every thread that analyses, evaluates or repairs a machine
+/// (the CLI's and the server's): enough for [`MAX_DEPTH`] levels in every
+/// walk, with room to spare. Only what a walk touches is ever committed.
+pub const STACK_SIZE: usize = 256 << 20;
+
 pub use lower::lower;
 
 /// The tree-sitter language of RSM.
