@@ -304,7 +304,12 @@ fn run(cli: Cli) -> Outcome {
             },
         ),
         Command::Lsp { stdio: _ } => match srtr_lsp::run_stdio() {
-            Ok(()) => Outcome::Clean,
+            Ok(true) => Outcome::Clean,
+            // LSP: exit status 1 when `exit` came without `shutdown`.
+            Ok(false) => {
+                eprintln!("srtr lsp: the client exited without asking to shut down");
+                Outcome::Findings
+            }
             Err(error) => {
                 eprintln!("error: cannot start the language server: {error}");
                 Outcome::Failed

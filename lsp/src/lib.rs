@@ -12,24 +12,50 @@
 pub mod capabilities;
 pub mod convert;
 pub mod document;
+pub mod framing;
 pub mod handlers;
 pub mod position;
 pub mod server;
 pub mod world;
 
-use tokio::io::{AsyncRead, AsyncWrite};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use tokio::io::{AsyncRead, AsyncWrite, BufReader};
 use tower_lsp_server::{LspService, Server as Transport};
 
 pub use server::Server;
 
-/// Serves one client over `input` and `output` until it exits.
-pub async fn serve(input: impl AsyncRead + Unpin, output: impl AsyncWrite) {
-    let (service, socket) = LspService::new(Server::new);
-    Transport::new(input, output, socket).serve(service).await;
+/// How long the tasks still running when the client leaves may take.
+const EXIT_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// Serves one client over `input` and `output` until it exits; whether it
+/// asked to shut down first (the exit status of `srtr lsp` says so, as LSP
+/// wants). Every frame passes [`framing`] first, so one malformed message
+/// is logged and skipped instead of ending the session.
+pub async fn serve(input: impl AsyncRead + Unpin, output: impl AsyncWrite) -> bool {
+    let shutdown = Arc::new(AtomicBool::new(false));
+    let flag = shutdown.clone();
+    let (service, socket) = LspService::new(move |client| Server::new(client, flag));
+    let (checked_in, checked_out) = tokio::io::duplex(1 << 16);
+    let guard = framing::forward_logging_to_stderr(BufReader::new(input), checked_in);
+    let serving = Transport::new(checked_out, output, socket).serve(service);
+    tokio::pin!(guard, serving);
+    tokio::select! {
+        () = &mut serving => {}
+        // The input ended, or `exit` came: the transport ends once its
+        // tasks do, but one awaiting an answer from a client that has gone
+        // never would. They get a moment, then the session ends anyway.
+        () = &mut guard => {
+            let _ = tokio::time::timeout(EXIT_GRACE, serving).await;
+        }
+    }
+    shutdown.load(Ordering::SeqCst)
 }
 
-/// `srtr lsp`: serves on stdin and stdout.
-pub fn run_stdio() -> std::io::Result<()> {
+/// `srtr lsp`: serves on stdin and stdout; whether the client asked to shut
+/// down before it exited.
+pub fn run_stdio() -> std::io::Result<bool> {
     // Analyses, hovers and repairs run on these threads: each gets the stack
     // a machine nested as deep as core analyses needs.
     let runtime = tokio::runtime::Builder::new_multi_thread()
@@ -37,8 +63,8 @@ pub fn run_stdio() -> std::io::Result<()> {
         .thread_stack_size(srtr_core::syntax::STACK_SIZE)
         .max_blocking_threads(8)
         .build()?;
-    runtime.block_on(serve(tokio::io::stdin(), tokio::io::stdout()));
+    let shut_down = runtime.block_on(serve(tokio::io::stdin(), tokio::io::stdout()));
     // A repair still running after `exit` does not keep the process.
     runtime.shutdown_timeout(std::time::Duration::from_millis(200));
-    Ok(())
+    Ok(shut_down)
 }

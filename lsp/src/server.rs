@@ -28,6 +28,8 @@ pub struct Server {
     client: Client,
     world: RwLock<World>,
     progress_tokens: AtomicU64,
+    /// Set by `shutdown`, read when the session ends.
+    shut_down: Arc<AtomicBool>,
 }
 
 impl std::fmt::Debug for Server {
@@ -37,11 +39,13 @@ impl std::fmt::Debug for Server {
 }
 
 impl Server {
-    pub fn new(client: Client) -> Server {
+    /// A server for `client`, which sets `shut_down` when asked to.
+    pub fn new(client: Client, shut_down: Arc<AtomicBool>) -> Server {
         Server {
             client,
             world: RwLock::new(World::default()),
             progress_tokens: AtomicU64::new(0),
+            shut_down,
         }
     }
 
@@ -431,6 +435,7 @@ impl LanguageServer for Server {
 
     async fn shutdown(&self) -> Result<()> {
         self.write(|w| w.shutting_down = true);
+        self.shut_down.store(true, Ordering::SeqCst);
         Ok(())
     }
 
@@ -987,7 +992,7 @@ mod tests {
 
     #[tokio::test]
     async fn a_panicking_handler_becomes_an_error_and_the_server_lives_on() {
-        let (service, socket) = LspService::new(Server::new);
+        let (service, socket) = LspService::new(|client| Server::new(client, Arc::default()));
         // Take what the server sends (its log lines), as a client would.
         let logs = tokio::spawn(futures::StreamExt::collect::<Vec<_>>(socket));
         let server = service.inner();

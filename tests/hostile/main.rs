@@ -11,10 +11,13 @@
 
 #[path = "../common/mod.rs"]
 mod common;
+#[path = "../../lsp/tests/support/mod.rs"]
+mod support;
 
 mod depth;
 mod files;
 mod gate;
+mod server;
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};

@@ -47,6 +47,15 @@ impl<R: AsyncRead + Unpin, W: AsyncWrite + Unpin> TestClient<R, W> {
         self.writer.flush().await.expect("flushes");
     }
 
+    /// Writes `bytes` as they are: for frames no client should send.
+    pub async fn send_raw(&mut self, bytes: &[u8]) {
+        self.writer
+            .write_all(bytes)
+            .await
+            .expect("the server reads");
+        self.writer.flush().await.expect("flushes");
+    }
+
     /// The next message, or `None` when the server closed its output.
     pub async fn receive(&mut self) -> Option<Value> {
         let read = async {

@@ -1,0 +1,186 @@
+//! `srtr lsp`, the binary, against a hostile client: malformed frames, an
+//! oversized one, `exit` without `shutdown`, documents nested past the
+//! limit. After each, the server still answers.
+
+use std::process::Stdio;
+use std::time::Duration;
+
+use serde_json::{Value, json};
+use tokio::process::{Child, ChildStdin, ChildStdout};
+
+use crate::support::{TestClient, full_capabilities, uri};
+
+type Client = TestClient<ChildStdout, ChildStdin>;
+
+/// The binary started on a copy of fig3, initialized, with the machine open.
+async fn start(name: &str) -> (Child, Client, String, std::path::PathBuf) {
+    let dir = crate::fig3(name);
+    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_srtr"))
+        .arg("lsp")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .kill_on_drop(true)
+        .spawn()
+        .expect("the binary starts");
+    let stdin = child.stdin.take().expect("stdin");
+    let stdout = child.stdout.take().expect("stdout");
+    let mut client = TestClient::new(stdout, stdin);
+    client.initialize(full_capabilities(), &dir).await;
+    let machine = client.open(&dir.join("attacker.rsm"), "rsm").await;
+    client.diagnostics_of(&machine, 1).await;
+    (child, client, machine, dir)
+}
+
+/// The document symbols of `uri`: any answer shows the server is alive.
+async fn still_answers(client: &mut Client, uri: &str) {
+    let symbols = client
+        .request(
+            "textDocument/documentSymbol",
+            json!({ "textDocument": { "uri": uri } }),
+        )
+        .await;
+    assert_eq!(symbols[0]["name"], "Attacker", "{symbols}");
+}
+
+/// The exit status once stdin is closed or `exit` was sent, and stderr
+/// (read while waiting, so that a full pipe cannot stall the server).
+async fn finish(child: Child) -> (Option<i32>, String) {
+    let output = tokio::time::timeout(Duration::from_secs(60), child.wait_with_output())
+        .await
+        .expect("the server exits")
+        .expect("waits");
+    (
+        output.status.code(),
+        String::from_utf8_lossy(&output.stderr).into_owned(),
+    )
+}
+
+fn frame(body: &str) -> Vec<u8> {
+    format!("Content-Length: {}\r\n\r\n{body}", body.len()).into_bytes()
+}
+
+#[tokio::test]
+async fn malformed_frames_are_logged_and_skipped() {
+    let (child, mut client, machine, _dir) = start("server_malformed").await;
+    let bad: Vec<Vec<u8>> = vec![
+        frame("{not json"),
+        frame(r#"{"hello":"world"}"#),
+        frame(""),
+        b"Content-Length: nope\r\n\r\n".to_vec(),
+        b"this is not a header\r\n\r\n".to_vec(),
+        b"Content-Type: text/plain; charset=latin1\r\nContent-Length: 2\r\n\r\n{}".to_vec(),
+    ];
+    for frame in &bad {
+        client.send_raw(frame).await;
+        still_answers(&mut client, &machine).await;
+    }
+    // A response to no request decodes, and the transport drops it.
+    client.send_raw(&frame(r#"{"jsonrpc":"2.0"}"#)).await;
+    still_answers(&mut client, &machine).await;
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+    let skipped = stderr
+        .lines()
+        .filter(|l| l.contains("skipped message"))
+        .count();
+    assert_eq!(skipped, bad.len(), "{stderr}");
+}
+
+#[tokio::test]
+async fn an_oversized_frame_is_refused_not_buffered() {
+    let (child, mut client, machine, _dir) = start("server_oversized").await;
+    // 65 MiB declared and sent: skipped as it streams in.
+    let length = 65 << 20;
+    client
+        .send_raw(format!("Content-Length: {length}\r\n\r\n").as_bytes())
+        .await;
+    let chunk = vec![b' '; 1 << 20];
+    for _ in 0..65 {
+        client.send_raw(&chunk).await;
+    }
+    still_answers(&mut client, &machine).await;
+    // 10^12 declared: refused; what follows is taken as its body, so the
+    // session can only end, and it does when the input does.
+    client
+        .send_raw(b"Content-Length: 1000000000000\r\n\r\n{}")
+        .await;
+    drop(client);
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(1), "no shutdown was asked for: {stderr}");
+    assert!(stderr.contains("over the 64 MiB limit"), "{stderr}");
+}
+
+#[tokio::test]
+async fn exit_without_shutdown_is_exit_status_1() {
+    let (child, mut client, _machine, _dir) = start("server_exit").await;
+    client.notify("exit", Value::Null).await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(1), "{stderr}");
+    assert!(
+        stderr.contains("exited without asking to shut down"),
+        "{stderr}"
+    );
+}
+
+/// Documents nested to the limit and far past it: every feature answers,
+/// and the server lives on.
+#[tokio::test]
+async fn documents_nested_past_the_limit_do_not_overflow_the_server() {
+    let (child, mut client, machine, dir) = start("server_deep").await;
+    for (name, n) in [("within.rsm", 9_900), ("past.rsm", 100_000)] {
+        let path = dir.join(name);
+        let text = format!(
+            "machine Deep {{\n  states A, B;\n  input x: num;\n  param p = 1;\n  transition {{\n    if ({}x{} > p) {{ return B; }}\n    return A;\n  }}\n}}\n",
+            "(".repeat(n),
+            ")".repeat(n)
+        );
+        let deep = client.open_text(&path, "rsm", &text).await;
+        let diagnostics = client.diagnostics_of(&deep, 1).await;
+        let too_deep = diagnostics.iter().any(|d| d["code"] == "too-deep");
+        assert_eq!(too_deep, n > 10_000, "{name}");
+        let position = json!({ "line": 5, "character": 10 });
+        for (method, params) in [
+            (
+                "textDocument/hover",
+                json!({ "textDocument": { "uri": deep }, "position": position }),
+            ),
+            (
+                "textDocument/semanticTokens/full",
+                json!({ "textDocument": { "uri": deep } }),
+            ),
+            (
+                "textDocument/foldingRange",
+                json!({ "textDocument": { "uri": deep } }),
+            ),
+            (
+                "textDocument/documentSymbol",
+                json!({ "textDocument": { "uri": deep } }),
+            ),
+            (
+                "textDocument/inlayHint",
+                json!({ "textDocument": { "uri": deep }, "range": { "start": { "line": 0, "character": 0 }, "end": { "line": 9, "character": 0 } } }),
+            ),
+            (
+                "textDocument/codeAction",
+                json!({ "textDocument": { "uri": deep }, "range": { "start": position, "end": position }, "context": { "diagnostics": [] } }),
+            ),
+            (
+                "textDocument/formatting",
+                json!({ "textDocument": { "uri": deep }, "options": { "tabSize": 2, "insertSpaces": true } }),
+            ),
+        ] {
+            let response = client.request_raw(method, params).await;
+            assert!(
+                response.get("result").is_some() || response.get("error").is_some(),
+                "{name} {method}: {response}"
+            );
+        }
+        still_answers(&mut client, &machine).await;
+        let _ = uri(&path);
+    }
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
