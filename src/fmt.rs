@@ -74,7 +74,7 @@ pub fn run(paths: &[PathBuf], mode: Mode) -> Outcome {
                     return Outcome::Failed;
                 }
             }
-            Mode::Write => match edit::write_atomic(path, formatted.as_bytes()) {
+            Mode::Write => match edit::replace_file(path, text.as_bytes(), formatted.as_bytes()) {
                 Ok(()) => eprintln!("formatted {shown}"),
                 Err(error) => {
                     eprintln!("error: cannot write {shown}: {error}");

@@ -125,7 +125,11 @@ pub fn run(args: &Args<'_>) -> Outcome {
     });
     let mut written = false;
     if args.output == Output::Write && result.status == Status::Repaired && !edits.is_empty() {
-        if let Err(error) = edit::write_atomic(&workspace.machine_path, new_source.as_bytes()) {
+        if let Err(error) = edit::replace_file(
+            &workspace.machine_path,
+            workspace.source.as_bytes(),
+            new_source.as_bytes(),
+        ) {
             eprintln!("error: cannot write {shown}: {error}");
             return Outcome::Failed;
         }

@@ -11,7 +11,7 @@
 
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
-use std::io::{self, Write};
+use std::io::{self, Read, Write};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -381,6 +381,48 @@ fn print_line(out: &mut String, marker: char, line: &str) {
     }
 }
 
+/// Replaces the file at `path`, which held `expected` when it was read, by
+/// `contents`: the write of `srtr repair --write` and `srtr fmt`.
+///
+/// It refuses, leaving the file as it is, when the file is read-only, or
+/// when it no longer holds `expected` (the user changed it meanwhile); the
+/// check is made again just before the new file takes its place. A file
+/// with more than one hard link is rewritten in place, so that every link
+/// still names it (not atomically: that cannot keep links); any other is
+/// replaced atomically with [`write_atomic`].
+pub fn replace_file(path: &Path, expected: &[u8], contents: &[u8]) -> io::Result<()> {
+    let target = resolve_link(path)?;
+    let metadata = fs::metadata(&target)?;
+    if metadata.permissions().readonly() {
+        return Err(io::Error::new(
+            io::ErrorKind::PermissionDenied,
+            "it is read-only; make it writable to let srtr change it",
+        ));
+    }
+    let unchanged = || -> io::Result<()> {
+        let mut now = Vec::new();
+        crate::source_file::open_regular(&target)?
+            .take(expected.len() as u64 + 1)
+            .read_to_end(&mut now)?;
+        if now == expected {
+            Ok(())
+        } else {
+            Err(io::Error::other(
+                "it changed since srtr read it; nothing was written (run the command again)",
+            ))
+        }
+    };
+    unchanged()?;
+    if std::os::unix::fs::MetadataExt::nlink(&metadata) > 1 {
+        let mut file = OpenOptions::new().write(true).open(&target)?;
+        unchanged()?;
+        file.set_len(0)?;
+        file.write_all(contents)?;
+        return file.sync_all();
+    }
+    write_atomic_checked(&target, contents, &unchanged)
+}
+
 /// Writes `contents` to `path` so that the file is, at every moment and
 /// after a crash, either the old one or the new one.
 ///
@@ -393,6 +435,16 @@ fn print_line(out: &mut String, marker: char, line: &str) {
 /// privileges); the directory is synced after the rename on a best-effort
 /// basis, as the new file is already in place by then.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
+    write_atomic_checked(path, contents, &|| Ok(()))
+}
+
+/// [`write_atomic`], with `check` run just before the rename: an error
+/// there leaves the target as it is.
+fn write_atomic_checked(
+    path: &Path,
+    contents: &[u8],
+    check: &dyn Fn() -> io::Result<()>,
+) -> io::Result<()> {
     let target = resolve_link(path)?;
     let Some(name) = target.file_name() else {
         return Err(io::Error::new(
@@ -418,6 +470,7 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
         }
         file.sync_all()?;
         drop(file);
+        check()?;
         fs::rename(&temp_path, &target)
     })();
     if let Err(error) = written {
@@ -445,10 +498,13 @@ fn resolve_link(path: &Path) -> io::Result<PathBuf> {
 
 /// Creates a fresh temporary file next to the target; the counter keeps
 /// names unique within the process, `create_new` against everyone else.
+/// Temporary files of this target left by a process that no longer runs (a
+/// `kill -9` mid-write) are removed first.
 fn create_temp(directory: &Path, name: &str) -> io::Result<(PathBuf, File)> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     const ATTEMPTS: usize = 100;
     let pid = std::process::id();
+    remove_stale_temps(directory, name);
     let mut attempt = 0;
     loop {
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
@@ -464,6 +520,27 @@ fn create_temp(directory: &Path, name: &str) -> io::Result<(PathBuf, File)> {
                 attempt += 1;
             }
             Err(error) => return Err(error),
+        }
+    }
+}
+
+/// Removes `.{name}.srtr-tmp-{pid}-{n}` files in `directory` whose process
+/// is gone. Best effort: what cannot be removed stays.
+fn remove_stale_temps(directory: &Path, name: &str) {
+    let prefix = format!(".{name}.srtr-tmp-");
+    let Ok(entries) = fs::read_dir(directory) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(rest) = file_name.to_str().and_then(|n| n.strip_prefix(&prefix)) else {
+            continue;
+        };
+        let Some(pid) = rest.split('-').next().and_then(|p| p.parse::<u32>().ok()) else {
+            continue;
+        };
+        if pid != std::process::id() && !Path::new(&format!("/proc/{pid}")).exists() {
+            let _ = fs::remove_file(entry.path());
         }
     }
 }
@@ -856,6 +933,24 @@ mod tests {
                 prop_assert_eq!(patch(&old, &diff), new);
             }
         }
+    }
+
+    #[test]
+    fn replace_file_never_overwrites_a_change_made_since_the_read() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = dir.path().join("m.rsm");
+        fs::write(&path, "read by srtr").expect("writes");
+        // The user saves their own edit while the repair runs.
+        fs::write(&path, "the user's edit").expect("writes");
+        let error = replace_file(&path, b"read by srtr", b"repaired").expect_err("refused");
+        assert_eq!(
+            error.to_string(),
+            "it changed since srtr read it; nothing was written (run the command again)"
+        );
+        assert_eq!(fs::read_to_string(&path).expect("reads"), "the user's edit");
+        replace_file(&path, b"the user's edit", b"repaired").expect("unchanged: replaced");
+        assert_eq!(fs::read_to_string(&path).expect("reads"), "repaired");
+        assert!(replace_file(&dir.path().join("missing.rsm"), b"", b"x").is_err());
     }
 
     #[test]

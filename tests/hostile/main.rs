@@ -18,6 +18,7 @@ mod depth;
 mod files;
 mod gate;
 mod server;
+mod write;
 
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
