@@ -118,7 +118,8 @@ pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: Color
                 errors,
                 warnings,
             };
-            human(&mut buffer, &reports, &summary).and_then(|()| writer.print(&buffer))
+            human(&mut render::Printable(&mut buffer), &reports, &summary)
+                .and_then(|()| writer.print(&buffer))
         }
     };
     if let Err(error) = written
@@ -131,7 +132,7 @@ pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: Color
     }
     if !unreadable.is_empty() {
         for message in &unreadable {
-            eprintln!("error: {message}");
+            eprintln!("error: {}", render::printable(message));
         }
         return Outcome::Failed;
     }

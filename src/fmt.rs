@@ -67,7 +67,7 @@ pub fn run(paths: &[PathBuf], mode: Mode) -> Outcome {
                     &text,
                     &formatted,
                 );
-                if let Err(error) = out.write_all(diff.as_bytes()) {
+                if let Err(error) = crate::render::Printable(&mut out).write_all(diff.as_bytes()) {
                     if error.kind() != std::io::ErrorKind::BrokenPipe {
                         eprintln!("error: cannot write the diff: {error}");
                     }

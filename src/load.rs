@@ -59,7 +59,8 @@ pub fn report(error: &LoadError, color: ColorMode) -> Outcome {
         LoadError::Machine { .. } | LoadError::Element(_) => Outcome::Findings,
         _ => Outcome::Failed,
     };
-    let _ = write_error(&mut buffer, error).and_then(|()| writer.print(&buffer));
+    let _ = write_error(&mut render::Printable(&mut buffer), error)
+        .and_then(|()| writer.print(&buffer));
     outcome
 }
 

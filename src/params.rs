@@ -50,6 +50,7 @@ pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
                 .and_then(|()| writeln!(out))
         }
         Format::Human => (|| {
+            let mut out = crate::render::Printable(&mut out);
             writeln!(
                 out,
                 "{} ({}): {} parameter{}",

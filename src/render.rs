@@ -87,10 +87,12 @@ pub fn human(
     writer: &mut dyn termcolor::WriteColor,
     report: &FileReport<'_>,
 ) -> std::io::Result<()> {
-    let file = SimpleFile::new(report.name.as_str(), report.text);
+    let name = printable(&report.name);
+    let text = printable(report.text);
+    let file = SimpleFile::new(name.as_ref(), text.as_ref());
     let config = term::Config::default();
     for diagnostic in report.diagnostics {
-        let rendered = to_codespan(diagnostic, report.text);
+        let rendered = to_codespan(diagnostic, &text);
         term::emit_to_write_style(writer, &config, &file, &rendered)
             .map_err(std::io::Error::other)?;
     }
@@ -105,23 +107,23 @@ fn to_codespan(diagnostic: &Diagnostic, text: &str) -> cs::Diagnostic<()> {
     };
     let mut primary = cs::Label::primary((), visible(diagnostic.span, text));
     if let Some(message) = &diagnostic.span_label {
-        primary = primary.with_message(message);
+        primary = primary.with_message(printable(message));
     }
     let mut labels = vec![primary];
     labels.extend(diagnostic.labels.iter().map(|label| {
-        cs::Label::secondary((), visible(label.span, text)).with_message(&label.message)
+        cs::Label::secondary((), visible(label.span, text)).with_message(printable(&label.message))
     }));
     let mut notes: Vec<String> = diagnostic
         .notes
         .iter()
-        .map(|note| format!("note: {note}"))
+        .map(|note| format!("note: {}", printable(note)))
         .collect();
     if let Some(fix) = &diagnostic.fix {
-        notes.push(format!("help: {}", fix.message));
+        notes.push(format!("help: {}", printable(&fix.message)));
     }
     cs::Diagnostic::new(severity)
         .with_code(diagnostic.code.as_str())
-        .with_message(&diagnostic.message)
+        .with_message(printable(&diagnostic.message))
         .with_labels(labels)
         .with_notes(notes)
 }
@@ -141,5 +143,98 @@ fn visible(span: Span, text: &str) -> std::ops::Range<usize> {
         at..at + next.len_utf8()
     } else {
         at..at
+    }
+}
+
+/// `text` with every character a terminal would act on replaced by a
+/// printable one of the same length in UTF-8, so that spans still point at
+/// the same bytes: C0 controls but tab and newline (and a carriage return
+/// before a newline), DEL and C1 controls become `?` or `¿`, the
+/// bidirectional controls `�`. A comment or a trace's state name cannot
+/// move the cursor, recolour or clear a terminal or a CI log this way.
+pub fn printable(text: &str) -> std::borrow::Cow<'_, str> {
+    let bidi = |c: char| matches!(c, '\u{061c}' | '\u{200e}' | '\u{200f}' | '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}');
+    let unsafe_at = |i: usize, c: char| match c {
+        '\t' | '\n' => false,
+        '\r' => !text[i + 1..].starts_with('\n'),
+        c => c.is_control() || bidi(c),
+    };
+    if !text.char_indices().any(|(i, c)| unsafe_at(i, c)) {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut out = String::with_capacity(text.len());
+    for (i, c) in text.char_indices() {
+        if unsafe_at(i, c) {
+            out.push(match c.len_utf8() {
+                1 => '?',
+                2 => '¿',
+                _ => '\u{fffd}',
+            });
+        } else {
+            out.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
+/// A writer that passes text through [`printable`]: for the human reports
+/// that are not rendered by codespan.
+pub struct Printable<W>(pub W);
+
+impl<W: std::io::Write> std::io::Write for Printable<W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        match std::str::from_utf8(buf) {
+            Ok(text) => self.0.write_all(printable(text).as_bytes())?,
+            Err(_) => {
+                let cleaned: Vec<u8> = buf
+                    .iter()
+                    .map(|&b| {
+                        if b < 0x20 && b != b'\t' && b != b'\n' || b == 0x7f {
+                            b'?'
+                        } else {
+                            b
+                        }
+                    })
+                    .collect();
+                self.0.write_all(&cleaned)?;
+            }
+        }
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
+
+impl<W: termcolor::WriteColor> termcolor::WriteColor for Printable<W> {
+    fn supports_color(&self) -> bool {
+        self.0.supports_color()
+    }
+
+    // Colour escapes are the inner writer's own, not text: they pass.
+    fn set_color(&mut self, spec: &termcolor::ColorSpec) -> std::io::Result<()> {
+        self.0.set_color(spec)
+    }
+
+    fn reset(&mut self) -> std::io::Result<()> {
+        self.0.reset()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn printable_keeps_lengths_and_replaces_what_a_terminal_acts_on() {
+        let text = "a\u{1b}[2J b\tc\r\nd\re \u{9b}x \u{202e}y \u{7f}";
+        let shown = printable(text);
+        assert_eq!(shown, "a?[2J b\tc\r\nd?e ¿x \u{fffd}y ?");
+        assert_eq!(shown.len(), text.len());
+        assert!(matches!(
+            printable("plain\n"),
+            std::borrow::Cow::Borrowed(_)
+        ));
     }
 }

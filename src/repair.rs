@@ -12,7 +12,7 @@ use srtr_core::repair::{self, CostMode, Engine, Options, Repair, Status, Unsatis
 use srtr_core::repairability::{self, Repairabilities, Repairability};
 use srtr_core::workspace::{CorrectionSpec, Origin, TraceSpec, Workspace};
 
-use crate::{ColorMode, Format, Outcome, load};
+use crate::{ColorMode, Format, Outcome, load, render};
 
 /// What to do with the new values.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -152,11 +152,11 @@ pub fn run(args: &Args<'_>) -> Outcome {
                 // The diff alone on stdout, so that it can be piped to
                 // `git apply`; the report goes to stderr.
                 Some(diff) => {
-                    eprint!("{report}");
-                    let mut out = std::io::stdout().lock();
+                    eprint!("{}", render::printable(&report));
+                    let mut out = render::Printable(std::io::stdout().lock());
                     out.write_all(diff.as_bytes())
                 }
-                None => std::io::stdout().lock().write_all(report.as_bytes()),
+                None => render::Printable(std::io::stdout().lock()).write_all(report.as_bytes()),
             }
         }
     };

@@ -89,6 +89,7 @@ pub fn run(
         .map_err(std::io::Error::from)
         .and_then(|()| writeln!(out)),
         Format::Human => (|| {
+            let mut out = crate::render::Printable(&mut out);
             writeln!(
                 out,
                 "// residual of {} at {name} t={at} (state {state}); symbolic: {}",

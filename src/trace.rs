@@ -53,7 +53,12 @@ pub fn info(path: &Path, topic: Option<&str>, format: Format, color: ColorMode) 
                 .map_err(std::io::Error::from)
                 .and_then(|()| writeln!(out))
         }
-        Format::Human => human_info(&mut out, path, kind, &summary),
+        Format::Human => human_info(
+            &mut crate::render::Printable(&mut out),
+            path,
+            kind,
+            &summary,
+        ),
     };
     finish(written)
 }

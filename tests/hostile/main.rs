@@ -18,6 +18,7 @@ mod depth;
 mod files;
 mod gate;
 mod server;
+mod terminal;
 mod write;
 
 use std::path::Path;

@@ -1,0 +1,85 @@
+//! Human output shows only printable text: escape sequences and
+//! bidirectional controls in comments, names and trace states are shown
+//! replaced, never sent to the terminal (or a CI log) as they are.
+
+use std::process::Output;
+
+use crate::common::arg;
+use crate::{bounded, fig3};
+
+fn assert_printable(output: &Output, what: &str) {
+    for (stream, bytes) in [("stdout", &output.stdout), ("stderr", &output.stderr)] {
+        let text = String::from_utf8_lossy(bytes);
+        let bad: Vec<char> = text
+            .chars()
+            .filter(|&c| {
+                (c.is_control() && c != '\n' && c != '\t')
+                    || matches!(c, '\u{202a}'..='\u{202e}' | '\u{2066}'..='\u{2069}')
+            })
+            .collect();
+        assert!(bad.is_empty(), "{what}: {stream} has {bad:?}:\n{text}");
+    }
+}
+
+#[test]
+fn escapes_in_comments_names_and_states_do_not_reach_the_terminal() {
+    let dir = fig3("terminal_escapes");
+    let machine = dir.join("attacker.rsm");
+    let text = std::fs::read_to_string(&machine).expect("reads");
+    // A comment that would clear the screen, and a bidi override, on the
+    // line a diagnostic shows.
+    let text = text.replace(
+        "param viewAng = pi / 6;",
+        "param viewAng = pi / 6; // \u{1b}[2J\u{1b}[31mred \u{202e}evil\u{202c} \u{9b}0m",
+    );
+    std::fs::write(&machine, text).expect("writes");
+    let trace = dir.join("traces/run1.jsonl");
+    let lines = std::fs::read_to_string(&trace).expect("reads");
+    std::fs::write(
+        &trace,
+        lines.replace("\"state\": \"START\"", "\"state\": \"\\u001b[2JSTART\""),
+    )
+    .expect("writes");
+
+    for args in [
+        vec!["check", arg(&dir), "--color", "never"],
+        vec!["check", arg(&dir), "--color", "always"],
+        vec!["params", arg(&machine)],
+        vec!["trace", "info", arg(&trace)],
+        vec!["repair", arg(&dir)],
+        vec!["repair", arg(&dir), "--diff"],
+    ] {
+        let output = bounded(&args);
+        if args.contains(&"always") {
+            // Colour is ours to send; nothing else is.
+            let text = strip_colour(&String::from_utf8_lossy(&output.stdout));
+            assert!(!text.contains('\u{1b}'), "{text}");
+            continue;
+        }
+        assert_printable(&output, &format!("{args:?}"));
+    }
+}
+
+/// Removes the colour sequences termcolor writes (`ESC [ digits ; … m`),
+/// leaving any other escape in place.
+fn strip_colour(text: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(at) = rest.find('\u{1b}') {
+        out.push_str(&rest[..at]);
+        let tail = &rest[at + 1..];
+        let colour = tail.strip_prefix('[').and_then(|t| {
+            let end = t.find(|c: char| !(c.is_ascii_digit() || c == ';'))?;
+            t[end..].starts_with('m').then(|| &t[end + 1..])
+        });
+        match colour {
+            Some(after) => rest = after,
+            None => {
+                out.push('\u{1b}');
+                rest = tail;
+            }
+        }
+    }
+    out.push_str(rest);
+    out
+}
