@@ -875,7 +875,9 @@ impl LanguageServer for Server {
     }
 
     async fn execute_command(&self, params: ExecuteCommandParams) -> Result<Option<Value>> {
-        let args = handlers::command::arguments(&params.arguments)?;
+        let mut args = handlers::command::arguments(&params.arguments)?;
+        // Projects are known by their canonical path (links resolved).
+        args.project = args.project.as_deref().map(crate::world::canonical);
         // The machine the command is about: by URI, by project, or the
         // only machine open.
         let uri = match (&args.uri, &args.project) {
@@ -910,6 +912,14 @@ impl LanguageServer for Server {
                         "say which machine: pass `uri` (an open .rsm) or `project`",
                     ));
                 };
+                // Only a project the server has loaded: a selection is kept
+                // per project, and an arbitrary path must not add one.
+                if !self.read(|w| w.projects.contains_key(&project)) {
+                    return Err(jsonrpc::Error::invalid_params(format!(
+                        "no project `{}` is loaded: open a machine it names first",
+                        project.display()
+                    )));
+                }
                 if let (Some(trace), Some(t)) = (args.trace.clone(), args.t) {
                     let selection = Selection { trace, t };
                     if let Some(snapshot) = &snapshot {

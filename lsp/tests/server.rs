@@ -569,6 +569,16 @@ async fn the_selected_timestep_drives_lens_hints_and_hover() {
     let error = client
         .request_raw(
             "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "project": "/etc/passwd", "trace": "run1", "t": 1 }] }),
+        )
+        .await;
+    assert_eq!(
+        error["error"]["message"],
+        "no project `/etc/passwd` is loaded: open a machine it names first"
+    );
+    let error = client
+        .request_raw(
+            "workspace/executeCommand",
             json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run9", "t": 1 }] }),
         )
         .await;

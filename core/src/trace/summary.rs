@@ -47,8 +47,10 @@ impl Summary {
             }
         }
         let t_range = trace.t_range();
+        // In u128: `t` from 0 to u64::MAX spans 2^64 timesteps.
         let gaps = t_range.map_or(0, |(first, last)| {
-            (last - first + 1).saturating_sub(trace.len() as u64)
+            let span = u128::from(last - first) + 1;
+            u64::try_from(span.saturating_sub(trace.len() as u128)).unwrap_or(u64::MAX)
         });
         Summary {
             elements: trace.len(),
@@ -90,5 +92,17 @@ mod tests {
         assert_eq!(s.inputs["ballLoc"], vec!["vec2"]);
         assert_eq!(s.vars["lastKick"], vec!["num"]);
         assert_eq!(s.stamps, Some((0.0, 8.0)));
+    }
+
+    #[test]
+    fn the_gap_count_holds_for_t_up_to_u64_max() {
+        let text = format!(
+            "{{\"t\": 0, \"state\": \"A\"}}\n{{\"t\": {}, \"state\": \"A\"}}\n",
+            u64::MAX
+        );
+        let trace = crate::trace::parse_jsonl(Path::new("wide.jsonl"), &text).expect("parses");
+        let s = Summary::of(&trace);
+        assert_eq!(s.t_range, Some((0, u64::MAX)));
+        assert_eq!(s.gaps, u64::MAX - 1);
     }
 }
