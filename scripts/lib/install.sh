@@ -169,10 +169,10 @@ srtr_need_tree_sitter() {
     export PATH="$CARGO_INSTALL_ROOT/bin:$PATH"
 }
 
-# code-server in $SRTR_E2E_CACHE, with the Debian packages it and the test's
-# browser need. Sets SRTR_CODE_SERVER to its entry script.
+# code-server in $SRTR_E2E_CACHE (its Debian packages are checked by the
+# caller: srtr_install_all, or install-e2e.sh). Sets SRTR_CODE_SERVER to its
+# entry script.
 srtr_need_code_server() {
-    srtr_need_debian chromium ripgrep libkrb5-dev
     local prefix="$SRTR_E2E_CACHE/code-server-$SRTR_CODE_SERVER_VERSION"
     local entry="$prefix/node_modules/code-server/out/node/entry.js"
     if [ ! -f "$prefix/.installed" ] || [ ! -f "$entry" ]; then

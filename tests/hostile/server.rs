@@ -8,7 +8,7 @@ use std::time::Duration;
 use serde_json::{Value, json};
 use tokio::process::{Child, ChildStdin, ChildStdout};
 
-use crate::support::{TestClient, full_capabilities, uri};
+use crate::support::{TestClient, full_capabilities};
 
 type Client = TestClient<ChildStdout, ChildStdin>;
 
@@ -178,7 +178,6 @@ async fn documents_nested_past_the_limit_do_not_overflow_the_server() {
             );
         }
         still_answers(&mut client, &machine).await;
-        let _ = uri(&path);
     }
     client.shutdown().await;
     let (code, stderr) = finish(child).await;

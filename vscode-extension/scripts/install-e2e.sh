@@ -16,5 +16,6 @@ set -euo pipefail
 # shellcheck source=../../scripts/lib/install.sh
 source "$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)/scripts/lib/install.sh"
 
+srtr_need_debian chromium ripgrep libkrb5-dev
 srtr_need_code_server
 echo "$SRTR_CODE_SERVER"
