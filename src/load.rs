@@ -5,8 +5,8 @@
 use std::path::Path;
 
 use codespan_reporting::diagnostic as cs;
-use codespan_reporting::files::SimpleFile;
-use codespan_reporting::term::{self, termcolor::WriteColor};
+use codespan_reporting::term::termcolor::WriteColor;
+use srtr_core::source_file;
 use srtr_core::workspace::{CorrectionSpec, ElementError, LoadError, TraceSpec, Workspace};
 
 use crate::render::{self, FileReport};
@@ -65,7 +65,6 @@ pub fn report(error: &LoadError, color: ColorMode) -> Outcome {
 }
 
 fn write_error(out: &mut dyn WriteColor, error: &LoadError) -> std::io::Result<()> {
-    let config = term::Config::default();
     match error {
         LoadError::Machine {
             path,
@@ -99,7 +98,6 @@ fn write_error(out: &mut dyn WriteColor, error: &LoadError) -> std::io::Result<(
                 error,
             } = &**e;
             let name = shown(machine_path);
-            let file = SimpleFile::new(name.as_str(), source.as_str());
             let diagnostic = cs::Diagnostic::error()
                 .with_message(format!(
                     "{} (trace `{trace}`, {}, t={t})",
@@ -107,8 +105,7 @@ fn write_error(out: &mut dyn WriteColor, error: &LoadError) -> std::io::Result<(
                     shown(trace_path)
                 ))
                 .with_labels(vec![cs::Label::primary((), error.span.range())]);
-            term::emit_to_write_style(out, &config, &file, &diagnostic)
-                .map_err(std::io::Error::other)
+            render::emit_over(out, &name, source, &diagnostic)
         }
         LoadError::Project(error) => project_error(out, error),
         LoadError::Corrections(errors) => {
@@ -138,16 +135,13 @@ fn project_error(
 ) -> std::io::Result<()> {
     let text = error
         .span
-        .and_then(|_| std::fs::read_to_string(&error.path).ok());
+        .and_then(|_| source_file::read_text(&error.path, source_file::Kind::Project).ok());
     match (error.span, text) {
         (Some(span), Some(text)) if span.end <= text.len() => {
-            let name = shown(&error.path);
-            let file = SimpleFile::new(name.as_str(), text.as_str());
             let diagnostic = cs::Diagnostic::error()
                 .with_message(&error.message)
                 .with_labels(vec![cs::Label::primary((), span.range())]);
-            term::emit_to_write_style(out, &term::Config::default(), &file, &diagnostic)
-                .map_err(std::io::Error::other)
+            render::emit_over(out, &shown(&error.path), &text, &diagnostic)
         }
         _ => writeln!(out, "error: {}: {}", shown(&error.path), error.message),
     }

@@ -2,13 +2,14 @@
 //! codespan-reporting, or the JSON objects of SPEC §7.
 
 use codespan_reporting::diagnostic as cs;
-use codespan_reporting::files::SimpleFile;
 use codespan_reporting::term::{self, termcolor};
 use serde::Serialize;
 use srtr_core::diagnostic::{Diagnostic, Severity};
 use srtr_core::span::{LineIndex, Span};
 
 use crate::ColorMode;
+
+pub mod excerpt;
 
 /// One source file and its diagnostics.
 pub struct FileReport<'a> {
@@ -89,14 +90,39 @@ pub fn human(
 ) -> std::io::Result<()> {
     let name = printable(&report.name);
     let text = printable(report.text);
-    let file = SimpleFile::new(name.as_ref(), text.as_ref());
-    let config = term::Config::default();
+    let source = excerpt::Source::new(name.as_ref(), text.as_ref());
     for diagnostic in report.diagnostics {
-        let rendered = to_codespan(diagnostic, &text);
-        term::emit_to_write_style(writer, &config, &file, &rendered)
-            .map_err(std::io::Error::other)?;
+        emit(writer, &source, &to_codespan(diagnostic, &text))?;
     }
     Ok(())
+}
+
+/// Writes one codespan diagnostic over `source`, showing only the lines it
+/// labels (long ones cut around the labels).
+pub fn emit(
+    writer: &mut dyn termcolor::WriteColor,
+    source: &excerpt::Source<'_>,
+    diagnostic: &cs::Diagnostic<()>,
+) -> std::io::Result<()> {
+    let (excerpt, diagnostic) = source.excerpt(diagnostic);
+    term::emit_to_write_style(writer, &term::Config::default(), &excerpt, &diagnostic)
+        .map_err(std::io::Error::other)
+}
+
+/// [`emit`] for a source given as a name and its text, made printable.
+pub fn emit_over(
+    writer: &mut dyn termcolor::WriteColor,
+    name: &str,
+    text: &str,
+    diagnostic: &cs::Diagnostic<()>,
+) -> std::io::Result<()> {
+    let name = printable(name);
+    let text = printable(text);
+    emit(
+        writer,
+        &excerpt::Source::new(name.as_ref(), text.as_ref()),
+        diagnostic,
+    )
 }
 
 fn to_codespan(diagnostic: &Diagnostic, text: &str) -> cs::Diagnostic<()> {

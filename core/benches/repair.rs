@@ -1,7 +1,10 @@
 //! Benchmarks of the repair (issue targets, fig3 attacker with generated
 //! traces): end to end — residuals, encoding, solving, verification and
 //! rounding — with 40 corrections ≤ 5 ms median; the curve for 1, 10, 100,
-//! 1,000 and 10,000 corrections with 10,000 ≤ 3 s; one residual ≤ 50 µs.
+//! 1,000 and 10,000 corrections with 10,000 ≤ 3 s; one residual ≤ 50 µs;
+//! the impact count (every other step of the trace re-evaluated with the new
+//! values) linear in steps + corrections: 25,000 and 200,000 corrections in a
+//! trace of twice as many steps.
 //!
 //! `cargo bench -p srtr-core --bench repair`.
 //!
@@ -17,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use srtr_core::eval::{self, Env};
 use srtr_core::machine::Machine;
-use srtr_core::repair::{self, CorrectionInput, Options, Status};
+use srtr_core::repair::{self, CorrectionInput, Options, Status, TraceSteps};
 use srtr_core::repairability;
 use srtr_core::residual;
 use srtr_core::trace::{TraceElement, TraceValue};
@@ -160,6 +163,54 @@ fn main() {
             median(&mut samples),
             r.engine,
             changes.join(", ")
+        );
+    }
+    // The impact count: a trace of 2n steps whose even steps are the n
+    // corrections. One run each: it is the growth that matters here.
+    for n in [25_000, 200_000] {
+        let inputs = corrections(machine, n);
+        let mut rng = Rng(0x1a2b_3c4d_5e6f_7788);
+        let steps: Vec<(u64, Env)> = (0..2 * n as u64)
+            .map(|t| {
+                let env = if t % 2 == 0 {
+                    inputs[(t / 2) as usize].env.clone()
+                } else {
+                    eval::bind(machine, &element(&mut rng, t)).expect("binds")
+                };
+                (t, env)
+            })
+            .collect();
+        let inputs: Vec<CorrectionInput> = inputs
+            .into_iter()
+            .enumerate()
+            .map(|(i, c)| CorrectionInput {
+                t: 2 * i as u64,
+                ..c
+            })
+            .collect();
+        let traces = [TraceSteps {
+            name: "generated".into(),
+            steps,
+        }];
+        let start = Instant::now();
+        let alone =
+            repair::repair(machine, &rep, &inputs, &[], &Options::default()).expect("repair runs");
+        let solve = start.elapsed();
+        let start = Instant::now();
+        let r = repair::repair(machine, &rep, &inputs, &traces, &Options::default())
+            .expect("repair runs");
+        let whole = start.elapsed();
+        assert_eq!(
+            r.changes, alone.changes,
+            "the impact count changes no value"
+        );
+        println!(
+            "{:<44} {:>12?}   (without the impact count {:?}; {} of {} other steps change)",
+            format!("repair + impact, {n} corrections, {} steps", 2 * n),
+            whole,
+            solve,
+            r.impact[0].changed.len(),
+            r.impact[0].examined
         );
     }
 }

@@ -123,6 +123,9 @@ codes! {
     /// Nesting deeper than srtr analyses: blocks, `else if`s and operands,
     /// or `let`s built on `let`s once substituted.
     TooDeep = "too-deep",
+    /// A machine too large to analyse as it is edited (the language server's
+    /// cap, [`crate::ide::LIVE_ANALYSIS_CAP`]).
+    TooLarge = "too-large",
 }
 
 impl fmt::Display for Code {

@@ -12,7 +12,6 @@
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
 use std::io::{self, Read, Write};
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 
@@ -80,6 +79,13 @@ pub fn apply(source: &str, edits: &[TextEdit]) -> String {
 /// Lines of context around each change, as `diff -u` and git print.
 const CONTEXT: usize = 3;
 
+/// How long the line diff may search for a shortest edit script. Past it,
+/// what is left is shown as deleted and inserted whole: still a correct diff
+/// (it applies), only not the shortest. A repair's few changed lines take
+/// microseconds; a re-indented 100,000-line file would otherwise take
+/// minutes (Myers' search is O((N+M)D)).
+const DIFF_TIMEOUT: std::time::Duration = std::time::Duration::from_millis(500);
+
 /// A unified diff from `old` to `new`, with headers `--- {old_label}` and
 /// `+++ {new_label}` (pass `a/…` and `b/…` for git's style), hunks with
 /// three lines of context, and hunks whose contexts touch or overlap merged.
@@ -91,276 +97,43 @@ const CONTEXT: usize = 3;
 /// only change is its line ending still shows up. A last line without a
 /// newline is followed by `\ No newline at end of file`.
 ///
-/// The line diff is Myers' O((N+M)D) algorithm in its linear-space form, so
-/// it is minimal and cheap for the few changed lines of a repair.
+/// The line diff is `similar`'s Myers diff, bounded by [`DIFF_TIMEOUT`].
 pub fn unified_diff(old_label: &str, new_label: &str, old: &str, new: &str) -> String {
     if old == new {
         return String::new();
     }
-    let old_lines: Vec<&str> = old.split_inclusive('\n').collect();
-    let new_lines: Vec<&str> = new.split_inclusive('\n').collect();
-    let ops = line_diff(&old_lines, &new_lines);
-
+    let diff = similar::TextDiff::configure()
+        .algorithm(similar::Algorithm::Myers)
+        .timeout(DIFF_TIMEOUT)
+        .diff_lines(old, new);
     let mut out = format!("--- {old_label}\n+++ {new_label}\n");
-    for hunk in hunks(&ops) {
-        print_hunk(&mut out, &ops, hunk, &old_lines, &new_lines);
+    for hunk in diff.grouped_ops(CONTEXT) {
+        let (first, last) = match (hunk.first(), hunk.last()) {
+            (Some(first), Some(last)) => (first, last),
+            _ => continue,
+        };
+        let old_lines = first.old_range().start..last.old_range().end;
+        let new_lines = first.new_range().start..last.new_range().end;
+        out.push_str(&format!(
+            "@@ -{} +{} @@\n",
+            hunk_range(old_lines.start, old_lines.len()),
+            hunk_range(new_lines.start, new_lines.len())
+        ));
+        // Within a run of changes, deletions come first, as diff prints them.
+        let (mut deleted, mut inserted) = (Vec::new(), Vec::new());
+        for change in hunk.iter().flat_map(|op| diff.iter_changes(op)) {
+            match change.tag() {
+                similar::ChangeTag::Equal => {
+                    flush_change(&mut out, &mut deleted, &mut inserted);
+                    print_line(&mut out, ' ', change.value());
+                }
+                similar::ChangeTag::Delete => deleted.push(change.value()),
+                similar::ChangeTag::Insert => inserted.push(change.value()),
+            }
+        }
+        flush_change(&mut out, &mut deleted, &mut inserted);
     }
     out
-}
-
-/// One step of an edit script, by line index.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-enum DiffOp {
-    Equal { old: usize, new: usize },
-    Delete { old: usize },
-    Insert { new: usize },
-}
-
-/// A shortest edit script from `old` to `new`, in order.
-fn line_diff(old: &[&str], new: &[&str]) -> Vec<DiffOp> {
-    let mut differ = Differ::new(old, new);
-    differ.conquer(0..old.len(), 0..new.len());
-    differ.ops
-}
-
-/// The state of one Myers diff.
-struct Differ<'a> {
-    old: &'a [&'a str],
-    new: &'a [&'a str],
-    /// Furthest x reached from the top left, per diagonal k = x - y, indexed
-    /// by `k + offset`.
-    forward: Vec<isize>,
-    /// Furthest distance reached from the bottom right, per reversed
-    /// diagonal, indexed the same way.
-    backward: Vec<isize>,
-    /// Makes the most negative diagonal index 0.
-    offset: isize,
-    /// The edit script so far.
-    ops: Vec<DiffOp>,
-}
-
-impl<'a> Differ<'a> {
-    fn new(old: &'a [&'a str], new: &'a [&'a str]) -> Differ<'a> {
-        // Both searches stop after ceil((N + M) / 2) rounds, and round d
-        // reads diagonals up to d + 1.
-        let max_d = (old.len() + new.len()).div_ceil(2) + 1;
-        let offset = max_d as isize;
-        Differ {
-            old,
-            new,
-            forward: vec![0; 2 * max_d + 1],
-            backward: vec![0; 2 * max_d + 1],
-            offset,
-            ops: Vec::with_capacity(old.len().max(new.len())),
-        }
-    }
-
-    /// Appends the edit script of `old[old_range]` to `new[new_range]`:
-    /// common ends directly, the middle by splitting it at a point of a
-    /// shortest path and recursing.
-    fn conquer(&mut self, mut old_range: Range<usize>, mut new_range: Range<usize>) {
-        while !old_range.is_empty()
-            && !new_range.is_empty()
-            && self.old[old_range.start] == self.new[new_range.start]
-        {
-            self.ops.push(DiffOp::Equal {
-                old: old_range.start,
-                new: new_range.start,
-            });
-            old_range.start += 1;
-            new_range.start += 1;
-        }
-        let mut suffix = 0;
-        while old_range.len() > suffix
-            && new_range.len() > suffix
-            && self.old[old_range.end - 1 - suffix] == self.new[new_range.end - 1 - suffix]
-        {
-            suffix += 1;
-        }
-        old_range.end -= suffix;
-        new_range.end -= suffix;
-
-        if old_range.is_empty() || new_range.is_empty() {
-            self.replace(old_range.clone(), new_range.clone());
-        } else {
-            match self.middle_snake(old_range.clone(), new_range.clone()) {
-                Some((x, y)) => {
-                    self.conquer(old_range.start..x, new_range.start..y);
-                    self.conquer(x..old_range.end, y..new_range.end);
-                }
-                // Unreachable in theory; a correct if longer diff beats a loop.
-                None => self.replace(old_range.clone(), new_range.clone()),
-            }
-        }
-
-        for i in 0..suffix {
-            self.ops.push(DiffOp::Equal {
-                old: old_range.end + i,
-                new: new_range.end + i,
-            });
-        }
-    }
-
-    /// Deletes all of `old_range` and inserts all of `new_range`.
-    fn replace(&mut self, old_range: Range<usize>, new_range: Range<usize>) {
-        self.ops.extend(old_range.map(|old| DiffOp::Delete { old }));
-        self.ops.extend(new_range.map(|new| DiffOp::Insert { new }));
-    }
-
-    /// A point (in absolute line indices) on a shortest path through the
-    /// edit graph of the two ranges, strictly inside it, so that both halves
-    /// are smaller problems. Runs the greedy search from both corners at once
-    /// until the paths meet (Myers 1986, section 4b). The ranges must be
-    /// non-empty and differ in their first and in their last lines.
-    fn middle_snake(
-        &mut self,
-        old_range: Range<usize>,
-        new_range: Range<usize>,
-    ) -> Option<(usize, usize)> {
-        let n = old_range.len() as isize;
-        let m = new_range.len() as isize;
-        let delta = n - m;
-        let odd = delta.rem_euclid(2) == 1;
-        let old_at = |x: isize| self.old[old_range.start + x as usize];
-        let new_at = |y: isize| self.new[new_range.start + y as usize];
-        let offset = self.offset;
-        let forward = &mut self.forward;
-        let backward = &mut self.backward;
-        let at = |k: isize| (k + offset) as usize;
-
-        forward[at(1)] = 0;
-        backward[at(1)] = 0;
-        for d in 0..=(n + m + 1) / 2 {
-            for k in (-d..=d).step_by(2) {
-                let mut x = if k == -d || (k != d && forward[at(k - 1)] < forward[at(k + 1)]) {
-                    forward[at(k + 1)]
-                } else {
-                    forward[at(k - 1)] + 1
-                };
-                let mut y = x - k;
-                let start = (x, y);
-                while x < n && y < m && old_at(x) == new_at(y) {
-                    x += 1;
-                    y += 1;
-                }
-                forward[at(k)] = x;
-                // The backward search of round d - 1 reached diagonal
-                // `delta - k` when it lies within d - 1 of delta.
-                if odd && (delta - k).abs() < d && x + backward[at(delta - k)] >= n {
-                    return split_point(start, old_range, new_range);
-                }
-            }
-            for k in (-d..=d).step_by(2) {
-                let mut x = if k == -d || (k != d && backward[at(k - 1)] < backward[at(k + 1)]) {
-                    backward[at(k + 1)]
-                } else {
-                    backward[at(k - 1)] + 1
-                };
-                let mut y = x - k;
-                while x < n && y < m && old_at(n - 1 - x) == new_at(m - 1 - y) {
-                    x += 1;
-                    y += 1;
-                }
-                backward[at(k)] = x;
-                if !odd && (delta - k).abs() <= d && x + forward[at(delta - k)] >= n {
-                    return split_point((n - x, m - y), old_range, new_range);
-                }
-            }
-        }
-        None
-    }
-}
-
-/// `point`, relative to the ranges, in absolute indices, if it splits them
-/// into two smaller problems.
-fn split_point(
-    (x, y): (isize, isize),
-    old_range: Range<usize>,
-    new_range: Range<usize>,
-) -> Option<(usize, usize)> {
-    let (n, m) = (old_range.len() as isize, new_range.len() as isize);
-    let inside = (0..=n).contains(&x) && (0..=m).contains(&y);
-    let progress = (x, y) != (0, 0) && (x, y) != (n, m);
-    (inside && progress).then(|| (old_range.start + x as usize, new_range.start + y as usize))
-}
-
-/// The ranges of `ops` that make up the hunks: each change with up to
-/// [`CONTEXT`] equal lines either side, changes whose contexts touch or
-/// overlap in one hunk.
-fn hunks(ops: &[DiffOp]) -> Vec<Range<usize>> {
-    let mut hunks: Vec<Range<usize>> = Vec::new();
-    let mut last_change: Option<usize> = None;
-    for (index, op) in ops.iter().enumerate() {
-        if matches!(op, DiffOp::Equal { .. }) {
-            continue;
-        }
-        let start = index.saturating_sub(CONTEXT);
-        let end = (index + 1 + CONTEXT).min(ops.len());
-        match (hunks.last_mut(), last_change) {
-            (Some(hunk), Some(last)) if index - last - 1 <= 2 * CONTEXT => hunk.end = end,
-            _ => hunks.push(start..end),
-        }
-        last_change = Some(index);
-    }
-    hunks
-}
-
-fn print_hunk(
-    out: &mut String,
-    ops: &[DiffOp],
-    hunk: Range<usize>,
-    old_lines: &[&str],
-    new_lines: &[&str],
-) {
-    let (mut old_before, mut new_before) = (0, 0);
-    for op in &ops[..hunk.start] {
-        match op {
-            DiffOp::Equal { .. } => {
-                old_before += 1;
-                new_before += 1;
-            }
-            DiffOp::Delete { .. } => old_before += 1,
-            DiffOp::Insert { .. } => new_before += 1,
-        }
-    }
-    let body = &ops[hunk];
-    let old_count = body
-        .iter()
-        .filter(|op| !matches!(op, DiffOp::Insert { .. }))
-        .count();
-    let new_count = body
-        .iter()
-        .filter(|op| !matches!(op, DiffOp::Delete { .. }))
-        .count();
-    out.push_str(&format!(
-        "@@ -{} +{} @@\n",
-        hunk_range(old_before, old_count),
-        hunk_range(new_before, new_count)
-    ));
-
-    // Within a run of changes, deletions come first, as diff prints them.
-    let mut deleted: Vec<&str> = Vec::new();
-    let mut inserted: Vec<&str> = Vec::new();
-    for op in body {
-        match *op {
-            DiffOp::Equal { old, .. } => {
-                flush_change(out, &mut deleted, &mut inserted);
-                print_line(out, ' ', old_lines[old]);
-            }
-            DiffOp::Delete { old } => deleted.push(old_lines[old]),
-            DiffOp::Insert { new } => inserted.push(new_lines[new]),
-        }
-    }
-    flush_change(out, &mut deleted, &mut inserted);
-}
-
-fn flush_change(out: &mut String, deleted: &mut Vec<&str>, inserted: &mut Vec<&str>) {
-    for line in deleted.drain(..) {
-        print_line(out, '-', line);
-    }
-    for line in inserted.drain(..) {
-        print_line(out, '+', line);
-    }
 }
 
 /// `start,count` of a hunk header: 1-based, `,count` left out when it is 1,
@@ -370,6 +143,15 @@ fn hunk_range(lines_before: usize, count: usize) -> String {
         0 => format!("{lines_before},0"),
         1 => format!("{}", lines_before + 1),
         _ => format!("{},{count}", lines_before + 1),
+    }
+}
+
+fn flush_change(out: &mut String, deleted: &mut Vec<&str>, inserted: &mut Vec<&str>) {
+    for line in deleted.drain(..) {
+        print_line(out, '-', line);
+    }
+    for line in inserted.drain(..) {
+        print_line(out, '+', line);
     }
 }
 
@@ -900,28 +682,16 @@ mod tests {
 
     proptest! {
         #[test]
-        fn the_edit_script_is_a_shortest_one(old in text(), new in text()) {
+        fn the_diff_is_a_shortest_one(old in text(), new in text()) {
             let old_lines: Vec<&str> = old.split_inclusive('\n').collect();
             let new_lines: Vec<&str> = new.split_inclusive('\n').collect();
-            let ops = line_diff(&old_lines, &new_lines);
-            let mut rebuilt_old = Vec::new();
-            let mut rebuilt_new = Vec::new();
-            let mut equal = 0;
-            for op in &ops {
-                match *op {
-                    DiffOp::Equal { old, new } => {
-                        prop_assert_eq!(old_lines[old], new_lines[new]);
-                        rebuilt_old.push(old);
-                        rebuilt_new.push(new);
-                        equal += 1;
-                    }
-                    DiffOp::Delete { old } => rebuilt_old.push(old),
-                    DiffOp::Insert { new } => rebuilt_new.push(new),
-                }
-            }
-            prop_assert_eq!(rebuilt_old, (0..old_lines.len()).collect::<Vec<_>>());
-            prop_assert_eq!(rebuilt_new, (0..new_lines.len()).collect::<Vec<_>>());
-            prop_assert_eq!(equal, lcs_len(&old_lines, &new_lines));
+            let diff = unified_diff("a/m", "b/m", &old, &new);
+            let changed = |sign: char| {
+                diff.lines().skip(2).filter(|l| l.starts_with(sign)).count()
+            };
+            let common = lcs_len(&old_lines, &new_lines);
+            prop_assert_eq!(changed('-'), old_lines.len() - common);
+            prop_assert_eq!(changed('+'), new_lines.len() - common);
         }
 
         #[test]

@@ -10,6 +10,7 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use srtr_core::check::{self, Analysis};
+use srtr_core::ide;
 use srtr_core::machine::ParamId;
 use srtr_core::repairability::{self, Repairabilities};
 use srtr_core::syntax;
@@ -106,7 +107,12 @@ impl Document {
     pub fn changed(&self, version: i32, changes: &[TextDocumentContentChangeEvent]) -> Document {
         let mut text = self.text.clone();
         let mut index = self.index.clone();
-        let mut tree = self.machine.as_ref().map(|m| m.tree.clone());
+        // The stand-in tree of a text past the cap is not that text's.
+        let mut tree = self
+            .machine
+            .as_ref()
+            .filter(|_| self.text.len() <= ide::LIVE_ANALYSIS_CAP)
+            .map(|m| m.tree.clone());
         for change in changes {
             match change.range {
                 Some(range) => {
@@ -163,6 +169,17 @@ fn analyse(
     old: Option<&tree_sitter::Tree>,
     previous: Option<Arc<HashMap<String, bool>>>,
 ) -> MachineSyntax {
+    if text.len() > ide::LIVE_ANALYSIS_CAP {
+        // Not even parsed: tree-sitter's incremental reparse of a block of
+        // 300,000 statements rebalances it whole (seconds an edit). The
+        // tree of the empty text stands in; folding has nothing to fold.
+        return MachineSyntax {
+            tree: syntax::parse_tree(&mut syntax::parser(), "", None),
+            analysis: Arc::new(ide::too_large_to_analyse(text.len())),
+            repairability: None,
+            last_repairable: previous.unwrap_or_default(),
+        };
+    }
     let tree = syntax::parse_tree(&mut syntax::parser(), text, old);
     let errors = syntax::syntax_errors(&tree, text);
     let analysis = check::check(syntax::lower(&tree, text), errors);

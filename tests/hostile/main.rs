@@ -18,6 +18,7 @@ mod depth;
 mod files;
 mod gate;
 mod server;
+mod sizes;
 mod terminal;
 mod write;
 

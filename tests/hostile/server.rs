@@ -183,3 +183,64 @@ async fn documents_nested_past_the_limit_do_not_overflow_the_server() {
     let (code, stderr) = finish(child).await;
     assert_eq!(code, Some(0), "{stderr}");
 }
+
+/// A 10 MB machine: past the editor's cap it is not lowered or checked on
+/// every keystroke (that cost seconds and gigabytes an edit); it gets one
+/// `too-large` warning, edits stay cheap, and the server answers throughout.
+#[tokio::test]
+async fn a_huge_document_is_not_analysed_on_every_edit() {
+    let (child, mut client, machine, dir) = start("server_huge").await;
+    let mut text =
+        String::from("machine Huge {\n  states A, B;\n  input x: num;\n  transition {\n");
+    let mut i = 0;
+    while text.len() < 10_000_000 {
+        text.push_str(&format!("    if (x > {i}) {{ return B; }}\n"));
+        i += 1;
+    }
+    text.push_str("    return A;\n  }\n}\n");
+    let huge = client.open_text(&dir.join("huge.rsm"), "rsm", &text).await;
+    let diagnostics = client.diagnostics_of(&huge, 1).await;
+    let codes: Vec<&str> = diagnostics
+        .iter()
+        .filter_map(|d| d["code"].as_str())
+        .collect();
+    assert_eq!(codes, ["too-large"], "{diagnostics:?}");
+    assert!(
+        diagnostics[0]["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("up to 1 MiB")),
+        "{diagnostics:?}"
+    );
+    let started = std::time::Instant::now();
+    for version in 2..=6 {
+        client
+            .notify(
+                "textDocument/didChange",
+                json!({
+                    "textDocument": { "uri": huge, "version": version },
+                    "contentChanges": [{
+                        "range": { "start": { "line": 4, "character": 4 }, "end": { "line": 4, "character": 4 } },
+                        "text": " "
+                    }]
+                }),
+            )
+            .await;
+        let diagnostics = client.diagnostics_of(&huge, version).await;
+        assert_eq!(diagnostics.len(), 1, "{diagnostics:?}");
+    }
+    let edits = started.elapsed();
+    let hover = client
+        .request_raw(
+            "textDocument/hover",
+            json!({ "textDocument": { "uri": huge }, "position": { "line": 4, "character": 10 } }),
+        )
+        .await;
+    assert!(hover.get("result").is_some(), "{hover}");
+    still_answers(&mut client, &machine).await;
+    // Five edits of a document the server analysed whole took 17 s in a
+    // release build (3.5 s each); this is a guard, not a benchmark.
+    assert!(edits < crate::TIME_BOUND / 2, "five edits took {edits:?}");
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}

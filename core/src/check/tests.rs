@@ -814,6 +814,10 @@ fn documented_examples_give_their_code() {
         if *known == crate::diagnostic::Code::TooDeep {
             continue;
         }
+        // The server's cap: lsp/tests/server.rs checks it.
+        if *known == crate::diagnostic::Code::TooLarge {
+            continue;
+        }
         // Project-file codes are shown with a srtr.toml example; the
         // binary's tests check those.
         if !section.contains("```rsm\n") && section.contains("```toml\n") {

@@ -1,6 +1,7 @@
 //! Repair: from residuals and corrections to verified new parameter values
 //! (SPEC §4).
 
+use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::str::FromStr;
 
@@ -726,16 +727,20 @@ fn impact(
     corrections: &[CorrectionInput],
     traces: &[TraceSteps],
 ) -> Vec<Impact> {
+    // One set per trace: the walk below is O(steps + corrections), not their product.
+    let mut corrected: HashMap<&str, HashSet<u64>> = HashMap::new();
+    for c in corrections {
+        corrected.entry(c.trace.as_str()).or_default().insert(c.t);
+    }
+    let none = HashSet::new();
     traces
         .iter()
         .map(|trace| {
+            let skip = corrected.get(trace.name.as_str()).unwrap_or(&none);
             let mut examined = 0;
             let mut changed = Vec::new();
             for (t, env) in &trace.steps {
-                if corrections
-                    .iter()
-                    .any(|c| c.t == *t && c.trace == trace.name)
-                {
+                if skip.contains(t) {
                     continue;
                 }
                 examined += 1;
