@@ -56,11 +56,14 @@ pub fn check_project(path: &Path) -> ProjectCheck {
         }
     };
     out.source = source;
-    let project = match project::parse(path, &out.source) {
+    let project = match project::parse_all(path, &out.source) {
         Ok(project) => project,
-        Err(error) => {
-            out.diagnostics
-                .push(invalid(error.span.unwrap_or_default(), error.message));
+        Err(errors) => {
+            out.diagnostics.extend(
+                errors
+                    .into_iter()
+                    .map(|error| invalid(error.span.unwrap_or_default(), error.message)),
+            );
             return out;
         }
     };

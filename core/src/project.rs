@@ -170,10 +170,35 @@ pub fn load(path: &Path) -> Result<Project, ProjectError> {
 }
 
 /// Parses `text`, the contents of the project file at `path`. The error is
-/// the first problem found: TOML syntax first, then the keys of each table
-/// in source order, `[[corrections]]` last (they name `[traces]`).
+/// the first of [`parse_all`]'s.
 pub fn parse(path: &Path, text: &str) -> Result<Project, ProjectError> {
+    parse_all(path, text).map_err(|mut errors| errors.swap_remove(0))
+}
+
+/// Parses `text`, the contents of the project file at `path`; on failure
+/// every error that is not a consequence of another, in source order (at
+/// least one). TOML syntax comes first and alone. Then the keys of each
+/// table are read in source order, `[[corrections]]` last (they name
+/// `[traces]`): every unknown key is reported, and reading stops at the
+/// first other problem, which is reported too, unless it is a missing key
+/// and there are unknown ones (a misspelt `expect` makes `expect` missing).
+pub fn parse_all(path: &Path, text: &str) -> Result<Project, Vec<ProjectError>> {
     let reader = Reader::new(path, text);
+    let read = parse_with(&reader, text);
+    let mut errors = reader.unknown.take();
+    match read {
+        Ok(project) if errors.is_empty() => return Ok(project),
+        Ok(_) => {}
+        // A key reported missing beside unknown keys is most likely one of
+        // them misspelt: the unknown key says it better.
+        Err(error) if !errors.is_empty() && error.message.starts_with("missing key") => {}
+        Err(error) => errors.push(error),
+    }
+    errors.sort_by_key(|e| e.span.map(|s| s.start));
+    Err(errors)
+}
+
+fn parse_with(reader: &Reader<'_>, text: &str) -> Result<Project, ProjectError> {
     let document = DeTable::parse(text).map_err(|error| {
         let span = error.span().unwrap_or(0..0);
         let mut message = error.message().to_owned();
@@ -289,6 +314,9 @@ struct Reader<'a> {
     index: LineIndex,
     /// What relative paths are relative to.
     directory: &'a Path,
+    /// Every unknown key met: reading goes on past them, so that all are
+    /// reported at once.
+    unknown: std::cell::RefCell<Vec<ProjectError>>,
 }
 
 impl<'a> Reader<'a> {
@@ -298,6 +326,7 @@ impl<'a> Reader<'a> {
             source,
             index: LineIndex::new(source),
             directory: path.parent().unwrap_or(Path::new("")),
+            unknown: std::cell::RefCell::new(Vec::new()),
         }
     }
 
@@ -326,7 +355,7 @@ impl<'a> Reader<'a> {
                 "repair" => repair = self.repair(value)?,
                 "traces" => traces = self.traces(value)?,
                 "corrections" => corrections = Some(value),
-                _ => return Err(self.unknown_key(key, None, &TOP_KEYS)),
+                _ => self.unknown_key(key, None, &TOP_KEYS),
             }
         }
         let Some((machine, machine_span)) = machine else {
@@ -393,7 +422,7 @@ impl<'a> Reader<'a> {
                     };
                     settings.timeout_ms = Some(timeout);
                 }
-                _ => return Err(self.unknown_key(key, Some("`[repair]`"), &REPAIR_KEYS)),
+                _ => self.unknown_key(key, Some("`[repair]`"), &REPAIR_KEYS),
             }
         }
         Ok(settings)
@@ -452,13 +481,11 @@ impl<'a> Reader<'a> {
                             )?;
                             topic = Some(text.to_owned());
                         }
-                        _ => {
-                            return Err(self.unknown_key(
-                                entry_key,
-                                Some(&format!("trace `{name}`")),
-                                &TRACE_KEYS,
-                            ));
-                        }
+                        _ => self.unknown_key(
+                            entry_key,
+                            Some(&format!("trace `{name}`")),
+                            &TRACE_KEYS,
+                        ),
                     }
                 }
                 let Some(path) = path else {
@@ -583,9 +610,7 @@ impl<'a> Reader<'a> {
                     };
                     note = Some(text.to_string());
                 }
-                _ => {
-                    return Err(self.unknown_key(key, Some("`[[corrections]]`"), &CORRECTION_KEYS));
-                }
+                _ => self.unknown_key(key, Some("`[[corrections]]`"), &CORRECTION_KEYS),
             }
         }
         let missing = |key: &str| {
@@ -647,16 +672,18 @@ impl<'a> Reader<'a> {
         }
     }
 
-    fn unknown_key(&self, key: &Key<'_>, within: Option<&str>, known: &[&str]) -> ProjectError {
+    /// Records an unknown key; reading goes on.
+    fn unknown_key(&self, key: &Key<'_>, within: Option<&str>, known: &[&str]) {
         let within = within.map(|w| format!(" in {w}")).unwrap_or_default();
-        self.error(
+        let error = self.error(
             key.span(),
             format!(
                 "unknown key `{}`{within}; expected one of {}",
                 key.get_ref(),
                 quoted(known)
             ),
-        )
+        );
+        self.unknown.borrow_mut().push(error);
     }
 
     /// What the file has where something else was expected: a scalar as it
@@ -989,6 +1016,33 @@ corrections = [
                   at `expected`
             "#]],
         );
+    }
+
+    #[test]
+    fn every_unknown_key_is_reported_with_the_problems_before_them() {
+        let text = "machine = \"m.rsm\"\n[repair]\npenalti = 2\ncost = \"absolute\"\ntimeout = 5\n\
+                    [traces]\nr = \"r.jsonl\"\n[[corrections]]\ntrace = \"r\"\nt = 1\nexpected = \"A\"\n";
+        let errors = parse_all(Path::new("srtr.toml"), text).expect_err("three unknown keys");
+        let shown: Vec<String> = errors.iter().map(ToString::to_string).collect();
+        assert_eq!(
+            shown,
+            [
+                "srtr.toml:3:1: unknown key `penalti` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`",
+                "srtr.toml:5:1: unknown key `timeout` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`",
+                "srtr.toml:11:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `expect`, `note`",
+            ],
+            "the missing `expect` follows from the misspelt key and is not reported"
+        );
+        // Another problem is reported too, in its place in the file.
+        let text = "machine = \"m.rsm\"\n[[corrections]]\ntrace = \"r\"\nt = -1\nexpect = \"A\"\n\
+                    [traces]\nr = \"r.jsonl\"\n[repair]\npenalti = 2\n";
+        let errors = parse_all(Path::new("srtr.toml"), text).expect_err("two problems");
+        assert_eq!(errors.len(), 2, "{errors:?}");
+        assert_eq!(errors[0].line_col.map(|l| l.line), Some(4), "{errors:?}");
+        assert!(errors[1].message.contains("`penalti`"), "{errors:?}");
+        // `parse` gives the first.
+        let error = parse(Path::new("srtr.toml"), text).expect_err("an error");
+        assert_eq!(error, errors[0]);
     }
 
     #[test]

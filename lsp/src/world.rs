@@ -40,7 +40,8 @@ pub struct ProjectEntry {
     pub version: Option<i32>,
     /// The project's machine, canonical, when the file parses.
     pub machine: Option<PathBuf>,
-    pub loaded: Result<Session, ProjectError>,
+    /// The session, or every error of the project file (at least one).
+    pub loaded: Result<Session, Vec<ProjectError>>,
 }
 
 impl ProjectEntry {
@@ -64,7 +65,8 @@ impl ProjectEntry {
         };
         match source {
             Ok(source) => {
-                let loaded = project::parse(path, &source).map(|p| Session::reopen(p, previous));
+                let loaded =
+                    project::parse_all(path, &source).map(|p| Session::reopen(p, previous));
                 ProjectEntry {
                     path: path.to_owned(),
                     machine: loaded.as_ref().ok().map(|s| canonical(&s.project.machine)),
@@ -78,7 +80,7 @@ impl ProjectEntry {
                 source: String::new(),
                 version,
                 machine: None,
-                loaded: Err(error),
+                loaded: Err(vec![error]),
             },
         }
     }
@@ -312,8 +314,12 @@ impl MachineSnapshot {
                 project::FILE_NAME
             );
         };
-        if let Err(error) = &project.loaded {
-            return format!("The project file has an error: {}", error.message);
+        if let Err(errors) = &project.loaded {
+            let first = errors.first().map_or("", |e| e.message.as_str());
+            return match errors.len() {
+                1 => format!("The project file has an error: {first}"),
+                n => format!("The project file has {n} errors; the first: {first}"),
+            };
         }
         match self.selection() {
             None => "The project has no readable trace.".into(),

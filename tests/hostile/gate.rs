@@ -36,3 +36,30 @@ fn a_missing_machine_fails_the_gate() {
         &["invalid-project", "cannot read the machine", "srtr.toml:2:"],
     );
 }
+
+/// Every unknown key of a `srtr.toml` is reported at once, not only the
+/// first (issue 17, 8).
+#[test]
+fn every_unknown_key_of_the_project_file_is_reported() {
+    let dir = fig3("gate_unknown_keys");
+    let project = dir.join("srtr.toml");
+    let text = std::fs::read_to_string(&project).expect("reads");
+    let text = text
+        .replace("penalty = 1.0", "penalti = 1.0")
+        .replace("timeout_ms = 10000", "timeout = 10000")
+        .replace("expect = \"KICK\"", "expected = \"KICK\"");
+    std::fs::write(&project, text).expect("writes");
+    let output = bounded(&["check", arg(&project), "--format", "json"]);
+    expect(&output, 1, &["`penalti`", "`timeout`", "`expected`"]);
+    let json: Vec<serde_json::Value> =
+        serde_json::from_str(&crate::common::stdout(&output)).expect("JSON");
+    let unknown = json
+        .iter()
+        .filter(|d| {
+            d["message"]
+                .as_str()
+                .is_some_and(|m| m.starts_with("unknown key"))
+        })
+        .count();
+    assert_eq!(unknown, 3, "{json:?}");
+}

@@ -35,11 +35,16 @@ pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
         index: &index,
     };
     let core: Vec<CoreDiagnostic> = match &entry.loaded {
-        Err(error) => vec![CoreDiagnostic::error(
-            Code::InvalidProject,
-            error.span.unwrap_or(Span::empty(0)),
-            error.message.clone(),
-        )],
+        Err(errors) => errors
+            .iter()
+            .map(|error| {
+                CoreDiagnostic::error(
+                    Code::InvalidProject,
+                    error.span.unwrap_or(Span::empty(0)),
+                    error.message.clone(),
+                )
+            })
+            .collect(),
         Ok(session) => {
             let machine = snapshot.machine.as_ref().and_then(|(_, a)| a.runnable());
             let mut out = session.diagnostics(machine).0;
