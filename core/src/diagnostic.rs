@@ -126,6 +126,9 @@ codes! {
     /// A machine too large to analyse as it is edited (the language server's
     /// cap, [`crate::ide::LIVE_ANALYSIS_CAP`]).
     TooLarge = "too-large",
+    /// A character in a comment that reorders how the text after it is
+    /// shown (bidirectional embeddings, overrides, isolates).
+    TextDirectionControl = "text-direction-control",
 }
 
 impl fmt::Display for Code {

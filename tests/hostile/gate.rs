@@ -63,3 +63,39 @@ fn every_unknown_key_of_the_project_file_is_reported() {
         .count();
     assert_eq!(unknown, 3, "{json:?}");
 }
+
+/// A "Trojan Source" comment (a bidirectional override) fails the gate,
+/// and the character itself is not printed (issue 17, 8).
+#[test]
+fn a_direction_override_in_a_comment_fails_the_gate() {
+    let dir = fig3("gate_trojan_source");
+    let machine = dir.join("attacker.rsm");
+    let text = std::fs::read_to_string(&machine).expect("reads");
+    std::fs::write(
+        &machine,
+        text.replace(
+            "param viewAng = pi / 6;",
+            "param viewAng = pi / 6; // \u{202e} }; KICK nruter {\u{2066}",
+        ),
+    )
+    .expect("writes");
+    let output = bounded(&["check", arg(&dir), "--color", "never"]);
+    expect(
+        &output,
+        1,
+        &[
+            "text-direction-control",
+            "U+202E RIGHT-TO-LEFT OVERRIDE",
+            "U+2066",
+        ],
+    );
+    let shown = format!(
+        "{}{}",
+        crate::common::stdout(&output),
+        crate::common::stderr(&output)
+    );
+    assert!(
+        !shown.contains('\u{202e}') && !shown.contains('\u{2066}'),
+        "{shown}"
+    );
+}

@@ -814,8 +814,12 @@ fn documented_examples_give_their_code() {
         if *known == crate::diagnostic::Code::TooDeep {
             continue;
         }
-        // The server's cap: lsp/tests/server.rs checks it.
-        if *known == crate::diagnostic::Code::TooLarge {
+        // The server's cap, and an invisible character the example would
+        // have to hold: the hostile suite and syntax::errors check them.
+        if matches!(
+            *known,
+            crate::diagnostic::Code::TooLarge | crate::diagnostic::Code::TextDirectionControl
+        ) {
             continue;
         }
         // Project-file codes are shown with a srtr.toml example; the

@@ -13,6 +13,65 @@ use crate::diagnostic::{Code, Diagnostic};
 use crate::span::Span;
 
 pub(super) fn collect(tree: &Tree, text: &str) -> Vec<Diagnostic> {
+    let mut diagnostics = parse_errors(tree, text);
+    diagnostics.extend(direction_controls_in_comments(tree, text));
+    diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
+    diagnostics
+}
+
+/// The characters that change the order in which text is shown (the
+/// explicit embeddings, overrides and isolates of Unicode's bidirectional
+/// algorithm), as rustc lists them.
+const DIRECTION_CONTROLS: [(char, &str); 9] = [
+    ('\u{202a}', "LEFT-TO-RIGHT EMBEDDING"),
+    ('\u{202b}', "RIGHT-TO-LEFT EMBEDDING"),
+    ('\u{202c}', "POP DIRECTIONAL FORMATTING"),
+    ('\u{202d}', "LEFT-TO-RIGHT OVERRIDE"),
+    ('\u{202e}', "RIGHT-TO-LEFT OVERRIDE"),
+    ('\u{2066}', "LEFT-TO-RIGHT ISOLATE"),
+    ('\u{2067}', "RIGHT-TO-LEFT ISOLATE"),
+    ('\u{2068}', "FIRST STRONG ISOLATE"),
+    ('\u{2069}', "POP DIRECTIONAL ISOLATE"),
+];
+
+/// An error for every direction control inside a comment: the "Trojan
+/// Source" trick (CVE-2021-42574), where a comment reorders how the code
+/// after it is shown, so that a reviewer reads one program and srtr runs
+/// another. Outside comments such a character is a syntax error already.
+fn direction_controls_in_comments(tree: &Tree, text: &str) -> Vec<Diagnostic> {
+    let root = tree.root_node();
+    text.char_indices()
+        .filter_map(|(at, c)| {
+            let (_, name) = DIRECTION_CONTROLS.iter().find(|(d, _)| *d == c)?;
+            let end = at + c.len_utf8();
+            let node = root.descendant_for_byte_range(at, end)?;
+            node.kind().ends_with("comment").then(|| {
+                Diagnostic::error(
+                    Code::TextDirectionControl,
+                    Span::new(at, end),
+                    format!(
+                        "this comment holds U+{:04X} {name}, which changes how the text after it is shown",
+                        u32::from(c)
+                    ),
+                )
+                .with_span_label("invisible here")
+                .with_note(
+                    "an editor may then show code in another order than srtr reads it \
+                     (the \"Trojan Source\" attack, CVE-2021-42574)",
+                )
+                .with_fix(
+                    "remove the character",
+                    vec![crate::edit::TextEdit {
+                        span: Span::new(at, end),
+                        new_text: String::new(),
+                    }],
+                )
+            })
+        })
+        .collect()
+}
+
+fn parse_errors(tree: &Tree, text: &str) -> Vec<Diagnostic> {
     let mut diagnostics = Vec::new();
     let root = tree.root_node();
     if !root.has_error() {
@@ -329,5 +388,33 @@ fn describe(kind: &str, named: bool) -> String {
         "primitive_type" => "a type (`num`, `bool` or `vec2`)".to_owned(),
         "boolean" => "`true` or `false`".to_owned(),
         other => other.replace('_', " "),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::diagnostic::Code;
+
+    #[test]
+    fn direction_controls_in_comments_are_errors() {
+        let text = "machine M {\n  states A, B; // \u{202e}} ;B nruter {\u{2066}\n  /* \u{2067} */\n  /// \u{202a}\n  input x: num;\n  transition { return A; }\n}\n";
+        let analysis = crate::analyze(text);
+        let found: Vec<&str> = analysis
+            .diagnostics
+            .iter()
+            .filter(|d| d.code == Code::TextDirectionControl)
+            .map(|d| &text[d.span.range()])
+            .collect();
+        assert_eq!(found, ["\u{202e}", "\u{2066}", "\u{2067}", "\u{202a}"]);
+        let first = &analysis.diagnostics[0];
+        assert_eq!(
+            first.message,
+            "this comment holds U+202E RIGHT-TO-LEFT OVERRIDE, which changes how the text after it is shown"
+        );
+        assert!(first.fix.is_some(), "a fix removes it");
+        assert!(analysis.runnable().is_none(), "an error: the gate fails");
+        // Right-to-left text itself is fine.
+        let hebrew = "machine M {\n  states A; // שלום\n  transition { return A; }\n}\n";
+        assert!(crate::analyze(hebrew).diagnostics.is_empty());
     }
 }
