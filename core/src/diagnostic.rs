@@ -129,6 +129,8 @@ codes! {
     /// A character in a comment that reorders how the text after it is
     /// shown (bidirectional embeddings, overrides, isolates).
     TextDirectionControl = "text-direction-control",
+    /// Lines ended by a carriage return alone.
+    LineEndings = "line-endings",
 }
 
 impl fmt::Display for Code {

@@ -99,3 +99,27 @@ fn a_direction_override_in_a_comment_fails_the_gate() {
         "{shown}"
     );
 }
+
+/// Classic Mac OS line endings (a lone `\r`) are one clear error, not a
+/// first `//` comment that swallows the file (issue 17, 8).
+#[test]
+fn lines_ended_by_a_lone_carriage_return_fail_the_gate_clearly() {
+    let dir = fig3("gate_cr_line_endings");
+    let machine = dir.join("attacker.rsm");
+    let text = std::fs::read_to_string(&machine).expect("reads");
+    std::fs::write(&machine, text.replace('\n', "\r")).expect("writes");
+    let output = bounded(&["check", arg(&dir), "--format", "json"]);
+    expect(&output, 1, &["line-endings", "carriage return alone"]);
+    let json: Vec<serde_json::Value> =
+        serde_json::from_str(&crate::common::stdout(&output)).expect("JSON");
+    let on_machine: Vec<&serde_json::Value> = json
+        .iter()
+        .filter(|d| {
+            d["file"]
+                .as_str()
+                .is_some_and(|f| f.ends_with("attacker.rsm"))
+        })
+        .collect();
+    assert_eq!(on_machine.len(), 1, "{json:?}");
+    assert_eq!(on_machine[0]["code"], "line-endings");
+}

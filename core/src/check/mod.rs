@@ -95,6 +95,16 @@ pub fn analyze(text: &str) -> Analysis {
 /// are kept, and their presence silences the lints that broken text would
 /// make noisy (unused or unreachable things).
 pub fn check(file: ast::SourceFile, mut syntax_errors: Vec<Diagnostic>) -> Analysis {
+    // Read with the wrong line endings, the file is not the one its author
+    // wrote: checking it would only report what follows from that.
+    if syntax_errors.iter().any(|d| d.code == Code::LineEndings) {
+        return Analysis {
+            file,
+            machine: None,
+            symbols: Vec::new(),
+            diagnostics: syntax_errors,
+        };
+    }
     if let Some(span) = file.too_deep {
         syntax_errors.push(too_deep_in_source(span));
     }

@@ -814,11 +814,13 @@ fn documented_examples_give_their_code() {
         if *known == crate::diagnostic::Code::TooDeep {
             continue;
         }
-        // The server's cap, and an invisible character the example would
-        // have to hold: the hostile suite and syntax::errors check them.
+        // The server's cap, and invisible characters the example would have
+        // to hold: the hostile suite and syntax::errors check them.
         if matches!(
             *known,
-            crate::diagnostic::Code::TooLarge | crate::diagnostic::Code::TextDirectionControl
+            crate::diagnostic::Code::TooLarge
+                | crate::diagnostic::Code::TextDirectionControl
+                | crate::diagnostic::Code::LineEndings
         ) {
             continue;
         }

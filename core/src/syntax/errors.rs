@@ -13,10 +13,52 @@ use crate::diagnostic::{Code, Diagnostic};
 use crate::span::Span;
 
 pub(super) fn collect(tree: &Tree, text: &str) -> Vec<Diagnostic> {
+    if let Some(at) = lone_carriage_return(text) {
+        return vec![carriage_return_line_endings(text, at)];
+    }
     let mut diagnostics = parse_errors(tree, text);
     diagnostics.extend(direction_controls_in_comments(tree, text));
     diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
     diagnostics
+}
+
+/// The first `\r` not followed by `\n`.
+fn lone_carriage_return(text: &str) -> Option<usize> {
+    let bytes = text.as_bytes();
+    (0..bytes.len()).find(|&i| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))
+}
+
+/// Lines ended by a carriage return alone (classic Mac OS): srtr, like
+/// rustc, ends lines only at `\n` (or `\r\n`), so the first `//` comment
+/// would run to the end of the file and every line number would be 1. The
+/// only diagnostic of such a file: the rest would follow from it.
+fn carriage_return_line_endings(text: &str, at: usize) -> Diagnostic {
+    let mut fixed = String::with_capacity(text.len());
+    let mut chars = text.chars().peekable();
+    while let Some(c) = chars.next() {
+        if c == '\r' && chars.peek() != Some(&'\n') {
+            fixed.push('\n');
+        } else {
+            fixed.push(c);
+        }
+    }
+    Diagnostic::error(
+        Code::LineEndings,
+        Span::new(at, at + 1),
+        "this line ends with a carriage return alone; srtr reads lines ended by LF or CRLF",
+    )
+    .with_span_label("a lone `\\r`")
+    .with_note(
+        "classic Mac OS line endings: read as one line, the first `//` comment \
+         would hide the rest of the file",
+    )
+    .with_fix(
+        "end every line with LF",
+        vec![crate::edit::TextEdit {
+            span: Span::new(0, text.len()),
+            new_text: fixed,
+        }],
+    )
 }
 
 /// The characters that change the order in which text is shown (the
@@ -416,5 +458,34 @@ mod tests {
         // Right-to-left text itself is fine.
         let hebrew = "machine M {\n  states A; // שלום\n  transition { return A; }\n}\n";
         assert!(crate::analyze(hebrew).diagnostics.is_empty());
+    }
+
+    #[test]
+    fn lines_ended_by_a_lone_carriage_return_are_one_clear_error() {
+        let lf = "machine M {\n  states A; // a comment\n  transition { return A; }\n}\n";
+        let cr = lf.replace('\n', "\r");
+        let analysis = crate::analyze(&cr);
+        let codes: Vec<Code> = analysis.diagnostics.iter().map(|d| d.code).collect();
+        assert_eq!(codes, [Code::LineEndings]);
+        let error = &analysis.diagnostics[0];
+        assert_eq!(error.span.start, cr.find('\r').expect("a CR"));
+        let fix = error.fix.as_ref().expect("a fix");
+        assert_eq!(fix.edits[0].new_text, lf);
+        assert!(
+            crate::analyze(&fix.edits[0].new_text)
+                .diagnostics
+                .is_empty()
+        );
+        // CRLF is fine, and so is a mix of LF and CRLF.
+        assert!(
+            crate::analyze(&lf.replace('\n', "\r\n"))
+                .diagnostics
+                .is_empty()
+        );
+        assert!(
+            crate::analyze(&lf.replacen('\n', "\r\n", 2))
+                .diagnostics
+                .is_empty()
+        );
     }
 }
