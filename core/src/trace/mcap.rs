@@ -373,6 +373,13 @@ impl McapTrace {
         self.scratch.resize(length, 0);
         self.source.read_at(block.offset, &mut self.scratch)?;
         let path = self.source.path.clone();
+        if block.kind == BlockKind::Chunk
+            && let Some(body) = self.scratch.get(9..)
+            && let Ok(Record::Chunk { header, data }) = mcap::parse_record(op::CHUNK, body)
+        {
+            chunk_sizes(&header, data.len())
+                .map_err(|m| error_at(&path, format!("{place}: {m}")))?;
+        }
         let channel = self.channel;
         let mut reader = block_reader(self.source.record_limit(), true);
         let mut number = block.first_message;
@@ -555,6 +562,25 @@ fn has_message_indexes(summary: &SummaryData) -> bool {
         .chunk_indexes
         .iter()
         .any(|chunk| !chunk.message_index_offsets.is_empty())
+}
+
+/// Whether a chunk's declared uncompressed size can be true of its
+/// records: the mcap reader decodes no further than it, so a chunk that
+/// declares 0 bytes would read as empty, and an uncompressed one as cut
+/// short.
+fn chunk_sizes(header: &records::ChunkHeader, stored: usize) -> Result<(), String> {
+    let declared = header.uncompressed_size;
+    if header.compression.is_empty() && declared != stored as u64 {
+        Err(format!(
+            "corrupt chunk: it declares {declared} uncompressed bytes but holds {stored}"
+        ))
+    } else if declared == 0 && stored > 0 {
+        Err(format!(
+            "corrupt chunk: it declares 0 uncompressed bytes but holds {stored} compressed ones"
+        ))
+    } else {
+        Ok(())
+    }
 }
 
 fn check_chunk_bounds(
@@ -942,7 +968,9 @@ fn stream_file(
                 lengths_fit(op::CHUNK, body)
                     .map_err(|m| error_at(&path, format!("{place}: {m}")))?;
                 match mcap::parse_record(op::CHUNK, body) {
-                    Ok(Record::Chunk { header, .. }) => {
+                    Ok(Record::Chunk { header, data }) => {
+                        chunk_sizes(&header, data.len())
+                            .map_err(|m| error_at(&path, format!("{place}: {m}")))?;
                         if !header.compression.is_empty() {
                             compressions.insert(header.compression);
                         }
@@ -2609,6 +2637,72 @@ mod tests {
             match compression {
                 None => assert_eq!(intact, 0),
                 Some(_) => assert!(intact * 20 < chunks[1].len(), "{compression:?}: {intact}"),
+            }
+        }
+    }
+
+    /// The mcap reader decodes a chunk no further than its declared
+    /// uncompressed size: a chunk declaring 0 bytes read as empty, and the
+    /// trace as one without its messages (exit 0). Without CRCs nothing else
+    /// notices.
+    #[test]
+    fn a_chunk_declaring_the_wrong_uncompressed_size_is_an_error() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let expected = elements(40);
+        let path = dir.path().join("sized.mcap");
+        for compression in [None, Some(Compression::Zstd), Some(Compression::Lz4)] {
+            write_foreign(
+                &path,
+                &foreign_messages(&expected),
+                Foreign {
+                    compression,
+                    crcs: false,
+                    ..Foreign::default()
+                },
+            );
+            let bytes = std::fs::read(&path).expect("reads");
+            let summary = mcap::Summary::read(&bytes)
+                .expect("a valid file")
+                .expect("a summary");
+            let chunk = &summary.chunk_indexes[0];
+            // Opcode, length, start and end time: then the size.
+            let at = chunk.chunk_start_offset as usize + 1 + 8 + 16;
+            let declared = |size: u64| {
+                let mut bytes = bytes.clone();
+                bytes[at..at + 8].copy_from_slice(&size.to_le_bytes());
+                std::fs::write(&path, &bytes).expect("writes");
+            };
+            declared(0);
+            let read = error(read_mcap(&path, None));
+            assert!(
+                read.contains("corrupt chunk: it declares 0 uncompressed bytes"),
+                "{compression:?}: {read}"
+            );
+            // Opened at random: the probe of the chunk's first `t` finds
+            // nothing (a foreign file has no chunk list), or the lookup does.
+            let message = match McapTrace::open(&path, None) {
+                Err(opening) => opening.to_string(),
+                Ok(mut trace) => error(trace.get(expected[0].t)),
+            };
+            assert!(
+                message.contains("corrupt chunk: it declares 0 uncompressed bytes")
+                    || message.contains(&format!(
+                        "chunk at byte {}: its index lists messages of channel 1, but it holds none",
+                        chunk.chunk_start_offset
+                    )),
+                "{compression:?}: {message}"
+            );
+            if compression.is_none() {
+                declared(chunk.uncompressed_size - 1);
+                let read = error(read_mcap(&path, None));
+                assert!(
+                    read.contains(&format!(
+                        "it declares {} uncompressed bytes but holds {}",
+                        chunk.uncompressed_size - 1,
+                        chunk.uncompressed_size
+                    )),
+                    "{read}"
+                );
             }
         }
     }
