@@ -192,14 +192,18 @@ fn main() {
             name: "generated".into(),
             steps,
         }];
+        // No timeout: both solves must reach the same optimum.
+        let options = Options {
+            timeout_ms: 3_600_000,
+            ..Options::default()
+        };
         let start = Instant::now();
-        let alone =
-            repair::repair(machine, &rep, &inputs, &[], &Options::default()).expect("repair runs");
+        let alone = repair::repair(machine, &rep, &inputs, &[], &options).expect("repair runs");
         let solve = start.elapsed();
         let start = Instant::now();
-        let r = repair::repair(machine, &rep, &inputs, &traces, &Options::default())
-            .expect("repair runs");
+        let r = repair::repair(machine, &rep, &inputs, &traces, &options).expect("repair runs");
         let whole = start.elapsed();
+        assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");
         assert_eq!(
             r.changes, alone.changes,
             "the impact count changes no value"

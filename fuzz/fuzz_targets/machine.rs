@@ -45,6 +45,18 @@ impl Numbers<'_> {
 }
 
 fuzz_target!(|data: &[u8]| {
+    // On a stack as big as the CLI's and the server's threads have: core
+    // promises no overflow there (a `too-deep` error past MAX_DEPTH).
+    let data = data.to_vec();
+    std::thread::Builder::new()
+        .stack_size(srtr_core::syntax::STACK_SIZE)
+        .spawn(move || run(&data))
+        .expect("a thread")
+        .join()
+        .expect("no panic");
+});
+
+fn run(data: &[u8]) {
     let split = data.iter().position(|&b| b == 0).unwrap_or(data.len());
     let Ok(text) = std::str::from_utf8(&data[..split]) else {
         return;
@@ -86,4 +98,4 @@ fuzz_target!(|data: &[u8]| {
         let _ = residual.print(machine).to_string();
         let _ = residual.returnable_states();
     }
-});
+}

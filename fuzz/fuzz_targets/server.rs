@@ -96,11 +96,11 @@ async fn client(
         if reader.read_exact(&mut body).await.is_err() {
             return false;
         }
-        let message: Value = serde_json::from_slice(&body).expect("the server writes JSON");
-        if message["id"] == json!("fuzz-end") && message.get("method").is_none() {
+        let received: Value = serde_json::from_slice(&body).expect("the server writes JSON");
+        if received["id"] == json!("fuzz-end") && received.get("method").is_none() {
             return true;
         }
-        if let (Some(method), Some(id)) = (message["method"].as_str(), message.get("id")) {
+        if let (Some(method), Some(id)) = (received["method"].as_str(), received.get("id")) {
             let result = match method {
                 "workspace/applyEdit" => json!({ "applied": true }),
                 "workspace/configuration" => json!([]),
