@@ -1,7 +1,8 @@
 //! Any message stream to the language server, as a client would frame it:
 //! the bytes are cut at NULs into message bodies, each sent in a frame of
 //! the right length (the first byte of a body picks a header variant). The
-//! stream starts like a real session (initialize, and fig3 opened) and ends
+//! stream starts like a real session (initialize, its answer awaited, and
+//! fig3 opened) and ends
 //! with `shutdown`: whatever came before, the server must answer it within
 //! [`ANSWER`], never panic (libFuzzer's panic hook aborts before the
 //! handlers' `catch_unwind` could hide one), and end after `exit`.
@@ -73,7 +74,9 @@ fn message(value: Value) -> Vec<u8> {
 async fn client(
     output: impl tokio::io::AsyncRead + Unpin,
     replies: mpsc::UnboundedSender<Vec<u8>>,
+    initialized: tokio::sync::oneshot::Sender<()>,
 ) -> bool {
+    let mut initialized = Some(initialized);
     let mut reader = BufReader::new(output);
     loop {
         let mut length = None;
@@ -97,8 +100,15 @@ async fn client(
             return false;
         }
         let received: Value = serde_json::from_slice(&body).expect("the server writes JSON");
-        if received["id"] == json!("fuzz-end") && received.get("method").is_none() {
-            return true;
+        if received.get("method").is_none() {
+            if received["id"] == json!("fuzz-end") {
+                return true;
+            }
+            if received["id"] == json!("fuzz-init")
+                && let Some(initialized) = initialized.take()
+            {
+                let _ = initialized.send(());
+            }
         }
         if let (Some(method), Some(id)) = (received["method"].as_str(), received.get("id")) {
             let result = match method {
@@ -126,7 +136,8 @@ async fn session(data: &[u8]) {
             }
         }
     });
-    let answered = tokio::spawn(client(client_read, send.clone()));
+    let (initialized, initialize_answered) = tokio::sync::oneshot::channel();
+    let answered = tokio::spawn(client(client_read, send.clone(), initialized));
 
     let _ = send.send(message(json!({
         "jsonrpc": "2.0", "id": "fuzz-init", "method": "initialize",
@@ -135,6 +146,13 @@ async fn session(data: &[u8]) {
             "window": { "workDoneProgress": true }
         } }
     })));
+    // As a client must, nothing else before the answer: until then the
+    // transport refuses every request ("Server not initialized").
+    match tokio::time::timeout(ANSWER, initialize_answered).await {
+        Ok(Ok(())) => {}
+        Ok(Err(_)) => panic!("the server ended before answering `initialize`"),
+        Err(_) => panic!("the server did not answer `initialize` within {ANSWER:?}"),
+    }
     let _ = send.send(message(json!({ "jsonrpc": "2.0", "method": "initialized", "params": {} })));
     let _ = send.send(message(json!({
         "jsonrpc": "2.0", "method": "textDocument/didOpen",

@@ -211,19 +211,23 @@ async fn skip_line(input: &mut (impl AsyncBufRead + Unpin)) -> std::io::Result<(
 }
 
 /// A body passes when the transport decodes it: a JSON-RPC 2.0 response,
-/// or a request or notification, exactly as `tower-lsp-server` reads them.
+/// or a request or notification, exactly as `tower-lsp-server` reads them
+/// (UTF-8, then straight from the text, so that a duplicate key fails here
+/// as it fails there; through a `Value` the last one would silently win).
 /// `Ok(true)` for the `exit` notification.
 fn check_body(body: &[u8]) -> Result<bool, String> {
     if body.is_empty() {
         return Err("an empty body".to_owned());
     }
-    let value: serde_json::Value = match serde_json::from_slice(body) {
-        Ok(value) => value,
-        Err(error) => return Err(format!("the body is not JSON: {error}")),
+    let Ok(text) = std::str::from_utf8(body) else {
+        return Err("the body is not UTF-8".to_owned());
     };
-    if serde_json::from_value::<Response>(value.clone()).is_ok() {
+    if let Err(error) = serde_json::from_str::<serde::de::IgnoredAny>(text) {
+        return Err(format!("the body is not JSON: {error}"));
+    }
+    if serde_json::from_str::<Response>(text).is_ok() {
         Ok(false)
-    } else if let Ok(request) = serde_json::from_value::<Request>(value) {
+    } else if let Ok(request) = serde_json::from_str::<Request>(text) {
         Ok(request.method() == "exit" && request.id().is_none())
     } else {
         Err("the body is not a JSON-RPC 2.0 request, notification or response".to_owned())
@@ -288,6 +292,17 @@ mod tests {
             ),
             (frame(r#"{"hello":"world"}"#), "not a JSON-RPC 2.0 request"),
             (frame(r#"[1,2,3]"#), "not a JSON-RPC 2.0 request"),
+            // Found by the `server` fuzz target: through a `Value` the last
+            // `id` won and the frame passed, and then the transport, which
+            // reads the text itself, ended the session on it.
+            (
+                frame(r#"{"jsonrpc":"2.0","id":34,"id":43,"method":"shutdown"}"#),
+                "not a JSON-RPC 2.0 request",
+            ),
+            (
+                b"Content-Length: 3\r\n\r\n\"\xff\"".to_vec(),
+                "the body is not UTF-8",
+            ),
             (frame(""), "an empty body"),
             (
                 b"Content-Length: abc\r\n\r\n".to_vec(),

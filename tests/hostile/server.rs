@@ -70,6 +70,10 @@ async fn malformed_frames_are_logged_and_skipped() {
         b"Content-Length: nope\r\n\r\n".to_vec(),
         b"this is not a header\r\n\r\n".to_vec(),
         b"Content-Type: text/plain; charset=latin1\r\nContent-Length: 2\r\n\r\n{}".to_vec(),
+        // A duplicate key (found by fuzzing): the transport ended the
+        // session on it.
+        frame(r#"{"jsonrpc":"2.0","id":34,"id":43,"method":"shutdown","params":null}"#),
+        b"Content-Length: 3\r\n\r\n\"\xff\"".to_vec(),
     ];
     for frame in &bad {
         client.send_raw(frame).await;
