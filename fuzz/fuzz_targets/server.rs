@@ -116,7 +116,9 @@ async fn client(
                 "workspace/configuration" => json!([]),
                 _ => Value::Null,
             };
-            let _ = replies.send(message(json!({ "jsonrpc": "2.0", "id": id, "result": result })));
+            let _ = replies.send(message(
+                json!({ "jsonrpc": "2.0", "id": id, "result": result }),
+            ));
         }
     }
 }
@@ -153,7 +155,9 @@ async fn session(data: &[u8]) {
         Ok(Err(_)) => panic!("the server ended before answering `initialize`"),
         Err(_) => panic!("the server did not answer `initialize` within {ANSWER:?}"),
     }
-    let _ = send.send(message(json!({ "jsonrpc": "2.0", "method": "initialized", "params": {} })));
+    let _ = send.send(message(
+        json!({ "jsonrpc": "2.0", "method": "initialized", "params": {} }),
+    ));
     let _ = send.send(message(json!({
         "jsonrpc": "2.0", "method": "textDocument/didOpen",
         "params": { "textDocument": {
@@ -164,7 +168,9 @@ async fn session(data: &[u8]) {
         let (variant, body) = body.split_first().map_or((0, body), |(v, rest)| (*v, rest));
         let _ = send.send(frame(body, variant));
     }
-    let _ = send.send(message(json!({ "jsonrpc": "2.0", "id": "fuzz-end", "method": "shutdown" })));
+    let _ = send.send(message(
+        json!({ "jsonrpc": "2.0", "id": "fuzz-end", "method": "shutdown" }),
+    ));
 
     match tokio::time::timeout(ANSWER, answered).await {
         Ok(Ok(_)) => {}
