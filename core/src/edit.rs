@@ -6,8 +6,9 @@
 //! they are (SPEC §7, `--write`). [`param_edits`] says which bytes change,
 //! [`apply`] makes the new text, [`unified_diff`] shows it, and
 //! [`write_atomic`] puts it on disk so that a crash leaves either the old file
-//! or the new one. This module does not decide what the new values are, and
-//! [`write_atomic`] is the only function in it that touches the file system.
+//! or the new one ([`replace_file`] also refuses when the file changed since
+//! it was read). This module does not decide what the new values are, and
+//! those two are the only functions in it that touch the file system.
 
 use std::collections::BTreeMap;
 use std::fs::{self, File, OpenOptions};
@@ -108,9 +109,9 @@ pub fn unified_diff(old_label: &str, new_label: &str, old: &str, new: &str) -> S
         .diff_lines(old, new);
     let mut out = format!("--- {old_label}\n+++ {new_label}\n");
     for hunk in diff.grouped_ops(CONTEXT) {
-        let (first, last) = match (hunk.first(), hunk.last()) {
-            (Some(first), Some(last)) => (first, last),
-            _ => continue,
+        // `grouped_ops` gives no empty group.
+        let (Some(first), Some(last)) = (hunk.first(), hunk.last()) else {
+            continue;
         };
         let old_lines = first.old_range().start..last.old_range().end;
         let new_lines = first.new_range().start..last.new_range().end;

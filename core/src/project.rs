@@ -184,21 +184,22 @@ pub fn parse(path: &Path, text: &str) -> Result<Project, ProjectError> {
 /// and there are unknown ones (a misspelt `expect` makes `expect` missing).
 pub fn parse_all(path: &Path, text: &str) -> Result<Project, Vec<ProjectError>> {
     let reader = Reader::new(path, text);
-    let read = parse_with(&reader, text);
+    let read = parse_with(&reader);
     let mut errors = reader.unknown.take();
     match read {
         Ok(project) if errors.is_empty() => return Ok(project),
         Ok(_) => {}
         // A key reported missing beside unknown keys is most likely one of
         // them misspelt: the unknown key says it better.
-        Err(error) if !errors.is_empty() && error.message.starts_with("missing key") => {}
+        Err(_) if !errors.is_empty() && reader.missing_key.get() => {}
         Err(error) => errors.push(error),
     }
     errors.sort_by_key(|e| e.span.map(|s| s.start));
     Err(errors)
 }
 
-fn parse_with(reader: &Reader<'_>, text: &str) -> Result<Project, ProjectError> {
+fn parse_with(reader: &Reader<'_>) -> Result<Project, ProjectError> {
+    let text = reader.source;
     let document = DeTable::parse(text).map_err(|error| {
         let span = error.span().unwrap_or(0..0);
         let mut message = error.message().to_owned();
@@ -317,6 +318,8 @@ struct Reader<'a> {
     /// Every unknown key met: reading goes on past them, so that all are
     /// reported at once.
     unknown: std::cell::RefCell<Vec<ProjectError>>,
+    /// Whether the problem that stopped the reading is a missing key.
+    missing_key: std::cell::Cell<bool>,
 }
 
 impl<'a> Reader<'a> {
@@ -327,6 +330,7 @@ impl<'a> Reader<'a> {
             index: LineIndex::new(source),
             directory: path.parent().unwrap_or(Path::new("")),
             unknown: std::cell::RefCell::new(Vec::new()),
+            missing_key: std::cell::Cell::new(false),
         }
     }
 
@@ -359,7 +363,7 @@ impl<'a> Reader<'a> {
             }
         }
         let Some((machine, machine_span)) = machine else {
-            return Err(self.error(0..0, "missing key `machine`, the path of the `.rsm` file"));
+            return Err(self.missing(0..0, "missing key `machine`, the path of the `.rsm` file"));
         };
         let corrections = match corrections {
             Some(value) => self.corrections(value, &traces)?,
@@ -489,7 +493,7 @@ impl<'a> Reader<'a> {
                     }
                 }
                 let Some(path) = path else {
-                    return Err(self.error(
+                    return Err(self.missing(
                         value.span(),
                         format!("missing key `path` in trace `{name}`"),
                     ));
@@ -614,7 +618,7 @@ impl<'a> Reader<'a> {
             }
         }
         let missing = |key: &str| {
-            self.error(
+            self.missing(
                 item.span(),
                 format!("missing key `{key}` in `[[corrections]]`"),
             )
@@ -670,6 +674,12 @@ impl<'a> Reader<'a> {
                 ),
             )),
         }
+    }
+
+    /// The error for a required key that is absent.
+    fn missing(&self, span: Range<usize>, message: impl Into<String>) -> ProjectError {
+        self.missing_key.set(true);
+        self.error(span, message)
     }
 
     /// Records an unknown key; reading goes on.

@@ -185,14 +185,13 @@ impl<'a> Excerpt<'a> {
         let Some(shown) = self.shown_at(at) else {
             return 0;
         };
-        let mut real = self.source.range(shown.line).end;
-        for piece in shown.pieces.iter().rev() {
-            if at >= piece.at + piece.len {
-                break;
-            }
-            real = piece.real + at.saturating_sub(piece.at);
-        }
-        real
+        shown
+            .pieces
+            .iter()
+            .find(|piece| at < piece.at + piece.len)
+            .map_or(self.source.range(shown.line).end, |piece| {
+                piece.real + at.saturating_sub(piece.at)
+            })
     }
 }
 
@@ -214,27 +213,24 @@ fn windows(text: &str, line: Range<usize>, points: &[usize]) -> Vec<Range<usize>
         }
         i
     };
-    let around: Vec<Range<usize>> = if points.is_empty() {
-        std::iter::once(line.start..line.start + 2 * WINDOW).collect()
+    // A line without labels shows its start.
+    let fallback = [line.start + WINDOW];
+    let centres = if points.is_empty() {
+        &fallback[..]
     } else {
         points
-            .iter()
-            .map(|&p| p.saturating_sub(WINDOW).max(line.start)..p + WINDOW)
-            .collect()
     };
     let mut out: Vec<Range<usize>> = Vec::new();
-    for window in around {
-        let start = floor(window.start.max(line.start));
-        // Keep the line's end whole when the window nearly reaches it.
-        let end = if window.end + WINDOW >= line.end {
-            line.end
-        } else {
-            ceil(window.end)
+    for &centre in centres {
+        // Keep the line's start and end whole when a window nearly reaches
+        // them.
+        let start = match centre.saturating_sub(WINDOW) {
+            start if start < line.start + WINDOW => line.start,
+            start => floor(start),
         };
-        let start = if start < line.start + WINDOW {
-            line.start
-        } else {
-            start
+        let end = match centre + WINDOW {
+            end if end + WINDOW >= line.end => line.end,
+            end => ceil(end),
         };
         match out.last_mut() {
             Some(last) if start <= last.end => last.end = last.end.max(end),

@@ -1,20 +1,16 @@
 //! The gate never goes green by mistake.
 
 use crate::common::arg;
-use crate::{bounded, expect, fig3};
+use crate::{bounded, expect, fig3, rewrite};
 
 /// Issue 17, 1: a broken machine named through its `srtr.toml` fails the
 /// gate, in every output format.
 #[test]
 fn a_broken_machine_fails_the_gate_however_the_project_is_named() {
     let dir = fig3("gate_broken_machine");
-    let machine = dir.join("attacker.rsm");
-    let text = std::fs::read_to_string(&machine).expect("reads");
-    std::fs::write(
-        &machine,
-        text.replace("param kickTimeout = 2;", "param kickTimeout = ;"),
-    )
-    .expect("writes");
+    rewrite(&dir.join("attacker.rsm"), |text| {
+        text.replace("param kickTimeout = 2;", "param kickTimeout = ;")
+    });
     let project = dir.join("srtr.toml");
     for named in [arg(&project), arg(&dir)] {
         for format in ["human", "json", "github", "sarif"] {
@@ -43,12 +39,11 @@ fn a_missing_machine_fails_the_gate() {
 fn every_unknown_key_of_the_project_file_is_reported() {
     let dir = fig3("gate_unknown_keys");
     let project = dir.join("srtr.toml");
-    let text = std::fs::read_to_string(&project).expect("reads");
-    let text = text
-        .replace("penalty = 1.0", "penalti = 1.0")
-        .replace("timeout_ms = 10000", "timeout = 10000")
-        .replace("expect = \"KICK\"", "expected = \"KICK\"");
-    std::fs::write(&project, text).expect("writes");
+    rewrite(&project, |text| {
+        text.replace("penalty = 1.0", "penalti = 1.0")
+            .replace("timeout_ms = 10000", "timeout = 10000")
+            .replace("expect = \"KICK\"", "expected = \"KICK\"")
+    });
     let output = bounded(&["check", arg(&project), "--format", "json"]);
     expect(&output, 1, &["`penalti`", "`timeout`", "`expected`"]);
     let json: Vec<serde_json::Value> =
@@ -69,16 +64,12 @@ fn every_unknown_key_of_the_project_file_is_reported() {
 #[test]
 fn a_direction_override_in_a_comment_fails_the_gate() {
     let dir = fig3("gate_trojan_source");
-    let machine = dir.join("attacker.rsm");
-    let text = std::fs::read_to_string(&machine).expect("reads");
-    std::fs::write(
-        &machine,
+    rewrite(&dir.join("attacker.rsm"), |text| {
         text.replace(
             "param viewAng = pi / 6;",
             "param viewAng = pi / 6; // \u{202e} }; KICK nruter {\u{2066}",
-        ),
-    )
-    .expect("writes");
+        )
+    });
     let output = bounded(&["check", arg(&dir), "--color", "never"]);
     expect(
         &output,
@@ -105,9 +96,7 @@ fn a_direction_override_in_a_comment_fails_the_gate() {
 #[test]
 fn lines_ended_by_a_lone_carriage_return_fail_the_gate_clearly() {
     let dir = fig3("gate_cr_line_endings");
-    let machine = dir.join("attacker.rsm");
-    let text = std::fs::read_to_string(&machine).expect("reads");
-    std::fs::write(&machine, text.replace('\n', "\r")).expect("writes");
+    rewrite(&dir.join("attacker.rsm"), |text| text.replace('\n', "\r"));
     let output = bounded(&["check", arg(&dir), "--format", "json"]);
     expect(&output, 1, &["line-endings", "carriage return alone"]);
     let json: Vec<serde_json::Value> =

@@ -88,6 +88,12 @@ pub fn fig3(name: &str) -> std::path::PathBuf {
     common::fig3_copy(&format!("hostile_{name}"))
 }
 
+/// Rewrites the file at `path` with `change` applied to its text.
+pub fn rewrite(path: &Path, change: impl FnOnce(String) -> String) {
+    let text = std::fs::read_to_string(path).expect("reads");
+    std::fs::write(path, change(text)).expect("writes");
+}
+
 /// Makes a FIFO at `path`.
 pub fn mkfifo(path: &Path) {
     let status = Command::new("mkfifo")

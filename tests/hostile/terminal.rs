@@ -5,7 +5,7 @@
 use std::process::Output;
 
 use crate::common::arg;
-use crate::{bounded, fig3};
+use crate::{bounded, fig3, rewrite};
 
 fn assert_printable(output: &Output, what: &str) {
     for (stream, bytes) in [("stdout", &output.stdout), ("stderr", &output.stderr)] {
@@ -25,21 +25,20 @@ fn assert_printable(output: &Output, what: &str) {
 fn escapes_in_comments_names_and_states_do_not_reach_the_terminal() {
     let dir = fig3("terminal_escapes");
     let machine = dir.join("attacker.rsm");
-    let text = std::fs::read_to_string(&machine).expect("reads");
-    // A comment that would clear the screen, and a bidi override, on the
-    // line a diagnostic shows.
-    let text = text.replace(
-        "param viewAng = pi / 6;",
-        "param viewAng = pi / 6; // \u{1b}[2J\u{1b}[31mred \u{202e}evil\u{202c} \u{9b}0m",
-    );
-    std::fs::write(&machine, text).expect("writes");
+    // A comment that would clear the screen and recolour it, on the line a
+    // diagnostic shows. (A bidirectional override in a comment is an error
+    // of its own now, which would stop `params` and `repair` before their
+    // reports: gate.rs checks that it is not printed either.)
+    rewrite(&machine, |text| {
+        text.replace(
+            "param viewAng = pi / 6;",
+            "param viewAng = pi / 6; // \u{1b}[2J\u{1b}[31mred \u{9b}0m",
+        )
+    });
     let trace = dir.join("traces/run1.jsonl");
-    let lines = std::fs::read_to_string(&trace).expect("reads");
-    std::fs::write(
-        &trace,
-        lines.replace("\"state\": \"START\"", "\"state\": \"\\u001b[2JSTART\""),
-    )
-    .expect("writes");
+    rewrite(&trace, |lines| {
+        lines.replace("\"state\": \"START\"", "\"state\": \"\\u001b[2JSTART\"")
+    });
 
     for args in [
         vec!["check", arg(&dir), "--color", "never"],

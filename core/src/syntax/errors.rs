@@ -24,8 +24,9 @@ pub(super) fn collect(tree: &Tree, text: &str) -> Vec<Diagnostic> {
 
 /// The first `\r` not followed by `\n`.
 fn lone_carriage_return(text: &str) -> Option<usize> {
-    let bytes = text.as_bytes();
-    (0..bytes.len()).find(|&i| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))
+    text.match_indices('\r')
+        .map(|(at, _)| at)
+        .find(|&at| text.as_bytes().get(at + 1) != Some(&b'\n'))
 }
 
 /// Lines ended by a carriage return alone (classic Mac OS): srtr, like
@@ -81,6 +82,11 @@ const DIRECTION_CONTROLS: [(char, &str); 9] = [
 /// after it is shown, so that a reviewer reads one program and srtr runs
 /// another. Outside comments such a character is a syntax error already.
 fn direction_controls_in_comments(tree: &Tree, text: &str) -> Vec<Diagnostic> {
+    // Each encodes in UTF-8 as 0xE2 and two more: text without that byte
+    // (all ASCII text) has none, and costs one byte scan.
+    if !text.as_bytes().contains(&0xe2) {
+        return Vec::new();
+    }
     let root = tree.root_node();
     text.char_indices()
         .filter_map(|(at, c)| {
