@@ -9,6 +9,15 @@ use srtr_core::source_file::{self, Kind};
 /// Folders never searched: build output and dependencies.
 const SKIPPED_FOLDERS: &[&str] = &["target", "node_modules"];
 
+/// A folder holding one of these files is not searched, as colcon, ament
+/// and catkin do not search it for packages (colcon puts `COLCON_IGNORE`
+/// into its `build/`, `install/` and `log/`).
+const IGNORE_MARKERS: &[&str] = &["COLCON_IGNORE", "AMENT_IGNORE", "CATKIN_IGNORE"];
+
+/// The folders colcon writes beside a workspace's `src/`: copies of the
+/// sources (symlinked or installed) and logs.
+const COLCON_OUTPUT: &[&str] = &["build", "install", "log"];
+
 /// What `srtr check` works on: machines and project files.
 #[derive(Debug, Default)]
 pub struct CheckInputs {
@@ -58,30 +67,92 @@ pub fn machines(paths: &[PathBuf]) -> Result<Vec<PathBuf>, String> {
     Ok(check_inputs(paths)?.machines)
 }
 
-/// Every `.rsm` and `srtr.toml` file below `folder`, in sorted order,
-/// skipping hidden folders and build output.
+/// Every `.rsm` and `srtr.toml` file below `folder`, in sorted order.
+/// Skipped, as ripgrep and colcon skip them: hidden files and folders,
+/// what `.gitignore`, `.ignore` and `.git/info/exclude` exclude (in a Git
+/// repository or not), [`SKIPPED_FOLDERS`], folders marked with an
+/// [`IGNORE_MARKERS`] file, and a colcon workspace's [`COLCON_OUTPUT`].
+/// Symbolic links are not followed into folders; a linked file is listed
+/// (and refused when read, if it is not a regular file).
 fn walk(folder: &Path, found: &mut Vec<PathBuf>) -> Result<(), (PathBuf, io::Error)> {
-    let entries = fs::read_dir(folder).map_err(|error| (folder.to_owned(), error))?;
-    let mut entries: Vec<_> = entries
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|error| (folder.to_owned(), error))?;
-    entries.sort_by_key(|entry| entry.file_name());
-    for entry in entries {
+    let walker = ignore::WalkBuilder::new(folder)
+        .standard_filters(true)
+        .require_git(false)
+        .git_global(false)
+        .follow_links(false)
+        .sort_by_file_name(|a, b| a.cmp(b))
+        .filter_entry(|entry| {
+            !entry.file_type().is_some_and(|t| t.is_dir())
+                || entry.depth() == 0
+                || searched(entry.path())
+        })
+        .build();
+    for entry in walker {
+        let entry = match entry {
+            Ok(entry) => entry,
+            // A folder that cannot be read stops the walk, as a file does;
+            // a pattern of an ignore file that is not valid is skipped, as
+            // Git skips it.
+            Err(error) => match io_error(folder, &error) {
+                Some(error) => return Err(error),
+                None => continue,
+            },
+        };
         let path = entry.path();
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        let file_type = entry.file_type().map_err(|error| (path.clone(), error))?;
-        if file_type.is_dir() {
-            if !name.starts_with('.') && !SKIPPED_FOLDERS.contains(&name.as_ref()) {
-                walk(&path, found)?;
-            }
-        } else if path.extension().is_some_and(|ext| ext == "rsm")
-            || name == srtr_core::project::FILE_NAME
+        if entry.file_type().is_some_and(|t| t.is_dir()) {
+            continue;
+        }
+        if path.extension().is_some_and(|ext| ext == "rsm")
+            || path
+                .file_name()
+                .is_some_and(|n| n == srtr_core::project::FILE_NAME)
         {
-            found.push(path);
+            found.push(path.to_owned());
         }
     }
     Ok(())
+}
+
+/// Whether the walk goes into `folder` (below the one it started from).
+fn searched(folder: &Path) -> bool {
+    let Some(name) = folder.file_name().and_then(|n| n.to_str()) else {
+        return true;
+    };
+    if SKIPPED_FOLDERS.contains(&name) {
+        return false;
+    }
+    if IGNORE_MARKERS
+        .iter()
+        .any(|marker| folder.join(marker).exists())
+    {
+        return false;
+    }
+    let colcon_output = COLCON_OUTPUT.contains(&name)
+        && folder
+            .parent()
+            .is_some_and(|workspace| workspace.join("src").is_dir());
+    !colcon_output
+}
+
+/// The path and I/O error inside an error of the walk, if it is one.
+fn io_error(folder: &Path, error: &ignore::Error) -> Option<(PathBuf, io::Error)> {
+    let mut path = folder.to_owned();
+    let mut inner = error;
+    loop {
+        match inner {
+            ignore::Error::WithPath { path: p, err } => {
+                path = p.clone();
+                inner = err;
+            }
+            ignore::Error::WithDepth { err, .. } | ignore::Error::WithLineNumber { err, .. } => {
+                inner = err;
+            }
+            ignore::Error::Io(io) => {
+                return Some((path, io::Error::new(io.kind(), io.to_string())));
+            }
+            _ => return None,
+        }
+    }
 }
 
 /// Reads a source file as UTF-8 text.

@@ -245,3 +245,53 @@ fn pre_commit_hook_is_declared() {
     assert!(hooks.contains("entry: srtr check"), "{hooks}");
     assert!(hooks.contains("pass_filenames: false"), "{hooks}");
 }
+
+/// A colcon workspace: the package's machine under `src/`, and the copies
+/// that `colcon build --symlink-install` and a user's scratch folder make
+/// of it. Each machine is reported once, from `src/`.
+#[test]
+fn a_colcon_workspace_reports_each_machine_once() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("check_gate_colcon");
+    let _ = std::fs::remove_dir_all(&dir);
+    let broken = "machine M { states A; start A; transition { return Z; } }\n";
+    let package = dir.join("src/striker/config");
+    for folder in [
+        package.clone(),
+        dir.join("build/striker/config"),
+        dir.join("install/striker/share/striker/config"),
+        dir.join("log/latest_build/striker"),
+        dir.join("scratch"),
+        dir.join("src/vendored/old"),
+        dir.join("src/striker/.cache"),
+    ] {
+        std::fs::create_dir_all(&folder).expect("mkdir");
+        std::fs::write(folder.join("striker.rsm"), broken).expect("write");
+    }
+    // colcon marks its own output; `install/` is left unmarked here, as an
+    // older colcon or a hand-made install leaves it.
+    std::fs::write(dir.join("build/COLCON_IGNORE"), "").expect("write");
+    std::fs::write(dir.join("log/COLCON_IGNORE"), "").expect("write");
+    std::fs::write(dir.join("src/vendored/COLCON_IGNORE"), "").expect("write");
+    // Not a Git repository: the .gitignore still counts.
+    std::fs::write(dir.join(".gitignore"), "/scratch/\n[broken-glob\n").expect("write");
+
+    let output = srtr(&["check", "--format", "json", arg(&dir)]);
+    assert_eq!(output.status.code(), Some(1), "{}", stdout(&output));
+    let json: Vec<serde_json::Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    let mut files: Vec<&str> = json
+        .iter()
+        .filter(|d| d["severity"] == "error")
+        .map(|d| d["file"].as_str().expect("file"))
+        .collect();
+    files.dedup();
+    assert_eq!(files.len(), 1, "{json:?}");
+    assert!(
+        files[0].ends_with("src/striker/config/striker.rsm"),
+        "{files:?}"
+    );
+
+    // Named on the command line, an ignored file is checked all the same.
+    let copy = dir.join("scratch/striker.rsm");
+    let output = srtr(&["check", "--format", "json", arg(&copy)]);
+    assert_eq!(output.status.code(), Some(1), "{}", stdout(&output));
+}

@@ -7,7 +7,7 @@
 
 use std::fmt;
 
-use crate::span::Span;
+use crate::span::{Span, TextEdit};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Severity {
@@ -145,8 +145,6 @@ pub struct Label {
     pub span: Span,
     pub message: String,
 }
-
-pub use crate::edit::TextEdit;
 
 /// A mechanical fix a tool may offer (editors show it as a quick fix).
 #[derive(Clone, Debug, PartialEq)]

@@ -18,14 +18,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 use crate::machine::{Machine, ParamId};
 use crate::number::format_number;
-use crate::span::Span;
-
-/// Replace the bytes of `span` with `new_text`.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct TextEdit {
-    pub span: Span,
-    pub new_text: String,
-}
+use crate::span::TextEdit;
 
 /// One edit per changed parameter, replacing its whole initializer
 /// (`machine.param(id).value_span`) with the shortest literal of the new
@@ -331,6 +324,8 @@ fn remove_stale_temps(directory: &Path, name: &str) {
 #[cfg(test)]
 mod tests {
     use proptest::prelude::*;
+
+    use crate::span::Span;
 
     use super::*;
 

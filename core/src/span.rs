@@ -1,4 +1,5 @@
-//! Byte spans into one source text, and the line/column view of them.
+//! Byte spans into one source text, the edits that replace them, and the
+//! line/column view of them.
 //!
 //! Spans are half-open byte ranges. Conversion to 1-based lines and columns
 //! (for `--format json`) lives here; UTF-16 positions for LSP do not: they are
@@ -12,6 +13,13 @@ use std::ops::Range;
 pub struct Span {
     pub start: usize,
     pub end: usize,
+}
+
+/// Replace the bytes of `span` with `new_text`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TextEdit {
+    pub span: Span,
+    pub new_text: String,
 }
 
 impl Span {

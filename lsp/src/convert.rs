@@ -1,8 +1,8 @@
 //! Core's data as LSP types: diagnostics, edits, spans.
 
 use srtr_core::diagnostic::{self, Code, Severity};
-use srtr_core::edit::TextEdit as CoreEdit;
 use srtr_core::span::Span;
+use srtr_core::span::TextEdit as CoreEdit;
 use tower_lsp_server::ls_types::{
     Diagnostic, DiagnosticRelatedInformation, DiagnosticSeverity, DiagnosticTag, Location,
     NumberOrString, Range, TextEdit, Uri,

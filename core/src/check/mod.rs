@@ -520,7 +520,7 @@ impl Checker {
                         .with_note(format!("a state with a similar name exists: `{similar}`"))
                         .with_fix(
                             format!("replace with `{similar}`"),
-                            vec![crate::diagnostic::TextEdit {
+                            vec![crate::span::TextEdit {
                                 span: name.span,
                                 new_text: similar.to_owned(),
                             }],

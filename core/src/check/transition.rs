@@ -5,9 +5,10 @@ use std::f64::consts::PI;
 
 use super::{Checker, Global, Symbol, list, similar};
 use crate::builtins::Builtin;
-use crate::diagnostic::{Code, Diagnostic, TextEdit};
+use crate::diagnostic::{Code, Diagnostic};
 use crate::machine::{Axis, Expr, ExprKind, Let, LetId, Stmt};
 use crate::span::Span;
+use crate::span::TextEdit;
 use crate::syntax::MAX_DEPTH;
 use crate::syntax::ast::{self, BinaryOp, UnaryOp};
 use crate::types::Type;

@@ -8,8 +8,8 @@
 
 use crate::builtins::Builtin;
 use crate::check::{Analysis, KEYWORDS, Occurrence, Symbol};
-use crate::edit::TextEdit;
 use crate::span::Span;
+use crate::span::TextEdit;
 
 /// The occurrence under `offset`: the one containing it, or ending at it
 /// (a cursor just after a name).

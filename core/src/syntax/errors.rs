@@ -55,7 +55,7 @@ fn carriage_return_line_endings(text: &str, at: usize) -> Diagnostic {
     )
     .with_fix(
         "end every line with LF",
-        vec![crate::edit::TextEdit {
+        vec![crate::span::TextEdit {
             span: Span::new(0, text.len()),
             new_text: fixed,
         }],
@@ -109,7 +109,7 @@ fn direction_controls_in_comments(tree: &Tree, text: &str) -> Vec<Diagnostic> {
                 )
                 .with_fix(
                     "remove the character",
-                    vec![crate::edit::TextEdit {
+                    vec![crate::span::TextEdit {
                         span: Span::new(at, end),
                         new_text: String::new(),
                     }],

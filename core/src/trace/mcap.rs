@@ -10,7 +10,7 @@
 //! indexes do not give: they index log times, which are stamps when the
 //! recorder kept them. So the index of an [`McapTrace`] comes from, in order:
 //! the chunk list that [`super::TraceWriter`] stores in a metadata record
-//! ([`CHUNKS_METADATA`]), checked against the chunk indexes; else the chunk
+//! ([`super::chunk_list`]), checked against the chunk indexes; else the chunk
 //! indexes and message indexes of the summary, decompressing the start of
 //! each chunk once, at open, to read its first `t`; else (no summary, or one
 //! that does not index the channel) one scan of the whole file at open.
@@ -33,18 +33,9 @@ use mcap::sans_io::{LinearReadEvent, LinearReader, LinearReaderOptions};
 use mcap::{MAGIC, McapError};
 use serde::Deserialize;
 
+use super::chunk_list::{CHUNKS_METADATA, ChunkEntry, DEFAULT_TOPIC};
 use super::sequence::order_problem;
-use super::writer::ChunkEntry;
 use super::{Trace, TraceElement, TraceError};
-
-/// The topic of the trace channel when none is given.
-pub const DEFAULT_TOPIC: &str = "/srtr/trace";
-
-/// The name of the metadata record in which [`super::TraceWriter`] lists its
-/// chunks: keys `topic`, and `chunks`, a JSON array with one
-/// `[first t, last t, messages, least log time, greatest log time]` per
-/// chunk of the channel, in file order.
-pub(crate) const CHUNKS_METADATA: &str = "srtr.trace_chunks";
 
 /// How a trace was stored, for telling the user what reading it cost.
 #[derive(Clone, Debug, PartialEq, Eq)]

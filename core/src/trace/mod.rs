@@ -8,6 +8,7 @@
 //! [`element_schema`] is the JSON Schema of a machine's element, and
 //! [`Summary`] is what `srtr trace info` shows.
 
+mod chunk_list;
 mod element;
 mod file;
 mod jsonl;
@@ -17,7 +18,8 @@ mod sequence;
 mod summary;
 mod writer;
 
-pub use self::mcap::{DEFAULT_TOPIC, McapInfo, McapTrace, read_mcap, read_mcap_with_info};
+pub use self::mcap::{McapInfo, McapTrace, read_mcap, read_mcap_with_info};
+pub use chunk_list::DEFAULT_TOPIC;
 pub use element::{TraceElement, TraceValue};
 pub use file::TraceFile;
 pub use jsonl::{JsonlTrace, parse_jsonl, read_jsonl};

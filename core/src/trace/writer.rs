@@ -12,7 +12,7 @@
 //! MCAP output is one channel (`json` messages, a `jsonschema` schema) in
 //! zstd chunks of about [`CHUNK_SIZE`] bytes. The writer cuts the chunks
 //! itself and lists each chunk's range of `t` in a metadata record
-//! ([`super::mcap::CHUNKS_METADATA`]), which lets [`super::McapTrace`] find a
+//! ([`super::chunk_list`]), which lets [`super::McapTrace`] find a
 //! timestep without decompressing anything but the chunk that holds it.
 
 use std::collections::BTreeMap;
@@ -24,7 +24,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Compression, WriteOptions, Writer};
 
-use super::mcap::{CHUNKS_METADATA, DEFAULT_TOPIC};
+use super::chunk_list::{CHUNKS_METADATA, ChunkEntry, DEFAULT_TOPIC};
 use super::schema::generic_element_schema;
 use super::sequence::order_problem;
 use super::{TraceElement, TraceError, TraceValue};
@@ -112,40 +112,6 @@ struct McapSink {
     /// The uncompressed bytes of messages in the open chunk.
     open_bytes: u64,
     sequence: u32,
-}
-
-/// One chunk as the chunk list records it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct ChunkEntry {
-    pub(crate) first_t: u64,
-    pub(crate) last_t: u64,
-    pub(crate) messages: u64,
-    /// The least and the greatest log time, as the chunk's index has them.
-    pub(crate) start_time: u64,
-    pub(crate) end_time: u64,
-}
-
-impl ChunkEntry {
-    /// The entry as the chunk list stores it: five numbers.
-    pub(crate) fn to_array(self) -> [u64; 5] {
-        [
-            self.first_t,
-            self.last_t,
-            self.messages,
-            self.start_time,
-            self.end_time,
-        ]
-    }
-
-    pub(crate) fn from_array([first_t, last_t, messages, start_time, end_time]: [u64; 5]) -> Self {
-        ChunkEntry {
-            first_t,
-            last_t,
-            messages,
-            start_time,
-            end_time,
-        }
-    }
 }
 
 impl TraceWriter {
