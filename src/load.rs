@@ -1,13 +1,13 @@
-//! Opening a workspace for `params`, `residual` and `repair`, and presenting
-//! the reasons one cannot be opened: compiler-style, with the snippet of the
-//! file at fault.
+//! Opening a PATH for `params`, `residual`, `repair` and `trace schema`,
+//! and presenting the reasons it cannot be opened: compiler-style, with the
+//! snippet of the file at fault.
 
 use std::path::Path;
 
 use codespan_reporting::diagnostic as cs;
 use codespan_reporting::term::termcolor::WriteColor;
+use srtr_core::session::{self, CorrectionSpec, ElementError, LoadError, Opened, TraceSpec};
 use srtr_core::source_file;
-use srtr_core::workspace::{CorrectionSpec, ElementError, LoadError, TraceSpec, Workspace};
 
 use crate::render::{self, FileReport};
 use crate::{ColorMode, Outcome};
@@ -32,21 +32,27 @@ pub fn shown(path: &Path) -> String {
     }
 }
 
-/// Opens PATH and adds the command line's traces and corrections.
+/// Opens PATH, whose machine must run, and adds the command line's traces
+/// and corrections.
 pub fn open(
     path: &Path,
     traces: &[TraceSpec],
     corrections: &[CorrectionSpec],
-) -> Result<Workspace, LoadError> {
-    let mut workspace = Workspace::open(path)?;
-    workspace.machine()?;
+) -> Result<Opened, LoadError> {
+    let mut opened = session::open(path)?;
+    opened.machine()?;
     for spec in traces {
-        workspace.add_trace(spec)?;
+        opened.session.add_trace(spec)?;
     }
-    for spec in corrections {
-        workspace.add_correction(spec)?;
+    let Opened {
+        analysis, session, ..
+    } = &mut opened;
+    if let Some(machine) = analysis.runnable() {
+        for spec in corrections {
+            session.add_correction(machine, spec)?;
+        }
     }
-    Ok(workspace)
+    Ok(opened)
 }
 
 /// Reports `error` on stderr; the outcome it means.
@@ -107,8 +113,7 @@ fn write_error(out: &mut dyn WriteColor, error: &LoadError) -> std::io::Result<(
                 .with_labels(vec![cs::Label::primary((), error.span.range())]);
             render::emit_over(out, &name, source, &diagnostic)
         }
-        LoadError::Project(error) => project_error(out, error),
-        LoadError::Corrections(errors) => {
+        LoadError::Project(errors) => {
             for error in errors {
                 project_error(out, error)?;
             }

@@ -18,7 +18,7 @@ use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use srtr_core::repair::CostMode;
-use srtr_core::workspace::{CorrectionSpec, TraceSpec};
+use srtr_core::session::{CorrectionSpec, TraceSpec};
 
 /// Repair the parameters of robot state machines from a few corrections.
 #[derive(Debug, Parser)]

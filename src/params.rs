@@ -19,17 +19,17 @@ struct JsonParam {
 }
 
 pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
-    let workspace = match load::open(path, &[], &[]) {
-        Ok(w) => w,
+    let opened = match load::open(path, &[], &[]) {
+        Ok(opened) => opened,
         Err(error) => return load::report(&error, color),
     };
-    let Ok(machine) = workspace.machine() else {
+    let Ok(machine) = opened.machine() else {
         return Outcome::Failed;
     };
     let analysis = repairability::analyze(machine);
     let reason = |i: usize| match &analysis.params[i] {
         Repairability::Repairable => None,
-        Repairability::Unrepairable(reason) => Some(reason.describe(machine, &workspace.source)),
+        Repairability::Unrepairable(reason) => Some(reason.describe(machine, &opened.source)),
     };
     let mut out = std::io::stdout().lock();
     let written = match format {
@@ -55,7 +55,7 @@ pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
                 out,
                 "{} ({}): {} parameter{}",
                 machine.name,
-                load::shown(&workspace.machine_path),
+                load::shown(&opened.machine_path),
                 machine.params.len(),
                 if machine.params.len() == 1 { "" } else { "s" }
             )?;
@@ -66,7 +66,7 @@ pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
                 .max()
                 .unwrap_or(0);
             for (i, p) in machine.params.iter().enumerate() {
-                let initializer = workspace.source.get(p.value_span.range()).unwrap_or("");
+                let initializer = opened.source.get(p.value_span.range()).unwrap_or("");
                 let mut value = format_number(p.value);
                 if initializer.trim() != value {
                     value = format!("{value} (= {})", initializer.trim());

@@ -8,9 +8,10 @@ use serde::Serialize;
 use srtr_core::edit;
 use srtr_core::machine::Machine;
 use srtr_core::number::format_number;
+use srtr_core::repair::Impact;
 use srtr_core::repair::{self, CostMode, Engine, Options, Repair, Status, Unsatisfied};
 use srtr_core::repairability::{self, Repairabilities, Repairability};
-use srtr_core::workspace::{CorrectionSpec, Origin, TraceSpec, Workspace};
+use srtr_core::session::{CorrectionSpec, Opened, Origin, TraceSpec};
 
 use crate::{ColorMode, Format, Outcome, load, render};
 
@@ -74,60 +75,84 @@ struct JsonImpact {
 }
 
 pub fn run(args: &Args<'_>) -> Outcome {
-    let workspace = match load::open(args.path, args.traces, args.corrections) {
-        Ok(w) => w,
+    let opened = match load::open(args.path, args.traces, args.corrections) {
+        Ok(opened) => opened,
         Err(error) => return load::report(&error, args.color),
     };
-    let Ok(machine) = workspace.machine() else {
+    let Ok(machine) = opened.machine() else {
         return Outcome::Failed;
     };
+    let project = opened
+        .session
+        .project
+        .as_ref()
+        .map(|p| p.repair.options())
+        .unwrap_or_default();
     let options = Options {
-        penalty: args.penalty.unwrap_or(workspace.options.penalty),
-        cost: args.cost.unwrap_or(workspace.options.cost),
-        timeout_ms: args.timeout_ms.unwrap_or(workspace.options.timeout_ms),
+        penalty: args.penalty.unwrap_or(project.penalty),
+        cost: args.cost.unwrap_or(project.cost),
+        timeout_ms: args.timeout_ms.unwrap_or(project.timeout_ms),
     };
-    if workspace.corrections.is_empty() {
+    let corrections = opened.session.corrections(machine);
+    if corrections.is_empty() {
         eprintln!(
             "error: no corrections: add `[[corrections]]` to srtr.toml or pass `--correct [TRACE:]T=STATE`"
         );
         return Outcome::Failed;
     }
-    let inputs = match workspace.correction_inputs() {
+    let inputs = match opened.correction_inputs() {
         Ok(inputs) => inputs,
         Err(error) => return load::report(&error, args.color),
     };
-    let steps = match workspace.trace_steps() {
-        Ok(steps) => steps,
-        Err(error) => return load::report(&error, args.color),
-    };
     let analysis = repairability::analyze(machine);
-    let result = match repair::repair(machine, &analysis, &inputs, &steps, &options) {
+    let result = match repair::repair(machine, &analysis, &inputs, &options) {
         Ok(result) => result,
         Err(error) => {
             return load::report(
-                &workspace.element_error(&error.trace, error.t, error.error),
+                &opened.element_error(&error.trace, error.t, error.error),
                 args.color,
             );
+        }
+    };
+    let impact = if result.changes.is_empty() {
+        opened
+            .session
+            .trace_names()
+            .map(|name| Impact {
+                trace: name.to_owned(),
+                examined: 0,
+                changed: Vec::new(),
+            })
+            .collect()
+    } else {
+        let mut progress = Progress::new();
+        let counted = opened.impact(&result.values, &mut |done, total| {
+            progress.show(done, total)
+        });
+        progress.clear();
+        match counted {
+            Ok(impact) => impact,
+            Err(error) => return load::report(&error, args.color),
         }
     };
 
     let new_values: Vec<_> = result.changes.iter().map(|c| (c.param, c.new)).collect();
     let edits = edit::param_edits(machine, &new_values);
-    let new_source = edit::apply(&workspace.source, &edits);
-    let shown = load::shown(&workspace.machine_path);
+    let new_source = edit::apply(&opened.source, &edits);
+    let shown = load::shown(&opened.machine_path);
     let diff = (args.output == Output::Diff).then(|| {
         edit::unified_diff(
             &format!("a/{shown}"),
             &format!("b/{shown}"),
-            &workspace.source,
+            &opened.source,
             &new_source,
         )
     });
     let mut written = false;
     if args.output == Output::Write && result.status == Status::Repaired && !edits.is_empty() {
         if let Err(error) = edit::replace_file(
-            &workspace.machine_path,
-            workspace.source.as_bytes(),
+            &opened.machine_path,
+            opened.source.as_bytes(),
             new_source.as_bytes(),
         ) {
             eprintln!("error: cannot write {shown}: {error}");
@@ -137,11 +162,14 @@ pub fn run(args: &Args<'_>) -> Outcome {
     }
 
     let printed = match args.format {
-        Format::Json => json(machine, &result, options.penalty, written, diff),
+        Format::Json => json(machine, &result, &impact, options.penalty, written, diff),
         Format::Human => {
             let report = human(
-                &workspace,
-                machine,
+                &Shown {
+                    opened: &opened,
+                    corrections: &corrections,
+                    impact: &impact,
+                },
                 &analysis,
                 &options,
                 &result,
@@ -177,6 +205,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
 fn json(
     machine: &Machine,
     result: &Repair,
+    impact: &[Impact],
     penalty: f64,
     written: bool,
     diff: Option<String>,
@@ -212,8 +241,7 @@ fn json(
         objective: tidy(result.objective),
         solve_ms: result.solve_ms,
         proven_optimal: result.proven_optimal,
-        impact: result
-            .impact
+        impact: impact
             .iter()
             .map(|i| JsonImpact {
                 trace: i.trace.clone(),
@@ -293,9 +321,16 @@ fn short(x: f64) -> String {
     }
 }
 
+/// What the human report shows besides the repair.
+struct Shown<'a> {
+    opened: &'a Opened,
+    /// The corrections in the order of the repair's outcomes.
+    corrections: &'a [srtr_core::session::Correction],
+    impact: &'a [Impact],
+}
+
 fn human(
-    workspace: &Workspace,
-    machine: &Machine,
+    shown: &Shown<'_>,
     analysis: &Repairabilities,
     options: &Options,
     result: &Repair,
@@ -303,9 +338,17 @@ fn human(
     written: bool,
 ) -> String {
     use std::fmt::Write as _;
+    let Shown {
+        opened,
+        corrections,
+        impact,
+    } = *shown;
+    let Ok(machine) = opened.machine() else {
+        return String::new();
+    };
     let mut out = String::new();
     let n = result.corrections.len();
-    let shown = load::shown(&workspace.machine_path);
+    let shown = load::shown(&opened.machine_path);
     let _ = writeln!(
         out,
         "Repair of {} ({shown}) from {n} correction{}",
@@ -374,7 +417,7 @@ fn human(
                 out,
                 "Not repairable: {} ({}; `{}` is transcendental)",
                 machine.params[i].name,
-                reason.describe(machine, &workspace.source),
+                reason.describe(machine, &opened.source),
                 reason.function.name()
             );
         }
@@ -382,7 +425,7 @@ fn human(
 
     let _ = writeln!(out);
     let _ = writeln!(out, "Corrections:");
-    for (c, info) in result.corrections.iter().zip(&workspace.corrections) {
+    for (c, info) in result.corrections.iter().zip(corrections) {
         let mark = if c.satisfied { "✓" } else { "✗" };
         let state = |id| machine.state(id).name.as_str();
         let origin = match info.origin {
@@ -410,10 +453,10 @@ fn human(
             let _ = writeln!(out, "      {}", why(machine, u, n, options.penalty));
         }
     }
-    if !result.impact.is_empty() && !result.changes.is_empty() {
+    if !impact.is_empty() && !result.changes.is_empty() {
         let _ = writeln!(out);
         let _ = writeln!(out, "Other timesteps whose outcome changes:");
-        for i in &result.impact {
+        for i in impact {
             let list = if i.changed.is_empty() {
                 String::new()
             } else {
@@ -469,4 +512,43 @@ fn human(
         }
     }
     out
+}
+
+/// The impact count's progress on standard error, when it is a terminal
+/// and the count takes long enough to wonder about (a quarter second).
+struct Progress {
+    terminal: bool,
+    started: std::time::Instant,
+    last: Option<std::time::Instant>,
+}
+
+impl Progress {
+    fn new() -> Progress {
+        use std::io::IsTerminal;
+        Progress {
+            terminal: std::io::stderr().is_terminal(),
+            started: std::time::Instant::now(),
+            last: None,
+        }
+    }
+
+    fn show(&mut self, done: usize, total: usize) {
+        let now = std::time::Instant::now();
+        let due = match self.last {
+            None => now.duration_since(self.started).as_millis() >= 250,
+            Some(last) => now.duration_since(last).as_millis() >= 100,
+        };
+        if !self.terminal || !due {
+            return;
+        }
+        self.last = Some(now);
+        let percent = (done * 100).checked_div(total).unwrap_or(100);
+        eprint!("\r\x1b[2Kcounting the other timesteps: {done} of {total} ({percent}%)");
+    }
+
+    fn clear(&self) {
+        if self.last.is_some() {
+            eprint!("\r\x1b[2K");
+        }
+    }
 }

@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::Serialize;
 use srtr_core::repairability;
 use srtr_core::residual;
-use srtr_core::workspace::{LoadError, TraceSpec};
+use srtr_core::session::{LoadError, TraceSpec};
 
 use crate::{ColorMode, Format, Outcome, load};
 
@@ -26,39 +26,28 @@ pub fn run(
     format: Format,
     color: ColorMode,
 ) -> Outcome {
-    let traces: Vec<TraceSpec> = trace.into_iter().cloned().collect();
-    let mut workspace = match load::open(path, &[], &[]) {
-        Ok(w) => w,
+    let mut opened = match load::open(path, &[], &[]) {
+        Ok(opened) => opened,
         Err(error) => return load::report(&error, color),
     };
-    let name = match traces.first() {
-        Some(spec) => workspace.add_trace(spec),
-        None if workspace.traces.len() > 1 => Err(LoadError::Usage(format!(
-            "several traces ({}): pick one with `--trace NAME`",
-            workspace
-                .traces
-                .iter()
-                .map(|(n, _)| format!("`{n}`"))
-                .collect::<Vec<_>>()
-                .join(", ")
-        ))),
-        None => workspace.default_trace(),
+    let name = match trace {
+        Some(spec) => opened.session.add_trace(spec),
+        None => opened.session.default_trace().map_err(|error| match error {
+            LoadError::Usage(message) if message.starts_with("several") => {
+                LoadError::Usage(format!("{message}: pick one with `--trace NAME`"))
+            }
+            other => other,
+        }),
     };
     let name = match name {
         Ok(name) => name,
         Err(error) => return load::report(&error, color),
     };
-    let env = match workspace.env(&name, at) {
+    let env = match opened.env(&name, at) {
         Ok(env) => env,
-        Err(error) => {
-            let error = match error {
-                LoadError::Usage(_) => missing_timestep(&workspace, &name, at),
-                other => other,
-            };
-            return load::report(&error, color);
-        }
+        Err(error) => return load::report(&error, color),
     };
-    let Ok(machine) = workspace.machine() else {
+    let Ok(machine) = opened.machine() else {
         return Outcome::Failed;
     };
     let analysis = repairability::analyze(machine);
@@ -66,7 +55,7 @@ pub fn run(
     let result = residual::residual(machine, &values, &|id| analysis.is_repairable(id), &env);
     let residual = match result {
         Ok(r) => r,
-        Err(error) => return load::report(&workspace.element_error(&name, at, error), color),
+        Err(error) => return load::report(&opened.element_error(&name, at, error), color),
     };
     let text = residual.print(machine).to_string();
     let params: Vec<String> = residual
@@ -111,26 +100,4 @@ pub fn run(
             Outcome::Failed
         }
     }
-}
-
-fn missing_timestep(workspace: &srtr_core::workspace::Workspace, name: &str, at: u64) -> LoadError {
-    let Some(trace) = workspace.trace(name) else {
-        return LoadError::Usage(format!("no trace `{name}`"));
-    };
-    let (below, above) = trace.nearest(at);
-    let nearest: Vec<String> = [below, above]
-        .into_iter()
-        .flatten()
-        .map(|t| format!("t={t}"))
-        .collect();
-    LoadError::Usage(format!(
-        "{}: no element at t={at} (the trace has {}{})",
-        load::shown(trace.path()),
-        trace.range_text(),
-        if nearest.is_empty() {
-            String::new()
-        } else {
-            format!("; nearest: {}", nearest.join(", "))
-        }
-    ))
 }

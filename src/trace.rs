@@ -5,8 +5,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
-use srtr_core::trace::{Summary, TraceFormat, TraceWriter};
-use srtr_core::workspace::{LoadError, Workspace, read_trace};
+use srtr_core::session::{self, LoadError};
+use srtr_core::trace::{Summary, TraceElement, TraceError, TraceFile, TraceFormat, TraceWriter};
 
 use crate::{ColorMode, Format, Outcome, load};
 
@@ -25,11 +25,10 @@ struct JsonInfo<'a> {
 }
 
 pub fn info(path: &Path, topic: Option<&str>, format: Format, color: ColorMode) -> Outcome {
-    let trace = match read_trace(path, topic) {
-        Ok(trace) => trace,
-        Err(error) => return load::report(&error, color),
-    };
-    let summary = Summary::of(&trace);
+    let mut summary = Summary::empty();
+    if let Err(error) = walk(path, topic, &mut |element| summary.add(&element)) {
+        return load::report(&LoadError::Trace(error), color);
+    }
     let kind = match TraceFormat::from_path(path) {
         Some(TraceFormat::Mcap) => "mcap",
         _ => "jsonl",
@@ -96,11 +95,11 @@ fn human_info(out: &mut dyn Write, path: &Path, kind: &str, s: &Summary) -> std:
 }
 
 pub fn schema(path: &Path, color: ColorMode) -> Outcome {
-    let workspace = match Workspace::open(path) {
-        Ok(w) => w,
+    let opened = match session::open(path) {
+        Ok(opened) => opened,
         Err(error) => return load::report(&error, color),
     };
-    let machine = match workspace.machine() {
+    let machine = match opened.machine() {
         Ok(m) => m,
         Err(error) => return load::report(&error, color),
     };
@@ -137,17 +136,19 @@ pub fn convert(args: &ConvertArgs<'_>) -> Outcome {
         );
         return Outcome::Failed;
     }
-    let trace = match read_trace(args.input, args.topic) {
-        Ok(trace) => trace,
-        Err(error) => return load::report(&error, args.color),
+    // The input is opened (and, for JSON Lines, checked line by line)
+    // before anything is written.
+    let mut input = match TraceFile::open(args.input, args.topic) {
+        Ok(file) => file,
+        Err(error) => return load::report(&LoadError::Trace(error), args.color),
     };
     let schema = match args.machine {
         Some(path) => {
-            let workspace = match Workspace::open(path) {
-                Ok(w) => w,
+            let opened = match session::open(path) {
+                Ok(opened) => opened,
                 Err(error) => return load::report(&error, args.color),
             };
-            match workspace.machine() {
+            match opened.machine() {
                 Ok(m) => Some(srtr_core::trace::element_schema(m)),
                 Err(error) => return load::report(&error, args.color),
             }
@@ -157,10 +158,15 @@ pub fn convert(args: &ConvertArgs<'_>) -> Outcome {
     // Write beside the target and rename, so that a failure leaves no
     // half-written trace.
     let temp = temporary(args.output);
+    let mut count = 0;
     let written = (|| {
         let mut writer = TraceWriter::create(&temp, format, args.topic, schema)?;
-        for element in trace.iter() {
-            writer.write(element)?;
+        for position in 0..input.len() {
+            let Some(element) = input.element_at(position)? else {
+                break;
+            };
+            writer.write(&element)?;
+            count += 1;
         }
         writer.finish()
     })();
@@ -173,11 +179,7 @@ pub fn convert(args: &ConvertArgs<'_>) -> Outcome {
         eprintln!("error: cannot write {}: {error}", load::shown(args.output));
         return Outcome::Failed;
     }
-    eprintln!(
-        "wrote {} ({} elements)",
-        load::shown(args.output),
-        trace.len()
-    );
+    eprintln!("wrote {} ({} elements)", load::shown(args.output), count);
     Outcome::Clean
 }
 
@@ -205,4 +207,21 @@ fn finish(written: std::io::Result<()>) -> Outcome {
             Outcome::Failed
         }
     }
+}
+
+/// Reads the trace at `path` element by element, in order of `t`, one
+/// chunk at a time: a trace of any size in bounded memory.
+fn walk(
+    path: &Path,
+    topic: Option<&str>,
+    visit: &mut dyn FnMut(TraceElement),
+) -> Result<(), TraceError> {
+    let mut file = TraceFile::open(path, topic)?;
+    for position in 0..file.len() {
+        match file.element_at(position)? {
+            Some(element) => visit(element),
+            None => break,
+        }
+    }
+    Ok(())
 }

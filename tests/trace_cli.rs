@@ -152,5 +152,11 @@ fn bad_traces_name_the_file() {
     assert!(stderr(&output).contains("bad.mcap"), "{}", stderr(&output));
     let output = srtr(&["trace", "info", arg(&dir.join("attacker.rsm"))]);
     assert_eq!(output.status.code(), Some(2));
-    assert!(stderr(&output).contains("expected a trace file ending in `.jsonl` or `.mcap`"));
+    assert!(
+        stderr(&output).contains(
+            "cannot tell the trace format: expected a file ending in `.jsonl`, `.ndjson` or `.mcap`"
+        ),
+        "{}",
+        stderr(&output)
+    );
 }

@@ -20,7 +20,7 @@ use std::time::{Duration, Instant};
 
 use srtr_core::eval::{self, Env};
 use srtr_core::machine::Machine;
-use srtr_core::repair::{self, CorrectionInput, Options, Status, TraceSteps};
+use srtr_core::repair::{self, CorrectionInput, ImpactCount, Options, Status};
 use srtr_core::repairability;
 use srtr_core::residual;
 use srtr_core::trace::{TraceElement, TraceValue};
@@ -142,7 +142,7 @@ fn main() {
         let mut samples: Vec<Duration> = (0..runs)
             .map(|_| {
                 let start = Instant::now();
-                let r = repair::repair(machine, &rep, black_box(&inputs), &[], &Options::default())
+                let r = repair::repair(machine, &rep, black_box(&inputs), &Options::default())
                     .expect("repair runs");
                 let elapsed = start.elapsed();
                 last = Some(r);
@@ -188,33 +188,36 @@ fn main() {
                 ..c
             })
             .collect();
-        let traces = [TraceSteps {
-            name: "generated".into(),
-            steps,
-        }];
-        // No timeout: both solves must reach the same optimum.
+        // No timeout: the count needs the optimum's values.
         let options = Options {
             timeout_ms: 3_600_000,
             ..Options::default()
         };
         let start = Instant::now();
-        let alone = repair::repair(machine, &rep, &inputs, &[], &options).expect("repair runs");
+        let r = repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
         let solve = start.elapsed();
-        let start = Instant::now();
-        let r = repair::repair(machine, &rep, &inputs, &traces, &options).expect("repair runs");
-        let whole = start.elapsed();
         assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");
-        assert_eq!(
-            r.changes, alone.changes,
-            "the impact count changes no value"
+        let start = Instant::now();
+        let old = machine.param_values();
+        let mut count = ImpactCount::new(
+            machine,
+            &old,
+            &r.values,
+            "generated",
+            inputs.iter().map(|c| c.t),
         );
+        for (t, env) in &steps {
+            count.visit(*t, env);
+        }
+        let impact = count.finish();
+        let counted = start.elapsed();
         println!(
-            "{:<44} {:>12?}   (without the impact count {:?}; {} of {} other steps change)",
-            format!("repair + impact, {n} corrections, {} steps", 2 * n),
-            whole,
+            "{:<44} {:>12?}   (the solve before it {:?}; {} of {} other steps change)",
+            format!("impact count, {n} corrections, {} steps", 2 * n),
+            counted,
             solve,
-            r.impact[0].changed.len(),
-            r.impact[0].examined
+            impact.changed.len(),
+            impact.examined
         );
     }
 }

@@ -13,8 +13,8 @@ use std::path::{Path, PathBuf};
 
 use crate::check::analyze;
 use crate::diagnostic::{Code, Diagnostic};
-use crate::project::{self, Project};
-use crate::session::Session;
+use crate::project::Project;
+use crate::session::{Session, read_project};
 use crate::source_file::{self, Kind};
 use crate::span::Span;
 
@@ -45,18 +45,9 @@ pub fn check_project(path: &Path) -> ProjectCheck {
         diagnostics: Vec::new(),
         corrections: 0,
     };
-    let source = match source_file::read_text(path, Kind::Project) {
-        Ok(text) => text,
-        Err(error) => {
-            out.diagnostics.push(invalid(
-                Span::empty(0),
-                format!("cannot read the project file: {error}"),
-            ));
-            return out;
-        }
-    };
+    let (source, project) = read_project(path);
     out.source = source;
-    let project = match project::parse_all(path, &out.source) {
+    let project = match project {
         Ok(project) => project,
         Err(errors) => {
             out.diagnostics.extend(

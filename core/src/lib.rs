@@ -9,11 +9,13 @@
 //! values, which [`edit`] writes back into the source.
 //!
 //! Core renders nothing: diagnostics, reports and errors are data that the
-//! CLI and the language server present. The only file system access is in
-//! [`workspace`] and the functions it calls: [`project::find`] and
-//! [`project::load`], the trace readers of [`trace`], and
-//! [`edit::write_atomic`]. Every file a user names is opened through
-//! [`source_file`]: regular files only, within a size cap.
+//! CLI and the language server present. [`session`] settles what a PATH
+//! means (machine, project, traces, corrections) for every command and the
+//! server. The only file system access is in [`session`] and the functions
+//! it calls ([`project::find`], the trace readers of [`trace`]), in
+//! [`gate`] (which reads a project's machine), and in [`edit`]'s atomic
+//! writes. Every file a user names is opened through [`source_file`]:
+//! regular files only, within a size cap.
 
 pub mod builtins;
 pub mod check;
@@ -36,6 +38,5 @@ pub mod span;
 pub mod syntax;
 pub mod trace;
 pub mod types;
-pub mod workspace;
 
 pub use check::{Analysis, analyze};

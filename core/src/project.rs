@@ -21,7 +21,6 @@ use toml::de::{DeTable, DeValue};
 use crate::machine::Machine;
 use crate::repair::{CostMode, Options};
 use crate::span::{LineCol, LineIndex, Span};
-use crate::trace::Trace;
 
 /// The name of the project file.
 pub const FILE_NAME: &str = "srtr.toml";
@@ -215,32 +214,12 @@ fn parse_with(reader: &Reader<'_>) -> Result<Project, ProjectError> {
 }
 
 impl Project {
-    /// Checks every correction against the machine and the loaded traces:
-    /// the trace exists, has an element at `t`, and `expect` is a state.
-    pub fn check_corrections(
-        &self,
-        machine: &Machine,
-        traces: &[(String, Trace)],
-    ) -> Vec<ProjectError> {
-        let loaded: Vec<&str> = traces.iter().map(|(name, _)| name.as_str()).collect();
-        self.check_corrections_with(machine, &loaded, &mut |name, t| {
-            let (_, trace) = traces.iter().find(|(n, _)| n == name)?;
-            Some(if trace.get(t).is_some() {
-                Timestep::Present
-            } else {
-                Timestep::Missing {
-                    range: trace.t_range(),
-                    nearest: trace.nearest(t),
-                }
-            })
-        })
-    }
-
-    /// [`Project::check_corrections`] for traces held some other way:
+    /// Checks every correction against the machine and the traces: the
+    /// trace exists, has an element at `t`, and `expect` is a state.
     /// `loaded` names the traces that could be read, and `lookup(trace, t)`
     /// says whether a trace is loaded (`None` if not) and whether it has an
     /// element at `t`.
-    pub fn check_corrections_with(
+    pub fn check_corrections(
         &self,
         machine: &Machine,
         loaded: &[&str],
@@ -776,7 +755,7 @@ mod tests {
     use expect_test::{Expect, expect};
 
     use super::*;
-    use crate::trace::TraceElement;
+    use crate::trace::{Trace, TraceElement};
 
     /// The project of `text`, as if it were `project/srtr.toml`.
     fn parse_ok(text: &str) -> Project {
@@ -1360,7 +1339,18 @@ corrections = [
     fn check_corrections(text: &str, traces: &[(String, Trace)], expect: Expect) {
         let project = parse(Path::new("srtr.toml"), text).expect("parses");
         let machine = crate::analyze(MACHINE).machine.expect("a machine");
-        let errors = project.check_corrections(&machine, traces);
+        let loaded: Vec<&str> = traces.iter().map(|(name, _)| name.as_str()).collect();
+        let errors = project.check_corrections(&machine, &loaded, &mut |name, t| {
+            let (_, trace) = traces.iter().find(|(n, _)| n == name)?;
+            Some(if trace.get(t).is_some() {
+                Timestep::Present
+            } else {
+                Timestep::Missing {
+                    range: trace.t_range(),
+                    nearest: trace.nearest(t),
+                }
+            })
+        });
         let rendered: String = errors.iter().map(|e| render(e, text)).collect();
         expect.assert_eq(if rendered.is_empty() {
             "ok\n"

@@ -130,7 +130,7 @@ proptest! {
         let rep = repairability::analyze(machine);
         let inputs = corrections(machine, &case);
         let options = Options { penalty: case.penalty, cost: case.cost, timeout_ms: 10_000 };
-        let result = repair::repair(machine, &rep, &inputs, &[], &options).expect("repair runs");
+        let result = repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
 
         // Every correction called satisfied holds when the machine is
         // evaluated concretely with the reported values; the others do not.

@@ -14,10 +14,10 @@ use std::sync::Arc;
 use srtr_core::check::{Analysis, analyze};
 use srtr_core::ide::Moment;
 use srtr_core::machine::Machine;
-use srtr_core::project::{self, ProjectError, RepairSettings};
+use srtr_core::project::{self, Project, ProjectError, RepairSettings};
 use srtr_core::repair::CostMode;
 use srtr_core::repairability::{self, Repairabilities};
-use srtr_core::session::Session;
+use srtr_core::session::{self, Session};
 use srtr_core::source_file::{self, Kind as FileKind};
 use tower_lsp_server::ls_types::Uri;
 
@@ -53,40 +53,34 @@ impl ProjectEntry {
         previous: Option<&Session>,
     ) -> ProjectEntry {
         let version = text.as_ref().map(|(_, v)| *v);
-        let text = text.map(|(t, _)| t);
-        let source = match text {
-            Some(text) => Ok(text),
-            None => source_file::read_text(path, FileKind::Project).map_err(|e| ProjectError {
-                path: path.to_owned(),
-                span: None,
-                line_col: None,
-                message: format!("cannot read the project file: {e}"),
-            }),
-        };
-        match source {
-            Ok(source) => {
-                let loaded =
-                    project::parse_all(path, &source).map(|p| Session::reopen(p, previous));
-                ProjectEntry {
-                    path: path.to_owned(),
-                    machine: loaded.as_ref().ok().map(|s| canonical(&s.project.machine)),
-                    loaded,
-                    source,
-                    version,
-                }
+        let (source, project) = match text {
+            Some((text, _)) => {
+                let project = project::parse_all(path, &text);
+                (text, project)
             }
-            Err(error) => ProjectEntry {
-                path: path.to_owned(),
-                source: String::new(),
-                version,
-                machine: None,
-                loaded: Err(vec![error]),
-            },
+            None => session::read_project(path),
+        };
+        let loaded = project.map(|p| Session::reopen(p, previous));
+        ProjectEntry {
+            path: path.to_owned(),
+            machine: loaded
+                .as_ref()
+                .ok()
+                .and_then(Session::project)
+                .map(|p| canonical(&p.machine)),
+            loaded,
+            source,
+            version,
         }
     }
 
     pub fn session(&self) -> Option<&Session> {
         self.loaded.as_ref().ok()
+    }
+
+    /// The project file as read, when it has no errors.
+    pub fn project(&self) -> Option<&Project> {
+        self.session()?.project()
     }
 
     /// Whether the project's machine is the file at `machine` (canonical).
@@ -96,9 +90,8 @@ impl ProjectEntry {
 
     /// Whether the project reads `path` (a trace, or its machine).
     pub fn reads(&self, path: &Path) -> bool {
-        self.session().is_some_and(|s| {
-            same_file(&s.project.machine, path)
-                || s.project.traces.iter().any(|t| same_file(&t.path, path))
+        self.project().is_some_and(|p| {
+            same_file(&p.machine, path) || p.traces.iter().any(|t| same_file(&t.path, path))
         })
     }
 }
@@ -234,9 +227,7 @@ impl World {
 
     pub fn project_snapshot(&self, path: &Path) -> Option<ProjectSnapshot> {
         let entry = self.projects.get(path)?.clone();
-        let machine = entry
-            .session()
-            .and_then(|s| self.machine_text(&s.project.machine));
+        let machine = entry.project().and_then(|p| self.machine_text(&p.machine));
         Some(ProjectSnapshot {
             selection: self.selections.get(path).cloned(),
             entry,

@@ -1,7 +1,6 @@
 //! Repair: from residuals and corrections to verified new parameter values
 //! (SPEC §4).
 
-use std::collections::{HashMap, HashSet};
 use std::fmt;
 use std::str::FromStr;
 
@@ -68,6 +67,7 @@ impl Default for Options {
 
 mod boxes;
 pub mod formula;
+mod impact;
 pub mod problem;
 mod smt;
 mod verify;
@@ -80,6 +80,7 @@ use crate::machine::{Machine, ParamId, StateId};
 use crate::repairability::Repairabilities;
 use crate::residual::{self, Residual};
 use formula::Formula;
+pub use impact::{Impact, ImpactCount};
 use problem::{Problem, ProblemParam, Solution, SolveError};
 
 /// One correction: at trace element `t` of `trace`, the transition function
@@ -90,13 +91,6 @@ pub struct CorrectionInput {
     pub t: u64,
     pub env: Env,
     pub expected: StateId,
-}
-
-/// A trace whose other timesteps the report checks for changed outcomes.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TraceSteps {
-    pub name: String,
-    pub steps: Vec<(u64, Env)>,
 }
 
 /// What came of a repair.
@@ -178,16 +172,6 @@ pub struct CorrectionOutcome {
     pub residual: Residual,
 }
 
-/// How many other timesteps of a trace change outcome with the new values.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Impact {
-    pub trace: String,
-    /// The timesteps examined (every step that is not a correction).
-    pub examined: usize,
-    /// The timesteps whose next state differs, in order.
-    pub changed: Vec<u64>,
-}
-
 #[derive(Clone, Debug, PartialEq)]
 pub struct Repair {
     pub status: Status,
@@ -202,7 +186,6 @@ pub struct Repair {
     pub solve_ms: f64,
     pub engine: Engine,
     pub proven_optimal: bool,
-    pub impact: Vec<Impact>,
     /// Whether the problem had products of parameters.
     pub nonlinear: bool,
 }
@@ -240,10 +223,9 @@ pub fn repair(
     machine: &Machine,
     repairability: &Repairabilities,
     corrections: &[CorrectionInput],
-    traces: &[TraceSteps],
     options: &Options,
 ) -> Result<Repair, RepairError> {
-    repair_cancellable(machine, repairability, corrections, traces, options, None)
+    repair_cancellable(machine, repairability, corrections, options, None)
 }
 
 /// [`repair`], stopping early (as on a timeout: the best values found so
@@ -253,7 +235,6 @@ pub fn repair_cancellable(
     machine: &Machine,
     repairability: &Repairabilities,
     corrections: &[CorrectionInput],
-    traces: &[TraceSteps],
     options: &Options,
     cancel: Option<&AtomicBool>,
 ) -> Result<Repair, RepairError> {
@@ -264,12 +245,10 @@ pub fn repair_cancellable(
     let solve_ms = started.elapsed().as_secs_f64() * 1000.0;
     let verified = verify(machine, &encoded, &solved, corrections);
     Ok(report(
-        machine,
         &encoded,
         &solved,
         verified,
         corrections,
-        traces,
         solve_ms,
         deadline,
     ))
@@ -483,14 +462,11 @@ fn verify(
     }
 }
 
-#[allow(clippy::too_many_arguments)]
 fn report(
-    machine: &Machine,
     encoded: &Encoded,
     solved: &Solved,
     verified: Verified,
     corrections: &[CorrectionInput],
-    traces: &[TraceSteps],
     solve_ms: f64,
     deadline: Instant,
 ) -> Repair {
@@ -554,18 +530,6 @@ fn report(
     } else {
         Status::Unchanged
     };
-    let impact = if changes.is_empty() {
-        traces
-            .iter()
-            .map(|trace| Impact {
-                trace: trace.name.clone(),
-                examined: 0,
-                changed: Vec::new(),
-            })
-            .collect()
-    } else {
-        impact(machine, old, &values, corrections, traces)
-    };
     Repair {
         status,
         changes,
@@ -576,7 +540,6 @@ fn report(
         solve_ms,
         engine: solved.engine,
         proven_optimal,
-        impact,
         nonlinear: encoded.nonlinear,
     }
 }
@@ -717,46 +680,6 @@ fn explain(
         }
         _ => Unsatisfied::NotWorthIt,
     }
-}
-
-/// The other timesteps whose outcome the new values change.
-fn impact(
-    machine: &Machine,
-    old: &[f64],
-    new: &[f64],
-    corrections: &[CorrectionInput],
-    traces: &[TraceSteps],
-) -> Vec<Impact> {
-    // One set per trace: the walk below is O(steps + corrections), not their product.
-    let mut corrected: HashMap<&str, HashSet<u64>> = HashMap::new();
-    for c in corrections {
-        corrected.entry(c.trace.as_str()).or_default().insert(c.t);
-    }
-    let none = HashSet::new();
-    traces
-        .iter()
-        .map(|trace| {
-            let skip = corrected.get(trace.name.as_str()).unwrap_or(&none);
-            let mut examined = 0;
-            let mut changed = Vec::new();
-            for (t, env) in &trace.steps {
-                if skip.contains(t) {
-                    continue;
-                }
-                examined += 1;
-                let a = eval::next_state(machine, old, env).ok();
-                let b = eval::next_state(machine, new, env).ok();
-                if a != b {
-                    changed.push(*t);
-                }
-            }
-            Impact {
-                trace: trace.name.clone(),
-                examined,
-                changed,
-            }
-        })
-        .collect()
 }
 
 #[cfg(test)]

@@ -26,7 +26,7 @@ fn correction(m: &Machine, t: u64, json: &str, expected: &str) -> CorrectionInpu
 
 fn run(m: &Machine, corrections: &[CorrectionInput], options: Options) -> Repair {
     let rep = repairability::analyze(m);
-    repair(m, &rep, corrections, &[], &options).expect("repair runs")
+    repair(m, &rep, corrections, &options).expect("repair runs")
 }
 
 fn value(m: &Machine, r: &Repair, name: &str) -> f64 {
@@ -256,19 +256,21 @@ fn the_report_counts_changed_timesteps() {
         let element: TraceElement = serde_json::from_str(&tau(ball, 5.0, 2.0)).expect("parses");
         (t, eval::bind(&m, &element).expect("binds"))
     };
-    let traces = [TraceSteps {
-        name: "run1".into(),
-        // (30, 40) again at t=6 changes too; (3, 4) kicks either way.
-        steps: vec![
-            other(4, [3.0, 4.0]),
-            other(5, [30.0, 40.0]),
-            other(6, [30.0, 40.0]),
-        ],
-    }];
     let rep = repairability::analyze(&m);
-    let r = repair(&m, &rep, &[c], &traces, &Options::default()).expect("runs");
-    assert_eq!(r.impact[0].examined, 2);
-    assert_eq!(r.impact[0].changed, vec![6]);
+    let r = repair(&m, &rep, &[c], &Options::default()).expect("runs");
+    // (30, 40) again at t=6 changes too; (3, 4) kicks either way; t=5 is
+    // the correction.
+    let old = m.param_values();
+    let mut count = ImpactCount::new(&m, &old, &r.values, "run1", [5]);
+    assert!(!count.wants(5));
+    for (t, ball) in [(4, [3.0, 4.0]), (5, [30.0, 40.0]), (6, [30.0, 40.0])] {
+        let (t, env) = other(t, ball);
+        count.visit(t, &env);
+    }
+    let impact = count.finish();
+    assert_eq!(impact.trace, "run1");
+    assert_eq!(impact.examined, 2);
+    assert_eq!(impact.changed, vec![6]);
 }
 
 #[test]

@@ -74,13 +74,31 @@ impl TraceFile {
         }
     }
 
-    /// The timesteps nearest to `t` below and above it, where the index
-    /// knows them without reading elements: a JSON Lines index does, an
-    /// MCAP index (by chunk) does not and answers `(None, None)`.
-    pub fn nearest(&self, t: u64) -> (Option<u64>, Option<u64>) {
+    /// The timesteps present just below and just above `t` (both
+    /// strictly), as [`super::Trace::nearest`] gives them. For MCAP this may
+    /// decompress the chunk around `t`.
+    pub fn nearest(&mut self, t: u64) -> Result<(Option<u64>, Option<u64>), TraceError> {
         match self {
-            TraceFile::Jsonl(trace) => trace.nearest(t),
-            TraceFile::Mcap(_) => (None, None),
+            TraceFile::Jsonl(trace) => Ok(trace.nearest(t)),
+            TraceFile::Mcap(trace) => trace.nearest(t),
+        }
+    }
+
+    /// Element `position` (0-based, in order of `t`, below
+    /// [`TraceFile::len`]): walking the positions in order reads the file
+    /// once, one MCAP chunk at a time.
+    pub fn element_at(&mut self, position: usize) -> Result<Option<TraceElement>, TraceError> {
+        match self {
+            TraceFile::Jsonl(trace) => trace.element_at(position),
+            TraceFile::Mcap(trace) => trace.element_at(position),
+        }
+    }
+
+    /// The range of `t` for messages: `t = 0..=8`, or `no elements`.
+    pub fn range_text(&self) -> String {
+        match self.t_range() {
+            Some((first, last)) => format!("t = {first}..={last}"),
+            None => "no elements".to_owned(),
         }
     }
 }
@@ -108,6 +126,17 @@ mod tests {
             assert_eq!(found.as_ref(), trace.get(t), "t {t}");
         }
         assert_eq!(file.get(u64::MAX).expect("reads"), None);
+        for t in 0..=last + 2 {
+            assert_eq!(file.nearest(t).expect("reads"), trace.nearest(t), "t {t}");
+        }
+        for (position, element) in trace.iter().enumerate() {
+            assert_eq!(
+                file.element_at(position).expect("reads").as_ref(),
+                Some(element)
+            );
+        }
+        assert_eq!(file.element_at(trace.len()).expect("reads"), None);
+        assert_eq!(file.range_text(), trace.range_text());
     }
 
     fn element(t: u64) -> TraceElement {

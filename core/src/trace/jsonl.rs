@@ -307,7 +307,15 @@ impl JsonlTrace {
         let Ok(position) = self.index.binary_search_by_key(&t, |&(other, _, _)| other) else {
             return Ok(None);
         };
-        let (_, offset, length) = self.index[position];
+        self.element_at(position)
+    }
+
+    /// Element `position` (0-based, in order of `t`) of the trace's
+    /// `len()`: its line is read and parsed.
+    pub fn element_at(&mut self, position: usize) -> Result<Option<TraceElement>, TraceError> {
+        let Some(&(t, offset, length)) = self.index.get(position) else {
+            return Ok(None);
+        };
         let line = self.line_of(position);
         let error = |message: String| TraceError {
             path: self.path.clone(),

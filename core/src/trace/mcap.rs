@@ -312,7 +312,6 @@ impl McapTrace {
         if self.blocks[block].last_t.is_some_and(|last_t| t > last_t) {
             return Ok(None);
         }
-        let first_message = self.blocks[block].first_message;
         self.load(block)?;
         let Some(loaded) = &self.cache else {
             return Ok(None);
@@ -323,21 +322,99 @@ impl McapTrace {
         else {
             return Ok(None);
         };
-        let message = loaded.messages[index];
+        self.decode(block, index).map(Some)
+    }
+
+    /// Element `position` (0-based, in order of `t`) of the trace's
+    /// `len()`: a walk in this order decompresses each block once.
+    pub fn element_at(&mut self, position: usize) -> Result<Option<TraceElement>, TraceError> {
+        let number = position.saturating_add(1);
+        let Some(block) = self
+            .blocks
+            .partition_point(|block| block.first_message <= number)
+            .checked_sub(1)
+        else {
+            return Ok(None);
+        };
+        let index = number - self.blocks[block].first_message;
+        if index >= self.blocks[block].messages {
+            return Ok(None);
+        }
+        self.load(block)?;
+        self.decode(block, index).map(Some)
+    }
+
+    /// The timesteps present just below and just above `t` (both strictly),
+    /// as [`super::Trace::nearest`] gives them: the index knows each
+    /// block's first `t`, so at most the block around `t` is decompressed.
+    pub fn nearest(&mut self, t: u64) -> Result<(Option<u64>, Option<u64>), TraceError> {
+        let at_or_after = self.blocks.partition_point(|block| block.first_t <= t);
+        let next_first = self.blocks.get(at_or_after).map(|block| block.first_t);
+        let Some(block) = at_or_after.checked_sub(1) else {
+            return Ok((None, next_first));
+        };
+        self.load(block)?;
+        let Some(loaded) = &self.cache else {
+            return Ok((None, next_first));
+        };
+        let below = loaded.messages.partition_point(|message| message.t < t);
+        let above = loaded.messages.partition_point(|message| message.t <= t);
+        let before = below
+            .checked_sub(1)
+            .and_then(|i| loaded.messages.get(i))
+            .map(|message| message.t);
+        let after = match loaded.messages.get(above) {
+            Some(message) => Some(message.t),
+            None => next_first,
+        };
+        if before.is_some() || block == 0 {
+            return Ok((before, after));
+        }
+        // `t` is the block's first: the one below ends the block before.
+        let before = match self.blocks[block - 1].last_t {
+            Some(last_t) => Some(last_t),
+            None => {
+                self.load(block - 1)?;
+                self.cache
+                    .as_ref()
+                    .and_then(|cache| cache.messages.last())
+                    .map(|message| message.t)
+            }
+        };
+        Ok((before, after))
+    }
+
+    /// Message `index` of block `block`, which is in the cache, as an
+    /// element.
+    fn decode(&self, block: usize, index: usize) -> Result<TraceElement, TraceError> {
+        let first_message = self.blocks[block].first_message;
+        let Some(message) = self
+            .cache
+            .as_ref()
+            .filter(|cache| cache.block == block)
+            .and_then(|cache| cache.messages.get(index))
+            .copied()
+        else {
+            return Err(self.source.error("internal error: the block is not loaded"));
+        };
+        let bytes = self
+            .cache
+            .as_ref()
+            .map_or(&[][..], |cache| &cache.bytes[..]);
         let name = MessageName::new(first_message + index, Some(message.log_time));
-        let data = loaded.bytes.get(message.start..message.end).unwrap_or(&[]);
+        let data = bytes.get(message.start..message.end).unwrap_or(&[]);
         let element =
             parse_element(data).map_err(|problem| name.error(&self.source.path, problem))?;
-        if element.t != t {
+        if element.t != message.t {
             return Err(name.error(
                 &self.source.path,
                 format!(
-                    "`t` reads as {t} at first and as {} in full; is it given twice?",
-                    element.t
+                    "`t` reads as {} at first and as {} in full; is it given twice?",
+                    message.t, element.t
                 ),
             ));
         }
-        Ok(Some(element))
+        Ok(element)
     }
 
     /// Decompresses block `index` into the cache, unless it is there, and

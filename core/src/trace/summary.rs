@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use super::{Trace, TraceValue};
+use super::{Trace, TraceElement, TraceValue};
 
 /// A summary of one trace.
 #[derive(Clone, Debug, PartialEq)]
@@ -24,43 +24,54 @@ pub struct Summary {
 
 impl Summary {
     pub fn of(trace: &Trace) -> Summary {
-        let mut states: BTreeMap<String, usize> = BTreeMap::new();
-        let mut inputs: BTreeMap<String, Vec<&'static str>> = BTreeMap::new();
-        let mut vars: BTreeMap<String, Vec<&'static str>> = BTreeMap::new();
-        let mut stamps: Option<(f64, f64)> = None;
+        let mut summary = Summary::empty();
         for element in trace.iter() {
-            *states.entry(element.state.clone()).or_default() += 1;
-            for (slots, values) in [(&mut inputs, &element.inputs), (&mut vars, &element.vars)] {
-                for (name, value) in values {
-                    let kinds = slots.entry(name.clone()).or_default();
-                    let kind = kind(value);
-                    if !kinds.contains(&kind) {
-                        kinds.push(kind);
-                    }
+            summary.add(element);
+        }
+        summary
+    }
+
+    /// The summary of no elements, for [`Summary::add`]ing them one at a
+    /// time in order of `t` (a trace walked through its reader).
+    pub fn empty() -> Summary {
+        Summary {
+            elements: 0,
+            t_range: None,
+            gaps: 0,
+            states: BTreeMap::new(),
+            inputs: BTreeMap::new(),
+            vars: BTreeMap::new(),
+            stamps: None,
+        }
+    }
+
+    /// Adds `element`, which comes after every element added before.
+    pub fn add(&mut self, element: &TraceElement) {
+        *self.states.entry(element.state.clone()).or_default() += 1;
+        for (slots, values) in [
+            (&mut self.inputs, &element.inputs),
+            (&mut self.vars, &element.vars),
+        ] {
+            for (name, value) in values {
+                let kinds = slots.entry(name.clone()).or_default();
+                let kind = kind(value);
+                if !kinds.contains(&kind) {
+                    kinds.push(kind);
                 }
             }
-            if let Some(stamp) = element.stamp {
-                stamps = Some(match stamps {
-                    None => (stamp, stamp),
-                    Some((lo, hi)) => (lo.min(stamp), hi.max(stamp)),
-                });
-            }
         }
-        let t_range = trace.t_range();
+        if let Some(stamp) = element.stamp {
+            self.stamps = Some(match self.stamps {
+                None => (stamp, stamp),
+                Some((lo, hi)) => (lo.min(stamp), hi.max(stamp)),
+            });
+        }
+        self.elements += 1;
+        let first = self.t_range.map_or(element.t, |(first, _)| first);
+        self.t_range = Some((first, element.t));
         // In u128: `t` from 0 to u64::MAX spans 2^64 timesteps.
-        let gaps = t_range.map_or(0, |(first, last)| {
-            let span = u128::from(last - first) + 1;
-            u64::try_from(span.saturating_sub(trace.len() as u128)).unwrap_or(u64::MAX)
-        });
-        Summary {
-            elements: trace.len(),
-            t_range,
-            gaps,
-            states,
-            inputs,
-            vars,
-            stamps,
-        }
+        let span = u128::from(element.t.saturating_sub(first)) + 1;
+        self.gaps = u64::try_from(span.saturating_sub(self.elements as u128)).unwrap_or(u64::MAX);
     }
 }
 

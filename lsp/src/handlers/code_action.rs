@@ -146,7 +146,8 @@ pub fn repair_edit(
         .as_ref()
         .ok_or("no project names this machine")?;
     let session = project.session().ok_or("the project file has errors")?;
-    let inputs = session.correction_inputs(machine).map_err(|(c, problem)| {
+    let inputs = session.correction_inputs(machine).map_err(|failed| {
+        let (c, problem) = *failed;
         format!(
             "cannot evaluate the correction at {} t={}: {problem}",
             c.trace, c.t
@@ -155,10 +156,10 @@ pub fn repair_edit(
     if inputs.is_empty() {
         return Err("the project has no corrections to repair from".into());
     }
-    let options = session.project.repair.or(snapshot.editor_repair).options();
-    let outcome =
-        repair::repair_cancellable(machine, repairability, &inputs, &[], &options, cancel)
-            .map_err(|e| e.to_string())?;
+    let settings = session.project().map(|p| p.repair).unwrap_or_default();
+    let options = settings.or(snapshot.editor_repair).options();
+    let outcome = repair::repair_cancellable(machine, repairability, &inputs, &options, cancel)
+        .map_err(|e| e.to_string())?;
     if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
         return Err("the repair was cancelled".into());
     }

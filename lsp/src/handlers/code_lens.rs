@@ -52,8 +52,7 @@ pub fn project(snapshot: &ProjectSnapshot) -> Vec<CodeLens> {
     let runnable = snapshot.runnable();
     let index = LineIndex::new(&entry.source);
     session
-        .project
-        .corrections
+        .recorded_corrections()
         .iter()
         .map(|c| {
             let start = index.position(&entry.source, c.span.start);

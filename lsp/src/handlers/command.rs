@@ -132,8 +132,7 @@ pub fn list_timesteps(snapshot: &MachineSnapshot) -> Value {
         })
         .collect();
     let corrections: Vec<Value> = session
-        .project
-        .corrections
+        .recorded_corrections()
         .iter()
         .map(|c| {
             let recorded = session.element(&c.trace, c.t).ok().flatten().map(|e| e.state);

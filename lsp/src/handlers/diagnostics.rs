@@ -48,16 +48,15 @@ pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
         Ok(session) => {
             let machine = snapshot.machine.as_ref().and_then(|(_, a)| a.runnable());
             let mut out = session.diagnostics(machine).0;
-            if snapshot.machine.is_none() {
+            if snapshot.machine.is_none()
+                && let Some(project) = session.project()
+            {
                 out.insert(
                     0,
                     CoreDiagnostic::error(
                         Code::InvalidProject,
-                        session.project.machine_span,
-                        format!(
-                            "cannot read the machine `{}`",
-                            session.project.machine.display()
-                        ),
+                        project.machine_span,
+                        format!("cannot read the machine `{}`", project.machine.display()),
                     ),
                 );
             }

@@ -34,7 +34,7 @@ pub fn project(snapshot: &ProjectSnapshot, position: Position) -> Option<Hover> 
     let session = entry.session()?;
     let index = LineIndex::new(&entry.source);
     let offset = index.offset(&entry.source, position);
-    let corrections = &session.project.corrections;
+    let corrections = session.recorded_corrections();
     let (correction, extent) = corrections
         .iter()
         .enumerate()

@@ -57,8 +57,7 @@ pub fn rename(
         let old = &machine.state(id).name;
         let index = LineIndex::new(&project.source);
         let edits: Vec<TextEdit> = session
-            .project
-            .corrections
+            .recorded_corrections()
             .iter()
             .filter(|c| &c.expect == old)
             .map(|c| {

@@ -148,14 +148,8 @@ fn repairable<B: Behavior>(
         env: step.env.clone(),
         expected,
     };
-    let outcome = repair::repair(
-        &machine,
-        &runner.repairability,
-        &[correction],
-        &[],
-        &options,
-    )
-    .map_err(|e| SimError(format!("{} oracle: {e}", runner.behavior.name())))?;
+    let outcome = repair::repair(&machine, &runner.repairability, &[correction], &options)
+        .map_err(|e| SimError(format!("{} oracle: {e}", runner.behavior.name())))?;
     Ok(outcome.corrections.iter().all(|c| c.satisfied))
 }
 

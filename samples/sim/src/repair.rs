@@ -59,7 +59,7 @@ pub fn repair<B: Behavior>(
         .iter()
         .map(Correction::input)
         .collect::<Result<Vec<_>, _>>()?;
-    repair::repair(&machine, &runner.repairability, &inputs, &[], options)
+    repair::repair(&machine, &runner.repairability, &inputs, options)
         .map_err(|e| SimError(format!("{} repair: {e}", runner.behavior.name())))
 }
 

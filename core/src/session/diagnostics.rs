@@ -1,0 +1,146 @@
+//! The project's side of the check gate (SPEC §7): its problems and its
+//! corrections evaluated with the current parameters, each a diagnostic at
+//! its place in `srtr.toml`.
+
+use std::path::Path;
+
+use super::{ElementProblem, Session};
+use crate::diagnostic::{Code, Diagnostic};
+use crate::eval;
+use crate::machine::Machine;
+use crate::project::Timestep;
+use crate::span::Span;
+
+impl Session {
+    /// The project's problems and violated corrections against `machine`
+    /// (SPEC §7), every one at its place in `srtr.toml`, sorted; and the
+    /// number of corrections evaluated. Without a runnable machine only
+    /// the traces are checked.
+    pub fn diagnostics(&self, machine: Option<&Machine>) -> (Vec<Diagnostic>, usize) {
+        let Some(project) = &self.project else {
+            return (Vec::new(), 0);
+        };
+        let mut diagnostics = Vec::new();
+        let directory = project.path.parent().unwrap_or(Path::new(""));
+        for (open, reference) in self.traces.iter().zip(&project.traces) {
+            if let Err(error) = &open.file {
+                // Paths as the project file writes them.
+                let mut error = error.clone();
+                if let Ok(relative) = error.path.strip_prefix(directory) {
+                    error.path = relative.to_path_buf();
+                }
+                diagnostics.push(invalid(
+                    reference.span,
+                    format!("cannot read trace `{}`: {error}", reference.name),
+                ));
+            }
+        }
+        let Some(machine) = machine else {
+            return (diagnostics, 0);
+        };
+        let readable = |name: &str| self.traces.iter().any(|t| t.name == name && t.file.is_ok());
+        // A correction of a trace that could not be read is not blamed for it.
+        let unreadable: Vec<Span> = project
+            .corrections
+            .iter()
+            .filter(|c| !readable(&c.trace) && self.traces.iter().any(|t| t.name == c.trace))
+            .map(|c| c.trace_span)
+            .collect();
+        let mut lookup = |name: &str, t: u64| -> Option<Timestep> {
+            let file = self.file(name)?.ok();
+            let mut file = file?;
+            Some(match file.get(t) {
+                Ok(Some(_)) => Timestep::Present,
+                // An unreadable element is reported when it is evaluated.
+                Err(_) => Timestep::Present,
+                Ok(None) => Timestep::Missing {
+                    range: file.t_range(),
+                    nearest: file.nearest(t).unwrap_or_default(),
+                },
+            })
+        };
+        let loaded: Vec<&str> = self.trace_names().collect();
+        for error in project.check_corrections(machine, &loaded, &mut lookup) {
+            let span = error.span.unwrap_or_default();
+            if !unreadable.contains(&span) {
+                diagnostics.push(invalid(span, error.message));
+            }
+        }
+        let broken: Vec<Span> = diagnostics.iter().map(|d| d.span).collect();
+        let params = machine.param_values();
+        let mut evaluated = 0;
+        for correction in &project.corrections {
+            let spans = [
+                correction.trace_span,
+                correction.t_span,
+                correction.expect_span,
+            ];
+            if !readable(&correction.trace) || spans.iter().any(|s| broken.contains(s)) {
+                continue;
+            }
+            let Some(expected) = machine.state_named(&correction.expect) else {
+                continue;
+            };
+            let at = format!("{} t={}", correction.trace, correction.t);
+            let result = match self.env(machine, &correction.trace, correction.t) {
+                Ok(env) => eval::next_state(machine, &params, &env).map_err(ElementProblem::Eval),
+                Err(problem) => Err(problem),
+            };
+            evaluated += 1;
+            match result {
+                Ok(actual) if actual == expected => {}
+                Ok(actual) => {
+                    let mut d = Diagnostic::error(
+                        Code::ViolatedCorrection,
+                        correction.expect_span,
+                        format!(
+                            "correction violated: at {at} the machine returns `{}`, not `{}`",
+                            machine.state(actual).name,
+                            correction.expect
+                        ),
+                    )
+                    .with_span_label(format!(
+                        "expected here; the machine returns `{}`",
+                        machine.state(actual).name
+                    ))
+                    .with_label(correction.span, "this correction");
+                    if let Some(note) = &correction.note {
+                        d = d.with_note(format!("the correction says: {note}"));
+                    }
+                    diagnostics.push(d.with_note(
+                        "the current parameters break it; `srtr repair` finds values that satisfy it",
+                    ));
+                }
+                Err(ElementProblem::Trace(error)) => {
+                    let mut error = error;
+                    if let Ok(relative) = error.path.strip_prefix(directory) {
+                        error.path = relative.to_path_buf();
+                    }
+                    diagnostics.push(
+                        invalid(
+                            correction.t_span,
+                            format!("cannot read the element at {at}: {error}"),
+                        )
+                        .with_label(correction.span, "this correction"),
+                    );
+                }
+                Err(ElementProblem::Eval(error)) => {
+                    diagnostics.push(
+                        Diagnostic::error(
+                            Code::ViolatedCorrection,
+                            correction.t_span,
+                            format!("correction violated: at {at} the machine fails: {error}"),
+                        )
+                        .with_label(correction.span, "this correction"),
+                    );
+                }
+            }
+        }
+        diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
+        (diagnostics, evaluated)
+    }
+}
+
+fn invalid(span: Span, message: impl Into<String>) -> Diagnostic {
+    Diagnostic::error(Code::InvalidProject, span, message)
+}

@@ -1,0 +1,507 @@
+//! What a PATH means, settled once: the machine ([`open`]), the project
+//! around it, its traces opened for random access by `t`, and its
+//! corrections resolved to one type ([`Correction`]), with what the command
+//! line adds ([`TraceSpec`], [`CorrectionSpec`]).
+//!
+//! Every command and the language server start here: `srtr check` (through
+//! [`crate::gate`]), `params`, `residual`, `repair` and `trace`, and the
+//! server, which keeps one [`Session`] per project and reopens it when the
+//! project file or a trace changes. A session does not hold the machine: the
+//! server evaluates it against whatever version the editor has, saved or
+//! not. Traces are never read whole: a correction or a selected timestep
+//! reads one element (one chunk of an MCAP file), and the impact count walks
+//! a trace through the same reader. Nothing here runs a solver or renders
+//! anything.
+
+mod diagnostics;
+mod error;
+mod open;
+mod spec;
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, MutexGuard};
+
+pub use error::{ElementError, LoadError};
+pub use open::{Opened, open, read_project};
+pub use spec::{CorrectionSpec, TraceSpec};
+
+use crate::eval::{self, EvalError};
+use crate::machine::{Machine, StateId};
+use crate::project::Project;
+use crate::repair::{CorrectionInput, Impact, ImpactCount};
+use crate::trace::{TraceElement, TraceError, TraceFile};
+
+/// A project (or none, for a bare machine) with its traces open, and the
+/// traces and corrections the command line adds.
+#[derive(Debug)]
+pub struct Session {
+    pub project: Option<Project>,
+    /// The project's traces in order, then the command line's.
+    traces: Vec<OpenTrace>,
+    /// `--correct`s, in order; each replaces a correction of the project at
+    /// the same trace and `t`.
+    added: Vec<Added>,
+}
+
+#[derive(Debug)]
+struct OpenTrace {
+    name: String,
+    path: PathBuf,
+    topic: Option<String>,
+    /// The reader, behind a lock because a lookup moves its cache; shared
+    /// with the next session of the same project when the trace stays.
+    file: Result<Arc<Mutex<TraceFile>>, TraceError>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Added {
+    trace: String,
+    t: u64,
+    expect: String,
+}
+
+/// Where a correction came from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Origin {
+    /// `[[corrections]]` number `index` (0-based) of the project file.
+    Project { index: usize },
+    /// `--correct` on the command line.
+    CommandLine,
+}
+
+/// A correction that names a readable trace, an element that exists and a
+/// state of the machine it was resolved against.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Correction {
+    pub origin: Origin,
+    pub trace: String,
+    pub t: u64,
+    pub expected: StateId,
+    pub note: Option<String>,
+}
+
+/// Why an element could not be evaluated.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ElementProblem {
+    Trace(TraceError),
+    /// The element does not fit the machine, or the machine fails on it.
+    Eval(EvalError),
+}
+
+impl std::fmt::Display for ElementProblem {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ElementProblem::Trace(error) => write!(f, "{error}"),
+            ElementProblem::Eval(error) => write!(f, "{error}"),
+        }
+    }
+}
+
+impl Session {
+    /// Opens every trace of `project` (a trace that cannot be opened is
+    /// kept as its error, reported by [`Session::diagnostics`]).
+    pub fn open(project: Project) -> Session {
+        Session::reopen(project, None)
+    }
+
+    /// A session without a project: what the command line adds is all.
+    pub fn bare() -> Session {
+        Session {
+            project: None,
+            traces: Vec::new(),
+            added: Vec::new(),
+        }
+    }
+
+    /// [`Session::open`], keeping the open readers of `previous` for the
+    /// traces that have the same name, file and topic: an edit of the
+    /// project file does not re-index its traces. A trace whose file
+    /// changed on disk must be opened afresh (pass `None`).
+    pub fn reopen(project: Project, previous: Option<&Session>) -> Session {
+        let traces = project
+            .traces
+            .iter()
+            .map(|reference| {
+                let kept = previous.and_then(|p| {
+                    p.traces.iter().find(|t| {
+                        t.name == reference.name
+                            && t.path == reference.path
+                            && t.topic == reference.topic
+                            && t.file.is_ok()
+                    })
+                });
+                OpenTrace {
+                    name: reference.name.clone(),
+                    path: reference.path.clone(),
+                    topic: reference.topic.clone(),
+                    file: match kept {
+                        Some(t) => t.file.clone(),
+                        None => TraceFile::open(&reference.path, reference.topic.as_deref())
+                            .map(|f| Arc::new(Mutex::new(f))),
+                    },
+                }
+            })
+            .collect();
+        Session {
+            project: Some(project),
+            traces,
+            added: Vec::new(),
+        }
+    }
+
+    /// The first trace that could not be opened, with its error.
+    pub fn unreadable_trace(&self) -> Option<&TraceError> {
+        self.traces.iter().find_map(|t| t.file.as_ref().err())
+    }
+
+    /// Adds a trace from the command line; returns its name. A spec without
+    /// `NAME=` that names a trace of the session (and no file) selects it;
+    /// otherwise the file's stem is the name, and a trace of that name is
+    /// replaced.
+    pub fn add_trace(&mut self, spec: &TraceSpec) -> Result<String, LoadError> {
+        if spec.name.is_none() {
+            let name = spec.file.to_string_lossy();
+            if self.traces.iter().any(|t| *t.name == *name) && !spec.file.exists() {
+                return Ok(name.into_owned());
+            }
+        }
+        let name = match &spec.name {
+            Some(name) => name.clone(),
+            None => spec
+                .file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .ok_or_else(|| {
+                    LoadError::Usage(format!("`{}` is not a file", spec.file.display()))
+                })?,
+        };
+        let file = TraceFile::open(&spec.file, None).map_err(LoadError::Trace)?;
+        let open = OpenTrace {
+            name: name.clone(),
+            path: spec.file.clone(),
+            topic: None,
+            file: Ok(Arc::new(Mutex::new(file))),
+        };
+        match self.traces.iter_mut().find(|t| t.name == name) {
+            Some(existing) => *existing = open,
+            None => self.traces.push(open),
+        }
+        Ok(name)
+    }
+
+    /// The trace a command means when none is named: the only one there is.
+    pub fn default_trace(&self) -> Result<String, LoadError> {
+        match self.traces.as_slice() {
+            [only] => Ok(only.name.clone()),
+            [] => Err(LoadError::Usage(
+                "no trace to use: pass one with `--trace [NAME=]FILE` or list it in `[traces]` of srtr.toml".into(),
+            )),
+            many => Err(LoadError::Usage(format!(
+                "several traces ({})",
+                many.iter()
+                    .map(|t| format!("`{}`", t.name))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ))),
+        }
+    }
+
+    /// Adds a correction from the command line, replacing one at the same
+    /// trace and timestep. The trace, the element and the state must exist.
+    pub fn add_correction(
+        &mut self,
+        machine: &Machine,
+        spec: &CorrectionSpec,
+    ) -> Result<(), LoadError> {
+        let trace = match &spec.trace {
+            Some(name) => name.clone(),
+            None => self.default_trace().map_err(|error| match error {
+                LoadError::Usage(message) if message.starts_with("several") => {
+                    LoadError::Usage(format!("{message}: say which one, as `TRACE:T=STATE`"))
+                }
+                other => other,
+            })?,
+        };
+        let Some(open) = self.traces.iter().find(|t| t.name == trace) else {
+            let names: Vec<String> = self
+                .traces
+                .iter()
+                .map(|t| format!("`{}`", t.name))
+                .collect();
+            return Err(LoadError::Usage(format!(
+                "--correct names trace `{trace}`, which is not loaded (traces: {})",
+                if names.is_empty() {
+                    "none".into()
+                } else {
+                    names.join(", ")
+                }
+            )));
+        };
+        let present = match self.element(&trace, spec.t) {
+            Ok(element) => element.is_some(),
+            Err(error) => return Err(LoadError::Trace(error)),
+        };
+        if !present {
+            let range = self
+                .file(&trace)
+                .and_then(Result::ok)
+                .map(|f| f.range_text())
+                .unwrap_or_default();
+            return Err(LoadError::Usage(format!(
+                "trace `{trace}` ({}) has no element at t={} (it has {range})",
+                open.path.display(),
+                spec.t,
+            )));
+        }
+        if machine.state_named(&spec.expect).is_none() {
+            let states: Vec<String> = machine
+                .states
+                .iter()
+                .map(|s| format!("`{}`", s.name))
+                .collect();
+            return Err(LoadError::Usage(format!(
+                "`{}` is not a state of `{}`; expected one of {}",
+                spec.expect,
+                machine.name,
+                states.join(", ")
+            )));
+        }
+        self.added.retain(|a| !(a.trace == trace && a.t == spec.t));
+        self.added.push(Added {
+            trace,
+            t: spec.t,
+            expect: spec.expect.clone(),
+        });
+        Ok(())
+    }
+
+    /// The names of the traces that could be opened, in order.
+    pub fn trace_names(&self) -> impl Iterator<Item = &str> + '_ {
+        self.traces
+            .iter()
+            .filter(|t| t.file.is_ok())
+            .map(|t| t.name.as_str())
+    }
+
+    /// The file of trace `name`, as the project or the command line gave it.
+    pub fn trace_path(&self, name: &str) -> Option<&std::path::Path> {
+        let open = self.traces.iter().find(|t| t.name == name)?;
+        Some(&open.path)
+    }
+
+    /// The first and last `t` of trace `name`, if it is open and not empty.
+    pub fn t_range(&self, name: &str) -> Option<(u64, u64)> {
+        self.file(name)?.ok()?.t_range()
+    }
+
+    /// The number of elements of trace `name` (0 when it is not open).
+    pub fn len(&self, name: &str) -> usize {
+        self.file(name).and_then(Result::ok).map_or(0, |f| f.len())
+    }
+
+    /// Every timestep of trace `name`, in order (none when it is not open).
+    /// Costs a read of the whole index, and for MCAP of every chunk: for
+    /// listing short traces, not for walking long ones.
+    pub fn timesteps(&self, name: &str) -> Result<Vec<u64>, TraceError> {
+        match self.file(name) {
+            Some(Ok(mut file)) => file.timesteps(),
+            _ => Ok(Vec::new()),
+        }
+    }
+
+    /// The element of trace `name` at `t`: `Ok(None)` when the trace is not
+    /// open or has no element there.
+    pub fn element(&self, name: &str, t: u64) -> Result<Option<TraceElement>, TraceError> {
+        match self.file(name) {
+            Some(Ok(mut file)) => file.get(t),
+            _ => Ok(None),
+        }
+    }
+
+    /// The timesteps of trace `name` nearest to `t` below and above it.
+    pub fn nearest(&self, name: &str, t: u64) -> Result<(Option<u64>, Option<u64>), TraceError> {
+        match self.file(name) {
+            Some(Ok(mut file)) => file.nearest(t),
+            _ => Ok((None, None)),
+        }
+    }
+
+    fn file(&self, name: &str) -> Option<Result<MutexGuard<'_, TraceFile>, ()>> {
+        let open = self.traces.iter().find(|t| t.name == name)?;
+        Some(match &open.file {
+            Ok(lock) => Ok(lock.lock().unwrap_or_else(|poisoned| poisoned.into_inner())),
+            Err(_) => Err(()),
+        })
+    }
+
+    /// The project file's corrections as recorded, resolved or not (none
+    /// without a project).
+    pub fn recorded_corrections(&self) -> &[crate::project::Correction] {
+        self.project.as_ref().map_or(&[], |p| &p.corrections)
+    }
+
+    /// The project file, when there is one.
+    pub fn project(&self) -> Option<&Project> {
+        self.project.as_ref()
+    }
+
+    /// The corrections that can be evaluated against `machine`: the
+    /// project's in order, then the command line's.
+    pub fn corrections(&self, machine: &Machine) -> Vec<Correction> {
+        let mut all: Vec<Correction> = (0..self.project_len())
+            .filter_map(|index| self.resolve(machine, index))
+            .collect();
+        all.extend(self.added.iter().filter_map(|a| {
+            Some(Correction {
+                origin: Origin::CommandLine,
+                trace: a.trace.clone(),
+                t: a.t,
+                expected: machine.state_named(&a.expect)?,
+                note: None,
+            })
+        }));
+        all
+    }
+
+    fn project_len(&self) -> usize {
+        self.project.as_ref().map_or(0, |p| p.corrections.len())
+    }
+
+    /// Correction `index` of the project, if it can be evaluated and the
+    /// command line does not replace it.
+    fn resolve(&self, machine: &Machine, index: usize) -> Option<Correction> {
+        let c = self.project.as_ref()?.corrections.get(index)?;
+        if self.added.iter().any(|a| a.trace == c.trace && a.t == c.t) {
+            return None;
+        }
+        let expected = machine.state_named(&c.expect)?;
+        matches!(self.element(&c.trace, c.t), Ok(Some(_))).then(|| Correction {
+            origin: Origin::Project { index },
+            trace: c.trace.clone(),
+            t: c.t,
+            expected,
+            note: c.note.clone(),
+        })
+    }
+
+    /// The timestep an editor selects first: the first correction that can
+    /// be evaluated, else the first element of the first trace.
+    pub fn default_selection(&self, machine: &Machine) -> Option<(String, u64)> {
+        // The first that evaluates, reading elements only up to it.
+        if let Some(c) = (0..self.project_len()).find_map(|i| self.resolve(machine, i)) {
+            return Some((c.trace, c.t));
+        }
+        let name = self.trace_names().find(|n| self.t_range(n).is_some())?;
+        Some((name.to_owned(), self.t_range(name)?.0))
+    }
+
+    /// The state the correction at `trace`/`t` expects, if there is one
+    /// naming a state of `machine` (the command line's over the project's;
+    /// the last, if several).
+    pub fn expected_at(&self, machine: &Machine, trace: &str, t: u64) -> Option<StateId> {
+        let added = self
+            .added
+            .iter()
+            .rev()
+            .find(|a| a.trace == trace && a.t == t);
+        let expect = match added {
+            Some(a) => &a.expect,
+            None => {
+                &self
+                    .project
+                    .as_ref()?
+                    .corrections
+                    .iter()
+                    .rev()
+                    .find(|c| c.trace == trace && c.t == t)?
+                    .expect
+            }
+        };
+        machine.state_named(expect)
+    }
+
+    /// The element of `trace` at `t`, bound to `machine`.
+    pub fn env(&self, machine: &Machine, trace: &str, t: u64) -> Result<eval::Env, ElementProblem> {
+        match self.element(trace, t).map_err(ElementProblem::Trace)? {
+            Some(element) => eval::bind(machine, &element).map_err(ElementProblem::Eval),
+            None => Err(ElementProblem::Trace(TraceError {
+                path: self
+                    .trace_path(trace)
+                    .map(PathBuf::from)
+                    .unwrap_or_default(),
+                line: None,
+                message: format!("trace `{trace}` has no element at t={t}"),
+            })),
+        }
+    }
+
+    /// Every correction bound to its element, for a repair; the first that
+    /// cannot be bound is the error, with its correction.
+    pub fn correction_inputs(
+        &self,
+        machine: &Machine,
+    ) -> Result<Vec<CorrectionInput>, Box<(Correction, ElementProblem)>> {
+        self.corrections(machine)
+            .into_iter()
+            .map(|c| match self.env(machine, &c.trace, c.t) {
+                Ok(env) => Ok(CorrectionInput {
+                    trace: c.trace.clone(),
+                    t: c.t,
+                    env,
+                    expected: c.expected,
+                }),
+                Err(problem) => Err(Box::new((c, problem))),
+            })
+            .collect()
+    }
+
+    /// The other timesteps of every trace whose outcome changes from `old`
+    /// to `new` values, each trace walked once through its reader in order
+    /// of `t`. `progress(done, total)` is told every few thousand elements.
+    /// An element that cannot be read or bound stops the count, with its
+    /// trace and `t` (`None` when the reader cannot say which).
+    pub fn impact(
+        &self,
+        machine: &Machine,
+        old: &[f64],
+        new: &[f64],
+        corrections: &[Correction],
+        progress: &mut dyn FnMut(usize, usize),
+    ) -> Result<Vec<Impact>, (String, Option<u64>, ElementProblem)> {
+        let mut corrected: HashMap<&str, Vec<u64>> = HashMap::new();
+        for c in corrections {
+            corrected.entry(c.trace.as_str()).or_default().push(c.t);
+        }
+        let total: usize = self.trace_names().map(|name| self.len(name)).sum();
+        let mut done = 0;
+        let mut impacts = Vec::new();
+        for name in self.trace_names() {
+            let skip = corrected.get(name).cloned().unwrap_or_default();
+            let mut count = ImpactCount::new(machine, old, new, name, skip);
+            let Some(Ok(mut file)) = self.file(name) else {
+                continue;
+            };
+            let fail = |t, problem| (name.to_owned(), t, problem);
+            for position in 0..file.len() {
+                let element = match file.element_at(position) {
+                    Ok(Some(element)) => element,
+                    Ok(None) => break,
+                    Err(error) => return Err(fail(None, ElementProblem::Trace(error))),
+                };
+                if count.wants(element.t) {
+                    let env = eval::bind(machine, &element)
+                        .map_err(|error| fail(Some(element.t), ElementProblem::Eval(error)))?;
+                    count.visit(element.t, &env);
+                }
+                done += 1;
+                if done % 4096 == 0 {
+                    progress(done, total);
+                }
+            }
+            impacts.push(count.finish());
+        }
+        progress(done, total);
+        Ok(impacts)
+    }
+}
