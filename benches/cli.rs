@@ -8,7 +8,9 @@
 //! temporary folder with srtr's own `TraceWriter` (zstd chunks), then runs
 //! the release binary as a user would and prints the median, minimum and
 //! maximum wall time of each. The files were just written, so reads come
-//! from the page cache: these are CPU costs, not disk latencies.
+//! from the page cache: these are CPU costs, not disk latencies. With
+//! `SRTR_BENCH_DIR=FOLDER` the projects are written there and kept, for
+//! profiling a run (`perf record target/release/srtr repair FOLDER/repair`).
 
 use std::path::Path;
 use std::process::Command;
@@ -111,9 +113,12 @@ fn run(args: &[&str], codes: &[i32]) -> Duration {
 }
 
 fn main() {
-    let dir = tempfile::tempdir().expect("a temporary folder");
+    // SRTR_BENCH_DIR=FOLDER keeps the projects there, for profiling.
+    let temporary = tempfile::tempdir().expect("a temporary folder");
+    let kept = std::env::var_os("SRTR_BENCH_DIR").map(std::path::PathBuf::from);
+    let dir = kept.as_deref().unwrap_or(temporary.path());
 
-    let residual = dir.path().join("residual");
+    let residual = dir.join("residual");
     project(&residual, 300_000, &[]);
     let path = residual.to_str().expect("a UTF-8 path");
     let mut random = Random(0x2545_f491_4f6c_dd1d);
@@ -129,7 +134,7 @@ fn main() {
         Duration::from_millis(200),
     );
 
-    let repair = dir.path().join("repair");
+    let repair = dir.join("repair");
     let corrections: Vec<u64> = (0..10).map(|i| 50_000 + i * 100_000).collect();
     project(&repair, 1_000_000, &corrections);
     let path = repair.to_str().expect("a UTF-8 path");

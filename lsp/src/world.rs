@@ -9,10 +9,10 @@
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use srtr_core::check::{Analysis, analyze};
-use srtr_core::ide::Moment;
+use srtr_core::ide::moment::{self, Moment, NoMoment};
 use srtr_core::machine::Machine;
 use srtr_core::project::{self, Project, ProjectError, RepairSettings};
 use srtr_core::repair::CostMode;
@@ -187,15 +187,23 @@ pub struct MachineSnapshot {
     pub selection: Option<Selection>,
     /// The editor's repair settings.
     pub editor_repair: RepairSettings,
+    /// The machine at the selection, computed on first use (after the lock
+    /// is dropped: it reads the trace) and shared by every handler of the
+    /// request.
+    pub moment: OnceLock<Result<Moment, NoMoment>>,
 }
 
 /// A project file with the machine it names.
 #[derive(Clone, Debug)]
 pub struct ProjectSnapshot {
     pub entry: Arc<ProjectEntry>,
-    /// The machine's text and analysis: the editor's if it is open.
-    pub machine: Option<(String, Arc<Analysis>)>,
     pub selection: Option<Selection>,
+    /// The machine's text and analysis when the editor has it open, taken
+    /// under the lock.
+    open_machine: Option<(String, Arc<Analysis>)>,
+    /// The machine's text and analysis: the editor's, else the file's, read
+    /// on first use, off the lock.
+    machine: OnceLock<Option<(String, Arc<Analysis>)>>,
 }
 
 impl World {
@@ -222,16 +230,25 @@ impl World {
             project,
             selection,
             editor_repair: self.editor_repair,
+            moment: OnceLock::new(),
         })
     }
 
+    /// The project file at `path` with the open document of its machine,
+    /// if any. Reads nothing: the machine's file is read by
+    /// [`ProjectSnapshot::machine`], after the lock is dropped.
     pub fn project_snapshot(&self, path: &Path) -> Option<ProjectSnapshot> {
         let entry = self.projects.get(path)?.clone();
-        let machine = entry.project().and_then(|p| self.machine_text(&p.machine));
+        let open_machine = entry.project().and_then(|p| {
+            let doc = self.document_at(&p.machine)?;
+            let analysis = doc.machine.as_ref()?.analysis.clone();
+            Some((doc.text.clone(), analysis))
+        });
         Some(ProjectSnapshot {
             selection: self.selections.get(path).cloned(),
             entry,
-            machine,
+            open_machine,
+            machine: OnceLock::new(),
         })
     }
 
@@ -242,17 +259,6 @@ impl World {
             .values()
             .find(|d| d.canonical.as_ref() == Some(&path))
             .cloned()
-    }
-
-    /// A machine's text and analysis: the open document's, else the file's.
-    pub fn machine_text(&self, path: &Path) -> Option<(String, Arc<Analysis>)> {
-        if let Some(doc) = self.document_at(path) {
-            let analysis = doc.machine.as_ref()?.analysis.clone();
-            return Some((doc.text.clone(), analysis));
-        }
-        let text = source_file::read_text(path, FileKind::Machine).ok()?;
-        let analysis = Arc::new(analyze(&text));
-        Some((text, analysis))
     }
 
     pub fn next_result_id(&mut self) -> String {
@@ -288,40 +294,58 @@ impl MachineSnapshot {
         Some(Selection { trace, t })
     }
 
-    /// The machine at the selected timestep.
-    pub fn moment(&self) -> Option<Moment> {
-        let (machine, repairability) = self.runnable()?;
-        moment_at(machine, repairability, self.session()?, &self.selection()?)
+    /// The machine at the selected timestep, computed once.
+    pub fn moment(&self) -> Option<&Moment> {
+        self.moment_or_why().as_ref().ok()
     }
 
-    /// Why [`MachineSnapshot::moment`] is `None`, for the hover.
+    /// Why [`MachineSnapshot::moment`] is `None`, for the hover and lens.
     pub fn no_moment(&self) -> String {
-        if self.runnable().is_none() {
-            return "The machine has errors; fix them to see its residual.".into();
+        match self.moment_or_why() {
+            Ok(_) => String::new(),
+            Err(why) => why.to_string(),
         }
-        let Some(project) = &self.project else {
-            return format!(
-                "No project names this machine: add a `{}` with `machine` and `[traces]` to see residuals.",
-                project::FILE_NAME
-            );
-        };
-        if let Err(errors) = &project.loaded {
-            let first = errors.first().map_or("", |e| e.message.as_str());
-            return match errors.len() {
-                1 => format!("The project file has an error: {first}"),
-                n => format!("The project file has {n} errors; the first: {first}"),
-            };
-        }
-        match self.selection() {
-            None => "The project has no readable trace.".into(),
-            Some(s) => format!("Trace `{}` has no element at t={}.", s.trace, s.t),
-        }
+    }
+
+    fn moment_or_why(&self) -> &Result<Moment, NoMoment> {
+        self.moment.get_or_init(|| {
+            let (machine, repairability) = self.runnable().ok_or(NoMoment::MachineHasErrors)?;
+            let project = self.project.as_ref().ok_or(NoMoment::NoProject)?;
+            let session = project
+                .loaded
+                .as_ref()
+                .map_err(|errors| NoMoment::ProjectHasErrors {
+                    count: errors.len(),
+                    first: errors
+                        .first()
+                        .map(|e| e.message.clone())
+                        .unwrap_or_default(),
+                })?;
+            let selection = self.selection.as_ref().map(|s| (s.trace.as_str(), s.t));
+            moment::at(machine, repairability, session, selection)
+        })
     }
 }
 
 impl ProjectSnapshot {
+    /// The machine's text and analysis: the editor's if it is open, else
+    /// read from its file (once). Blocking: call it off the lock.
+    pub fn machine(&self) -> Option<&(String, Arc<Analysis>)> {
+        self.machine
+            .get_or_init(|| {
+                if let Some(open) = &self.open_machine {
+                    return Some(open.clone());
+                }
+                let path = &self.entry.project()?.machine;
+                let text = source_file::read_text(path, FileKind::Machine).ok()?;
+                let analysis = Arc::new(analyze(&text));
+                Some((text, analysis))
+            })
+            .as_ref()
+    }
+
     pub fn runnable(&self) -> Option<(&Machine, Repairabilities)> {
-        let (_, analysis) = self.machine.as_ref()?;
+        let (_, analysis) = self.machine()?;
         let machine = analysis.runnable()?;
         Some((machine, repairability::analyze(machine)))
     }
@@ -334,15 +358,13 @@ pub fn moment_at(
     session: &Session,
     selection: &Selection,
 ) -> Option<Moment> {
-    let element = session.element(&selection.trace, selection.t).ok()??;
-    let expected = session.expected_at(machine, &selection.trace, selection.t);
-    Some(Moment::new(
+    moment::at(
         machine,
         repairability,
-        &selection.trace,
-        &element,
-        expected,
-    ))
+        session,
+        Some((&selection.trace, selection.t)),
+    )
+    .ok()
 }
 
 #[cfg(test)]

@@ -24,7 +24,7 @@ use crate::span::Span;
 pub use highlight::{Token, TokenKind};
 pub use hover::Hover;
 pub use inlay::InlayHint;
-pub use moment::Moment;
+pub use moment::{Moment, NoMoment};
 
 /// The largest machine text (in bytes) an editor analyses as it is edited:
 /// about 30,000 lines, a few hundred milliseconds per edit. Lowering and

@@ -1,16 +1,102 @@
 //! The machine at one selected trace element: what it does there with the
 //! current parameters, its residual, and the correction recorded there.
 //!
-//! A [`Moment`] is computed once per selection and shared by the hover, the
-//! inlay hints and the code lens, so they agree. It is plain data; the
-//! caller reads the element (see [`crate::session::Session::element`]).
+//! A [`Moment`] is computed once per selection ([`at`]) and shared by the
+//! hover, the inlay hints, the code lens and the commands, so they agree.
+//! When there is none, [`NoMoment`] says why, in the words every editor
+//! shows.
 
 use crate::eval::{self, Env, EvalError, Explanation, Value};
 use crate::machine::{Machine, StateId};
 use crate::number::format_number;
 use crate::repairability::Repairabilities;
 use crate::residual::{self, Residual};
+use crate::session::Session;
 use crate::trace::TraceElement;
+
+/// Why there is no moment to show.
+#[derive(Clone, Debug, PartialEq)]
+pub enum NoMoment {
+    /// The machine does not run.
+    MachineHasErrors,
+    /// No `srtr.toml` names the machine.
+    NoProject,
+    /// The project file does not read: how many errors, and the first.
+    ProjectHasErrors { count: usize, first: String },
+    /// No trace can be read, or every one is empty.
+    NoTrace,
+    /// The selected trace has no element at `t`.
+    NoElement { trace: String, t: u64 },
+    /// The element cannot be read.
+    Unreadable {
+        trace: String,
+        t: u64,
+        error: String,
+    },
+}
+
+impl std::fmt::Display for NoMoment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NoMoment::MachineHasErrors => {
+                f.write_str("The machine has errors; fix them to see its residual.")
+            }
+            NoMoment::NoProject => write!(
+                f,
+                "No project names this machine: add a `{}` with `machine` and `[traces]` to see residuals.",
+                crate::project::FILE_NAME
+            ),
+            NoMoment::ProjectHasErrors { count: 1, first } => {
+                write!(f, "The project file has an error: {first}")
+            }
+            NoMoment::ProjectHasErrors { count, first } => {
+                write!(f, "The project file has {count} errors; the first: {first}")
+            }
+            NoMoment::NoTrace => f.write_str("The project has no readable trace."),
+            NoMoment::NoElement { trace, t } => {
+                write!(f, "Trace `{trace}` has no element at t={t}.")
+            }
+            NoMoment::Unreadable { trace, t, error } => {
+                write!(f, "Trace `{trace}` cannot be read at t={t}: {error}")
+            }
+        }
+    }
+}
+
+/// `machine` at `selection` (trace and `t`) of `session`, or at its
+/// default selection, with the correction recorded there.
+pub fn at(
+    machine: &Machine,
+    repairability: &Repairabilities,
+    session: &Session,
+    selection: Option<(&str, u64)>,
+) -> Result<Moment, NoMoment> {
+    let (trace, t) = match selection {
+        Some((trace, t)) => (trace.to_owned(), t),
+        None => session
+            .default_selection(machine)
+            .ok_or(NoMoment::NoTrace)?,
+    };
+    let element = match session.element(&trace, t) {
+        Ok(Some(element)) => element,
+        Ok(None) => return Err(NoMoment::NoElement { trace, t }),
+        Err(error) => {
+            return Err(NoMoment::Unreadable {
+                trace,
+                t,
+                error: error.to_string(),
+            });
+        }
+    };
+    let expected = session.expected_at(machine, &trace, t);
+    Ok(Moment::new(
+        machine,
+        repairability,
+        &trace,
+        &element,
+        expected,
+    ))
+}
 
 /// The machine evaluated at one trace element.
 #[derive(Clone, Debug)]
@@ -168,6 +254,37 @@ mod tests {
         let explanation = moment.explanation.as_ref().expect("evaluates");
         assert_eq!(explanation.lets.len(), 5);
         assert!(matches!(moment.residual, Some(Ok(_))));
+    }
+
+    /// The project's session picks the first correction by default, and a
+    /// missing element says which.
+    #[test]
+    fn a_moment_at_a_selection_of_the_sample_project() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/fig3");
+        let opened = crate::session::open(&dir).expect("opens");
+        let machine = opened.machine().expect("runs");
+        let rep = repairability::analyze(machine);
+        let session = &opened.session;
+        let moment = at(machine, &rep, session, None).expect("the first correction");
+        assert_eq!((moment.trace.as_str(), moment.t), ("run1", 5));
+        assert_eq!(moment.expected, machine.state_named("KICK"));
+        let moment = at(machine, &rep, session, Some(("run1", 2))).expect("t=2");
+        assert_eq!((moment.t, moment.expected), (2, None));
+        let missing = at(machine, &rep, session, Some(("run1", 99))).expect_err("no t=99");
+        assert_eq!(missing.to_string(), "Trace `run1` has no element at t=99.");
+        let bare = crate::session::Session::bare();
+        assert_eq!(
+            at(machine, &rep, &bare, None).expect_err("no trace"),
+            NoMoment::NoTrace
+        );
+        assert_eq!(
+            NoMoment::ProjectHasErrors {
+                count: 2,
+                first: "unknown key `x`".into()
+            }
+            .to_string(),
+            "The project file has 2 errors; the first: unknown key `x`"
+        );
     }
 
     #[test]

@@ -20,6 +20,7 @@ mod spec;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 pub use error::{ElementError, LoadError};
@@ -458,9 +459,12 @@ impl Session {
 
     /// The other timesteps of every trace whose outcome changes from `old`
     /// to `new` values, each trace walked once through its reader in order
-    /// of `t`. `progress(done, total)` is told every few thousand elements.
-    /// An element that cannot be read or bound stops the count, with its
-    /// trace and `t` (`None` when the reader cannot say which).
+    /// of `t`. An MCAP trace is cut into stretches walked side by side, one
+    /// reader each (opening one reads only the summary); a JSON Lines
+    /// trace, whose opening reads the whole file, is walked by one.
+    /// `progress(done, total)` is told every few thousand elements. An
+    /// element that cannot be read or bound stops the count, with its trace
+    /// and `t` (`None` when the reader cannot say which).
     pub fn impact(
         &self,
         machine: &Machine,
@@ -468,40 +472,187 @@ impl Session {
         new: &[f64],
         corrections: &[Correction],
         progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<Vec<Impact>, (String, Option<u64>, ElementProblem)> {
+    ) -> Result<Vec<Impact>, ImpactError> {
         let mut corrected: HashMap<&str, Vec<u64>> = HashMap::new();
         for c in corrections {
             corrected.entry(c.trace.as_str()).or_default().push(c.t);
         }
         let total: usize = self.trace_names().map(|name| self.len(name)).sum();
-        let mut done = 0;
+        let done = AtomicUsize::new(0);
+        let workers = std::thread::available_parallelism().map_or(1, |n| n.get().min(8));
         let mut impacts = Vec::new();
-        for name in self.trace_names() {
-            let skip = corrected.get(name).cloned().unwrap_or_default();
-            let mut count = ImpactCount::new(machine, old, new, name, skip);
+        for open in self.traces.iter().filter(|t| t.file.is_ok()) {
+            let name = open.name.as_str();
+            let skip = corrected.get(name).map_or(&[][..], Vec::as_slice);
             let Some(Ok(mut file)) = self.file(name) else {
                 continue;
             };
-            let fail = |t, problem| (name.to_owned(), t, problem);
-            for position in 0..file.len() {
-                let element = match file.element_at(position) {
-                    Ok(Some(element)) => element,
-                    Ok(None) => break,
-                    Err(error) => return Err(fail(None, ElementProblem::Trace(error))),
+            let len = file.len();
+            let parallel = matches!(*file, TraceFile::Mcap(_)) && workers > 1 && len >= 65_536;
+            let stretches = if parallel { workers } else { 1 };
+            let bounds: Vec<usize> = (0..=stretches).map(|i| len * i / stretches).collect();
+            let count = |file: &mut TraceFile, from: usize, to: usize, report: &mut dyn FnMut()| {
+                let mut count = ImpactCount::new(machine, old, new, name, skip.iter().copied());
+                let fail = |t, problem| ImpactError {
+                    trace: name.to_owned(),
+                    t,
+                    problem,
                 };
-                if count.wants(element.t) {
-                    let env = eval::bind(machine, &element)
-                        .map_err(|error| fail(Some(element.t), ElementProblem::Eval(error)))?;
-                    count.visit(element.t, &env);
+                for position in from..to {
+                    let element = match file.element_at(position) {
+                        Ok(Some(element)) => element,
+                        Ok(None) => break,
+                        Err(error) => return Err(fail(None, ElementProblem::Trace(error))),
+                    };
+                    if count.wants(element.t) {
+                        let env = eval::bind(machine, &element)
+                            .map_err(|error| fail(Some(element.t), ElementProblem::Eval(error)))?;
+                        count.visit(element.t, &env);
+                    }
+                    if (position - from) % 4096 == 4095 {
+                        done.fetch_add(4096, Ordering::Relaxed);
+                        report();
+                    }
                 }
-                done += 1;
-                if done % 4096 == 0 {
-                    progress(done, total);
-                }
+                done.fetch_add((to - from) % 4096, Ordering::Relaxed);
+                Ok(count.finish())
+            };
+            let parts: Vec<Result<Impact, ImpactError>> = std::thread::scope(|scope| {
+                let others: Vec<_> = (1..stretches)
+                    .map(|i| {
+                        let (from, to) = (bounds[i], bounds[i + 1]);
+                        let count = &count;
+                        scope.spawn(move || {
+                            let mut file = TraceFile::open(&open.path, open.topic.as_deref())
+                                .map_err(|error| ImpactError {
+                                    trace: name.to_owned(),
+                                    t: None,
+                                    problem: ElementProblem::Trace(error),
+                                })?;
+                            count(&mut file, from, to, &mut || {})
+                        })
+                    })
+                    .collect();
+                let mut report = || progress(done.load(Ordering::Relaxed), total);
+                let first = count(&mut file, bounds[0], bounds[1], &mut report);
+                std::iter::once(first)
+                    .chain(others.into_iter().map(|handle| {
+                        handle.join().unwrap_or_else(|_| {
+                            Err(ImpactError {
+                                trace: name.to_owned(),
+                                t: None,
+                                problem: ElementProblem::Trace(TraceError {
+                                    path: open.path.clone(),
+                                    line: None,
+                                    message: "internal error: a reader of the trace failed".into(),
+                                }),
+                            })
+                        })
+                    }))
+                    .collect()
+            });
+            let mut whole = Impact {
+                trace: name.to_owned(),
+                examined: 0,
+                changed: Vec::new(),
+            };
+            for part in parts {
+                let part = part?;
+                whole.examined += part.examined;
+                whole.changed.extend(part.changed);
             }
-            impacts.push(count.finish());
+            impacts.push(whole);
         }
-        progress(done, total);
+        progress(done.load(Ordering::Relaxed), total);
         Ok(impacts)
+    }
+}
+
+/// An element the impact count could not read or bind: its trace, and its
+/// `t` when the reader can say.
+#[derive(Debug)]
+pub struct ImpactError {
+    pub trace: String,
+    pub t: Option<u64>,
+    pub problem: ElementProblem,
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeMap;
+
+    use super::*;
+    use crate::trace::{TraceFormat, TraceValue, TraceWriter};
+
+    const MACHINE: &str = "machine M {
+  states A, B;
+  input x: num;
+  param p = 5;
+  transition {
+    if (x > p) { return B; }
+    return A;
+  }
+}
+";
+
+    /// A project of `MACHINE` whose trace `run` has `len` elements with
+    /// `x = t % 10`, in `format`, and corrections at `corrected`.
+    fn project(dir: &std::path::Path, format: TraceFormat, len: u64, corrected: &[u64]) -> Session {
+        let name = match format {
+            TraceFormat::Jsonl => "run.jsonl",
+            TraceFormat::Mcap => "run.mcap",
+        };
+        let mut writer = TraceWriter::create(&dir.join(name), format, None, None).expect("creates");
+        for t in 0..len {
+            writer
+                .write(&TraceElement {
+                    t,
+                    state: "A".into(),
+                    inputs: BTreeMap::from([("x".to_owned(), TraceValue::Num((t % 10) as f64))]),
+                    vars: BTreeMap::new(),
+                    stamp: None,
+                })
+                .expect("writes");
+        }
+        writer.finish().expect("finishes");
+        let mut toml = format!("machine = \"m.rsm\"\n[traces]\nrun = \"{name}\"\n");
+        for t in corrected {
+            toml += &format!("[[corrections]]\ntrace = \"run\"\nt = {t}\nexpect = \"B\"\n");
+        }
+        let path = dir.join("srtr.toml");
+        let project = crate::project::parse(&path, &toml).expect("parses");
+        Session::open(project)
+    }
+
+    /// The count is the same whether a trace is walked by one reader or cut
+    /// into stretches walked side by side, and it skips the corrections.
+    #[test]
+    fn the_impact_count_walks_every_element_once() {
+        let machine = crate::analyze(MACHINE).machine.expect("a machine");
+        let old = machine.param_values();
+        let new = vec![3.0];
+        let corrected = [4, 70_004, 99_999];
+        for (format, len) in [(TraceFormat::Mcap, 100_000), (TraceFormat::Jsonl, 3_000)] {
+            let dir = tempfile::tempdir().expect("a temporary folder");
+            let session = project(dir.path(), format, len, &corrected);
+            let corrections = session.corrections(&machine);
+            let expected_corrections = corrected.iter().filter(|t| **t < len).count();
+            assert_eq!(corrections.len(), expected_corrections);
+            let mut reported = Vec::new();
+            let impact = session
+                .impact(&machine, &old, &new, &corrections, &mut |done, total| {
+                    reported.push((done, total))
+                })
+                .expect("counts");
+            // x = 4 and x = 5 go from A to B: every t ending in 4 or 5.
+            let changed: Vec<u64> = (0..len)
+                .filter(|t| matches!(t % 10, 4 | 5) && !corrected.contains(t))
+                .collect();
+            assert_eq!(impact.len(), 1);
+            assert_eq!(impact[0].trace, "run");
+            assert_eq!(impact[0].examined, len as usize - expected_corrections);
+            assert_eq!(impact[0].changed, changed, "{format:?}");
+            assert_eq!(reported.last(), Some(&(len as usize, len as usize)));
+        }
     }
 }

@@ -242,11 +242,11 @@ impl Opened {
         let corrections = self.session.corrections(machine);
         self.session
             .impact(machine, &old, new, &corrections, progress)
-            .map_err(|(trace, t, problem)| match t {
-                Some(t) => self.problem(&trace, t, problem),
-                None => match problem {
+            .map_err(|failed| match failed.t {
+                Some(t) => self.problem(&failed.trace, t, failed.problem),
+                None => match failed.problem {
                     ElementProblem::Trace(error) => LoadError::Trace(error),
-                    ElementProblem::Eval(error) => self.element_error(&trace, 0, error),
+                    ElementProblem::Eval(error) => self.element_error(&failed.trace, 0, error),
                 },
             })
     }

@@ -237,6 +237,7 @@ mod tests {
             ))),
             selection: None,
             editor_repair: Default::default(),
+            moment: Default::default(),
         }
     }
 

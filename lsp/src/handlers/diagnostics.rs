@@ -46,9 +46,9 @@ pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
             })
             .collect(),
         Ok(session) => {
-            let machine = snapshot.machine.as_ref().and_then(|(_, a)| a.runnable());
+            let machine = snapshot.machine().and_then(|(_, a)| a.runnable());
             let mut out = session.diagnostics(machine).0;
-            if snapshot.machine.is_none()
+            if snapshot.machine().is_none()
                 && let Some(project) = session.project()
             {
                 out.insert(

@@ -19,7 +19,7 @@ pub fn machine(snapshot: &MachineSnapshot, position: Position) -> Option<Hover> 
         source: &doc.text,
         analysis: &syntax.analysis,
         repairability: syntax.repairability.as_deref(),
-        moment: moment.as_ref(),
+        moment,
         no_moment: &no_moment,
     };
     let hover = core_hover::hover(&cx, offset)?;

@@ -12,7 +12,7 @@ pub fn inlay_hints(snapshot: &MachineSnapshot, range: Range) -> Vec<InlayHint> {
         return Vec::new();
     };
     let span = doc.index.span(&doc.text, range);
-    inlay::inlay_hints(machine, &moment)
+    inlay::inlay_hints(machine, moment)
         .into_iter()
         .filter(|h| span.start <= h.offset && h.offset <= span.end)
         .map(|h| InlayHint {
