@@ -8,8 +8,10 @@ use serde::Serialize;
 use srtr_core::edit;
 use srtr_core::machine::Machine;
 use srtr_core::number::format_number;
+use srtr_core::project::RepairSettings;
 use srtr_core::repair::Impact;
-use srtr_core::repair::{self, CostMode, Engine, Options, Repair, Status, Unsatisfied};
+use srtr_core::repair::policy::{self, short, why};
+use srtr_core::repair::{self, CostMode, Engine, Options, Repair, Status, Writable};
 use srtr_core::repairability::{self, Repairabilities, Repairability};
 use srtr_core::session::{CorrectionSpec, Opened, Origin, TraceSpec};
 
@@ -82,17 +84,13 @@ pub fn run(args: &Args<'_>) -> Outcome {
     let Ok(machine) = opened.machine() else {
         return Outcome::Failed;
     };
-    let project = opened
-        .session
-        .project
-        .as_ref()
-        .map(|p| p.repair.options())
-        .unwrap_or_default();
-    let options = Options {
-        penalty: args.penalty.unwrap_or(project.penalty),
-        cost: args.cost.unwrap_or(project.cost),
-        timeout_ms: args.timeout_ms.unwrap_or(project.timeout_ms),
+    let request = RepairSettings {
+        penalty: args.penalty,
+        cost: args.cost,
+        timeout_ms: args.timeout_ms,
     };
+    let project = opened.session.project().map(|p| p.repair);
+    let options = policy::options(request, project, RepairSettings::default());
     let corrections = opened.session.corrections(machine);
     if corrections.is_empty() {
         eprintln!(
@@ -149,7 +147,8 @@ pub fn run(args: &Args<'_>) -> Outcome {
         )
     });
     let mut written = false;
-    if args.output == Output::Write && result.status == Status::Repaired && !edits.is_empty() {
+    if args.output == Output::Write && result.writable() == Writable::Repaired && !edits.is_empty()
+    {
         if let Err(error) = edit::replace_file(
             &opened.machine_path,
             opened.source.as_bytes(),
@@ -261,64 +260,6 @@ fn json(
 /// objective of a change from 80 to 80.01).
 fn tidy(x: f64) -> f64 {
     format!("{x:.12e}").parse().unwrap_or(x)
-}
-
-/// Why a correction is violated, in a sentence.
-fn why(machine: &Machine, unsatisfied: &Unsatisfied, corrections: usize, penalty: f64) -> String {
-    match unsatisfied {
-        Unsatisfied::Impossible { can_return } => {
-            let states: Vec<&str> = can_return
-                .iter()
-                .map(|s| machine.state(*s).name.as_str())
-                .collect();
-            format!(
-                "impossible: no parameter values make the machine return it here; it can only return {}",
-                or_list(&states)
-            )
-        }
-        Unsatisfied::OutsideBounds => {
-            "impossible within the parameters' bounds (`in [LO, HI]`)".to_owned()
-        }
-        Unsatisfied::CostsMoreThanPenalty { cost } => format!(
-            "left violated: the change it needs costs {}, more than the penalty {}",
-            short(*cost),
-            format_number(penalty)
-        ),
-        Unsatisfied::Conflicts { cost } => format!(
-            "left violated: it conflicts with other corrections (alone, it would cost {})",
-            short(*cost)
-        ),
-        Unsatisfied::NotWorthIt if corrections > 1 => {
-            "left violated: it conflicts with other corrections or costs more than the penalty"
-                .to_owned()
-        }
-        Unsatisfied::NotWorthIt => {
-            "left violated: the change it needs costs more than the penalty".to_owned()
-        }
-    }
-}
-
-fn or_list(items: &[&str]) -> String {
-    match items {
-        [] => "nothing (every path fails)".to_owned(),
-        [one] => one.to_string(),
-        [init @ .., last] => format!("{} or {last}", init.join(", ")),
-    }
-}
-
-/// A number for reading: 4 significant digits.
-fn short(x: f64) -> String {
-    if x == 0.0 {
-        return "0".into();
-    }
-    let digits = 4 - 1 - x.abs().log10().floor() as i32;
-    if digits > 0 {
-        let text = format!("{:.*}", digits as usize, x);
-        let text = text.trim_end_matches('0').trim_end_matches('.');
-        text.to_owned()
-    } else {
-        format!("{}", x.round())
-    }
 }
 
 /// What the human report shows besides the repair.

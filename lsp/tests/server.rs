@@ -1071,7 +1071,8 @@ async fn the_editors_repair_settings_apply_where_the_project_sets_none() {
     let action = repair_action(&mut client, &machine).await;
     assert_eq!(
         action["disabled"]["reason"],
-        "changing nothing is the best repair: satisfying the corrections would cost more than leaving them violated (penalty 1e-12); see `srtr repair`"
+        // The reason `srtr repair --penalty 1e-12` gives for the correction.
+        "changing nothing is the best repair (penalty 1e-12): run1 t=5: left violated: the change it needs costs 0.00000008, more than the penalty 1e-12"
     );
     // The editor's settings change.
     client

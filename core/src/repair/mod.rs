@@ -68,6 +68,7 @@ impl Default for Options {
 mod boxes;
 pub mod formula;
 mod impact;
+pub mod policy;
 pub mod problem;
 mod smt;
 mod verify;
@@ -81,6 +82,7 @@ use crate::repairability::Repairabilities;
 use crate::residual::{self, Residual};
 use formula::Formula;
 pub use impact::{Impact, ImpactCount};
+pub use policy::Writable;
 use problem::{Problem, ProblemParam, Solution, SolveError};
 
 /// One correction: at trace element `t` of `trace`, the transition function

@@ -12,7 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 use srtr_core::edit::param_edits;
 use srtr_core::project_edit::with_correction;
-use srtr_core::repair::{self, Status};
+use srtr_core::repair::{self, Status, Writable, policy};
 use tower_lsp_server::ls_types::{
     CodeAction, CodeActionKind, CodeActionOrCommand, Range, TextEdit, Uri, WorkspaceEdit,
 };
@@ -156,8 +156,8 @@ pub fn repair_edit(
     if inputs.is_empty() {
         return Err("the project has no corrections to repair from".into());
     }
-    let settings = session.project().map(|p| p.repair).unwrap_or_default();
-    let options = settings.or(snapshot.editor_repair).options();
+    let project = session.project().map(|p| p.repair);
+    let options = policy::options(Default::default(), project, snapshot.editor_repair);
     let outcome = repair::repair_cancellable(machine, repairability, &inputs, &options, cancel)
         .map_err(|e| e.to_string())?;
     if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
@@ -166,35 +166,52 @@ pub fn repair_edit(
     let changes: Vec<_> = outcome.changes.iter().map(|c| (c.param, c.new)).collect();
     let edits = param_edits(machine, &changes);
     let satisfied = outcome.corrections.iter().filter(|c| c.satisfied).count();
-    let summary = match outcome.status {
-        Status::Repaired | Status::Timeout if !edits.is_empty() => format!(
-            "{}; {satisfied} of {} corrections hold",
-            outcome
+    let violated = policy::violated(machine, &outcome, options.penalty);
+    let reasons = |lead: String| {
+        if violated.is_empty() {
+            lead
+        } else {
+            format!("{lead}: {}", violated.join("; "))
+        }
+    };
+    let summary = match outcome.writable() {
+        Writable::Repaired | Writable::Incumbent if !edits.is_empty() => {
+            let changes = outcome
                 .changes
                 .iter()
-                .map(|c| format!(
-                    "{} {} → {}",
-                    machine.param(c.param).name,
-                    srtr_core::number::format_number(c.old),
-                    srtr_core::number::format_number(c.new)
-                ))
+                .map(|c| {
+                    format!(
+                        "{} {} → {}",
+                        machine.param(c.param).name,
+                        srtr_core::number::format_number(c.old),
+                        srtr_core::number::format_number(c.new)
+                    )
+                })
                 .collect::<Vec<_>>()
-                .join(", "),
-            inputs.len()
-        ),
-        Status::Unchanged if satisfied == inputs.len() => {
+                .join(", ");
+            let best = if outcome.writable() == Writable::Incumbent {
+                "; the best found before the timeout, not proven optimal"
+            } else {
+                ""
+            };
+            reasons(format!(
+                "{changes}; {satisfied} of {} corrections hold{best}",
+                inputs.len()
+            ))
+        }
+        _ if outcome.status == Status::Unchanged && satisfied == inputs.len() => {
             return Err("every correction already holds: nothing to change".into());
         }
-        Status::Unchanged => {
-            return Err(format!(
-                "changing nothing is the best repair: satisfying the corrections would cost more than leaving them violated (penalty {}); see `srtr repair`",
+        _ if outcome.status == Status::Unchanged => {
+            return Err(reasons(format!(
+                "changing nothing is the best repair (penalty {})",
                 srtr_core::number::format_number(options.penalty)
-            ));
+            )));
         }
-        Status::Infeasible => {
-            return Err(
-                "no parameter values satisfy the corrections (see `srtr repair` for why)".into(),
-            );
+        _ if outcome.status == Status::Infeasible => {
+            return Err(reasons(
+                "no parameter values satisfy the corrections".to_owned(),
+            ));
         }
         _ => {
             return Err(format!(
