@@ -21,38 +21,10 @@ use srtr_core::trace::{TraceElement, TraceFormat, TraceValue, TraceWriter};
 #[path = "../core/benches/fixtures/mod.rs"]
 mod fixtures;
 
+use fixtures::{Random, report};
+
 const FIG3: &str = include_str!("../samples/fig3/attacker.rsm");
 const SRTR: &str = env!("CARGO_BIN_EXE_srtr");
-
-/// A small xorshift generator: the benchmark needs no statistical quality.
-struct Random(u64);
-
-impl Random {
-    fn below(&mut self, bound: u64) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0 % bound
-    }
-}
-
-fn report(name: &str, mut samples: Vec<Duration>, target: Duration) {
-    samples.sort();
-    let median = samples[samples.len() / 2];
-    let verdict = if median <= target {
-        "ok"
-    } else {
-        "OVER TARGET"
-    };
-    println!(
-        "{name:<52} median {:>11?}   min {:>11?}   max {:>11?}   ({} runs; target {:?}: {verdict})",
-        median,
-        samples[0],
-        samples[samples.len() - 1],
-        samples.len(),
-        target,
-    );
-}
 
 /// The paper's τ5 at `t`: the robot in GOTO with the ball just out of
 /// reach, where the correction says it should kick.

@@ -166,6 +166,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
             let report = human(
                 &Shown {
                     opened: &opened,
+                    machine,
                     corrections: &corrections,
                     impact: &impact,
                 },
@@ -265,6 +266,7 @@ fn tidy(x: f64) -> f64 {
 /// What the human report shows besides the repair.
 struct Shown<'a> {
     opened: &'a Opened,
+    machine: &'a Machine,
     /// The corrections in the order of the repair's outcomes.
     corrections: &'a [srtr_core::session::Correction],
     impact: &'a [Impact],
@@ -281,12 +283,10 @@ fn human(
     use std::fmt::Write as _;
     let Shown {
         opened,
+        machine,
         corrections,
         impact,
     } = *shown;
-    let Ok(machine) = opened.machine() else {
-        return String::new();
-    };
     let mut out = String::new();
     let n = result.corrections.len();
     let shown = load::shown(&opened.machine_path);

@@ -7,7 +7,7 @@ use std::path::Path;
 use serde::Serialize;
 use srtr_core::repairability;
 use srtr_core::residual;
-use srtr_core::session::{LoadError, TraceSpec};
+use srtr_core::session::TraceSpec;
 
 use crate::{ColorMode, Format, Outcome, load};
 
@@ -32,12 +32,7 @@ pub fn run(
     };
     let name = match trace {
         Some(spec) => opened.session.add_trace(spec),
-        None => opened.session.default_trace().map_err(|error| match error {
-            LoadError::Usage(message) if message.starts_with("several") => {
-                LoadError::Usage(format!("{message}: pick one with `--trace NAME`"))
-            }
-            other => other,
-        }),
+        None => opened.session.default_trace("pick one with `--trace NAME`"),
     };
     let name = match name {
         Ok(name) => name,

@@ -20,41 +20,10 @@ use srtr_core::trace::{JsonlTrace, McapTrace, TraceFormat, TraceWriter};
 
 mod fixtures;
 
-use fixtures::element;
+use fixtures::{Random, element, report};
 
 const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
 const ELEMENTS: u64 = 1_000_000;
-
-/// The median, minimum and maximum of `samples`, printed.
-fn report(name: &str, mut samples: Vec<Duration>, target: Duration) {
-    samples.sort();
-    let median = samples[samples.len() / 2];
-    let verdict = if median <= target {
-        "ok"
-    } else {
-        "OVER TARGET"
-    };
-    println!(
-        "{name:<44} median {:>11?}   min {:>11?}   max {:>11?}   ({} runs; target {:?}: {verdict})",
-        median,
-        samples[0],
-        samples[samples.len() - 1],
-        samples.len(),
-        target,
-    );
-}
-
-/// A small xorshift generator: the benchmark needs no statistical quality.
-struct Random(u64);
-
-impl Random {
-    fn below(&mut self, bound: u64) -> u64 {
-        self.0 ^= self.0 << 13;
-        self.0 ^= self.0 >> 7;
-        self.0 ^= self.0 << 17;
-        self.0 % bound
-    }
-}
 
 /// The peak resident memory of this process, in kB.
 fn peak_resident_kb() -> Option<u64> {

@@ -17,6 +17,7 @@ mod support;
 
 use std::time::{Duration, Instant};
 
+use fixtures::report;
 use serde_json::{Value, json};
 use srtr_core::trace::{TraceFormat, TraceWriter};
 use support::{TestClient, full_capabilities, uri};
@@ -32,23 +33,6 @@ fn start() -> Client {
     tokio::spawn(srtr_lsp::serve(server_read, server_write));
     let (read, write) = tokio::io::split(client_end);
     TestClient::new(read, write)
-}
-
-fn report(name: &str, mut samples: Vec<Duration>, target: Duration) {
-    samples.sort();
-    let median = samples[samples.len() / 2];
-    let verdict = if median <= target {
-        "ok"
-    } else {
-        "OVER TARGET"
-    };
-    println!(
-        "{name:<52} median {:>10.2?}  min {:>10.2?}  max {:>10.2?}  ({} runs; target {target:?}: {verdict})",
-        median,
-        samples[0],
-        samples[samples.len() - 1],
-        samples.len(),
-    );
 }
 
 async fn semantic_tokens(dir: &std::path::Path) {

@@ -8,7 +8,7 @@ use super::{ElementProblem, Session};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::eval;
 use crate::machine::Machine;
-use crate::project::Timestep;
+use crate::project::{ProjectError, Timestep};
 use crate::span::Span;
 
 impl Session {
@@ -46,21 +46,7 @@ impl Session {
             .filter(|c| !readable(&c.trace) && self.traces.iter().any(|t| t.name == c.trace))
             .map(|c| c.trace_span)
             .collect();
-        let mut lookup = |name: &str, t: u64| -> Option<Timestep> {
-            let file = self.file(name)?.ok();
-            let mut file = file?;
-            Some(match file.get(t) {
-                Ok(Some(_)) => Timestep::Present,
-                // An unreadable element is reported when it is evaluated.
-                Err(_) => Timestep::Present,
-                Ok(None) => Timestep::Missing {
-                    range: file.t_range(),
-                    nearest: file.nearest(t).unwrap_or_default(),
-                },
-            })
-        };
-        let loaded: Vec<&str> = self.trace_names().collect();
-        for error in project.check_corrections(machine, &loaded, &mut lookup) {
+        for error in self.check_corrections(machine) {
             let span = error.span.unwrap_or_default();
             if !unreadable.contains(&span) {
                 diagnostics.push(invalid(span, error.message));
@@ -138,6 +124,31 @@ impl Session {
         }
         diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
         (diagnostics, evaluated)
+    }
+}
+
+impl Session {
+    /// The project's corrections checked against `machine` and the traces
+    /// (`Project::check_corrections`): each names a trace that could be
+    /// opened, an element it has and a state of the machine. One element is
+    /// read per correction.
+    pub(super) fn check_corrections(&self, machine: &Machine) -> Vec<ProjectError> {
+        let Some(project) = &self.project else {
+            return Vec::new();
+        };
+        let loaded: Vec<&str> = self.trace_names().collect();
+        project.check_corrections(machine, &loaded, &mut |name, t| {
+            let mut file = self.file(name)?.ok()?;
+            Some(match file.get(t) {
+                Ok(Some(_)) => Timestep::Present,
+                // An unreadable element is reported when it is evaluated.
+                Err(_) => Timestep::Present,
+                Ok(None) => Timestep::Missing {
+                    range: file.t_range(),
+                    nearest: file.nearest(t).unwrap_or_default(),
+                },
+            })
+        })
     }
 }
 

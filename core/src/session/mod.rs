@@ -37,7 +37,7 @@ use crate::trace::{TraceElement, TraceError, TraceFile};
 /// traces and corrections the command line adds.
 #[derive(Debug)]
 pub struct Session {
-    pub project: Option<Project>,
+    project: Option<Project>,
     /// The project's traces in order, then the command line's.
     traces: Vec<OpenTrace>,
     /// `--correct`s, in order; each replaces a correction of the project at
@@ -192,14 +192,15 @@ impl Session {
     }
 
     /// The trace a command means when none is named: the only one there is.
-    pub fn default_trace(&self) -> Result<String, LoadError> {
+    /// With several, the error says them and then `pick`, how to name one.
+    pub fn default_trace(&self, pick: &str) -> Result<String, LoadError> {
         match self.traces.as_slice() {
             [only] => Ok(only.name.clone()),
             [] => Err(LoadError::Usage(
                 "no trace to use: pass one with `--trace [NAME=]FILE` or list it in `[traces]` of srtr.toml".into(),
             )),
             many => Err(LoadError::Usage(format!(
-                "several traces ({})",
+                "several traces ({}): {pick}",
                 many.iter()
                     .map(|t| format!("`{}`", t.name))
                     .collect::<Vec<_>>()
@@ -217,12 +218,7 @@ impl Session {
     ) -> Result<(), LoadError> {
         let trace = match &spec.trace {
             Some(name) => name.clone(),
-            None => self.default_trace().map_err(|error| match error {
-                LoadError::Usage(message) if message.starts_with("several") => {
-                    LoadError::Usage(format!("{message}: say which one, as `TRACE:T=STATE`"))
-                }
-                other => other,
-            })?,
+            None => self.default_trace("say which one, as `TRACE:T=STATE`")?,
         };
         let Some(open) = self.traces.iter().find(|t| t.name == trace) else {
             let names: Vec<String> = self
@@ -244,15 +240,11 @@ impl Session {
             Err(error) => return Err(LoadError::Trace(error)),
         };
         if !present {
-            let range = self
-                .file(&trace)
-                .and_then(Result::ok)
-                .map(|f| f.range_text())
-                .unwrap_or_default();
             return Err(LoadError::Usage(format!(
-                "trace `{trace}` ({}) has no element at t={} (it has {range})",
+                "trace `{trace}` ({}) has no element at t={} (it has {})",
                 open.path.display(),
                 spec.t,
+                self.range_text(&trace),
             )));
         }
         if machine.state_named(&spec.expect).is_none() {
@@ -294,6 +286,15 @@ impl Session {
     /// The first and last `t` of trace `name`, if it is open and not empty.
     pub fn t_range(&self, name: &str) -> Option<(u64, u64)> {
         self.file(name)?.ok()?.t_range()
+    }
+
+    /// The range of `t` of trace `name` for messages: `t = 0..=8`, or `no
+    /// elements`.
+    pub fn range_text(&self, name: &str) -> String {
+        match self.file(name) {
+            Some(Ok(file)) => file.range_text(),
+            _ => "no elements".to_owned(),
+        }
     }
 
     /// The number of elements of trace `name` (0 when it is not open).
@@ -481,12 +482,13 @@ impl Session {
         let done = AtomicUsize::new(0);
         let workers = std::thread::available_parallelism().map_or(1, |n| n.get().min(8));
         let mut impacts = Vec::new();
-        for open in self.traces.iter().filter(|t| t.file.is_ok()) {
-            let name = open.name.as_str();
-            let skip = corrected.get(name).map_or(&[][..], Vec::as_slice);
-            let Some(Ok(mut file)) = self.file(name) else {
+        for open in &self.traces {
+            let Ok(lock) = &open.file else {
                 continue;
             };
+            let mut file = lock.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+            let name = open.name.as_str();
+            let skip = corrected.get(name).map_or(&[][..], Vec::as_slice);
             let len = file.len();
             let parallel = matches!(*file, TraceFile::Mcap(_)) && workers > 1 && len >= 65_536;
             let stretches = if parallel { workers } else { 1 };
@@ -498,6 +500,7 @@ impl Session {
                     t,
                     problem,
                 };
+                let mut pending = 0;
                 for position in from..to {
                     let element = match file.element_at(position) {
                         Ok(Some(element)) => element,
@@ -509,12 +512,14 @@ impl Session {
                             .map_err(|error| fail(Some(element.t), ElementProblem::Eval(error)))?;
                         count.visit(element.t, &env);
                     }
-                    if (position - from) % 4096 == 4095 {
-                        done.fetch_add(4096, Ordering::Relaxed);
+                    pending += 1;
+                    if pending == 4096 {
+                        done.fetch_add(pending, Ordering::Relaxed);
+                        pending = 0;
                         report();
                     }
                 }
-                done.fetch_add((to - from) % 4096, Ordering::Relaxed);
+                done.fetch_add(pending, Ordering::Relaxed);
                 Ok(count.finish())
             };
             let parts: Vec<Result<Impact, ImpactError>> = std::thread::scope(|scope| {

@@ -9,7 +9,7 @@ use super::{ElementError, ElementProblem, LoadError, Session};
 use crate::check::{Analysis, analyze};
 use crate::eval::{self, EvalError};
 use crate::machine::Machine;
-use crate::project::{self, Project, ProjectError, Timestep};
+use crate::project::{self, Project, ProjectError};
 use crate::repair::{CorrectionInput, Impact};
 use crate::source_file::{self, Kind};
 
@@ -106,22 +106,8 @@ pub fn open(path: &Path) -> Result<Opened, LoadError> {
         analysis,
         session,
     };
-    if let (Some(project), Some(machine)) = (&opened.session.project, opened.analysis.runnable()) {
-        let session = &opened.session;
-        let loaded: Vec<&str> = session.trace_names().collect();
-        let errors = project.check_corrections(machine, &loaded, &mut |name, t| {
-            loaded
-                .contains(&name)
-                .then(|| match session.element(name, t) {
-                    Ok(Some(_)) => Timestep::Present,
-                    // An unreadable element is reported when it is evaluated.
-                    Err(_) => Timestep::Present,
-                    Ok(None) => Timestep::Missing {
-                        range: session.t_range(name),
-                        nearest: session.nearest(name, t).unwrap_or_default(),
-                    },
-                })
-        });
+    if let Some(machine) = opened.analysis.runnable() {
+        let errors = opened.session.check_corrections(machine);
         if !errors.is_empty() {
             return Err(LoadError::Project(errors));
         }
@@ -207,13 +193,10 @@ impl Opened {
             .flatten()
             .map(|t| format!("t={t}"))
             .collect();
-        let range = match self.session.t_range(trace) {
-            Some((first, last)) => format!("t = {first}..={last}"),
-            None => "no elements".to_owned(),
-        };
         LoadError::Usage(format!(
-            "{}: no element at t={t} (the trace has {range}{})",
+            "{}: no element at t={t} (the trace has {}{})",
             path.display(),
+            self.session.range_text(trace),
             if nearest.is_empty() {
                 String::new()
             } else {
@@ -242,12 +225,9 @@ impl Opened {
         let corrections = self.session.corrections(machine);
         self.session
             .impact(machine, &old, new, &corrections, progress)
-            .map_err(|failed| match failed.t {
-                Some(t) => self.problem(&failed.trace, t, failed.problem),
-                None => match failed.problem {
-                    ElementProblem::Trace(error) => LoadError::Trace(error),
-                    ElementProblem::Eval(error) => self.element_error(&failed.trace, 0, error),
-                },
+            // A trace problem without a `t` keeps its own place in the file.
+            .map_err(|failed| {
+                self.problem(&failed.trace, failed.t.unwrap_or_default(), failed.problem)
             })
     }
 }

@@ -388,21 +388,16 @@ impl McapTrace {
     /// element.
     fn decode(&self, block: usize, index: usize) -> Result<TraceElement, TraceError> {
         let first_message = self.blocks[block].first_message;
-        let Some(message) = self
+        let Some((cache, message)) = self
             .cache
             .as_ref()
             .filter(|cache| cache.block == block)
-            .and_then(|cache| cache.messages.get(index))
-            .copied()
+            .and_then(|cache| Some((cache, *cache.messages.get(index)?)))
         else {
             return Err(self.source.error("internal error: the block is not loaded"));
         };
-        let bytes = self
-            .cache
-            .as_ref()
-            .map_or(&[][..], |cache| &cache.bytes[..]);
         let name = MessageName::new(first_message + index, Some(message.log_time));
-        let data = bytes.get(message.start..message.end).unwrap_or(&[]);
+        let data = cache.bytes.get(message.start..message.end).unwrap_or(&[]);
         let element =
             parse_element(data).map_err(|problem| name.error(&self.source.path, problem))?;
         if element.t != message.t {

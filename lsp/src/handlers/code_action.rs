@@ -174,52 +174,42 @@ pub fn repair_edit(
             format!("{lead}: {}", violated.join("; "))
         }
     };
-    let summary = match outcome.writable() {
-        Writable::Repaired | Writable::Incumbent if !edits.is_empty() => {
-            let changes = outcome
-                .changes
-                .iter()
-                .map(|c| {
-                    format!(
-                        "{} {} → {}",
-                        machine.param(c.param).name,
-                        srtr_core::number::format_number(c.old),
-                        srtr_core::number::format_number(c.new)
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join(", ");
-            let best = if outcome.writable() == Writable::Incumbent {
-                "; the best found before the timeout, not proven optimal"
-            } else {
-                ""
-            };
-            reasons(format!(
-                "{changes}; {satisfied} of {} corrections hold{best}",
-                inputs.len()
-            ))
-        }
-        _ if outcome.status == Status::Unchanged && satisfied == inputs.len() => {
-            return Err("every correction already holds: nothing to change".into());
-        }
-        _ if outcome.status == Status::Unchanged => {
-            return Err(reasons(format!(
+    let writable = outcome.writable();
+    if writable == Writable::Nothing || edits.is_empty() {
+        return Err(match outcome.status {
+            Status::Unchanged if satisfied == inputs.len() => {
+                "every correction already holds: nothing to change".into()
+            }
+            Status::Unchanged => reasons(format!(
                 "changing nothing is the best repair (penalty {})",
                 srtr_core::number::format_number(options.penalty)
-            )));
-        }
-        _ if outcome.status == Status::Infeasible => {
-            return Err(reasons(
-                "no parameter values satisfy the corrections".to_owned(),
-            ));
-        }
-        _ => {
-            return Err(format!(
-                "the repair found nothing to change ({})",
-                outcome.status.as_str()
-            ));
-        }
+            )),
+            Status::Infeasible => reasons("no parameter values satisfy the corrections".into()),
+            status => format!("the repair found nothing to change ({})", status.as_str()),
+        });
+    }
+    let changes = outcome
+        .changes
+        .iter()
+        .map(|c| {
+            format!(
+                "{} {} → {}",
+                machine.param(c.param).name,
+                srtr_core::number::format_number(c.old),
+                srtr_core::number::format_number(c.new)
+            )
+        })
+        .collect::<Vec<_>>()
+        .join(", ");
+    let best = if writable == Writable::Incumbent {
+        "; the best found before the timeout, not proven optimal"
+    } else {
+        ""
     };
+    let summary = reasons(format!(
+        "{changes}; {satisfied} of {} corrections hold{best}",
+        inputs.len()
+    ));
     let text = Text {
         text: &doc.text,
         index: &doc.index,
