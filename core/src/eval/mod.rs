@@ -16,8 +16,12 @@ use crate::builtins::Builtin;
 use crate::machine::{Axis, Expr, ExprKind, LetId, Machine, StateId, Stmt};
 use crate::span::Span;
 use crate::syntax::ast::{BinaryOp, UnaryOp};
-use crate::trace::{TraceElement, TraceValue};
+use crate::trace::TraceElement;
 use crate::types::Type;
+
+mod bind;
+
+pub use bind::{Decoder, bind};
 
 /// A run-time value.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -135,60 +139,6 @@ impl fmt::Display for EvalError {
 
 impl std::error::Error for EvalError {}
 
-/// Binds `element` to `machine`: looks up the state and every declared input
-/// and var, checking their types. Extra keys in the element are ignored.
-pub fn bind(machine: &Machine, element: &TraceElement) -> Result<Env, EvalError> {
-    let state = machine
-        .state_named(&element.state)
-        .ok_or_else(|| EvalError {
-            kind: EvalErrorKind::UnknownState {
-                name: element.state.clone(),
-            },
-            span: machine.name_span,
-        })?;
-    let slots = |slots: &[crate::machine::Slot],
-                 values: &std::collections::BTreeMap<String, TraceValue>,
-                 kind| {
-        slots
-            .iter()
-            .map(|slot| {
-                let value = values.get(&slot.name).ok_or_else(|| EvalError {
-                    kind: EvalErrorKind::MissingValue {
-                        slot: kind,
-                        name: slot.name.clone(),
-                    },
-                    span: slot.span,
-                })?;
-                convert(value, slot.ty).ok_or_else(|| EvalError {
-                    kind: EvalErrorKind::IllTyped {
-                        slot: kind,
-                        name: slot.name.clone(),
-                        expected: slot.ty,
-                        found: value.describe(),
-                    },
-                    span: slot.span,
-                })
-            })
-            .collect::<Result<Vec<Value>, EvalError>>()
-    };
-    Ok(Env {
-        state,
-        inputs: slots(&machine.inputs, &element.inputs, SlotKind::Input)?,
-        vars: slots(&machine.vars, &element.vars, SlotKind::Var)?,
-    })
-}
-
-fn convert(value: &TraceValue, ty: Type) -> Option<Value> {
-    match (value, ty) {
-        (TraceValue::Num(x), Type::Num) if x.is_finite() => Some(Value::Num(*x)),
-        (TraceValue::Bool(b), Type::Bool) => Some(Value::Bool(*b)),
-        (TraceValue::Vec2([x, y]), Type::Vec2) if x.is_finite() && y.is_finite() => {
-            Some(Value::Vec2(Vector2::new(*x, *y)))
-        }
-        _ => None,
-    }
-}
-
 /// The state the transition function returns for `env`, with the parameters
 /// at `params` (indexed by [`crate::machine::ParamId`]).
 pub fn next_state(machine: &Machine, params: &[f64], env: &Env) -> Result<StateId, EvalError> {
@@ -201,13 +151,29 @@ pub fn next_state(machine: &Machine, params: &[f64], env: &Env) -> Result<StateI
             span: machine.name_span,
         });
     }
-    let mut evaluator = Evaluator {
-        params,
-        env,
-        lets: vec![None; machine.lets.len()],
-        log: None,
-    };
+    let mut evaluator = Evaluator::new(machine, params, env);
     Ok(evaluator.block(&machine.transition)?.unwrap_or(env.state))
+}
+
+/// [`next_state`], and whether the evaluation read a parameter marked in
+/// `watched` (by id). When it read none, the same element gives the same
+/// result whatever values those parameters have: a walk comparing two
+/// parameter sets evaluates the second only where it can differ.
+pub fn next_state_watching(
+    machine: &Machine,
+    params: &[f64],
+    env: &Env,
+    watched: &[bool],
+) -> (Result<StateId, EvalError>, bool) {
+    if params.len() != machine.params.len() {
+        return (next_state(machine, params, env), false);
+    }
+    let mut evaluator = Evaluator::new(machine, params, env);
+    evaluator.watched = watched;
+    let result = evaluator
+        .block(&machine.transition)
+        .map(|state| state.unwrap_or(env.state));
+    (result, evaluator.read_watched)
 }
 
 /// What one evaluation did, step by step: what a debugger paused at this
@@ -239,12 +205,8 @@ pub fn explain(machine: &Machine, params: &[f64], env: &Env) -> Explanation {
         log.result = next_state(machine, params, env);
         return log;
     }
-    let mut evaluator = Evaluator {
-        params,
-        env,
-        lets: vec![None; machine.lets.len()],
-        log: Some(&mut log),
-    };
+    let mut evaluator = Evaluator::new(machine, params, env);
+    evaluator.log = Some(&mut log);
     let result = evaluator
         .block(&machine.transition)
         .map(|state| state.unwrap_or(env.state));
@@ -271,9 +233,23 @@ struct Evaluator<'a> {
     lets: Vec<Option<Value>>,
     /// Where [`explain`] records the steps.
     log: Option<&'a mut Explanation>,
+    /// The parameters whose reading [`next_state_watching`] reports.
+    watched: &'a [bool],
+    read_watched: bool,
 }
 
-impl Evaluator<'_> {
+impl<'a> Evaluator<'a> {
+    fn new(machine: &Machine, params: &'a [f64], env: &'a Env) -> Evaluator<'a> {
+        Evaluator {
+            params,
+            env,
+            lets: vec![None; machine.lets.len()],
+            log: None,
+            watched: &[],
+            read_watched: false,
+        }
+    }
+
     fn block(&mut self, stmts: &[Stmt]) -> Result<Option<StateId>, EvalError> {
         for stmt in stmts {
             match stmt {
@@ -336,7 +312,12 @@ impl Evaluator<'_> {
             ExprKind::CurrentState => Value::State(self.env.state),
             ExprKind::Input(id) => self.env.inputs[id.index()],
             ExprKind::Var(id) => self.env.vars[id.index()],
-            ExprKind::Param(id) => Value::Num(self.params[id.index()]),
+            ExprKind::Param(id) => {
+                if self.watched.get(id.index()).copied().unwrap_or(false) {
+                    self.read_watched = true;
+                }
+                Value::Num(self.params[id.index()])
+            }
             ExprKind::Let(id) => self.lets[id.index()].ok_or_else(|| not_runnable(span))?,
             ExprKind::Unary(UnaryOp::Not, operand) => Value::Bool(!self.bool(operand)?),
             ExprKind::Unary(UnaryOp::Neg, operand) => match self.expr(operand)? {

@@ -274,3 +274,78 @@ fn machines_with_errors_do_not_run() {
     let error = step(&machine, &[], &element(r#"{"t": 0, "state": "A"}"#)).expect_err("fails");
     assert_eq!(error.kind, EvalErrorKind::NotRunnable);
 }
+
+#[test]
+fn the_decoder_reads_what_bind_reads_and_declines_the_rest() {
+    let machine = machine(
+        "machine M {\n  states A, B;\n  input x: num;\n  input p: vec2;\n  var on: bool;\n  param k = 2;\n  transition { return A; }\n}\n",
+    );
+    let mut decoder = Decoder::new(&machine);
+    let elements = [
+        // Clean: integers as numbers, keys in any order, extra keys, a stamp.
+        r#"{"t": 3, "state": "B", "inputs": {"x": 1, "p": [3, -4.5]}, "vars": {"on": true}}"#,
+        r#"{"vars": {"on": false, "extra": {"a": [1]}}, "stamp": 2.5, "inputs": {"p": [0, 0], "x": -7e-3, "y": "z"}, "state": "A", "t": 18446744073709551615, "other": null}"#,
+        // A key given twice inside `inputs` keeps the last value, as parsed.
+        r#"{"t": 1, "state": "A", "inputs": {"x": 1, "x": 2, "p": [0, 0]}, "vars": {"on": true}}"#,
+        // Declined: bind fails on each.
+        r#"{"t": 1, "state": "A", "inputs": {"p": [0, 0]}, "vars": {"on": true}}"#,
+        r#"{"t": 1, "state": "A", "inputs": {"x": true, "p": [0, 0]}, "vars": {"on": true}}"#,
+        r#"{"t": 1, "state": "A", "inputs": {"x": 1, "p": [0, 0, 1]}, "vars": {"on": true}}"#,
+        r#"{"t": 1, "state": "C", "inputs": {"x": 1, "p": [0, 0]}, "vars": {"on": true}}"#,
+        r#"{"t": 1, "state": "A", "inputs": {"x": 1, "p": [0, 0]}, "vars": {"on": 1}}"#,
+        r#"{"t": 1, "state": "A", "inputs": {"x": 1, "p": [0, 0]}}"#,
+        // Declined, and read the slow way: an escaped name, which binds.
+        r#"{"t": 1, "state": "\u0041", "inputs": {"x": 1, "p": [0, 0]}, "vars": {"on": true}}"#,
+    ];
+    for json in elements {
+        let bound = bind(&machine, &element(json));
+        let mut env = decoder.env();
+        match decoder.decode(json.as_bytes(), &mut env) {
+            Some(t) => {
+                assert_eq!(t, element(json).t, "{json}");
+                assert_eq!(Ok(env), bound, "{json}");
+            }
+            None => assert!(bound.is_err() || json.contains("\\u"), "{json}"),
+        }
+    }
+    // Not elements at all, or not only one.
+    for json in [
+        r#"{"t": 1, "t": 2, "state": "A", "inputs": {"x": 1, "p": [0, 0]}, "vars": {"on": true}}"#,
+        r#"{"t": -1, "state": "A", "inputs": {"x": 1, "p": [0, 0]}, "vars": {"on": true}}"#,
+        r#"{"t": 1, "state": "A", "inputs": {"x": 1, "p": [0, 0]}, "vars": {"on": true}} {}"#,
+        r#"{"t": 1, "state": "A", "inputs": {"x": 1, "p": [0, 0]}, "vars": {"on": true}"#,
+        r#"{"t": 1, "state": "A", "inputs": {"x": 1, "p": [0, 0]}, "vars": {"on": true}, "stamp": "x"}"#,
+        "[]",
+        "",
+    ] {
+        let mut env = decoder.env();
+        assert_eq!(decoder.decode(json.as_bytes(), &mut env), None, "{json}");
+        assert!(
+            serde_json::from_str::<TraceElement>(json).is_err(),
+            "{json}"
+        );
+    }
+}
+
+#[test]
+fn a_step_that_reads_no_changed_parameter_says_so() {
+    let machine = when("x > 0 && x < k");
+    let element = element(r#"{"t": 0, "state": "A", "inputs": {"x": -1, "p": [3, 4]}}"#);
+    let env = bind(&machine, &element).expect("binds");
+    let watched = [true];
+    // `x > 0` is false: `k` is never read.
+    let (state, read) = next_state_watching(&machine, &[2.0], &env, &watched);
+    assert_eq!((state, read), (Ok(StateId(0)), false));
+    let element = element_with_x(1.0);
+    let env = bind(&machine, &element).expect("binds");
+    let (state, read) = next_state_watching(&machine, &[2.0], &env, &watched);
+    assert_eq!((state, read), (Ok(StateId(1)), true));
+    let (_, read) = next_state_watching(&machine, &[2.0], &env, &[false]);
+    assert!(!read);
+}
+
+fn element_with_x(x: f64) -> TraceElement {
+    element(&format!(
+        r#"{{"t": 0, "state": "A", "inputs": {{"x": {x}, "p": [3, 4]}}}}"#
+    ))
+}

@@ -27,6 +27,9 @@ pub struct ImpactCount<'a> {
     /// The corrected timesteps of this trace: a set, so that the walk is
     /// O(steps + corrections), not their product.
     corrected: HashSet<u64>,
+    /// The parameters whose values differ, by id: a step that reads none
+    /// of them cannot change outcome, and is evaluated once.
+    changed: Vec<bool>,
     impact: Impact,
 }
 
@@ -44,6 +47,11 @@ impl<'a> ImpactCount<'a> {
             old,
             new,
             corrected: corrected.into_iter().collect(),
+            changed: old
+                .iter()
+                .zip(new)
+                .map(|(a, b)| a.to_bits() != b.to_bits())
+                .collect(),
             impact: Impact {
                 trace: trace.to_owned(),
                 examined: 0,
@@ -65,8 +73,14 @@ impl<'a> ImpactCount<'a> {
             return;
         }
         self.impact.examined += 1;
-        let before = eval::next_state(self.machine, self.old, env).ok();
-        let after = eval::next_state(self.machine, self.new, env).ok();
+        let (before, read_changed) =
+            eval::next_state_watching(self.machine, self.old, env, &self.changed);
+        let before = before.ok();
+        let after = if read_changed {
+            eval::next_state(self.machine, self.new, env).ok()
+        } else {
+            before
+        };
         if before != after {
             self.impact.changed.push(t);
         }

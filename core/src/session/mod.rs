@@ -501,16 +501,33 @@ impl Session {
                     problem,
                 };
                 let mut pending = 0;
+                let mut decoder = eval::Decoder::new(machine);
+                let mut env = decoder.env();
                 for position in from..to {
-                    let element = match file.element_at(position) {
-                        Ok(Some(element)) => element,
+                    // Straight from the JSON into `env` when the element
+                    // binds cleanly; else (and for the corrections, which
+                    // are not counted) read whole, which says what is wrong.
+                    let decoded = match file.json_at(position) {
+                        Ok(Some((t, json))) => (count.wants(t)
+                            && decoder.decode(json, &mut env) == Some(t))
+                        .then_some(t),
                         Ok(None) => break,
                         Err(error) => return Err(fail(None, ElementProblem::Trace(error))),
                     };
-                    if count.wants(element.t) {
-                        let env = eval::bind(machine, &element)
-                            .map_err(|error| fail(Some(element.t), ElementProblem::Eval(error)))?;
-                        count.visit(element.t, &env);
+                    if let Some(t) = decoded {
+                        count.visit(t, &env);
+                    } else {
+                        let element = match file.element_at(position) {
+                            Ok(Some(element)) => element,
+                            Ok(None) => break,
+                            Err(error) => return Err(fail(None, ElementProblem::Trace(error))),
+                        };
+                        if count.wants(element.t) {
+                            let env = eval::bind(machine, &element).map_err(|error| {
+                                fail(Some(element.t), ElementProblem::Eval(error))
+                            })?;
+                            count.visit(element.t, &env);
+                        }
                     }
                     pending += 1;
                     if pending == 4096 {

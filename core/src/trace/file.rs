@@ -94,6 +94,17 @@ impl TraceFile {
         }
     }
 
+    /// Element `position` as its JSON, stored, with the `t` the index
+    /// gives it: for [`crate::eval::Decoder`], which reads it straight into
+    /// an environment. [`TraceFile::element_at`] reads the same element
+    /// with every check, and says what is wrong with it.
+    pub fn json_at(&mut self, position: usize) -> Result<Option<(u64, &[u8])>, TraceError> {
+        match self {
+            TraceFile::Jsonl(trace) => trace.json_at(position),
+            TraceFile::Mcap(trace) => trace.json_at(position),
+        }
+    }
+
     /// The range of `t` for messages: `t = 0..=8`, or `no elements`.
     pub fn range_text(&self) -> String {
         match self.t_range() {

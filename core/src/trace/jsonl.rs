@@ -313,20 +313,14 @@ impl JsonlTrace {
     /// Element `position` (0-based, in order of `t`) of the trace's
     /// `len()`: its line is read and parsed.
     pub fn element_at(&mut self, position: usize) -> Result<Option<TraceElement>, TraceError> {
-        let Some(&(t, offset, length)) = self.index.get(position) else {
+        let Some((t, _)) = self.json_at(position)? else {
             return Ok(None);
         };
-        let line = self.line_of(position);
         let error = |message: String| TraceError {
             path: self.path.clone(),
-            line: Some(line),
+            line: Some(self.line_of(position)),
             message,
         };
-        self.buffer.resize(length as usize, 0);
-        self.file
-            .seek(SeekFrom::Start(offset))
-            .and_then(|_| self.file.read_exact(&mut self.buffer))
-            .map_err(|io_error| error(format!("cannot read the trace: {io_error}")))?;
         let changed = || error("the file has changed since it was opened".to_owned());
         let text = std::str::from_utf8(&self.buffer).map_err(|_| changed())?;
         let element = parse_element(text).map_err(error)?;
@@ -334,6 +328,29 @@ impl JsonlTrace {
             return Err(changed());
         }
         Ok(Some(element))
+    }
+
+    /// The line of element `position` as it is in the file, with the `t`
+    /// the index gives it, for a reader that decodes it itself
+    /// ([`crate::eval::Decoder`]); [`JsonlTrace::element_at`] reads the
+    /// same element, checked.
+    pub fn json_at(&mut self, position: usize) -> Result<Option<(u64, &[u8])>, TraceError> {
+        let Some(&(t, offset, length)) = self.index.get(position) else {
+            return Ok(None);
+        };
+        self.buffer.resize(length as usize, 0);
+        if let Err(io_error) = self
+            .file
+            .seek(SeekFrom::Start(offset))
+            .and_then(|_| self.file.read_exact(&mut self.buffer))
+        {
+            return Err(TraceError {
+                path: self.path.clone(),
+                line: Some(self.line_of(position)),
+                message: format!("cannot read the trace: {io_error}"),
+            });
+        }
+        Ok(Some((t, &self.buffer)))
     }
 
     /// The 1-based line of element `position`.

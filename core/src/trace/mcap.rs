@@ -328,20 +328,41 @@ impl McapTrace {
     /// Element `position` (0-based, in order of `t`) of the trace's
     /// `len()`: a walk in this order decompresses each block once.
     pub fn element_at(&mut self, position: usize) -> Result<Option<TraceElement>, TraceError> {
-        let number = position.saturating_add(1);
-        let Some(block) = self
-            .blocks
-            .partition_point(|block| block.first_message <= number)
-            .checked_sub(1)
-        else {
+        let Some((block, index)) = self.locate(position) else {
             return Ok(None);
         };
-        let index = number - self.blocks[block].first_message;
-        if index >= self.blocks[block].messages {
-            return Ok(None);
-        }
         self.load(block)?;
         self.decode(block, index).map(Some)
+    }
+
+    /// The block of element `position`, and its index there.
+    fn locate(&self, position: usize) -> Option<(usize, usize)> {
+        let number = position.saturating_add(1);
+        let block = self
+            .blocks
+            .partition_point(|block| block.first_message <= number)
+            .checked_sub(1)?;
+        let index = number - self.blocks[block].first_message;
+        (index < self.blocks[block].messages).then_some((block, index))
+    }
+
+    /// The JSON of element `position` as stored, with the `t` the index
+    /// gives it, for a reader that decodes it itself
+    /// ([`crate::eval::Decoder`]); [`McapTrace::element_at`] reads the same
+    /// element, checked.
+    pub fn json_at(&mut self, position: usize) -> Result<Option<(u64, &[u8])>, TraceError> {
+        let Some((block, index)) = self.locate(position) else {
+            return Ok(None);
+        };
+        self.load(block)?;
+        Ok(self
+            .cache
+            .as_ref()
+            .filter(|cache| cache.block == block)
+            .and_then(|cache| {
+                let message = cache.messages.get(index)?;
+                Some((message.t, cache.bytes.get(message.start..message.end)?))
+            }))
     }
 
     /// The timesteps present just below and just above `t` (both strictly),
