@@ -99,6 +99,10 @@ pub struct Correction {
     pub note: Option<String>,
     /// The `[[corrections]]` header, or the inline table.
     pub span: Span,
+    /// The whole correction: from `span` to its last line before the next
+    /// correction or table (blank lines left out), for a hover over any of
+    /// it.
+    pub extent: Span,
     pub trace_span: Span,
     pub t_span: Span,
     pub expect_span: Span,
@@ -528,6 +532,9 @@ impl<'a> Reader<'a> {
             }
             corrections.push(correction);
         }
+        for i in 0..corrections.len() {
+            corrections[i].extent = extent(self.source, &corrections, i);
+        }
         for correction in &corrections {
             let key = (correction.trace.as_str(), correction.t);
             if let Some(first) = seen.get(&key) {
@@ -611,6 +618,7 @@ impl<'a> Reader<'a> {
             expect,
             note,
             span: Span::from(item.span()),
+            extent: Span::from(item.span()),
             trace_span,
             t_span,
             expect_span,
@@ -748,6 +756,34 @@ fn missing_timestep(
         (None, None) => String::new(),
     };
     format!("trace `{name}` has no t {t}: it runs from t {first} to t {last}{nearest}")
+}
+
+/// The text of correction `i`: from its start to the next correction or
+/// table, whichever comes first (toml keeps only the spans of the header or
+/// inline table and of each value).
+fn extent(source: &str, corrections: &[Correction], i: usize) -> Span {
+    let c = &corrections[i];
+    let start = c.span.start;
+    let fields = [
+        c.span.end,
+        c.trace_span.end,
+        c.t_span.end,
+        c.expect_span.end,
+    ];
+    let mut end = fields.into_iter().max().unwrap_or(start);
+    if let Some(next) = corrections
+        .get(i + 1)
+        .map(|n| n.span.start)
+        .filter(|n| *n > end)
+    {
+        end = next;
+    } else {
+        let rest = source.get(end..).unwrap_or("");
+        end += rest.find("\n[").unwrap_or(rest.len());
+    }
+    // Not the blank lines before whatever follows.
+    let text = source.get(start..end).unwrap_or("");
+    Span::new(start, start + text.trim_end().len())
 }
 
 #[cfg(test)]

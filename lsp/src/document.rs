@@ -17,8 +17,8 @@ use srtr_core::syntax;
 use tower_lsp_server::ls_types::{TextDocumentContentChangeEvent, Uri};
 use tree_sitter::{InputEdit, Point};
 
+use crate::paths::canonical;
 use crate::position::LineIndex;
-use crate::world::canonical;
 
 /// What a document is to the server.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -88,7 +88,7 @@ impl Document {
     pub fn open(uri: Uri, language_id: Option<&str>, version: i32, text: String) -> Document {
         let kind = Kind::of(&uri, language_id);
         let machine = (kind == Kind::Machine).then(|| analyse(&text, None, None));
-        let path = uri.to_file_path().map(|p| p.into_owned());
+        let path = crate::from_proto::file_path(&uri);
         Document {
             canonical: path.as_deref().map(canonical),
             path,

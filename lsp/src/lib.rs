@@ -2,20 +2,24 @@
 //! `srtr-core` on `tower-lsp-server` and tokio.
 //!
 //! [`document`] keeps the open documents (incremental sync and reparse),
-//! [`position`] converts UTF-16 positions, [`world`] holds the projects and
-//! selected timesteps, [`handlers`] answers one request each by calling
-//! core, and [`server`] ties them to the protocol. The server decides
-//! nothing about machines itself.
+//! [`position`] converts UTF-16 positions, [`from_proto`] and [`to_proto`]
+//! convert between LSP's types and core's, [`paths`] says when two paths
+//! are one file, [`world`] holds the projects and selected timesteps,
+//! [`handlers`] answers one request (or command) each by calling core, and
+//! [`server`] ties them to the protocol through one request path. The
+//! server decides nothing about machines itself.
 
 #![deny(clippy::print_stdout, clippy::print_stderr)]
 
 pub mod capabilities;
-pub mod convert;
 pub mod document;
 pub mod framing;
+pub mod from_proto;
 pub mod handlers;
+pub mod paths;
 pub mod position;
 pub mod server;
+pub mod to_proto;
 pub mod world;
 
 use std::sync::Arc;

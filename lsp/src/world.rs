@@ -21,7 +21,9 @@ use srtr_core::session::{self, Session};
 use srtr_core::source_file::{self, Kind as FileKind};
 use tower_lsp_server::ls_types::Uri;
 
+use crate::capabilities::ClientSupport;
 use crate::document::{Document, Kind};
+use crate::paths::canonical;
 
 /// A trace timestep: the selection of a project.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -40,6 +42,9 @@ pub struct ProjectEntry {
     pub version: Option<i32>,
     /// The project's machine, canonical, when the file parses.
     pub machine: Option<PathBuf>,
+    /// Every file the project reads (its machine and traces), each as the
+    /// project names it and canonical.
+    reads: Vec<(PathBuf, PathBuf)>,
     /// The session, or every error of the project file (at least one).
     pub loaded: Result<Session, Vec<ProjectError>>,
 }
@@ -61,13 +66,16 @@ impl ProjectEntry {
             None => session::read_project(path),
         };
         let loaded = project.map(|p| Session::reopen(p, previous));
+        let project = loaded.as_ref().ok().and_then(Session::project);
+        let reads = project
+            .into_iter()
+            .flat_map(|p| std::iter::once(&p.machine).chain(p.traces.iter().map(|t| &t.path)))
+            .map(|path| (path.clone(), canonical(path)))
+            .collect();
         ProjectEntry {
             path: path.to_owned(),
-            machine: loaded
-                .as_ref()
-                .ok()
-                .and_then(Session::project)
-                .map(|p| canonical(&p.machine)),
+            machine: project.map(|p| canonical(&p.machine)),
+            reads,
             loaded,
             source,
             version,
@@ -88,38 +96,13 @@ impl ProjectEntry {
         self.machine.as_deref() == Some(machine)
     }
 
-    /// Whether the project reads `path` (a trace, or its machine).
-    pub fn reads(&self, path: &Path) -> bool {
-        self.project().is_some_and(|p| {
-            same_file(&p.machine, path) || p.traces.iter().any(|t| same_file(&t.path, path))
-        })
+    /// Whether the project reads `path` (a trace, or its machine), given
+    /// as the client names it and `canonical`.
+    pub fn reads(&self, path: &Path, canonical: &Path) -> bool {
+        self.reads
+            .iter()
+            .any(|(named, resolved)| named == path || resolved == canonical)
     }
-}
-
-/// `path` with links resolved, or as it is when it does not exist.
-pub fn canonical(path: &Path) -> PathBuf {
-    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned())
-}
-
-pub fn same_file(a: &Path, b: &Path) -> bool {
-    a == b
-        || std::fs::canonicalize(a)
-            .ok()
-            .is_some_and(|a| Some(a) == std::fs::canonicalize(b).ok())
-}
-
-/// What the client can do, from `initialize`.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct ClientSupport {
-    /// `codeAction/resolve` may fill in `edit`.
-    pub resolve_edit: bool,
-    /// `window/workDoneProgress/create`.
-    pub work_done_progress: bool,
-    pub code_lens_refresh: bool,
-    pub inlay_hint_refresh: bool,
-    pub semantic_tokens_refresh: bool,
-    /// Dynamic registration of `workspace/didChangeWatchedFiles`.
-    pub watch_files: bool,
 }
 
 #[derive(Debug, Default)]
@@ -206,6 +189,46 @@ pub struct ProjectSnapshot {
     machine: OnceLock<Option<(String, Arc<Analysis>)>>,
 }
 
+/// What a request works on, taken from the world under the read lock:
+/// cheap `Arc` clones, no file read, nothing computed.
+pub trait Snapshot: Sized + Send + 'static {
+    /// The snapshot for the document `uri`; `None` when it is not open, or
+    /// is not the kind of document the request is for.
+    fn take(world: &World, uri: &Uri) -> Option<Self>;
+}
+
+impl Snapshot for Arc<Document> {
+    fn take(world: &World, uri: &Uri) -> Option<Self> {
+        world.document(uri)
+    }
+}
+
+impl Snapshot for MachineSnapshot {
+    fn take(world: &World, uri: &Uri) -> Option<Self> {
+        world.machine_snapshot(uri)
+    }
+}
+
+/// A machine, or a project file with its machine: what hover and code
+/// lens answer on.
+#[derive(Clone, Debug)]
+pub enum FileSnapshot {
+    Machine(Box<MachineSnapshot>),
+    Project(ProjectSnapshot),
+}
+
+impl Snapshot for FileSnapshot {
+    fn take(world: &World, uri: &Uri) -> Option<Self> {
+        let doc = world.document(uri)?;
+        match (doc.kind, &doc.path) {
+            (Kind::Project, Some(path)) => world.project_snapshot(path).map(FileSnapshot::Project),
+            _ => world
+                .machine_snapshot(uri)
+                .map(|snapshot| FileSnapshot::Machine(Box::new(snapshot))),
+        }
+    }
+}
+
 impl World {
     pub fn document(&self, uri: &Uri) -> Option<Arc<Document>> {
         self.documents.get(uri).cloned()
@@ -239,8 +262,8 @@ impl World {
     /// [`ProjectSnapshot::machine`], after the lock is dropped.
     pub fn project_snapshot(&self, path: &Path) -> Option<ProjectSnapshot> {
         let entry = self.projects.get(path)?.clone();
-        let open_machine = entry.project().and_then(|p| {
-            let doc = self.document_at(&p.machine)?;
+        let open_machine = entry.machine.as_deref().and_then(|machine| {
+            let doc = self.document_at(machine)?;
             let analysis = doc.machine.as_ref()?.analysis.clone();
             Some((doc.text.clone(), analysis))
         });
@@ -252,12 +275,12 @@ impl World {
         })
     }
 
-    /// The open document at `path`, if any.
-    pub fn document_at(&self, path: &Path) -> Option<Arc<Document>> {
-        let path = canonical(path);
+    /// The open document at `canonical` (a path with links resolved), if
+    /// any.
+    pub fn document_at(&self, canonical: &Path) -> Option<Arc<Document>> {
         self.documents
             .values()
-            .find(|d| d.canonical.as_ref() == Some(&path))
+            .find(|d| d.canonical.as_deref() == Some(canonical))
             .cloned()
     }
 

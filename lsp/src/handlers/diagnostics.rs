@@ -6,9 +6,9 @@ use srtr_core::diagnostic::{Code, Diagnostic as CoreDiagnostic};
 use srtr_core::span::Span;
 use tower_lsp_server::ls_types::{Diagnostic, Uri};
 
-use crate::convert::{self, Text};
 use crate::document::Document;
 use crate::position::LineIndex;
+use crate::to_proto::{self, Text};
 use crate::world::ProjectSnapshot;
 
 pub fn machine(doc: &Document) -> Vec<Diagnostic> {
@@ -23,7 +23,7 @@ pub fn machine(doc: &Document) -> Vec<Diagnostic> {
         .analysis
         .diagnostics
         .iter()
-        .map(|d| convert::diagnostic(&doc.uri, text, d))
+        .map(|d| to_proto::diagnostic(&doc.uri, text, d))
         .collect()
 }
 
@@ -64,6 +64,6 @@ pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
         }
     };
     core.iter()
-        .map(|d| convert::diagnostic(uri, text, d))
+        .map(|d| to_proto::diagnostic(uri, text, d))
         .collect()
 }

@@ -4,6 +4,7 @@ use srtr_core::ide::outline::{self, OutlineItem, OutlineKind};
 use tower_lsp_server::ls_types::{DocumentSymbol, SymbolKind};
 
 use crate::document::Document;
+use crate::to_proto;
 
 pub fn document_symbols(doc: &Document) -> Vec<DocumentSymbol> {
     let Some(syntax) = &doc.machine else {
@@ -17,8 +18,8 @@ pub fn document_symbols(doc: &Document) -> Vec<DocumentSymbol> {
 
 #[allow(deprecated)] // `deprecated` is a required field of the struct.
 fn symbol(doc: &Document, item: &OutlineItem) -> DocumentSymbol {
-    let range = doc.index.range(&doc.text, item.span);
-    let mut selection = doc.index.range(&doc.text, item.selection);
+    let range = to_proto::range(&doc.text, &doc.index, item.span);
+    let mut selection = to_proto::range(&doc.text, &doc.index, item.selection);
     // The selection must lie inside the range.
     if selection.start < range.start || selection.end > range.end {
         selection = range;

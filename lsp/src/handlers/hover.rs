@@ -3,16 +3,17 @@
 //! `srtr.toml`, the residual at that correction.
 
 use srtr_core::ide::hover::{self as core_hover, HoverContext, residual_markdown};
-use srtr_core::span::Span;
 use tower_lsp_server::ls_types::{Hover, HoverContents, MarkupContent, MarkupKind, Position};
 
+use crate::from_proto;
 use crate::position::LineIndex;
+use crate::to_proto;
 use crate::world::{MachineSnapshot, ProjectSnapshot, Selection, moment_at};
 
 pub fn machine(snapshot: &MachineSnapshot, position: Position) -> Option<Hover> {
     let doc = &snapshot.doc;
     let syntax = doc.machine.as_ref()?;
-    let offset = doc.index.offset(&doc.text, position);
+    let offset = from_proto::offset(&doc.text, &doc.index, position);
     let moment = snapshot.moment();
     let no_moment = snapshot.no_moment();
     let cx = HoverContext {
@@ -25,7 +26,7 @@ pub fn machine(snapshot: &MachineSnapshot, position: Position) -> Option<Hover> 
     let hover = core_hover::hover(&cx, offset)?;
     Some(markdown(
         hover.markdown,
-        Some(doc.index.range(&doc.text, hover.span)),
+        Some(to_proto::range(&doc.text, &doc.index, hover.span)),
     ))
 }
 
@@ -33,14 +34,12 @@ pub fn project(snapshot: &ProjectSnapshot, position: Position) -> Option<Hover> 
     let entry = &snapshot.entry;
     let session = entry.session()?;
     let index = LineIndex::new(&entry.source);
-    let offset = index.offset(&entry.source, position);
+    let offset = from_proto::offset(&entry.source, &index, position);
     let corrections = session.recorded_corrections();
-    let (correction, extent) = corrections
+    let correction = corrections
         .iter()
-        .enumerate()
-        .map(|(i, c)| (c, extent(&entry.source, corrections, i)))
-        .find(|(_, extent)| extent.start <= offset && offset <= extent.end)?;
-    let range = Some(index.range(&entry.source, extent));
+        .find(|c| c.extent.start <= offset && offset <= c.extent.end)?;
+    let range = Some(to_proto::range(&entry.source, &index, correction.extent));
     let Some((machine, repairability)) = snapshot.runnable() else {
         return Some(markdown(
             "The machine has errors; fix them to see the residual of this correction.".into(),
@@ -59,34 +58,6 @@ pub fn project(snapshot: &ProjectSnapshot, position: Position) -> Option<Hover> 
         ),
     };
     Some(markdown(text, range))
-}
-
-/// The text of correction `i`: from its start to the next correction or
-/// table, whichever comes first (the project keeps only the spans of the
-/// header or inline table and of each key).
-fn extent(source: &str, corrections: &[srtr_core::project::Correction], i: usize) -> Span {
-    let c = &corrections[i];
-    let start = c.span.start;
-    let fields = [
-        c.span.end,
-        c.trace_span.end,
-        c.t_span.end,
-        c.expect_span.end,
-    ];
-    let mut end = fields.into_iter().max().unwrap_or(start);
-    if let Some(next) = corrections
-        .get(i + 1)
-        .map(|n| n.span.start)
-        .filter(|n| *n > end)
-    {
-        end = next;
-    } else {
-        let rest = source.get(end..).unwrap_or("");
-        end += rest.find("\n[").unwrap_or(rest.len());
-    }
-    // Not the blank lines before whatever follows.
-    let text = source.get(start..end).unwrap_or("");
-    Span::new(start, start + text.trim_end().len())
 }
 
 fn markdown(value: String, range: Option<tower_lsp_server::ls_types::Range>) -> Hover {

@@ -8,7 +8,9 @@ use srtr_core::ide::navigate;
 use tower_lsp_server::jsonrpc;
 use tower_lsp_server::ls_types::{Position, PrepareRenameResponse, TextEdit, Uri, WorkspaceEdit};
 
+use crate::from_proto;
 use crate::position::LineIndex;
+use crate::to_proto;
 use crate::world::MachineSnapshot;
 
 pub fn prepare(
@@ -19,11 +21,11 @@ pub fn prepare(
     let Some(syntax) = &doc.machine else {
         return Ok(None);
     };
-    let offset = doc.index.offset(&doc.text, position);
+    let offset = from_proto::offset(&doc.text, &doc.index, position);
     match navigate::prepare_rename(&syntax.analysis, offset) {
-        Ok(span) => Ok(Some(PrepareRenameResponse::Range(
-            doc.index.range(&doc.text, span),
-        ))),
+        Ok(span) => Ok(Some(PrepareRenameResponse::Range(to_proto::range(
+            &doc.text, &doc.index, span,
+        )))),
         Err(error) => Err(jsonrpc::Error::invalid_params(error.0)),
     }
 }
@@ -37,7 +39,7 @@ pub fn rename(
     let Some(syntax) = &doc.machine else {
         return Ok(None);
     };
-    let offset = doc.index.offset(&doc.text, position);
+    let offset = from_proto::offset(&doc.text, &doc.index, position);
     let (symbol, edits) = navigate::rename(&syntax.analysis, &doc.text, offset, new_name)
         .map_err(|e| jsonrpc::Error::invalid_params(e.0))?;
     let mut changes: HashMap<Uri, Vec<TextEdit>> = HashMap::new();
@@ -45,7 +47,12 @@ pub fn rename(
         doc.uri.clone(),
         edits
             .iter()
-            .map(|e| TextEdit::new(doc.index.range(&doc.text, e.span), e.new_text.clone()))
+            .map(|e| {
+                TextEdit::new(
+                    to_proto::range(&doc.text, &doc.index, e.span),
+                    e.new_text.clone(),
+                )
+            })
             .collect(),
     );
     if let (Symbol::State(id), Some(project), Some(machine)) = (
@@ -62,7 +69,7 @@ pub fn rename(
             .filter(|c| &c.expect == old)
             .map(|c| {
                 TextEdit::new(
-                    index.range(&project.source, c.expect_span),
+                    to_proto::range(&project.source, &index, c.expect_span),
                     format!("\"{new_name}\""),
                 )
             })

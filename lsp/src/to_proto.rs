@@ -1,14 +1,22 @@
-//! Core's data as LSP types: diagnostics, edits, spans.
+//! Core's data as LSP types: spans as ranges, edits, diagnostics (the other
+//! way is [`crate::from_proto`]).
+
+use std::collections::HashMap;
 
 use srtr_core::diagnostic::{self, Code, Severity};
 use srtr_core::span::Span;
 use srtr_core::span::TextEdit as CoreEdit;
 use tower_lsp_server::ls_types::{
     Diagnostic, DiagnosticRelatedInformation, DiagnosticSeverity, DiagnosticTag, Location,
-    NumberOrString, Range, TextEdit, Uri,
+    NumberOrString, Range, TextEdit, Uri, WorkspaceEdit,
 };
 
 use crate::position::LineIndex;
+
+/// `span` of `text` (whose index is `index`) as an LSP range.
+pub fn range(text: &str, index: &LineIndex, span: Span) -> Range {
+    index.range(text, span)
+}
 
 /// A text with its line index, for converting spans.
 #[derive(Clone, Copy, Debug)]
@@ -19,7 +27,7 @@ pub struct Text<'a> {
 
 impl Text<'_> {
     pub fn range(&self, span: Span) -> Range {
-        self.index.range(self.text, span)
+        range(self.text, self.index, span)
     }
 
     pub fn edit(&self, edit: &CoreEdit) -> TextEdit {
@@ -70,5 +78,14 @@ pub fn diagnostic(uri: &Uri, text: Text<'_>, d: &diagnostic::Diagnostic) -> Diag
         related_information: (!related.is_empty()).then_some(related),
         tags,
         data: None,
+    }
+}
+
+/// `edits` of the document `uri` as a workspace edit.
+pub fn workspace_edit(uri: Uri, edits: Vec<TextEdit>) -> WorkspaceEdit {
+    WorkspaceEdit {
+        changes: Some(HashMap::from([(uri, edits)])),
+        document_changes: None,
+        change_annotations: None,
     }
 }

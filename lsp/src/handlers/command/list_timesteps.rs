@@ -1,0 +1,59 @@
+//! `srtr.listTimesteps`: the traces, corrections and timesteps a picker
+//! offers.
+
+use serde_json::{Value, json};
+
+use crate::world::MachineSnapshot;
+
+/// Traces whose every timestep is listed (with its recorded state).
+const LIST_LIMIT: usize = 2000;
+
+/// The traces, the corrections and the timesteps to pick from.
+pub fn run(snapshot: &MachineSnapshot) -> Value {
+    let Some(session) = snapshot.session() else {
+        return json!({ "traces": [], "corrections": [], "selected": null, "states": [] });
+    };
+    let states: Vec<String> = snapshot
+        .runnable()
+        .map(|(m, _)| m.states.iter().map(|s| s.name.clone()).collect())
+        .unwrap_or_default();
+    let traces: Vec<Value> = session
+        .trace_names()
+        .map(|name| {
+            let range = session.t_range(name);
+            let len = session.len(name);
+            // The timesteps the trace holds, not every t in its range: a
+            // sparse trace (nanosecond stamps as `t`) spans up to 2^64.
+            let timesteps: Option<Vec<Value>> = (len <= LIST_LIMIT).then(|| {
+                session
+                    .timesteps(name)
+                    .unwrap_or_default()
+                    .into_iter()
+                    .filter_map(|t| session.element(name, t).ok().flatten())
+                    .map(|e| json!({ "t": e.t, "state": e.state }))
+                    .collect()
+            });
+            json!({
+                "name": name,
+                "len": len,
+                "first": range.map(|r| r.0),
+                "last": range.map(|r| r.1),
+                "timesteps": timesteps,
+            })
+        })
+        .collect();
+    let corrections: Vec<Value> = session
+        .recorded_corrections()
+        .iter()
+        .map(|c| {
+            let recorded = session.element(&c.trace, c.t).ok().flatten().map(|e| e.state);
+            json!({ "trace": c.trace, "t": c.t, "expect": c.expect, "state": recorded, "note": c.note })
+        })
+        .collect();
+    json!({
+        "traces": traces,
+        "corrections": corrections,
+        "selected": snapshot.selection().map(|s| json!({ "trace": s.trace, "t": s.t })),
+        "states": states,
+    })
+}

@@ -1,0 +1,208 @@
+//! `workspace/executeCommand`, and the repair that the command and the
+//! code action both run, with `$/progress` and cancellation.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde_json::{Value, json};
+use tower_lsp_server::jsonrpc::{self, Result};
+use tower_lsp_server::ls_types::*;
+
+use super::Server;
+use crate::capabilities::command;
+use crate::document::Kind;
+use crate::handlers;
+use crate::world::{MachineSnapshot, Selection};
+
+impl Server {
+    /// `workspace/executeCommand`: finds the machine the command is about,
+    /// then runs the command's handler.
+    pub(super) async fn execute(&self, params: ExecuteCommandParams) -> Result<Option<Value>> {
+        let mut args = handlers::command::arguments(&params.arguments)?;
+        // Projects are known by their canonical path (links resolved).
+        args.project = args.project.as_deref().map(crate::paths::canonical);
+        // The machine the command is about: by URI, by project, or the
+        // only machine open.
+        let uri = match (&args.uri, &args.project) {
+            (Some(uri), _) => Some(uri.clone()),
+            (None, Some(project)) => self.read(|w| {
+                let entry = w.projects.get(project)?;
+                w.documents
+                    .values()
+                    .find(|d| d.canonical.as_deref().is_some_and(|p| entry.is_for(p)))
+                    .map(|d| d.uri.clone())
+            }),
+            (None, None) => self.read(|w| {
+                let mut machines = w.documents.values().filter(|d| d.kind == Kind::Machine);
+                match (machines.next(), machines.next()) {
+                    (Some(only), None) => Some(only.uri.clone()),
+                    _ => None,
+                }
+            }),
+        };
+        let snapshot = match &uri {
+            Some(uri) => self.machine(uri),
+            None => None,
+        };
+        let project_path = snapshot
+            .as_ref()
+            .and_then(|s| s.project.as_ref().map(|p| p.path.clone()))
+            .or_else(|| args.project.clone());
+        match params.command.as_str() {
+            command::SELECT_TIMESTEP => {
+                let Some(project) = project_path else {
+                    return Err(jsonrpc::Error::invalid_params(
+                        "say which machine: pass `uri` (an open .rsm) or `project`",
+                    ));
+                };
+                // Only a project the server has loaded: a selection is kept
+                // per project, and an arbitrary path must not add one.
+                if !self.read(|w| w.projects.contains_key(&project)) {
+                    return Err(jsonrpc::Error::invalid_params(format!(
+                        "no project `{}` is loaded: open a machine it names first",
+                        project.display()
+                    )));
+                }
+                if let (Some(trace), Some(t)) = (args.trace.clone(), args.t) {
+                    let selection = Selection { trace, t };
+                    if let Some(snapshot) = &snapshot {
+                        handlers::command::select_timestep::check(snapshot, &selection)?;
+                    }
+                    self.write(|w| w.selections.insert(project.clone(), selection));
+                    self.project_changed(&project).await;
+                }
+                let Some(snapshot) = uri.as_ref().and_then(|u| self.machine(u)) else {
+                    return Ok(None);
+                };
+                self.blocking("selectTimestep", move || {
+                    Some(handlers::command::select_timestep::status(&snapshot))
+                })
+                .await
+            }
+            command::LIST_TIMESTEPS => {
+                let Some(snapshot) = snapshot else {
+                    return Ok(None);
+                };
+                self.blocking("listTimesteps", move || {
+                    Some(handlers::command::list_timesteps::run(&snapshot))
+                })
+                .await
+            }
+            command::SHOW_RESIDUAL => {
+                let Some(snapshot) = snapshot else {
+                    return Ok(None);
+                };
+                self.blocking("showResidual", move || {
+                    Some(handlers::command::show_residual::run(&snapshot))
+                })
+                .await
+            }
+            command::REPAIR => {
+                let Some(snapshot) = snapshot else {
+                    return Ok(None);
+                };
+                let token = params.work_done_progress_params.work_done_token;
+                match self.repair_with_progress(snapshot, token).await? {
+                    Ok((edit, summary)) => {
+                        let applied = self.apply(edit).await;
+                        Ok(Some(json!({ "applied": applied, "summary": summary })))
+                    }
+                    Err(reason) => Err(jsonrpc::Error::invalid_params(reason)),
+                }
+            }
+            command::ADD_CORRECTION => {
+                let Some(snapshot) = snapshot else {
+                    return Ok(None);
+                };
+                let expect = args.expect.clone().ok_or_else(|| {
+                    jsonrpc::Error::invalid_params("`expect` (a state) is missing")
+                })?;
+                let mut snapshot = snapshot;
+                if let (Some(trace), Some(t)) = (args.trace.clone(), args.t) {
+                    snapshot.selection = Some(Selection { trace, t });
+                }
+                let edit = self
+                    .blocking("addCorrection", move || {
+                        handlers::command::add_correction::edit(&snapshot, &expect)
+                    })
+                    .await??;
+                Ok(Some(json!({ "applied": self.apply(edit).await })))
+            }
+            other => Err(jsonrpc::Error::invalid_params(format!(
+                "unknown command `{other}`; the commands are {}",
+                command::ALL.join(", ")
+            ))),
+        }
+    }
+
+    /// Sends `edit` to the client; whether it was applied.
+    pub(super) async fn apply(&self, edit: WorkspaceEdit) -> bool {
+        self.client
+            .apply_edit(edit)
+            .await
+            .map(|r| r.applied)
+            .unwrap_or(false)
+    }
+
+    fn progress_token(&self) -> ProgressToken {
+        let n = self.progress_tokens.fetch_add(1, Ordering::Relaxed);
+        NumberOrString::String(format!("srtr/repair/{n}"))
+    }
+
+    /// Runs the repair of `snapshot` off the main loop with `$/progress`.
+    pub(super) async fn repair_with_progress(
+        &self,
+        snapshot: MachineSnapshot,
+        token: Option<ProgressToken>,
+    ) -> Result<std::result::Result<(WorkspaceEdit, String), String>> {
+        let token = match token {
+            Some(token) => Some(token),
+            None if self.read(|w| w.client.work_done_progress) => {
+                let token = self.progress_token();
+                self.client
+                    .create_work_done_progress(token.clone())
+                    .await
+                    .ok()
+                    .map(|_| token)
+            }
+            None => None,
+        };
+        let progress = match token {
+            Some(token) => Some(
+                self.client
+                    .progress(token, "Repairing parameters")
+                    .with_message("solving")
+                    .begin()
+                    .await,
+            ),
+            None => None,
+        };
+        // Dropping this future (`$/cancelRequest`) sets the flag through
+        // the guard, and the solver stops at its next look.
+        let cancel = Arc::new(AtomicBool::new(false));
+        let _guard = CancelOnDrop(cancel.clone());
+        let result = self
+            .blocking("repair", move || {
+                handlers::command::repair::edit(&snapshot, Some(&cancel))
+            })
+            .await;
+        if let Some(progress) = progress {
+            let message = match &result {
+                Ok(Ok((_, summary))) => summary.clone(),
+                Ok(Err(reason)) => reason.clone(),
+                Err(error) => error.message.to_string(),
+            };
+            progress.finish_with_message(message).await;
+        }
+        result
+    }
+}
+
+/// Sets its flag when dropped: a cancelled request's work stops.
+struct CancelOnDrop(Arc<AtomicBool>);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}

@@ -1,0 +1,675 @@
+//! The `LanguageServer` implementation: takes snapshots of the [`World`],
+//! runs the handlers, publishes diagnostics.
+//!
+//! Every handler is either state-changing (document sync, watched files,
+//! selecting a timestep, the delta bookkeeping of semantic tokens) and
+//! takes the write lock briefly, or read-only and works on a snapshot taken
+//! under the read lock. No lock is held across an `.await`. Work that reads
+//! traces or runs the solver goes to `spawn_blocking`. Every handler runs
+//! guarded: a panic becomes an error response and a log line, and the
+//! server lives on.
+
+use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, PoisonError, RwLock};
+
+use serde_json::Value;
+use tower_lsp_server::jsonrpc::{self, Result};
+use tower_lsp_server::ls_types::*;
+use tower_lsp_server::{Client, LanguageServer};
+
+use crate::capabilities;
+use crate::document::{Document, Kind};
+use crate::handlers;
+
+mod command;
+mod project;
+use crate::world::{FileSnapshot, MachineSnapshot, Snapshot, World};
+
+pub struct Server {
+    client: Client,
+    world: RwLock<World>,
+    progress_tokens: AtomicU64,
+    /// Set by `shutdown`, read when the session ends.
+    shut_down: Arc<AtomicBool>,
+}
+
+impl std::fmt::Debug for Server {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Server").finish_non_exhaustive()
+    }
+}
+
+impl Server {
+    /// A server for `client`, which sets `shut_down` when asked to.
+    pub fn new(client: Client, shut_down: Arc<AtomicBool>) -> Server {
+        Server {
+            client,
+            world: RwLock::new(World::default()),
+            progress_tokens: AtomicU64::new(0),
+            shut_down,
+        }
+    }
+
+    fn read<T>(&self, f: impl FnOnce(&World) -> T) -> T {
+        f(&self.world.read().unwrap_or_else(PoisonError::into_inner))
+    }
+
+    fn write<T>(&self, f: impl FnOnce(&mut World) -> T) -> T {
+        f(&mut self.world.write().unwrap_or_else(PoisonError::into_inner))
+    }
+
+    /// Runs `f` here, turning a panic into an error response.
+    async fn guarded<T>(&self, name: &str, f: impl FnOnce() -> T) -> Result<T> {
+        match catch_unwind(AssertUnwindSafe(f)) {
+            Ok(value) => Ok(value),
+            Err(panic) => Err(self.panicked(name, panic_message(&*panic)).await),
+        }
+    }
+
+    /// Runs `f` on the blocking pool, turning a panic into an error.
+    async fn blocking<T: Send + 'static>(
+        &self,
+        name: &str,
+        f: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T> {
+        match tokio::task::spawn_blocking(f).await {
+            Ok(value) => Ok(value),
+            Err(error) if error.is_panic() => {
+                let panic = error.into_panic();
+                Err(self.panicked(name, panic_message(&*panic)).await)
+            }
+            Err(error) => Err(internal(error.to_string())),
+        }
+    }
+
+    async fn panicked(&self, name: &str, message: String) -> jsonrpc::Error {
+        let text = format!("srtr: the {name} handler failed (this is a bug): {message}");
+        self.client.log_message(MessageType::ERROR, &text).await;
+        internal(text)
+    }
+
+    async fn not_open(&self, uri: &Uri) {
+        self.client
+            .log_message(
+                MessageType::WARNING,
+                format!("srtr: a request for {} which is not open", uri.as_str()),
+            )
+            .await;
+    }
+
+    fn machine(&self, uri: &Uri) -> Option<MachineSnapshot> {
+        self.read(|w| w.machine_snapshot(uri))
+    }
+
+    fn document(&self, uri: &Uri) -> Option<Arc<Document>> {
+        self.read(|w| w.document(uri))
+    }
+
+    /// The snapshot a request on `uri` works on, taken under the read lock;
+    /// `None`, logged once, when the document is not open.
+    async fn take<S: Snapshot>(&self, uri: &Uri) -> Option<S> {
+        let snapshot = self.read(|w| S::take(w, uri));
+        if snapshot.is_none() && self.document(uri).is_none() {
+            self.not_open(uri).await;
+        }
+        snapshot
+    }
+
+    /// The one path of a read-only request on `uri`: the snapshot taken
+    /// under the read lock (see [`Server::take`]), then `f` on it on the
+    /// blocking pool, a panic turned into an error response.
+    async fn request<S: Snapshot, R: Send + 'static>(
+        &self,
+        name: &str,
+        uri: &Uri,
+        f: impl FnOnce(S) -> Result<Option<R>> + Send + 'static,
+    ) -> Result<Option<R>> {
+        let Some(snapshot) = self.take::<S>(uri).await else {
+            return Ok(None);
+        };
+        self.blocking(name, move || f(snapshot)).await?
+    }
+
+    /// Keeps `data` as the last tokens sent for `uri`, for deltas; its
+    /// result id.
+    fn keep_tokens(&self, uri: Uri, data: &[u32]) -> String {
+        self.write(|w| {
+            let id = w.next_result_id();
+            w.tokens.insert(uri, (id.clone(), data.to_vec()));
+            id
+        })
+    }
+}
+
+fn internal(message: String) -> jsonrpc::Error {
+    jsonrpc::Error {
+        code: jsonrpc::ErrorCode::InternalError,
+        message: message.into(),
+        data: None,
+    }
+}
+
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| (*s).to_owned())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic without a message".to_owned())
+}
+
+impl LanguageServer for Server {
+    async fn initialize(&self, params: InitializeParams) -> Result<InitializeResult> {
+        let support = capabilities::client_support(&params.capabilities);
+        let (repair, problems) = params
+            .initialization_options
+            .as_ref()
+            .and_then(|o| o.get("repair"))
+            .map(crate::world::editor_repair)
+            .unwrap_or_default();
+        self.write(|w| {
+            w.client = support;
+            w.editor_repair = repair;
+        });
+        for problem in problems {
+            self.client
+                .show_message(MessageType::WARNING, format!("srtr: {problem}"))
+                .await;
+        }
+        Ok(InitializeResult {
+            capabilities: capabilities::server_capabilities(),
+            server_info: Some(ServerInfo {
+                name: "srtr".to_owned(),
+                version: Some(env!("CARGO_PKG_VERSION").to_owned()),
+            }),
+            offset_encoding: None,
+        })
+    }
+
+    async fn initialized(&self, _: InitializedParams) {
+        if !self.read(|w| w.client.watch_files) {
+            return;
+        }
+        let watchers: Vec<FileSystemWatcher> = [
+            "**/srtr.toml",
+            "**/*.jsonl",
+            "**/*.ndjson",
+            "**/*.mcap",
+            "**/*.rsm",
+        ]
+        .iter()
+        .map(|glob| FileSystemWatcher {
+            glob_pattern: GlobPattern::String((*glob).to_owned()),
+            kind: None,
+        })
+        .collect();
+        let registration = Registration {
+            id: "srtr-watch".to_owned(),
+            method: "workspace/didChangeWatchedFiles".to_owned(),
+            register_options: serde_json::to_value(DidChangeWatchedFilesRegistrationOptions {
+                watchers,
+            })
+            .ok(),
+        };
+        let client = self.client.clone();
+        // Not awaited here: the client answers after this notification.
+        tokio::spawn(async move {
+            let _ = client.register_capability(vec![registration]).await;
+        });
+    }
+
+    async fn shutdown(&self) -> Result<()> {
+        self.write(|w| w.shutting_down = true);
+        self.shut_down.store(true, Ordering::SeqCst);
+        Ok(())
+    }
+
+    async fn did_open(&self, params: DidOpenTextDocumentParams) {
+        let item = params.text_document;
+        let uri = item.uri.clone();
+        let opened = self
+            .guarded("didOpen", || {
+                Arc::new(Document::open(
+                    item.uri,
+                    Some(&item.language_id),
+                    item.version,
+                    item.text,
+                ))
+            })
+            .await;
+        let Ok(doc) = opened else { return };
+        self.write(|w| w.documents.insert(uri.clone(), doc.clone()));
+        match (doc.kind, doc.path.clone()) {
+            (Kind::Machine, _) => {
+                self.publish_machine(&uri).await;
+                if let (Some(path), Some(canonical)) = (&doc.path, &doc.canonical) {
+                    self.discover_project(path, canonical).await;
+                    if let Some(project) = self.project_of_machine(&uri) {
+                        self.project_changed(&project).await;
+                    }
+                }
+            }
+            (Kind::Project, Some(path)) => {
+                self.reload_project(path.clone(), false).await;
+                self.project_changed(&path).await;
+            }
+            _ => {}
+        }
+    }
+
+    async fn did_change(&self, params: DidChangeTextDocumentParams) {
+        let uri = params.text_document.uri;
+        let version = params.text_document.version;
+        let Some(old) = self.document(&uri) else {
+            self.not_open(&uri).await;
+            return;
+        };
+        if version <= old.version {
+            return;
+        }
+        let changed = self
+            .guarded("didChange", || {
+                Arc::new(old.changed(version, &params.content_changes))
+            })
+            .await;
+        let Ok(doc) = changed else { return };
+        let stale = self.write(|w| {
+            // Another change may have landed first; keep the newest.
+            let newest = w
+                .documents
+                .get(&uri)
+                .is_none_or(|d| d.version < doc.version);
+            if newest {
+                w.documents.insert(uri.clone(), doc.clone());
+            }
+            !newest
+        });
+        if stale {
+            return;
+        }
+        match (doc.kind, doc.path.clone()) {
+            (Kind::Machine, _) => {
+                self.publish_machine(&uri).await;
+                if let Some(project) = self.project_of_machine(&uri) {
+                    self.publish_project(&project).await;
+                }
+            }
+            (Kind::Project, Some(path)) => {
+                self.reload_project(path.clone(), false).await;
+                self.project_changed(&path).await;
+            }
+            _ => {}
+        }
+    }
+
+    async fn did_save(&self, _: DidSaveTextDocumentParams) {}
+
+    async fn did_change_configuration(&self, params: DidChangeConfigurationParams) {
+        let Some(repair) = params.settings.get("srtr").and_then(|s| s.get("repair")) else {
+            return;
+        };
+        let (repair, problems) = crate::world::editor_repair(repair);
+        self.write(|w| w.editor_repair = repair);
+        for problem in problems {
+            self.client
+                .show_message(MessageType::WARNING, format!("srtr: {problem}"))
+                .await;
+        }
+    }
+
+    async fn did_close(&self, params: DidCloseTextDocumentParams) {
+        let uri = params.text_document.uri;
+        let closed = self.write(|w| {
+            w.tokens.remove(&uri);
+            w.documents.remove(&uri)
+        });
+        let Some(doc) = closed else { return };
+        match (doc.kind, doc.path.clone()) {
+            (Kind::Machine, _) => {
+                self.client.publish_diagnostics(uri, Vec::new(), None).await;
+            }
+            (Kind::Project, Some(path)) => {
+                // Back to the file on disk.
+                self.reload_project(path.clone(), false).await;
+                self.project_changed(&path).await;
+            }
+            _ => {}
+        }
+    }
+
+    async fn did_change_watched_files(&self, params: DidChangeWatchedFilesParams) {
+        let mut affected: Vec<(PathBuf, bool)> = Vec::new();
+        for change in params.changes {
+            let Some(path) = crate::from_proto::file_path(&change.uri) else {
+                continue;
+            };
+            let is_project = path
+                .file_name()
+                .is_some_and(|n| n == srtr_core::project::FILE_NAME);
+            let canonical = crate::paths::canonical(&path);
+            let projects: Vec<PathBuf> = self.read(|w| {
+                w.projects
+                    .values()
+                    .filter(|p| p.path == path || p.reads(&path, &canonical))
+                    .map(|p| p.path.clone())
+                    .collect()
+            });
+            if is_project && !projects.contains(&path) {
+                affected.push((path.clone(), false));
+            }
+            for project in projects {
+                let traces_changed = project != path;
+                affected.push((project, traces_changed));
+            }
+        }
+        affected.sort();
+        affected.dedup_by(|a, b| {
+            a.0 == b.0 && {
+                b.1 |= a.1;
+                true
+            }
+        });
+        for (path, traces_changed) in affected {
+            self.reload_project(path.clone(), traces_changed).await;
+            self.project_changed(&path).await;
+        }
+    }
+
+    async fn hover(&self, params: HoverParams) -> Result<Option<Hover>> {
+        let position = params.text_document_position_params;
+        let at = position.position;
+        self.request("hover", &position.text_document.uri, move |file| {
+            Ok(match file {
+                FileSnapshot::Machine(snapshot) => handlers::hover::machine(&snapshot, at),
+                FileSnapshot::Project(snapshot) => handlers::hover::project(&snapshot, at),
+            })
+        })
+        .await
+    }
+
+    async fn semantic_tokens_full(
+        &self,
+        params: SemanticTokensParams,
+    ) -> Result<Option<SemanticTokensResult>> {
+        let uri = params.text_document.uri;
+        let Some(data) = self
+            .request("semanticTokens", &uri, |doc: Arc<Document>| {
+                Ok(Some(handlers::semantic_tokens::encode(&doc, None)))
+            })
+            .await?
+        else {
+            return Ok(None);
+        };
+        let id = self.keep_tokens(uri, &data);
+        Ok(Some(SemanticTokensResult::Tokens(SemanticTokens {
+            result_id: Some(id),
+            data: handlers::semantic_tokens::to_tokens(&data),
+        })))
+    }
+
+    async fn semantic_tokens_full_delta(
+        &self,
+        params: SemanticTokensDeltaParams,
+    ) -> Result<Option<SemanticTokensFullDeltaResult>> {
+        let uri = params.text_document.uri;
+        let previous = self.read(|w| w.tokens.get(&uri).cloned());
+        let Some(data) = self
+            .request("semanticTokens", &uri, |doc: Arc<Document>| {
+                Ok(Some(handlers::semantic_tokens::encode(&doc, None)))
+            })
+            .await?
+        else {
+            return Ok(None);
+        };
+        let id = self.keep_tokens(uri, &data);
+        Ok(Some(match previous {
+            Some((previous_id, old)) if previous_id == params.previous_result_id => {
+                SemanticTokensFullDeltaResult::TokensDelta(SemanticTokensDelta {
+                    result_id: Some(id),
+                    edits: handlers::semantic_tokens::delta(&old, &data),
+                })
+            }
+            _ => SemanticTokensFullDeltaResult::Tokens(SemanticTokens {
+                result_id: Some(id),
+                data: handlers::semantic_tokens::to_tokens(&data),
+            }),
+        }))
+    }
+
+    async fn semantic_tokens_range(
+        &self,
+        params: SemanticTokensRangeParams,
+    ) -> Result<Option<SemanticTokensRangeResult>> {
+        let range = params.range;
+        self.request(
+            "semanticTokens",
+            &params.text_document.uri,
+            move |doc: Arc<Document>| {
+                let data = handlers::semantic_tokens::encode(&doc, Some(range));
+                Ok(Some(SemanticTokensRangeResult::Tokens(SemanticTokens {
+                    result_id: None,
+                    data: handlers::semantic_tokens::to_tokens(&data),
+                })))
+            },
+        )
+        .await
+    }
+
+    async fn code_action(&self, params: CodeActionParams) -> Result<Option<CodeActionResponse>> {
+        let range = params.range;
+        let Some((mut actions, snapshot)) = self
+            .request(
+                "codeAction",
+                &params.text_document.uri,
+                move |snapshot: MachineSnapshot| {
+                    Ok(Some((
+                        handlers::code_action::actions(&snapshot, range),
+                        snapshot,
+                    )))
+                },
+            )
+            .await?
+        else {
+            return Ok(None);
+        };
+        if !self.read(|w| w.client.resolve_edit) {
+            // This client cannot resolve edits later: compute the repair now.
+            let token = params.work_done_progress_params.work_done_token;
+            for action in &mut actions {
+                if let CodeActionOrCommand::CodeAction(action) = action
+                    && action.kind.as_ref().map(|k| k.as_str())
+                        == Some(handlers::code_action::REPAIR_KIND)
+                {
+                    match self
+                        .repair_with_progress(snapshot.clone(), token.clone())
+                        .await?
+                    {
+                        Ok((edit, _)) => action.edit = Some(edit),
+                        Err(reason) => action.disabled = Some(CodeActionDisabled { reason }),
+                    }
+                }
+            }
+        }
+        Ok(Some(actions))
+    }
+
+    async fn code_action_resolve(&self, mut action: CodeAction) -> Result<CodeAction> {
+        let is_repair =
+            action.kind.as_ref().map(|k| k.as_str()) == Some(handlers::code_action::REPAIR_KIND);
+        let data: Option<handlers::code_action::RepairData> = action
+            .data
+            .clone()
+            .and_then(|d| serde_json::from_value(d).ok());
+        let (true, Some(data), None) = (is_repair, data, &action.edit) else {
+            return Ok(action);
+        };
+        let Some(snapshot) = self.take::<MachineSnapshot>(&data.uri).await else {
+            return Ok(action);
+        };
+        match self.repair_with_progress(snapshot, None).await? {
+            Ok((edit, _)) => action.edit = Some(edit),
+            Err(reason) => {
+                self.client
+                    .show_message(MessageType::WARNING, format!("srtr: {reason}"))
+                    .await;
+                action.disabled = Some(CodeActionDisabled { reason });
+            }
+        }
+        Ok(action)
+    }
+
+    async fn code_lens(&self, params: CodeLensParams) -> Result<Option<Vec<CodeLens>>> {
+        self.request("codeLens", &params.text_document.uri, |file| {
+            Ok(Some(match file {
+                FileSnapshot::Machine(snapshot) => handlers::code_lens::machine(&snapshot),
+                FileSnapshot::Project(snapshot) => handlers::code_lens::project(&snapshot),
+            }))
+        })
+        .await
+    }
+
+    async fn inlay_hint(&self, params: InlayHintParams) -> Result<Option<Vec<InlayHint>>> {
+        let range = params.range;
+        self.request(
+            "inlayHint",
+            &params.text_document.uri,
+            move |snapshot: MachineSnapshot| {
+                Ok(Some(handlers::inlay_hint::inlay_hints(&snapshot, range)))
+            },
+        )
+        .await
+    }
+
+    async fn goto_definition(
+        &self,
+        params: GotoDefinitionParams,
+    ) -> Result<Option<GotoDefinitionResponse>> {
+        let position = params.text_document_position_params;
+        let at = position.position;
+        self.request(
+            "definition",
+            &position.text_document.uri,
+            move |doc: Arc<Document>| {
+                Ok(handlers::definition::definition(&doc, at).map(GotoDefinitionResponse::Scalar))
+            },
+        )
+        .await
+    }
+
+    async fn references(&self, params: ReferenceParams) -> Result<Option<Vec<Location>>> {
+        let position = params.text_document_position;
+        let (at, include) = (position.position, params.context.include_declaration);
+        self.request(
+            "references",
+            &position.text_document.uri,
+            move |doc: Arc<Document>| Ok(Some(handlers::references::references(&doc, at, include))),
+        )
+        .await
+    }
+
+    async fn prepare_rename(
+        &self,
+        params: TextDocumentPositionParams,
+    ) -> Result<Option<PrepareRenameResponse>> {
+        let at = params.position;
+        self.request(
+            "prepareRename",
+            &params.text_document.uri,
+            move |snapshot: MachineSnapshot| handlers::rename::prepare(&snapshot, at),
+        )
+        .await
+    }
+
+    async fn rename(&self, params: RenameParams) -> Result<Option<WorkspaceEdit>> {
+        let position = params.text_document_position;
+        let (at, new_name) = (position.position, params.new_name);
+        self.request(
+            "rename",
+            &position.text_document.uri,
+            move |snapshot: MachineSnapshot| handlers::rename::rename(&snapshot, at, &new_name),
+        )
+        .await
+    }
+
+    async fn document_symbol(
+        &self,
+        params: DocumentSymbolParams,
+    ) -> Result<Option<DocumentSymbolResponse>> {
+        self.request(
+            "documentSymbol",
+            &params.text_document.uri,
+            |doc: Arc<Document>| {
+                Ok(Some(DocumentSymbolResponse::Nested(
+                    handlers::document_symbol::document_symbols(&doc),
+                )))
+            },
+        )
+        .await
+    }
+
+    async fn folding_range(&self, params: FoldingRangeParams) -> Result<Option<Vec<FoldingRange>>> {
+        self.request(
+            "foldingRange",
+            &params.text_document.uri,
+            |doc: Arc<Document>| Ok(Some(handlers::folding_range::folding_ranges(&doc))),
+        )
+        .await
+    }
+
+    async fn formatting(&self, params: DocumentFormattingParams) -> Result<Option<Vec<TextEdit>>> {
+        self.request(
+            "formatting",
+            &params.text_document.uri,
+            |doc: Arc<Document>| handlers::formatting::formatting(&doc),
+        )
+        .await
+    }
+
+    async fn execute_command(&self, params: ExecuteCommandParams) -> Result<Option<Value>> {
+        self.execute(params).await
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use tower_lsp_server::LspService;
+    use tower_lsp_server::jsonrpc::ErrorCode;
+
+    use super::*;
+
+    #[tokio::test]
+    async fn a_panicking_handler_becomes_an_error_and_the_server_lives_on() {
+        let (service, socket) = LspService::new(|client| Server::new(client, Arc::default()));
+        // Take what the server sends (its log lines), as a client would.
+        let logs = tokio::spawn(futures::StreamExt::collect::<Vec<_>>(socket));
+        let server = service.inner();
+        let error = server
+            .guarded("hover", || -> u8 { panic!("boom") })
+            .await
+            .expect_err("the panic is an error");
+        assert_eq!(error.code, ErrorCode::InternalError);
+        assert_eq!(
+            error.message,
+            "srtr: the hover handler failed (this is a bug): boom"
+        );
+        let error = server
+            .blocking("repair", || -> u8 { panic!("bang {}", 1) })
+            .await
+            .expect_err("the panic is an error");
+        assert_eq!(
+            error.message,
+            "srtr: the repair handler failed (this is a bug): bang 1"
+        );
+        // A poisoned lock does not stop later handlers.
+        let _ = catch_unwind(AssertUnwindSafe(|| {
+            server.write(|_| panic!("while writing"));
+        }));
+        assert_eq!(server.read(|w| w.documents.len()), 0);
+        assert_eq!(server.guarded("x", || 7).await.ok(), Some(7));
+        drop(service);
+        let logs = logs.await.expect("collects");
+        let text = format!("{logs:?}");
+        assert!(text.contains("the hover handler failed"), "{text}");
+    }
+}

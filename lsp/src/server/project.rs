@@ -1,0 +1,148 @@
+//! The projects' life: finding a machine's project, (re)loading it off the
+//! lock (only the newest reload is kept), and publishing what depends on
+//! it.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use tower_lsp_server::ls_types::Uri;
+
+use super::Server;
+use crate::handlers;
+use crate::world::ProjectEntry;
+
+impl Server {
+    /// (Re)reads the project file at `path` (the editor's text if open),
+    /// keeping the open traces unless `traces_changed`.
+    pub(super) async fn reload_project(&self, path: PathBuf, traces_changed: bool) {
+        let canonical = crate::paths::canonical(&path);
+        let (text, previous, generation) = self.write(|w| {
+            let generation = w.project_generations.entry(path.clone()).or_default();
+            *generation += 1;
+            let generation = *generation;
+            (
+                w.document_at(&canonical)
+                    .map(|d| (d.text.clone(), d.version)),
+                w.projects.get(&path).cloned(),
+                generation,
+            )
+        });
+        let load_path = path.clone();
+        let entry = self
+            .blocking("project", move || {
+                let reuse = if traces_changed {
+                    None
+                } else {
+                    previous.as_ref().and_then(|p| p.session())
+                };
+                ProjectEntry::load(&load_path, text, reuse)
+            })
+            .await;
+        if let Ok(entry) = entry {
+            self.write(|w| {
+                // A later reload started since: its result is the one to keep.
+                if w.project_generations.get(&path) != Some(&generation) {
+                    return;
+                }
+                w.projects.insert(path.clone(), Arc::new(entry));
+                // A selection the project no longer has goes back to the default.
+                if let Some(selection) = w.selections.get(&path).cloned() {
+                    let keep = w.projects[&path].session().is_some_and(|s| {
+                        matches!(s.element(&selection.trace, selection.t), Ok(Some(_)))
+                    });
+                    if !keep {
+                        w.selections.remove(&path);
+                    }
+                }
+            });
+        }
+    }
+
+    /// Finds and loads the project of the machine at `path` (as the client
+    /// names it; `canonical` with links resolved), if not loaded.
+    pub(super) async fn discover_project(&self, path: &Path, canonical: &Path) {
+        if self.read(|w| w.project_of(canonical).is_some()) {
+            return;
+        }
+        let start = path.to_owned();
+        let found = self
+            .blocking("project", move || srtr_core::project::find(&start))
+            .await
+            .ok()
+            .flatten();
+        if let Some(toml) = found
+            && !self.read(|w| w.projects.contains_key(&toml))
+        {
+            self.reload_project(toml, true).await;
+        }
+    }
+
+    pub(super) async fn publish_machine(&self, uri: &Uri) {
+        let Some(doc) = self.document(uri) else {
+            return;
+        };
+        if let Ok(diagnostics) = self
+            .guarded("diagnostics", || handlers::diagnostics::machine(&doc))
+            .await
+        {
+            self.client
+                .publish_diagnostics(uri.clone(), diagnostics, Some(doc.version))
+                .await;
+        }
+    }
+
+    pub(super) async fn publish_project(&self, path: &Path) {
+        let Some((snapshot, publish)) = self.write(|w| {
+            let snapshot = w.project_snapshot(path)?;
+            let publish = w.project_publishes.entry(path.to_owned()).or_default();
+            *publish += 1;
+            Some((snapshot, *publish))
+        }) else {
+            return;
+        };
+        let Some(uri) = Uri::from_file_path(path) else {
+            return;
+        };
+        // The version the entry was read from, not the document's newest.
+        let version = snapshot.entry.version;
+        let for_uri = uri.clone();
+        if let Ok(diagnostics) = self
+            .blocking("diagnostics", move || {
+                handlers::diagnostics::project(&for_uri, &snapshot)
+            })
+            .await
+            && self.read(|w| w.project_publishes.get(path) == Some(&publish))
+        {
+            self.client
+                .publish_diagnostics(uri, diagnostics, version)
+                .await;
+        }
+    }
+
+    /// The project file of the machine `uri`.
+    pub(super) fn project_of_machine(&self, uri: &Uri) -> Option<PathBuf> {
+        self.machine(uri)?.project.map(|p| p.path.clone())
+    }
+
+    /// Asks the client to ask again for what depends on the selection.
+    pub(super) async fn refresh(&self) {
+        let (support, shutting_down) = self.read(|w| (w.client, w.shutting_down));
+        if shutting_down {
+            return;
+        }
+        if support.code_lens_refresh {
+            let _ = self.client.code_lens_refresh().await;
+        }
+        if support.inlay_hint_refresh {
+            let _ = self.client.inlay_hint_refresh().await;
+        }
+    }
+
+    /// Everything that depends on the project at `path` changed: its own
+    /// diagnostics, and the lenses and hints of its machine (whose
+    /// diagnostics depend on the machine's text alone).
+    pub(super) async fn project_changed(&self, path: &Path) {
+        self.publish_project(path).await;
+        self.refresh().await;
+    }
+}
