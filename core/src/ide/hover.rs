@@ -14,7 +14,7 @@ use super::moment::{Moment, show_value};
 use super::navigate::occurrence_at;
 use crate::check::{Analysis, Symbol};
 use crate::eval::Value;
-use crate::machine::{Expr, ExprKind, Machine, StateId, Stmt};
+use crate::machine::{Expr, ExprKind, Machine, Slot, StateId, Stmt};
 use crate::number::format_number;
 use crate::repairability::{Repairabilities, Repairability};
 use crate::span::Span;
@@ -118,6 +118,14 @@ fn symbol(cx: &HoverContext<'_>, machine: &Machine, symbol: Symbol) -> String {
             None => format!("At {} t={}: not evaluated", moment.trace, moment.t),
         })
     };
+    // The element the moment is bound to, when it binds.
+    let bound = || cx.moment.and_then(|m| m.env.as_ref().ok());
+    // An input's or var's declaration, docs and value at the moment.
+    let slot = |out: &mut Vec<String>, keyword: &str, slot: &Slot, value: Option<Value>| {
+        out.push(code(&format!("{keyword} {}: {}", slot.name, slot.ty)));
+        out.extend(slot.docs.clone());
+        out.extend(moment_value(value));
+    };
     let mut out = Vec::new();
     match symbol {
         Symbol::Machine => {
@@ -160,24 +168,12 @@ fn symbol(cx: &HoverContext<'_>, machine: &Machine, symbol: Symbol) -> String {
             }
         }
         Symbol::Input(id) => {
-            let slot = &machine.inputs[id.index()];
-            out.push(code(&format!("input {}: {}", slot.name, slot.ty)));
-            out.extend(slot.docs.clone());
-            let value = cx
-                .moment
-                .and_then(|m| m.env.as_ref().ok())
-                .map(|e| e.inputs[id.index()]);
-            out.extend(moment_value(value));
+            let value = bound().map(|env| env.inputs[id.index()]);
+            slot(&mut out, "input", &machine.inputs[id.index()], value);
         }
         Symbol::Var(id) => {
-            let slot = &machine.vars[id.index()];
-            out.push(code(&format!("var {}: {}", slot.name, slot.ty)));
-            out.extend(slot.docs.clone());
-            let value = cx
-                .moment
-                .and_then(|m| m.env.as_ref().ok())
-                .map(|e| e.vars[id.index()]);
-            out.extend(moment_value(value));
+            let value = bound().map(|env| env.vars[id.index()]);
+            slot(&mut out, "var", &machine.vars[id.index()], value);
         }
         Symbol::Let(id) => {
             let binding = &machine.lets[id.index()];

@@ -71,30 +71,29 @@ impl Server {
                     self.write(|w| w.selections.insert(project.clone(), selection));
                     self.project_changed(&project).await;
                 }
-                let Some(snapshot) = uri.as_ref().and_then(|u| self.machine(u)) else {
-                    return Ok(None);
-                };
-                self.blocking("selectTimestep", move || {
-                    Some(handlers::command::select_timestep::status(&snapshot))
-                })
+                // Taken again: the selection has changed.
+                let snapshot = uri.as_ref().and_then(|u| self.machine(u));
+                self.read_only(
+                    "selectTimestep",
+                    snapshot,
+                    handlers::command::select_timestep::status,
+                )
                 .await
             }
             command::LIST_TIMESTEPS => {
-                let Some(snapshot) = snapshot else {
-                    return Ok(None);
-                };
-                self.blocking("listTimesteps", move || {
-                    Some(handlers::command::list_timesteps::run(&snapshot))
-                })
+                self.read_only(
+                    "listTimesteps",
+                    snapshot,
+                    handlers::command::list_timesteps::run,
+                )
                 .await
             }
             command::SHOW_RESIDUAL => {
-                let Some(snapshot) = snapshot else {
-                    return Ok(None);
-                };
-                self.blocking("showResidual", move || {
-                    Some(handlers::command::show_residual::run(&snapshot))
-                })
+                self.read_only(
+                    "showResidual",
+                    snapshot,
+                    handlers::command::show_residual::run,
+                )
                 .await
             }
             command::REPAIR => {
@@ -133,6 +132,20 @@ impl Server {
                 command::ALL.join(", ")
             ))),
         }
+    }
+
+    /// A command that only reads: `answer` of the machine's snapshot, off
+    /// the loop; nothing when no machine is open to answer about.
+    async fn read_only(
+        &self,
+        name: &str,
+        snapshot: Option<MachineSnapshot>,
+        answer: fn(&MachineSnapshot) -> Value,
+    ) -> Result<Option<Value>> {
+        let Some(snapshot) = snapshot else {
+            return Ok(None);
+        };
+        self.blocking(name, move || Some(answer(&snapshot))).await
     }
 
     /// Sends `edit` to the client; whether it was applied.

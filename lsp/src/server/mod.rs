@@ -132,14 +132,23 @@ impl Server {
         self.blocking(name, move || f(snapshot)).await?
     }
 
-    /// Keeps `data` as the last tokens sent for `uri`, for deltas; its
-    /// result id.
-    fn keep_tokens(&self, uri: Uri, data: &[u32]) -> String {
-        self.write(|w| {
+    /// The semantic tokens of the whole document `uri`, kept as the last
+    /// sent (for deltas), with their result id.
+    async fn whole_tokens(&self, uri: Uri) -> Result<Option<(String, Vec<u32>)>> {
+        let Some(data) = self
+            .request("semanticTokens", &uri, |doc: Arc<Document>| {
+                Ok(Some(handlers::semantic_tokens::encode(&doc, None)))
+            })
+            .await?
+        else {
+            return Ok(None);
+        };
+        let id = self.write(|w| {
             let id = w.next_result_id();
-            w.tokens.insert(uri, (id.clone(), data.to_vec()));
+            w.tokens.insert(uri, (id.clone(), data.clone()));
             id
-        })
+        });
+        Ok(Some((id, data)))
     }
 }
 
@@ -250,10 +259,7 @@ impl LanguageServer for Server {
                     }
                 }
             }
-            (Kind::Project, Some(path)) => {
-                self.reload_project(path.clone(), false).await;
-                self.project_changed(&path).await;
-            }
+            (Kind::Project, Some(path)) => self.project_edited(path).await,
             _ => {}
         }
     }
@@ -295,10 +301,7 @@ impl LanguageServer for Server {
                     self.publish_project(&project).await;
                 }
             }
-            (Kind::Project, Some(path)) => {
-                self.reload_project(path.clone(), false).await;
-                self.project_changed(&path).await;
-            }
+            (Kind::Project, Some(path)) => self.project_edited(path).await,
             _ => {}
         }
     }
@@ -329,11 +332,8 @@ impl LanguageServer for Server {
             (Kind::Machine, _) => {
                 self.client.publish_diagnostics(uri, Vec::new(), None).await;
             }
-            (Kind::Project, Some(path)) => {
-                // Back to the file on disk.
-                self.reload_project(path.clone(), false).await;
-                self.project_changed(&path).await;
-            }
+            // Back to the file on disk.
+            (Kind::Project, Some(path)) => self.project_edited(path).await,
             _ => {}
         }
     }
@@ -392,16 +392,9 @@ impl LanguageServer for Server {
         &self,
         params: SemanticTokensParams,
     ) -> Result<Option<SemanticTokensResult>> {
-        let uri = params.text_document.uri;
-        let Some(data) = self
-            .request("semanticTokens", &uri, |doc: Arc<Document>| {
-                Ok(Some(handlers::semantic_tokens::encode(&doc, None)))
-            })
-            .await?
-        else {
+        let Some((id, data)) = self.whole_tokens(params.text_document.uri).await? else {
             return Ok(None);
         };
-        let id = self.keep_tokens(uri, &data);
         Ok(Some(SemanticTokensResult::Tokens(SemanticTokens {
             result_id: Some(id),
             data: handlers::semantic_tokens::to_tokens(&data),
@@ -414,15 +407,9 @@ impl LanguageServer for Server {
     ) -> Result<Option<SemanticTokensFullDeltaResult>> {
         let uri = params.text_document.uri;
         let previous = self.read(|w| w.tokens.get(&uri).cloned());
-        let Some(data) = self
-            .request("semanticTokens", &uri, |doc: Arc<Document>| {
-                Ok(Some(handlers::semantic_tokens::encode(&doc, None)))
-            })
-            .await?
-        else {
+        let Some((id, data)) = self.whole_tokens(uri).await? else {
             return Ok(None);
         };
-        let id = self.keep_tokens(uri, &data);
         Ok(Some(match previous {
             Some((previous_id, old)) if previous_id == params.previous_result_id => {
                 SemanticTokensFullDeltaResult::TokensDelta(SemanticTokensDelta {

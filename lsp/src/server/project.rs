@@ -138,6 +138,13 @@ impl Server {
         }
     }
 
+    /// The text of the project file at `path` changed (opened, edited,
+    /// closed): read it again, keeping its traces open.
+    pub(super) async fn project_edited(&self, path: PathBuf) {
+        self.reload_project(path.clone(), false).await;
+        self.project_changed(&path).await;
+    }
+
     /// Everything that depends on the project at `path` changed: its own
     /// diagnostics, and the lenses and hints of its machine (whose
     /// diagnostics depend on the machine's text alone).

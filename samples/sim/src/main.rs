@@ -43,6 +43,17 @@ struct Common {
     format: Format,
 }
 
+impl Common {
+    /// The experiment's configuration at this size and seed.
+    fn config<C>(&self, quick: fn(u64) -> C, full: fn(u64) -> C) -> C {
+        if self.quick {
+            quick(self.seed)
+        } else {
+            full(self.seed)
+        }
+    }
+}
+
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Table 2: baseline versus repaired success rates per machine.
@@ -157,11 +168,7 @@ fn run(command: Command) -> Result<(), String> {
             corrections,
             scenarios,
         } => {
-            let mut config = if common.quick {
-                Table2Config::quick(common.seed)
-            } else {
-                Table2Config::full(common.seed)
-            };
+            let mut config = common.config(Table2Config::quick, Table2Config::full);
             config.corrections = corrections;
             if let Some(n) = scenarios {
                 config.scenarios = n;
@@ -223,11 +230,10 @@ fn run(command: Command) -> Result<(), String> {
             Ok(())
         }
         Command::Fig8 { common, out } => {
-            let config = if common.quick {
-                experiments::Fig8Config::quick(common.seed)
-            } else {
-                experiments::Fig8Config::full(common.seed)
-            };
+            let config = common.config(
+                experiments::Fig8Config::quick,
+                experiments::Fig8Config::full,
+            );
             let json = common.format == Format::Json;
             let fig = experiments::fig8(&config, Progress::new(json)).map_err(|e| e.to_string())?;
             create_parent(&out)?;
@@ -254,11 +260,10 @@ fn run(command: Command) -> Result<(), String> {
             subsets,
             scenarios,
         } => {
-            let mut config = if common.quick {
-                experiments::Fig7Config::quick(common.seed)
-            } else {
-                experiments::Fig7Config::full(common.seed)
-            };
+            let mut config = common.config(
+                experiments::Fig7Config::quick,
+                experiments::Fig7Config::full,
+            );
             if let Some(n) = subsets {
                 config.subsets = n;
             }
@@ -302,11 +307,10 @@ fn run(command: Command) -> Result<(), String> {
             levels,
             scenarios,
         } => {
-            let mut config = if common.quick {
-                experiments::Table1Config::quick(common.seed)
-            } else {
-                experiments::Table1Config::full(common.seed)
-            };
+            let mut config = common.config(
+                experiments::Table1Config::quick,
+                experiments::Table1Config::full,
+            );
             if let Some(n) = levels {
                 config.levels = n;
             }
