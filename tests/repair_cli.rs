@@ -474,7 +474,10 @@ fn a_correction_that_already_holds_is_not_broken_for_a_cheaper_one() {
 #[test]
 fn bad_correction_arguments_are_usage_errors() {
     for (spec, message) in [
-        ("run1:42=KICK", "has no element at t=42 (it has t = 0..=8)"),
+        (
+            "run1:42=KICK",
+            "has no element at t=42 (it has t = 0..=8; nearest: t=8)",
+        ),
         ("run1:5=KIKC", "`KIKC` is not a state of `Attacker`"),
         (
             "run2:5=KICK",
@@ -933,8 +936,10 @@ fn residual_at_a_missing_timestep_names_the_range() {
     assert_status(&output, 2);
     let err = stderr(&output);
     assert!(err.contains("samples/fig3/traces/run1.jsonl"), "{err}");
-    assert!(err.contains("no element at t=42"), "{err}");
-    assert!(err.contains("t = 0..=8"), "{err}");
+    assert!(
+        err.contains("trace `run1` has no element at t=42 (it has t = 0..=8; nearest: t=8)"),
+        "{err}"
+    );
     assert!(stdout(&output).is_empty(), "{}", both(&output));
 }
 

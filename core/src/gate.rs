@@ -132,5 +132,36 @@ mod tests {
             "correction violated: at run1 t=5 the machine returns `GOTO`, not `KICK`"
         );
         assert_eq!(&check.source[d.span.range()], "\"KICK\"");
+        assert_eq!(
+            d.notes.last().map(String::as_str),
+            Some("the current parameters break it; `srtr repair` looks for values that satisfy it")
+        );
+    }
+
+    #[test]
+    fn a_correction_no_repair_can_satisfy_says_so() {
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let fig3 = Path::new(env!("CARGO_MANIFEST_DIR")).join("../samples/fig3");
+        std::fs::copy(fig3.join("attacker.rsm"), dir.path().join("attacker.rsm")).expect("copies");
+        std::fs::create_dir(dir.path().join("traces")).expect("a folder");
+        std::fs::copy(
+            fig3.join("traces/run1.jsonl"),
+            dir.path().join("traces/run1.jsonl"),
+        )
+        .expect("copies");
+        // At t=0 the machine is in START, which always goes to GOTO.
+        std::fs::write(
+            dir.path().join("srtr.toml"),
+            "machine = \"attacker.rsm\"\n\n[traces]\nrun1 = \"traces/run1.jsonl\"\n\n[[corrections]]\ntrace = \"run1\"\nt = 0\nexpect = \"KICK\"\n",
+        )
+        .expect("writes");
+        let check = check_project(&dir.path().join("srtr.toml"));
+        assert_eq!(check.diagnostics.len(), 1, "{:?}", check.diagnostics);
+        assert_eq!(
+            check.diagnostics[0].notes,
+            [
+                "no values of the repairable parameters make the machine return `KICK` here: it can return only `GOTO`"
+            ]
+        );
     }
 }

@@ -10,6 +10,7 @@ use crate::eval;
 use crate::machine::Machine;
 use crate::project::{ProjectError, Timestep};
 use crate::span::Span;
+use crate::{repairability, residual};
 
 impl Session {
     /// The project's problems and violated corrections against `machine`
@@ -54,6 +55,8 @@ impl Session {
         }
         let broken: Vec<Span> = diagnostics.iter().map(|d| d.span).collect();
         let params = machine.param_values();
+        // For a violated correction only: whether a repair could satisfy it.
+        let mut repairability = None;
         let mut evaluated = 0;
         for correction in &project.corrections {
             let spans = [
@@ -68,9 +71,10 @@ impl Session {
                 continue;
             };
             let at = format!("{} t={}", correction.trace, correction.t);
-            let result = match self.env(machine, &correction.trace, correction.t) {
-                Ok(env) => eval::next_state(machine, &params, &env).map_err(ElementProblem::Eval),
-                Err(problem) => Err(problem),
+            let env = self.env(machine, &correction.trace, correction.t);
+            let result = match &env {
+                Ok(env) => eval::next_state(machine, &params, env).map_err(ElementProblem::Eval),
+                Err(problem) => Err(problem.clone()),
             };
             evaluated += 1;
             match result {
@@ -93,9 +97,27 @@ impl Session {
                     if let Some(note) = &correction.note {
                         d = d.with_note(format!("the correction says: {note}"));
                     }
-                    diagnostics.push(d.with_note(
-                        "the current parameters break it; `srtr repair` finds values that satisfy it",
-                    ));
+                    let repairability =
+                        repairability.get_or_insert_with(|| repairability::analyze(machine));
+                    let can_return = env.as_ref().ok().and_then(|env| {
+                        let symbolic = |id| repairability.is_repairable(id);
+                        residual::residual(machine, &params, &symbolic, env).ok()
+                    });
+                    diagnostics.push(d.with_note(match can_return {
+                        Some(residual) if !residual.returnable_states().contains(&expected) => {
+                            let states: Vec<String> = residual
+                                .returnable_states()
+                                .iter()
+                                .map(|&s| format!("`{}`", machine.state(s).name))
+                                .collect();
+                            format!(
+                                "no values of the repairable parameters make the machine return `{}` here: it can return only {}",
+                                correction.expect,
+                                states.join(", ")
+                            )
+                        }
+                        _ => "the current parameters break it; `srtr repair` looks for values that satisfy it".to_owned(),
+                    }));
                 }
                 Err(ElementProblem::Trace(error)) => {
                     let mut error = error;

@@ -240,11 +240,10 @@ impl Session {
             Err(error) => return Err(LoadError::Trace(error)),
         };
         if !present {
+            let message = self.no_element(&trace, spec.t).map_err(LoadError::Trace)?;
             return Err(LoadError::Usage(format!(
-                "trace `{trace}` ({}) has no element at t={} (it has {})",
+                "trace `{trace}` ({}) {message}",
                 open.path.display(),
-                spec.t,
-                self.range_text(&trace),
             )));
         }
         if machine.state_named(&spec.expect).is_none() {
@@ -433,9 +432,32 @@ impl Session {
                     .map(PathBuf::from)
                     .unwrap_or_default(),
                 line: None,
-                message: format!("trace `{trace}` has no element at t={t}"),
+                message: format!(
+                    "trace `{trace}` {}",
+                    self.no_element(trace, t).map_err(ElementProblem::Trace)?
+                ),
             })),
         }
+    }
+
+    /// What to say when trace `trace` has no element at `t` (after its
+    /// name): the range it has and the timesteps nearest to `t`.
+    pub fn no_element(&self, trace: &str, t: u64) -> Result<String, TraceError> {
+        let (below, above) = self.nearest(trace, t)?;
+        let nearest: Vec<String> = [below, above]
+            .into_iter()
+            .flatten()
+            .map(|t| format!("t={t}"))
+            .collect();
+        Ok(format!(
+            "has no element at t={t} (it has {}{})",
+            self.range_text(trace),
+            if nearest.is_empty() {
+                String::new()
+            } else {
+                format!("; nearest: {}", nearest.join(", "))
+            }
+        ))
     }
 
     /// Every correction bound to its element, for a repair; the first that

@@ -184,25 +184,12 @@ impl Opened {
         let Some(path) = self.session.trace_path(trace) else {
             return LoadError::Usage(format!("no trace `{trace}`"));
         };
-        let (below, above) = match self.session.nearest(trace, t) {
-            Ok(nearest) => nearest,
-            Err(error) => return LoadError::Trace(error),
-        };
-        let nearest: Vec<String> = [below, above]
-            .into_iter()
-            .flatten()
-            .map(|t| format!("t={t}"))
-            .collect();
-        LoadError::Usage(format!(
-            "{}: no element at t={t} (the trace has {}{})",
-            path.display(),
-            self.session.range_text(trace),
-            if nearest.is_empty() {
-                String::new()
-            } else {
-                format!("; nearest: {}", nearest.join(", "))
+        match self.session.no_element(trace, t) {
+            Ok(message) => {
+                LoadError::Usage(format!("{}: trace `{trace}` {message}", path.display()))
             }
-        ))
+            Err(error) => LoadError::Trace(error),
+        }
     }
 
     /// Every correction, bound to its element.
