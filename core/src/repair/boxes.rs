@@ -15,9 +15,7 @@
 //! every interval is closed and the optimum is attained. Tests compare the
 //! result with exhaustive enumeration and with Z3.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
-
+use super::budget::Budget;
 use super::formula::{Cmp, Formula};
 use super::problem::{Problem, Solution, SolveError};
 use crate::machine::ParamId;
@@ -232,13 +230,12 @@ fn clip(problem: &Problem, b: &mut Bx) -> bool {
     true
 }
 
-/// Solves the problem exactly (or returns the best found when `deadline`
-/// passes, with `Err(Timeout)`).
+/// Solves the problem exactly (or returns the best found when the budget
+/// is spent, with `Err(Timeout)`).
 pub(crate) fn solve(
     problem: &Problem,
     corrections: &[Vec<Bx>],
-    deadline: Instant,
-    cancel: Option<&AtomicBool>,
+    budget: Budget<'_>,
 ) -> Result<Solution, SolveError> {
     let dims = problem.params.len();
     // Group the dimensions that corrections link.
@@ -298,7 +295,7 @@ pub(crate) fn solve(
         if members.is_empty() {
             continue;
         }
-        let mut search = Search::new(problem, corrections, group, members, deadline, cancel);
+        let mut search = Search::new(problem, corrections, group, members, budget);
         search.run();
         timed_out |= search.timed_out;
         for &d in group {
@@ -443,9 +440,7 @@ struct Search<'a> {
     best: f64,
     best_assign: Vec<f64>,
     assign: Vec<f64>,
-    deadline: Instant,
-    /// Set by the caller to stop the search as a timeout would.
-    cancel: Option<&'a AtomicBool>,
+    budget: Budget<'a>,
     nodes: u64,
     timed_out: bool,
     /// The last two dimensions' candidates, for [`Search::plane`].
@@ -545,8 +540,7 @@ impl<'a> Search<'a> {
         corrections: &'a [Vec<Bx>],
         group: &[usize],
         members: &'a [usize],
-        deadline: Instant,
-        cancel: Option<&'a AtomicBool>,
+        budget: Budget<'a>,
     ) -> Self {
         let dims = problem.params.len();
         // Branch on the dimensions with the fewest candidates; the plane
@@ -597,8 +591,7 @@ impl<'a> Search<'a> {
             best: f64::INFINITY,
             best_assign: vec![0.0; dims],
             assign: vec![0.0; dims],
-            deadline,
-            cancel,
+            budget,
             nodes: 0,
             timed_out: false,
         }
@@ -635,9 +628,7 @@ impl<'a> Search<'a> {
     fn node(&mut self, level: usize, cost: f64, violated: usize, active: Vec<Active>) -> f64 {
         self.nodes += 1;
         // The flag costs nothing to read; the clock is read every 64 nodes.
-        if self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
-            || (self.nodes.is_multiple_of(64) && Instant::now() > self.deadline)
-        {
+        if self.budget.cancelled() || (self.nodes.is_multiple_of(64) && self.budget.spent()) {
             self.timed_out = true;
         }
         let h = self.problem.penalty;
@@ -969,8 +960,10 @@ impl<'a> Search<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::repair::problem::ProblemParam;
+    use std::sync::atomic::AtomicBool;
     use std::time::Duration;
+
+    use crate::repair::problem::ProblemParam;
 
     /// A fixed stream of numbers (xorshift64*).
     struct Rng(u64);
@@ -1080,8 +1073,8 @@ mod tests {
         let mut rng = Rng(0x1234_5678_9abc_def1);
         for case in 0..3000 {
             let (problem, corrections) = random_problem(&mut rng);
-            let far = Instant::now() + Duration::from_secs(60);
-            let found = solve(&problem, &corrections, far, None).expect("no timeout");
+            let far = Budget::new(Duration::from_secs(60), None);
+            let found = solve(&problem, &corrections, far).expect("no timeout");
             let expected = brute_force(&problem, &corrections);
             assert!(
                 (found.objective - expected).abs() < 1e-9,
@@ -1095,11 +1088,11 @@ mod tests {
     fn a_cancelled_search_stops_like_a_timeout() {
         let mut rng = Rng(0x0bad_cafe_f00d_0001);
         let cancel = AtomicBool::new(true);
-        let far = Instant::now() + Duration::from_secs(60);
+        let far = Duration::from_secs(60);
         let mut searched = 0;
         for _ in 0..200 {
             let (problem, corrections) = random_problem(&mut rng);
-            if let Ok(found) = solve(&problem, &corrections, far, Some(&cancel)) {
+            if let Ok(found) = solve(&problem, &corrections, Budget::new(far, Some(&cancel))) {
                 // Decided without a search (every group trivial).
                 assert!((found.objective - brute_force(&problem, &corrections)).abs() < 1e-9);
             } else {
@@ -1109,7 +1102,8 @@ mod tests {
         assert!(searched > 100, "{searched} of 200 searches saw the flag");
         let unset = AtomicBool::new(false);
         let (problem, corrections) = random_problem(&mut rng);
-        let found = solve(&problem, &corrections, far, Some(&unset)).expect("not cancelled");
+        let found =
+            solve(&problem, &corrections, Budget::new(far, Some(&unset))).expect("not cancelled");
         assert!((found.objective - brute_force(&problem, &corrections)).abs() < 1e-9);
     }
 

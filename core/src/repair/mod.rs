@@ -66,6 +66,7 @@ impl Default for Options {
 }
 
 mod boxes;
+mod budget;
 pub mod formula;
 mod impact;
 pub mod policy;
@@ -74,12 +75,13 @@ mod smt;
 mod verify;
 
 use std::sync::atomic::AtomicBool;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use crate::eval::{self, Env, EvalError};
 use crate::machine::{Machine, ParamId, StateId};
 use crate::repairability::Repairabilities;
 use crate::residual::{self, Residual};
+use budget::Budget;
 use formula::Formula;
 pub use impact::{Impact, ImpactCount};
 pub use policy::Writable;
@@ -240,11 +242,10 @@ pub fn repair_cancellable(
     options: &Options,
     cancel: Option<&AtomicBool>,
 ) -> Result<Repair, RepairError> {
-    let started = Instant::now();
-    let deadline = started + Duration::from_millis(options.timeout_ms);
+    let budget = Budget::new(Duration::from_millis(options.timeout_ms), cancel);
     let encoded = encode(machine, repairability, corrections, options)?;
-    let solved = solve(&encoded, deadline, cancel);
-    let solve_ms = started.elapsed().as_secs_f64() * 1000.0;
+    let solved = solve(&encoded, budget);
+    let solve_ms = budget.elapsed().as_secs_f64() * 1000.0;
     let verified = verify(machine, &encoded, &solved, corrections);
     Ok(report(
         &encoded,
@@ -252,7 +253,7 @@ pub fn repair_cancellable(
         verified,
         corrections,
         solve_ms,
-        deadline,
+        budget,
     ))
 }
 
@@ -346,7 +347,7 @@ struct Solved {
     thresholds: bool,
 }
 
-fn solve(encoded: &Encoded, deadline: Instant, cancel: Option<&AtomicBool>) -> Solved {
+fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
     let problem = &encoded.problem;
     let boxes = if encoded.nonlinear {
         None
@@ -363,22 +364,11 @@ fn solve(encoded: &Encoded, deadline: Instant, cancel: Option<&AtomicBool>) -> S
         };
         (Engine::None, Ok(solution))
     } else if let Some(boxes) = &boxes {
-        (
-            Engine::Thresholds,
-            boxes::solve(problem, boxes, deadline, cancel),
-        )
+        (Engine::Thresholds, boxes::solve(problem, boxes, budget))
     } else if encoded.nonlinear {
-        let remaining = deadline.saturating_duration_since(Instant::now());
-        (
-            Engine::Z3Bisection,
-            smt::solve(problem, true, remaining, cancel),
-        )
+        (Engine::Z3Bisection, smt::solve(problem, true, budget))
     } else {
-        let remaining = deadline.saturating_duration_since(Instant::now());
-        (
-            Engine::Z3Optimize,
-            smt::solve(problem, false, remaining, cancel),
-        )
+        (Engine::Z3Optimize, smt::solve(problem, false, budget))
     };
     let (solution, timed_out) = match result {
         Ok(solution) => (Some(solution), false),
@@ -470,7 +460,7 @@ fn report(
     verified: Verified,
     corrections: &[CorrectionInput],
     solve_ms: f64,
-    deadline: Instant,
+    budget: Budget<'_>,
 ) -> Repair {
     let Verified {
         values,
@@ -489,7 +479,7 @@ fn report(
                     solved.thresholds,
                     i,
                     &encoded.residuals[i],
-                    deadline,
+                    budget,
                 )
             });
             CorrectionOutcome {
@@ -647,7 +637,7 @@ fn explain(
     thresholds: bool,
     i: usize,
     residual: &Residual,
-    deadline: Instant,
+    budget: Budget<'_>,
 ) -> Unsatisfied {
     let impossible = || Unsatisfied::Impossible {
         can_return: residual.returnable_states(),
@@ -665,17 +655,16 @@ fn explain(
             boxes::Alone::Cost(cost) => Unsatisfied::Conflicts { cost },
         };
     }
-    let budget = deadline
-        .saturating_duration_since(Instant::now())
-        .max(Duration::from_millis(200));
-    match smt::satisfiable_alone(problem, i, budget) {
+    // An explanation gets a moment even after a timeout.
+    let time = budget.remaining().max(Duration::from_millis(200));
+    match smt::satisfiable_alone(problem, i, time) {
         Some(false) => {
             let mut unbounded = problem.clone();
             for p in &mut unbounded.params {
                 p.lo = f64::NEG_INFINITY;
                 p.hi = f64::INFINITY;
             }
-            match smt::satisfiable_alone(&unbounded, i, budget) {
+            match smt::satisfiable_alone(&unbounded, i, time) {
                 Some(false) => impossible(),
                 _ => Unsatisfied::OutsideBounds,
             }

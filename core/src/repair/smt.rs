@@ -13,12 +13,12 @@
 //! are solved by bisection on the objective with the plain solver, and the
 //! result is marked as not proven optimal.
 
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use z3::ast::{Bool, Real};
 use z3::{Model, Optimize, Params, SatResult, Solver};
 
+use super::budget::Budget;
 use super::formula::{self, Cmp, Formula};
 use super::problem::{Problem, Solution, SolveError};
 use crate::builtins::Builtin;
@@ -30,24 +30,22 @@ use crate::syntax::ast::BinaryOp;
 pub(crate) fn solve(
     problem: &Problem,
     nonlinear: bool,
-    timeout: Duration,
-    cancel: Option<&AtomicBool>,
+    budget: Budget<'_>,
 ) -> Result<Solution, SolveError> {
-    let deadline = Instant::now() + timeout;
     let encoding = Encoding::new(problem)?;
     let zero = zero_solution(problem);
     if nonlinear {
-        return encoding.bisect(problem, deadline, cancel, zero, false);
+        return encoding.bisect(problem, budget, zero, false);
     }
     // Z3 4.8.12's optimizer is sometimes wrong (notes/toolchain.md): its
     // answer is only a starting point, which the plain solver then proves
     // optimal (no assignment is cheaper) or improves on.
-    let start = match encoding.optimize(problem, timeout) {
+    let start = match encoding.optimize(problem, budget) {
         Ok(solution) if solution.objective < zero.objective => solution,
         Ok(_) | Err(SolveError::Failed(_)) => zero,
         Err(SolveError::Timeout(_)) => return Err(SolveError::Timeout(Some(zero))),
     };
-    encoding.bisect(problem, deadline, cancel, start, true)
+    encoding.bisect(problem, budget, start, true)
 }
 
 /// δ = 0 and what it satisfies.
@@ -157,16 +155,15 @@ impl Encoding {
         })
     }
 
-    fn optimize(&self, problem: &Problem, timeout: Duration) -> Result<Solution, SolveError> {
+    fn optimize(&self, problem: &Problem, budget: Budget<'_>) -> Result<Solution, SolveError> {
         let optimize = Optimize::new();
         let mut params = Params::new();
-        params.set_u32("timeout", millis(timeout));
+        params.set_u32("timeout", millis(budget.remaining()));
         optimize.set_params(&params);
         for bound in &self.bounds {
             optimize.assert(bound);
         }
         optimize.minimize(&self.objective);
-        let started = Instant::now();
         match optimize.check(&[]) {
             SatResult::Sat => {
                 let model = optimize
@@ -179,10 +176,7 @@ impl Encoding {
             )),
             SatResult::Unknown => {
                 let reason = optimize.get_reason_unknown().unwrap_or_default();
-                if started.elapsed() >= timeout
-                    || reason.contains("timeout")
-                    || reason.contains("canceled")
-                {
+                if budget.spent() || reason.contains("timeout") || reason.contains("canceled") {
                     Err(SolveError::Timeout(None))
                 } else {
                     Err(SolveError::Failed(format!("Z3 gave up: {reason}")))
@@ -199,8 +193,7 @@ impl Encoding {
     fn bisect(
         &self,
         problem: &Problem,
-        deadline: Instant,
-        cancel: Option<&AtomicBool>,
+        budget: Budget<'_>,
         start: Solution,
         proves: bool,
     ) -> Result<Solution, SolveError> {
@@ -215,8 +208,7 @@ impl Encoding {
                 best.proven_optimal = proves;
                 break;
             }
-            let now = Instant::now();
-            if now >= deadline || cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+            if budget.spent() {
                 return Err(SolveError::Timeout(Some(best)));
             }
             let target = if first {
@@ -227,7 +219,7 @@ impl Encoding {
             first = false;
             let solver = Solver::new();
             let mut params = Params::new();
-            params.set_u32("timeout", millis(deadline - now));
+            params.set_u32("timeout", millis(budget.remaining()));
             solver.set_params(&params);
             for bound in &self.bounds {
                 solver.assert(bound);
@@ -253,7 +245,7 @@ impl Encoding {
                 }
                 SatResult::Unsat => lo = target,
                 SatResult::Unknown => {
-                    if Instant::now() >= deadline {
+                    if budget.spent() {
                         return Err(SolveError::Timeout(Some(best)));
                     }
                     break;

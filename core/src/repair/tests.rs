@@ -68,9 +68,9 @@ fn the_thresholds_solver_agrees_with_z3_on_the_paper_example() {
         .expect("residual");
     let problem = problem_of(&m, &[formula::returns(&r, c.expected)], 1.0);
     let boxes = boxes::boxes_of(&problem).expect("thresholds");
-    let far = Instant::now() + Duration::from_secs(10);
-    let exact = boxes::solve(&problem, &boxes, far, None).expect("solves");
-    let z3 = smt::solve(&problem, false, Duration::from_secs(10), None).expect("z3 solves");
+    let far = Budget::new(Duration::from_secs(10), None);
+    let exact = boxes::solve(&problem, &boxes, far).expect("solves");
+    let z3 = smt::solve(&problem, false, far).expect("z3 solves");
     assert!(
         (exact.objective - z3.objective).abs() < 1e-6,
         "{exact:?} vs {z3:?}"
@@ -314,9 +314,9 @@ fn the_thresholds_solver_and_z3_find_the_same_optimum() {
             continue;
         }
         let boxes = boxes::boxes_of(&problem).expect("threshold atoms");
-        let far = Instant::now() + Duration::from_secs(30);
-        let exact = boxes::solve(&problem, &boxes, far, None).expect("solves");
-        let z3 = smt::solve(&problem, false, Duration::from_secs(30), None).expect("z3 solves");
+        let far = Budget::new(Duration::from_secs(30), None);
+        let exact = boxes::solve(&problem, &boxes, far).expect("solves");
+        let z3 = smt::solve(&problem, false, far).expect("z3 solves");
         assert!(
             (exact.objective - z3.objective).abs() < 1e-5,
             "case {case}: thresholds {} vs z3 {}\n{problem:?}",

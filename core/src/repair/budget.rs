@@ -1,0 +1,64 @@
+//! What a repair may spend: one deadline and one cancellation flag, made
+//! once from the options' timeout and passed down to every engine. The
+//! engines ask it, not the clock: each stops at its next look once the
+//! budget is spent, with the best verified values it has (SPEC §4.1).
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Budget<'a> {
+    started: Instant,
+    deadline: Instant,
+    cancel: Option<&'a AtomicBool>,
+}
+
+impl<'a> Budget<'a> {
+    /// `timeout` from now, and spent early once `cancel` is set.
+    pub(crate) fn new(timeout: Duration, cancel: Option<&'a AtomicBool>) -> Budget<'a> {
+        let started = Instant::now();
+        Budget {
+            started,
+            deadline: started + timeout,
+            cancel,
+        }
+    }
+
+    /// Whether the caller has cancelled: cheap enough to ask at every step.
+    pub(crate) fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+
+    /// Whether the time is up or the caller has cancelled.
+    pub(crate) fn spent(&self) -> bool {
+        self.cancelled() || Instant::now() >= self.deadline
+    }
+
+    /// The time left (zero once the deadline has passed).
+    pub(crate) fn remaining(&self) -> Duration {
+        self.deadline.saturating_duration_since(Instant::now())
+    }
+
+    /// The time since the budget was made.
+    pub(crate) fn elapsed(&self) -> Duration {
+        self.started.elapsed()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_budget_is_spent_by_its_deadline_or_its_flag() {
+        let budget = Budget::new(Duration::from_secs(60), None);
+        assert!(!budget.spent() && !budget.cancelled());
+        assert!(budget.remaining() > Duration::from_secs(59));
+        assert!(Budget::new(Duration::ZERO, None).spent());
+        let flag = AtomicBool::new(false);
+        let budget = Budget::new(Duration::from_secs(60), Some(&flag));
+        assert!(!budget.spent());
+        flag.store(true, Ordering::Relaxed);
+        assert!(budget.spent() && budget.cancelled());
+    }
+}
