@@ -3,6 +3,8 @@
 //! repair with the reason each correction stays violated. One test drives
 //! `srtr check`, `srtr residual` and `srtr repair` and `srtr lsp`.
 
+#[path = "common/lsp.rs"]
+mod lsp;
 #[path = "../lsp/tests/support/mod.rs"]
 mod support;
 
@@ -10,7 +12,7 @@ use std::collections::BTreeSet;
 use std::process::{Command, Stdio};
 
 use serde_json::{Value, json};
-use support::{TestClient, fig3_copy, full_capabilities, uri};
+use support::{fig3_copy, full_capabilities, uri};
 
 fn cli(args: &[&str]) -> Value {
     let output = Command::new(env!("CARGO_BIN_EXE_srtr"))
@@ -37,17 +39,7 @@ async fn the_cli_and_the_server_agree_on_one_project() {
     std::fs::write(root.join("srtr.toml"), &toml).expect("writes");
     let path = root.to_str().expect("a UTF-8 path");
 
-    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_srtr"))
-        .arg("lsp")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .expect("the server starts");
-    let stdin = child.stdin.take().expect("stdin");
-    let stdout = child.stdout.take().expect("stdout");
-    let mut client = TestClient::new(stdout, stdin);
+    let (_child, mut client) = lsp::start(Stdio::null());
     client.initialize(full_capabilities(), &root).await;
     let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
 

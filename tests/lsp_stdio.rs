@@ -1,6 +1,8 @@
 //! `srtr lsp`, the binary, over its stdin and stdout: the same protocol the
 //! in-process tests drive, through a real process, ending with a clean exit.
 
+#[path = "common/lsp.rs"]
+mod lsp;
 #[path = "../lsp/tests/support/mod.rs"]
 mod support;
 
@@ -8,22 +10,12 @@ use std::process::Stdio;
 use std::time::Duration;
 
 use serde_json::json;
-use support::{TestClient, fig3_copy, full_capabilities};
+use support::{fig3_copy, full_capabilities};
 
 #[tokio::test]
 async fn the_binary_serves_fig3_and_exits_on_request() {
     let (_dir, root) = fig3_copy();
-    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_srtr"))
-        .arg("lsp")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .kill_on_drop(true)
-        .spawn()
-        .expect("the binary starts");
-    let stdin = child.stdin.take().expect("stdin");
-    let stdout = child.stdout.take().expect("stdout");
-    let mut client = TestClient::new(stdout, stdin);
+    let (mut child, mut client) = lsp::start(Stdio::piped());
 
     let result = client.initialize(full_capabilities(), &root).await;
     let expected =
@@ -81,15 +73,9 @@ async fn the_binary_serves_fig3_and_exits_on_request() {
 
 #[tokio::test]
 async fn closing_stdin_ends_the_server() {
-    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_srtr"))
-        .arg("lsp")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .kill_on_drop(true)
-        .spawn()
-        .expect("the binary starts");
-    drop(child.stdin.take());
+    let (mut child, client) = lsp::start(Stdio::null());
+    // Its input closes.
+    drop(client);
     let status = tokio::time::timeout(Duration::from_secs(10), child.wait())
         .await
         .expect("the server exits when its input closes")

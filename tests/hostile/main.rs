@@ -11,6 +11,8 @@
 
 #[path = "../common/mod.rs"]
 mod common;
+#[path = "../common/lsp.rs"]
+mod lsp;
 #[path = "../../lsp/tests/support/mod.rs"]
 mod support;
 

@@ -6,26 +6,15 @@ use std::process::Stdio;
 use std::time::Duration;
 
 use serde_json::{Value, json};
-use tokio::process::{Child, ChildStdin, ChildStdout};
+use tokio::process::Child;
 
-use crate::support::{TestClient, full_capabilities};
-
-type Client = TestClient<ChildStdout, ChildStdin>;
+use crate::lsp::Client;
+use crate::support::full_capabilities;
 
 /// The binary started on a copy of fig3, initialized, with the machine open.
 async fn start(name: &str) -> (Child, Client, String, std::path::PathBuf) {
     let dir = crate::fig3(name);
-    let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_srtr"))
-        .arg("lsp")
-        .stdin(Stdio::piped())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .kill_on_drop(true)
-        .spawn()
-        .expect("the binary starts");
-    let stdin = child.stdin.take().expect("stdin");
-    let stdout = child.stdout.take().expect("stdout");
-    let mut client = TestClient::new(stdout, stdin);
+    let (child, mut client) = crate::lsp::start(Stdio::piped());
     client.initialize(full_capabilities(), &dir).await;
     let machine = client.open(&dir.join("attacker.rsm"), "rsm").await;
     client.diagnostics_of(&machine, 1).await;
