@@ -43,6 +43,8 @@ struct JsonRepair {
     changes: Vec<JsonChange>,
     corrections: Vec<JsonCorrection>,
     objective: f64,
+    /// The best proven bound on the objective (SPEC §4.1).
+    lower_bound: f64,
     solve_ms: f64,
     proven_optimal: bool,
     impact: Vec<JsonImpact>,
@@ -239,6 +241,7 @@ fn json(
             })
             .collect(),
         objective: tidy(result.objective),
+        lower_bound: tidy(result.lower_bound),
         solve_ms: result.solve_ms,
         proven_optimal: result.proven_optimal,
         impact: impact
@@ -308,11 +311,7 @@ fn human(
         format_number(options.penalty),
         options.cost,
         short(result.solve_ms),
-        if result.proven_optimal {
-            ""
-        } else {
-            ", not proven optimal"
-        }
+        policy::optimality(result)
     );
 
     let _ = writeln!(out);

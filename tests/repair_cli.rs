@@ -163,6 +163,13 @@ fn repair_fig3_reports_the_change_and_writes_nothing() {
         out.starts_with("Repair of Attacker (samples/fig3/attacker.rsm) from 1 correction\n"),
         "{out}"
     );
+    // The threshold solver proves its optimum.
+    let header = out.lines().nth(1).unwrap_or_default();
+    assert!(
+        header.starts_with("  penalty 1, cost absolute, exact threshold solver, ")
+            && header.ends_with(" ms, optimal"),
+        "{out}"
+    );
     assert!(
         out.lines()
             .any(|l| l.trim_start().starts_with("maxDist") && l.contains("80 → 80.01")),
@@ -220,6 +227,14 @@ fn repair_json_has_the_spec_shape() {
         new - 80.0
     );
     assert!(number(&json["solve_ms"], "solve_ms") >= 0.0);
+    // The proven bound: the solver's optimum, just above 0 (a strict
+    // margin), below the rounded objective.
+    let bound = number(&json["lower_bound"], "lower_bound");
+    assert!(
+        bound > 0.0 && bound < 1e-6 && bound <= objective,
+        "{json:#}"
+    );
+    assert_eq!(json["proven_optimal"], true);
     assert_eq!(json["written"], false);
     assert_unchanged(&before);
 }

@@ -237,6 +237,17 @@ pub(crate) fn solve(
     corrections: &[Vec<Bx>],
     budget: Budget<'_>,
 ) -> Result<Solution, SolveError> {
+    solve_within(problem, corrections, budget, u64::MAX)
+}
+
+/// [`solve`], stopping each group's search after `node_limit` nodes as a
+/// timeout would (for tests of what a search cut short proves).
+fn solve_within(
+    problem: &Problem,
+    corrections: &[Vec<Bx>],
+    budget: Budget<'_>,
+    node_limit: u64,
+) -> Result<Solution, SolveError> {
     let dims = problem.params.len();
     // Group the dimensions that corrections link.
     let mut parent: Vec<usize> = (0..dims).collect();
@@ -267,6 +278,9 @@ pub(crate) fn solve(
     }
     let mut deltas = vec![0.0; dims];
     let mut timed_out = false;
+    // Each group's proven bound, and H for each correction that never holds.
+    let never = corrections.iter().filter(|boxes| boxes.is_empty()).count();
+    let mut lower_bound = problem.penalty * never as f64;
     let mut groups: Vec<Vec<usize>> = Vec::new();
     let mut group_of = vec![usize::MAX; dims];
     for d in 0..dims {
@@ -296,7 +310,8 @@ pub(crate) fn solve(
             continue;
         }
         let mut search = Search::new(problem, corrections, group, members, budget);
-        search.run();
+        search.node_limit = node_limit;
+        lower_bound += search.run();
         timed_out |= search.timed_out;
         for &d in group {
             deltas[d] = search.best_assign[d];
@@ -312,6 +327,13 @@ pub(crate) fn solve(
         satisfied,
         objective,
         proven_optimal: !timed_out,
+        // A finished search proves its optimum; the sum of the groups'
+        // optima is the same number but for rounding.
+        lower_bound: if timed_out {
+            lower_bound.min(objective)
+        } else {
+            objective
+        },
     };
     if timed_out {
         Err(SolveError::Timeout(Some(solution)))
@@ -442,6 +464,8 @@ struct Search<'a> {
     assign: Vec<f64>,
     budget: Budget<'a>,
     nodes: u64,
+    /// The search stops after this many nodes, as on a timeout.
+    node_limit: u64,
     timed_out: bool,
     /// The last two dimensions' candidates, for [`Search::plane`].
     plane: Option<Plane>,
@@ -593,11 +617,14 @@ impl<'a> Search<'a> {
             assign: vec![0.0; dims],
             budget,
             nodes: 0,
+            node_limit: u64::MAX,
             timed_out: false,
         }
     }
 
-    fn run(&mut self) {
+    /// Searches the group; a lower bound on its optimum (the optimum
+    /// itself unless the search was cut short).
+    fn run(&mut self) -> f64 {
         let active: Vec<Active> = self
             .members
             .iter()
@@ -609,7 +636,7 @@ impl<'a> Search<'a> {
                 },
             })
             .collect();
-        self.node(0, 0.0, 0, active);
+        self.node(0, 0.0, 0, active)
     }
 
     fn interval(&self, correction: usize, b: u32, dim: usize) -> Option<Interval> {
@@ -628,7 +655,10 @@ impl<'a> Search<'a> {
     fn node(&mut self, level: usize, cost: f64, violated: usize, active: Vec<Active>) -> f64 {
         self.nodes += 1;
         // The flag costs nothing to read; the clock is read every 64 nodes.
-        if self.budget.cancelled() || (self.nodes.is_multiple_of(64) && self.budget.spent()) {
+        if self.budget.cancelled()
+            || self.nodes > self.node_limit
+            || (self.nodes.is_multiple_of(64) && self.budget.spent())
+        {
             self.timed_out = true;
         }
         let h = self.problem.penalty;
@@ -670,7 +700,7 @@ impl<'a> Search<'a> {
         // (bound at the last solved candidate, its |v|, boxes since).
         let mut sides = [(f64::NEG_INFINITY, 0.0_f64, 0usize); 2];
         let mut lower = f64::INFINITY;
-        for (v, alive) in candidates {
+        for (k, &(v, alive)) in candidates.iter().enumerate() {
             let c = cost + w * v.abs();
             if !self.improves(c + h * violated as f64) {
                 lower = lower.min(c + h * violated as f64);
@@ -726,6 +756,11 @@ impl<'a> Search<'a> {
                 sides[side] = (solved, v.abs(), 0);
             }
             if self.timed_out {
+                // The candidates not reached lie further out: each costs
+                // at least the next one's move.
+                if let Some(&(next, _)) = candidates.get(k + 1) {
+                    lower = lower.min(cost + w * next.abs() + h * violated as f64);
+                }
                 break;
             }
         }
@@ -1082,6 +1117,33 @@ mod tests {
                 found.objective
             );
         }
+    }
+
+    #[test]
+    fn a_search_cut_short_proves_a_bound_below_the_optimum() {
+        let mut rng = Rng(0x5eed_0fb0_0dd0_1234);
+        let mut cut = 0;
+        for case in 0..1000 {
+            let (problem, corrections) = random_problem(&mut rng);
+            let far = Budget::new(Duration::from_secs(60), None);
+            let optimum = brute_force(&problem, &corrections);
+            let limit = 1 + rng.below(3);
+            let found = match solve_within(&problem, &corrections, far, limit) {
+                Ok(found) => found,
+                Err(SolveError::Timeout(Some(found))) => {
+                    cut += 1;
+                    found
+                }
+                Err(other) => panic!("case {case}: {other:?}"),
+            };
+            assert!(
+                found.lower_bound <= optimum + 1e-9 && optimum <= found.objective + 1e-9,
+                "case {case}: bound {} optimum {optimum} found {}",
+                found.lower_bound,
+                found.objective
+            );
+        }
+        assert!(cut > 20, "only {cut} of 1000 searches were cut short");
     }
 
     #[test]

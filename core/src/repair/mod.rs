@@ -160,6 +160,9 @@ pub enum Unsatisfied {
     /// more than the penalty or conflicts with other corrections (the SMT
     /// route does not tell which).
     NotWorthIt,
+    /// The budget ran out before the question could be put to Z3: a
+    /// timeout is honoured, and the report says so rather than guess.
+    Unexplained,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -190,6 +193,10 @@ pub struct Repair {
     pub solve_ms: f64,
     pub engine: Engine,
     pub proven_optimal: bool,
+    /// The best proven bound on the optimum's objective: `objective -
+    /// lower_bound` is the gap still open (the rounding's slack, when
+    /// `proven_optimal`).
+    pub lower_bound: f64,
     /// Whether the problem had products of parameters.
     pub nonlinear: bool,
 }
@@ -361,6 +368,7 @@ fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
             satisfied,
             objective: encoded.objective_unchanged,
             proven_optimal: true,
+            lower_bound: encoded.objective_unchanged,
         };
         (Engine::None, Ok(solution))
     } else if let Some(boxes) = &boxes {
@@ -532,6 +540,12 @@ fn report(
         solve_ms,
         engine: solved.engine,
         proven_optimal,
+        lower_bound: solved
+            .solution
+            .as_ref()
+            .map_or(0.0, |s| s.lower_bound)
+            .max(0.0)
+            .min(objective),
         nonlinear: encoded.nonlinear,
     }
 }
@@ -655,14 +669,21 @@ fn explain(
             boxes::Alone::Cost(cost) => Unsatisfied::Conflicts { cost },
         };
     }
-    // An explanation gets a moment even after a timeout.
-    let time = budget.remaining().max(Duration::from_millis(200));
+    // Only what is left of the budget: a timeout is honoured.
+    let time = budget.remaining();
+    if time.is_zero() || budget.cancelled() {
+        return Unsatisfied::Unexplained;
+    }
     match smt::satisfiable_alone(problem, i, time) {
         Some(false) => {
             let mut unbounded = problem.clone();
             for p in &mut unbounded.params {
                 p.lo = f64::NEG_INFINITY;
                 p.hi = f64::INFINITY;
+            }
+            let time = budget.remaining();
+            if time.is_zero() || budget.cancelled() {
+                return Unsatisfied::Unexplained;
             }
             match smt::satisfiable_alone(&unbounded, i, time) {
                 Some(false) => impossible(),

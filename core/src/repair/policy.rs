@@ -81,6 +81,9 @@ pub fn why(
         Unsatisfied::NotWorthIt => {
             "left violated: the change it needs costs more than the penalty".to_owned()
         }
+        Unsatisfied::Unexplained => {
+            "left violated; the repair's time ran out before it could say why".to_owned()
+        }
     }
 }
 
@@ -123,6 +126,19 @@ pub fn short(x: f64) -> String {
         text.to_owned()
     } else {
         format!("{}", x.round())
+    }
+}
+
+/// How far from the optimum the result is, after a comma: "optimal", or
+/// "within X of optimal" (the objective less the proven lower bound).
+pub fn optimality(repair: &Repair) -> String {
+    if repair.proven_optimal {
+        ", optimal".to_owned()
+    } else {
+        format!(
+            ", within {} of optimal",
+            short(repair.objective - repair.lower_bound)
+        )
     }
 }
 

@@ -38,6 +38,10 @@ pub struct Solution {
     /// False when the solver could not prove optimality (a nonlinear
     /// problem, or the best found before a timeout).
     pub proven_optimal: bool,
+    /// What the solver proved of the optimum: no assignment has a smaller
+    /// objective. Equal to `objective` (within the solver's tolerance) when
+    /// `proven_optimal`; 0 when nothing is proven.
+    pub lower_bound: f64,
 }
 
 #[derive(Clone, Debug, PartialEq)]

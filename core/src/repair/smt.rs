@@ -13,10 +13,11 @@
 //! are solved by bisection on the objective with the plain solver, and the
 //! result is marked as not proven optimal.
 
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use z3::ast::{Bool, Real};
-use z3::{Model, Optimize, Params, SatResult, Solver};
+use z3::{Context, Model, Optimize, Params, SatResult, Solver};
 
 use super::budget::Budget;
 use super::formula::{self, Cmp, Formula};
@@ -25,27 +26,63 @@ use crate::builtins::Builtin;
 use crate::residual::Sym;
 use crate::syntax::ast::BinaryOp;
 
-/// Solves `problem` within `timeout`. `nonlinear` selects the bisection
+/// Solves `problem` within `budget`. `nonlinear` selects the bisection
 /// route.
 pub(crate) fn solve(
     problem: &Problem,
     nonlinear: bool,
     budget: Budget<'_>,
 ) -> Result<Solution, SolveError> {
-    let encoding = Encoding::new(problem)?;
     let zero = zero_solution(problem);
-    if nonlinear {
-        return encoding.bisect(problem, budget, zero, false);
+    if budget.spent() {
+        return Err(SolveError::Timeout(Some(zero)));
     }
-    // Z3 4.8.12's optimizer is sometimes wrong (notes/toolchain.md): its
-    // answer is only a starting point, which the plain solver then proves
-    // optimal (no assignment is cheaper) or improves on.
-    let start = match encoding.optimize(problem, budget) {
-        Ok(solution) if solution.objective < zero.objective => solution,
-        Ok(_) | Err(SolveError::Failed(_)) => zero,
-        Err(SolveError::Timeout(_)) => return Err(SolveError::Timeout(Some(zero))),
-    };
-    encoding.bisect(problem, budget, start, true)
+    watched(budget, || {
+        let Some(encoding) = Encoding::new(problem, Some(&budget))? else {
+            return Err(SolveError::Timeout(Some(zero.clone())));
+        };
+        if nonlinear {
+            return encoding.bisect(problem, budget, zero.clone(), false);
+        }
+        // Z3 4.8.12's optimizer is sometimes wrong (notes/toolchain.md): its
+        // answer is only a starting point, which the plain solver then proves
+        // optimal (no assignment is cheaper) or improves on.
+        let start = match encoding.optimize(problem, budget) {
+            Ok(solution) if solution.objective < zero.objective => solution,
+            Ok(_) | Err(SolveError::Failed(_)) => zero.clone(),
+            Err(SolveError::Timeout(_)) => return Err(SolveError::Timeout(Some(zero.clone()))),
+        };
+        encoding.bisect(problem, budget, start, true)
+    })
+}
+
+/// Runs `solve` with a watchdog that interrupts Z3 on this thread once the
+/// budget is spent (the deadline passes, or the caller cancels): Z3's own
+/// `timeout` parameter is honoured late by its optimizer (by 100 ms and
+/// more), and it never sees the caller's flag. An interrupt stops only the
+/// check running then (notes/toolchain.md).
+fn watched<T>(budget: Budget<'_>, solve: impl FnOnce() -> T) -> T {
+    const LOOK: Duration = Duration::from_millis(5);
+    let context = Context::thread_local();
+    let handle = context.handle();
+    let finished = AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        let watchdog = scope.spawn(|| {
+            while !finished.load(Ordering::Acquire) {
+                if budget.spent() {
+                    handle.interrupt();
+                    return;
+                }
+                std::thread::park_timeout(
+                    LOOK.min(budget.remaining().max(Duration::from_millis(1))),
+                );
+            }
+        });
+        let out = solve();
+        finished.store(true, Ordering::Release);
+        watchdog.thread().unpark();
+        out
+    })
 }
 
 /// δ = 0 and what it satisfies.
@@ -62,6 +99,7 @@ fn zero_solution(problem: &Problem) -> Solution {
         deltas: zero,
         satisfied,
         proven_optimal: false,
+        lower_bound: 0.0,
     }
 }
 
@@ -78,7 +116,7 @@ pub(crate) fn satisfiable_alone(
         corrections: vec![problem.corrections.get(correction)?.clone()],
         penalty: problem.penalty,
     };
-    let encoding = Encoding::new(&alone).ok()?;
+    let encoding = Encoding::new(&alone, None).ok()??;
     let solver = Solver::new();
     let mut params = Params::new();
     params.set_u32("timeout", millis(timeout));
@@ -107,7 +145,9 @@ struct Encoding {
 }
 
 impl Encoding {
-    fn new(problem: &Problem) -> Result<Encoding, SolveError> {
+    /// The encoding of `problem`; `None` when `budget` is spent before it
+    /// is built (building it for thousands of corrections takes a while).
+    fn new(problem: &Problem, budget: Option<&Budget<'_>>) -> Result<Option<Encoding>, SolveError> {
         let deltas: Vec<Real> = (0..problem.params.len())
             .map(|i| Real::new_const(format!("d{i}")))
             .collect();
@@ -133,11 +173,13 @@ impl Encoding {
             deltas: &deltas,
             current: &current,
         };
-        let phis = problem
-            .corrections
-            .iter()
-            .map(|f| terms.formula(f))
-            .collect::<Result<Vec<_>, _>>()?;
+        let mut phis = Vec::with_capacity(problem.corrections.len());
+        for (i, f) in problem.corrections.iter().enumerate() {
+            if i % 64 == 63 && budget.is_some_and(Budget::spent) {
+                return Ok(None);
+            }
+            phis.push(terms.formula(f)?);
+        }
         let zero = rational(0.0)?;
         let penalty = rational(problem.penalty)?;
         let mut parts: Vec<Real> = phis.iter().map(|phi| phi.ite(&zero, &penalty)).collect();
@@ -146,13 +188,13 @@ impl Encoding {
         }
         parts.push(zero);
         let objective = Real::add(&parts);
-        Ok(Encoding {
+        Ok(Some(Encoding {
             deltas,
             abs,
             bounds,
             phis,
             objective,
-        })
+        }))
     }
 
     fn optimize(&self, problem: &Problem, budget: Budget<'_>) -> Result<Solution, SolveError> {
@@ -199,13 +241,19 @@ impl Encoding {
     ) -> Result<Solution, SolveError> {
         let mut best = start;
         best.proven_optimal = false;
+        // `lo` is where the search looks; `proven` only moves on `unsat`,
+        // the one answer that bounds the optimum.
         let mut lo = 0.0_f64;
+        let mut proven = 0.0_f64;
         let mut first = proves;
         for _ in 0..60 {
+            best.lower_bound = proven;
             let hi = best.objective;
             let tolerance = 1e-6 * hi.max(1.0);
             if hi - lo <= tolerance {
                 best.proven_optimal = proves;
+                // What the search stands on when it claims the optimum.
+                proven = if proves { lo } else { proven };
                 break;
             }
             if budget.spent() {
@@ -243,7 +291,10 @@ impl Encoding {
                         lo = target;
                     }
                 }
-                SatResult::Unsat => lo = target,
+                SatResult::Unsat => {
+                    lo = target;
+                    proven = target;
+                }
                 SatResult::Unknown => {
                     if budget.spent() {
                         return Err(SolveError::Timeout(Some(best)));
@@ -252,6 +303,7 @@ impl Encoding {
                 }
             }
         }
+        best.lower_bound = proven;
         Ok(best)
     }
 
@@ -284,6 +336,7 @@ impl Encoding {
             deltas,
             satisfied,
             proven_optimal,
+            lower_bound: 0.0,
         }
     }
 }

@@ -324,5 +324,12 @@ fn the_thresholds_solver_and_z3_find_the_same_optimum() {
             z3.objective
         );
         assert!(z3.proven_optimal, "case {case}");
+        // A proven bound never exceeds what the other engine found.
+        assert!(exact.lower_bound <= z3.objective + 1e-5, "case {case}");
+        assert!(z3.lower_bound <= exact.objective + 1e-5, "case {case}");
+        assert!(
+            (exact.lower_bound - exact.objective).abs() < 1e-9,
+            "case {case}"
+        );
     }
 }

@@ -83,9 +83,13 @@ pub fn edit(
         .collect::<Vec<_>>()
         .join(", ");
     let best = if writable == Writable::Incumbent {
-        "; the best found before the timeout, not proven optimal"
+        // `optimality` leads with a comma.
+        format!(
+            "; the best found before the timeout{}",
+            policy::optimality(&outcome)
+        )
     } else {
-        ""
+        String::new()
     };
     let summary = reasons(format!(
         "{changes}; {satisfied} of {} corrections hold{best}",

@@ -1,0 +1,117 @@
+//! A repair that runs out of time, or is cancelled, answers within 100 ms
+//! of its budget with verified values, never worse than changing nothing,
+//! and a lower bound (SPEC §4.1). Its own test binary, so that no other test
+//! competes for the cores while the clock is read; one test, for the same
+//! reason.
+
+use std::sync::atomic::AtomicBool;
+use std::time::{Duration, Instant};
+
+use srtr_core::eval;
+use srtr_core::machine::Machine;
+use srtr_core::repair::{self, CorrectionInput, Options, Repair, Status};
+use srtr_core::repairability;
+use srtr_core::trace::TraceElement;
+
+const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
+
+/// The fig3 attacker with a second parameter in the distance atom
+/// (`norm(relLoc) < maxDist + slack`), which the threshold solver cannot
+/// take, and `n` corrections at scattered ball positions, half of them
+/// expecting a kick.
+fn slack_problem(n: usize) -> (Machine, Vec<CorrectionInput>) {
+    let text = FIG3
+        .replace("norm(relLoc) < maxDist", "norm(relLoc) < maxDist + slack")
+        .replace(
+            "param kickTimeout = 2;",
+            "param kickTimeout = 2;\n  param slack = 0 in [-20, 20];",
+        );
+    let analysis = srtr_core::analyze(&text);
+    let machine = analysis
+        .runnable()
+        .expect("the machine has no errors")
+        .clone();
+    let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+    let mut next = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed % 10_000) as f64 / 10_000.0
+    };
+    let corrections = (0..n)
+        .map(|i| {
+            let distance = 40.0 + 80.0 * next();
+            let angle = 0.4 * next() - 0.2;
+            let expected = if next() < 0.5 { "KICK" } else { "GOTO" };
+            let json = format!(
+                r#"{{"t": {i}, "state": "GOTO", "inputs": {{"ballLoc": [{}, {}], "robotLoc": [0, 0], "robotAng": 0, "targetAng": 0.05235987755982988, "time": 5}}, "vars": {{"lastKick": 2, "timeInKick": 0}}}}"#,
+                distance * angle.cos(),
+                distance * angle.sin()
+            );
+            let element: TraceElement = serde_json::from_str(&json).expect("an element");
+            CorrectionInput {
+                trace: "run".into(),
+                t: i as u64,
+                env: eval::bind(&machine, &element).expect("binds"),
+                expected: machine.state_named(expected).expect("a state"),
+            }
+        })
+        .collect();
+    (machine, corrections)
+}
+
+/// What every answer cut short must be: verified, no worse than no change,
+/// with a bound below it.
+fn check_incumbent(machine: &Machine, corrections: &[CorrectionInput], r: &Repair) {
+    assert_eq!(r.status, Status::Timeout, "{:?}", r.engine);
+    assert!(!r.proven_optimal);
+    assert!(r.objective <= r.objective_unchanged);
+    assert!(r.lower_bound >= 0.0 && r.lower_bound <= r.objective);
+    for (c, outcome) in corrections.iter().zip(&r.corrections) {
+        let state = eval::next_state(machine, &r.values, &c.env).ok();
+        assert_eq!(outcome.satisfied, state == Some(c.expected));
+    }
+}
+
+#[test]
+fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
+    let (machine, corrections) = slack_problem(400);
+    let repairability = repairability::analyze(&machine);
+
+    let options = Options {
+        timeout_ms: 300,
+        ..Options::default()
+    };
+    let started = Instant::now();
+    let r = repair::repair(&machine, &repairability, &corrections, &options).expect("runs");
+    let took = started.elapsed();
+    assert!(
+        took <= Duration::from_millis(300 + 100),
+        "the answer took {took:?} for a 300 ms timeout"
+    );
+    check_incumbent(&machine, &corrections, &r);
+
+    // The watchdog interrupted Z3 on this thread; its next solve runs as
+    // ever (the interrupt stopped only the check running then).
+    let few = &corrections[..3];
+    let r = repair::repair(&machine, &repairability, few, &Options::default()).expect("runs");
+    assert_eq!(r.engine, repair::Engine::Z3Optimize);
+    assert!(r.proven_optimal, "{:?}", r.status);
+
+    let cancel = AtomicBool::new(true);
+    let started = Instant::now();
+    let r = repair::repair_cancellable(
+        &machine,
+        &repairability,
+        &corrections,
+        &Options::default(),
+        Some(&cancel),
+    )
+    .expect("runs");
+    let took = started.elapsed();
+    assert!(
+        took <= Duration::from_millis(100),
+        "a cancelled repair took {took:?}"
+    );
+    check_incumbent(&machine, &corrections, &r);
+}
