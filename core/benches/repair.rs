@@ -6,6 +6,9 @@
 //! values) linear in steps + corrections: 25,000 and 200,000 corrections in a
 //! trace of twice as many steps.
 //!
+//! Then issue 14's family with two parameters in one atom (`maxDist +
+//! slack`): time, status and the gap still open.
+//!
 //! `cargo bench -p srtr-core --bench repair`.
 //!
 //! The generated corrections are what a roboticist would give: timesteps of
@@ -100,6 +103,48 @@ fn corrections(machine: &Machine, n: usize) -> Vec<CorrectionInput> {
         .collect()
 }
 
+/// Issue 14's first family: the fig3 attacker with a second parameter in
+/// the distance atom (`norm(relLoc) < maxDist + slack`), which the
+/// threshold solver cannot take. The time, the status and the gap still
+/// open (objective − lower bound) for 40, 400 and 4,000 corrections, with
+/// the default 10 s timeout.
+fn slack_family() {
+    let text = FIG3
+        .replace("norm(relLoc) < maxDist", "norm(relLoc) < maxDist + slack")
+        .replace(
+            "param kickTimeout = 2;",
+            "param kickTimeout = 2;\n  param slack = 0 in [-20, 20];",
+        );
+    let analysis = srtr_core::analyze(&text);
+    let machine = analysis.runnable().expect("the slack machine checks clean");
+    let rep = repairability::analyze(machine);
+    for (n, runs) in [(40, 20), (400, 3), (4_000, 1)] {
+        let inputs = corrections(machine, n);
+        let mut last = None;
+        let mut samples: Vec<Duration> = (0..runs)
+            .map(|_| {
+                let start = Instant::now();
+                let r = repair::repair(machine, &rep, black_box(&inputs), &Options::default())
+                    .expect("repair runs");
+                let elapsed = start.elapsed();
+                last = Some(r);
+                elapsed
+            })
+            .collect();
+        let r = last.expect("at least one run");
+        println!(
+            "{:<44} median {:>12?}   ({runs} runs; {:?} {:?}, objective {:.4}, lower bound {:.4}, unchanged {:.4})",
+            format!("repair, maxDist + slack, {n} corrections"),
+            median(&mut samples),
+            r.engine,
+            r.status,
+            r.objective,
+            r.lower_bound,
+            r.objective_unchanged
+        );
+    }
+}
+
 fn median(samples: &mut [Duration]) -> Duration {
     samples.sort();
     samples[samples.len() / 2]
@@ -165,6 +210,7 @@ fn main() {
             changes.join(", ")
         );
     }
+    slack_family();
     // The impact count: a trace of 2n steps whose even steps are the n
     // corrections. One run each: it is the growth that matters here.
     for n in [25_000, 200_000] {

@@ -91,8 +91,8 @@ fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
     );
     check_incumbent(&machine, &corrections, &r);
 
-    // The watchdog interrupted Z3 on this thread; its next solve runs as
-    // ever (the interrupt stopped only the check running then).
+    // The watchdog interrupted Z3; the next solve runs as ever (an
+    // interrupt stops only the check running then).
     let few = &corrections[..3];
     let r = repair::repair(&machine, &repairability, few, &Options::default()).expect("runs");
     assert_eq!(r.engine, repair::Engine::Z3Optimize);

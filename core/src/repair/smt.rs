@@ -14,6 +14,7 @@
 //! result is marked as not proven optimal.
 
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, mpsc};
 use std::time::Duration;
 
 use z3::ast::{Bool, Real};
@@ -28,15 +29,68 @@ use crate::syntax::ast::BinaryOp;
 
 /// Solves `problem` within `budget`. `nonlinear` selects the bisection
 /// route.
+///
+/// Z3 runs on a thread of its own, and the answer is awaited only until the
+/// budget is spent (and a moment more, for the incumbent): Z3's optimizer
+/// can take a second or more to notice an interrupt, and a timeout must be
+/// honoured. A solve given up on stops at Z3's next look, on its thread.
 pub(crate) fn solve(
     problem: &Problem,
     nonlinear: bool,
     budget: Budget<'_>,
 ) -> Result<Solution, SolveError> {
+    /// How long a solve told to stop may take to hand over what it has.
+    const GRACE: Duration = Duration::from_millis(25);
+    const LOOK: Duration = Duration::from_millis(5);
     let zero = zero_solution(problem);
     if budget.spent() {
         return Err(SolveError::Timeout(Some(zero)));
     }
+    let (sender, receiver) = mpsc::channel();
+    let stop = Arc::new(AtomicBool::new(false));
+    let remaining = budget.remaining();
+    let spawned = {
+        let problem = problem.clone();
+        let stop = stop.clone();
+        std::thread::Builder::new()
+            .name("srtr-z3".into())
+            .stack_size(crate::syntax::STACK_SIZE)
+            .spawn(move || {
+                let budget = Budget::new(remaining, Some(&stop));
+                let _ = sender.send(solve_here(&problem, nonlinear, budget));
+            })
+    };
+    if spawned.is_err() {
+        // No thread to be had: solve here, as well as Z3 honours the time.
+        return solve_here(problem, nonlinear, budget);
+    }
+    loop {
+        match receiver.recv_timeout(LOOK) {
+            Ok(result) => return result,
+            Err(mpsc::RecvTimeoutError::Timeout) if budget.spent() => {
+                stop.store(true, Ordering::Relaxed);
+                return match receiver.recv_timeout(GRACE) {
+                    Ok(result) => result,
+                    Err(_) => Err(SolveError::Timeout(Some(zero))),
+                };
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => {
+                return Err(SolveError::Failed(
+                    "the Z3 solve ended without an answer".into(),
+                ));
+            }
+        }
+    }
+}
+
+/// [`solve`] on this thread, with Z3 interrupted when `budget` is spent.
+fn solve_here(
+    problem: &Problem,
+    nonlinear: bool,
+    budget: Budget<'_>,
+) -> Result<Solution, SolveError> {
+    let zero = zero_solution(problem);
     watched(budget, || {
         let Some(encoding) = Encoding::new(problem, Some(&budget))? else {
             return Err(SolveError::Timeout(Some(zero.clone())));
