@@ -40,7 +40,7 @@ pub(crate) fn solve(
     budget: Budget<'_>,
 ) -> Result<Solution, SolveError> {
     /// How long a solve told to stop may take to hand over what it has.
-    const GRACE: Duration = Duration::from_millis(25);
+    const GRACE: Duration = Duration::from_millis(10);
     const LOOK: Duration = Duration::from_millis(5);
     let zero = zero_solution(problem);
     if budget.spent() {
