@@ -114,7 +114,7 @@ fn solve_here(
 /// budget is spent (the deadline passes, or the caller cancels): Z3's own
 /// `timeout` parameter is honoured late by its optimizer (by 100 ms and
 /// more), and it never sees the caller's flag. An interrupt stops only the
-/// check running then (notes/toolchain.md).
+/// check running then (`core/tests/timeout.rs` solves again after one).
 fn watched<T>(budget: Budget<'_>, solve: impl FnOnce() -> T) -> T {
     const LOOK: Duration = Duration::from_millis(5);
     let context = Context::thread_local();

@@ -3,11 +3,12 @@
 //!
 //! Every handler is either state-changing (document sync, watched files,
 //! selecting a timestep, the delta bookkeeping of semantic tokens) and
-//! takes the write lock briefly, or read-only and works on a snapshot taken
-//! under the read lock. No lock is held across an `.await`. Work that reads
-//! traces or runs the solver goes to `spawn_blocking`. Every handler runs
-//! guarded: a panic becomes an error response and a log line, and the
-//! server lives on.
+//! takes the write lock briefly, or read-only, through the one request path
+//! [`Server::request`]: a snapshot taken under the read lock, the handler
+//! run on the blocking pool. No lock is held across an `.await`, and no
+//! file is read under one. Every handler runs guarded: a panic becomes an
+//! error response and a log line, and the server lives on. Loading
+//! projects is in `project.rs`, commands and the repair in `command.rs`.
 
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
@@ -22,10 +23,10 @@ use tower_lsp_server::{Client, LanguageServer};
 use crate::capabilities;
 use crate::document::{Document, Kind};
 use crate::handlers;
+use crate::world::{FileSnapshot, MachineSnapshot, Snapshot, World};
 
 mod command;
 mod project;
-use crate::world::{FileSnapshot, MachineSnapshot, Snapshot, World};
 
 pub struct Server {
     client: Client,
