@@ -15,7 +15,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use z3::ast::{Bool, Real};
 use z3::{Context, Model, Optimize, Params, SatResult, Solver};
@@ -57,22 +57,38 @@ pub(crate) fn solve(
             .stack_size(crate::syntax::STACK_SIZE)
             .spawn(move || {
                 let budget = Budget::new(remaining, Some(&stop));
-                let _ = sender.send(solve_here(&problem, nonlinear, budget));
+                let incumbent = |best: &Solution| {
+                    let _ = sender.send(Message::Incumbent(best.clone()));
+                };
+                let result = solve_here(&problem, nonlinear, budget, &incumbent);
+                let _ = sender.send(Message::Done(result));
             })
     };
     if spawned.is_err() {
         // No thread to be had: solve here, as well as Z3 honours the time.
-        return solve_here(problem, nonlinear, budget);
+        return solve_here(problem, nonlinear, budget, &|_| {});
     }
+    // The best the solve has found so far, for when it is given up on.
+    let mut best = zero;
+    let mut deadline: Option<Instant> = None;
     loop {
-        match receiver.recv_timeout(LOOK) {
-            Ok(result) => return result,
+        let wait = match deadline {
+            Some(deadline) => deadline.saturating_duration_since(Instant::now()),
+            None => LOOK,
+        };
+        match receiver.recv_timeout(wait) {
+            Ok(Message::Done(result)) => return result,
+            Ok(Message::Incumbent(solution)) => {
+                if solution.objective < best.objective {
+                    best = solution;
+                }
+            }
+            Err(mpsc::RecvTimeoutError::Timeout) if deadline.is_some() => {
+                return Err(SolveError::Timeout(Some(best)));
+            }
             Err(mpsc::RecvTimeoutError::Timeout) if budget.spent() => {
                 stop.store(true, Ordering::Relaxed);
-                return match receiver.recv_timeout(GRACE) {
-                    Ok(result) => result,
-                    Err(_) => Err(SolveError::Timeout(Some(zero))),
-                };
+                deadline = Some(Instant::now() + GRACE);
             }
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             Err(mpsc::RecvTimeoutError::Disconnected) => {
@@ -84,11 +100,19 @@ pub(crate) fn solve(
     }
 }
 
-/// [`solve`] on this thread, with Z3 interrupted when `budget` is spent.
+/// What the Z3 thread sends: each better incumbent, then its answer.
+enum Message {
+    Incumbent(Solution),
+    Done(Result<Solution, SolveError>),
+}
+
+/// [`solve`] on this thread, with Z3 interrupted when `budget` is spent;
+/// `incumbent` hears of each better solution as it is found.
 fn solve_here(
     problem: &Problem,
     nonlinear: bool,
     budget: Budget<'_>,
+    incumbent: &dyn Fn(&Solution),
 ) -> Result<Solution, SolveError> {
     let zero = zero_solution(problem);
     watched(budget, || {
@@ -96,7 +120,7 @@ fn solve_here(
             return Err(SolveError::Timeout(Some(zero.clone())));
         };
         if nonlinear {
-            return encoding.bisect(problem, budget, zero.clone(), false);
+            return encoding.bisect(problem, budget, zero.clone(), false, incumbent);
         }
         // Z3 4.8.12's optimizer is sometimes wrong (notes/toolchain.md): its
         // answer is only a starting point, which the plain solver then proves
@@ -106,7 +130,8 @@ fn solve_here(
             Ok(_) | Err(SolveError::Failed(_)) => zero.clone(),
             Err(SolveError::Timeout(_)) => return Err(SolveError::Timeout(Some(zero.clone()))),
         };
-        encoding.bisect(problem, budget, start, true)
+        incumbent(&start);
+        encoding.bisect(problem, budget, start, true, incumbent)
     })
 }
 
@@ -292,6 +317,7 @@ impl Encoding {
         budget: Budget<'_>,
         start: Solution,
         proves: bool,
+        incumbent: &dyn Fn(&Solution),
     ) -> Result<Solution, SolveError> {
         let mut best = start;
         best.proven_optimal = false;
@@ -339,6 +365,7 @@ impl Encoding {
                     let candidate = self.solution(problem, &model, false);
                     if candidate.objective < best.objective {
                         best = candidate;
+                        incumbent(&best);
                     } else {
                         // Only f64 rounding of the model separates it from
                         // the target.
