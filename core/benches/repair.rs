@@ -120,22 +120,11 @@ fn slack_family() {
     let rep = repairability::analyze(machine);
     for (n, runs) in [(40, 20), (400, 3), (4_000, 1)] {
         let inputs = corrections(machine, n);
-        let mut last = None;
-        let mut samples: Vec<Duration> = (0..runs)
-            .map(|_| {
-                let start = Instant::now();
-                let r = repair::repair(machine, &rep, black_box(&inputs), &Options::default())
-                    .expect("repair runs");
-                let elapsed = start.elapsed();
-                last = Some(r);
-                elapsed
-            })
-            .collect();
-        let r = last.expect("at least one run");
+        let (time, r) = time_repair(machine, &rep, &inputs, runs);
         println!(
             "{:<44} median {:>12?}   ({runs} runs; {:?} {:?}, objective {:.4}, lower bound {:.4}, unchanged {:.4})",
             format!("repair, maxDist + slack, {n} corrections"),
-            median(&mut samples),
+            time,
             r.engine,
             r.status,
             r.objective,
@@ -143,6 +132,27 @@ fn slack_family() {
             r.objective_unchanged
         );
     }
+}
+
+/// The median time of `runs` repairs from `inputs`, and the last result.
+fn time_repair(
+    machine: &Machine,
+    rep: &repairability::Repairabilities,
+    inputs: &[CorrectionInput],
+    runs: usize,
+) -> (Duration, repair::Repair) {
+    let mut last = None;
+    let mut samples: Vec<Duration> = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            let r = repair::repair(machine, rep, black_box(inputs), &Options::default())
+                .expect("repair runs");
+            let elapsed = start.elapsed();
+            last = Some(r);
+            elapsed
+        })
+        .collect();
+    (median(&mut samples), last.expect("at least one run"))
 }
 
 fn median(samples: &mut [Duration]) -> Duration {
@@ -183,18 +193,7 @@ fn main() {
             101..=1_000 => 20,
             _ => 5,
         };
-        let mut last = None;
-        let mut samples: Vec<Duration> = (0..runs)
-            .map(|_| {
-                let start = Instant::now();
-                let r = repair::repair(machine, &rep, black_box(&inputs), &Options::default())
-                    .expect("repair runs");
-                let elapsed = start.elapsed();
-                last = Some(r);
-                elapsed
-            })
-            .collect();
-        let r = last.expect("at least one run");
+        let (time, r) = time_repair(machine, &rep, &inputs, runs);
         assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");
         let satisfied = r.corrections.iter().filter(|c| c.satisfied).count();
         let changes: Vec<String> = r
@@ -205,7 +204,7 @@ fn main() {
         println!(
             "{:<44} median {:>12?}   ({runs} runs; {kicks} kick, {satisfied}/{n} hold after; {:?} {})",
             format!("repair end to end, {n} corrections"),
-            median(&mut samples),
+            time,
             r.engine,
             changes.join(", ")
         );

@@ -378,16 +378,8 @@ impl McapTrace {
         let Some(loaded) = &self.cache else {
             return Ok((None, next_first));
         };
-        let below = loaded.messages.partition_point(|message| message.t < t);
-        let above = loaded.messages.partition_point(|message| message.t <= t);
-        let before = below
-            .checked_sub(1)
-            .and_then(|i| loaded.messages.get(i))
-            .map(|message| message.t);
-        let after = match loaded.messages.get(above) {
-            Some(message) => Some(message.t),
-            None => next_first,
-        };
+        let (before, after) = super::sequence::around(&loaded.messages, t, |message| message.t);
+        let after = after.or(next_first);
         if before.is_some() || block == 0 {
             return Ok((before, after));
         }

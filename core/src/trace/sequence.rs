@@ -84,14 +84,7 @@ impl Trace {
     /// The timesteps present just below and just above `t` (both strictly),
     /// for saying "there is no t 6; t 5 and t 8 are" when `t` is missing.
     pub fn nearest(&self, t: u64) -> (Option<u64>, Option<u64>) {
-        let below = self.elements.partition_point(|element| element.t < t);
-        let above = self.elements.partition_point(|element| element.t <= t);
-        let before = below
-            .checked_sub(1)
-            .and_then(|index| self.elements.get(index))
-            .map(|element| element.t);
-        let after = self.elements.get(above).map(|element| element.t);
-        (before, after)
+        around(&self.elements, t, |element| element.t)
     }
 }
 
@@ -130,6 +123,19 @@ impl fmt::Display for TraceError {
 }
 
 impl std::error::Error for TraceError {}
+
+/// The keys just below and just above `t` (both strictly) in `sorted`,
+/// which is in increasing order of `key`.
+pub(super) fn around<T>(
+    sorted: &[T],
+    t: u64,
+    key: impl Fn(&T) -> u64,
+) -> (Option<u64>, Option<u64>) {
+    let below = sorted.partition_point(|item| key(item) < t);
+    let above = sorted.partition_point(|item| key(item) <= t);
+    let before = below.checked_sub(1).and_then(|i| sorted.get(i)).map(&key);
+    (before, sorted.get(above).map(&key))
+}
 
 #[cfg(test)]
 mod tests {
