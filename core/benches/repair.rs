@@ -29,6 +29,7 @@ use srtr_core::residual;
 use srtr_core::trace::{TraceElement, TraceValue};
 
 const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
+const SLACK: &str = include_str!("../../tests/fixtures/repair/attacker_slack.rsm");
 
 /// xorshift64*: a fixed, dependency-free stream of numbers.
 struct Rng(u64);
@@ -109,13 +110,7 @@ fn corrections(machine: &Machine, n: usize) -> Vec<CorrectionInput> {
 /// open (objective − lower bound) for 40, 400 and 4,000 corrections, with
 /// the default 10 s timeout.
 fn slack_family() {
-    let text = FIG3
-        .replace("norm(relLoc) < maxDist", "norm(relLoc) < maxDist + slack")
-        .replace(
-            "param kickTimeout = 2;",
-            "param kickTimeout = 2;\n  param slack = 0 in [-20, 20];",
-        );
-    let analysis = srtr_core::analyze(&text);
+    let analysis = srtr_core::analyze(SLACK);
     let machine = analysis.runnable().expect("the slack machine checks clean");
     let rep = repairability::analyze(machine);
     for (n, runs) in [(40, 20), (400, 3), (4_000, 1)] {

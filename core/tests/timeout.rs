@@ -13,20 +13,15 @@ use srtr_core::repair::{self, CorrectionInput, Options, Repair, Status};
 use srtr_core::repairability;
 use srtr_core::trace::TraceElement;
 
-const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
-
 /// The fig3 attacker with a second parameter in the distance atom
 /// (`norm(relLoc) < maxDist + slack`), which the threshold solver cannot
-/// take, and `n` corrections at scattered ball positions, half of them
-/// expecting a kick.
+/// take.
+const SLACK: &str = include_str!("../../tests/fixtures/repair/attacker_slack.rsm");
+
+/// The slack machine and `n` corrections at scattered ball positions, half
+/// of them expecting a kick.
 fn slack_problem(n: usize) -> (Machine, Vec<CorrectionInput>) {
-    let text = FIG3
-        .replace("norm(relLoc) < maxDist", "norm(relLoc) < maxDist + slack")
-        .replace(
-            "param kickTimeout = 2;",
-            "param kickTimeout = 2;\n  param slack = 0 in [-20, 20];",
-        );
-    let analysis = srtr_core::analyze(&text);
+    let analysis = srtr_core::analyze(SLACK);
     let machine = analysis
         .runnable()
         .expect("the machine has no errors")
