@@ -65,8 +65,13 @@ impl Server {
                 }
                 if let (Some(trace), Some(t)) = (args.trace.clone(), args.t) {
                     let selection = Selection { trace, t };
-                    if let Some(snapshot) = &snapshot {
-                        handlers::command::select_timestep::check(snapshot, &selection)?;
+                    if let Some(snapshot) = snapshot.clone() {
+                        // It reads the trace: off the loop.
+                        let wanted = selection.clone();
+                        self.blocking("selectTimestep", move || {
+                            handlers::command::select_timestep::check(&snapshot, &wanted)
+                        })
+                        .await??;
                     }
                     self.write(|w| w.selections.insert(project.clone(), selection));
                     self.project_changed(&project).await;
