@@ -181,12 +181,19 @@ pub struct MachineSnapshot {
 pub struct ProjectSnapshot {
     pub entry: Arc<ProjectEntry>,
     pub selection: Option<Selection>,
-    /// The machine's text and analysis when the editor has it open, taken
-    /// under the lock.
-    open_machine: Option<(String, Arc<Analysis>)>,
-    /// The machine's text and analysis: the editor's, else the file's, read
-    /// on first use, off the lock.
-    machine: OnceLock<Option<(String, Arc<Analysis>)>>,
+    /// The machine when the editor has it open, taken under the lock.
+    open_machine: Option<ProjectMachine>,
+    /// The machine: the editor's, else the file's, read on first use, off
+    /// the lock.
+    machine: OnceLock<Option<ProjectMachine>>,
+}
+
+/// The machine a project names, analysed, as a project snapshot has it.
+#[derive(Clone, Debug)]
+pub struct ProjectMachine {
+    pub analysis: Arc<Analysis>,
+    /// `None` when the machine has errors.
+    repairability: Option<Arc<Repairabilities>>,
 }
 
 /// What a request works on, taken from the world under the read lock:
@@ -264,8 +271,11 @@ impl World {
         let entry = self.projects.get(path)?.clone();
         let open_machine = entry.machine.as_deref().and_then(|machine| {
             let doc = self.document_at(machine)?;
-            let analysis = doc.machine.as_ref()?.analysis.clone();
-            Some((doc.text.clone(), analysis))
+            let syntax = doc.machine.as_ref()?;
+            Some(ProjectMachine {
+                analysis: syntax.analysis.clone(),
+                repairability: syntax.repairability.clone(),
+            })
         });
         Some(ProjectSnapshot {
             selection: self.selections.get(path).cloned(),
@@ -351,9 +361,9 @@ impl MachineSnapshot {
 }
 
 impl ProjectSnapshot {
-    /// The machine's text and analysis: the editor's if it is open, else
-    /// read from its file (once). Blocking: call it off the lock.
-    pub fn machine(&self) -> Option<&(String, Arc<Analysis>)> {
+    /// The machine: the editor's if it is open, else read from its file
+    /// and analysed (once). Blocking: call it off the lock.
+    pub fn machine(&self) -> Option<&ProjectMachine> {
         self.machine
             .get_or_init(|| {
                 if let Some(open) = &self.open_machine {
@@ -362,15 +372,23 @@ impl ProjectSnapshot {
                 let path = &self.entry.project()?.machine;
                 let text = source_file::read_text(path, FileKind::Machine).ok()?;
                 let analysis = Arc::new(analyze(&text));
-                Some((text, analysis))
+                let repairability = analysis
+                    .runnable()
+                    .map(|machine| Arc::new(repairability::analyze(machine)));
+                Some(ProjectMachine {
+                    analysis,
+                    repairability,
+                })
             })
             .as_ref()
     }
 
-    pub fn runnable(&self) -> Option<(&Machine, Repairabilities)> {
-        let (_, analysis) = self.machine()?;
-        let machine = analysis.runnable()?;
-        Some((machine, repairability::analyze(machine)))
+    pub fn runnable(&self) -> Option<(&Machine, &Repairabilities)> {
+        let machine = self.machine()?;
+        Some((
+            machine.analysis.runnable()?,
+            machine.repairability.as_deref()?,
+        ))
     }
 }
 

@@ -62,13 +62,22 @@ pub fn bind(machine: &Machine, element: &TraceElement) -> Result<Env, EvalError>
 }
 
 fn convert(value: &TraceValue, ty: Type) -> Option<Value> {
-    match (value, ty) {
-        (TraceValue::Num(x), Type::Num) if x.is_finite() => Some(Value::Num(*x)),
-        (TraceValue::Bool(b), Type::Bool) => Some(Value::Bool(*b)),
-        (TraceValue::Vec2([x, y]), Type::Vec2) if x.is_finite() && y.is_finite() => {
-            Some(Value::Vec2(Vector2::new(*x, *y)))
-        }
-        _ => None,
+    let value = match (value, ty) {
+        (TraceValue::Num(x), Type::Num) => Value::Num(*x),
+        (TraceValue::Bool(b), Type::Bool) => Value::Bool(*b),
+        (TraceValue::Vec2([x, y]), Type::Vec2) => Value::Vec2(Vector2::new(*x, *y)),
+        _ => return None,
+    };
+    finite(value).then_some(value)
+}
+
+/// Whether a trace value is usable: a number or vector with no NaN or
+/// infinity (both ways of binding refuse the others).
+fn finite(value: Value) -> bool {
+    match value {
+        Value::Num(x) => x.is_finite(),
+        Value::Vec2(v) => v.x.is_finite() && v.y.is_finite(),
+        Value::Bool(_) | Value::State(_) => true,
     }
 }
 
@@ -226,12 +235,7 @@ impl<'de> Visitor<'de> for SlotsSeed<'_> {
                 }
                 _ => return Err(de::Error::custom("not a slot type")),
             };
-            let finite = match value {
-                Value::Num(x) => x.is_finite(),
-                Value::Vec2(v) => v.x.is_finite() && v.y.is_finite(),
-                _ => true,
-            };
-            if !finite {
+            if !finite(value) {
                 return Err(de::Error::custom("not finite"));
             }
             // As in a parsed element, a key given twice keeps its last value.

@@ -50,7 +50,7 @@ pub(crate) fn solve(
     let stop = Arc::new(AtomicBool::new(false));
     let remaining = budget.remaining();
     let spawned = {
-        let problem = problem.clone();
+        let (problem, zero) = (problem.clone(), zero.clone());
         let stop = stop.clone();
         std::thread::Builder::new()
             .name("srtr-z3".into())
@@ -60,13 +60,13 @@ pub(crate) fn solve(
                 let incumbent = |best: &Solution| {
                     let _ = sender.send(Message::Incumbent(best.clone()));
                 };
-                let result = solve_here(&problem, nonlinear, budget, &incumbent);
+                let result = solve_here(&problem, nonlinear, budget, &zero, &incumbent);
                 let _ = sender.send(Message::Done(result));
             })
     };
     if spawned.is_err() {
         // No thread to be had: solve here, as well as Z3 honours the time.
-        return solve_here(problem, nonlinear, budget, &|_| {});
+        return solve_here(problem, nonlinear, budget, &zero, &|_| {});
     }
     // The best the solve has found so far, for when it is given up on.
     let mut best = zero;
@@ -106,15 +106,16 @@ enum Message {
     Done(Result<Solution, SolveError>),
 }
 
-/// [`solve`] on this thread, with Z3 interrupted when `budget` is spent;
-/// `incumbent` hears of each better solution as it is found.
+/// [`solve`] on this thread, with Z3 interrupted when `budget` is spent,
+/// from `zero` (δ = 0); `incumbent` hears of each better solution as it is
+/// found.
 fn solve_here(
     problem: &Problem,
     nonlinear: bool,
     budget: Budget<'_>,
+    zero: &Solution,
     incumbent: &dyn Fn(&Solution),
 ) -> Result<Solution, SolveError> {
-    let zero = zero_solution(problem);
     watched(budget, || {
         let Some(encoding) = Encoding::new(problem, Some(&budget))? else {
             return Err(SolveError::Timeout(Some(zero.clone())));

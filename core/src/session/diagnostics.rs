@@ -101,12 +101,12 @@ impl Session {
                         repairability.get_or_insert_with(|| repairability::analyze(machine));
                     let can_return = env.as_ref().ok().and_then(|env| {
                         let symbolic = |id| repairability.is_repairable(id);
-                        residual::residual(machine, &params, &symbolic, env).ok()
+                        let residual = residual::residual(machine, &params, &symbolic, env).ok()?;
+                        Some(residual.returnable_states())
                     });
                     diagnostics.push(d.with_note(match can_return {
-                        Some(residual) if !residual.returnable_states().contains(&expected) => {
-                            let states: Vec<String> = residual
-                                .returnable_states()
+                        Some(can_return) if !can_return.contains(&expected) => {
+                            let states: Vec<String> = can_return
                                 .iter()
                                 .map(|&s| format!("`{}`", machine.state(s).name))
                                 .collect();

@@ -46,7 +46,7 @@ pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
             })
             .collect(),
         Ok(session) => {
-            let machine = snapshot.machine().and_then(|(_, a)| a.runnable());
+            let machine = snapshot.machine().and_then(|m| m.analysis.runnable());
             let mut out = session.diagnostics(machine).0;
             if snapshot.machine().is_none()
                 && let Some(project) = session.project()

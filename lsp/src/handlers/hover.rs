@@ -50,7 +50,7 @@ pub fn project(snapshot: &ProjectSnapshot, position: Position) -> Option<Hover> 
         trace: correction.trace.clone(),
         t: correction.t,
     };
-    let text = match moment_at(machine, &repairability, session, &selection) {
+    let text = match moment_at(machine, repairability, session, &selection) {
         Some(moment) => residual_markdown(machine, &moment),
         None => format!(
             "Trace `{}` has no element at t={} to evaluate.",
