@@ -1,7 +1,8 @@
 //! Benchmarks of the repair (issue targets, fig3 attacker with generated
 //! traces): end to end — residuals, encoding, solving, verification and
 //! rounding — with 40 corrections ≤ 5 ms median; the curve for 1, 10, 100,
-//! 1,000 and 10,000 corrections with 10,000 ≤ 3 s; one residual ≤ 50 µs;
+//! 1,000, 10,000 and 100,000 corrections (issue 14: 10,000 ≤ 300 ms and
+//! 100,000 ≤ 5 s, growing as the corrections do); one residual ≤ 50 µs;
 //! the impact count (every other step of the trace re-evaluated with the new
 //! values) linear in steps + corrections: 25,000 and 200,000 corrections in a
 //! trace of twice as many steps.
@@ -177,7 +178,7 @@ fn main() {
         median(&mut samples)
     );
 
-    for n in [1, 10, 40, 100, 1_000, 10_000] {
+    for n in [1, 10, 40, 100, 1_000, 10_000, 100_000] {
         let inputs = corrections(machine, n);
         let kicks = inputs
             .iter()
@@ -186,7 +187,8 @@ fn main() {
         let runs = match n {
             0..=100 => 200,
             101..=1_000 => 20,
-            _ => 5,
+            1_001..=10_000 => 5,
+            _ => 1,
         };
         let (time, r) = time_repair(machine, &rep, &inputs, runs);
         assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");

@@ -309,9 +309,20 @@ fn solve_within(
         if members.is_empty() {
             continue;
         }
-        let mut search = Search::new(problem, corrections, group, members, budget);
-        search.node_limit = node_limit;
+        let mut search = Search::new(problem, corrections, group, members, budget, node_limit);
+        let t0 = std::time::Instant::now();
         lower_bound += search.run();
+        if std::env::var_os("SRTR_DEBUG_BOXES").is_some() {
+            eprintln!(
+                "group {:?} members {} nodes {} rest {:?} order {:?} took {:?}",
+                group,
+                members.len(),
+                search.nodes,
+                search.rest,
+                search.order,
+                t0.elapsed()
+            );
+        }
         timed_out |= search.timed_out;
         for &d in group {
             deltas[d] = search.best_assign[d];
@@ -470,6 +481,63 @@ struct Search<'a> {
     /// The last two dimensions' candidates, for [`Search::plane`].
     plane: Option<Plane>,
     tree: MaxTree,
+    /// `rest[l]`: a lower bound on Σ w·|δ| over the dimensions from level
+    /// `l` on plus H for every correction violated, whatever the levels
+    /// before `l` chose (0 past the last level).
+    rest: Vec<f64>,
+}
+
+/// For each level `l ≥ 1` of `order`, the optimum of the relaxation that
+/// forgets what every box asks of the dimensions before `l`: a correction
+/// that holds at a point holds in the relaxation, so that optimum (or the
+/// bound a search cut short proves) bounds from below what any branch
+/// through level `l - 1` can still reach. Solved from the deepest level up,
+/// each relaxation using the bounds of the ones below it.
+fn rest_bounds(
+    problem: &Problem,
+    corrections: &[Vec<Bx>],
+    members: &[usize],
+    order: &[usize],
+    budget: Budget<'_>,
+    node_limit: u64,
+) -> Vec<f64> {
+    let n = order.len();
+    let mut rest = vec![0.0; n + 1];
+    let mut kept = vec![false; problem.params.len()];
+    for level in (1..n).rev() {
+        for &d in &order[level..] {
+            kept[d] = true;
+        }
+        let mut projected: Vec<Vec<Bx>> = vec![Vec::new(); corrections.len()];
+        let mut relaxed_members = Vec::with_capacity(members.len());
+        for &i in members {
+            let boxes: Vec<Bx> = corrections[i]
+                .iter()
+                .map(|b| b.iter().filter(|iv| kept[iv.dim]).copied().collect())
+                .collect();
+            // A box that asks nothing of these dimensions: the correction
+            // holds in the relaxation wherever they are.
+            if boxes.iter().any(|b: &Bx| b.is_empty()) {
+                continue;
+            }
+            projected[i] = without_subsumed(boxes);
+            relaxed_members.push(i);
+        }
+        if relaxed_members.is_empty() {
+            continue;
+        }
+        let mut sub = Search::ordered(
+            problem,
+            &projected,
+            order[level..].to_vec(),
+            &relaxed_members,
+            budget,
+            rest[level..].to_vec(),
+            node_limit,
+        );
+        rest[level] = sub.run();
+    }
+    rest
 }
 
 /// Candidates of the last two dimensions and every box as index ranges
@@ -558,6 +626,64 @@ fn bits(mut mask: u64) -> impl Iterator<Item = u32> {
     })
 }
 
+/// For the active corrections, the union of their live boxes' intervals on
+/// one dimension, as sorted ends: how many of them admit a value there.
+struct Coverage {
+    los: Vec<f64>,
+    his: Vec<f64>,
+    corrections: usize,
+}
+
+impl Coverage {
+    fn new(corrections: &[Vec<Bx>], active: &[Active], dim: usize) -> Coverage {
+        let mut los = Vec::with_capacity(active.len());
+        let mut his = Vec::with_capacity(active.len());
+        let mut intervals: Vec<(f64, f64)> = Vec::new();
+        for a in active {
+            intervals.clear();
+            for b in bits(a.boxes) {
+                let iv = corrections[a.correction][b as usize]
+                    .iter()
+                    .find(|iv| iv.dim == dim);
+                intervals.push(iv.map_or((f64::NEG_INFINITY, f64::INFINITY), |iv| (iv.lo, iv.hi)));
+            }
+            intervals.sort_by(|x, y| x.0.total_cmp(&y.0));
+            let mut merged: Option<(f64, f64)> = None;
+            for &(lo, hi) in &intervals {
+                merged = match merged {
+                    Some((l, h)) if lo <= h => Some((l, h.max(hi))),
+                    Some((l, h)) => {
+                        los.push(l);
+                        his.push(h);
+                        Some((lo, hi))
+                    }
+                    None => Some((lo, hi)),
+                };
+            }
+            if let Some((l, h)) = merged {
+                los.push(l);
+                his.push(h);
+            }
+        }
+        los.sort_unstable_by(f64::total_cmp);
+        his.sort_unstable_by(f64::total_cmp);
+        Coverage {
+            los,
+            his,
+            corrections: active.len(),
+        }
+    }
+
+    /// How many of the corrections admit no value `v` on the dimension
+    /// (each correction's merged intervals are disjoint, so at most one of
+    /// them contains `v`).
+    fn missing(&self, v: f64) -> usize {
+        let started = self.los.partition_point(|&lo| lo <= v);
+        let ended = self.his.partition_point(|&hi| hi < v);
+        self.corrections - (started - ended)
+    }
+}
+
 impl<'a> Search<'a> {
     fn new(
         problem: &'a Problem,
@@ -565,6 +691,7 @@ impl<'a> Search<'a> {
         group: &[usize],
         members: &'a [usize],
         budget: Budget<'a>,
+        node_limit: u64,
     ) -> Self {
         let dims = problem.params.len();
         // Branch on the dimensions with the fewest candidates; the plane
@@ -579,6 +706,31 @@ impl<'a> Search<'a> {
         }
         let mut order = group.to_vec();
         order.sort_by_key(|&d| (endpoints[d], d));
+        let rest = rest_bounds(problem, corrections, members, &order, budget, node_limit);
+        Search::ordered(
+            problem,
+            corrections,
+            order,
+            members,
+            budget,
+            rest,
+            node_limit,
+        )
+    }
+
+    /// A search over the dimensions `order`, in that order, with `rest[l]`
+    /// a lower bound on what the dimensions from level `l` on add (see
+    /// [`rest_bounds`]).
+    fn ordered(
+        problem: &'a Problem,
+        corrections: &'a [Vec<Bx>],
+        order: Vec<usize>,
+        members: &'a [usize],
+        budget: Budget<'a>,
+        rest: Vec<f64>,
+        node_limit: u64,
+    ) -> Self {
+        let dims = problem.params.len();
         let mut level_of = vec![usize::MAX; dims];
         for (level, &d) in order.iter().enumerate() {
             level_of[d] = level;
@@ -617,7 +769,8 @@ impl<'a> Search<'a> {
             assign: vec![0.0; dims],
             budget,
             nodes: 0,
-            node_limit: u64::MAX,
+            node_limit,
+            rest,
             timed_out: false,
         }
     }
@@ -700,10 +853,41 @@ impl<'a> Search<'a> {
         // (bound at the last solved candidate, its |v|, boxes since).
         let mut sides = [(f64::NEG_INFINITY, 0.0_f64, 0usize); 2];
         let mut lower = f64::INFINITY;
+        let rest = self.rest[level + 1];
+        let coverage = Coverage::new(self.corrections, &active, dim);
+        // First the candidate with the smallest bound, for an incumbent
+        // that prunes the rest (cheapest first, an early incumbent is
+        // often far from the optimum).
+        let bound_at = |v: f64| {
+            let c = cost + w * v.abs();
+            (c + h * (violated + coverage.missing(v)) as f64).max(c + rest)
+        };
+        let dive = candidates
+            .iter()
+            .enumerate()
+            .map(|(k, &(v, _))| (k, bound_at(v)))
+            .min_by(|x, y| x.1.total_cmp(&y.1));
+        let mut dived = None;
+        if let Some((k, bound)) = dive
+            && self.improves(bound)
+        {
+            let v = candidates[k].0;
+            dived = Some((
+                k,
+                self.descend(level, v, cost + w * v.abs(), violated, &active),
+            ));
+            if self.timed_out {
+                return dived
+                    .map_or(f64::INFINITY, |d| d.1)
+                    .min(cost + h * violated as f64);
+            }
+        }
         for (k, &(v, alive)) in candidates.iter().enumerate() {
             let c = cost + w * v.abs();
-            if !self.improves(c + h * violated as f64) {
-                lower = lower.min(c + h * violated as f64);
+            // Both bounds grow with |v|: no later candidate can do better.
+            let bound = (c + h * violated as f64).max(c + rest);
+            if !self.improves(bound) {
+                lower = lower.min(bound);
                 break;
             }
             let side = usize::from(v < 0.0);
@@ -716,38 +900,16 @@ impl<'a> Search<'a> {
                     continue;
                 }
             }
-            let mut next = Vec::with_capacity(active.len());
-            let mut nv = violated;
-            for a in &active {
-                let kept = bits(a.boxes)
-                    .filter(|&b| {
-                        self.interval(a.correction, b, dim)
-                            .is_none_or(|iv| iv.lo <= v && v <= iv.hi)
-                    })
-                    .fold(0u64, |mask, b| mask | 1 << b);
-                if kept == 0 {
-                    nv += 1;
-                } else if kept & self.done[a.correction][level] != 0 {
-                    // A box with nothing left to constrain: it holds.
-                } else {
-                    next.push(Active {
-                        correction: a.correction,
-                        boxes: kept,
-                    });
-                }
+            // The corrections no live box of which admits v are violated
+            // below it, whatever the levels after this one choose.
+            let bound = c + h * (violated + coverage.missing(v)) as f64;
+            if !self.improves(bound) {
+                lower = lower.min(bound);
+                continue;
             }
-            let solved = if !self.improves(c + h * nv as f64) {
-                c + h * nv as f64
-            } else if next.is_empty() {
-                self.assign[dim] = v;
-                self.record(level, c + h * nv as f64);
-                self.assign[dim] = 0.0;
-                c + h * nv as f64
-            } else {
-                self.assign[dim] = v;
-                let bound = self.node(level + 1, c, nv, next);
-                self.assign[dim] = 0.0;
-                bound
+            let solved = match dived {
+                Some((j, solved)) if j == k => solved,
+                _ => self.descend(level, v, c, violated, &active),
             };
             lower = lower.min(solved);
             if v == 0.0 {
@@ -765,6 +927,46 @@ impl<'a> Search<'a> {
             }
         }
         lower.min(self.best)
+    }
+
+    /// Sets this level's dimension to `v` (costing `c` in all) and solves
+    /// what is left below it; a lower bound on that branch's optimum.
+    fn descend(&mut self, level: usize, v: f64, c: f64, violated: usize, active: &[Active]) -> f64 {
+        let dim = self.order[level];
+        let h = self.problem.penalty;
+        let mut next = Vec::with_capacity(active.len());
+        let mut nv = violated;
+        for a in active {
+            let kept = bits(a.boxes)
+                .filter(|&b| {
+                    self.interval(a.correction, b, dim)
+                        .is_none_or(|iv| iv.lo <= v && v <= iv.hi)
+                })
+                .fold(0u64, |mask, b| mask | 1 << b);
+            if kept == 0 {
+                nv += 1;
+            } else if kept & self.done[a.correction][level] != 0 {
+                // A box with nothing left to constrain: it holds.
+            } else {
+                next.push(Active {
+                    correction: a.correction,
+                    boxes: kept,
+                });
+            }
+        }
+        if !self.improves(c + h * nv as f64) {
+            c + h * nv as f64
+        } else if next.is_empty() {
+            self.assign[dim] = v;
+            self.record(level, c + h * nv as f64);
+            self.assign[dim] = 0.0;
+            c + h * nv as f64
+        } else {
+            self.assign[dim] = v;
+            let bound = self.node(level + 1, c, nv, next);
+            self.assign[dim] = 0.0;
+            bound
+        }
     }
 
     /// The last two dimensions, exactly: a sweep over the candidates of the
@@ -930,39 +1132,18 @@ impl<'a> Search<'a> {
         let dim = self.order[level];
         let w = self.problem.params[dim].weight;
         let h = self.problem.penalty;
-        let mut los = Vec::new();
-        let mut his = Vec::new();
-        let mut candidates = vec![0.0];
-        for a in active {
-            let mut intervals: Vec<(f64, f64)> = bits(a.boxes)
-                .filter_map(|b| self.interval(a.correction, b, dim))
-                .map(|iv| (iv.lo, iv.hi))
-                .collect();
-            intervals.sort_by(|x, y| x.0.total_cmp(&y.0));
-            // Merge, so that each correction counts once where its boxes
-            // overlap.
-            let mut merged: Vec<(f64, f64)> = Vec::new();
-            for (lo, hi) in intervals {
-                match merged.last_mut() {
-                    Some(last) if lo <= last.1 => last.1 = last.1.max(hi),
-                    _ => merged.push((lo, hi)),
-                }
-            }
-            for (lo, hi) in merged {
-                los.push(lo);
-                his.push(hi);
-                candidates.extend([lo, hi].into_iter().filter(|v| v.is_finite()));
-            }
-        }
-        los.sort_by(f64::total_cmp);
-        his.sort_by(f64::total_cmp);
-        let n = active.len();
+        let coverage = Coverage::new(self.corrections, active, dim);
+        let candidates = std::iter::once(0.0).chain(
+            coverage
+                .los
+                .iter()
+                .chain(&coverage.his)
+                .copied()
+                .filter(|v| v.is_finite()),
+        );
         let mut best_here: Option<(f64, f64)> = None;
         for v in candidates {
-            let started = los.partition_point(|&lo| lo <= v);
-            let ended = his.partition_point(|&hi| hi < v);
-            let covered = started - ended;
-            let objective = cost + w * v.abs() + h * (violated + n - covered) as f64;
+            let objective = cost + w * v.abs() + h * (violated + coverage.missing(v)) as f64;
             let better = match best_here {
                 None => true,
                 Some((o, bv)) => {
