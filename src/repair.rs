@@ -302,6 +302,7 @@ fn human(
     let engine = match result.engine {
         Engine::None => "no solver needed",
         Engine::Thresholds => "exact threshold solver",
+        Engine::Linear => "exact linear solver",
         Engine::Z3Optimize => "Z3 optimizer",
         Engine::Z3Bisection => "Z3 with bisection (nonlinear)",
     };

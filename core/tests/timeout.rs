@@ -15,7 +15,7 @@ use srtr_core::trace::TraceElement;
 
 /// The fig3 attacker with a second parameter in the distance atom
 /// (`norm(relLoc) < maxDist + slack`), which the threshold solver cannot
-/// take.
+/// take and the linear engine does.
 const SLACK: &str = include_str!("../../tests/fixtures/repair/attacker_slack.rsm");
 
 /// The slack machine and `n` corrections at scattered ball positions, half
@@ -86,11 +86,11 @@ fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
     );
     check_incumbent(&machine, &corrections, &r);
 
-    // The watchdog interrupted Z3; the next solve runs as ever (an
-    // interrupt stops only the check running then).
+    // A search cut short leaves nothing behind: the next solve runs as
+    // ever, to its proven optimum.
     let few = &corrections[..3];
     let r = repair::repair(&machine, &repairability, few, &Options::default()).expect("runs");
-    assert_eq!(r.engine, repair::Engine::Z3Optimize);
+    assert_eq!(r.engine, repair::Engine::Linear);
     assert!(r.proven_optimal, "{:?}", r.status);
 
     let cancel = AtomicBool::new(true);

@@ -17,7 +17,7 @@
 
 use super::budget::Budget;
 use super::formula::{Cmp, Formula};
-use super::problem::{Problem, Solution, SolveError};
+use super::problem::{Problem, Solution, SolveError, groups};
 use crate::machine::ParamId;
 
 /// A closed interval `[lo, hi]` on one dimension of δ-space.
@@ -249,50 +249,17 @@ fn solve_within(
     node_limit: u64,
 ) -> Result<Solution, SolveError> {
     let dims = problem.params.len();
-    // Group the dimensions that corrections link.
-    let mut parent: Vec<usize> = (0..dims).collect();
-    fn find(parent: &mut [usize], x: usize) -> usize {
-        let mut root = x;
-        while parent[root] != root {
-            root = parent[root];
-        }
-        let mut x = x;
-        while parent[x] != root {
-            let next = parent[x];
-            parent[x] = root;
-            x = next;
-        }
-        root
-    }
-    for boxes in corrections {
-        let mut first = None;
-        for iv in boxes.iter().flatten() {
-            match first {
-                None => first = Some(iv.dim),
-                Some(f) => {
-                    let (a, b) = (find(&mut parent, f), find(&mut parent, iv.dim));
-                    parent[a] = b;
-                }
-            }
-        }
-    }
+    let (groups, group_of) = groups(
+        dims,
+        corrections
+            .iter()
+            .map(|boxes| boxes.iter().flatten().map(|iv| iv.dim)),
+    );
     let mut deltas = vec![0.0; dims];
     let mut timed_out = false;
     // Each group's proven bound, and H for each correction that never holds.
     let never = corrections.iter().filter(|boxes| boxes.is_empty()).count();
     let mut lower_bound = problem.penalty * never as f64;
-    let mut groups: Vec<Vec<usize>> = Vec::new();
-    let mut group_of = vec![usize::MAX; dims];
-    for d in 0..dims {
-        let root = find(&mut parent, d);
-        if group_of[root] == usize::MAX {
-            group_of[root] = groups.len();
-            groups.push(Vec::new());
-        }
-        let g = group_of[root];
-        group_of[d] = g;
-        groups[g].push(d);
-    }
     // The corrections of each group: those whose boxes constrain one of its
     // dimensions. Corrections with an unconstrained box always hold;
     // corrections without boxes never do.

@@ -369,14 +369,14 @@ pub struct Linear {
 }
 
 impl Linear {
-    fn constant(c: f64) -> Linear {
+    pub(crate) fn constant(c: f64) -> Linear {
         Linear {
             coeffs: Vec::new(),
             constant: c,
         }
     }
 
-    fn scale(mut self, k: f64) -> Linear {
+    pub(crate) fn scale(mut self, k: f64) -> Linear {
         for (_, c) in &mut self.coeffs {
             *c *= k;
         }
@@ -385,7 +385,7 @@ impl Linear {
         self
     }
 
-    fn add(self, other: Linear, sign: f64) -> Linear {
+    pub(crate) fn add(self, other: Linear, sign: f64) -> Linear {
         let mut coeffs = self.coeffs;
         for (p, c) in other.coeffs {
             match coeffs.iter_mut().find(|(q, _)| *q == p) {

@@ -69,8 +69,10 @@ mod boxes;
 mod budget;
 pub mod formula;
 mod impact;
+mod linear;
 pub mod policy;
 pub mod problem;
+mod simplex;
 mod smt;
 mod verify;
 
@@ -129,6 +131,9 @@ pub enum Engine {
     None,
     /// The exact threshold solver (every atom bounds one parameter).
     Thresholds,
+    /// The exact engine for linear problems (atoms linear in the δ's,
+    /// through `abs`, `min`, `max` and `clamp`).
+    Linear,
     /// Z3's optimizer on the linear encoding.
     Z3Optimize,
     /// Bisection with Z3's solver on a nonlinear encoding.
@@ -373,6 +378,11 @@ fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
         (Engine::None, Ok(solution))
     } else if let Some(boxes) = &boxes {
         (Engine::Thresholds, boxes::solve(problem, boxes, budget))
+    } else if let Some(polyhedra) = (!encoded.nonlinear)
+        .then(|| linear::polyhedra_of(problem))
+        .flatten()
+    {
+        (Engine::Linear, linear::solve(problem, &polyhedra, budget))
     } else if encoded.nonlinear {
         (Engine::Z3Bisection, smt::solve(problem, true, budget))
     } else {

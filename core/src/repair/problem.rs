@@ -88,3 +88,51 @@ impl Problem {
             .collect()
     }
 }
+
+/// The dimensions that corrections link, as groups solved independently:
+/// `links` gives the dimensions each correction mentions. Returns the
+/// groups (each sorted) and the group of every dimension.
+pub(crate) fn groups<L: IntoIterator<Item = usize>>(
+    dims: usize,
+    links: impl IntoIterator<Item = L>,
+) -> (Vec<Vec<usize>>, Vec<usize>) {
+    fn find(parent: &mut [usize], x: usize) -> usize {
+        let mut root = x;
+        while parent[root] != root {
+            root = parent[root];
+        }
+        let mut x = x;
+        while parent[x] != root {
+            let next = parent[x];
+            parent[x] = root;
+            x = next;
+        }
+        root
+    }
+    let mut parent: Vec<usize> = (0..dims).collect();
+    for link in links {
+        let mut first = None;
+        for d in link {
+            match first {
+                None => first = Some(d),
+                Some(f) => {
+                    let (a, b) = (find(&mut parent, f), find(&mut parent, d));
+                    parent[a] = b;
+                }
+            }
+        }
+    }
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    let mut group_of = vec![usize::MAX; dims];
+    let mut of_root = vec![usize::MAX; dims];
+    for (d, group) in group_of.iter_mut().enumerate() {
+        let root = find(&mut parent, d);
+        if of_root[root] == usize::MAX {
+            of_root[root] = groups.len();
+            groups.push(Vec::new());
+        }
+        *group = of_root[root];
+        groups[of_root[root]].push(d);
+    }
+    (groups, group_of)
+}

@@ -196,13 +196,14 @@ fn a_nonlinear_machine_is_repaired_by_bisection() {
 }
 
 #[test]
-fn multi_parameter_atoms_go_to_z3() {
+fn multi_parameter_atoms_take_the_linear_engine() {
     let text = "machine M { states A, B; input x: num; param lo = 1; param width = 1;
         transition { if (x < lo + width) { return B; } return A; } }";
     let m = machine(text);
     let c = correction(&m, 0, r#"{"t":0,"state":"A","inputs":{"x":2.5}}"#, "B");
     let r = run(&m, &[c], Options::default());
-    assert_eq!(r.engine, Engine::Z3Optimize);
+    assert_eq!(r.engine, Engine::Linear);
+    assert!(r.proven_optimal);
     assert_eq!(r.status, Status::Repaired);
     assert!(r.corrections[0].satisfied);
     let sum = value(&m, &r, "lo") + value(&m, &r, "width");

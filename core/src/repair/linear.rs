@@ -1,0 +1,1082 @@
+//! The exact engine for linear problems (SPEC §4.1): atoms linear in the
+//! δ's, through sums, multiples, `abs`, `min`, `max` and `clamp` of them.
+//!
+//! Each φ_i becomes a union of closed polyhedra in δ-space (piecewise
+//! functions split into their pieces, strict comparisons given the SMT
+//! encoding's margin). The optimum of `Σ H·[δ ∉ φ_i] + Σ w_p·|δ_p|` is then
+//! found by branch and bound over boxes of δ-space, group by group of
+//! linked parameters:
+//!
+//! - a box is bounded below by the cost of its point nearest 0 plus H for
+//!   every correction no polyhedron of which meets the box (interval
+//!   arithmetic is exact for a linear form over a box);
+//! - that nearest point is also a candidate, and when it satisfies every
+//!   correction still open the box is solved;
+//! - a box with few open corrections is solved exactly: for each way of
+//!   satisfying them (one polyhedron each, or leaving it violated) a small
+//!   linear program ([`super::simplex`]) gives the cheapest point;
+//! - otherwise the box is split on the row of an open correction that the
+//!   nearest point violates, where that row is tight.
+//!
+//! The start box is finite: a change costing more than the objective of
+//! changing nothing is never better. Tests compare the optimum with Z3's.
+
+use super::budget::Budget;
+use super::formula::{self, Cmp, Formula, Linear};
+use super::problem::{Problem, Solution, SolveError, groups};
+use super::simplex::{self, Lp};
+use crate::builtins::Builtin;
+use crate::residual::Sym;
+use crate::syntax::ast::BinaryOp;
+
+/// `Σ coeffs·δ ≤ rhs` over dimensions of δ-space.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Row {
+    coeffs: Vec<(usize, f64)>,
+    rhs: f64,
+}
+
+/// A conjunction of rows: a closed convex polyhedron (empty: everywhere).
+pub(crate) type Poly = Vec<Row>;
+
+/// Most polyhedra one correction may expand to, and most pieces one
+/// piecewise expression may; beyond them the problem goes to Z3.
+const MAX_POLYS: usize = 64;
+const MAX_PIECES: usize = 16;
+
+/// Open corrections few enough to solve a box by enumeration: at most this
+/// many ways of satisfying them.
+const LEAF_WAYS: usize = 64;
+
+/// The polyhedra of each correction, when every atom is piecewise linear
+/// and the expansion stays small. `None` sends the problem elsewhere.
+pub(crate) fn polyhedra_of(problem: &Problem) -> Option<Vec<Vec<Poly>>> {
+    let mut current = Vec::new();
+    for p in &problem.params {
+        let i = p.id.index();
+        if current.len() <= i {
+            current.resize(i + 1, 0.0);
+        }
+        current[i] = p.value;
+    }
+    let encoder = Encoder {
+        problem,
+        current: &current,
+    };
+    problem
+        .corrections
+        .iter()
+        .map(|f| {
+            let mut polys = encoder.dnf(f)?;
+            polys.retain(|poly| meets(poly, &bounds_box(problem)));
+            Some(polys)
+        })
+        .collect()
+}
+
+fn bounds_box(problem: &Problem) -> Region {
+    let (lo, hi) = (0..problem.params.len())
+        .map(|d| problem.delta_bounds(d))
+        .unzip();
+    Region { lo, hi }
+}
+
+/// One piece of a piecewise-linear expression: its value where every
+/// condition (`≤ 0`) holds.
+#[derive(Clone, Debug)]
+struct Piece {
+    when: Vec<Linear>,
+    value: Linear,
+}
+
+struct Encoder<'a> {
+    problem: &'a Problem,
+    /// Current values by parameter id, for margins.
+    current: &'a [f64],
+}
+
+impl Encoder<'_> {
+    fn dnf(&self, f: &Formula) -> Option<Vec<Poly>> {
+        Some(match f {
+            Formula::Const(true) => vec![Vec::new()],
+            Formula::Const(false) => Vec::new(),
+            Formula::Atom(atom) => {
+                let (left, right) = (pieces(&atom.left)?, pieces(&atom.right)?);
+                // The same margin as the SMT encoding.
+                let scale = [&atom.left, &atom.right]
+                    .iter()
+                    .filter_map(|s| formula::value(s, self.current))
+                    .fold(1.0_f64, |m, v| m.max(v.abs()));
+                let margin = 1e-9 * scale;
+                let mut out = Vec::new();
+                for l in &left {
+                    for r in &right {
+                        let when: Vec<Linear> = l.when.iter().chain(&r.when).cloned().collect();
+                        let d = l.value.clone().add(r.value.clone(), -1.0);
+                        let mut shapes: Vec<Vec<(Linear, f64)>> = match atom.op {
+                            Cmp::Lt => vec![vec![(d, margin)]],
+                            Cmp::Le => vec![vec![(d, 0.0)]],
+                            Cmp::Eq => vec![vec![(d.clone(), 0.0), (d.scale(-1.0), 0.0)]],
+                            Cmp::Ne => {
+                                vec![vec![(d.clone(), margin)], vec![(d.scale(-1.0), margin)]]
+                            }
+                        };
+                        for shape in &mut shapes {
+                            shape.extend(when.iter().map(|w| (w.clone(), 0.0)));
+                            if let Some(poly) = self.poly(shape)? {
+                                out.push(poly);
+                            }
+                        }
+                        if out.len() > MAX_POLYS {
+                            return None;
+                        }
+                    }
+                }
+                out
+            }
+            Formula::Or(parts) => {
+                let mut out = Vec::new();
+                for part in parts {
+                    out.extend(self.dnf(part)?);
+                    if out.len() > MAX_POLYS {
+                        return None;
+                    }
+                }
+                out
+            }
+            Formula::And(parts) => {
+                let mut out: Vec<Poly> = vec![Vec::new()];
+                for part in parts {
+                    let part = self.dnf(part)?;
+                    let mut next = Vec::new();
+                    for a in &out {
+                        for b in &part {
+                            next.push(a.iter().chain(b).cloned().collect());
+                        }
+                    }
+                    if next.len() > MAX_POLYS {
+                        return None;
+                    }
+                    out = next;
+                    if out.is_empty() {
+                        break;
+                    }
+                }
+                out
+            }
+        })
+    }
+
+    /// `L + margin ≤ 0` for each `(L, margin)` over parameters, as rows
+    /// over δ; `Some(None)` when a constant row fails.
+    fn poly(&self, shape: &[(Linear, f64)]) -> Option<Option<Poly>> {
+        let mut rows = Vec::with_capacity(shape.len());
+        for (l, margin) in shape {
+            // Σ a·(P + δ) + c + m ≤ 0  ⇔  Σ a·δ ≤ -(c + m + Σ a·P)
+            let mut rhs = -(l.constant + margin);
+            let mut coeffs = Vec::with_capacity(l.coeffs.len());
+            for &(id, a) in &l.coeffs {
+                let dim = self.problem.params.iter().position(|p| p.id == id)?;
+                rhs -= a * self.problem.params[dim].value;
+                coeffs.push((dim, a));
+            }
+            if !rhs.is_finite() || coeffs.iter().any(|(_, a)| !a.is_finite()) {
+                return None;
+            }
+            if coeffs.is_empty() {
+                if rhs < 0.0 {
+                    return Some(None);
+                }
+                continue;
+            }
+            rows.push(Row { coeffs, rhs });
+        }
+        Some(Some(rows))
+    }
+}
+
+/// The pieces of a numeric expression, or `None` when it is not piecewise
+/// linear in the parameters (or has too many pieces).
+fn pieces(sym: &Sym) -> Option<Vec<Piece>> {
+    if let Some(value) = formula::linear(sym) {
+        return Some(vec![Piece {
+            when: Vec::new(),
+            value,
+        }]);
+    }
+    let out = match sym {
+        Sym::Neg(a) => pieces(a)?
+            .into_iter()
+            .map(|p| Piece {
+                value: p.value.scale(-1.0),
+                ..p
+            })
+            .collect(),
+        Sym::Binary(op @ (BinaryOp::Add | BinaryOp::Sub), a, b) => {
+            let sign = if *op == BinaryOp::Add { 1.0 } else { -1.0 };
+            combine(&pieces(a)?, &pieces(b)?, |x, y| Some(x.add(y, sign)))?
+        }
+        Sym::Binary(BinaryOp::Mul, a, b) => combine(&pieces(a)?, &pieces(b)?, |x, y| {
+            if x.coeffs.is_empty() {
+                Some(y.scale(x.constant))
+            } else if y.coeffs.is_empty() {
+                Some(x.scale(y.constant))
+            } else {
+                None
+            }
+        })?,
+        Sym::Binary(BinaryOp::Div, a, b) => combine(&pieces(a)?, &pieces(b)?, |x, y| {
+            (y.coeffs.is_empty() && y.constant != 0.0).then(|| x.scale(1.0 / y.constant))
+        })?,
+        Sym::Call(builtin, args) => match (builtin, args.as_slice()) {
+            (Builtin::Abs, [x]) => {
+                let mut out = Vec::new();
+                for p in pieces(x)? {
+                    let negated = p.value.clone().scale(-1.0);
+                    out.push(Piece {
+                        when: with(&p.when, negated.clone()),
+                        value: p.value.clone(),
+                    });
+                    out.push(Piece {
+                        when: with(&p.when, p.value),
+                        value: negated,
+                    });
+                }
+                out
+            }
+            (Builtin::Min, [a, b]) => extreme(&pieces(a)?, &pieces(b)?, true),
+            (Builtin::Max, [a, b]) => extreme(&pieces(a)?, &pieces(b)?, false),
+            (Builtin::Clamp, [x, lo, hi]) => {
+                let low = extreme(&pieces(x)?, &pieces(lo)?, false);
+                extreme(&low, &pieces(hi)?, true)
+            }
+            _ => return None,
+        },
+        _ => return None,
+    };
+    (out.len() <= MAX_PIECES).then_some(out)
+}
+
+fn with(when: &[Linear], condition: Linear) -> Vec<Linear> {
+    let mut out = when.to_vec();
+    out.push(condition);
+    out
+}
+
+fn combine(
+    a: &[Piece],
+    b: &[Piece],
+    value: impl Fn(Linear, Linear) -> Option<Linear>,
+) -> Option<Vec<Piece>> {
+    let mut out = Vec::with_capacity(a.len() * b.len());
+    for x in a {
+        for y in b {
+            out.push(Piece {
+                when: x.when.iter().chain(&y.when).cloned().collect(),
+                value: value(x.value.clone(), y.value.clone())?,
+            });
+        }
+    }
+    Some(out)
+}
+
+/// `min(a, b)` (or `max`) piece by piece: `a` where `a - b ≤ 0`, `b` where
+/// `b - a ≤ 0` (for `max`, the other way round).
+fn extreme(a: &[Piece], b: &[Piece], min: bool) -> Vec<Piece> {
+    let mut out = Vec::with_capacity(2 * a.len() * b.len());
+    for x in a {
+        for y in b {
+            let when: Vec<Linear> = x.when.iter().chain(&y.when).cloned().collect();
+            let x_first = x.value.clone().add(y.value.clone(), -1.0);
+            let x_first = if min { x_first } else { x_first.scale(-1.0) };
+            out.push(Piece {
+                when: with(&when, x_first.clone()),
+                value: x.value.clone(),
+            });
+            out.push(Piece {
+                when: with(&when, x_first.scale(-1.0)),
+                value: y.value.clone(),
+            });
+        }
+    }
+    out
+}
+
+/// A box of δ-space: `[lo, hi]` on every dimension.
+#[derive(Clone, Debug, PartialEq)]
+struct Region {
+    lo: Vec<f64>,
+    hi: Vec<f64>,
+}
+
+impl Region {
+    /// The point nearest 0.
+    fn nearest(&self) -> Vec<f64> {
+        self.lo
+            .iter()
+            .zip(&self.hi)
+            .map(|(&lo, &hi)| 0.0_f64.clamp(lo, hi))
+            .collect()
+    }
+}
+
+/// The range of a row's left side over a box.
+fn range(row: &Row, region: &Region) -> (f64, f64) {
+    row.coeffs.iter().fold((0.0, 0.0), |(min, max), &(d, a)| {
+        let (x, y) = (a * region.lo[d], a * region.hi[d]);
+        (min + x.min(y), max + x.max(y))
+    })
+}
+
+/// How far below its right side a row must reach to count as failing
+/// everywhere in a box: f64 sums of a few terms are this exact.
+fn tolerance(row: &Row) -> f64 {
+    1e-12 * row.rhs.abs().max(1.0)
+}
+
+/// Whether a polyhedron can meet the box (each row alone can).
+fn meets(poly: &Poly, region: &Region) -> bool {
+    poly.iter()
+        .all(|row| range(row, region).0 <= row.rhs + tolerance(row))
+}
+
+/// Whether a point lies in a polyhedron, to within what the simplex's
+/// arithmetic leaves: a tenth of the margin of a strict comparison, so a
+/// strict comparison counted as holding holds exactly (rounding then checks
+/// every claim in f64 on the machine itself).
+fn holds_at(poly: &Poly, point: &[f64]) -> bool {
+    poly.iter().all(|row| {
+        let (value, scale) =
+            row.coeffs
+                .iter()
+                .fold((0.0, row.rhs.abs().max(1.0)), |(v, s), &(d, a)| {
+                    let term = a * point[d];
+                    (v + term, s.max(term.abs()))
+                });
+        value <= row.rhs + 1e-10 * scale
+    })
+}
+
+/// A correction over a box.
+enum Verdict {
+    /// One polyhedron contains the whole box.
+    Holds,
+    /// No polyhedron meets it.
+    Fails,
+    /// Undecided: these polyhedra may meet it.
+    Open,
+}
+
+fn classify(polys: &[Poly], region: &Region) -> Verdict {
+    let mut open = false;
+    for poly in polys {
+        let mut inside = true;
+        let mut empty = false;
+        for row in poly {
+            let (min, max) = range(row, region);
+            if min > row.rhs + tolerance(row) {
+                empty = true;
+                break;
+            }
+            if max > row.rhs {
+                inside = false;
+            }
+        }
+        if empty {
+            continue;
+        }
+        if inside {
+            return Verdict::Holds;
+        }
+        open = true;
+    }
+    if open { Verdict::Open } else { Verdict::Fails }
+}
+
+/// Solves the problem to its optimum (or returns the best found when the
+/// budget is spent, with `Err(Timeout)`).
+pub(crate) fn solve(
+    problem: &Problem,
+    corrections: &[Vec<Poly>],
+    budget: Budget<'_>,
+) -> Result<Solution, SolveError> {
+    let dims = problem.params.len();
+    let mentions = |polys: &Vec<Poly>| {
+        polys
+            .iter()
+            .flatten()
+            .flat_map(|row| row.coeffs.iter().map(|c| c.0))
+            .collect::<Vec<usize>>()
+    };
+    let (groups, group_of) = groups(dims, corrections.iter().map(mentions));
+    let h = problem.penalty;
+    let mut members: Vec<Vec<u32>> = vec![Vec::new(); groups.len()];
+    let mut never = 0usize;
+    for (i, polys) in corrections.iter().enumerate() {
+        if polys.is_empty() {
+            never += 1;
+        } else if polys.iter().any(|p| p.is_empty()) {
+            // Holds everywhere.
+        } else if let Some(&d) = mentions(polys).first() {
+            members[group_of[d]].push(i as u32);
+        }
+    }
+    let mut deltas = vec![0.0; dims];
+    let mut lower_bound = h * never as f64;
+    let mut timed_out = false;
+    let mut incomplete = false;
+    for (group, members) in groups.iter().zip(&members) {
+        if members.is_empty() {
+            continue;
+        }
+        let mut search = Search::new(problem, corrections, group, budget);
+        lower_bound += search.run(members);
+        timed_out |= search.timed_out;
+        incomplete |= search.incomplete;
+        for &d in group {
+            deltas[d] = search.best_point[d];
+        }
+    }
+    let satisfied: Vec<bool> = corrections
+        .iter()
+        .map(|polys| polys.iter().any(|p| holds_at(p, &deltas)))
+        .collect();
+    let objective = problem.objective(&deltas, &satisfied);
+    let proven_optimal = !timed_out && !incomplete;
+    let solution = Solution {
+        deltas,
+        satisfied,
+        objective,
+        proven_optimal,
+        // A finished search proves its optimum; the sum of the groups'
+        // optima is the same number but for rounding.
+        lower_bound: if proven_optimal {
+            objective
+        } else {
+            lower_bound.min(objective)
+        },
+    };
+    if timed_out {
+        Err(SolveError::Timeout(Some(solution)))
+    } else {
+        Ok(solution)
+    }
+}
+
+/// Branch and bound over one group of dimensions.
+struct Search<'a> {
+    problem: &'a Problem,
+    corrections: &'a [Vec<Poly>],
+    group: &'a [usize],
+    best: f64,
+    /// Over every dimension (0 outside the group).
+    best_point: Vec<f64>,
+    budget: Budget<'a>,
+    nodes: u64,
+    timed_out: bool,
+    /// A linear program gave no answer: the bound stands, the optimum is
+    /// not proven.
+    incomplete: bool,
+}
+
+impl<'a> Search<'a> {
+    fn new(
+        problem: &'a Problem,
+        corrections: &'a [Vec<Poly>],
+        group: &'a [usize],
+        budget: Budget<'a>,
+    ) -> Self {
+        Search {
+            problem,
+            corrections,
+            group,
+            best: f64::INFINITY,
+            best_point: vec![0.0; problem.params.len()],
+            budget,
+            nodes: 0,
+            timed_out: false,
+            incomplete: false,
+        }
+    }
+
+    /// Searches the group; a lower bound on its optimum (the optimum itself
+    /// unless the search was cut short).
+    fn run(&mut self, members: &[u32]) -> f64 {
+        let h = self.problem.penalty;
+        let zero = vec![0.0; self.problem.params.len()];
+        let violated = members
+            .iter()
+            .filter(|&&i| {
+                !self.corrections[i as usize]
+                    .iter()
+                    .any(|p| holds_at(p, &zero))
+            })
+            .count();
+        // Changing nothing is the first incumbent.
+        self.best = h * violated as f64;
+        if violated == 0 {
+            return 0.0;
+        }
+        let mut region = bounds_box(self.problem);
+        let in_group = |d: usize| self.group.contains(&d);
+        for d in 0..self.problem.params.len() {
+            if in_group(d) {
+                let reach = self.best / self.problem.params[d].weight;
+                region.lo[d] = region.lo[d].max(-reach);
+                region.hi[d] = region.hi[d].min(reach);
+            } else {
+                region.lo[d] = 0.0;
+                region.hi[d] = 0.0;
+            }
+        }
+        self.search(region, members.to_vec())
+    }
+
+    fn improves(&self, objective: f64) -> bool {
+        objective < self.best - 1e-12 * self.best.abs().max(1.0)
+    }
+
+    fn cost(&self, point: &[f64]) -> f64 {
+        self.group
+            .iter()
+            .map(|&d| self.problem.params[d].weight * point[d].abs())
+            .sum()
+    }
+
+    fn record(&mut self, point: &[f64], objective: f64) {
+        if self.improves(objective) {
+            self.best = objective;
+            self.best_point.copy_from_slice(point);
+        }
+    }
+
+    fn misses(&self, open: &[u32], point: &[f64]) -> usize {
+        open.iter()
+            .filter(|&&i| {
+                !self.corrections[i as usize]
+                    .iter()
+                    .any(|p| holds_at(p, point))
+            })
+            .count()
+    }
+
+    /// Searches the boxes depth first, the half nearer 0 first (its
+    /// incumbent prunes the other); returns a lower bound on the optimum:
+    /// the incumbent, or less when the search was cut short.
+    fn search(&mut self, region: Region, undecided: Vec<u32>) -> f64 {
+        let h = self.problem.penalty;
+        // Each box waiting, with the corrections still open in its parent
+        // and those violated in all of it.
+        let mut stack: Vec<(Region, Vec<u32>, usize)> = vec![(region, undecided, 0)];
+        let mut lower = f64::INFINITY;
+        while let Some((region, undecided, violated)) = stack.pop() {
+            self.nodes += 1;
+            if self.budget.cancelled() || (self.nodes.is_multiple_of(16) && self.budget.spent()) {
+                self.timed_out = true;
+            }
+            let nearest = region.nearest();
+            let base = self.cost(&nearest);
+            if self.timed_out {
+                // What is left is bounded by its boxes' nearest points.
+                lower = lower.min(base + h * violated as f64);
+                for (region, _, violated) in &stack {
+                    lower = lower.min(self.cost(&region.nearest()) + h * *violated as f64);
+                }
+                break;
+            }
+            if !self.improves(base + h * violated as f64) {
+                continue;
+            }
+            let mut open = Vec::with_capacity(undecided.len());
+            let mut violated = violated;
+            for i in undecided {
+                match classify(&self.corrections[i as usize], &region) {
+                    Verdict::Holds => {}
+                    Verdict::Fails => violated += 1,
+                    Verdict::Open => open.push(i),
+                }
+            }
+            let bound = base + h * violated as f64;
+            if !self.improves(bound) {
+                continue;
+            }
+            let misses = self.misses(&open, &nearest);
+            self.record(&nearest, bound + h * misses as f64);
+            if misses == 0 {
+                continue;
+            }
+            if self.ways(&open, &region) <= LEAF_WAYS {
+                let mut rows = Vec::new();
+                lower = lower.min(self.leaf(&region, &open, 0, &mut rows, violated, violated));
+                continue;
+            }
+            let Some((dim, at)) = self.split(&region, &open, &nearest) else {
+                // Too narrow to split in f64: only its nearest point was
+                // tried, so the optimum is not proven.
+                self.incomplete = true;
+                lower = lower.min(bound);
+                continue;
+            };
+            let (mut low, mut high) = (region.clone(), region);
+            low.hi[dim] = at;
+            high.lo[dim] = at;
+            let (first, second) = if at > 0.0 { (low, high) } else { (high, low) };
+            stack.push((second, open.clone(), violated));
+            stack.push((first, open, violated));
+        }
+        lower.min(self.best)
+    }
+
+    /// How many ways the open corrections can be satisfied or not, capped.
+    fn ways(&self, open: &[u32], region: &Region) -> usize {
+        let mut ways = 1usize;
+        for &i in open {
+            let polys = self.corrections[i as usize]
+                .iter()
+                .filter(|p| meets(p, region))
+                .count();
+            ways = ways.saturating_mul(polys + 1);
+            if ways > LEAF_WAYS {
+                break;
+            }
+        }
+        ways
+    }
+
+    /// Where to split a box: on a row of an open correction that `point`
+    /// violates, where the row is tight with the other coordinates at
+    /// `point`, along the dimension it leans on most; the middle of the
+    /// widest dimension when that would cut off only a sliver.
+    fn split(&self, region: &Region, open: &[u32], point: &[f64]) -> Option<(usize, f64)> {
+        let width = |d: usize| region.hi[d] - region.lo[d];
+        let inside = |d: usize, at: f64| {
+            let margin = 0.1 * width(d);
+            at > region.lo[d] + margin && at < region.hi[d] - margin
+        };
+        for &i in open {
+            let polys = &self.corrections[i as usize];
+            if polys.iter().any(|p| holds_at(p, point)) {
+                continue;
+            }
+            for poly in polys.iter().filter(|p| meets(p, region)) {
+                for row in poly {
+                    let value: f64 = row.coeffs.iter().map(|&(d, a)| a * point[d]).sum();
+                    if value <= row.rhs {
+                        continue;
+                    }
+                    let Some(&(d, a)) =
+                        row.coeffs
+                            .iter()
+                            .filter(|&&(d, _)| width(d) > 0.0)
+                            .max_by(|x, y| {
+                                (x.1.abs() * width(x.0)).total_cmp(&(y.1.abs() * width(y.0)))
+                            })
+                    else {
+                        continue;
+                    };
+                    let at = point[d] + (row.rhs - value) / a;
+                    if inside(d, at) {
+                        return Some((d, at));
+                    }
+                }
+            }
+        }
+        let d = self
+            .group
+            .iter()
+            .copied()
+            .filter(|&d| width(d) > 0.0)
+            .max_by(|&x, &y| {
+                let wx = self.problem.params[x].weight * width(x);
+                let wy = self.problem.params[y].weight * width(y);
+                wx.total_cmp(&wy)
+            })?;
+        let mid = 0.5 * (region.lo[d] + region.hi[d]);
+        // Splitting at 0 makes each half's cost linear.
+        let at = if region.lo[d] < 0.0 && region.hi[d] > 0.0 && inside(d, 0.0) {
+            0.0
+        } else {
+            mid
+        };
+        (at > region.lo[d] && at < region.hi[d]).then_some((d, at))
+    }
+
+    /// The open corrections `open[k..]` of a box, exactly: each satisfied
+    /// by one of its polyhedra (its rows added to `rows`) or left violated.
+    /// `sure` corrections are violated in the whole box; `violated` counts
+    /// those and the ones left violated so far. A lower bound on the
+    /// branch's optimum, exact when it beat the incumbent.
+    fn leaf(
+        &mut self,
+        region: &Region,
+        open: &[u32],
+        k: usize,
+        rows: &mut Vec<&'a Row>,
+        sure: usize,
+        violated: usize,
+    ) -> f64 {
+        let h = self.problem.penalty;
+        let (cost, point) = match self.cheapest(region, rows) {
+            Lp::Optimal(cost, point) => (cost, point),
+            Lp::Infeasible => return f64::INFINITY,
+            Lp::Unknown => {
+                self.incomplete = true;
+                return self.cost(&region.nearest()) + h * violated as f64;
+            }
+        };
+        let bound = cost + h * violated as f64;
+        if !self.improves(bound) {
+            return bound;
+        }
+        let misses = self.misses(open, &point);
+        self.record(&point, self.cost(&point) + h * (sure + misses) as f64);
+        if k == open.len() || self.misses(&open[k..], &point) == 0 {
+            return bound;
+        }
+        let corrections: &'a [Vec<Poly>] = self.corrections;
+        let mut lower = f64::INFINITY;
+        for poly in corrections[open[k] as usize]
+            .iter()
+            .filter(|p| meets(p, region))
+        {
+            let len = rows.len();
+            rows.extend(poly.iter());
+            lower = lower.min(self.leaf(region, open, k + 1, rows, sure, violated));
+            rows.truncate(len);
+        }
+        lower.min(self.leaf(region, open, k + 1, rows, sure, violated + 1))
+    }
+
+    /// The cheapest point of the box where every row holds: rows on one
+    /// dimension narrow the box; the others go to the simplex.
+    fn cheapest(&self, region: &Region, rows: &[&Row]) -> Lp {
+        let mut lo = region.lo.clone();
+        let mut hi = region.hi.clone();
+        let mut general: Vec<&Row> = Vec::new();
+        for row in rows {
+            match row.coeffs.as_slice() {
+                [(d, a)] => {
+                    let k = row.rhs / a;
+                    if *a > 0.0 {
+                        hi[*d] = hi[*d].min(k);
+                    } else {
+                        lo[*d] = lo[*d].max(k);
+                    }
+                }
+                _ => general.push(row),
+            }
+        }
+        if lo.iter().zip(&hi).any(|(l, h)| l > h) {
+            return Lp::Infeasible;
+        }
+        let nearest = Region { lo, hi };
+        if general.is_empty() {
+            let point = nearest.nearest();
+            return Lp::Optimal(self.cost(&point), point);
+        }
+        // Variables: y_d = δ_d - lo_d ≥ 0 for each dimension of the group
+        // with room, then t_d ≥ |δ_d| for those whose range holds 0.
+        let Region { lo, hi } = &nearest;
+        let free: Vec<usize> = self
+            .group
+            .iter()
+            .copied()
+            .filter(|&d| hi[d] > lo[d])
+            .collect();
+        let straddle: Vec<usize> = free
+            .iter()
+            .copied()
+            .filter(|&d| lo[d] < 0.0 && hi[d] > 0.0)
+            .collect();
+        let n = free.len() + straddle.len();
+        let mut c = vec![0.0; n];
+        let mut constant = 0.0;
+        for &d in self.group {
+            let w = self.problem.params[d].weight;
+            if hi[d] <= lo[d] {
+                constant += w * lo[d].abs();
+            } else if lo[d] >= 0.0 {
+                c[free.iter().position(|&f| f == d).unwrap_or(0)] = w;
+                constant += w * lo[d];
+            } else if hi[d] <= 0.0 {
+                c[free.iter().position(|&f| f == d).unwrap_or(0)] = -w;
+                constant -= w * lo[d];
+            }
+        }
+        for (k, &d) in straddle.iter().enumerate() {
+            c[free.len() + k] = self.problem.params[d].weight;
+        }
+        let column = |d: usize| free.iter().position(|&f| f == d);
+        let mut a: Vec<Vec<f64>> = Vec::new();
+        let mut b: Vec<f64> = Vec::new();
+        for row in &general {
+            let mut r = vec![0.0; n];
+            let mut rhs = row.rhs;
+            for &(d, coeff) in &row.coeffs {
+                rhs -= coeff * lo[d];
+                if let Some(j) = column(d) {
+                    r[j] += coeff;
+                }
+            }
+            a.push(r);
+            b.push(rhs);
+        }
+        for (j, &d) in free.iter().enumerate() {
+            let mut r = vec![0.0; n];
+            r[j] = 1.0;
+            a.push(r);
+            b.push(hi[d] - lo[d]);
+        }
+        for (k, &d) in straddle.iter().enumerate() {
+            let j = column(d).unwrap_or(0);
+            // y - t ≤ -lo and -y - t ≤ lo: t ≥ |y + lo|.
+            let mut r = vec![0.0; n];
+            r[j] = 1.0;
+            r[free.len() + k] = -1.0;
+            a.push(r);
+            b.push(-lo[d]);
+            let mut r = vec![0.0; n];
+            r[j] = -1.0;
+            r[free.len() + k] = -1.0;
+            a.push(r);
+            b.push(lo[d]);
+        }
+        match simplex::minimize(&c, &a, &b) {
+            Lp::Optimal(value, y) => {
+                let mut point = nearest.nearest();
+                for (j, &d) in free.iter().enumerate() {
+                    point[d] = (lo[d] + y[j]).clamp(lo[d], hi[d]);
+                }
+                Lp::Optimal(value + constant, point)
+            }
+            other => other,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+    use std::time::Duration;
+
+    use super::*;
+    use crate::machine::ParamId;
+    use crate::repair::formula::Atom;
+    use crate::repair::problem::ProblemParam;
+    use crate::repair::{CostMode, boxes, smt, weight};
+
+    struct Rng(u64);
+
+    impl Rng {
+        fn below(&mut self, n: u64) -> u64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 32) % n
+        }
+
+        fn int(&mut self, lo: i64, hi: i64) -> f64 {
+            (lo + self.below((hi - lo + 1) as u64) as i64) as f64
+        }
+    }
+
+    fn num(x: f64) -> Arc<Sym> {
+        Arc::new(Sym::Num(x))
+    }
+
+    /// `Σ k·p` over one to three of the parameters, now and then through
+    /// `abs`, `min` or `max`.
+    fn term(rng: &mut Rng, dims: usize) -> Arc<Sym> {
+        let mut sym = num(rng.int(-6, 6));
+        for _ in 0..1 + rng.below(3) {
+            let p = Arc::new(Sym::Param(ParamId(rng.below(dims as u64) as u32)));
+            let k = [1.0, -1.0, 2.0, 0.5][rng.below(4) as usize];
+            let scaled = Arc::new(Sym::Binary(BinaryOp::Mul, num(k), p));
+            sym = Arc::new(Sym::Binary(BinaryOp::Add, sym, scaled));
+        }
+        match rng.below(8) {
+            0 => Arc::new(Sym::Call(Builtin::Abs, vec![sym])),
+            1 => Arc::new(Sym::Call(Builtin::Min, vec![sym, num(rng.int(-3, 3))])),
+            2 => Arc::new(Sym::Call(Builtin::Max, vec![sym, num(rng.int(-3, 3))])),
+            _ => sym,
+        }
+    }
+
+    fn formula(rng: &mut Rng, dims: usize, depth: u32) -> Formula {
+        if depth == 0 || rng.below(3) == 0 {
+            let op = [Cmp::Lt, Cmp::Le, Cmp::Lt, Cmp::Le, Cmp::Eq, Cmp::Ne][rng.below(6) as usize];
+            let (left, right) = if rng.below(2) == 0 {
+                (term(rng, dims), num(rng.int(-8, 8)))
+            } else {
+                (num(rng.int(-8, 8)), term(rng, dims))
+            };
+            return Formula::Atom(Atom { left, op, right });
+        }
+        let parts = (0..2 + rng.below(2))
+            .map(|_| formula(rng, dims, depth - 1))
+            .collect();
+        if rng.below(2) == 0 {
+            Formula::And(parts)
+        } else {
+            Formula::Or(parts)
+        }
+    }
+
+    fn random_problem(rng: &mut Rng) -> Problem {
+        let dims = 2 + rng.below(5) as usize;
+        let cost = CostMode::ALL[rng.below(3) as usize];
+        let params = (0..dims)
+            .map(|d| {
+                let value = rng.int(-3, 3);
+                let bounds =
+                    (rng.below(3) == 0).then(|| (value - rng.int(1, 6), value + rng.int(1, 6)));
+                ProblemParam {
+                    id: ParamId(d as u32),
+                    value,
+                    lo: bounds.map_or(f64::NEG_INFINITY, |b| b.0),
+                    hi: bounds.map_or(f64::INFINITY, |b| b.1),
+                    weight: weight(cost, value, bounds),
+                }
+            })
+            .collect();
+        Problem {
+            params,
+            corrections: (0..1 + rng.below(6))
+                .map(|_| formula(rng, dims, 2))
+                .collect(),
+            penalty: [1.0, 3.0, 10.0][rng.below(3) as usize],
+        }
+    }
+
+    /// [`Formula::holds`], with `<=` and `==` allowed f64's error.
+    fn holds_in_f64(f: &Formula, params: &[f64]) -> bool {
+        match f {
+            Formula::Const(b) => *b,
+            Formula::And(parts) => parts.iter().all(|p| holds_in_f64(p, params)),
+            Formula::Or(parts) => parts.iter().any(|p| holds_in_f64(p, params)),
+            Formula::Atom(atom) => {
+                let (Some(a), Some(b)) = (
+                    formula::value(&atom.left, params),
+                    formula::value(&atom.right, params),
+                ) else {
+                    return false;
+                };
+                let slack = 1e-12 * a.abs().max(b.abs()).max(1.0);
+                match atom.op {
+                    Cmp::Lt => a < b,
+                    Cmp::Ne => a != b,
+                    Cmp::Le => a <= b + slack,
+                    Cmp::Eq => (a - b).abs() <= slack,
+                }
+            }
+        }
+    }
+
+    fn far() -> Budget<'static> {
+        Budget::new(Duration::from_secs(60), None)
+    }
+
+    #[test]
+    fn the_optimum_is_z3s() {
+        let mut rng = Rng(0x0dd_ba11_5eed_f00d);
+        let mut compared = 0;
+        for case in 0..300 {
+            let problem = random_problem(&mut rng);
+            let Some(polyhedra) = polyhedra_of(&problem) else {
+                continue;
+            };
+            let found = solve(&problem, &polyhedra, far()).expect("no timeout");
+            assert!(found.proven_optimal, "case {case}");
+            let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
+            let tolerance = 1e-6 * z3.objective.abs().max(1.0);
+            assert!(
+                (found.objective - z3.objective).abs() <= tolerance,
+                "case {case}: engine {} vs Z3 {}\n{problem:?}\n{found:?}\n{z3:?}",
+                found.objective,
+                z3.objective
+            );
+            // What the engine claims holds at its values in f64, bounds too:
+            // strict comparisons exactly (that is what the margin is for),
+            // `<=` and `==` to within f64's error at a boundary (the
+            // rounding step moves values off the boundary and re-checks on
+            // the machine; `repair_properties` tests that end to end).
+            let values = problem.values(&found.deltas);
+            let mut by_id = vec![0.0; problem.params.len()];
+            for (p, v) in problem.params.iter().zip(&values) {
+                by_id[p.id.index()] = *v;
+                assert!(p.lo <= *v && *v <= p.hi, "case {case}: bounds");
+            }
+            for (i, f) in problem.corrections.iter().enumerate() {
+                if found.satisfied[i] {
+                    assert!(
+                        holds_in_f64(f, &by_id),
+                        "case {case}: correction {i} claimed at {by_id:?}\n{f:?}"
+                    );
+                }
+            }
+            compared += 1;
+        }
+        assert!(compared > 250, "only {compared} problems were linear");
+    }
+
+    #[test]
+    fn threshold_problems_get_the_threshold_solvers_answer() {
+        let mut rng = Rng(0x7e57_ab1e_0000_0001);
+        for case in 0..300 {
+            let dims = 1 + rng.below(4) as usize;
+            let params = (0..dims)
+                .map(|d| ProblemParam {
+                    id: ParamId(d as u32),
+                    value: rng.int(-3, 3),
+                    lo: f64::NEG_INFINITY,
+                    hi: f64::INFINITY,
+                    weight: [1.0, 0.5, 2.0][rng.below(3) as usize],
+                })
+                .collect();
+            let atom = |rng: &mut Rng| {
+                let p = Arc::new(Sym::Param(ParamId(rng.below(dims as u64) as u32)));
+                let op = [Cmp::Lt, Cmp::Le, Cmp::Ne][rng.below(3) as usize];
+                let k = num(rng.int(-8, 8));
+                let (left, right) = if rng.below(2) == 0 { (p, k) } else { (k, p) };
+                Formula::Atom(Atom { left, op, right })
+            };
+            let corrections = (0..1 + rng.below(10))
+                .map(|_| {
+                    let parts = (0..1 + rng.below(3)).map(|_| atom(&mut rng)).collect();
+                    if rng.below(2) == 0 {
+                        Formula::And(parts)
+                    } else {
+                        Formula::Or(parts)
+                    }
+                })
+                .collect();
+            let problem = Problem {
+                params,
+                corrections,
+                penalty: [1.0, 4.0][rng.below(2) as usize],
+            };
+            let boxes = boxes::boxes_of(&problem).expect("thresholds");
+            let thresholds = boxes::solve(&problem, &boxes, far()).expect("solves");
+            let polyhedra = polyhedra_of(&problem).expect("linear");
+            let linear = solve(&problem, &polyhedra, far()).expect("solves");
+            assert!(
+                (thresholds.objective - linear.objective).abs()
+                    <= 1e-9 * thresholds.objective.max(1.0),
+                "case {case}: thresholds {} vs linear {}\n{problem:?}",
+                thresholds.objective,
+                linear.objective
+            );
+        }
+    }
+
+    #[test]
+    fn piecewise_functions_split_into_their_pieces() {
+        let p = Arc::new(Sym::Param(ParamId(0)));
+        let abs = Sym::Call(Builtin::Abs, vec![p.clone()]);
+        assert_eq!(pieces(&abs).map(|p| p.len()), Some(2));
+        let clamp = Sym::Call(Builtin::Clamp, vec![p.clone(), num(0.0), num(1.0)]);
+        assert_eq!(pieces(&clamp).map(|p| p.len()), Some(4));
+        let product = Sym::Binary(BinaryOp::Mul, p.clone(), p);
+        assert!(pieces(&product).is_none());
+    }
+}
