@@ -114,7 +114,7 @@ fn slack_family() {
     let analysis = srtr_core::analyze(SLACK);
     let machine = analysis.runnable().expect("the slack machine checks clean");
     let rep = repairability::analyze(machine);
-    for (n, runs) in [(40, 20), (400, 3), (4_000, 1)] {
+    for (n, runs) in [(40, 20), (400, 5), (4_000, 3), (40_000, 1)] {
         let inputs = corrections(machine, n);
         let (time, r) = time_repair(machine, &rep, &inputs, runs);
         println!(
@@ -157,109 +157,120 @@ fn median(samples: &mut [Duration]) -> Duration {
 }
 
 fn main() {
+    // `cargo bench -p srtr-core --bench repair -- NAME` runs the sections
+    // whose name contains NAME: residual, thresholds, linear, impact.
+    let only: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
+    let run = |section: &str| only.as_deref().is_none_or(|o| section.contains(o));
     let analysis = srtr_core::analyze(FIG3);
     let machine = analysis.runnable().expect("fig3 checks clean");
     let rep = repairability::analyze(machine);
 
-    // One residual.
-    let env: Env = corrections(machine, 1)[0].env.clone();
-    let values = machine.param_values();
-    let symbolic = |id| rep.is_repairable(id);
-    let mut samples: Vec<Duration> = (0..20_000)
-        .map(|_| {
-            let start = Instant::now();
-            black_box(residual::residual(machine, &values, &symbolic, black_box(&env)).ok());
-            start.elapsed()
-        })
-        .collect();
-    println!(
-        "{:<44} median {:>12?}",
-        "one residual (fig3, GOTO)",
-        median(&mut samples)
-    );
-
-    for n in [1, 10, 40, 100, 1_000, 10_000, 100_000] {
-        let inputs = corrections(machine, n);
-        let kicks = inputs
-            .iter()
-            .filter(|c| machine.state(c.expected).name == "KICK")
-            .count();
-        let runs = match n {
-            0..=100 => 200,
-            101..=1_000 => 20,
-            1_001..=10_000 => 5,
-            _ => 1,
-        };
-        let (time, r) = time_repair(machine, &rep, &inputs, runs);
-        assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");
-        let satisfied = r.corrections.iter().filter(|c| c.satisfied).count();
-        let changes: Vec<String> = r
-            .changes
-            .iter()
-            .map(|c| format!("{} {}→{}", machine.param(c.param).name, c.old, c.new))
+    if run("residual") {
+        // One residual.
+        let env: Env = corrections(machine, 1)[0].env.clone();
+        let values = machine.param_values();
+        let symbolic = |id| rep.is_repairable(id);
+        let mut samples: Vec<Duration> = (0..20_000)
+            .map(|_| {
+                let start = Instant::now();
+                black_box(residual::residual(machine, &values, &symbolic, black_box(&env)).ok());
+                start.elapsed()
+            })
             .collect();
         println!(
-            "{:<44} median {:>12?}   ({runs} runs; {kicks} kick, {satisfied}/{n} hold after; {:?} {})",
-            format!("repair end to end, {n} corrections"),
-            time,
-            r.engine,
-            changes.join(", ")
+            "{:<44} median {:>12?}",
+            "one residual (fig3, GOTO)",
+            median(&mut samples)
         );
     }
-    slack_family();
-    // The impact count: a trace of 2n steps whose even steps are the n
-    // corrections. One run each: it is the growth that matters here.
-    for n in [25_000, 200_000] {
-        let inputs = corrections(machine, n);
-        let mut rng = Rng(0x1a2b_3c4d_5e6f_7788);
-        let steps: Vec<(u64, Env)> = (0..2 * n as u64)
-            .map(|t| {
-                let env = if t % 2 == 0 {
-                    inputs[(t / 2) as usize].env.clone()
-                } else {
-                    eval::bind(machine, &element(&mut rng, t)).expect("binds")
-                };
-                (t, env)
-            })
-            .collect();
-        let inputs: Vec<CorrectionInput> = inputs
-            .into_iter()
-            .enumerate()
-            .map(|(i, c)| CorrectionInput {
-                t: 2 * i as u64,
-                ..c
-            })
-            .collect();
-        // No timeout: the count needs the optimum's values.
-        let options = Options {
-            timeout_ms: 3_600_000,
-            ..Options::default()
-        };
-        let start = Instant::now();
-        let r = repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
-        let solve = start.elapsed();
-        assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");
-        let start = Instant::now();
-        let old = machine.param_values();
-        let mut count = ImpactCount::new(
-            machine,
-            &old,
-            &r.values,
-            "generated",
-            inputs.iter().map(|c| c.t),
-        );
-        for (t, env) in &steps {
-            count.visit(*t, env);
+    if run("thresholds") {
+        for n in [1, 10, 40, 100, 1_000, 10_000, 100_000] {
+            let inputs = corrections(machine, n);
+            let kicks = inputs
+                .iter()
+                .filter(|c| machine.state(c.expected).name == "KICK")
+                .count();
+            let runs = match n {
+                0..=100 => 200,
+                101..=1_000 => 20,
+                1_001..=10_000 => 5,
+                _ => 1,
+            };
+            let (time, r) = time_repair(machine, &rep, &inputs, runs);
+            assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");
+            let satisfied = r.corrections.iter().filter(|c| c.satisfied).count();
+            let changes: Vec<String> = r
+                .changes
+                .iter()
+                .map(|c| format!("{} {}→{}", machine.param(c.param).name, c.old, c.new))
+                .collect();
+            println!(
+                "{:<44} median {:>12?}   ({runs} runs; {kicks} kick, {satisfied}/{n} hold after; {:?} {})",
+                format!("repair end to end, {n} corrections"),
+                time,
+                r.engine,
+                changes.join(", ")
+            );
         }
-        let impact = count.finish();
-        let counted = start.elapsed();
-        println!(
-            "{:<44} {:>12?}   (the solve before it {:?}; {} of {} other steps change)",
-            format!("impact count, {n} corrections, {} steps", 2 * n),
-            counted,
-            solve,
-            impact.changed.len(),
-            impact.examined
-        );
+    }
+    if run("linear") {
+        slack_family();
+    }
+    if run("impact") {
+        // The impact count: a trace of 2n steps whose even steps are the n
+        // corrections. One run each: it is the growth that matters here.
+        for n in [25_000, 200_000] {
+            let inputs = corrections(machine, n);
+            let mut rng = Rng(0x1a2b_3c4d_5e6f_7788);
+            let steps: Vec<(u64, Env)> = (0..2 * n as u64)
+                .map(|t| {
+                    let env = if t % 2 == 0 {
+                        inputs[(t / 2) as usize].env.clone()
+                    } else {
+                        eval::bind(machine, &element(&mut rng, t)).expect("binds")
+                    };
+                    (t, env)
+                })
+                .collect();
+            let inputs: Vec<CorrectionInput> = inputs
+                .into_iter()
+                .enumerate()
+                .map(|(i, c)| CorrectionInput {
+                    t: 2 * i as u64,
+                    ..c
+                })
+                .collect();
+            // No timeout: the count needs the optimum's values.
+            let options = Options {
+                timeout_ms: 3_600_000,
+                ..Options::default()
+            };
+            let start = Instant::now();
+            let r = repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
+            let solve = start.elapsed();
+            assert_ne!(r.status, Status::Timeout, "{n} corrections timed out");
+            let start = Instant::now();
+            let old = machine.param_values();
+            let mut count = ImpactCount::new(
+                machine,
+                &old,
+                &r.values,
+                "generated",
+                inputs.iter().map(|c| c.t),
+            );
+            for (t, env) in &steps {
+                count.visit(*t, env);
+            }
+            let impact = count.finish();
+            let counted = start.elapsed();
+            println!(
+                "{:<44} {:>12?}   (the solve before it {:?}; {} of {} other steps change)",
+                format!("impact count, {n} corrections, {} steps", 2 * n),
+                counted,
+                solve,
+                impact.changed.len(),
+                impact.examined
+            );
+        }
     }
 }

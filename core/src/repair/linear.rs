@@ -21,6 +21,7 @@
 //! The start box is finite: a change costing more than the objective of
 //! changing nothing is never better. Tests compare the optimum with Z3's.
 
+use super::boxes::{self, Bx};
 use super::budget::Budget;
 use super::formula::{self, Cmp, Formula, Linear};
 use super::problem::{Problem, Solution, SolveError, groups};
@@ -47,6 +48,10 @@ const MAX_PIECES: usize = 16;
 /// Open corrections few enough to solve a box by enumeration: at most this
 /// many ways of satisfying them.
 const LEAF_WAYS: usize = 64;
+
+/// How many of the corrections a box's nearest point misses have their
+/// cheapest point in the box computed, for its bound.
+const ALONE: usize = 4;
 
 /// The polyhedra of each correction, when every atom is piecewise linear
 /// and the expansion stays small. `None` sends the problem elsewhere.
@@ -357,6 +362,27 @@ fn holds_at(poly: &Poly, point: &[f64]) -> bool {
     })
 }
 
+/// How far a point is from a correction: over its polyhedra, the least of
+/// the largest excess of a row (scaled by the row's coefficients); at most 0
+/// exactly when [`holds_at`] says it holds.
+fn shortfall(polys: &[Poly], point: &[f64]) -> f64 {
+    polys
+        .iter()
+        .map(|poly| {
+            poly.iter().fold(f64::NEG_INFINITY, |worst, row| {
+                let (value, scale, norm) = row.coeffs.iter().fold(
+                    (0.0, row.rhs.abs().max(1.0), 0.0),
+                    |(v, s, n), &(d, a)| {
+                        let term = a * point[d];
+                        (v + term, s.max(term.abs()), n + a.abs())
+                    },
+                );
+                worst.max((value - row.rhs - 1e-10 * scale) / norm)
+            })
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// A correction over a box.
 enum Verdict {
     /// One polyhedron contains the whole box.
@@ -517,6 +543,7 @@ impl<'a> Search<'a> {
         if violated == 0 {
             return 0.0;
         }
+        self.restricted_incumbents(members);
         let mut region = bounds_box(self.problem);
         let in_group = |d: usize| self.group.contains(&d);
         for d in 0..self.problem.params.len() {
@@ -530,6 +557,103 @@ impl<'a> Search<'a> {
             }
         }
         self.search(region, members.to_vec())
+    }
+
+    /// Incumbents from restrictions of the group to threshold form: with
+    /// some dimensions held at 0, every row bounds one parameter, and the
+    /// threshold solver finds the restriction's optimum exactly and fast.
+    /// Each dimension that shares a row with another is tried as the first
+    /// held, then the one in most rows still shared, until none is.
+    fn restricted_incumbents(&mut self, members: &[u32]) {
+        let dims = self.problem.params.len();
+        let corrections: &'a [Vec<Poly>] = self.corrections;
+        let shared: Vec<&Row> = members
+            .iter()
+            .flat_map(|&i| corrections[i as usize].iter().flatten())
+            .filter(|row| row.coeffs.len() >= 2)
+            .collect();
+        let mut firsts: Vec<usize> = shared
+            .iter()
+            .flat_map(|r| r.coeffs.iter().map(|c| c.0))
+            .collect();
+        firsts.sort_unstable();
+        firsts.dedup();
+        let mut tried: Vec<Vec<bool>> = Vec::new();
+        for first in firsts {
+            let mut held = vec![false; dims];
+            held[first] = true;
+            loop {
+                let mut count = vec![0usize; dims];
+                for row in &shared {
+                    let free: Vec<usize> = row
+                        .coeffs
+                        .iter()
+                        .map(|c| c.0)
+                        .filter(|&d| !held[d])
+                        .collect();
+                    if free.len() >= 2 {
+                        for d in free {
+                            count[d] += 1;
+                        }
+                    }
+                }
+                match (0..dims)
+                    .filter(|&d| count[d] > 0)
+                    .max_by_key(|&d| count[d])
+                {
+                    Some(d) => held[d] = true,
+                    None => break,
+                }
+            }
+            if tried.contains(&held) {
+                continue;
+            }
+            tried.push(held.clone());
+            if self.budget.spent() || self.budget.cancelled() {
+                return;
+            }
+            let Some(point) = self.restricted_optimum(members, &held) else {
+                continue;
+            };
+            let misses = self.misses(members, &point);
+            let objective = self.cost(&point) + self.problem.penalty * misses as f64;
+            self.record(&point, objective);
+        }
+    }
+
+    /// The optimum of the group with the `held` dimensions at 0, by the
+    /// threshold solver; `None` when a correction has too many boxes.
+    fn restricted_optimum(&self, members: &[u32], held: &[bool]) -> Option<Vec<f64>> {
+        let mut boxes: Vec<Vec<Bx>> = vec![vec![Vec::new()]; self.corrections.len()];
+        for &i in members {
+            let polys = self.corrections[i as usize].iter().filter_map(|poly| {
+                let mut intervals = Vec::with_capacity(poly.len());
+                for row in poly {
+                    let free: Vec<&(usize, f64)> =
+                        row.coeffs.iter().filter(|c| !held[c.0]).collect();
+                    match free.as_slice() {
+                        [] if row.rhs < 0.0 => return None,
+                        [] => {}
+                        [(d, a)] if *a > 0.0 => {
+                            intervals.push((*d, f64::NEG_INFINITY, row.rhs / a))
+                        }
+                        [(d, a)] => intervals.push((*d, row.rhs / a, f64::INFINITY)),
+                        _ => return None,
+                    }
+                }
+                Some(intervals)
+            });
+            boxes[i as usize] = boxes::union_of(self.problem, polys)?;
+        }
+        let solution = match boxes::solve(self.problem, &boxes, self.budget) {
+            Ok(solution) | Err(SolveError::Timeout(Some(solution))) => solution,
+            Err(_) => return None,
+        };
+        let mut point = vec![0.0; self.problem.params.len()];
+        for &d in self.group {
+            point[d] = solution.deltas[d];
+        }
+        Some(point)
     }
 
     fn improves(&self, objective: f64) -> bool {
@@ -600,9 +724,29 @@ impl<'a> Search<'a> {
             if !self.improves(bound) {
                 continue;
             }
-            let misses = self.misses(&open, &nearest);
-            self.record(&nearest, bound + h * misses as f64);
-            if misses == 0 {
+            // The open corrections the nearest point misses, the furthest
+            // first.
+            let mut missing: Vec<(f64, u32)> = open
+                .iter()
+                .filter_map(|&i| {
+                    let short = shortfall(&self.corrections[i as usize], &nearest);
+                    (short > 0.0).then_some((short, i))
+                })
+                .collect();
+            self.record(&nearest, bound + h * missing.len() as f64);
+            if missing.is_empty() {
+                continue;
+            }
+            missing.sort_by(|x, y| y.0.total_cmp(&x.0));
+            let missing: Vec<u32> = missing.into_iter().map(|(_, i)| i).collect();
+            // Each of them is either satisfied, at no less than the
+            // cheapest point of the box it holds at, or violated.
+            let mut bound = bound;
+            for &i in missing.iter().take(ALONE) {
+                let alone = self.alone(&region, i).min(base + h);
+                bound = bound.max(alone + h * violated as f64);
+            }
+            if !self.improves(bound) {
                 continue;
             }
             if self.ways(&open, &region) <= LEAF_WAYS {
@@ -610,7 +754,7 @@ impl<'a> Search<'a> {
                 lower = lower.min(self.leaf(&region, &open, 0, &mut rows, violated, violated));
                 continue;
             }
-            let Some((dim, at)) = self.split(&region, &open, &nearest) else {
+            let Some((dim, at)) = self.split(&region, &missing, &nearest) else {
                 // Too narrow to split in f64: only its nearest point was
                 // tried, so the optimum is not proven.
                 self.incomplete = true;
@@ -625,6 +769,23 @@ impl<'a> Search<'a> {
             stack.push((first, open, violated));
         }
         lower.min(self.best)
+    }
+
+    /// The cheapest point of the box where correction `i` holds (+∞ when
+    /// none does).
+    fn alone(&mut self, region: &Region, i: u32) -> f64 {
+        let corrections: &'a [Vec<Poly>] = self.corrections;
+        let mut best = f64::INFINITY;
+        for poly in corrections[i as usize].iter().filter(|p| meets(p, region)) {
+            let rows: Vec<&Row> = poly.iter().collect();
+            match self.cheapest(region, &rows) {
+                Lp::Optimal(cost, _) => best = best.min(cost),
+                Lp::Infeasible => {}
+                // No answer: only the box's own bound is sure.
+                Lp::Unknown => return self.cost(&region.nearest()),
+            }
+        }
+        best
     }
 
     /// How many ways the open corrections can be satisfied or not, capped.
@@ -749,7 +910,7 @@ impl<'a> Search<'a> {
 
     /// The cheapest point of the box where every row holds: rows on one
     /// dimension narrow the box; the others go to the simplex.
-    fn cheapest(&self, region: &Region, rows: &[&Row]) -> Lp {
+    fn cheapest(&mut self, region: &Region, rows: &[&Row]) -> Lp {
         let mut lo = region.lo.clone();
         let mut hi = region.hi.clone();
         let mut general: Vec<&Row> = Vec::new();
