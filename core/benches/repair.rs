@@ -7,8 +7,9 @@
 //! values) linear in steps + corrections: 25,000 and 200,000 corrections in a
 //! trace of twice as many steps.
 //!
-//! Then issue 14's family with two parameters in one atom (`maxDist +
-//! slack`): time, status and the gap still open.
+//! Then issue 14's linear families (two parameters in the distance atom,
+//! two in the aim atom through `abs`, a generated machine of 12
+//! parameters): time, status and the gap still open.
 //!
 //! `cargo bench -p srtr-core --bench repair`.
 //!
@@ -31,6 +32,7 @@ use srtr_core::trace::{TraceElement, TraceValue};
 
 const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
 const SLACK: &str = include_str!("../../tests/fixtures/repair/attacker_slack.rsm");
+const AIM_BIAS: &str = include_str!("../../tests/fixtures/repair/attacker_aim_bias.rsm");
 
 /// xorshift64*: a fixed, dependency-free stream of numbers.
 struct Rng(u64);
@@ -88,8 +90,18 @@ fn element(rng: &mut Rng, t: u64) -> TraceElement {
 fn corrections(machine: &Machine, n: usize) -> Vec<CorrectionInput> {
     let mut rng = Rng(0x5eed_1234_abcd_9876);
     let mut better = machine.param_values();
-    for (name, value) in [("aimMargin", 0.09), ("maxDist", 95.0), ("kickTimeout", 1.5)] {
-        better[machine.param_named(name).expect("fig3 parameter").index()] = value;
+    // The aim family's machine also has a bias, which the better machine
+    // corrects; the others have none.
+    let tuned = [
+        ("aimMargin", 0.09),
+        ("maxDist", 95.0),
+        ("kickTimeout", 1.5),
+        ("aimBias", 0.03),
+    ];
+    for (name, value) in tuned {
+        if let Some(id) = machine.param_named(name) {
+            better[id.index()] = value;
+        }
     }
     (0..n as u64)
         .map(|t| {
@@ -105,29 +117,115 @@ fn corrections(machine: &Machine, n: usize) -> Vec<CorrectionInput> {
         .collect()
 }
 
-/// Issue 14's first family: the fig3 attacker with a second parameter in
-/// the distance atom (`norm(relLoc) < maxDist + slack`), which the
-/// threshold solver cannot take. The time, the status and the gap still
-/// open (objective − lower bound) for 40, 400 and 4,000 corrections, with
-/// the default 10 s timeout.
-fn slack_family() {
-    let analysis = srtr_core::analyze(SLACK);
-    let machine = analysis.runnable().expect("the slack machine checks clean");
+/// Issue 14's families, which the threshold solver cannot take: the fig3
+/// attacker with a second parameter in the distance atom (`norm(relLoc) <
+/// maxDist + slack`), the same with one in the aim atom (`abs(aimErr -
+/// aimBias) < aimMargin`), and a generated machine of 12 parameters whose
+/// atoms each take 2 or 3 of them. The time, the status and the gap still
+/// open (objective − lower bound) for 40 to 40,000 corrections, with the
+/// default 10 s timeout.
+fn linear_families() {
+    for (family, text) in [("maxDist + slack", SLACK), ("aim bias", AIM_BIAS)] {
+        let analysis = srtr_core::analyze(text);
+        let machine = analysis.runnable().expect("the machine checks clean");
+        let rep = repairability::analyze(machine);
+        for (n, runs) in [(40, 20), (400, 5), (4_000, 3), (40_000, 1)] {
+            let inputs = corrections(machine, n);
+            let (time, r) = time_repair(machine, &rep, &inputs, runs);
+            print_linear(family, n, runs, time, &r);
+        }
+    }
+    let text = twelve_parameters();
+    let analysis = srtr_core::analyze(&text);
+    let machine = analysis
+        .runnable()
+        .expect("the 12-parameter machine checks clean");
     let rep = repairability::analyze(machine);
     for (n, runs) in [(40, 20), (400, 5), (4_000, 3), (40_000, 1)] {
-        let inputs = corrections(machine, n);
+        let inputs = twelve_corrections(machine, n);
         let (time, r) = time_repair(machine, &rep, &inputs, runs);
-        println!(
-            "{:<44} median {:>12?}   ({runs} runs; {:?} {:?}, objective {:.4}, lower bound {:.4}, unchanged {:.4})",
-            format!("repair, maxDist + slack, {n} corrections"),
-            time,
-            r.engine,
-            r.status,
-            r.objective,
-            r.lower_bound,
-            r.objective_unchanged
-        );
+        print_linear("12 parameters", n, runs, time, &r);
     }
+}
+
+fn print_linear(family: &str, n: usize, runs: usize, time: Duration, r: &repair::Repair) {
+    println!(
+        "{:<44} median {:>12?}   ({runs} runs; {:?} {:?}{}, objective {:.4}, lower bound {:.4}, unchanged {:.4})",
+        format!("repair, {family}, {n} corrections"),
+        time,
+        r.engine,
+        r.status,
+        if r.proven_optimal { " optimal" } else { "" },
+        r.objective,
+        r.lower_bound,
+        r.objective_unchanged
+    );
+}
+
+/// Twelve parameters, six inputs, four states; every atom compares an
+/// input with a sum of two or three parameters.
+fn twelve_parameters() -> String {
+    let params: String = (0..12)
+        .map(|i| format!("  param p{i} = {} in [-20, 20];\n", 1 + i % 4))
+        .collect();
+    format!(
+        "machine Twelve {{
+  states A, B, C, D;
+  input x0: num;
+  input x1: num;
+  input x2: num;
+  input x3: num;
+  input x4: num;
+  input x5: num;
+{params}
+  transition {{
+    if (x0 < p0 + p1 && x1 > p2 - p3) {{
+      return B;
+    }} else if (x2 < p4 - p5 + p6 || x3 > p7 + p8) {{
+      return C;
+    }} else if (x4 + x5 < p9 + p10 + p11 && x0 > p11 - p1) {{
+      return D;
+    }} else if (x1 - x3 < p2 + p6 && x5 > p8 - p10) {{
+      return B;
+    }}
+    return A;
+  }}
+}}
+"
+    )
+}
+
+/// Corrections for the 12-parameter machine: random inputs, each labelled
+/// with what the machine returns with every parameter moved by up to ±1.
+fn twelve_corrections(machine: &Machine, n: usize) -> Vec<CorrectionInput> {
+    let mut rng = Rng(0x12_0000_5eed_0012);
+    let better: Vec<f64> = machine
+        .param_values()
+        .iter()
+        .map(|v| v + rng.range(-1.0, 1.0))
+        .collect();
+    (0..n as u64)
+        .map(|t| {
+            let inputs = (0..6)
+                .map(|i| (format!("x{i}"), TraceValue::Num(rng.range(-4.0, 10.0))))
+                .collect();
+            let element = TraceElement {
+                t,
+                state: "A".into(),
+                inputs,
+                vars: Default::default(),
+                stamp: None,
+            };
+            let env = eval::bind(machine, &element).expect("binds");
+            let expected = eval::next_state(machine, &better, &env).expect("evaluates");
+            CorrectionInput {
+                trace: "generated".into(),
+                t,
+                env,
+                expected,
+            }
+        })
+        .collect()
 }
 
 /// The median time of `runs` repairs from `inputs`, and the last result.
@@ -214,7 +312,7 @@ fn main() {
         }
     }
     if run("linear") {
-        slack_family();
+        linear_families();
     }
     if run("impact") {
         // The impact count: a trace of 2n steps whose even steps are the n

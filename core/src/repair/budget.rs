@@ -39,6 +39,28 @@ impl<'a> Budget<'a> {
         self.deadline.saturating_duration_since(Instant::now())
     }
 
+    /// A part of what is left: `fraction` of the remaining time, with the
+    /// same cancellation, for a step that must leave time to the rest.
+    pub(crate) fn share(&self, fraction: f64) -> Budget<'a> {
+        let now = Instant::now();
+        Budget {
+            started: self.started,
+            deadline: now + self.remaining().mul_f64(fraction.clamp(0.0, 1.0)),
+            cancel: self.cancel,
+        }
+    }
+
+    /// The same budget ending `reserve` earlier (but not before now), for
+    /// a step that must leave `reserve` to the steps after it.
+    pub(crate) fn reserve(&self, reserve: Duration) -> Budget<'a> {
+        let now = Instant::now();
+        Budget {
+            started: self.started,
+            deadline: self.deadline.checked_sub(reserve).unwrap_or(now).max(now),
+            cancel: self.cancel,
+        }
+    }
+
     /// The time since the budget was made.
     pub(crate) fn elapsed(&self) -> Duration {
         self.started.elapsed()
@@ -58,7 +80,17 @@ mod tests {
         let flag = AtomicBool::new(false);
         let budget = Budget::new(Duration::from_secs(60), Some(&flag));
         assert!(!budget.spent());
+        let part = budget.share(0.5);
+        assert!(part.remaining() <= Duration::from_secs(30));
         flag.store(true, Ordering::Relaxed);
         assert!(budget.spent() && budget.cancelled());
+        assert!(part.spent(), "a share is cancelled with its budget");
+        let early = Budget::new(Duration::from_secs(60), None).reserve(Duration::from_secs(20));
+        assert!(early.remaining() <= Duration::from_secs(40));
+        assert!(
+            Budget::new(Duration::from_secs(1), None)
+                .reserve(Duration::from_secs(5))
+                .spent()
+        );
     }
 }

@@ -579,6 +579,8 @@ impl<'a> Search<'a> {
         firsts.sort_unstable();
         firsts.dedup();
         let mut tried: Vec<Vec<bool>> = Vec::new();
+        // A fifth of the budget at most, for incumbents.
+        let phase = self.budget.share(0.2);
         for first in firsts {
             let mut held = vec![false; dims];
             held[first] = true;
@@ -609,10 +611,10 @@ impl<'a> Search<'a> {
                 continue;
             }
             tried.push(held.clone());
-            if self.budget.spent() || self.budget.cancelled() {
+            if phase.spent() {
                 return;
             }
-            let Some(point) = self.restricted_optimum(members, &held) else {
+            let Some(point) = self.restricted_optimum(members, &held, phase) else {
                 continue;
             };
             let misses = self.misses(members, &point);
@@ -623,7 +625,12 @@ impl<'a> Search<'a> {
 
     /// The optimum of the group with the `held` dimensions at 0, by the
     /// threshold solver; `None` when a correction has too many boxes.
-    fn restricted_optimum(&self, members: &[u32], held: &[bool]) -> Option<Vec<f64>> {
+    fn restricted_optimum(
+        &self,
+        members: &[u32],
+        held: &[bool],
+        budget: Budget<'_>,
+    ) -> Option<Vec<f64>> {
         let mut boxes: Vec<Vec<Bx>> = vec![vec![Vec::new()]; self.corrections.len()];
         for &i in members {
             let polys = self.corrections[i as usize].iter().filter_map(|poly| {
@@ -645,7 +652,8 @@ impl<'a> Search<'a> {
             });
             boxes[i as usize] = boxes::union_of(self.problem, polys)?;
         }
-        let solution = match boxes::solve(self.problem, &boxes, self.budget) {
+        // Half of what the phase has left: an incumbent, not the answer.
+        let solution = match boxes::solve(self.problem, &boxes, budget.share(0.5)) {
             Ok(solution) | Err(SolveError::Timeout(Some(solution))) => solution,
             Err(_) => return None,
         };
@@ -695,7 +703,9 @@ impl<'a> Search<'a> {
         let mut lower = f64::INFINITY;
         while let Some((region, undecided, violated)) = stack.pop() {
             self.nodes += 1;
-            if self.budget.cancelled() || (self.nodes.is_multiple_of(16) && self.budget.spent()) {
+            // A node costs as much as its open corrections: the clock is
+            // cheap beside it.
+            if self.budget.spent() {
                 self.timed_out = true;
             }
             let nearest = region.nearest();

@@ -256,7 +256,10 @@ pub fn repair_cancellable(
 ) -> Result<Repair, RepairError> {
     let budget = Budget::new(Duration::from_millis(options.timeout_ms), cancel);
     let encoded = encode(machine, repairability, corrections, options)?;
-    let solved = solve(&encoded, budget);
+    // Verification evaluates every correction a few times after the
+    // solve: the engines stop early enough to leave it that.
+    let verification = VERIFY_PER_CORRECTION * corrections.len().min(u32::MAX as usize) as u32;
+    let solved = solve(&encoded, budget.reserve(verification));
     let solve_ms = budget.elapsed().as_secs_f64() * 1000.0;
     let verified = verify(machine, &encoded, &solved, corrections);
     Ok(report(
@@ -268,6 +271,10 @@ pub fn repair_cancellable(
         budget,
     ))
 }
+
+/// What rounding and verifying the answer takes per correction, at most
+/// (measured: about 7 µs with 40,000 fig3 corrections).
+const VERIFY_PER_CORRECTION: Duration = Duration::from_micros(10);
 
 /// The corrections as a [`Problem`], with what the machine does now.
 struct Encoded {
@@ -486,6 +493,13 @@ fn report(
         objective,
         proven_optimal,
     } = verified;
+    // After a timeout the budget is spent: explanations that would ask Z3
+    // again say so rather than run past it.
+    let explaining = if solved.timed_out {
+        budget.share(0.0)
+    } else {
+        budget
+    };
     let outcomes: Vec<CorrectionOutcome> = corrections
         .iter()
         .enumerate()
@@ -497,7 +511,7 @@ fn report(
                     solved.thresholds,
                     i,
                     &encoded.residuals[i],
-                    budget,
+                    explaining,
                 )
             });
             CorrectionOutcome {
