@@ -567,15 +567,24 @@ impl<'a> Search<'a> {
     fn restricted_incumbents(&mut self, members: &[u32]) {
         let dims = self.problem.params.len();
         let corrections: &'a [Vec<Poly>] = self.corrections;
-        let shared: Vec<&Row> = members
-            .iter()
-            .flat_map(|&i| corrections[i as usize].iter().flatten())
-            .filter(|row| row.coeffs.len() >= 2)
-            .collect();
-        let mut firsts: Vec<usize> = shared
-            .iter()
-            .flat_map(|r| r.coeffs.iter().map(|c| c.0))
-            .collect();
+        // The sets of dimensions that rows share, each once with its count.
+        let mut shared: Vec<(Vec<usize>, usize)> = Vec::new();
+        {
+            let mut supports: Vec<Vec<usize>> = members
+                .iter()
+                .flat_map(|&i| corrections[i as usize].iter().flatten())
+                .filter(|row| row.coeffs.len() >= 2)
+                .map(|row| row.coeffs.iter().map(|c| c.0).collect())
+                .collect();
+            supports.sort_unstable();
+            for support in supports {
+                match shared.last_mut() {
+                    Some((last, count)) if *last == support => *count += 1,
+                    _ => shared.push((support, 1)),
+                }
+            }
+        }
+        let mut firsts: Vec<usize> = shared.iter().flat_map(|(dims, _)| dims.clone()).collect();
         firsts.sort_unstable();
         firsts.dedup();
         let mut tried: Vec<Vec<bool>> = Vec::new();
@@ -586,16 +595,11 @@ impl<'a> Search<'a> {
             held[first] = true;
             loop {
                 let mut count = vec![0usize; dims];
-                for row in &shared {
-                    let free: Vec<usize> = row
-                        .coeffs
-                        .iter()
-                        .map(|c| c.0)
-                        .filter(|&d| !held[d])
-                        .collect();
-                    if free.len() >= 2 {
-                        for d in free {
-                            count[d] += 1;
+                for (support, rows) in &shared {
+                    let free = || support.iter().copied().filter(|&d| !held[d]);
+                    if free().count() >= 2 {
+                        for d in free() {
+                            count[d] += rows;
                         }
                     }
                 }
@@ -607,28 +611,42 @@ impl<'a> Search<'a> {
                     None => break,
                 }
             }
-            if tried.contains(&held) {
-                continue;
+            if !tried.contains(&held) {
+                tried.push(held);
             }
-            tried.push(held.clone());
-            if phase.spent() {
+        }
+        // Each restriction with its held dimensions at 0, then, while that
+        // improves the incumbent, at the incumbent's values: a descent that
+        // moves the free dimensions to their best given the held ones.
+        let mut at = vec![0.0; dims];
+        for _round in 0..8 {
+            let before = self.best;
+            for held in &tried {
+                if phase.spent() {
+                    return;
+                }
+                let Some(point) = self.restricted_optimum(members, held, &at, phase) else {
+                    continue;
+                };
+                let misses = self.misses(members, &point);
+                let objective = self.cost(&point) + self.problem.penalty * misses as f64;
+                self.record(&point, objective);
+            }
+            if self.best >= before {
                 return;
             }
-            let Some(point) = self.restricted_optimum(members, &held, phase) else {
-                continue;
-            };
-            let misses = self.misses(members, &point);
-            let objective = self.cost(&point) + self.problem.penalty * misses as f64;
-            self.record(&point, objective);
+            at.copy_from_slice(&self.best_point);
         }
     }
 
-    /// The optimum of the group with the `held` dimensions at 0, by the
-    /// threshold solver; `None` when a correction has too many boxes.
+    /// The optimum of the group with the `held` dimensions at their values
+    /// in `at`, by the threshold solver; `None` when a correction has too
+    /// many boxes.
     fn restricted_optimum(
         &self,
         members: &[u32],
         held: &[bool],
+        at: &[f64],
         budget: Budget<'_>,
     ) -> Option<Vec<f64>> {
         let mut boxes: Vec<Vec<Bx>> = vec![vec![Vec::new()]; self.corrections.len()];
@@ -638,13 +656,18 @@ impl<'a> Search<'a> {
                 for row in poly {
                     let free: Vec<&(usize, f64)> =
                         row.coeffs.iter().filter(|c| !held[c.0]).collect();
+                    let rhs = row.rhs
+                        - row
+                            .coeffs
+                            .iter()
+                            .filter(|c| held[c.0])
+                            .map(|&(d, a)| a * at[d])
+                            .sum::<f64>();
                     match free.as_slice() {
-                        [] if row.rhs < 0.0 => return None,
+                        [] if rhs < 0.0 => return None,
                         [] => {}
-                        [(d, a)] if *a > 0.0 => {
-                            intervals.push((*d, f64::NEG_INFINITY, row.rhs / a))
-                        }
-                        [(d, a)] => intervals.push((*d, row.rhs / a, f64::INFINITY)),
+                        [(d, a)] if *a > 0.0 => intervals.push((*d, f64::NEG_INFINITY, rhs / a)),
+                        [(d, a)] => intervals.push((*d, rhs / a, f64::INFINITY)),
                         _ => return None,
                     }
                 }
@@ -659,7 +682,7 @@ impl<'a> Search<'a> {
         };
         let mut point = vec![0.0; self.problem.params.len()];
         for &d in self.group {
-            point[d] = solution.deltas[d];
+            point[d] = if held[d] { at[d] } else { solution.deltas[d] };
         }
         Some(point)
     }
