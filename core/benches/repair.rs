@@ -104,17 +104,20 @@ fn corrections(machine: &Machine, n: usize) -> Vec<CorrectionInput> {
         }
     }
     (0..n as u64)
-        .map(|t| {
-            let env = eval::bind(machine, &element(&mut rng, t)).expect("binds");
-            let expected = eval::next_state(machine, &better, &env).expect("evaluates");
-            CorrectionInput {
-                trace: "generated".into(),
-                t,
-                env,
-                expected,
-            }
-        })
+        .map(|t| labelled(machine, &better, t, &element(&mut rng, t)))
         .collect()
+}
+
+/// A correction at `element`: what the machine returns with `better`.
+fn labelled(machine: &Machine, better: &[f64], t: u64, element: &TraceElement) -> CorrectionInput {
+    let env = eval::bind(machine, element).expect("binds");
+    let expected = eval::next_state(machine, better, &env).expect("evaluates");
+    CorrectionInput {
+        trace: "generated".into(),
+        t,
+        env,
+        expected,
+    }
 }
 
 /// Issue 14's families, which the threshold solver cannot take: the fig3
@@ -216,14 +219,7 @@ fn twelve_corrections(machine: &Machine, n: usize) -> Vec<CorrectionInput> {
                 vars: Default::default(),
                 stamp: None,
             };
-            let env = eval::bind(machine, &element).expect("binds");
-            let expected = eval::next_state(machine, &better, &env).expect("evaluates");
-            CorrectionInput {
-                trace: "generated".into(),
-                t,
-                env,
-                expected,
-            }
+            labelled(machine, &better, t, &element)
         })
         .collect()
 }

@@ -1173,20 +1173,7 @@ mod tests {
     use crate::repair::problem::ProblemParam;
 
     /// A fixed stream of numbers (xorshift64*).
-    struct Rng(u64);
-
-    impl Rng {
-        fn below(&mut self, n: u64) -> u64 {
-            self.0 ^= self.0 >> 12;
-            self.0 ^= self.0 << 25;
-            self.0 ^= self.0 >> 27;
-            (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 32) % n
-        }
-
-        fn int(&mut self, lo: i64, hi: i64) -> f64 {
-            (lo + self.below((hi - lo + 1) as u64) as i64) as f64
-        }
-    }
+    use crate::repair::TestRng as Rng;
 
     fn random_problem(rng: &mut Rng) -> (Problem, Vec<Vec<Bx>>) {
         let dims = 1 + rng.below(4) as usize;

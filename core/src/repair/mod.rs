@@ -718,5 +718,24 @@ fn explain(
     }
 }
 
+/// xorshift64*: a fixed, dependency-free stream of numbers for the solvers'
+/// generated problems.
+#[cfg(test)]
+pub(crate) struct TestRng(pub u64);
+
+#[cfg(test)]
+impl TestRng {
+    pub(crate) fn below(&mut self, n: u64) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 32) % n
+    }
+
+    pub(crate) fn int(&mut self, lo: i64, hi: i64) -> f64 {
+        (lo + self.below((hi - lo + 1) as u64) as i64) as f64
+    }
+}
+
 #[cfg(test)]
 mod tests;
