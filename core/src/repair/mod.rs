@@ -575,30 +575,30 @@ fn report(
 }
 
 fn has_product(sym: &residual::Sym) -> bool {
-    formula::linear(sym).is_none() && {
-        // Piecewise functions are linear with case splits; products and
-        // divisions by parameters are not.
-        fn product(sym: &residual::Sym) -> bool {
-            use crate::syntax::ast::BinaryOp;
-            use residual::Sym;
-            match sym {
-                Sym::Binary(op @ (BinaryOp::Mul | BinaryOp::Div), a, b) => {
-                    let mut left = Vec::new();
-                    let mut right = Vec::new();
-                    formula::collect_params(a, &mut left);
-                    formula::collect_params(b, &mut right);
-                    (!right.is_empty() && (*op == BinaryOp::Div || !left.is_empty()))
-                        || product(a)
-                        || product(b)
-                }
-                Sym::Binary(_, a, b) => product(a) || product(b),
-                Sym::Neg(a) | Sym::Not(a) => product(a),
-                Sym::Call(_, args) => args.iter().any(|a| product(a)),
-                _ => false,
+    // Piecewise functions are linear with case splits; products and
+    // divisions by parameters are not.
+    fn product(sym: &residual::Sym) -> bool {
+        use crate::syntax::ast::BinaryOp;
+        use residual::Sym;
+        match sym {
+            Sym::Binary(op @ (BinaryOp::Mul | BinaryOp::Div), a, b) => {
+                let mut left = Vec::new();
+                let mut right = Vec::new();
+                formula::collect_params(a, &mut left);
+                formula::collect_params(b, &mut right);
+                (!right.is_empty() && (*op == BinaryOp::Div || !left.is_empty()))
+                    || product(a)
+                    || product(b)
             }
+            Sym::Binary(_, a, b) => product(a) || product(b),
+            Sym::Neg(a) | Sym::Not(a) => product(a),
+            Sym::Call(_, args) => args.iter().any(|a| product(a)),
+            _ => false,
         }
-        product(sym)
     }
+    // The walk first: it allocates nothing on the common path. The linear
+    // form then forgives products that cancel (`(p - p) * p`).
+    product(sym) && formula::linear(sym).is_none()
 }
 
 /// The reported values: the shortest verified decimals (see [`verify`]).
