@@ -68,12 +68,13 @@ pub(crate) fn polyhedra_of(problem: &Problem) -> Option<Vec<Vec<Poly>>> {
         problem,
         current: &current,
     };
+    let bounds = bounds_box(problem);
     problem
         .corrections
         .iter()
         .map(|f| {
             let mut polys = encoder.dnf(f)?;
-            polys.retain(|poly| meets(poly, &bounds_box(problem)));
+            polys.retain(|poly| meets(poly, &bounds));
             Some(polys)
         })
         .collect()
@@ -345,39 +346,37 @@ fn meets(poly: &Poly, region: &Region) -> bool {
         .all(|row| range(row, region).0 <= row.rhs + tolerance(row))
 }
 
-/// Whether a point lies in a polyhedron, to within what the simplex's
-/// arithmetic leaves: a tenth of the margin of a strict comparison, so a
-/// strict comparison counted as holding holds exactly (rounding then checks
-/// every claim in f64 on the machine itself).
+/// How far a row's left side exceeds its right at a point, less what the
+/// simplex's arithmetic leaves: a tenth of the margin of a strict
+/// comparison, so a strict comparison counted as holding holds exactly
+/// (rounding then checks every claim in f64 on the machine itself). The row
+/// holds where this is at most 0.
+fn excess(row: &Row, point: &[f64]) -> f64 {
+    let (value, scale) =
+        row.coeffs
+            .iter()
+            .fold((0.0, row.rhs.abs().max(1.0)), |(v, s), &(d, a)| {
+                let term = a * point[d];
+                (v + term, s.max(term.abs()))
+            });
+    value - row.rhs - 1e-10 * scale
+}
+
+/// Whether a point lies in a polyhedron (see [`excess`]).
 fn holds_at(poly: &Poly, point: &[f64]) -> bool {
-    poly.iter().all(|row| {
-        let (value, scale) =
-            row.coeffs
-                .iter()
-                .fold((0.0, row.rhs.abs().max(1.0)), |(v, s), &(d, a)| {
-                    let term = a * point[d];
-                    (v + term, s.max(term.abs()))
-                });
-        value <= row.rhs + 1e-10 * scale
-    })
+    poly.iter().all(|row| excess(row, point) <= 0.0)
 }
 
 /// How far a point is from a correction: over its polyhedra, the least of
-/// the largest excess of a row (scaled by the row's coefficients); at most 0
-/// exactly when [`holds_at`] says it holds.
+/// the largest [`excess`] of a row, scaled by the row's coefficients; above
+/// 0 exactly when no polyhedron holds at the point.
 fn shortfall(polys: &[Poly], point: &[f64]) -> f64 {
     polys
         .iter()
         .map(|poly| {
             poly.iter().fold(f64::NEG_INFINITY, |worst, row| {
-                let (value, scale, norm) = row.coeffs.iter().fold(
-                    (0.0, row.rhs.abs().max(1.0), 0.0),
-                    |(v, s, n), &(d, a)| {
-                        let term = a * point[d];
-                        (v + term, s.max(term.abs()), n + a.abs())
-                    },
-                );
-                worst.max((value - row.rhs - 1e-10 * scale) / norm)
+                let norm: f64 = row.coeffs.iter().map(|c| c.1.abs()).sum();
+                worst.max(excess(row, point) / norm)
             })
         })
         .fold(f64::INFINITY, f64::min)
@@ -922,9 +921,13 @@ impl<'a> Search<'a> {
         if !self.improves(bound) {
             return bound;
         }
-        let misses = self.misses(open, &point);
+        // Those before `k` were decided; what the point misses after it
+        // is what is left to decide.
+        let (before, after) = open.split_at(k);
+        let left = self.misses(after, &point);
+        let misses = self.misses(before, &point) + left;
         self.record(&point, self.cost(&point) + h * (sure + misses) as f64);
-        if k == open.len() || self.misses(&open[k..], &point) == 0 {
+        if left == 0 {
             return bound;
         }
         let corrections: &'a [Vec<Poly>] = self.corrections;
@@ -943,7 +946,7 @@ impl<'a> Search<'a> {
 
     /// The cheapest point of the box where every row holds: rows on one
     /// dimension narrow the box; the others go to the simplex.
-    fn cheapest(&mut self, region: &Region, rows: &[&Row]) -> Lp {
+    fn cheapest(&self, region: &Region, rows: &[&Row]) -> Lp {
         let mut lo = region.lo.clone();
         let mut hi = region.hi.clone();
         let mut general: Vec<&Row> = Vec::new();
