@@ -113,7 +113,8 @@ class Topic:
 
 
 # In this order: connections are registered in it, and messages with equal
-# log times are written in it (the tick before /m/count at the same time).
+# log times are written in it (/odom before the tick, the tick before
+# /m/count at the same time).
 TOPICS = [
     Topic("/odom", "nav_msgs/msg/Odometry", 50, 0, latency_ms=1),
     Topic("/m/state", "std_msgs/msg/String", 10, 20),
