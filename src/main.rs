@@ -130,9 +130,11 @@ enum Command {
 
 #[derive(Debug, Subcommand)]
 enum TraceCommand {
-    /// Elements, timesteps, states, inputs and duration of a trace.
+    /// Elements, timesteps, states, inputs and duration of a trace; the
+    /// topics of a ROS 2 recording (type, count, rate, first and last time).
     Info {
-        /// A `.jsonl` or `.mcap` trace.
+        /// A `.jsonl` or `.mcap` trace, or a ROS 2 recording (a rosbag2
+        /// folder, `.mcap` or `.db3`).
         file: PathBuf,
 
         /// The MCAP topic (default `/srtr/trace`).
@@ -149,6 +151,45 @@ enum TraceCommand {
     Schema {
         #[arg(value_name = "PATH", default_value = ".")]
         path: PathBuf,
+    },
+
+    /// Print a `[traces.NAME]` mapping of a ROS 2 recording for a machine.
+    ///
+    /// Inputs and vars are matched to topic fields by name and type; each
+    /// guess carries a comment saying why. PATH is an .rsm file, a
+    /// srtr.toml, or a folder holding one.
+    Map {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        /// The recording: a rosbag2 folder, `.mcap` or `.db3`.
+        #[arg(long, value_name = "BAG")]
+        bag: PathBuf,
+
+        /// The name of the trace in `[traces]`.
+        #[arg(long, value_name = "NAME", default_value = "run")]
+        name: String,
+    },
+
+    /// Write a project's trace as trace elements (SPEC §5), complete ones
+    /// only, `t` kept: a ROS 2 recording turned once into a fast trace.
+    ///
+    /// PATH is an .rsm file, a srtr.toml, or a folder holding one.
+    Export {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        /// The trace of `[traces]` (default: the only one).
+        #[arg(long, value_name = "NAME")]
+        trace: Option<String>,
+
+        /// A `.jsonl` or `.mcap` file.
+        #[arg(short = 'o', long = "output", value_name = "OUT")]
+        output: PathBuf,
+
+        /// Replace OUT if it exists.
+        #[arg(long)]
+        force: bool,
     },
 
     /// Convert a trace between JSON Lines and MCAP, losslessly.
@@ -182,7 +223,9 @@ struct RepairArgs {
     #[arg(long = "trace", value_name = "[NAME=]FILE")]
     traces: Vec<TraceSpec>,
 
-    /// Add a correction: at T of trace NAME the machine should return STATE.
+    /// Add a correction: at T of trace NAME the machine should return
+    /// STATE; `NAME@SECONDS=STATE` names the last tick of a ROS 2 recording
+    /// at or before SECONDS since its first message.
     #[arg(long = "correct", value_name = "[NAME:]T=STATE")]
     corrections: Vec<CorrectionSpec>,
 
@@ -339,6 +382,21 @@ fn run(cli: Cli) -> Outcome {
             output: &output,
             topic: topic.as_deref(),
             machine: machine.as_deref(),
+            force,
+            color: cli.color,
+        }),
+        Command::Trace(TraceCommand::Map { path, bag, name }) => {
+            trace::map(&path, &bag, &name, cli.color)
+        }
+        Command::Trace(TraceCommand::Export {
+            path,
+            trace,
+            output,
+            force,
+        }) => trace::export(&trace::ExportArgs {
+            path: &path,
+            trace: trace.as_deref(),
+            output: &output,
             force,
             color: cli.color,
         }),

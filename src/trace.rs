@@ -6,7 +6,10 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 use srtr_core::session::{self, LoadError};
-use srtr_core::trace::{Summary, TraceElement, TraceError, TraceFile, TraceFormat, TraceWriter};
+use srtr_core::trace::{
+    Recording, Summary, TopicSummary, TraceElement, TraceError, TraceFile, TraceFormat,
+    TraceWriter, ament_prefix_path, guess_mapping,
+};
 
 use crate::{ColorMode, Format, Outcome, load};
 
@@ -25,6 +28,9 @@ struct JsonInfo<'a> {
 }
 
 pub fn info(path: &Path, topic: Option<&str>, format: Format, color: ColorMode) -> Outcome {
+    if topic.is_none() && Recording::is_recording(path) {
+        return recording_info(path, format, color);
+    }
     let mut summary = Summary::empty();
     if let Err(error) = walk(path, topic, &mut |element| summary.add(&element)) {
         return load::report(&LoadError::Trace(error), color);
@@ -92,6 +98,106 @@ fn human_info(out: &mut dyn Write, path: &Path, kind: &str, s: &Summary) -> std:
     };
     writeln!(out, "  inputs    {}", slots(&s.inputs))?;
     writeln!(out, "  vars      {}", slots(&s.vars))
+}
+
+#[derive(Serialize)]
+struct JsonRecording<'a> {
+    path: String,
+    format: &'static str,
+    files: Vec<String>,
+    topics: &'a [TopicSummary],
+}
+
+/// `srtr trace info` of a ROS 2 recording: its storage files and topics.
+fn recording_info(path: &Path, format: Format, color: ColorMode) -> Outcome {
+    let summaries = Recording::open(path).and_then(|mut recording| {
+        let files: Vec<String> = recording
+            .file_paths()
+            .iter()
+            .map(|f| load::shown(f))
+            .collect();
+        Ok((files, recording.summaries()?))
+    });
+    let (files, topics) = match summaries {
+        Ok(found) => found,
+        Err(error) => return load::report(&LoadError::Trace(error), color),
+    };
+    let mut out = std::io::stdout().lock();
+    let written = match format {
+        Format::Json => serde_json::to_writer_pretty(
+            &mut out,
+            &JsonRecording {
+                path: load::shown(path),
+                format: "rosbag2",
+                files,
+                topics: &topics,
+            },
+        )
+        .map_err(std::io::Error::from)
+        .and_then(|()| writeln!(out)),
+        Format::Human => human_recording(
+            &mut crate::render::Printable(&mut out),
+            path,
+            &files,
+            &topics,
+        ),
+    };
+    finish(written)
+}
+
+fn human_recording(
+    out: &mut dyn Write,
+    path: &Path,
+    files: &[String],
+    topics: &[TopicSummary],
+) -> std::io::Result<()> {
+    writeln!(out, "{} (ROS 2 recording)", load::shown(path))?;
+    if files.len() > 1 || files.first().is_some_and(|f| *f != load::shown(path)) {
+        writeln!(out, "  files     {}", files.join(", "))?;
+    }
+    let messages: usize = topics.iter().map(|t| t.count).sum();
+    let end = topics
+        .iter()
+        .filter_map(|t| t.last_s)
+        .fold(0.0f64, f64::max);
+    writeln!(
+        out,
+        "  messages  {messages} on {} topics over {end:.3} s",
+        topics.len()
+    )?;
+    let name_width = topics
+        .iter()
+        .map(|t| t.name.len())
+        .max()
+        .unwrap_or(5)
+        .max(5);
+    let type_width = topics
+        .iter()
+        .map(|t| t.type_name.len())
+        .max()
+        .unwrap_or(4)
+        .max(4);
+    writeln!(
+        out,
+        "  {:<name_width$}  {:<type_width$}  {:>8}  {:>9}  {:>9}  {:>9}",
+        "topic", "type", "count", "rate", "first", "last"
+    )?;
+    let time = |t: Option<f64>| t.map_or("-".to_owned(), |t| format!("{t:.3} s"));
+    for topic in topics {
+        writeln!(
+            out,
+            "  {:<name_width$}  {:<type_width$}  {:>8}  {:>9}  {:>9}  {:>9}",
+            topic.name,
+            topic.type_name,
+            topic.count,
+            topic
+                .rate_hz
+                .map_or("-".to_owned(), |r| format!("{r:.1} Hz")),
+            time(topic.first_s),
+            time(topic.last_s),
+        )?;
+    }
+    Ok(())
 }
 
 pub fn schema(path: &Path, color: ColorMode) -> Outcome {
@@ -180,6 +286,142 @@ pub fn convert(args: &ConvertArgs<'_>) -> Outcome {
         return Outcome::Failed;
     }
     eprintln!("wrote {} ({} elements)", load::shown(args.output), count);
+    Outcome::Clean
+}
+
+/// `srtr trace map PATH --bag BAG`: a `[traces.NAME]` mapping of the
+/// recording for the machine at PATH, printed for the user to check and
+/// paste into srtr.toml.
+pub fn map(path: &Path, bag: &Path, name: &str, color: ColorMode) -> Outcome {
+    let opened = match session::open(path) {
+        Ok(opened) => opened,
+        Err(error) => return load::report(&error, color),
+    };
+    let machine = match opened.machine() {
+        Ok(m) => m,
+        Err(error) => return load::report(&error, color),
+    };
+    let mut recording = match Recording::open(bag) {
+        Ok(recording) => recording,
+        Err(error) => return load::report(&LoadError::Trace(error), color),
+    };
+    // `path` as srtr.toml will say it: relative to the project's folder.
+    let project_dir = opened
+        .session
+        .project()
+        .and_then(|p| p.path.parent().map(Path::to_path_buf));
+    let bag_text = match project_dir.as_deref().map(|dir| relative_to(bag, dir)) {
+        Some(Some(relative)) => relative,
+        _ => bag.display().to_string(),
+    };
+    match guess_mapping(
+        machine,
+        &mut recording,
+        name,
+        &bag_text,
+        &ament_prefix_path(),
+    ) {
+        Ok(text) => {
+            let mut out = std::io::stdout().lock();
+            finish(out.write_all(text.as_bytes()))
+        }
+        Err(error) => load::report(&LoadError::Trace(error), color),
+    }
+}
+
+/// `path` relative to `dir`, when one is inside the other's tree.
+fn relative_to(path: &Path, dir: &Path) -> Option<String> {
+    let path = std::fs::canonicalize(path).ok()?;
+    let dir = std::fs::canonicalize(dir).ok()?;
+    let mut up = PathBuf::new();
+    let mut base = dir.as_path();
+    loop {
+        if let Ok(rest) = path.strip_prefix(base) {
+            let joined = up.join(rest);
+            return Some(joined.to_string_lossy().into_owned());
+        }
+        base = base.parent()?;
+        up.push("..");
+    }
+}
+
+pub struct ExportArgs<'a> {
+    pub path: &'a Path,
+    pub trace: Option<&'a str>,
+    pub output: &'a Path,
+    pub force: bool,
+    pub color: ColorMode,
+}
+
+/// `srtr trace export`: a project's trace (a mapped ROS 2 recording
+/// included) written as SPEC §5 elements, complete ones only, `t` kept.
+pub fn export(args: &ExportArgs<'_>) -> Outcome {
+    let Some(format) = TraceFormat::from_path(args.output) else {
+        eprintln!(
+            "error: {}: expected an output file ending in `.jsonl` or `.mcap`",
+            load::shown(args.output)
+        );
+        return Outcome::Failed;
+    };
+    if args.output.exists() && !args.force {
+        eprintln!(
+            "error: {} exists; pass --force to replace it",
+            load::shown(args.output)
+        );
+        return Outcome::Failed;
+    }
+    // The machine need not be runnable: only its schema is used, if any.
+    let opened = match session::open(args.path) {
+        Ok(opened) => opened,
+        Err(error) => return load::report(&error, args.color),
+    };
+    let session = &opened.session;
+    let name = match args.trace {
+        Some(name) => name.to_owned(),
+        None => match session.default_trace("say which one with `--trace NAME`") {
+            Ok(name) => name,
+            Err(error) => return load::report(&error, args.color),
+        },
+    };
+    if !session.trace_names().any(|n| n == name) {
+        if let Some(error) = session.trace_error(&name) {
+            return load::report(&LoadError::Trace(error.clone()), args.color);
+        }
+        let names: Vec<String> = session.trace_names().map(|n| format!("`{n}`")).collect();
+        eprintln!(
+            "error: the project has no trace `{name}` (it has {})",
+            if names.is_empty() {
+                "none".to_owned()
+            } else {
+                names.join(", ")
+            }
+        );
+        return Outcome::Failed;
+    }
+    let schema = opened.machine().ok().map(srtr_core::trace::element_schema);
+    let temp = temporary(args.output);
+    let written = (|| {
+        let mut writer = TraceWriter::create(&temp, format, None, schema)?;
+        let count = session.walk(&name, &mut |element| writer.write(element))?;
+        writer.finish()?;
+        Ok(count)
+    })();
+    let count = match written {
+        Ok(count) => count,
+        Err(error) => {
+            let _ = std::fs::remove_file(&temp);
+            return load::report(&LoadError::Trace(error), args.color);
+        }
+    };
+    if let Err(error) = std::fs::rename(&temp, args.output) {
+        let _ = std::fs::remove_file(&temp);
+        eprintln!("error: cannot write {}: {error}", load::shown(args.output));
+        return Outcome::Failed;
+    }
+    eprintln!(
+        "wrote {} ({count} elements of trace `{name}`)",
+        load::shown(args.output)
+    );
     Outcome::Clean
 }
 

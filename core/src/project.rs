@@ -22,6 +22,10 @@ use crate::machine::Machine;
 use crate::repair::{CostMode, Options};
 use crate::span::{LineCol, LineIndex, Span};
 
+mod mapping;
+
+pub use mapping::{Conversion, FieldMap, FieldSource, RosMapping, Spanned as SpannedText};
+
 /// The name of the project file.
 pub const FILE_NAME: &str = "srtr.toml";
 
@@ -85,6 +89,9 @@ pub struct TraceRef {
     pub topic: Option<String>,
     /// The name, as the key of the entry.
     pub span: Span,
+    /// For a ROS 2 recording (a table with `tick`): how its messages
+    /// become elements.
+    pub ros: Option<RosMapping>,
 }
 
 /// One `[[corrections]]` table: at `t` of `trace` the machine should go to
@@ -93,7 +100,8 @@ pub struct TraceRef {
 pub struct Correction {
     /// A name of `[traces]`.
     pub trace: String,
-    pub t: u64,
+    /// `t = …` or `time = …`.
+    pub at: At,
     /// The name of the state the machine should return.
     pub expect: String,
     pub note: Option<String>,
@@ -104,8 +112,38 @@ pub struct Correction {
     /// it.
     pub extent: Span,
     pub trace_span: Span,
+    /// The value of `t` or `time`.
     pub t_span: Span,
     pub expect_span: Span,
+}
+
+/// Where in its trace a correction is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum At {
+    /// `t = 5`: a timestep.
+    Timestep(u64),
+    /// `time = 12.35`: seconds since the recording's first message; the
+    /// last tick at or before it (SPEC §5.1).
+    Time(f64),
+}
+
+impl At {
+    /// The timestep, when the correction names one.
+    pub fn timestep(self) -> Option<u64> {
+        match self {
+            At::Timestep(t) => Some(t),
+            At::Time(_) => None,
+        }
+    }
+}
+
+impl fmt::Display for At {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            At::Timestep(t) => write!(f, "t={t}"),
+            At::Time(seconds) => write!(f, "time={seconds}"),
+        }
+    }
 }
 
 /// Something wrong with a project file: where, and what was expected.
@@ -218,6 +256,13 @@ fn parse_with(reader: &Reader<'_>) -> Result<Project, ProjectError> {
 }
 
 impl Project {
+    /// The 1-based line of `span`'s start, for messages.
+    pub fn line_of(&self, span: Span) -> usize {
+        LineIndex::new(&self.source)
+            .line_col(&self.source, span.start)
+            .line
+    }
+
     /// Checks every correction against the machine and the traces: the
     /// trace exists, has an element at `t`, and `expect` is a state.
     /// `loaded` names the traces that could be read, and `lookup(trace, t)`
@@ -227,7 +272,7 @@ impl Project {
         &self,
         machine: &Machine,
         loaded: &[&str],
-        lookup: &mut dyn FnMut(&str, u64) -> Option<Timestep>,
+        lookup: &mut dyn FnMut(&str, At) -> Option<Timestep>,
     ) -> Vec<ProjectError> {
         let reader = Reader::new(&self.path, &self.source);
         let trace_names: Vec<&str> = self
@@ -239,7 +284,7 @@ impl Project {
         let state_names: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
         let mut errors = Vec::new();
         for correction in &self.corrections {
-            match lookup(&correction.trace, correction.t) {
+            match lookup(&correction.trace, correction.at) {
                 None => errors.push(reader.error(
                     correction.trace_span.range(),
                     unknown_trace(&correction.trace, &trace_names),
@@ -247,8 +292,16 @@ impl Project {
                 Some(Timestep::Present) => {}
                 Some(Timestep::Missing { range, nearest }) => errors.push(reader.error(
                     correction.t_span.range(),
-                    missing_timestep(&correction.trace, range, nearest, correction.t),
+                    missing_timestep(
+                        &correction.trace,
+                        range,
+                        nearest,
+                        correction.at.timestep().unwrap_or_default(),
+                    ),
                 )),
+                Some(Timestep::NoTick(why)) => {
+                    errors.push(reader.error(correction.t_span.range(), why));
+                }
             }
             if machine.state_named(&correction.expect).is_none() {
                 let mut message = format!(
@@ -270,7 +323,7 @@ impl Project {
 }
 
 /// Whether a loaded trace has an element at some `t`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Timestep {
     Present,
     /// No element at `t`: the trace's first and last `t`, and the nearest
@@ -279,12 +332,14 @@ pub enum Timestep {
         range: Option<(u64, u64)>,
         nearest: (Option<u64>, Option<u64>),
     },
+    /// A `time` that names no tick of the trace, and why.
+    NoTick(String),
 }
 
 const TOP_KEYS: [&str; 4] = ["machine", "repair", "traces", "corrections"];
 const REPAIR_KEYS: [&str; 3] = ["penalty", "cost", "timeout_ms"];
 const TRACE_KEYS: [&str; 2] = ["path", "topic"];
-const CORRECTION_KEYS: [&str; 4] = ["trace", "t", "expect", "note"];
+const CORRECTION_KEYS: [&str; 5] = ["trace", "t", "time", "expect", "note"];
 
 type Key<'i> = Spanned<Cow<'i, str>>;
 type Value<'i> = Spanned<DeValue<'i>>;
@@ -447,6 +502,28 @@ impl<'a> Reader<'a> {
                 )?;
                 (self.directory.join(text), None)
             }
+            DeValue::Table(table) if is_ros_mapping(table) => {
+                let Some(path) = table.get("path") else {
+                    return Err(self.missing(
+                        value.span(),
+                        format!("missing key `path` in trace `{name}` (the rosbag2 folder, `.mcap` or `.db3`)"),
+                    ));
+                };
+                let text = self.non_empty_string(
+                    path,
+                    &format!("`path` of trace `{name}`"),
+                    "the rosbag2 folder, `.mcap` or `.db3`",
+                )?;
+                let path = self.directory.join(text);
+                let ros = self.ros_mapping(name, table, value)?;
+                return Ok(TraceRef {
+                    name: name.to_owned(),
+                    path,
+                    topic: None,
+                    span: Span::from(key.span()),
+                    ros: Some(ros),
+                });
+            }
             DeValue::Table(table) => {
                 let mut path = None;
                 let mut topic = None;
@@ -499,6 +576,7 @@ impl<'a> Reader<'a> {
             path,
             topic,
             span: Span::from(key.span()),
+            ros: None,
         })
     }
 
@@ -521,7 +599,7 @@ impl<'a> Reader<'a> {
         };
         let trace_names: Vec<&str> = traces.iter().map(|trace| trace.name.as_str()).collect();
         let mut corrections: Vec<Correction> = Vec::new();
-        let mut seen: BTreeMap<(&str, u64), Span> = BTreeMap::new();
+        let mut seen: BTreeMap<(&str, String), Span> = BTreeMap::new();
         for item in items.iter() {
             let correction = self.correction(item)?;
             if !trace_names.contains(&correction.trace.as_str()) {
@@ -536,14 +614,18 @@ impl<'a> Reader<'a> {
             corrections[i].extent = extent(self.source, &corrections, i);
         }
         for correction in &corrections {
-            let key = (correction.trace.as_str(), correction.t);
+            let at = match correction.at {
+                At::Timestep(t) => format!("t {t}"),
+                At::Time(seconds) => format!("time {seconds}"),
+            };
+            let key = (correction.trace.as_str(), at);
             if let Some(first) = seen.get(&key) {
                 let first = self.index.line_col(self.source, first.start);
                 return Err(self.error(
                     correction.span.range(),
                     format!(
-                        "a second correction for trace `{}` at t {}; the first is on line {}",
-                        correction.trace, correction.t, first.line
+                        "a second correction for trace `{}` at {}; the first is on line {}",
+                        correction.trace, key.1, first.line
                     ),
                 ));
             }
@@ -563,7 +645,7 @@ impl<'a> Reader<'a> {
             ));
         };
         let mut trace = None;
-        let mut t = None;
+        let mut at: Option<(At, Span, &str)> = None;
         let mut expect = None;
         let mut note = None;
         for (key, value) in in_source_order(table) {
@@ -573,19 +655,38 @@ impl<'a> Reader<'a> {
                     let text = self.non_empty_string(value, "`trace`", "a name from `[traces]`")?;
                     trace = Some((text.to_owned(), span));
                 }
-                "t" => {
-                    let Some(timestep) =
-                        integer(value.get_ref()).and_then(|t| u64::try_from(t).ok())
-                    else {
+                "t" | "time" => {
+                    let which = key.get_ref().as_ref();
+                    if let Some((_, _, first)) = at {
                         return Err(self.error(
-                            value.span(),
+                            key.span(),
                             format!(
-                                "`t` must be a non-negative integer, found {}",
-                                self.found(value)
+                                "a correction has `t` (a timestep) or `time` (seconds since the \
+                                 recording's first message), not both; this one has `{first}` already"
                             ),
                         ));
+                    }
+                    let parsed = if which == "t" {
+                        integer(value.get_ref())
+                            .and_then(|t| u64::try_from(t).ok())
+                            .map(At::Timestep)
+                    } else {
+                        number(value.get_ref())
+                            .filter(|s| s.is_finite() && *s >= 0.0)
+                            .map(At::Time)
                     };
-                    t = Some((timestep, span));
+                    let Some(parsed) = parsed else {
+                        let expected = if which == "t" {
+                            "`t` must be a non-negative integer"
+                        } else {
+                            "`time` must be a non-negative number of seconds"
+                        };
+                        return Err(self.error(
+                            value.span(),
+                            format!("{expected}, found {}", self.found(value)),
+                        ));
+                    };
+                    at = Some((parsed, span, if which == "t" { "t" } else { "time" }));
                 }
                 "expect" => {
                     let text = self.non_empty_string(value, "`expect`", "the name of a state")?;
@@ -610,11 +711,16 @@ impl<'a> Reader<'a> {
             )
         };
         let (trace, trace_span) = trace.ok_or_else(|| missing("trace"))?;
-        let (t, t_span) = t.ok_or_else(|| missing("t"))?;
+        let (at, t_span, _) = at.ok_or_else(|| {
+            self.missing(
+                item.span(),
+                "missing key `t` (a timestep) or `time` (seconds) in `[[corrections]]`",
+            )
+        })?;
         let (expect, expect_span) = expect.ok_or_else(|| missing("expect"))?;
         Ok(Correction {
             trace,
-            t,
+            at,
             expect,
             note,
             span: Span::from(item.span()),
@@ -695,6 +801,14 @@ impl<'a> Reader<'a> {
             },
         }
     }
+}
+
+/// Whether a trace table maps a ROS 2 recording (SPEC §5.1) rather than
+/// naming a trace file and its topic.
+fn is_ros_mapping(table: &DeTable<'_>) -> bool {
+    ["tick", "state", "inputs", "vars", "max_age_ms", "msg_path"]
+        .iter()
+        .any(|key| table.contains_key(*key))
 }
 
 /// The entries of `table` in the order they appear in the file (toml keeps
@@ -860,12 +974,14 @@ note = "should have kicked: ball right in front"   # optional
                     path: PathBuf::from("project/traces/run1.jsonl"),
                     topic: None,
                     span: project.traces[0].span,
+                    ros: None,
                 },
                 TraceRef {
                     name: "game3".to_owned(),
                     path: PathBuf::from("project/traces/game3.mcap"),
                     topic: Some("/attacker/trace".to_owned()),
                     span: project.traces[1].span,
+                    ros: None,
                 },
             ]
         );
@@ -875,7 +991,7 @@ note = "should have kicked: ball right in front"   # optional
             panic!("one correction: {:?}", project.corrections);
         };
         assert_eq!(correction.trace, "run1");
-        assert_eq!(correction.t, 5);
+        assert_eq!(correction.at, At::Timestep(5));
         assert_eq!(correction.expect, "KICK");
         assert_eq!(
             correction.note.as_deref(),
@@ -937,7 +1053,7 @@ corrections = [
         let corrections: Vec<(&str, u64)> = project
             .corrections
             .iter()
-            .map(|c| (c.trace.as_str(), c.t))
+            .map(|c| (c.trace.as_str(), c.at.timestep().expect("a t")))
             .collect();
         assert_eq!(corrections, [("b", 9), ("a", 16)]);
         assert_eq!(
@@ -1376,8 +1492,9 @@ corrections = [
         let project = parse(Path::new("srtr.toml"), text).expect("parses");
         let machine = crate::analyze(MACHINE).machine.expect("a machine");
         let loaded: Vec<&str> = traces.iter().map(|(name, _)| name.as_str()).collect();
-        let errors = project.check_corrections(&machine, &loaded, &mut |name, t| {
+        let errors = project.check_corrections(&machine, &loaded, &mut |name, at| {
             let (_, trace) = traces.iter().find(|(n, _)| n == name)?;
+            let t = at.timestep().expect("a t");
             Some(if trace.get(t).is_some() {
                 Timestep::Present
             } else {

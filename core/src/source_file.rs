@@ -24,6 +24,8 @@ pub enum Kind {
     Machine,
     /// A `srtr.toml`.
     Project,
+    /// A rosbag2 folder's `metadata.yaml`.
+    BagMetadata,
 }
 
 impl Kind {
@@ -32,6 +34,7 @@ impl Kind {
         match self {
             Kind::Machine => MACHINE_CAP,
             Kind::Project => PROJECT_CAP,
+            Kind::BagMetadata => PROJECT_CAP,
         }
     }
 
@@ -39,6 +42,7 @@ impl Kind {
         match self {
             Kind::Machine => "a machine",
             Kind::Project => "a project file",
+            Kind::BagMetadata => "a recording's metadata",
         }
     }
 }

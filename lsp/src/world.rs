@@ -101,7 +101,8 @@ impl ProjectEntry {
     pub fn reads(&self, path: &Path, canonical: &Path) -> bool {
         self.reads
             .iter()
-            .any(|(named, resolved)| named == path || resolved == canonical)
+            // A rosbag2 folder is read through the files in it.
+            .any(|(named, resolved)| path.starts_with(named) || canonical.starts_with(resolved))
     }
 }
 

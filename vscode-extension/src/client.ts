@@ -40,7 +40,7 @@ export function createClient(
         initializationOptions: { repair: config.repair },
         synchronize: {
             configurationSection: SECTION,
-            fileEvents: vscode.workspace.createFileSystemWatcher("**/{srtr.toml,*.jsonl,*.ndjson,*.mcap}"),
+            fileEvents: vscode.workspace.createFileSystemWatcher("**/{srtr.toml,*.jsonl,*.ndjson,*.mcap,*.db3,metadata.yaml}"),
         },
         outputChannel,
         traceOutputChannel: outputChannel,

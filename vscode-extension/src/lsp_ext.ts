@@ -30,14 +30,21 @@ export interface TraceListing {
     len: number;
     first: number | null;
     last: number | null;
-    /** Every timestep with its recorded state; null when the trace is too long to list. */
-    timesteps: { t: number; state: string }[] | null;
+    /**
+     * Every timestep with its recorded state (and, for a ROS 2 recording, its
+     * time in seconds since the recording's first message); null when the
+     * trace is too long to list.
+     */
+    timesteps: { t: number; state: string; time?: number }[] | null;
 }
 
 /** One correction of the project, with the state recorded at its timestep. */
 export interface CorrectionListing {
     trace: string;
-    t: number;
+    /** Null when the correction's `time` names no tick of its recording. */
+    t: number | null;
+    /** The correction's `time`, when it names one rather than a `t`. */
+    time?: number;
     expect: string;
     state: string | null;
     note: string | null;

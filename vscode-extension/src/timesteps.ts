@@ -39,6 +39,11 @@ function range(first: number | null, last: number | null): string {
     return first === null || last === null ? "" : first === last ? `t=${first}` : `t=${first}–${last}`;
 }
 
+/** " at 12.350 s": a ROS 2 recording's tick time, or nothing. */
+function seconds(time: number | undefined): string {
+    return time === undefined ? "" : ` at ${time.toFixed(3)} s`;
+}
+
 function plural(n: number, one: string): string {
     return `${n} ${one}${n === 1 ? "" : "s"}`;
 }
@@ -49,12 +54,15 @@ export function timestepItems(listing: TimestepListing): PickItem[] {
     if (listing.corrections.length > 0) {
         items.push({ kind: "separator", label: "Corrections" });
         for (const c of listing.corrections) {
+            // A `time` past the recording names no tick: its diagnostic says so.
+            if (c.t === null) continue;
             const recorded = c.state ?? "no such timestep";
             const selected = isSelected(listing.selected, c.trace, c.t);
+            const time = c.time === undefined ? "" : `, time ${c.time} s`;
             items.push({
                 kind: "timestep",
                 label: momentLabel(c.trace, c.t),
-                description: `recorded ${recorded}, expected ${c.expect}${selected ? " (selected)" : ""}`,
+                description: `recorded ${recorded}, expected ${c.expect}${time}${selected ? " (selected)" : ""}`,
                 ...(c.note ? { detail: c.note } : {}),
                 target: { trace: c.trace, t: c.t },
                 selected,
@@ -85,7 +93,7 @@ export function timestepItems(listing: TimestepListing): PickItem[] {
             items.push({
                 kind: "timestep",
                 label: momentLabel(trace.name, step.t),
-                description: `${step.state}${selected ? " (selected)" : ""}`,
+                description: `${step.state}${seconds(step.time)}${selected ? " (selected)" : ""}`,
                 target: { trace: trace.name, t: step.t },
                 selected,
             });

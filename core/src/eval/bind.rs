@@ -23,8 +23,15 @@ use crate::types::Type;
 /// Binds `element` to `machine`: looks up the state and every declared input
 /// and var, checking their types. Extra keys in the element are ignored.
 pub fn bind(machine: &Machine, element: &TraceElement) -> Result<Env, EvalError> {
+    // A ROS 2 recording may give the state as its index in `states`
+    // (SPEC §5.1); no state name is all digits, so the two cannot clash.
+    let by_index = || {
+        let index: usize = element.state.parse().ok()?;
+        (index < machine.states.len()).then_some(crate::machine::StateId(index as u32))
+    };
     let state = machine
         .state_named(&element.state)
+        .or_else(by_index)
         .ok_or_else(|| EvalError {
             kind: EvalErrorKind::UnknownState {
                 name: element.state.clone(),

@@ -8,7 +8,7 @@ use super::{ElementProblem, Session};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::eval;
 use crate::machine::Machine;
-use crate::project::{ProjectError, Timestep};
+use crate::project::{At, ProjectError, Timestep};
 use crate::span::Span;
 use crate::{repairability, residual};
 
@@ -25,6 +25,14 @@ impl Session {
         let directory = project.path.parent().unwrap_or(Path::new(""));
         for (open, reference) in self.traces.iter().zip(&project.traces) {
             if let Err(error) = &open.file {
+                if let Some(span) = open.error_span {
+                    // The mapping does not fit the recording: said there.
+                    diagnostics.push(invalid(
+                        span,
+                        format!("trace `{}`: {}", reference.name, error.message),
+                    ));
+                    continue;
+                }
                 // Paths as the project file writes them.
                 let mut error = error.clone();
                 if let Ok(relative) = error.path.strip_prefix(directory) {
@@ -70,8 +78,14 @@ impl Session {
             let Some(expected) = machine.state_named(&correction.expect) else {
                 continue;
             };
-            let at = format!("{} t={}", correction.trace, correction.t);
-            let env = self.env(machine, &correction.trace, correction.t);
+            let Some(t) = self.timestep_of(correction) else {
+                continue;
+            };
+            let at = match correction.at {
+                At::Timestep(_) => format!("{} t={t}", correction.trace),
+                At::Time(seconds) => format!("{} time={seconds} (t={t})", correction.trace),
+            };
+            let env = self.env(machine, &correction.trace, t);
             let result = match &env {
                 Ok(env) => eval::next_state(machine, &params, env).map_err(ElementProblem::Eval),
                 Err(problem) => Err(problem.clone()),
@@ -159,8 +173,15 @@ impl Session {
             return Vec::new();
         };
         let loaded: Vec<&str> = self.trace_names().collect();
-        project.check_corrections(machine, &loaded, &mut |name, t| {
+        project.check_corrections(machine, &loaded, &mut |name, at| {
             let mut file = self.file(name)?.ok()?;
+            let t = match at {
+                At::Timestep(t) => t,
+                At::Time(seconds) => match file.t_at_time(seconds) {
+                    Ok(t) => t,
+                    Err(why) => return Some(Timestep::NoTick(format!("trace `{name}`: {why}"))),
+                },
+            };
             Some(match file.get(t) {
                 Ok(Some(_)) => Timestep::Present,
                 // An unreadable element is reported when it is evaluated.

@@ -29,9 +29,10 @@ pub use spec::{CorrectionSpec, TraceSpec};
 
 use crate::eval::{self, EvalError};
 use crate::machine::{Machine, StateId};
-use crate::project::Project;
+use crate::project::{At, Project, RosMapping};
 use crate::repair::{CorrectionInput, Impact, ImpactCount};
-use crate::trace::{TraceElement, TraceError, TraceFile};
+use crate::span::Span;
+use crate::trace::{RosError, TraceElement, TraceError, TraceFile, ament_prefix_path};
 
 /// A project (or none, for a bare machine) with its traces open, and the
 /// traces and corrections the command line adds.
@@ -50,9 +51,14 @@ struct OpenTrace {
     name: String,
     path: PathBuf,
     topic: Option<String>,
+    /// How a ROS 2 recording is mapped.
+    ros: Option<RosMapping>,
     /// The reader, behind a lock because a lookup moves its cache; shared
     /// with the next session of the same project when the trace stays.
     file: Result<Arc<Mutex<TraceFile>>, TraceError>,
+    /// Where in `srtr.toml` the error of `file` is, when it is the
+    /// mapping's rather than the recording's.
+    error_span: Option<Span>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -129,18 +135,39 @@ impl Session {
                         t.name == reference.name
                             && t.path == reference.path
                             && t.topic == reference.topic
+                            && t.ros == reference.ros
                             && t.file.is_ok()
                     })
                 });
+                let (file, error_span) = match (kept, &reference.ros) {
+                    (Some(t), _) => (t.file.clone(), None),
+                    (None, None) => (
+                        TraceFile::open(&reference.path, reference.topic.as_deref())
+                            .map(|f| Arc::new(Mutex::new(f))),
+                        None,
+                    ),
+                    (None, Some(mapping)) => {
+                        match TraceFile::open_ros(&reference.path, mapping, &ament_prefix_path()) {
+                            Ok(file) => (Ok(Arc::new(Mutex::new(file))), None),
+                            Err(RosError::Recording(error)) => (Err(error), None),
+                            Err(RosError::Mapping { span, message }) => (
+                                Err(TraceError {
+                                    path: project.path.clone(),
+                                    line: Some(project.line_of(span)),
+                                    message,
+                                }),
+                                Some(span),
+                            ),
+                        }
+                    }
+                };
                 OpenTrace {
                     name: reference.name.clone(),
                     path: reference.path.clone(),
                     topic: reference.topic.clone(),
-                    file: match kept {
-                        Some(t) => t.file.clone(),
-                        None => TraceFile::open(&reference.path, reference.topic.as_deref())
-                            .map(|f| Arc::new(Mutex::new(f))),
-                    },
+                    ros: reference.ros.clone(),
+                    file,
+                    error_span,
                 }
             })
             .collect();
@@ -154,6 +181,12 @@ impl Session {
     /// The first trace that could not be opened, with its error.
     pub fn unreadable_trace(&self) -> Option<&TraceError> {
         self.traces.iter().find_map(|t| t.file.as_ref().err())
+    }
+
+    /// Why trace `name` could not be opened, if it could not.
+    pub fn trace_error(&self, name: &str) -> Option<&TraceError> {
+        let open = self.traces.iter().find(|t| t.name == name)?;
+        open.file.as_ref().err()
     }
 
     /// Adds a trace from the command line; returns its name. A spec without
@@ -182,7 +215,9 @@ impl Session {
             name: name.clone(),
             path: spec.file.clone(),
             topic: None,
+            ros: None,
             file: Ok(Arc::new(Mutex::new(file))),
+            error_span: None,
         };
         match self.traces.iter_mut().find(|t| t.name == name) {
             Some(existing) => *existing = open,
@@ -235,12 +270,32 @@ impl Session {
                 }
             )));
         };
-        let present = match self.element(&trace, spec.t) {
+        let t = match spec.at {
+            At::Timestep(t) => t,
+            At::Time(seconds) => {
+                let file = self.file(&trace).and_then(Result::ok);
+                match file.map(|file| file.t_at_time(seconds)) {
+                    Some(Ok(t)) => t,
+                    Some(Err(why)) => {
+                        return Err(LoadError::Usage(format!(
+                            "--correct {trace}@{seconds}: trace `{trace}` ({}): {why}",
+                            open.path.display()
+                        )));
+                    }
+                    None => {
+                        return Err(LoadError::Usage(format!(
+                            "--correct names trace `{trace}`, which could not be opened"
+                        )));
+                    }
+                }
+            }
+        };
+        let present = match self.element(&trace, t) {
             Ok(element) => element.is_some(),
             Err(error) => return Err(LoadError::Trace(error)),
         };
         if !present {
-            let message = self.no_element(&trace, spec.t).map_err(LoadError::Trace)?;
+            let message = self.no_element(&trace, t).map_err(LoadError::Trace)?;
             return Err(LoadError::Usage(format!(
                 "trace `{trace}` ({}) {message}",
                 open.path.display(),
@@ -259,10 +314,10 @@ impl Session {
                 states.join(", ")
             )));
         }
-        self.added.retain(|a| !(a.trace == trace && a.t == spec.t));
+        self.added.retain(|a| !(a.trace == trace && a.t == t));
         self.added.push(Added {
             trace,
-            t: spec.t,
+            t,
             expect: spec.expect.clone(),
         });
         Ok(())
@@ -320,6 +375,28 @@ impl Session {
         }
     }
 
+    /// Hands every element of trace `name` to `visit`, in order of `t`,
+    /// through its reader (one chunk at a time): the complete elements of
+    /// a ROS 2 recording, `t` kept. The number visited.
+    pub fn walk(
+        &self,
+        name: &str,
+        visit: &mut dyn FnMut(&TraceElement) -> Result<(), TraceError>,
+    ) -> Result<usize, TraceError> {
+        let Some(Ok(mut file)) = self.file(name) else {
+            return Ok(0);
+        };
+        let mut count = 0;
+        for position in 0..file.len() {
+            let Some(element) = file.element_at(position)? else {
+                break;
+            };
+            visit(&element)?;
+            count += 1;
+        }
+        Ok(count)
+    }
+
     /// The timesteps of trace `name` nearest to `t` below and above it.
     pub fn nearest(&self, name: &str, t: u64) -> Result<(Option<u64>, Option<u64>), TraceError> {
         match self.file(name) {
@@ -373,17 +450,34 @@ impl Session {
     /// command line does not replace it.
     fn resolve(&self, machine: &Machine, index: usize) -> Option<Correction> {
         let c = self.project.as_ref()?.corrections.get(index)?;
-        if self.added.iter().any(|a| a.trace == c.trace && a.t == c.t) {
+        let t = self.timestep_of(c)?;
+        if self.added.iter().any(|a| a.trace == c.trace && a.t == t) {
             return None;
         }
         let expected = machine.state_named(&c.expect)?;
-        matches!(self.element(&c.trace, c.t), Ok(Some(_))).then(|| Correction {
+        matches!(self.element(&c.trace, t), Ok(Some(_))).then(|| Correction {
             origin: Origin::Project { index },
             trace: c.trace.clone(),
-            t: c.t,
+            t,
             expected,
             note: c.note.clone(),
         })
+    }
+
+    /// The timestep of a correction of the project: its `t`, or the tick
+    /// its `time` names (`None` when the trace is not open or has no tick
+    /// there; [`Session::diagnostics`] says why).
+    pub fn timestep_of(&self, correction: &crate::project::Correction) -> Option<u64> {
+        match correction.at {
+            At::Timestep(t) => Some(t),
+            At::Time(seconds) => self.file(&correction.trace)?.ok()?.t_at_time(seconds).ok(),
+        }
+    }
+
+    /// Seconds since the recording's first message of timestep `t` of
+    /// trace `name`, for a ROS 2 recording.
+    pub fn time_of(&self, name: &str, t: u64) -> Option<f64> {
+        self.file(name)?.ok()?.time_of(t)
     }
 
     /// The timestep an editor selects first: the first correction that can
@@ -415,7 +509,7 @@ impl Session {
                     .corrections
                     .iter()
                     .rev()
-                    .find(|c| c.trace == trace && c.t == t)?
+                    .find(|c| c.trace == trace && self.timestep_of(c) == Some(t))?
                     .expect
             }
         };
@@ -525,15 +619,18 @@ impl Session {
                 let mut pending = 0;
                 let mut decoder = eval::Decoder::new(machine);
                 let mut env = decoder.env();
+                let has_json = file.has_json();
                 for position in from..to {
                     // Straight from the JSON into `env` when the element
                     // binds cleanly; else (and for the corrections, which
-                    // are not counted) read whole, which says what is wrong.
+                    // are not counted, and a ROS 2 recording, which has no
+                    // JSON) read whole, which says what is wrong.
                     let decoded = match file.json_at(position) {
                         Ok(Some((t, json))) => (count.wants(t)
                             && decoder.decode(json, &mut env) == Some(t))
                         .then_some(t),
-                        Ok(None) => break,
+                        Ok(None) if has_json => break,
+                        Ok(None) => None,
                         Err(error) => return Err(fail(None, ElementProblem::Trace(error))),
                     };
                     if let Some(t) = decoded {

@@ -4,13 +4,16 @@
 
 use std::path::Path;
 
-use super::{JsonlTrace, McapTrace, TraceElement, TraceError, TraceFormat};
+use super::{JsonlTrace, McapTrace, RosError, RosTrace, TraceElement, TraceError, TraceFormat};
+use crate::project::RosMapping;
 
-/// A trace file opened for random access by `t`, in either format.
+/// A trace opened for random access by `t`: a file in either of srtr's
+/// formats, or a mapped ROS 2 recording.
 #[derive(Debug)]
 pub enum TraceFile {
     Jsonl(JsonlTrace),
     Mcap(McapTrace),
+    Ros(Box<RosTrace>),
 }
 
 impl TraceFile {
@@ -18,9 +21,28 @@ impl TraceFile {
     /// (JSON Lines, `topic` unused) or `.mcap` (channel `topic`, default
     /// [`super::DEFAULT_TOPIC`]), in any case.
     pub fn open(path: &Path, topic: Option<&str>) -> Result<TraceFile, TraceError> {
+        let recording = || TraceError {
+            path: path.to_owned(),
+            line: None,
+            message: "a ROS 2 recording: say how its topics make trace elements in srtr.toml, \
+                      a `[traces.NAME]` table with `path`, `tick`, `state`, `inputs` and `vars` \
+                      (`srtr trace map PATH --bag BAG` prints one)"
+                .to_owned(),
+        };
         match TraceFormat::from_path(path) {
             Some(TraceFormat::Jsonl) => JsonlTrace::open(path).map(TraceFile::Jsonl),
-            Some(TraceFormat::Mcap) => McapTrace::open(path, topic).map(TraceFile::Mcap),
+            Some(TraceFormat::Mcap) => {
+                McapTrace::open(path, topic)
+                    .map(TraceFile::Mcap)
+                    .map_err(|error| {
+                        if topic.is_none() && super::Recording::is_recording(path) {
+                            recording()
+                        } else {
+                            error
+                        }
+                    })
+            }
+            None if super::Recording::is_recording(path) => Err(recording()),
             None => Err(TraceError {
                 path: path.to_owned(),
                 line: None,
@@ -31,12 +53,53 @@ impl TraceFile {
         }
     }
 
+    /// Opens the ROS 2 recording at `path` (a rosbag2 folder, `.mcap` or
+    /// `.db3`) as `mapping` says; `.msg` files are looked for under the
+    /// mapping's `msg_path` and then `ament_prefix_path`.
+    pub fn open_ros(
+        path: &Path,
+        mapping: &RosMapping,
+        ament_prefix_path: &[std::path::PathBuf],
+    ) -> Result<TraceFile, RosError> {
+        RosTrace::open(path, mapping, ament_prefix_path).map(|t| TraceFile::Ros(Box::new(t)))
+    }
+
     /// The element recorded at timestep `t`, if there is one.
     pub fn get(&mut self, t: u64) -> Result<Option<TraceElement>, TraceError> {
         match self {
             TraceFile::Jsonl(trace) => trace.get(t),
             TraceFile::Mcap(trace) => trace.get(t),
+            TraceFile::Ros(trace) => trace.get(t),
         }
+    }
+
+    /// Seconds since the recording's first message of timestep `t`, for a
+    /// ROS 2 recording; else the element's `stamp` is all there is.
+    pub fn time_of(&self, t: u64) -> Option<f64> {
+        match self {
+            TraceFile::Ros(trace) => trace.time_of(t),
+            _ => None,
+        }
+    }
+
+    /// The timestep that `time = seconds` names (SPEC §5.1): the last tick
+    /// at or before it. Only a ROS 2 recording has ticks; for another
+    /// trace, and for a time before the first tick, the error says why.
+    pub fn t_at_time(&self, seconds: f64) -> Result<u64, String> {
+        match self {
+            TraceFile::Ros(trace) => trace.t_at_time(seconds),
+            TraceFile::Jsonl(_) | TraceFile::Mcap(_) => Err(format!(
+                "`time` names a tick of a ROS 2 recording, and {} is a trace file of srtr's own; \
+                 name the timestep with `t`",
+                self.path().display()
+            )),
+        }
+    }
+
+    /// Whether [`TraceFile::json_at`] has elements as JSON (srtr's own
+    /// formats); else walk with [`TraceFile::element_at`].
+    pub fn has_json(&self) -> bool {
+        !matches!(self, TraceFile::Ros(_))
     }
 
     /// The number of elements.
@@ -44,6 +107,7 @@ impl TraceFile {
         match self {
             TraceFile::Jsonl(trace) => trace.len(),
             TraceFile::Mcap(trace) => trace.len(),
+            TraceFile::Ros(trace) => trace.len(),
         }
     }
 
@@ -56,6 +120,7 @@ impl TraceFile {
         match self {
             TraceFile::Jsonl(trace) => trace.t_range(),
             TraceFile::Mcap(trace) => trace.t_range(),
+            TraceFile::Ros(trace) => trace.t_range(),
         }
     }
 
@@ -64,6 +129,7 @@ impl TraceFile {
         match self {
             TraceFile::Jsonl(trace) => Ok(trace.timesteps()),
             TraceFile::Mcap(trace) => trace.timesteps(),
+            TraceFile::Ros(trace) => Ok(trace.timesteps()),
         }
     }
 
@@ -71,6 +137,7 @@ impl TraceFile {
         match self {
             TraceFile::Jsonl(trace) => trace.path(),
             TraceFile::Mcap(trace) => trace.path(),
+            TraceFile::Ros(trace) => trace.path(),
         }
     }
 
@@ -81,6 +148,7 @@ impl TraceFile {
         match self {
             TraceFile::Jsonl(trace) => Ok(trace.nearest(t)),
             TraceFile::Mcap(trace) => trace.nearest(t),
+            TraceFile::Ros(trace) => Ok(trace.nearest(t)),
         }
     }
 
@@ -91,6 +159,7 @@ impl TraceFile {
         match self {
             TraceFile::Jsonl(trace) => trace.element_at(position),
             TraceFile::Mcap(trace) => trace.element_at(position),
+            TraceFile::Ros(trace) => trace.element_at(position),
         }
     }
 
@@ -102,6 +171,7 @@ impl TraceFile {
         match self {
             TraceFile::Jsonl(trace) => trace.json_at(position),
             TraceFile::Mcap(trace) => trace.json_at(position),
+            TraceFile::Ros(_) => Ok(None),
         }
     }
 

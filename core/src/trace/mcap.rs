@@ -1233,7 +1233,7 @@ fn lengths_fit(opcode: u8, body: &[u8]) -> Result<(), String> {
 }
 
 /// `bytes` as a run of records whose fields all fit (see [`lengths_fit`]).
-fn records_fit(bytes: &[u8]) -> Result<(), String> {
+pub(super) fn records_fit(bytes: &[u8]) -> Result<(), String> {
     let mut rest = bytes;
     while !rest.is_empty() {
         if rest.len() < 9 {
@@ -1404,14 +1404,14 @@ fn unknown_topic<'c>(topic: &str, channels: impl Iterator<Item = &'c ChannelInfo
 
 /// An open MCAP file: the handle, its length and its path for messages.
 #[derive(Debug)]
-struct Source {
-    path: PathBuf,
+pub(super) struct Source {
+    pub(super) path: PathBuf,
     file: File,
-    len: u64,
+    pub(super) len: u64,
 }
 
 impl Source {
-    fn open(path: &Path) -> Result<Source, TraceError> {
+    pub(super) fn open(path: &Path) -> Result<Source, TraceError> {
         let error =
             |io_error: io::Error| error_at(path, format!("cannot read the trace: {io_error}"));
         let file = crate::source_file::open_regular(path).map_err(error)?;
@@ -1423,7 +1423,7 @@ impl Source {
         })
     }
 
-    fn error(&self, message: impl Into<String>) -> TraceError {
+    pub(super) fn error(&self, message: impl Into<String>) -> TraceError {
         error_at(&self.path, message)
     }
 
@@ -1432,7 +1432,7 @@ impl Source {
     }
 
     /// Reads `buf.len()` bytes at `offset`.
-    fn read_at(&mut self, offset: u64, buf: &mut [u8]) -> Result<(), TraceError> {
+    pub(super) fn read_at(&mut self, offset: u64, buf: &mut [u8]) -> Result<(), TraceError> {
         let end = offset.saturating_add(buf.len() as u64);
         if end > self.len {
             return Err(self.error(format!(
@@ -1448,7 +1448,7 @@ impl Source {
 
     /// The largest decompressed chunk or record this reader agrees to
     /// allocate, so that a corrupt length cannot exhaust memory.
-    fn record_limit(&self) -> usize {
+    pub(super) fn record_limit(&self) -> usize {
         const FLOOR: u64 = 64 << 20;
         const CEILING: u64 = 4 << 30;
         let limit = self.len.saturating_mul(32).clamp(FLOOR, CEILING);
@@ -1456,7 +1456,7 @@ impl Source {
     }
 }
 
-fn error_at(path: &Path, message: impl Into<String>) -> TraceError {
+pub(super) fn error_at(path: &Path, message: impl Into<String>) -> TraceError {
     TraceError {
         path: path.to_owned(),
         line: None,
@@ -1466,18 +1466,18 @@ fn error_at(path: &Path, message: impl Into<String>) -> TraceError {
 
 /// The fields of the footer srtr uses.
 #[derive(Clone, Copy, Debug)]
-struct Footer {
+pub(super) struct Footer {
     /// 0 when there is no summary section.
-    summary_start: u64,
+    pub(super) summary_start: u64,
     /// 0 when the writer computed none.
-    summary_crc: u32,
+    pub(super) summary_crc: u32,
 }
 
 /// The footer record and the closing magic.
 const FOOTER_AND_MAGIC: u64 = 1 + 8 + 20 + 8;
 
 /// Checks both magics and reads the footer.
-fn read_footer(source: &mut Source) -> Result<Footer, TraceError> {
+pub(super) fn read_footer(source: &mut Source) -> Result<Footer, TraceError> {
     let head_length = source.len.min(MAGIC.len() as u64) as usize;
     let mut head = [0u8; 8];
     source.read_at(0, &mut head[..head_length])?;
@@ -1665,16 +1665,16 @@ fn block_reader(limit: usize, validate: bool) -> LinearReader {
 }
 
 /// The fields of a message record srtr uses.
-struct MessageRecord<'a> {
-    channel_id: u16,
-    log_time: u64,
-    data: &'a [u8],
+pub(super) struct MessageRecord<'a> {
+    pub(super) channel_id: u16,
+    pub(super) log_time: u64,
+    pub(super) data: &'a [u8],
 }
 
 impl<'a> MessageRecord<'a> {
     /// Channel id (2 bytes), sequence (4), log time (8), publish time (8),
     /// then the data.
-    fn parse(body: &'a [u8]) -> Option<MessageRecord<'a>> {
+    pub(super) fn parse(body: &'a [u8]) -> Option<MessageRecord<'a>> {
         Some(MessageRecord {
             channel_id: le_u16(body, 0)?,
             log_time: le_u64(body, 6)?,
@@ -1683,15 +1683,15 @@ impl<'a> MessageRecord<'a> {
     }
 }
 
-fn le_u16(bytes: &[u8], at: usize) -> Option<u16> {
+pub(super) fn le_u16(bytes: &[u8], at: usize) -> Option<u16> {
     Some(u16::from_le_bytes(bytes.get(at..at + 2)?.try_into().ok()?))
 }
 
-fn le_u32(bytes: &[u8], at: usize) -> Option<u32> {
+pub(super) fn le_u32(bytes: &[u8], at: usize) -> Option<u32> {
     Some(u32::from_le_bytes(bytes.get(at..at + 4)?.try_into().ok()?))
 }
 
-fn le_u64(bytes: &[u8], at: usize) -> Option<u64> {
+pub(super) fn le_u64(bytes: &[u8], at: usize) -> Option<u64> {
     Some(u64::from_le_bytes(bytes.get(at..at + 8)?.try_into().ok()?))
 }
 
@@ -1805,7 +1805,7 @@ fn json_problem(json_error: &serde_json::Error) -> String {
 }
 
 /// The mcap crate's error in words.
-fn describe(error: &McapError) -> String {
+pub(super) fn describe(error: &McapError) -> String {
     match error {
         McapError::BadMagic => "bad magic bytes: not an MCAP file, or a corrupt one".to_owned(),
         McapError::BadFooter => {
@@ -1851,7 +1851,7 @@ fn describe(error: &McapError) -> String {
 }
 
 /// CRC-32 (IEEE), as MCAP uses for its CRCs.
-fn crc32(bytes: &[u8]) -> u32 {
+pub(super) fn crc32(bytes: &[u8]) -> u32 {
     const TABLE: [u32; 256] = {
         let mut table = [0u32; 256];
         let mut index = 0;

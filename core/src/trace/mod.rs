@@ -13,6 +13,7 @@ mod element;
 mod file;
 mod jsonl;
 mod mcap;
+mod ros2;
 mod schema;
 mod sequence;
 mod summary;
@@ -23,6 +24,10 @@ pub use chunk_list::DEFAULT_TOPIC;
 pub use element::{TraceElement, TraceValue};
 pub use file::TraceFile;
 pub use jsonl::{JsonlTrace, parse_jsonl, read_jsonl};
+pub use ros2::{
+    Recording, RosError, RosTrace, Topic as RosTopic, TopicSummary, ament_prefix_path,
+    guess_mapping,
+};
 pub use schema::{element_schema, generic_element_schema};
 pub use sequence::{Trace, TraceError};
 pub use summary::Summary;

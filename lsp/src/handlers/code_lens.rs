@@ -54,20 +54,22 @@ pub fn project(snapshot: &ProjectSnapshot) -> Vec<CodeLens> {
     session
         .recorded_corrections()
         .iter()
-        .map(|c| {
+        // A `time` that names no tick has no lens: its diagnostic says why.
+        .filter_map(|c| Some((c, session.timestep_of(c)?)))
+        .map(|(c, t)| {
             let start = index.position(&entry.source, c.span.start);
             let selection = Selection {
                 trace: c.trace.clone(),
-                t: c.t,
+                t,
             };
             let title = match &runnable {
                 Some((machine, repairability)) => {
                     match moment_at(machine, repairability, session, &selection) {
                         Some(moment) => moment.summary(machine),
-                        None => format!("{} t={}: no such element", c.trace, c.t),
+                        None => format!("{} t={t}: no such element", c.trace),
                     }
                 }
-                None => format!("{} t={}: the machine has errors", c.trace, c.t),
+                None => format!("{} t={t}: the machine has errors", c.trace),
             };
             let selected = snapshot.selection.as_ref() == Some(&selection);
             CodeLens {
@@ -82,7 +84,7 @@ pub fn project(snapshot: &ProjectSnapshot) -> Vec<CodeLens> {
                     arguments: Some(vec![json!({
                         "project": entry.path,
                         "trace": c.trace,
-                        "t": c.t,
+                        "t": t,
                     })]),
                 }),
                 data: None,

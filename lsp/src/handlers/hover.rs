@@ -46,9 +46,18 @@ pub fn project(snapshot: &ProjectSnapshot, position: Position) -> Option<Hover> 
             range,
         ));
     };
+    let Some(t) = session.timestep_of(correction) else {
+        return Some(markdown(
+            format!(
+                "Trace `{}` has no tick at {} to evaluate.",
+                correction.trace, correction.at
+            ),
+            range,
+        ));
+    };
     let selection = Selection {
         trace: correction.trace.clone(),
-        t: correction.t,
+        t,
     };
     let text = match moment_at(machine, repairability, session, &selection) {
         Some(moment) => residual_markdown(machine, &moment),

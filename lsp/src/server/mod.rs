@@ -206,6 +206,9 @@ impl LanguageServer for Server {
             "**/*.jsonl",
             "**/*.ndjson",
             "**/*.mcap",
+            // ROS 2 recordings: SQLite3 storage and a rosbag2 folder's list.
+            "**/*.db3",
+            "**/metadata.yaml",
             "**/*.rsm",
         ]
         .iter()

@@ -109,7 +109,8 @@ function M.timestep_items(list, only_trace)
     return (selected and selected.trace == trace and selected.t == t) and ' (selected)' or ''
   end
   for _, c in ipairs(list.corrections or {}) do
-    if only_trace == nil or c.trace == only_trace then
+    -- A `time` past the recording names no tick (t is null): its diagnostic says so.
+    if (only_trace == nil or c.trace == only_trace) and present(c.t) then
       items[#items + 1] = {
         trace = c.trace,
         t = c.t,
@@ -126,7 +127,8 @@ function M.timestep_items(list, only_trace)
           items[#items + 1] = {
             trace = trace.name,
             t = step.t,
-            label = string.format('%s t=%d: %s%s', trace.name, step.t, step.state,
+            label = string.format('%s t=%d: %s%s%s', trace.name, step.t, step.state,
+              present(step.time) and string.format(' at %.3f s', step.time) or '',
               mark(trace.name, step.t)),
           }
         end

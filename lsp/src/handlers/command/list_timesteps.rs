@@ -30,7 +30,11 @@ pub fn run(snapshot: &MachineSnapshot) -> Value {
                     .unwrap_or_default()
                     .into_iter()
                     .filter_map(|t| session.element(name, t).ok().flatten())
-                    .map(|e| json!({ "t": e.t, "state": e.state }))
+                    .map(|e| match session.time_of(name, e.t) {
+                        // A ROS 2 recording's tick: its time since the start.
+                        Some(time) => json!({ "t": e.t, "state": e.state, "time": time }),
+                        None => json!({ "t": e.t, "state": e.state }),
+                    })
                     .collect()
             });
             json!({
@@ -46,8 +50,15 @@ pub fn run(snapshot: &MachineSnapshot) -> Value {
         .recorded_corrections()
         .iter()
         .map(|c| {
-            let recorded = session.element(&c.trace, c.t).ok().flatten().map(|e| e.state);
-            json!({ "trace": c.trace, "t": c.t, "expect": c.expect, "state": recorded, "note": c.note })
+            let t = session.timestep_of(c);
+            let recorded = t
+                .and_then(|t| session.element(&c.trace, t).ok().flatten())
+                .map(|e| e.state);
+            let mut entry = json!({ "trace": c.trace, "t": t, "expect": c.expect, "state": recorded, "note": c.note });
+            if let srtr_core::project::At::Time(seconds) = c.at {
+                entry["time"] = json!(seconds);
+            }
+            entry
         })
         .collect();
     json!({

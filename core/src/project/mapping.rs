@@ -1,0 +1,308 @@
+//! `[traces.NAME]` of a ROS 2 recording (SPEC §5.1): which message field
+//! feeds the state, each input and each var. Only the shape is read here;
+//! whether the topics and fields exist is the recording's question
+//! ([`crate::trace::RosTrace`]), and whether their types fit the machine is
+//! the evaluator's.
+
+use std::path::PathBuf;
+
+use toml::de::DeValue;
+
+use super::{Key, ProjectError, Reader, Value, in_source_order, integer};
+use crate::span::Span;
+
+/// How a ROS 2 recording becomes trace elements.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RosMapping {
+    /// One element per message on this topic.
+    pub tick: Spanned<String>,
+    /// The field that holds the state: a string (its name) or an integer
+    /// (its index in `states`).
+    pub state: FieldMap,
+    /// Samples older than this make the element incomplete.
+    pub max_age_ms: Option<u64>,
+    /// More places to look for `.msg` files, resolved against the project.
+    pub msg_path: Vec<PathBuf>,
+    /// In source order.
+    pub inputs: Vec<FieldMap>,
+    /// In source order.
+    pub vars: Vec<FieldMap>,
+}
+
+/// A value with the span of its text in `srtr.toml`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Spanned<T> {
+    pub value: T,
+    pub span: Span,
+}
+
+/// One input, var or the state, and where its value comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FieldMap {
+    /// The RSM name (`state` for the state).
+    pub name: String,
+    pub source: FieldSource,
+    /// The value in `srtr.toml`, for errors.
+    pub span: Span,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum FieldSource {
+    /// `"stamp"`: the tick's time, seconds since the recording's first
+    /// message.
+    Stamp,
+    /// A message field: `topic` then `path` (`.`-separated names and
+    /// `[i]`, empty for the whole message), as `as`.
+    Field {
+        topic: String,
+        path: String,
+        conversion: Conversion,
+    },
+}
+
+/// What is taken of a field.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Conversion {
+    /// A number, a bool, or a message with numeric `x` and `y` as a `vec2`.
+    Value,
+    /// The yaw of a `geometry_msgs/Quaternion`.
+    Yaw,
+}
+
+pub(super) const MAPPING_KEYS: [&str; 8] = [
+    "path",
+    "tick",
+    "state",
+    "max_age_ms",
+    "msg_path",
+    "inputs",
+    "vars",
+    "topic",
+];
+
+impl Reader<'_> {
+    /// The mapping of trace `name`, whose table has `tick`; `path` is read
+    /// by the caller.
+    pub(super) fn ros_mapping(
+        &self,
+        name: &str,
+        table: &toml::de::DeTable<'_>,
+        whole: &Value<'_>,
+    ) -> Result<RosMapping, ProjectError> {
+        let mut tick = None;
+        let mut state = None;
+        let mut max_age_ms = None;
+        let mut msg_path = Vec::new();
+        let mut inputs = Vec::new();
+        let mut vars = Vec::new();
+        for (key, value) in in_source_order(table) {
+            match key.get_ref().as_ref() {
+                "path" => {}
+                "topic" => {
+                    return Err(self.error(
+                        key.span(),
+                        format!(
+                            "trace `{name}` is a ROS 2 recording (it has `tick`): its topics are \
+                             named in `tick`, `state`, `inputs` and `vars`, not `topic`"
+                        ),
+                    ));
+                }
+                "tick" => {
+                    let text = self.non_empty_string(
+                        value,
+                        &format!("`tick` of trace `{name}`"),
+                        "the topic with one message per trace element",
+                    )?;
+                    if text.contains('.') {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`tick` of trace `{name}` must be a topic, without a field: \
+                                 found `{text}`; a topic name has no `.`"
+                            ),
+                        ));
+                    }
+                    tick = Some(Spanned {
+                        value: text.to_owned(),
+                        span: Span::from(value.span()),
+                    });
+                }
+                "state" => state = Some(self.field_map(name, "state", key, value, false)?),
+                "max_age_ms" => {
+                    let Some(ms) = integer(value.get_ref())
+                        .filter(|&ms| ms > 0)
+                        .and_then(|ms| u64::try_from(ms).ok())
+                    else {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`max_age_ms` must be a positive integer (milliseconds), found {}",
+                                self.found(value)
+                            ),
+                        ));
+                    };
+                    max_age_ms = Some(ms);
+                }
+                "msg_path" => {
+                    let DeValue::Array(items) = value.get_ref() else {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`msg_path` must be an array of folders, found {}",
+                                self.found(value)
+                            ),
+                        ));
+                    };
+                    for item in items.iter() {
+                        let text = self.non_empty_string(
+                            item,
+                            "an entry of `msg_path`",
+                            "a folder holding `share/PACKAGE/msg/*.msg`",
+                        )?;
+                        msg_path.push(self.directory.join(text));
+                    }
+                }
+                "inputs" => inputs = self.field_maps(name, "inputs", value)?,
+                "vars" => vars = self.field_maps(name, "vars", value)?,
+                _ => self.unknown_key(key, Some(&format!("trace `{name}`")), &MAPPING_KEYS),
+            }
+        }
+        let missing = |key: &str, what: &str| {
+            self.missing(
+                whole.span(),
+                format!("missing key `{key}` in trace `{name}` ({what})"),
+            )
+        };
+        let tick = tick.ok_or_else(|| missing("tick", "the topic with one message per element"))?;
+        let state =
+            state.ok_or_else(|| missing("state", "the field that holds the machine's state"))?;
+        Ok(RosMapping {
+            tick,
+            state,
+            max_age_ms,
+            msg_path,
+            inputs,
+            vars,
+        })
+    }
+
+    /// `[traces.NAME.inputs]` or `.vars`: RSM name = field.
+    fn field_maps(
+        &self,
+        name: &str,
+        section: &str,
+        value: &Value<'_>,
+    ) -> Result<Vec<FieldMap>, ProjectError> {
+        let table = self.table(value, &format!("`{section}` of trace `{name}`"))?;
+        in_source_order(table)
+            .map(|(key, value)| self.field_map(name, section, key, value, true))
+            .collect()
+    }
+
+    /// One `NAME = "topic.field"`, `NAME = "stamp"` (when `stamp` is
+    /// allowed) or `NAME = { field = "topic.field", as = "yaw" }`.
+    fn field_map(
+        &self,
+        trace: &str,
+        section: &str,
+        key: &Key<'_>,
+        value: &Value<'_>,
+        stamp: bool,
+    ) -> Result<FieldMap, ProjectError> {
+        let name = key.get_ref().as_ref().to_owned();
+        let what = if section == "state" {
+            format!("`state` of trace `{trace}`")
+        } else {
+            format!("`{name}` in `{section}` of trace `{trace}`")
+        };
+        let (text, text_span, conversion) = match value.get_ref() {
+            DeValue::String(_) => {
+                let text = self.non_empty_string(value, &what, "a topic and a field")?;
+                (text, value.span(), Conversion::Value)
+            }
+            DeValue::Table(table) => {
+                let mut field = None;
+                let mut conversion = Conversion::Value;
+                for (entry_key, entry) in in_source_order(table) {
+                    match entry_key.get_ref().as_ref() {
+                        "field" => {
+                            let text = self.non_empty_string(
+                                entry,
+                                &format!("`field` of {what}"),
+                                "a topic and a field",
+                            )?;
+                            field = Some((text, entry.span()));
+                        }
+                        "as" => {
+                            conversion = match entry.get_ref().as_str() {
+                                Some("yaw") => Conversion::Yaw,
+                                _ => {
+                                    return Err(self.error(
+                                        entry.span(),
+                                        format!(
+                                            "`as` of {what} must be \"yaw\" (the yaw of a quaternion), found {}",
+                                            self.found(entry)
+                                        ),
+                                    ));
+                                }
+                            };
+                        }
+                        _ => self.unknown_key(entry_key, Some(&what), &["field", "as"]),
+                    }
+                }
+                let Some((text, span)) = field else {
+                    return Err(
+                        self.missing(value.span(), format!("missing key `field` in {what}"))
+                    );
+                };
+                (text, span, conversion)
+            }
+            _ => {
+                return Err(self.error(
+                    value.span(),
+                    format!(
+                        "{what} must be a field (\"/topic.field\") or a table \
+                         `{{ field = \"…\", as = \"yaw\" }}`, found {}",
+                        self.found(value)
+                    ),
+                ));
+            }
+        };
+        let span = Span::from(text_span.clone());
+        if text == "stamp" {
+            if !stamp || conversion != Conversion::Value {
+                return Err(self.error(
+                    text_span,
+                    format!(
+                        "{what} cannot be `stamp`, the tick's time: it must be a message field"
+                    ),
+                ));
+            }
+            return Ok(FieldMap {
+                name,
+                source: FieldSource::Stamp,
+                span,
+            });
+        }
+        if !text.starts_with('/') {
+            return Err(self.error(
+                text_span,
+                format!(
+                    "{what} must start with a topic (`/…`), then `.` and the field, \
+                     as in \"/odom.pose.pose.position\"{}; found \"{text}\"",
+                    if stamp { ", or be \"stamp\"" } else { "" }
+                ),
+            ));
+        }
+        let (topic, path) = text.split_once('.').unwrap_or((text, ""));
+        Ok(FieldMap {
+            name,
+            source: FieldSource::Field {
+                topic: topic.to_owned(),
+                path: path.to_owned(),
+                conversion,
+            },
+            span,
+        })
+    }
+}

@@ -1,0 +1,413 @@
+//! `srtr trace map`: a first `[traces.NAME]` mapping of a recording for a
+//! machine (SPEC §7), guessed by matching the words of each input's and
+//! var's name to those of topic and field names, among the fields whose
+//! type fits. Every guess says why it was made, so that the user can check
+//! it; a slot with nothing that fits is left for the user to fill in.
+
+use std::fmt::Write as _;
+use std::sync::Arc;
+
+use super::recording::{Recording, TopicSummary};
+use super::{Arity, Definitions, FieldType, MessageType};
+use crate::machine::{Machine, Slot};
+use crate::trace::TraceError;
+use crate::types::Type;
+
+/// A field of some topic that could feed a slot.
+#[derive(Clone, Debug)]
+struct Candidate {
+    topic: String,
+    type_name: String,
+    rate_hz: Option<f64>,
+    /// After the topic: `pose.pose.position`; empty for the whole message.
+    path: String,
+    kind: Kind,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Kind {
+    Number,
+    Bool,
+    Text,
+    /// A message with numeric `x` and `y`.
+    Vec2,
+    /// A quaternion.
+    Quaternion,
+}
+
+/// How deep into nested messages fields are looked for.
+const MAX_DEPTH: usize = 6;
+
+/// The mapping text for `machine` and the recording at `bag` (shown as
+/// `bag_text` in `path = …`), as trace `name`.
+pub fn guess_mapping(
+    machine: &Machine,
+    recording: &mut Recording,
+    name: &str,
+    bag_text: &str,
+    roots: &[std::path::PathBuf],
+) -> Result<String, TraceError> {
+    let summaries = recording.summaries()?;
+    let mut candidates = Vec::new();
+    let mut unreadable = Vec::new();
+    for (topic, summary) in recording.topics().iter().zip(&summaries) {
+        let mut definitions = Definitions::new();
+        let added = match &topic.definition {
+            Some((encoding, text)) => definitions
+                .add_schema(&topic.type_name, encoding, text)
+                .is_ok(),
+            None => false,
+        };
+        if !added || !definitions.missing().is_empty() {
+            definitions.load_from_roots(roots);
+        }
+        match definitions.resolve(&topic.type_name) {
+            Ok(ty) => collect(&ty, summary, String::new(), 0, &mut candidates),
+            Err(_) => unreadable.push(format!("{} ({})", topic.name, topic.type_name)),
+        }
+    }
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# A mapping of {bag_text} for machine `{}`, guessed by `srtr trace map`:",
+        machine.name
+    );
+    let _ = writeln!(
+        out,
+        "# each line says why it was chosen. Check every one, then paste this into srtr.toml."
+    );
+    if !unreadable.is_empty() {
+        let _ = writeln!(
+            out,
+            "# Topics whose message definitions were found nowhere (not mapped): {}",
+            unreadable.join(", ")
+        );
+    }
+    let _ = writeln!(out, "[traces.{name}]");
+    let _ = writeln!(out, "path = {}", toml_string(bag_text));
+    let states: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
+    let tick = best(&candidates, &["state"], &[Kind::Text], &[]);
+    match tick {
+        Some((candidate, why)) => {
+            let _ = writeln!(
+                out,
+                "tick = {}{}",
+                toml_string(&candidate.topic),
+                comment(&format!(
+                    "one element per message ({}{})",
+                    candidate.type_name,
+                    rate(candidate.rate_hz)
+                ))
+            );
+            let _ = writeln!(
+                out,
+                "state = {}{}",
+                toml_string(&field_text(candidate)),
+                comment(&format!(
+                    "the state's name, one of {}; {why}",
+                    states.join(", ")
+                ))
+            );
+        }
+        None => {
+            let _ = writeln!(
+                out,
+                "# tick = \"/…\"            # no string topic found: the topic of the machine's state"
+            );
+            let _ = writeln!(out, "# state = \"/….data\"");
+        }
+    }
+    let _ = writeln!(
+        out,
+        "# max_age_ms = 200          # optional: older samples make an element incomplete"
+    );
+    for (section, slots) in [("inputs", &machine.inputs), ("vars", &machine.vars)] {
+        if slots.is_empty() {
+            continue;
+        }
+        let _ = writeln!(out, "\n[traces.{name}.{section}]");
+        for slot in slots.iter() {
+            let _ = writeln!(out, "{}", slot_line(slot, &candidates));
+        }
+    }
+    Ok(out)
+}
+
+/// The line of one input or var.
+fn slot_line(slot: &Slot, candidates: &[Candidate]) -> String {
+    let words = words(&slot.name);
+    let key = toml_key(&slot.name);
+    if slot.ty == Type::Num
+        && words
+            .iter()
+            .any(|w| matches!(w.as_str(), "time" | "stamp" | "clock"))
+    {
+        return format!(
+            "{key} = \"stamp\"{}",
+            comment("the tick's time, s since the recording's start (the name says time)")
+        );
+    }
+    let angle = words.iter().any(|w| {
+        matches!(
+            w.as_str(),
+            "ang" | "angle" | "yaw" | "heading" | "theta" | "orientation"
+        )
+    });
+    let kinds: &[Kind] = match slot.ty {
+        Type::Vec2 => &[Kind::Vec2],
+        Type::Bool => &[Kind::Bool],
+        _ if angle => &[Kind::Quaternion, Kind::Number],
+        _ => &[Kind::Number],
+    };
+    let word_refs: Vec<&str> = words.iter().map(String::as_str).collect();
+    match best(
+        candidates,
+        &word_refs,
+        kinds,
+        &["header", "covariance", "stamp"],
+    ) {
+        Some((candidate, why)) if candidate.kind == Kind::Quaternion => format!(
+            "{key} = {{ field = {}, as = \"yaw\" }}{}",
+            toml_string(&field_text(candidate)),
+            comment(&format!(
+                "the yaw of a quaternion ({}{}); {why}",
+                candidate.type_name,
+                rate(candidate.rate_hz)
+            ))
+        ),
+        Some((candidate, why)) => format!(
+            "{key} = {}{}",
+            toml_string(&field_text(candidate)),
+            comment(&format!(
+                "{} ({}{}); {why}",
+                kind_noun(candidate.kind),
+                candidate.type_name,
+                rate(candidate.rate_hz)
+            ))
+        ),
+        None => format!(
+            "# {key} = \"/topic.field\"{}",
+            comment(&format!(
+                "no field of the recording fits this {} {}: set it by hand",
+                slot.ty,
+                if slot.ty == Type::Vec2 {
+                    "(a message with numeric x and y)"
+                } else {
+                    ""
+                }
+            ))
+        ),
+    }
+}
+
+/// The best candidate of one of `kinds` for `wanted` words: the most words
+/// shared, then the shallowest field, then the first topic. `None` when no
+/// candidate shares a word, unless exactly one candidate fits at all.
+fn best<'c>(
+    candidates: &'c [Candidate],
+    wanted: &[&str],
+    kinds: &[Kind],
+    avoid: &[&str],
+) -> Option<(&'c Candidate, String)> {
+    let fitting: Vec<&Candidate> = candidates
+        .iter()
+        .filter(|c| kinds.contains(&c.kind))
+        .filter(|c| !avoid.iter().any(|a| c.path.split('.').any(|p| p == *a)))
+        .collect();
+    let scored = fitting.iter().map(|c| {
+        let have = words(&format!("{} {}", c.topic, c.path));
+        let shared: Vec<&str> = wanted
+            .iter()
+            .copied()
+            .filter(|w| have.iter().any(|h| similar_word(w, h)))
+            .collect();
+        (c, shared)
+    });
+    let mut best: Option<(&Candidate, Vec<&str>)> = None;
+    for (c, shared) in scored {
+        let better = match &best {
+            None => !shared.is_empty(),
+            Some((b, b_shared)) => {
+                shared.len() > b_shared.len()
+                    || (shared.len() == b_shared.len()
+                        && kinds.iter().position(|k| *k == c.kind)
+                            < kinds.iter().position(|k| *k == b.kind))
+                    || (shared.len() == b_shared.len()
+                        && c.kind == b.kind
+                        && c.path.split('.').count() < b.path.split('.').count())
+            }
+        };
+        if better && !shared.is_empty() {
+            best = Some((c, shared));
+        }
+    }
+    match best {
+        Some((c, shared)) => {
+            let quoted: Vec<String> = shared.iter().map(|w| format!("`{w}`")).collect();
+            Some((c, format!("the names share {}", quoted.join(", "))))
+        }
+        None if fitting.len() == 1 => Some((fitting[0], "the only field of this type".to_owned())),
+        None => None,
+    }
+}
+
+fn similar_word(a: &str, b: &str) -> bool {
+    a == b
+        || (a.len() >= 3 && b.starts_with(a))
+        || (b.len() >= 3 && a.starts_with(b))
+        || matches!(
+            (a, b),
+            ("loc" | "location" | "pos", "position" | "pose" | "point")
+                | ("position" | "pose" | "point", "loc" | "location" | "pos")
+                | ("ang" | "angle", "orientation" | "yaw")
+                | ("orientation" | "yaw", "ang" | "angle")
+        )
+}
+
+/// The lowercase words of a name: `ballLoc` → ball, loc;
+/// `/vision/ball.point` → vision, ball, point.
+fn words(name: &str) -> Vec<String> {
+    let mut words = Vec::new();
+    let mut current = String::new();
+    let mut previous_lower = false;
+    for c in name.chars() {
+        if c.is_alphanumeric() {
+            if c.is_uppercase() && previous_lower && !current.is_empty() {
+                words.push(std::mem::take(&mut current));
+            }
+            previous_lower = c.is_lowercase() || c.is_ascii_digit();
+            current.extend(c.to_lowercase());
+        } else {
+            if !current.is_empty() {
+                words.push(std::mem::take(&mut current));
+            }
+            previous_lower = false;
+        }
+    }
+    if !current.is_empty() {
+        words.push(current);
+    }
+    words
+}
+
+/// Every field of `ty` (below `prefix`) that could feed a slot.
+fn collect(
+    ty: &Arc<MessageType>,
+    summary: &TopicSummary,
+    prefix: String,
+    depth: usize,
+    out: &mut Vec<Candidate>,
+) {
+    let candidate = |path: String, kind: Kind| Candidate {
+        topic: summary.name.clone(),
+        type_name: summary.type_name.clone(),
+        rate_hz: summary.rate_hz,
+        path,
+        kind,
+    };
+    let numeric = |name: &str| {
+        ty.fields
+            .iter()
+            .any(|f| f.name == name && f.arity == Arity::Single && is_number(&f.ty))
+    };
+    if numeric("x") && numeric("y") {
+        if numeric("z") && numeric("w") && ty.fields.len() == 4 {
+            out.push(candidate(prefix.clone(), Kind::Quaternion));
+        } else {
+            out.push(candidate(prefix.clone(), Kind::Vec2));
+        }
+    }
+    if depth >= MAX_DEPTH {
+        return;
+    }
+    for field in &ty.fields {
+        if field.arity != Arity::Single {
+            continue;
+        }
+        let path = if prefix.is_empty() {
+            field.name.clone()
+        } else {
+            format!("{prefix}.{}", field.name)
+        };
+        match &field.ty {
+            FieldType::Bool => out.push(candidate(path, Kind::Bool)),
+            FieldType::String { .. } => out.push(candidate(path, Kind::Text)),
+            FieldType::Message(inner) => collect(inner, summary, path, depth + 1, out),
+            other if is_number(other) => out.push(candidate(path, Kind::Number)),
+            _ => {}
+        }
+    }
+}
+
+fn is_number(ty: &FieldType) -> bool {
+    matches!(
+        ty,
+        FieldType::Int8
+            | FieldType::Int16
+            | FieldType::Int32
+            | FieldType::Int64
+            | FieldType::UInt8
+            | FieldType::UInt16
+            | FieldType::UInt32
+            | FieldType::UInt64
+            | FieldType::Float32
+            | FieldType::Float64
+    )
+}
+
+fn field_text(candidate: &Candidate) -> String {
+    if candidate.path.is_empty() {
+        candidate.topic.clone()
+    } else {
+        format!("{}.{}", candidate.topic, candidate.path)
+    }
+}
+
+fn kind_noun(kind: Kind) -> &'static str {
+    match kind {
+        Kind::Number => "a number",
+        Kind::Bool => "a bool",
+        Kind::Text => "a string",
+        Kind::Vec2 => "x and y as a vec2",
+        Kind::Quaternion => "a quaternion",
+    }
+}
+
+fn rate(rate: Option<f64>) -> String {
+    rate.map(|r| format!(", {r:.1} Hz")).unwrap_or_default()
+}
+
+fn comment(text: &str) -> String {
+    format!("  # {text}")
+}
+
+fn toml_string(text: &str) -> String {
+    toml_edit::Value::from(text).to_string().trim().to_owned()
+}
+
+fn toml_key(name: &str) -> String {
+    if name
+        .chars()
+        .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        name.to_owned()
+    } else {
+        toml_string(name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn words_of_names() {
+        assert_eq!(words("ballLoc"), ["ball", "loc"]);
+        assert_eq!(
+            words("/vision/ball.pose.position"),
+            ["vision", "ball", "pose", "position"]
+        );
+        assert_eq!(words("time_in_kick"), ["time", "in", "kick"]);
+        assert_eq!(words("robotAng2"), ["robot", "ang2"]);
+    }
+}

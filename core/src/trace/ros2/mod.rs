@@ -1,0 +1,32 @@
+//! ROS 2 recordings as traces (SPEC §5.1): rosbag2 folders, `.mcap` and
+//! `.db3` files of CDR-encoded messages on many topics.
+//!
+//! [`Definitions`] reads message definitions (from the recording's
+//! schemas, else `.msg` files), [`Extractor`] takes fields out of CDR
+//! bytes, [`Recording`] finds messages through the storage's indexes, and
+//! [`RosTrace`] turns a recording and a mapping from `srtr.toml` into
+//! trace elements by zero-order hold.
+
+mod cdr;
+mod definition;
+mod guess;
+mod metadata;
+mod path;
+mod recording;
+mod sqlite;
+mod trace;
+
+pub use cdr::{Extractor, Scalar};
+pub use definition::{Arity, Definitions, FieldType, MessageType};
+pub use guess::guess_mapping;
+pub use path::{LeafKind, Step, parse_field_path};
+pub use recording::{Recording, Topic, TopicSummary};
+pub use trace::{RosError, RosTrace};
+
+/// Where installed ROS 2 packages are: `AMENT_PREFIX_PATH`, as a sourced
+/// workspace sets it (the one variable of the environment that core reads).
+pub fn ament_prefix_path() -> Vec<std::path::PathBuf> {
+    std::env::var_os("AMENT_PREFIX_PATH")
+        .map(|paths| std::env::split_paths(&paths).collect())
+        .unwrap_or_default()
+}

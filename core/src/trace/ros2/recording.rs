@@ -1,0 +1,928 @@
+//! A rosbag2 recording opened for random access (SPEC §5.1): a folder with
+//! `metadata.yaml` and its storage files (split bags included), or one
+//! `.mcap` or `.db3` file. [`Recording`] lists the topics and, per topic,
+//! where each message is ([`MessageRef`]), from the storage's own indexes:
+//! MCAP's chunk and message indexes (the message index records are read,
+//! the chunks are not), SQLite's table by timestamp. A message's bytes are
+//! read one at a time ([`Recording::data`]); for MCAP that decompresses
+//! its chunk, and the last few chunks stay decompressed.
+//!
+//! An MCAP file without a summary, or whose summary indexes no messages, is
+//! scanned once at open instead. Everything read is untrusted: lengths are
+//! checked before use and every failure is a [`TraceError`] naming the file
+//! and the record or row.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use mcap::records::{Record, op};
+
+use super::super::TraceError;
+use super::super::mcap::{
+    MessageRecord, Source, crc32, describe, error_at, le_u32, le_u64, read_footer, records_fit,
+};
+
+/// One topic of a recording, over all its storage files.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Topic {
+    pub name: String,
+    /// As rosbag2 writes it: `std_msgs/msg/String`.
+    pub type_name: String,
+    /// The messages' serialization (`cdr` for every ROS 2 recording).
+    pub serialization: String,
+    /// The definition the recording carries: its encoding (`ros2msg`,
+    /// `ros2idl`) and text. `None` for `.db3` files older than Iron.
+    pub definition: Option<(String, String)>,
+    /// The topic's id in each storage file that has it.
+    ids: Vec<Option<u64>>,
+}
+
+/// One topic as `srtr trace info` shows it; times in seconds since the
+/// recording's first message.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TopicSummary {
+    pub name: String,
+    #[serde(rename = "type")]
+    pub type_name: String,
+    pub count: usize,
+    /// Messages per second between the first and the last.
+    pub rate_hz: Option<f64>,
+    pub first_s: Option<f64>,
+    pub last_s: Option<f64>,
+}
+
+/// Where one message is: its log time and its place in a storage file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MessageRef {
+    pub log_time: u64,
+    file: u32,
+    /// MCAP: the chunk (an index into the file's chunks), or [`NO_CHUNK`]
+    /// for a message outside chunks. SQLite: 0.
+    chunk: u32,
+    /// MCAP: the record's offset in its chunk's records, or in the file.
+    /// SQLite: the row id.
+    offset: u64,
+}
+
+const NO_CHUNK: u32 = u32::MAX;
+
+/// A recording opened for random access.
+#[derive(Debug)]
+pub struct Recording {
+    /// What was opened: the folder or the file.
+    path: PathBuf,
+    files: Vec<Storage>,
+    topics: Vec<Topic>,
+}
+
+#[derive(Debug)]
+enum Storage {
+    Mcap(Box<McapStorage>),
+    Sqlite(super::sqlite::SqliteStorage),
+}
+
+impl Recording {
+    /// Opens the recording at `path`: a rosbag2 folder, an `.mcap` or a
+    /// `.db3` file.
+    pub fn open(path: &Path) -> Result<Recording, TraceError> {
+        let files = storage_files(path)?;
+        let mut storages = Vec::with_capacity(files.len());
+        for file in &files {
+            storages.push(open_storage(file)?);
+        }
+        let mut topics: Vec<Topic> = Vec::new();
+        for (index, storage) in storages.iter().enumerate() {
+            for found in storage.topics() {
+                let position = match topics.iter().position(|t| t.name == found.name) {
+                    Some(position) => position,
+                    None => {
+                        topics.push(Topic {
+                            name: found.name.clone(),
+                            type_name: found.type_name.clone(),
+                            serialization: found.serialization.clone(),
+                            definition: None,
+                            ids: vec![None; storages.len()],
+                        });
+                        topics.len() - 1
+                    }
+                };
+                let topic = &mut topics[position];
+                if topic.type_name != found.type_name {
+                    return Err(error_at(
+                        &files[index],
+                        format!(
+                            "topic `{}` has type `{}` here but `{}` in {}",
+                            found.name,
+                            found.type_name,
+                            topic.type_name,
+                            files[topic.ids.iter().position(Option::is_some).unwrap_or(0)]
+                                .display()
+                        ),
+                    ));
+                }
+                topic.ids[index] = Some(found.id);
+                if topic.definition.is_none() {
+                    topic.definition = found.definition.clone();
+                }
+            }
+        }
+        Ok(Recording {
+            path: path.to_owned(),
+            files: storages,
+            topics,
+        })
+    }
+
+    /// The folder or file that was opened.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// The storage files, in order.
+    pub fn file_paths(&self) -> Vec<&Path> {
+        self.files.iter().map(Storage::path).collect()
+    }
+
+    pub fn topics(&self) -> &[Topic] {
+        &self.topics
+    }
+
+    /// The index of the topic called `name`.
+    pub fn topic(&self, name: &str) -> Option<usize> {
+        self.topics.iter().position(|t| t.name == name)
+    }
+
+    /// The log time of the recording's first message, of any topic (`None`
+    /// when it has none): what "seconds since the start" counts from.
+    pub fn start_time(&mut self) -> Result<Option<u64>, TraceError> {
+        let mut first: Option<u64> = None;
+        for storage in &mut self.files {
+            if let Some(time) = storage.start_time()? {
+                first = Some(first.map_or(time, |f| f.min(time)));
+            }
+        }
+        Ok(first)
+    }
+
+    /// Where each message of topic `topic` is, in order of log time (file
+    /// order among equal times), from the indexes.
+    pub fn messages(&mut self, topic: usize) -> Result<Vec<MessageRef>, TraceError> {
+        let Some(ids) = self.topics.get(topic).map(|t| t.ids.clone()) else {
+            return Ok(Vec::new());
+        };
+        let mut all = Vec::new();
+        for (file, id) in ids.into_iter().enumerate() {
+            let Some(id) = id else { continue };
+            let file = u32::try_from(file).unwrap_or(u32::MAX);
+            self.files[file as usize].messages(id, file, &mut all)?;
+        }
+        // Stable: a file's messages of equal time stay in file order.
+        all.sort_by_key(|m| (m.log_time, m.file));
+        Ok(all)
+    }
+
+    /// The serialized bytes of message `message`.
+    pub fn data(&mut self, message: &MessageRef) -> Result<&[u8], TraceError> {
+        match self.files.get_mut(message.file as usize) {
+            Some(storage) => storage.data(message),
+            None => Err(error_at(&self.path, "internal error: no such storage file")),
+        }
+    }
+
+    /// What `srtr trace info` shows of each topic, in the order the
+    /// recording lists them (reads every topic's index).
+    pub fn summaries(&mut self) -> Result<Vec<TopicSummary>, TraceError> {
+        let start = self.start_time()?.unwrap_or(0);
+        let since = |time: u64| time.saturating_sub(start) as f64 / 1e9;
+        let mut summaries = Vec::with_capacity(self.topics.len());
+        for index in 0..self.topics.len() {
+            let messages = self.messages(index)?;
+            let topic = &self.topics[index];
+            let first = messages.first().map(|m| since(m.log_time));
+            let last = messages.last().map(|m| since(m.log_time));
+            let rate = match (first, last) {
+                (Some(first), Some(last)) if messages.len() > 1 && last > first => {
+                    Some((messages.len() - 1) as f64 / (last - first))
+                }
+                _ => None,
+            };
+            summaries.push(TopicSummary {
+                name: topic.name.clone(),
+                type_name: topic.type_name.clone(),
+                count: messages.len(),
+                rate_hz: rate,
+                first_s: first,
+                last_s: last,
+            });
+        }
+        Ok(summaries)
+    }
+
+    /// Whether `path` is a ROS 2 recording rather than a trace of srtr's
+    /// own: a folder, a `.db3`, or an MCAP file of `cdr` messages.
+    pub fn is_recording(path: &Path) -> bool {
+        if path.is_dir() {
+            return true;
+        }
+        let extension = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match extension.as_deref() {
+            Some("db3") => true,
+            Some("mcap") => McapStorage::open(path)
+                .is_ok_and(|m| m.channels.values().any(|c| c.message_encoding == "cdr")),
+            _ => false,
+        }
+    }
+
+    /// The storage file of `message`, for errors.
+    pub fn file_of(&self, message: &MessageRef) -> &Path {
+        self.files
+            .get(message.file as usize)
+            .map_or(&self.path, Storage::path)
+    }
+}
+
+/// A topic as one storage file lists it.
+struct FoundTopic {
+    id: u64,
+    name: String,
+    type_name: String,
+    serialization: String,
+    definition: Option<(String, String)>,
+}
+
+impl Storage {
+    fn path(&self) -> &Path {
+        match self {
+            Storage::Mcap(mcap) => &mcap.source.path,
+            Storage::Sqlite(sqlite) => sqlite.path(),
+        }
+    }
+
+    fn topics(&self) -> Vec<FoundTopic> {
+        match self {
+            Storage::Mcap(mcap) => mcap.topics(),
+            Storage::Sqlite(sqlite) => sqlite
+                .topics()
+                .iter()
+                .map(|t| FoundTopic {
+                    id: t.id,
+                    name: t.name.clone(),
+                    type_name: t.type_name.clone(),
+                    serialization: t.serialization.clone(),
+                    definition: t.definition.clone(),
+                })
+                .collect(),
+        }
+    }
+
+    fn start_time(&mut self) -> Result<Option<u64>, TraceError> {
+        match self {
+            Storage::Mcap(mcap) => Ok(mcap.start_time()),
+            Storage::Sqlite(sqlite) => sqlite.start_time(),
+        }
+    }
+
+    fn messages(
+        &mut self,
+        id: u64,
+        file: u32,
+        out: &mut Vec<MessageRef>,
+    ) -> Result<(), TraceError> {
+        match self {
+            Storage::Mcap(mcap) => mcap.messages(id, file, out),
+            Storage::Sqlite(sqlite) => {
+                for (row, log_time) in sqlite.messages(id)? {
+                    out.push(MessageRef {
+                        log_time,
+                        file,
+                        chunk: 0,
+                        offset: row,
+                    });
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn data(&mut self, message: &MessageRef) -> Result<&[u8], TraceError> {
+        match self {
+            Storage::Mcap(mcap) => mcap.data(message),
+            Storage::Sqlite(sqlite) => sqlite.data(message.offset),
+        }
+    }
+}
+
+/// The storage files of the recording at `path`, in order.
+fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
+    let metadata = std::fs::metadata(path)
+        .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
+    if !metadata.is_dir() {
+        return Ok(vec![path.to_owned()]);
+    }
+    let listed = path.join("metadata.yaml");
+    if listed.is_file() {
+        let names = super::metadata::relative_file_paths(&listed)?;
+        if names.is_empty() {
+            return Err(error_at(
+                &listed,
+                "`relative_file_paths` lists no storage file: the recording is empty",
+            ));
+        }
+        let mut files = Vec::with_capacity(names.len());
+        for name in names {
+            // rosbag2 older than Foxy wrote the paths with the folder in
+            // front; newer ones write them relative to it.
+            let file = path.join(&name);
+            let file = if file.is_file() {
+                file
+            } else {
+                match Path::new(&name).file_name().map(|n| path.join(n)) {
+                    Some(bare) if bare.is_file() => bare,
+                    _ => {
+                        return Err(error_at(
+                            &listed,
+                            format!(
+                                "`relative_file_paths` lists `{name}`, which is not in {}",
+                                path.display()
+                            ),
+                        ));
+                    }
+                }
+            };
+            files.push(file);
+        }
+        return Ok(files);
+    }
+    // No metadata (a folder copied without it): the storage files by name,
+    // `run_0.mcap` before `run_1.mcap` before `run_10.mcap`.
+    let entries = std::fs::read_dir(path)
+        .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
+    let mut files: Vec<PathBuf> = entries
+        .filter_map(Result::ok)
+        .map(|entry| entry.path())
+        .filter(|file| {
+            file.is_file()
+                && file.extension().is_some_and(|e| {
+                    e.eq_ignore_ascii_case("mcap") || e.eq_ignore_ascii_case("db3")
+                })
+        })
+        .collect();
+    files.sort_by_key(|file| natural_key(file));
+    if files.is_empty() {
+        return Err(error_at(
+            path,
+            "not a rosbag2 recording: the folder has no `metadata.yaml` and no `.mcap` or `.db3` file",
+        ));
+    }
+    Ok(files)
+}
+
+/// A file name as text with its last run of digits as a number, for
+/// ordering split bags.
+fn natural_key(file: &Path) -> (String, u64) {
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let digits = stem.len() - stem.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    let (prefix, number) = stem.split_at(stem.len() - digits);
+    (prefix.to_owned(), number.parse().unwrap_or(0))
+}
+
+fn open_storage(file: &Path) -> Result<Storage, TraceError> {
+    let extension = file
+        .extension()
+        .map(|e| e.to_string_lossy().to_ascii_lowercase());
+    match extension.as_deref() {
+        Some("mcap") => McapStorage::open(file).map(|m| Storage::Mcap(Box::new(m))),
+        Some("db3") => super::sqlite::SqliteStorage::open(file).map(Storage::Sqlite),
+        _ => Err(error_at(
+            file,
+            "not a rosbag2 storage file: expected a `.mcap` or `.db3` file, or a rosbag2 folder",
+        )),
+    }
+}
+
+/// An MCAP storage file of a recording.
+struct McapStorage {
+    source: Source,
+    schemas: BTreeMap<u16, SchemaRecord>,
+    channels: BTreeMap<u16, ChannelRecord>,
+    /// In file order.
+    chunks: Vec<ChunkPlace>,
+    /// The smallest log time of any message, from the statistics or the
+    /// chunk indexes.
+    start_time: Option<u64>,
+    /// When the file has no usable indexes: every message found by one
+    /// scan at open, by channel.
+    scanned: Option<Scanned>,
+    /// The last chunks read, decompressed, most recent last.
+    cache: Vec<(u32, Vec<u8>)>,
+    /// The bytes of the last message read from outside any chunk.
+    loose: Vec<u8>,
+}
+
+impl std::fmt::Debug for McapStorage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("McapStorage")
+            .field("path", &self.source.path)
+            .field("channels", &self.channels.len())
+            .field("chunks", &self.chunks.len())
+            .finish_non_exhaustive()
+    }
+}
+
+#[derive(Clone, Debug)]
+struct SchemaRecord {
+    name: String,
+    encoding: String,
+    data: String,
+}
+
+#[derive(Clone, Debug)]
+struct ChannelRecord {
+    topic: String,
+    schema_id: u16,
+    message_encoding: String,
+}
+
+/// Messages found by a scan, by channel: log time, chunk, offset.
+type Scanned = BTreeMap<u16, Vec<(u64, u32, u64)>>;
+
+/// A chunk: where its record is and where its message indexes are.
+#[derive(Clone, Debug)]
+struct ChunkPlace {
+    /// The chunk record's offset (its opcode).
+    offset: u64,
+    length: u64,
+    /// The message index records of each channel, by file offset.
+    message_indexes: BTreeMap<u16, u64>,
+    message_index_end: u64,
+}
+
+/// How many decompressed chunks stay in memory: an element's fields are
+/// in the chunk of its tick or in one of the few before it.
+const CACHED_CHUNKS: usize = 4;
+
+impl McapStorage {
+    fn open(path: &Path) -> Result<McapStorage, TraceError> {
+        let mut source = Source::open(path)?;
+        let footer = read_footer(&mut source)?;
+        let mut storage = McapStorage {
+            source,
+            schemas: BTreeMap::new(),
+            channels: BTreeMap::new(),
+            chunks: Vec::new(),
+            start_time: None,
+            scanned: None,
+            cache: Vec::new(),
+            loose: Vec::new(),
+        };
+        let indexed = footer.summary_start != 0
+            && storage.read_summary(footer.summary_start, footer.summary_crc)?;
+        if !indexed {
+            storage.scan()?;
+        }
+        Ok(storage)
+    }
+
+    /// Reads the summary section; whether it indexes the messages (chunk
+    /// indexes with message indexes, or no messages at all).
+    fn read_summary(&mut self, start: u64, crc: u32) -> Result<bool, TraceError> {
+        let end = self.source.len - mcap::MAGIC.len() as u64;
+        let length = usize::try_from(end.saturating_sub(start)).map_err(|_| {
+            self.source
+                .error("the summary section is too large to read")
+        })?;
+        let mut bytes = vec![0; length];
+        self.source.read_at(start, &mut bytes)?;
+        if crc != 0 {
+            let computed = crc32(&bytes[..length.saturating_sub(4)]);
+            if computed != crc {
+                return Err(self.source.error(format!(
+                    "corrupt summary section: CRC mismatch (stored {crc:08x}, computed {computed:08x})"
+                )));
+            }
+        }
+        let place = format!("corrupt summary section (at byte {start})");
+        records_fit(&bytes).map_err(|m| self.source.error(format!("{place}: {m}")))?;
+        let mut statistics_messages = None;
+        for record in mcap::read::LinearReader::sans_magic(&bytes) {
+            let record =
+                record.map_err(|e| self.source.error(format!("{place}: {}", describe(&e))))?;
+            match record {
+                Record::Schema { header, data } => {
+                    self.schemas.insert(
+                        header.id,
+                        SchemaRecord {
+                            name: header.name,
+                            encoding: header.encoding,
+                            data: String::from_utf8_lossy(&data).into_owned(),
+                        },
+                    );
+                }
+                Record::Channel(channel) => {
+                    self.channels.insert(
+                        channel.id,
+                        ChannelRecord {
+                            topic: channel.topic,
+                            schema_id: channel.schema_id,
+                            message_encoding: channel.message_encoding,
+                        },
+                    );
+                }
+                Record::ChunkIndex(index) => {
+                    let message_index_end = index
+                        .chunk_start_offset
+                        .saturating_add(index.chunk_length)
+                        .saturating_add(index.message_index_length);
+                    if message_index_end > self.source.len {
+                        return Err(self.source.error(format!(
+                            "{place}: a chunk index points past the end of the file (byte {message_index_end})"
+                        )));
+                    }
+                    self.start_time = Some(self.start_time.map_or(index.message_start_time, |t| {
+                        t.min(index.message_start_time)
+                    }));
+                    self.chunks.push(ChunkPlace {
+                        offset: index.chunk_start_offset,
+                        length: index.chunk_length,
+                        message_indexes: index.message_index_offsets.clone(),
+                        message_index_end,
+                    });
+                }
+                Record::Statistics(statistics) => {
+                    if statistics.message_count > 0 {
+                        self.start_time = Some(statistics.message_start_time);
+                    }
+                    statistics_messages = Some(statistics.message_count);
+                }
+                Record::Footer(_) => break,
+                _ => {}
+            }
+        }
+        self.chunks.sort_by_key(|chunk| chunk.offset);
+        let indexed = !self.chunks.is_empty()
+            && self
+                .chunks
+                .iter()
+                .all(|chunk| !chunk.message_indexes.is_empty());
+        Ok(indexed || statistics_messages == Some(0))
+    }
+
+    fn topics(&self) -> Vec<FoundTopic> {
+        self.channels
+            .iter()
+            .map(|(&id, channel)| {
+                let schema = self.schemas.get(&channel.schema_id);
+                FoundTopic {
+                    id: u64::from(id),
+                    name: channel.topic.clone(),
+                    type_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
+                    serialization: channel.message_encoding.clone(),
+                    definition: schema
+                        .filter(|s| !s.data.trim().is_empty())
+                        .map(|s| (s.encoding.clone(), s.data.clone())),
+                }
+            })
+            .collect()
+    }
+
+    fn start_time(&self) -> Option<u64> {
+        match &self.scanned {
+            Some(scanned) => scanned
+                .values()
+                .filter_map(|m| m.first())
+                .map(|m| m.0)
+                .min(),
+            None => self.start_time,
+        }
+    }
+
+    fn messages(
+        &mut self,
+        id: u64,
+        file: u32,
+        out: &mut Vec<MessageRef>,
+    ) -> Result<(), TraceError> {
+        let Ok(channel) = u16::try_from(id) else {
+            return Ok(());
+        };
+        if let Some(scanned) = &self.scanned {
+            out.extend(scanned.get(&channel).into_iter().flatten().map(
+                |&(log_time, chunk, offset)| MessageRef {
+                    log_time,
+                    file,
+                    chunk,
+                    offset,
+                },
+            ));
+            return Ok(());
+        }
+        let mut bytes = Vec::new();
+        for (number, chunk) in self.chunks.iter().enumerate() {
+            let Some(&at) = chunk.message_indexes.get(&channel) else {
+                continue;
+            };
+            let place = || format!("the message index of channel {channel} at byte {at}");
+            if at < chunk.offset || at.saturating_add(9) > chunk.message_index_end {
+                return Err(self
+                    .source
+                    .error(format!("{}: outside its chunk's indexes", place())));
+            }
+            let mut head = [0u8; 9];
+            self.source.read_at(at, &mut head)?;
+            let length = le_u64(&head, 1).unwrap_or(0);
+            if head[0] != op::MESSAGE_INDEX
+                || at.saturating_add(9).saturating_add(length) > chunk.message_index_end
+            {
+                return Err(self
+                    .source
+                    .error(format!("{}: not a message index record", place())));
+            }
+            bytes.resize(length as usize, 0);
+            self.source.read_at(at + 9, &mut bytes)?;
+            // Channel id (2), then the entries' length in bytes (4), then
+            // entries of log time (8) and offset (8).
+            let entries = le_u32(&bytes, 2).map_or(0, |n| n as usize);
+            if !entries.is_multiple_of(16) || 6 + entries > bytes.len() {
+                return Err(self
+                    .source
+                    .error(format!("{}: its entries do not fit it", place())));
+            }
+            let chunk_number = u32::try_from(number).unwrap_or(NO_CHUNK - 1);
+            for entry in bytes[6..6 + entries].chunks_exact(16) {
+                out.push(MessageRef {
+                    log_time: le_u64(entry, 0).unwrap_or(0),
+                    file,
+                    chunk: chunk_number,
+                    offset: le_u64(entry, 8).unwrap_or(0),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    fn data(&mut self, message: &MessageRef) -> Result<&[u8], TraceError> {
+        let place = |source: &Source| {
+            format!(
+                "{}: the message at log time {} ",
+                source.path.display(),
+                message.log_time
+            )
+        };
+        let record: &[u8] = if message.chunk == NO_CHUNK {
+            let mut head = [0u8; 9];
+            self.source.read_at(message.offset, &mut head)?;
+            let length = le_u64(&head, 1).unwrap_or(0);
+            if head[0] != op::MESSAGE || length > self.source.len {
+                return Err(self.source.error(format!(
+                    "{}is not a message record (byte {})",
+                    place(&self.source),
+                    message.offset
+                )));
+            }
+            self.loose.resize(9 + length as usize, 0);
+            self.source.read_at(message.offset, &mut self.loose)?;
+            &self.loose
+        } else {
+            self.load(message.chunk)?;
+            let records = self.cache.last().map_or(&[][..], |(_, records)| records);
+            let start = usize::try_from(message.offset).unwrap_or(usize::MAX);
+            match records.get(start..) {
+                Some(record) => record,
+                None => {
+                    return Err(error_at(
+                        &self.source.path,
+                        format!(
+                            "corrupt message index: offset {} is past the end of its chunk",
+                            message.offset
+                        ),
+                    ));
+                }
+            }
+        };
+        let length = le_u64(record, 1).and_then(|n| usize::try_from(n).ok());
+        let body = length.and_then(|n| record.get(9..9usize.checked_add(n)?));
+        match (record.first(), body.and_then(MessageRecord::parse)) {
+            (Some(&op::MESSAGE), Some(parsed)) => Ok(parsed.data),
+            _ => Err(error_at(
+                &self.source.path,
+                format!(
+                    "corrupt message index: no message record at offset {} of chunk {} (log time {})",
+                    message.offset, message.chunk, message.log_time
+                ),
+            )),
+        }
+    }
+
+    /// Puts chunk `number`'s records, decompressed, last in the cache.
+    fn load(&mut self, number: u32) -> Result<(), TraceError> {
+        if let Some(at) = self.cache.iter().position(|(n, _)| *n == number) {
+            let entry = self.cache.remove(at);
+            self.cache.push(entry);
+        } else {
+            let Some(place) = self.chunks.get(number as usize).cloned() else {
+                return Err(self.source.error("internal error: no such chunk"));
+            };
+            let records = self.read_chunk(place.offset, place.length)?;
+            if self.cache.len() == CACHED_CHUNKS {
+                self.cache.remove(0);
+            }
+            self.cache.push((number, records));
+        }
+        Ok(())
+    }
+
+    /// The chunk record at `offset` (`length` bytes of body), decompressed
+    /// and checked against its CRC.
+    fn read_chunk(&mut self, offset: u64, length: u64) -> Result<Vec<u8>, TraceError> {
+        let place = format!("chunk at byte {offset}");
+        let size = usize::try_from(length)
+            .ok()
+            .filter(|&n| n <= self.source.record_limit())
+            .ok_or_else(|| self.source.error(format!("{place} is too large to read")))?;
+        let mut record = vec![0; size];
+        self.source.read_at(offset, &mut record)?;
+        if record.first() != Some(&op::CHUNK) {
+            return Err(self.source.error(format!("{place}: not a chunk record")));
+        }
+        decompress_chunk(record.get(9..).unwrap_or(&[]), self.source.record_limit())
+            .map_err(|m| self.source.error(format!("{place}: {m}")))
+    }
+
+    /// Reads the whole file once for its schemas, channels and messages:
+    /// for a file whose summary is missing or indexes nothing.
+    fn scan(&mut self) -> Result<(), TraceError> {
+        let mut scanned: Scanned = BTreeMap::new();
+        let mut at = mcap::MAGIC.len() as u64;
+        let end = self.source.len;
+        let mut head = [0u8; 9];
+        let mut body = Vec::new();
+        while at + 9 <= end {
+            self.source.read_at(at, &mut head)?;
+            let opcode = head[0];
+            let length = le_u64(&head, 1).unwrap_or(u64::MAX);
+            let body_at = at + 9;
+            if length > end - body_at {
+                return Err(self.source.error(format!(
+                    "truncated: the record at byte {at} claims {length} bytes, more than the file has \
+                     (was the recording cut short? `ros2 bag reindex` rebuilds a damaged bag)"
+                )));
+            }
+            match opcode {
+                op::FOOTER | op::DATA_END => break,
+                op::SCHEMA | op::CHANNEL | op::MESSAGE | op::CHUNK => {
+                    if length as usize > self.source.record_limit() {
+                        return Err(self
+                            .source
+                            .error(format!("the record at byte {at} is too large to read")));
+                    }
+                    body.resize(length as usize, 0);
+                    self.source.read_at(body_at, &mut body)?;
+                    if opcode == op::CHUNK {
+                        let number = u32::try_from(self.chunks.len()).unwrap_or(NO_CHUNK - 1);
+                        self.chunks.push(ChunkPlace {
+                            offset: at,
+                            length: 9 + length,
+                            message_indexes: BTreeMap::new(),
+                            message_index_end: 0,
+                        });
+                        let records = decompress_chunk(&body, self.source.record_limit())
+                            .map_err(|m| self.source.error(format!("chunk at byte {at}: {m}")))?;
+                        self.visit_records(&records, number, 0, &mut scanned)
+                            .map_err(|m| self.source.error(format!("chunk at byte {at}: {m}")))?;
+                    } else {
+                        let mut record = Vec::with_capacity(9 + body.len());
+                        record.extend_from_slice(&head);
+                        record.extend_from_slice(&body);
+                        self.visit_records(&record, NO_CHUNK, at, &mut scanned)
+                            .map_err(|m| self.source.error(format!("record at byte {at}: {m}")))?;
+                    }
+                }
+                _ => {}
+            }
+            at = body_at + length;
+        }
+        self.scanned = Some(scanned);
+        Ok(())
+    }
+
+    /// Takes the schemas, channels and messages of a run of records;
+    /// `base` is added to each message's offset.
+    fn visit_records(
+        &mut self,
+        records: &[u8],
+        chunk: u32,
+        base: u64,
+        scanned: &mut Scanned,
+    ) -> Result<(), String> {
+        records_fit(records)?;
+        let mut offset = 0usize;
+        while offset + 9 <= records.len() {
+            let opcode = records[offset];
+            let length = le_u64(records, offset + 1).unwrap_or(0) as usize;
+            let body = &records[offset + 9..offset + 9 + length];
+            match opcode {
+                op::MESSAGE => {
+                    let message =
+                        MessageRecord::parse(body).ok_or("a message record is too short")?;
+                    scanned.entry(message.channel_id).or_default().push((
+                        message.log_time,
+                        chunk,
+                        base + offset as u64,
+                    ));
+                }
+                op::SCHEMA | op::CHANNEL => match mcap::parse_record(opcode, body) {
+                    Ok(Record::Schema { header, data }) => {
+                        self.schemas.insert(
+                            header.id,
+                            SchemaRecord {
+                                name: header.name,
+                                encoding: header.encoding,
+                                data: String::from_utf8_lossy(&data).into_owned(),
+                            },
+                        );
+                    }
+                    Ok(Record::Channel(channel)) => {
+                        self.channels.insert(
+                            channel.id,
+                            ChannelRecord {
+                                topic: channel.topic,
+                                schema_id: channel.schema_id,
+                                message_encoding: channel.message_encoding,
+                            },
+                        );
+                    }
+                    Ok(_) => {}
+                    Err(e) => return Err(describe(&e)),
+                },
+                _ => {}
+            }
+            offset += 9 + length;
+        }
+        Ok(())
+    }
+}
+
+/// A chunk record's body: its records, decompressed and checked. Start
+/// time (8), end time (8), uncompressed size (8), uncompressed CRC (4),
+/// compression (a string), records (8-byte length, then the bytes).
+fn decompress_chunk(body: &[u8], limit: usize) -> Result<Vec<u8>, String> {
+    let short = || "the chunk record is shorter than its fields".to_owned();
+    let uncompressed_size = le_u64(body, 16).ok_or_else(short)?;
+    let crc = le_u32(body, 24).ok_or_else(short)?;
+    let name_length = le_u32(body, 28).ok_or_else(short)? as usize;
+    let name = body.get(32..32 + name_length).ok_or_else(short)?;
+    let records_at = 32 + name_length;
+    let records_length = le_u64(body, records_at).ok_or_else(short)?;
+    let compressed = usize::try_from(records_length)
+        .ok()
+        .and_then(|n| body.get(records_at + 8..(records_at + 8).checked_add(n)?))
+        .ok_or_else(short)?;
+    let size = usize::try_from(uncompressed_size)
+        .ok()
+        .filter(|&n| n <= limit)
+        .ok_or_else(|| {
+            format!("its uncompressed size {uncompressed_size} is more than this reader accepts")
+        })?;
+    let records = match name {
+        b"" => compressed.to_vec(),
+        b"zstd" => zstd::bulk::decompress(compressed, size)
+            .map_err(|e| format!("it cannot be decompressed: {e}"))?,
+        b"lz4" => {
+            use std::io::Read;
+            let mut out = Vec::with_capacity(size.min(64 << 20));
+            let decoder = lz4::Decoder::new(compressed)
+                .map_err(|e| format!("it cannot be decompressed: {e}"))?;
+            decoder
+                .take(size as u64 + 1)
+                .read_to_end(&mut out)
+                .map_err(|e| format!("it cannot be decompressed: {e}"))?;
+            out
+        }
+        other => {
+            return Err(format!(
+                "it is compressed with `{}`, which srtr cannot read (it reads zstd and lz4)",
+                String::from_utf8_lossy(other)
+            ));
+        }
+    };
+    if records.len() != size {
+        return Err(format!(
+            "it decompresses to {} bytes, but says {size}",
+            records.len()
+        ));
+    }
+    if crc != 0 {
+        let computed = crc32(&records);
+        if computed != crc {
+            return Err(format!(
+                "corrupt chunk: CRC mismatch (stored {crc:08x}, computed {computed:08x})"
+            ));
+        }
+    }
+    Ok(records)
+}

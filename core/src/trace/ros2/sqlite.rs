@@ -1,0 +1,173 @@
+//! rosbag2's SQLite3 storage (`.db3`, Humble's default): the `topics`
+//! table, the `messages` table found by topic and timestamp through
+//! rosbag2's own index (`timestamp_idx`) and by row id, and the
+//! `message_definitions` table that Iron and newer write.
+
+use std::path::{Path, PathBuf};
+
+use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
+
+use super::super::TraceError;
+use super::super::mcap::error_at;
+
+/// A topic as the `topics` table lists it.
+#[derive(Clone, Debug)]
+pub(super) struct SqliteTopic {
+    pub(super) id: u64,
+    pub(super) name: String,
+    pub(super) type_name: String,
+    pub(super) serialization: String,
+    pub(super) definition: Option<(String, String)>,
+}
+
+/// An open `.db3` file, read only.
+pub(super) struct SqliteStorage {
+    path: PathBuf,
+    connection: Connection,
+    topics: Vec<SqliteTopic>,
+    /// The bytes of the last message read.
+    data: Vec<u8>,
+}
+
+impl std::fmt::Debug for SqliteStorage {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("SqliteStorage")
+            .field("path", &self.path)
+            .field("topics", &self.topics.len())
+            .finish_non_exhaustive()
+    }
+}
+
+impl SqliteStorage {
+    pub(super) fn open(path: &Path) -> Result<SqliteStorage, TraceError> {
+        let fail = |what: &str, e: rusqlite::Error| error_at(path, format!("{what}: {e}"));
+        let mut head = [0u8; 16];
+        let read = std::fs::File::open(path)
+            .and_then(|mut file| std::io::Read::read(&mut file, &mut head))
+            .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
+        if read < 16 || &head != b"SQLite format 3\0" {
+            return Err(error_at(
+                path,
+                "not a SQLite3 database: a `.db3` recording starts with `SQLite format 3`",
+            ));
+        }
+        let connection = Connection::open_with_flags(
+            path,
+            OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+        )
+        .map_err(|e| fail("cannot open the database", e))?;
+        let tables: Vec<String> = connection
+            .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
+            .and_then(|mut statement| {
+                statement
+                    .query_map([], |row| row.get(0))?
+                    .collect::<Result<Vec<String>, _>>()
+            })
+            .map_err(|e| fail("corrupt database", e))?;
+        for needed in ["topics", "messages"] {
+            if !tables.iter().any(|t| t == needed) {
+                return Err(error_at(
+                    path,
+                    format!("not a rosbag2 recording: the database has no `{needed}` table"),
+                ));
+            }
+        }
+        let mut topics: Vec<SqliteTopic> = connection
+            .prepare("SELECT id, name, type, serialization_format FROM topics ORDER BY id")
+            .and_then(|mut statement| {
+                statement
+                    .query_map([], |row| {
+                        Ok(SqliteTopic {
+                            id: row.get::<_, i64>(0)? as u64,
+                            name: row.get(1)?,
+                            type_name: row.get(2)?,
+                            serialization: row.get(3)?,
+                            definition: None,
+                        })
+                    })?
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .map_err(|e| fail("cannot read the `topics` table", e))?;
+        if tables.iter().any(|t| t == "message_definitions") {
+            let mut statement = connection
+                .prepare(
+                    "SELECT encoding, encoded_message_definition FROM message_definitions \
+                     WHERE topic_type = ?1 LIMIT 1",
+                )
+                .map_err(|e| fail("cannot read the `message_definitions` table", e))?;
+            for topic in &mut topics {
+                let found: Option<(String, String)> = statement
+                    .query_row(params![topic.type_name], |row| {
+                        Ok((row.get(0)?, row.get(1)?))
+                    })
+                    .optional()
+                    .map_err(|e| fail("cannot read the `message_definitions` table", e))?;
+                topic.definition = found.filter(|(_, text)| !text.trim().is_empty());
+            }
+        }
+        Ok(SqliteStorage {
+            path: path.to_owned(),
+            connection,
+            topics,
+            data: Vec::new(),
+        })
+    }
+
+    pub(super) fn path(&self) -> &Path {
+        &self.path
+    }
+
+    pub(super) fn topics(&self) -> &[SqliteTopic] {
+        &self.topics
+    }
+
+    pub(super) fn start_time(&mut self) -> Result<Option<u64>, TraceError> {
+        self.connection
+            .query_row("SELECT MIN(timestamp) FROM messages", [], |row| {
+                row.get::<_, Option<i64>>(0)
+            })
+            .map(|time| time.map(|t| t.max(0) as u64))
+            .map_err(|e| error_at(&self.path, format!("cannot read the `messages` table: {e}")))
+    }
+
+    /// The row id and timestamp of every message of topic `id`, in order
+    /// of timestamp.
+    pub(super) fn messages(&mut self, id: u64) -> Result<Vec<(u64, u64)>, TraceError> {
+        let fail = |e: rusqlite::Error| {
+            error_at(&self.path, format!("cannot read the `messages` table: {e}"))
+        };
+        let mut statement = self
+            .connection
+            .prepare(
+                "SELECT id, timestamp FROM messages WHERE topic_id = ?1 ORDER BY timestamp, id",
+            )
+            .map_err(fail)?;
+        let rows = statement
+            .query_map(params![id as i64], |row| {
+                Ok((
+                    row.get::<_, i64>(0)? as u64,
+                    row.get::<_, i64>(1)?.max(0) as u64,
+                ))
+            })
+            .map_err(fail)?;
+        rows.collect::<Result<Vec<_>, _>>().map_err(fail)
+    }
+
+    /// The data of the message in row `row`.
+    pub(super) fn data(&mut self, row: u64) -> Result<&[u8], TraceError> {
+        let path = &self.path;
+        let fail = |e: rusqlite::Error| {
+            error_at(
+                path,
+                format!("cannot read message row {row} of the `messages` table: {e}"),
+            )
+        };
+        let data: Vec<u8> = self
+            .connection
+            .prepare_cached("SELECT data FROM messages WHERE id = ?1")
+            .and_then(|mut statement| statement.query_row(params![row as i64], |r| r.get(0)))
+            .map_err(fail)?;
+        self.data = data;
+        Ok(&self.data)
+    }
+}

@@ -1,0 +1,403 @@
+//! ROS 2 recordings as traces (SPEC §5.1), read from bags that srtr did not
+//! write: `tests/interop/ros2_bags.py` writes them with the PyPI libraries
+//! `rosbags` (rosbag2 MCAP and SQLite3) and `mcap-ros2-support`, and
+//! computes the elements srtr must produce by zero-order hold from the
+//! values it wrote, not by reading the bag back. Every bad input gets an
+//! error naming where, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+mod common;
+
+use common::{arg, run};
+
+const SCRIPT: &str = "tests/interop/ros2_bags.py";
+const SRTR: &str = env!("CARGO_BIN_EXE_srtr");
+
+/// A fresh folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ros2_{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+/// Writes a recording with `ros2_bags.py write DIR ARGS…` into a fresh
+/// folder and returns it.
+fn write_bag(name: &str, args: &[&str]) -> PathBuf {
+    let dir = scratch(name);
+    let mut all = vec![SCRIPT, "write", arg(&dir)];
+    all.extend_from_slice(args);
+    let output = common::python3().args(&all).output().expect("python3 runs");
+    assert!(
+        output.status.success(),
+        "{} {}",
+        common::stdout(&output),
+        common::stderr(&output)
+    );
+    dir
+}
+
+fn srtr(args: &[&str]) -> Output {
+    run(SRTR, args)
+}
+
+fn text(output: &Output) -> String {
+    format!("{}{}", common::stdout(output), common::stderr(output))
+}
+
+fn ok(output: &Output) -> String {
+    assert_eq!(output.status.code(), Some(0), "{}", text(output));
+    text(output)
+}
+
+fn lines(path: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(path)
+        .expect("read")
+        .lines()
+        .map(|line| serde_json::from_str(line).expect("JSON"))
+        .collect()
+}
+
+/// Whether two JSON values are the same, numbers by value (an `Int32`
+/// written as `2` is the number srtr writes as `2.0`).
+fn same(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => x.as_f64() == y.as_f64(),
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(x, y)| same(x, y))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+        }
+        _ => a == b,
+    }
+}
+
+/// The exported trace equals `expected.jsonl`: every number exactly, but
+/// the heading (a yaw computed from the quaternion) within 1e-12.
+fn assert_elements_equal(got: &[serde_json::Value], expected: &[serde_json::Value]) {
+    assert_eq!(got.len(), expected.len(), "element count");
+    for (got, expected) in got.iter().zip(expected) {
+        let t = &expected["t"];
+        for key in ["t", "state", "vars", "stamp"] {
+            assert!(
+                same(&got[key], &expected[key]),
+                "{key} at t={t}: {} vs {}",
+                got[key],
+                expected[key]
+            );
+        }
+        let (got_inputs, inputs) = (
+            got["inputs"].as_object().expect("inputs"),
+            expected["inputs"].as_object().expect("inputs"),
+        );
+        assert_eq!(
+            got_inputs.keys().collect::<Vec<_>>().len(),
+            inputs.len(),
+            "inputs at t={t}"
+        );
+        for (name, value) in inputs {
+            if name == "heading" {
+                let (a, b) = (
+                    got_inputs[name].as_f64().expect("a number"),
+                    value.as_f64().expect("a number"),
+                );
+                assert!((a - b).abs() < 1e-12, "heading at t={t}: {a} vs {b}");
+            } else {
+                assert!(
+                    same(&got_inputs[name], value),
+                    "{name} at t={t}: {} vs {value}",
+                    got_inputs[name]
+                );
+            }
+        }
+    }
+}
+
+/// `srtr trace export` of the bag's project.
+fn export(dir: &Path) -> Vec<serde_json::Value> {
+    let out = dir.join("export.jsonl");
+    ok(&srtr(&[
+        "trace",
+        "export",
+        arg(&dir.join("srtr.toml")),
+        "--trace",
+        "run",
+        "-o",
+        arg(&out),
+    ]));
+    lines(&out)
+}
+
+#[test]
+fn exported_elements_are_the_zero_order_hold_for_every_writer() {
+    for (name, args) in [
+        ("rosbags_mcap", &["--writer", "rosbags-mcap"][..]),
+        ("rosbags_sqlite3", &["--writer", "rosbags-sqlite3"]),
+        ("mcap_ros2", &["--writer", "mcap-ros2"]),
+        ("split_mcap", &["--writer", "rosbags-mcap", "--split"]),
+        ("split_sqlite3", &["--writer", "rosbags-sqlite3", "--split"]),
+    ] {
+        let dir = write_bag(name, args);
+        let expected = lines(&dir.join("expected.jsonl"));
+        assert_elements_equal(&export(&dir), &expected);
+    }
+}
+
+#[test]
+fn definitions_come_from_msg_files_when_the_recording_has_none() {
+    // Humble's .db3 has no message_definitions table: the types come from
+    // `.msg` files under `msg_path` (an install prefix with share/PKG/msg).
+    let dir = write_bag("humble", &["--writer", "rosbags-sqlite3", "--humble-db3"]);
+    let toml = std::fs::read_to_string(dir.join("srtr.toml")).expect("read");
+    // Without msg_path: an error naming the type and where srtr looked.
+    let check = srtr(&["check", arg(&dir)]);
+    let said = text(&check);
+    assert_eq!(check.status.code(), Some(1), "{said}");
+    assert!(said.contains("std_msgs/msg/String"), "{said}");
+    assert!(said.contains("msg_path"), "{said}");
+    let prefix = dir.join("install");
+    let made = common::python3()
+        .args([SCRIPT, "msgs", arg(&prefix)])
+        .output()
+        .expect("python3 runs");
+    assert!(made.status.success(), "{}", text(&made));
+    std::fs::write(
+        dir.join("srtr.toml"),
+        toml.replace(
+            "max_age_ms = 600",
+            "max_age_ms = 600\nmsg_path = [\"install\"]",
+        ),
+    )
+    .expect("write");
+    let expected = lines(&dir.join("expected.jsonl"));
+    assert_elements_equal(&export(&dir), &expected);
+}
+
+#[test]
+fn trace_info_lists_the_topics() {
+    let dir = write_bag("info", &["--writer", "rosbags-mcap"]);
+    let expected: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("expected_info.json")).expect("read"),
+    )
+    .expect("JSON");
+    let out = ok(&srtr(&[
+        "trace",
+        "info",
+        arg(&dir.join("run")),
+        "--format",
+        "json",
+    ]));
+    let info: serde_json::Value = serde_json::from_str(out.trim()).expect("JSON");
+    let topics = info["topics"].as_array().expect("topics");
+    let expected = expected["topics"].as_object().expect("topics");
+    assert_eq!(topics.len(), expected.len(), "{out}");
+    for topic in topics {
+        let name = topic["name"].as_str().expect("a name");
+        let want = &expected[name];
+        assert_eq!(topic["type"], want["type"], "{name}");
+        assert_eq!(topic["count"], want["count"], "{name}");
+        for (ours, theirs) in [
+            ("first_s", "first"),
+            ("last_s", "last"),
+            ("rate_hz", "rate_hz"),
+        ] {
+            let (a, b) = (topic[ours].as_f64(), want[theirs].as_f64());
+            match (a, b) {
+                (Some(a), Some(b)) => assert!((a - b).abs() < 1e-9, "{name} {ours}: {a} vs {b}"),
+                _ => assert_eq!(a, b, "{name} {ours}"),
+            }
+        }
+    }
+    let human = ok(&srtr(&["trace", "info", arg(&dir.join("run"))]));
+    assert!(human.contains("(ROS 2 recording)"), "{human}");
+    assert!(human.contains("/vision/ball"), "{human}");
+    assert!(human.contains("geometry_msgs/msg/PointStamped"), "{human}");
+}
+
+/// A project over the export of `dir`'s bag, with the corrections by `t`
+/// that the bag's resolve to.
+fn exported_project(dir: &Path) -> PathBuf {
+    export(dir);
+    let corrections: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("expected_corrections.json")).expect("read"),
+    )
+    .expect("JSON");
+    let mut toml = "machine = \"m.rsm\"\n\n[traces]\nrun = \"export.jsonl\"\n".to_owned();
+    for c in corrections.as_array().expect("corrections") {
+        toml += &format!(
+            "\n[[corrections]]\ntrace = \"run\"\nt = {}\nexpect = \"{}\"\n",
+            c["t"],
+            c["expect"].as_str().expect("a state")
+        );
+    }
+    // Beside the bag's project, not below it: `srtr check DIR` checks every
+    // project below DIR.
+    let exported = dir.with_extension("exported");
+    let _ = std::fs::remove_dir_all(&exported);
+    std::fs::create_dir_all(&exported).expect("mkdir");
+    std::fs::write(exported.join("srtr.toml"), toml).expect("write");
+    std::fs::copy(dir.join("m.rsm"), exported.join("m.rsm")).expect("copy");
+    std::fs::copy(dir.join("export.jsonl"), exported.join("export.jsonl")).expect("copy");
+    exported
+}
+
+#[test]
+fn check_residual_and_repair_answer_the_same_from_the_bag_and_its_export() {
+    let dir = write_bag("same", &["--writer", "rosbags-mcap"]);
+    let exported = exported_project(&dir);
+    // check: the same violated correction (t = 44), exit 1 both.
+    let from_bag = srtr(&["check", arg(&dir), "--format", "json"]);
+    let from_export = srtr(&["check", arg(&exported), "--format", "json"]);
+    assert_eq!(from_bag.status.code(), Some(1), "{}", text(&from_bag));
+    assert_eq!(from_export.status.code(), Some(1), "{}", text(&from_export));
+    let messages = |output: &Output| -> Vec<String> {
+        let json: serde_json::Value =
+            serde_json::from_str(common::stdout(output).trim()).expect("JSON");
+        json.as_array()
+            .expect("diagnostics")
+            .iter()
+            .map(|d| format!("{} {}", d["code"], d["severity"]))
+            .collect()
+    };
+    assert_eq!(messages(&from_bag), messages(&from_export));
+    let bag_json = common::stdout(&from_bag);
+    assert!(bag_json.contains("t=44"), "{bag_json}");
+    // residual at t = 44.
+    let residual = |path: &Path, trace: &str| {
+        let out = srtr(&[
+            "residual",
+            arg(path),
+            "--trace",
+            trace,
+            "--at",
+            "44",
+            "--format",
+            "json",
+        ]);
+        let json: serde_json::Value = serde_json::from_str(ok(&out).trim()).expect("JSON");
+        (json["state"].clone(), json["residual"].clone())
+    };
+    assert_eq!(residual(&dir, "run"), residual(&exported, "run"));
+    // repair: the same changes and objective.
+    let repair = |path: &Path| {
+        let out = srtr(&["repair", arg(path), "--format", "json"]);
+        let json: serde_json::Value =
+            serde_json::from_str(common::stdout(&out).trim()).expect("JSON");
+        (
+            json["status"].clone(),
+            json["changes"].clone(),
+            json["objective"].clone(),
+        )
+    };
+    let (status, changes, objective) = repair(&dir);
+    assert_eq!(status, "repaired", "{changes}");
+    assert_eq!((status, changes, objective), repair(&exported));
+}
+
+#[test]
+fn corrections_by_time_on_the_command_line() {
+    let dir = write_bag("by_time", &["--writer", "rosbags-mcap"]);
+    let out = srtr(&[
+        "repair",
+        arg(&dir),
+        "--correct",
+        "run@4.45=HOLD",
+        "--format",
+        "json",
+    ]);
+    let json: serde_json::Value = serde_json::from_str(common::stdout(&out).trim()).expect("JSON");
+    let corrections = json["corrections"].as_array().expect("corrections");
+    assert!(
+        corrections
+            .iter()
+            .any(|c| c["t"] == 44 && c["expect"] == "HOLD"),
+        "{json}"
+    );
+    let past = srtr(&["repair", arg(&dir), "--correct", "run@99=HOLD"]);
+    let said = text(&past);
+    assert_eq!(past.status.code(), Some(2), "{said}");
+    assert!(said.contains("after the end of the recording"), "{said}");
+}
+
+/// `srtr check` of the bag's project after `edit` of its srtr.toml: exit
+/// 1 with a message containing each of `wanted`, and the srtr.toml line.
+fn check_says(name: &str, writer_args: &[&str], edit: &dyn Fn(&str) -> String, wanted: &[&str]) {
+    let dir = write_bag(name, writer_args);
+    let toml = std::fs::read_to_string(dir.join("srtr.toml")).expect("read");
+    std::fs::write(dir.join("srtr.toml"), edit(&toml)).expect("write");
+    let out = srtr(&["check", arg(&dir)]);
+    let said = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{name}: {said}");
+    assert!(!said.contains("panicked"), "{name}: {said}");
+    for want in wanted {
+        assert!(said.contains(want), "{name}: wanted {want:?} in:\n{said}");
+    }
+}
+
+#[test]
+fn mapping_errors_name_the_line_and_what_the_recording_has() {
+    let mcap = ["--writer", "rosbags-mcap"];
+    check_says(
+        "unknown_topic",
+        &mcap,
+        &|t| t.replace("\"/vision/ball.point\"", "\"/vision/bal.point\""),
+        &[
+            "srtr.toml:12",
+            "no topic `/vision/bal`",
+            "did you mean `/vision/ball`",
+        ],
+    );
+    check_says(
+        "unknown_field",
+        &mcap,
+        &|t| t.replace("\"/vision/ball.point\"", "\"/vision/ball.pont\""),
+        &["srtr.toml:12", "pont", "point"],
+    );
+    check_says(
+        "wrong_shape",
+        &mcap,
+        &|t| t.replace("\"/m/goal.pose.position\"", "\"/m/goal.header\""),
+        &["srtr.toml:13", "std_msgs/msg/Header"],
+    );
+    check_says(
+        "time_past_the_end",
+        &mcap,
+        &|t| t.replace("time = 4.45", "time = 99.5"),
+        &["srtr.toml:", "after the end of the recording"],
+    );
+    check_says(
+        "no_ticks",
+        &["--writer", "rosbags-mcap", "--no-tick"],
+        &|t| t.to_owned(),
+        &["srtr.toml:7", "no message on `/m/state`"],
+    );
+    check_says(
+        "incomplete_correction",
+        &mcap,
+        &|t| t.replace("t = 55", "t = 2"),
+        &["t=2", "incomplete", "`/m/flag`"],
+    );
+}
+
+#[test]
+fn damaged_recordings_name_the_file() {
+    let dir = write_bag("truncated", &["--writer", "mcap-ros2"]);
+    let mcap = dir.join("run.mcap");
+    let len = std::fs::metadata(&mcap).expect("stat").len();
+    let cut = common::python3()
+        .args([SCRIPT, "truncate", arg(&mcap), &(len / 2).to_string()])
+        .output()
+        .expect("python3 runs");
+    assert!(cut.status.success(), "{}", text(&cut));
+    let out = srtr(&["check", arg(&dir)]);
+    let said = text(&out);
+    assert_eq!(out.status.code(), Some(1), "{said}");
+    assert!(said.contains("run.mcap"), "{said}");
+    assert!(said.contains("truncated"), "{said}");
+    assert!(!said.contains("panicked"), "{said}");
+    let info = srtr(&["trace", "info", arg(&mcap)]);
+    assert_eq!(info.status.code(), Some(2), "{}", text(&info));
+}
