@@ -38,5 +38,6 @@ pub mod span;
 pub mod syntax;
 pub mod trace;
 pub mod types;
+pub mod yaml;
 
 pub use check::{Analysis, analyze};
