@@ -113,13 +113,17 @@ codes! {
     NonlinearRepair = "nonlinear-repair",
     /// A project file (`srtr.toml`) that cannot be read, parsed or resolved:
     /// a bad key or value, a missing trace, a correction naming an unknown
-    /// trace, timestep or state.
+    /// trace, timestep or state, or a parameters file of `[deploy]` that is
+    /// not what it should be.
     InvalidProject = "invalid-project",
     /// A recorded correction that the current parameters violate.
     ViolatedCorrection = "violated-correction",
     /// Corrections that could not be evaluated because the project's
     /// machine has errors.
     UncheckedCorrections = "unchecked-corrections",
+    /// A deployed parameter (`[deploy]` of `srtr.toml`) whose value in the
+    /// ROS 2 parameters file differs from the machine's constant.
+    ParamDrift = "param-drift",
     /// Nesting deeper than srtr analyses: blocks, `else if`s and operands,
     /// or `let`s built on `let`s once substituted.
     TooDeep = "too-deep",

@@ -19,6 +19,7 @@
 
 pub mod builtins;
 pub mod check;
+pub mod deploy;
 pub mod diagnostic;
 pub mod edit;
 pub mod eval;

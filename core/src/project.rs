@@ -41,6 +41,9 @@ pub struct Project {
     pub traces: Vec<TraceRef>,
     /// In source order; no two name the same trace and `t`.
     pub corrections: Vec<Correction>,
+    /// `[deploy]`: the ROS 2 parameters file the machine's parameters are
+    /// bound to (SPEC §6.1).
+    pub deploy: Option<crate::deploy::Deploy>,
 }
 
 /// `[repair]`: what the file sets; the rest takes [`Options::default`].
@@ -281,10 +284,13 @@ pub enum Timestep {
     },
 }
 
-const TOP_KEYS: [&str; 4] = ["machine", "repair", "traces", "corrections"];
+const TOP_KEYS: [&str; 5] = ["machine", "repair", "traces", "corrections", "deploy"];
 const REPAIR_KEYS: [&str; 3] = ["penalty", "cost", "timeout_ms"];
 const TRACE_KEYS: [&str; 2] = ["path", "topic"];
 const CORRECTION_KEYS: [&str; 4] = ["trace", "t", "expect", "note"];
+
+/// `[deploy]`, read with this file's [`Reader`].
+mod deploy_section;
 
 type Key<'i> = Spanned<Cow<'i, str>>;
 type Value<'i> = Spanned<DeValue<'i>>;
@@ -332,6 +338,7 @@ impl<'a> Reader<'a> {
         let mut repair = RepairSettings::default();
         let mut traces = Vec::new();
         let mut corrections = None;
+        let mut deploy = None;
         for (key, value) in in_source_order(root) {
             match key.get_ref().as_ref() {
                 "machine" => {
@@ -342,6 +349,7 @@ impl<'a> Reader<'a> {
                 "repair" => repair = self.repair(value)?,
                 "traces" => traces = self.traces(value)?,
                 "corrections" => corrections = Some(value),
+                "deploy" => deploy = Some(self.deploy(value)?),
                 _ => self.unknown_key(key, None, &TOP_KEYS),
             }
         }
@@ -360,6 +368,7 @@ impl<'a> Reader<'a> {
             repair,
             traces,
             corrections,
+            deploy,
         })
     }
 

@@ -43,6 +43,9 @@ pub struct Session {
     /// `--correct`s, in order; each replaces a correction of the project at
     /// the same trace and `t`.
     added: Vec<Added>,
+    /// The parameters file of the project's `[deploy]`, read when the
+    /// session is opened (SPEC §6.1).
+    deployed: Option<crate::deploy::ParamsFile>,
 }
 
 #[derive(Debug)]
@@ -112,6 +115,7 @@ impl Session {
             project: None,
             traces: Vec::new(),
             added: Vec::new(),
+            deployed: None,
         }
     }
 
@@ -144,10 +148,15 @@ impl Session {
                 }
             })
             .collect();
+        let deployed = project
+            .deploy
+            .as_ref()
+            .map(|deploy| crate::deploy::ParamsFile::read(&deploy.file));
         Session {
             project: Some(project),
             traces,
             added: Vec::new(),
+            deployed,
         }
     }
 
@@ -345,6 +354,12 @@ impl Session {
     /// The project file, when there is one.
     pub fn project(&self) -> Option<&Project> {
         self.project.as_ref()
+    }
+
+    /// The parameters file of the project's `[deploy]`, as read when the
+    /// session was opened.
+    pub fn deployed(&self) -> Option<&crate::deploy::ParamsFile> {
+        self.deployed.as_ref()
     }
 
     /// The corrections that can be evaluated against `machine`: the
