@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use codespan_reporting::term::termcolor::WriteColor;
 use serde::Serialize;
-use srtr_core::diagnostic::{Code, Severity};
+use srtr_core::diagnostic::{Code, Diagnostic, Severity};
 use srtr_core::gate;
 
 use crate::render::{self, FileReport, JsonDiagnostic};
@@ -63,20 +63,52 @@ pub fn run(paths: &[PathBuf], format: CheckFormat, exit_zero: bool, color: Color
         .iter()
         .map(|(_, text)| srtr_core::analyze(text))
         .collect();
-    let mut reports: Vec<FileReport<'_>> = sources
+    // The drift a project finds at its machine's parameters is reported
+    // with the machine's own diagnostics.
+    let from_projects: Vec<(PathBuf, &[Diagnostic])> = projects
+        .iter()
+        .filter(|p| !p.machine_diagnostics.is_empty())
+        .filter_map(|p| Some((canonical(p.machine.as_ref()?), &p.machine_diagnostics[..])))
+        .collect();
+    let machine_diagnostics: Vec<Vec<Diagnostic>> = sources
         .iter()
         .zip(&analyses)
-        .map(|((path, text), analysis)| FileReport {
-            name: crate::load::shown(path),
-            text,
-            diagnostics: &analysis.diagnostics,
+        .map(|((path, _), analysis)| {
+            let mut all = analysis.diagnostics.clone();
+            let here = canonical(path);
+            for (machine, diagnostics) in &from_projects {
+                if *machine == here {
+                    all.extend(diagnostics.iter().cloned());
+                }
+            }
+            all.sort_by_key(|d| (d.span.start, d.span.end));
+            all
         })
         .collect();
-    reports.extend(projects.iter().map(|p| FileReport {
-        name: crate::load::shown(&p.path),
-        text: &p.source,
-        diagnostics: &p.diagnostics,
-    }));
+    let mut reports: Vec<FileReport<'_>> = sources
+        .iter()
+        .zip(&machine_diagnostics)
+        .map(|((path, text), diagnostics)| FileReport {
+            name: crate::load::shown(path),
+            text,
+            diagnostics,
+        })
+        .collect();
+    for p in &projects {
+        reports.push(FileReport {
+            name: crate::load::shown(&p.path),
+            text: &p.source,
+            diagnostics: &p.diagnostics,
+        });
+        // The parameters file of `[deploy]`, with the project.
+        if let Some(file) = &p.deployed {
+            reports.push(FileReport {
+                name: crate::load::shown(&file.path),
+                text: &file.source,
+                diagnostics: &file.diagnostics,
+            });
+        }
+    }
 
     let count = |severity| {
         reports

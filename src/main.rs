@@ -85,13 +85,15 @@ enum Command {
 
     /// List each parameter with its value, bounds and repairability.
     ///
-    /// PATH is an .rsm file, a srtr.toml, or a folder holding one.
+    /// PATH is an .rsm file, a srtr.toml, or a folder holding one. With
+    /// `--format ros2`, print the parameters as a ROS 2 parameters file
+    /// for the node of the project's `[deploy]`.
     Params {
         #[arg(value_name = "PATH", default_value = ".")]
         path: PathBuf,
 
-        #[arg(long, value_enum, default_value_t = Format::Human)]
-        format: Format,
+        #[arg(long, value_enum, default_value_t = params::ParamsFormat::Human)]
+        format: params::ParamsFormat,
     },
 
     /// Print the residual transition function at one timestep of a trace.

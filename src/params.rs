@@ -8,7 +8,19 @@ use serde::Serialize;
 use srtr_core::number::format_number;
 use srtr_core::repairability::{self, Repairability};
 
-use crate::{ColorMode, Format, Outcome, load};
+use crate::{ColorMode, Outcome, load};
+
+/// How `params` reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ParamsFormat {
+    /// Each parameter with its value, bounds and repairability.
+    Human,
+    /// `[{name, value, repairable, reason}]`.
+    Json,
+    /// A ROS 2 parameters file for the node of `[deploy]` (`/**` without
+    /// one), under the names of `[deploy.names]`.
+    Ros2,
+}
 
 #[derive(Serialize)]
 struct JsonParam {
@@ -18,7 +30,7 @@ struct JsonParam {
     reason: Option<String>,
 }
 
-pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
+pub fn run(path: &Path, format: ParamsFormat, color: ColorMode) -> Outcome {
     let opened = match load::open(path, &[], &[]) {
         Ok(opened) => opened,
         Err(error) => return load::report(&error, color),
@@ -33,7 +45,22 @@ pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
     };
     let mut out = std::io::stdout().lock();
     let written = match format {
-        Format::Json => {
+        ParamsFormat::Ros2 => {
+            let deploy = opened.session.project().and_then(|p| p.deploy.as_ref());
+            let (node, names) = match deploy {
+                Some(deploy) => (deploy.node.as_str(), deploy.names.as_slice()),
+                None => ("/**", &[][..]),
+            };
+            let text = srtr_core::deploy::ros2_file(machine, node, names);
+            writeln!(
+                out,
+                "# The parameters of {} ({}), as `srtr params --format ros2` prints them.",
+                machine.name,
+                load::shown(&opened.machine_path)
+            )
+            .and_then(|()| out.write_all(text.as_bytes()))
+        }
+        ParamsFormat::Json => {
             let params: Vec<JsonParam> = machine
                 .params
                 .iter()
@@ -49,7 +76,7 @@ pub fn run(path: &Path, format: Format, color: ColorMode) -> Outcome {
                 .map_err(std::io::Error::from)
                 .and_then(|()| writeln!(out))
         }
-        Format::Human => (|| {
+        ParamsFormat::Human => (|| {
             let mut out = crate::render::Printable(&mut out);
             writeln!(
                 out,

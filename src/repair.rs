@@ -5,8 +5,9 @@ use std::io::Write;
 use std::path::Path;
 
 use serde::Serialize;
+use srtr_core::deploy::{self, DeployError, ParamsFile};
 use srtr_core::edit;
-use srtr_core::machine::Machine;
+use srtr_core::machine::{Machine, ParamId};
 use srtr_core::number::format_number;
 use srtr_core::project::RepairSettings;
 use srtr_core::repair::Impact;
@@ -14,6 +15,7 @@ use srtr_core::repair::policy::{self, short, why};
 use srtr_core::repair::{self, CostMode, Engine, Options, Repair, Status, Writable};
 use srtr_core::repairability::{self, Repairabilities, Repairability};
 use srtr_core::session::{CorrectionSpec, Opened, Origin, TraceSpec};
+use srtr_core::span::{LineCol, LineIndex};
 
 use crate::{ColorMode, Format, Outcome, load, render};
 
@@ -49,8 +51,32 @@ struct JsonRepair {
     proven_optimal: bool,
     impact: Vec<JsonImpact>,
     written: bool,
+    /// The bound values of the ROS 2 parameters file (`[deploy]`) that
+    /// change with the machine's constants.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    deployed: Option<JsonDeployed>,
     #[serde(skip_serializing_if = "Option::is_none")]
     diff: Option<String>,
+}
+
+#[derive(Serialize)]
+struct JsonDeployed {
+    file: String,
+    /// Whether `--write` rewrote the file.
+    written: bool,
+    values: Vec<JsonDeployedValue>,
+}
+
+#[derive(Serialize)]
+struct JsonDeployedValue {
+    param: String,
+    /// The ROS parameter name.
+    name: String,
+    /// As written in the file, and as it is rewritten.
+    old: String,
+    new: String,
+    line: usize,
+    column: usize,
 }
 
 #[derive(Serialize)]
@@ -140,30 +166,85 @@ pub fn run(args: &Args<'_>) -> Outcome {
     let edits = edit::param_edits(machine, &new_values);
     let new_source = edit::apply(&opened.source, &edits);
     let shown = load::shown(&opened.machine_path);
+    let deployed = match deployed_rewrite(&opened, machine, &new_values) {
+        Ok(deployed) => deployed,
+        // Without the file's new text, --write and --diff would put the
+        // .rsm and the robot's file out of step: they stop. The report
+        // alone goes on, with a warning.
+        Err(errors) if args.output != Output::Report => {
+            for error in &errors {
+                eprintln!("error: {}", render::printable(&error.to_string()));
+            }
+            eprintln!(
+                "error: [deploy] of srtr.toml: the parameters file cannot be rewritten with the machine; nothing written"
+            );
+            return Outcome::Failed;
+        }
+        Err(errors) => {
+            for error in &errors {
+                eprintln!("warning: {}", render::printable(&error.to_string()));
+            }
+            None
+        }
+    };
     let diff = (args.output == Output::Diff).then(|| {
-        edit::unified_diff(
+        let mut diff = edit::unified_diff(
             &format!("a/{shown}"),
             &format!("b/{shown}"),
             &opened.source,
             &new_source,
-        )
+        );
+        if let Some(d) = &deployed {
+            let name = load::shown(&d.file.path);
+            diff += &edit::unified_diff(
+                &format!("a/{name}"),
+                &format!("b/{name}"),
+                &d.file.source,
+                &d.new_source,
+            );
+        }
+        diff
     });
     let mut written = false;
     if args.output == Output::Write && result.writable() == Writable::Repaired && !edits.is_empty()
     {
-        if let Err(error) = edit::replace_file(
-            &opened.machine_path,
-            opened.source.as_bytes(),
-            new_source.as_bytes(),
-        ) {
-            eprintln!("error: cannot write {shown}: {error}");
+        // The robot's file first and the machine last: a run that stops
+        // between the two leaves the .rsm unrepaired, which `srtr check`
+        // reports as drift, rather than a repaired machine the robot
+        // does not run. Neither is written if either changed since read.
+        let mut changes = Vec::new();
+        if let Some(d) = deployed.as_ref().filter(|d| !d.values.is_empty()) {
+            changes.push(edit::FileChange {
+                path: &d.file.path,
+                expected: d.file.source.as_bytes(),
+                contents: d.new_source.as_bytes(),
+            });
+        }
+        changes.push(edit::FileChange {
+            path: &opened.machine_path,
+            expected: opened.source.as_bytes(),
+            contents: new_source.as_bytes(),
+        });
+        if let Err((path, error)) = edit::replace_files(&changes) {
+            eprintln!(
+                "error: cannot write {}: {error}",
+                render::printable(&load::shown(&path))
+            );
             return Outcome::Failed;
         }
         written = true;
     }
 
     let printed = match args.format {
-        Format::Json => json(machine, &result, &impact, options.penalty, written, diff),
+        Format::Json => json(
+            machine,
+            &result,
+            &impact,
+            options.penalty,
+            written,
+            deployed.as_ref(),
+            diff,
+        ),
         Format::Human => {
             let report = human(
                 &Shown {
@@ -171,6 +252,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
                     machine,
                     corrections: &corrections,
                     impact: &impact,
+                    deployed: deployed.as_ref(),
                 },
                 &analysis,
                 &options,
@@ -210,6 +292,7 @@ fn json(
     impact: &[Impact],
     penalty: f64,
     written: bool,
+    deployed: Option<&DeployedRewrite<'_>>,
     diff: Option<String>,
 ) -> std::io::Result<()> {
     let state = |id| machine.state(id).name.clone();
@@ -253,6 +336,22 @@ fn json(
             })
             .collect(),
         written,
+        deployed: deployed.map(|d| JsonDeployed {
+            file: load::shown(&d.file.path),
+            written: written && !d.values.is_empty(),
+            values: d
+                .values
+                .iter()
+                .map(|v| JsonDeployedValue {
+                    param: machine.param(v.param).name.clone(),
+                    name: v.name.clone(),
+                    old: v.old.clone(),
+                    new: v.new.clone(),
+                    line: v.at.line,
+                    column: v.at.column,
+                })
+                .collect(),
+        }),
         diff,
     };
     let mut out = std::io::stdout().lock();
@@ -273,6 +372,59 @@ struct Shown<'a> {
     /// The corrections in the order of the repair's outcomes.
     corrections: &'a [srtr_core::session::Correction],
     impact: &'a [Impact],
+    deployed: Option<&'a DeployedRewrite<'a>>,
+}
+
+/// The ROS 2 parameters file of `[deploy]` with the machine's new values.
+struct DeployedRewrite<'a> {
+    file: &'a ParamsFile,
+    new_source: String,
+    /// The bound values that change, in the order of the changes.
+    values: Vec<DeployedValue>,
+}
+
+struct DeployedValue {
+    param: ParamId,
+    name: String,
+    old: String,
+    new: String,
+    at: LineCol,
+}
+
+/// The parameters file rewritten with `new_values`, when the project has
+/// one; every problem binding it, otherwise.
+fn deployed_rewrite<'a>(
+    opened: &'a Opened,
+    machine: &Machine,
+    new_values: &[(ParamId, f64)],
+) -> Result<Option<DeployedRewrite<'a>>, Vec<DeployError>> {
+    let (Some(project), Some(file)) = (opened.session.project(), opened.session.deployed()) else {
+        return Ok(None);
+    };
+    let binding = deploy::bind(project, machine, file)?;
+    let edits = binding.edits(file, new_values).map_err(|e| vec![e])?;
+    let index = LineIndex::new(&file.source);
+    let values = edits
+        .iter()
+        .filter_map(|edit| {
+            let bound = binding
+                .bound
+                .iter()
+                .find(|b| b.scalar.content == Some(edit.span))?;
+            Some(DeployedValue {
+                param: bound.param,
+                name: bound.name.clone(),
+                old: bound.scalar.value.clone(),
+                new: edit.new_text.clone(),
+                at: index.line_col(&file.source, bound.scalar.span.start),
+            })
+        })
+        .collect();
+    Ok(Some(DeployedRewrite {
+        file,
+        new_source: edit::apply(&file.source, &edits),
+        values,
+    }))
 }
 
 fn human(
@@ -289,6 +441,7 @@ fn human(
         machine,
         corrections,
         impact,
+        deployed,
     } = *shown;
     let mut out = String::new();
     let n = result.corrections.len();
@@ -336,6 +489,20 @@ fn human(
                 format_number(c.old),
                 format_number(c.new),
                 short(delta.abs()),
+            );
+        }
+    }
+    if let Some(d) = deployed.filter(|d| !d.values.is_empty()) {
+        let _ = writeln!(out, "Deployed ({}):", load::shown(&d.file.path));
+        for v in &d.values {
+            let _ = writeln!(
+                out,
+                "  {}  {} → {}  (line {}, for {})",
+                v.name,
+                v.old,
+                v.new,
+                v.at.line,
+                machine.param(v.param).name
             );
         }
     }
@@ -439,9 +606,14 @@ fn human(
     );
     if result.status == Status::Repaired {
         match output {
-            Output::Write if written => {
-                let _ = writeln!(out, "wrote {shown}");
-            }
+            Output::Write if written => match deployed.filter(|d| !d.values.is_empty()) {
+                Some(d) => {
+                    let _ = writeln!(out, "wrote {} and {shown}", load::shown(&d.file.path));
+                }
+                None => {
+                    let _ = writeln!(out, "wrote {shown}");
+                }
+            },
             Output::Write => {}
             Output::Diff => {}
             Output::Report => {

@@ -175,19 +175,7 @@ pub fn replace_file(path: &Path, expected: &[u8], contents: &[u8]) -> io::Result
             "it is read-only; make it writable to let srtr change it",
         ));
     }
-    let unchanged = || -> io::Result<()> {
-        let mut now = Vec::new();
-        crate::source_file::open_regular(&target)?
-            .take(expected.len() as u64 + 1)
-            .read_to_end(&mut now)?;
-        if now == expected {
-            Ok(())
-        } else {
-            Err(io::Error::other(
-                "it changed since srtr read it; nothing was written (run the command again)",
-            ))
-        }
-    };
+    let unchanged = || holds(&target, expected);
     unchanged()?;
     if std::os::unix::fs::MetadataExt::nlink(&metadata) > 1 {
         let mut file = OpenOptions::new().write(true).open(&target)?;
@@ -197,6 +185,60 @@ pub fn replace_file(path: &Path, expected: &[u8], contents: &[u8]) -> io::Result
         return file.sync_all();
     }
     write_atomic_checked(&target, contents, &unchanged)
+}
+
+/// An error unless the file at `target` holds `expected`.
+fn holds(target: &Path, expected: &[u8]) -> io::Result<()> {
+    let mut now = Vec::new();
+    crate::source_file::open_regular(target)?
+        .take(expected.len() as u64 + 1)
+        .read_to_end(&mut now)?;
+    if now == expected {
+        Ok(())
+    } else {
+        Err(io::Error::other(
+            "it changed since srtr read it; nothing was written (run the command again)",
+        ))
+    }
+}
+
+/// One file for [`replace_files`]: what it held when read, and what it
+/// should hold.
+#[derive(Clone, Copy, Debug)]
+pub struct FileChange<'a> {
+    pub path: &'a Path,
+    pub expected: &'a [u8],
+    pub contents: &'a [u8],
+}
+
+/// Replaces every file of `changes` with [`replace_file`], in order, or
+/// none of them: each is first checked to hold what was read (and to be
+/// writable), so a file changed meanwhile stops the write before anything
+/// is written; and when a later file cannot be replaced after all, those
+/// already replaced get their old contents back (each only if it still
+/// holds what srtr wrote). The error names the file at fault.
+pub fn replace_files(changes: &[FileChange<'_>]) -> Result<(), (PathBuf, io::Error)> {
+    for change in changes {
+        let checked = resolve_link(change.path).and_then(|target| {
+            if fs::metadata(&target)?.permissions().readonly() {
+                return Err(io::Error::new(
+                    io::ErrorKind::PermissionDenied,
+                    "it is read-only; make it writable to let srtr change it",
+                ));
+            }
+            holds(&target, change.expected)
+        });
+        checked.map_err(|error| (change.path.to_owned(), error))?;
+    }
+    for (i, change) in changes.iter().enumerate() {
+        if let Err(error) = replace_file(change.path, change.expected, change.contents) {
+            for done in changes[..i].iter().rev() {
+                let _ = replace_file(done.path, done.contents, done.expected);
+            }
+            return Err((change.path.to_owned(), error));
+        }
+    }
+    Ok(())
 }
 
 /// Writes `contents` to `path` so that the file is, at every moment and
@@ -717,6 +759,42 @@ mod tests {
         replace_file(&path, b"the user's edit", b"repaired").expect("unchanged: replaced");
         assert_eq!(fs::read_to_string(&path).expect("reads"), "repaired");
         assert!(replace_file(&dir.path().join("missing.rsm"), b"", b"x").is_err());
+    }
+
+    #[test]
+    fn replace_files_writes_all_or_none() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let yaml = dir.path().join("attacker.yaml");
+        let rsm = dir.path().join("attacker.rsm");
+        fs::write(&yaml, "max_dist: 80.0").expect("writes");
+        fs::write(&rsm, "the user's edit").expect("writes");
+        let changes = [
+            FileChange {
+                path: &yaml,
+                expected: b"max_dist: 80.0",
+                contents: b"max_dist: 80.01",
+            },
+            FileChange {
+                path: &rsm,
+                expected: b"maxDist = 80",
+                contents: b"maxDist = 80.01",
+            },
+        ];
+        // The second file changed since it was read: neither is written,
+        // the first not even for a moment.
+        let (path, error) = replace_files(&changes).expect_err("refused");
+        assert_eq!(path, rsm);
+        assert!(
+            error
+                .to_string()
+                .starts_with("it changed since srtr read it")
+        );
+        assert_eq!(fs::read_to_string(&yaml).expect("reads"), "max_dist: 80.0");
+        assert_eq!(fs::read_to_string(&rsm).expect("reads"), "the user's edit");
+        fs::write(&rsm, "maxDist = 80").expect("writes");
+        replace_files(&changes).expect("both unchanged: replaced");
+        assert_eq!(fs::read_to_string(&yaml).expect("reads"), "max_dist: 80.01");
+        assert_eq!(fs::read_to_string(&rsm).expect("reads"), "maxDist = 80.01");
     }
 
     #[test]

@@ -12,6 +12,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::check::analyze;
+use crate::deploy;
 use crate::diagnostic::{Code, Diagnostic};
 use crate::project::Project;
 use crate::session::{Session, read_project};
@@ -30,6 +31,24 @@ pub struct ProjectCheck {
     pub diagnostics: Vec<Diagnostic>,
     /// The number of corrections evaluated.
     pub corrections: usize,
+    /// The ROS 2 parameters file of `[deploy]`, when the project has one,
+    /// with its own diagnostics; the drift at the machine's parameters is
+    /// in `machine_diagnostics`, and `[deploy]`'s problems in
+    /// `diagnostics` (SPEC §6.1).
+    pub deployed: Option<FileCheck>,
+    /// Diagnostics on the machine's text that the project causes
+    /// (`param-drift`), to report with the `.rsm`'s own.
+    pub machine_diagnostics: Vec<Diagnostic>,
+}
+
+/// A file other than `srtr.toml` and the `.rsm` that a project check
+/// reports on.
+#[derive(Debug)]
+pub struct FileCheck {
+    pub path: PathBuf,
+    /// Its text, which the spans point into.
+    pub source: String,
+    pub diagnostics: Vec<Diagnostic>,
 }
 
 /// Checks the project file at `path`: parses it, reads its machine and
@@ -44,6 +63,8 @@ pub fn check_project(path: &Path) -> ProjectCheck {
         machine: None,
         diagnostics: Vec::new(),
         corrections: 0,
+        deployed: None,
+        machine_diagnostics: Vec::new(),
     };
     let (source, project) = read_project(path);
     out.source = source;
@@ -59,7 +80,7 @@ pub fn check_project(path: &Path) -> ProjectCheck {
         }
     };
     out.machine = Some(project.machine.clone());
-    out.diagnostics = evaluate(project, &mut out.corrections);
+    evaluate(project, &mut out);
     out
 }
 
@@ -68,17 +89,18 @@ fn invalid(span: Span, message: impl Into<String>) -> Diagnostic {
 }
 
 /// The project's diagnostics against the machine it names, read from disk.
-fn evaluate(project: Project, evaluated: &mut usize) -> Vec<Diagnostic> {
+fn evaluate(project: Project, out: &mut ProjectCheck) {
     let source = match source_file::read_text(&project.machine, Kind::Machine) {
         Ok(text) => text,
         Err(error) => {
-            return vec![invalid(
+            out.diagnostics = vec![invalid(
                 project.machine_span,
                 format!(
                     "cannot read the machine `{}`: {error}",
                     project.machine.display()
                 ),
             )];
+            return;
         }
     };
     let analysis = analyze(&source);
@@ -94,8 +116,20 @@ fn evaluate(project: Project, evaluated: &mut usize) -> Vec<Diagnostic> {
     // The machine's errors are reported on the .rsm file; without a
     // runnable machine only the traces are checked.
     let machine = analysis.runnable();
-    let (mut diagnostics, count) = Session::open(project).diagnostics(machine);
-    *evaluated = count;
+    let session = Session::open(project);
+    let (mut diagnostics, count) = session.diagnostics(machine);
+    out.corrections = count;
+    if let (Some(project), Some(file)) = (session.project(), session.deployed()) {
+        let check = deploy::check(project, file, machine.map(|m| (m, source.as_str())));
+        diagnostics.extend(check.project);
+        diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
+        out.machine_diagnostics = check.machine;
+        out.deployed = Some(FileCheck {
+            path: file.path.clone(),
+            source: file.source.clone(),
+            diagnostics: check.file,
+        });
+    }
     if machine.is_none() {
         diagnostics.insert(
             0,
@@ -112,7 +146,7 @@ fn evaluate(project: Project, evaluated: &mut usize) -> Vec<Diagnostic> {
             ),
         );
     }
-    diagnostics
+    out.diagnostics = diagnostics;
 }
 
 #[cfg(test)]

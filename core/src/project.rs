@@ -1025,7 +1025,7 @@ corrections = [
         check_error(
             "machine = \"m.rsm\"\ntrace = {}\n",
             expect![[r#"
-                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`
+                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`, `deploy`
                   at `trace`
             "#]],
         );
