@@ -179,11 +179,10 @@ pub struct Drift {
     pub param: ParamId,
     /// The ROS name.
     pub name: String,
-    /// The value in the parameters file, and as written there.
+    /// The value in the parameters file.
     pub deployed: f64,
-    pub deployed_text: String,
-    /// The scalar in the parameters file.
-    pub deployed_span: Span,
+    /// The scalar it is written as there.
+    pub scalar: Scalar,
     /// The value in the `.rsm`.
     pub machine: f64,
     /// The parameter's initializer in the `.rsm`.
@@ -560,6 +559,27 @@ fn quoted(names: &[&str]) -> String {
     quoted.join(", ")
 }
 
+impl Drift {
+    /// The edit of the parameters file that ends the drift by taking the
+    /// machine's value, as a repair would write it; `None` when the scalar
+    /// cannot be rewritten in place.
+    pub fn file_edit(&self) -> Option<TextEdit> {
+        Some(TextEdit {
+            span: self.scalar.content?,
+            new_text: yaml_number(self.machine, &self.scalar),
+        })
+    }
+
+    /// The edit of the machine that ends the drift by taking the deployed
+    /// value.
+    pub fn machine_edit(&self) -> TextEdit {
+        TextEdit {
+            span: self.machine_span,
+            new_text: format_number(self.deployed),
+        }
+    }
+}
+
 impl Binding {
     /// The bound value of `param`, if it is bound.
     pub fn get(&self, param: ParamId) -> Option<&Bound> {
@@ -576,8 +596,7 @@ impl Binding {
                     param: b.param,
                     name: b.name.clone(),
                     deployed: b.value,
-                    deployed_text: b.scalar.value.clone(),
-                    deployed_span: b.scalar.span,
+                    scalar: b.scalar.clone(),
                     machine: param.value,
                     machine_span: param.value_span,
                 })
@@ -809,13 +828,13 @@ pub fn check(project: &Project, file: &ParamsFile, machine: Option<(&Machine, &s
     for drift in binding.drifts(machine) {
         let param = &machine.params[drift.param.index()].name;
         let ours = format_number(drift.machine);
-        let theirs = &drift.deployed_text;
+        let theirs = &drift.scalar.value;
         let at_machine = machine_index.line_col(machine_source, drift.machine_span.start);
-        let at_file = file_index.line_col(&file.source, drift.deployed_span.start);
+        let at_file = file_index.line_col(&file.source, drift.scalar.span.start);
         out.file.push(
             Diagnostic::error(
                 Code::ParamDrift,
-                drift.deployed_span,
+                drift.scalar.span,
                 format!(
                     "deployed `{}` is {theirs}, but `{param}` is {ours} in {machine_name}:{}:{}",
                     drift.name, at_machine.line, at_machine.column

@@ -7,11 +7,13 @@
 //! clones) under the read lock and drops the lock before doing any work.
 //! Nothing here is held across an `.await`.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
 use srtr_core::check::{Analysis, analyze};
+use srtr_core::deploy::{self, ParamsFile};
 use srtr_core::ide::moment::{self, Moment, NoMoment};
 use srtr_core::machine::Machine;
 use srtr_core::project::{self, Project, ProjectError, RepairSettings};
@@ -42,6 +44,8 @@ pub struct ProjectEntry {
     pub version: Option<i32>,
     /// The project's machine, canonical, when the file parses.
     pub machine: Option<PathBuf>,
+    /// The ROS 2 parameters file of its `[deploy]`, canonical, if any.
+    pub deployed: Option<PathBuf>,
     /// Every file the project reads (its machine and traces), each as the
     /// project names it and canonical.
     reads: Vec<(PathBuf, PathBuf)>,
@@ -69,12 +73,19 @@ impl ProjectEntry {
         let project = loaded.as_ref().ok().and_then(Session::project);
         let reads = project
             .into_iter()
-            .flat_map(|p| std::iter::once(&p.machine).chain(p.traces.iter().map(|t| &t.path)))
+            .flat_map(|p| {
+                std::iter::once(&p.machine)
+                    .chain(p.traces.iter().map(|t| &t.path))
+                    .chain(p.deploy.iter().map(|d| &d.file))
+            })
             .map(|path| (path.clone(), canonical(path)))
             .collect();
         ProjectEntry {
             path: path.to_owned(),
             machine: project.map(|p| canonical(&p.machine)),
+            deployed: project
+                .and_then(|p| p.deploy.as_ref())
+                .map(|d| canonical(&d.file)),
             reads,
             loaded,
             source,
@@ -94,6 +105,22 @@ impl ProjectEntry {
     /// Whether the project's machine is the file at `machine` (canonical).
     pub fn is_for(&self, machine: &Path) -> bool {
         self.machine.as_deref() == Some(machine)
+    }
+
+    /// Whether `[deploy]` binds the project to the file at `path`
+    /// (canonical).
+    pub fn deploys_to(&self, path: &Path) -> bool {
+        self.deployed.as_deref() == Some(path)
+    }
+
+    /// The parameters file as the editor has it (`open`, the document at
+    /// its path, if any) or as the session read it.
+    pub fn params_file(&self, open: Option<&Document>) -> Option<Cow<'_, ParamsFile>> {
+        let read = self.session()?.deployed()?;
+        Some(match open {
+            Some(doc) => Cow::Owned(ParamsFile::parse(&read.path, doc.text.clone())),
+            None => Cow::Borrowed(read),
+        })
     }
 
     /// Whether the project reads `path` (a trace, or its machine), given
@@ -127,6 +154,9 @@ pub struct World {
     pub project_publishes: HashMap<PathBuf, u64>,
     /// Set by `shutdown`: no more requests to the client.
     pub shutting_down: bool,
+    /// For each project, the parameters file whose diagnostics were last
+    /// published, to clear them when `[deploy]` names another.
+    pub deployed_published: HashMap<PathBuf, Uri>,
 }
 
 /// The editor's repair settings from `{ penalty, cost, timeoutMs }`
@@ -174,6 +204,21 @@ pub struct MachineSnapshot {
     /// is dropped: it reads the trace) and shared by every handler of the
     /// request.
     pub moment: OnceLock<Result<Moment, NoMoment>>,
+    /// The project's parameters file when the editor has it open.
+    pub deployed_doc: Option<Arc<Document>>,
+    /// The deployed parameters checked against this machine, on first use.
+    pub deploy: OnceLock<Option<Box<DeployCheck>>>,
+}
+
+/// The deployed parameters of a project checked against a machine, with
+/// the texts their spans point into.
+#[derive(Clone, Debug)]
+pub struct DeployCheck {
+    pub check: deploy::Check,
+    /// The parameters file as checked (the editor's text, if open).
+    pub file: ParamsFile,
+    /// The document of the parameters file, if open (for its version).
+    pub version: Option<i32>,
 }
 
 /// A project file with the machine it names.
@@ -186,6 +231,9 @@ pub struct ProjectSnapshot {
     /// The machine: the editor's, else the file's, read on first use, off
     /// the lock.
     machine: OnceLock<Option<ProjectMachine>>,
+    /// The project's parameters file when the editor has it open.
+    pub deployed_doc: Option<Arc<Document>>,
+    deploy: OnceLock<Option<Box<DeployCheck>>>,
 }
 
 /// The machine a project names, analysed, as a project snapshot has it.
@@ -194,6 +242,31 @@ pub struct ProjectMachine {
     pub analysis: Arc<Analysis>,
     /// `None` when the machine has errors.
     repairability: Option<Arc<Repairabilities>>,
+    source: MachineSource,
+}
+
+/// The text a [`ProjectMachine`] was analysed from.
+#[derive(Clone, Debug)]
+enum MachineSource {
+    Open(Arc<Document>),
+    Read(Arc<String>),
+}
+
+impl ProjectMachine {
+    /// The URI of the editor's document, when the machine is open.
+    pub fn uri(&self) -> Option<Uri> {
+        match &self.source {
+            MachineSource::Open(doc) => Some(doc.uri.clone()),
+            MachineSource::Read(_) => None,
+        }
+    }
+
+    pub fn text(&self) -> &str {
+        match &self.source {
+            MachineSource::Open(doc) => &doc.text,
+            MachineSource::Read(text) => text,
+        }
+    }
 }
 
 /// What a request works on, taken from the world under the read lock:
@@ -255,12 +328,15 @@ impl World {
         let selection = project
             .as_ref()
             .and_then(|p| self.selections.get(&p.path).cloned());
+        let deployed_doc = project.as_ref().and_then(|p| self.deployed_doc(p));
         Some(MachineSnapshot {
             doc,
             project,
             selection,
             editor_repair: self.editor_repair,
             moment: OnceLock::new(),
+            deployed_doc,
+            deploy: OnceLock::new(),
         })
     }
 
@@ -275,14 +351,30 @@ impl World {
             Some(ProjectMachine {
                 analysis: syntax.analysis.clone(),
                 repairability: syntax.repairability.clone(),
+                source: MachineSource::Open(doc.clone()),
             })
         });
         Some(ProjectSnapshot {
             selection: self.selections.get(path).cloned(),
+            deployed_doc: self.deployed_doc(&entry),
             entry,
             open_machine,
             machine: OnceLock::new(),
+            deploy: OnceLock::new(),
         })
+    }
+
+    /// The open document of `entry`'s parameters file, if any.
+    fn deployed_doc(&self, entry: &ProjectEntry) -> Option<Arc<Document>> {
+        self.document_at(entry.deployed.as_deref()?)
+    }
+
+    /// The project that deploys to the file at `canonical`, if one does.
+    pub fn project_deploying_to(&self, canonical: &Path) -> Option<Arc<ProjectEntry>> {
+        self.projects
+            .values()
+            .find(|p| p.deploys_to(canonical))
+            .cloned()
     }
 
     /// The open document at `canonical` (a path with links resolved), if
@@ -378,6 +470,7 @@ impl ProjectSnapshot {
                 Some(ProjectMachine {
                     analysis,
                     repairability,
+                    source: MachineSource::Read(Arc::new(text)),
                 })
             })
             .as_ref()
@@ -389,6 +482,72 @@ impl ProjectSnapshot {
             machine.analysis.runnable()?,
             machine.repairability.as_deref()?,
         ))
+    }
+
+    /// The deployed parameters checked against the machine (the file
+    /// alone while the machine has errors), once. Blocking: it may read
+    /// the machine.
+    pub fn deploy(&self) -> Option<&DeployCheck> {
+        self.deploy
+            .get_or_init(|| {
+                let machine = self.machine();
+                let runnable = machine.and_then(|m| Some((m.analysis.runnable()?, m.text())));
+                deploy_check(&self.entry, self.deployed_doc.as_deref(), runnable)
+            })
+            .as_deref()
+    }
+}
+
+impl MachineSnapshot {
+    /// The deployed parameters checked against this version of the
+    /// machine, once.
+    pub fn deploy(&self) -> Option<&DeployCheck> {
+        self.deploy
+            .get_or_init(|| {
+                let project = self.project.as_ref()?;
+                let machine = self.analysis().and_then(Analysis::runnable)?;
+                deploy_check(
+                    project,
+                    self.deployed_doc.as_deref(),
+                    Some((machine, &self.doc.text)),
+                )
+            })
+            .as_deref()
+    }
+}
+
+/// `entry`'s deployed parameters, as the editor has the file, checked
+/// against `machine` and its text.
+fn deploy_check(
+    entry: &ProjectEntry,
+    open: Option<&Document>,
+    machine: Option<(&Machine, &str)>,
+) -> Option<Box<DeployCheck>> {
+    let project = entry.project()?;
+    let file = entry.params_file(open)?;
+    Some(Box::new(DeployCheck {
+        check: deploy::check(project, &file, machine),
+        version: open.map(|d| d.version),
+        file: file.into_owned(),
+    }))
+}
+
+/// A parameters file open in the editor, with the project it belongs to.
+#[derive(Clone, Debug)]
+pub struct DeployedSnapshot {
+    pub doc: Arc<Document>,
+    pub project: ProjectSnapshot,
+}
+
+impl Snapshot for DeployedSnapshot {
+    fn take(world: &World, uri: &Uri) -> Option<Self> {
+        let doc = world.document(uri)?;
+        if doc.kind != Kind::Other {
+            return None;
+        }
+        let entry = world.project_deploying_to(doc.canonical.as_deref()?)?;
+        let project = world.project_snapshot(&entry.path)?;
+        Some(DeployedSnapshot { doc, project })
     }
 }
 

@@ -33,6 +33,10 @@ export function createClient(
             { scheme: "untitled", language: "rsm" },
             // The project file, whatever language another extension gives it.
             { scheme: "file", pattern: "**/srtr.toml" },
+            // ROS 2 parameters files: the server shows drift against the
+            // machine on the one a project's `[deploy]` names (SPEC §6.1)
+            // and leaves every other YAML file alone.
+            { scheme: "file", language: "yaml" },
         ],
         // Read by the server at start; `synchronize.configurationSection`
         // sends `settings.srtr.*` again on every change
@@ -40,7 +44,9 @@ export function createClient(
         initializationOptions: { repair: config.repair },
         synchronize: {
             configurationSection: SECTION,
-            fileEvents: vscode.workspace.createFileSystemWatcher("**/{srtr.toml,*.jsonl,*.ndjson,*.mcap}"),
+            fileEvents: vscode.workspace.createFileSystemWatcher(
+                "**/{srtr.toml,*.jsonl,*.ndjson,*.mcap,*.yaml,*.yml}",
+            ),
         },
         outputChannel,
         traceOutputChannel: outputChannel,

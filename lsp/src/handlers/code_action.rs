@@ -1,6 +1,9 @@
 //! `textDocument/codeAction` and `codeAction/resolve`: quick fixes from the
-//! diagnostics' fixes, "Repair parameters from N corrections", and "Add
-//! correction at t=T: expect S" at the selected timestep.
+//! diagnostics' fixes, "Repair parameters from N corrections", "Add
+//! correction at t=T: expect S" at the selected timestep, and for drift
+//! between the machine and its deployed parameters (SPEC §6.1), on either
+//! file, "Use the .rsm value (X) in FILE" and "Use the deployed value (Y)
+//! in FILE".
 //!
 //! The repair runs the solver, so the action carries only `data`; the
 //! server computes its edit with [`super::command::repair::edit`] in `spawn_blocking`, when
@@ -8,12 +11,13 @@
 
 use serde::{Deserialize, Serialize};
 use srtr_core::project_edit::with_correction;
+use srtr_core::span::Span;
 use tower_lsp_server::ls_types::{CodeAction, CodeActionKind, CodeActionOrCommand, Range, Uri};
 
 use super::formatting::minimal_edit_of;
 use crate::position::LineIndex;
 use crate::to_proto::{self, Text, workspace_edit};
-use crate::world::MachineSnapshot;
+use crate::world::{DeployCheck, DeployedSnapshot, MachineSnapshot};
 
 pub const REPAIR_KIND: &str = "refactor.rewrite.repair";
 
@@ -51,6 +55,28 @@ pub fn actions(snapshot: &MachineSnapshot, range: Range) -> Vec<CodeActionOrComm
             is_preferred: Some(true),
             ..CodeAction::default()
         }));
+    }
+    if let Some(deploy) = snapshot.deploy() {
+        let yaml_uri = snapshot
+            .deployed_doc
+            .as_ref()
+            .map(|d| d.uri.clone())
+            .or_else(|| Uri::from_file_path(&deploy.file.path));
+        if let Some(yaml_uri) = yaml_uri {
+            let index = LineIndex::new(&deploy.file.source);
+            let sides = Sides {
+                machine: (&doc.uri, text),
+                yaml: (
+                    &yaml_uri,
+                    Text {
+                        text: &deploy.file.source,
+                        index: &index,
+                    },
+                ),
+                here: Here::Machine,
+            };
+            out.extend(drift_fixes(deploy, span, &sides));
+        }
     }
     let Some((machine, _)) = snapshot.runnable() else {
         return out;
@@ -111,6 +137,122 @@ pub fn actions(snapshot: &MachineSnapshot, range: Range) -> Vec<CodeActionOrComm
                 }));
             }
         }
+    }
+    out
+}
+
+/// The quick fixes for the drift under `range` of a parameters file.
+pub fn deployed(snapshot: &DeployedSnapshot, range: Range) -> Vec<CodeActionOrCommand> {
+    let doc = &snapshot.doc;
+    let Some(deploy) = snapshot.project.deploy() else {
+        return Vec::new();
+    };
+    let Some(machine) = snapshot.project.machine() else {
+        return Vec::new();
+    };
+    let machine_uri = machine.uri().or_else(|| {
+        let project = snapshot.project.entry.project()?;
+        Uri::from_file_path(&project.machine)
+    });
+    let Some(machine_uri) = machine_uri else {
+        return Vec::new();
+    };
+    let machine_index = LineIndex::new(machine.text());
+    let sides = Sides {
+        machine: (
+            &machine_uri,
+            Text {
+                text: machine.text(),
+                index: &machine_index,
+            },
+        ),
+        yaml: (
+            &doc.uri,
+            Text {
+                text: &doc.text,
+                index: &doc.index,
+            },
+        ),
+        here: Here::Yaml,
+    };
+    let span = doc.index.span(&doc.text, range);
+    drift_fixes(deploy, span, &sides)
+}
+
+/// Which file a request is on.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Here {
+    Machine,
+    Yaml,
+}
+
+/// The two files a drift is between, each with its URI and text, and the
+/// one the request is on.
+struct Sides<'a> {
+    machine: (&'a Uri, Text<'a>),
+    yaml: (&'a Uri, Text<'a>),
+    here: Here,
+}
+
+/// For each drift whose place in the file of the request meets `span`:
+/// one action taking the machine's value into the parameters file, one
+/// taking the deployed value into the machine.
+fn drift_fixes(deploy: &DeployCheck, span: Span, sides: &Sides<'_>) -> Vec<CodeActionOrCommand> {
+    let name = |uri: &Uri| {
+        let path = uri.as_str().split(['?', '#']).next().unwrap_or("");
+        path.rsplit('/').next().unwrap_or(path).to_owned()
+    };
+    let (machine_uri, machine_text) = sides.machine;
+    let (yaml_uri, yaml_text) = sides.yaml;
+    let mut out = Vec::new();
+    for drift in &deploy.check.drifts {
+        let (here, diagnostics, uri, text) = match sides.here {
+            Here::Machine => (
+                drift.machine_span,
+                &deploy.check.machine,
+                machine_uri,
+                machine_text,
+            ),
+            Here::Yaml => (drift.scalar.span, &deploy.check.file, yaml_uri, yaml_text),
+        };
+        if here.end < span.start || here.start > span.end {
+            continue;
+        }
+        let diagnostic = diagnostics
+            .iter()
+            .find(|d| d.span == here)
+            .map(|d| vec![to_proto::diagnostic(uri, text, d)]);
+        if let Some(edit) = drift.file_edit() {
+            out.push(CodeActionOrCommand::CodeAction(CodeAction {
+                title: format!(
+                    "Use the .rsm value ({}) in {}",
+                    edit.new_text,
+                    name(yaml_uri)
+                ),
+                kind: Some(CodeActionKind::QUICKFIX),
+                diagnostics: diagnostic.clone(),
+                edit: Some(workspace_edit(
+                    yaml_uri.clone(),
+                    vec![yaml_text.edit(&edit)],
+                )),
+                ..CodeAction::default()
+            }));
+        }
+        let edit = drift.machine_edit();
+        out.push(CodeActionOrCommand::CodeAction(CodeAction {
+            title: format!(
+                "Use the deployed value ({}) in {}",
+                edit.new_text,
+                name(machine_uri)
+            ),
+            kind: Some(CodeActionKind::QUICKFIX),
+            diagnostics: diagnostic,
+            edit: Some(workspace_edit(
+                machine_uri.clone(),
+                vec![machine_text.edit(&edit)],
+            )),
+            ..CodeAction::default()
+        }));
     }
     out
 }

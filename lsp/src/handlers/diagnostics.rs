@@ -1,17 +1,19 @@
-//! The diagnostics to publish: a machine's as `srtr check` gives them, and a
+//! The diagnostics to publish: a machine's as `srtr check` gives them, a
 //! project file's (its own problems and the violated corrections, evaluated
-//! against the machine as the editor has it).
+//! against the machine as the editor has it), and those of the ROS 2
+//! parameters file a project deploys to (SPEC §6.1), open or not. Drift
+//! between that file and the machine shows on both.
 
 use srtr_core::diagnostic::{Code, Diagnostic as CoreDiagnostic};
 use srtr_core::span::Span;
 use tower_lsp_server::ls_types::{Diagnostic, Uri};
 
-use crate::document::Document;
 use crate::position::LineIndex;
 use crate::to_proto::{self, Text};
-use crate::world::ProjectSnapshot;
+use crate::world::{MachineSnapshot, ProjectSnapshot};
 
-pub fn machine(doc: &Document) -> Vec<Diagnostic> {
+pub fn machine(snapshot: &MachineSnapshot) -> Vec<Diagnostic> {
+    let doc = &snapshot.doc;
     let Some(syntax) = &doc.machine else {
         return Vec::new();
     };
@@ -19,12 +21,31 @@ pub fn machine(doc: &Document) -> Vec<Diagnostic> {
         text: &doc.text,
         index: &doc.index,
     };
-    syntax
-        .analysis
-        .diagnostics
-        .iter()
+    let drift = snapshot.deploy().map_or(&[][..], |d| &d.check.machine[..]);
+    let mut all: Vec<&CoreDiagnostic> = syntax.analysis.diagnostics.iter().chain(drift).collect();
+    all.sort_by_key(|d| (d.span.start, d.span.end));
+    all.into_iter()
         .map(|d| to_proto::diagnostic(&doc.uri, text, d))
         .collect()
+}
+
+/// The diagnostics of the parameters file the project deploys to: its URI,
+/// them, and the version of its open document.
+pub fn deployed(snapshot: &ProjectSnapshot) -> Option<(Uri, Vec<Diagnostic>, Option<i32>)> {
+    let deploy = snapshot.deploy()?;
+    let uri = Uri::from_file_path(&deploy.file.path)?;
+    let index = LineIndex::new(&deploy.file.source);
+    let text = Text {
+        text: &deploy.file.source,
+        index: &index,
+    };
+    let diagnostics = deploy
+        .check
+        .file
+        .iter()
+        .map(|d| to_proto::diagnostic(&uri, text, d))
+        .collect();
+    Some((uri, diagnostics, deploy.version))
 }
 
 pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
@@ -48,6 +69,10 @@ pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
         Ok(session) => {
             let machine = snapshot.machine().and_then(|m| m.analysis.runnable());
             let mut out = session.diagnostics(machine).0;
+            if let Some(deploy) = snapshot.deploy() {
+                out.extend(deploy.check.project.iter().cloned());
+                out.sort_by_key(|d| (d.span.start, d.span.end));
+            }
             if snapshot.machine().is_none()
                 && let Some(project) = session.project()
             {

@@ -207,6 +207,9 @@ impl LanguageServer for Server {
             "**/*.ndjson",
             "**/*.mcap",
             "**/*.rsm",
+            // ROS 2 parameters files of `[deploy]`.
+            "**/*.yaml",
+            "**/*.yml",
         ]
         .iter()
         .map(|glob| FileSystemWatcher {
@@ -261,6 +264,7 @@ impl LanguageServer for Server {
                 }
             }
             (Kind::Project, Some(path)) => self.project_edited(path).await,
+            (Kind::Other, _) => self.other_edited(&doc).await,
             _ => {}
         }
     }
@@ -303,6 +307,7 @@ impl LanguageServer for Server {
                 }
             }
             (Kind::Project, Some(path)) => self.project_edited(path).await,
+            (Kind::Other, _) => self.other_edited(&doc).await,
             _ => {}
         }
     }
@@ -335,6 +340,7 @@ impl LanguageServer for Server {
             }
             // Back to the file on disk.
             (Kind::Project, Some(path)) => self.project_edited(path).await,
+            (Kind::Other, _) => self.other_edited(&doc).await,
             _ => {}
         }
     }
@@ -349,18 +355,20 @@ impl LanguageServer for Server {
                 .file_name()
                 .is_some_and(|n| n == srtr_core::project::FILE_NAME);
             let canonical = crate::paths::canonical(&path);
-            let projects: Vec<PathBuf> = self.read(|w| {
+            let projects: Vec<(PathBuf, bool)> = self.read(|w| {
                 w.projects
                     .values()
                     .filter(|p| p.path == path || p.reads(&path, &canonical))
-                    .map(|p| p.path.clone())
+                    .map(|p| (p.path.clone(), p.deploys_to(&canonical)))
                     .collect()
             });
-            if is_project && !projects.contains(&path) {
+            if is_project && !projects.iter().any(|(p, _)| *p == path) {
                 affected.push((path.clone(), false));
             }
-            for project in projects {
-                let traces_changed = project != path;
+            // A new session re-reads the parameters file: only a trace
+            // needs its reader opened afresh.
+            for (project, deployed) in projects {
+                let traces_changed = project != path && !deployed;
                 affected.push((project, traces_changed));
             }
         }
@@ -446,6 +454,19 @@ impl LanguageServer for Server {
 
     async fn code_action(&self, params: CodeActionParams) -> Result<Option<CodeActionResponse>> {
         let range = params.range;
+        let uri = &params.text_document.uri;
+        if self.read(|w| w.document(uri).is_some_and(|d| d.kind == Kind::Other)) {
+            // A parameters file: the quick fixes for its drift.
+            return self
+                .request(
+                    "codeAction",
+                    uri,
+                    move |snapshot: crate::world::DeployedSnapshot| {
+                        Ok(Some(handlers::code_action::deployed(&snapshot, range)))
+                    },
+                )
+                .await;
+        }
         let Some((mut actions, snapshot)) = self
             .request(
                 "codeAction",

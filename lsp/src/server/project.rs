@@ -8,6 +8,7 @@ use std::sync::Arc;
 use tower_lsp_server::ls_types::Uri;
 
 use super::Server;
+use crate::document::Document;
 use crate::handlers;
 use crate::world::ProjectEntry;
 
@@ -78,15 +79,16 @@ impl Server {
     }
 
     pub(super) async fn publish_machine(&self, uri: &Uri) {
-        let Some(doc) = self.document(uri) else {
+        let Some(snapshot) = self.machine(uri) else {
             return;
         };
+        let version = snapshot.doc.version;
         if let Ok(diagnostics) = self
-            .guarded("diagnostics", || handlers::diagnostics::machine(&doc))
+            .guarded("diagnostics", || handlers::diagnostics::machine(&snapshot))
             .await
         {
             self.client
-                .publish_diagnostics(uri.clone(), diagnostics, Some(doc.version))
+                .publish_diagnostics(uri.clone(), diagnostics, Some(version))
                 .await;
         }
     }
@@ -106,9 +108,12 @@ impl Server {
         // The version the entry was read from, not the document's newest.
         let version = snapshot.entry.version;
         let for_uri = uri.clone();
-        if let Ok(diagnostics) = self
+        if let Ok((diagnostics, deployed)) = self
             .blocking("diagnostics", move || {
-                handlers::diagnostics::project(&for_uri, &snapshot)
+                (
+                    handlers::diagnostics::project(&for_uri, &snapshot),
+                    handlers::diagnostics::deployed(&snapshot),
+                )
             })
             .await
             && self.read(|w| w.project_publishes.get(path) == Some(&publish))
@@ -116,6 +121,21 @@ impl Server {
             self.client
                 .publish_diagnostics(uri, diagnostics, version)
                 .await;
+            // The parameters file's, open or not; a file the project no
+            // longer deploys to is cleared.
+            let new = deployed.as_ref().map(|(uri, ..)| uri.clone());
+            let old = self.write(|w| match &new {
+                Some(uri) => w.deployed_published.insert(path.to_owned(), uri.clone()),
+                None => w.deployed_published.remove(path),
+            });
+            if let Some(old) = old.filter(|old| Some(old) != new.as_ref()) {
+                self.client.publish_diagnostics(old, Vec::new(), None).await;
+            }
+            if let Some((uri, diagnostics, version)) = deployed {
+                self.client
+                    .publish_diagnostics(uri, diagnostics, version)
+                    .await;
+            }
         }
     }
 
@@ -150,6 +170,37 @@ impl Server {
     /// diagnostics depend on the machine's text alone).
     pub(super) async fn project_changed(&self, path: &Path) {
         self.publish_project(path).await;
+        // Drift with the deployed parameters shows on the machine too.
+        let machine = self.read(|w| {
+            let machine = w.projects.get(path)?.machine.clone()?;
+            Some(w.document_at(&machine)?.uri.clone())
+        });
+        if let Some(uri) = machine {
+            self.publish_machine(&uri).await;
+        }
         self.refresh().await;
+    }
+
+    /// A document the server does not analyse was opened, edited or
+    /// closed: when it is a project's parameters file, what depends on it.
+    pub(super) async fn other_edited(&self, doc: &Document) {
+        if let Some(canonical) = &doc.canonical {
+            self.deployed_edited(canonical).await;
+        }
+    }
+
+    /// The parameters file at `canonical` changed in the editor: what
+    /// depends on it in the projects that deploy to it.
+    async fn deployed_edited(&self, canonical: &Path) {
+        let projects: Vec<PathBuf> = self.read(|w| {
+            w.projects
+                .values()
+                .filter(|p| p.deploys_to(canonical))
+                .map(|p| p.path.clone())
+                .collect()
+        });
+        for project in projects {
+            self.project_changed(&project).await;
+        }
     }
 }

@@ -269,16 +269,24 @@ pub fn full_capabilities() -> Value {
 
 /// A copy of `samples/fig3` in a temporary directory, so tests may write.
 pub fn fig3_copy() -> (tempfile::TempDir, PathBuf) {
+    copy_of("samples/fig3")
+}
+
+/// A copy of the repository's folder `relative` in a temporary directory,
+/// under its last name.
+pub fn copy_of(relative: &str) -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().expect("a temporary directory");
-    let root = dir.path().canonicalize().expect("canonical").join("fig3");
+    let from = Path::new(relative);
+    let name = from.file_name().expect("a folder name");
+    let root = dir.path().canonicalize().expect("canonical").join(name);
     // This file serves the lsp crate's tests and the root package's.
     let manifest = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let sample = if manifest.join("samples").is_dir() {
-        manifest.join("samples/fig3")
+    let source = if manifest.join("samples").is_dir() {
+        manifest.join(from)
     } else {
-        manifest.join("../samples/fig3")
+        manifest.join("..").join(from)
     };
-    copy_dir(&sample, &root);
+    copy_dir(&source, &root);
     (dir, root)
 }
 

@@ -132,6 +132,8 @@ mod tests {
             selection: None,
             editor_repair: Default::default(),
             moment: Default::default(),
+            deployed_doc: None,
+            deploy: Default::default(),
         }
     }
 
