@@ -120,7 +120,7 @@ pub struct ParamsFile {
 impl ParamsFile {
     /// Reads and parses the file at `path`.
     pub fn read(path: &Path) -> ParamsFile {
-        match crate::source_file::read_text(path, crate::source_file::Kind::Project) {
+        match crate::source_file::read_text(path, crate::source_file::Kind::Parameters) {
             Ok(text) => ParamsFile::parse(path, text),
             Err(error) => ParamsFile {
                 path: path.to_owned(),

@@ -4,7 +4,8 @@
 //! what it names, and that is what must be a regular file.
 //!
 //! The caps (documented in `docs/architecture.md`, "Reading files"):
-//! a machine 16 MiB, a project file 4 MiB, one JSON Lines element 16 MiB.
+//! a machine 16 MiB, a project file or a ROS 2 parameters file 4 MiB, one
+//! JSON Lines element 16 MiB.
 //! Traces themselves have no cap: they are opened for random access and
 //! never read whole by the commands and the server.
 //!
@@ -24,6 +25,8 @@ pub enum Kind {
     Machine,
     /// A `srtr.toml`.
     Project,
+    /// A ROS 2 parameters file of `[deploy]`: the project file's cap.
+    Parameters,
 }
 
 impl Kind {
@@ -31,7 +34,7 @@ impl Kind {
     pub fn cap(self) -> u64 {
         match self {
             Kind::Machine => MACHINE_CAP,
-            Kind::Project => PROJECT_CAP,
+            Kind::Project | Kind::Parameters => PROJECT_CAP,
         }
     }
 
@@ -39,6 +42,7 @@ impl Kind {
         match self {
             Kind::Machine => "a machine",
             Kind::Project => "a project file",
+            Kind::Parameters => "a parameters file",
         }
     }
 }

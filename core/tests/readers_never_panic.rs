@@ -1,4 +1,5 @@
-//! The readers of untrusted input — JSON Lines traces and project files —
+//! The readers of untrusted input — JSON Lines traces, project files and
+//! the ROS 2 parameters files of `[deploy]` —
 //! end in a value or an error for any input, never a panic (the in-tree
 //! counterpart of the cargo-fuzz targets in `fuzz/`). MCAP has its own
 //! property tests in `core/src/trace/mcap.rs`.
@@ -9,6 +10,34 @@ use proptest::prelude::*;
 
 const TRACE: &str = include_str!("../../samples/fig3/traces/run1.jsonl");
 const PROJECT: &str = include_str!("../../samples/fig3/srtr.toml");
+const DEPLOY_PROJECT: &str = include_str!("../../tests/fixtures/deploy/srtr.toml");
+const PARAMETERS: &str = include_str!("../../tests/fixtures/deploy/config/attacker.yaml");
+const MACHINE: &str = include_str!("../../tests/fixtures/deploy/attacker.rsm");
+
+/// The parameters file `text` bound to the fixture's machine and checked:
+/// every span on a character boundary of its text, every rewrite applied.
+fn bind_and_rewrite(text: &str) -> Result<(), TestCaseError> {
+    let project = srtr_core::project::parse(Path::new("srtr.toml"), DEPLOY_PROJECT)
+        .expect("the fixture parses");
+    let machine = srtr_core::analyze(MACHINE).machine.expect("a machine");
+    let file =
+        srtr_core::deploy::ParamsFile::parse(Path::new("config/attacker.yaml"), text.to_owned());
+    let check = srtr_core::deploy::check(&project, &file, Some((&machine, MACHINE)));
+    for d in &check.file {
+        prop_assert!(text.get(d.span.range()).is_some(), "{d:?}");
+    }
+    if let Ok(binding) = srtr_core::deploy::bind(&project, &machine, &file) {
+        let values: Vec<_> = binding
+            .bound
+            .iter()
+            .map(|b| (b.param, b.value + 1.5))
+            .collect();
+        if let Ok(edits) = binding.edits(&file, &values) {
+            let _ = srtr_core::edit::apply(text, &edits);
+        }
+    }
+    Ok(())
+}
 
 /// A valid text with a few bytes replaced, inserted or cut off.
 fn mutated(base: &'static str) -> impl Strategy<Value = String> {
@@ -44,6 +73,19 @@ proptest! {
     #[test]
     fn jsonl_of_random_text_never_panics(text in "\\PC{0,200}") {
         let _ = srtr_core::trace::parse_jsonl(Path::new("random.jsonl"), &text);
+    }
+
+    #[test]
+    fn parameter_files_never_panic(text in mutated(PARAMETERS)) {
+        bind_and_rewrite(&text)?;
+    }
+
+    #[test]
+    fn yaml_of_random_text_never_panics(text in "\\PC{0,200}") {
+        if let Err(error) = srtr_core::yaml::parse(&text) {
+            prop_assert!(text.get(error.span.range()).is_some(), "{error:?}");
+        }
+        bind_and_rewrite(&text)?;
     }
 
     #[test]
