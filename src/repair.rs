@@ -173,7 +173,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
         // alone goes on, with a warning.
         Err(errors) if args.output != Output::Report => {
             for error in &errors {
-                eprintln!("error: {}", render::printable(&error.to_string()));
+                eprintln!("error: {}", render::printable(&deploy_error(error)));
             }
             eprintln!(
                 "error: [deploy] of srtr.toml: the parameters file cannot be rewritten with the machine; nothing written"
@@ -182,7 +182,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
         }
         Err(errors) => {
             for error in &errors {
-                eprintln!("warning: {}", render::printable(&error.to_string()));
+                eprintln!("warning: {}", render::printable(&deploy_error(error)));
             }
             None
         }
@@ -389,6 +389,20 @@ struct DeployedValue {
     old: String,
     new: String,
     at: LineCol,
+}
+
+/// `error` with its file as the user should see it.
+fn deploy_error(error: &DeployError) -> String {
+    match error.line_col {
+        Some(at) => format!(
+            "{}:{}:{}: {}",
+            load::shown(&error.path),
+            at.line,
+            at.column,
+            error.message
+        ),
+        None => format!("{}: {}", load::shown(&error.path), error.message),
+    }
 }
 
 /// The parameters file rewritten with `new_values`, when the project has
