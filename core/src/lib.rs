@@ -19,6 +19,7 @@
 
 pub mod builtins;
 pub mod check;
+pub mod deploy;
 pub mod diagnostic;
 pub mod edit;
 pub mod eval;
@@ -38,5 +39,6 @@ pub mod span;
 pub mod syntax;
 pub mod trace;
 pub mod types;
+pub mod yaml;
 
 pub use check::{Analysis, analyze};

@@ -45,6 +45,9 @@ pub struct Project {
     pub traces: Vec<TraceRef>,
     /// In source order; no two name the same trace and `t`.
     pub corrections: Vec<Correction>,
+    /// `[deploy]`: the ROS 2 parameters file the machine's parameters are
+    /// bound to (SPEC §6.1).
+    pub deploy: Option<crate::deploy::Deploy>,
 }
 
 /// `[repair]`: what the file sets; the rest takes [`Options::default`].
@@ -336,10 +339,13 @@ pub enum Timestep {
     NoTick(String),
 }
 
-const TOP_KEYS: [&str; 4] = ["machine", "repair", "traces", "corrections"];
+const TOP_KEYS: [&str; 5] = ["machine", "repair", "traces", "corrections", "deploy"];
 const REPAIR_KEYS: [&str; 3] = ["penalty", "cost", "timeout_ms"];
 const TRACE_KEYS: [&str; 2] = ["path", "topic"];
 const CORRECTION_KEYS: [&str; 5] = ["trace", "t", "time", "expect", "note"];
+
+/// `[deploy]`, read with this file's [`Reader`].
+mod deploy_section;
 
 type Key<'i> = Spanned<Cow<'i, str>>;
 type Value<'i> = Spanned<DeValue<'i>>;
@@ -387,6 +393,7 @@ impl<'a> Reader<'a> {
         let mut repair = RepairSettings::default();
         let mut traces = Vec::new();
         let mut corrections = None;
+        let mut deploy = None;
         for (key, value) in in_source_order(root) {
             match key.get_ref().as_ref() {
                 "machine" => {
@@ -397,6 +404,7 @@ impl<'a> Reader<'a> {
                 "repair" => repair = self.repair(value)?,
                 "traces" => traces = self.traces(value)?,
                 "corrections" => corrections = Some(value),
+                "deploy" => deploy = Some(self.deploy(value)?),
                 _ => self.unknown_key(key, None, &TOP_KEYS),
             }
         }
@@ -415,6 +423,7 @@ impl<'a> Reader<'a> {
             repair,
             traces,
             corrections,
+            deploy,
         })
     }
 
@@ -1063,6 +1072,132 @@ corrections = [
     }
 
     #[test]
+    fn a_ros_2_recording_is_mapped_field_by_field() {
+        let text = r#"machine = "m.rsm"
+
+[traces.game3]
+path = "bags/game3"
+tick = "/attacker/state"
+state = "/attacker/state.data"
+max_age_ms = 200
+msg_path = ["../ws/install"]
+
+[traces.game3.inputs]
+ballLoc = "/vision/ball.pose.position"
+robotAng = { field = "/odom.pose.pose.orientation", as = "yaw" }
+time = "stamp"
+whole = "/point"
+
+[traces.game3.vars]
+lastKick = "/attacker/last_kick.data[2]"
+
+[[corrections]]
+trace = "game3"
+time = 12.35
+expect = "KICK"
+"#;
+        let project = parse_ok(text);
+        let trace = &project.traces[0];
+        assert_eq!(trace.path, PathBuf::from("project/bags/game3"));
+        let ros = trace.ros.as_ref().expect("a mapping");
+        assert_eq!(ros.tick.value, "/attacker/state");
+        assert_eq!(&text[ros.tick.span.range()], "\"/attacker/state\"");
+        assert_eq!(ros.max_age_ms, Some(200));
+        assert_eq!(ros.msg_path, [PathBuf::from("project/../ws/install")]);
+        let field = |topic: &str, path: &str, conversion| FieldSource::Field {
+            topic: topic.to_owned(),
+            path: path.to_owned(),
+            conversion,
+        };
+        assert_eq!(ros.state.source, field("/attacker/state", "data", Conversion::Value));
+        let inputs: Vec<(&str, &FieldSource)> =
+            ros.inputs.iter().map(|f| (f.name.as_str(), &f.source)).collect();
+        assert_eq!(
+            inputs,
+            [
+                ("ballLoc", &field("/vision/ball", "pose.position", Conversion::Value)),
+                ("robotAng", &field("/odom", "pose.pose.orientation", Conversion::Yaw)),
+                ("time", &FieldSource::Stamp),
+                ("whole", &field("/point", "", Conversion::Value)),
+            ]
+        );
+        assert_eq!(&text[ros.inputs[1].span.range()], "\"/odom.pose.pose.orientation\"");
+        assert_eq!(
+            ros.vars[0].source,
+            field("/attacker/last_kick", "data[2]", Conversion::Value)
+        );
+        assert_eq!(project.corrections[0].at, At::Time(12.35));
+        assert_eq!(&text[project.corrections[0].t_span.range()], "12.35");
+    }
+
+    #[test]
+    fn bad_ros_2_mappings() {
+        let head = "machine = \"m.rsm\"\n[traces.g]\npath = \"b\"\n";
+        check_error(
+            &format!("{head}state = \"/s.data\"\n"),
+            expect![[r#"
+                srtr.toml:2:1: missing key `tick` in trace `g` (the topic with one message per element)
+                  at `[traces.g]`
+            "#]],
+        );
+        check_error(
+            &format!("{head}tick = \"/s.data\"\nstate = \"/s.data\"\n"),
+            expect![[r#"
+                srtr.toml:4:8: `tick` of trace `g` must be a topic, without a field: found `/s.data`; a topic name has no `.`
+                  at `"/s.data"`
+            "#]],
+        );
+        check_error(
+            &format!("{head}tick = \"/s\"\nstate = \"/s.data\"\n[traces.g.inputs]\nx = \"odom.x\"\n"),
+            expect![[r#"
+                srtr.toml:7:5: `x` in `inputs` of trace `g` must start with a topic (`/…`), then `.` and the field, as in "/odom.pose.pose.position", or be "stamp"; found "odom.x"
+                  at `"odom.x"`
+            "#]],
+        );
+        check_error(
+            &format!("{head}tick = \"/s\"\nstate = \"stamp\"\n"),
+            expect![[r#"
+                srtr.toml:5:9: `state` of trace `g` cannot be `stamp`, the tick's time: it must be a message field
+                  at `"stamp"`
+            "#]],
+        );
+        check_error(
+            &format!(
+                "{head}tick = \"/s\"\nstate = \"/s.data\"\n[traces.g.inputs]\na = {{ field = \"/o.q\", as = \"roll\" }}\n"
+            ),
+            expect![[r#"
+                srtr.toml:7:28: `as` of `a` in `inputs` of trace `g` must be "yaw" (the yaw of a quaternion), found "roll"
+                  at `"roll"`
+            "#]],
+        );
+        check_error(
+            &format!("{head}tick = \"/s\"\nstate = \"/s.data\"\ntopic = \"/t\"\n"),
+            expect![[r#"
+                srtr.toml:6:1: trace `g` is a ROS 2 recording (it has `tick`): its topics are named in `tick`, `state`, `inputs` and `vars`, not `topic`
+                  at `topic`
+            "#]],
+        );
+        check_error(
+            &format!(
+                "{head}tick = \"/s\"\nstate = \"/s.data\"\n[[corrections]]\ntrace = \"g\"\nt = 1\ntime = 2.0\nexpect = \"A\"\n"
+            ),
+            expect![[r#"
+                srtr.toml:9:1: a correction has `t` (a timestep) or `time` (seconds since the recording's first message), not both; this one has `t` already
+                  at `time`
+            "#]],
+        );
+        check_error(
+            &format!(
+                "{head}tick = \"/s\"\nstate = \"/s.data\"\n[[corrections]]\ntrace = \"g\"\ntime = -2.0\nexpect = \"A\"\n"
+            ),
+            expect![[r#"
+                srtr.toml:8:8: `time` must be a non-negative number of seconds, found -2.0
+                  at `-2.0`
+            "#]],
+        );
+    }
+
+    #[test]
     fn trace_tables_may_be_written_as_sections() {
         let project =
             parse_ok("machine = \"m.rsm\"\n[traces.game3]\npath = \"g.mcap\"\ntopic = \"/t\"\n");
@@ -1132,7 +1267,7 @@ corrections = [
         check_error(
             "machine = \"m.rsm\"\ntrace = {}\n",
             expect![[r#"
-                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`
+                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`, `deploy`
                   at `trace`
             "#]],
         );
@@ -1153,7 +1288,7 @@ corrections = [
         check_error(
             "machine = \"m.rsm\"\n[traces]\nr = \"r.jsonl\"\n[[corrections]]\ntrace = \"r\"\nt = 1\nexpected = \"A\"\n",
             expect![[r#"
-                srtr.toml:7:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `expect`, `note`
+                srtr.toml:7:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `time`, `expect`, `note`
                   at `expected`
             "#]],
         );
@@ -1170,7 +1305,7 @@ corrections = [
             [
                 "srtr.toml:3:1: unknown key `penalti` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`",
                 "srtr.toml:5:1: unknown key `timeout` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`",
-                "srtr.toml:11:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `expect`, `note`",
+                "srtr.toml:11:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `time`, `expect`, `note`",
             ],
             "the missing `expect` follows from the misspelt key and is not reported"
         );
@@ -1335,7 +1470,7 @@ corrections = [
         check_error(
             &correction("trace = \"run1\"\nexpect = \"KICK\"\n"),
             expect![[r#"
-                srtr.toml:4:1: missing key `t` in `[[corrections]]`
+                srtr.toml:4:1: missing key `t` (a timestep) or `time` (seconds) in `[[corrections]]`
                   at `[[corrections]]`
             "#]],
         );

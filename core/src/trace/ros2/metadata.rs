@@ -2,10 +2,10 @@
 
 use std::path::Path;
 
-use saphyr_parser::{Event, Parser};
 
 use super::super::TraceError;
 use super::super::mcap::error_at;
+use crate::yaml::{self, Node};
 
 /// `rosbag2_bagfile_information.relative_file_paths` of `path`.
 pub(super) fn relative_file_paths(path: &Path) -> Result<Vec<String>, TraceError> {
@@ -20,80 +20,37 @@ pub(super) fn relative_file_paths(path: &Path) -> Result<Vec<String>, TraceError
 
 /// The storage files listed in `text`, or the line and what is wrong.
 fn files_of(text: &str) -> Result<Vec<String>, (Option<usize>, String)> {
-    let mut parser = Parser::new_from_str(text);
-    // The keys from the top mapping down to the value being read, and
-    // whether that value is the list sought.
-    let mut keys: Vec<Option<String>> = Vec::new();
-    // Per open collection: whether it is a mapping, and whether the next
-    // scalar in it is a key.
-    let mut open: Vec<(bool, bool)> = Vec::new();
-    let mut files = None;
-    let mut found: Vec<String> = Vec::new();
-    let mut in_list = false;
-    while let Some(event) = parser.next_event() {
-        let (event, span) = event.map_err(|e| {
-            (
-                Some(e.marker().line()),
-                format!("not valid YAML: {}", e.info()),
-            )
-        })?;
-        let is_key = matches!(open.last(), Some((true, true)));
-        if let Some(top) = open.last_mut()
-            && top.0
-            && !matches!(event, Event::MappingEnd)
-        {
-            top.1 = !top.1;
-        }
-        match event {
-            Event::Scalar(value, ..) => {
-                if is_key {
-                    keys.truncate(open.len() - 1);
-                    keys.push(Some(value.into_owned()));
-                } else if in_list && open.len() == 3 {
-                    found.push(value.into_owned());
-                }
-            }
-            Event::SequenceStart(..) => {
-                in_list = open.len() == 2
-                    && keys.len() == 2
-                    && keys[0].as_deref() == Some("rosbag2_bagfile_information")
-                    && keys[1].as_deref() == Some("relative_file_paths");
-                open.push((false, false));
-                if open.len() > 64 {
-                    return Err((Some(span.start.line()), "nested too deeply".to_owned()));
-                }
-            }
-            Event::MappingStart(..) => {
-                open.push((true, true));
-                if open.len() > 64 {
-                    return Err((Some(span.start.line()), "nested too deeply".to_owned()));
-                }
-            }
-            Event::SequenceEnd => {
-                if in_list && open.len() == 3 {
-                    files = Some(std::mem::take(&mut found));
-                    in_list = false;
-                }
-                open.pop();
-            }
-            Event::MappingEnd => {
-                open.pop();
-                keys.truncate(open.len());
-            }
-            Event::Alias(_) if in_list => {
-                return Err((
-                    Some(span.start.line()),
-                    "`relative_file_paths` holds an alias; expected file names".to_owned(),
-                ));
-            }
-            _ => {}
-        }
-    }
-    files.ok_or((
-        None,
-        "not rosbag2 metadata: no `rosbag2_bagfile_information.relative_file_paths` list"
-            .to_owned(),
-    ))
+    let not_metadata = || {
+        (
+            None,
+            "not rosbag2 metadata: no `rosbag2_bagfile_information.relative_file_paths` list"
+                .to_owned(),
+        )
+    };
+    let root = yaml::parse(text)
+        .map_err(|e| (Some(e.line_col.line), format!("not valid YAML: {}", e.message)))?;
+    let Some(Node::Mapping(root)) = root else {
+        return Err(not_metadata());
+    };
+    let Some(Node::Mapping(info)) = root.get("rosbag2_bagfile_information") else {
+        return Err(not_metadata());
+    };
+    let Some(Node::Sequence(list)) = info.get("relative_file_paths") else {
+        return Err(not_metadata());
+    };
+    list.items
+        .iter()
+        .map(|item| match item {
+            Node::Scalar(scalar) => Ok(scalar.value.clone()),
+            other => Err((
+                Some(crate::span::LineIndex::new(text).line_col(text, other.span().start).line),
+                format!(
+                    "`relative_file_paths` holds {}; expected file names",
+                    other.kind()
+                ),
+            )),
+        })
+        .collect()
 }
 
 #[cfg(test)]
