@@ -6,8 +6,8 @@
 //! file through its indexes, decompressing one chunk at a time.
 //! [`TraceWriter`] records traces (robot side, once per tick),
 //! [`element_schema`] is the JSON Schema of a machine's element, and
-//! [`Summary`] is what `srtr trace info` shows. [`Definitions`] reads
-//! ROS 2 message definitions, and [`parse_field_path`] paths into them.
+//! [`Summary`] is what `srtr trace info` shows. [`Definitions`] and
+//! [`Extractor`] read ROS 2 message definitions and CDR messages.
 
 mod chunk_list;
 mod element;
@@ -22,8 +22,8 @@ mod writer;
 
 pub use self::mcap::{McapInfo, McapTrace, read_mcap, read_mcap_with_info};
 pub use self::ros2::{
-    Arity, DefinitionError, Definitions, Field, FieldType, LeafKind, MessageType, PathError, Step,
-    parse_field_path,
+    Arity, CdrError, DefinitionError, Definitions, Extractor, Field, FieldType, LeafKind,
+    MessageType, PathError, Scalar, Step, parse_field_path,
 };
 pub use chunk_list::DEFAULT_TOPIC;
 pub use element::{TraceElement, TraceValue};
