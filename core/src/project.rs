@@ -1109,19 +1109,34 @@ expect = "KICK"
             path: path.to_owned(),
             conversion,
         };
-        assert_eq!(ros.state.source, field("/attacker/state", "data", Conversion::Value));
-        let inputs: Vec<(&str, &FieldSource)> =
-            ros.inputs.iter().map(|f| (f.name.as_str(), &f.source)).collect();
+        assert_eq!(
+            ros.state.source,
+            field("/attacker/state", "data", Conversion::Value)
+        );
+        let inputs: Vec<(&str, &FieldSource)> = ros
+            .inputs
+            .iter()
+            .map(|f| (f.name.as_str(), &f.source))
+            .collect();
         assert_eq!(
             inputs,
             [
-                ("ballLoc", &field("/vision/ball", "pose.position", Conversion::Value)),
-                ("robotAng", &field("/odom", "pose.pose.orientation", Conversion::Yaw)),
+                (
+                    "ballLoc",
+                    &field("/vision/ball", "pose.position", Conversion::Value)
+                ),
+                (
+                    "robotAng",
+                    &field("/odom", "pose.pose.orientation", Conversion::Yaw)
+                ),
                 ("time", &FieldSource::Stamp),
                 ("whole", &field("/point", "", Conversion::Value)),
             ]
         );
-        assert_eq!(&text[ros.inputs[1].span.range()], "\"/odom.pose.pose.orientation\"");
+        assert_eq!(
+            &text[ros.inputs[1].span.range()],
+            "\"/odom.pose.pose.orientation\""
+        );
         assert_eq!(
             ros.vars[0].source,
             field("/attacker/last_kick", "data[2]", Conversion::Value)
@@ -1148,7 +1163,9 @@ expect = "KICK"
             "#]],
         );
         check_error(
-            &format!("{head}tick = \"/s\"\nstate = \"/s.data\"\n[traces.g.inputs]\nx = \"odom.x\"\n"),
+            &format!(
+                "{head}tick = \"/s\"\nstate = \"/s.data\"\n[traces.g.inputs]\nx = \"odom.x\"\n"
+            ),
             expect![[r#"
                 srtr.toml:7:5: `x` in `inputs` of trace `g` must start with a topic (`/…`), then `.` and the field, as in "/odom.pose.pose.position", or be "stamp"; found "odom.x"
                   at `"odom.x"`

@@ -6,7 +6,9 @@
 //! file through its indexes, decompressing one chunk at a time.
 //! [`TraceWriter`] records traces (robot side, once per tick),
 //! [`element_schema`] is the JSON Schema of a machine's element, and
-//! [`Summary`] is what `srtr trace info` shows.
+//! [`Summary`] is what `srtr trace info` shows. [`RosTrace`] reads a ROS 2
+//! recording as a trace through its indexes; [`Definitions`] and
+//! [`Extractor`] read its message definitions and CDR messages.
 
 mod chunk_list;
 mod element;
@@ -20,14 +22,16 @@ mod summary;
 mod writer;
 
 pub use self::mcap::{McapInfo, McapTrace, read_mcap, read_mcap_with_info};
+pub use self::ros2::{
+    Arity, CdrError, DefinitionError, Definitions, Extractor, Field, FieldType, LeafKind,
+    MessageType, PathError, Recording, RosError, RosTrace, Scalar, Step, Topic as RosTopic,
+    TopicSummary, ament_prefix_path, guess_mapping, parse_field_path,
+};
 pub use chunk_list::DEFAULT_TOPIC;
 pub use element::{TraceElement, TraceValue};
 pub use file::TraceFile;
 pub use jsonl::{JsonlTrace, parse_jsonl, read_jsonl};
-pub use ros2::{
-    Recording, RosError, RosTrace, Topic as RosTopic, TopicSummary, ament_prefix_path,
-    guess_mapping,
-};
+
 pub use schema::{element_schema, generic_element_schema};
 pub use sequence::{Trace, TraceError};
 pub use summary::Summary;

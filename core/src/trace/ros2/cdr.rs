@@ -14,7 +14,9 @@
 //! length that counts the trailing NUL, then the bytes (a length of 0 is
 //! accepted as the empty string; invalid UTF-8 is replaced, not refused).
 //! A `wstring` is a `u32` count of UTF-16 code units, then each unit as a
-//! `u32`, as rmw_fastrtps writes it; rosbags cannot write one at all.
+//! `u32`, as ROS 2's Fast-DDS type support writes it (Fast-CDR 2 on its own
+//! would write 2 bytes a unit; the type support keeps the 4 of earlier
+//! releases); rosbags cannot write one at all.
 //! A message type with no fields is one byte on the wire (rosidl's
 //! `structure_needs_at_least_one_member`).
 //!
@@ -289,7 +291,8 @@ impl Extractor {
             layout,
             max_align: MAX_ALIGN[layout],
         };
-        let mut values = vec![None; self.paths];
+        let mut values = Vec::with_capacity(self.paths);
+        values.resize_with(self.paths, || None);
         self.run(&self.ops, &mut cursor, &mut values)
             .map_err(|fault| fault.into_error(data.len()))?;
         Ok(values)
@@ -439,8 +442,14 @@ impl Extractor {
 }
 
 /// Puts one decoded value into every result that wants it.
+#[inline]
 fn store(scalar: Scalar, slots: &[u32], values: &mut [Option<Scalar>]) {
-    if let Some((last, rest)) = slots.split_last() {
+    if let [slot] = slots {
+        // The common case: one path wants the value.
+        if let Some(value) = values.get_mut(*slot as usize) {
+            *value = Some(scalar);
+        }
+    } else if let Some((last, rest)) = slots.split_last() {
         for slot in rest {
             if let Some(value) = values.get_mut(*slot as usize) {
                 *value = Some(scalar.clone());
@@ -619,22 +628,62 @@ impl<'a> Cursor<'a> {
         Ok(&self.body[start..start + size])
     }
 
+    /// The next `N` bytes at the next multiple of their size (at most
+    /// the layout's largest alignment).
     #[inline]
-    fn bytes<const N: usize>(&mut self) -> Result<[u8; N], Box<Fault>> {
+    fn array<const N: usize>(&mut self) -> Result<[u8; N], Box<Fault>> {
         let alignment = N.min(self.max_align);
-        let bytes = self.take(alignment, N)?;
-        let mut array = [0; N];
-        array.copy_from_slice(bytes);
-        if self.big_endian {
-            array.reverse();
+        let start = self.position + (self.position.wrapping_neg() & (alignment - 1));
+        match self
+            .body
+            .get(start..)
+            .and_then(|rest| rest.first_chunk::<N>())
+        {
+            Some(array) => {
+                self.position = start + N;
+                Ok(*array)
+            }
+            None => {
+                // Past the end, so that the error says where the value starts.
+                self.position = start;
+                Err(self.fault(Problem::Ends { needed: N as u64 }))
+            }
         }
-        // Now little-endian.
-        Ok(array)
+    }
+
+    #[inline]
+    fn u8(&mut self) -> Result<u8, Box<Fault>> {
+        self.array::<1>().map(|[byte]| byte)
+    }
+
+    #[inline]
+    fn u16(&mut self) -> Result<u16, Box<Fault>> {
+        let bytes = self.array::<2>()?;
+        Ok(if self.big_endian {
+            u16::from_be_bytes(bytes)
+        } else {
+            u16::from_le_bytes(bytes)
+        })
     }
 
     #[inline]
     fn u32(&mut self) -> Result<u32, Box<Fault>> {
-        self.bytes::<4>().map(u32::from_le_bytes)
+        let bytes = self.array::<4>()?;
+        Ok(if self.big_endian {
+            u32::from_be_bytes(bytes)
+        } else {
+            u32::from_le_bytes(bytes)
+        })
+    }
+
+    #[inline]
+    fn u64(&mut self) -> Result<u64, Box<Fault>> {
+        let bytes = self.array::<8>()?;
+        Ok(if self.big_endian {
+            u64::from_be_bytes(bytes)
+        } else {
+            u64::from_le_bytes(bytes)
+        })
     }
 
     /// Rejects a count of elements that cannot fit in the bytes left.
@@ -648,29 +697,29 @@ impl<'a> Cursor<'a> {
 
     #[inline]
     fn primitive(&mut self, primitive: Primitive) -> Result<Scalar, Box<Fault>> {
+        // The casts reinterpret the bits of a value of the same width.
         Ok(match primitive {
             Primitive::Bool => {
                 let start = self.position;
-                let [byte] = self.bytes::<1>()?;
-                match byte {
+                match self.u8()? {
                     0 => Scalar::Bool(false),
                     1 => Scalar::Bool(true),
-                    _ => {
+                    byte => {
                         self.position = start;
                         return Err(self.fault(Problem::Bool(byte)));
                     }
                 }
             }
-            Primitive::U8 => Scalar::UInt(u64::from(self.bytes::<1>()?[0])),
-            Primitive::I8 => Scalar::Int(i64::from(i8::from_le_bytes(self.bytes::<1>()?))),
-            Primitive::U16 => Scalar::UInt(u64::from(u16::from_le_bytes(self.bytes::<2>()?))),
-            Primitive::I16 => Scalar::Int(i64::from(i16::from_le_bytes(self.bytes::<2>()?))),
-            Primitive::U32 => Scalar::UInt(u64::from(u32::from_le_bytes(self.bytes::<4>()?))),
-            Primitive::I32 => Scalar::Int(i64::from(i32::from_le_bytes(self.bytes::<4>()?))),
-            Primitive::U64 => Scalar::UInt(u64::from_le_bytes(self.bytes::<8>()?)),
-            Primitive::I64 => Scalar::Int(i64::from_le_bytes(self.bytes::<8>()?)),
-            Primitive::F32 => Scalar::Float(f64::from(f32::from_le_bytes(self.bytes::<4>()?))),
-            Primitive::F64 => Scalar::Float(f64::from_le_bytes(self.bytes::<8>()?)),
+            Primitive::U8 => Scalar::UInt(u64::from(self.u8()?)),
+            Primitive::I8 => Scalar::Int(i64::from(self.u8()? as i8)),
+            Primitive::U16 => Scalar::UInt(u64::from(self.u16()?)),
+            Primitive::I16 => Scalar::Int(i64::from(self.u16()? as i16)),
+            Primitive::U32 => Scalar::UInt(u64::from(self.u32()?)),
+            Primitive::I32 => Scalar::Int(i64::from(self.u32()? as i32)),
+            Primitive::U64 => Scalar::UInt(self.u64()?),
+            Primitive::I64 => Scalar::Int(self.u64()? as i64),
+            Primitive::F32 => Scalar::Float(f64::from(f32::from_bits(self.u32()?))),
+            Primitive::F64 => Scalar::Float(f64::from_bits(self.u64()?)),
         })
     }
 

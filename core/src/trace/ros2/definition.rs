@@ -38,6 +38,9 @@ pub struct Definitions {
     /// could not read or parse: [`Definitions::resolve`] reports this error
     /// instead of "not defined".
     unreadable: BTreeMap<String, DefinitionError>,
+    /// Types asked for by name ([`Definitions::want`]) that no definition
+    /// need refer to: a topic's own type when the recording has none.
+    wanted: BTreeSet<String>,
 }
 
 /// A message type with every nested type resolved.
@@ -264,11 +267,26 @@ impl Definitions {
         Ok(())
     }
 
-    /// The types that some definition refers to but none defines, sorted.
+    /// Marks `type_name` as needed, so that [`Definitions::missing`] lists
+    /// it until it is defined and [`Definitions::load_from_roots`] looks for
+    /// it: for a topic whose recording carries no definition.
+    pub fn want(&mut self, type_name: &str) -> Result<(), DefinitionError> {
+        let name = normalize_top(type_name)?;
+        self.wanted.insert(name);
+        Ok(())
+    }
+
+    /// The types that some definition refers to (or that were
+    /// [wanted](Definitions::want)) but none defines, sorted.
     /// `builtin_interfaces/msg/Time` and `Duration` are never missing: they
     /// are built in when no schema defines them.
     pub fn missing(&self) -> Vec<String> {
-        let mut missing = BTreeSet::new();
+        let mut missing: BTreeSet<String> = self
+            .wanted
+            .iter()
+            .filter(|name| !self.types.contains_key(*name) && builtin(name).is_none())
+            .cloned()
+            .collect();
         for definition in self.types.values() {
             for field in &definition.fields {
                 if let ParsedType::Named(name) = &field.ty

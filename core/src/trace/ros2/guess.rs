@@ -58,7 +58,10 @@ pub fn guess_mapping(
                 .is_ok(),
             None => false,
         };
-        if !added || !definitions.missing().is_empty() {
+        if !added {
+            let _ = definitions.want(&topic.type_name);
+        }
+        if !definitions.missing().is_empty() {
             definitions.load_from_roots(roots);
         }
         match definitions.resolve(&topic.type_name) {

@@ -2,7 +2,6 @@
 
 use std::path::Path;
 
-
 use super::super::TraceError;
 use super::super::mcap::error_at;
 use crate::yaml::{self, Node};
@@ -27,8 +26,12 @@ fn files_of(text: &str) -> Result<Vec<String>, (Option<usize>, String)> {
                 .to_owned(),
         )
     };
-    let root = yaml::parse(text)
-        .map_err(|e| (Some(e.line_col.line), format!("not valid YAML: {}", e.message)))?;
+    let root = yaml::parse(text).map_err(|e| {
+        (
+            Some(e.line_col.line),
+            format!("not valid YAML: {}", e.message),
+        )
+    })?;
     let Some(Node::Mapping(root)) = root else {
         return Err(not_metadata());
     };
@@ -43,7 +46,11 @@ fn files_of(text: &str) -> Result<Vec<String>, (Option<usize>, String)> {
         .map(|item| match item {
             Node::Scalar(scalar) => Ok(scalar.value.clone()),
             other => Err((
-                Some(crate::span::LineIndex::new(text).line_col(text, other.span().start).line),
+                Some(
+                    crate::span::LineIndex::new(text)
+                        .line_col(text, other.span().start)
+                        .line,
+                ),
                 format!(
                     "`relative_file_paths` holds {}; expected file names",
                     other.kind()

@@ -2,10 +2,11 @@
 //! `.db3` files of CDR-encoded messages on many topics.
 //!
 //! [`Definitions`] reads message definitions (from the recording's
-//! schemas, else `.msg` files), [`Extractor`] takes fields out of CDR
-//! bytes, [`Recording`] finds messages through the storage's indexes, and
-//! [`RosTrace`] turns a recording and a mapping from `srtr.toml` into
-//! trace elements by zero-order hold.
+//! schemas, else `.msg` files), [`parse_field_path`] names fields in them,
+//! [`Extractor`] pulls chosen fields out of CDR bytes, [`Recording`] finds
+//! messages through the storage's indexes, and [`RosTrace`] turns a
+//! recording and a mapping from `srtr.toml` into trace elements by
+//! zero-order hold.
 
 mod cdr;
 mod definition;
@@ -16,10 +17,10 @@ mod recording;
 mod sqlite;
 mod trace;
 
-pub use cdr::{Extractor, Scalar};
-pub use definition::{Arity, Definitions, FieldType, MessageType};
+pub use cdr::{CdrError, Extractor, Scalar};
+pub use definition::{Arity, DefinitionError, Definitions, Field, FieldType, MessageType};
 pub use guess::guess_mapping;
-pub use path::{LeafKind, Step, parse_field_path};
+pub use path::{LeafKind, PathError, Step, parse_field_path};
 pub use recording::{Recording, Topic, TopicSummary};
 pub use trace::{RosError, RosTrace};
 

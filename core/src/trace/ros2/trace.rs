@@ -525,10 +525,16 @@ impl Opener<'_> {
                 })?;
         }
         let mut looked = Vec::new();
-        if topic.definition.is_none() || !definitions.missing().is_empty() {
-            if topic.definition.is_none() {
-                origin = "`.msg` files".to_owned();
-            }
+        if topic.definition.is_none() {
+            origin = "`.msg` files".to_owned();
+            definitions
+                .want(&type_name)
+                .map_err(|error| RosError::Mapping {
+                    span,
+                    message: format!("topic `{name}` has type `{type_name}`: {error}"),
+                })?;
+        }
+        if !definitions.missing().is_empty() {
             looked = definitions.load_from_roots(&self.roots);
         }
         let ty = definitions.resolve(&type_name).map_err(|error| {
