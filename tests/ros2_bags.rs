@@ -363,6 +363,21 @@ fn mapping_errors_name_the_line_and_what_the_recording_has() {
         &["srtr.toml:13", "std_msgs/msg/Header"],
     );
     check_says(
+        "wrong_type",
+        &mcap,
+        &|t| t.replace("\"/vision/ball.point\"", "\"/vision/ball.point.x\""),
+        &[
+            "srtr.toml:12",
+            "input `ball` of the machine is a vec2, but this field gives num values",
+        ],
+    );
+    check_says(
+        "unmapped_input",
+        &mcap,
+        &|t| t.replace("target = \"/m/target.data\"\n", ""),
+        &["srtr.toml:5", "maps no field to input `target` (num)"],
+    );
+    check_says(
         "time_past_the_end",
         &mcap,
         &|t| t.replace("time = 4.45", "time = 99.5"),
@@ -400,4 +415,48 @@ fn damaged_recordings_name_the_file() {
     assert!(!said.contains("panicked"), "{said}");
     let info = srtr(&["trace", "info", arg(&mcap)]);
     assert_eq!(info.status.code(), Some(2), "{}", text(&info));
+}
+
+/// The `key = value` lines of a TOML text (comments cut), by key.
+fn assignments(text: &str) -> Vec<(String, String)> {
+    text.lines()
+        .filter(|line| !line.trim_start().starts_with('#') && line.contains(" = "))
+        .map(|line| {
+            let (key, value) = line.split_once(" = ").expect("an assignment");
+            let value = match value.find("  #") {
+                Some(at) => &value[..at],
+                None => value,
+            };
+            (key.trim().to_owned(), value.trim().to_owned())
+        })
+        .collect()
+}
+
+#[test]
+fn trace_map_guesses_the_mapping_of_the_sample() {
+    // samples/ros2's srtr.toml was written by hand; `trace map` finds the
+    // same fields from the names and types alone.
+    let out = ok(&srtr(&[
+        "trace",
+        "map",
+        "samples/ros2",
+        "--bag",
+        "samples/ros2/bags/run1",
+        "--name",
+        "run1",
+    ]));
+    let sample =
+        std::fs::read_to_string(common::root().join("samples/ros2/srtr.toml")).expect("read");
+    let from = sample.find("[traces.run1]").expect("a mapping");
+    let to = sample.find("[[corrections]]").expect("a correction");
+    let wanted = assignments(&sample[from..to]);
+    let guessed = assignments(&out);
+    assert_eq!(wanted.len(), 10, "{wanted:?}");
+    for assignment in &wanted {
+        assert!(
+            guessed.contains(assignment),
+            "{assignment:?} not guessed in:\n{out}"
+        );
+    }
+    assert!(out.contains("# "), "every guess says why: {out}");
 }

@@ -47,6 +47,7 @@ impl Session {
         let Some(machine) = machine else {
             return (diagnostics, 0);
         };
+        diagnostics.extend(self.mapping_diagnostics(machine));
         let readable = |name: &str| self.traces.iter().any(|t| t.name == name && t.file.is_ok());
         // A correction of a trace that could not be read is not blamed for it.
         let unreadable: Vec<Span> = project
@@ -192,6 +193,71 @@ impl Session {
                 },
             })
         })
+    }
+}
+
+impl Session {
+    /// A ROS 2 recording's mapping against the machine: every input and
+    /// var mapped, each to values of its type (SPEC §5.1), said at its line
+    /// of `srtr.toml`.
+    fn mapping_diagnostics(&self, machine: &Machine) -> Vec<Diagnostic> {
+        let Some(project) = &self.project else {
+            return Vec::new();
+        };
+        let mut diagnostics = Vec::new();
+        for reference in &project.traces {
+            let Some(mapping) = &reference.ros else {
+                continue;
+            };
+            let Some(Ok(file)) = self.file(&reference.name) else {
+                continue;
+            };
+            for (section, slots, maps, var) in [
+                ("inputs", &machine.inputs, &mapping.inputs, false),
+                ("vars", &machine.vars, &mapping.vars, true),
+            ] {
+                for slot in slots {
+                    let Some(map) = maps.iter().find(|m| m.name == slot.name) else {
+                        diagnostics.push(invalid(
+                            reference.span,
+                            format!(
+                                "trace `{}` maps no field to {} `{}` ({}) of the machine: \
+                                 add `{} = \"/topic.field\"` to `[traces.{}.{section}]`",
+                                reference.name,
+                                if var { "var" } else { "input" },
+                                slot.name,
+                                slot.ty,
+                                slot.name,
+                                reference.name
+                            ),
+                        ));
+                        continue;
+                    };
+                    let Some(found) = file.mapped_type(&slot.name, var) else {
+                        continue;
+                    };
+                    if found != slot.ty.to_string() {
+                        diagnostics.push(invalid(
+                            map.span,
+                            format!(
+                                "trace `{}`: {} `{}` of the machine is a {}, but this field gives {} values{}",
+                                reference.name,
+                                if var { "var" } else { "input" },
+                                slot.name,
+                                slot.ty,
+                                found,
+                                match (slot.ty.to_string().as_str(), found) {
+                                    ("num", "vec2") => "; name one of its numeric fields, such as `.x`",
+                                    ("vec2", _) => "; a vec2 comes from a message with numeric `x` and `y`",
+                                    _ => "",
+                                }
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        diagnostics
     }
 }
 

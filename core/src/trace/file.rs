@@ -96,6 +96,15 @@ impl TraceFile {
         }
     }
 
+    /// For a ROS 2 recording, the RSM type of what is mapped to input (or,
+    /// with `var`, var) `name`; `None` when not mapped or not a recording.
+    pub fn mapped_type(&self, name: &str, var: bool) -> Option<&'static str> {
+        match self {
+            TraceFile::Ros(trace) => trace.value_type(name, var),
+            _ => None,
+        }
+    }
+
     /// Whether [`TraceFile::json_at`] has elements as JSON (srtr's own
     /// formats); else walk with [`TraceFile::element_at`].
     pub fn has_json(&self) -> bool {

@@ -89,9 +89,11 @@ pub fn guess_mapping(
     let _ = writeln!(out, "[traces.{name}]");
     let _ = writeln!(out, "path = {}", toml_string(bag_text));
     let states: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
-    let tick = best(&candidates, &["state"], &[Kind::Text], &[]);
+    let tick = best(&candidates, &["state"], &[Kind::Text], &[], &[]);
+    let chosen = assign(machine, &candidates);
     match tick {
-        Some((candidate, why)) => {
+        Some((index, why, _)) => {
+            let candidate = &candidates[index];
             let _ = writeln!(
                 out,
                 "tick = {}{}",
@@ -130,26 +132,75 @@ pub fn guess_mapping(
         }
         let _ = writeln!(out, "\n[traces.{name}.{section}]");
         for slot in slots.iter() {
-            let _ = writeln!(out, "{}", slot_line(slot, &candidates));
+            let choice = chosen
+                .iter()
+                .find(|(s, _)| s.name == slot.name)
+                .map(|(_, c)| c);
+            let _ = writeln!(out, "{}", slot_line(slot, &candidates, choice));
         }
     }
     Ok(out)
 }
 
-/// The line of one input or var.
-fn slot_line(slot: &Slot, candidates: &[Candidate]) -> String {
-    let words = words(&slot.name);
-    let key = toml_key(&slot.name);
-    if slot.ty == Type::Num
-        && words
-            .iter()
-            .any(|w| matches!(w.as_str(), "time" | "stamp" | "clock"))
-    {
-        return format!(
-            "{key} = \"stamp\"{}",
-            comment("the tick's time, s since the recording's start (the name says time)")
-        );
+/// What a slot is mapped to: `stamp`, a candidate (its index, why), or
+/// nothing.
+#[derive(Clone, Debug)]
+enum Choice {
+    Stamp,
+    Field(usize, String),
+    Nothing,
+}
+
+/// A choice for every input and var, each field used at most once: the
+/// slot with the best match takes its field first.
+fn assign<'m>(machine: &'m Machine, candidates: &[Candidate]) -> Vec<(&'m Slot, Choice)> {
+    let slots: Vec<&Slot> = machine.inputs.iter().chain(&machine.vars).collect();
+    let mut chosen: Vec<Option<Choice>> = vec![None; slots.len()];
+    let mut used: Vec<usize> = Vec::new();
+    for (i, slot) in slots.iter().enumerate() {
+        if is_time(slot) {
+            chosen[i] = Some(Choice::Stamp);
+        }
     }
+    while let Some((i, found)) = slots
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| chosen[*i].is_none())
+        .map(|(i, slot)| (i, match_slot(slot, candidates, &used)))
+        .max_by_key(|(i, found)| (found.as_ref().map(|f| f.2), std::cmp::Reverse(*i)))
+    {
+        chosen[i] = Some(match found {
+            Some((index, why, _)) => {
+                used.push(index);
+                Choice::Field(index, why)
+            }
+            None => Choice::Nothing,
+        });
+    }
+    slots
+        .into_iter()
+        .zip(chosen)
+        .map(|(slot, choice)| (slot, choice.unwrap_or(Choice::Nothing)))
+        .collect()
+}
+
+/// Whether a `num` slot is the tick's time by its name alone (`time`,
+/// `stamp`, `now`, `clock`; not `timeInKick`).
+fn is_time(slot: &Slot) -> bool {
+    slot.ty == Type::Num
+        && words(&slot.name)
+            .iter()
+            .all(|w| matches!(w.as_str(), "time" | "stamp" | "clock" | "now" | "t"))
+}
+
+/// The best unused candidate for `slot`: its index, why, and how many
+/// words the names share.
+fn match_slot(
+    slot: &Slot,
+    candidates: &[Candidate],
+    used: &[usize],
+) -> Option<(usize, String, usize)> {
+    let words = words(&slot.name);
     let angle = words.iter().any(|w| {
         matches!(
             w.as_str(),
@@ -163,38 +214,55 @@ fn slot_line(slot: &Slot, candidates: &[Candidate]) -> String {
         _ => &[Kind::Number],
     };
     let word_refs: Vec<&str> = words.iter().map(String::as_str).collect();
-    match best(
+    best(
         candidates,
         &word_refs,
         kinds,
         &["header", "covariance", "stamp"],
-    ) {
-        Some((candidate, why)) if candidate.kind == Kind::Quaternion => format!(
-            "{key} = {{ field = {}, as = \"yaw\" }}{}",
-            toml_string(&field_text(candidate)),
-            comment(&format!(
-                "the yaw of a quaternion ({}{}); {why}",
-                candidate.type_name,
-                rate(candidate.rate_hz)
-            ))
+        used,
+    )
+}
+
+/// The line of one input or var.
+fn slot_line(slot: &Slot, candidates: &[Candidate], choice: Option<&Choice>) -> String {
+    let key = toml_key(&slot.name);
+    match choice.unwrap_or(&Choice::Nothing) {
+        Choice::Stamp => format!(
+            "{key} = \"stamp\"{}",
+            comment("the tick's time, s since the recording's start (the name says time)")
         ),
-        Some((candidate, why)) => format!(
-            "{key} = {}{}",
-            toml_string(&field_text(candidate)),
-            comment(&format!(
-                "{} ({}{}); {why}",
-                kind_noun(candidate.kind),
-                candidate.type_name,
-                rate(candidate.rate_hz)
-            ))
-        ),
-        None => format!(
+        Choice::Field(index, why) if candidates[*index].kind == Kind::Quaternion => {
+            let candidate = &candidates[*index];
+            format!(
+                "{key} = {{ field = {}, as = \"yaw\" }}{}",
+                toml_string(&field_text(candidate)),
+                comment(&format!(
+                    "the yaw of a quaternion ({}{}); {why}",
+                    candidate.type_name,
+                    rate(candidate.rate_hz)
+                ))
+            )
+        }
+        Choice::Field(index, why) => {
+            let candidate = &candidates[*index];
+            format!(
+                "{key} = {}{}",
+                toml_string(&field_text(candidate)),
+                comment(&format!(
+                    "{} ({}{}); {why}",
+                    kind_noun(candidate.kind),
+                    candidate.type_name,
+                    rate(candidate.rate_hz)
+                ))
+            )
+        }
+        Choice::Nothing => format!(
             "# {key} = \"/topic.field\"{}",
             comment(&format!(
-                "no field of the recording fits this {} {}: set it by hand",
+                "no field of the recording fits this {}{}: set it by hand",
                 slot.ty,
                 if slot.ty == Type::Vec2 {
-                    "(a message with numeric x and y)"
+                    " (a message with numeric x and y)"
                 } else {
                     ""
                 }
@@ -206,50 +274,58 @@ fn slot_line(slot: &Slot, candidates: &[Candidate]) -> String {
 /// The best candidate of one of `kinds` for `wanted` words: the most words
 /// shared, then the shallowest field, then the first topic. `None` when no
 /// candidate shares a word, unless exactly one candidate fits at all.
-fn best<'c>(
-    candidates: &'c [Candidate],
+fn best(
+    candidates: &[Candidate],
     wanted: &[&str],
     kinds: &[Kind],
     avoid: &[&str],
-) -> Option<(&'c Candidate, String)> {
-    let fitting: Vec<&Candidate> = candidates
+    used: &[usize],
+) -> Option<(usize, String, usize)> {
+    let fitting: Vec<(usize, &Candidate)> = candidates
         .iter()
-        .filter(|c| kinds.contains(&c.kind))
-        .filter(|c| !avoid.iter().any(|a| c.path.split('.').any(|p| p == *a)))
+        .enumerate()
+        .filter(|(i, c)| kinds.contains(&c.kind) && !used.contains(i))
+        .filter(|(_, c)| !avoid.iter().any(|a| c.path.split('.').any(|p| p == *a)))
         .collect();
-    let scored = fitting.iter().map(|c| {
+    let rank = |c: &Candidate| kinds.iter().position(|k| *k == c.kind);
+    let mut best: Option<(usize, &Candidate, Vec<&str>)> = None;
+    for &(index, c) in &fitting {
         let have = words(&format!("{} {}", c.topic, c.path));
         let shared: Vec<&str> = wanted
             .iter()
             .copied()
             .filter(|w| have.iter().any(|h| similar_word(w, h)))
             .collect();
-        (c, shared)
-    });
-    let mut best: Option<(&Candidate, Vec<&str>)> = None;
-    for (c, shared) in scored {
+        if shared.is_empty() {
+            continue;
+        }
         let better = match &best {
-            None => !shared.is_empty(),
-            Some((b, b_shared)) => {
+            None => true,
+            Some((_, b, b_shared)) => {
                 shared.len() > b_shared.len()
-                    || (shared.len() == b_shared.len()
-                        && kinds.iter().position(|k| *k == c.kind)
-                            < kinds.iter().position(|k| *k == b.kind))
+                    || (shared.len() == b_shared.len() && rank(c) < rank(b))
                     || (shared.len() == b_shared.len()
                         && c.kind == b.kind
                         && c.path.split('.').count() < b.path.split('.').count())
             }
         };
-        if better && !shared.is_empty() {
-            best = Some((c, shared));
+        if better {
+            best = Some((index, c, shared));
         }
     }
     match best {
-        Some((c, shared)) => {
+        Some((index, _, shared)) => {
             let quoted: Vec<String> = shared.iter().map(|w| format!("`{w}`")).collect();
-            Some((c, format!("the names share {}", quoted.join(", "))))
+            let score = shared.len();
+            Some((
+                index,
+                format!("the names share {}", quoted.join(", ")),
+                score,
+            ))
         }
-        None if fitting.len() == 1 => Some((fitting[0], "the only field of this type".to_owned())),
+        None if fitting.len() == 1 => {
+            Some((fitting[0].0, "the only field of this type".to_owned(), 0))
+        }
         None => None,
     }
 }
@@ -262,8 +338,10 @@ fn similar_word(a: &str, b: &str) -> bool {
             (a, b),
             ("loc" | "location" | "pos", "position" | "pose" | "point")
                 | ("position" | "pose" | "point", "loc" | "location" | "pos")
-                | ("ang" | "angle", "orientation" | "yaw")
-                | ("orientation" | "yaw", "ang" | "angle")
+                | ("ang" | "angle" | "heading" | "theta", "orientation" | "yaw")
+                | ("orientation" | "yaw", "ang" | "angle" | "heading" | "theta")
+                | ("robot", "odom" | "base")
+                | ("odom" | "base", "robot")
         )
 }
 

@@ -64,6 +64,8 @@ struct Reader {
 struct Mapped {
     name: String,
     section: Section,
+    /// What its values are: `num`, `bool` or `vec2` (RSM's names).
+    value_type: &'static str,
     source: Source,
 }
 
@@ -230,6 +232,16 @@ impl RosTrace {
             at
         };
         (below, self.complete.get(after).copied())
+    }
+
+    /// The RSM type (`num`, `bool`, `vec2`) of the values mapped to input
+    /// (or, with `var`, program variable) `name`, if it is mapped.
+    pub fn value_type(&self, name: &str, var: bool) -> Option<&'static str> {
+        let section = if var { Section::Var } else { Section::Input };
+        self.fields
+            .iter()
+            .find(|f| f.section == section && f.name == name)
+            .map(|f| f.value_type)
     }
 
     /// Seconds since the recording's first message of tick `t`.
@@ -586,6 +598,7 @@ impl Opener<'_> {
                 return Ok(Mapped {
                     name: map.name.clone(),
                     section,
+                    value_type: "num",
                     source: Source::Stamp,
                 });
             }
@@ -611,6 +624,11 @@ impl Opener<'_> {
             format!("`{topic}` ({type_name})")
         } else {
             format!("`{topic}.{path}`")
+        };
+        let value_type = match (&leaf, conversion) {
+            (LeafKind::Bool, _) => "bool",
+            (LeafKind::Message(_), Conversion::Value) => "vec2",
+            _ => "num",
         };
         let (shape, suffixes): (Shape, &[&str]) = match (section, conversion, &leaf) {
             (Section::State, Conversion::Value, LeafKind::String | LeafKind::Integer) => {
@@ -677,6 +695,7 @@ impl Opener<'_> {
         Ok(Mapped {
             name: map.name.clone(),
             section,
+            value_type,
             source: Source::Field {
                 reader,
                 path: path.clone(),
