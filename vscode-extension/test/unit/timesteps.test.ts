@@ -87,6 +87,42 @@ describe("timestepItems", () => {
         ]);
     });
 
+    it("shows a ROS 2 recording's tick times, and leaves out a correction whose time names no tick", () => {
+        const items = timestepItems({
+            traces: [
+                {
+                    name: "run1",
+                    len: 2,
+                    first: 4,
+                    last: 5,
+                    timesteps: [
+                        { t: 4, state: "GOTO", time: 4.0 },
+                        { t: 5, state: "GOTO", time: 5.25 },
+                    ],
+                },
+            ],
+            corrections: [
+                { trace: "run1", t: 5, time: 5.3, expect: "KICK", state: "GOTO", note: null },
+                { trace: "run1", t: null, time: 99, expect: "KICK", state: null, note: null },
+            ],
+            selected: null,
+            states: ["GOTO", "KICK"],
+        });
+        assert.deepEqual(items, [
+            { kind: "separator", label: "Corrections" },
+            {
+                kind: "timestep",
+                label: "run1 t=5",
+                description: "recorded GOTO, expected KICK, time 5.3 s",
+                target: { trace: "run1", t: 5 },
+                selected: false,
+            },
+            { kind: "separator", label: "run1: 2 timesteps, t=4–5" },
+            { kind: "timestep", label: "run1 t=4", description: "GOTO at 4.000 s", target: { trace: "run1", t: 4 }, selected: false },
+            { kind: "timestep", label: "run1 t=5", description: "GOTO at 5.250 s", target: { trace: "run1", t: 5 }, selected: false },
+        ]);
+    });
+
     it("has no corrections section without corrections", () => {
         const items = timestepItems({ ...FIG3, corrections: [], selected: null });
         assert.equal(items[0]?.kind, "separator");
