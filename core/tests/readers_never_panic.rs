@@ -1,5 +1,6 @@
-//! The readers of untrusted input — JSON Lines traces, project files and
-//! the ROS 2 parameters files of `[deploy]` —
+//! The readers of untrusted input — JSON Lines traces, project files, ROS 2
+//! recordings (the sample's, mutated) and the ROS 2 parameters files of
+//! `[deploy]` —
 //! end in a value or an error for any input, never a panic (the in-tree
 //! counterpart of the cargo-fuzz targets in `fuzz/`). MCAP has its own
 //! property tests in `core/src/trace/mcap.rs`.
@@ -62,8 +63,43 @@ fn mutated(base: &'static str) -> impl Strategy<Value = String> {
         })
 }
 
+const BAG: &[u8] = include_bytes!("../../samples/ros2/bags/run1/run1.mcap");
+const BAG_PROJECT: &str = include_str!("../../samples/ros2/srtr.toml");
+
+/// The sample recording with `edits` (offset, byte) applied and cut to
+/// `keep` bytes, opened with the sample's mapping and walked element by
+/// element: an error is fine, a panic is not.
+fn open_and_walk_bag(edits: &[(usize, u8)], keep: usize) {
+    let mut bytes = BAG.to_vec();
+    for &(at, byte) in edits {
+        let at = at % bytes.len();
+        bytes[at] = byte;
+    }
+    bytes.truncate(keep.max(1));
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let path = dir.path().join("run1.mcap");
+    std::fs::write(&path, &bytes).expect("writes");
+    let project = srtr_core::project::parse(Path::new("srtr.toml"), BAG_PROJECT)
+        .expect("the sample's project parses");
+    let mapping = project.traces[0].ros.as_ref().expect("a mapping");
+    if let Ok(mut trace) = srtr_core::trace::TraceFile::open_ros(&path, mapping, &[]) {
+        for t in 0..12 {
+            let _ = trace.get(t);
+        }
+        let _ = trace.t_at_time(4.5);
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig { cases: 512, .. ProptestConfig::default() })]
+
+    #[test]
+    fn ros_2_recordings_never_panic(
+        edits in proptest::collection::vec((0usize..BAG.len(), any::<u8>()), 0..8),
+        keep in (BAG.len() / 2)..=BAG.len(),
+    ) {
+        open_and_walk_bag(&edits, keep);
+    }
 
     #[test]
     fn jsonl_traces_never_panic(text in mutated(TRACE)) {
