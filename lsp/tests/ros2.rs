@@ -108,3 +108,49 @@ async fn a_recording_answers_as_its_trace_does() {
     assert_eq!(listing["corrections"][0]["t"], 5);
     assert_eq!(listing["corrections"][0]["time"], 5.0);
 }
+
+#[tokio::test]
+async fn the_repair_edits_the_machine_and_its_deployed_parameters_together() {
+    let (_dir, root) = copy_of("samples/ros2");
+    let mut client = start();
+    client.initialize(full_capabilities(), &root).await;
+    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
+    client.diagnostics(&uri(&root.join("srtr.toml"))).await;
+    client.forget();
+    let result = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.repair", "arguments": [{ "uri": machine }] }),
+        )
+        .await;
+    assert_eq!(result["applied"], true, "{result}");
+    let apply = client
+        .server_requests
+        .iter()
+        .find(|r| r["method"] == "workspace/applyEdit")
+        .expect("an applyEdit request");
+    let changes = &apply["params"]["edit"]["changes"];
+    let yaml_path = root.join("config/attacker.yaml");
+    let yaml = std::fs::read_to_string(&yaml_path).expect("reads");
+    let machine_text = std::fs::read_to_string(root.join("attacker.rsm")).expect("reads");
+    let repaired_machine = support::apply_edits(
+        &machine_text,
+        changes[&machine].as_array().expect("machine edits"),
+    );
+    let repaired_yaml = support::apply_edits(
+        &yaml,
+        changes[&uri(&yaml_path)].as_array().expect("YAML edits"),
+    );
+    // The same new value in both, and nothing else changed in the YAML.
+    let new_value = repaired_machine
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("param maxDist = "))
+        .and_then(|rest| rest.split_whitespace().next())
+        .expect("maxDist");
+    assert_ne!(new_value, "80", "{repaired_machine}");
+    assert_eq!(
+        repaired_yaml,
+        yaml.replacen("max_dist: 80.0", &format!("max_dist: {new_value}"), 1),
+        "{repaired_yaml}"
+    );
+}

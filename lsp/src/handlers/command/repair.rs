@@ -6,8 +6,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use srtr_core::edit::param_edits;
 use srtr_core::repair::{self, Status, Writable, policy};
-use tower_lsp_server::ls_types::WorkspaceEdit;
+use tower_lsp_server::ls_types::{Uri, WorkspaceEdit};
 
+use crate::position::LineIndex;
 use crate::to_proto::{Text, workspace_edit};
 use crate::world::MachineSnapshot;
 
@@ -44,8 +45,8 @@ pub fn edit(
     if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
         return Err("the repair was cancelled".into());
     }
-    let changes: Vec<_> = outcome.changes.iter().map(|c| (c.param, c.new)).collect();
-    let edits = param_edits(machine, &changes);
+    let new_values: Vec<_> = outcome.changes.iter().map(|c| (c.param, c.new)).collect();
+    let edits = param_edits(machine, &new_values);
     let satisfied = outcome.corrections.iter().filter(|c| c.satisfied).count();
     let violated = policy::violated(machine, &outcome, options.penalty);
     let reasons = |lead: String| {
@@ -100,7 +101,41 @@ pub fn edit(
         index: &doc.index,
     };
     let edits = edits.iter().map(|e| text.edit(e)).collect();
-    Ok((workspace_edit(doc.uri.clone(), edits), summary))
+    let mut edit = workspace_edit(doc.uri.clone(), edits);
+    // The deployed parameters file, in the same edit (SPEC §6.1): the
+    // values the robot loads stay those of the machine.
+    if let (Some(deploy), Some(project)) = (snapshot.deploy(), session.project()) {
+        let binding = srtr_core::deploy::bind(project, machine, &deploy.file)
+            .map_err(|errors| deploy_error(&errors))?;
+        let yaml_edits = binding
+            .edits(&deploy.file, &new_values)
+            .map_err(|error| deploy_error(&[error]))?;
+        let yaml_uri = snapshot
+            .deployed_doc
+            .as_ref()
+            .map(|d| d.uri.clone())
+            .or_else(|| Uri::from_file_path(&deploy.file.path));
+        if let (false, Some(uri), Some(map)) =
+            (yaml_edits.is_empty(), yaml_uri, edit.changes.as_mut())
+        {
+            let index = LineIndex::new(&deploy.file.source);
+            let yaml = Text {
+                text: &deploy.file.source,
+                index: &index,
+            };
+            map.insert(uri, yaml_edits.iter().map(|e| yaml.edit(e)).collect());
+        }
+    }
+    Ok((edit, summary))
+}
+
+/// Why the deployed parameters cannot take the repair.
+fn deploy_error(errors: &[srtr_core::deploy::DeployError]) -> String {
+    let said: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
+    format!(
+        "the repair cannot be written into the deployed parameters: {}",
+        said.join("; ")
+    )
 }
 
 #[cfg(test)]
