@@ -1850,30 +1850,12 @@ pub(super) fn describe(error: &McapError) -> String {
     }
 }
 
-/// CRC-32 (IEEE), as MCAP uses for its CRCs.
+/// CRC-32 (IEEE), as MCAP uses for its CRCs: `crc32fast`, which the
+/// `mcap` crate already builds, with its table-slicing and SIMD paths (a
+/// 768 KiB chunk in well under a millisecond, where a bytewise table took
+/// about two).
 pub(super) fn crc32(bytes: &[u8]) -> u32 {
-    const TABLE: [u32; 256] = {
-        let mut table = [0u32; 256];
-        let mut index = 0;
-        while index < 256 {
-            let mut crc = index as u32;
-            let mut bit = 0;
-            while bit < 8 {
-                crc = if crc & 1 == 1 {
-                    0xEDB8_8320 ^ (crc >> 1)
-                } else {
-                    crc >> 1
-                };
-                bit += 1;
-            }
-            table[index] = crc;
-            index += 1;
-        }
-        table
-    };
-    !bytes.iter().fold(!0u32, |crc, &byte| {
-        TABLE[((crc ^ u32::from(byte)) & 0xFF) as usize] ^ (crc >> 8)
-    })
+    crc32fast::hash(bytes)
 }
 
 #[cfg(test)]
