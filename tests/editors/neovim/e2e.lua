@@ -650,6 +650,15 @@ local function main()
     check(labels[2] == 'run1 t=0: START' and labels[4] == 'run1 t=2: GOTO',
       'then every timestep with its recorded state', labels)
   end
+  -- A ROS 2 recording's listing carries each tick's time, and a correction
+  -- whose time names no tick has no t (SPEC §5.1): the picker shows the one
+  -- and leaves out the other.
+  local ros = require('srtr.commands').timestep_items({
+    traces = { { name = 'game3', timesteps = { { t = 4, state = 'GOTO', time = 12.35 } } } },
+    corrections = { { trace = 'game3', t = vim.NIL, time = 99, expect = 'KICK' } },
+  })
+  check(#ros == 1 and ros[1].label == 'game3 t=4: GOTO at 12.350 s',
+    'a tick shows its time; a correction without a tick is left out', ros)
   markdown = hover_markdown(buf, machine_uri)
   check(markdown:find('run1 t=2: GOTO → GOTO', 1, true) ~= nil,
     'the hover follows the selection', markdown)
