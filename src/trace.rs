@@ -228,20 +228,10 @@ pub struct ConvertArgs<'a> {
 }
 
 pub fn convert(args: &ConvertArgs<'_>) -> Outcome {
-    let Some(format) = TraceFormat::from_path(args.output) else {
-        eprintln!(
-            "error: {}: expected an output file ending in `.jsonl` or `.mcap`",
-            load::shown(args.output)
-        );
-        return Outcome::Failed;
+    let format = match output_format(args.output, args.force) {
+        Ok(format) => format,
+        Err(outcome) => return outcome,
     };
-    if args.output.exists() && !args.force {
-        eprintln!(
-            "error: {} exists; pass --force to replace it",
-            load::shown(args.output)
-        );
-        return Outcome::Failed;
-    }
     // The input is opened (and, for JSON Lines, checked line by line)
     // before anything is written.
     let mut input = match TraceFile::open(args.input, args.topic) {
@@ -261,12 +251,9 @@ pub fn convert(args: &ConvertArgs<'_>) -> Outcome {
         }
         None => None,
     };
-    // Write beside the target and rename, so that a failure leaves no
-    // half-written trace.
-    let temp = temporary(args.output);
-    let mut count = 0;
-    let written = (|| {
-        let mut writer = TraceWriter::create(&temp, format, args.topic, schema)?;
+    let written = write_atomically(args.output, args.color, &mut |temp| {
+        let mut writer = TraceWriter::create(temp, format, args.topic, schema.clone())?;
+        let mut count = 0;
         for position in 0..input.len() {
             let Some(element) = input.element_at(position)? else {
                 break;
@@ -274,19 +261,60 @@ pub fn convert(args: &ConvertArgs<'_>) -> Outcome {
             writer.write(&element)?;
             count += 1;
         }
-        writer.finish()
-    })();
-    if let Err(error) = written {
-        let _ = std::fs::remove_file(&temp);
-        return load::report(&LoadError::Trace(error), args.color);
+        writer.finish()?;
+        Ok(count)
+    });
+    match written {
+        Ok(count) => {
+            eprintln!("wrote {} ({count} elements)", load::shown(args.output));
+            Outcome::Clean
+        }
+        Err(outcome) => outcome,
     }
-    if let Err(error) = std::fs::rename(&temp, args.output) {
-        let _ = std::fs::remove_file(&temp);
-        eprintln!("error: cannot write {}: {error}", load::shown(args.output));
-        return Outcome::Failed;
+}
+
+/// The format of `output` by its extension, which must not exist unless
+/// `force`; else the error, said.
+fn output_format(output: &Path, force: bool) -> Result<TraceFormat, Outcome> {
+    let Some(format) = TraceFormat::from_path(output) else {
+        eprintln!(
+            "error: {}: expected an output file ending in `.jsonl` or `.mcap`",
+            load::shown(output)
+        );
+        return Err(Outcome::Failed);
+    };
+    if output.exists() && !force {
+        eprintln!(
+            "error: {} exists; pass --force to replace it",
+            load::shown(output)
+        );
+        return Err(Outcome::Failed);
     }
-    eprintln!("wrote {} ({} elements)", load::shown(args.output), count);
-    Outcome::Clean
+    Ok(format)
+}
+
+/// Runs `write` on a file beside `output`, then renames it over `output`,
+/// so that a failure leaves no half-written trace; the count `write`
+/// returns, or the error, said.
+fn write_atomically(
+    output: &Path,
+    color: ColorMode,
+    write: &mut dyn FnMut(&Path) -> Result<usize, TraceError>,
+) -> Result<usize, Outcome> {
+    let temp = temporary(output);
+    let count = match write(&temp) {
+        Ok(count) => count,
+        Err(error) => {
+            let _ = std::fs::remove_file(&temp);
+            return Err(load::report(&LoadError::Trace(error), color));
+        }
+    };
+    if let Err(error) = std::fs::rename(&temp, output) {
+        let _ = std::fs::remove_file(&temp);
+        eprintln!("error: cannot write {}: {error}", load::shown(output));
+        return Err(Outcome::Failed);
+    }
+    Ok(count)
 }
 
 /// `srtr trace map PATH --bag BAG`: a `[traces.NAME]` mapping of the
@@ -356,20 +384,10 @@ pub struct ExportArgs<'a> {
 /// `srtr trace export`: a project's trace (a mapped ROS 2 recording
 /// included) written as SPEC §5 elements, complete ones only, `t` kept.
 pub fn export(args: &ExportArgs<'_>) -> Outcome {
-    let Some(format) = TraceFormat::from_path(args.output) else {
-        eprintln!(
-            "error: {}: expected an output file ending in `.jsonl` or `.mcap`",
-            load::shown(args.output)
-        );
-        return Outcome::Failed;
+    let format = match output_format(args.output, args.force) {
+        Ok(format) => format,
+        Err(outcome) => return outcome,
     };
-    if args.output.exists() && !args.force {
-        eprintln!(
-            "error: {} exists; pass --force to replace it",
-            load::shown(args.output)
-        );
-        return Outcome::Failed;
-    }
     // The machine need not be runnable: only its schema is used, if any.
     let opened = match session::open(args.path) {
         Ok(opened) => opened,
@@ -399,25 +417,16 @@ pub fn export(args: &ExportArgs<'_>) -> Outcome {
         return Outcome::Failed;
     }
     let schema = opened.machine().ok().map(srtr_core::trace::element_schema);
-    let temp = temporary(args.output);
-    let written = (|| {
-        let mut writer = TraceWriter::create(&temp, format, None, schema)?;
+    let written = write_atomically(args.output, args.color, &mut |temp| {
+        let mut writer = TraceWriter::create(temp, format, None, schema.clone())?;
         let count = session.walk(&name, &mut |element| writer.write(element))?;
         writer.finish()?;
         Ok(count)
-    })();
+    });
     let count = match written {
         Ok(count) => count,
-        Err(error) => {
-            let _ = std::fs::remove_file(&temp);
-            return load::report(&LoadError::Trace(error), args.color);
-        }
+        Err(outcome) => return outcome,
     };
-    if let Err(error) = std::fs::rename(&temp, args.output) {
-        let _ = std::fs::remove_file(&temp);
-        eprintln!("error: cannot write {}: {error}", load::shown(args.output));
-        return Outcome::Failed;
-    }
     eprintln!(
         "wrote {} ({count} elements of trace `{name}`)",
         load::shown(args.output)

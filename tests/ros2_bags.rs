@@ -460,3 +460,56 @@ fn trace_map_guesses_the_mapping_of_the_sample() {
     }
     assert!(out.contains("# "), "every guess says why: {out}");
 }
+
+#[test]
+fn export_refuses_to_overwrite_and_names_the_traces_it_has() {
+    let dir = write_bag("export_errors", &["--writer", "mcap-ros2"]);
+    let out = dir.join("export.jsonl");
+    export(&dir);
+    let before = std::fs::read(&out).expect("exported");
+    let again = srtr(&[
+        "trace",
+        "export",
+        arg(&dir),
+        "--trace",
+        "run",
+        "-o",
+        arg(&out),
+    ]);
+    assert_eq!(again.status.code(), Some(2), "{}", text(&again));
+    assert!(
+        text(&again).contains("exists; pass --force"),
+        "{}",
+        text(&again)
+    );
+    assert_eq!(std::fs::read(&out).expect("kept"), before);
+    let unknown = srtr(&[
+        "trace",
+        "export",
+        arg(&dir),
+        "--trace",
+        "nope",
+        "-o",
+        arg(&dir.join("n.jsonl")),
+    ]);
+    assert_eq!(unknown.status.code(), Some(2), "{}", text(&unknown));
+    assert!(
+        text(&unknown).contains("the project has no trace `nope` (it has `run`)"),
+        "{}",
+        text(&unknown)
+    );
+    assert!(!dir.join("n.jsonl").exists());
+    // To MCAP too, read back as srtr's own trace.
+    let mcap = dir.join("export.mcap");
+    ok(&srtr(&[
+        "trace",
+        "export",
+        arg(&dir),
+        "--trace",
+        "run",
+        "-o",
+        arg(&mcap),
+    ]));
+    let info = ok(&srtr(&["trace", "info", arg(&mcap)]));
+    assert!(info.contains("elements  51"), "{info}");
+}
