@@ -19,21 +19,8 @@ const YAML: &str = "config/attacker.yaml";
 fn project(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("deploy_cli_{name}"));
     let _ = std::fs::remove_dir_all(&dir);
-    copy_dir(&common::root().join("tests/fixtures/deploy"), &dir);
+    common::copy_dir(&common::root().join("tests/fixtures/deploy"), &dir);
     dir
-}
-
-fn copy_dir(from: &Path, to: &Path) {
-    std::fs::create_dir_all(to).expect("mkdir");
-    for entry in std::fs::read_dir(from).expect("reads the fixture") {
-        let entry = entry.expect("an entry");
-        let target = to.join(entry.file_name());
-        if entry.file_type().expect("a type").is_dir() {
-            copy_dir(&entry.path(), &target);
-        } else {
-            std::fs::copy(entry.path(), &target).expect("copies");
-        }
-    }
 }
 
 /// `srtr ARGS…` run in `dir`, so that paths show relative to it.

@@ -4,8 +4,9 @@
 //! what the plugin does (filetype detection starting the server, the
 //! diagnostics, the residual hover, the repair, the commands, the highlight
 //! groups, the tree-sitter queries); this side checks the files Neovim
-//! wrote. Neovim 0.7.2 takes the plugin's `vim.lsp.start_client` path,
-//! 0.11 its `vim.lsp.start` path.
+//! wrote. `ros2.lua` does the same on a copy of samples/ros2 (a rosbag2
+//! recording, a deployed parameters file). Neovim 0.7.2 takes the plugin's
+//! `vim.lsp.start_client` path, 0.11 its `vim.lsp.start` path.
 //!
 //! The Neovim is found, never skipped: `scripts/test` installs Debian's
 //! `neovim` package (0.7.2 on Debian 12, the oldest client we support) and
@@ -122,7 +123,7 @@ fn binwheels() -> Option<(PathBuf, Version)> {
 }
 
 struct Run {
-    /// The copy of fig3 Neovim edited.
+    /// The copy of the sample Neovim edited.
     project: PathBuf,
     /// The logs and XDG homes.
     dir: PathBuf,
@@ -172,7 +173,18 @@ fn files_named(dir: &Path, name: &str) -> Vec<PathBuf> {
 /// Runs e2e.lua in `nvim` on a fresh copy of fig3 named `name`, killing
 /// Neovim after `TIMEOUT`.
 fn run_e2e(nvim: &Path, name: &str, env: &[(&str, &str)]) -> Run {
-    let project = common::fig3_copy(name);
+    run_script(nvim, "e2e.lua", common::fig3_copy(name), name, env)
+}
+
+/// Runs `tests/editors/neovim/SCRIPT` in `nvim` in `project`, killing
+/// Neovim after `TIMEOUT`; its logs and XDG homes go beside `project`.
+fn run_script(
+    nvim: &Path,
+    script: &str,
+    project: PathBuf,
+    name: &str,
+    env: &[(&str, &str)],
+) -> Run {
     let dir = project
         .parent()
         .expect("a parent")
@@ -182,7 +194,7 @@ fn run_e2e(nvim: &Path, name: &str, env: &[(&str, &str)]) -> Run {
     for sub in ["config", "data", "state", "cache", "tmp"] {
         std::fs::create_dir_all(xdg.join(sub)).expect("create XDG folders");
     }
-    let script = common::root().join("tests/editors/neovim/e2e.lua");
+    let script = common::root().join("tests/editors/neovim").join(script);
     let plugin = common::root().join("editors/neovim");
     // A Lua error outside the script's own xpcall (a syntax error) must end
     // Neovim too.
@@ -243,45 +255,14 @@ const FIG3_PROJECT: &str = include_str!("../samples/fig3/srtr.toml");
 /// `param maxDist = 80` replaced by a number in (80, 80.08]; srtr.toml has
 /// the correction the script added (run1 t=2: expect END) appended.
 fn assert_repaired(run: &Run, expect_in_log: &[&str]) {
+    assert_passed(run);
     let report = run.report();
-    assert!(
-        run.status.is_some(),
-        "nvim was killed after {} s\n{report}",
-        TIMEOUT.as_secs()
-    );
-    assert!(
-        run.status.is_some_and(|s| s.success()),
-        "nvim failed\n{report}"
-    );
     let log = run.read("e2e.log");
-    assert!(
-        log.lines().last().is_some_and(|l| l.contains("\"PASS\"")),
-        "the script did not reach its end\n{report}"
-    );
     for needle in expect_in_log {
         assert!(log.contains(needle), "the log lacks {needle}\n{report}");
     }
-
     let written = std::fs::read_to_string(run.project.join("attacker.rsm")).expect("read back");
-    let at = FIG3
-        .find("param maxDist = 80 ")
-        .expect("the sample's maxDist")
-        + "param maxDist = ".len();
-    let (before, after) = (&FIG3[..at], &FIG3[at + "80".len()..]);
-    assert!(
-        written.len() > FIG3.len() && written.starts_with(before) && written.ends_with(after),
-        "more than the maxDist literal changed:\n{written}\n{report}"
-    );
-    let literal = &written[before.len()..written.len() - after.len()];
-    assert!(
-        !literal.is_empty() && literal.chars().all(|c| c.is_ascii_digit() || c == '.'),
-        "not a plain number: {literal:?}\n{report}"
-    );
-    let value: f64 = literal.parse().expect("a number");
-    assert!(
-        value > 80.0 && value <= 80.08,
-        "maxDist = {literal}, expected in (80, 80.08]\n{report}"
-    );
+    let literal = repaired_max_dist(FIG3, &written, &report);
 
     // :SrtrAddCorrection appended a table, keeping the file as written.
     let project = std::fs::read_to_string(run.project.join("srtr.toml")).expect("read back");
@@ -300,6 +281,106 @@ fn assert_repaired(run: &Run, expect_in_log: &[&str]) {
         run.elapsed.as_secs_f64(),
         run.dir.join("e2e.log").display()
     );
+}
+
+/// The run reached the end of its script: Neovim exited with status 0
+/// and the log's last line is PASS.
+fn assert_passed(run: &Run) {
+    let report = run.report();
+    assert!(
+        run.status.is_some(),
+        "nvim was killed after {} s\n{report}",
+        TIMEOUT.as_secs()
+    );
+    assert!(
+        run.status.is_some_and(|s| s.success()),
+        "nvim failed\n{report}"
+    );
+    let log = run.read("e2e.log");
+    assert!(
+        log.lines().last().is_some_and(|l| l.contains("\"PASS\"")),
+        "the script did not reach its end\n{report}"
+    );
+}
+
+/// `written` is `original` with only the `80` of `param maxDist = 80`
+/// replaced by a number in (80, 80.08]; that number, as written.
+fn repaired_max_dist(original: &str, written: &str, report: &str) -> String {
+    let at = original
+        .find("param maxDist = 80 ")
+        .expect("the sample's maxDist")
+        + "param maxDist = ".len();
+    let (before, after) = (&original[..at], &original[at + "80".len()..]);
+    assert!(
+        written.len() > original.len() && written.starts_with(before) && written.ends_with(after),
+        "more than the maxDist literal changed:\n{written}\n{report}"
+    );
+    let literal = &written[before.len()..written.len() - after.len()];
+    assert!(
+        !literal.is_empty() && literal.chars().all(|c| c.is_ascii_digit() || c == '.'),
+        "not a plain number: {literal:?}\n{report}"
+    );
+    let value: f64 = literal.parse().expect("a number");
+    assert!(
+        value > 80.0 && value <= 80.08,
+        "maxDist = {literal}, expected in (80, 80.08]\n{report}"
+    );
+    literal.to_owned()
+}
+
+const ROS2_YAML: &str = include_str!("../samples/ros2/config/attacker.yaml");
+
+/// samples/ros2 in the editor, as README's "From a ROS 2 bag" has a user
+/// do it: the correction by time violated, the residual hover read from the
+/// bag, the picker showing each tick's time, then the repair code action
+/// edits the machine and its deployed parameters file in one edit, and
+/// `:wall` writes both. On disk: the machine's maxDist literal changed, the
+/// YAML's `max_dist` the same decimals and no other byte, the rest as it
+/// was.
+fn repairs_the_ros2_sample(nvim: &Path, name: &str) {
+    let project = common::sample_copy("ros2", name);
+    let run = run_script(nvim, "ros2.lua", project, name, &[]);
+    assert_passed(&run);
+    let report = run.report();
+    let written = std::fs::read_to_string(run.project.join("attacker.rsm")).expect("read back");
+    let literal = repaired_max_dist(FIG3, &written, &report);
+    let yaml =
+        std::fs::read_to_string(run.project.join("config/attacker.yaml")).expect("read back");
+    assert_eq!(
+        yaml,
+        ROS2_YAML.replacen("max_dist: 80.0", &format!("max_dist: {literal}"), 1),
+        "config/attacker.yaml\n{report}"
+    );
+    let sample = common::root().join("samples/ros2");
+    for file in [
+        "srtr.toml",
+        "bags/run1/run1.mcap",
+        "bags/run1/metadata.yaml",
+    ] {
+        assert_eq!(
+            std::fs::read(run.project.join(file)).expect("read"),
+            std::fs::read(sample.join(file)).expect("read"),
+            "{file} changed\n{report}"
+        );
+    }
+    eprintln!(
+        "maxDist 80 → {literal} in attacker.rsm and config/attacker.yaml in {:.2} s",
+        run.elapsed.as_secs_f64()
+    );
+}
+
+#[test]
+fn debian_neovim_repairs_the_ros2_sample_and_its_parameters_file() {
+    let (nvim, version) = debian_nvim();
+    eprintln!("Neovim {version:?} at {}", nvim.display());
+    repairs_the_ros2_sample(&nvim, "neovim-ros2");
+}
+
+#[test]
+fn neovim_0_11_repairs_the_ros2_sample_and_its_parameters_file() {
+    let (nvim, version) = tokens_nvim();
+    eprintln!("Neovim {version:?} at {}", nvim.display());
+    repairs_the_ros2_sample(&nvim, "neovim-ros2-0-11");
 }
 
 /// The tree-sitter parser of `grammar/` built as Neovim loads one:

@@ -69,6 +69,31 @@ pub fn fig3_copy(name: &str) -> PathBuf {
     dir
 }
 
+/// A copy of the folder `from` (its subfolders too) at `to`.
+pub fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap_or_else(|e| panic!("create {}: {e}", to.display()));
+    for entry in std::fs::read_dir(from).unwrap_or_else(|e| panic!("read {}: {e}", from.display()))
+    {
+        let entry = entry.expect("a folder entry");
+        let target = to.join(entry.file_name());
+        if entry.file_type().expect("a file type").is_dir() {
+            copy_dir(&entry.path(), &target);
+        } else {
+            std::fs::copy(entry.path(), &target)
+                .unwrap_or_else(|e| panic!("copy {}: {e}", entry.path().display()));
+        }
+    }
+}
+
+/// A fresh folder `NAME` under the target's temporary folder holding a copy
+/// of `samples/SAMPLE`, whole.
+pub fn sample_copy(sample: &str, name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    copy_dir(&root().join("samples").join(sample), &dir);
+    dir
+}
+
 /// `path` as the binary shows it: relative to the repository root (its
 /// working directory in these tests) when it lies below it.
 #[allow(dead_code)] // Not every test file compares shown paths.

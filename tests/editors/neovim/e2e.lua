@@ -31,160 +31,24 @@
 --   SRTR_E2E_PARSER=<folder with parser/rsm.so>  (Neovim 0.11) the
 --     tree-sitter parser of grammar/ with the plugin's queries/rsm.
 --
--- A Lua error does not end a headless Neovim: everything runs in xpcall,
--- a watchdog ends a hung run, and any failure exits through `cquit 1`.
--- Every step is appended to SRTR_E2E_LOG as one JSON line.
+-- support.lua has the log (every step one JSON line in SRTR_E2E_LOG), the
+-- watchdog and the checks.
 
 local bin = assert(os.getenv('SRTR_BIN'), 'SRTR_BIN: the srtr binary')
 local dir = assert(os.getenv('SRTR_E2E_DIR'), 'SRTR_E2E_DIR: a copy of samples/fig3')
 local plugin = assert(os.getenv('SRTR_E2E_PLUGIN'), 'SRTR_E2E_PLUGIN: editors/neovim')
-local log_path = assert(os.getenv('SRTR_E2E_LOG'), 'SRTR_E2E_LOG: where to write the log')
 local check_tokens = os.getenv('SRTR_E2E_SEMANTIC_TOKENS') == '1'
 local announce_resolve = os.getenv('SRTR_E2E_RESOLVE') ~= '0'
 local repair_by_command = os.getenv('SRTR_E2E_REPAIR') == 'command'
 local pick = os.getenv('SRTR_E2E_PICK') == '1'
 local parser_dir = os.getenv('SRTR_E2E_PARSER')
-local WAIT_MS = 15000
-local REPAIR_MS = 30000
-local WATCHDOG_MS = 50000
 
-local log_file = assert(io.open(log_path, 'w'))
-
-local started = (vim.uv or vim.loop).hrtime()
-
--- One JSON line: the event, its data, and the milliseconds since the start.
-local function log(event, data)
-  local ms = math.floor(((vim.uv or vim.loop).hrtime() - started) / 1e6)
-  local ok, line = pcall(vim.fn.json_encode, { event = event, data = data, ms = ms })
-  if not ok then
-    line = vim.fn.json_encode({ event = event, data = vim.inspect(data), ms = ms })
-  end
-  log_file:write(line, '\n')
-  log_file:flush()
-end
-
-local finished = false
-
-local function fail(message)
-  if finished then
-    return
-  end
-  finished = true
-  log('FAIL', message)
-  io.stderr:write('e2e.lua: FAIL: ', tostring(message), '\n')
-  log_file:close()
-  vim.cmd('cquit 1')
-end
-
-local function check(condition, message, data)
-  if not condition then
-    error(message .. (data ~= nil and (': ' .. vim.inspect(data)) or ''), 2)
-  end
-end
-
--- Waits until `predicate` holds, or fails with `what`.
-local function wait_for(what, predicate, ms)
-  local ok = vim.wait(ms or WAIT_MS, predicate, 20)
-  check(ok, 'timed out waiting for ' .. what)
-end
-
-local watchdog = (vim.uv or vim.loop).new_timer()
-watchdog:start(WATCHDOG_MS, 0, vim.schedule_wrap(function()
-  fail('watchdog: the test did not finish in ' .. WATCHDOG_MS .. ' ms')
-end))
-
--- Every publishDiagnostics the server sends, by URI: the last one. The
--- default handler still runs (vim.diagnostic is checked too). The plugin
--- sets no handlers, so the client falls back to these global ones.
-local published = {}
-local default_publish = vim.lsp.handlers['textDocument/publishDiagnostics']
-vim.lsp.handlers['textDocument/publishDiagnostics'] = function(err, result, ctx, config)
-  log('publishDiagnostics', result)
-  published[result.uri] = result
-  return default_publish(err, result, ctx, config)
-end
-local progress = {}
-local default_progress = vim.lsp.handlers['$/progress']
-vim.lsp.handlers['$/progress'] = function(err, result, ctx, config)
-  log('$/progress', result)
-  progress[#progress + 1] = result.value.kind
-  return default_progress(err, result, ctx, config)
-end
-
-local function codes(result, severity)
-  local out = {}
-  for _, d in ipairs(result and result.diagnostics or {}) do
-    if severity == nil or d.severity == severity then
-      out[#out + 1] = d.code
-    end
-  end
-  return out
-end
-
-local function has(list, value)
-  for _, v in ipairs(list) do
-    if v == value then
-      return true
-    end
-  end
-  return false
-end
-
--- The position of the first `needle` in the buffer (0-based line, UTF-16
--- column; the sample is ASCII), plus `shift` columns.
-local function find(buf, needle, shift)
-  for i, line in ipairs(vim.api.nvim_buf_get_lines(buf, 0, -1, true)) do
-    local col = line:find(needle, 1, true)
-    if col then
-      return { line = i - 1, character = col - 1 + (shift or 0) }
-    end
-  end
-  error('not in the buffer: ' .. needle)
-end
-
--- The one answer of the one client to a request on `buf`.
-local function request(buf, method, params, ms)
-  log('request', { method = method, params = params })
-  local answers, err = vim.lsp.buf_request_sync(buf, method, params, ms or WAIT_MS)
-  check(answers ~= nil, method .. ' got no answer', err)
-  local _, answer = next(answers)
-  check(answer ~= nil, method .. ' got no answer from the client')
-  log('response', { method = method, answer = answer })
-  check(answer.err == nil and answer.error == nil, method .. ' failed', answer.err or answer.error)
-  return answer.result
-end
-
-local function messages()
-  return vim.fn.execute('messages')
-end
-
--- Waits for `needle` in :messages, where the plugin's commands echo.
-local function wait_for_message(needle, ms)
-  wait_for('the message ' .. needle, function()
-    return messages():find(needle, 1, true) ~= nil
-  end, ms)
-  log('message', needle)
-end
-
-local function buffer_named(path)
-  for _, b in ipairs(vim.api.nvim_list_bufs()) do
-    if vim.api.nvim_buf_get_name(b) == path then
-      return b
-    end
-  end
-  return nil
-end
-
-local function hover_markdown(buf, uri)
-  local hover = request(buf, 'textDocument/hover', {
-    textDocument = { uri = uri },
-    position = find(buf, 'return KICK'),
-  })
-  check(hover ~= nil and type(hover.contents) == 'table', 'a hover', hover)
-  check(hover.contents.kind == 'markdown' and type(hover.contents.value) == 'string',
-    'a markdown hover', hover)
-  return hover.contents.value
-end
+local t = dofile(vim.fn.fnamemodify(debug.getinfo(1, 'S').source:sub(2), ':h') .. '/support.lua')
+local log, check, wait_for, request = t.log, t.check, t.wait_for, t.request
+local codes, has, find, messages = t.codes, t.has, t.find, t.messages
+local wait_for_message, buffer_named, hover_markdown = t.wait_for_message, t.buffer_named, t.hover_markdown
+local published, progress = t.published, t.progress
+local WAIT_MS, REPAIR_MS = t.WAIT_MS, t.REPAIR_MS
 
 -- nvim-lspconfig's registration, against a stand-in for lspconfig: the
 -- module fails with a clear message without lspconfig, and registers
@@ -524,20 +388,7 @@ local function main()
   end
 
   -- 7. The repair: the code action at the transition, or :SrtrRepair.
-  local at = find(buf, 'transition')
-  local actions = request(buf, 'textDocument/codeAction', {
-    textDocument = { uri = machine_uri },
-    range = { start = at, ['end'] = at },
-    context = { diagnostics = {} },
-  })
-  check(type(actions) == 'table', 'code actions', actions)
-  local repair
-  for _, action in ipairs(actions) do
-    if action.title == 'Repair parameters from 1 correction' then
-      repair = action
-    end
-  end
-  check(repair ~= nil, 'the repair action is offered', actions)
+  local repair = t.code_action(buf, machine_uri, 'transition', 'Repair parameters from 1 correction')
   check(repair.kind == 'refactor.rewrite.repair', 'the repair action kind', repair)
   -- The server computes the edit only when resolved for a client that
   -- announces resolveSupport for `edit` (Neovim 0.7.2 and 0.11 do), and at
@@ -783,14 +634,7 @@ local function main()
   wait_for_message('no-such-srtr` is not an executable program')
   check(#require('srtr').clients() == 0, 'no client without a server')
 
-  finished = true
-  watchdog:stop()
-  log('PASS', { repair = path })
-  log_file:close()
-  vim.cmd('qall!')
+  t.pass({ repair = path })
 end
 
-local ok, err = xpcall(main, debug.traceback)
-if not ok then
-  fail(err)
-end
+t.run(main)

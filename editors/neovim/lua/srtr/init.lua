@@ -54,19 +54,58 @@ function M.config()
   return config or vim.tbl_extend('force', own_options, { client = {} })
 end
 
---- The buffer is one the server reads: an RSM machine or a `srtr.toml` on
---- disk, not a scratch buffer such as `:SrtrShowResidual`'s.
-function M.is_srtr_buffer(buf)
+--- The buffer is a file on disk, not a scratch buffer such as
+--- `:SrtrShowResidual`'s; its name, or nil.
+local function file_name(buf)
   if not vim.api.nvim_buf_is_valid(buf) or vim.bo[buf].buftype ~= '' then
-    return false
+    return nil
   end
   local name = vim.api.nvim_buf_get_name(buf)
   if name == '' or name:match('^%a[%w+.-]*://') then
+    return nil
+  end
+  return name
+end
+
+--- The buffer is one the server reads and starts for: an RSM machine or a
+--- `srtr.toml` on disk.
+function M.is_srtr_buffer(buf)
+  local name = file_name(buf)
+  if name == nil then
     return false
   end
   local filetype = vim.bo[buf].filetype
   return filetype == 'rsm'
     or (filetype == 'toml' and vim.fn.fnamemodify(name, ':t') == 'srtr.toml')
+end
+
+--- The buffer may be a project's deployed ROS 2 parameters file (SPEC
+--- 6.1): a YAML file on disk. The server is given it only when it already
+--- runs for the buffer's root, so that its diagnostics and edits see the
+--- buffer and its writes; a YAML file never starts a server.
+local function is_params_buffer(buf)
+  return file_name(buf) ~= nil and vim.bo[buf].filetype == 'yaml'
+end
+
+--- The running srtr client whose root is `root`, if any.
+local function client_of_root(root)
+  for _, client in ipairs(M.clients()) do
+    if client.config.root_dir == root then
+      return client
+    end
+  end
+  return nil
+end
+
+--- Gives the client of `root` every loaded YAML buffer below it.
+local function attach_params_buffers(root, id)
+  for _, buf in ipairs(vim.api.nvim_list_bufs()) do
+    if vim.api.nvim_buf_is_loaded(buf) and is_params_buffer(buf)
+        and M.root_dir(vim.api.nvim_buf_get_name(buf)) == root
+        and not vim.lsp.buf_is_attached(buf, id) then
+      vim.lsp.buf_attach_client(buf, id)
+    end
+  end
 end
 
 --- The root of `path`: the nearest folder above it holding one of
@@ -205,30 +244,41 @@ function M.attach(buf)
   if buf == nil or buf == 0 then
     buf = vim.api.nvim_get_current_buf()
   end
+  if is_params_buffer(buf) then
+    local client = client_of_root(M.root_dir(vim.api.nvim_buf_get_name(buf)))
+    if client == nil then
+      return nil
+    end
+    vim.lsp.buf_attach_client(buf, client.id)
+    return client.id
+  end
   if not M.is_srtr_buffer(buf) or not server_found(options().cmd) then
     return nil
   end
   local root = M.root_dir(vim.api.nvim_buf_get_name(buf))
   local client_config_of_root = client_config(root)
+  local id
   if has('0.8') then
     -- vim.lsp.start reuses a client of the same name and root. Neovim 0.8
     -- attaches it to the current buffer, hence the nvim_buf_call.
-    local id
     vim.api.nvim_buf_call(buf, function()
       id = vim.lsp.start(client_config_of_root, { bufnr = buf })
     end)
-    return id
-  end
-  local id = clients_by_root[root]
-  local client = id and vim.lsp.get_client_by_id(id)
-  if client == nil or client.is_stopped() then
-    id = vim.lsp.start_client(client_config_of_root)
-    if id == nil then
-      return nil
+  else
+    id = clients_by_root[root]
+    local client = id and vim.lsp.get_client_by_id(id)
+    if client == nil or client.is_stopped() then
+      id = vim.lsp.start_client(client_config_of_root)
+      if id == nil then
+        return nil
+      end
+      clients_by_root[root] = id
     end
-    clients_by_root[root] = id
+    vim.lsp.buf_attach_client(buf, id)
   end
-  vim.lsp.buf_attach_client(buf, id)
+  if id ~= nil then
+    attach_params_buffers(root, id)
+  end
   return id
 end
 
@@ -296,8 +346,8 @@ function M.setup(opts)
   if config.autostart then
     vim.api.nvim_create_autocmd('FileType', {
       group = group,
-      pattern = { 'rsm', 'toml' },
-      desc = 'Start srtr lsp for RSM machines and srtr.toml',
+      pattern = { 'rsm', 'toml', 'yaml' },
+      desc = 'Start srtr lsp for RSM machines and srtr.toml; give it YAML files of its root',
       callback = function(args)
         M.attach(args.buf)
       end,
