@@ -22,7 +22,7 @@ use crate::machine::Machine;
 use crate::repair::{CostMode, Options};
 use crate::span::{LineCol, LineIndex, Span};
 
-mod mapping;
+pub(crate) mod mapping;
 
 pub use mapping::{Conversion, FieldMap, FieldSource, RosMapping, Spanned as SpannedText};
 
@@ -340,12 +340,12 @@ pub enum Timestep {
 }
 
 const TOP_KEYS: [&str; 5] = ["machine", "repair", "traces", "corrections", "deploy"];
-const REPAIR_KEYS: [&str; 3] = ["penalty", "cost", "timeout_ms"];
+pub(crate) const REPAIR_KEYS: [&str; 3] = ["penalty", "cost", "timeout_ms"];
 const TRACE_KEYS: [&str; 2] = ["path", "topic"];
-const CORRECTION_KEYS: [&str; 5] = ["trace", "t", "time", "expect", "note"];
+pub(crate) const CORRECTION_KEYS: [&str; 5] = ["trace", "t", "time", "expect", "note"];
 
 /// `[deploy]`, read with this file's [`Reader`].
-mod deploy_section;
+pub(crate) mod deploy_section;
 
 type Key<'i> = Spanned<Cow<'i, str>>;
 type Value<'i> = Spanned<DeValue<'i>>;

@@ -100,6 +100,18 @@ pub fn server_capabilities() -> ServerCapabilities {
             },
         )),
         inlay_hint_provider: Some(OneOf::Left(true)),
+        completion_provider: Some(CompletionOptions {
+            // `.x` of a vec2, a quoted value and a table header in srtr.toml.
+            trigger_characters: Some(vec![".".to_owned(), "\"".to_owned(), "[".to_owned()]),
+            ..CompletionOptions::default()
+        }),
+        signature_help_provider: Some(SignatureHelpOptions {
+            trigger_characters: Some(vec!["(".to_owned(), ",".to_owned()]),
+            retrigger_characters: Some(vec![")".to_owned()]),
+            work_done_progress_options: WorkDoneProgressOptions::default(),
+        }),
+        document_highlight_provider: Some(OneOf::Left(true)),
+        workspace_symbol_provider: Some(OneOf::Left(true)),
         ..ServerCapabilities::default()
     }
 }
@@ -116,6 +128,8 @@ pub struct ClientSupport {
     pub semantic_tokens_refresh: bool,
     /// Dynamic registration of `workspace/didChangeWatchedFiles`.
     pub watch_files: bool,
+    /// Completion items may be snippets.
+    pub snippets: bool,
 }
 
 /// What the client can do, from its capabilities in `initialize`.
@@ -147,6 +161,11 @@ pub fn client_support(capabilities: &ClientCapabilities) -> ClientSupport {
         watch_files: workspace
             .and_then(|w| w.did_change_watched_files.as_ref())
             .and_then(|c| c.dynamic_registration)
+            .unwrap_or(false),
+        snippets: text
+            .and_then(|t| t.completion.as_ref())
+            .and_then(|c| c.completion_item.as_ref())
+            .and_then(|i| i.snippet_support)
             .unwrap_or(false),
     }
 }

@@ -51,6 +51,10 @@ pub struct ProjectEntry {
     reads: Vec<(PathBuf, PathBuf)>,
     /// The session, or every error of the project file (at least one).
     pub loaded: Result<Session, Vec<ProjectError>>,
+    /// While the file has errors (half typed), the newest version of it
+    /// that loaded: completion still offers its traces' timesteps and its
+    /// machine's names.
+    pub last_good: Option<Arc<ProjectEntry>>,
 }
 
 impl ProjectEntry {
@@ -90,6 +94,25 @@ impl ProjectEntry {
             loaded,
             source,
             version,
+            last_good: None,
+        }
+    }
+
+    /// Remembers `previous` (the entry this one replaces) as the last good
+    /// version while this one has errors.
+    pub fn keep_last_good(&mut self, previous: Option<&Arc<ProjectEntry>>) {
+        self.last_good = match (&self.loaded, previous) {
+            (Err(_), Some(previous)) if previous.loaded.is_ok() => Some(previous.clone()),
+            (Err(_), Some(previous)) => previous.last_good.clone(),
+            _ => None,
+        };
+    }
+
+    /// This entry if it loaded, else the last good one, if any.
+    pub fn good(&self) -> Option<&ProjectEntry> {
+        match &self.loaded {
+            Ok(_) => Some(self),
+            Err(_) => self.last_good.as_deref(),
         }
     }
 
@@ -363,6 +386,28 @@ impl World {
             machine: OnceLock::new(),
             deploy: OnceLock::new(),
         })
+    }
+
+    /// The open machines, and the machines of loaded projects that are not
+    /// open (by path, to be read off the lock), each once.
+    pub fn machines(&self) -> (Vec<Arc<Document>>, Vec<PathBuf>) {
+        let mut open: Vec<Arc<Document>> = self
+            .documents
+            .values()
+            .filter(|d| d.kind == Kind::Machine)
+            .cloned()
+            .collect();
+        open.sort_by(|a, b| a.uri.as_str().cmp(b.uri.as_str()));
+        let mut unopened: Vec<PathBuf> = self
+            .projects
+            .values()
+            .filter_map(|p| Some((p.machine.as_deref()?, p.project()?.machine.clone())))
+            .filter(|(canonical, _)| self.document_at(canonical).is_none())
+            .map(|(_, path)| path)
+            .collect();
+        unopened.sort();
+        unopened.dedup();
+        (open, unopened)
     }
 
     /// The open document of `entry`'s parameters file, if any.

@@ -122,7 +122,7 @@ async fn ten_thousand_random_edits_never_crash_or_hang_the_server() {
         }
         let at = json!({ "textDocument": { "uri": uri }, "position": position(&mut rng, lines) });
         let range = json!({ "start": position(&mut rng, lines), "end": position(&mut rng, lines) });
-        let (method, params) = match rng.below(13) {
+        let (method, params) = match rng.below(16) {
             0 => ("textDocument/hover", at.clone()),
             1 => (
                 "textDocument/semanticTokens/full",
@@ -167,6 +167,9 @@ async fn ten_thousand_random_edits_never_crash_or_hang_the_server() {
                 "textDocument/foldingRange",
                 json!({ "textDocument": { "uri": uri } }),
             ),
+            12 => ("textDocument/completion", at.clone()),
+            13 => ("textDocument/signatureHelp", at.clone()),
+            14 => ("textDocument/documentHighlight", at.clone()),
             _ => (
                 "textDocument/formatting",
                 json!({ "textDocument": { "uri": uri }, "options": { "tabSize": 2, "insertSpaces": true } }),

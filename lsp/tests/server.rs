@@ -81,8 +81,16 @@ async fn initialize_announces_the_capabilities() {
             "codeLensProvider": {
               "resolveProvider": false
             },
+            "completionProvider": {
+              "triggerCharacters": [
+                ".",
+                "\"",
+                "["
+              ]
+            },
             "definitionProvider": true,
             "documentFormattingProvider": true,
+            "documentHighlightProvider": true,
             "documentSymbolProvider": true,
             "executeCommandProvider": {
               "commands": [
@@ -129,11 +137,21 @@ async fn initialize_announces_the_capabilities() {
               },
               "range": true
             },
+            "signatureHelpProvider": {
+              "retriggerCharacters": [
+                ")"
+              ],
+              "triggerCharacters": [
+                "(",
+                ","
+              ]
+            },
             "textDocumentSync": {
               "change": 2,
               "openClose": true,
               "save": true
-            }
+            },
+            "workspaceSymbolProvider": true
           },
           "serverInfo": {
             "name": "srtr",

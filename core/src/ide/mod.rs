@@ -6,16 +6,20 @@
 //! definitions, references and rename edits, [`outline`] gives the symbol
 //! tree and folding ranges, [`moment`] evaluates the machine at a selected
 //! trace element, and [`hover`] and [`inlay`] describe what is under the
-//! cursor and what each `let` holds at that moment. Nothing here knows
+//! cursor and what each `let` holds at that moment. [`completion`] offers
+//! what may be typed next in a machine (and signature help in builtin
+//! calls), [`project_completion`] in `srtr.toml`. Nothing here knows
 //! about LSP positions (UTF-16, lines) or protocol types: the server
 //! converts. Nothing here reads files.
 
+pub mod completion;
 pub mod highlight;
 pub mod hover;
 pub mod inlay;
 pub mod moment;
 pub mod navigate;
 pub mod outline;
+pub mod project_completion;
 
 use crate::check::Analysis;
 use crate::diagnostic::{Code, Diagnostic};

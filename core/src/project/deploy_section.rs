@@ -10,7 +10,7 @@ use super::{ProjectError, Reader, Value, in_source_order};
 use crate::deploy::{Deploy, DeployName};
 use crate::span::Span;
 
-const DEPLOY_KEYS: [&str; 3] = ["file", "node", "names"];
+pub(crate) const DEPLOY_KEYS: [&str; 3] = ["file", "node", "names"];
 
 impl Reader<'_> {
     pub(super) fn deploy(&self, value: &Value<'_>) -> Result<Deploy, ProjectError> {

@@ -69,7 +69,7 @@ pub enum Conversion {
     Yaw,
 }
 
-pub(super) const MAPPING_KEYS: [&str; 8] = [
+pub(crate) const MAPPING_KEYS: [&str; 8] = [
     "path",
     "tick",
     "state",

@@ -27,19 +27,24 @@ fn symbol(doc: &Document, item: &OutlineItem) -> DocumentSymbol {
     DocumentSymbol {
         name: item.name.clone(),
         detail: item.detail.clone(),
-        kind: match item.kind {
-            OutlineKind::Machine => SymbolKind::CLASS,
-            OutlineKind::State => SymbolKind::ENUM_MEMBER,
-            OutlineKind::Input | OutlineKind::Var => SymbolKind::FIELD,
-            OutlineKind::Param => SymbolKind::CONSTANT,
-            OutlineKind::Transition => SymbolKind::FUNCTION,
-            OutlineKind::Let => SymbolKind::VARIABLE,
-        },
+        kind: symbol_kind(item.kind),
         tags: None,
         deprecated: None,
         range,
         selection_range: selection,
         children: (!item.children.is_empty())
             .then(|| item.children.iter().map(|c| symbol(doc, c)).collect()),
+    }
+}
+
+/// The LSP kind of an outline entry (also for `workspace/symbol`).
+pub fn symbol_kind(kind: OutlineKind) -> SymbolKind {
+    match kind {
+        OutlineKind::Machine => SymbolKind::CLASS,
+        OutlineKind::State => SymbolKind::ENUM_MEMBER,
+        OutlineKind::Input | OutlineKind::Var => SymbolKind::FIELD,
+        OutlineKind::Param => SymbolKind::CONSTANT,
+        OutlineKind::Transition => SymbolKind::FUNCTION,
+        OutlineKind::Let => SymbolKind::VARIABLE,
     }
 }

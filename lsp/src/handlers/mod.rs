@@ -5,8 +5,10 @@
 pub mod code_action;
 pub mod code_lens;
 pub mod command;
+pub mod completion;
 pub mod definition;
 pub mod diagnostics;
+pub mod document_highlight;
 pub mod document_symbol;
 pub mod folding_range;
 pub mod formatting;
@@ -15,3 +17,5 @@ pub mod inlay_hint;
 pub mod references;
 pub mod rename;
 pub mod semantic_tokens;
+pub mod signature_help;
+pub mod workspace_symbol;

@@ -638,6 +638,73 @@ impl LanguageServer for Server {
         .await
     }
 
+    async fn completion(&self, params: CompletionParams) -> Result<Option<CompletionResponse>> {
+        let position = params.text_document_position;
+        let (uri, at) = (position.text_document.uri, position.position);
+        let snippets = self.read(|w| w.client.snippets);
+        // The project file's text as the editor has it now: its project
+        // entry is reloaded after the edit, maybe not yet.
+        let doc = self.document(&uri);
+        self.request("completion", &uri, move |file| {
+            Ok(Some(CompletionResponse::List(match (file, doc) {
+                (FileSnapshot::Project(snapshot), Some(doc)) => {
+                    handlers::completion::project(&snapshot, &doc, at, snippets)
+                }
+                (FileSnapshot::Machine(snapshot), _) => {
+                    handlers::completion::machine(&snapshot, at, snippets)
+                }
+                (FileSnapshot::Project(_), None) => return Ok(None),
+            })))
+        })
+        .await
+    }
+
+    async fn signature_help(&self, params: SignatureHelpParams) -> Result<Option<SignatureHelp>> {
+        let position = params.text_document_position_params;
+        let at = position.position;
+        self.request(
+            "signatureHelp",
+            &position.text_document.uri,
+            move |snapshot: MachineSnapshot| {
+                Ok(handlers::signature_help::signature_help(&snapshot.doc, at))
+            },
+        )
+        .await
+    }
+
+    async fn document_highlight(
+        &self,
+        params: DocumentHighlightParams,
+    ) -> Result<Option<Vec<DocumentHighlight>>> {
+        let position = params.text_document_position_params;
+        let at = position.position;
+        self.request(
+            "documentHighlight",
+            &position.text_document.uri,
+            move |doc: Arc<Document>| {
+                Ok(Some(handlers::document_highlight::document_highlight(
+                    &doc, at,
+                )))
+            },
+        )
+        .await
+    }
+
+    async fn symbol(
+        &self,
+        params: WorkspaceSymbolParams,
+    ) -> Result<Option<WorkspaceSymbolResponse>> {
+        // Under the lock only what to search; the files are read after.
+        let (open, unopened) = self.read(|w| w.machines());
+        let query = params.query;
+        self.blocking("workspaceSymbol", move || {
+            Some(WorkspaceSymbolResponse::Nested(
+                handlers::workspace_symbol::workspace_symbols(&open, &unopened, &query),
+            ))
+        })
+        .await
+    }
+
     async fn execute_command(&self, params: ExecuteCommandParams) -> Result<Option<Value>> {
         self.execute(params).await
     }

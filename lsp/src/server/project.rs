@@ -36,7 +36,9 @@ impl Server {
                 } else {
                     previous.as_ref().and_then(|p| p.session())
                 };
-                ProjectEntry::load(&load_path, text, reuse)
+                let mut entry = ProjectEntry::load(&load_path, text, reuse);
+                entry.keep_last_good(previous.as_ref());
+                entry
             })
             .await;
         if let Ok(entry) = entry {

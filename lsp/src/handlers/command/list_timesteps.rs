@@ -2,6 +2,7 @@
 //! offers.
 
 use serde_json::{Value, json};
+use srtr_core::session::Session;
 
 use crate::world::MachineSnapshot;
 
@@ -22,18 +23,13 @@ pub fn run(snapshot: &MachineSnapshot) -> Value {
         .map(|name| {
             let range = session.t_range(name);
             let len = session.len(name);
-            // The timesteps the trace holds, not every t in its range: a
-            // sparse trace (nanosecond stamps as `t`) spans up to 2^64.
-            let timesteps: Option<Vec<Value>> = (len <= LIST_LIMIT).then(|| {
-                session
-                    .timesteps(name)
-                    .unwrap_or_default()
+            let timesteps: Option<Vec<Value>> = listed(session, name).map(|steps| {
+                steps
                     .into_iter()
-                    .filter_map(|t| session.element(name, t).ok().flatten())
-                    .map(|e| match session.time_of(name, e.t) {
+                    .map(|(t, state, time)| match time {
                         // A ROS 2 recording's tick: its time since the start.
-                        Some(time) => json!({ "t": e.t, "state": e.state, "time": time }),
-                        None => json!({ "t": e.t, "state": e.state }),
+                        Some(time) => json!({ "t": t, "state": state, "time": time }),
+                        None => json!({ "t": t, "state": state }),
                     })
                     .collect()
             });
@@ -66,5 +62,24 @@ pub fn run(snapshot: &MachineSnapshot) -> Value {
         "corrections": corrections,
         "selected": snapshot.selection().map(|s| json!({ "trace": s.trace, "t": s.t })),
         "states": states,
+    })
+}
+
+/// Each timestep of trace `name` with its recorded state and, for a ROS 2
+/// recording, its tick's time; `None` past [`LIST_LIMIT`] timesteps. The
+/// timesteps the trace holds, not every t in its range: a sparse trace
+/// (nanosecond stamps as `t`) spans up to 2^64.
+pub fn listed(session: &Session, name: &str) -> Option<Vec<(u64, String, Option<f64>)>> {
+    (session.len(name) <= LIST_LIMIT).then(|| {
+        session
+            .timesteps(name)
+            .unwrap_or_default()
+            .into_iter()
+            .filter_map(|t| session.element(name, t).ok().flatten())
+            .map(|e| {
+                let time = session.time_of(name, e.t);
+                (e.t, e.state, time)
+            })
+            .collect()
     })
 }

@@ -1,0 +1,393 @@
+//! Completion, signature help, document highlight and workspace symbols
+//! over the protocol (SPEC §8), whole results compared: in a machine (on
+//! half-typed lines, where the syntax tree has errors, and at the ends of
+//! the file) and in `srtr.toml`.
+
+mod support;
+
+use serde_json::{Value, json};
+use support::{TestClient, fig3_copy, full_capabilities, uri};
+use tokio::io::{DuplexStream, ReadHalf, WriteHalf};
+
+type Client = TestClient<ReadHalf<DuplexStream>, WriteHalf<DuplexStream>>;
+
+fn start() -> Client {
+    let (client_end, server_end) = tokio::io::duplex(1 << 20);
+    let (server_read, server_write) = tokio::io::split(server_end);
+    tokio::spawn(srtr_lsp::serve(server_read, server_write));
+    let (read, write) = tokio::io::split(client_end);
+    TestClient::new(read, write)
+}
+
+/// The position of the end of the first `needle` in `text`.
+fn after(text: &str, needle: &str) -> Value {
+    let offset = text.find(needle).expect("the needle is there") + needle.len();
+    let line = text[..offset].matches('\n').count();
+    let column = text[..offset]
+        .rsplit('\n')
+        .next()
+        .unwrap_or("")
+        .encode_utf16()
+        .count();
+    json!({ "line": line, "character": column })
+}
+
+fn with_snippets() -> Value {
+    let mut capabilities = full_capabilities();
+    capabilities["textDocument"]["completion"] =
+        json!({ "completionItem": { "snippetSupport": true } });
+    capabilities
+}
+
+/// Each item as `label kind detail → new text`, and the range of the first.
+fn shown(list: &Value) -> (Vec<String>, Value) {
+    assert_eq!(list["isIncomplete"], false, "{list}");
+    let items = list["items"].as_array().expect("items");
+    let lines = items
+        .iter()
+        .map(|item| {
+            format!(
+                "{} {} {} → {}",
+                item["label"].as_str().unwrap_or("?"),
+                item["kind"],
+                item["detail"].as_str().unwrap_or("-"),
+                item["textEdit"]["newText"].as_str().unwrap_or("?")
+            )
+        })
+        .collect();
+    let range = items
+        .first()
+        .map(|i| i["textEdit"]["range"].clone())
+        .unwrap_or(Value::Null);
+    (lines, range)
+}
+
+async fn complete(client: &mut Client, uri: &str, position: Value) -> Value {
+    client
+        .request(
+            "textDocument/completion",
+            json!({ "textDocument": { "uri": uri }, "position": position }),
+        )
+        .await
+}
+
+/// fig3 with the correction's moment selected (run1 t=5): after `return`,
+/// the states; in a half-typed `let` (an error in the tree), the lets in
+/// scope with their values at the moment, then the names; `.x`/`.y` on a
+/// vec2; a builtin as a snippet.
+#[tokio::test]
+async fn completion_in_a_machine_on_half_typed_lines() {
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(with_snippets(), &root).await;
+    let path = root.join("attacker.rsm");
+    let fig3 = std::fs::read_to_string(&path).expect("reads");
+    let machine = client.open(&path, "rsm").await;
+    client.diagnostics(&machine).await;
+
+    let (items, range) =
+        shown(&complete(&mut client, &machine, after(&fig3, "      return ")).await);
+    assert_eq!(
+        items,
+        [
+            "START 20 state (start) → START",
+            "GOTO 20 state → GOTO",
+            "KICK 20 state → KICK",
+            "END 20 state (final) → END",
+            "state 14 - → state",
+        ]
+    );
+    // Nothing typed yet: the range is empty, at the cursor.
+    assert_eq!(range["start"], range["end"]);
+
+    // Type half a line: `let d = norm(re` with no `)` or `;`.
+    let cut = fig3.find("      let aimErr").expect("there");
+    let typed = format!("{}      let d = norm(re\n{}", &fig3[..cut], &fig3[cut..]);
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": machine, "version": 2 },
+                "contentChanges": [{ "text": typed }],
+            }),
+        )
+        .await;
+    let list = complete(&mut client, &machine, after(&typed, "norm(re")).await;
+    let (items, range) = shown(&list);
+    assert_eq!(items[0], "relLoc 6 let relLoc: vec2 → relLoc", "{items:?}");
+    assert_eq!(items[1], "ballLoc 6 input ballLoc: vec2 → ballLoc");
+    assert!(
+        items.contains(&"maxDist 21 param maxDist = 80 in [0, 500] → maxDist".to_owned()),
+        "{items:?}"
+    );
+    assert!(
+        items.contains(
+            &"clamp 3 clamp(x: num, lo: num, hi: num) -> num → clamp(${1:x}, ${2:lo}, ${3:hi})"
+                .to_owned()
+        ),
+        "{items:?}"
+    );
+    assert!(!items.iter().any(|i| i.starts_with("d ")), "{items:?}");
+    // The typed `re` is what the item replaces.
+    let at = after(&typed, "norm(");
+    assert_eq!(range["start"], at);
+    assert_eq!(range["end"], after(&typed, "norm(re"));
+
+    // The docs: a parameter's repairability; no values while the machine
+    // has errors (there is no moment to show).
+    let items = list["items"].as_array().expect("items");
+    let doc = |label: &str| {
+        items
+            .iter()
+            .find(|i| i["label"] == label)
+            .map(|i| i["documentation"]["value"].clone())
+            .unwrap_or(Value::Null)
+    };
+    assert_eq!(
+        doc("viewAng"),
+        Value::Null,
+        "unknown while the machine has errors"
+    );
+    assert_eq!(
+        doc("aimMargin"),
+        json!("Largest aim error at which the robot may kick.")
+    );
+
+    // Back to the valid machine: the values at run1 t=5 are in the docs.
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": machine, "version": 3 },
+                "contentChanges": [{ "text": fig3 }],
+            }),
+        )
+        .await;
+    client.diagnostics_of(&machine, 3).await;
+    let list = complete(&mut client, &machine, after(&fig3, "norm(")).await;
+    let items = list["items"].as_array().expect("items");
+    let doc = |label: &str| {
+        items
+            .iter()
+            .find(|i| i["label"] == label)
+            .map(|i| i["documentation"]["value"].clone())
+            .unwrap_or(Value::Null)
+    };
+    assert_eq!(doc("relLoc"), json!("At run1 t=5: `(30, 40)`"));
+    assert_eq!(doc("maxDist"), json!("Repairable: a repair may change it."));
+    assert_eq!(
+        doc("viewAng"),
+        json!("Not repairable: `sin` is transcendental.")
+    );
+
+    // `.` after a vec2.
+    let (items, _) = shown(&complete(&mut client, &machine, after(&fig3, "norm(relLoc")).await);
+    assert!(items.iter().all(|i| !i.starts_with("x ")), "{items:?}");
+    let dotted = fig3.replacen("norm(relLoc)", "norm(relLoc.)", 1);
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": machine, "version": 4 },
+                "contentChanges": [{ "text": dotted }],
+            }),
+        )
+        .await;
+    let (items, _) = shown(&complete(&mut client, &machine, after(&dotted, "norm(relLoc.")).await);
+    assert_eq!(items, ["x 5 num → x", "y 5 num → y"]);
+}
+
+#[tokio::test]
+async fn completion_at_the_ends_of_a_file_and_without_snippets() {
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    // No snippet support: builtins insert their name alone.
+    client.initialize(full_capabilities(), &root).await;
+    let path = root.join("empty.rsm");
+    let empty = client.open_text(&path, "rsm", "").await;
+    let (items, _) =
+        shown(&complete(&mut client, &empty, json!({ "line": 0, "character": 0 })).await);
+    assert_eq!(items, ["machine 14 - → machine"]);
+
+    let fig3_path = root.join("attacker.rsm");
+    let fig3 = std::fs::read_to_string(&fig3_path).expect("reads");
+    let machine = client.open(&fig3_path, "rsm").await;
+    let lines = fig3.lines().count();
+    // After the last `}`: one machine per file, nothing to add.
+    let (items, _) = shown(
+        &complete(
+            &mut client,
+            &machine,
+            json!({ "line": lines, "character": 0 }),
+        )
+        .await,
+    );
+    assert_eq!(items, Vec::<String>::new());
+    // Far past the end: the end.
+    let (items, _) = shown(
+        &complete(
+            &mut client,
+            &machine,
+            json!({ "line": lines + 40, "character": 9 }),
+        )
+        .await,
+    );
+    assert_eq!(items, Vec::<String>::new());
+    let (items, _) = shown(&complete(&mut client, &machine, after(&fig3, "if (")).await);
+    assert!(
+        items.contains(&"abs 3 abs(x: num) -> num → abs".to_owned()),
+        "{items:?}"
+    );
+}
+
+/// In srtr.toml: keys of the table not yet set, a correction's trace,
+/// its expected state and its t (each timestep with the state recorded).
+#[tokio::test]
+async fn completion_in_the_project_file() {
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(with_snippets(), &root).await;
+    let path = root.join("srtr.toml");
+    let original = std::fs::read_to_string(&path).expect("reads");
+    let project = client.open(&path, "toml").await;
+    client.diagnostics(&project).await;
+    let edit = |text: String, version: i64| {
+        json!({
+            "textDocument": { "uri": project, "version": version },
+            "contentChanges": [{ "text": text }],
+        })
+    };
+
+    let typed = format!("{original}\n[[corrections]]\ntrace = \"");
+    client
+        .notify("textDocument/didChange", edit(typed.clone(), 2))
+        .await;
+    let (items, _) = shown(&complete(&mut client, &project, after(&typed, "trace = \"")).await);
+    assert_eq!(items, ["run1 5 trace → run1\""]);
+
+    let typed = format!("{original}\n[[corrections]]\ntrace = \"run1\"\nexpect = \"K");
+    client
+        .notify("textDocument/didChange", edit(typed.clone(), 3))
+        .await;
+    let (items, range) =
+        shown(&complete(&mut client, &project, after(&typed, "expect = \"K")).await);
+    assert_eq!(
+        items,
+        [
+            "START 20 state → START\"",
+            "GOTO 20 state → GOTO\"",
+            "KICK 20 state → KICK\"",
+            "END 20 state → END\""
+        ]
+    );
+    assert_eq!(range["end"]["character"], 11);
+    assert_eq!(range["start"]["character"], 10);
+
+    let typed = format!("{original}\n[[corrections]]\nt = \ntrace = \"run1\"\n");
+    client
+        .notify("textDocument/didChange", edit(typed.clone(), 4))
+        .await;
+    let (items, _) = shown(&complete(&mut client, &project, after(&typed, "\nt = ")).await);
+    assert_eq!(items.len(), 9, "{items:?}");
+    assert_eq!(items[0], "0 5 recorded START → 0");
+    assert_eq!(items[5], "5 5 recorded GOTO → 5");
+
+    let typed = format!("{original}\n[[corrections]]\ntrace = \"run1\"\n");
+    client
+        .notify("textDocument/didChange", edit(typed.clone(), 5))
+        .await;
+    let end = json!({ "line": typed.lines().count(), "character": 0 });
+    let (items, _) = shown(&complete(&mut client, &project, end).await);
+    assert_eq!(
+        items,
+        [
+            "t 5 the timestep → t = $0",
+            "time 5 seconds since the recording's first message (instead of t) → time = $0",
+            "expect 5 the state the machine should return → expect = $0",
+            "note 5 why, for the reader → note = $0",
+        ]
+    );
+    let typed = format!("{original}\n[");
+    client
+        .notify("textDocument/didChange", edit(typed.clone(), 6))
+        .await;
+    let end = json!({ "line": typed.lines().count() - 1, "character": 1 });
+    let (items, _) = shown(&complete(&mut client, &project, end).await);
+    assert_eq!(
+        items[0],
+        "repair 14 penalty, cost and timeout of the repair → repair"
+    );
+    assert!(
+        items.contains(&"traces.run1 14 trace run1: the mapping → traces.run1".to_owned()),
+        "{items:?}"
+    );
+}
+
+#[tokio::test]
+async fn signature_help_highlights_and_workspace_symbols() {
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(full_capabilities(), &root).await;
+    let path = root.join("attacker.rsm");
+    let fig3 = std::fs::read_to_string(&path).expect("reads");
+    let machine = client.open(&path, "rsm").await;
+    client.diagnostics(&machine).await;
+
+    let help = client
+        .request(
+            "textDocument/signatureHelp",
+            json!({ "textDocument": { "uri": machine }, "position": after(&fig3, "dot(robotYAxis, ") }),
+        )
+        .await;
+    assert_eq!(
+        help,
+        json!({
+            "signatures": [{
+                "label": "dot(a: vec2, b: vec2) -> num",
+                "documentation": { "kind": "markdown", "value": "The dot product of `a` and `b`.\n\nPolynomial: the parameters in its arguments stay repairable." },
+                "parameters": [{ "label": [4, 11] }, { "label": [13, 20] }],
+                "activeParameter": 1,
+            }],
+            "activeSignature": 0,
+            "activeParameter": 1,
+        })
+    );
+    let outside = client
+        .request(
+            "textDocument/signatureHelp",
+            json!({ "textDocument": { "uri": machine }, "position": after(&fig3, "let relLoc = ") }),
+        )
+        .await;
+    assert_eq!(outside, Value::Null);
+
+    let highlights = client
+        .request(
+            "textDocument/documentHighlight",
+            json!({ "textDocument": { "uri": machine }, "position": after(&fig3, "let relLoc") }),
+        )
+        .await;
+    let kinds: Vec<i64> = highlights
+        .as_array()
+        .expect("highlights")
+        .iter()
+        .map(|h| h["kind"].as_i64().expect("a kind"))
+        .collect();
+    // The definition (write) and its two uses (read).
+    assert_eq!(kinds, [3, 2, 2]);
+
+    let symbols = client
+        .request("workspace/symbol", json!({ "query": "maxd" }))
+        .await;
+    assert_eq!(
+        symbols,
+        json!([{
+            "name": "maxDist",
+            "kind": 14,
+            "containerName": "Attacker",
+            "location": {
+                "uri": uri(&path),
+                "range": { "start": { "line": 17, "character": 8 }, "end": { "line": 17, "character": 15 } },
+            },
+        }])
+    );
+}
