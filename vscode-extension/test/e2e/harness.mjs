@@ -9,7 +9,7 @@ import { spawn, execFileSync } from "node:child_process";
 import { cpSync, createWriteStream, existsSync, mkdirSync, mkdtempSync, rmSync, writeFileSync } from "node:fs";
 import { createServer } from "node:net";
 import { tmpdir } from "node:os";
-import { dirname, join } from "node:path";
+import { basename, dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 import { chromium } from "playwright-core";
 
@@ -64,10 +64,14 @@ async function waitFor(what, check, timeoutMs) {
 }
 
 /**
- * Starts code-server on a copy of `sampleDir` with the extension installed
- * and `settings` as the user's settings. Returns { url, workspace, page, stop }.
+ * Starts code-server on a copy of `sampleDir` (a folder named as the
+ * sample's) with the extension installed and `settings` as the user's
+ * settings. Screenshots and logs go to `artifacts/<sample>/`. Returns
+ * { url, workspace, userData, artifacts, page, stop }.
  */
 export async function launch({ sampleDir, settings, vsix }) {
+    const name = basename(sampleDir);
+    const shots = join(artifacts, name);
     need(existsSync(vsix), `no ${vsix}: run \`npm run package\` in vscode-extension first`);
     // The installer also installs Chromium: run it before checking for either.
     const entry = codeServerEntry();
@@ -83,7 +87,7 @@ export async function launch({ sampleDir, settings, vsix }) {
         tmp: join(root, "tmp"),
         userData: join(root, "user-data"),
         extensions: join(root, "extensions"),
-        workspace: join(root, "fig3"),
+        workspace: join(root, name),
     };
     for (const dir of Object.values(dirs)) mkdirSync(dir, { recursive: true });
     cpSync(sampleDir, dirs.workspace, { recursive: true });
@@ -104,9 +108,9 @@ export async function launch({ sampleDir, settings, vsix }) {
     const common = ["--user-data-dir", dirs.userData, "--extensions-dir", dirs.extensions];
     execFileSync(process.execPath, [entry, ...common, "--install-extension", vsix], { env, stdio: "pipe", timeout: 120_000 });
 
-    rmSync(artifacts, { recursive: true, force: true });
-    mkdirSync(artifacts, { recursive: true });
-    const log = createWriteStream(join(artifacts, "code-server.log"));
+    rmSync(shots, { recursive: true, force: true });
+    mkdirSync(shots, { recursive: true });
+    const log = createWriteStream(join(shots, "code-server.log"));
     const port = await freePort();
     const server = spawn(
         process.execPath,
@@ -150,7 +154,7 @@ export async function launch({ sampleDir, settings, vsix }) {
         log.end();
         // The extension host's logs, with the "SRTR Language Server" output.
         const logs = join(dirs.userData, "logs");
-        if (existsSync(logs)) cpSync(logs, join(artifacts, "logs"), { recursive: true });
+        if (existsSync(logs)) cpSync(logs, join(shots, "logs"), { recursive: true });
         rmSync(root, { recursive: true, force: true, maxRetries: 3 });
     };
     try {
@@ -175,9 +179,99 @@ export async function launch({ sampleDir, settings, vsix }) {
         const page = await context.newPage();
         page.setDefaultTimeout(30_000);
         await page.goto(`${url}/?folder=${encodeURIComponent(dirs.workspace)}`, { timeout: 60_000 });
-        return { url, workspace: dirs.workspace, userData: dirs.userData, page, stop };
+        return { url, workspace: dirs.workspace, userData: dirs.userData, artifacts: shots, page, stop };
     } catch (error) {
         await stop();
         throw error;
     }
+}
+
+/** User settings that keep the workbench quiet and the same on every run. */
+export const quietSettings = {
+    "workbench.colorTheme": "Default Dark Modern",
+    "workbench.startupEditor": "none",
+    "workbench.tips.enabled": false,
+    "workbench.enableExperiments": false,
+    "extensions.autoCheckUpdates": false,
+    "extensions.autoUpdate": false,
+    "extensions.ignoreRecommendations": true,
+    "telemetry.telemetryLevel": "off",
+    "update.mode": "none",
+    "files.autoSave": "off",
+    "editor.minimap.enabled": false,
+    "editor.hover.delay": 200,
+    "chat.commandCenter.enabled": false,
+    "window.commandCenter": false,
+};
+
+/**
+ * What a person does in the workbench of `vscode` (from `launch`): take
+ * screenshots, move the cursor, run commands from the palette.
+ */
+export function workbench(vscode) {
+    const { page } = vscode;
+    const ui = {
+        /** A screenshot of the page, or of `locator`, as `<name>.png`. */
+        async shot(name, locator) {
+            const path = join(vscode.artifacts, `${name}.png`);
+            if (locator) await locator.screenshot({ path });
+            else await page.screenshot({ path });
+        },
+        /** The editor area (for pictures of the code alone). */
+        editorPart() {
+            return page.locator(".part.editor");
+        },
+        async closeWidgets() {
+            for (let i = 0; i < 3; i++) await page.keyboard.press("Escape");
+        },
+        /** Puts the cursor at a line and column through "Go to Line/Column" (Ctrl+G). */
+        async goTo({ line, column }) {
+            await page.locator(".monaco-editor .view-lines").first().click();
+            await page.keyboard.press("Control+G");
+            const input = page.locator(".quick-input-widget input");
+            await input.waitFor({ state: "visible" });
+            await input.fill(`:${line}:${column}`);
+            await page.keyboard.press("Enter");
+            await page.locator(".quick-input-widget").waitFor({ state: "hidden" });
+            await page.locator(".statusbar", { hasText: `Ln ${line}, Col ${column}` }).waitFor();
+        },
+        /** Runs a command from the palette (F1) by its title. */
+        async runCommand(title) {
+            await page.keyboard.press("F1");
+            const input = page.locator(".quick-input-widget input");
+            await input.waitFor({ state: "visible" });
+            await input.fill(`>${title}`);
+            const row = page.locator(".quick-input-widget .monaco-list-row", { hasText: title }).first();
+            await row.waitFor({ state: "visible" });
+            await row.click();
+        },
+        /** Opens the code actions at the cursor (Ctrl+.) and applies the one titled `title`. */
+        async applyCodeAction(title, beforeApplying) {
+            await page.keyboard.press("Control+.");
+            const action = page.locator(".action-widget .monaco-list-row", { hasText: title });
+            await action.waitFor();
+            if (beforeApplying) await beforeApplying();
+            // The widget takes the keyboard (a pointer block covers it): move
+            // the focus to the action and press Enter, as a person would.
+            for (let i = 0; i < 10 && !(await action.evaluate((e) => e.classList.contains("focused"))); i++) {
+                await page.keyboard.press("ArrowDown");
+            }
+            await page.keyboard.press("Enter");
+        },
+    };
+    return ui;
+}
+
+/** The 1-based line and column of `needle` (its `occurrence`th) in `text`. */
+export function where(text, needle, occurrence = 0) {
+    const lines = text.split("\n");
+    let seen = 0;
+    for (let i = 0; i < lines.length; i++) {
+        let column = lines[i].indexOf(needle);
+        while (column >= 0) {
+            if (seen++ === occurrence) return { line: i + 1, column: column + 1 };
+            column = lines[i].indexOf(needle, column + 1);
+        }
+    }
+    throw new Error(`${needle} is not in the text`);
 }

@@ -3,72 +3,26 @@
 // as a person would: open attacker.rsm from the explorer, look at the
 // parameters' styles with "Inspect Editor Tokens and Scopes", hover the
 // transition, apply the repair code action and save, pick a timestep from the
-// palette, type an error. Screenshots go to target/e2e-artifacts/.
+// palette, type an error. Screenshots go to target/e2e-artifacts/fig3/.
 
 import assert from "node:assert/strict";
 import { readdirSync, readFileSync } from "node:fs";
 import { join } from "node:path";
 import { after, before, describe, it } from "node:test";
 
-import { artifacts, extensionRoot, launch, repoRoot, srtrBinary } from "./harness.mjs";
+import { extensionRoot, launch, quietSettings, repoRoot, srtrBinary, where as whereIn, workbench } from "./harness.mjs";
 
 const sample = join(repoRoot, "samples", "fig3");
 const original = readFileSync(join(sample, "attacker.rsm"), "utf8");
 
 /** The 1-based line and column of `text` (the `occurrence`th) in the sample. */
 function where(text, occurrence = 0) {
-    const lines = original.split("\n");
-    let seen = 0;
-    for (let i = 0; i < lines.length; i++) {
-        let column = lines[i].indexOf(text);
-        while (column >= 0) {
-            if (seen++ === occurrence) return { line: i + 1, column: column + 1 };
-            column = lines[i].indexOf(text, column + 1);
-        }
-    }
-    throw new Error(`${text} is not in attacker.rsm`);
+    return whereIn(original, text, occurrence);
 }
 
 let vscode;
 let page;
-
-async function shot(name, locator) {
-    const path = join(artifacts, `${name}.png`);
-    if (locator) await locator.screenshot({ path });
-    else await page.screenshot({ path });
-}
-
-/** The editor area (for pictures of the code alone). */
-function editorPart() {
-    return page.locator(".part.editor");
-}
-
-async function closeWidgets() {
-    for (let i = 0; i < 3; i++) await page.keyboard.press("Escape");
-}
-
-/** Puts the cursor at a line and column through "Go to Line/Column" (Ctrl+G). */
-async function goTo({ line, column }) {
-    await page.locator(".monaco-editor .view-lines").first().click();
-    await page.keyboard.press("Control+G");
-    const input = page.locator(".quick-input-widget input");
-    await input.waitFor({ state: "visible" });
-    await input.fill(`:${line}:${column}`);
-    await page.keyboard.press("Enter");
-    await page.locator(".quick-input-widget").waitFor({ state: "hidden" });
-    await page.locator(".statusbar", { hasText: `Ln ${line}, Col ${column}` }).waitFor();
-}
-
-/** Runs a command from the palette (F1) by its title. */
-async function runCommand(title) {
-    await page.keyboard.press("F1");
-    const input = page.locator(".quick-input-widget input");
-    await input.waitFor({ state: "visible" });
-    await input.fill(`>${title}`);
-    const row = page.locator(".quick-input-widget .monaco-list-row", { hasText: title }).first();
-    await row.waitFor({ state: "visible" });
-    await row.click();
-}
+let shot, editorPart, closeWidgets, goTo, runCommand, applyCodeAction;
 
 /** The text of the "Inspect Editor Tokens and Scopes" widget at a place. */
 async function inspectTokens(place) {
@@ -103,23 +57,11 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
                 "srtr.repair.penalty": 2,
                 "srtr.repair.cost": "relative",
                 "srtr.repair.timeoutMs": 5000,
-                "workbench.colorTheme": "Default Dark Modern",
-                "workbench.startupEditor": "none",
-                "workbench.tips.enabled": false,
-                "workbench.enableExperiments": false,
-                "extensions.autoCheckUpdates": false,
-                "extensions.autoUpdate": false,
-                "extensions.ignoreRecommendations": true,
-                "telemetry.telemetryLevel": "off",
-                "update.mode": "none",
-                "files.autoSave": "off",
-                "editor.minimap.enabled": false,
-                "editor.hover.delay": 200,
-                "chat.commandCenter.enabled": false,
-                "window.commandCenter": false,
+                ...quietSettings,
             },
         });
         page = vscode.page;
+        ({ shot, editorPart, closeWidgets, goTo, runCommand, applyCodeAction } = workbench(vscode));
         await page.locator(".monaco-workbench").waitFor({ timeout: 60_000 });
     });
 
@@ -184,17 +126,10 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
 
     it("applies the repair code action and saves: only maxDist changes", async () => {
         await goTo(where("transition {"));
-        await page.keyboard.press("Control+.");
-        const action = page.locator(".action-widget .monaco-list-row", { hasText: "Repair parameters from 1 correction" });
-        await action.waitFor();
-        await shot("08-repair-action");
-        await shot("08-repair-action-editor", editorPart());
-        // The widget takes the keyboard (a pointer block covers it): move
-        // the focus to the action and press Enter, as a person would.
-        for (let i = 0; i < 10 && !(await action.evaluate((e) => e.classList.contains("focused"))); i++) {
-            await page.keyboard.press("ArrowDown");
-        }
-        await page.keyboard.press("Enter");
+        await applyCodeAction("Repair parameters from 1 correction", async () => {
+            await shot("08-repair-action");
+            await shot("08-repair-action-editor", editorPart());
+        });
         // The edit is computed when the action is resolved, then applied.
         // (Monaco renders spaces as no-break spaces: match them with \s.)
         const repaired = page.locator(".view-line", { hasText: /param\s+maxDist\s+=\s+80\.\d+\s+in\s+\[0,\s+500\]/ });

@@ -1,0 +1,102 @@
+// The extension in a real VS Code (code-server, headless Chromium) with the
+// real `srtr lsp`, on a copy of samples/ros2: the fig3 attacker over a
+// rosbag2 recording, its parameters deployed in config/attacker.yaml. As
+// README's "From a ROS 2 bag" has a user do it in the editor: open the
+// machine, read the lens and the hover from the bag, pick a timestep (each
+// tick shows its time), apply the repair code action, save all; the
+// machine and the parameters file change together. Screenshots go to
+// target/e2e-artifacts/ros2/.
+
+import assert from "node:assert/strict";
+import { readFileSync } from "node:fs";
+import { join } from "node:path";
+import { after, before, describe, it } from "node:test";
+
+import { extensionRoot, launch, quietSettings, repoRoot, srtrBinary, where, workbench } from "./harness.mjs";
+
+const sample = join(repoRoot, "samples", "ros2");
+const machine = readFileSync(join(sample, "attacker.rsm"), "utf8");
+const parameters = readFileSync(join(sample, "config", "attacker.yaml"), "utf8");
+
+let vscode;
+let page;
+let ui;
+
+describe("VS Code with srtr on a ROS 2 recording", { timeout: 300_000 }, () => {
+    before(async () => {
+        vscode = await launch({
+            sampleDir: sample,
+            vsix: join(extensionRoot, "srtr.vsix"),
+            settings: { "srtr.server.path": srtrBinary(), "srtr.trace.server": "verbose", ...quietSettings },
+        });
+        page = vscode.page;
+        ui = workbench(vscode);
+        await page.locator(".monaco-workbench").waitFor({ timeout: 60_000 });
+    });
+
+    after(async () => {
+        if (page) await ui.shot("zz-last").catch(() => undefined);
+        await vscode?.stop();
+    });
+
+    it("opens attacker.rsm and answers from the bag", async () => {
+        await page.locator(".explorer-folders-view .monaco-list-row", { hasText: "attacker.rsm" }).click();
+        await page.locator(".monaco-editor .view-lines", { hasText: "machine Attacker" }).waitFor();
+        // The correction by time (5.0 s) is the tick t=5 of the recording.
+        await page.locator(".codelens-decoration", { hasText: "run1 t=5: GOTO → GOTO, expected KICK ✗" }).waitFor({ timeout: 60_000 });
+        await ui.goTo(where(machine, "return KICK"));
+        await page.keyboard.press("Control+K");
+        await page.keyboard.press("Control+I");
+        const hover = page.locator(".monaco-hover:not(.hidden)", { hasText: "run1 t=5: GOTO → GOTO, expected KICK ✗" });
+        await hover.waitFor();
+        assert.match(await hover.innerText(), /maxDist/);
+        await ui.shot("01-residual-hover");
+        await ui.closeWidgets();
+    });
+
+    it("shows each tick's time in the timestep pick", async () => {
+        await ui.runCommand("SRTR: Select Trace Timestep");
+        const tick = page.locator(".quick-input-widget .monaco-list-row", { hasText: "at 2.000 s" }).first();
+        await tick.waitFor();
+        assert.match(await tick.innerText(), /run1 t=2/);
+        await ui.shot("02-timestep-pick");
+        await page.keyboard.press("Escape");
+    });
+
+    it("repairs the machine and its deployed parameters file in one edit", async () => {
+        await ui.goTo(where(machine, "transition {"));
+        await ui.applyCodeAction("Repair parameters from 1 correction");
+        const repaired = page.locator(".view-line", { hasText: /param\s+maxDist\s+=\s+80\.\d+\s+in\s+\[0,\s+500\]/ });
+        await repaired.waitFor({ timeout: 60_000 });
+        // The parameters file was edited too (not open, so dirty in the
+        // background): save everything.
+        await ui.runCommand("File: Save All");
+        await page.locator(".tab.active:not(.dirty)", { hasText: "attacker.rsm" }).waitFor();
+        await page.locator(".codelens-decoration", { hasText: "run1 t=5: GOTO → KICK, expected KICK ✓" }).waitFor();
+        await ui.shot("03-repaired");
+
+        const savedMachine = readFileSync(join(vscode.workspace, "attacker.rsm"), "utf8");
+        const match = /param maxDist = (80\.\d+) in/.exec(savedMachine);
+        assert.ok(match, savedMachine);
+        const value = match[1];
+        assert.ok(Number(value) > 80 && Number(value) <= 80.08, `maxDist = ${value}`);
+        assert.equal(savedMachine, machine.replace("param maxDist = 80 in", `param maxDist = ${value} in`));
+        // The YAML gets the same decimals and keeps every other byte.
+        let savedParameters = "";
+        for (let i = 0; i < 50 && savedParameters !== parameters.replace("max_dist: 80.0", `max_dist: ${value}`); i++) {
+            savedParameters = readFileSync(join(vscode.workspace, "config", "attacker.yaml"), "utf8");
+            await new Promise((r) => setTimeout(r, 100));
+        }
+        assert.equal(savedParameters, parameters.replace("max_dist: 80.0", `max_dist: ${value}`));
+    });
+
+    it("reports no drift between the machine and the parameters file", async () => {
+        await page.keyboard.press("Control+Shift+M");
+        const panel = page.locator(".markers-panel");
+        await panel.waitFor();
+        // Only viewAng's note: no param-drift on either file.
+        await page.locator(".markers-panel .monaco-list-row", { hasText: "viewAng" }).first().waitFor();
+        assert.doesNotMatch(await panel.innerText(), /deployed/);
+        await ui.shot("04-problems");
+    });
+});
