@@ -6,6 +6,7 @@
 mod check;
 mod files;
 mod fmt;
+mod graph;
 mod load;
 mod params;
 mod render;
@@ -123,6 +124,25 @@ enum Command {
     /// holds with the reported values, 1 when some correction stays
     /// violated (or the solver timed out).
     Repair(RepairArgs),
+
+    /// Print the state graph: one node per state, one edge per transition.
+    ///
+    /// Start and final states are marked and states no path from the start
+    /// reaches are flagged; each edge is labelled with its condition as
+    /// written (shortened). With --trace, the steps the trace took are
+    /// counted on the edges and its corrections drawn, ✓ when the current
+    /// parameters satisfy them and ✗ when not.
+    Graph {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        #[arg(long, value_enum, default_value_t = graph::GraphFormat::Dot)]
+        format: graph::GraphFormat,
+
+        /// A trace of srtr.toml to draw over the graph.
+        #[arg(long, value_name = "NAME")]
+        trace: Option<String>,
+    },
 
     /// Summarise a trace, print a machine's trace-element schema, or
     /// convert a trace between JSON Lines and MCAP.
@@ -361,6 +381,11 @@ fn run(cli: Cli) -> Outcome {
             }
         },
         Command::Params { path, format } => params::run(&path, format, cli.color),
+        Command::Graph {
+            path,
+            format,
+            trace,
+        } => graph::run(&path, format, trace.as_deref(), cli.color),
         Command::Residual {
             path,
             trace,

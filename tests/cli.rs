@@ -202,3 +202,63 @@ fn version_and_help_exit_zero() {
     assert_eq!(output.status.code(), Some(0));
     assert!(stdout(&output).contains("--format"));
 }
+
+/// `srtr graph` (SPEC §7): DOT by default, Mermaid and SVG on request; with
+/// `--trace`, the steps of the trace counted and its correction marked ✗
+/// (the sample's parameters violate it); an unknown trace is a usage error
+/// naming the traces there are; a machine with errors is a finding.
+#[test]
+fn graph_prints_the_state_graph() {
+    let dot = srtr(&["graph", "samples/fig3"]);
+    assert_eq!(dot.status.code(), Some(0), "{}", stderr(&dot));
+    let text = stdout(&dot);
+    assert!(text.starts_with("digraph Attacker {\n"), "{text}");
+    assert!(
+        text.contains("  KICK -> END [label=\"timeInKick > kickTimeout\""),
+        "{text}"
+    );
+
+    let traced = srtr(&[
+        "graph",
+        "samples/fig3",
+        "--format",
+        "mermaid",
+        "--trace",
+        "run1",
+    ]);
+    assert_eq!(traced.status.code(), Some(0), "{}", stderr(&traced));
+    let text = stdout(&traced);
+    assert!(text.starts_with("stateDiagram-v2\n"), "{text}");
+    assert!(
+        text.contains("    GOTO --> KICK : ✗ t=5  expect KICK\n"),
+        "{text}"
+    );
+    assert!(text.contains("    START --> GOTO : ×1\n"), "{text}");
+
+    let svg = srtr(&["graph", "samples/fig3", "--format", "svg"]);
+    assert_eq!(svg.status.code(), Some(0), "{}", stderr(&svg));
+    let text = stdout(&svg);
+    for state in ["START", "GOTO", "KICK", "END"] {
+        assert!(
+            text.contains(&format!("data-state=\"{state}\"")),
+            "{state}: {text}"
+        );
+    }
+
+    let unknown = srtr(&["graph", "samples/fig3", "--trace", "run9"]);
+    assert_eq!(unknown.status.code(), Some(2));
+    assert_eq!(
+        stderr(&unknown),
+        "error: no trace `run9`: the project's traces are `run1`\n"
+    );
+
+    let dir = scratch("graph_broken");
+    std::fs::write(
+        dir.join("m.rsm"),
+        "machine M { states A; transition { return B; } }\n",
+    )
+    .expect("write");
+    let broken = srtr(&["graph", dir.join("m.rsm").to_str().expect("UTF-8")]);
+    assert_eq!(broken.status.code(), Some(1), "{}", stderr(&broken));
+    assert!(stderr(&broken).contains("unknown"), "{}", stderr(&broken));
+}

@@ -25,6 +25,7 @@ pub mod edit;
 pub mod eval;
 pub mod format;
 pub mod gate;
+pub mod graph;
 pub mod ide;
 pub mod machine;
 pub mod number;

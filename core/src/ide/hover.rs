@@ -14,11 +14,10 @@ use super::moment::{Moment, show_value};
 use super::navigate::occurrence_at;
 use crate::check::{Analysis, Symbol};
 use crate::eval::Value;
-use crate::machine::{Expr, ExprKind, Machine, Slot, StateId, Stmt};
+use crate::machine::{Machine, Slot, StateId};
 use crate::number::format_number;
 use crate::repairability::{Repairabilities, Repairability};
 use crate::span::Span;
-use crate::syntax::ast::BinaryOp;
 
 /// Markdown for the range it describes.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -196,7 +195,7 @@ fn symbol(cx: &HoverContext<'_>, machine: &Machine, symbol: Symbol) -> String {
             if !roles.is_empty() {
                 out.push(format!("This is {}.", roles.join(" and ")));
             }
-            let edges = transitions(machine);
+            let edges = crate::graph::transitions(machine);
             let names = |ids: &BTreeSet<StateId>| -> String {
                 ids.iter()
                     .map(|s| format!("`{}`", machine.state(*s).name))
@@ -259,90 +258,6 @@ pub fn residual_markdown(machine: &Machine, moment: &Moment) -> String {
         None => {}
     }
     out
-}
-
-/// Every `(from, to)` transition the `state == S` guards of the transition
-/// function allow, self-loops left out.
-pub fn transitions(machine: &Machine) -> BTreeSet<(StateId, StateId)> {
-    let all: BTreeSet<StateId> = (0..machine.states.len())
-        .map(|i| StateId(i as u32))
-        .collect();
-    let mut out = BTreeSet::new();
-    walk(&machine.transition, &all, &mut out);
-    out.retain(|(from, to)| from != to);
-    out
-}
-
-/// Walks `stmts` with `possible` the states that can be current here.
-/// Returns whether the block always returns.
-fn walk(
-    stmts: &[Stmt],
-    possible: &BTreeSet<StateId>,
-    out: &mut BTreeSet<(StateId, StateId)>,
-) -> bool {
-    let mut possible = possible.clone();
-    for stmt in stmts {
-        match stmt {
-            Stmt::Let { .. } => {}
-            Stmt::If {
-                condition,
-                then,
-                otherwise,
-                ..
-            } => {
-                let (when_true, when_false) = guard(condition, &possible);
-                let then_returns = walk(then, &when_true, out);
-                let else_returns = walk(otherwise, &when_false, out);
-                if then_returns && else_returns {
-                    return true;
-                }
-                // Only the states of a branch that falls through go on.
-                possible = match (then_returns, else_returns) {
-                    (true, false) => when_false,
-                    (false, true) => when_true,
-                    _ => possible,
-                };
-            }
-            Stmt::Return { value, .. } => {
-                if let ExprKind::State(to) = &value.kind {
-                    for from in &possible {
-                        out.insert((*from, *to));
-                    }
-                }
-                return true;
-            }
-        }
-    }
-    false
-}
-
-/// The current states possible when `condition` holds and when it fails.
-fn guard(condition: &Expr, possible: &BTreeSet<StateId>) -> (BTreeSet<StateId>, BTreeSet<StateId>) {
-    if let Some(state) = state_test(condition) {
-        let when_true: BTreeSet<StateId> =
-            possible.iter().copied().filter(|s| *s == state).collect();
-        let when_false = possible.iter().copied().filter(|s| *s != state).collect();
-        return (when_true, when_false);
-    }
-    if let ExprKind::Binary(BinaryOp::And, left, right) = &condition.kind {
-        // Both must hold; the false side learns nothing.
-        let (left_true, _) = guard(left, possible);
-        let (both, _) = guard(right, &left_true);
-        return (both, possible.clone());
-    }
-    (possible.clone(), possible.clone())
-}
-
-/// `state == S` or `S == state`.
-fn state_test(expr: &Expr) -> Option<StateId> {
-    let ExprKind::Binary(BinaryOp::Eq, left, right) = &expr.kind else {
-        return None;
-    };
-    match (&left.kind, &right.kind) {
-        (ExprKind::CurrentState, ExprKind::State(s))
-        | (ExprKind::State(s), ExprKind::CurrentState) => Some(*s),
-        _ => None,
-    }
 }
 
 #[cfg(test)]
