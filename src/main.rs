@@ -276,6 +276,12 @@ struct RepairArgs {
     #[arg(long)]
     diff: bool,
 
+    /// Draw the timeline of each corrected trace to FILE.svg: the state
+    /// returned at each timestep before and after the repair, the changed
+    /// timesteps highlighted, the corrections marked.
+    #[arg(long, value_name = "FILE.svg")]
+    plot: Option<PathBuf>,
+
     #[arg(long, value_enum, default_value_t = Format::Human)]
     format: Format,
 }
@@ -441,6 +447,7 @@ fn run(cli: Cli) -> Outcome {
             } else {
                 repair::Output::Report
             },
+            plot: args.plot.as_deref(),
             format: args.format,
             color: cli.color,
         }),

@@ -14,8 +14,9 @@ use srtr_core::repair::Impact;
 use srtr_core::repair::policy::{self, short, why};
 use srtr_core::repair::{self, CostMode, Engine, Options, Repair, Status, Writable};
 use srtr_core::repairability::{self, Repairabilities, Repairability};
-use srtr_core::session::{CorrectionSpec, Opened, Origin, TraceSpec};
+use srtr_core::session::{self, CorrectionSpec, Opened, Origin, TraceSpec};
 use srtr_core::span::{LineCol, LineIndex};
+use srtr_core::timeline::Timeline;
 
 use crate::{ColorMode, Format, Outcome, load, render};
 
@@ -37,6 +38,8 @@ pub struct Args<'a> {
     pub output: Output,
     pub format: Format,
     pub color: ColorMode,
+    /// `--plot FILE.svg`.
+    pub plot: Option<&'a Path>,
 }
 
 #[derive(Serialize)]
@@ -161,6 +164,12 @@ pub fn run(args: &Args<'_>) -> Outcome {
             Err(error) => return load::report(&error, args.color),
         }
     };
+
+    if let Some(plot) = args.plot
+        && let Err(outcome) = write_plot(&opened, machine, &corrections, &result.values, plot)
+    {
+        return outcome;
+    }
 
     let new_values: Vec<_> = result.changes.iter().map(|c| (c.param, c.new)).collect();
     let edits = edit::param_edits(machine, &new_values);
@@ -678,4 +687,50 @@ impl Progress {
             eprint!("\r\x1b[2K");
         }
     }
+}
+
+/// `--plot`: the timeline of each corrected trace, before and after the
+/// repair (`values`), one below the other, written beside `path` and then
+/// renamed over it.
+fn write_plot(
+    opened: &Opened,
+    machine: &Machine,
+    corrections: &[session::Correction],
+    values: &[f64],
+    path: &Path,
+) -> Result<(), Outcome> {
+    let old: Vec<f64> = machine.params.iter().map(|p| p.value).collect();
+    let new = (values != old.as_slice()).then_some(values);
+    let mut traces: Vec<&str> = Vec::new();
+    for c in corrections {
+        if !traces.contains(&c.trace.as_str()) {
+            traces.push(&c.trace);
+        }
+    }
+    let mut timelines = Vec::new();
+    for trace in traces {
+        match srtr_core::timeline::timeline(machine, &opened.session, trace, &old, new) {
+            Ok(timeline) => timelines.push(timeline),
+            Err(error) => {
+                eprintln!("error: --plot: {}", render::printable(&error.to_string()));
+                return Err(Outcome::Failed);
+            }
+        }
+    }
+    let svg = Timeline::stack_svg(&timelines);
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let temp = path.with_file_name(format!(".{name}.srtr-tmp-{}", std::process::id()));
+    let written = std::fs::write(&temp, svg).and_then(|()| std::fs::rename(&temp, path));
+    if let Err(error) = written {
+        let _ = std::fs::remove_file(&temp);
+        eprintln!(
+            "error: --plot: cannot write {}: {error}",
+            render::printable(&load::shown(path))
+        );
+        return Err(Outcome::Failed);
+    }
+    Ok(())
 }

@@ -38,6 +38,7 @@ pub mod session;
 pub mod source_file;
 pub mod span;
 pub mod syntax;
+pub mod timeline;
 pub mod trace;
 pub mod types;
 pub mod yaml;

@@ -17,12 +17,18 @@ pub mod command {
     pub const REPAIR: &str = "srtr.repair";
     /// `{uri, expect}`: add a correction at the selected timestep.
     pub const ADD_CORRECTION: &str = "srtr.addCorrection";
-    pub const ALL: [&str; 5] = [
+    /// `{uri, trace?}`: the state graph as SVG, with where each state is.
+    pub const STATE_GRAPH: &str = "srtr.stateGraph";
+    /// `{uri, trace?, repaired?}`: a trace's timeline as SVG.
+    pub const TIMELINE: &str = "srtr.timeline";
+    pub const ALL: [&str; 7] = [
         SELECT_TIMESTEP,
         LIST_TIMESTEPS,
         SHOW_RESIDUAL,
         REPAIR,
         ADD_CORRECTION,
+        STATE_GRAPH,
+        TIMELINE,
     ];
 }
 

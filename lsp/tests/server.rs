@@ -98,7 +98,9 @@ async fn initialize_announces_the_capabilities() {
                 "srtr.listTimesteps",
                 "srtr.showResidual",
                 "srtr.repair",
-                "srtr.addCorrection"
+                "srtr.addCorrection",
+                "srtr.stateGraph",
+                "srtr.timeline"
               ]
             },
             "foldingRangeProvider": true,

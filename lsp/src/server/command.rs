@@ -132,6 +132,38 @@ impl Server {
                     .await??;
                 Ok(Some(json!({ "applied": self.apply(edit).await })))
             }
+            command::STATE_GRAPH => {
+                let Some(snapshot) = snapshot else {
+                    return Ok(None);
+                };
+                let trace = args.trace.clone();
+                let answer = self
+                    .blocking("stateGraph", move || {
+                        handlers::command::state_graph::run(&snapshot, trace.as_deref())
+                    })
+                    .await?;
+                answer.map(Some).map_err(jsonrpc::Error::invalid_params)
+            }
+            command::TIMELINE => {
+                let Some(snapshot) = snapshot else {
+                    return Ok(None);
+                };
+                let (trace, repaired) = (args.trace.clone(), args.repaired);
+                // Dropping this future (`$/cancelRequest`) stops a repair.
+                let cancel = Arc::new(AtomicBool::new(false));
+                let _guard = CancelOnDrop(cancel.clone());
+                let answer = self
+                    .blocking("timeline", move || {
+                        handlers::command::timeline::run(
+                            &snapshot,
+                            trace.as_deref(),
+                            repaired,
+                            Some(&cancel),
+                        )
+                    })
+                    .await?;
+                answer.map(Some).map_err(jsonrpc::Error::invalid_params)
+            }
             other => Err(jsonrpc::Error::invalid_params(format!(
                 "unknown command `{other}`; the commands are {}",
                 command::ALL.join(", ")

@@ -13,6 +13,8 @@ pub mod list_timesteps;
 pub mod repair;
 pub mod select_timestep;
 pub mod show_residual;
+pub mod state_graph;
+pub mod timeline;
 
 /// The argument object of every command (the first argument; a client may
 /// also pass `[trace, t]` to `srtr.selectTimestep`).
@@ -25,6 +27,9 @@ pub struct Arguments {
     pub trace: Option<String>,
     pub t: Option<u64>,
     pub expect: Option<String>,
+    /// `srtr.timeline`: run the repair and show before and after it.
+    #[serde(default)]
+    pub repaired: bool,
 }
 
 pub fn arguments(args: &[Value]) -> jsonrpc::Result<Arguments> {

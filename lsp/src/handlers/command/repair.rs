@@ -5,21 +5,20 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use srtr_core::edit::param_edits;
-use srtr_core::repair::{self, Status, Writable, policy};
+use srtr_core::repair::{self, Options, Repair, Status, Writable, policy};
 use tower_lsp_server::ls_types::{Uri, WorkspaceEdit};
 
 use crate::position::LineIndex;
 use crate::to_proto::{Text, workspace_edit};
 use crate::world::MachineSnapshot;
 
-/// Runs the repair on the snapshot: the edit of the changed constants and a
-/// one-line report. Blocking (it runs the solver); stops early when
-/// `cancel` is set.
-pub fn edit(
+/// The repair of the snapshot's machine from its project's corrections,
+/// with the options it ran with. Blocking (it runs the solver); stops
+/// early when `cancel` is set.
+pub fn solve(
     snapshot: &MachineSnapshot,
     cancel: Option<&AtomicBool>,
-) -> Result<(WorkspaceEdit, String), String> {
-    let doc = &snapshot.doc;
+) -> Result<(Repair, Options), String> {
     let (machine, repairability) = snapshot
         .runnable()
         .ok_or("the machine has errors; fix them first")?;
@@ -45,6 +44,21 @@ pub fn edit(
     if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
         return Err("the repair was cancelled".into());
     }
+    Ok((outcome, options))
+}
+
+/// Runs the repair on the snapshot: the edit of the changed constants and a
+/// one-line report. Blocking (it runs the solver); stops early when
+/// `cancel` is set.
+pub fn edit(
+    snapshot: &MachineSnapshot,
+    cancel: Option<&AtomicBool>,
+) -> Result<(WorkspaceEdit, String), String> {
+    let doc = &snapshot.doc;
+    let (outcome, options) = solve(snapshot, cancel)?;
+    let (machine, _) = snapshot
+        .runnable()
+        .ok_or("the machine has errors; fix them first")?;
     let new_values: Vec<_> = outcome.changes.iter().map(|c| (c.param, c.new)).collect();
     let edits = param_edits(machine, &new_values);
     let satisfied = outcome.corrections.iter().filter(|c| c.satisfied).count();
@@ -59,7 +73,7 @@ pub fn edit(
     let writable = outcome.writable();
     if writable == Writable::Nothing || edits.is_empty() {
         return Err(match outcome.status {
-            Status::Unchanged if satisfied == inputs.len() => {
+            Status::Unchanged if satisfied == outcome.corrections.len() => {
                 "every correction already holds: nothing to change".into()
             }
             Status::Unchanged => reasons(format!(
@@ -94,7 +108,7 @@ pub fn edit(
     };
     let summary = reasons(format!(
         "{changes}; {satisfied} of {} corrections hold{best}",
-        inputs.len()
+        outcome.corrections.len()
     ));
     let text = Text {
         text: &doc.text,
@@ -104,7 +118,10 @@ pub fn edit(
     let mut edit = workspace_edit(doc.uri.clone(), edits);
     // The deployed parameters file, in the same edit (SPEC §6.1): the
     // values the robot loads stay those of the machine.
-    if let (Some(deploy), Some(project)) = (snapshot.deploy(), session.project()) {
+    if let (Some(deploy), Some(project)) = (
+        snapshot.deploy(),
+        snapshot.session().and_then(|s| s.project()),
+    ) {
         let binding = srtr_core::deploy::bind(project, machine, &deploy.file)
             .map_err(|errors| deploy_error(&errors))?;
         let yaml_edits = binding
