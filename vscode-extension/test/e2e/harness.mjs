@@ -66,12 +66,15 @@ async function waitFor(what, check, timeoutMs) {
 /**
  * Starts code-server on a copy of `sampleDir` (a folder named as the
  * sample's) with the extension installed and `settings` as the user's
- * settings. Screenshots and logs go to `artifacts/<sample>/`. Returns
- * { url, workspace, userData, artifacts, page, stop }.
+ * settings. Screenshots and logs go to `artifacts/<artifactsName>/` (the
+ * sample's name unless given). `env` is added to the environment of
+ * code-server, its extension host and Chromium (`PATH` is this process's
+ * unless `env` gives one). Returns { url, workspace, userData, artifacts,
+ * page, stop }.
  */
-export async function launch({ sampleDir, settings, vsix }) {
+export async function launch({ sampleDir, settings, vsix, env: extraEnv = {}, artifactsName }) {
     const name = basename(sampleDir);
-    const shots = join(artifacts, name);
+    const shots = join(artifacts, artifactsName ?? name);
     need(existsSync(vsix), `no ${vsix}: run \`npm run package\` in vscode-extension first`);
     // The installer also installs Chromium: run it before checking for either.
     const entry = codeServerEntry();
@@ -104,6 +107,7 @@ export async function launch({ sampleDir, settings, vsix }) {
         TMPDIR: dirs.tmp,
         LANG: "C.UTF-8",
         RUST_BACKTRACE: "1",
+        ...extraEnv,
     };
     const common = ["--user-data-dir", dirs.userData, "--extensions-dir", dirs.extensions];
     execFileSync(process.execPath, [entry, ...common, "--install-extension", vsix], { env, stdio: "pipe", timeout: 120_000 });
