@@ -7,6 +7,12 @@
 //! - the residual hover at any t of a 1,000,000-element MCAP trace
 //!   ≤ 10 ms median (each hover after selecting a random timestep).
 //!
+//! - completion in a 10,000-line machine ≤ 10 ms median (at the end of
+//!   its transition, where the scan of the text before the cursor is
+//!   longest);
+//! - the state graph of the paper's attacker (6 states) as SVG through
+//!   `srtr.stateGraph` ≤ 50 ms median.
+//!
 //! `cargo bench -p srtr-lsp --bench server`. Times include the JSON-RPC
 //! round trip (serialization, the pipe, deserialization) of this client.
 
@@ -198,6 +204,68 @@ async fn residual_hover(dir: &std::path::Path) {
     client.shutdown().await;
 }
 
+async fn completion(dir: &std::path::Path) {
+    let text = fixtures::generated_machine(10_000);
+    let lines = text.lines().count();
+    let mut client = start();
+    client.initialize(full_capabilities(), dir).await;
+    let uri = client
+        .open_text(&dir.join("complete.rsm"), "rsm", &text)
+        .await;
+    client.diagnostics_of(&uri, 1).await;
+    // After the last `return` of the transition: the states come.
+    let offset = text.rfind("return ").expect("a return") + "return ".len();
+    let line = text[..offset].matches('\n').count();
+    let character = offset - text[..offset].rfind('\n').map_or(0, |i| i + 1);
+    let params = json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } });
+    let mut samples = Vec::new();
+    let mut items = 0;
+    for _ in 0..40 {
+        let start = Instant::now();
+        let result = client
+            .request("textDocument/completion", params.clone())
+            .await;
+        samples.push(start.elapsed());
+        items = result["items"].as_array().map_or(0, Vec::len);
+        client.forget();
+    }
+    assert!(items > 0, "no completions");
+    report(
+        &format!("completion, {lines} lines ({items} items)"),
+        samples,
+        Duration::from_millis(10),
+    );
+    client.shutdown().await;
+}
+
+async fn state_graph(dir: &std::path::Path) {
+    let project = dir.join("graph");
+    std::fs::create_dir_all(&project).expect("creates");
+    let path = project.join("attacker.rsm");
+    let text = include_str!("../../samples/attacker/attacker.rsm");
+    let mut client = start();
+    client.initialize(full_capabilities(), &project).await;
+    let uri = client.open_text(&path, "rsm", text).await;
+    client.diagnostics_of(&uri, 1).await;
+    let params = json!({ "command": "srtr.stateGraph", "arguments": [{ "uri": uri }] });
+    let mut samples = Vec::new();
+    for _ in 0..40 {
+        let start = Instant::now();
+        let result = client
+            .request("workspace/executeCommand", params.clone())
+            .await;
+        samples.push(start.elapsed());
+        assert!(result["svg"].is_string(), "{result}");
+        client.forget();
+    }
+    report(
+        "state graph of the attacker (6 states) as SVG",
+        samples,
+        Duration::from_millis(50),
+    );
+    client.shutdown().await;
+}
+
 fn main() {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -208,7 +276,7 @@ fn main() {
     let dir = dir.path().canonicalize().expect("canonical");
     // `cargo bench -p srtr-lsp --bench server -- tokens` runs only the
     // benchmarks whose name contains an argument (`tokens`, `keystroke`,
-    // `hover`); flags cargo passes (`--bench`) are ignored.
+    // `hover`, `completion`, `graph`); flags cargo passes (`--bench`) are ignored.
     let filters: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| !a.starts_with("--"))
@@ -224,6 +292,12 @@ fn main() {
         }
         if wanted("hover") {
             residual_hover(&dir).await;
+        }
+        if wanted("completion") {
+            completion(&dir).await;
+        }
+        if wanted("graph") {
+            state_graph(&dir).await;
         }
     });
 }

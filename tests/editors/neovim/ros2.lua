@@ -109,6 +109,43 @@ local function main()
   check(markdown:find('run1 t=2: GOTO → GOTO', 1, true) ~= nil, 'the hover follows the selection',
     markdown)
 
+  -- 3b. Completion through the built-in client's omnifunc (what <C-x><C-o>
+  -- calls): after `return `, the machine's states. The items reach
+  -- vim.fn.complete, which is watched here; the client shows them only in
+  -- insert mode, which a script cannot enter, so the mode it reads says so.
+  local completed
+  local complete = vim.fn.complete
+  vim.fn.complete = function(_, items)
+    completed = items
+  end
+  local get_mode, mode = vim.api.nvim_get_mode, vim.fn.mode
+  vim.api.nvim_get_mode = function()
+    return { mode = 'i', blocking = false }
+  end
+  vim.fn.mode = function()
+    return 'i'
+  end
+  local at = find(buf, 'return GOTO;', #'return ')
+  vim.api.nvim_win_set_cursor(0, { at.line + 1, at.character })
+  vim.bo[buf].omnifunc = 'v:lua.vim.lsp.omnifunc'
+  local start = vim.lsp.omnifunc(1, '')
+  if completed == nil and (type(start) ~= 'number' or start >= 0) then
+    vim.lsp.omnifunc(0, '')
+  end
+  wait_for('the completion items', function()
+    return completed ~= nil
+  end)
+  vim.fn.complete = complete
+  vim.api.nvim_get_mode, vim.fn.mode = get_mode, mode
+  local words = {}
+  for _, item in ipairs(completed) do
+    words[#words + 1] = type(item) == 'table' and item.word or item
+  end
+  log('omnifunc', words)
+  for _, state in ipairs({ 'START', 'GOTO', 'KICK', 'END', 'state' }) do
+    check(vim.tbl_contains(words, state), 'omnifunc completes ' .. state, words)
+  end
+
   -- 4. The repair: one workspace edit of the machine and of the deployed
   -- parameters file.
   local repair = t.code_action(buf, machine_uri, 'transition', 'Repair parameters from 1 correction')
@@ -145,6 +182,40 @@ local function main()
   wait_for('the machine to keep only its note', function()
     return vim.deep_equal(codes(published[machine_uri]), { 'unrepairable-parameter' })
   end)
+
+  -- 6. :SrtrGraph: the state graph as Mermaid in a scratch buffer, and as
+  -- SVG handed to the system's viewer (vim.ui.open, watched here); the
+  -- timeline the same way.
+  vim.cmd('SrtrGraph')
+  local graph
+  wait_for('the graph buffer', function()
+    graph = t.buffer_named('srtr://graph/attacker.rsm')
+    return graph ~= nil and vim.api.nvim_buf_line_count(graph) > 1
+  end)
+  local graph_lines = vim.api.nvim_buf_get_lines(graph, 0, -1, true)
+  log('graph', graph_lines)
+  check(graph_lines[1] == 'stateDiagram-v2' and vim.tbl_contains(graph_lines, '    KICK --> END : timeInKick > kickTimeout'),
+    ':SrtrGraph shows the mermaid graph', graph_lines)
+  vim.cmd('close')
+  local opened = {}
+  vim.ui.open = function(path)
+    opened[#opened + 1] = path
+    return nil
+  end
+  vim.cmd('SrtrGraph svg run1')
+  vim.cmd('SrtrTimeline')
+  wait_for('the two pictures', function()
+    return #opened == 2
+  end)
+  local function read(path)
+    local file = assert(io.open(path, 'r'))
+    local text = file:read('*a')
+    file:close()
+    return text
+  end
+  check(read(opened[1]):find('data-state="GOTO"', 1, true) ~= nil, ':SrtrGraph svg writes the SVG', opened)
+  check(read(opened[2]):find('data-t="5"', 1, true) ~= nil, ':SrtrTimeline writes the SVG', opened)
+  log('pictures', opened)
 
   vim.lsp.stop_client(client_id)
   wait_for('the server to exit', function()

@@ -276,6 +276,67 @@ function M.show_residual(buf, mods)
   end)
 end
 
+--- Writes `svg` to a file named after `buf`'s machine and `what` in the
+--- temporary folder and opens it with the system's viewer; echoes where.
+local function open_svg(buf, what, svg)
+  local source = vim.fn.fnamemodify(vim.api.nvim_buf_get_name(buf), ':t:r')
+  local path = vim.fn.tempname() .. '-' .. source .. '-' .. what .. '.svg'
+  local file = io.open(path, 'w')
+  if file == nil then
+    notify('cannot write ' .. path, vim.log.levels.ERROR)
+    return
+  end
+  file:write(svg)
+  file:close()
+  if vim.ui.open ~= nil then
+    vim.ui.open(path)
+  elseif vim.fn.executable('xdg-open') == 1 then
+    vim.fn.jobstart({ 'xdg-open', path }, { detach = true })
+  end
+  echo(what .. ' written to ' .. path)
+end
+
+--- `:SrtrGraph [mermaid|svg|dot] [trace]`: the state graph. Mermaid (the
+--- default) and DOT go to a scratch buffer; SVG to a file opened with the
+--- system's viewer.
+function M.graph(buf, format, trace, mods)
+  format = format or 'mermaid'
+  M.execute(buf, 'srtr.stateGraph', { trace = trace }, function(answer)
+    if format == 'svg' then
+      open_svg(buf, 'graph', answer.svg)
+      return
+    end
+    local text = format == 'dot' and answer.dot or answer.mermaid
+    local source = vim.fn.fnamemodify(vim.api.nvim_buf_get_name(buf), ':t')
+    local scratch = residual_buffer('srtr://graph/' .. source)
+    local lines = vim.split(text, '\n', { plain = true })
+    if lines[#lines] == '' then
+      lines[#lines] = nil
+    end
+    vim.bo[scratch].modifiable = true
+    vim.api.nvim_buf_set_lines(scratch, 0, -1, false, lines)
+    vim.bo[scratch].modifiable = false
+    vim.bo[scratch].modified = false
+    vim.bo[scratch].filetype = format == 'dot' and 'dot' or 'mermaid'
+    local window = vim.fn.bufwinid(scratch)
+    if window ~= -1 then
+      vim.api.nvim_set_current_win(window)
+    else
+      vim.cmd(((mods or '') ~= '' and (mods .. ' ') or '') .. 'split')
+      vim.api.nvim_win_set_buf(0, scratch)
+    end
+  end)
+end
+
+--- `:SrtrTimeline [repaired] [trace]`: the trace's timeline as SVG, opened
+--- with the system's viewer; `repaired` runs the repair and shows before
+--- and after it.
+function M.timeline(buf, repaired, trace)
+  M.execute(buf, 'srtr.timeline', { trace = trace, repaired = repaired }, function(answer)
+    open_svg(buf, 'timeline', answer.svg)
+  end)
+end
+
 --- Completion of `:SrtrSelectTimestep`: trace names, then that trace's t.
 local function complete_timestep(lead, line)
   local list = list_sync(vim.api.nvim_get_current_buf())
@@ -336,6 +397,30 @@ function M.setup()
   command('SrtrShowResidual', function(opts)
     M.show_residual(vim.api.nvim_get_current_buf(), opts.mods)
   end, { nargs = 0, desc = 'srtr: show the residual at the selected timestep' })
+  command('SrtrGraph', function(opts)
+    local format, trace = argument(opts, 1), argument(opts, 2)
+    if format ~= nil and not vim.tbl_contains({ 'mermaid', 'svg', 'dot' }, format) then
+      format, trace = nil, format
+    end
+    M.graph(vim.api.nvim_get_current_buf(), format, trace, opts.mods)
+  end, {
+    nargs = '*',
+    complete = function()
+      return { 'mermaid', 'svg', 'dot' }
+    end,
+    desc = 'srtr: show the state graph (mermaid text, or svg in the system viewer)',
+  })
+  command('SrtrTimeline', function(opts)
+    local first, second = argument(opts, 1), argument(opts, 2)
+    local repaired = first == 'repaired'
+    M.timeline(vim.api.nvim_get_current_buf(), repaired, repaired and second or first)
+  end, {
+    nargs = '*',
+    complete = function()
+      return { 'repaired' }
+    end,
+    desc = 'srtr: show a trace timeline as svg (before and after a repair with `repaired`)',
+  })
   command('SrtrRestart', function()
     srtr.restart(function(started)
       echo(string.format('restarted (%d server%s)', #started, #started == 1 and '' or 's'))

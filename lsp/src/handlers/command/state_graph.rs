@@ -1,4 +1,5 @@
-//! `srtr.stateGraph {uri, trace?}`: the machine's state graph as SVG (core's
+//! `srtr.stateGraph {uri, trace?}`: the machine's state graph as SVG, and as
+//! Mermaid and DOT text (core's
 //! [`srtr_core::graph`]), with `trace` the steps it took and its
 //! corrections drawn over it; and where each state is declared, for the
 //! editor to go there when the state is clicked.
@@ -38,5 +39,11 @@ pub fn run(snapshot: &MachineSnapshot, trace: Option<&str>) -> Result<Value, Str
             })
         })
         .collect();
-    Ok(json!({ "svg": svg, "states": states, "trace": trace }))
+    Ok(json!({
+        "svg": svg,
+        "mermaid": state_graph.to_mermaid(),
+        "dot": state_graph.to_dot(),
+        "states": states,
+        "trace": trace,
+    }))
 }
