@@ -158,20 +158,20 @@ fn floor_char_boundary(text: &str, offset: usize) -> usize {
 
 /// A token before the cursor.
 #[derive(Clone, Debug, PartialEq, Eq)]
-enum Token {
-    Word(String),
+enum Token<'a> {
+    Word(&'a str),
     Number,
     /// An operator or a punctuation mark (`==`, `&&`, `(`, `;`, ...).
     Punct(&'static str),
 }
 
-impl Token {
+impl Token<'_> {
     fn is(&self, punct: &str) -> bool {
         matches!(self, Token::Punct(p) if *p == punct)
     }
 
     fn is_word(&self, word: &str) -> bool {
-        matches!(self, Token::Word(w) if w == word)
+        matches!(self, Token::Word(w) if *w == word)
     }
 }
 
@@ -207,9 +207,10 @@ struct ScopedLet {
 
 /// The text before the cursor, scanned once.
 #[derive(Debug, Default)]
-struct Scan {
-    /// Every token, with its start.
-    tokens: Vec<(Token, usize)>,
+struct Scan<'a> {
+    /// The tokens of the current statement, after the `;`, `{` or `}` that
+    /// ends the one before (kept as the first), with their starts.
+    tokens: Vec<(Token<'a>, usize)>,
     /// The braces open at the end, outermost first, with the ids of the
     /// blocks that `let`s are scoped to.
     frames: Vec<(Frame, usize)>,
@@ -225,9 +226,9 @@ const PUNCTS: &[&str] = &[
     ">", "+", "-", "*", "/", "!", "|", "&",
 ];
 
-impl Scan {
+impl<'a> Scan<'a> {
     /// `None` when `text` ends inside a comment.
-    fn of(text: &str) -> Option<Scan> {
+    fn of(text: &'a str) -> Option<Scan<'a>> {
         let mut scan = Scan::default();
         let bytes = text.as_bytes();
         let mut i = 0;
@@ -260,11 +261,11 @@ impl Scan {
                 while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
                     i += 1;
                 }
-                let word = text[start..i].to_owned();
+                let word = &text[start..i];
                 if scan.last_is_word("let")
                     && let Some(&(Frame::Statements, block)) = scan.frames.last()
                 {
-                    pending_let = Some((word.clone(), start, block));
+                    pending_let = Some((word.to_owned(), start, block));
                 }
                 scan.tokens.push((Token::Word(word), start));
                 continue;
@@ -284,13 +285,18 @@ impl Scan {
                 continue;
             };
             i += punct.len();
-            match *punct {
-                "{" => {
+            if matches!(*punct, "{" | "}" | ";") {
+                // What came before cannot matter past here, except to say
+                // what a `{` opens.
+                if *punct == "{" {
                     let frame = scan.frame_opened();
                     next_block += 1;
                     scan.frames.push((frame, next_block));
                     scan.calls.clear();
                 }
+                scan.tokens.clear();
+            }
+            match *punct {
                 "}" => {
                     if let Some((_, closed)) = scan.frames.pop() {
                         scan.lets.retain(|l| l.block != closed);
@@ -306,7 +312,7 @@ impl Scan {
                 }
                 "(" => {
                     let callee = match scan.tokens.last() {
-                        Some((Token::Word(w), _)) => Some(w.clone()),
+                        Some((Token::Word(w), _)) => Some((*w).to_owned()),
                         _ => None,
                     };
                     scan.calls.push(Call { callee, commas: 0 });
@@ -343,7 +349,7 @@ impl Scan {
         }
     }
 
-    fn last(&self) -> Option<&Token> {
+    fn last(&self) -> Option<&Token<'a>> {
         self.tokens.last().map(|(t, _)| t)
     }
 
@@ -355,14 +361,14 @@ impl Scan {
         self.last().is_some_and(|t| t.is_word(word))
     }
 
-    fn back(&self, n: usize) -> Option<&Token> {
+    fn back(&self, n: usize) -> Option<&Token<'a>> {
         let len = self.tokens.len();
         self.tokens.get(len.checked_sub(n)?).map(|(t, _)| t)
     }
 
     /// The tokens of the statement or declaration the cursor is in, from
     /// just after the last `;`, `{` or `}`.
-    fn statement(&self) -> &[(Token, usize)] {
+    fn statement(&self) -> &[(Token<'a>, usize)] {
         let start = self
             .tokens
             .iter()
@@ -414,7 +420,7 @@ const DECLARATION_KEYWORDS: &[&str] = &[
 struct Builder<'a> {
     cx: &'a CompletionContext<'a>,
     machine: Option<&'a Machine>,
-    scan: &'a Scan,
+    scan: &'a Scan<'a>,
 }
 
 impl Builder<'_> {
@@ -451,14 +457,14 @@ impl Builder<'_> {
                 .collect();
         };
         match first {
-            Token::Word(w) if w == "start" || w == "final" => {
+            Token::Word(w) if *w == "start" || *w == "final" => {
                 if scan.last_is_word(w) || scan.last_is(",") {
                     self.states()
                 } else {
                     Vec::new()
                 }
             }
-            Token::Word(w) if w == "input" || w == "var" => {
+            Token::Word(w) if *w == "input" || *w == "var" => {
                 if scan.last_is(":") && statement.len() == 3 {
                     ["num", "bool", "vec2"]
                         .iter()
@@ -468,7 +474,7 @@ impl Builder<'_> {
                     Vec::new()
                 }
             }
-            Token::Word(w) if w == "param" => {
+            Token::Word(w) if *w == "param" => {
                 if scan.last_is(":") && statement.len() == 3 {
                     return vec![type_item("num")];
                 }
@@ -520,12 +526,12 @@ impl Builder<'_> {
             return items;
         }
         match last {
-            Token::Word(w) if w == "return" => {
+            Token::Word(w) if *w == "return" => {
                 let mut items = self.states();
                 items.push(keyword("state", None));
                 return items;
             }
-            Token::Word(w) if w == "else" => {
+            Token::Word(w) if *w == "else" => {
                 return vec![keyword("if", Some("if ($1) {\n\t$0\n}"))];
             }
             Token::Punct(".") => return self.fields(),

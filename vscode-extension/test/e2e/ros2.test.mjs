@@ -4,7 +4,7 @@
 // README's "From a ROS 2 bag" has a user do it in the editor: open the
 // machine, read the lens and the hover from the bag, pick a timestep (each
 // tick shows its time), apply the repair code action, save all; the
-// machine and the parameters file change together. Screenshots go to
+// machine and the parameters file change together; complete a state. Screenshots go to
 // target/e2e-artifacts/ros2/.
 
 import assert from "node:assert/strict";
@@ -88,6 +88,28 @@ describe("VS Code with srtr on a ROS 2 recording", { timeout: 300_000 }, () => {
             await new Promise((r) => setTimeout(r, 100));
         }
         assert.equal(savedParameters, parameters.replace("max_dist: 80.0", `max_dist: ${value}`));
+    });
+
+    it("completes a state after `return`, and the accepted item changes the text", async () => {
+        await page.locator(".monaco-editor .view-lines").first().click();
+        const place = where(machine, "    return state;");
+        await ui.goTo({ line: place.line, column: place.column + "    return state;".length });
+        await page.keyboard.press("Enter");
+        await page.keyboard.type("return KI");
+        await page.keyboard.press("Control+Space");
+        const item = page.locator(".suggest-widget .monaco-list-row", { hasText: "KICK" }).first();
+        await item.waitFor();
+        // The detail the server gives: the kind of name it is.
+        await page.locator(".suggest-widget .monaco-list-row.focused", { hasText: "KICK" }).waitFor();
+        await ui.shot("05-completion");
+        await page.keyboard.press("Enter");
+        await page.locator(".view-line", { hasText: /^\s*return\s+KICK$/ }).waitFor();
+        await page.keyboard.type(";");
+        await page.keyboard.press("Control+S");
+        await page.locator(".tab.active:not(.dirty)", { hasText: "attacker.rsm" }).waitFor();
+        const saved = readFileSync(join(vscode.workspace, "attacker.rsm"), "utf8");
+        assert.match(saved, /    return state;\n    return KICK;\n/);
+        await ui.closeWidgets();
     });
 
     it("reports no drift between the machine and the parameters file", async () => {
