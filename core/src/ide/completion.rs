@@ -445,8 +445,8 @@ impl Builder<'_> {
     /// Inside `machine { }`, in the declaration `statement`.
     fn declaration(
         &self,
-        statement: &[(Token, usize)],
-        first: Option<&Token>,
+        statement: &[(Token<'_>, usize)],
+        first: Option<&Token<'_>>,
     ) -> Vec<CompletionItem> {
         let scan = self.scan;
         let Some(first) = first else {
@@ -509,7 +509,7 @@ impl Builder<'_> {
     }
 
     /// Inside `transition { }`, in `statement`.
-    fn statement_items(&self, statement: &[(Token, usize)]) -> Vec<CompletionItem> {
+    fn statement_items(&self, statement: &[(Token<'_>, usize)]) -> Vec<CompletionItem> {
         let scan = self.scan;
         let Some(last) = scan.last() else {
             return Vec::new();
