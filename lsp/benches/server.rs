@@ -207,6 +207,27 @@ async fn residual_hover(dir: &std::path::Path) {
 async fn completion(dir: &std::path::Path) {
     let text = fixtures::generated_machine(10_000);
     let lines = text.lines().count();
+    // Core's completion alone, without the protocol.
+    let analysis = srtr_core::check::analyze(&text);
+    let at = text.rfind("return ").expect("a return") + "return ".len();
+    let cx = srtr_core::ide::completion::CompletionContext {
+        source: &text,
+        analysis: &analysis,
+        repairability: None,
+        moment: None,
+    };
+    let samples = (0..40)
+        .map(|_| {
+            let start = Instant::now();
+            std::hint::black_box(srtr_core::ide::completion::complete(&cx, at));
+            start.elapsed()
+        })
+        .collect();
+    report(
+        &format!("completion, core alone, {lines} lines"),
+        samples,
+        Duration::from_millis(10),
+    );
     let mut client = start();
     client.initialize(full_capabilities(), dir).await;
     let uri = client

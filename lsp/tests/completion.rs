@@ -391,3 +391,38 @@ async fn signature_help_highlights_and_workspace_symbols() {
         }])
     );
 }
+
+/// A machine of 300 states: after `return ` the first 200 come, marked
+/// incomplete; what is typed filters on the server, so `S29` finds S290–S299
+/// however far down the list they are.
+#[tokio::test]
+async fn long_lists_are_cut_and_filtered_by_what_is_typed() {
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(with_snippets(), &root).await;
+    let states: Vec<String> = (0..300).map(|i| format!("S{i}")).collect();
+    let text = format!(
+        "machine Many {{\n  states {};\n  transition {{\n    return S29;\n  }}\n}}\n",
+        states.join(", ")
+    );
+    let machine = client.open_text(&root.join("many.rsm"), "rsm", &text).await;
+    client.diagnostics(&machine).await;
+    let all = complete(&mut client, &machine, after(&text, "    return ")).await;
+    assert_eq!(all["isIncomplete"], true);
+    assert_eq!(all["items"].as_array().map(Vec::len), Some(200));
+    let typed = complete(&mut client, &machine, after(&text, "    return S29")).await;
+    let labels: Vec<&str> = typed["items"]
+        .as_array()
+        .expect("items")
+        .iter()
+        .filter_map(|i| i["label"].as_str())
+        .collect();
+    // The characters in order, as clients filter (S129 has S, 2, 9).
+    assert_eq!(
+        labels,
+        [
+            "S29", "S129", "S209", "S219", "S229", "S239", "S249", "S259", "S269", "S279", "S289",
+            "S290", "S291", "S292", "S293", "S294", "S295", "S296", "S297", "S298", "S299"
+        ]
+    );
+}

@@ -23,7 +23,7 @@ use crate::world::{MachineSnapshot, ProjectSnapshot};
 pub fn machine(snapshot: &MachineSnapshot, position: Position, snippets: bool) -> CompletionList {
     let doc = &snapshot.doc;
     let Some(syntax) = doc.machine.as_ref() else {
-        return list(Vec::new());
+        return list((Vec::new(), false));
     };
     let offset = from_proto::offset(&doc.text, &doc.index, position);
     let cx = CompletionContext {
@@ -76,21 +76,53 @@ pub fn project(
     list(items(&doc.text, &doc.index, completions, snippets))
 }
 
-fn list(items: Vec<LspItem>) -> CompletionList {
+/// The most items sent at once. Past it the list is filtered here by what
+/// is typed, cut, and marked incomplete, so that the client asks again as
+/// the user types: a machine of 800 states would otherwise send all of them
+/// on every keystroke (the JSON, not the completion, is what costs).
+pub const LIMIT: usize = 200;
+
+fn list((items, is_incomplete): (Vec<LspItem>, bool)) -> CompletionList {
     CompletionList {
-        is_incomplete: false,
+        is_incomplete,
         items,
     }
 }
 
-fn items(text: &str, index: &LineIndex, completions: Completions, snippets: bool) -> Vec<LspItem> {
+fn items(
+    text: &str,
+    index: &LineIndex,
+    completions: Completions,
+    snippets: bool,
+) -> (Vec<LspItem>, bool) {
     let range = to_proto::range(text, index, completions.replace);
-    completions
+    let typed = text
+        .get(completions.replace.range())
+        .unwrap_or("")
+        .to_lowercase();
+    let total = completions.items.len();
+    let kept: Vec<LspItem> = completions
         .items
         .into_iter()
         .enumerate()
+        .filter(|(_, item)| total <= LIMIT || matches(&item.label, &typed))
+        .take(LIMIT)
         .map(|(i, item)| item_of(item, i, range, snippets))
-        .collect()
+        .collect();
+    let incomplete = total > LIMIT;
+    (kept, incomplete)
+}
+
+/// Whether `label` holds the characters of `typed` (lowercase) in order,
+/// ignoring case: what clients filter by.
+fn matches(label: &str, typed: &str) -> bool {
+    let mut rest = typed.chars().peekable();
+    for c in label.chars().flat_map(char::to_lowercase) {
+        if rest.peek() == Some(&c) {
+            rest.next();
+        }
+    }
+    rest.peek().is_none()
 }
 
 fn item_of(
@@ -114,8 +146,9 @@ fn item_of(
         }),
         // Core's order is the order to show: nearest scope first.
         sort_text: Some(format!("{order:04}")),
-        filter_text: Some(item.label.clone()),
-        insert_text_format: Some(format),
+        // The label filters, and plain text is the default: both left out
+        // of every item of a long list.
+        insert_text_format: (format == InsertTextFormat::SNIPPET).then_some(format),
         text_edit: Some(CompletionTextEdit::Edit(TextEdit { range, new_text })),
         label: item.label,
         ..LspItem::default()
