@@ -227,3 +227,17 @@ export const openResidual: Factory = (ctx) => async () => {
         showError("showing the residual", error);
     }
 };
+
+/** "SRTR: Show State Graph": the machine's states and transitions, beside it. */
+export const showStateGraph: Factory = (ctx) => () => {
+    const machine = machineOrSay(ctx);
+    if (machine) ctx.pictures.show("graph", machine);
+    return Promise.resolve();
+};
+
+/** "SRTR: Show Timeline": the state each timestep of the selected trace returns, beside the machine. */
+export const showTimeline: Factory = (ctx) => () => {
+    const machine = machineOrSay(ctx);
+    if (machine) ctx.pictures.show("timeline", machine);
+    return Promise.resolve();
+};

@@ -1,6 +1,7 @@
 // The extension's state while it runs: the language client (started once a
 // server is found, restartable), the status bar item with the selected trace
-// timestep, the residual documents, and typed calls of the server's commands.
+// timestep (and an event when it changes), the residual documents, the
+// picture panels, and typed calls of the server's commands.
 
 import * as fs from "node:fs";
 import * as os from "node:os";
@@ -10,6 +11,7 @@ import * as lc from "vscode-languageclient/node";
 import { createClient } from "./client";
 import { Config } from "./config";
 import * as ext from "./lsp_ext";
+import { PicturePanels } from "./picture_panels";
 import { ResidualProvider } from "./residual";
 import * as serverPath from "./server_path";
 import { statusText, statusTooltip } from "./timesteps";
@@ -36,6 +38,12 @@ export class Ctx {
     readonly output = vscode.window.createOutputChannel("SRTR Language Server");
     private readonly statusItem: vscode.StatusBarItem;
     readonly residuals: ResidualProvider;
+    readonly pictures: PicturePanels;
+    private readonly selectionEmitter = new vscode.EventEmitter<ext.SelectionStatus>();
+    /** The selected timestep changed (as the status bar learns it). */
+    readonly onDidChangeSelection = this.selectionEmitter.event;
+    /** `trace:t` of the selection last shown, so that the event fires only on a change. */
+    private lastSelection: string | undefined;
     private client: lc.LanguageClient | undefined;
     /** The machine the commands are about when no RSM editor is active. */
     private lastMachine: vscode.Uri | undefined;
@@ -49,7 +57,8 @@ export class Ctx {
             const residual = await this.execute<ext.Residual>(ext.SHOW_RESIDUAL, { uri: this.protocolUri(machine) });
             return residual?.text ?? "// SRTR: the server has no residual for this machine (is it open?)\n";
         });
-        extension.subscriptions.push(this.output, this.statusItem, this.residuals);
+        this.pictures = new PicturePanels(this);
+        extension.subscriptions.push(this.output, this.statusItem, this.residuals, this.selectionEmitter, this.pictures);
     }
 
     get running(): boolean {
@@ -166,13 +175,19 @@ export class Ctx {
         this.statusItem.text = statusText(status);
         this.statusItem.tooltip = statusTooltip(status);
         this.statusItem.show();
+        const key = status && status.trace !== null ? `${status.trace}:${status.t}` : undefined;
+        if (status && key !== this.lastSelection) {
+            this.lastSelection = key;
+            this.selectionEmitter.fire(status);
+        }
     }
 
     /** Asks the server for the selection (`srtr.selectTimestep {uri}` selects nothing). */
     async refreshStatus(): Promise<void> {
         const active = vscode.window.activeTextEditor?.document;
         const relevant = active && (isMachine(active) || isProjectFile(active));
-        const machine = relevant ? this.machine() : undefined;
+        // A picture panel in front is about its machine: keep its selection shown.
+        const machine = relevant ? this.machine() : this.pictures.activeMachine();
         if (!machine || !this.running) {
             this.statusItem.hide();
             return;

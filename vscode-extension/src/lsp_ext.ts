@@ -1,12 +1,14 @@
 // The server's `workspace/executeCommand` commands: their names, arguments
 // and answers, mirroring lsp/src/capabilities.rs and
-// lsp/src/handlers/command.rs. Types only, so the pure modules can use them.
+// lsp/src/handlers/command.rs (and command/state_graph.rs, command/timeline.rs). Types only, so the pure modules can use them.
 
 export const SELECT_TIMESTEP = "srtr.selectTimestep";
 export const LIST_TIMESTEPS = "srtr.listTimesteps";
 export const SHOW_RESIDUAL = "srtr.showResidual";
 export const REPAIR = "srtr.repair";
 export const ADD_CORRECTION = "srtr.addCorrection";
+export const STATE_GRAPH = "srtr.stateGraph";
+export const TIMELINE = "srtr.timeline";
 
 /** A trace timestep: what `srtr.selectTimestep` selects. */
 export interface Timestep {
@@ -74,4 +76,46 @@ export interface RepairResult {
 /** `srtr.addCorrection {uri, expect, trace?, t?}`. */
 export interface AddCorrectionResult {
     applied: boolean;
+}
+
+/** An LSP range: 0-based lines and UTF-16 characters. */
+export interface LspRange {
+    start: { line: number; character: number };
+    end: { line: number; character: number };
+}
+
+/** One state of `srtr.stateGraph`: where its name is declared. */
+export interface GraphState {
+    name: string;
+    range: LspRange;
+    start: boolean;
+    final: boolean;
+    unreachable: boolean;
+}
+
+/**
+ * `srtr.stateGraph {uri, trace?}`. In `svg` each state's box is a
+ * `<g class="srtr-state" data-state="NAME">` with its label a `<text>`
+ * drawn after it; edges are `<g class="srtr-edge" data-from data-to>`.
+ */
+export interface StateGraph {
+    svg: string;
+    mermaid: string;
+    dot: string;
+    states: GraphState[];
+    trace: string | null;
+}
+
+/**
+ * `srtr.timeline {uri, trace?, repaired?}`. In `svg` each column is a
+ * `<g class="srtr-step[ changed]" data-t="T">`.
+ */
+export interface Timeline {
+    svg: string;
+    trace: string;
+    elements: number;
+    /** The timesteps whose returned state the repair changes (with `repaired`). */
+    changed: number[];
+    /** The repair's outcome ("repaired", "unchanged", ...) with `repaired`, else null. */
+    status: string | null;
 }

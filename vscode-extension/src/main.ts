@@ -24,6 +24,8 @@ export async function activate(context: vscode.ExtensionContext): Promise<void> 
     register("srtr.addCorrectionHere", commands.addCorrectionHere);
     register("srtr.restartServer", commands.restartServer);
     register("srtr.openResidual", commands.openResidual);
+    register("srtr.showStateGraph", commands.showStateGraph);
+    register("srtr.showTimeline", commands.showTimeline);
     context.subscriptions.push(
         vscode.workspace.registerTextDocumentContentProvider(RESIDUAL_SCHEME, current.residuals),
         vscode.window.onDidChangeActiveTextEditor(() => current.scheduleStatus()),
