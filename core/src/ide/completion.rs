@@ -715,29 +715,31 @@ impl Builder<'_> {
                 });
             }
             let env = moment.and_then(|m| m.env.as_ref().ok());
-            for (i, slot) in machine.inputs.iter().enumerate() {
-                let value = env
-                    .and_then(|e| e.inputs.get(i))
-                    .map(|v| show_value(machine, *v));
-                items.push(CompletionItem {
-                    label: slot.name.clone(),
-                    kind: ItemKind::Input,
-                    detail: Some(format!("input {}: {}", slot.name, slot.ty)),
-                    documentation: join_docs(slot.docs.clone(), value.and_then(|v| at(Some(v)))),
-                    snippet: None,
-                });
-            }
-            for (i, slot) in machine.vars.iter().enumerate() {
-                let value = env
-                    .and_then(|e| e.vars.get(i))
-                    .map(|v| show_value(machine, *v));
-                items.push(CompletionItem {
-                    label: slot.name.clone(),
-                    kind: ItemKind::Var,
-                    detail: Some(format!("var {}: {}", slot.name, slot.ty)),
-                    documentation: join_docs(slot.docs.clone(), value.and_then(|v| at(Some(v)))),
-                    snippet: None,
-                });
+            let slots = [
+                (
+                    ItemKind::Input,
+                    "input",
+                    &machine.inputs,
+                    env.map(|e| &e.inputs),
+                ),
+                (ItemKind::Var, "var", &machine.vars, env.map(|e| &e.vars)),
+            ];
+            for (kind, keyword, slots, values) in slots {
+                for (i, slot) in slots.iter().enumerate() {
+                    let value = values
+                        .and_then(|v| v.get(i))
+                        .map(|v| show_value(machine, *v));
+                    items.push(CompletionItem {
+                        label: slot.name.clone(),
+                        kind,
+                        detail: Some(format!("{keyword} {}: {}", slot.name, slot.ty)),
+                        documentation: join_docs(
+                            slot.docs.clone(),
+                            value.and_then(|v| at(Some(v))),
+                        ),
+                        snippet: None,
+                    });
+                }
             }
             for (i, param) in machine.params.iter().enumerate() {
                 let mut detail = format!("param {} = {}", param.name, format_number(param.value));

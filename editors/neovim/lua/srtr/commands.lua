@@ -235,7 +235,7 @@ function M.add_correction(buf, state)
 end
 
 --- The scratch buffer of the residual of the machine in `buf`.
-local function residual_buffer(name)
+local function scratch_buffer(name)
   for _, b in ipairs(vim.api.nvim_list_bufs()) do
     if vim.api.nvim_buf_get_name(b) == name then
       return b
@@ -247,32 +247,38 @@ local function residual_buffer(name)
   return b
 end
 
+--- Shows `text` in the read-only scratch buffer `name` with `filetype`, in
+--- a split (`mods` such as `vertical` apply), or in its window if shown.
+local function show_scratch(name, text, filetype, mods)
+  local scratch = scratch_buffer(name)
+  local lines = vim.split(text, '\n', { plain = true })
+  if lines[#lines] == '' then
+    lines[#lines] = nil
+  end
+  vim.bo[scratch].modifiable = true
+  vim.api.nvim_buf_set_lines(scratch, 0, -1, false, lines)
+  vim.bo[scratch].modifiable = false
+  vim.bo[scratch].readonly = true
+  vim.bo[scratch].modified = false
+  if vim.bo[scratch].filetype ~= filetype then
+    vim.bo[scratch].filetype = filetype
+  end
+  local window = vim.fn.bufwinid(scratch)
+  if window ~= -1 then
+    vim.api.nvim_set_current_win(window)
+  else
+    vim.cmd(((mods or '') ~= '' and (mods .. ' ') or '') .. 'split')
+    vim.api.nvim_win_set_buf(0, scratch)
+  end
+end
+
 --- `:SrtrShowResidual`: the residual at the selected timestep in a
 --- read-only scratch buffer (filetype rsm, so it is highlighted; no server
 --- attaches to it).
 function M.show_residual(buf, mods)
   M.execute(buf, 'srtr.showResidual', {}, function(answer)
     local source = vim.fn.fnamemodify(vim.api.nvim_buf_get_name(buf), ':t')
-    local scratch = residual_buffer('srtr://residual/' .. source)
-    local lines = vim.split(answer.text, '\n', { plain = true })
-    if lines[#lines] == '' then
-      lines[#lines] = nil
-    end
-    vim.bo[scratch].modifiable = true
-    vim.api.nvim_buf_set_lines(scratch, 0, -1, false, lines)
-    vim.bo[scratch].modifiable = false
-    vim.bo[scratch].readonly = true
-    vim.bo[scratch].modified = false
-    if vim.bo[scratch].filetype ~= 'rsm' then
-      vim.bo[scratch].filetype = 'rsm'
-    end
-    local window = vim.fn.bufwinid(scratch)
-    if window ~= -1 then
-      vim.api.nvim_set_current_win(window)
-    else
-      vim.cmd(((mods or '') ~= '' and (mods .. ' ') or '') .. 'split')
-      vim.api.nvim_win_set_buf(0, scratch)
-    end
+    show_scratch('srtr://residual/' .. source, answer.text, 'rsm', mods)
   end)
 end
 
@@ -308,23 +314,7 @@ function M.graph(buf, format, trace, mods)
     end
     local text = format == 'dot' and answer.dot or answer.mermaid
     local source = vim.fn.fnamemodify(vim.api.nvim_buf_get_name(buf), ':t')
-    local scratch = residual_buffer('srtr://graph/' .. source)
-    local lines = vim.split(text, '\n', { plain = true })
-    if lines[#lines] == '' then
-      lines[#lines] = nil
-    end
-    vim.bo[scratch].modifiable = true
-    vim.api.nvim_buf_set_lines(scratch, 0, -1, false, lines)
-    vim.bo[scratch].modifiable = false
-    vim.bo[scratch].modified = false
-    vim.bo[scratch].filetype = format == 'dot' and 'dot' or 'mermaid'
-    local window = vim.fn.bufwinid(scratch)
-    if window ~= -1 then
-      vim.api.nvim_set_current_win(window)
-    else
-      vim.cmd(((mods or '') ~= '' and (mods .. ' ') or '') .. 'split')
-      vim.api.nvim_win_set_buf(0, scratch)
-    end
+    show_scratch('srtr://graph/' .. source, text, format == 'dot' and 'dot' or 'mermaid', mods)
   end)
 end
 
