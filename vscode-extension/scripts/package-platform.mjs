@@ -57,19 +57,26 @@ function checkElf(file, machine) {
     }
 }
 
-/** The libraries `file` needs beyond the C and C++ runtimes (libz3, when it links Z3 dynamically). */
-function extraLibraries(file) {
+/**
+ * The libraries `file` needs beyond the C and C++ runtimes (libz3, when it
+ * links Z3 dynamically), as `{ name, path }` from `ldd`, resolved with
+ * `env`.
+ */
+function extraLibraries(file, env = process.env) {
     let out;
     try {
-        out = execFileSync("ldd", [file], { encoding: "utf8", stdio: ["ignore", "pipe", "ignore"] });
+        out = execFileSync("ldd", [file], { encoding: "utf8", env, stdio: ["ignore", "pipe", "ignore"] });
     } catch {
         return [];
     }
     const runtime = /^(linux-vdso|ld-linux[\w-]*|libc|libm|libdl|libpthread|librt|libgcc_s|libstdc\+\+)\.so/;
     return out
         .split("\n")
-        .map((line) => line.trim().split(/\s+/)[0])
-        .filter((name) => name && !name.startsWith("/") && !runtime.test(name));
+        .map((line) => {
+            const [name, arrow, path] = line.trim().split(/\s+/);
+            return { name, path: arrow === "=>" ? path : undefined };
+        })
+        .filter(({ name }) => name && !name.startsWith("/") && !runtime.test(name));
 }
 
 const target = process.argv[2] ?? "linux-x64";
@@ -90,10 +97,12 @@ if (`${process.platform}-${process.arch}` === spec.host) {
 } else {
     console.log(`package-platform: bundling ${binary} for ${target} (not run: this host is ${process.platform}-${process.arch})`);
 }
+// The shared libraries it needs beyond the C and C++ runtimes go beside it
+// in server/; the extension starts a bundled server with server/ on
+// LD_LIBRARY_PATH (src/server_path.ts, `bundledEnv`).
 const libraries = extraLibraries(binary);
-if (libraries.length > 0) {
-    console.log(`package-platform: note: the binary needs ${libraries.join(", ")} on the machine it runs on`);
-}
+const missing = libraries.filter((l) => !l.path || !existsSync(l.path));
+if (missing.length > 0) fail(`the binary needs ${missing.map((l) => l.name).join(", ")}, which this machine lacks`);
 
 const serverDir = join(extensionRoot, "server");
 const staging = mkdtempSync(join(tmpdir(), "srtr-vsix-"));
@@ -104,11 +113,20 @@ try {
     const bundled = join(serverDir, spec.executable);
     copyFileSync(binary, bundled);
     chmodSync(bundled, 0o755);
+    for (const library of libraries) {
+        copyFileSync(library.path, join(serverDir, library.name));
+        console.log(`package-platform: bundling ${library.path} as server/${library.name}`);
+    }
+    // With server/ on the library path, each of them resolves there.
+    const resolved = extraLibraries(bundled, { ...process.env, LD_LIBRARY_PATH: serverDir });
+    const elsewhere = resolved.filter((l) => !l.path || dirname(l.path) !== serverDir);
+    if (elsewhere.length > 0) fail(`with server/ on LD_LIBRARY_PATH, ${elsewhere.map((l) => `${l.name} => ${l.path}`).join(", ")} still resolves elsewhere`);
 
-    // .vscodeignore plus the one file the platform package adds.
+    // .vscodeignore plus the files the platform package adds.
     const ignoreFile = join(staging, "vscodeignore");
     const ignore = readFileSync(join(extensionRoot, ".vscodeignore"), "utf8");
-    writeFileSync(ignoreFile, `${ignore.trimEnd()}\n!server/${spec.executable}\n`);
+    const added = [spec.executable, ...libraries.map((l) => l.name)].map((f) => `!server/${f}`).join("\n");
+    writeFileSync(ignoreFile, `${ignore.trimEnd()}\n${added}\n`);
 
     const run = (file, args) => execFileSync(file, args, { cwd: extensionRoot, stdio: "inherit" });
     run(process.execPath, ["esbuild.mjs", "--production"]);

@@ -16,6 +16,7 @@ export interface ClientHooks {
 
 export function createClient(
     serverPath: string,
+    env: Record<string, string | undefined>,
     config: Config,
     outputChannel: vscode.OutputChannel,
     hooks: ClientHooks,
@@ -24,7 +25,7 @@ export function createClient(
         command: serverPath,
         args: ["lsp"],
         transport: lc.TransportKind.stdio,
-        options: { env: { ...process.env, RUST_BACKTRACE: process.env["RUST_BACKTRACE"] ?? "1" } },
+        options: { env: { ...env, RUST_BACKTRACE: env["RUST_BACKTRACE"] ?? "1" } },
     };
     const serverOptions: lc.ServerOptions = { run: executable, debug: executable };
     const clientOptions: lc.LanguageClientOptions = {

@@ -75,7 +75,8 @@ export class Ctx {
             homedir: os.homedir(),
             isFile,
         });
-        const found = await serverPath.findServer(list, (p) => serverPath.runVersion(p));
+        const envOf = (p: string) => serverPath.bundledEnv(p, this.extension.extensionPath, process.env);
+        const found = await serverPath.findServer(list, (p) => serverPath.runVersion(p, undefined, envOf(p)));
         if (!("candidate" in found)) {
             const message = serverPath.notFoundMessage(found.tried);
             this.output.appendLine(message);
@@ -94,7 +95,7 @@ export class Ctx {
             void vscode.window.showWarningMessage(skipped);
         }
         this.output.appendLine(`Using ${found.candidate.path} (${found.version}, from ${found.candidate.source})`);
-        const client = createClient(found.candidate.path, this.config, this.output, {
+        const client = createClient(found.candidate.path, envOf(found.candidate.path), this.config, this.output, {
             // The server asks for lenses again whenever the selection, the
             // project or the machine changed: the moment to refresh what
             // depends on them.

@@ -86,9 +86,29 @@ export function parseVersion(stdout: string): string | undefined {
 }
 
 /** Runs `<file> --version` (at most `timeoutMs`) and checks it is srtr. */
-export function runVersion(file: string, timeoutMs = 10_000): Promise<Probe> {
+/**
+ * The environment to run `file` in: a server bundled in `extensionPath`'s
+ * server/ finds the shared libraries packaged beside it (libz3), so that
+ * the platform .vsix needs nothing installed; any other runs in `env`.
+ */
+export function bundledEnv(
+    file: string,
+    extensionPath: string,
+    env: Record<string, string | undefined>,
+): Record<string, string | undefined> {
+    const serverDir = path.join(extensionPath, "server");
+    if (path.dirname(file) !== serverDir) return env;
+    const existing = env["LD_LIBRARY_PATH"];
+    return { ...env, LD_LIBRARY_PATH: existing ? `${serverDir}${path.delimiter}${existing}` : serverDir };
+}
+
+export function runVersion(
+    file: string,
+    timeoutMs = 10_000,
+    env: Record<string, string | undefined> = process.env,
+): Promise<Probe> {
     return new Promise((resolve) => {
-        execFile(file, ["--version"], { timeout: timeoutMs, windowsHide: true }, (error, stdout, stderr) => {
+        execFile(file, ["--version"], { timeout: timeoutMs, windowsHide: true, env }, (error, stdout, stderr) => {
             if (error) {
                 const reason =
                     (error as NodeJS.ErrnoException).code === "ENOENT"

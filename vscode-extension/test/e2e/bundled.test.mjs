@@ -115,5 +115,10 @@ describe("VS Code with the srtr bundled in the linux-x64 package", { timeout: 42
         const bundled = join(extensions, folder, "server", "srtr");
         assert.ok(statSync(bundled).mode & 0o100, `${bundled} is not executable`);
         assert.match(execFileSync(bundled, ["--version"], { encoding: "utf8" }), /^srtr \S+/);
+        // The running server loaded the libz3 packaged beside it, not the
+        // machine's: the package needs nothing installed.
+        const pids = execFileSync("pgrep", ["-f", `${bundled} lsp`], { encoding: "utf8" }).trim().split("\n");
+        const maps = pids.map((pid) => readFileSync(`/proc/${pid}/maps`, "utf8")).join("\n");
+        assert.ok(maps.includes(join(extensions, folder, "server", "libz3.so.4")), `the server did not load server/libz3.so.4 (pids ${pids})`);
     });
 });

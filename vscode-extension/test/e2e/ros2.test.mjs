@@ -108,7 +108,7 @@ describe("VS Code with srtr on a ROS 2 recording", { timeout: 300_000 }, () => {
         await page.keyboard.press("Control+S");
         await page.locator(".tab.active:not(.dirty)", { hasText: "attacker.rsm" }).waitFor();
         const saved = readFileSync(join(vscode.workspace, "attacker.rsm"), "utf8");
-        assert.match(saved, /    return state;\n    return KICK;\n/);
+        assert.ok(saved.includes("    return state;\n    return KICK;\n"), saved);
         await ui.closeWidgets();
     });
 

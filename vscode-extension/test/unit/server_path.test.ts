@@ -7,6 +7,7 @@ import * as path from "node:path";
 import { after, describe, it } from "node:test";
 
 import {
+    bundledEnv,
     candidates,
     findServer,
     notFoundMessage,
@@ -164,5 +165,27 @@ describe("--version", () => {
         assert.deepEqual(failing, { ok: false, error: "`--version` failed: broken" });
         const slow = await runVersion(script("slow", "sleep 5"), 200);
         assert.deepEqual(slow, { ok: false, error: "`--version` did not answer within 200 ms" });
+    });
+});
+
+describe("bundledEnv", () => {
+    const extension = "/home/u/.vscode/extensions/srtr.srtr-0.1.0-linux-x64";
+    const bundled = path.join(extension, "server", "srtr");
+
+    it("puts server/ first on LD_LIBRARY_PATH for the bundled server", () => {
+        assert.deepEqual(bundledEnv(bundled, extension, { HOME: "/home/u" }), {
+            HOME: "/home/u",
+            LD_LIBRARY_PATH: path.join(extension, "server"),
+        });
+        assert.equal(
+            bundledEnv(bundled, extension, { LD_LIBRARY_PATH: "/opt/lib" }).LD_LIBRARY_PATH,
+            `${path.join(extension, "server")}${path.delimiter}/opt/lib`,
+        );
+    });
+
+    it("leaves any other server's environment alone", () => {
+        const env = { LD_LIBRARY_PATH: "/opt/lib" };
+        assert.equal(bundledEnv("/usr/bin/srtr", extension, env), env);
+        assert.equal(bundledEnv(path.join(extension, "srtr"), extension, env), env);
     });
 });
