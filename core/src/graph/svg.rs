@@ -161,5 +161,102 @@ fn lay_out(graph: &StateGraph) -> String {
     }
     let mut svg = SVGWriter::new();
     vg.do_it(false, false, false, &mut svg);
-    svg.finalize()
+    tighten(&svg.finalize())
+}
+
+/// Room around the drawing, in SVG units.
+const MARGIN: f64 = 16.0;
+
+/// `svg` with its canvas cropped to what is drawn. layout-rs grows the
+/// canvas by ten units of height per character of every label, so a graph
+/// with long conditions comes out mostly empty below the drawing (and an
+/// editor that scales it to a panel's width draws it tiny). The extent is
+/// taken from the boxes, paths and text positions; unchanged if the
+/// document does not parse or holds nothing.
+fn tighten(svg: &str) -> String {
+    let Ok(document) = roxmltree::Document::parse(svg) else {
+        return svg.to_owned();
+    };
+    let mut extent = Extent::default();
+    let number = |node: roxmltree::Node<'_, '_>, name: &str| {
+        node.attribute(name)
+            .and_then(|v| v.trim().parse::<f64>().ok())
+    };
+    for node in document.descendants().filter(roxmltree::Node::is_element) {
+        match node.tag_name().name() {
+            "rect" => {
+                if let (Some(x), Some(y), Some(w), Some(h)) = (
+                    number(node, "x"),
+                    number(node, "y"),
+                    number(node, "width"),
+                    number(node, "height"),
+                ) {
+                    extent.add(x, y);
+                    extent.add(x + w, y + h);
+                }
+            }
+            "path" => {
+                let numbers: Vec<f64> = node
+                    .attribute("d")
+                    .unwrap_or("")
+                    .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+                    .filter_map(|n| n.parse().ok())
+                    .collect();
+                for pair in numbers.chunks_exact(2) {
+                    extent.add(pair[0], pair[1]);
+                }
+            }
+            "text" => {
+                if let (Some(x), Some(y)) = (number(node, "x"), number(node, "y")) {
+                    // Centred on x; about 0.6 em a character, two lines.
+                    let chars = node
+                        .descendants()
+                        .filter_map(|n| n.text())
+                        .map(|t| t.chars().count())
+                        .max()
+                        .unwrap_or(0) as f64;
+                    extent.add(x - chars * 4.5, y - 16.0);
+                    extent.add(x + chars * 4.5, y + 36.0);
+                }
+            }
+            _ => {}
+        }
+    }
+    let Some((x0, y0, x1, y1)) = extent.bounds() else {
+        return svg.to_owned();
+    };
+    let (x0, y0) = ((x0 - MARGIN).max(0.0), (y0 - MARGIN).max(0.0));
+    let (width, height) = (x1 + MARGIN - x0, y1 + MARGIN - y0);
+    let Some(start) = svg.find("<svg ") else {
+        return svg.to_owned();
+    };
+    let Some(end) = svg[start..].find('>').map(|e| start + e) else {
+        return svg.to_owned();
+    };
+    format!(
+        "{}<svg width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"{x0:.0} {y0:.0} {width:.0} {height:.0}\" xmlns=\"http://www.w3.org/2000/svg\"{}",
+        &svg[..start],
+        &svg[end..]
+    )
+}
+
+#[derive(Default)]
+struct Extent {
+    bounds: Option<(f64, f64, f64, f64)>,
+}
+
+impl Extent {
+    fn add(&mut self, x: f64, y: f64) {
+        if !x.is_finite() || !y.is_finite() {
+            return;
+        }
+        self.bounds = Some(match self.bounds {
+            None => (x, y, x, y),
+            Some((x0, y0, x1, y1)) => (x0.min(x), y0.min(y), x1.max(x), y1.max(y)),
+        });
+    }
+
+    fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
+        self.bounds
+    }
 }

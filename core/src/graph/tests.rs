@@ -335,6 +335,53 @@ fn a_trace_and_its_corrections_drawn_over_the_graph() {
     assert!(svg.contains("✗ t=5: expect KICK"), "{svg}");
 }
 
+/// The canvas is cropped to the drawing: every box and every point of
+/// every edge lies inside the view box, and fig3's four states in a row
+/// (layout-rs alone gives it a canvas hundreds of units tall) get a strip.
+#[test]
+fn the_svg_canvas_fits_the_drawing() {
+    for source in [FIG3, ATTACKER, DEFLECTOR, DOCKER] {
+        let svg = graph_of(source).to_svg().expect("lays out");
+        let document = roxmltree::Document::parse(&svg).expect("well-formed XML");
+        let view: Vec<f64> = document
+            .root_element()
+            .attribute("viewBox")
+            .expect("a view box")
+            .split(' ')
+            .map(|n| n.parse().expect("a number"))
+            .collect();
+        let inside = |x: f64, y: f64| {
+            x >= view[0] && y >= view[1] && x <= view[0] + view[2] && y <= view[1] + view[3]
+        };
+        for node in document.descendants() {
+            let at = |name: &str| node.attribute(name).and_then(|v| v.parse::<f64>().ok());
+            if node.has_tag_name("rect")
+                && let (Some(x), Some(y), Some(w), Some(h)) =
+                    (at("x"), at("y"), at("width"), at("height"))
+            {
+                assert!(
+                    inside(x, y) && inside(x + w, y + h),
+                    "a box outside:\n{svg}"
+                );
+            }
+            if node.has_tag_name("path") {
+                let numbers: Vec<f64> = node
+                    .attribute("d")
+                    .unwrap_or("")
+                    .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+                    .filter_map(|n| n.parse().ok())
+                    .collect();
+                for pair in numbers.chunks_exact(2) {
+                    assert!(inside(pair[0], pair[1]), "an edge outside:\n{svg}");
+                }
+            }
+        }
+        if source == FIG3 {
+            assert!(view[3] < 200.0, "fig3 is {} units tall:\n{svg}", view[3]);
+        }
+    }
+}
+
 /// Every state of every sample is a box in the SVG, with its name, and
 /// the SVG is well-formed XML.
 #[test]
