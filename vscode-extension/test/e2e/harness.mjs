@@ -241,10 +241,20 @@ export function workbench(vscode) {
         },
         /** Runs a command from the palette (F1) by its title. */
         async runCommand(title) {
-            await page.keyboard.press("F1");
             const input = page.locator(".quick-input-widget input");
-            await input.waitFor({ state: "visible" });
-            await input.fill(`>${title}`);
+            for (let attempt = 1; ; attempt++) {
+                await page.keyboard.press("F1");
+                try {
+                    await input.waitFor({ state: "visible", timeout: 10_000 });
+                    await input.fill(`>${title}`, { timeout: 5_000 });
+                    break;
+                } catch (error) {
+                    // The palette closes as it opens when the focus is
+                    // still moving into a webview: open it again.
+                    if (attempt === 3) throw error;
+                    await page.keyboard.press("Escape");
+                }
+            }
             const row = page.locator(".quick-input-widget .monaco-list-row", { hasText: title }).first();
             await row.waitFor({ state: "visible" });
             await row.click();
