@@ -60,12 +60,7 @@ pub fn timeline(
     old: &[f64],
     new: Option<&[f64]>,
 ) -> Result<Timeline, TracePathError> {
-    if !session.trace_names().any(|n| n == name) {
-        return Err(TracePathError::Unknown {
-            name: name.to_owned(),
-            known: session.trace_names().map(str::to_owned).collect(),
-        });
-    }
+    crate::graph::known_trace(session, name)?;
     let expected: HashMap<u64, StateId> = session
         .corrections(machine)
         .into_iter()

@@ -507,9 +507,8 @@ impl ProjectSnapshot {
                 if let Some(open) = &self.open_machine {
                     return Some(open.clone());
                 }
-                let path = &self.entry.project()?.machine;
-                let text = source_file::read_text(path, FileKind::Machine).ok()?;
-                let analysis = Arc::new(analyze(&text));
+                let (text, analysis) = read_machine(&self.entry.project()?.machine)?;
+                let analysis = Arc::new(analysis);
                 let repairability = analysis
                     .runnable()
                     .map(|machine| Arc::new(repairability::analyze(machine)));
@@ -611,6 +610,14 @@ pub fn moment_at(
         Some((&selection.trace, selection.t)),
     )
     .ok()
+}
+
+/// The machine at `path` read from disk and analysed; `None` when it does
+/// not read. Blocking: call it off the lock.
+pub fn read_machine(path: &Path) -> Option<(String, Analysis)> {
+    let text = source_file::read_text(path, FileKind::Machine).ok()?;
+    let analysis = analyze(&text);
+    Some((text, analysis))
 }
 
 #[cfg(test)]

@@ -121,6 +121,18 @@ impl std::fmt::Display for TracePathError {
 
 impl std::error::Error for TracePathError {}
 
+/// `Ok` when `session` has an open trace `name`; else the error naming the
+/// traces it has.
+pub fn known_trace(session: &Session, name: &str) -> Result<(), TracePathError> {
+    if session.trace_names().any(|n| n == name) {
+        return Ok(());
+    }
+    Err(TracePathError::Unknown {
+        name: name.to_owned(),
+        known: session.trace_names().map(str::to_owned).collect(),
+    })
+}
+
 /// The states recorded in trace `name` of `session`, in order of `t` (an
 /// element whose state the machine lacks is left out), and its
 /// corrections, each evaluated with the machine's current parameters.
@@ -130,12 +142,7 @@ pub fn trace_path(
     session: &Session,
     name: &str,
 ) -> Result<(Vec<StateId>, Vec<CorrectionMark>), TracePathError> {
-    if !session.trace_names().any(|n| n == name) {
-        return Err(TracePathError::Unknown {
-            name: name.to_owned(),
-            known: session.trace_names().map(str::to_owned).collect(),
-        });
-    }
+    known_trace(session, name)?;
     let mut recorded = Vec::new();
     session
         .walk(name, &mut |element| {

@@ -2,10 +2,8 @@
 //! values at the selected timestep) and in `srtr.toml` (with the timesteps
 //! of a correction's trace).
 
-use srtr_core::check::analyze;
 use srtr_core::ide::completion::{self, CompletionContext, CompletionItem, Completions, ItemKind};
 use srtr_core::ide::project_completion::{self, ProjectCompletionContext, TimestepItem};
-use srtr_core::source_file::{self, Kind as FileKind};
 use tower_lsp_server::ls_types::{
     CompletionItem as LspItem, CompletionItemKind, CompletionList, CompletionTextEdit,
     Documentation, InsertTextFormat, MarkupContent, MarkupKind, Position, TextEdit,
@@ -16,7 +14,7 @@ use crate::document::Document;
 use crate::from_proto;
 use crate::position::LineIndex;
 use crate::to_proto;
-use crate::world::{MachineSnapshot, ProjectSnapshot};
+use crate::world::{MachineSnapshot, ProjectSnapshot, read_machine};
 
 /// The completions in a machine at `position`; `snippets` when the client
 /// takes snippets.
@@ -53,9 +51,8 @@ pub fn project(
         None => {
             read = good
                 .and_then(|g| g.project())
-                .and_then(|p| source_file::read_text(&p.machine, FileKind::Machine).ok())
-                .map(|text| analyze(&text));
-            read.as_ref().and_then(|a| a.machine.as_ref())
+                .and_then(|p| read_machine(&p.machine));
+            read.as_ref().and_then(|(_, a)| a.machine.as_ref())
         }
     };
     let timesteps = |trace: &str| -> Option<Vec<TimestepItem>> {

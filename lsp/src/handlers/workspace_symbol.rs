@@ -5,15 +5,15 @@
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use srtr_core::check::{Analysis, analyze};
+use srtr_core::check::Analysis;
 use srtr_core::ide::outline::{self, OutlineItem, OutlineKind};
-use srtr_core::source_file::{self, Kind as FileKind};
 use tower_lsp_server::ls_types::{Location, OneOf, Uri, WorkspaceSymbol};
 
 use super::document_symbol::symbol_kind;
 use crate::document::Document;
 use crate::position::LineIndex;
 use crate::to_proto;
+use crate::world::read_machine;
 
 /// One machine to search: where it is, its text and its analysis.
 struct Machine<'a> {
@@ -32,9 +32,8 @@ pub fn workspace_symbols(
     let read: Vec<(Uri, String, Analysis)> = unopened
         .iter()
         .filter_map(|path| {
-            let text = source_file::read_text(path, FileKind::Machine).ok()?;
             let uri = Uri::from_file_path(path)?;
-            let analysis = analyze(&text);
+            let (text, analysis) = read_machine(path)?;
             Some((uri, text, analysis))
         })
         .collect();
