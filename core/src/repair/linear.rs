@@ -30,11 +30,30 @@ use crate::builtins::Builtin;
 use crate::residual::Sym;
 use crate::syntax::ast::BinaryOp;
 
-/// `Σ coeffs·δ ≤ rhs` over dimensions of δ-space.
+/// `Σ coeffs·δ ≤ rhs` over dimensions of δ-space, sorted by dimension;
+/// `coeffs` is `scale` times the direction of linear form `form` (see
+/// [`Polyhedra::forms`]), so the row says `scale · y_form ≤ rhs`.
 #[derive(Clone, Debug, PartialEq)]
 pub(crate) struct Row {
     coeffs: Vec<(usize, f64)>,
     rhs: f64,
+    form: usize,
+    scale: f64,
+}
+
+/// The corrections' polyhedra, and the linear forms their rows bound.
+///
+/// The search runs over boxes in the space of these forms, not of δ: every
+/// row bounds one form, so a split at a row's threshold decides the row
+/// exactly on both sides, where a box of δ-space meets a slanted row in
+/// its corner and must be cut again and again along it. Forms `0..dims`
+/// are the coordinates δ_d themselves; the others are the distinct
+/// directions of rows over two or more parameters (`maxDist + slack`),
+/// each scaled so that its first coefficient is 1.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) struct Polyhedra {
+    corrections: Vec<Vec<Poly>>,
+    forms: Vec<Vec<(usize, f64)>>,
 }
 
 /// A conjunction of rows: a closed convex polyhedron (empty: everywhere).
@@ -55,7 +74,7 @@ const ALONE: usize = 4;
 
 /// The polyhedra of each correction, when every atom is piecewise linear
 /// and the expansion stays small. `None` sends the problem elsewhere.
-pub(crate) fn polyhedra_of(problem: &Problem) -> Option<Vec<Vec<Poly>>> {
+pub(crate) fn polyhedra_of(problem: &Problem) -> Option<Polyhedra> {
     let mut current = Vec::new();
     for p in &problem.params {
         let i = p.id.index();
@@ -68,23 +87,53 @@ pub(crate) fn polyhedra_of(problem: &Problem) -> Option<Vec<Vec<Poly>>> {
         problem,
         current: &current,
     };
-    let bounds = bounds_box(problem);
-    problem
+    let mut corrections: Vec<Vec<Poly>> = problem
         .corrections
         .iter()
-        .map(|f| {
-            let mut polys = encoder.dnf(f)?;
-            polys.retain(|poly| meets(poly, &bounds));
-            Some(polys)
-        })
-        .collect()
+        .map(|f| encoder.dnf(f))
+        .collect::<Option<_>>()?;
+    let forms = assign_forms(problem.params.len(), &mut corrections);
+    let bounds = bounds_box(problem, forms.len());
+    for polys in &mut corrections {
+        polys.retain(|poly| meets(poly, &bounds));
+    }
+    Some(Polyhedra { corrections, forms })
 }
 
-fn bounds_box(problem: &Problem) -> Region {
-    let (lo, hi) = (0..problem.params.len())
+/// Gives every row its form (see [`Polyhedra`]); returns the forms.
+fn assign_forms(dims: usize, corrections: &mut [Vec<Poly>]) -> Vec<Vec<(usize, f64)>> {
+    let mut forms: Vec<Vec<(usize, f64)>> = (0..dims).map(|d| vec![(d, 1.0)]).collect();
+    let mut index: std::collections::HashMap<Vec<(usize, u64)>, usize> = Default::default();
+    for row in corrections.iter_mut().flatten().flatten() {
+        let first = row.coeffs[0].1;
+        row.scale = first;
+        if let [(d, _)] = row.coeffs[..] {
+            row.form = d;
+            continue;
+        }
+        let direction: Vec<(usize, f64)> =
+            row.coeffs.iter().map(|&(d, a)| (d, a / first)).collect();
+        let key = direction.iter().map(|&(d, a)| (d, a.to_bits())).collect();
+        row.form = *index.entry(key).or_insert_with(|| {
+            forms.push(direction);
+            forms.len() - 1
+        });
+    }
+    forms
+}
+
+/// The bounds on δ, with every other form free.
+fn bounds_box(problem: &Problem, forms: usize) -> Region {
+    let (mut lo, mut hi): (Vec<f64>, Vec<f64>) = (0..problem.params.len())
         .map(|d| problem.delta_bounds(d))
         .unzip();
-    Region { lo, hi }
+    lo.resize(forms, f64::NEG_INFINITY);
+    hi.resize(forms, f64::INFINITY);
+    Region {
+        dims: problem.params.len(),
+        lo,
+        hi,
+    }
 }
 
 /// One piece of a piecewise-linear expression: its value where every
@@ -195,7 +244,14 @@ impl Encoder<'_> {
                 }
                 continue;
             }
-            rows.push(Row { coeffs, rhs });
+            coeffs.sort_by_key(|c| c.0);
+            // The form is given once every row is known.
+            rows.push(Row {
+                coeffs,
+                rhs,
+                form: usize::MAX,
+                scale: 1.0,
+            });
         }
         Some(Some(rows))
     }
@@ -308,30 +364,43 @@ fn extreme(a: &[Piece], b: &[Piece], min: bool) -> Vec<Piece> {
     out
 }
 
-/// A box of δ-space: `[lo, hi]` on every dimension.
+/// A box in the space of the forms: `[lo, hi]` on every form, the first
+/// `dims` of which are δ's coordinates (so those make a box of δ-space).
 #[derive(Clone, Debug, PartialEq)]
 struct Region {
+    dims: usize,
     lo: Vec<f64>,
     hi: Vec<f64>,
 }
 
 impl Region {
-    /// The point nearest 0.
+    /// The point of δ's box nearest 0 (it may lie outside the bounds on the
+    /// other forms: its cost bounds the region's from below).
     fn nearest(&self) -> Vec<f64> {
-        self.lo
+        self.lo[..self.dims]
             .iter()
-            .zip(&self.hi)
+            .zip(&self.hi[..self.dims])
             .map(|(&lo, &hi)| 0.0_f64.clamp(lo, hi))
             .collect()
     }
 }
 
-/// The range of a row's left side over a box.
+/// The range of a row's left side over a box: its form's bounds, narrowed
+/// by interval arithmetic over δ's box when the form is not a coordinate.
 fn range(row: &Row, region: &Region) -> (f64, f64) {
-    row.coeffs.iter().fold((0.0, 0.0), |(min, max), &(d, a)| {
+    let (x, y) = (
+        row.scale * region.lo[row.form],
+        row.scale * region.hi[row.form],
+    );
+    let (min, max) = (x.min(y), x.max(y));
+    if row.form < region.dims {
+        return (min, max);
+    }
+    let (imin, imax) = row.coeffs.iter().fold((0.0, 0.0), |(min, max), &(d, a)| {
         let (x, y) = (a * region.lo[d], a * region.hi[d]);
         (min + x.min(y), max + x.max(y))
-    })
+    });
+    (min.max(imin), max.min(imax))
 }
 
 /// How far below its right side a row must reach to count as failing
@@ -422,9 +491,10 @@ fn classify(polys: &[Poly], region: &Region) -> Verdict {
 /// budget is spent, with `Err(Timeout)`).
 pub(crate) fn solve(
     problem: &Problem,
-    corrections: &[Vec<Poly>],
+    polyhedra: &Polyhedra,
     budget: Budget<'_>,
 ) -> Result<Solution, SolveError> {
+    let corrections = &polyhedra.corrections;
     let dims = problem.params.len();
     let mentions = |polys: &Vec<Poly>| {
         polys
@@ -454,7 +524,7 @@ pub(crate) fn solve(
         if members.is_empty() {
             continue;
         }
-        let mut search = Search::new(problem, corrections, group, budget);
+        let mut search = Search::new(problem, polyhedra, group, budget);
         lower_bound += search.run(members);
         timed_out |= search.timed_out;
         incomplete |= search.incomplete;
@@ -492,6 +562,7 @@ pub(crate) fn solve(
 struct Search<'a> {
     problem: &'a Problem,
     corrections: &'a [Vec<Poly>],
+    forms: &'a [Vec<(usize, f64)>],
     group: &'a [usize],
     best: f64,
     /// Over every dimension (0 outside the group).
@@ -507,13 +578,14 @@ struct Search<'a> {
 impl<'a> Search<'a> {
     fn new(
         problem: &'a Problem,
-        corrections: &'a [Vec<Poly>],
+        polyhedra: &'a Polyhedra,
         group: &'a [usize],
         budget: Budget<'a>,
     ) -> Self {
         Search {
             problem,
-            corrections,
+            corrections: &polyhedra.corrections,
+            forms: &polyhedra.forms,
             group,
             best: f64::INFINITY,
             best_point: vec![0.0; problem.params.len()],
@@ -543,7 +615,7 @@ impl<'a> Search<'a> {
             return 0.0;
         }
         self.restricted_incumbents(members);
-        let mut region = bounds_box(self.problem);
+        let mut region = bounds_box(self.problem, self.forms.len());
         let in_group = |d: usize| self.group.contains(&d);
         for d in 0..self.problem.params.len() {
             if in_group(d) {
@@ -714,9 +786,8 @@ impl<'a> Search<'a> {
             .count()
     }
 
-    /// Searches the boxes depth first, the half nearer 0 first (its
-    /// incumbent prunes the other); returns a lower bound on the optimum:
-    /// the incumbent, or less when the search was cut short.
+    /// Searches the boxes depth first; returns a lower bound on the
+    /// optimum: the incumbent, or less when the search was cut short.
     fn search(&mut self, region: Region, undecided: Vec<u32>) -> f64 {
         let h = self.problem.penalty;
         // Each box waiting, with the corrections still open in its parent
@@ -730,16 +801,28 @@ impl<'a> Search<'a> {
             if self.budget.spent() {
                 self.timed_out = true;
             }
-            let nearest = region.nearest();
-            let base = self.cost(&nearest);
+            let relaxed = self.cost(&region.nearest()) + h * violated as f64;
             if self.timed_out {
                 // What is left is bounded by its boxes' nearest points.
-                lower = lower.min(base + h * violated as f64);
+                lower = lower.min(relaxed);
                 for (region, _, violated) in &stack {
                     lower = lower.min(self.cost(&region.nearest()) + h * *violated as f64);
                 }
                 break;
             }
+            if !self.improves(relaxed) {
+                continue;
+            }
+            // The cheapest point of the box, in its bounds on every form.
+            let (base, nearest) = match self.cheapest(&region, &[]) {
+                Lp::Optimal(cost, point) => (cost, point),
+                Lp::Infeasible => continue,
+                Lp::Unknown => {
+                    self.incomplete = true;
+                    lower = lower.min(relaxed);
+                    continue;
+                }
+            };
             if !self.improves(base + h * violated as f64) {
                 continue;
             }
@@ -774,9 +857,11 @@ impl<'a> Search<'a> {
             // Each of them is either satisfied, at no less than the
             // cheapest point of the box it holds at, or violated.
             let mut bound = bound;
+            let mut alone = Vec::with_capacity(ALONE);
             for &i in missing.iter().take(ALONE) {
-                let alone = self.alone(&region, i).min(base + h);
-                bound = bound.max(alone + h * violated as f64);
+                let cost = self.alone(&region, i).min(base + h);
+                alone.push((i, cost));
+                bound = bound.max(cost + h * violated as f64);
             }
             if !self.improves(bound) {
                 continue;
@@ -786,17 +871,32 @@ impl<'a> Search<'a> {
                 lower = lower.min(self.leaf(&region, &open, 0, &mut rows, violated, violated));
                 continue;
             }
-            let Some((dim, at)) = self.split(&region, &missing, &nearest) else {
-                // Too narrow to split in f64: only its nearest point was
-                // tried, so the optimum is not proven.
-                self.incomplete = true;
-                lower = lower.min(bound);
-                continue;
+            let (first, second) = match self.split_on_row(&region, &missing, &nearest) {
+                Some((i, holds, fails)) => {
+                    // Where satisfying the correction costs less than
+                    // violating it, look there first: its incumbent
+                    // prunes the other side.
+                    let cost = match alone.iter().find(|a| a.0 == i) {
+                        Some(&(_, cost)) => cost,
+                        None => self.alone(&region, i),
+                    };
+                    if cost < base + h {
+                        (holds, fails)
+                    } else {
+                        (fails, holds)
+                    }
+                }
+                None => match self.split_in_half(&region) {
+                    Some(halves) => halves,
+                    None => {
+                        // Too narrow to split in f64: only its nearest
+                        // point was tried, so the optimum is not proven.
+                        self.incomplete = true;
+                        lower = lower.min(bound);
+                        continue;
+                    }
+                },
             };
-            let (mut low, mut high) = (region.clone(), region);
-            low.hi[dim] = at;
-            high.lo[dim] = at;
-            let (first, second) = if at > 0.0 { (low, high) } else { (high, low) };
             stack.push((second, open.clone(), violated));
             stack.push((first, open, violated));
         }
@@ -836,44 +936,58 @@ impl<'a> Search<'a> {
         ways
     }
 
-    /// Where to split a box: on a row of an open correction that `point`
-    /// violates, where the row is tight with the other coordinates at
-    /// `point`, along the dimension it leans on most; the middle of the
-    /// widest dimension when that would cut off only a sliver.
-    fn split(&self, region: &Region, open: &[u32], point: &[f64]) -> Option<(usize, f64)> {
-        let width = |d: usize| region.hi[d] - region.lo[d];
-        let inside = |d: usize, at: f64| {
-            let margin = 0.1 * width(d);
-            at > region.lo[d] + margin && at < region.hi[d] - margin
-        };
+    /// A split of a box at the threshold of a row of an open correction
+    /// that `point` violates, on the row's form: the correction, the side
+    /// where the row holds and the side where it fails. That side starts
+    /// past the tolerance within which [`classify`] counts the row as met,
+    /// so the row is decided on both sides.
+    fn split_on_row(
+        &self,
+        region: &Region,
+        open: &[u32],
+        point: &[f64],
+    ) -> Option<(u32, Region, Region)> {
         for &i in open {
             let polys = &self.corrections[i as usize];
-            if polys.iter().any(|p| holds_at(p, point)) {
-                continue;
-            }
             for poly in polys.iter().filter(|p| meets(p, region)) {
                 for row in poly {
                     let value: f64 = row.coeffs.iter().map(|&(d, a)| a * point[d]).sum();
                     if value <= row.rhs {
                         continue;
                     }
-                    let Some(&(d, a)) =
-                        row.coeffs
-                            .iter()
-                            .filter(|&&(d, _)| width(d) > 0.0)
-                            .max_by(|x, y| {
-                                (x.1.abs() * width(x.0)).total_cmp(&(y.1.abs() * width(y.0)))
-                            })
-                    else {
-                        continue;
-                    };
-                    let at = point[d] + (row.rhs - value) / a;
-                    if inside(d, at) {
-                        return Some((d, at));
+                    // The form's range over the box, and the threshold on it.
+                    let (x, y) = range(row, region);
+                    let (x, y) = (x / row.scale, y / row.scale);
+                    let (lo, hi) = (x.min(y), x.max(y));
+                    let at = row.rhs / row.scale;
+                    let gap = 2.0 * tolerance(row) / row.scale.abs();
+                    let f = row.form;
+                    let (mut holds, mut fails) = (region.clone(), region.clone());
+                    if row.scale > 0.0 {
+                        if !(at >= lo && at + gap <= hi) {
+                            continue;
+                        }
+                        holds.hi[f] = at;
+                        fails.lo[f] = at + gap;
+                    } else {
+                        if !(at - gap >= lo && at <= hi) {
+                            continue;
+                        }
+                        holds.lo[f] = at;
+                        fails.hi[f] = at - gap;
                     }
+                    return Some((i, holds, fails));
                 }
             }
         }
+        None
+    }
+
+    /// The two halves of the box's widest coordinate (weighted), the half
+    /// nearer 0 first; at 0 when that is inside, which makes each half's
+    /// cost linear.
+    fn split_in_half(&self, region: &Region) -> Option<(Region, Region)> {
+        let width = |d: usize| region.hi[d] - region.lo[d];
         let d = self
             .group
             .iter()
@@ -884,14 +998,19 @@ impl<'a> Search<'a> {
                 let wy = self.problem.params[y].weight * width(y);
                 wx.total_cmp(&wy)
             })?;
-        let mid = 0.5 * (region.lo[d] + region.hi[d]);
-        // Splitting at 0 makes each half's cost linear.
-        let at = if region.lo[d] < 0.0 && region.hi[d] > 0.0 && inside(d, 0.0) {
+        let margin = 0.1 * width(d);
+        let at = if region.lo[d] + margin < 0.0 && 0.0 < region.hi[d] - margin {
             0.0
         } else {
-            mid
+            0.5 * (region.lo[d] + region.hi[d])
         };
-        (at > region.lo[d] && at < region.hi[d]).then_some((d, at))
+        if !(at > region.lo[d] && at < region.hi[d]) {
+            return None;
+        }
+        let (mut low, mut high) = (region.clone(), region.clone());
+        low.hi[d] = at;
+        high.lo[d] = at;
+        Some(if at > 0.0 { (low, high) } else { (high, low) })
     }
 
     /// The open corrections `open[k..]` of a box, exactly: each satisfied
@@ -947,8 +1066,9 @@ impl<'a> Search<'a> {
     /// The cheapest point of the box where every row holds: rows on one
     /// dimension narrow the box; the others go to the simplex.
     fn cheapest(&self, region: &Region, rows: &[&Row]) -> Lp {
-        let mut lo = region.lo.clone();
-        let mut hi = region.hi.clone();
+        let dims = region.dims;
+        let mut lo = region.lo[..dims].to_vec();
+        let mut hi = region.hi[..dims].to_vec();
         let mut general: Vec<&Row> = Vec::new();
         for row in rows {
             match row.coeffs.as_slice() {
@@ -966,14 +1086,53 @@ impl<'a> Search<'a> {
         if lo.iter().zip(&hi).any(|(l, h)| l > h) {
             return Lp::Infeasible;
         }
-        let nearest = Region { lo, hi };
-        if general.is_empty() {
-            let point = nearest.nearest();
+        // The region's bounds on the other forms, where δ's box does not
+        // already imply them.
+        let mut bounds: Vec<Row> = Vec::new();
+        for f in dims..region.lo.len() {
+            let (l, h) = (region.lo[f], region.hi[f]);
+            if l == f64::NEG_INFINITY && h == f64::INFINITY {
+                continue;
+            }
+            let direction = &self.forms[f];
+            let (min, max) = direction.iter().fold((0.0, 0.0), |(min, max), &(d, a)| {
+                let (x, y) = (a * lo[d], a * hi[d]);
+                (min + x.min(y), max + x.max(y))
+            });
+            if h < max {
+                bounds.push(Row {
+                    coeffs: direction.clone(),
+                    rhs: h,
+                    form: f,
+                    scale: 1.0,
+                });
+            }
+            if l > min {
+                bounds.push(Row {
+                    coeffs: direction.iter().map(|&(d, a)| (d, -a)).collect(),
+                    rhs: -l,
+                    form: f,
+                    scale: -1.0,
+                });
+            }
+        }
+        general.extend(bounds.iter());
+        let nearest = Region {
+            dims,
+            lo: lo.clone(),
+            hi: hi.clone(),
+        };
+        let point = nearest.nearest();
+        // The box's nearest point is the cheapest of all when it meets
+        // every other row.
+        if general
+            .iter()
+            .all(|row| row.coeffs.iter().map(|&(d, a)| a * point[d]).sum::<f64>() <= row.rhs)
+        {
             return Lp::Optimal(self.cost(&point), point);
         }
         // Variables: y_d = δ_d - lo_d ≥ 0 for each dimension of the group
         // with room, then t_d ≥ |δ_d| for those whose range holds 0.
-        let Region { lo, hi } = &nearest;
         let free: Vec<usize> = self
             .group
             .iter()
