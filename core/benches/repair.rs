@@ -127,12 +127,21 @@ fn labelled(machine: &Machine, better: &[f64], t: u64, element: &TraceElement) -
 /// atoms each take 2 or 3 of them. The time, the status and the gap still
 /// open (objective − lower bound) for 40 to 40,000 corrections, with the
 /// default 10 s timeout.
-fn linear_families() {
+fn linear_families(only: Option<&str>) {
+    let picked = |family: &str, n: usize| match only.map(|o| o.split_once(", ").unwrap_or((o, "")))
+    {
+        None => true,
+        Some((name, "")) => family.contains(name),
+        Some((name, size)) => family.contains(name) && size == n.to_string(),
+    };
     for (family, text) in [("maxDist + slack", SLACK), ("aim bias", AIM_BIAS)] {
         let analysis = srtr_core::analyze(text);
         let machine = analysis.runnable().expect("the machine checks clean");
         let rep = repairability::analyze(machine);
         for (n, runs) in [(40, 20), (400, 5), (4_000, 3), (40_000, 1)] {
+            if !picked(family, n) {
+                continue;
+            }
             let inputs = corrections(machine, n);
             let (time, r) = time_repair(machine, &rep, &inputs, runs);
             print_linear(family, n, runs, time, &r);
@@ -145,6 +154,9 @@ fn linear_families() {
         .expect("the 12-parameter machine checks clean");
     let rep = repairability::analyze(machine);
     for (n, runs) in [(40, 20), (400, 5), (4_000, 3), (40_000, 1)] {
+        if !picked("12 parameters", n) {
+            continue;
+        }
         let inputs = twelve_corrections(machine, n);
         let (time, r) = time_repair(machine, &rep, &inputs, runs);
         print_linear("12 parameters", n, runs, time, &r);
@@ -308,7 +320,13 @@ fn main() {
         }
     }
     if run("linear") {
-        linear_families();
+        // A second word picks families and sizes: `-- linear 12` runs the
+        // 12-parameter family, `-- linear "aim bias, 4000"` one repair.
+        let family: Option<String> = std::env::args()
+            .skip(1)
+            .filter(|a| !a.starts_with('-'))
+            .nth(1);
+        linear_families(family.as_deref());
     }
     if run("impact") {
         // The impact count: a trace of 2n steps whose even steps are the n

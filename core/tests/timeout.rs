@@ -70,7 +70,9 @@ fn check_incumbent(machine: &Machine, corrections: &[CorrectionInput], r: &Repai
 
 #[test]
 fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
-    let (machine, corrections) = slack_problem(400);
+    // 4,000 with labels at random: the linear engine proves the optimum of
+    // 400 within the 300 ms (it did not before it searched the forms).
+    let (machine, corrections) = slack_problem(4_000);
     let repairability = repairability::analyze(&machine);
 
     let options = Options {
@@ -93,12 +95,16 @@ fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
     assert_eq!(r.engine, repair::Engine::Linear);
     assert!(r.proven_optimal, "{:?}", r.status);
 
+    // Cancelled before it starts: what is left is encoding and verifying
+    // (not cancelled; 4,000 corrections take longer than 100 ms here, in a
+    // debug build), so 400 of them.
+    let some = &corrections[..400];
     let cancel = AtomicBool::new(true);
     let started = Instant::now();
     let r = repair::repair_cancellable(
         &machine,
         &repairability,
-        &corrections,
+        some,
         &Options::default(),
         Some(&cancel),
     )
@@ -108,5 +114,5 @@ fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
         took <= Duration::from_millis(100),
         "a cancelled repair took {took:?}"
     );
-    check_incumbent(&machine, &corrections, &r);
+    check_incumbent(&machine, some, &r);
 }

@@ -53,6 +53,7 @@ pub(crate) fn boxes_of(problem: &Problem) -> Option<Vec<Vec<Bx>>> {
 }
 
 /// What correction `i` needs on its own.
+#[derive(Debug)]
 pub(crate) enum Alone {
     /// Its paths to the expected state contradict themselves.
     Contradictory,

@@ -3,23 +3,29 @@
 //!
 //! Each φ_i becomes a union of closed polyhedra in δ-space (piecewise
 //! functions split into their pieces, strict comparisons given the SMT
-//! encoding's margin). The optimum of `Σ H·[δ ∉ φ_i] + Σ w_p·|δ_p|` is then
-//! found by branch and bound over boxes of δ-space, group by group of
-//! linked parameters:
+//! encoding's margin). Every row of them bounds one linear form: a
+//! coordinate δ_d, or a direction over several (`maxDist + slack`). The
+//! optimum of `Σ H·[δ ∉ φ_i] + Σ w_p·|δ_p|` is then found by branch and
+//! bound over boxes in the space of those forms, group by group of linked
+//! parameters:
 //!
-//! - a box is bounded below by the cost of its point nearest 0 plus H for
-//!   every correction no polyhedron of which meets the box (interval
-//!   arithmetic is exact for a linear form over a box);
-//! - that nearest point is also a candidate, and when it satisfies every
+//! - a box is bounded below by the cost of its cheapest point (a small
+//!   linear program, [`super::simplex`], when its bounds on the forms cut
+//!   δ's box) plus H for every correction no polyhedron of which meets the
+//!   box, raised by the cheapest point where each of the corrections that
+//!   point misses most holds;
+//! - that point is also a candidate, and when it satisfies every
 //!   correction still open the box is solved;
 //! - a box with few open corrections is solved exactly: for each way of
 //!   satisfying them (one polyhedron each, or leaving it violated) a small
-//!   linear program ([`super::simplex`]) gives the cheapest point;
-//! - otherwise the box is split on the row of an open correction that the
-//!   nearest point violates, where that row is tight.
+//!   linear program gives the cheapest point;
+//! - otherwise the box is split at the threshold of a row that the point
+//!   violates, on the row's form, which decides that row on both sides.
 //!
 //! The start box is finite: a change costing more than the objective of
-//! changing nothing is never better. Tests compare the optimum with Z3's.
+//! changing nothing is never better. Incumbents come first from
+//! restrictions to threshold form (some parameters held), which the
+//! threshold solver answers. Tests compare the optimum with Z3's.
 
 use super::boxes::{self, Bx};
 use super::budget::Budget;
@@ -75,14 +81,7 @@ const ALONE: usize = 4;
 /// The polyhedra of each correction, when every atom is piecewise linear
 /// and the expansion stays small. `None` sends the problem elsewhere.
 pub(crate) fn polyhedra_of(problem: &Problem) -> Option<Polyhedra> {
-    let mut current = Vec::new();
-    for p in &problem.params {
-        let i = p.id.index();
-        if current.len() <= i {
-            current.resize(i + 1, 0.0);
-        }
-        current[i] = p.value;
-    }
+    let current = current_values(problem);
     let encoder = Encoder {
         problem,
         current: &current,
@@ -98,6 +97,108 @@ pub(crate) fn polyhedra_of(problem: &Problem) -> Option<Polyhedra> {
         polys.retain(|poly| meets(poly, &bounds));
     }
     Some(Polyhedra { corrections, forms })
+}
+
+/// The current values by parameter id, for the margins.
+fn current_values(problem: &Problem) -> Vec<f64> {
+    let mut current = Vec::new();
+    for p in &problem.params {
+        let i = p.id.index();
+        if current.len() <= i {
+            current.resize(i + 1, 0.0);
+        }
+        current[i] = p.value;
+    }
+    current
+}
+
+/// What correction `i` needs on its own, as [`boxes::alone`] says it of
+/// threshold problems: the cheapest point of each of its polyhedra, by
+/// linear programs. `None` when it is not piecewise linear or a program
+/// gave no answer (the caller asks Z3).
+pub(crate) fn alone(problem: &Problem, i: usize) -> Option<boxes::Alone> {
+    let current = current_values(problem);
+    let encoder = Encoder {
+        problem,
+        current: &current,
+    };
+    let polys = encoder.dnf(&problem.corrections[i])?;
+    if polys.is_empty() {
+        return Some(boxes::Alone::Contradictory);
+    }
+    // The least cost over its polyhedra, within the bounds or not.
+    let least = |bounded: bool| -> Option<Option<f64>> {
+        let mut best: Option<f64> = None;
+        for poly in &polys {
+            if let Some(cost) = cheapest_alone(problem, poly, bounded)? {
+                best = Some(best.map_or(cost, |b| b.min(cost)));
+            }
+        }
+        Some(best)
+    };
+    Some(match least(true)? {
+        Some(cost) => boxes::Alone::Cost(cost),
+        None => match least(false)? {
+            Some(_) => boxes::Alone::OutsideBounds,
+            None => boxes::Alone::Contradictory,
+        },
+    })
+}
+
+/// The cheapest point of a polyhedron (within the bounds when `bounded`):
+/// `Some(None)` when it has none, `None` when the program gave no answer
+/// or one that fails a row. Each dimension a row mentions is `u - v` with
+/// `u, v ≥ 0`, so nothing needs a box.
+fn cheapest_alone(problem: &Problem, poly: &Poly, bounded: bool) -> Option<Option<f64>> {
+    let mut dims: Vec<usize> = poly
+        .iter()
+        .flat_map(|r| r.coeffs.iter().map(|c| c.0))
+        .collect();
+    dims.sort_unstable();
+    dims.dedup();
+    let column = |d: usize| dims.binary_search(&d).unwrap_or(0);
+    let n = 2 * dims.len();
+    let c: Vec<f64> = dims
+        .iter()
+        .flat_map(|&d| [problem.params[d].weight; 2])
+        .collect();
+    let mut a: Vec<Vec<f64>> = Vec::new();
+    let mut b: Vec<f64> = Vec::new();
+    let mut push = |terms: &[(usize, f64)], rhs: f64| {
+        let mut r = vec![0.0; n];
+        for &(d, coeff) in terms {
+            let j = column(d);
+            r[2 * j] += coeff;
+            r[2 * j + 1] -= coeff;
+        }
+        a.push(r);
+        b.push(rhs);
+    };
+    for row in poly {
+        push(&row.coeffs, row.rhs);
+    }
+    if bounded {
+        for &d in &dims {
+            let (lo, hi) = problem.delta_bounds(d);
+            if hi.is_finite() {
+                push(&[(d, 1.0)], hi);
+            }
+            if lo.is_finite() {
+                push(&[(d, -1.0)], -lo);
+            }
+        }
+    }
+    match simplex::minimize(&c, &a, &b) {
+        Lp::Optimal(cost, x) => {
+            let mut point = vec![0.0; problem.params.len()];
+            for (j, &d) in dims.iter().enumerate() {
+                point[d] = x[2 * j] - x[2 * j + 1];
+            }
+            holds_at(poly, &point).then_some(Some(cost))
+        }
+        Lp::Infeasible => Some(None),
+        Lp::Unknown => None,
+    }
 }
 
 /// Gives every row its form (see [`Polyhedra`]); returns the forms.
@@ -659,8 +760,12 @@ impl<'a> Search<'a> {
         firsts.sort_unstable();
         firsts.dedup();
         let mut tried: Vec<Vec<bool>> = Vec::new();
-        // A fifth of the budget at most, for incumbents.
-        let phase = self.budget.share(0.2);
+        // A fiftieth of the budget at most, for incumbents: the search over
+        // the forms proves an optimum soon once it has a good one, and
+        // restrictions with many free dimensions are slow for the threshold
+        // solver (on the 12-parameter benchmark a fifth of the budget, 2 s,
+        // went to them at 400 corrections, where the search takes 0.3 s).
+        let phase = self.budget.share(0.02);
         for first in firsts {
             let mut held = vec![false; dims];
             held[first] = true;
@@ -1360,6 +1465,60 @@ mod tests {
             compared += 1;
         }
         assert!(compared > 250, "only {compared} problems were linear");
+    }
+
+    /// What a correction needs alone, against Z3: satisfiable within the
+    /// bounds at the same least cost, only without them, or not at all.
+    #[test]
+    fn a_correction_alone_costs_what_z3_says() {
+        let mut rng = Rng(0xa10e_5eed_0000_0014);
+        let (mut costs, mut outside, mut contradictory) = (0, 0, 0);
+        for case in 0..150 {
+            let problem = random_problem(&mut rng);
+            for i in 0..problem.corrections.len() {
+                let Some(found) = alone(&problem, i) else {
+                    continue;
+                };
+                let one = |bounded: bool| {
+                    let mut one = Problem {
+                        corrections: vec![problem.corrections[i].clone()],
+                        penalty: 1e6,
+                        ..problem.clone()
+                    };
+                    if !bounded {
+                        for p in &mut one.params {
+                            (p.lo, p.hi) = (f64::NEG_INFINITY, f64::INFINITY);
+                        }
+                    }
+                    let z3 = smt::solve(&one, false, far()).expect("Z3 solves");
+                    z3.satisfied[0].then_some(z3.objective)
+                };
+                match (found, one(true)) {
+                    (boxes::Alone::Cost(cost), Some(z3)) => {
+                        assert!(
+                            (cost - z3).abs() <= 1e-6 * z3.max(1.0),
+                            "case {case}, correction {i}: {cost} vs Z3 {z3}\n{problem:?}"
+                        );
+                        costs += 1;
+                    }
+                    (boxes::Alone::OutsideBounds, None) => {
+                        assert!(one(false).is_some(), "case {case}, correction {i}");
+                        outside += 1;
+                    }
+                    (boxes::Alone::Contradictory, None) => {
+                        assert!(one(false).is_none(), "case {case}, correction {i}");
+                        contradictory += 1;
+                    }
+                    (found, z3) => panic!(
+                        "case {case}, correction {i}: {found:?}, Z3 says {z3:?}\n{problem:?}"
+                    ),
+                }
+            }
+        }
+        assert!(
+            costs > 100 && outside > 0 && contradictory > 0,
+            "{costs} costs, {outside} outside the bounds, {contradictory} contradictory"
+        );
     }
 
     #[test]

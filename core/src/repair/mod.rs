@@ -362,8 +362,6 @@ struct Solved {
     /// `None` when the solver failed or timed out without an answer.
     solution: Option<Solution>,
     timed_out: bool,
-    /// Whether the threshold solver applied (it also explains violations).
-    thresholds: bool,
 }
 
 fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
@@ -404,7 +402,6 @@ fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
         engine,
         solution,
         timed_out,
-        thresholds: boxes.is_some(),
     }
 }
 
@@ -508,7 +505,7 @@ fn report(
             let unsatisfied = (!satisfied).then(|| {
                 explain(
                     &encoded.problem,
-                    solved.thresholds,
+                    solved.engine,
                     i,
                     &encoded.residuals[i],
                     explaining,
@@ -672,7 +669,7 @@ fn round_and_verify(
 /// Why correction `i` is violated after the repair.
 fn explain(
     problem: &Problem,
-    thresholds: bool,
+    engine: Engine,
     i: usize,
     residual: &Residual,
     budget: Budget<'_>,
@@ -683,7 +680,13 @@ fn explain(
     if problem.corrections[i] == Formula::Const(false) {
         return impossible();
     }
-    if thresholds && let Some(alone) = boxes::alone(problem, i) {
+    // The exact engines say what a correction needs alone; Z3 for the rest.
+    let alone = match engine {
+        Engine::Thresholds => boxes::alone(problem, i),
+        Engine::Linear => linear::alone(problem, i),
+        _ => None,
+    };
+    if let Some(alone) = alone {
         return match alone {
             boxes::Alone::Contradictory => impossible(),
             boxes::Alone::OutsideBounds => Unsatisfied::OutsideBounds,
