@@ -1,5 +1,6 @@
 // The extension's settings (package.json `contributes.configuration`), read
-// fresh each time: what the server is started with and what the repair uses.
+// fresh each time: what the server is started with, what the repair uses,
+// and whether Even Better TOML is given the srtr.toml schema.
 
 import * as vscode from "vscode";
 
@@ -30,8 +31,18 @@ export class Config {
         };
     }
 
+    /** Whether Even Better TOML's settings map srtr.toml to the schema (toml_schema.ts). */
+    get associateTomlSchema(): boolean {
+        return this.section.get<boolean>("tomlSchema.associate", true);
+    }
+
     /** Whether a change of settings means the server must be restarted. */
     static needsRestart(event: vscode.ConfigurationChangeEvent): boolean {
         return event.affectsConfiguration(`${SECTION}.server.path`);
+    }
+
+    /** Whether a change of settings asks for the schema association to be looked at again. */
+    static affectsTomlSchema(event: vscode.ConfigurationChangeEvent): boolean {
+        return event.affectsConfiguration(`${SECTION}.tomlSchema.associate`);
     }
 }

@@ -1,6 +1,8 @@
 // The extension's entry point: activate → Ctx → register the commands →
 // start the server. The commands are registered before the server starts,
 // so that when it cannot start they say so instead of "command not found".
+// The srtr.toml schema is handed to Even Better TOML on the side: it needs
+// no server, and activation does not wait for it.
 
 import * as vscode from "vscode";
 
@@ -8,6 +10,7 @@ import * as commands from "./commands";
 import { Config } from "./config";
 import { Ctx } from "./ctx";
 import { RESIDUAL_SCHEME } from "./residual";
+import { associateTomlSchema } from "./toml_schema";
 
 let ctx: Ctx | undefined;
 
@@ -27,6 +30,7 @@ export async function activate(context: vscode.ExtensionContext): Promise<void> 
     register("srtr.showStateGraph", commands.showStateGraph);
     register("srtr.showTimeline", commands.showTimeline);
     context.subscriptions.push(
+        associateTomlSchema(context, current.config, current.output),
         vscode.workspace.registerTextDocumentContentProvider(RESIDUAL_SCHEME, current.residuals),
         vscode.window.onDidChangeActiveTextEditor(() => current.scheduleStatus()),
         vscode.workspace.onDidSaveTextDocument((document) => {

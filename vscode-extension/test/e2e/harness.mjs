@@ -65,17 +65,19 @@ async function waitFor(what, check, timeoutMs) {
 
 /**
  * Starts code-server on a copy of `sampleDir` (a folder named as the
- * sample's) with the extension installed and `settings` as the user's
+ * sample's) with the extension installed (and the extensions of
+ * `otherVsix`, for the extension to meet) and `settings` as the user's
  * settings. Screenshots and logs go to `artifacts/<artifactsName>/` (the
  * sample's name unless given). `env` is added to the environment of
  * code-server, its extension host and Chromium (`PATH` is this process's
  * unless `env` gives one). Returns { url, workspace, userData, artifacts,
  * page, stop }.
  */
-export async function launch({ sampleDir, settings, vsix, env: extraEnv = {}, artifactsName }) {
+export async function launch({ sampleDir, settings, vsix, otherVsix = [], env: extraEnv = {}, artifactsName }) {
     const name = basename(sampleDir);
     const shots = join(artifacts, artifactsName ?? name);
     need(existsSync(vsix), `no ${vsix}: run \`npm run package\` in vscode-extension first`);
+    for (const other of otherVsix) need(existsSync(other), `no ${other}`);
     // The installer also installs Chromium: run it before checking for either.
     const entry = codeServerEntry();
     need(entry && existsSync(entry), `code-server is not installed (${entry}): run vscode-extension/scripts/install-e2e.sh`);
@@ -110,7 +112,8 @@ export async function launch({ sampleDir, settings, vsix, env: extraEnv = {}, ar
         ...extraEnv,
     };
     const common = ["--user-data-dir", dirs.userData, "--extensions-dir", dirs.extensions];
-    execFileSync(process.execPath, [entry, ...common, "--install-extension", vsix], { env, stdio: "pipe", timeout: 120_000 });
+    const installs = [vsix, ...otherVsix].flatMap((file) => ["--install-extension", file]);
+    execFileSync(process.execPath, [entry, ...common, ...installs], { env, stdio: "pipe", timeout: 120_000 });
 
     rmSync(shots, { recursive: true, force: true });
     mkdirSync(shots, { recursive: true });

@@ -3,12 +3,18 @@
 // as a person would: open attacker.rsm from the explorer, look at the
 // parameters' styles with "Inspect Editor Tokens and Scopes", hover the
 // transition, apply the repair code action and save, pick a timestep from the
-// palette, type an error. Screenshots go to target/e2e-artifacts/fig3/.
+// palette, type an error. Beside it a stand-in for Even Better TOML (which
+// cannot be installed here: no Open VSX), whose settings the extension fills
+// with srtr.toml's schema, checked with taplo, Even Better TOML's engine.
+// Screenshots go to target/e2e-artifacts/fig3/.
 
 import assert from "node:assert/strict";
-import { readdirSync, readFileSync } from "node:fs";
+import { execFileSync, spawnSync } from "node:child_process";
+import { mkdtempSync, readdirSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { after, before, describe, it } from "node:test";
+import { fileURLToPath } from "node:url";
 
 import { extensionRoot, launch, quietSettings, repoRoot, srtrBinary, where as whereIn, workbench } from "./harness.mjs";
 
@@ -23,6 +29,74 @@ function where(text, occurrence = 0) {
 let vscode;
 let page;
 let shot, editorPart, closeWidgets, goTo, runCommand, applyCodeAction;
+/** The folder of the Even Better TOML stand-in and its package. */
+let standIn;
+
+/** The key srtr maps in `evenBetterToml.schema.associations`. */
+const ASSOCIATION_KEY = "(^|/)srtr\\.toml$";
+/** What the user had there before: it stays as it is. */
+const USERS_ASSOCIATIONS = { "(^|/)Cargo\\.toml$": "https://json.schemastore.org/cargo.json" };
+
+/**
+ * Packages an extension that is Even Better TOML to VS Code: its id
+ * (tamasfe.even-better-toml) and the one setting srtr writes, which VS Code
+ * refuses to write unless an extension declares it. No code: srtr looks only
+ * at whether it is installed. Returns the `.vsix`.
+ */
+function packageEvenBetterTomlStandIn(dir) {
+    const manifest = {
+        name: "even-better-toml",
+        publisher: "tamasfe",
+        displayName: "Even Better TOML (stand-in for srtr's test)",
+        description: "Declares evenBetterToml.schema.associations, as Even Better TOML does",
+        version: "0.0.1",
+        engines: { vscode: "^1.82.0" },
+        contributes: {
+            configuration: {
+                title: "Even Better TOML",
+                properties: {
+                    "evenBetterToml.schema.associations": {
+                        type: "object",
+                        additionalProperties: { type: "string" },
+                        default: {},
+                        description: "Regexes matched against a document's URI, each with the URL of a schema",
+                    },
+                },
+            },
+        },
+    };
+    writeFileSync(join(dir, "package.json"), JSON.stringify(manifest, null, 2));
+    writeFileSync(join(dir, "README.md"), "# Even Better TOML stand-in\n\nsrtr's end-to-end test installs this in place of tamasfe.even-better-toml.\n");
+    const vsce = join(extensionRoot, "node_modules", "@vscode", "vsce", "vsce");
+    const out = join(dir, "even-better-toml.vsix");
+    execFileSync(process.execPath, [vsce, "package", "--allow-missing-repository", "--skip-license", "--out", out], { cwd: dir, stdio: "pipe", timeout: 120_000 });
+    return out;
+}
+
+/** The user's settings.json of the running VS Code. */
+function userSettings() {
+    return JSON.parse(readFileSync(join(vscode.userData, "User", "settings.json"), "utf8"));
+}
+
+/** Waits until the user's settings satisfy `check` (VS Code writes them a moment after the event). */
+async function settingsWhere(what, check) {
+    const deadline = Date.now() + 30_000;
+    for (;;) {
+        const settings = userSettings();
+        if (check(settings)) return settings;
+        if (Date.now() > deadline) throw new Error(`the user settings never had ${what}: ${JSON.stringify(settings)}`);
+        await new Promise((r) => setTimeout(r, 250));
+    }
+}
+
+/** `taplo check` (@taplo/cli, Even Better TOML's engine) of `file` against the schema at `schemaUri`. */
+function taploCheck(schemaUri, file) {
+    const cli = join(extensionRoot, "node_modules", "@taplo", "cli");
+    const bin = JSON.parse(readFileSync(join(cli, "package.json"), "utf8")).bin.taplo;
+    const args = [join(cli, bin), "check", "--no-auto-config", "--colors", "never", "--schema", schemaUri, file];
+    const run = spawnSync(process.execPath, args, { encoding: "utf8", timeout: 60_000 });
+    return { status: run.status, output: `${run.stdout}${run.stderr}` };
+}
 
 /** The text of the "Inspect Editor Tokens and Scopes" widget at a place. */
 async function inspectTokens(place) {
@@ -47,9 +121,11 @@ async function row(widget, name) {
 
 describe("VS Code with srtr", { timeout: 300_000 }, () => {
     before(async () => {
+        standIn = mkdtempSync(join(tmpdir(), "srtr-even-better-toml-"));
         vscode = await launch({
             sampleDir: sample,
             vsix: join(extensionRoot, "srtr.vsix"),
+            otherVsix: [packageEvenBetterTomlStandIn(standIn)],
             settings: {
                 "srtr.server.path": srtrBinary(),
                 "srtr.trace.server": "verbose",
@@ -57,6 +133,7 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
                 "srtr.repair.penalty": 2,
                 "srtr.repair.cost": "relative",
                 "srtr.repair.timeoutMs": 5000,
+                "evenBetterToml.schema.associations": USERS_ASSOCIATIONS,
                 ...quietSettings,
             },
         });
@@ -68,6 +145,7 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
     after(async () => {
         if (page) await shot("zz-last").catch(() => undefined);
         await vscode?.stop();
+        if (standIn) rmSync(standIn, { recursive: true, force: true });
     });
 
     it("opens attacker.rsm from the explorer and the server answers", async () => {
@@ -78,6 +156,30 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
         // Semantic tokens are in: the repairable parameter is bold and underlined.
         await page.locator(".view-line span.mtkb.mtku", { hasText: /^maxDist$/ }).first().waitFor();
         await shot("01-opened");
+    });
+
+    it("gives Even Better TOML srtr.toml's schema, which taplo checks the project against", async () => {
+        const settings = await settingsWhere(`evenBetterToml.schema.associations["${ASSOCIATION_KEY}"]`, (s) =>
+            Boolean(s["evenBetterToml.schema.associations"]?.[ASSOCIATION_KEY]),
+        );
+        const { [ASSOCIATION_KEY]: uri, ...others } = settings["evenBetterToml.schema.associations"];
+        assert.deepEqual(others, USERS_ASSOCIATIONS);
+        assert.match(uri, /^file:\/\//);
+        // A copy in the extension's global storage, byte for byte the schema it ships.
+        const copy = fileURLToPath(uri);
+        assert.ok(copy.startsWith(join(vscode.userData, "User", "globalStorage")), copy);
+        assert.ok(readFileSync(copy).equals(readFileSync(join(extensionRoot, "schemas", "srtr.toml.schema.json"))), `${copy} is not the schema`);
+        // The project passes it; a broken copy fails it, and taplo says why.
+        const project = join(vscode.workspace, "srtr.toml");
+        const good = taploCheck(uri, project);
+        assert.equal(good.status, 0, good.output);
+        const broken = join(standIn, "srtr.toml");
+        const text = readFileSync(project, "utf8");
+        assert.match(text, /^penalty = 1\.0 /m);
+        writeFileSync(broken, text.replace(/^penalty = .*$/m, 'penalty = "high"'));
+        const bad = taploCheck(uri, broken);
+        assert.notEqual(bad.status, 0, bad.output);
+        assert.match(bad.output, /error: "high" is not of type "number"/, bad.output);
     });
 
     it("colours repairable and unrepairable parameters differently", async () => {
@@ -269,5 +371,22 @@ describe("VS Code with srtr", { timeout: 300_000 }, () => {
         const change = text.slice(text.indexOf("Sending notification 'workspace/didChangeConfiguration'"));
         assert.match(change.slice(0, 600), /"settings": \{\s*"srtr": \{/);
         assert.match(change.slice(0, 600), repair);
+    });
+
+    it("takes the schema away from Even Better TOML when srtr.tomlSchema.associate is turned off", async () => {
+        await runCommand("Preferences: Open Settings (UI)");
+        await page.locator(".settings-editor").waitFor();
+        // The search box has the focus.
+        await page.keyboard.type("srtr.tomlSchema.associate");
+        const setting = page.locator(".settings-editor .setting-item-bool", { hasText: "Even Better TOML" });
+        const checkbox = setting.locator(".setting-value-checkbox");
+        await checkbox.waitFor();
+        assert.equal(await checkbox.getAttribute("aria-checked"), "true");
+        await shot("14-toml-schema-setting");
+        await checkbox.click();
+        const now = await settingsWhere(`no ${ASSOCIATION_KEY}`, (s) => !(ASSOCIATION_KEY in (s["evenBetterToml.schema.associations"] ?? {})));
+        assert.equal(now["srtr.tomlSchema.associate"], false);
+        // The user's own mapping stays.
+        assert.deepEqual(now["evenBetterToml.schema.associations"], USERS_ASSOCIATIONS);
     });
 });

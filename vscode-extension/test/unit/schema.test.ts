@@ -3,11 +3,16 @@
 // projects the reader rejects fail it where the reader does, and its keys are
 // the reader's own lists (core/src/project.rs and project/), read from the
 // Rust source so that a key added there fails here until the schema has it.
-// A real TOML parser (smol-toml) and a real validator (Ajv, draft-07).
+// A real TOML parser (smol-toml) and a real validator (Ajv, draft-07); and
+// taplo itself (@taplo/cli, the engine of Even Better TOML), given the
+// schema as the `file://` URI the extension associates (toml_schema.ts).
 import assert from "node:assert/strict";
-import { readdirSync, readFileSync, statSync } from "node:fs";
+import { spawnSync } from "node:child_process";
+import { mkdirSync, mkdtempSync, readdirSync, readFileSync, rmSync, statSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
 import * as path from "node:path";
 import { describe, it } from "node:test";
+import { pathToFileURL } from "node:url";
 
 import Ajv, { type ErrorObject } from "ajv";
 import { parse } from "smol-toml";
@@ -18,7 +23,8 @@ const repoRoot = path.resolve(extensionRoot, "..");
 
 type Schema = { [key: string]: unknown };
 
-const schema = JSON.parse(readFileSync(path.join(extensionRoot, "schemas", "srtr.toml.schema.json"), "utf8")) as Schema;
+const schemaFile = path.join(extensionRoot, "schemas", "srtr.toml.schema.json");
+const schema = JSON.parse(readFileSync(schemaFile, "utf8")) as Schema;
 const validate = new Ajv({ allErrors: true }).compile(schema);
 
 /** The schema's errors for `text`, or [] when it is valid. */
@@ -41,8 +47,9 @@ function projectsUnder(dir: string): string[] {
     return found.sort();
 }
 
+const projects = ["samples", path.join("tests", "fixtures")].flatMap((dir) => projectsUnder(path.join(repoRoot, dir)));
+
 describe("every srtr.toml in the repository is valid", () => {
-    const projects = ["samples", path.join("tests", "fixtures")].flatMap((dir) => projectsUnder(path.join(repoRoot, dir)));
 
     it("finds the samples' and the fixtures' projects", () => {
         const names = projects.map((p) => path.relative(repoRoot, p));
@@ -206,5 +213,65 @@ describe("every key has a description", () => {
             }
         }
         assert.deepEqual(missing, []);
+    });
+});
+
+/** `taplo check` of `files` against the schema at `schemaUri`: its exit status and what it printed. */
+function taploCheck(schemaUri: string, files: string[]): { status: number | null; output: string } {
+    const cli = path.join(extensionRoot, "node_modules", "@taplo", "cli");
+    const bin = (JSON.parse(readFileSync(path.join(cli, "package.json"), "utf8")) as { bin: { taplo: string } }).bin.taplo;
+    // No taplo config of the repository's, no colours, no schema catalogs: only the schema given.
+    const args = [path.join(cli, bin), "check", "--no-auto-config", "--colors", "never", "--schema", schemaUri, ...files];
+    const run = spawnSync(process.execPath, args, { encoding: "utf8", timeout: 60_000 });
+    return { status: run.status, output: `${run.stdout}${run.stderr}` };
+}
+
+/**
+ * taplo's errors by file: every `error: MESSAGE` followed by the file it is
+ * in (`┌─ FILE:LINE:COLUMN`), without the source excerpts and log lines.
+ */
+function taploErrors(output: string): Map<string, Set<string>> {
+    const found = new Map<string, Set<string>>();
+    for (const [, message, file] of output.matchAll(/^error: (.*)\n\s*┌─ (.*):\d+:\d+$/gm)) {
+        found.set(file, (found.get(file) ?? new Set()).add(message));
+    }
+    return found;
+}
+
+describe("taplo, Even Better TOML's engine, reads the schema from its file:// URI", () => {
+    const schemaUri = pathToFileURL(schemaFile).href;
+
+    it("and accepts every srtr.toml of the samples and fixtures", () => {
+        const { status, output } = taploCheck(schemaUri, projects);
+        assert.equal(status, 0, output);
+        // It checked them all, not none.
+        assert.match(output, new RegExp(`found files total=${projects.length} `), output);
+    });
+
+    it("and rejects wrong projects, naming the problem of each", () => {
+        const wrong = mkdtempSync(path.join(tmpdir(), "srtr-taplo-"));
+        try {
+            // Each: the project, and what taplo must say of it. One run for
+            // them all: taplo takes seconds to start.
+            const rejected: [string, string][] = [
+                [project('colour = "red"\n'), "Additional properties are not allowed ('colour' was unexpected)"],
+                [project('[repair]\ncost = "cheap"\n'), '"cheap" is not one of ["absolute","relative","range"]'],
+                [project('[traces]\nrun1 = "r.jsonl"\n[[corrections]]\ntrace = "run1"\nt = 5\n'), '"expect" is a required property'],
+            ];
+            const files = rejected.map(([text], i) => {
+                mkdirSync(path.join(wrong, String(i)));
+                const file = path.join(wrong, String(i), "srtr.toml");
+                writeFileSync(file, text);
+                return file;
+            });
+            const { status, output } = taploCheck(schemaUri, files);
+            assert.notEqual(status, 0, output);
+            const errors = taploErrors(output);
+            rejected.forEach(([, problem], i) => {
+                assert.deepEqual([...(errors.get(files[i]) ?? [])], [problem], output);
+            });
+        } finally {
+            rmSync(wrong, { recursive: true, force: true });
+        }
     });
 });
