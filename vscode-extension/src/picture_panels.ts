@@ -1,15 +1,27 @@
 // "SRTR: Show State Graph" and "SRTR: Show Timeline": webview panels beside
 // the machine showing the server's SVG (`srtr.stateGraph`, `srtr.timeline`),
-// one per machine and kind. They redraw on edits (debounced) and saves, the
-// timeline also when the selected timestep changes; a click on a state
-// reveals its declaration, a click on a column selects that timestep. The
-// pages themselves are built in pictures.ts; nothing here parses SVG.
+// one per machine and kind. Both follow the selected timestep: the graph
+// draws the path its trace took, the timeline marks it. They redraw on
+// edits (debounced), saves and a new selection; a click on a state reveals
+// its declaration, a click on a column selects that timestep. The pages
+// themselves are built in pictures.ts; nothing here parses SVG.
 
 import * as vscode from "vscode";
 
 import type { Ctx } from "./ctx";
 import * as ext from "./lsp_ext";
-import { clickedState, clickedStep, makeNonce, pageHtml, parseMessage, timelineCaption, type Button, type Page, type PageMessage } from "./pictures";
+import {
+    clickedState,
+    clickedStep,
+    graphCaption,
+    makeNonce,
+    pageHtml,
+    parseMessage,
+    timelineCaption,
+    type Button,
+    type Page,
+    type PageMessage,
+} from "./pictures";
 
 export type PictureKind = "graph" | "timeline";
 
@@ -81,10 +93,11 @@ class PicturePanel {
         const missing = "the server has no picture of this machine (is it open?)";
         try {
             if (this.kind === "graph") {
-                const graph = await this.ctx.execute<ext.StateGraph>(ext.STATE_GRAPH, { uri });
+                const { graph, notDrawn } = await this.stateGraph(uri);
                 if (!graph) return { nonce, title, picture: { error: missing } };
                 this.states = graph.states;
-                return { nonce, title, picture: { svg: graph.svg }, fit: true, caption: "Click a state to go to its declaration" };
+                const caption = `${graphCaption(graph.trace, notDrawn)}. Click a state to go to its declaration`;
+                return { nonce, title, picture: { svg: graph.svg }, fit: true, caption };
             }
             const timeline = await this.ctx.execute<ext.Timeline>(ext.TIMELINE, { uri, repaired: this.repaired });
             const buttons = this.buttons();
@@ -104,6 +117,25 @@ class PicturePanel {
             // A machine with errors: the server says so (a JSON-RPC error).
             return { nonce, title, picture: { error: errorMessage(error) }, buttons: this.buttons() };
         }
+    }
+
+    /**
+     * The graph with the path of the selected timestep's trace drawn over
+     * it. When that trace cannot be drawn (its file is unreadable, say) the
+     * graph comes without it, and `notDrawn` says why.
+     */
+    private async stateGraph(uri: string): Promise<{ graph: ext.StateGraph | null; notDrawn?: string }> {
+        const selection = await this.ctx.execute<ext.SelectionStatus>(ext.SELECT_TIMESTEP, { uri });
+        const trace = selection?.trace ?? null;
+        if (trace !== null) {
+            try {
+                return { graph: await this.ctx.execute<ext.StateGraph>(ext.STATE_GRAPH, { uri, trace }) };
+            } catch (error) {
+                const graph = await this.ctx.execute<ext.StateGraph>(ext.STATE_GRAPH, { uri });
+                return { graph, notDrawn: `trace ${trace}: ${errorMessage(error)}` };
+            }
+        }
+        return { graph: await this.ctx.execute<ext.StateGraph>(ext.STATE_GRAPH, { uri }) };
     }
 
     /** The timeline's toggle; the graph has none. */
@@ -159,11 +191,12 @@ export class PicturePanels implements vscode.Disposable {
                 if (event.contentChanges.length > 0) this.scheduleFor(event.document.uri, EDIT_DELAY_MS);
             }),
             vscode.workspace.onDidSaveTextDocument((document) => {
-                // The project names the traces and corrections a timeline shows.
-                if (document.uri.path.endsWith("/srtr.toml")) this.scheduleAll("timeline", 0);
+                // The project names the traces and corrections both pictures draw.
+                if (document.uri.path.endsWith("/srtr.toml")) this.scheduleAll(0);
                 else this.scheduleFor(document.uri, 0);
             }),
-            ctx.onDidChangeSelection(() => this.scheduleAll("timeline", 0)),
+            // The graph draws the selected trace, the timeline marks the timestep.
+            ctx.onDidChangeSelection(() => this.scheduleAll(0)),
         ];
     }
 
@@ -196,8 +229,8 @@ export class PicturePanels implements vscode.Disposable {
         for (const kind of ["graph", "timeline"] as const) this.panels.get(PicturePanels.key(kind, machine))?.schedule(delayMs);
     }
 
-    private scheduleAll(kind: PictureKind, delayMs: number): void {
-        for (const panel of this.panels.values()) if (panel.kind === kind) panel.schedule(delayMs);
+    private scheduleAll(delayMs: number): void {
+        for (const panel of this.panels.values()) panel.schedule(delayMs);
     }
 
     dispose(): void {

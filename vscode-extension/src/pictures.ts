@@ -57,8 +57,10 @@ export interface Page {
 /**
  * The webview's script: a click on a button posts its action; a click in the
  * picture posts what was under the pointer — the nearest `data-state`, the
- * nearest `data-t` and the text of the nearest `<text>` — for the extension
- * to make sense of (clickedState, clickedStep).
+ * nearest `data-t` and the first line of the nearest `<text>` — for the
+ * extension to make sense of (clickedState, clickedStep). A state's label is
+ * its name on the first line (a `<tspan>` each), then "(unreachable)" or,
+ * with a trace drawn, "8 visits".
  */
 const SCRIPT = `
 const vscode = acquireVsCodeApi();
@@ -74,11 +76,12 @@ document.addEventListener("click", (event) => {
     const state = target.closest("[data-state]");
     const step = target.closest("[data-t]");
     const text = target.closest("text");
+    const line = text ? text.querySelector("tspan") ?? text : null;
     vscode.postMessage({
         type: "click",
         state: state ? state.getAttribute("data-state") : null,
         t: step ? step.getAttribute("data-t") : null,
-        text: text ? text.textContent : null,
+        text: line ? line.textContent : null,
     });
 });
 `;
@@ -185,4 +188,14 @@ export function timelineCaption(trace: string, changed: number[], status: string
     const n = changed.length;
     const changes = n === 0 ? "changes no timestep" : `changes ${n} timestep${n === 1 ? "" : "s"} (t=${changed.join(", ")})`;
     return `Trace ${trace}, before and after the repair (${status}): it ${changes}`;
+}
+
+/**
+ * The state graph's caption: which trace's path is drawn over it (the
+ * selected timestep's), or why none is.
+ */
+export function graphCaption(trace: string | null, notDrawn?: string): string {
+    if (trace !== null) return `Trace ${trace} drawn: the states it visited, the transitions it took and its corrections`;
+    if (notDrawn !== undefined) return `No trace drawn (${notDrawn})`;
+    return "No trace drawn: select a timestep to draw the path of its trace";
 }

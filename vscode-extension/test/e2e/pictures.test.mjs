@@ -1,13 +1,16 @@
 // The picture panels in a real VS Code (code-server, headless Chromium) with
-// the real `srtr lsp`, on a copy of samples/fig3: "SRTR: Show State Graph"
-// shows every state and a click on one goes to its declaration; "SRTR: Show
+// the real `srtr lsp`, on a copy of samples/fig3 with a second trace, run2:
+// "SRTR: Show State Graph" shows every state with the path of the selected
+// timestep's trace drawn over it (run2's once one of its timesteps is
+// selected), and a click on a state goes to its declaration; "SRTR: Show
 // Timeline" shows the columns, a click on one selects that timestep (the
 // status bar follows) and the toggle draws before and after the repair; an
 // error typed in the machine replaces the picture with the server's message.
 // Screenshots go to target/e2e-artifacts/pictures/.
 
 import assert from "node:assert/strict";
-import { readFileSync } from "node:fs";
+import { cpSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from "node:fs";
+import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { after, before, describe, it } from "node:test";
 
@@ -19,6 +22,28 @@ const machine = readFileSync(join(sample, "attacker.rsm"), "utf8");
 let vscode;
 let page;
 let ui;
+/** The folder of the sample's copy. */
+let copies;
+
+/**
+ * samples/fig3 with a second trace, run2: run1's first three timesteps
+ * (START, GOTO, GOTO) and no correction. Written before VS Code starts, so
+ * that the server has it from the first: a project changed on disk is
+ * reloaded a moment later, and a pick opened before that lacks run2.
+ */
+function sampleWithRun2() {
+    copies = mkdtempSync(join(tmpdir(), "srtr-pictures-"));
+    const copy = join(copies, "fig3");
+    cpSync(sample, copy, { recursive: true });
+    const run1 = readFileSync(join(copy, "traces", "run1.jsonl"), "utf8");
+    writeFileSync(join(copy, "traces", "run2.jsonl"), run1.split("\n").slice(0, 3).join("\n") + "\n");
+    const project = join(copy, "srtr.toml");
+    const text = readFileSync(project, "utf8");
+    const withRun2 = text.replace(/^run1 = "traces\/run1\.jsonl"$/m, '$&\nrun2 = "traces/run2.jsonl"');
+    assert.notEqual(withRun2, text);
+    writeFileSync(project, withRun2);
+    return copy;
+}
 
 /**
  * The page inside the webview in front. A webview is an iframe
@@ -32,7 +57,7 @@ function webview() {
 describe("VS Code with srtr: the state graph and the timeline", { timeout: 300_000 }, () => {
     before(async () => {
         vscode = await launch({
-            sampleDir: sample,
+            sampleDir: sampleWithRun2(),
             artifactsName: "pictures",
             vsix: join(extensionRoot, "srtr.vsix"),
             settings: { "srtr.server.path": srtrBinary(), "srtr.trace.server": "verbose", ...quietSettings },
@@ -45,6 +70,7 @@ describe("VS Code with srtr: the state graph and the timeline", { timeout: 300_0
     after(async () => {
         if (page) await ui.shot("zz-last").catch(() => undefined);
         await vscode?.stop();
+        if (copies) rmSync(copies, { recursive: true, force: true });
     });
 
     it("opens attacker.rsm and the server answers", async () => {
@@ -53,13 +79,22 @@ describe("VS Code with srtr: the state graph and the timeline", { timeout: 300_0
         await page.locator(".codelens-decoration", { hasText: "run1 t=5: GOTO → GOTO, expected KICK ✗" }).waitFor({ timeout: 60_000 });
     });
 
-    it("shows the state graph beside the machine", async () => {
+    it("shows the state graph beside the machine, with the selected trace's path", async () => {
+        // The selection starts at the correction, run1 t=5.
+        await page.locator(".statusbar-item", { hasText: "run1:5 GOTO" }).waitFor();
         await ui.runCommand("SRTR: Show State Graph");
         await page.locator(".tab", { hasText: "State Graph: attacker.rsm" }).waitFor();
         const graph = webview();
         for (const name of ["START", "GOTO", "KICK", "END"]) {
             await graph.locator(`.picture g.srtr-state[data-state="${name}"]`).waitFor();
         }
+        // run1 drawn over it: its steps counted on the states and edges, its correction dashed.
+        await graph.locator(".caption", { hasText: /^Trace run1 drawn: / }).waitFor();
+        const text = await graph.locator(".picture svg").textContent();
+        assert.match(text, /GOTO8 visits/);
+        assert.match(text, /otherwise ×7/);
+        assert.match(text, /✗ t=5: expect KICK/);
+        await graph.locator('.picture g.srtr-correction[data-t="5"][data-from="GOTO"][data-to="KICK"]').waitFor();
         // Scaled to the panel's width: give it the window for the picture.
         await page.locator(".tab", { hasText: "State Graph: attacker.rsm" }).click();
         await ui.runCommand("View: Toggle Maximize Editor Group");
@@ -70,10 +105,34 @@ describe("VS Code with srtr: the state graph and the timeline", { timeout: 300_0
 
     it("goes to a state's declaration when it is clicked", async () => {
         await ui.goTo({ line: 20, column: 1 });
-        // The label is drawn over the box: a person clicks the name.
-        await webview().locator(".picture svg text", { hasText: /^KICK$/ }).click();
-        // `states START, GOTO, KICK, END;` is line 3; KICK is selected there.
-        await page.locator(".statusbar", { hasText: /Ln 3, Col \d+ \(4 selected\)/ }).waitFor();
+        // The label is drawn over the box: a person clicks the name, here
+        // the first of its two lines ("GOTO", "8 visits").
+        await webview().locator(".picture svg text tspan", { hasText: /^GOTO$/ }).click();
+        // `states START, GOTO, KICK, END;` is line 3; GOTO is selected there.
+        const goto = where(machine, "GOTO");
+        assert.equal(goto.line, 3);
+        await page.locator(".statusbar", { hasText: `Ln 3, Col ${goto.column + 4} (4 selected)` }).waitFor();
+    });
+
+    it("draws another trace's path once one of its timesteps is selected", async () => {
+        await ui.runCommand("SRTR: Select Trace Timestep");
+        await page.locator(".quick-input-widget input").fill("run2 t=1");
+        await page.locator(".quick-input-widget .monaco-list-row", { hasText: "run2 t=1" }).first().click();
+        await page.locator(".statusbar-item", { hasText: "run2:1 GOTO" }).waitFor();
+        const graph = webview();
+        await graph.locator(".caption", { hasText: /^Trace run2 drawn: / }).waitFor();
+        const drawn = await graph.locator(".picture svg").textContent();
+        assert.match(drawn, /GOTO2 visits/);
+        assert.match(drawn, /otherwise ×1/);
+        // run2 has no correction.
+        assert.equal(await graph.locator(".picture g.srtr-correction").count(), 0);
+        await ui.shot("graph-run2");
+        // Back to the correction, for the timeline's tests.
+        await ui.runCommand("SRTR: Select Trace Timestep");
+        await page.locator(".quick-input-widget input").fill("run1 t=5");
+        await page.locator(".quick-input-widget .monaco-list-row", { hasText: "run1 t=5" }).first().click();
+        await page.locator(".statusbar-item", { hasText: "run1:5 GOTO" }).waitFor();
+        await webview().locator(".caption", { hasText: /^Trace run1 drawn: / }).waitFor();
     });
 
     it("shows the timeline, and a click on a column selects that timestep", async () => {

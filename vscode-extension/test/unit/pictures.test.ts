@@ -1,5 +1,6 @@
-// The picture pages (their policy, what they escape) and what a click in one
-// means, on the states srtr.stateGraph answers for samples/fig3.
+// The picture pages (their policy, what they escape), what a click in one
+// means, on the states srtr.stateGraph answers for samples/fig3, and their
+// captions.
 import assert from "node:assert/strict";
 import { describe, it } from "node:test";
 
@@ -9,6 +10,7 @@ import {
     clickedStep,
     contentSecurityPolicy,
     escapeHtml,
+    graphCaption,
     makeNonce,
     pageHtml,
     parseMessage,
@@ -124,5 +126,16 @@ describe("timelineCaption", () => {
             "Trace run1, before and after the repair (repaired): it changes 4 timesteps (t=5, 6, 7, 8)",
         );
         assert.equal(timelineCaption("run1", [], "unchanged"), "Trace run1, before and after the repair (unchanged): it changes no timestep");
+    });
+});
+
+describe("graphCaption", () => {
+    it("names the trace drawn, or says why none is", () => {
+        assert.equal(graphCaption("run1"), "Trace run1 drawn: the states it visited, the transitions it took and its corrections");
+        assert.equal(graphCaption(null), "No trace drawn: select a timestep to draw the path of its trace");
+        assert.equal(
+            graphCaption(null, "trace run1: cannot read traces/run1.jsonl"),
+            "No trace drawn (trace run1: cannot read traces/run1.jsonl)",
+        );
     });
 });
