@@ -176,30 +176,6 @@ fn dnf(problem: &Problem, formula: &Formula) -> Option<Vec<Bx>> {
     })
 }
 
-/// The union of boxes, each given as intervals in any order (several on
-/// one dimension meet), clipped to the bounds and without the boxes another
-/// contains; `None` when it has more than [`MAX_BOXES`]. For the linear
-/// engine's restrictions of a problem to threshold form.
-pub(crate) fn union_of(
-    problem: &Problem,
-    boxes: impl IntoIterator<Item = Vec<(usize, f64, f64)>>,
-) -> Option<Vec<Bx>> {
-    let mut out = Vec::new();
-    for intervals in boxes {
-        let mut b: Option<Bx> = Some(Vec::new());
-        for (dim, lo, hi) in intervals {
-            b = b.and_then(|b| intersect(&b, &vec![Interval { dim, lo, hi }]));
-        }
-        if let Some(mut b) = b
-            && clip(problem, &mut b)
-        {
-            out.push(b);
-        }
-    }
-    let out = without_subsumed(out);
-    (out.len() <= MAX_BOXES).then_some(out)
-}
-
 /// Whether box `a` lies inside box `b` (an unconstrained dimension of `b`
 /// contains anything).
 fn inside(a: &Bx, b: &Bx) -> bool {

@@ -23,11 +23,13 @@
 //!   violates, on the row's form, which decides that row on both sides.
 //!
 //! The start box is finite: a change costing more than the objective of
-//! changing nothing is never better. Incumbents come first from
-//! restrictions to threshold form (some parameters held), which the
-//! threshold solver answers. Tests compare the optimum with Z3's.
+//! changing nothing is never better. The box with the least bound goes
+//! first, so the search examines only boxes whose bound is below the
+//! optimum; every few boxes it follows the newest instead, whose points
+//! are the incumbents an answer cut short reports. Tests compare the
+//! optimum with Z3's.
 
-use super::boxes::{self, Bx};
+use super::boxes;
 use super::budget::Budget;
 use super::formula::{self, Cmp, Formula, Linear};
 use super::problem::{Problem, Solution, SolveError, groups};
@@ -45,6 +47,8 @@ pub(crate) struct Row {
     rhs: f64,
     form: usize,
     scale: f64,
+    /// Σ |coeffs|.
+    norm: f64,
 }
 
 /// The corrections' polyhedra, and the linear forms their rows bound.
@@ -73,6 +77,13 @@ const MAX_PIECES: usize = 16;
 /// Open corrections few enough to solve a box by enumeration: at most this
 /// many ways of satisfying them.
 const LEAF_WAYS: usize = 64;
+
+/// Most open corrections the boxes waiting may hold in all for the search
+/// to go best first (64 MB); beyond, it goes depth first.
+const BEST_FIRST_STORED: usize = 1 << 24;
+
+/// One box in this many is the newest rather than the least bound.
+const DIVE_EVERY: u64 = 4;
 
 /// How many of the corrections a box's nearest point misses have their
 /// cheapest point in the box computed, for its bound.
@@ -347,11 +358,13 @@ impl Encoder<'_> {
             }
             coeffs.sort_by_key(|c| c.0);
             // The form is given once every row is known.
+            let norm = coeffs.iter().map(|c| c.1.abs()).sum();
             rows.push(Row {
                 coeffs,
                 rhs,
                 form: usize::MAX,
                 scale: 1.0,
+                norm,
             });
         }
         Some(Some(rows))
@@ -537,19 +550,50 @@ fn holds_at(poly: &Poly, point: &[f64]) -> bool {
     poly.iter().all(|row| excess(row, point) <= 0.0)
 }
 
-/// How far a point is from a correction: over its polyhedra, the least of
-/// the largest [`excess`] of a row, scaled by the row's coefficients; above
-/// 0 exactly when no polyhedron holds at the point.
-fn shortfall(polys: &[Poly], point: &[f64]) -> f64 {
+/// How far a point is from a correction, given the forms' values there:
+/// over its polyhedra, the least of the largest excess of a row (as
+/// [`excess`] has it, with the tolerance of the row's value rather than of
+/// its largest term, so no smaller), scaled by the row's coefficients;
+/// above 0 when no polyhedron holds at the point.
+fn shortfall(polys: &[Poly], values: &[f64]) -> f64 {
     polys
         .iter()
         .map(|poly| {
             poly.iter().fold(f64::NEG_INFINITY, |worst, row| {
-                let norm: f64 = row.coeffs.iter().map(|c| c.1.abs()).sum();
-                worst.max(excess(row, point) / norm)
+                let value = row.scale * values[row.form];
+                let scale = row.rhs.abs().max(1.0).max(value.abs());
+                worst.max((value - row.rhs - 1e-10 * scale) / row.norm)
             })
         })
         .fold(f64::INFINITY, f64::min)
+}
+
+/// Each form's value at a point, for [`shortfall`].
+fn form_values(forms: &[Vec<(usize, f64)>], point: &[f64]) -> Vec<f64> {
+    forms
+        .iter()
+        .map(|direction| direction.iter().map(|&(d, a)| a * point[d]).sum())
+        .collect()
+}
+
+/// Each form's range over a box (as [`range`] gives it, divided by the
+/// row's scale), for [`classify`].
+fn form_ranges(forms: &[Vec<(usize, f64)>], region: &Region) -> Vec<(f64, f64)> {
+    forms
+        .iter()
+        .enumerate()
+        .map(|(f, direction)| {
+            let (lo, hi) = (region.lo[f], region.hi[f]);
+            if f < region.dims {
+                return (lo, hi);
+            }
+            let (min, max) = direction.iter().fold((0.0, 0.0), |(min, max), &(d, a)| {
+                let (x, y) = (a * region.lo[d], a * region.hi[d]);
+                (min + x.min(y), max + x.max(y))
+            });
+            (lo.max(min), hi.min(max))
+        })
+        .collect()
 }
 
 /// A correction over a box.
@@ -562,13 +606,17 @@ enum Verdict {
     Open,
 }
 
-fn classify(polys: &[Poly], region: &Region) -> Verdict {
+/// A correction over a box, given the forms' ranges there
+/// ([`form_ranges`]).
+fn classify(polys: &[Poly], ranges: &[(f64, f64)]) -> Verdict {
     let mut open = false;
     for poly in polys {
         let mut inside = true;
         let mut empty = false;
         for row in poly {
-            let (min, max) = range(row, region);
+            let (lo, hi) = ranges[row.form];
+            let (x, y) = (row.scale * lo, row.scale * hi);
+            let (min, max) = (x.min(y), x.max(y));
             if min > row.rhs + tolerance(row) {
                 empty = true;
                 break;
@@ -715,7 +763,6 @@ impl<'a> Search<'a> {
         if violated == 0 {
             return 0.0;
         }
-        self.restricted_incumbents(members);
         let mut region = bounds_box(self.problem, self.forms.len());
         let in_group = |d: usize| self.group.contains(&d);
         for d in 0..self.problem.params.len() {
@@ -729,138 +776,6 @@ impl<'a> Search<'a> {
             }
         }
         self.search(region, members.to_vec())
-    }
-
-    /// Incumbents from restrictions of the group to threshold form: with
-    /// some dimensions held at 0, every row bounds one parameter, and the
-    /// threshold solver finds the restriction's optimum exactly and fast.
-    /// Each dimension that shares a row with another is tried as the first
-    /// held, then the one in most rows still shared, until none is.
-    fn restricted_incumbents(&mut self, members: &[u32]) {
-        let dims = self.problem.params.len();
-        let corrections: &'a [Vec<Poly>] = self.corrections;
-        // The sets of dimensions that rows share, each once with its count.
-        let mut shared: Vec<(Vec<usize>, usize)> = Vec::new();
-        {
-            let mut supports: Vec<Vec<usize>> = members
-                .iter()
-                .flat_map(|&i| corrections[i as usize].iter().flatten())
-                .filter(|row| row.coeffs.len() >= 2)
-                .map(|row| row.coeffs.iter().map(|c| c.0).collect())
-                .collect();
-            supports.sort_unstable();
-            for support in supports {
-                match shared.last_mut() {
-                    Some((last, count)) if *last == support => *count += 1,
-                    _ => shared.push((support, 1)),
-                }
-            }
-        }
-        let mut firsts: Vec<usize> = shared.iter().flat_map(|(dims, _)| dims.clone()).collect();
-        firsts.sort_unstable();
-        firsts.dedup();
-        let mut tried: Vec<Vec<bool>> = Vec::new();
-        // A fiftieth of the budget at most, for incumbents: the search over
-        // the forms proves an optimum soon once it has a good one, and
-        // restrictions with many free dimensions are slow for the threshold
-        // solver (on the 12-parameter benchmark a fifth of the budget, 2 s,
-        // went to them at 400 corrections, where the search takes 0.3 s).
-        let phase = self.budget.share(0.02);
-        for first in firsts {
-            let mut held = vec![false; dims];
-            held[first] = true;
-            loop {
-                let mut count = vec![0usize; dims];
-                for (support, rows) in &shared {
-                    let free = || support.iter().copied().filter(|&d| !held[d]);
-                    if free().count() >= 2 {
-                        for d in free() {
-                            count[d] += rows;
-                        }
-                    }
-                }
-                match (0..dims)
-                    .filter(|&d| count[d] > 0)
-                    .max_by_key(|&d| count[d])
-                {
-                    Some(d) => held[d] = true,
-                    None => break,
-                }
-            }
-            if !tried.contains(&held) {
-                tried.push(held);
-            }
-        }
-        // Each restriction with its held dimensions at 0, then, while that
-        // improves the incumbent, at the incumbent's values: a descent that
-        // moves the free dimensions to their best given the held ones.
-        let mut at = vec![0.0; dims];
-        for _round in 0..8 {
-            let before = self.best;
-            for held in &tried {
-                if phase.spent() {
-                    return;
-                }
-                let Some(point) = self.restricted_optimum(members, held, &at, phase) else {
-                    continue;
-                };
-                let misses = self.misses(members, &point);
-                let objective = self.cost(&point) + self.problem.penalty * misses as f64;
-                self.record(&point, objective);
-            }
-            if self.best >= before {
-                return;
-            }
-            at.copy_from_slice(&self.best_point);
-        }
-    }
-
-    /// The optimum of the group with the `held` dimensions at their values
-    /// in `at`, by the threshold solver; `None` when a correction has too
-    /// many boxes.
-    fn restricted_optimum(
-        &self,
-        members: &[u32],
-        held: &[bool],
-        at: &[f64],
-        budget: Budget<'_>,
-    ) -> Option<Vec<f64>> {
-        let mut boxes: Vec<Vec<Bx>> = vec![vec![Vec::new()]; self.corrections.len()];
-        for &i in members {
-            let polys = self.corrections[i as usize].iter().filter_map(|poly| {
-                let mut intervals = Vec::with_capacity(poly.len());
-                for row in poly {
-                    let free: Vec<&(usize, f64)> =
-                        row.coeffs.iter().filter(|c| !held[c.0]).collect();
-                    let rhs = row.rhs
-                        - row
-                            .coeffs
-                            .iter()
-                            .filter(|c| held[c.0])
-                            .map(|&(d, a)| a * at[d])
-                            .sum::<f64>();
-                    match free.as_slice() {
-                        [] if rhs < 0.0 => return None,
-                        [] => {}
-                        [(d, a)] if *a > 0.0 => intervals.push((*d, f64::NEG_INFINITY, rhs / a)),
-                        [(d, a)] => intervals.push((*d, rhs / a, f64::INFINITY)),
-                        _ => return None,
-                    }
-                }
-                Some(intervals)
-            });
-            boxes[i as usize] = boxes::union_of(self.problem, polys)?;
-        }
-        // Half of what the phase has left: an incumbent, not the answer.
-        let solution = match boxes::solve(self.problem, &boxes, budget.share(0.5)) {
-            Ok(solution) | Err(SolveError::Timeout(Some(solution))) => solution,
-            Err(_) => return None,
-        };
-        let mut point = vec![0.0; self.problem.params.len()];
-        for &d in self.group {
-            point[d] = if held[d] { at[d] } else { solution.deltas[d] };
-        }
-        Some(point)
     }
 
     fn improves(&self, objective: f64) -> bool {
@@ -895,23 +810,47 @@ impl<'a> Search<'a> {
     /// optimum: the incumbent, or less when the search was cut short.
     fn search(&mut self, region: Region, undecided: Vec<u32>) -> f64 {
         let h = self.problem.penalty;
-        // Each box waiting, with the corrections still open in its parent
-        // and those violated in all of it.
-        let mut stack: Vec<(Region, Vec<u32>, usize)> = vec![(region, undecided, 0)];
+        // Each box waiting, with the corrections still open in its parent,
+        // those violated in all of it and its parent's bound.
+        let mut stored = undecided.len();
+        let mut frontier: Vec<(Region, Vec<u32>, usize, f64)> = vec![(region, undecided, 0, 0.0)];
         let mut lower = f64::INFINITY;
-        while let Some((region, undecided, violated)) = stack.pop() {
+        loop {
+            // The box with the least bound first (the deepest of equal
+            // ones), so that the search examines no box whose bound is above
+            // the optimum, whatever the incumbent; every few boxes, and
+            // while the boxes waiting hold too many open corrections, the
+            // newest, which dives towards points that satisfy more of them:
+            // the incumbents of an answer cut short.
+            let dive = self.nodes % DIVE_EVERY == DIVE_EVERY - 1;
+            let next = if stored <= BEST_FIRST_STORED && !dive {
+                frontier
+                    .iter()
+                    .enumerate()
+                    .min_by(|a, b| a.1.3.total_cmp(&b.1.3).then(b.0.cmp(&a.0)))
+                    .map(|(k, _)| k)
+            } else {
+                frontier.len().checked_sub(1)
+            };
+            let Some(next) = next else {
+                break;
+            };
+            let (region, undecided, violated, floor) = frontier.remove(next);
+            stored -= undecided.len();
             self.nodes += 1;
             // A node costs as much as its open corrections: the clock is
             // cheap beside it.
             if self.budget.spent() {
                 self.timed_out = true;
             }
-            let relaxed = self.cost(&region.nearest()) + h * violated as f64;
+            let relaxed = floor.max(self.cost(&region.nearest()) + h * violated as f64);
             if self.timed_out {
-                // What is left is bounded by its boxes' nearest points.
+                // What is left is bounded by its parents' bounds and its
+                // boxes' nearest points.
                 lower = lower.min(relaxed);
-                for (region, _, violated) in &stack {
-                    lower = lower.min(self.cost(&region.nearest()) + h * *violated as f64);
+                for (region, _, violated, floor) in &frontier {
+                    let relaxed = self.cost(&region.nearest()) + h * *violated as f64;
+                    lower = lower.min(floor.max(relaxed));
                 }
                 break;
             }
@@ -933,8 +872,9 @@ impl<'a> Search<'a> {
             }
             let mut open = Vec::with_capacity(undecided.len());
             let mut violated = violated;
+            let ranges = form_ranges(self.forms, &region);
             for i in undecided {
-                match classify(&self.corrections[i as usize], &region) {
+                match classify(&self.corrections[i as usize], &ranges) {
                     Verdict::Holds => {}
                     Verdict::Fails => violated += 1,
                     Verdict::Open => open.push(i),
@@ -946,10 +886,11 @@ impl<'a> Search<'a> {
             }
             // The open corrections the nearest point misses, the furthest
             // first.
+            let values = form_values(self.forms, &nearest);
             let mut missing: Vec<(f64, u32)> = open
                 .iter()
                 .filter_map(|&i| {
-                    let short = shortfall(&self.corrections[i as usize], &nearest);
+                    let short = shortfall(&self.corrections[i as usize], &values);
                     (short > 0.0).then_some((short, i))
                 })
                 .collect();
@@ -961,15 +902,19 @@ impl<'a> Search<'a> {
             let missing: Vec<u32> = missing.into_iter().map(|(_, i)| i).collect();
             // Each of them is either satisfied, at no less than the
             // cheapest point of the box it holds at, or violated.
+            // Such a bound is at most base + H above the violated ones: when
+            // that cannot reach the incumbent, no linear program is worth it.
             let mut bound = bound;
             let mut alone = Vec::with_capacity(ALONE);
-            for &i in missing.iter().take(ALONE) {
-                let cost = self.alone(&region, i).min(base + h);
-                alone.push((i, cost));
-                bound = bound.max(cost + h * violated as f64);
-            }
-            if !self.improves(bound) {
-                continue;
+            if !self.improves(base + h + h * violated as f64) {
+                for &i in missing.iter().take(ALONE) {
+                    let cost = self.alone(&region, i).min(base + h);
+                    alone.push((i, cost));
+                    bound = bound.max(cost + h * violated as f64);
+                }
+                if !self.improves(bound) {
+                    continue;
+                }
             }
             if self.ways(&open, &region) <= LEAF_WAYS {
                 let mut rows = Vec::new();
@@ -1002,8 +947,9 @@ impl<'a> Search<'a> {
                     }
                 },
             };
-            stack.push((second, open.clone(), violated));
-            stack.push((first, open, violated));
+            stored += 2 * open.len();
+            frontier.push((second, open.clone(), violated, bound));
+            frontier.push((first, open, violated, bound));
         }
         lower.min(self.best)
     }
@@ -1133,6 +1079,11 @@ impl<'a> Search<'a> {
         violated: usize,
     ) -> f64 {
         let h = self.problem.penalty;
+        // Up to LEAF_WAYS programs: the clock between them.
+        if self.budget.spent() {
+            self.timed_out = true;
+            return self.cost(&region.nearest()) + h * violated as f64;
+        }
         let (cost, point) = match self.cheapest(region, rows) {
             Lp::Optimal(cost, point) => (cost, point),
             Lp::Infeasible => return f64::INFINITY,
@@ -1210,6 +1161,7 @@ impl<'a> Search<'a> {
                     rhs: h,
                     form: f,
                     scale: 1.0,
+                    norm: 0.0,
                 });
             }
             if l > min {
@@ -1218,6 +1170,7 @@ impl<'a> Search<'a> {
                     rhs: -l,
                     form: f,
                     scale: -1.0,
+                    norm: 0.0,
                 });
             }
         }

@@ -683,7 +683,8 @@ fn explain(
     // The exact engines say what a correction needs alone; Z3 for the rest.
     let alone = match engine {
         Engine::Thresholds => boxes::alone(problem, i),
-        Engine::Linear => linear::alone(problem, i),
+        // Linear programs, one per polyhedron: within the budget.
+        Engine::Linear if !budget.spent() => linear::alone(problem, i),
         _ => None,
     };
     if let Some(alone) = alone {
