@@ -31,6 +31,7 @@
 
 use super::boxes;
 use super::budget::Budget;
+use super::chunks;
 use super::formula::{self, Cmp, Formula, Linear};
 use super::problem::{Problem, Solution, SolveError, groups};
 use super::simplex::{self, Lp};
@@ -81,6 +82,9 @@ const LEAF_WAYS: usize = 64;
 /// Most open corrections the boxes waiting may hold in all for the search
 /// to go best first (64 MB); beyond, it goes depth first.
 const BEST_FIRST_STORED: usize = 1 << 24;
+
+/// Open corrections few enough to scan on one thread.
+const SCAN_CHUNK: usize = 4_000;
 
 /// One box in this many is the newest rather than the least bound.
 const DIVE_EVERY: u64 = 4;
@@ -870,15 +874,27 @@ impl<'a> Search<'a> {
             if !self.improves(base + h * violated as f64) {
                 continue;
             }
+            // Every open correction classified over the box, then measured
+            // at its cheapest point: the work that grows with the
+            // corrections, on every core when they are many.
+            let corrections = self.corrections;
+            let ranges = form_ranges(self.forms, &region);
             let mut open = Vec::with_capacity(undecided.len());
             let mut violated = violated;
-            let ranges = form_ranges(self.forms, &region);
-            for i in undecided {
-                match classify(&self.corrections[i as usize], &ranges) {
-                    Verdict::Holds => {}
-                    Verdict::Fails => violated += 1,
-                    Verdict::Open => open.push(i),
+            for (part, fails) in chunks::map(&undecided, SCAN_CHUNK, |chunk| {
+                let mut open = Vec::with_capacity(chunk.len());
+                let mut fails = 0;
+                for &i in chunk {
+                    match classify(&corrections[i as usize], &ranges) {
+                        Verdict::Holds => {}
+                        Verdict::Fails => fails += 1,
+                        Verdict::Open => open.push(i),
+                    }
                 }
+                (open, fails)
+            }) {
+                open.extend(part);
+                violated += fails;
             }
             let bound = base + h * violated as f64;
             if !self.improves(bound) {
@@ -887,13 +903,16 @@ impl<'a> Search<'a> {
             // The open corrections the nearest point misses, the furthest
             // first.
             let values = form_values(self.forms, &nearest);
-            let mut missing: Vec<(f64, u32)> = open
-                .iter()
-                .filter_map(|&i| {
-                    let short = shortfall(&self.corrections[i as usize], &values);
-                    (short > 0.0).then_some((short, i))
-                })
-                .collect();
+            let mut missing: Vec<(f64, u32)> = chunks::map(&open, SCAN_CHUNK, |chunk| {
+                chunk
+                    .iter()
+                    .filter_map(|&i| {
+                        let short = shortfall(&corrections[i as usize], &values);
+                        (short > 0.0).then_some((short, i))
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .concat();
             self.record(&nearest, bound + h * missing.len() as f64);
             if missing.is_empty() {
                 continue;

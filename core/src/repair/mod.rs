@@ -67,6 +67,7 @@ impl Default for Options {
 
 mod boxes;
 mod budget;
+mod chunks;
 pub mod formula;
 mod impact;
 mod linear;
@@ -276,6 +277,10 @@ pub fn repair_cancellable(
 /// (measured: about 7 µs with 40,000 fig3 corrections).
 const VERIFY_PER_CORRECTION: Duration = Duration::from_micros(10);
 
+/// Corrections few enough to encode on one thread (a residual is a few
+/// microseconds; a thread costs tens).
+const ENCODE_CHUNK: usize = 2_000;
+
 /// The corrections as a [`Problem`], with what the machine does now.
 struct Encoded {
     /// The current value of every parameter, by id.
@@ -297,22 +302,33 @@ fn encode(
 ) -> Result<Encoded, RepairError> {
     let old = machine.param_values();
     let symbolic = |id: ParamId| repairability.is_repairable(id);
+    // A residual each, on every core; the first error in the corrections'
+    // order is the one reported.
+    let encoded = chunks::map(corrections, ENCODE_CHUNK, |chunk| {
+        let mut out = Vec::with_capacity(chunk.len());
+        for c in chunk {
+            let error = |error| RepairError {
+                trace: c.trace.clone(),
+                t: c.t,
+                error,
+            };
+            let before = eval::next_state(machine, &old, &c.env).map_err(error)?;
+            let residual = residual::residual(machine, &old, &symbolic, &c.env).map_err(error)?;
+            let formula = formula::returns(&residual, c.expected);
+            out.push((before, residual, formula));
+        }
+        Ok(out)
+    });
     let mut residuals = Vec::with_capacity(corrections.len());
     let mut before = Vec::with_capacity(corrections.len());
-    for c in corrections {
-        let error = |error| RepairError {
-            trace: c.trace.clone(),
-            t: c.t,
-            error,
-        };
-        before.push(eval::next_state(machine, &old, &c.env).map_err(error)?);
-        residuals.push(residual::residual(machine, &old, &symbolic, &c.env).map_err(error)?);
+    let mut formulas: Vec<Formula> = Vec::with_capacity(corrections.len());
+    for chunk in encoded {
+        for (b, r, f) in chunk? {
+            before.push(b);
+            residuals.push(r);
+            formulas.push(f);
+        }
     }
-    let formulas: Vec<Formula> = residuals
-        .iter()
-        .zip(corrections)
-        .map(|(r, c)| formula::returns(r, c.expected))
-        .collect();
     // The parameters any correction mentions; the others keep δ = 0.
     let mut ids: Vec<ParamId> = formulas.iter().flat_map(Formula::params).collect();
     ids.sort();
