@@ -711,6 +711,74 @@ pub(crate) fn solve(
     }
 }
 
+/// A box waiting to be examined: the corrections still open in its parent,
+/// those violated in all of it, and its parent's bound (which holds for it).
+struct Waiting {
+    region: Region,
+    undecided: Vec<u32>,
+    violated: usize,
+    floor: f64,
+}
+
+/// The boxes waiting, taken by least bound (the newest of equal ones) or
+/// newest first, each in O(log n): a box taken one way is skipped when met
+/// the other way.
+#[derive(Default)]
+struct Frontier {
+    boxes: std::collections::HashMap<u64, Waiting>,
+    /// Max-heap: the least bound, then the newest.
+    by_bound: std::collections::BinaryHeap<(std::cmp::Reverse<Bound>, u64)>,
+    by_age: Vec<u64>,
+    next: u64,
+    /// Open corrections held by the boxes waiting.
+    stored: usize,
+}
+
+/// A bound, ordered as `f64::total_cmp` orders it.
+#[derive(Clone, Copy, PartialEq)]
+struct Bound(f64);
+
+impl Eq for Bound {}
+
+impl PartialOrd for Bound {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Bound {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}
+
+impl Frontier {
+    fn push(&mut self, waiting: Waiting) {
+        let id = self.next;
+        self.next += 1;
+        self.stored += waiting.undecided.len();
+        self.by_bound
+            .push((std::cmp::Reverse(Bound(waiting.floor)), id));
+        self.by_age.push(id);
+        self.boxes.insert(id, waiting);
+    }
+
+    /// The newest box when `newest`, else the one with the least bound.
+    fn pop(&mut self, newest: bool) -> Option<Waiting> {
+        loop {
+            let id = if newest {
+                self.by_age.pop()?
+            } else {
+                self.by_bound.pop()?.1
+            };
+            if let Some(waiting) = self.boxes.remove(&id) {
+                self.stored -= waiting.undecided.len();
+                return Some(waiting);
+            }
+        }
+    }
+}
+
 /// Branch and bound over one group of dimensions.
 struct Search<'a> {
     problem: &'a Problem,
@@ -814,10 +882,13 @@ impl<'a> Search<'a> {
     /// optimum: the incumbent, or less when the search was cut short.
     fn search(&mut self, region: Region, undecided: Vec<u32>) -> f64 {
         let h = self.problem.penalty;
-        // Each box waiting, with the corrections still open in its parent,
-        // those violated in all of it and its parent's bound.
-        let mut stored = undecided.len();
-        let mut frontier: Vec<(Region, Vec<u32>, usize, f64)> = vec![(region, undecided, 0, 0.0)];
+        let mut frontier = Frontier::default();
+        frontier.push(Waiting {
+            region,
+            undecided,
+            violated: 0,
+            floor: 0.0,
+        });
         let mut lower = f64::INFINITY;
         loop {
             // The box with the least bound first (the deepest of equal
@@ -827,20 +898,15 @@ impl<'a> Search<'a> {
             // newest, which dives towards points that satisfy more of them:
             // the incumbents of an answer cut short.
             let dive = self.nodes % DIVE_EVERY == DIVE_EVERY - 1;
-            let next = if stored <= BEST_FIRST_STORED && !dive {
-                frontier
-                    .iter()
-                    .enumerate()
-                    .min_by(|a, b| a.1.3.total_cmp(&b.1.3).then(b.0.cmp(&a.0)))
-                    .map(|(k, _)| k)
-            } else {
-                frontier.len().checked_sub(1)
-            };
-            let Some(next) = next else {
+            let Some(Waiting {
+                region,
+                undecided,
+                violated,
+                floor,
+            }) = frontier.pop(dive || frontier.stored > BEST_FIRST_STORED)
+            else {
                 break;
             };
-            let (region, undecided, violated, floor) = frontier.remove(next);
-            stored -= undecided.len();
             self.nodes += 1;
             // A node costs as much as its open corrections: the clock is
             // cheap beside it.
@@ -852,9 +918,10 @@ impl<'a> Search<'a> {
                 // What is left is bounded by its parents' bounds and its
                 // boxes' nearest points.
                 lower = lower.min(relaxed);
-                for (region, _, violated, floor) in &frontier {
-                    let relaxed = self.cost(&region.nearest()) + h * *violated as f64;
-                    lower = lower.min(floor.max(relaxed));
+                for waiting in frontier.boxes.values() {
+                    let relaxed =
+                        self.cost(&waiting.region.nearest()) + h * waiting.violated as f64;
+                    lower = lower.min(waiting.floor.max(relaxed));
                 }
                 break;
             }
@@ -966,9 +1033,18 @@ impl<'a> Search<'a> {
                     }
                 },
             };
-            stored += 2 * open.len();
-            frontier.push((second, open.clone(), violated, bound));
-            frontier.push((first, open, violated, bound));
+            frontier.push(Waiting {
+                region: second,
+                undecided: open.clone(),
+                violated,
+                floor: bound,
+            });
+            frontier.push(Waiting {
+                region: first,
+                undecided: open,
+                violated,
+                floor: bound,
+            });
         }
         lower.min(self.best)
     }
