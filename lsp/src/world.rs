@@ -49,6 +49,8 @@ pub struct ProjectEntry {
     /// Every file the project reads (its machine and traces), each as the
     /// project names it and canonical.
     reads: Vec<(PathBuf, PathBuf)>,
+    /// When its files were read: one changed since then is stale.
+    pub read_at: std::time::SystemTime,
     /// The session, or every error of the project file (at least one).
     pub loaded: Result<Session, Vec<ProjectError>>,
     /// While the file has errors (half typed), the newest version of it
@@ -65,6 +67,7 @@ impl ProjectEntry {
         text: Option<(String, i32)>,
         previous: Option<&Session>,
     ) -> ProjectEntry {
+        let read_at = std::time::SystemTime::now();
         let version = text.as_ref().map(|(_, v)| *v);
         let (source, project) = match text {
             Some((text, _)) => {
@@ -91,6 +94,7 @@ impl ProjectEntry {
                 .and_then(|p| p.deploy.as_ref())
                 .map(|d| canonical(&d.file)),
             reads,
+            read_at,
             loaded,
             source,
             version,
@@ -132,6 +136,15 @@ impl ProjectEntry {
 
     /// Whether `[deploy]` binds the project to the file at `path`
     /// (canonical).
+    /// Every file on disk the project depends on: its project file, its
+    /// machine, traces and parameters file (canonical).
+    pub fn files(&self) -> impl Iterator<Item = &Path> {
+        std::iter::once(self.path.as_path())
+            .chain(self.machine.as_deref())
+            .chain(self.deployed.as_deref())
+            .chain(self.reads.iter().map(|(_, resolved)| resolved.as_path()))
+    }
+
     pub fn deploys_to(&self, path: &Path) -> bool {
         self.deployed.as_deref() == Some(path)
     }

@@ -192,3 +192,40 @@ async fn a_parameters_file_changed_on_disk_is_read_again() {
     assert_eq!(drift(&on_machine).len(), 1);
     client.shutdown().await;
 }
+
+/// A client that cannot watch files (Neovim 0.7; 0.11 on Linux) sends no
+/// `didChangeWatchedFiles`: the server sees the parameters file change on
+/// disk itself, as after a repair saved to a YAML file no srtr buffer shows.
+#[tokio::test]
+async fn a_parameters_file_changed_on_disk_is_seen_by_a_client_that_cannot_watch_files() {
+    let (_dir, root) = copy_of("tests/fixtures/deploy");
+    let yaml_path = root.join("config/attacker.yaml");
+    let mut capabilities = full_capabilities();
+    capabilities["workspace"]
+        .as_object_mut()
+        .expect("workspace capabilities")
+        .remove("didChangeWatchedFiles");
+    let mut client = start();
+    client.initialize(capabilities, &root).await;
+    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
+    let yaml = uri(&yaml_path);
+    let first = client.diagnostics(&yaml).await;
+    assert!(first.is_empty(), "{first:?}");
+    let text = std::fs::read_to_string(&yaml_path).expect("reads");
+    std::fs::write(&yaml_path, text.replace("timeout: 2.0", "timeout: 2.5")).expect("writes");
+    let seen = tokio::time::timeout(std::time::Duration::from_secs(10), async {
+        let on_yaml = diagnostics_until(&mut client, &yaml, |d| !d.is_empty()).await;
+        let on_machine = diagnostics_until(&mut client, &machine, |d| !drift(d).is_empty()).await;
+        (on_yaml, on_machine)
+    })
+    .await;
+    let (on_yaml, on_machine) = seen.expect("the server saw the change within 10 s");
+    assert_eq!(
+        on_yaml[0]["message"]
+            .as_str()
+            .and_then(|m| m.lines().next()),
+        Some("deployed `kick.timeout` is 2.5, but `kickTimeout` is 2 in attacker.rsm:20:23")
+    );
+    assert_eq!(drift(&on_machine).len(), 1);
+    client.shutdown().await;
+}

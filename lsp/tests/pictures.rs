@@ -43,6 +43,11 @@ async fn the_state_graph_and_the_timeline_as_svg() {
     client.initialize(full_capabilities(), &root).await;
     let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
     client.diagnostics(&machine).await;
+    // The project's diagnostics come once the project (and its traces) is
+    // loaded; before, a graph with a trace has no project to read.
+    client
+        .diagnostics(&support::uri(&root.join("srtr.toml")))
+        .await;
 
     let graph = command(&mut client, "srtr.stateGraph", json!({ "uri": machine })).await;
     let result = &graph["result"];
@@ -70,7 +75,9 @@ async fn the_state_graph_and_the_timeline_as_svg() {
         json!({ "uri": machine, "trace": "run1" }),
     )
     .await;
-    let svg = traced["result"]["svg"].as_str().expect("svg");
+    let svg = traced["result"]["svg"]
+        .as_str()
+        .unwrap_or_else(|| panic!("{traced}"));
     assert!(svg.contains("✗ t=5: expect KICK"), "{svg}");
     assert_eq!(attributes(svg, "data-t"), ["5"]);
 

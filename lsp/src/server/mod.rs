@@ -26,12 +26,15 @@ use crate::handlers;
 use crate::world::{FileSnapshot, MachineSnapshot, Snapshot, World};
 
 mod command;
+mod poll;
 mod project;
 
+/// Cheap to clone: a handle on the one server, for the tasks it spawns.
+#[derive(Clone)]
 pub struct Server {
     client: Client,
-    world: RwLock<World>,
-    progress_tokens: AtomicU64,
+    world: Arc<RwLock<World>>,
+    progress_tokens: Arc<AtomicU64>,
     /// Set by `shutdown`, read when the session ends.
     shut_down: Arc<AtomicBool>,
 }
@@ -47,8 +50,8 @@ impl Server {
     pub fn new(client: Client, shut_down: Arc<AtomicBool>) -> Server {
         Server {
             client,
-            world: RwLock::new(World::default()),
-            progress_tokens: AtomicU64::new(0),
+            world: Arc::new(RwLock::new(World::default())),
+            progress_tokens: Arc::new(AtomicU64::new(0)),
             shut_down,
         }
     }
@@ -199,6 +202,8 @@ impl LanguageServer for Server {
 
     async fn initialized(&self, _: InitializedParams) {
         if !self.read(|w| w.client.watch_files) {
+            // The client cannot watch files for us: look at them ourselves.
+            self.poll_files();
             return;
         }
         let watchers: Vec<FileSystemWatcher> = [
