@@ -49,14 +49,26 @@ pub struct ProjectEntry {
     /// Every file the project reads (its machine and traces), each as the
     /// project names it and canonical.
     reads: Vec<(PathBuf, PathBuf)>,
-    /// When its files were read: one changed since then is stale.
-    pub read_at: std::time::SystemTime,
+    /// Every file on disk the project depends on (its project file, then
+    /// its machine, traces and parameters file, canonical), with its stamp
+    /// when the project read it.
+    pub stamps: Vec<(PathBuf, Stamp)>,
     /// The session, or every error of the project file (at least one).
     pub loaded: Result<Session, Vec<ProjectError>>,
     /// While the file has errors (half typed), the newest version of it
     /// that loaded: completion still offers its traces' timesteps and its
     /// machine's names.
     pub last_good: Option<Arc<ProjectEntry>>,
+}
+
+/// What a change of a file on disk changes: its time and length (`None`:
+/// no such file).
+pub type Stamp = Option<(std::time::SystemTime, u64)>;
+
+/// A file's [`Stamp`] now. Blocking.
+pub fn stamp(path: &Path) -> Stamp {
+    let meta = std::fs::metadata(path).ok()?;
+    Some((meta.modified().ok()?, meta.len()))
 }
 
 impl ProjectEntry {
@@ -67,8 +79,9 @@ impl ProjectEntry {
         text: Option<(String, i32)>,
         previous: Option<&Session>,
     ) -> ProjectEntry {
-        let read_at = std::time::SystemTime::now();
         let version = text.as_ref().map(|(_, v)| *v);
+        // Each file's stamp before it is read: a change after shows later.
+        let mut stamps = vec![(path.to_owned(), stamp(path))];
         let (source, project) = match text {
             Some((text, _)) => {
                 let project = project::parse_all(path, &text);
@@ -76,6 +89,12 @@ impl ProjectEntry {
             }
             None => session::read_project(path),
         };
+        if let Ok(p) = &project {
+            let files = std::iter::once(&p.machine)
+                .chain(p.traces.iter().map(|t| &t.path))
+                .chain(p.deploy.iter().map(|d| &d.file));
+            stamps.extend(files.map(|f| (canonical(f), stamp(f))));
+        }
         let loaded = project.map(|p| Session::reopen(p, previous));
         let project = loaded.as_ref().ok().and_then(Session::project);
         let reads = project
@@ -94,7 +113,7 @@ impl ProjectEntry {
                 .and_then(|p| p.deploy.as_ref())
                 .map(|d| canonical(&d.file)),
             reads,
-            read_at,
+            stamps,
             loaded,
             source,
             version,
@@ -136,15 +155,6 @@ impl ProjectEntry {
 
     /// Whether `[deploy]` binds the project to the file at `path`
     /// (canonical).
-    /// Every file on disk the project depends on: its project file, its
-    /// machine, traces and parameters file (canonical).
-    pub fn files(&self) -> impl Iterator<Item = &Path> {
-        std::iter::once(self.path.as_path())
-            .chain(self.machine.as_deref())
-            .chain(self.deployed.as_deref())
-            .chain(self.reads.iter().map(|(_, resolved)| resolved.as_path()))
-    }
-
     pub fn deploys_to(&self, path: &Path) -> bool {
         self.deployed.as_deref() == Some(path)
     }

@@ -163,48 +163,13 @@ async fn drift_shows_on_both_files_with_a_fix_for_each_side() {
     client.shutdown().await;
 }
 
-#[tokio::test]
-async fn a_parameters_file_changed_on_disk_is_read_again() {
+/// The deploy fixture opened with `capabilities`, then its parameters file
+/// changed on disk (`kick.timeout` 2.0 → 2.5), which the client tells the
+/// server when `tell` (as a client that watches files does): the drift must
+/// show on the YAML file and on the machine within 10 s.
+async fn drift_after_a_change_on_disk(capabilities: Value, tell: bool) {
     let (_dir, root) = copy_of("tests/fixtures/deploy");
     let yaml_path = root.join("config/attacker.yaml");
-    let mut client = start();
-    client.initialize(full_capabilities(), &root).await;
-    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
-    let yaml = uri(&yaml_path);
-    let first = client.diagnostics(&yaml).await;
-    assert!(first.is_empty(), "{first:?}");
-    let text = std::fs::read_to_string(&yaml_path).expect("reads");
-    std::fs::write(&yaml_path, text.replace("timeout: 2.0", "timeout: 2.5")).expect("writes");
-    client
-        .notify(
-            "workspace/didChangeWatchedFiles",
-            json!({ "changes": [{ "uri": yaml, "type": 2 }] }),
-        )
-        .await;
-    let on_yaml = diagnostics_until(&mut client, &yaml, |d| !d.is_empty()).await;
-    assert_eq!(
-        on_yaml[0]["message"]
-            .as_str()
-            .and_then(|m| m.lines().next()),
-        Some("deployed `kick.timeout` is 2.5, but `kickTimeout` is 2 in attacker.rsm:20:23")
-    );
-    let on_machine = diagnostics_until(&mut client, &machine, |d| !drift(d).is_empty()).await;
-    assert_eq!(drift(&on_machine).len(), 1);
-    client.shutdown().await;
-}
-
-/// A client that cannot watch files (Neovim 0.7; 0.11 on Linux) sends no
-/// `didChangeWatchedFiles`: the server sees the parameters file change on
-/// disk itself, as after a repair saved to a YAML file no srtr buffer shows.
-#[tokio::test]
-async fn a_parameters_file_changed_on_disk_is_seen_by_a_client_that_cannot_watch_files() {
-    let (_dir, root) = copy_of("tests/fixtures/deploy");
-    let yaml_path = root.join("config/attacker.yaml");
-    let mut capabilities = full_capabilities();
-    capabilities["workspace"]
-        .as_object_mut()
-        .expect("workspace capabilities")
-        .remove("didChangeWatchedFiles");
     let mut client = start();
     client.initialize(capabilities, &root).await;
     let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
@@ -213,6 +178,14 @@ async fn a_parameters_file_changed_on_disk_is_seen_by_a_client_that_cannot_watch
     assert!(first.is_empty(), "{first:?}");
     let text = std::fs::read_to_string(&yaml_path).expect("reads");
     std::fs::write(&yaml_path, text.replace("timeout: 2.0", "timeout: 2.5")).expect("writes");
+    if tell {
+        client
+            .notify(
+                "workspace/didChangeWatchedFiles",
+                json!({ "changes": [{ "uri": yaml, "type": 2 }] }),
+            )
+            .await;
+    }
     let seen = tokio::time::timeout(std::time::Duration::from_secs(10), async {
         let on_yaml = diagnostics_until(&mut client, &yaml, |d| !d.is_empty()).await;
         let on_machine = diagnostics_until(&mut client, &machine, |d| !drift(d).is_empty()).await;
@@ -228,4 +201,22 @@ async fn a_parameters_file_changed_on_disk_is_seen_by_a_client_that_cannot_watch
     );
     assert_eq!(drift(&on_machine).len(), 1);
     client.shutdown().await;
+}
+
+#[tokio::test]
+async fn a_parameters_file_changed_on_disk_is_read_again() {
+    drift_after_a_change_on_disk(full_capabilities(), true).await;
+}
+
+/// A client that cannot watch files (Neovim 0.7; 0.11 on Linux) sends no
+/// `didChangeWatchedFiles`: the server sees the parameters file change on
+/// disk itself, as after a repair saved to a YAML file no srtr buffer shows.
+#[tokio::test]
+async fn a_parameters_file_changed_on_disk_is_seen_by_a_client_that_cannot_watch_files() {
+    let mut capabilities = full_capabilities();
+    capabilities["workspace"]
+        .as_object_mut()
+        .expect("workspace capabilities")
+        .remove("didChangeWatchedFiles");
+    drift_after_a_change_on_disk(capabilities, false).await;
 }

@@ -4,28 +4,22 @@
 //! parameters file that no srtr buffer shows, a trace recorded again or a
 //! project file edited elsewhere would go unseen until a restart. So the
 //! server looks at the files its projects read, once a second (a few
-//! `stat`s, off the lock), and handles what changed as it handles the
-//! client's `workspace/didChangeWatchedFiles`.
+//! `stat`s, off the lock), and handles what changed since its project read
+//! it (`ProjectEntry::stamps`) as it handles the client's
+//! `workspace/didChangeWatchedFiles`.
 
 use std::collections::HashMap;
 use std::path::PathBuf;
-use std::time::{Duration, SystemTime};
+use std::time::Duration;
 
 use tower_lsp_server::LanguageServer;
 use tower_lsp_server::ls_types::{DidChangeWatchedFilesParams, FileChangeType, FileEvent, Uri};
 
 use super::Server;
+use crate::world::{Stamp, stamp};
 
 /// How often the files are looked at.
 const EVERY: Duration = Duration::from_secs(1);
-
-/// What a change of a file changes: its time and length (`None`: gone).
-type Stamp = Option<(SystemTime, u64)>;
-
-fn stamp(path: &std::path::Path) -> Stamp {
-    let meta = std::fs::metadata(path).ok()?;
-    Some((meta.modified().ok()?, meta.len()))
-}
 
 impl Server {
     /// Starts looking at the projects' files, until the server shuts down.
@@ -39,21 +33,21 @@ impl Server {
                 if server.read(|w| w.shutting_down) {
                     return;
                 }
-                // Each file with when its project read it.
-                let mut files: Vec<(PathBuf, SystemTime)> = server.read(|w| {
+                // Each file with its stamp when its project read it.
+                let mut files: Vec<(PathBuf, Stamp)> = server.read(|w| {
                     w.projects
                         .values()
-                        .flat_map(|p| p.files().map(|f| (f.to_path_buf(), p.read_at)))
+                        .flat_map(|p| p.stamps.iter().cloned())
                         .collect()
                 });
-                files.sort();
+                files.sort_by(|a, b| a.0.cmp(&b.0));
                 files.dedup_by(|a, b| a.0 == b.0);
                 let Ok(stamps) = tokio::task::spawn_blocking(move || {
                     files
                         .into_iter()
-                        .map(|(p, read_at)| {
-                            let s = stamp(&p);
-                            (p, read_at, s)
+                        .map(|(p, read)| {
+                            let now = stamp(&p);
+                            (p, read, now)
                         })
                         .collect::<Vec<_>>()
                 })
@@ -62,19 +56,14 @@ impl Server {
                     continue;
                 };
                 let mut changes = Vec::new();
-                for (path, read_at, now) in stamps {
-                    let typ = match (seen.insert(path.clone(), now), now) {
-                        (Some(before), _) if before == now => continue,
-                        (Some(_), None) => FileChangeType::DELETED,
-                        (None, None) => continue,
-                        (Some(None), Some(_)) => FileChangeType::CREATED,
-                        (Some(Some(_)), Some(_)) => FileChangeType::CHANGED,
-                        // First seen: changed if written since its project
-                        // read it.
-                        (None, Some((modified, _))) if modified > read_at => {
-                            FileChangeType::CHANGED
-                        }
-                        (None, Some(_)) => continue,
+                for (path, read, now) in stamps {
+                    // First seen: compared with the stamp its project read.
+                    let before = seen.insert(path.clone(), now).unwrap_or(read);
+                    let typ = match (before, now) {
+                        _ if before == now => continue,
+                        (_, None) => FileChangeType::DELETED,
+                        (None, Some(_)) => FileChangeType::CREATED,
+                        (Some(_), Some(_)) => FileChangeType::CHANGED,
                     };
                     if let Some(uri) = Uri::from_file_path(&path) {
                         changes.push(FileEvent { uri, typ });
