@@ -89,16 +89,8 @@ impl ProjectEntry {
             }
             None => session::read_project(path),
         };
-        if let Ok(p) = &project {
-            let files = std::iter::once(&p.machine)
-                .chain(p.traces.iter().map(|t| &t.path))
-                .chain(p.deploy.iter().map(|d| &d.file));
-            stamps.extend(files.map(|f| (canonical(f), stamp(f))));
-        }
-        let loaded = project.map(|p| Session::reopen(p, previous));
-        let project = loaded.as_ref().ok().and_then(Session::project);
-        let reads = project
-            .into_iter()
+        let reads: Vec<(PathBuf, PathBuf)> = project
+            .iter()
             .flat_map(|p| {
                 std::iter::once(&p.machine)
                     .chain(p.traces.iter().map(|t| &t.path))
@@ -106,6 +98,13 @@ impl ProjectEntry {
             })
             .map(|path| (path.clone(), canonical(path)))
             .collect();
+        stamps.extend(
+            reads
+                .iter()
+                .map(|(named, resolved)| (resolved.clone(), stamp(named))),
+        );
+        let loaded = project.map(|p| Session::reopen(p, previous));
+        let project = loaded.as_ref().ok().and_then(Session::project);
         ProjectEntry {
             path: path.to_owned(),
             machine: project.map(|p| canonical(&p.machine)),

@@ -196,14 +196,8 @@ fn tighten(svg: &str) -> String {
                 }
             }
             "path" => {
-                let numbers: Vec<f64> = node
-                    .attribute("d")
-                    .unwrap_or("")
-                    .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
-                    .filter_map(|n| n.parse().ok())
-                    .collect();
-                for pair in numbers.chunks_exact(2) {
-                    extent.add(pair[0], pair[1]);
+                for (x, y) in path_points(node.attribute("d").unwrap_or("")) {
+                    extent.add(x, y);
                 }
             }
             "text" => {
@@ -259,4 +253,14 @@ impl Extent {
     fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
         self.bounds
     }
+}
+
+/// The points of a path's `d`: its numbers taken in pairs, as the crop of
+/// the canvas reads them (and its test checks them).
+pub(super) fn path_points(d: &str) -> Vec<(f64, f64)> {
+    let numbers: Vec<f64> = d
+        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
+        .filter_map(|n| n.parse().ok())
+        .collect();
+    numbers.chunks_exact(2).map(|p| (p[0], p[1])).collect()
 }

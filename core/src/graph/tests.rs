@@ -365,14 +365,8 @@ fn the_svg_canvas_fits_the_drawing() {
                 );
             }
             if node.has_tag_name("path") {
-                let numbers: Vec<f64> = node
-                    .attribute("d")
-                    .unwrap_or("")
-                    .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
-                    .filter_map(|n| n.parse().ok())
-                    .collect();
-                for pair in numbers.chunks_exact(2) {
-                    assert!(inside(pair[0], pair[1]), "an edge outside:\n{svg}");
+                for (x, y) in svg::path_points(node.attribute("d").unwrap_or("")) {
+                    assert!(inside(x, y), "an edge outside:\n{svg}");
                 }
             }
         }
