@@ -4,7 +4,9 @@
 //! with missing, doubled, ill-typed, escaped and extra fields. Whenever the
 //! decoder answers, the ordinary path gives the same environment and `t`;
 //! whenever it declines, the ordinary path fails too, or the element has an
-//! escaped name (which the decoder leaves to it).
+//! escaped name (which the decoder leaves to it). "The same environment"
+//! means the same bits: `-0` stays negative, and every number is the one
+//! `serde_json` reads, to the last ulp.
 
 use proptest::prelude::*;
 use srtr_core::eval::{self, Decoder};
@@ -26,6 +28,41 @@ fn value() -> impl Strategy<Value = String> {
         (-1_000_000i64..1_000_000).prop_map(|n| n.to_string()),
         (-1e6f64..1e6).prop_map(|x| format!("{x}")),
         (-1e6f64..1e6).prop_map(|x| format!("{x:e}")),
+        // Every f64, written as Rust writes it (the shortest digits that
+        // read back) and with more digits than that.
+        any::<f64>().prop_map(|x| format!("{x:?}")),
+        any::<f64>().prop_map(|x| format!("{x:.20e}")),
+        (0u64..1 << 60, -30i32..30).prop_map(|(m, e)| format!("{m}e{e}")),
+        (0u64..100_000, 0u32..25)
+            .prop_map(|(m, zeros)| format!("{m}.{}1", "0".repeat(zeros as usize))),
+        prop::sample::select(vec![
+            "-0",
+            "-0.0",
+            "-0e5",
+            "0e0",
+            "1E+2",
+            "1e-400",
+            "-1e-400",
+            "4.9e-324",
+            "2.2250738585072011e-308",
+            "1.7976931348623157e308",
+            "1.7976931348623159e308",
+            "9007199254740993",
+            "123456789012345678901234567890",
+            "1.0000000000000000000001",
+            // Not JSON numbers: the decoder must decline what serde_json refuses.
+            "01",
+            "1.",
+            ".5",
+            "+1",
+            "1e",
+            "-",
+            "1.5.2",
+            "0x10",
+            "Infinity",
+            "NaN",
+        ])
+        .prop_map(str::to_owned),
         Just("-0".to_owned()),
         Just("1e400".to_owned()),
         Just("18446744073709551615".to_owned()),
@@ -37,6 +74,16 @@ fn value() -> impl Strategy<Value = String> {
         Just("[1, 2, 3]".to_owned()),
         Just("[1]".to_owned()),
         Just("{\"a\": [1, {}]}".to_owned()),
+        Just("{\"a\": [1e400]}".to_owned()),
+        Just(
+            "[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[1]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]]"
+                .to_owned()
+        ),
+        Just("\"caf\u{e9}\"".to_owned()),
+        Just("\"tab\there\"".to_owned()),
+        Just("\"\\n\"".to_owned()),
+        Just("tru".to_owned()),
+        Just("nul".to_owned()),
     ]
 }
 
@@ -71,21 +118,53 @@ fn element() -> impl Strategy<Value = String> {
         prop::sample::select(vec!["A", "B", "C", "\\A", ""])
             .prop_map(|s| format!("\"state\": {}", json_string(s))),
         Just("\"state\": 1".to_owned()),
-        object(&["x", "p", "x", "p", "y", "\\x"]).prop_map(|o| format!("\"inputs\": {o}")),
+        object(&["x", "p", "x", "p", "y", "\\x", "\u{e9}t\u{e9}"])
+            .prop_map(|o| format!("\"inputs\": {o}")),
         object(&["on", "on", "off"]).prop_map(|o| format!("\"vars\": {o}")),
         value().prop_map(|v| format!("\"stamp\": {v}")),
         value().prop_map(|v| format!("\"other\": {v}")),
     ];
-    // Mostly well-formed elements, so that the decoder answers often.
-    let clean = (0u64..100, prop::sample::select(vec!["A", "B"]), -1e3f64..1e3).prop_map(
-        |(t, state, x)| {
+    // Mostly well-formed elements, so that the decoder answers often, with
+    // each number (and `t`) now and then of another shape.
+    let t = prop_oneof![
+        9 => (0u64..100).prop_map(|t| t.to_string()),
+        1 => prop::sample::select(vec!["007", "1e1", "-0", "18446744073709551615", "18446744073709551616"])
+            .prop_map(str::to_owned),
+    ];
+    let number = || {
+        prop_oneof![
+            3 => (-1e3f64..1e3).prop_map(|x| x.to_string()),
+            2 => value(),
+        ]
+    };
+    let clean = (t, prop::sample::select(vec!["A", "B"]), number(), number()).prop_map(
+        |(t, state, x, y)| {
             format!(
-                "{{\"t\": {t}, \"state\": \"{state}\", \"inputs\": {{\"x\": {x}, \"p\": [1, {x}]}}, \"vars\": {{\"on\": true}}}}"
+                "{{\"t\": {t}, \"state\": \"{state}\", \"inputs\": {{\"x\": {x}, \"p\": [1, {y}]}}, \"vars\": {{\"on\": true}}}}"
             )
         },
     );
+    let spaced = (
+        clean.clone(),
+        prop::sample::select(vec!["", " ", "\n", "\t", "\r\n  "]),
+    )
+        .prop_map(|(json, space)| {
+            let mut out = String::new();
+            for c in json.chars() {
+                match c {
+                    ' ' => out += space,
+                    ',' | ':' | '[' | ']' | '{' | '}' => {
+                        out.push(c);
+                        out += space;
+                    }
+                    _ => out.push(c),
+                }
+            }
+            format!("{space}{out}{space}")
+        });
     prop_oneof![
         1 => clean,
+        1 => spaced,
         3 => prop::collection::vec(field, 0..8)
             .prop_map(|fields| format!("{{{}}}", fields.join(", "))),
     ]
@@ -112,6 +191,7 @@ proptest! {
                     panic!("decoded, but the ordinary path fails: {json}");
                 };
                 prop_assert_eq!(t, parsed_t, "{}", json);
+                prop_assert_eq!(format!("{env:?}"), format!("{bound:?}"), "{}", json);
                 prop_assert_eq!(env, bound, "{}", json);
             }
             None => prop_assert!(

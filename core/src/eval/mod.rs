@@ -20,11 +20,14 @@ use crate::trace::TraceElement;
 use crate::types::Type;
 
 mod bind;
+mod decode;
 
-pub use bind::{Decoder, bind};
+pub use bind::bind;
+pub use decode::Decoder;
 
 /// A run-time value.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, u64)]
 pub enum Value {
     Num(f64),
     Bool(bool),
@@ -151,29 +154,118 @@ pub fn next_state(machine: &Machine, params: &[f64], env: &Env) -> Result<StateI
             span: machine.name_span,
         });
     }
-    let mut evaluator = Evaluator::new(machine, params, env);
-    Ok(evaluator.block(&machine.transition)?.unwrap_or(env.state))
+    let mut lets = vec![None; machine.lets.len()];
+    Evaluator::new(params, env, &mut lets).run(machine)
 }
 
-/// [`next_state`], and whether the evaluation read a parameter marked in
-/// `watched` (by id). When it read none, the same element gives the same
-/// result whatever values those parameters have: a walk comparing two
-/// parameter sets evaluates the second only where it can differ.
-pub fn next_state_watching(
-    machine: &Machine,
-    params: &[f64],
-    env: &Env,
-    watched: &[bool],
-) -> (Result<StateId, EvalError>, bool) {
-    if params.len() != machine.params.len() {
-        return (next_state(machine, params, env), false);
+/// Two parameter sets compared on many trace elements: does the next state
+/// change from the old values to the new? (The impact count's question.)
+/// Each element gets one evaluation with the old values and, only where
+/// that read a parameter whose value changes, a second with the new ones,
+/// which takes from the first every `let` that reads none (the same element
+/// gives it the same value). The `let` slots are kept between elements.
+#[derive(Debug)]
+pub struct Comparison<'a> {
+    machine: &'a Machine,
+    old: &'a [f64],
+    new: &'a [f64],
+    /// The parameters whose values differ, by id.
+    changed: Vec<bool>,
+    /// The `let`s whose value may read a changed parameter, by id.
+    varies: Vec<bool>,
+    first: Vec<Option<Value>>,
+    second: Vec<Option<Value>>,
+}
+
+impl<'a> Comparison<'a> {
+    pub fn new(machine: &'a Machine, old: &'a [f64], new: &'a [f64]) -> Comparison<'a> {
+        let changed: Vec<bool> = (0..machine.params.len())
+            .map(|i| match (old.get(i), new.get(i)) {
+                (Some(a), Some(b)) => a.to_bits() != b.to_bits(),
+                _ => true,
+            })
+            .collect();
+        let mut varies = vec![false; machine.lets.len()];
+        mark_varying(&machine.transition, &changed, &mut varies);
+        Comparison {
+            machine,
+            old,
+            new,
+            changed,
+            varies,
+            first: vec![None; machine.lets.len()],
+            second: vec![None; machine.lets.len()],
+        }
     }
-    let mut evaluator = Evaluator::new(machine, params, env);
-    evaluator.watched = watched;
-    let result = evaluator
-        .block(&machine.transition)
-        .map(|state| state.unwrap_or(env.state));
-    (result, evaluator.read_watched)
+
+    /// The next state for `env` with the old values, then with the new.
+    pub fn next_states(
+        &mut self,
+        env: &Env,
+    ) -> (Result<StateId, EvalError>, Result<StateId, EvalError>) {
+        let machine = self.machine;
+        let count = machine.params.len();
+        if self.old.len() != count || self.new.len() != count {
+            return (
+                next_state(machine, self.old, env),
+                next_state(machine, self.new, env),
+            );
+        }
+        self.first.fill(None);
+        let mut evaluator = Evaluator::new(self.old, env, &mut self.first);
+        evaluator.watched = &self.changed;
+        let before = evaluator.run(machine);
+        if !evaluator.read_watched {
+            return (before.clone(), before);
+        }
+        self.second.fill(None);
+        let mut evaluator = Evaluator::new(self.new, env, &mut self.second);
+        evaluator.reuse = Some((&self.varies, &self.first));
+        let after = evaluator.run(machine);
+        (before, after)
+    }
+}
+
+/// Marks in `varies` every `let` of `stmts` whose value reads a parameter
+/// marked in `changed`, or a `let` already marked. A `let` is only read
+/// after it, so one pass in program order sees every dependency.
+fn mark_varying(stmts: &[Stmt], changed: &[bool], varies: &mut [bool]) {
+    fn reads(expr: &Expr, changed: &[bool], varies: &[bool]) -> bool {
+        match &expr.kind {
+            ExprKind::Param(id) => changed.get(id.index()).copied().unwrap_or(true),
+            ExprKind::Let(id) => varies.get(id.index()).copied().unwrap_or(true),
+            ExprKind::Unary(_, operand) | ExprKind::Field(operand, _) => {
+                reads(operand, changed, varies)
+            }
+            ExprKind::Binary(_, left, right) => {
+                reads(left, changed, varies) || reads(right, changed, varies)
+            }
+            ExprKind::Call(_, args) => args.iter().any(|arg| reads(arg, changed, varies)),
+            ExprKind::Num(_)
+            | ExprKind::Bool(_)
+            | ExprKind::State(_)
+            | ExprKind::CurrentState
+            | ExprKind::Input(_)
+            | ExprKind::Var(_)
+            | ExprKind::Error => false,
+        }
+    }
+    for stmt in stmts {
+        match stmt {
+            Stmt::Let { id, value, .. } => {
+                if reads(value, changed, varies) {
+                    varies[id.index()] = true;
+                }
+            }
+            Stmt::If {
+                then, otherwise, ..
+            } => {
+                mark_varying(then, changed, varies);
+                mark_varying(otherwise, changed, varies);
+            }
+            Stmt::Return { .. } => {}
+        }
+    }
 }
 
 /// What one evaluation did, step by step: what a debugger paused at this
@@ -205,12 +297,10 @@ pub fn explain(machine: &Machine, params: &[f64], env: &Env) -> Explanation {
         log.result = next_state(machine, params, env);
         return log;
     }
-    let mut evaluator = Evaluator::new(machine, params, env);
+    let mut lets = vec![None; machine.lets.len()];
+    let mut evaluator = Evaluator::new(params, env, &mut lets);
     evaluator.log = Some(&mut log);
-    let result = evaluator
-        .block(&machine.transition)
-        .map(|state| state.unwrap_or(env.state));
-    log.result = result;
+    log.result = evaluator.run(machine);
     log
 }
 
@@ -229,32 +319,56 @@ struct Evaluator<'a> {
     params: &'a [f64],
     /// The bound trace element.
     env: &'a Env,
-    /// The value of every `let` evaluated so far, by id.
-    lets: Vec<Option<Value>>,
+    /// The value of every `let` evaluated so far, by id (all `None` at the
+    /// start).
+    lets: &'a mut [Option<Value>],
+    /// What [`Comparison`] gives a second evaluation: which `let`s may
+    /// differ from the first's, and the first's values of the others.
+    reuse: Option<(&'a [bool], &'a [Option<Value>])>,
     /// Where [`explain`] records the steps.
     log: Option<&'a mut Explanation>,
-    /// The parameters whose reading [`next_state_watching`] reports.
+    /// The parameters whose reading [`Comparison`] wants to know of.
     watched: &'a [bool],
     read_watched: bool,
 }
 
 impl<'a> Evaluator<'a> {
-    fn new(machine: &Machine, params: &'a [f64], env: &'a Env) -> Evaluator<'a> {
+    fn new(params: &'a [f64], env: &'a Env, lets: &'a mut [Option<Value>]) -> Evaluator<'a> {
         Evaluator {
             params,
             env,
-            lets: vec![None; machine.lets.len()],
+            lets,
+            reuse: None,
             log: None,
             watched: &[],
             read_watched: false,
         }
     }
 
-    fn block(&mut self, stmts: &[Stmt]) -> Result<Option<StateId>, EvalError> {
+    /// The transition function's answer: the state returned, or the
+    /// current one when it falls off the end.
+    fn run(&mut self, machine: &Machine) -> Result<StateId, EvalError> {
+        match self.block(&machine.transition) {
+            Ok(state) => Ok(state.unwrap_or(self.env.state)),
+            Err(error) => Err(*error),
+        }
+    }
+
+    fn block(&mut self, stmts: &[Stmt]) -> Flow<Option<StateId>> {
         for stmt in stmts {
             match stmt {
                 Stmt::Let { id, value, .. } => {
-                    let value = self.expr(value)?;
+                    let same = self.reuse.and_then(|(varies, first)| {
+                        if varies[id.index()] {
+                            None
+                        } else {
+                            first[id.index()]
+                        }
+                    });
+                    let value = match same {
+                        Some(value) => value,
+                        None => self.expr(value)?,
+                    };
                     self.lets[id.index()] = Some(value);
                     if let Some(log) = self.log.as_deref_mut() {
                         log.lets.push((*id, value));
@@ -282,50 +396,188 @@ impl<'a> Evaluator<'a> {
                         }
                         return Ok(Some(state));
                     }
-                    _ => return Err(not_runnable(value.span)),
+                    _ => return Err(stop(value.span)),
                 },
             }
         }
         Ok(None)
     }
 
-    fn bool(&mut self, expr: &Expr) -> Result<bool, EvalError> {
-        match self.expr(expr)? {
-            Value::Bool(b) => Ok(b),
-            _ => Err(not_runnable(expr.span)),
+    // Every expression is evaluated by the function for its type (the
+    // checker has given each one), so that a step passes a plain f64, bool
+    // or vector rather than a tagged `Value`. An operand whose value is not
+    // of the type the checker gave means a machine that should not run; the
+    // generic `values` path reports it where it is found.
+
+    fn expr(&mut self, expr: &Expr) -> Flow<Value> {
+        match expr.ty {
+            Type::Num => self.num(expr).map(Value::Num),
+            Type::Bool => self.bool(expr).map(Value::Bool),
+            Type::Vec2 => self.vec2(expr).map(Value::Vec2),
+            Type::State => self.state(expr).map(Value::State),
+            Type::Error => Err(stop(expr.span)),
         }
     }
 
-    fn vec2(&mut self, expr: &Expr) -> Result<Vector2<f64>, EvalError> {
-        match self.expr(expr)? {
-            Value::Vec2(v) => Ok(v),
-            _ => Err(not_runnable(expr.span)),
+    fn num(&mut self, expr: &Expr) -> Flow<f64> {
+        let span = expr.span;
+        let x = match &expr.kind {
+            ExprKind::Num(x) => *x,
+            ExprKind::Input(id) => finite_num(self.env.inputs[id.index()], span)?,
+            ExprKind::Var(id) => finite_num(self.env.vars[id.index()], span)?,
+            ExprKind::Param(id) => {
+                if self.watched.get(id.index()).copied().unwrap_or(false) {
+                    self.read_watched = true;
+                }
+                finite_num(Value::Num(self.params[id.index()]), span)?
+            }
+            ExprKind::Let(id) => match self.lets[id.index()] {
+                Some(Value::Num(x)) => x,
+                _ => return Err(stop(span)),
+            },
+            ExprKind::Unary(UnaryOp::Neg, operand) if operand.ty == Type::Num => {
+                -self.num(operand)?
+            }
+            ExprKind::Binary(
+                op @ (BinaryOp::Add | BinaryOp::Sub | BinaryOp::Mul | BinaryOp::Div),
+                left,
+                right,
+            ) if left.ty == Type::Num && right.ty == Type::Num => {
+                let (a, b) = (self.num(left)?, self.num(right)?);
+                let x = match op {
+                    BinaryOp::Add => a + b,
+                    BinaryOp::Sub => a - b,
+                    BinaryOp::Mul => a * b,
+                    _ if b == 0.0 => return Err(division_by_zero(right.span)),
+                    _ => a / b,
+                };
+                finite_num(Value::Num(x), span)?
+            }
+            ExprKind::Field(value, axis) => {
+                let v = self.vec2(value)?;
+                match axis {
+                    Axis::X => v.x,
+                    Axis::Y => v.y,
+                }
+            }
+            ExprKind::Call(builtin, args) => {
+                if let Some(x) = self.num_call(*builtin, args)? {
+                    finite_num(Value::Num(x), span)?
+                } else {
+                    finite_num(self.call(*builtin, args, span)?, span)?
+                }
+            }
+            _ => match self.value(expr)? {
+                Value::Num(x) => x,
+                _ => return Err(stop(span)),
+            },
+        };
+        Ok(x)
+    }
+
+    fn bool(&mut self, expr: &Expr) -> Flow<bool> {
+        let b = match &expr.kind {
+            ExprKind::Bool(b) => *b,
+            ExprKind::Unary(UnaryOp::Not, operand) => !self.bool(operand)?,
+            ExprKind::Binary(BinaryOp::And, left, right) => self.bool(left)? && self.bool(right)?,
+            ExprKind::Binary(BinaryOp::Or, left, right) => self.bool(left)? || self.bool(right)?,
+            ExprKind::Binary(op, left, right) if left.ty == Type::Num && right.ty == Type::Num => {
+                let (a, b) = (self.num(left)?, self.num(right)?);
+                match op {
+                    BinaryOp::Eq => a == b,
+                    BinaryOp::Ne => a != b,
+                    BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => compare(*op, a, b),
+                    _ => return Err(stop(expr.span)),
+                }
+            }
+            ExprKind::Binary(op @ (BinaryOp::Eq | BinaryOp::Ne), left, right)
+                if left.ty == Type::State && right.ty == Type::State =>
+            {
+                let equal = self.state(left)? == self.state(right)?;
+                equal == (*op == BinaryOp::Eq)
+            }
+            _ => match self.value(expr)? {
+                Value::Bool(b) => b,
+                _ => return Err(stop(expr.span)),
+            },
+        };
+        Ok(b)
+    }
+
+    fn vec2(&mut self, expr: &Expr) -> Flow<Vector2<f64>> {
+        let span = expr.span;
+        let v = match &expr.kind {
+            ExprKind::Input(id) => finite_vec2(self.env.inputs[id.index()], span)?,
+            ExprKind::Var(id) => finite_vec2(self.env.vars[id.index()], span)?,
+            ExprKind::Let(id) => match self.lets[id.index()] {
+                Some(Value::Vec2(v)) => v,
+                _ => return Err(stop(span)),
+            },
+            ExprKind::Unary(UnaryOp::Neg, operand) if operand.ty == Type::Vec2 => {
+                -self.vec2(operand)?
+            }
+            ExprKind::Binary(op @ (BinaryOp::Add | BinaryOp::Sub), left, right)
+                if left.ty == Type::Vec2 && right.ty == Type::Vec2 =>
+            {
+                let (a, b) = (self.vec2(left)?, self.vec2(right)?);
+                let v = if *op == BinaryOp::Add { a + b } else { a - b };
+                finite_vec2(Value::Vec2(v), span)?
+            }
+            ExprKind::Call(Builtin::Vec2, args) if matches!(&args[..], [x, y] if x.ty == Type::Num && y.ty == Type::Num) =>
+            {
+                let (x, y) = (self.num(&args[0])?, self.num(&args[1])?);
+                finite_vec2(Value::Vec2(Vector2::new(x, y)), span)?
+            }
+            _ => match self.value(expr)? {
+                Value::Vec2(v) => v,
+                _ => return Err(stop(span)),
+            },
+        };
+        Ok(v)
+    }
+
+    fn state(&mut self, expr: &Expr) -> Flow<StateId> {
+        match &expr.kind {
+            ExprKind::State(id) => Ok(*id),
+            ExprKind::CurrentState => Ok(self.env.state),
+            _ => match self.value(expr)? {
+                Value::State(state) => Ok(state),
+                _ => Err(stop(expr.span)),
+            },
         }
     }
 
-    fn expr(&mut self, expr: &Expr) -> Result<Value, EvalError> {
+    /// Any expression as a tagged value: the shapes the typed functions do
+    /// not take themselves (calls, vector products, a `let` of a state, a
+    /// machine whose types do not hold).
+    fn value(&mut self, expr: &Expr) -> Flow<Value> {
         let span = expr.span;
         let value = match &expr.kind {
             ExprKind::Num(x) => Value::Num(*x),
             ExprKind::Bool(b) => Value::Bool(*b),
             ExprKind::State(id) => Value::State(*id),
             ExprKind::CurrentState => Value::State(self.env.state),
-            ExprKind::Input(id) => self.env.inputs[id.index()],
-            ExprKind::Var(id) => self.env.vars[id.index()],
-            ExprKind::Param(id) => {
-                if self.watched.get(id.index()).copied().unwrap_or(false) {
-                    self.read_watched = true;
-                }
-                Value::Num(self.params[id.index()])
-            }
-            ExprKind::Let(id) => self.lets[id.index()].ok_or_else(|| not_runnable(span))?,
+            ExprKind::Input(id) => check(self.env.inputs[id.index()], span)?,
+            ExprKind::Var(id) => check(self.env.vars[id.index()], span)?,
+            ExprKind::Param(_) => Value::Num(self.num(expr)?),
+            ExprKind::Let(id) => self.lets[id.index()].ok_or_else(|| stop(span))?,
             ExprKind::Unary(UnaryOp::Not, operand) => Value::Bool(!self.bool(operand)?),
             ExprKind::Unary(UnaryOp::Neg, operand) => match self.expr(operand)? {
                 Value::Num(x) => Value::Num(-x),
                 Value::Vec2(v) => Value::Vec2(-v),
-                _ => return Err(not_runnable(span)),
+                _ => return Err(stop(span)),
             },
-            ExprKind::Binary(op, left, right) => self.binary(*op, left, right, span)?,
+            ExprKind::Binary(BinaryOp::And, left, right) => {
+                Value::Bool(self.bool(left)? && self.bool(right)?)
+            }
+            ExprKind::Binary(BinaryOp::Or, left, right) => {
+                Value::Bool(self.bool(left)? || self.bool(right)?)
+            }
+            ExprKind::Binary(op, left, right) => {
+                let (a, b) = (self.expr(left)?, self.expr(right)?);
+                let value = binary_values(*op, a, b, span, right.span).map_err(Box::new)?;
+                check(value, span)?
+            }
             ExprKind::Field(value, axis) => {
                 let v = self.vec2(value)?;
                 Value::Num(match axis {
@@ -334,38 +586,102 @@ impl<'a> Evaluator<'a> {
                 })
             }
             ExprKind::Call(builtin, args) => self.call(*builtin, args, span)?,
-            ExprKind::Error => return Err(not_runnable(span)),
+            ExprKind::Error => return Err(stop(span)),
         };
-        check_number(value, span)
+        Ok(value)
     }
 
-    fn binary(
-        &mut self,
-        op: BinaryOp,
-        left: &Expr,
-        right: &Expr,
-        span: Span,
-    ) -> Result<Value, EvalError> {
-        match op {
-            BinaryOp::And => Ok(Value::Bool(self.bool(left)? && self.bool(right)?)),
-            BinaryOp::Or => Ok(Value::Bool(self.bool(left)? || self.bool(right)?)),
-            _ => {
-                let (a, b) = (self.expr(left)?, self.expr(right)?);
-                binary_values(op, a, b, span, right.span)
+    /// The builtins that give a number and have no domain to check, on
+    /// operands of the types they take: their value before its NaN check,
+    /// or `None` for [`Evaluator::call`] to apply.
+    fn num_call(&mut self, builtin: Builtin, args: &[Expr]) -> Flow<Option<f64>> {
+        use Builtin::*;
+        let x = match (builtin, args) {
+            (Abs | Sin | Cos | Tan | Exp | Atan | Floor | Ceil | AngleMod, [a])
+                if a.ty == Type::Num =>
+            {
+                let a = self.num(a)?;
+                match builtin {
+                    Abs => a.abs(),
+                    Sin => a.sin(),
+                    Cos => a.cos(),
+                    Tan => a.tan(),
+                    Exp => a.exp(),
+                    Atan => a.atan(),
+                    Floor => a.floor(),
+                    Ceil => a.ceil(),
+                    _ => angle_mod(a),
+                }
             }
-        }
+            (Min | Max | Atan2, [a, b]) if a.ty == Type::Num && b.ty == Type::Num => {
+                let (a, b) = (self.num(a)?, self.num(b)?);
+                match builtin {
+                    Min => a.min(b),
+                    Max => a.max(b),
+                    _ => a.atan2(b),
+                }
+            }
+            (Norm, [v]) if v.ty == Type::Vec2 => self.vec2(v)?.norm(),
+            (Dot | Cross | Dist, [a, b]) if a.ty == Type::Vec2 && b.ty == Type::Vec2 => {
+                let (a, b) = (self.vec2(a)?, self.vec2(b)?);
+                match builtin {
+                    Dot => a.dot(&b),
+                    Cross => a.x * b.y - a.y * b.x,
+                    _ => (a - b).norm(),
+                }
+            }
+            _ => return Ok(None),
+        };
+        Ok(Some(x))
     }
 
-    fn call(&mut self, builtin: Builtin, args: &[Expr], span: Span) -> Result<Value, EvalError> {
+    fn call(&mut self, builtin: Builtin, args: &[Expr], span: Span) -> Flow<Value> {
         let mut values = [Value::Num(0.0); 3];
         if args.len() > values.len() {
-            return Err(not_runnable(span));
+            return Err(stop(span));
         }
         for (slot, arg) in values.iter_mut().zip(args) {
             *slot = self.expr(arg)?;
         }
-        apply_builtin(builtin, &values[..args.len()], span)
+        apply_builtin(builtin, &values[..args.len()], span).map_err(Box::new)
     }
+}
+
+/// `value` as a number, refusing a NaN (what a hand-built [`Env`] or a
+/// parameter may hold, and what arithmetic may give).
+fn finite_num(value: Value, span: Span) -> Flow<f64> {
+    match check(value, span)? {
+        Value::Num(x) => Ok(x),
+        _ => Err(stop(span)),
+    }
+}
+
+fn finite_vec2(value: Value, span: Span) -> Flow<Vector2<f64>> {
+    match check(value, span)? {
+        Value::Vec2(v) => Ok(v),
+        _ => Err(stop(span)),
+    }
+}
+
+fn check(value: Value, span: Span) -> Flow<Value> {
+    check_number(value, span).map_err(Box::new)
+}
+
+#[cold]
+fn division_by_zero(span: Span) -> Box<EvalError> {
+    Box::new(EvalError {
+        kind: EvalErrorKind::DivisionByZero,
+        span,
+    })
+}
+
+/// What a step of the evaluator gives: a value, or the error that stops the
+/// evaluation, boxed (errors are rare; a small result keeps each step cheap).
+type Flow<T> = Result<T, Box<EvalError>>;
+
+#[cold]
+fn stop(span: Span) -> Box<EvalError> {
+    Box::new(not_runnable(span))
 }
 
 /// `builtin(args)` on evaluated arguments; `span` is the call's, for errors.

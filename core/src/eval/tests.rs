@@ -328,24 +328,306 @@ fn the_decoder_reads_what_bind_reads_and_declines_the_rest() {
 }
 
 #[test]
-fn a_step_that_reads_no_changed_parameter_says_so() {
-    let machine = when("x > 0 && x < k");
-    let element = element(r#"{"t": 0, "state": "A", "inputs": {"x": -1, "p": [3, 4]}}"#);
-    let env = bind(&machine, &element).expect("binds");
-    let watched = [true];
-    // `x > 0` is false: `k` is never read.
-    let (state, read) = next_state_watching(&machine, &[2.0], &env, &watched);
-    assert_eq!((state, read), (Ok(StateId(0)), false));
-    let element = element_with_x(1.0);
-    let env = bind(&machine, &element).expect("binds");
-    let (state, read) = next_state_watching(&machine, &[2.0], &env, &watched);
-    assert_eq!((state, read), (Ok(StateId(1)), true));
-    let (_, read) = next_state_watching(&machine, &[2.0], &env, &[false]);
-    assert!(!read);
+fn a_comparison_gives_what_two_evaluations_give() {
+    // `a` reads no parameter and is taken from the first evaluation; `b`
+    // reads `k` and `c` reads `b`, so both are evaluated again; `d` divides
+    // by `k`, which fails with the new values only.
+    let machine = machine(
+        "machine M {\n  states A, B, C;\n  input x: num;\n  param k = 2;\n  param j = 1;\n  transition {\n    let a = x * 2;\n    if (x > 5) { return C; }\n    let b = a + k;\n    let c = b * j;\n    let d = x / k;\n    if (c > 4 && d < 100) { return B; }\n    return A;\n  }\n}\n",
+    );
+    for (old, new) in [
+        ([2.0, 1.0], [2.0, 1.0]),
+        ([2.0, 1.0], [0.5, 1.0]),
+        ([2.0, 1.0], [2.0, 3.0]),
+        ([2.0, 1.0], [0.0, 1.0]),
+    ] {
+        let mut comparison = Comparison::new(&machine, &old, &new);
+        for x in [-3.0, 0.0, 0.5, 1.0, 1.5, 2.0, 6.0, 300.0] {
+            let env = bind(&machine, &element_with_x(x)).expect("binds");
+            assert_eq!(
+                comparison.next_states(&env),
+                (
+                    next_state(&machine, &old, &env),
+                    next_state(&machine, &new, &env)
+                ),
+                "x = {x}, {old:?} to {new:?}"
+            );
+        }
+    }
+    // With the wrong number of values, both say so.
+    let mut comparison = Comparison::new(&machine, &[2.0], &[2.0, 1.0]);
+    let env = bind(&machine, &element_with_x(1.0)).expect("binds");
+    let (before, after) = comparison.next_states(&env);
+    assert!(matches!(
+        before.map_err(|e| e.kind),
+        Err(EvalErrorKind::WrongParamCount { .. })
+    ));
+    assert!(after.is_ok());
 }
 
 fn element_with_x(x: f64) -> TraceElement {
     element(&format!(
         r#"{{"t": 0, "state": "A", "inputs": {{"x": {x}, "p": [3, 4]}}}}"#
     ))
+}
+
+/// The evaluator as it was before its typed paths: one tagged `Value` per
+/// step, a NaN check after every one. The typed evaluator must agree with it
+/// on every well-typed machine, errors and their spans included.
+mod reference {
+    use super::*;
+
+    pub fn next_state(machine: &Machine, params: &[f64], env: &Env) -> Result<StateId, EvalError> {
+        let mut lets = vec![None; machine.lets.len()];
+        Ok(block(&machine.transition, params, env, &mut lets)?.unwrap_or(env.state))
+    }
+
+    type Lets = Vec<Option<Value>>;
+
+    fn block(
+        stmts: &[Stmt],
+        params: &[f64],
+        env: &Env,
+        lets: &mut Lets,
+    ) -> Result<Option<StateId>, EvalError> {
+        for stmt in stmts {
+            match stmt {
+                Stmt::Let { id, value, .. } => {
+                    let value = expr(value, params, env, lets)?;
+                    lets[id.index()] = Some(value);
+                }
+                Stmt::If {
+                    condition,
+                    then,
+                    otherwise,
+                    ..
+                } => {
+                    let Value::Bool(taken) = expr(condition, params, env, lets)? else {
+                        return Err(not_runnable(condition.span));
+                    };
+                    let branch = if taken { then } else { otherwise };
+                    if let Some(state) = block(branch, params, env, lets)? {
+                        return Ok(Some(state));
+                    }
+                }
+                Stmt::Return { value, .. } => match expr(value, params, env, lets)? {
+                    Value::State(state) => return Ok(Some(state)),
+                    _ => return Err(not_runnable(value.span)),
+                },
+            }
+        }
+        Ok(None)
+    }
+
+    fn expr(e: &Expr, params: &[f64], env: &Env, lets: &mut Lets) -> Result<Value, EvalError> {
+        let span = e.span;
+        let boolean = |e: &Expr, lets: &mut Lets| match expr(e, params, env, lets)? {
+            Value::Bool(b) => Ok(b),
+            _ => Err(not_runnable(e.span)),
+        };
+        let value = match &e.kind {
+            ExprKind::Num(x) => Value::Num(*x),
+            ExprKind::Bool(b) => Value::Bool(*b),
+            ExprKind::State(id) => Value::State(*id),
+            ExprKind::CurrentState => Value::State(env.state),
+            ExprKind::Input(id) => env.inputs[id.index()],
+            ExprKind::Var(id) => env.vars[id.index()],
+            ExprKind::Param(id) => Value::Num(params[id.index()]),
+            ExprKind::Let(id) => lets[id.index()].ok_or_else(|| not_runnable(span))?,
+            ExprKind::Unary(UnaryOp::Not, operand) => Value::Bool(!boolean(operand, lets)?),
+            ExprKind::Unary(UnaryOp::Neg, operand) => match expr(operand, params, env, lets)? {
+                Value::Num(x) => Value::Num(-x),
+                Value::Vec2(v) => Value::Vec2(-v),
+                _ => return Err(not_runnable(span)),
+            },
+            ExprKind::Binary(BinaryOp::And, l, r) => {
+                Value::Bool(boolean(l, lets)? && boolean(r, lets)?)
+            }
+            ExprKind::Binary(BinaryOp::Or, l, r) => {
+                Value::Bool(boolean(l, lets)? || boolean(r, lets)?)
+            }
+            ExprKind::Binary(op, l, r) => {
+                let a = expr(l, params, env, lets)?;
+                let b = expr(r, params, env, lets)?;
+                binary_values(*op, a, b, span, r.span)?
+            }
+            ExprKind::Field(v, axis) => match expr(v, params, env, lets)? {
+                Value::Vec2(v) => Value::Num(if *axis == Axis::X { v.x } else { v.y }),
+                _ => return Err(not_runnable(span)),
+            },
+            ExprKind::Call(builtin, args) => {
+                let values = args
+                    .iter()
+                    .map(|arg| expr(arg, params, env, lets))
+                    .collect::<Result<Vec<_>, _>>()?;
+                apply_builtin(*builtin, &values, span)?
+            }
+            ExprKind::Error => return Err(not_runnable(span)),
+        };
+        check_number(value, span)
+    }
+}
+
+mod generated {
+    use proptest::prelude::*;
+
+    use super::*;
+
+    /// The names in scope: after the `let`s, `a` and `u` too.
+    fn leaf_num(lets: bool) -> impl Strategy<Value = String> {
+        let mut names = vec![
+            "x", "y", "k", "j", "0", "1", "2.5", "1e308", "pi", "v.x", "w.y",
+        ];
+        if lets {
+            names.extend(["a", "a", "a"]);
+        }
+        prop::sample::select(names).prop_map(str::to_owned)
+    }
+
+    fn leaf_vec(lets: bool) -> impl Strategy<Value = String> {
+        let mut names = vec!["v", "w", "vec2(x, k)"];
+        if lets {
+            names.extend(["u", "u"]);
+        }
+        prop::sample::select(names).prop_map(str::to_owned)
+    }
+
+    fn leaf_bool() -> impl Strategy<Value = String> {
+        prop::sample::select(vec!["on", "true", "state == A", "state != B", "x < k"])
+            .prop_map(str::to_owned)
+    }
+
+    /// Well-typed expressions of each type, `depth` deep at most.
+    fn typed(
+        depth: u32,
+        lets: bool,
+    ) -> (
+        BoxedStrategy<String>,
+        BoxedStrategy<String>,
+        BoxedStrategy<String>,
+    ) {
+        if depth == 0 {
+            return (
+                leaf_num(lets).boxed(),
+                leaf_vec(lets).boxed(),
+                leaf_bool().boxed(),
+            );
+        }
+        let (n, v, b) = typed(depth - 1, lets);
+        let unary = [
+            "abs",
+            "sin",
+            "cos",
+            "tan",
+            "exp",
+            "atan",
+            "floor",
+            "ceil",
+            "angle_mod",
+            "sqrt",
+            "ln",
+            "asin",
+            "acos",
+        ];
+        let num = prop_oneof![
+            2 => n.clone(),
+            1 => n.clone().prop_map(|a| format!("-({a})")),
+            3 => (n.clone(), prop::sample::select(vec!["+", "-", "*", "/"]), n.clone())
+                .prop_map(|(a, op, b)| format!("({a} {op} {b})")),
+            2 => (prop::sample::select(unary.to_vec()), n.clone())
+                .prop_map(|(f, a)| format!("{f}({a})")),
+            1 => (prop::sample::select(vec!["min", "max", "atan2"]), n.clone(), n.clone())
+                .prop_map(|(f, a, b)| format!("{f}({a}, {b})")),
+            1 => (n.clone(), n.clone(), n.clone())
+                .prop_map(|(a, b, c)| format!("clamp({a}, {b}, {c})")),
+            1 => v.clone().prop_map(|a| format!("norm({a})")),
+            1 => (prop::sample::select(vec!["dot", "cross", "dist"]), v.clone(), v.clone())
+                .prop_map(|(f, a, b)| format!("{f}({a}, {b})")),
+            1 => (v.clone(), prop::sample::select(vec!["x", "y"]))
+                .prop_map(|(a, axis)| format!("({a}).{axis}")),
+        ]
+        .boxed();
+        let vec = prop_oneof![
+            2 => v.clone(),
+            1 => v.clone().prop_map(|a| format!("-({a})")),
+            2 => (v.clone(), prop::sample::select(vec!["+", "-"]), v.clone())
+                .prop_map(|(a, op, b)| format!("({a} {op} {b})")),
+            1 => (n.clone(), v.clone()).prop_map(|(a, b)| format!("({a} * {b})")),
+            1 => (v.clone(), n.clone()).prop_map(|(a, b)| format!("({a} * {b})")),
+            1 => (v.clone(), n.clone()).prop_map(|(a, b)| format!("({a} / {b})")),
+            1 => (n.clone(), n.clone()).prop_map(|(a, b)| format!("vec2({a}, {b})")),
+        ]
+        .boxed();
+        let boolean = prop_oneof![
+            2 => b.clone(),
+            1 => b.clone().prop_map(|a| format!("!({a})")),
+            2 => (b.clone(), prop::sample::select(vec!["&&", "||"]), b.clone())
+                .prop_map(|(a, op, c)| format!("({a} {op} {c})")),
+            3 => (n.clone(), prop::sample::select(vec!["<", "<=", ">", ">=", "==", "!="]), n)
+                .prop_map(|(a, op, c)| format!("({a} {op} {c})")),
+            1 => (b.clone(), prop::sample::select(vec!["==", "!="]), b)
+                .prop_map(|(a, op, c)| format!("(({a}) {op} ({c}))")),
+        ]
+        .boxed();
+        (num, vec, boolean)
+    }
+
+    /// A machine that reads every input, var and parameter (so that the
+    /// checker does not refuse it for an unused one) through generated
+    /// expressions, `let`s of each kind and nested branches.
+    fn program() -> impl Strategy<Value = String> {
+        let (a, u, _) = typed(3, false);
+        let (num, vec, boolean) = typed(3, true);
+        (a, u, boolean.clone(), boolean, num, vec).prop_map(|(a, u, c, d, e, f)| {
+            format!(
+                "machine M {{\n  states A, B, C;\n  input x: num;\n  input y: num;\n  input v: vec2;\n  input w: vec2;\n  var on: bool;\n  param k = 2;\n  param j = -1;\n  transition {{\n    let a = {a};\n    let u = {u};\n    if ({c}) {{\n      let s = state;\n      if ({d}) {{ return s; }}\n      return B;\n    }}\n    if ({e} > 1 && norm({f}) >= 0) {{ return C; }}\n    if (on || y + j + k + a + u.x + v.y + w.x + x < 0) {{ return A; }}\n  }}\n}}\n"
+            )
+        })
+    }
+
+    fn number() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            prop::sample::select(vec![0.0, -0.0, 1.0, -1.0, 0.5, 2.0, 1e300, -1e300, 1e-310]),
+            -10.0f64..10.0,
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+
+        #[test]
+        fn the_evaluator_agrees_with_the_reference(
+            text in program(),
+            state in 0u32..3,
+            [x, y, vx, vy, wx, wy, k, j] in prop::array::uniform8(number()),
+            on: bool,
+        ) {
+            let analysis = crate::analyze(&text);
+            let Some(machine) = analysis.runnable() else {
+                // A draw the checker refuses (it says why); nothing to run.
+                return Ok(());
+            };
+            let env = Env {
+                state: StateId(state),
+                inputs: vec![
+                    Value::Num(x),
+                    Value::Num(y),
+                    Value::Vec2(Vector2::new(vx, vy)),
+                    Value::Vec2(Vector2::new(wx, wy)),
+                ],
+                vars: vec![Value::Bool(on)],
+            };
+            let params = [k, j];
+            let expected = reference::next_state(machine, &params, &env);
+            prop_assert_eq!(next_state(machine, &params, &env), expected.clone(), "{}", text);
+            // A comparison with other values for `k` agrees as well.
+            let new = [k + 1.0, j];
+            let mut comparison = Comparison::new(machine, &params, &new);
+            prop_assert_eq!(
+                comparison.next_states(&env),
+                (expected, reference::next_state(machine, &new, &env)),
+                "{}", text
+            );
+        }
+    }
 }

@@ -3,9 +3,7 @@
 //! bound element at a time, so that a caller walks a trace of any length
 //! through its reader and never holds it whole.
 
-use std::collections::HashSet;
-
-use crate::eval::{self, Env};
+use crate::eval::{Comparison, Env};
 use crate::machine::Machine;
 
 /// How many other timesteps of a trace change outcome with the new values.
@@ -21,15 +19,12 @@ pub struct Impact {
 /// The count for one trace, in progress.
 #[derive(Debug)]
 pub struct ImpactCount<'a> {
-    machine: &'a Machine,
-    old: &'a [f64],
-    new: &'a [f64],
-    /// The corrected timesteps of this trace: a set, so that the walk is
-    /// O(steps + corrections), not their product.
-    corrected: HashSet<u64>,
-    /// The parameters whose values differ, by id: a step that reads none
-    /// of them cannot change outcome, and is evaluated once.
-    changed: Vec<bool>,
+    /// The two evaluations of a step: a step that reads no parameter whose
+    /// value changes cannot change outcome, and is evaluated once.
+    comparison: Comparison<'a>,
+    /// The corrected timesteps of this trace, sorted: a step is looked up
+    /// in O(log corrections).
+    corrected: Vec<u64>,
     impact: Impact,
 }
 
@@ -43,15 +38,12 @@ impl<'a> ImpactCount<'a> {
         corrected: impl IntoIterator<Item = u64>,
     ) -> ImpactCount<'a> {
         ImpactCount {
-            machine,
-            old,
-            new,
-            corrected: corrected.into_iter().collect(),
-            changed: old
-                .iter()
-                .zip(new)
-                .map(|(a, b)| a.to_bits() != b.to_bits())
-                .collect(),
+            comparison: Comparison::new(machine, old, new),
+            corrected: {
+                let mut corrected: Vec<u64> = corrected.into_iter().collect();
+                corrected.sort_unstable();
+                corrected
+            },
             impact: Impact {
                 trace: trace.to_owned(),
                 examined: 0,
@@ -63,7 +55,7 @@ impl<'a> ImpactCount<'a> {
     /// Whether the step at `t` is counted: a correction's is not, and
     /// need not be read.
     pub fn wants(&self, t: u64) -> bool {
-        !self.corrected.contains(&t)
+        self.corrected.binary_search(&t).is_err()
     }
 
     /// Counts the step at `t` (in increasing order of `t`), bound to the
@@ -73,15 +65,8 @@ impl<'a> ImpactCount<'a> {
             return;
         }
         self.impact.examined += 1;
-        let (before, read_changed) =
-            eval::next_state_watching(self.machine, self.old, env, &self.changed);
-        let before = before.ok();
-        let after = if read_changed {
-            eval::next_state(self.machine, self.new, env).ok()
-        } else {
-            before
-        };
-        if before != after {
+        let (before, after) = self.comparison.next_states(env);
+        if before.ok() != after.ok() {
             self.impact.changed.push(t);
         }
     }
