@@ -159,6 +159,28 @@ pub enum ExprKind {
     Error,
 }
 
+impl Expr {
+    /// The expressions this one is made of, left to right (none for a
+    /// name or a literal).
+    pub fn operands(&self) -> impl Iterator<Item = &Expr> {
+        let (first, second, rest): (Option<&Expr>, Option<&Expr>, &[Expr]) = match &self.kind {
+            ExprKind::Unary(_, operand) | ExprKind::Field(operand, _) => (Some(operand), None, &[]),
+            ExprKind::Binary(_, left, right) => (Some(left), Some(right), &[]),
+            ExprKind::Call(_, args) => (None, None, args),
+            ExprKind::Num(_)
+            | ExprKind::Bool(_)
+            | ExprKind::State(_)
+            | ExprKind::CurrentState
+            | ExprKind::Input(_)
+            | ExprKind::Var(_)
+            | ExprKind::Param(_)
+            | ExprKind::Let(_)
+            | ExprKind::Error => (None, None, &[]),
+        };
+        first.into_iter().chain(second).chain(rest)
+    }
+}
+
 impl Machine {
     pub fn state_named(&self, name: &str) -> Option<StateId> {
         self.states

@@ -202,17 +202,25 @@ impl<'a> Scan<'a> {
     /// An object: `entry` reads each value after its key.
     fn object(&mut self, mut entry: impl FnMut(&mut Self, &'a str) -> Option<()>) -> Option<()> {
         self.expect(b'{')?;
-        if self.peek()? == b'}' {
+        self.items(b'}', |scan| {
+            let key = scan.string()?;
+            scan.expect(b':')?;
+            entry(scan, key)
+        })
+    }
+
+    /// The items of an object or array up to `close`, once its opening
+    /// bracket is read: none, or `item` each time, with commas between.
+    fn items(&mut self, close: u8, mut item: impl FnMut(&mut Self) -> Option<()>) -> Option<()> {
+        if self.peek()? == close {
             self.at += 1;
             return Some(());
         }
         loop {
-            let key = self.string()?;
-            self.expect(b':')?;
-            entry(self, key)?;
+            item(self)?;
             match self.peek()? {
                 b',' => self.at += 1,
-                b'}' => {
+                byte if byte == close => {
                     self.at += 1;
                     return Some(());
                 }
@@ -337,21 +345,7 @@ impl<'a> Scan<'a> {
             b'{' => self.object(|scan, _| scan.skip(depth + 1)),
             b'[' => {
                 self.at += 1;
-                if self.peek()? == b']' {
-                    self.at += 1;
-                    return Some(());
-                }
-                loop {
-                    self.skip(depth + 1)?;
-                    match self.peek()? {
-                        b',' => self.at += 1,
-                        b']' => {
-                            self.at += 1;
-                            return Some(());
-                        }
-                        _ => return None,
-                    }
-                }
+                self.items(b']', |scan| scan.skip(depth + 1))
             }
             b't' => self.word(b"true"),
             b'f' => self.word(b"false"),

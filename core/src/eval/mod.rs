@@ -234,20 +234,9 @@ fn mark_varying(stmts: &[Stmt], changed: &[bool], varies: &mut [bool]) {
         match &expr.kind {
             ExprKind::Param(id) => changed.get(id.index()).copied().unwrap_or(true),
             ExprKind::Let(id) => varies.get(id.index()).copied().unwrap_or(true),
-            ExprKind::Unary(_, operand) | ExprKind::Field(operand, _) => {
-                reads(operand, changed, varies)
-            }
-            ExprKind::Binary(_, left, right) => {
-                reads(left, changed, varies) || reads(right, changed, varies)
-            }
-            ExprKind::Call(_, args) => args.iter().any(|arg| reads(arg, changed, varies)),
-            ExprKind::Num(_)
-            | ExprKind::Bool(_)
-            | ExprKind::State(_)
-            | ExprKind::CurrentState
-            | ExprKind::Input(_)
-            | ExprKind::Var(_)
-            | ExprKind::Error => false,
+            _ => expr
+                .operands()
+                .any(|operand| reads(operand, changed, varies)),
         }
     }
     for stmt in stmts {
