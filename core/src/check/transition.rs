@@ -714,29 +714,12 @@ impl Checker {
 /// it reads such a `let`. The recursion is as deep as the source expression,
 /// which lowering keeps within [`MAX_DEPTH`].
 fn substituted_depth(expr: &Expr, lets: &[Option<usize>]) -> Option<usize> {
-    let children = match &expr.kind {
-        ExprKind::Let(id) => return lets.get(id.index()).copied().unwrap_or(Some(1)),
-        ExprKind::Unary(_, operand) | ExprKind::Field(operand, _) => {
-            substituted_depth(operand, lets)?
-        }
-        ExprKind::Binary(_, left, right) => {
-            substituted_depth(left, lets)?.max(substituted_depth(right, lets)?)
-        }
-        ExprKind::Call(_, args) => {
-            let mut deepest = 0;
-            for arg in args {
-                deepest = deepest.max(substituted_depth(arg, lets)?);
-            }
-            deepest
-        }
-        ExprKind::Num(_)
-        | ExprKind::Bool(_)
-        | ExprKind::State(_)
-        | ExprKind::CurrentState
-        | ExprKind::Input(_)
-        | ExprKind::Var(_)
-        | ExprKind::Param(_)
-        | ExprKind::Error => 0,
-    };
-    Some(children + 1)
+    if let ExprKind::Let(id) = expr.kind {
+        return lets.get(id.index()).copied().unwrap_or(Some(1));
+    }
+    let mut deepest = 0;
+    for operand in expr.operands() {
+        deepest = deepest.max(substituted_depth(operand, lets)?);
+    }
+    Some(deepest + 1)
 }
