@@ -18,8 +18,10 @@ async fn the_binary_serves_fig3_and_exits_on_request() {
     let (mut child, mut client) = lsp::start(Stdio::piped());
 
     let result = client.initialize(full_capabilities(), &root).await;
-    let expected =
-        serde_json::to_value(srtr_lsp::capabilities::server_capabilities()).expect("serializes");
+    // `full_capabilities` registers no formatting: the server announces it.
+    let support = srtr_lsp::capabilities::ClientSupport::default();
+    let expected = serde_json::to_value(srtr_lsp::capabilities::server_capabilities(&support))
+        .expect("serializes");
     assert_eq!(result["capabilities"], expected);
     assert_eq!(result["serverInfo"]["name"], "srtr");
     assert_eq!(result["serverInfo"]["version"], env!("CARGO_PKG_VERSION"));

@@ -57,7 +57,12 @@ pub fn legend() -> SemanticTokensLegend {
     }
 }
 
-pub fn server_capabilities() -> ServerCapabilities {
+/// What the server offers a client that can do `support`. Formatting is
+/// registered after `initialized` for machines only when the client can
+/// take a registration ([`formatting_registration`]): a static capability
+/// would make the server a formatter for every document the client sends
+/// it, the project's YAML and TOML files included, which it leaves alone.
+pub fn server_capabilities(support: &ClientSupport) -> ServerCapabilities {
     ServerCapabilities {
         position_encoding: Some(PositionEncodingKind::UTF16),
         text_document_sync: Some(TextDocumentSyncCapability::Options(
@@ -87,7 +92,7 @@ pub fn server_capabilities() -> ServerCapabilities {
         code_lens_provider: Some(CodeLensOptions {
             resolve_provider: Some(false),
         }),
-        document_formatting_provider: Some(OneOf::Left(true)),
+        document_formatting_provider: (!support.register_formatting).then_some(OneOf::Left(true)),
         rename_provider: Some(OneOf::Right(RenameOptions {
             prepare_provider: Some(true),
             work_done_progress_options: WorkDoneProgressOptions::default(),
@@ -134,6 +139,8 @@ pub struct ClientSupport {
     pub semantic_tokens_refresh: bool,
     /// Dynamic registration of `workspace/didChangeWatchedFiles`.
     pub watch_files: bool,
+    /// Dynamic registration of `textDocument/formatting`.
+    pub register_formatting: bool,
     /// Completion items may be snippets.
     pub snippets: bool,
 }
@@ -168,10 +175,35 @@ pub fn client_support(capabilities: &ClientCapabilities) -> ClientSupport {
             .and_then(|w| w.did_change_watched_files.as_ref())
             .and_then(|c| c.dynamic_registration)
             .unwrap_or(false),
+        register_formatting: text
+            .and_then(|t| t.formatting.as_ref())
+            .and_then(|f| f.dynamic_registration)
+            .unwrap_or(false),
         snippets: text
             .and_then(|t| t.completion.as_ref())
             .and_then(|c| c.completion_item.as_ref())
             .and_then(|i| i.snippet_support)
             .unwrap_or(false),
+    }
+}
+
+/// `textDocument/formatting` for machines only: the `rsm` language, or a
+/// `.rsm` file whatever language the client gives it.
+pub fn formatting_registration() -> Registration {
+    let machines = |language: Option<&str>, pattern: Option<&str>| DocumentFilter {
+        language: language.map(str::to_owned),
+        scheme: None,
+        pattern: pattern.map(str::to_owned),
+    };
+    let options = TextDocumentRegistrationOptions {
+        document_selector: Some(vec![
+            machines(Some("rsm"), None),
+            machines(None, Some("**/*.rsm")),
+        ]),
+    };
+    Registration {
+        id: "srtr-formatting".to_owned(),
+        method: "textDocument/formatting".to_owned(),
+        register_options: serde_json::to_value(options).ok(),
     }
 }

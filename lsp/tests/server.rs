@@ -922,6 +922,56 @@ async fn navigation_symbols_folding_and_formatting() {
 }
 
 #[tokio::test]
+async fn formatting_is_registered_for_machines_when_the_client_can_take_a_registration() {
+    let format = |uri: &str| json!({ "textDocument": { "uri": uri }, "options": { "tabSize": 2, "insertSpaces": true } });
+    // A client that registers formatting itself (VS Code): no static
+    // capability, which it would apply to every document it sends, YAML
+    // and TOML included; a registration for machines instead.
+    let mut capabilities = full_capabilities();
+    capabilities["textDocument"]["formatting"] = json!({ "dynamicRegistration": true });
+    let (dir, root) = fig3_copy();
+    let mut client = start();
+    let result = client.initialize(capabilities, &root).await;
+    assert_eq!(
+        result["capabilities"].get("documentFormattingProvider"),
+        None,
+        "{result}"
+    );
+    let registration = client.server_request("client/registerCapability").await;
+    let formatting = registration["params"]["registrations"]
+        .as_array()
+        .expect("registrations")
+        .iter()
+        .find(|r| r["method"] == "textDocument/formatting")
+        .cloned()
+        .expect("formatting is registered");
+    assert_eq!(
+        formatting["registerOptions"]["documentSelector"],
+        json!([{ "language": "rsm" }, { "pattern": "**/*.rsm" }])
+    );
+    // Machines still format.
+    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
+    let messy = FIG3.replace("  param kickTimeout = 2;", "param   kickTimeout=2 ;");
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({ "textDocument": { "uri": machine, "version": 2 }, "contentChanges": [{ "text": messy }] }),
+        )
+        .await;
+    let edits = client
+        .request("textDocument/formatting", format(&machine))
+        .await;
+    assert_eq!(apply_edits(&messy, edits.as_array().expect("edits")), FIG3);
+    drop(dir);
+
+    // A client that cannot register it gets the static capability.
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    let result = client.initialize(full_capabilities(), &root).await;
+    assert_eq!(result["capabilities"]["documentFormattingProvider"], true);
+}
+
+#[tokio::test]
 async fn requests_for_documents_not_open_answer_nothing() {
     let (mut client, _dir, root, _, _) = fig3(full_capabilities()).await;
     let other = uri(&root.join("other.rsm"));
@@ -961,7 +1011,14 @@ async fn watched_project_and_trace_files_reload() {
     // The server asked to watch the project files and traces.
     // Sent from a task after `initialized`: wait for it.
     let registration = client.server_request("client/registerCapability").await;
-    let watchers = &registration["params"]["registrations"][0]["registerOptions"]["watchers"];
+    let registrations = registration["params"]["registrations"]
+        .as_array()
+        .expect("registrations");
+    let watch = registrations
+        .iter()
+        .find(|r| r["method"] == "workspace/didChangeWatchedFiles")
+        .expect("a registration of watched files");
+    let watchers = &watch["registerOptions"]["watchers"];
     assert_eq!(watchers[0]["globPattern"], "**/srtr.toml");
 
     // A second correction written to disk (the file is not open).

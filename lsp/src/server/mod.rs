@@ -156,6 +156,37 @@ impl Server {
     }
 }
 
+/// The files whose changes the client tells the server of.
+fn watch_registration() -> Registration {
+    let watchers: Vec<FileSystemWatcher> = [
+        "**/srtr.toml",
+        "**/*.jsonl",
+        "**/*.ndjson",
+        "**/*.mcap",
+        // ROS 2 recordings: SQLite3 storage and a rosbag2 folder's list.
+        "**/*.db3",
+        "**/metadata.yaml",
+        "**/*.rsm",
+        // ROS 2 parameters files of `[deploy]`.
+        "**/*.yaml",
+        "**/*.yml",
+    ]
+    .iter()
+    .map(|glob| FileSystemWatcher {
+        glob_pattern: GlobPattern::String((*glob).to_owned()),
+        kind: None,
+    })
+    .collect();
+    Registration {
+        id: "srtr-watch".to_owned(),
+        method: "workspace/didChangeWatchedFiles".to_owned(),
+        register_options: serde_json::to_value(DidChangeWatchedFilesRegistrationOptions {
+            watchers,
+        })
+        .ok(),
+    }
+}
+
 fn internal(message: String) -> jsonrpc::Error {
     jsonrpc::Error {
         code: jsonrpc::ErrorCode::InternalError,
@@ -191,7 +222,7 @@ impl LanguageServer for Server {
                 .await;
         }
         Ok(InitializeResult {
-            capabilities: capabilities::server_capabilities(),
+            capabilities: capabilities::server_capabilities(&support),
             server_info: Some(ServerInfo {
                 name: "srtr".to_owned(),
                 version: Some(env!("CARGO_PKG_VERSION").to_owned()),
@@ -201,42 +232,24 @@ impl LanguageServer for Server {
     }
 
     async fn initialized(&self, _: InitializedParams) {
-        if !self.read(|w| w.client.watch_files) {
+        let support = self.read(|w| w.client);
+        let mut registrations = Vec::new();
+        if support.register_formatting {
+            registrations.push(capabilities::formatting_registration());
+        }
+        if support.watch_files {
+            registrations.push(watch_registration());
+        } else {
             // The client cannot watch files for us: look at them ourselves.
             self.poll_files();
+        }
+        if registrations.is_empty() {
             return;
         }
-        let watchers: Vec<FileSystemWatcher> = [
-            "**/srtr.toml",
-            "**/*.jsonl",
-            "**/*.ndjson",
-            "**/*.mcap",
-            // ROS 2 recordings: SQLite3 storage and a rosbag2 folder's list.
-            "**/*.db3",
-            "**/metadata.yaml",
-            "**/*.rsm",
-            // ROS 2 parameters files of `[deploy]`.
-            "**/*.yaml",
-            "**/*.yml",
-        ]
-        .iter()
-        .map(|glob| FileSystemWatcher {
-            glob_pattern: GlobPattern::String((*glob).to_owned()),
-            kind: None,
-        })
-        .collect();
-        let registration = Registration {
-            id: "srtr-watch".to_owned(),
-            method: "workspace/didChangeWatchedFiles".to_owned(),
-            register_options: serde_json::to_value(DidChangeWatchedFilesRegistrationOptions {
-                watchers,
-            })
-            .ok(),
-        };
         let client = self.client.clone();
         // Not awaited here: the client answers after this notification.
         tokio::spawn(async move {
-            let _ = client.register_capability(vec![registration]).await;
+            let _ = client.register_capability(registrations).await;
         });
     }
 

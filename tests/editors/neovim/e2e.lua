@@ -10,7 +10,8 @@
 --
 -- It puts the plugin on the runtimepath, calls require("srtr").setup(), and
 -- `:edit`s attacker.rsm: filetype detection starts the server. It waits
--- for the published diagnostics, breaks a name and undoes it, hovers the
+-- for the published diagnostics, breaks a name and undoes it, formats a
+-- messy line, hovers the
 -- residual, repairs (the code action, or :SrtrRepair) and writes the file;
 -- selects run1 t=2 and adds a correction there (:SrtrSelectTimestep,
 -- :SrtrAddCorrection, with arguments or through vim.ui.select), writes
@@ -250,6 +251,20 @@ local function main()
   wait_for('the violated correction to come back', function()
     return vim.deep_equal(codes(published[project_uri]), { 'violated-correction' })
   end)
+
+  -- Formatting: a line made messy comes back canonical. Neovim 0.11 formats
+  -- through the registration the server sends a client that can take one
+  -- (machines only); 0.7 through the static capability.
+  local kick = find(buf, 'param kickTimeout = 2;')
+  vim.api.nvim_buf_set_lines(buf, kick.line, kick.line + 1, true, { 'param   kickTimeout=2 ;' })
+  if vim.lsp.buf.format then
+    vim.lsp.buf.format({ bufnr = buf, timeout_ms = WAIT_MS })
+  else
+    vim.lsp.buf.formatting_sync(nil, WAIT_MS)
+  end
+  check(vim.deep_equal(vim.api.nvim_buf_get_lines(buf, 0, -1, true), original),
+    'formatting gives back the canonical text',
+    vim.api.nvim_buf_get_lines(buf, kick.line, kick.line + 1, true))
 
   -- 4. Hover inside the transition: the residual at the selected timestep.
   local markdown = hover_markdown(buf, machine_uri)

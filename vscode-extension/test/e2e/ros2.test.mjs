@@ -4,10 +4,12 @@
 // README's "From a ROS 2 bag" has a user do it in the editor: open the
 // machine, read the lens and the hover from the bag, pick a timestep (each
 // tick shows its time), apply the repair code action, save all; the
-// machine and the parameters file change together; complete a state. Screenshots go to
+// machine and the parameters file change together; complete a state; format
+// the machine, and find srtr no formatter of the YAML. Screenshots go to
 // target/e2e-artifacts/ros2/.
 
 import assert from "node:assert/strict";
+import { execFileSync } from "node:child_process";
 import { readFileSync } from "node:fs";
 import { join } from "node:path";
 import { after, before, describe, it } from "node:test";
@@ -120,5 +122,49 @@ describe("VS Code with srtr on a ROS 2 recording", { timeout: 300_000 }, () => {
         await page.locator(".markers-panel .monaco-list-row", { hasText: "viewAng" }).first().waitFor();
         assert.doesNotMatch(await panel.innerText(), /deployed/);
         await ui.shot("04-problems");
+    });
+
+    it("formats the machine, and is no formatter of the parameters file", async () => {
+        // "Format Document" from the palette (not "Format Document With...").
+        const formatDocument = async () => {
+            await page.keyboard.press("F1");
+            const input = page.locator(".quick-input-widget input");
+            await input.waitFor({ state: "visible" });
+            await input.fill(">Format Document");
+            const row = page
+                .locator(".quick-input-widget .monaco-list-row")
+                .filter({ hasText: /Format Document(?!\s*With)/ })
+                .first();
+            await row.waitFor({ state: "visible" });
+            await row.click();
+        };
+        // A line of the machine indented too far comes back; saved, the
+        // machine is what `srtr fmt` calls canonical.
+        await page.locator(".tab", { hasText: "attacker.rsm" }).click();
+        const path = join(vscode.workspace, "attacker.rsm");
+        await ui.goTo(where(readFileSync(path, "utf8"), "param kickTimeout"));
+        await page.keyboard.type("    ");
+        await page.locator(".tab.active.dirty", { hasText: "attacker.rsm" }).waitFor();
+        await formatDocument();
+        await page.locator(".view-line", { hasText: /^\s{2}param\s+kickTimeout/ }).waitFor();
+        await page.keyboard.press("Control+S");
+        await page.locator(".tab.active:not(.dirty)", { hasText: "attacker.rsm" }).waitFor();
+        execFileSync(srtrBinary(), ["fmt", "--check", path], { stdio: "pipe" });
+        assert.match(readFileSync(path, "utf8"), /\n  param kickTimeout = 2;\n/);
+
+        // The parameters file: srtr shows drift on it but does not format
+        // YAML, so VS Code has no formatter for it.
+        await page.keyboard.press("Control+P");
+        const open = page.locator(".quick-input-widget input");
+        await open.waitFor({ state: "visible" });
+        await open.fill("attacker.yaml");
+        await page.locator(".quick-input-widget .monaco-list-row", { hasText: "attacker.yaml" }).first().waitFor();
+        await page.keyboard.press("Enter");
+        await page.locator(".tab.active", { hasText: "attacker.yaml" }).waitFor();
+        await page.locator(".monaco-editor .view-lines", { hasText: "max_dist" }).first().click();
+        await formatDocument();
+        await page.locator(".notifications-toasts", { hasText: /There is no formatter for '.*' files installed/ }).waitFor();
+        await ui.shot("06-no-yaml-formatter");
+        await ui.closeWidgets();
     });
 });
