@@ -163,8 +163,10 @@ describe("VS Code with srtr on a ROS 2 recording", { timeout: 300_000 }, () => {
         await page.locator(".tab.active", { hasText: "attacker.yaml" }).waitFor();
         await page.locator(".monaco-editor .view-lines", { hasText: "max_dist" }).first().click();
         await formatDocument();
-        await page.locator(".notifications-toasts", { hasText: /There is no formatter for '.*' files installed/ }).waitFor();
+        const dialog = page.locator(".monaco-dialog-box", { hasText: /There is no formatter for 'yaml' files installed/ });
+        await dialog.waitFor();
         await ui.shot("06-no-yaml-formatter");
-        await ui.closeWidgets();
+        await dialog.getByRole("button", { name: "Cancel" }).click();
+        await dialog.waitFor({ state: "hidden" });
     });
 });
