@@ -150,7 +150,7 @@ describe("VS Code with srtr on a ROS 2 recording", { timeout: 300_000 }, () => {
         await page.keyboard.press("Control+S");
         await page.locator(".tab.active:not(.dirty)", { hasText: "attacker.rsm" }).waitFor();
         execFileSync(srtrBinary(), ["fmt", "--check", path], { stdio: "pipe" });
-        assert.match(readFileSync(path, "utf8"), /\n  param kickTimeout = 2;\n/);
+        assert.match(readFileSync(path, "utf8"), /\n {2}param kickTimeout = 2;\n/);
 
         // The parameters file: srtr shows drift on it but does not format
         // YAML, so VS Code has no formatter for it.
