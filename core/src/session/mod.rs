@@ -621,8 +621,12 @@ impl Session {
             let name = open.name.as_str();
             let skip = corrected.get(name).map_or(&[][..], Vec::as_slice);
             let len = file.len();
-            let parallel = matches!(*file, TraceFile::Mcap(_)) && workers > 1 && len >= 65_536;
-            let stretches = if parallel { workers } else { 1 };
+            let readers: Vec<Result<TraceFile, TraceError>> = if workers > 1 && len >= 65_536 {
+                (1..workers).map_while(|_| file.another_reader()).collect()
+            } else {
+                Vec::new()
+            };
+            let stretches = 1 + readers.len();
             let bounds: Vec<usize> = (0..=stretches).map(|i| len * i / stretches).collect();
             let count = |file: &mut TraceFile, from: usize, to: usize, report: &mut dyn FnMut()| {
                 let mut count = ImpactCount::new(machine, old, new, name, skip.iter().copied());
@@ -674,17 +678,18 @@ impl Session {
                 Ok(count.finish())
             };
             let parts: Vec<Result<Impact, ImpactError>> = std::thread::scope(|scope| {
-                let others: Vec<_> = (1..stretches)
-                    .map(|i| {
-                        let (from, to) = (bounds[i], bounds[i + 1]);
+                let others: Vec<_> = readers
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, reader)| {
+                        let (from, to) = (bounds[i + 1], bounds[i + 2]);
                         let count = &count;
                         scope.spawn(move || {
-                            let mut file = TraceFile::open(&open.path, open.topic.as_deref())
-                                .map_err(|error| ImpactError {
-                                    trace: name.to_owned(),
-                                    t: None,
-                                    problem: ElementProblem::Trace(error),
-                                })?;
+                            let mut file = reader.map_err(|error| ImpactError {
+                                trace: name.to_owned(),
+                                t: None,
+                                problem: ElementProblem::Trace(error),
+                            })?;
                             count(&mut file, from, to, &mut || {})
                         })
                     })
@@ -788,7 +793,8 @@ mod tests {
         let old = machine.param_values();
         let new = vec![3.0];
         let corrected = [4, 70_004, 99_999];
-        for (format, len) in [(TraceFormat::Mcap, 100_000), (TraceFormat::Jsonl, 3_000)] {
+        // Both long enough to be walked in stretches side by side.
+        for (format, len) in [(TraceFormat::Mcap, 100_000), (TraceFormat::Jsonl, 100_000)] {
             let dir = tempfile::tempdir().expect("a temporary folder");
             let session = project(dir.path(), format, len, &corrected);
             let corrections = session.corrections(&machine);

@@ -105,6 +105,20 @@ impl TraceFile {
         }
     }
 
+    /// A second reader of the same trace, for walking stretches of it side
+    /// by side: a JSON Lines trace shares its index (the file is not read
+    /// again), an MCAP file reads its summary again. `None` for a ROS 2
+    /// recording, which one reader walks.
+    pub fn another_reader(&self) -> Option<Result<TraceFile, TraceError>> {
+        match self {
+            TraceFile::Jsonl(trace) => Some(trace.another_reader().map(TraceFile::Jsonl)),
+            TraceFile::Mcap(trace) => {
+                Some(McapTrace::open(trace.path(), Some(trace.topic())).map(TraceFile::Mcap))
+            }
+            TraceFile::Ros(_) => None,
+        }
+    }
+
     /// Whether [`TraceFile::json_at`] has elements as JSON (srtr's own
     /// formats); else walk with [`TraceFile::element_at`].
     pub fn has_json(&self) -> bool {

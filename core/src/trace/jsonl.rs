@@ -18,7 +18,9 @@
 use std::fmt;
 use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Seek, SeekFrom};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use serde::Deserialize;
 use serde::de::{self, Deserializer, IgnoredAny, MapAccess, Visitor};
@@ -103,14 +105,22 @@ pub struct JsonlTrace {
     path: PathBuf,
     file: File,
     /// `(t, byte offset, length)` of each element's line, in order of `t`;
-    /// the length leaves out the line end.
-    index: Vec<(u64, u64, u32)>,
+    /// the length leaves out the line end. Shared by every reader of the
+    /// file ([`JsonlTrace::another_reader`]).
+    index: Arc<[(u64, u64, u32)]>,
     /// `(i, n)`: `n` lines before element `i`, and before every later element
     /// up to the next entry, are blank. Empty when no line is blank.
-    blanks: Vec<(usize, usize)>,
-    /// The line last read, kept for its capacity.
-    buffer: Vec<u8>,
+    blanks: Arc<[(usize, usize)]>,
+    /// The bytes of the file from `window_start` on, as last read: the
+    /// line asked for and, up to [`WINDOW`], the lines after it, so that a
+    /// walk in order reads the file in large blocks, not a line at a time.
+    window: Vec<u8>,
+    window_start: u64,
 }
+
+/// How much of the file one read takes in when the line asked for is not
+/// in the window: a walk over a trace makes one read per 256 KiB.
+const WINDOW: usize = 256 * 1024;
 
 /// The fields of an element, checked for their types without being kept.
 #[derive(Deserialize)]
@@ -253,13 +263,33 @@ impl JsonlTrace {
             previous_line = line_number;
             index.push((t, start, length));
         }
-        index.shrink_to_fit();
         Ok(JsonlTrace {
             path: path.to_owned(),
             file: reader.into_inner(),
-            index,
-            blanks,
-            buffer: Vec::new(),
+            index: index.into(),
+            blanks: blanks.into(),
+            window: Vec::new(),
+            window_start: 0,
+        })
+    }
+
+    /// A second reader of the same file with the same index, without
+    /// reading the file again: for walking stretches of a long trace side
+    /// by side. A line that changed since the index was made is reported as
+    /// by this reader.
+    pub fn another_reader(&self) -> Result<JsonlTrace, TraceError> {
+        let file = crate::source_file::open_regular(&self.path).map_err(|io_error| TraceError {
+            path: self.path.clone(),
+            line: None,
+            message: format!("cannot read the trace: {io_error}"),
+        })?;
+        Ok(JsonlTrace {
+            path: self.path.clone(),
+            file,
+            index: Arc::clone(&self.index),
+            blanks: Arc::clone(&self.blanks),
+            window: Vec::new(),
+            window_start: 0,
         })
     }
 
@@ -313,7 +343,7 @@ impl JsonlTrace {
     /// Element `position` (0-based, in order of `t`) of the trace's
     /// `len()`: its line is read and parsed.
     pub fn element_at(&mut self, position: usize) -> Result<Option<TraceElement>, TraceError> {
-        let Some((t, _)) = self.json_at(position)? else {
+        let Some((t, line)) = self.line(position)? else {
             return Ok(None);
         };
         let error = |message: String| TraceError {
@@ -322,7 +352,7 @@ impl JsonlTrace {
             message,
         };
         let changed = || error("the file has changed since it was opened".to_owned());
-        let text = std::str::from_utf8(&self.buffer).map_err(|_| changed())?;
+        let text = std::str::from_utf8(&self.window[line]).map_err(|_| changed())?;
         let element = parse_element(text).map_err(error)?;
         if element.t != t {
             return Err(changed());
@@ -335,22 +365,55 @@ impl JsonlTrace {
     /// ([`crate::eval::Decoder`]); [`JsonlTrace::element_at`] reads the
     /// same element, checked.
     pub fn json_at(&mut self, position: usize) -> Result<Option<(u64, &[u8])>, TraceError> {
+        Ok(self
+            .line(position)?
+            .map(|(t, line)| (t, &self.window[line])))
+    }
+
+    /// Where element `position`'s line is in the window, read into it
+    /// first when it is not there, with its `t` from the index.
+    fn line(&mut self, position: usize) -> Result<Option<(u64, Range<usize>)>, TraceError> {
         let Some(&(t, offset, length)) = self.index.get(position) else {
             return Ok(None);
         };
-        self.buffer.resize(length as usize, 0);
-        if let Err(io_error) = self
-            .file
-            .seek(SeekFrom::Start(offset))
-            .and_then(|_| self.file.read_exact(&mut self.buffer))
-        {
-            return Err(TraceError {
-                path: self.path.clone(),
-                line: Some(self.line_of(position)),
-                message: format!("cannot read the trace: {io_error}"),
-            });
+        let length = length as usize;
+        let in_window = offset
+            .checked_sub(self.window_start)
+            .and_then(|from| usize::try_from(from).ok())
+            .filter(|&from| from + length <= self.window.len());
+        let from = match in_window {
+            Some(from) => from,
+            None => {
+                self.fill(offset, length).map_err(|io_error| TraceError {
+                    path: self.path.clone(),
+                    line: Some(self.line_of(position)),
+                    message: format!("cannot read the trace: {io_error}"),
+                })?;
+                0
+            }
+        };
+        Ok(Some((t, from..from + length)))
+    }
+
+    /// Reads the file from `offset` into the window: at least `length`
+    /// bytes (else the file is shorter than when it was indexed: an
+    /// error), and up to [`WINDOW`].
+    fn fill(&mut self, offset: u64, length: usize) -> std::io::Result<()> {
+        self.window.clear();
+        self.window_start = offset;
+        self.file.seek(SeekFrom::Start(offset))?;
+        let want = length.max(WINDOW);
+        (&mut self.file)
+            .take(want as u64)
+            .read_to_end(&mut self.window)?;
+        if self.window.len() < length {
+            self.window.clear();
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::UnexpectedEof,
+                "the file is shorter than when it was opened",
+            ));
         }
-        Ok(Some((t, &self.buffer)))
+        Ok(())
     }
 
     /// The 1-based line of element `position`.
@@ -840,6 +903,54 @@ mod tests {
         let whole = parse_jsonl(&path, text).expect_err("1e400 is no f64");
         assert_eq!(error, whole);
         assert_eq!(error.line, Some(4));
+    }
+
+    #[test]
+    fn elements_read_in_any_order_by_any_reader_are_the_files() {
+        // Lines of many lengths, one longer than a window, blank lines and
+        // CRLF between: enough for many windows.
+        let mut text = String::new();
+        for t in 0..6_000u64 {
+            let pad = "x".repeat((t as usize * 37) % 400);
+            let long = if t == 2_500 {
+                "y".repeat(WINDOW + 10)
+            } else {
+                String::new()
+            };
+            text += &format!(
+                "{{\"t\": {t}, \"state\": \"A\", \"inputs\": {{\"x\": {t}.5, \"pad\": \"{pad}{long}\"}}}}"
+            );
+            text += if t % 7 == 0 { "\r\n\n" } else { "\n" };
+        }
+        let (_dir, path, opened) = open_text(text.as_bytes());
+        let mut trace = opened.expect("opens");
+        let whole = parse_jsonl(&path, &text).expect("parses");
+        let expected: Vec<&TraceElement> = whole.iter().collect();
+        assert_eq!(trace.len(), expected.len());
+        let mut other = trace.another_reader().expect("a second reader");
+        let forward: Vec<usize> = (0..expected.len()).collect();
+        let mut random = Vec::new();
+        let mut state = 0x2545_f491_u64;
+        for _ in 0..2_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            random.push((state % expected.len() as u64) as usize);
+        }
+        let backward: Vec<usize> = forward.iter().rev().copied().collect();
+        for order in [&forward, &backward, &random] {
+            for reader in [&mut trace, &mut other] {
+                for &position in order {
+                    let element = reader.element_at(position).expect("reads");
+                    assert_eq!(element.as_ref(), Some(expected[position]), "{position}");
+                    let (t, json) = reader.json_at(position).expect("reads").expect("there");
+                    assert_eq!(t, expected[position].t);
+                    let parsed: TraceElement = serde_json::from_slice(json).expect("a line");
+                    assert_eq!(&parsed, expected[position]);
+                }
+            }
+        }
+        assert_eq!(trace.element_at(expected.len()).expect("reads"), None);
     }
 
     #[test]
