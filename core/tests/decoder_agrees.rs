@@ -137,10 +137,23 @@ fn element() -> impl Strategy<Value = String> {
             2 => value(),
         ]
     };
-    let clean = (t, prop::sample::select(vec!["A", "B"]), number(), number()).prop_map(
-        |(t, state, x, y)| {
+    // Now and then an input the machine does not declare, whose value the
+    // ordinary reader still reads (a number out of range fails it there).
+    let undeclared = prop_oneof![
+        3 => Just(String::new()),
+        1 => prop::sample::select(vec![
+            "\"y\": 1e400",
+            "\"y\": [1, 1e400]",
+            "\"y\": {\"deep\": [1e-400, -0]}",
+            "\"y\": \"s\"",
+            "\"\u{e9}t\u{e9}\": 1",
+        ])
+        .prop_map(|extra| format!(", {extra}")),
+    ];
+    let clean = (t, prop::sample::select(vec!["A", "B"]), number(), number(), undeclared).prop_map(
+        |(t, state, x, y, extra)| {
             format!(
-                "{{\"t\": {t}, \"state\": \"{state}\", \"inputs\": {{\"x\": {x}, \"p\": [1, {y}]}}, \"vars\": {{\"on\": true}}}}"
+                "{{\"t\": {t}, \"state\": \"{state}\", \"inputs\": {{\"x\": {x}, \"p\": [1, {y}]{extra}}}, \"vars\": {{\"on\": true}}}}"
             )
         },
     );
@@ -162,9 +175,26 @@ fn element() -> impl Strategy<Value = String> {
             }
             format!("{space}{out}{space}")
         });
+    // A clean element with one more field: a key it has already (which the
+    // ordinary readers refuse), or a new one.
+    let doubled = (
+        clean.clone(),
+        prop::sample::select(vec![
+            "\"t\": 3",
+            "\"state\": \"B\"",
+            "\"inputs\": {}",
+            "\"vars\": {\"on\": false}",
+            "\"stamp\": 1.5, \"stamp\": null",
+            "\"stamp\": 2",
+            "\"stamp\": \"now\"",
+            "\"robot\": \"r2\"",
+        ]),
+    )
+        .prop_map(|(json, extra)| format!("{}, {extra}}}", &json[..json.len() - 1]));
     prop_oneof![
         1 => clean,
         1 => spaced,
+        1 => doubled,
         3 => prop::collection::vec(field, 0..8)
             .prop_map(|fields| format!("{{{}}}", fields.join(", "))),
     ]
@@ -200,5 +230,39 @@ proptest! {
                 json
             ),
         }
+    }
+}
+
+/// What the JSON Lines index asks of a line (`trace/jsonl.rs`'s `Head`):
+/// `t`, a string `state`, objects `inputs` and `vars` of any values, a
+/// `stamp` that is a number or `null`.
+#[derive(serde::Deserialize)]
+#[allow(dead_code)] // Read only to check the types.
+struct Head {
+    t: u64,
+    state: String,
+    #[serde(default)]
+    inputs: std::collections::HashMap<String, serde::de::IgnoredAny>,
+    #[serde(default)]
+    vars: std::collections::HashMap<String, serde::de::IgnoredAny>,
+    #[serde(default)]
+    stamp: Option<f64>,
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(2000))]
+
+    /// The index reads most lines with the scanner the decoder uses, and
+    /// the rest with serde: either way it takes a line, with its `t`, just
+    /// when serde takes it.
+    #[test]
+    fn the_json_lines_index_takes_what_serde_takes(json in element()) {
+        prop_assume!(!json.contains(['\n', '\r']) && !json.trim().is_empty());
+        let dir = tempfile::tempdir().expect("a temporary folder");
+        let path = dir.path().join("run.jsonl");
+        std::fs::write(&path, format!("{json}\n")).expect("writes");
+        let indexed = srtr_core::trace::JsonlTrace::open(&path).map(|trace| trace.timesteps());
+        let head = serde_json::from_str::<Head>(&json).map(|head| vec![head.t]);
+        prop_assert_eq!(indexed.ok(), head.ok(), "{}", json);
     }
 }

@@ -26,6 +26,7 @@ use serde::Deserialize;
 use serde::de::{self, Deserializer, IgnoredAny, MapAccess, Visitor};
 use serde_json::Value;
 
+use super::scan::{self, Field, Scan};
 use super::sequence::order_problem;
 use super::{Trace, TraceElement, TraceError};
 use crate::source_file::TRACE_LINE_CAP;
@@ -122,7 +123,9 @@ pub struct JsonlTrace {
 /// in the window: a walk over a trace makes one read per 256 KiB.
 const WINDOW: usize = 256 * 1024;
 
-/// The fields of an element, checked for their types without being kept.
+/// The fields of an element, checked for their types without being kept:
+/// what the index asks of a line that [`scan::element`] does not take (it
+/// takes most, faster; `Head` takes more: escapes, any number).
 #[derive(Deserialize)]
 #[allow(dead_code)] // Read only to check the types.
 struct Head {
@@ -235,8 +238,15 @@ impl JsonlTrace {
                 blank_count += 1;
                 continue;
             }
-            let t = match serde_json::from_str::<Head>(text) {
-                Ok(head) => head.t,
+            let quick = scan::element(&mut Scan::new(text), |scan, field| match field {
+                Field::State => scan.string().map(drop),
+                Field::Inputs | Field::Vars => scan.object(|scan, _| scan.skip_lexically(1)),
+            });
+            let t = match quick
+                .map(Ok)
+                .unwrap_or_else(|| serde_json::from_str::<Head>(text).map(|head| head.t))
+            {
+                Ok(t) => t,
                 // Parse again, the slow way, for the message `read_jsonl` gives.
                 Err(head_error) => {
                     return Err(error(match parse_element(text) {

@@ -16,6 +16,7 @@ mod file;
 mod jsonl;
 mod mcap;
 mod ros2;
+pub(crate) mod scan;
 mod schema;
 mod sequence;
 mod summary;
