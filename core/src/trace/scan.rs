@@ -91,11 +91,13 @@ impl<'a> Scan<'a> {
     }
 
     /// Whether only white space is left.
+    #[inline]
     pub(crate) fn at_end(&mut self) -> bool {
         self.space();
         self.at == self.bytes.len()
     }
 
+    #[inline]
     pub(crate) fn space(&mut self) {
         while let Some(b' ' | b'\t' | b'\n' | b'\r') = self.bytes.get(self.at) {
             self.at += 1;
@@ -103,11 +105,13 @@ impl<'a> Scan<'a> {
     }
 
     /// The next byte after white space, not taken.
+    #[inline]
     pub(crate) fn peek(&mut self) -> Option<u8> {
         self.space();
         self.bytes.get(self.at).copied()
     }
 
+    #[inline]
     pub(crate) fn expect(&mut self, byte: u8) -> Option<()> {
         (self.peek()? == byte).then(|| self.at += 1)
     }
@@ -127,6 +131,7 @@ impl<'a> Scan<'a> {
     }
 
     /// A string with no escape.
+    #[inline]
     pub(crate) fn string(&mut self) -> Option<&'a str> {
         self.expect(b'"')?;
         let start = self.at;
@@ -179,13 +184,14 @@ impl<'a> Scan<'a> {
 
     /// A JSON number (RFC 8259 §6) as the nearest f64; `None` when out of
     /// range, as `serde_json` refuses it.
+    #[inline]
     pub(crate) fn number(&mut self) -> Option<f64> {
-        self.scan_number(true)
+        self.scan_number::<true>()
     }
 
-    /// A JSON number: with `value`, [`Scan::number`]; without, only its
+    /// A JSON number: with `VALUE`, [`Scan::number`]; without, only its
     /// text is checked (and `Some(0.0)` given).
-    fn scan_number(&mut self, value: bool) -> Option<f64> {
+    fn scan_number<const VALUE: bool>(&mut self) -> Option<f64> {
         self.space();
         let bytes = self.bytes;
         let start = self.at;
@@ -201,7 +207,7 @@ impl<'a> Scan<'a> {
             let from = *i;
             while let Some(&b) = bytes.get(*i).filter(|b| b.is_ascii_digit()) {
                 *i += 1;
-                if !value {
+                if !VALUE {
                     continue;
                 }
                 if mantissa < 1 << 49 {
@@ -255,7 +261,7 @@ impl<'a> Scan<'a> {
             power += sign * exponent;
         }
         self.at = i;
-        if !value {
+        if !VALUE {
             return Some(0.0);
         }
         let x = match usize::try_from(power.unsigned_abs()) {
@@ -273,6 +279,7 @@ impl<'a> Scan<'a> {
     }
 
     /// A `t`: a non-negative integer that fits in u64.
+    #[inline]
     pub(crate) fn index(&mut self) -> Option<u64> {
         self.space();
         let bytes = self.bytes;
@@ -322,7 +329,8 @@ impl<'a> Scan<'a> {
             b't' => self.word(b"true"),
             b'f' => self.word(b"false"),
             b'n' => self.word(b"null"),
-            _ => self.scan_number(in_range).map(drop),
+            _ if in_range => self.scan_number::<true>().map(drop),
+            _ => self.scan_number::<false>().map(drop),
         }
     }
 }
