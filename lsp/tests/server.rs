@@ -908,6 +908,12 @@ async fn navigation_symbols_folding_and_formatting() {
         .request("textDocument/formatting", json!({ "textDocument": { "uri": machine }, "options": { "tabSize": 2, "insertSpaces": true } }))
         .await;
     assert_eq!(edits, json!([]), "the sample is canonical");
+    formatting_restores_a_messy_line(&mut client, &machine).await;
+}
+
+/// Makes a line of the open fig3 `machine` messy (version 2) and formats
+/// it: the edits give the sample back.
+async fn formatting_restores_a_messy_line(client: &mut Client, machine: &str) {
     let messy = FIG3.replace("  param kickTimeout = 2;", "param   kickTimeout=2 ;");
     client
         .notify(
@@ -923,7 +929,6 @@ async fn navigation_symbols_folding_and_formatting() {
 
 #[tokio::test]
 async fn formatting_is_registered_for_machines_when_the_client_can_take_a_registration() {
-    let format = |uri: &str| json!({ "textDocument": { "uri": uri }, "options": { "tabSize": 2, "insertSpaces": true } });
     // A client that registers formatting itself (VS Code): no static
     // capability, which it would apply to every document it sends, YAML
     // and TOML included; a registration for machines instead.
@@ -951,17 +956,7 @@ async fn formatting_is_registered_for_machines_when_the_client_can_take_a_regist
     );
     // Machines still format.
     let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
-    let messy = FIG3.replace("  param kickTimeout = 2;", "param   kickTimeout=2 ;");
-    client
-        .notify(
-            "textDocument/didChange",
-            json!({ "textDocument": { "uri": machine, "version": 2 }, "contentChanges": [{ "text": messy }] }),
-        )
-        .await;
-    let edits = client
-        .request("textDocument/formatting", format(&machine))
-        .await;
-    assert_eq!(apply_edits(&messy, edits.as_array().expect("edits")), FIG3);
+    formatting_restores_a_messy_line(&mut client, &machine).await;
     drop(dir);
 
     // A client that cannot register it gets the static capability.
