@@ -56,7 +56,8 @@ fn main() {
     // The repair of the cli bench: maxDist up, so that every GOTO step
     // reads a changed parameter.
     let mut new = old.clone();
-    new[1] = 96.5;
+    let max_dist = machine.param_named("maxDist").expect("fig3 has maxDist");
+    new[max_dist.index()] = 96.5;
 
     per_element("decode JSON into an Env", || {
         let mut env = decoder.env();

@@ -94,6 +94,20 @@ builtins! {
 }
 
 impl Builtin {
+    /// Whether it gives a number for every operand of its types, with no
+    /// domain to check (`sin`, `dist`; not `sqrt`, `clamp` or `vec2`).
+    pub fn is_plain(self) -> bool {
+        !matches!(
+            self,
+            Builtin::Clamp
+                | Builtin::Vec2
+                | Builtin::Sqrt
+                | Builtin::Ln
+                | Builtin::Asin
+                | Builtin::Acos
+        )
+    }
+
     pub fn from_name(name: &str) -> Option<Builtin> {
         Builtin::ALL
             .iter()

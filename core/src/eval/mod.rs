@@ -396,7 +396,7 @@ impl<'a> Evaluator<'a> {
     // checker has given each one), so that a step passes a plain f64, bool
     // or vector rather than a tagged `Value`. An operand whose value is not
     // of the type the checker gave means a machine that should not run; the
-    // generic `values` path reports it where it is found.
+    // generic `value` path reports it where it is found.
 
     fn expr(&mut self, expr: &Expr) -> Flow<Value> {
         match expr.ty {
@@ -580,48 +580,27 @@ impl<'a> Evaluator<'a> {
         Ok(value)
     }
 
-    /// The builtins that give a number and have no domain to check, on
-    /// operands of the types they take: their value before its NaN check,
-    /// or `None` for [`Evaluator::call`] to apply.
+    /// A builtin of [`plain_builtin`] on its operands, each evaluated by
+    /// its type: its value before the NaN check, or `None` for
+    /// [`Evaluator::call`] to apply.
     fn num_call(&mut self, builtin: Builtin, args: &[Expr]) -> Flow<Option<f64>> {
-        use Builtin::*;
-        let x = match (builtin, args) {
-            (Abs | Sin | Cos | Tan | Exp | Atan | Floor | Ceil | AngleMod, [a])
-                if a.ty == Type::Num =>
-            {
+        if !builtin.is_plain() {
+            return Ok(None);
+        }
+        let x = match args {
+            [a] if a.ty == Type::Num => num_builtin(builtin, self.num(a)?),
+            [a, b] if a.ty == Type::Num && b.ty == Type::Num => {
                 let a = self.num(a)?;
-                match builtin {
-                    Abs => a.abs(),
-                    Sin => a.sin(),
-                    Cos => a.cos(),
-                    Tan => a.tan(),
-                    Exp => a.exp(),
-                    Atan => a.atan(),
-                    Floor => a.floor(),
-                    Ceil => a.ceil(),
-                    _ => angle_mod(a),
-                }
+                nums_builtin(builtin, a, self.num(b)?)
             }
-            (Min | Max | Atan2, [a, b]) if a.ty == Type::Num && b.ty == Type::Num => {
-                let (a, b) = (self.num(a)?, self.num(b)?);
-                match builtin {
-                    Min => a.min(b),
-                    Max => a.max(b),
-                    _ => a.atan2(b),
-                }
+            [v] if v.ty == Type::Vec2 => vec_builtin(builtin, self.vec2(v)?),
+            [a, b] if a.ty == Type::Vec2 && b.ty == Type::Vec2 => {
+                let a = self.vec2(a)?;
+                vecs_builtin(builtin, a, self.vec2(b)?)
             }
-            (Norm, [v]) if v.ty == Type::Vec2 => self.vec2(v)?.norm(),
-            (Dot | Cross | Dist, [a, b]) if a.ty == Type::Vec2 && b.ty == Type::Vec2 => {
-                let (a, b) = (self.vec2(a)?, self.vec2(b)?);
-                match builtin {
-                    Dot => a.dot(&b),
-                    Cross => a.x * b.y - a.y * b.x,
-                    _ => (a - b).norm(),
-                }
-            }
-            _ => return Ok(None),
+            _ => None,
         };
-        Ok(Some(x))
+        Ok(x)
     }
 
     fn call(&mut self, builtin: Builtin, args: &[Expr], span: Span) -> Flow<Value> {
@@ -690,25 +669,16 @@ pub(crate) fn apply_builtin(
         Some(Value::Num(x)) => Ok(*x),
         _ => Err(not_runnable(span)),
     };
-    let vec = |i: usize| match args.get(i) {
-        Some(Value::Vec2(v)) => Ok(*v),
-        _ => Err(not_runnable(span)),
-    };
+    if let Some(x) = plain_builtin(builtin, args) {
+        return check_number(Value::Num(x), span);
+    }
     let value = Value::Num(match builtin {
-        Builtin::Abs => num(0)?.abs(),
-        Builtin::Min => num(0)?.min(num(1)?),
-        Builtin::Max => num(0)?.max(num(1)?),
         Builtin::Clamp => {
             let (x, lo, hi) = (num(0)?, num(1)?, num(2)?);
             if lo > hi {
                 return Err(domain(lo));
             }
             x.max(lo).min(hi)
-        }
-        Builtin::Dot => vec(0)?.dot(&vec(1)?),
-        Builtin::Cross => {
-            let (a, b) = (vec(0)?, vec(1)?);
-            a.x * b.y - a.y * b.x
         }
         Builtin::Vec2 => return check_number(Value::Vec2(Vector2::new(num(0)?, num(1)?)), span),
         Builtin::Sqrt => {
@@ -718,7 +688,6 @@ pub(crate) fn apply_builtin(
             }
             x.sqrt()
         }
-        Builtin::Exp => num(0)?.exp(),
         Builtin::Ln => {
             let x = num(0)?;
             if x <= 0.0 {
@@ -726,9 +695,6 @@ pub(crate) fn apply_builtin(
             }
             x.ln()
         }
-        Builtin::Sin => num(0)?.sin(),
-        Builtin::Cos => num(0)?.cos(),
-        Builtin::Tan => num(0)?.tan(),
         Builtin::Asin | Builtin::Acos => {
             let x = num(0)?;
             if !(-1.0..=1.0).contains(&x) {
@@ -740,15 +706,60 @@ pub(crate) fn apply_builtin(
                 x.acos()
             }
         }
-        Builtin::Atan => num(0)?.atan(),
-        Builtin::Atan2 => num(0)?.atan2(num(1)?),
-        Builtin::Norm => vec(0)?.norm(),
-        Builtin::Dist => (vec(0)? - vec(1)?).norm(),
-        Builtin::AngleMod => angle_mod(num(0)?),
-        Builtin::Floor => num(0)?.floor(),
-        Builtin::Ceil => num(0)?.ceil(),
+        // A plain builtin on operands it does not take.
+        _ => return Err(not_runnable(span)),
     });
     check_number(value, span)
+}
+
+/// The builtins with no domain to check ([`Builtin::is_plain`]) on the
+/// operands they take: the number they give, before its NaN check. `None`
+/// for another builtin or other operands.
+pub(crate) fn plain_builtin(builtin: Builtin, args: &[Value]) -> Option<f64> {
+    match args {
+        [Value::Num(a)] => num_builtin(builtin, *a),
+        [Value::Num(a), Value::Num(b)] => nums_builtin(builtin, *a, *b),
+        [Value::Vec2(v)] => vec_builtin(builtin, *v),
+        [Value::Vec2(a), Value::Vec2(b)] => vecs_builtin(builtin, *a, *b),
+        _ => None,
+    }
+}
+
+fn num_builtin(builtin: Builtin, a: f64) -> Option<f64> {
+    Some(match builtin {
+        Builtin::Abs => a.abs(),
+        Builtin::Sin => a.sin(),
+        Builtin::Cos => a.cos(),
+        Builtin::Tan => a.tan(),
+        Builtin::Exp => a.exp(),
+        Builtin::Atan => a.atan(),
+        Builtin::Floor => a.floor(),
+        Builtin::Ceil => a.ceil(),
+        Builtin::AngleMod => angle_mod(a),
+        _ => return None,
+    })
+}
+
+fn nums_builtin(builtin: Builtin, a: f64, b: f64) -> Option<f64> {
+    Some(match builtin {
+        Builtin::Min => a.min(b),
+        Builtin::Max => a.max(b),
+        Builtin::Atan2 => a.atan2(b),
+        _ => return None,
+    })
+}
+
+fn vec_builtin(builtin: Builtin, v: Vector2<f64>) -> Option<f64> {
+    (builtin == Builtin::Norm).then(|| v.norm())
+}
+
+fn vecs_builtin(builtin: Builtin, a: Vector2<f64>, b: Vector2<f64>) -> Option<f64> {
+    Some(match builtin {
+        Builtin::Dot => a.dot(&b),
+        Builtin::Cross => a.x * b.y - a.y * b.x,
+        Builtin::Dist => (a - b).norm(),
+        _ => return None,
+    })
 }
 
 /// `a op b` on evaluated operands, for every operator (`&&` and `||`

@@ -113,14 +113,17 @@ pub struct JsonlTrace {
     /// up to the next entry, are blank. Empty when no line is blank.
     blanks: Arc<[(usize, usize)]>,
     /// The bytes of the file from `window_start` on, as last read: the
-    /// line asked for and, up to [`WINDOW`], the lines after it, so that a
-    /// walk in order reads the file in large blocks, not a line at a time.
+    /// line asked for and, in a walk in order, up to [`WINDOW`] of the lines
+    /// after it, so that the walk reads the file in large blocks, not a
+    /// line at a time (a lookup out of order reads its line alone).
     window: Vec<u8>,
     window_start: u64,
+    /// The element after the one last read: asked for next, it is a walk.
+    next: usize,
 }
 
-/// How much of the file one read takes in when the line asked for is not
-/// in the window: a walk over a trace makes one read per 256 KiB.
+/// How much of the file one read takes in when a walk in order reaches the
+/// end of the window: one read per 256 KiB.
 const WINDOW: usize = 256 * 1024;
 
 /// The fields of an element, checked for their types without being kept:
@@ -242,10 +245,11 @@ impl JsonlTrace {
                 Field::State => scan.string().map(drop),
                 Field::Inputs | Field::Vars => scan.object(|scan, _| scan.skip_lexically(1)),
             });
-            let t = match quick
-                .map(Ok)
-                .unwrap_or_else(|| serde_json::from_str::<Head>(text).map(|head| head.t))
-            {
+            let head = match quick {
+                Some(t) => Ok(t),
+                None => serde_json::from_str::<Head>(text).map(|head| head.t),
+            };
+            let t = match head {
                 Ok(t) => t,
                 // Parse again, the slow way, for the message `read_jsonl` gives.
                 Err(head_error) => {
@@ -280,6 +284,7 @@ impl JsonlTrace {
             blanks: blanks.into(),
             window: Vec::new(),
             window_start: 0,
+            next: usize::MAX,
         })
     }
 
@@ -300,6 +305,7 @@ impl JsonlTrace {
             blanks: Arc::clone(&self.blanks),
             window: Vec::new(),
             window_start: 0,
+            next: usize::MAX,
         })
     }
 
@@ -391,14 +397,18 @@ impl JsonlTrace {
             .checked_sub(self.window_start)
             .and_then(|from| usize::try_from(from).ok())
             .filter(|&from| from + length <= self.window.len());
+        let walking = position == self.next;
+        self.next = position + 1;
         let from = match in_window {
             Some(from) => from,
             None => {
-                self.fill(offset, length).map_err(|io_error| TraceError {
-                    path: self.path.clone(),
-                    line: Some(self.line_of(position)),
-                    message: format!("cannot read the trace: {io_error}"),
-                })?;
+                let want = if walking { length.max(WINDOW) } else { length };
+                self.fill(offset, length, want)
+                    .map_err(|io_error| TraceError {
+                        path: self.path.clone(),
+                        line: Some(self.line_of(position)),
+                        message: format!("cannot read the trace: {io_error}"),
+                    })?;
                 0
             }
         };
@@ -407,12 +417,11 @@ impl JsonlTrace {
 
     /// Reads the file from `offset` into the window: at least `length`
     /// bytes (else the file is shorter than when it was indexed: an
-    /// error), and up to [`WINDOW`].
-    fn fill(&mut self, offset: u64, length: usize) -> std::io::Result<()> {
+    /// error), and up to `want`.
+    fn fill(&mut self, offset: u64, length: usize, want: usize) -> std::io::Result<()> {
         self.window.clear();
         self.window_start = offset;
         self.file.seek(SeekFrom::Start(offset))?;
-        let want = length.max(WINDOW);
         (&mut self.file)
             .take(want as u64)
             .read_to_end(&mut self.window)?;

@@ -76,30 +76,28 @@ pub(crate) fn element(
 /// not take, valid JSON or not.
 pub(crate) struct Scan<'a> {
     text: &'a str,
-    /// `text`'s bytes.
-    bytes: &'a [u8],
     at: usize,
 }
 
 impl<'a> Scan<'a> {
     pub(crate) fn new(text: &'a str) -> Scan<'a> {
-        Scan {
-            text,
-            bytes: text.as_bytes(),
-            at: 0,
-        }
+        Scan { text, at: 0 }
+    }
+
+    fn bytes(&self) -> &'a [u8] {
+        self.text.as_bytes()
     }
 
     /// Whether only white space is left.
     #[inline]
     pub(crate) fn at_end(&mut self) -> bool {
         self.space();
-        self.at == self.bytes.len()
+        self.at == self.bytes().len()
     }
 
     #[inline]
     pub(crate) fn space(&mut self) {
-        while let Some(b' ' | b'\t' | b'\n' | b'\r') = self.bytes.get(self.at) {
+        while let Some(b' ' | b'\t' | b'\n' | b'\r') = self.bytes().get(self.at) {
             self.at += 1;
         }
     }
@@ -108,7 +106,7 @@ impl<'a> Scan<'a> {
     #[inline]
     pub(crate) fn peek(&mut self) -> Option<u8> {
         self.space();
-        self.bytes.get(self.at).copied()
+        self.bytes().get(self.at).copied()
     }
 
     #[inline]
@@ -119,7 +117,7 @@ impl<'a> Scan<'a> {
     pub(crate) fn word(&mut self, word: &[u8]) -> Option<()> {
         self.space();
         let end = self.at + word.len();
-        (self.bytes.get(self.at..end)? == word).then(|| self.at = end)
+        (self.bytes().get(self.at..end)? == word).then(|| self.at = end)
     }
 
     pub(crate) fn boolean(&mut self) -> Option<bool> {
@@ -135,10 +133,10 @@ impl<'a> Scan<'a> {
     pub(crate) fn string(&mut self) -> Option<&'a str> {
         self.expect(b'"')?;
         let start = self.at;
-        let len = self.bytes[start..]
+        let len = self.bytes()[start..]
             .iter()
             .position(|&b| b == b'"' || b == b'\\' || b < 0x20)?;
-        if self.bytes[start + len] != b'"' {
+        if self.bytes()[start + len] != b'"' {
             return None;
         }
         self.at += len + 1;
@@ -193,7 +191,7 @@ impl<'a> Scan<'a> {
     /// text is checked (and `Some(0.0)` given).
     fn scan_number<const VALUE: bool>(&mut self) -> Option<f64> {
         self.space();
-        let bytes = self.bytes;
+        let bytes = self.bytes();
         let start = self.at;
         let mut i = start;
         // The digits as an integer and a power of ten, while they fit
@@ -282,7 +280,7 @@ impl<'a> Scan<'a> {
     #[inline]
     pub(crate) fn index(&mut self) -> Option<u64> {
         self.space();
-        let bytes = self.bytes;
+        let bytes = self.bytes();
         let start = self.at;
         let mut value: u64 = 0;
         let mut i = start;
