@@ -29,6 +29,11 @@ struct Cli {
     #[arg(long, value_enum, default_value_t = ColorMode::Auto, global = true)]
     color: ColorMode,
 
+    /// Let projects name files outside their repository (the folder with
+    /// `.git` above srtr.toml, else its own folder); also SRTR_ALLOW_OUTSIDE=1.
+    #[arg(long, global = true)]
+    allow_outside: bool,
+
     #[command(subcommand)]
     command: Command,
 }
@@ -360,6 +365,9 @@ fn main() -> ExitCode {
 }
 
 fn run(cli: Cli) -> Outcome {
+    if cli.allow_outside {
+        srtr_core::boundary::allow_outside();
+    }
     match cli.command {
         Command::Check {
             paths,

@@ -87,8 +87,8 @@ fn check_json_has_one_drift_diagnostic_per_place() {
     edit(
         &dir,
         YAML,
-        "aimMargin: \"0.06283185307179587\"",
-        "aimMargin: \"0.07\"",
+        "aimMargin: 0.06283185307179587",
+        "aimMargin: 0.07",
     );
     let output = srtr_in(&dir, &["check", "srtr.toml", "--format", "json"]);
     assert_eq!(output.status.code(), Some(1), "{}", both(&output));
@@ -112,7 +112,7 @@ fn check_json_has_one_drift_diagnostic_per_place() {
                 "line": 9,
                 "column": 16,
                 "end_line": 9,
-                "end_column": 22,
+                "end_column": 20,
                 "severity": "error",
                 "code": "param-drift",
                 "message": "deployed `aimMargin` is 0.07, but `aimMargin` is 0.06283185307179587 in attacker.rsm:17:21"
@@ -197,14 +197,14 @@ fn repair_write_rewrites_the_rsm_and_only_the_bound_yaml_scalar() {
 }
 
 #[test]
-fn repair_write_keeps_crlf_quotes_and_comments_of_the_yaml() {
+fn repair_write_keeps_crlf_tags_and_comments_of_the_yaml() {
     let dir = project("write_crlf");
-    // maxDist quoted, on a line of its own, with a comment; CRLF endings.
+    // maxDist tagged, on a line of its own, with a comment; CRLF endings.
     let yaml = "# tuned on field B\r\n\
                 attacker:\r\n\
                 \x20 ros__parameters:\r\n\
                 \x20   kick:\r\n\
-                \x20     max_dist: '80.0'  # metres\r\n\
+                \x20     max_dist: !!float 80.0  # metres\r\n\
                 \x20     timeout: 2.0\r\n";
     std::fs::write(dir.join(YAML), yaml).expect("writes");
     let output = srtr_in(&dir, &["repair", ".", "--write"]);
@@ -216,7 +216,8 @@ fn repair_write_keeps_crlf_quotes_and_comments_of_the_yaml() {
     );
     assert_eq!(
         std::fs::read(dir.join(YAML)).expect("reads"),
-        yaml.replacen("'80.0'", "'80.01'", 1).into_bytes()
+        yaml.replacen("!!float 80.0", "!!float 80.01", 1)
+            .into_bytes()
     );
 }
 

@@ -233,6 +233,19 @@ impl Context<'_> {
         }
     }
 
+    /// An error about the parameters file as a whole, with no place in it:
+    /// a file that is not a parameters file at all is not quoted (it may be
+    /// anything the project named, a secret included).
+    fn at_whole_file(&self, message: impl Into<String>) -> DeployError {
+        DeployError {
+            place: Place::Parameters,
+            path: self.file.path.clone(),
+            span: None,
+            line_col: None,
+            message: message.into(),
+        }
+    }
+
     /// The parameters file as the project names it.
     fn file_name(&self) -> String {
         shown(self.project, &self.file.path)
@@ -309,19 +322,13 @@ pub fn bind(
             continue;
         };
         match number(value) {
-            Some((value, scalar)) => bound.push(Bound {
+            Ok((value, _, scalar)) => bound.push(Bound {
                 param: ParamId(i as u32),
                 name: ros.to_owned(),
                 value,
                 scalar: scalar.clone(),
             }),
-            None => {
-                let found = match value {
-                    Node::Scalar(s) if s.style.is_quoted() => format!("\"{}\"", s.value),
-                    Node::Scalar(s) if s.value.is_empty() => "empty".to_owned(),
-                    Node::Scalar(s) => format!("`{}`", s.value),
-                    other => other.kind().to_owned(),
-                };
+            Err(found) => {
                 errors.push(cx.at_file(
                     value.span(),
                     format!(
@@ -365,31 +372,85 @@ fn missing(cx: &Context<'_>, ros: &str, params: &BTreeMap<String, &Node>) -> Str
     message
 }
 
-/// The value of a node parameter as a number, if it is one: a scalar
-/// whose text is a decimal number (`80`, `-0.5`, `1e-3`), quoted or not.
-/// Booleans, names, `.inf` and `.nan` are not.
-fn number(node: &Node) -> Option<(f64, &Scalar)> {
+/// How ROS 2 loads a scalar parameter value (rcl's YAML reader): a plain
+/// integer (`80`) as an integer, a plain decimal (`80.0`, `1e-3`) as a
+/// double, a quoted value or one tagged `!!str` as a string whatever its
+/// text, `!!int` and `!!float` as they say.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RosType {
+    Integer,
+    Double,
+}
+
+/// The value of a node parameter as a number and the type ROS loads it
+/// as, or what it is instead (for the error: "the string \"2.0\"", "`true`").
+/// Booleans, names, `.inf` and `.nan` are not numbers; neither is a quoted
+/// `"2.0"`, which ROS loads as a string.
+fn number(node: &Node) -> Result<(f64, RosType, &Scalar), String> {
     let Node::Scalar(scalar) = node else {
-        return None;
+        return Err(node.kind().to_owned());
     };
-    if !matches!(
-        scalar.style,
-        yaml::Style::Plain | yaml::Style::SingleQuoted | yaml::Style::DoubleQuoted
-    ) {
-        return None;
-    }
     let text = scalar.value.trim();
+    let as_string = match &scalar.tag {
+        Some(yaml::CoreTag::Str) => Some("tagged `!!str`"),
+        Some(_) => None,
+        None if scalar.style.is_quoted() => Some("quoted"),
+        None => None,
+    };
+    if let Some(how) = as_string {
+        return Err(format!(
+            "the string \"{}\" ({how}, so ROS loads it as a string, not a number; \
+             write it plain to make it one)",
+            scalar.value
+        ));
+    }
+    let found = || {
+        if scalar.value.is_empty() {
+            "empty".to_owned()
+        } else {
+            format!("`{}`", scalar.value)
+        }
+    };
+    if !matches!(scalar.style, yaml::Style::Plain) {
+        return Err(found());
+    }
     let digits = text.strip_prefix(['-', '+']).unwrap_or(text);
+    let integer_text = !digits.is_empty() && digits.chars().all(|c| c.is_ascii_digit());
     let decimal = digits.starts_with(|c: char| c.is_ascii_digit() || c == '.')
         && digits
             .chars()
             .all(|c| c.is_ascii_digit() || matches!(c, '.' | 'e' | 'E' | '-' | '+'));
-    let value: f64 = if decimal {
-        text.parse().ok()?
-    } else {
-        return None;
+    let ty = match &scalar.tag {
+        Some(yaml::CoreTag::Int) => RosType::Integer,
+        Some(yaml::CoreTag::Float) => RosType::Double,
+        Some(yaml::CoreTag::Bool | yaml::CoreTag::Str) => return Err(found()),
+        Some(yaml::CoreTag::Other(tag)) => return Err(format!("{} tagged `{tag}`", found())),
+        None if integer_text => RosType::Integer,
+        None => RosType::Double,
     };
-    value.is_finite().then_some((value, scalar))
+    if !decimal || (ty == RosType::Integer && !integer_text) {
+        return Err(found());
+    }
+    match text.parse::<f64>() {
+        Ok(value) if value.is_finite() => Ok((value, ty, scalar)),
+        _ => Err(found()),
+    }
+}
+
+/// The type ROS loads the bound scalar `scalar` as.
+pub fn ros_type(scalar: &Scalar) -> RosType {
+    number(&Node::Scalar(scalar.clone())).map_or(RosType::Double, |(_, ty, _)| ty)
+}
+
+/// Whether `value` can be written into a parameter that ROS loads as `ty`:
+/// any finite number into a double, a whole number of at most 2^53 in
+/// magnitude (so that its f64 is exact) into an integer.
+fn fits(value: f64, ty: RosType) -> bool {
+    value.is_finite()
+        && match ty {
+            RosType::Double => true,
+            RosType::Integer => value.fract() == 0.0 && value.abs() <= 9_007_199_254_740_992.0,
+        }
 }
 
 /// The parameters the file holds for the node, by dotted name: the
@@ -409,18 +470,14 @@ fn parameters<'t>(cx: &Context<'t>) -> Result<BTreeMap<String, &'t Node>, Deploy
         Ok(Some(root)) => root,
     };
     let Node::Mapping(top) = root else {
-        return Err(cx.at_file(
-            root.span(),
-            format!("expected {expected}, found {}", root.kind()),
-        ));
+        return Err(cx.at_whole_file(format!("expected {expected}, found {}", root.kind())));
     };
     let mut sections = Vec::new();
     collect_sections(cx, top, &mut Vec::new(), &mut sections)?;
     if sections.is_empty() {
-        return Err(cx.at_file(
-            top.span,
-            format!("no `ros__parameters` under any node name; expected {expected}"),
-        ));
+        return Err(cx.at_whole_file(format!(
+            "no `ros__parameters` under any node name; expected {expected}"
+        )));
     }
     let wanted = qualified(&[cx.deploy.node.as_str()]);
     let applies = |name: &str| {
@@ -564,6 +621,9 @@ impl Drift {
     /// machine's value, as a repair would write it; `None` when the scalar
     /// cannot be rewritten in place.
     pub fn file_edit(&self) -> Option<TextEdit> {
+        if !fits(self.machine, ros_type(&self.scalar)) {
+            return None;
+        }
         Some(TextEdit {
             span: self.scalar.content?,
             new_text: yaml_number(self.machine, &self.scalar),
@@ -635,6 +695,25 @@ impl Binding {
                     ),
                 });
             };
+            if !fits(value, ros_type(&bound.scalar)) {
+                let index = LineIndex::new(&file.source);
+                return Err(DeployError {
+                    place: Place::Parameters,
+                    path: file.path.clone(),
+                    span: Some(bound.scalar.span),
+                    line_col: Some(index.line_col(&file.source, bound.scalar.span.start)),
+                    message: format!(
+                        "cannot write {} into `{}`: it is written as the integer `{}`, so ROS \
+                         loads it as an integer and a node that declares it so rejects a \
+                         fraction; write it as `{}.0` (and declare it a double in the node) \
+                         to let repairs change it",
+                        format_number(value),
+                        bound.name,
+                        bound.scalar.value,
+                        bound.scalar.value.trim(),
+                    ),
+                });
+            }
             edits.push(TextEdit {
                 span: content,
                 new_text: yaml_number(value, &bound.scalar),
@@ -808,12 +887,22 @@ pub fn check(project: &Project, file: &ParamsFile, machine: Option<(&Machine, &s
         Ok(binding) => binding,
         Err(errors) => {
             for error in errors {
-                // A file that cannot be read is blamed on `file = …`.
-                let (list, span) = match error.place {
-                    Place::Project => (&mut out.project, error.span.unwrap_or(deploy.file_span)),
-                    Place::Parameters => (&mut out.file, error.span.unwrap_or_default()),
+                // A file that cannot be read, or that is no parameters file
+                // at all, is blamed on `file = …`: its text is not quoted.
+                let (list, span, message) = match (error.place, error.span) {
+                    (Place::Project, span) => (
+                        &mut out.project,
+                        span.unwrap_or(deploy.file_span),
+                        error.message,
+                    ),
+                    (Place::Parameters, Some(span)) => (&mut out.file, span, error.message),
+                    (Place::Parameters, None) => (
+                        &mut out.project,
+                        deploy.file_span,
+                        format!("{}: {}", shown(project, &file.path), error.message),
+                    ),
                 };
-                list.push(Diagnostic::error(Code::InvalidProject, span, error.message));
+                list.push(Diagnostic::error(Code::InvalidProject, span, message));
             }
             return out;
         }

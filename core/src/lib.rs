@@ -17,6 +17,7 @@
 //! writes. Every file a user names is opened through [`source_file`]:
 //! regular files only, within a size cap.
 
+pub mod boundary;
 pub mod builtins;
 pub mod check;
 pub mod deploy;

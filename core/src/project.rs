@@ -92,6 +92,8 @@ pub struct TraceRef {
     pub topic: Option<String>,
     /// The name, as the key of the entry.
     pub span: Span,
+    /// The value that names the file (the whole entry when it is inline).
+    pub path_span: Span,
     /// For a ROS 2 recording (a table with `tick`): how its messages
     /// become elements.
     pub ros: Option<RosMapping>,
@@ -502,14 +504,14 @@ impl<'a> Reader<'a> {
                 ),
             ));
         }
-        let (path, topic) = match value.get_ref() {
+        let (path, topic, path_span) = match value.get_ref() {
             DeValue::String(_) => {
                 let text = self.non_empty_string(
                     value,
                     &format!("trace `{name}`"),
                     "the path of the trace file",
                 )?;
-                (self.directory.join(text), None)
+                (self.directory.join(text), None, Span::from(value.span()))
             }
             DeValue::Table(table) if is_ros_mapping(table) => {
                 let Some(path) = table.get("path") else {
@@ -523,6 +525,7 @@ impl<'a> Reader<'a> {
                     &format!("`path` of trace `{name}`"),
                     "the rosbag2 folder, `.mcap` or `.db3`",
                 )?;
+                let path_span = Span::from(path.span());
                 let path = self.directory.join(text);
                 let ros = self.ros_mapping(name, table, value)?;
                 return Ok(TraceRef {
@@ -530,6 +533,7 @@ impl<'a> Reader<'a> {
                     path,
                     topic: None,
                     span: Span::from(key.span()),
+                    path_span,
                     ros: Some(ros),
                 });
             }
@@ -544,7 +548,7 @@ impl<'a> Reader<'a> {
                                 &format!("`path` of trace `{name}`"),
                                 "the path of the trace file",
                             )?;
-                            path = Some(self.directory.join(text));
+                            path = Some((self.directory.join(text), Span::from(entry.span())));
                         }
                         "topic" => {
                             let text = self.non_empty_string(
@@ -561,13 +565,13 @@ impl<'a> Reader<'a> {
                         ),
                     }
                 }
-                let Some(path) = path else {
+                let Some((path, path_span)) = path else {
                     return Err(self.missing(
                         value.span(),
                         format!("missing key `path` in trace `{name}`"),
                     ));
                 };
-                (path, topic)
+                (path, topic, path_span)
             }
             _ => {
                 return Err(self.error(
@@ -585,6 +589,7 @@ impl<'a> Reader<'a> {
             path,
             topic,
             span: Span::from(key.span()),
+            path_span,
             ros: None,
         })
     }
@@ -983,6 +988,7 @@ note = "should have kicked: ball right in front"   # optional
                     path: PathBuf::from("project/traces/run1.jsonl"),
                     topic: None,
                     span: project.traces[0].span,
+                    path_span: project.traces[0].path_span,
                     ros: None,
                 },
                 TraceRef {
@@ -990,6 +996,7 @@ note = "should have kicked: ball right in front"   # optional
                     path: PathBuf::from("project/traces/game3.mcap"),
                     topic: Some("/attacker/trace".to_owned()),
                     span: project.traces[1].span,
+                    path_span: project.traces[1].path_span,
                     ros: None,
                 },
             ]

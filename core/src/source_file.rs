@@ -105,10 +105,12 @@ pub fn read_bytes(path: &Path, kind: Kind) -> io::Result<Vec<u8>> {
 }
 
 /// The text of the regular file at `path`, at most `kind`'s cap; text that
-/// is not UTF-8 is an error of kind [`io::ErrorKind::InvalidData`] naming
-/// the offset of the first invalid byte.
+/// is not UTF-8, or that holds a NUL byte (binary data, or a file such as
+/// `/proc/self/environ` that no machine, project or parameters file is),
+/// is an error of kind [`io::ErrorKind::InvalidData`] naming the offset of
+/// the first such byte, so that nothing quotes it.
 pub fn read_text(path: &Path, kind: Kind) -> io::Result<String> {
-    String::from_utf8(read_bytes(path, kind)?).map_err(|error| {
+    let text = String::from_utf8(read_bytes(path, kind)?).map_err(|error| {
         io::Error::new(
             io::ErrorKind::InvalidData,
             format!(
@@ -116,7 +118,14 @@ pub fn read_text(path: &Path, kind: Kind) -> io::Result<String> {
                 error.utf8_error().valid_up_to()
             ),
         )
-    })
+    })?;
+    match text.find('\0') {
+        Some(offset) => Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            format!("it is not text (a NUL byte at offset {offset})"),
+        )),
+        None => Ok(text),
+    }
 }
 
 /// The error for a file or line over its cap.
@@ -130,6 +139,15 @@ pub fn too_large(noun: &str, cap: u64) -> io::Error {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn binary_text_is_refused_without_its_content() {
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let file = dir.path().join("environ");
+        std::fs::write(&file, "HOME=/root\0TOKEN=secret\0").expect("writes");
+        let error = read_text(&file, Kind::Machine).expect_err("a NUL byte");
+        assert_eq!(error.to_string(), "it is not text (a NUL byte at offset 10)");
+    }
 
     #[test]
     fn regular_files_read_and_nothing_else_does() {

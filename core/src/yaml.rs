@@ -72,6 +72,21 @@ pub struct Scalar {
     /// quoted; `None` for block scalars, multi-line plain scalars and empty
     /// values, which cannot be rewritten in place.
     pub content: Option<Span>,
+    /// The type a core-schema tag gives it (`!!str 80` is a string), which
+    /// overrides what its text reads as.
+    pub tag: Option<CoreTag>,
+}
+
+/// A tag of YAML's core schema on a scalar: `!!str`, `!!int`, `!!float`,
+/// `!!bool`, or any other (`!custom`, `!!binary`).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CoreTag {
+    Str,
+    Int,
+    Float,
+    Bool,
+    /// Another tag, as written.
+    Other(String),
 }
 
 /// How a scalar is written.
@@ -236,8 +251,18 @@ impl Builder<'_> {
                      to rewrite; write the value out",
                 ));
             }
-            Event::Scalar(value, style, _anchor, _tag) => {
-                let scalar = self.scalar(value.into_owned(), style, start, end);
+            Event::Scalar(value, style, _anchor, tag) => {
+                let mut scalar = self.scalar(value.into_owned(), style, start, end);
+                scalar.tag =
+                    tag.map(
+                        |tag| match (tag.is_yaml_core_schema(), tag.suffix.as_str()) {
+                            (true, "str") => CoreTag::Str,
+                            (true, "int") => CoreTag::Int,
+                            (true, "float") => CoreTag::Float,
+                            (true, "bool") => CoreTag::Bool,
+                            _ => CoreTag::Other(tag.to_string()),
+                        },
+                    );
                 self.add(Node::Scalar(scalar))?;
             }
             Event::MappingStart(..) | Event::SequenceStart(..) => {
@@ -403,6 +428,7 @@ impl Builder<'_> {
             style,
             span,
             content,
+            tag: None,
         }
     }
 }

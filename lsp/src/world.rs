@@ -16,7 +16,7 @@ use srtr_core::check::{Analysis, analyze};
 use srtr_core::deploy::{self, ParamsFile};
 use srtr_core::ide::moment::{self, Moment, NoMoment};
 use srtr_core::machine::Machine;
-use srtr_core::project::{self, Project, ProjectError, RepairSettings};
+use srtr_core::project::{Project, ProjectError, RepairSettings};
 use srtr_core::repair::CostMode;
 use srtr_core::repairability::{self, Repairabilities};
 use srtr_core::session::{self, Session};
@@ -84,7 +84,7 @@ impl ProjectEntry {
         let mut stamps = vec![(path.to_owned(), stamp(path))];
         let (source, project) = match text {
             Some((text, _)) => {
-                let project = project::parse_all(path, &text);
+                let project = session::parse_project(path, &text);
                 (text, project)
             }
             None => session::read_project(path),

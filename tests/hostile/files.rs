@@ -63,13 +63,23 @@ fn a_trace_that_is_a_fifo_or_a_device_is_refused() {
             None => mkfifo(&trace),
             Some(device) => std::os::unix::fs::symlink(device, &trace).expect("links"),
         }
-        let output = bounded(&["check", arg(&dir)]);
+        // A link to a device leads outside the repository: refused as
+        // that first, and as what it is when allowed.
+        let allow: &[&str] = match make {
+            None => &[],
+            Some(_) => {
+                let output = bounded(&["check", arg(&dir)]);
+                expect(&output, 1, &["run1.jsonl", "is outside the repository"]);
+                &["--allow-outside"]
+            }
+        };
+        let output = bounded(&[allow, &["check", arg(&dir)]].concat());
         expect(
             &output,
             1,
             &["cannot read trace `run1`", "not a regular file"],
         );
-        let output = bounded(&["repair", arg(&dir)]);
+        let output = bounded(&[allow, &["repair", arg(&dir)]].concat());
         expect(&output, 2, &["run1.jsonl", "not a regular file"]);
         let output = bounded(&["trace", "info", arg(&trace)]);
         expect(&output, 2, &["run1.jsonl", "not a regular file"]);

@@ -19,6 +19,7 @@ mod support;
 mod depth;
 mod files;
 mod gate;
+mod paths;
 mod server;
 mod sizes;
 mod terminal;

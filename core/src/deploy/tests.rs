@@ -168,7 +168,8 @@ fn only_the_parameters_the_file_holds_are_bound() {
         NODE,
         "attacker:\n  ros__parameters:\n    aimMargin: '0.07'\n    speed: fast\n",
         expect![[r#"
-            aimMargin = 0.07 as `aimMargin` at "'0.07'"
+            config/attacker.yaml:3:16: `aimMargin` is the string "0.07" (quoted, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `aimMargin` of `Attacker`
+              at `'0.07'`
         "#]],
     );
     check_bind(
@@ -186,9 +187,8 @@ fn not_a_parameters_file() {
         NODE,
         "- 1\n- 2\n",
         expect![[r#"
-            config/attacker.yaml:1:1: expected a ROS 2 parameters file: node names mapping to `ros__parameters` (`attacker: {ros__parameters: {max_dist: 80.0}}`), found a sequence
-              at `- 1
-            - 2`
+            config/attacker.yaml: expected a ROS 2 parameters file: node names mapping to `ros__parameters` (`attacker: {ros__parameters: {max_dist: 80.0}}`), found a sequence
+              at ``
         "#]],
     );
     check_bind(
@@ -279,7 +279,7 @@ fn a_bound_value_that_is_not_a_number() {
         expect![[r#"
             config/attacker.yaml:3:14: `maxDist` is `far`, not a finite number; it is bound to the parameter `maxDist` of `Attacker`
               at `far`
-            config/attacker.yaml:4:16: `aimMargin` is "wide", not a finite number; it is bound to the parameter `aimMargin` of `Attacker`
+            config/attacker.yaml:4:16: `aimMargin` is the string "wide" (quoted, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `aimMargin` of `Attacker`
               at `"wide"`
             config/attacker.yaml:5:18: `kickTimeout` is a sequence, not a finite number; it is bound to the parameter `kickTimeout` of `Attacker`
               at `[1, 2]`
@@ -370,7 +370,8 @@ fn equal_values_within_the_tolerance_do_not_drift() {
         NODE,
         "attacker:\n  ros__parameters:\n    aimMargin: 0.062831853071795865\n    kickTimeout: 2.0\n    maxDist: \"80\"\n",
         expect![[r#"
-            clean
+            config/attacker.yaml:5:14 error[invalid-project]: `maxDist` is the string "80" (quoted, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `maxDist` of `Attacker`
+              at `"80"`
         "#]],
     );
     assert!(!drifts(0.0, 0.0));
@@ -428,8 +429,8 @@ fn a_rewrite_changes_only_the_bound_scalars() {
                 attacker:\r\n\
                 \x20 ros__parameters:\r\n\
                 \x20   kick: {max_dist: 80.0, speed: 3}   # flow, with a comment\r\n\
-                \x20   aimMargin: '0.06283185307179587'  # single-quoted\r\n\
-                \x20   kickTimeout: \"2\" # double-quoted\r\n\
+                \x20   aimMargin: 0.06283185307179587  # a comment\r\n\
+                \x20   kickTimeout: !!float 2 # tagged\r\n\
                 \x20   other: 80.0\r\n";
     let rewritten = rewrite(
         yaml,
@@ -443,8 +444,8 @@ fn a_rewrite_changes_only_the_bound_scalars() {
                     attacker:\r\n\
                     \x20 ros__parameters:\r\n\
                     \x20   kick: {max_dist: 80.01, speed: 3}   # flow, with a comment\r\n\
-                    \x20   aimMargin: '0.07'  # single-quoted\r\n\
-                    \x20   kickTimeout: \"2.5\" # double-quoted\r\n\
+                    \x20   aimMargin: 0.07  # a comment\r\n\
+                    \x20   kickTimeout: !!float 2.5 # tagged\r\n\
                     \x20   other: 80.0\r\n";
     assert_eq!(rewritten, expected);
     // Unchanged values and unbound parameters make no edit.
@@ -452,15 +453,62 @@ fn a_rewrite_changes_only_the_bound_scalars() {
 }
 
 #[test]
-fn a_double_stays_a_double_and_an_integer_takes_the_rsm_text() {
+fn a_double_stays_a_double_and_an_integer_stays_an_integer() {
     let yaml = "attacker:\n  ros__parameters:\n    kick.max_dist: 80.0\n    kickTimeout: 2\n";
     assert_eq!(
         rewrite(yaml, &[("maxDist", 81.0), ("kickTimeout", 3.0)]),
         "attacker:\n  ros__parameters:\n    kick.max_dist: 81.0\n    kickTimeout: 3\n"
     );
     assert_eq!(
-        rewrite(yaml, &[("maxDist", 1e-7), ("kickTimeout", 2.25)]),
-        "attacker:\n  ros__parameters:\n    kick.max_dist: 1e-7\n    kickTimeout: 2.25\n"
+        rewrite(yaml, &[("maxDist", 1e-7)]),
+        "attacker:\n  ros__parameters:\n    kick.max_dist: 1e-7\n    kickTimeout: 2\n"
+    );
+    // ROS loads `2` as an integer: a node that declares it so would fail to
+    // load 2.25, so the rewrite is refused, saying how to make it a double.
+    let project = project(&format!(
+        "{NODE}[deploy.names]\nmaxDist = \"kick.max_dist\"\n"
+    ));
+    let machine = machine();
+    let file = file(yaml);
+    let binding = bind(&project, &machine, &file).expect("binds");
+    let timeout = machine.param_named("kickTimeout").expect("a parameter");
+    let error = binding
+        .edits(&file, &[(timeout, 2.25)])
+        .expect_err("a fraction into an integer");
+    expect![[r#"
+        config/attacker.yaml:4:18: cannot write 2.25 into `kickTimeout`: it is written as the integer `2`, so ROS loads it as an integer and a node that declares it so rejects a fraction; write it as `2.0` (and declare it a double in the node) to let repairs change it"#]]
+    .assert_eq(&error.to_string());
+    // Nor does a drift's quick fix offer it.
+    let drift = Drift {
+        param: timeout,
+        name: "kickTimeout".to_owned(),
+        deployed: 2.0,
+        scalar: binding.get(timeout).expect("bound").scalar.clone(),
+        machine: 2.25,
+        machine_span: Span::empty(0),
+    };
+    assert_eq!(drift.file_edit(), None);
+}
+
+#[test]
+fn quoted_and_str_tagged_values_are_strings_as_ros_loads_them() {
+    check_bind(
+        NODE,
+        "attacker:\n  ros__parameters:\n    maxDist: \"80.0\"\n    aimMargin: !!str 0.06\n    kickTimeout: !!int 2\n",
+        expect![[r#"
+            config/attacker.yaml:3:14: `maxDist` is the string "80.0" (quoted, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `maxDist` of `Attacker`
+              at `"80.0"`
+            config/attacker.yaml:4:22: `aimMargin` is the string "0.06" (tagged `!!str`, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `aimMargin` of `Attacker`
+              at `0.06`
+        "#]],
+    );
+    check_bind(
+        NODE,
+        "attacker:\n  ros__parameters:\n    maxDist: !!float 80\n    kickTimeout: !!int 2.5\n",
+        expect![[r#"
+            config/attacker.yaml:4:24: `kickTimeout` is `2.5`, not a finite number; it is bound to the parameter `kickTimeout` of `Attacker`
+              at `2.5`
+        "#]],
     );
 }
 

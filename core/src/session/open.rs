@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use super::{ElementError, ElementProblem, LoadError, Session};
+use crate::boundary;
 use crate::check::{Analysis, analyze};
 use crate::eval::{self, EvalError};
 use crate::machine::Machine;
@@ -25,11 +26,12 @@ pub struct Opened {
 /// Reads and parses the project file at `path`: its text (empty when it
 /// cannot be read), which the errors' spans point into, and the project or
 /// every error of it (at least one). The gate, the server and [`open`]
-/// read project files only through this.
+/// read project files only through this (or [`parse_project`], for the
+/// editor's text).
 pub fn read_project(path: &Path) -> (String, Result<Project, Vec<ProjectError>>) {
     match source_file::read_text(path, Kind::Project) {
         Ok(text) => {
-            let project = project::parse_all(path, &text);
+            let project = parse_project(path, &text);
             (text, project)
         }
         Err(error) => (
@@ -41,6 +43,18 @@ pub fn read_project(path: &Path) -> (String, Result<Project, Vec<ProjectError>>)
                 message: format!("cannot read the project file: {error}"),
             }]),
         ),
+    }
+}
+
+/// Parses `text`, the project file at `path`, and checks that every path
+/// it names stays inside its repository ([`boundary::confine`]). Blocking.
+pub fn parse_project(path: &Path, text: &str) -> Result<Project, Vec<ProjectError>> {
+    let project = project::parse_all(path, text)?;
+    let outside = boundary::confine(&project);
+    if outside.is_empty() {
+        Ok(project)
+    } else {
+        Err(outside)
     }
 }
 
@@ -117,16 +131,9 @@ pub fn open(path: &Path) -> Result<Opened, LoadError> {
 
 /// The machine's text: a regular UTF-8 file within the size cap.
 pub fn read_machine(path: &Path) -> Result<String, LoadError> {
-    let bytes = source_file::read_bytes(path, Kind::Machine).map_err(|e| LoadError::Io {
+    source_file::read_text(path, Kind::Machine).map_err(|e| LoadError::Io {
         path: path.to_owned(),
         message: format!("cannot read the machine: {e}"),
-    })?;
-    String::from_utf8(bytes).map_err(|e| LoadError::Io {
-        path: path.to_owned(),
-        message: format!(
-            "not UTF-8 text (invalid byte at offset {})",
-            e.utf8_error().valid_up_to()
-        ),
     })
 }
 
