@@ -241,9 +241,12 @@ fn github(out: &mut dyn Write, all: &[JsonDiagnostic]) -> std::io::Result<()> {
     Ok(())
 }
 
-/// Workflow command data: `%`, CR and LF escaped.
+/// Workflow command data: `%`, CR and LF escaped, and every other
+/// character a terminal or the log viewer acts on (ESC, BEL, bidirectional
+/// controls) made printable, as in human output.
 fn escape_data(s: &str) -> String {
-    s.replace('%', "%25")
+    crate::render::printable(s)
+        .replace('%', "%25")
         .replace('\r', "%0D")
         .replace('\n', "%0A")
 }

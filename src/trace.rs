@@ -301,15 +301,37 @@ fn write_atomically(
     color: ColorMode,
     write: &mut dyn FnMut(&Path) -> Result<usize, TraceError>,
 ) -> Result<usize, Outcome> {
-    let temp = temporary(output);
+    // A link is written through, as `repair --write` does: the file it
+    // names is replaced and the link kept.
+    let target = match std::fs::symlink_metadata(output) {
+        Ok(metadata) if metadata.file_type().is_symlink() => match std::fs::canonicalize(output) {
+            Ok(target) => target,
+            Err(error) => {
+                eprintln!("error: cannot write {}: {error}", load::shown(output));
+                return Err(Outcome::Failed);
+            }
+        },
+        _ => output.to_owned(),
+    };
+    let temp = temporary(&target);
     let count = match write(&temp) {
         Ok(count) => count,
-        Err(error) => {
+        Err(mut error) => {
             let _ = std::fs::remove_file(&temp);
+            // The temporary file is ours: the user knows the output.
+            if error.path == temp {
+                error.path = output.to_owned();
+            }
+            let temp_shown = temp.display().to_string();
+            if error.message.contains(&temp_shown) {
+                error.message = error
+                    .message
+                    .replace(&temp_shown, &output.display().to_string());
+            }
             return Err(load::report(&LoadError::Trace(error), color));
         }
     };
-    if let Err(error) = std::fs::rename(&temp, output) {
+    if let Err(error) = std::fs::rename(&temp, &target) {
         let _ = std::fs::remove_file(&temp);
         eprintln!("error: cannot write {}: {error}", load::shown(output));
         return Err(Outcome::Failed);

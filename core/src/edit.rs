@@ -249,9 +249,10 @@ pub fn replace_files(changes: &[FileChange<'_>]) -> Result<(), (PathBuf, io::Err
 /// disk, given the original file's permissions, and renamed over the target.
 /// On any error the temporary file is removed and the target is untouched.
 /// When `path` is a symbolic link the file it points to is replaced and the
-/// link kept. The owner of a replaced file is not preserved (that needs
-/// privileges); the directory is synced after the rename on a best-effort
-/// basis, as the new file is already in place by then.
+/// link kept. The owner and group of a replaced file are kept as far as
+/// the process may ([`keep_owner`]); the directory is synced after the
+/// rename on a best-effort basis, as the new file is already in place by
+/// then.
 pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
     write_atomic_checked(path, contents, &|| Ok(()))
 }
@@ -274,8 +275,8 @@ fn write_atomic_checked(
         Some(parent) if !parent.as_os_str().is_empty() => parent,
         _ => Path::new("."),
     };
-    let permissions = match fs::metadata(&target) {
-        Ok(metadata) => Some(metadata.permissions()),
+    let original = match fs::metadata(&target) {
+        Ok(metadata) => Some(metadata),
         Err(error) if error.kind() == io::ErrorKind::NotFound => None,
         Err(error) => return Err(error),
     };
@@ -283,8 +284,9 @@ fn write_atomic_checked(
     let (temp_path, mut file) = create_temp(directory, &name.to_string_lossy())?;
     let written = (|| {
         file.write_all(contents)?;
-        if let Some(permissions) = permissions {
-            file.set_permissions(permissions)?;
+        if let Some(original) = &original {
+            keep_owner(&file, original);
+            file.set_permissions(original.permissions())?;
         }
         file.sync_all()?;
         drop(file);
@@ -301,6 +303,18 @@ fn write_atomic_checked(
         let _ = directory.sync_all();
     }
     Ok(())
+}
+
+/// Gives the new file `file` the owner and group of the file it replaces,
+/// as far as this process may: the owner only with privileges, the group
+/// when the process belongs to it (as in a shared workspace). Best effort:
+/// what cannot be kept is left as the process creates it.
+fn keep_owner(file: &File, original: &fs::Metadata) {
+    use std::os::unix::fs::MetadataExt;
+    let (uid, gid) = (original.uid(), original.gid());
+    if std::os::unix::fs::fchown(file, Some(uid), Some(gid)).is_err() {
+        let _ = std::os::unix::fs::fchown(file, None, Some(gid));
+    }
 }
 
 /// The file that writing to `path` should replace: the target of a symbolic
@@ -420,6 +434,24 @@ mod tests {
         \x20   return A;\r\n\
         \x20 }\r\n\
         }\r\n";
+
+    #[test]
+    fn a_replaced_file_keeps_its_group() {
+        use std::os::unix::fs::MetadataExt;
+        let dir = tempfile::tempdir().expect("a temporary directory");
+        let path = dir.path().join("params.yaml");
+        fs::write(&path, "max_dist: 80.0").expect("writes");
+        // A group other than the process's own, where the process may
+        // choose one (root, in CI); otherwise the case says nothing.
+        let other = 1;
+        if std::os::unix::fs::chown(&path, None, Some(other)).is_err() {
+            return;
+        }
+        replace_file(&path, b"max_dist: 80.0", b"max_dist: 80.01").expect("replaces");
+        let metadata = fs::metadata(&path).expect("exists");
+        assert_eq!(metadata.gid(), other);
+        assert_eq!(fs::read(&path).expect("reads"), b"max_dist: 80.01");
+    }
 
     #[test]
     fn edits_change_only_the_constants() {

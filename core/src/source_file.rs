@@ -146,7 +146,10 @@ mod tests {
         let file = dir.path().join("environ");
         std::fs::write(&file, "HOME=/root\0TOKEN=secret\0").expect("writes");
         let error = read_text(&file, Kind::Machine).expect_err("a NUL byte");
-        assert_eq!(error.to_string(), "it is not text (a NUL byte at offset 10)");
+        assert_eq!(
+            error.to_string(),
+            "it is not text (a NUL byte at offset 10)"
+        );
     }
 
     #[test]

@@ -13,6 +13,7 @@
 //! size ([`MAX_LEN`]) and nesting ([`MAX_DEPTH`]); the tree is built with an
 //! explicit stack, so no input recurses. It reads no files.
 
+use std::collections::HashMap;
 use std::fmt;
 
 use saphyr_parser::{Event, Parser, ScalarStyle};
@@ -198,6 +199,9 @@ pub fn parse(text: &str) -> Result<Option<Node>, YamlError> {
 enum Open {
     Mapping {
         entries: Vec<Entry>,
+        /// Where each key of `entries` starts, by its value, to find a
+        /// duplicate in constant time.
+        keys: HashMap<String, usize>,
         /// A key read, waiting for its value.
         key: Option<Scalar>,
         start: usize,
@@ -278,6 +282,7 @@ impl Builder<'_> {
                 self.stack.push(match event {
                     Event::MappingStart(..) => Open::Mapping {
                         entries: Vec::new(),
+                        keys: HashMap::new(),
                         key: None,
                         start,
                         flow,
@@ -333,13 +338,10 @@ impl Builder<'_> {
                 return Ok(());
             }
             Some(Open::Mapping {
-                entries, key: None, ..
+                keys, key: None, ..
             }) => {
                 let first = match &node {
-                    Node::Scalar(scalar) => entries
-                        .iter()
-                        .find(|e| e.key.value == scalar.value)
-                        .map(|e| e.key.span.start),
+                    Node::Scalar(scalar) => keys.get(&scalar.value).copied(),
                     _ => None,
                 };
                 (first, true)
@@ -373,8 +375,11 @@ impl Builder<'_> {
         }
         match self.stack.last_mut() {
             Some(Open::Sequence { items, .. }) => items.push(node),
-            Some(Open::Mapping { entries, key, .. }) => {
+            Some(Open::Mapping {
+                entries, keys, key, ..
+            }) => {
                 if let Some(key) = key.take() {
+                    keys.insert(key.value.clone(), key.span.start);
                     entries.push(Entry { key, value: node });
                 }
             }

@@ -59,6 +59,26 @@ fn escapes_in_comments_names_and_states_do_not_reach_the_terminal() {
     }
 }
 
+#[test]
+fn escapes_in_github_annotations_are_made_printable() {
+    let dir = fig3("terminal_github");
+    // An unknown state with ESC, BEL and a right-to-left override, which
+    // the annotation's message quotes.
+    rewrite(&dir.join("srtr.toml"), |text| {
+        text.replace(
+            "expect = \"KICK\"",
+            "expect = \"\\u001b]0;title\\u0007\\u202eKICK\"",
+        )
+    });
+    let output = bounded(&["check", arg(&dir), "--format", "github"]);
+    let stdout = String::from_utf8_lossy(&output.stdout);
+    assert!(
+        stdout.contains("::error file=") && stdout.contains("]0;title?"),
+        "{stdout}"
+    );
+    assert_printable(&output, "--format github");
+}
+
 /// Removes the colour sequences termcolor writes (`ESC [ digits ; … m`),
 /// leaving any other escape in place.
 fn strip_colour(text: &str) -> String {

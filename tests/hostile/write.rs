@@ -64,3 +64,35 @@ fn nothing_is_left_beside_the_file_and_stale_temporaries_go() {
     names.sort();
     assert_eq!(names, ["attacker.rsm", "srtr.toml", "traces"]);
 }
+
+#[test]
+fn convert_writes_through_a_link_as_repair_does_and_never_names_its_temporary() {
+    let dir = fig3("write_convert_link");
+    let trace = dir.join("traces/run1.jsonl");
+    let target = dir.join("kept/out.mcap");
+    std::fs::create_dir_all(dir.join("kept")).expect("mkdir");
+    std::fs::write(&target, "old").expect("writes");
+    let link = dir.join("out.mcap");
+    std::os::unix::fs::symlink(&target, &link).expect("links");
+    let output = bounded(&["trace", "convert", arg(&trace), arg(&link), "--force"]);
+    expect(&output, 0, &["wrote"]);
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .expect("stat")
+            .file_type()
+            .is_symlink(),
+        "the link is kept"
+    );
+    assert!(
+        std::fs::read(&target)
+            .expect("reads")
+            .starts_with(b"\x89MCAP0\r\n"),
+        "the file it names is the new trace"
+    );
+
+    let missing = dir.join("no/such/folder/out.jsonl");
+    let output = bounded(&["trace", "convert", arg(&trace), arg(&missing)]);
+    expect(&output, 2, &["no/such/folder/out.jsonl"]);
+    let text = crate::common::stderr(&output);
+    assert!(!text.contains("srtr-tmp"), "{text}");
+}
