@@ -278,19 +278,7 @@ fn solve_within(
             continue;
         }
         let mut search = Search::new(problem, corrections, group, members, budget, node_limit);
-        let t0 = std::time::Instant::now();
         lower_bound += search.run();
-        if std::env::var_os("SRTR_DEBUG_BOXES").is_some() {
-            eprintln!(
-                "group {:?} members {} nodes {} rest {:?} order {:?} took {:?}",
-                group,
-                members.len(),
-                search.nodes,
-                search.rest,
-                search.order,
-                t0.elapsed()
-            );
-        }
         timed_out |= search.timed_out;
         for &d in group {
             deltas[d] = search.best_assign[d];

@@ -15,7 +15,7 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use z3::ast::{Bool, Real};
 use z3::{Context, Model, Optimize, Params, SatResult, Solver};
@@ -70,10 +70,11 @@ pub(crate) fn solve(
     }
     // The best the solve has found so far, for when it is given up on.
     let mut best = zero;
-    let mut deadline: Option<Instant> = None;
+    // Once the budget is spent: the moment the solve has to hand over.
+    let mut grace: Option<Budget<'_>> = None;
     loop {
-        let wait = match deadline {
-            Some(deadline) => deadline.saturating_duration_since(Instant::now()),
+        let wait = match &grace {
+            Some(grace) => grace.remaining(),
             None => LOOK,
         };
         match receiver.recv_timeout(wait) {
@@ -83,12 +84,12 @@ pub(crate) fn solve(
                     best = solution;
                 }
             }
-            Err(mpsc::RecvTimeoutError::Timeout) if deadline.is_some() => {
+            Err(mpsc::RecvTimeoutError::Timeout) if grace.is_some() => {
                 return Err(SolveError::Timeout(Some(best)));
             }
             Err(mpsc::RecvTimeoutError::Timeout) if budget.spent() => {
                 stop.store(true, Ordering::Relaxed);
-                deadline = Some(Instant::now() + GRACE);
+                grace = Some(Budget::new(GRACE, None));
             }
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             Err(mpsc::RecvTimeoutError::Disconnected) => {
