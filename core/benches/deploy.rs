@@ -21,7 +21,7 @@ fn main() {
     std::fs::write(dir.join("traces/run1.jsonl"), TRACE).expect("write trace");
     let mut yaml = String::from("attacker:\n  ros__parameters:\n    maxDist: 80.0\n");
     for key in 0..KEYS {
-        let _ = writeln!(yaml, "    gain_{key}: {key}.5");
+        let _ = writeln!(yaml, "    k{key}: {}.5", key % 100);
     }
     std::fs::write(dir.join("params.yaml"), &yaml).expect("write parameters");
     std::fs::write(
@@ -34,7 +34,12 @@ fn main() {
         .map(|_| {
             let start = Instant::now();
             let check = srtr_core::gate::check_project(&dir.join("srtr.toml"));
-            assert!(check.deployed.is_some(), "the parameters file is checked");
+            let deployed = check.deployed.as_ref().expect("a parameters file");
+            assert!(
+                deployed.diagnostics.is_empty() && check.diagnostics.iter().all(|d| !d.is_error()),
+                "the parameters file is read and bound: {:?}",
+                check.diagnostics
+            );
             std::hint::black_box(check);
             start.elapsed()
         })
