@@ -9,10 +9,20 @@
 //! frame is logged to stderr (where editors keep the server's log) and
 //! skipped; an oversized one is refused and its body skipped without being
 //! held. The session goes on either way.
+//!
+//! After a bad frame the guard finds the next one by its header: it looks
+//! for the next `Content-Length: N` line, starting right after the bad
+//! frame's headers, so a body that a wrong length cut short or ran past is
+//! looked through again rather than read as headers. While reading any
+//! body it also watches for such a line: JSON cannot hold one (a raw line
+//! break never appears inside a JSON string), so one seen inside a declared
+//! body means that the length was a lie, and the next frame starts there.
+//! A client that declares more than it sends is therefore not waited on to
+//! the end of its stream.
 
 use std::io::Write as _;
 
-use tokio::io::{AsyncBufRead, AsyncBufReadExt, AsyncReadExt, AsyncWrite, AsyncWriteExt};
+use tokio::io::{AsyncRead, AsyncReadExt, AsyncWrite, AsyncWriteExt};
 use tower_lsp_server::jsonrpc::{Request, Response};
 
 /// The largest frame passed on: 64 MiB, four times the largest machine a
@@ -20,7 +30,10 @@ use tower_lsp_server::jsonrpc::{Request, Response};
 pub const MAX_FRAME: u64 = 64 << 20;
 
 /// The longest header line read: anything longer is not a header.
-const MAX_HEADER_LINE: u64 = 8 << 10;
+const MAX_HEADER_LINE: usize = 8 << 10;
+
+/// How much is read from the client at a time.
+const CHUNK: usize = 64 << 10;
 
 /// What one frame turned out to be.
 #[derive(Debug, PartialEq, Eq)]
@@ -38,14 +51,15 @@ enum Frame {
 /// `output` closes or `exit` has been passed on, logging each skipped frame
 /// with `log`.
 pub async fn forward(
-    mut input: impl AsyncBufRead + Unpin,
+    input: impl AsyncRead + Unpin,
     mut output: impl AsyncWrite + Unpin,
     mut log: impl FnMut(&str),
 ) {
+    let mut input = Input::new(input);
     let mut number = 0u64;
     loop {
         number += 1;
-        match next_frame(&mut input).await {
+        match input.next_frame().await {
             Frame::Message(body, exit) => {
                 let header = format!("Content-Length: {}\r\n\r\n", body.len());
                 let written = async {
@@ -65,7 +79,7 @@ pub async fn forward(
 
 /// `forward` with the log on stderr.
 pub async fn forward_logging_to_stderr(
-    input: impl AsyncBufRead + Unpin,
+    input: impl AsyncRead + Unpin,
     output: impl AsyncWrite + Unpin,
 ) {
     forward(input, output, |line| {
@@ -74,140 +88,381 @@ pub async fn forward_logging_to_stderr(
     .await;
 }
 
-/// Reads one frame: headers up to the blank line, then the body.
-async fn next_frame(input: &mut (impl AsyncBufRead + Unpin)) -> Frame {
-    let mut length: Option<u64> = None;
-    let mut problem: Option<String> = None;
-    let mut lines = 0;
-    loop {
-        let mut line = Vec::new();
-        let read = match (&mut *input)
-            .take(MAX_HEADER_LINE + 1)
-            .read_until(b'\n', &mut line)
-            .await
-        {
-            Ok(read) => read,
-            Err(_) => return Frame::End,
-        };
-        if read == 0 {
-            return match (lines, problem) {
-                (0, _) => Frame::End,
-                // Whatever came before the end is reported, then the end.
-                (_, Some(problem)) => Frame::Skipped(format!("{problem}, then the input ended")),
-                (_, None) => Frame::Skipped("the input ended inside the headers".to_owned()),
+/// The client's bytes, buffered so that a body can be looked at before it
+/// is taken, and looked through again when it turns out not to be one.
+struct Input<R> {
+    reader: R,
+    /// What has been read and not consumed is `buffer[start..]`.
+    buffer: Vec<u8>,
+    start: usize,
+    /// The reader ended (or failed, which ends the session the same way).
+    ended: bool,
+}
+
+/// One header line, as [`Input::line`] reads it.
+enum Line {
+    /// The line without its line break.
+    Text(Vec<u8>),
+    /// Longer than [`MAX_HEADER_LINE`]: skipped to its end, not held.
+    TooLong,
+    /// The input ended; whether anything of a line came before.
+    End(bool),
+}
+
+/// What reading a body of a declared length found.
+enum Body {
+    /// All of it is in the buffer, with no frame header inside.
+    Whole,
+    /// Another frame's header starts this many bytes in: the length lied.
+    Interrupted(usize),
+    /// The input ended this many bytes in.
+    Ended(usize),
+}
+
+impl<R: AsyncRead + Unpin> Input<R> {
+    fn new(reader: R) -> Self {
+        Input {
+            reader,
+            buffer: Vec::new(),
+            start: 0,
+            ended: false,
+        }
+    }
+
+    fn available(&self) -> &[u8] {
+        &self.buffer[self.start..]
+    }
+
+    fn consume(&mut self, n: usize) {
+        self.start = (self.start + n).min(self.buffer.len());
+    }
+
+    /// Reads more of the input; `false` once it has ended.
+    async fn fill(&mut self) -> bool {
+        if self.ended {
+            return false;
+        }
+        if self.start > 0 && self.start >= self.buffer.len() / 2 {
+            self.buffer.drain(..self.start);
+            self.start = 0;
+        }
+        self.buffer.reserve(CHUNK);
+        match self.reader.read_buf(&mut self.buffer).await {
+            Ok(0) | Err(_) => {
+                self.ended = true;
+                false
+            }
+            Ok(_) => true,
+        }
+    }
+
+    /// Reads one frame: headers up to the blank line, then the body. After
+    /// a bad frame the input is left where the next one starts.
+    async fn next_frame(&mut self) -> Frame {
+        let mut length: Option<Result<u64, String>> = None;
+        let mut problem: Option<String> = None;
+        let mut lines = 0;
+        loop {
+            let line = match self.line().await {
+                Line::Text(line) => line,
+                Line::TooLong => {
+                    lines += 1;
+                    problem.get_or_insert_with(|| {
+                        format!("a header line longer than {MAX_HEADER_LINE} bytes")
+                    });
+                    continue;
+                }
+                Line::End(partial) => {
+                    return match (lines, partial, problem) {
+                        (0, false, _) => Frame::End,
+                        // Whatever came before the end is reported, then the end.
+                        (_, _, Some(problem)) => {
+                            Frame::Skipped(format!("{problem}, then the input ended"))
+                        }
+                        _ => Frame::Skipped("the input ended inside the headers".to_owned()),
+                    };
+                }
             };
-        }
-        lines += 1;
-        if read as u64 > MAX_HEADER_LINE {
-            // Not a header: skip to the end of this line, then look on.
-            if skip_line(input).await.is_err() {
-                return Frame::End;
+            lines += 1;
+            let text = String::from_utf8_lossy(&line);
+            let text = text.trim_end_matches('\r');
+            if text.is_empty() {
+                if lines == 1 {
+                    // Blank lines between frames are no frame at all.
+                    lines = 0;
+                    continue;
+                }
+                break;
             }
-            problem.get_or_insert_with(|| {
-                format!("a header line longer than {MAX_HEADER_LINE} bytes")
-            });
-            continue;
-        }
-        let text = String::from_utf8_lossy(&line);
-        let text = text.trim_end_matches(['\r', '\n']);
-        if text.is_empty() {
-            if lines == 1 {
-                // Blank lines between frames are no frame at all.
-                lines = 0;
-                continue;
-            }
-            break;
-        }
-        match text.split_once(':') {
-            Some((name, value)) if name.eq_ignore_ascii_case("content-length") => {
-                match value.trim().parse::<u64>() {
-                    Ok(n) => length = Some(n),
-                    Err(_) => {
+            match text.split_once(':') {
+                Some((name, value)) if name.eq_ignore_ascii_case("content-length") => {
+                    length = Some(parse_length(value.trim()));
+                }
+                Some((name, value)) if name.eq_ignore_ascii_case("content-type") => {
+                    let charset = value
+                        .split(';')
+                        .skip(1)
+                        .map(str::trim)
+                        .find_map(|p| p.strip_prefix("charset="));
+                    if !matches!(charset, None | Some("utf-8" | "utf8")) {
                         problem.get_or_insert_with(|| {
-                            format!("`Content-Length` is not a number: `{}`", value.trim())
+                            format!(
+                                "unsupported `Content-Type` `{}`: expected UTF-8",
+                                value.trim()
+                            )
                         });
                     }
                 }
-            }
-            Some((name, value)) if name.eq_ignore_ascii_case("content-type") => {
-                let charset = value
-                    .split(';')
-                    .skip(1)
-                    .map(str::trim)
-                    .find_map(|p| p.strip_prefix("charset="));
-                if !matches!(charset, None | Some("utf-8" | "utf8")) {
+                Some(_) => {}
+                None => {
                     problem.get_or_insert_with(|| {
-                        format!(
-                            "unsupported `Content-Type` `{}`: expected UTF-8",
-                            value.trim()
-                        )
+                        format!("`{}` is not a header (`Name: value`)", shorten(text))
                     });
                 }
             }
-            Some(_) => {}
+        }
+        let length = match length {
+            Some(Ok(length)) => length,
+            Some(Err(why)) => {
+                // What follows is a body of unknown length: the next frame
+                // is found by its header.
+                self.resync().await;
+                return Frame::Skipped(problem.unwrap_or(why));
+            }
             None => {
-                problem.get_or_insert_with(|| {
-                    format!("`{}` is not a header (`Name: value`)", shorten(text))
-                });
+                self.resync().await;
+                return Frame::Skipped(
+                    problem.unwrap_or_else(|| "no `Content-Length` header".to_owned()),
+                );
+            }
+        };
+        if length > MAX_FRAME {
+            return self.skip_oversized(length).await;
+        }
+        // At most MAX_FRAME, so it fits.
+        let length = length as usize;
+        match self.body(length).await {
+            Body::Whole => {}
+            Body::Interrupted(at) => {
+                self.consume(at);
+                return Frame::Skipped(format!(
+                    "a `Content-Length` of {length} runs into the next frame, {at} bytes in"
+                ));
+            }
+            Body::Ended(read) => {
+                self.consume(read);
+                return Frame::Skipped(format!(
+                    "the input ended {read} bytes into a body of {length}"
+                ));
+            }
+        }
+        let checked = match problem {
+            Some(problem) => Err(problem),
+            None => check_body(&self.available()[..length]),
+        };
+        match checked {
+            Ok(exit) => {
+                let body = self.available()[..length].to_vec();
+                self.consume(length);
+                Frame::Message(body, exit)
+            }
+            Err(reason) => {
+                // A length that cut the body short leaves the rest of it
+                // in the input: the next frame is looked for from here.
+                self.resync().await;
+                Frame::Skipped(reason)
             }
         }
     }
-    let Some(length) = length else {
-        return Frame::Skipped(problem.unwrap_or_else(|| "no `Content-Length` header".to_owned()));
-    };
-    if length > MAX_FRAME {
-        // Refused, and skipped without holding it, so the next frame is
-        // found where it starts.
-        let skipped =
-            tokio::io::copy(&mut (&mut *input).take(length), &mut tokio::io::sink()).await;
-        return match skipped {
-            Ok(n) if n == length => Frame::Skipped(format!(
-                "a body of {length} bytes, over the {} MiB limit",
-                MAX_FRAME >> 20
-            )),
-            // The next read finds the end.
-            _ => Frame::Skipped(format!(
-                "a body of {length} bytes, over the {} MiB limit (the input ended inside it)",
-                MAX_FRAME >> 20
-            )),
-        };
-    }
-    let mut body = Vec::new();
-    match (&mut *input).take(length).read_to_end(&mut body).await {
-        Ok(n) if n as u64 == length => {}
-        _ => {
-            return Frame::Skipped(format!(
-                "the input ended {} bytes into a body of {length}",
-                body.len()
-            ));
+
+    /// The next header line, up to [`MAX_HEADER_LINE`] bytes.
+    async fn line(&mut self) -> Line {
+        let mut looked = 0;
+        loop {
+            let available = self.available();
+            let window = &available[..available.len().min(MAX_HEADER_LINE + 1)];
+            if let Some(at) = window[looked..].iter().position(|&b| b == b'\n') {
+                let line = window[..looked + at].to_vec();
+                self.consume(looked + at + 1);
+                return Line::Text(line);
+            }
+            looked = window.len();
+            if looked > MAX_HEADER_LINE {
+                // Not a header: skipped to the end of this line, not held.
+                loop {
+                    let available = self.available();
+                    if let Some(at) = available.iter().position(|&b| b == b'\n') {
+                        self.consume(at + 1);
+                        return Line::TooLong;
+                    }
+                    let n = available.len();
+                    self.consume(n);
+                    if !self.fill().await {
+                        return Line::TooLong;
+                    }
+                }
+            }
+            if !self.fill().await {
+                let partial = !self.available().is_empty();
+                let n = self.available().len();
+                self.consume(n);
+                return Line::End(partial);
+            }
         }
     }
-    if let Some(problem) = problem {
-        return Frame::Skipped(problem);
+
+    /// Waits until `length` bytes are buffered, or a frame header shows
+    /// inside them, or the input ends.
+    async fn body(&mut self, length: usize) -> Body {
+        let mut scanned = 0;
+        loop {
+            let available = self.available();
+            let window = &available[..available.len().min(length)];
+            match scan(&window[scanned..]) {
+                Scan::Found(at) => return Body::Interrupted(scanned + at),
+                // Decided once more is read, or at the end of the body.
+                Scan::Partial(at) => scanned += at,
+                Scan::None => scanned = window.len(),
+            }
+            if window.len() == length {
+                return Body::Whole;
+            }
+            if !self.fill().await {
+                return Body::Ended(self.available().len());
+            }
+        }
     }
-    match check_body(&body) {
-        Ok(exit) => Frame::Message(body, exit),
-        Err(reason) => Frame::Skipped(reason),
+
+    /// Skips a body of `length` bytes, over [`MAX_FRAME`], without holding
+    /// it: to its end, or to a frame header inside it.
+    async fn skip_oversized(&mut self, length: u64) -> Frame {
+        let limit = MAX_FRAME >> 20;
+        let mut skipped = 0u64;
+        loop {
+            let available = self.available();
+            let left = usize::try_from(length - skipped).unwrap_or(usize::MAX);
+            let window = &available[..available.len().min(left)];
+            let body_ends_here = window.len() == left;
+            let keep = match scan(window) {
+                Scan::Found(at) => {
+                    self.consume(at);
+                    return Frame::Skipped(format!(
+                        "a body of {length} bytes, over the {limit} MiB limit, and the next frame {} bytes in",
+                        skipped + at as u64
+                    ));
+                }
+                Scan::Partial(at) => at,
+                Scan::None => window.len(),
+            };
+            self.consume(keep);
+            skipped += keep as u64;
+            if skipped == length || body_ends_here {
+                // The end of the body. A header it cuts off is left to be
+                // read as the next frame's.
+                return Frame::Skipped(format!(
+                    "a body of {length} bytes, over the {limit} MiB limit"
+                ));
+            }
+            if !self.fill().await {
+                let n = self.available().len();
+                self.consume(n);
+                return Frame::Skipped(format!(
+                    "a body of {length} bytes, over the {limit} MiB limit (the input ended inside it)"
+                ));
+            }
+        }
+    }
+
+    /// Skips to the next frame header (or the end of the input).
+    async fn resync(&mut self) {
+        loop {
+            match scan(self.available()) {
+                Scan::Found(at) => {
+                    self.consume(at);
+                    return;
+                }
+                Scan::Partial(at) => self.consume(at),
+                Scan::None => {
+                    let n = self.available().len();
+                    self.consume(n);
+                }
+            }
+            if !self.fill().await {
+                return;
+            }
+        }
     }
 }
 
-async fn skip_line(input: &mut (impl AsyncBufRead + Unpin)) -> std::io::Result<()> {
-    loop {
-        let buffer = input.fill_buf().await?;
-        if buffer.is_empty() {
-            return Ok(());
+/// A `Content-Length` value as a length, or why it is none.
+fn parse_length(value: &str) -> Result<u64, String> {
+    match value.parse::<u64>() {
+        Ok(n) => Ok(n),
+        Err(_) if !value.is_empty() && value.bytes().all(|b| b.is_ascii_digit()) => Err(format!(
+            "`Content-Length` is too large to be a length: `{}`",
+            shorten(value)
+        )),
+        Err(_) => Err(format!(
+            "`Content-Length` is not a number: `{}`",
+            shorten(value)
+        )),
+    }
+}
+
+/// Where a frame header shows in some bytes.
+#[derive(Debug, PartialEq, Eq)]
+enum Scan {
+    /// A whole `Content-Length: N` line starts here.
+    Found(usize),
+    /// One may start here: the bytes end before it is decided.
+    Partial(usize),
+    None,
+}
+
+/// The first `Content-Length: N` line in `bytes` (the name in any case,
+/// then digits and a line break), or the start of what may become one.
+fn scan(bytes: &[u8]) -> Scan {
+    const NAME: &[u8] = b"content-length:";
+    // No length has this many digits: a longer run is no header.
+    const MAX_DIGITS: usize = 24;
+    let mut from = 0;
+    while let Some(at) = bytes[from..]
+        .iter()
+        .position(|&b| b.eq_ignore_ascii_case(&b'c'))
+    {
+        let start = from + at;
+        from = start + 1;
+        let rest = &bytes[start..];
+        let name = rest.len().min(NAME.len());
+        if !rest[..name].eq_ignore_ascii_case(&NAME[..name]) {
+            continue;
         }
-        match buffer.iter().position(|&b| b == b'\n') {
-            Some(at) => {
-                input.consume(at + 1);
-                return Ok(());
+        if name < NAME.len() {
+            return Scan::Partial(start);
+        }
+        let blanks = |mut i: usize| {
+            while rest.get(i).is_some_and(|&b| b == b' ' || b == b'\t') {
+                i += 1;
             }
-            None => {
-                let n = buffer.len();
-                input.consume(n);
+            i
+        };
+        let digits = blanks(NAME.len());
+        let mut i = digits;
+        while rest.get(i).is_some_and(u8::is_ascii_digit) && i - digits <= MAX_DIGITS {
+            i += 1;
+        }
+        let count = i - digits;
+        let i = blanks(i);
+        match (rest.get(i), rest.get(i + 1)) {
+            _ if count > MAX_DIGITS => {}
+            (None, _) | (Some(b'\r'), None) => return Scan::Partial(start),
+            (Some(b'\n'), _) | (Some(b'\r'), Some(b'\n')) if count > 0 => {
+                return Scan::Found(start);
             }
+            _ => {}
         }
     }
+    Scan::None
 }
 
 /// A body passes when the transport decodes it: a JSON-RPC 2.0 response,
@@ -251,6 +506,10 @@ mod tests {
 
     /// What `forward` passes on and logs for `input`.
     fn run(input: &[u8]) -> (Vec<u8>, Vec<String>) {
+        run_from(input)
+    }
+
+    fn run_from(input: impl AsyncRead + Unpin) -> (Vec<u8>, Vec<String>) {
         let runtime = tokio::runtime::Builder::new_current_thread()
             .build()
             .expect("a runtime");
@@ -260,6 +519,24 @@ mod tests {
             logged.push(line.to_owned())
         }));
         (out, logged)
+    }
+
+    /// A reader that hands over one byte at a time, so that every header
+    /// and body is split across reads somewhere.
+    struct Trickle<'a>(&'a [u8]);
+
+    impl AsyncRead for Trickle<'_> {
+        fn poll_read(
+            mut self: std::pin::Pin<&mut Self>,
+            _: &mut std::task::Context<'_>,
+            buf: &mut tokio::io::ReadBuf<'_>,
+        ) -> std::task::Poll<std::io::Result<()>> {
+            if let Some((first, rest)) = self.0.split_first() {
+                buf.put_slice(&[*first]);
+                self.0 = rest;
+            }
+            std::task::Poll::Ready(Ok(()))
+        }
     }
 
     fn frame(body: &str) -> Vec<u8> {
@@ -337,6 +614,78 @@ mod tests {
         }
     }
 
+    /// Found by a hostile run: after each of these the rest of the body
+    /// was read as headers, and every later frame was skipped.
+    #[test]
+    fn after_a_bad_length_the_next_frame_is_found_by_its_header() {
+        let body = r#"{"jsonrpc":"2.0","id":2,"method":"textDocument/hover","params":{"text":"état über"}}"#;
+        let characters = body.chars().count();
+        let bytes = body.len();
+        let cases: Vec<(String, String)> = vec![
+            (
+                format!("X-Other: 1\r\n\r\n{body}"),
+                "no `Content-Length` header".to_owned(),
+            ),
+            (
+                format!("Content-Length: abc\r\n\r\n{body}"),
+                "`Content-Length` is not a number: `abc`".to_owned(),
+            ),
+            (
+                format!("Content-Length: 18446744073709551616\r\n\r\n{body}"),
+                "too large to be a length: `18446744073709551616`".to_owned(),
+            ),
+            // Over the limit, and a lie: skipped to the next header only.
+            (
+                format!("Content-Length: 100000000\r\n\r\n{body}"),
+                format!("over the 64 MiB limit, and the next frame {bytes} bytes in"),
+            ),
+            // A client that counts characters, not bytes: too short.
+            (
+                format!("Content-Length: {characters}\r\n\r\n{body}"),
+                "the body is not JSON".to_owned(),
+            ),
+            // Too long, into the next frame.
+            (
+                format!("Content-Length: {}\r\n\r\n{body}", body.len() + 30),
+                format!("runs into the next frame, {bytes} bytes in"),
+            ),
+            // Too long, past everything that follows.
+            (
+                format!("Content-Length: 100000\r\n\r\n{body}"),
+                format!("runs into the next frame, {bytes} bytes in"),
+            ),
+        ];
+        for (bad, reason) in cases {
+            let mut input = bad.clone().into_bytes();
+            input.extend(frame(PING));
+            input.extend(frame(PING));
+            for (out, logged) in [run(&input), run_from(Trickle(&input))] {
+                let mut expected = frame(PING);
+                expected.extend(frame(PING));
+                assert_eq!(
+                    String::from_utf8_lossy(&out),
+                    String::from_utf8_lossy(&expected),
+                    "after {bad:?}: {logged:?}"
+                );
+                assert_eq!(logged.len(), 1, "{logged:?}");
+                assert!(logged[0].contains(&reason), "{logged:?} for {reason}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_header_is_found_in_any_case_and_nowhere_inside_json() {
+        assert_eq!(scan(b"xxCONTENT-length:12\r\n"), Scan::Found(2));
+        assert_eq!(scan(b"}Content-Length: 7\n"), Scan::Found(1));
+        assert_eq!(scan(b"}Content-Len"), Scan::Partial(1));
+        assert_eq!(scan(b"}Content-Length: 12"), Scan::Partial(1));
+        assert_eq!(scan(b"}Content-Length: 12\r"), Scan::Partial(1));
+        // Inside a JSON string a line break is escaped.
+        assert_eq!(scan(br#"{"a":"Content-Length: 12\r\n"}"#), Scan::None);
+        assert_eq!(scan(br#"{"a":"Content-Length: 12"}"#), Scan::None);
+        assert_eq!(scan(b"Content-Length: \r\n"), Scan::None);
+    }
+
     #[test]
     fn an_oversized_frame_is_refused_without_being_held() {
         let mut input = format!("Content-Length: {}\r\n\r\n", MAX_FRAME + 1).into_bytes();
@@ -356,7 +705,7 @@ mod tests {
 
     #[test]
     fn a_header_line_without_end_is_not_read_whole() {
-        let mut input = vec![b'x'; (MAX_HEADER_LINE * 4) as usize];
+        let mut input = vec![b'x'; MAX_HEADER_LINE * 4];
         input.extend(b"\r\n\r\n");
         input.extend(frame(PING));
         let (out, logged) = run(&input);

@@ -25,7 +25,7 @@ pub mod world;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use tokio::io::{AsyncRead, AsyncWrite, BufReader};
+use tokio::io::{AsyncRead, AsyncWrite};
 use tower_lsp_server::{LspService, Server as Transport};
 
 pub use server::Server;
@@ -42,7 +42,7 @@ pub async fn serve(input: impl AsyncRead + Unpin, output: impl AsyncWrite) -> bo
     let flag = shutdown.clone();
     let (service, socket) = LspService::new(move |client| Server::new(client, flag));
     let (checked_in, checked_out) = tokio::io::duplex(1 << 16);
-    let guard = framing::forward_logging_to_stderr(BufReader::new(input), checked_in);
+    let guard = framing::forward_logging_to_stderr(input, checked_in);
     let serving = Transport::new(checked_out, output, socket).serve(service);
     tokio::pin!(guard, serving);
     tokio::select! {

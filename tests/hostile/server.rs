@@ -81,6 +81,43 @@ async fn malformed_frames_are_logged_and_skipped() {
     assert_eq!(skipped, bad.len(), "{stderr}");
 }
 
+/// A frame whose `Content-Length` is missing, not a number, past 2^64, a
+/// lie over the limit, or counts characters instead of bytes (too short) or
+/// more than was sent (too long): the frame is skipped, and the next
+/// request, sent while the client waits, is answered. Before, the rest of
+/// the body was read as headers, and every later frame was skipped.
+#[tokio::test]
+async fn after_a_bad_length_the_next_request_is_answered() {
+    let (child, mut client, machine, _dir) = start("server_resync").await;
+    let body = r#"{"jsonrpc":"2.0","method":"$/note","params":{"text":"état über ünïcödé"}}"#;
+    let bad: Vec<String> = vec![
+        format!("X-Other: 1\r\n\r\n{body}"),
+        format!("Content-Length: abc\r\n\r\n{body}"),
+        format!("Content-Length: 18446744073709551616\r\n\r\n{body}"),
+        format!("Content-Length: 100000000\r\n\r\n{body}"),
+        format!("Content-Length: {}\r\n\r\n{body}", body.chars().count()),
+        format!("Content-Length: {}\r\n\r\n{body}", body.len() + 40),
+        format!("Content-Length: 1000000\r\n\r\n{body}"),
+    ];
+    for frame in &bad {
+        client.send_raw(frame.as_bytes()).await;
+        let answered = tokio::time::timeout(
+            Duration::from_secs(10),
+            still_answers(&mut client, &machine),
+        )
+        .await;
+        assert!(answered.is_ok(), "no answer after {frame:?}");
+    }
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+    let skipped = stderr
+        .lines()
+        .filter(|l| l.contains("skipped message"))
+        .count();
+    assert_eq!(skipped, bad.len(), "{stderr}");
+}
+
 #[tokio::test]
 async fn an_oversized_frame_is_refused_not_buffered() {
     let (child, mut client, machine, _dir) = start("server_oversized").await;
@@ -94,8 +131,8 @@ async fn an_oversized_frame_is_refused_not_buffered() {
         client.send_raw(&chunk).await;
     }
     still_answers(&mut client, &machine).await;
-    // 10^12 declared: refused; what follows is taken as its body, so the
-    // session can only end, and it does when the input does.
+    // 10^12 declared: refused; what follows is skipped up to the next
+    // frame's header, and here the input ends first.
     client
         .send_raw(b"Content-Length: 1000000000000\r\n\r\n{}")
         .await;
