@@ -30,6 +30,9 @@ use tower_lsp_server::{LspService, Server as Transport};
 
 pub use server::Server;
 
+/// How many messages the transport handles at once (its default is 4).
+const MESSAGES_AT_ONCE: usize = 64;
+
 /// How long the tasks still running when the client leaves may take.
 const EXIT_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 
@@ -43,7 +46,12 @@ pub async fn serve(input: impl AsyncRead + Unpin, output: impl AsyncWrite) -> bo
     let (service, socket) = LspService::new(move |client| Server::new(client, flag));
     let (checked_in, checked_out) = tokio::io::duplex(1 << 16);
     let guard = framing::forward_logging_to_stderr(input, checked_in);
-    let serving = Transport::new(checked_out, output, socket).serve(service);
+    // Requests that wait (a picture, a repair) must not take every slot of
+    // the transport: past its limit it reads no further message, and so
+    // answers none. Work is bounded where it runs (`server/work.rs`).
+    let serving = Transport::new(checked_out, output, socket)
+        .concurrency_level(MESSAGES_AT_ONCE)
+        .serve(service);
     tokio::pin!(guard, serving);
     tokio::select! {
         () = &mut serving => {}
@@ -60,11 +68,12 @@ pub async fn serve(input: impl AsyncRead + Unpin, output: impl AsyncWrite) -> bo
 /// `srtr lsp`: serves on stdin and stdout; whether the client asked to shut
 /// down before it exited.
 pub fn run_stdio() -> std::io::Result<bool> {
-    // Analyses, hovers and repairs run on these threads: each gets the stack
-    // a machine nested as deep as core analyses needs.
+    // These threads route messages; the deep work runs on threads with
+    // core's big stack, started for it (`server/work.rs`), so that the
+    // process does not reserve 256 MiB for each of a dozen idle threads.
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
-        .thread_stack_size(srtr_core::syntax::STACK_SIZE)
+        .thread_stack_size(server::work::RUNTIME_STACK)
         .max_blocking_threads(8)
         .build()?;
     let shut_down = runtime.block_on(serve(tokio::io::stdin(), tokio::io::stdout()));

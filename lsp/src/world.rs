@@ -191,9 +191,10 @@ pub struct World {
     pub next_result_id: u64,
     /// The editor's repair settings; a project's `[repair]` wins over them.
     pub editor_repair: RepairSettings,
-    /// How many reloads of each project have been started: only the
-    /// newest one's result is kept, whatever order they finish in.
-    pub project_generations: HashMap<PathBuf, u64>,
+    /// The projects being reloaded, each with the reload asked for since
+    /// it started, if any (whether that one must open the traces afresh):
+    /// one runs at a time, and those asked for meanwhile become one.
+    pub reloads: HashMap<PathBuf, Option<bool>>,
     /// For each project, a count of the diagnostics computations started:
     /// one that finishes after a later one started publishes nothing, so an
     /// older text's diagnostics never replace a newer one's.

@@ -274,3 +274,157 @@ async fn a_huge_document_is_not_analysed_on_every_edit() {
     let (code, stderr) = finish(child).await;
     assert_eq!(code, Some(0), "{stderr}");
 }
+
+/// The time a request may take while the server is busy elsewhere: far
+/// within [`crate::TIME_BOUND`], and far more than an answer from a
+/// snapshot takes.
+const PROMPT: Duration = Duration::from_secs(5);
+
+/// `method` with `params`, answered within [`PROMPT`].
+async fn promptly(client: &mut Client, method: &str, params: Value) -> Value {
+    let started = std::time::Instant::now();
+    let response = tokio::time::timeout(PROMPT, client.request_raw(method, params))
+        .await
+        .unwrap_or_else(|_| panic!("no answer to {method} within {PROMPT:?}"));
+    assert!(
+        started.elapsed() < PROMPT,
+        "{method} took {:?}",
+        started.elapsed()
+    );
+    response
+}
+
+fn hover_at(uri: &str, line: u32, character: u32) -> Value {
+    json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } })
+}
+
+/// A project whose new trace never opens (a FIFO named `.db3`: SQLite
+/// blocks opening it), edited twice: reloads run off the request path, so
+/// a hover answers from the last good snapshot and `shutdown` is answered.
+/// Before, the edits' reloads held the transport's four request slots and
+/// nothing more was answered.
+#[tokio::test]
+async fn a_project_that_never_reloads_does_not_hold_requests() {
+    let (child, mut client, machine, dir) = start("server_stuck_reload").await;
+    crate::mkfifo(&dir.join("traces/stuck.db3"));
+    let toml = dir.join("srtr.toml");
+    let text = std::fs::read_to_string(&toml).expect("reads");
+    let project = client.open_text(&toml, "toml", &text).await;
+    let edited = format!(
+        "{text}\n[traces.stuck]\npath = \"traces/stuck.db3\"\ntick = \"/state\"\nstate = \"/state.data\"\n"
+    );
+    for version in 2..=7 {
+        client
+            .notify(
+                "textDocument/didChange",
+                json!({
+                    "textDocument": { "uri": project, "version": version },
+                    "contentChanges": [{ "text": format!("{edited}# edit {version}\n") }]
+                }),
+            )
+            .await;
+    }
+    let hover = promptly(
+        &mut client,
+        "textDocument/hover",
+        hover_at(&machine, 17, 12),
+    )
+    .await;
+    assert!(hover.get("result").is_some(), "{hover}");
+    still_answers(&mut client, &machine).await;
+    let response = promptly(&mut client, "shutdown", Value::Null).await;
+    assert!(response.get("result").is_some(), "{response}");
+    client.notify("exit", Value::Null).await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// A machine of `states` states, each with `edges` transitions: its state
+/// graph's layout grows steeply with both (20 and 3 take seconds).
+fn dense_machine(states: usize, edges: usize) -> String {
+    let names: Vec<String> = (0..states).map(|i| format!("S{i}")).collect();
+    let mut text = format!(
+        "machine Dense {{\n  states {};\n  input x: num;\n  transition {{\n",
+        names.join(", ")
+    );
+    for i in 0..states {
+        let keyword = if i == 0 { "if" } else { "} else if" };
+        text += &format!("    {keyword} (state == S{i}) {{\n");
+        for j in 0..edges {
+            let to = (i * 7 + j * 13 + 1) % states;
+            text += &format!("      if (x > {j}) {{ return S{to}; }}\n");
+        }
+    }
+    text += "    }\n    return state;\n  }\n}\n";
+    text
+}
+
+/// State graphs that take seconds each, more of them asked for than the
+/// transport handles at once: a hover sent after them is answered while
+/// they are laid out. Before, one took 29 s to answer behind a graph.
+#[tokio::test]
+async fn pictures_that_take_long_do_not_hold_requests() {
+    let (child, mut client, machine, dir) = start("server_slow_graph").await;
+    let dense = client
+        .open_text(&dir.join("dense.rsm"), "rsm", &dense_machine(20, 3))
+        .await;
+    client.diagnostics_of(&dense, 1).await;
+    for id in 0..6 {
+        client
+            .send(&json!({
+                "jsonrpc": "2.0",
+                "id": format!("graph-{id}"),
+                "method": "workspace/executeCommand",
+                "params": { "command": "srtr.stateGraph", "arguments": [{ "uri": dense }] },
+            }))
+            .await;
+    }
+    let started = std::time::Instant::now();
+    let hover = promptly(
+        &mut client,
+        "textDocument/hover",
+        hover_at(&machine, 17, 12),
+    )
+    .await;
+
+    assert!(
+        hover["result"]["contents"]["value"]
+            .as_str()
+            .is_some_and(|v| v.contains("maxDist")),
+        "{hover}"
+    );
+    let hovered = started.elapsed();
+    // The graphs are still being laid out: none has answered yet (the
+    // client keeps no response to a request it is not waiting on, so
+    // this looks at the time instead).
+    assert!(
+        hovered < Duration::from_secs(2),
+        "the hover took {hovered:?}"
+    );
+    let response = promptly(&mut client, "shutdown", Value::Null).await;
+    assert!(response.get("result").is_some(), "{response}");
+    client.notify("exit", Value::Null).await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// The server's address space after `initialize` and a `didOpen`: a dozen
+/// idle threads each reserved core's 256 MiB stack (3.6 GB in all); the
+/// deep stacks now exist only while work runs.
+#[tokio::test]
+async fn the_server_reserves_little_address_space() {
+    let (child, mut client, machine, _dir) = start("server_address_space").await;
+    still_answers(&mut client, &machine).await;
+    let pid = child.id().expect("running");
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("procfs");
+    let kib: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmSize:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("a VmSize line");
+    let bound = 1_500_000;
+    assert!(kib < bound, "VmSize {kib} kB, over {bound} kB\n{status}");
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}

@@ -138,7 +138,7 @@ impl Server {
                 };
                 let trace = args.trace.clone();
                 let answer = self
-                    .blocking("stateGraph", move || {
+                    .long("stateGraph", move || {
                         handlers::command::state_graph::run(&snapshot, trace.as_deref())
                     })
                     .await?;
@@ -153,7 +153,7 @@ impl Server {
                 let cancel = Arc::new(AtomicBool::new(false));
                 let _guard = CancelOnDrop(cancel.clone());
                 let answer = self
-                    .blocking("timeline", move || {
+                    .long("timeline", move || {
                         handlers::command::timeline::run(
                             &snapshot,
                             trace.as_deref(),
@@ -232,7 +232,7 @@ impl Server {
         let cancel = Arc::new(AtomicBool::new(false));
         let _guard = CancelOnDrop(cancel.clone());
         let result = self
-            .blocking("repair", move || {
+            .long("repair", move || {
                 handlers::command::repair::edit(&snapshot, Some(&cancel))
             })
             .await;

@@ -10,7 +10,6 @@
 //! error response and a log line, and the server lives on. Loading
 //! projects is in `project.rs`, commands and the repair in `command.rs`.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, PoisonError, RwLock};
@@ -28,6 +27,7 @@ use crate::world::{FileSnapshot, MachineSnapshot, Snapshot, World};
 mod command;
 mod poll;
 mod project;
+pub(crate) mod work;
 
 /// Cheap to clone: a handle on the one server, for the tasks it spawns.
 #[derive(Clone)]
@@ -37,6 +37,8 @@ pub struct Server {
     progress_tokens: Arc<AtomicU64>,
     /// Set by `shutdown`, read when the session ends.
     shut_down: Arc<AtomicBool>,
+    /// Where handlers, pictures and repairs run (`work.rs`).
+    workers: Arc<work::Workers>,
 }
 
 impl std::fmt::Debug for Server {
@@ -53,6 +55,7 @@ impl Server {
             world: Arc::new(RwLock::new(World::default())),
             progress_tokens: Arc::new(AtomicU64::new(0)),
             shut_down,
+            workers: Arc::default(),
         }
     }
 
@@ -64,32 +67,56 @@ impl Server {
         f(&mut self.world.write().unwrap_or_else(PoisonError::into_inner))
     }
 
-    /// Runs `f` here, turning a panic into an error response.
-    async fn guarded<T>(&self, name: &str, f: impl FnOnce() -> T) -> Result<T> {
-        match catch_unwind(AssertUnwindSafe(f)) {
+    /// Runs `f` before this handler goes on (on a deep thread, waited
+    /// for here), turning a panic into an error response.
+    async fn guarded<T: Send>(&self, name: &str, f: impl FnOnce() -> T + Send) -> Result<T> {
+        match work::now(f) {
             Ok(value) => Ok(value),
-            Err(panic) => Err(self.panicked(name, panic_message(&*panic)).await),
+            Err(failure) => Err(self.failed(name, failure).await),
         }
     }
 
-    /// Runs `f` on the blocking pool, turning a panic into an error.
+    /// Runs `f` in the request lane (`work.rs`), turning a panic into an
+    /// error.
     async fn blocking<T: Send + 'static>(
         &self,
         name: &str,
         f: impl FnOnce() -> T + Send + 'static,
     ) -> Result<T> {
-        match tokio::task::spawn_blocking(f).await {
+        self.in_lane(work::Lane::Request, name, f).await
+    }
+
+    /// Runs `f` in the long lane: for work whose cost the input decides,
+    /// so that it never holds a request back.
+    async fn long<T: Send + 'static>(
+        &self,
+        name: &str,
+        f: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T> {
+        self.in_lane(work::Lane::Long, name, f).await
+    }
+
+    async fn in_lane<T: Send + 'static>(
+        &self,
+        lane: work::Lane,
+        name: &str,
+        f: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T> {
+        match self.workers.run(lane, f).await {
             Ok(value) => Ok(value),
-            Err(error) if error.is_panic() => {
-                let panic = error.into_panic();
-                Err(self.panicked(name, panic_message(&*panic)).await)
-            }
-            Err(error) => Err(internal(error.to_string())),
+            Err(failure) => Err(self.failed(name, failure).await),
         }
     }
 
-    async fn panicked(&self, name: &str, message: String) -> jsonrpc::Error {
-        let text = format!("srtr: the {name} handler failed (this is a bug): {message}");
+    async fn failed(&self, name: &str, failure: work::Failure) -> jsonrpc::Error {
+        let text = match failure {
+            work::Failure::Panicked(message) => {
+                format!("srtr: the {name} handler failed (this is a bug): {message}")
+            }
+            work::Failure::NoThread(error) => {
+                format!("srtr: the {name} handler could not start a thread: {error}")
+            }
+        };
         self.client.log_message(MessageType::ERROR, &text).await;
         internal(text)
     }
@@ -195,14 +222,6 @@ fn internal(message: String) -> jsonrpc::Error {
     }
 }
 
-fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
-    panic
-        .downcast_ref::<&str>()
-        .map(|s| (*s).to_owned())
-        .or_else(|| panic.downcast_ref::<String>().cloned())
-        .unwrap_or_else(|| "a panic without a message".to_owned())
-}
-
 impl LanguageServer for Server {
     async fn initialize(&self, params: InitializeParams) -> Result<InitializeResult> {
         let support = capabilities::client_support(&params.capabilities);
@@ -284,7 +303,7 @@ impl LanguageServer for Server {
                     }
                 }
             }
-            (Kind::Project, Some(path)) => self.project_edited(path).await,
+            (Kind::Project, Some(path)) => self.project_edited(path),
             (Kind::Other, _) => self.other_edited(&doc).await,
             _ => {}
         }
@@ -327,7 +346,7 @@ impl LanguageServer for Server {
                     self.publish_project(&project).await;
                 }
             }
-            (Kind::Project, Some(path)) => self.project_edited(path).await,
+            (Kind::Project, Some(path)) => self.project_edited(path),
             (Kind::Other, _) => self.other_edited(&doc).await,
             _ => {}
         }
@@ -360,7 +379,7 @@ impl LanguageServer for Server {
                 self.client.publish_diagnostics(uri, Vec::new(), None).await;
             }
             // Back to the file on disk.
-            (Kind::Project, Some(path)) => self.project_edited(path).await,
+            (Kind::Project, Some(path)) => self.project_edited(path),
             (Kind::Other, _) => self.other_edited(&doc).await,
             _ => {}
         }
@@ -401,8 +420,7 @@ impl LanguageServer for Server {
             }
         });
         for (path, traces_changed) in affected {
-            self.reload_project(path.clone(), traces_changed).await;
-            self.project_changed(&path).await;
+            self.reload_project(path, traces_changed);
         }
     }
 
@@ -759,7 +777,7 @@ mod tests {
             "srtr: the repair handler failed (this is a bug): bang 1"
         );
         // A poisoned lock does not stop later handlers.
-        let _ = catch_unwind(AssertUnwindSafe(|| {
+        let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             server.write(|_| panic!("while writing"));
         }));
         assert_eq!(server.read(|w| w.documents.len()), 0);

@@ -1,52 +1,107 @@
 //! The projects' life: finding a machine's project, (re)loading it off the
-//! lock (only the newest reload is kept), and publishing what depends on
-//! it.
+//! lock and off the request path, and publishing what depends on it.
+//!
+//! A reload opens the project's traces, which may take seconds (a
+//! recording of 20,000 topics) or never end (a FIFO that SQLite waits on).
+//! So nothing waits for one: asking for a reload returns at once, requests
+//! answer from the project as last loaded, and the reload publishes the
+//! project's diagnostics when it is done. One reload of a project runs at
+//! a time, on a thread of its own; those asked for meanwhile become one,
+//! run after it on the newest text, so a project that never loads holds
+//! one thread and no queue.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 use tower_lsp_server::ls_types::Uri;
 
-use super::Server;
+use super::{Server, work};
 use crate::document::Document;
 use crate::handlers;
 use crate::world::ProjectEntry;
 
+/// A reload that takes longer than this is logged.
+const SLOW_RELOAD: std::time::Duration = std::time::Duration::from_secs(1);
+
+/// A line on stderr, the server's log.
+fn log(line: &str) {
+    use std::io::Write as _;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
+}
+
 impl Server {
-    /// (Re)reads the project file at `path` (the editor's text if open),
-    /// keeping the open traces unless `traces_changed`.
-    pub(super) async fn reload_project(&self, path: PathBuf, traces_changed: bool) {
-        let canonical = crate::paths::canonical(&path);
-        let (text, previous, generation) = self.write(|w| {
-            let generation = w.project_generations.entry(path.clone()).or_default();
-            *generation += 1;
-            let generation = *generation;
+    /// Has the project file at `path` (re)read (the editor's text if open),
+    /// keeping the open traces unless `traces_changed`, and what depends on
+    /// it published. Returns at once; see the module's comment.
+    pub(super) fn reload_project(&self, path: PathBuf, traces_changed: bool) {
+        let start = self.write(|w| match w.reloads.get_mut(&path) {
+            Some(next) => {
+                *next = Some(next.unwrap_or(false) | traces_changed);
+                false
+            }
+            None => {
+                w.reloads.insert(path.clone(), None);
+                true
+            }
+        });
+        if !start {
+            return;
+        }
+        let server = self.clone();
+        tokio::spawn(async move {
+            let mut traces_changed = traces_changed;
+            loop {
+                server.load_project(&path, traces_changed).await;
+                server.project_changed(&path).await;
+                let next = server.write(|w| {
+                    let next = w.reloads.get_mut(&path).and_then(Option::take);
+                    if next.is_none() {
+                        w.reloads.remove(&path);
+                    }
+                    next
+                });
+                match next {
+                    Some(changed) => traces_changed = changed,
+                    None => return,
+                }
+            }
+        });
+    }
+
+    /// Reads the project file at `path` on a thread of its own and keeps
+    /// the result.
+    async fn load_project(&self, path: &Path, traces_changed: bool) {
+        let canonical = crate::paths::canonical(path);
+        let (text, previous) = self.read(|w| {
             (
                 w.document_at(&canonical)
                     .map(|d| (d.text.clone(), d.version)),
-                w.projects.get(&path).cloned(),
-                generation,
+                w.projects.get(path).cloned(),
             )
         });
-        let load_path = path.clone();
-        let entry = self
-            .blocking("project", move || {
-                let reuse = if traces_changed {
-                    None
-                } else {
-                    previous.as_ref().and_then(|p| p.session())
-                };
-                let mut entry = ProjectEntry::load(&load_path, text, reuse);
-                entry.keep_last_good(previous.as_ref());
-                entry
-            })
-            .await;
-        if let Ok(entry) = entry {
-            self.write(|w| {
-                // A later reload started since: its result is the one to keep.
-                if w.project_generations.get(&path) != Some(&generation) {
-                    return;
-                }
+        let load_path = path.to_owned();
+        let started = std::time::Instant::now();
+        let entry = work::spawn(move || {
+            let reuse = if traces_changed {
+                None
+            } else {
+                previous.as_ref().and_then(|p| p.session())
+            };
+            let mut entry = ProjectEntry::load(&load_path, text, reuse);
+            entry.keep_last_good(previous.as_ref());
+            entry
+        })
+        .await;
+        let took = started.elapsed();
+        if took > SLOW_RELOAD {
+            log(&format!(
+                "srtr lsp: loading {} took {took:.1?}",
+                path.display()
+            ));
+        }
+        match entry {
+            Ok(entry) => self.write(|w| {
+                let path = path.to_owned();
                 w.projects.insert(path.clone(), Arc::new(entry));
                 // A selection the project no longer has goes back to the default.
                 if let Some(selection) = w.selections.get(&path).cloned() {
@@ -57,26 +112,30 @@ impl Server {
                         w.selections.remove(&path);
                     }
                 }
-            });
+            }),
+            Err(failure) => log(&format!(
+                "srtr lsp: loading {} failed (this is a bug): {failure:?}",
+                path.display()
+            )),
         }
     }
 
-    /// Finds and loads the project of the machine at `path` (as the client
-    /// names it; `canonical` with links resolved), if not loaded.
+    /// Finds the project of the machine at `path` (as the client names it;
+    /// `canonical` with links resolved), if not loaded, and has it loaded.
     pub(super) async fn discover_project(&self, path: &Path, canonical: &Path) {
         if self.read(|w| w.project_of(canonical).is_some()) {
             return;
         }
         let start = path.to_owned();
-        let found = self
-            .blocking("project", move || srtr_core::project::find(&start))
+        // A few `stat`s: the runtime's blocking pool will do.
+        let found = tokio::task::spawn_blocking(move || srtr_core::project::find(&start))
             .await
             .ok()
             .flatten();
         if let Some(toml) = found
             && !self.read(|w| w.projects.contains_key(&toml))
         {
-            self.reload_project(toml, true).await;
+            self.reload_project(toml, true);
         }
     }
 
@@ -162,9 +221,8 @@ impl Server {
 
     /// The text of the project file at `path` changed (opened, edited,
     /// closed): read it again, keeping its traces open.
-    pub(super) async fn project_edited(&self, path: PathBuf) {
-        self.reload_project(path.clone(), false).await;
-        self.project_changed(&path).await;
+    pub(super) fn project_edited(&self, path: PathBuf) {
+        self.reload_project(path, false);
     }
 
     /// Everything that depends on the project at `path` changed: its own
