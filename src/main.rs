@@ -341,6 +341,12 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    // The server starts its own deep threads when it has work for them
+    // (lsp/src/server/work.rs): a big stack here would be reserved for the
+    // whole session and never used.
+    if matches!(cli.command, Command::Lsp { .. }) {
+        return run(cli).into();
+    }
     // Every command runs on a thread whose stack holds a machine nested as
     // deep as core analyses (syntax::MAX_DEPTH), so deep input gets a
     // `too-deep` error at worst, never a stack overflow.

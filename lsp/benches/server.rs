@@ -13,6 +13,11 @@
 //! - the state graph of the paper's attacker (6 states) as SVG through
 //!   `srtr.stateGraph` ≤ 50 ms median.
 //!
+//! - opening 5,000 machines (5,000 `didOpen`s, to the last one's
+//!   diagnostics) ≤ 1 s in all, in a folder with a project and without;
+//! - `workspace/symbol` with an empty query over those 5,000 machines
+//!   ≤ 50 ms median (the answer is capped).
+//!
 //! `cargo bench -p srtr-lsp --bench server`. Times include the JSON-RPC
 //! round trip (serialization, the pipe, deserialization) of this client.
 
@@ -287,6 +292,68 @@ async fn state_graph(dir: &std::path::Path) {
     client.shutdown().await;
 }
 
+/// 5,000 `didOpen`s of small machines, timed to the diagnostics of the
+/// last; then `workspace/symbol` with an empty query and with a short one.
+async fn many_files(dir: &std::path::Path) {
+    const FILES: usize = 5_000;
+    for with_project in [false, true] {
+        let folder = dir.join(if with_project { "many-project" } else { "many" });
+        std::fs::create_dir_all(&folder).expect("creates");
+        if with_project {
+            std::fs::write(folder.join("attacker.rsm"), FIG3).expect("writes");
+            std::fs::write(folder.join("srtr.toml"), "machine = \"attacker.rsm\"\n")
+                .expect("writes");
+        }
+        let mut client = start();
+        client.initialize(full_capabilities(), &folder).await;
+        let started = Instant::now();
+        let mut last = String::new();
+        for i in 0..FILES {
+            let text = FIG3.replace("machine Attacker", &format!("machine Attacker{i}"));
+            last = client
+                .open_text(&folder.join(format!("m{i}.rsm")), "rsm", &text)
+                .await;
+        }
+        client.diagnostics_of(&last, 1).await;
+        let opened = started.elapsed();
+        report(
+            &format!(
+                "open {FILES} machines, to the last one's diagnostics{}",
+                if with_project {
+                    " (in a project's folder)"
+                } else {
+                    ""
+                }
+            ),
+            vec![opened],
+            Duration::from_secs(1),
+        );
+        client.forget();
+        if with_project {
+            client.shutdown().await;
+            continue;
+        }
+        for (query, target) in [("", 50), ("kick", 50)] {
+            let mut samples = Vec::new();
+            let mut count = 0;
+            for _ in 0..10 {
+                let start = Instant::now();
+                let result = client
+                    .request("workspace/symbol", json!({ "query": query }))
+                    .await;
+                samples.push(start.elapsed());
+                count = result.as_array().map_or(0, Vec::len);
+            }
+            report(
+                &format!("workspace/symbol `{query}` over {FILES} machines ({count} symbols)"),
+                samples,
+                Duration::from_millis(target),
+            );
+        }
+        client.shutdown().await;
+    }
+}
+
 fn main() {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)
@@ -297,7 +364,7 @@ fn main() {
     let dir = dir.path().canonicalize().expect("canonical");
     // `cargo bench -p srtr-lsp --bench server -- tokens` runs only the
     // benchmarks whose name contains an argument (`tokens`, `keystroke`,
-    // `hover`, `completion`, `graph`); flags cargo passes (`--bench`) are ignored.
+    // `hover`, `completion`, `graph`, `files`); flags cargo passes (`--bench`) are ignored.
     let filters: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| !a.starts_with("--"))
@@ -319,6 +386,9 @@ fn main() {
         }
         if wanted("graph") {
             state_graph(&dir).await;
+        }
+        if wanted("files") {
+            many_files(&dir).await;
         }
     });
 }

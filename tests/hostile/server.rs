@@ -428,3 +428,48 @@ async fn the_server_reserves_little_address_space() {
     let (code, stderr) = finish(child).await;
     assert_eq!(code, Some(0), "{stderr}");
 }
+
+/// Thousands of machines open at once: opening them costs the same each
+/// (it was quadratic), and `workspace/symbol` answers at most
+/// `MAX_SYMBOLS` (an empty query answered 210,000 symbols, 45 MB), the
+/// best matches first.
+#[tokio::test]
+async fn thousands_of_open_machines_stay_cheap() {
+    let (child, mut client, machine, dir) = start("server_many").await;
+    let fig3 = std::fs::read_to_string(dir.join("attacker.rsm")).expect("reads");
+    let files = 2_000;
+    let started = std::time::Instant::now();
+    for i in 0..files {
+        let text = fig3.replace("machine Attacker", &format!("machine Attacker{i}"));
+        let last = client
+            .open_text(&dir.join(format!("m{i}.rsm")), "rsm", &text)
+            .await;
+        // Read what the server sent, or its output pipe fills and it
+        // stops reading, as a real client would not let happen.
+        if i % 100 == 99 || i + 1 == files {
+            client.diagnostics_of(&last, 1).await;
+            client.forget();
+        }
+    }
+    // A guard, not a benchmark (`lsp/benches/server.rs` times 5,000):
+    // 2,000 take about 3 s in a debug build on a loaded machine.
+    let opened = started.elapsed();
+    assert!(
+        opened < crate::TIME_BOUND / 2,
+        "{files} opens took {opened:?}"
+    );
+    let all = promptly(&mut client, "workspace/symbol", json!({ "query": "" })).await;
+    let all = all["result"].as_array().expect("symbols").len();
+    assert_eq!(all, srtr_lsp::handlers::workspace_symbol::MAX_SYMBOLS);
+    let found = promptly(
+        &mut client,
+        "workspace/symbol",
+        json!({ "query": "Attacker1999" }),
+    )
+    .await;
+    assert_eq!(found["result"][0]["name"], "Attacker1999", "{found}");
+    still_answers(&mut client, &machine).await;
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}

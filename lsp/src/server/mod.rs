@@ -69,8 +69,12 @@ impl Server {
 
     /// Runs `f` before this handler goes on (on a deep thread, waited
     /// for here), turning a panic into an error response.
-    async fn guarded<T: Send>(&self, name: &str, f: impl FnOnce() -> T + Send) -> Result<T> {
-        match work::now(f) {
+    async fn guarded<T: Send + 'static>(
+        &self,
+        name: &str,
+        f: impl FnOnce() -> T + Send + 'static,
+    ) -> Result<T> {
+        match self.workers.now(f) {
             Ok(value) => Ok(value),
             Err(failure) => Err(self.failed(name, failure).await),
         }
@@ -282,7 +286,7 @@ impl LanguageServer for Server {
         let item = params.text_document;
         let uri = item.uri.clone();
         let opened = self
-            .guarded("didOpen", || {
+            .guarded("didOpen", move || {
                 Arc::new(Document::open(
                     item.uri,
                     Some(&item.language_id),
@@ -319,9 +323,11 @@ impl LanguageServer for Server {
         if version <= old.version {
             return;
         }
+        let changes = params.content_changes;
+        // The old document is dropped there too: its trees drop deep.
         let changed = self
-            .guarded("didChange", || {
-                Arc::new(old.changed(version, &params.content_changes))
+            .guarded("didChange", move || {
+                Arc::new(old.changed(version, &changes))
             })
             .await;
         let Ok(doc) = changed else { return };

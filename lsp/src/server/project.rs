@@ -145,7 +145,9 @@ impl Server {
         };
         let version = snapshot.doc.version;
         if let Ok(diagnostics) = self
-            .guarded("diagnostics", || handlers::diagnostics::machine(&snapshot))
+            .guarded("diagnostics", move || {
+                handlers::diagnostics::machine(&snapshot)
+            })
             .await
         {
             self.client
