@@ -6,7 +6,7 @@
 //! in FILE".
 //!
 //! The repair runs the solver, so the action carries only `data`; the
-//! server computes its edit with [`super::command::repair::edit`] in `spawn_blocking`, when
+//! server computes its edit with [`super::command::repair::edit`] in the long lane (`server/work.rs`), when
 //! the user picks it or, for clients that cannot resolve, right away.
 
 use serde::{Deserialize, Serialize};

@@ -5,7 +5,7 @@
 //! selecting a timestep, the delta bookkeeping of semantic tokens) and
 //! takes the write lock briefly, or read-only, through the one request path
 //! [`Server::request`]: a snapshot taken under the read lock, the handler
-//! run on the blocking pool. No lock is held across an `.await`, and no
+//! run on a request thread (`work.rs`). No lock is held across an `.await`, and no
 //! file is read under one. Every handler runs guarded: a panic becomes an
 //! error response and a log line, and the server lives on. Loading
 //! projects is in `project.rs`, commands and the repair in `command.rs`.
@@ -154,7 +154,7 @@ impl Server {
 
     /// The one path of a read-only request on `uri`: the snapshot taken
     /// under the read lock (see [`Server::take`]), then `f` on it on the
-    /// blocking pool, a panic turned into an error response.
+    /// request lane (`work.rs`), a panic turned into an error response.
     async fn request<S: Snapshot, R: Send + 'static>(
         &self,
         name: &str,
