@@ -81,6 +81,43 @@ async fn malformed_frames_are_logged_and_skipped() {
     assert_eq!(skipped, bad.len(), "{stderr}");
 }
 
+/// A frame whose `Content-Length` is missing, not a number, past 2^64, a
+/// lie over the limit, or counts characters instead of bytes (too short) or
+/// more than was sent (too long): the frame is skipped, and the next
+/// request, sent while the client waits, is answered. Before, the rest of
+/// the body was read as headers, and every later frame was skipped.
+#[tokio::test]
+async fn after_a_bad_length_the_next_request_is_answered() {
+    let (child, mut client, machine, _dir) = start("server_resync").await;
+    let body = r#"{"jsonrpc":"2.0","method":"$/note","params":{"text":"état über ünïcödé"}}"#;
+    let bad: Vec<String> = vec![
+        format!("X-Other: 1\r\n\r\n{body}"),
+        format!("Content-Length: abc\r\n\r\n{body}"),
+        format!("Content-Length: 18446744073709551616\r\n\r\n{body}"),
+        format!("Content-Length: 100000000\r\n\r\n{body}"),
+        format!("Content-Length: {}\r\n\r\n{body}", body.chars().count()),
+        format!("Content-Length: {}\r\n\r\n{body}", body.len() + 40),
+        format!("Content-Length: 1000000\r\n\r\n{body}"),
+    ];
+    for frame in &bad {
+        client.send_raw(frame.as_bytes()).await;
+        let answered = tokio::time::timeout(
+            Duration::from_secs(10),
+            still_answers(&mut client, &machine),
+        )
+        .await;
+        assert!(answered.is_ok(), "no answer after {frame:?}");
+    }
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+    let skipped = stderr
+        .lines()
+        .filter(|l| l.contains("skipped message"))
+        .count();
+    assert_eq!(skipped, bad.len(), "{stderr}");
+}
+
 #[tokio::test]
 async fn an_oversized_frame_is_refused_not_buffered() {
     let (child, mut client, machine, _dir) = start("server_oversized").await;
@@ -94,8 +131,8 @@ async fn an_oversized_frame_is_refused_not_buffered() {
         client.send_raw(&chunk).await;
     }
     still_answers(&mut client, &machine).await;
-    // 10^12 declared: refused; what follows is taken as its body, so the
-    // session can only end, and it does when the input does.
+    // 10^12 declared: refused; what follows is skipped up to the next
+    // frame's header, and here the input ends first.
     client
         .send_raw(b"Content-Length: 1000000000000\r\n\r\n{}")
         .await;
@@ -233,6 +270,205 @@ async fn a_huge_document_is_not_analysed_on_every_edit() {
     // Five edits of a document the server analysed whole took 17 s in a
     // release build (3.5 s each); this is a guard, not a benchmark.
     assert!(edits < crate::TIME_BOUND / 2, "five edits took {edits:?}");
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// The time a request may take while the server is busy elsewhere: far
+/// within [`crate::TIME_BOUND`], and far more than an answer from a
+/// snapshot takes.
+const PROMPT: Duration = Duration::from_secs(5);
+
+/// `method` with `params`, answered within [`PROMPT`].
+async fn promptly(client: &mut Client, method: &str, params: Value) -> Value {
+    let started = std::time::Instant::now();
+    let response = tokio::time::timeout(PROMPT, client.request_raw(method, params))
+        .await
+        .unwrap_or_else(|_| panic!("no answer to {method} within {PROMPT:?}"));
+    assert!(
+        started.elapsed() < PROMPT,
+        "{method} took {:?}",
+        started.elapsed()
+    );
+    response
+}
+
+fn hover_at(uri: &str, line: u32, character: u32) -> Value {
+    json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } })
+}
+
+/// A project whose new trace never opens (a FIFO named `.db3`: SQLite
+/// blocks opening it), edited twice: reloads run off the request path, so
+/// a hover answers from the last good snapshot and `shutdown` is answered.
+/// Before, the edits' reloads held the transport's four request slots and
+/// nothing more was answered.
+#[tokio::test]
+async fn a_project_that_never_reloads_does_not_hold_requests() {
+    let (child, mut client, machine, dir) = start("server_stuck_reload").await;
+    crate::mkfifo(&dir.join("traces/stuck.db3"));
+    let toml = dir.join("srtr.toml");
+    let text = std::fs::read_to_string(&toml).expect("reads");
+    let project = client.open_text(&toml, "toml", &text).await;
+    let edited = format!(
+        "{text}\n[traces.stuck]\npath = \"traces/stuck.db3\"\ntick = \"/state\"\nstate = \"/state.data\"\n"
+    );
+    for version in 2..=7 {
+        client
+            .notify(
+                "textDocument/didChange",
+                json!({
+                    "textDocument": { "uri": project, "version": version },
+                    "contentChanges": [{ "text": format!("{edited}# edit {version}\n") }]
+                }),
+            )
+            .await;
+    }
+    let hover = promptly(
+        &mut client,
+        "textDocument/hover",
+        hover_at(&machine, 17, 12),
+    )
+    .await;
+    assert!(hover.get("result").is_some(), "{hover}");
+    still_answers(&mut client, &machine).await;
+    let response = promptly(&mut client, "shutdown", Value::Null).await;
+    assert!(response.get("result").is_some(), "{response}");
+    client.notify("exit", Value::Null).await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// A machine of `states` states, each with `edges` transitions: its state
+/// graph's layout grows steeply with both (20 and 3 take seconds).
+fn dense_machine(states: usize, edges: usize) -> String {
+    let names: Vec<String> = (0..states).map(|i| format!("S{i}")).collect();
+    let mut text = format!(
+        "machine Dense {{\n  states {};\n  input x: num;\n  transition {{\n",
+        names.join(", ")
+    );
+    for i in 0..states {
+        let keyword = if i == 0 { "if" } else { "} else if" };
+        text += &format!("    {keyword} (state == S{i}) {{\n");
+        for j in 0..edges {
+            let to = (i * 7 + j * 13 + 1) % states;
+            text += &format!("      if (x > {j}) {{ return S{to}; }}\n");
+        }
+    }
+    text += "    }\n    return state;\n  }\n}\n";
+    text
+}
+
+/// State graphs that take seconds each, more of them asked for than the
+/// transport handles at once: a hover sent after them is answered while
+/// they are laid out. Before, one took 29 s to answer behind a graph.
+#[tokio::test]
+async fn pictures_that_take_long_do_not_hold_requests() {
+    let (child, mut client, machine, dir) = start("server_slow_graph").await;
+    let dense = client
+        .open_text(&dir.join("dense.rsm"), "rsm", &dense_machine(20, 3))
+        .await;
+    client.diagnostics_of(&dense, 1).await;
+    for id in 0..6 {
+        client
+            .send(&json!({
+                "jsonrpc": "2.0",
+                "id": format!("graph-{id}"),
+                "method": "workspace/executeCommand",
+                "params": { "command": "srtr.stateGraph", "arguments": [{ "uri": dense }] },
+            }))
+            .await;
+    }
+    let started = std::time::Instant::now();
+    let hover = promptly(
+        &mut client,
+        "textDocument/hover",
+        hover_at(&machine, 17, 12),
+    )
+    .await;
+
+    assert!(
+        hover["result"]["contents"]["value"]
+            .as_str()
+            .is_some_and(|v| v.contains("maxDist")),
+        "{hover}"
+    );
+    let hovered = started.elapsed();
+    // The graphs are still being laid out: none has answered yet (the
+    // client keeps no response to a request it is not waiting on, so
+    // this looks at the time instead).
+    assert!(
+        hovered < Duration::from_secs(2),
+        "the hover took {hovered:?}"
+    );
+    let response = promptly(&mut client, "shutdown", Value::Null).await;
+    assert!(response.get("result").is_some(), "{response}");
+    client.notify("exit", Value::Null).await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// The server's address space after `initialize` and a `didOpen`: a dozen
+/// idle threads each reserved core's 256 MiB stack (3.6 GB in all); the
+/// deep stacks now exist only while work runs.
+#[tokio::test]
+async fn the_server_reserves_little_address_space() {
+    let (child, mut client, machine, _dir) = start("server_address_space").await;
+    still_answers(&mut client, &machine).await;
+    let pid = child.id().expect("running");
+    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("procfs");
+    let kib: u64 = status
+        .lines()
+        .find_map(|l| l.strip_prefix("VmSize:"))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .expect("a VmSize line");
+    let bound = 1_500_000;
+    assert!(kib < bound, "VmSize {kib} kB, over {bound} kB\n{status}");
+    client.shutdown().await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// Thousands of machines open at once: opening them costs the same each
+/// (it was quadratic), and `workspace/symbol` answers at most
+/// `MAX_SYMBOLS` (an empty query answered 210,000 symbols, 45 MB), the
+/// best matches first.
+#[tokio::test]
+async fn thousands_of_open_machines_stay_cheap() {
+    let (child, mut client, machine, dir) = start("server_many").await;
+    let fig3 = std::fs::read_to_string(dir.join("attacker.rsm")).expect("reads");
+    let files = 2_000;
+    let started = std::time::Instant::now();
+    for i in 0..files {
+        let text = fig3.replace("machine Attacker", &format!("machine Attacker{i}"));
+        let last = client
+            .open_text(&dir.join(format!("m{i}.rsm")), "rsm", &text)
+            .await;
+        // Read what the server sent, or its output pipe fills and it
+        // stops reading, as a real client would not let happen.
+        if i % 100 == 99 || i + 1 == files {
+            client.diagnostics_of(&last, 1).await;
+            client.forget();
+        }
+    }
+    // A guard, not a benchmark (`lsp/benches/server.rs` times 5,000):
+    // 2,000 take about 3 s in a debug build on a loaded machine.
+    let opened = started.elapsed();
+    assert!(
+        opened < crate::TIME_BOUND / 2,
+        "{files} opens took {opened:?}"
+    );
+    let all = promptly(&mut client, "workspace/symbol", json!({ "query": "" })).await;
+    let all = all["result"].as_array().expect("symbols").len();
+    assert_eq!(all, srtr_lsp::handlers::workspace_symbol::MAX_SYMBOLS);
+    let found = promptly(
+        &mut client,
+        "workspace/symbol",
+        json!({ "query": "Attacker1999" }),
+    )
+    .await;
+    assert_eq!(found["result"][0]["name"], "Attacker1999", "{found}");
+    still_answers(&mut client, &machine).await;
     client.shutdown().await;
     let (code, stderr) = finish(child).await;
     assert_eq!(code, Some(0), "{stderr}");
