@@ -139,14 +139,17 @@ impl<R: AsyncRead + Unpin, W: AsyncWrite + Unpin> TestClient<R, W> {
     /// Waits for a notification `method` for which `matches` holds (one
     /// already received counts), and removes it from the record.
     pub async fn notification(&mut self, method: &str, matches: impl Fn(&Value) -> bool) -> Value {
+        // Those received so far are looked at once, then each new one as it
+        // comes: waiting after thousands of notifications stays linear.
+        let mut looked = 0;
         loop {
-            if let Some(i) = self
-                .notifications
+            if let Some(i) = self.notifications[looked..]
                 .iter()
                 .position(|n| n["method"] == method && matches(&n["params"]))
             {
-                return self.notifications.remove(i)["params"].clone();
+                return self.notifications.remove(looked + i)["params"].clone();
             }
+            looked = self.notifications.len();
             let message = self
                 .receive()
                 .await
