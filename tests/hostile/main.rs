@@ -19,6 +19,7 @@ mod support;
 mod depth;
 mod files;
 mod gate;
+mod ros2;
 mod server;
 mod sizes;
 mod terminal;

@@ -29,7 +29,7 @@ use std::collections::{BTreeMap, HashMap};
 use std::fmt;
 use std::sync::Arc;
 
-use super::definition::{Arity, FieldType, MAX_DEPTH, MessageType};
+use super::definition::{Arity, FieldType, MAX_DEPTH, MAX_FIELDS, MessageType, too_many_fields};
 use super::path::{LeafKind, PathError, Step};
 
 /// One decoded value.
@@ -181,7 +181,16 @@ struct FieldLayout {
 struct TypeLayout {
     fields: Vec<FieldLayout>,
     fixed: Option<Fixed>,
+    /// The fields it expands to, nested messages counted in full
+    /// (saturating): whether the plan may flatten it.
+    expanded: usize,
 }
+
+/// The most fields a skipped message of variable layout may expand to and
+/// still be flattened into its parent's ops (so that its fixed parts join
+/// the runs around it). A larger one is one [`Op::Skip`] of its shared
+/// [`TypeLayout`]: the plan is a DAG of layouts, never the type's tree.
+const FLATTEN_LIMIT: usize = 256;
 
 /// One step of the compiled plan. Nested messages are flattened into
 /// their parent's steps, so a plan is one list (per picked element).
@@ -252,7 +261,7 @@ impl Extractor {
     /// sequence is an error here; past the end of an unbounded sequence it
     /// gives `None` for messages where the sequence is shorter.
     pub fn new(ty: &Arc<MessageType>, paths: &[Vec<Step>]) -> Result<Extractor, PathError> {
-        check_depth(ty)?;
+        check_shape(ty)?;
         for path in paths {
             check_scalar(ty, path)?;
         }
@@ -973,7 +982,9 @@ impl Compiler {
             }
             return;
         }
-        if let (Arity::Single, Element::Message(ty)) = (layout.arity, layout.element) {
+        if let (Arity::Single, Element::Message(ty)) = (layout.arity, layout.element)
+            && self.types[ty].expanded <= FLATTEN_LIMIT
+        {
             for field in self.types[ty].fields.clone() {
                 let field_name = join(&name, &field.name);
                 self.skip(field, field_name, ops);
@@ -1067,6 +1078,13 @@ impl Compiler {
             .iter()
             .map(|field| self.field_layout(field))
             .collect();
+        let expanded = fields.iter().fold(0usize, |total, field| {
+            let nested = match field.element {
+                Element::Message(nested) => self.types[nested].expanded,
+                _ => 0,
+            };
+            total.saturating_add(1).saturating_add(nested)
+        });
         let fixed = if fields.is_empty() {
             Some(primitive_fixed(Primitive::U8, 1))
         } else if fields.iter().all(|field| field.fixed.is_some()) {
@@ -1088,7 +1106,11 @@ impl Compiler {
         } else {
             None
         };
-        self.types.push(TypeLayout { fields, fixed });
+        self.types.push(TypeLayout {
+            fields,
+            fixed,
+            expanded,
+        });
         let id = self.types.len() - 1;
         self.ids.insert(key, id);
         id
@@ -1206,35 +1228,49 @@ fn value_of(ty: &FieldType) -> Value {
     })
 }
 
-/// Rejects types nested deeper than [`MAX_DEPTH`] (possible only for a
-/// type built by hand), which bounds the decoder's recursion.
-fn check_depth(ty: &Arc<MessageType>) -> Result<(), PathError> {
-    fn depth(
-        ty: &Arc<MessageType>,
-        level: usize,
-        known: &mut HashMap<*const MessageType, usize>,
-    ) -> usize {
+/// Rejects types nested deeper than [`MAX_DEPTH`] or expanding to more
+/// than [`MAX_FIELDS`] fields (possible only for a type built by hand:
+/// [`super::Definitions::resolve`] refuses both), which bounds the
+/// decoder's recursion and the plan's size.
+fn check_shape(ty: &Arc<MessageType>) -> Result<(), PathError> {
+    /// Per type met: how deep it nests below itself, and its fields.
+    type Known = HashMap<*const MessageType, (usize, usize)>;
+    fn shape(ty: &Arc<MessageType>, level: usize, known: &mut Known) -> (usize, usize) {
         if level > MAX_DEPTH {
-            return level;
+            return (level, 0);
         }
-        if let Some(below) = known.get(&Arc::as_ptr(ty)) {
-            return level + below;
+        if let Some(&(below, size)) = known.get(&Arc::as_ptr(ty)) {
+            return (level + below, size);
         }
         let mut deepest = level;
+        let mut size = 0usize;
         for field in &ty.fields {
+            size = size.saturating_add(1);
             if let FieldType::Message(nested) = &field.ty {
-                deepest = deepest.max(depth(nested, level + 1, known));
+                let (depth, nested_size) = shape(nested, level + 1, known);
+                if depth > MAX_DEPTH {
+                    return (depth, 0);
+                }
+                deepest = deepest.max(depth);
+                size = size.saturating_add(nested_size);
             }
         }
         if deepest <= MAX_DEPTH {
-            known.insert(Arc::as_ptr(ty), deepest - level);
+            known.insert(Arc::as_ptr(ty), (deepest - level, size));
         }
-        deepest
+        (deepest, size)
     }
-    if depth(ty, 0, &mut HashMap::new()) > MAX_DEPTH {
+    let (depth, size) = shape(ty, 0, &mut HashMap::new());
+    if depth > MAX_DEPTH {
         return Err(PathError {
             step: 0,
             message: format!("{} nests types deeper than {MAX_DEPTH} levels", ty.name),
+        });
+    }
+    if size > MAX_FIELDS {
+        return Err(PathError {
+            step: 0,
+            message: too_many_fields(&ty.name),
         });
     }
     Ok(())

@@ -26,6 +26,14 @@ use std::sync::Arc;
 /// (and the decoder's recursion) for hostile definitions.
 pub(super) const MAX_DEPTH: usize = 64;
 
+/// The most fields one message type may expand to, nested messages counted
+/// in full wherever they recur (an array or sequence of messages counts its
+/// element type once). Resolved types share what recurs, but the field
+/// paths that `trace map` and the decoder's plan enumerate do not: without
+/// a cap, 24 types of two fields of the next type make 2^24 of them from a
+/// 3 KB definition. Real types have at most a few thousand.
+pub const MAX_FIELDS: usize = 200_000;
+
 /// The largest `.msg` file [`Definitions::load_from_roots`] reads.
 const MAX_MSG_FILE: u64 = 1 << 20;
 
@@ -361,15 +369,16 @@ impl Definitions {
     }
 
     /// The fully resolved type `type_name` (`pkg/Type` or `pkg/msg/Type`).
-    /// A type that is not defined, a type that contains itself, or nesting
-    /// deeper than 64 levels is an error naming the chain of fields that
-    /// leads there.
+    /// A type that is not defined, a type that contains itself, nesting
+    /// deeper than 64 levels or a type of more than [`MAX_FIELDS`] fields
+    /// is an error naming the chain of fields that leads there.
     pub fn resolve(&self, type_name: &str) -> Result<Arc<MessageType>, DefinitionError> {
         let name = normalize_top(type_name)?;
         let mut resolver = Resolver {
             definitions: self,
             root: name.clone(),
             done: BTreeMap::new(),
+            sizes: BTreeMap::new(),
             stack: Vec::new(),
         };
         resolver.resolve(&name)
@@ -445,9 +454,20 @@ struct Resolver<'a> {
     /// Types already resolved, shared wherever they recur so that the tree
     /// stays as small as the definitions.
     done: BTreeMap<String, Arc<MessageType>>,
+    /// The number of fields each type in `done` expands to (saturating),
+    /// for [`MAX_FIELDS`].
+    sizes: BTreeMap<String, usize>,
     /// The fields being resolved, outermost first, each with the name of
     /// the type that holds it.
     stack: Vec<(String, String)>,
+}
+
+/// The error for a type that expands to more than [`MAX_FIELDS`] fields.
+pub(super) fn too_many_fields(name: &str) -> String {
+    format!(
+        "{name} expands to more than {MAX_FIELDS} fields (its nested messages counted in full), \
+         more than srtr reads in one message"
+    )
 }
 
 impl Resolver<'_> {
@@ -485,13 +505,16 @@ impl Resolver<'_> {
             }
         };
         let mut fields = Vec::with_capacity(parsed.fields.len());
+        let mut size = 0usize;
         for field in &parsed.fields {
+            size = size.saturating_add(1);
             let ty = match &field.ty {
                 ParsedType::Builtin(ty) => ty.clone(),
                 ParsedType::Named(nested) => {
                     self.stack.push((name.to_owned(), field.name.clone()));
                     let resolved = self.resolve(nested);
                     self.stack.pop();
+                    size = size.saturating_add(self.sizes.get(nested).copied().unwrap_or(0));
                     FieldType::Message(resolved?)
                 }
             };
@@ -506,6 +529,11 @@ impl Resolver<'_> {
             fields,
         });
         self.done.insert(name.to_owned(), resolved.clone());
+        self.sizes.insert(name.to_owned(), size);
+        if size > MAX_FIELDS {
+            // Stop here rather than let every type above add to it.
+            return Err(self.error(too_many_fields(name)));
+        }
         Ok(resolved)
     }
 

@@ -66,6 +66,9 @@ pub fn guess_mapping(
         }
         match definitions.resolve(&topic.type_name) {
             Ok(ty) => collect(&ty, summary, String::new(), 0, &mut candidates),
+            Err(error) if definitions.missing().is_empty() => {
+                unreadable.push(format!("{} ({error})", topic.name));
+            }
             Err(_) => unreadable.push(format!("{} ({})", topic.name, topic.type_name)),
         }
     }
@@ -82,7 +85,7 @@ pub fn guess_mapping(
     if !unreadable.is_empty() {
         let _ = writeln!(
             out,
-            "# Topics whose message definitions were found nowhere (not mapped): {}",
+            "# Topics whose message definitions were found nowhere or cannot be read (not mapped): {}",
             unreadable.join(", ")
         );
     }

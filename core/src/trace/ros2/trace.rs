@@ -550,6 +550,16 @@ impl Opener<'_> {
             looked = definitions.load_from_roots(&self.roots);
         }
         let ty = definitions.resolve(&type_name).map_err(|error| {
+            if definitions.missing().is_empty() {
+                // Every type is there: the definition itself is at fault
+                // (a cycle, too deep, too many fields).
+                return RosError::Mapping {
+                    span,
+                    message: format!(
+                        "topic `{name}` has type `{type_name}`, whose definition from {origin} cannot be read: {error}"
+                    ),
+                };
+            }
             let places = if looked.is_empty() {
                 "no `msg_path` in srtr.toml and no AMENT_PREFIX_PATH".to_owned()
             } else {

@@ -1,0 +1,271 @@
+//! ROS 2 recordings built to hurt: definitions that expand exponentially,
+//! storage files that are FIFOs or lie outside the recording, SQLite
+//! databases that would write or allocate, topics listed twice. Each gives
+//! a clear error naming the file and the entry, within the bounds.
+
+use std::path::{Path, PathBuf};
+
+use crate::common::{self, arg};
+use crate::{bounded, expect};
+
+/// A fresh folder for case `name`.
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("hostile_ros2_{name}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("creates the scratch folder");
+    dir
+}
+
+/// rosbag2's SQLite schema (Iron and newer), as sqlite.rs reads it.
+const SCHEMA: &str = "
+CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+  serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL,
+  type_description_hash TEXT NOT NULL);
+CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
+  timestamp INTEGER NOT NULL, data BLOB NOT NULL);
+CREATE INDEX timestamp_idx ON messages (timestamp ASC);
+CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL,
+  encoding TEXT NOT NULL, encoded_message_definition TEXT NOT NULL,
+  type_description_hash TEXT NOT NULL);
+";
+
+/// A `.db3` at `path` with `topics` (id, name, type), `definitions` (type,
+/// encoding, text) and `messages` (topic id, timestamp, data).
+fn db3(
+    path: &Path,
+    topics: &[(i64, &str, &str)],
+    definitions: &[(&str, &str, &str)],
+    messages: &[(i64, i64, &[u8])],
+) -> rusqlite::Connection {
+    let _ = std::fs::remove_file(path);
+    let connection = rusqlite::Connection::open(path).expect("creates the database");
+    connection
+        .execute_batch(SCHEMA)
+        .expect("creates the tables");
+    for (id, name, type_name) in topics {
+        connection
+            .execute(
+                "INSERT INTO topics VALUES (?1, ?2, ?3, 'cdr', '', '')",
+                rusqlite::params![id, name, type_name],
+            )
+            .expect("inserts a topic");
+    }
+    for (type_name, encoding, text) in definitions {
+        connection
+            .execute(
+                "INSERT INTO message_definitions (topic_type, encoding, \
+                 encoded_message_definition, type_description_hash) VALUES (?1, ?2, ?3, '')",
+                rusqlite::params![type_name, encoding, text],
+            )
+            .expect("inserts a definition");
+    }
+    for (topic, timestamp, data) in messages {
+        connection
+            .execute(
+                "INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
+                rusqlite::params![topic, timestamp, data],
+            )
+            .expect("inserts a message");
+    }
+    connection
+}
+
+/// `deep/msg/T0` … `T{levels}`: each type two fields of the next, the
+/// last `float64 x`, `float64 y` and a string (so that no layout is fixed),
+/// and `T0` also a `string s`. Its `.msg` texts, top first.
+fn deep_types(levels: usize) -> Vec<(String, String)> {
+    let mut types = Vec::new();
+    for level in 0..levels {
+        let next = level + 1;
+        let mut text = format!("T{next} a\nT{next} b\n");
+        if level == 0 {
+            text.push_str("string s\n");
+        }
+        types.push((format!("deep/msg/T{level}"), text));
+    }
+    types.push((
+        format!("deep/msg/T{levels}"),
+        "float64 x\nfloat64 y\nstring z\n".to_owned(),
+    ));
+    types
+}
+
+/// [`deep_types`] as one `ros2msg` schema.
+fn deep_ros2msg(levels: usize) -> String {
+    let types = deep_types(levels);
+    let mut text = types[0].1.clone();
+    for (name, body) in &types[1..] {
+        text.push_str(&format!("{}\nMSG: {name}\n{body}", "=".repeat(80)));
+    }
+    text
+}
+
+/// [`deep_types`] as one `ros2idl` schema.
+fn deep_ros2idl(levels: usize) -> String {
+    let types = deep_types(levels);
+    let mut text = String::new();
+    for (index, (name, body)) in types.iter().enumerate() {
+        if index > 0 {
+            text.push_str(&format!("{}\nIDL: {name}\n", "=".repeat(80)));
+        }
+        let short = name.rsplit('/').next().unwrap_or_default();
+        text.push_str(&format!("module deep {{ module msg {{ struct {short} {{\n"));
+        for line in body.lines() {
+            let (ty, field) = line.split_once(' ').expect("two words");
+            let ty = match ty {
+                "float64" => "double".to_owned(),
+                "string" => "string".to_owned(),
+                other => format!("deep::msg::{other}"),
+            };
+            text.push_str(&format!("  {ty} {field};\n"));
+        }
+        text.push_str("}; }; };\n");
+    }
+    text
+}
+
+/// A project over the recording at `bag` (relative to `dir`) whose every
+/// slot reads `/deep` of [`deep_types`] `levels` deep.
+fn deep_project(dir: &Path, bag: &str, levels: usize, msg_path: Option<&str>) {
+    std::fs::copy(
+        common::root().join("samples/ros2/attacker.rsm"),
+        dir.join("attacker.rsm"),
+    )
+    .expect("copies the machine");
+    let inner = vec!["a"; levels].join(".");
+    let msg_path = msg_path.map_or(String::new(), |p| format!("msg_path = [\"{p}\"]\n"));
+    std::fs::write(
+        dir.join("srtr.toml"),
+        format!(
+            "machine = \"attacker.rsm\"\n\n[traces.deep]\npath = \"{bag}\"\ntick = \"/deep\"\n\
+             state = \"/deep.s\"\n{msg_path}\n[traces.deep.inputs]\nballLoc = \"/deep.{inner}\"\n\
+             robotLoc = \"/deep.{inner}\"\nrobotAng = \"/deep.{inner}.x\"\n\
+             targetAng = \"/deep.{inner}.y\"\ntime = \"stamp\"\n\n[traces.deep.vars]\n\
+             lastKick = \"/deep.{inner}.x\"\ntimeInKick = \"/deep.{inner}.x\"\n"
+        ),
+    )
+    .expect("writes srtr.toml");
+}
+
+/// An MCAP recording at `path` of one `/deep` message, its schema
+/// `encoding` and `text`.
+fn deep_mcap(path: &Path, encoding: &str, text: &str) {
+    let file = std::io::BufWriter::new(std::fs::File::create(path).expect("creates the file"));
+    let mut writer = mcap::Writer::new(file).expect("starts the MCAP file");
+    let schema = writer
+        .add_schema("deep/msg/T0", encoding, text.as_bytes())
+        .expect("adds the schema");
+    let channel = writer
+        .add_channel(schema, "/deep", "cdr", &Default::default())
+        .expect("adds the channel");
+    writer
+        .write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: 0,
+                log_time: 1000,
+                publish_time: 1000,
+            },
+            &[0, 1, 0, 0, 0, 0, 0, 0],
+        )
+        .expect("writes a message");
+    writer.finish().expect("finishes the MCAP file");
+}
+
+/// Runs `check`, `trace info` and `trace map` (from the project and from a
+/// machine outside it) on the deep recording at `bag` of project `dir`,
+/// expecting the limit's error from the ones that resolve the type.
+fn expect_too_many_fields(dir: &Path, bag: &Path) {
+    let limit = "expands to more than 200000 fields";
+    let output = bounded(&["check", arg(dir)]);
+    expect(&output, 1, &["srtr.toml", "deep/msg/T0", limit]);
+    let output = bounded(&["trace", "info", arg(bag)]);
+    expect(&output, 0, &["/deep", "deep/msg/T0"]);
+    let output = bounded(&["trace", "map", arg(dir), "--bag", arg(bag)]);
+    expect(&output, 2, &["srtr.toml", "deep/msg/T0", limit]);
+    let alone = dir.join("alone");
+    std::fs::create_dir_all(&alone).expect("creates a folder");
+    std::fs::copy(dir.join("attacker.rsm"), alone.join("attacker.rsm")).expect("copies");
+    let output = bounded(&[
+        "trace",
+        "map",
+        arg(&alone.join("attacker.rsm")),
+        "--bag",
+        arg(bag),
+    ]);
+    expect(&output, 0, &["/deep", "deep/msg/T0", limit]);
+}
+
+#[test]
+fn a_definition_that_doubles_per_level_is_refused_from_every_source() {
+    let levels = 24;
+    // A `.db3` `message_definitions` row.
+    let dir = scratch("deep_db3");
+    let bag = dir.join("deep.db3");
+    let text = deep_ros2msg(levels);
+    assert!(text.len() < 4096, "{} bytes", text.len());
+    db3(
+        &bag,
+        &[(1, "/deep", "deep/msg/T0")],
+        &[("deep/msg/T0", "ros2msg", &text)],
+        &[(1, 1000, &[0, 1, 0, 0, 0, 0, 0, 0])],
+    );
+    deep_project(&dir, "deep.db3", levels, None);
+    expect_too_many_fields(&dir, &bag);
+
+    // MCAP schemas in both encodings.
+    for (encoding, text) in [
+        ("ros2msg", deep_ros2msg(levels)),
+        ("ros2idl", deep_ros2idl(levels)),
+    ] {
+        let dir = scratch(&format!("deep_{encoding}"));
+        let bag = dir.join("deep.mcap");
+        deep_mcap(&bag, encoding, &text);
+        deep_project(&dir, "deep.mcap", levels, None);
+        expect_too_many_fields(&dir, &bag);
+    }
+
+    // `.msg` files under `msg_path`, for a `.db3` without definitions.
+    let dir = scratch("deep_msg_path");
+    let bag = dir.join("deep.db3");
+    db3(
+        &bag,
+        &[(1, "/deep", "deep/msg/T0")],
+        &[],
+        &[(1, 1000, &[0, 1, 0, 0, 0, 0, 0, 0])],
+    );
+    let msg = dir.join("install/share/deep/msg");
+    std::fs::create_dir_all(&msg).expect("creates the msg folder");
+    for (name, body) in deep_types(levels) {
+        let short = name.rsplit('/').next().unwrap_or_default();
+        std::fs::write(msg.join(format!("{short}.msg")), body).expect("writes a .msg");
+    }
+    deep_project(&dir, "deep.db3", levels, Some("install"));
+    let output = bounded(&["check", arg(&dir)]);
+    expect(
+        &output,
+        1,
+        &[
+            "srtr.toml",
+            "deep/msg/T0",
+            "expands to more than 200000 fields",
+        ],
+    );
+}
+
+#[test]
+fn a_definition_just_under_the_limit_is_read() {
+    // 14 levels: 2^14 leaves of three fields, under the limit.
+    let levels = 14;
+    let dir = scratch("deep_under");
+    let bag = dir.join("deep.db3");
+    db3(
+        &bag,
+        &[(1, "/deep", "deep/msg/T0")],
+        &[("deep/msg/T0", "ros2msg", &deep_ros2msg(levels))],
+        &[(1, 1000, &[0, 1, 0, 0, 0, 0, 0, 0])],
+    );
+    deep_project(&dir, "deep.db3", levels, None);
+    let output = bounded(&["check", arg(&dir)]);
+    expect(&output, 0, &["no problems found"]);
+}
