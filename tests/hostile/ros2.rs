@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use crate::common::{self, arg};
-use crate::{bounded, expect};
+use crate::{bounded, expect, mkfifo};
 
 /// A fresh folder for case `name`.
 fn scratch(name: &str) -> PathBuf {
@@ -268,4 +268,188 @@ fn a_definition_just_under_the_limit_is_read() {
     deep_project(&dir, "deep.db3", levels, None);
     let output = bounded(&["check", arg(&dir)]);
     expect(&output, 0, &["no problems found"]);
+}
+
+/// A project of machine `m.rsm` (one `num` input fed by `stamp`) reading
+/// `/state` of the recording at `bag`, with `extra` lines in its trace table.
+fn state_project(dir: &Path, bag: &str, extra: &str) {
+    std::fs::write(
+        dir.join("m.rsm"),
+        "machine M {\n  states A, B;\n  input x: num;\n  transition {\n    if (x > 1) {\n      \
+         return B;\n    }\n    return A;\n  }\n}\n",
+    )
+    .expect("writes the machine");
+    std::fs::write(
+        dir.join("srtr.toml"),
+        format!(
+            "machine = \"m.rsm\"\n\n[traces.run]\npath = \"{bag}\"\ntick = \"/state\"\n\
+             state = \"/state.data\"\n{extra}\n[traces.run.inputs]\nx = \"stamp\"\n"
+        ),
+    )
+    .expect("writes srtr.toml");
+}
+
+/// A `std_msgs/msg/String` message holding `text`, little-endian CDR.
+fn string_message(text: &str) -> Vec<u8> {
+    let mut data = vec![0, 1, 0, 0];
+    data.extend_from_slice(&(text.len() as u32 + 1).to_le_bytes());
+    data.extend_from_slice(text.as_bytes());
+    data.push(0);
+    data
+}
+
+/// A `.db3` at `path` of `/state` (`std_msgs/msg/String`, its definition
+/// included unless `bare`) with two messages.
+fn state_db3(path: &Path, bare: bool) -> rusqlite::Connection {
+    let definitions: &[(&str, &str, &str)] = if bare {
+        &[]
+    } else {
+        &[("std_msgs/msg/String", "ros2msg", "string data\n")]
+    };
+    db3(
+        path,
+        &[(1, "/state", "std_msgs/msg/String")],
+        definitions,
+        &[
+            (1, 1_000_000_000, &string_message("A")),
+            (1, 2_000_000_000, &string_message("B")),
+        ],
+    )
+}
+
+#[test]
+fn a_fifo_named_like_a_recording_or_a_msg_file_is_refused_not_waited_on() {
+    let dir = scratch("fifo_db3");
+    mkfifo(&dir.join("x.db3"));
+    state_project(&dir, "x.db3", "");
+    let fifo = "it is a FIFO (named pipe), not a regular file";
+    expect(&bounded(&["check", arg(&dir)]), 1, &["x.db3", fifo]);
+    expect(
+        &bounded(&["trace", "info", arg(&dir.join("x.db3"))]),
+        2,
+        &["x.db3", fifo],
+    );
+    let alone = scratch("fifo_db3_machine");
+    state_project(&alone, "unused", "");
+    std::fs::remove_file(alone.join("srtr.toml")).expect("removes");
+    expect(
+        &bounded(&[
+            "trace",
+            "map",
+            arg(&alone.join("m.rsm")),
+            "--bag",
+            arg(&dir.join("x.db3")),
+        ]),
+        2,
+        &["x.db3", fifo],
+    );
+
+    // A `.msg` under `msg_path`, for a recording without definitions.
+    let dir = scratch("fifo_msg");
+    state_db3(&dir.join("run.db3"), true);
+    let msg = dir.join("install/share/std_msgs/msg");
+    std::fs::create_dir_all(&msg).expect("creates the msg folder");
+    mkfifo(&msg.join("String.msg"));
+    state_project(&dir, "run.db3", "msg_path = [\"install\"]\n");
+    expect(
+        &bounded(&["check", arg(&dir)]),
+        1,
+        &["String.msg", fifo, "std_msgs/msg/String"],
+    );
+}
+
+/// A rosbag2 folder `bag` in `dir` holding `run.db3`, its metadata listing
+/// `entries`.
+fn listing_bag(dir: &Path, entries: &[&str]) -> PathBuf {
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).expect("creates the bag folder");
+    state_db3(&bag.join("run.db3"), false);
+    let mut text =
+        String::from("rosbag2_bagfile_information:\n  version: 5\n  relative_file_paths:\n");
+    for entry in entries {
+        text.push_str(&format!("  - {entry}\n"));
+    }
+    std::fs::write(bag.join("metadata.yaml"), text).expect("writes metadata.yaml");
+    bag
+}
+
+#[test]
+fn storage_files_must_be_regular_files_inside_the_recording_each_once() {
+    let dir = scratch("listing");
+    state_db3(&dir.join("outside.db3"), false);
+    let outside = dir.join("outside.db3");
+    let cases: Vec<(Vec<String>, Vec<&str>)> = vec![
+        (
+            vec!["../outside.db3".into()],
+            vec![
+                "`../outside.db3`",
+                "leaves the recording's folder through `..`",
+            ],
+        ),
+        (
+            vec![arg(&outside).into()],
+            vec![
+                "outside.db3`",
+                "not a file name; expected a storage file relative to",
+            ],
+        ),
+        (
+            vec!["link.db3".into()],
+            vec![
+                "`link.db3`",
+                "through a symbolic link, outside the recording",
+            ],
+        ),
+        (
+            vec!["fifo.db3".into()],
+            vec![
+                "`fifo.db3`",
+                "it is a FIFO (named pipe), not a regular file",
+            ],
+        ),
+        (
+            vec!["loop.db3".into()],
+            vec!["`loop.db3`", "it is a symbolic link loop"],
+        ),
+        (
+            vec!["run.db3".into(), "run.db3".into()],
+            vec!["metadata.yaml:5", "`run.db3`, which line 4 lists already"],
+        ),
+        (
+            vec!["run.db3".into(), "./run.db3".into()],
+            vec!["metadata.yaml:5", "`./run.db3`, which line 4 lists already"],
+        ),
+        (
+            std::iter::repeat_n("run.db3".to_owned(), 20_000).collect(),
+            vec!["metadata.yaml:5", "which line 4 lists already"],
+        ),
+    ];
+    for (number, (entries, needles)) in cases.iter().enumerate() {
+        let case = dir.join(format!("case{number}"));
+        let entries: Vec<&str> = entries.iter().map(String::as_str).collect();
+        let bag = listing_bag(&case, &entries);
+        std::os::unix::fs::symlink(&outside, bag.join("link.db3")).expect("links");
+        mkfifo(&bag.join("fifo.db3"));
+        std::os::unix::fs::symlink("loop.db3", bag.join("loop.db3")).expect("links");
+        let mut wanted = vec!["metadata.yaml"];
+        wanted.extend(needles);
+        expect(&bounded(&["trace", "info", arg(&bag)]), 2, &wanted);
+        state_project(&case, "bag", "");
+        expect(&bounded(&["check", arg(&case)]), 1, &wanted);
+    }
+    // The folder itself a symbolic link loop.
+    let looped = dir.join("looped");
+    std::os::unix::fs::symlink("looped", &looped).expect("links");
+    expect(
+        &bounded(&["trace", "info", arg(&looped)]),
+        2,
+        &["looped", "it is a symbolic link loop"],
+    );
+    // And a good listing still reads.
+    let bag = listing_bag(&dir.join("good"), &["run.db3"]);
+    expect(
+        &bounded(&["trace", "info", arg(&bag)]),
+        0,
+        &["/state", "std_msgs/msg/String"],
+    );
 }

@@ -404,14 +404,14 @@ fn insert_new(
 
 /// Reads a `.msg` file: `None` when there is no file at `path`.
 fn read_msg_file(path: &Path) -> Result<Option<String>, String> {
-    let file = match std::fs::File::open(path) {
+    // Through the one reader that refuses what is not a regular file: a
+    // FIFO named `T.msg` would block the read forever.
+    let file = match crate::source_file::open_regular(path) {
         Ok(file) => file,
         Err(error) if error.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(_) if path.is_dir() => return Ok(None),
         Err(error) => return Err(error.to_string()),
     };
-    if path.is_dir() {
-        return Ok(None);
-    }
     let mut bytes = Vec::new();
     file.take(MAX_MSG_FILE + 1)
         .read_to_end(&mut bytes)

@@ -6,8 +6,16 @@ use super::super::TraceError;
 use super::super::mcap::error_at;
 use crate::yaml::{self, Node};
 
+/// One entry of `relative_file_paths`: the name as written and its
+/// 1-based line in `metadata.yaml`.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(super) struct Entry {
+    pub(super) name: String,
+    pub(super) line: usize,
+}
+
 /// `rosbag2_bagfile_information.relative_file_paths` of `path`.
-pub(super) fn relative_file_paths(path: &Path) -> Result<Vec<String>, TraceError> {
+pub(super) fn relative_file_paths(path: &Path) -> Result<Vec<Entry>, TraceError> {
     let text = crate::source_file::read_text(path, crate::source_file::Kind::BagMetadata)
         .map_err(|e| error_at(path, format!("cannot read the recording's metadata: {e}")))?;
     files_of(&text).map_err(|(line, message)| TraceError {
@@ -18,7 +26,7 @@ pub(super) fn relative_file_paths(path: &Path) -> Result<Vec<String>, TraceError
 }
 
 /// The storage files listed in `text`, or the line and what is wrong.
-fn files_of(text: &str) -> Result<Vec<String>, (Option<usize>, String)> {
+fn files_of(text: &str) -> Result<Vec<Entry>, (Option<usize>, String)> {
     let not_metadata = || {
         (
             None,
@@ -41,16 +49,17 @@ fn files_of(text: &str) -> Result<Vec<String>, (Option<usize>, String)> {
     let Some(Node::Sequence(list)) = info.get("relative_file_paths") else {
         return Err(not_metadata());
     };
+    let lines = crate::span::LineIndex::new(text);
+    let line_of = |node: &Node| lines.line_col(text, node.span().start).line;
     list.items
         .iter()
         .map(|item| match item {
-            Node::Scalar(scalar) => Ok(scalar.value.clone()),
+            Node::Scalar(scalar) => Ok(Entry {
+                name: scalar.value.clone(),
+                line: line_of(item),
+            }),
             other => Err((
-                Some(
-                    crate::span::LineIndex::new(text)
-                        .line_col(text, other.span().start)
-                        .line,
-                ),
+                Some(line_of(other)),
                 format!(
                     "`relative_file_paths` holds {}; expected file names",
                     other.kind()
@@ -69,12 +78,16 @@ mod tests {
         let text = "rosbag2_bagfile_information:\n  version: 5\n  storage_identifier: mcap\n  \
                     duration:\n    nanoseconds: 5\n  relative_file_paths:\n    - run_0.mcap\n    \
                     - run_1.mcap\n  files:\n    - path: run_0.mcap\n      message_count: 3\n";
+        let entry = |name: &str, line| Entry {
+            name: name.to_owned(),
+            line,
+        };
         assert_eq!(
             files_of(text),
-            Ok(vec!["run_0.mcap".to_owned(), "run_1.mcap".to_owned()])
+            Ok(vec![entry("run_0.mcap", 7), entry("run_1.mcap", 8)])
         );
         let flow = "rosbag2_bagfile_information: {relative_file_paths: [a.db3], version: 4}\n";
-        assert_eq!(files_of(flow), Ok(vec!["a.db3".to_owned()]));
+        assert_eq!(files_of(flow), Ok(vec![entry("a.db3", 1)]));
     }
 
     #[test]

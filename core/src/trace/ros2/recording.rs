@@ -221,8 +221,11 @@ impl Recording {
     /// Whether `path` is a ROS 2 recording rather than a trace of srtr's
     /// own: a folder, a `.db3`, or an MCAP file of `cdr` messages.
     pub fn is_recording(path: &Path) -> bool {
-        if path.is_dir() {
-            return true;
+        match std::fs::metadata(path) {
+            Ok(metadata) if metadata.is_dir() => return true,
+            // A symbolic link loop: opening it as a recording says so.
+            Err(error) if error.raw_os_error() == Some(libc::ELOOP) => return true,
+            _ => {}
         }
         let extension = path
             .extension()
@@ -316,44 +319,21 @@ impl Storage {
 
 /// The storage files of the recording at `path`, in order.
 fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
-    let metadata = std::fs::metadata(path)
-        .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
+    let metadata = std::fs::metadata(path).map_err(|io_error| {
+        error_at(
+            path,
+            format!(
+                "cannot read the recording: {}",
+                crate::source_file::describe_io_error(&io_error)
+            ),
+        )
+    })?;
     if !metadata.is_dir() {
         return Ok(vec![path.to_owned()]);
     }
     let listed = path.join("metadata.yaml");
     if listed.is_file() {
-        let names = super::metadata::relative_file_paths(&listed)?;
-        if names.is_empty() {
-            return Err(error_at(
-                &listed,
-                "`relative_file_paths` lists no storage file: the recording is empty",
-            ));
-        }
-        let mut files = Vec::with_capacity(names.len());
-        for name in names {
-            // rosbag2 older than Foxy wrote the paths with the folder in
-            // front; newer ones write them relative to it.
-            let file = path.join(&name);
-            let file = if file.is_file() {
-                file
-            } else {
-                match Path::new(&name).file_name().map(|n| path.join(n)) {
-                    Some(bare) if bare.is_file() => bare,
-                    _ => {
-                        return Err(error_at(
-                            &listed,
-                            format!(
-                                "`relative_file_paths` lists `{name}`, which is not in {}",
-                                path.display()
-                            ),
-                        ));
-                    }
-                }
-            };
-            files.push(file);
-        }
-        return Ok(files);
+        return listed_files(path, &listed);
     }
     // No metadata (a folder copied without it): the storage files by name,
     // `run_0.mcap` before `run_1.mcap` before `run_10.mcap`.
@@ -375,6 +355,87 @@ fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
             path,
             "not a rosbag2 recording: the folder has no `metadata.yaml` and no `.mcap` or `.db3` file",
         ));
+    }
+    Ok(files)
+}
+
+/// The storage files that `metadata.yaml` (at `listed`) lists, each a
+/// regular file inside the recording's folder `folder`, none twice.
+fn listed_files(folder: &Path, listed: &Path) -> Result<Vec<PathBuf>, TraceError> {
+    let entries = super::metadata::relative_file_paths(listed)?;
+    if entries.is_empty() {
+        return Err(error_at(
+            listed,
+            "`relative_file_paths` lists no storage file: the recording is empty",
+        ));
+    }
+    let inside = std::fs::canonicalize(folder)
+        .map_err(|io_error| error_at(folder, format!("cannot read the recording: {io_error}")))?;
+    let mut files = Vec::with_capacity(entries.len());
+    // Each file as resolved, with the line that first listed it.
+    let mut seen: std::collections::HashMap<PathBuf, usize> = std::collections::HashMap::new();
+    for entry in entries {
+        let fail = |what: String| TraceError {
+            path: listed.to_owned(),
+            line: Some(entry.line),
+            message: format!("`relative_file_paths` lists `{}`, {what}", entry.name),
+        };
+        let name = Path::new(&entry.name);
+        if entry.name.is_empty() || name.has_root() {
+            return Err(fail(format!(
+                "which is not a file name; expected a storage file relative to {}",
+                folder.display()
+            )));
+        }
+        if name
+            .components()
+            .any(|c| matches!(c, std::path::Component::ParentDir))
+        {
+            return Err(fail(format!(
+                "which leaves the recording's folder through `..`; expected a storage file inside {}",
+                folder.display()
+            )));
+        }
+        // rosbag2 older than Foxy wrote the paths with the folder in front;
+        // newer ones write them relative to it.
+        let mut file = folder.join(name);
+        if std::fs::symlink_metadata(&file).is_err()
+            && let Some(bare) = name.file_name().map(|n| folder.join(n))
+            && std::fs::symlink_metadata(&bare).is_ok()
+        {
+            file = bare;
+        }
+        // The one reader says what the file is when it is not a regular one
+        // (a FIFO, a device, a folder, a symbolic link loop).
+        if let Err(io_error) = crate::source_file::open_regular(&file) {
+            return Err(fail(if io_error.kind() == std::io::ErrorKind::NotFound {
+                format!("which is not in {}", folder.display())
+            } else {
+                format!(
+                    "which cannot be read: {}",
+                    crate::source_file::describe_io_error(&io_error)
+                )
+            }));
+        }
+        let resolved = std::fs::canonicalize(&file).map_err(|io_error| {
+            fail(format!(
+                "which cannot be read: {}",
+                crate::source_file::describe_io_error(&io_error)
+            ))
+        })?;
+        if !resolved.starts_with(&inside) {
+            return Err(fail(format!(
+                "which is {} through a symbolic link, outside the recording; expected a storage file inside {}",
+                resolved.display(),
+                folder.display()
+            )));
+        }
+        if let Some(first) = seen.insert(resolved, entry.line) {
+            return Err(fail(format!(
+                "which line {first} lists already; expected each storage file once"
+            )));
+        }
+        files.push(file);
     }
     Ok(files)
 }

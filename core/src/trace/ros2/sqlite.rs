@@ -42,7 +42,9 @@ impl SqliteStorage {
     pub(super) fn open(path: &Path) -> Result<SqliteStorage, TraceError> {
         let fail = |what: &str, e: rusqlite::Error| error_at(path, format!("{what}: {e}"));
         let mut head = [0u8; 16];
-        let read = std::fs::File::open(path)
+        // The one reader that refuses a FIFO or a device, before SQLite
+        // opens the path on its own (and would block on a FIFO).
+        let read = crate::source_file::open_regular(path)
             .and_then(|mut file| std::io::Read::read(&mut file, &mut head))
             .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
         if read < 16 || &head != b"SQLite format 3\0" {
