@@ -453,3 +453,99 @@ fn storage_files_must_be_regular_files_inside_the_recording_each_once() {
         &["/state", "std_msgs/msg/String"],
     );
 }
+
+#[test]
+fn a_topic_listed_twice_keeps_every_message_or_is_refused() {
+    let dir = scratch("topic_twice");
+    let bag = dir.join("run.db3");
+    db3(
+        &bag,
+        &[
+            (1, "/state", "std_msgs/msg/String"),
+            (2, "/state", "std_msgs/msg/String"),
+        ],
+        &[("std_msgs/msg/String", "ros2msg", "string data\n")],
+        &[
+            (1, 1_000_000_000, &string_message("A")),
+            (2, 2_000_000_000, &string_message("B")),
+            (1, 3_000_000_000, &string_message("A")),
+        ],
+    );
+    let output = bounded(&["trace", "info", "--format", "json", arg(&bag)]);
+    expect(&output, 0, &["\"count\": 3"]);
+    // The elements in log-time order, from both rows.
+    state_project(&dir, "run.db3", "");
+    let export = dir.join("run.jsonl");
+    let output = bounded(&[
+        "trace",
+        "export",
+        arg(&dir),
+        "--trace",
+        "run",
+        "--output",
+        arg(&export),
+    ]);
+    expect(&output, 0, &[]);
+    let states: Vec<String> = std::fs::read_to_string(&export)
+        .expect("reads the export")
+        .lines()
+        .map(|line| {
+            let element: serde_json::Value = serde_json::from_str(line).expect("JSON");
+            element["state"].as_str().unwrap_or_default().to_owned()
+        })
+        .collect();
+    assert_eq!(states, ["A", "B", "A"]);
+
+    // Two types for one topic name: refused, naming the topic.
+    db3(
+        &bag,
+        &[
+            (1, "/state", "std_msgs/msg/String"),
+            (2, "/state", "std_msgs/msg/Float64"),
+        ],
+        &[("std_msgs/msg/String", "ros2msg", "string data\n")],
+        &[(1, 1_000_000_000, &string_message("A"))],
+    );
+    let output = bounded(&["trace", "info", arg(&bag)]);
+    expect(
+        &output,
+        2,
+        &[
+            "run.db3",
+            "topic `/state` is listed with type `std_msgs/msg/Float64` here but `std_msgs/msg/String` here too",
+        ],
+    );
+
+    // Two MCAP channels of one topic.
+    let path = dir.join("run.mcap");
+    let file = std::io::BufWriter::new(std::fs::File::create(&path).expect("creates the file"));
+    let mut writer = mcap::Writer::new(file).expect("starts the MCAP file");
+    let schema = writer
+        .add_schema("std_msgs/msg/String", "ros2msg", b"string data\n")
+        .expect("adds the schema");
+    let channels = [
+        writer
+            .add_channel(schema, "/state", "cdr", &Default::default())
+            .expect("adds a channel"),
+        writer
+            .add_channel(schema, "/state", "cdr", &Default::default())
+            .expect("adds a channel"),
+    ];
+    for (sequence, (channel, text)) in [(0, "A"), (1, "B"), (0, "A")].into_iter().enumerate() {
+        let time = (sequence as u64 + 1) * 1_000_000_000;
+        writer
+            .write_to_known_channel(
+                &mcap::records::MessageHeader {
+                    channel_id: channels[channel],
+                    sequence: sequence as u32,
+                    log_time: time,
+                    publish_time: time,
+                },
+                &string_message(text),
+            )
+            .expect("writes a message");
+    }
+    writer.finish().expect("finishes the MCAP file");
+    let output = bounded(&["trace", "info", "--format", "json", arg(&path)]);
+    expect(&output, 0, &["\"count\": 3"]);
+}

@@ -12,7 +12,7 @@
 //! checked before use and every failure is a [`TraceError`] naming the file
 //! and the record or row.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
 
 use mcap::records::{Record, op};
@@ -33,8 +33,9 @@ pub struct Topic {
     /// The definition the recording carries: its encoding (`ros2msg`,
     /// `ros2idl`) and text. `None` for `.db3` files older than Iron.
     pub definition: Option<(String, String)>,
-    /// The topic's id in each storage file that has it.
-    ids: Vec<Option<u64>>,
+    /// The topic's ids in each storage file (several when a file lists
+    /// the topic more than once).
+    ids: Vec<Vec<u64>>,
 }
 
 /// One topic as `srtr trace info` shows it; times in seconds since the
@@ -73,6 +74,8 @@ pub struct Recording {
     path: PathBuf,
     files: Vec<Storage>,
     topics: Vec<Topic>,
+    /// The index of each topic in `topics`, by name.
+    by_name: HashMap<String, usize>,
 }
 
 #[derive(Debug)]
@@ -91,36 +94,44 @@ impl Recording {
             storages.push(open_storage(file)?);
         }
         let mut topics: Vec<Topic> = Vec::new();
+        let mut by_name: HashMap<String, usize> = HashMap::new();
         for (index, storage) in storages.iter().enumerate() {
             for found in storage.topics() {
-                let position = match topics.iter().position(|t| t.name == found.name) {
-                    Some(position) => position,
-                    None => {
-                        topics.push(Topic {
-                            name: found.name.clone(),
-                            type_name: found.type_name.clone(),
-                            serialization: found.serialization.clone(),
-                            definition: None,
-                            ids: vec![None; storages.len()],
-                        });
-                        topics.len() - 1
-                    }
-                };
+                let position = *by_name.entry(found.name.clone()).or_insert_with(|| {
+                    topics.push(Topic {
+                        name: found.name.clone(),
+                        type_name: found.type_name.clone(),
+                        serialization: found.serialization.clone(),
+                        definition: None,
+                        ids: vec![Vec::new(); storages.len()],
+                    });
+                    topics.len() - 1
+                });
                 let topic = &mut topics[position];
+                // One topic may be listed more than once (two rows of the
+                // `topics` table, two MCAP channels): its messages are
+                // merged when the types agree.
                 if topic.type_name != found.type_name {
+                    let first = topic
+                        .ids
+                        .iter()
+                        .position(|ids| !ids.is_empty())
+                        .unwrap_or(0);
+                    let there = if first == index {
+                        "here too".to_owned()
+                    } else {
+                        format!("in {}", files[first].display())
+                    };
                     return Err(error_at(
                         &files[index],
                         format!(
-                            "topic `{}` has type `{}` here but `{}` in {}",
-                            found.name,
-                            found.type_name,
-                            topic.type_name,
-                            files[topic.ids.iter().position(Option::is_some).unwrap_or(0)]
-                                .display()
+                            "topic `{}` is listed with type `{}` here but `{}` {there}; \
+                             expected one type per topic",
+                            found.name, found.type_name, topic.type_name
                         ),
                     ));
                 }
-                topic.ids[index] = Some(found.id);
+                topic.ids[index].push(found.id);
                 if topic.definition.is_none() {
                     topic.definition = found.definition.clone();
                 }
@@ -130,6 +141,7 @@ impl Recording {
             path: path.to_owned(),
             files: storages,
             topics,
+            by_name,
         })
     }
 
@@ -149,7 +161,7 @@ impl Recording {
 
     /// The index of the topic called `name`.
     pub fn topic(&self, name: &str) -> Option<usize> {
-        self.topics.iter().position(|t| t.name == name)
+        self.by_name.get(name).copied()
     }
 
     /// The log time of the recording's first message, of any topic (`None`
@@ -171,10 +183,11 @@ impl Recording {
             return Ok(Vec::new());
         };
         let mut all = Vec::new();
-        for (file, id) in ids.into_iter().enumerate() {
-            let Some(id) = id else { continue };
+        for (file, ids) in ids.into_iter().enumerate() {
             let file = u32::try_from(file).unwrap_or(u32::MAX);
-            self.files[file as usize].messages(id, file, &mut all)?;
+            for id in ids {
+                self.files[file as usize].messages(id, file, &mut all)?;
+            }
         }
         // Stable: a file's messages of equal time stay in file order.
         all.sort_by_key(|m| (m.log_time, m.file));
