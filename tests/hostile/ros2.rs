@@ -549,3 +549,118 @@ fn a_topic_listed_twice_keeps_every_message_or_is_refused() {
     let output = bounded(&["trace", "info", "--format", "json", arg(&path)]);
     expect(&output, 0, &["\"count\": 3"]);
 }
+
+/// The files in `dir`, sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .expect("lists the folder")
+        .map(|entry| {
+            entry
+                .expect("an entry")
+                .file_name()
+                .to_string_lossy()
+                .into_owned()
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn a_wal_database_or_a_hot_journal_is_read_without_writing() {
+    // WAL mode: a read-only open would create `run.db3-shm` (and `-wal`)
+    // inside the recording.
+    let dir = scratch("wal");
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).expect("creates the bag folder");
+    let connection = state_db3(&bag.join("run.db3"), false);
+    let mode: String = connection
+        .query_row("PRAGMA journal_mode=WAL", [], |row| row.get(0))
+        .expect("sets WAL mode");
+    assert_eq!(mode, "wal");
+    drop(connection);
+    let before = listing(&bag);
+    assert_eq!(before, ["run.db3"]);
+    expect(
+        &bounded(&["trace", "info", arg(&bag)]),
+        0,
+        &["/state", "std_msgs/msg/String"],
+    );
+    state_project(&dir, "bag", "");
+    expect(&bounded(&["check", arg(&dir)]), 0, &["no problems found"]);
+    assert_eq!(listing(&bag), before, "srtr wrote into the recording");
+
+    // A hot journal: a copy taken while a transaction was under way.
+    let dir = scratch("hot_journal");
+    let source = dir.join("source");
+    std::fs::create_dir_all(&source).expect("creates a folder");
+    let mut connection = state_db3(&source.join("run.db3"), false);
+    connection
+        .pragma_update(None, "cache_size", 1)
+        .expect("a tiny cache, so that pages spill");
+    let transaction = connection.transaction().expect("begins");
+    for _ in 0..200 {
+        transaction
+            .execute(
+                "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 3000000000, zeroblob(4000))",
+                [],
+            )
+            .expect("inserts");
+    }
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).expect("creates the bag folder");
+    for name in ["run.db3", "run.db3-journal"] {
+        std::fs::copy(source.join(name), bag.join(name)).expect("copies mid-transaction");
+    }
+    transaction.rollback().expect("rolls back");
+    let before = listing(&bag);
+    let output = bounded(&["trace", "info", arg(&bag)]);
+    let text = format!("{}{}", common::stdout(&output), common::stderr(&output));
+    assert!(!text.contains("readonly"), "{text}");
+    assert_eq!(listing(&bag), before, "srtr wrote into the recording");
+}
+
+#[test]
+fn a_message_larger_than_the_cap_is_an_error_not_an_allocation() {
+    let dir = scratch("zeroblob");
+    let bag = dir.join("run.db3");
+    let connection = rusqlite::Connection::open(&bag).expect("creates the database");
+    connection
+        .execute_batch(
+            "CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
+               serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL,
+               type_description_hash TEXT NOT NULL);
+             CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
+               timestamp INTEGER NOT NULL,
+               data BLOB GENERATED ALWAYS AS (zeroblob(900000000)) VIRTUAL);
+             CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL,
+               encoding TEXT NOT NULL, encoded_message_definition TEXT NOT NULL,
+               type_description_hash TEXT NOT NULL);
+             INSERT INTO topics VALUES (1, '/state', 'std_msgs/msg/String', 'cdr', '', '');
+             INSERT INTO message_definitions VALUES
+               (1, 'std_msgs/msg/String', 'ros2msg', 'string data', '');
+             INSERT INTO messages (id, topic_id, timestamp) VALUES (1, 1, 1000000000);",
+        )
+        .expect("builds the database");
+    drop(connection);
+    assert!(std::fs::metadata(&bag).expect("exists").len() < 64 << 10);
+    state_project(&dir, "run.db3", "");
+    let export = dir.join("run.jsonl");
+    let output = bounded(&[
+        "trace",
+        "export",
+        arg(&dir),
+        "--trace",
+        "run",
+        "--output",
+        arg(&export),
+    ]);
+    expect(
+        &output,
+        2,
+        &[
+            "run.db3",
+            "message row 1 of the `messages` table is larger than the 256 MiB srtr reads in one message",
+        ],
+    );
+}

@@ -5,10 +5,36 @@
 
 use std::path::{Path, PathBuf};
 
+use rusqlite::limits::Limit;
 use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
 
 use super::super::TraceError;
 use super::super::mcap::error_at;
+
+/// The largest value (a message's data, a definition's text) read from a
+/// `.db3`: 256 MiB, as SQLite's length limit.
+const VALUE_CAP: i32 = 256 << 20;
+
+/// The `file:` URI that opens `path` immutable, its bytes percent-encoded
+/// where a URI would read them otherwise (`?`, `#`, `%`, spaces, …).
+fn immutable_uri(path: &Path) -> String {
+    use std::os::unix::ffi::OsStrExt;
+    let mut uri = String::from("file:");
+    for &byte in path.as_os_str().as_bytes() {
+        if byte.is_ascii_alphanumeric() || b"/._-~".contains(&byte) {
+            uri.push(char::from(byte));
+        } else {
+            uri.push_str(&format!("%{byte:02X}"));
+        }
+    }
+    uri.push_str("?immutable=1");
+    uri
+}
+
+/// Whether `error` is SQLite's "string or blob too big" (the length limit).
+fn too_big(error: &rusqlite::Error) -> bool {
+    error.sqlite_error_code() == Some(rusqlite::ErrorCode::TooBig)
+}
 
 /// A topic as the `topics` table lists it.
 #[derive(Clone, Debug)]
@@ -53,11 +79,25 @@ impl SqliteStorage {
                 "not a SQLite3 database: a `.db3` recording starts with `SQLite format 3`",
             ));
         }
+        // Immutable: SQLite then writes nothing beside the recording (no
+        // `-shm` for a WAL database) and ignores a hot journal instead of
+        // asking to roll it back, which a read-only open cannot.
         let connection = Connection::open_with_flags(
-            path,
-            OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+            immutable_uri(path),
+            OpenFlags::SQLITE_OPEN_READ_ONLY
+                | OpenFlags::SQLITE_OPEN_URI
+                | OpenFlags::SQLITE_OPEN_NO_MUTEX,
         )
         .map_err(|e| fail("cannot open the database", e))?;
+        // The schema is the recording's, so untrusted: no functions with
+        // side effects in its views or generated columns, and no value
+        // (a `data` column of `zeroblob(900000000)`) past the cap.
+        connection
+            .pragma_update(None, "trusted_schema", "OFF")
+            .map_err(|e| fail("cannot open the database", e))?;
+        connection
+            .set_limit(Limit::SQLITE_LIMIT_LENGTH, VALUE_CAP)
+            .map_err(|e| fail("cannot open the database", e))?;
         let tables: Vec<String> = connection
             .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
             .and_then(|mut statement| {
@@ -159,6 +199,15 @@ impl SqliteStorage {
     pub(super) fn data(&mut self, row: u64) -> Result<&[u8], TraceError> {
         let path = &self.path;
         let fail = |e: rusqlite::Error| {
+            if too_big(&e) {
+                return error_at(
+                    path,
+                    format!(
+                        "message row {row} of the `messages` table is larger than the {} MiB srtr reads in one message",
+                        VALUE_CAP >> 20
+                    ),
+                );
+            }
             error_at(
                 path,
                 format!("cannot read message row {row} of the `messages` table: {e}"),
