@@ -825,6 +825,7 @@ fn parse_idl(section_name: &str, text: &str) -> Result<Vec<(String, Parsed)>, De
         position: 0,
         scope: Vec::new(),
         typedefs: BTreeMap::new(),
+        via: None,
         structs: Vec::new(),
     };
     parser
@@ -833,6 +834,7 @@ fn parse_idl(section_name: &str, text: &str) -> Result<Vec<(String, Parsed)>, De
             None => Ok(()),
             Some(token) => Err(parser.unexpected("a definition", token)),
         })
+        .and_then(|()| parser.forward_typedefs())
         .map_err(|(line, message)| DefinitionError {
             type_name: section_name.to_owned(),
             line: Some(line),
@@ -946,8 +948,10 @@ struct IdlParser<'t, 'a> {
     position: usize,
     /// The enclosing modules, outermost first.
     scope: Vec<&'a str>,
-    /// Typedefs by scoped name (`pkg::msg::double__36`).
-    typedefs: BTreeMap<String, (ParsedType, Arity)>,
+    /// Typedefs by scoped name (`pkg::msg::double__36`), with their line.
+    typedefs: BTreeMap<String, (ParsedType, Arity, usize)>,
+    /// The last typedef a type named, for the error of a typedef loop.
+    via: Option<String>,
     /// The structs found, in order, by full name.
     structs: Vec<(String, Parsed)>,
 }
@@ -1078,13 +1082,25 @@ impl<'a> IdlParser<'_, 'a> {
                 }
                 "struct" => self.structure()?,
                 "typedef" => {
+                    let line = self.line();
+                    self.via = None;
                     let (ty, arity) = self.type_spec()?;
                     let name = self.identifier("a typedef name")?;
                     let arity = self.dimensions(arity)?;
                     self.expect_symbol(';')?;
                     let mut scoped = self.scope.clone();
                     scoped.push(name);
-                    self.typedefs.insert(scoped.join("::"), (ty, arity));
+                    if ty == ParsedType::Named(scoped.join("/")) {
+                        // `typedef A A;`, or `typedef B A; typedef A B;`.
+                        let mut names = vec![format!("`{}`", scoped.join("::"))];
+                        names.extend(self.via.take().map(|via| format!("`{via}`")));
+                        names.push(format!("`{}`", scoped.join("::")));
+                        return Err((
+                            line,
+                            format!("typedef loop: {} (each names the next)", names.join(" → ")),
+                        ));
+                    }
+                    self.typedefs.insert(scoped.join("::"), (ty, arity, line));
                 }
                 "const" => loop {
                     match self.next() {
@@ -1159,6 +1175,49 @@ impl<'a> IdlParser<'_, 'a> {
             return Err((struct_line, format!("struct `{name}` is defined twice")));
         }
         self.structs.push((full, Parsed { fields }));
+        Ok(())
+    }
+
+    /// Resolves the names that were typedefs declared after their use
+    /// (`typedef B A; typedef double B;`), which a struct's members only
+    /// name as types; a typedef that leads back to itself is an error
+    /// naming the loop, not a missing type.
+    fn forward_typedefs(&mut self) -> Result<(), IdlError> {
+        // Typedefs by the full name a member's type would have.
+        let by_full: BTreeMap<String, (&str, &(ParsedType, Arity, usize))> = self
+            .typedefs
+            .iter()
+            .map(|(scoped, alias)| (scoped.replace("::", "/"), (scoped.as_str(), alias)))
+            .collect();
+        let mut structs = std::mem::take(&mut self.structs);
+        for (_, parsed) in &mut structs {
+            for field in &mut parsed.fields {
+                let mut chain: Vec<&str> = Vec::new();
+                while let ParsedType::Named(name) = &field.ty {
+                    let Some(&(scoped, (ty, arity, line))) = by_full.get(name.as_str()) else {
+                        break;
+                    };
+                    if chain.contains(&scoped) {
+                        chain.push(scoped);
+                        let names: Vec<String> =
+                            chain.iter().map(|name| format!("`{name}`")).collect();
+                        return Err((
+                            *line,
+                            format!("typedef loop: {} (each names the next)", names.join(" → ")),
+                        ));
+                    }
+                    chain.push(scoped);
+                    if *arity != Arity::Single && field.arity != Arity::Single {
+                        return Err((*line, "arrays of arrays are not supported".to_owned()));
+                    }
+                    if field.arity == Arity::Single {
+                        field.arity = *arity;
+                    }
+                    field.ty = ty.clone();
+                }
+            }
+        }
+        self.structs = structs;
         Ok(())
     }
 
@@ -1282,8 +1341,11 @@ impl<'a> IdlParser<'_, 'a> {
         for used in (0..=prefixes).rev() {
             let mut scoped: Vec<&str> = self.scope[..used].to_vec();
             scoped.extend(&parts);
-            if let Some(alias) = self.typedefs.get(&scoped.join("::")) {
-                return Ok(alias.clone());
+            let scoped = scoped.join("::");
+            if let Some((ty, arity, _)) = self.typedefs.get(&scoped) {
+                let found = (ty.clone(), *arity);
+                self.via = Some(scoped);
+                return Ok(found);
             }
         }
         let full = if parts.len() == 1 && !absolute {
@@ -1527,6 +1589,47 @@ mod tests {
                 include_str!("testdata/geometry_msgs_PointStamped.ros2msg"),
             )
             .expect("reads msg");
+    }
+
+    #[test]
+    fn idl_typedef_loops_are_named() {
+        let idl = |typedefs: &str| {
+            format!("module pkg {{ module msg {{\n{typedefs}\nstruct S {{ A value; }};\n}}; }};\n")
+        };
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef B A;\ntypedef A B;"),
+            expect![
+                "line 3 of the definition of pkg/msg/S: typedef loop: `pkg::msg::B` → `pkg::msg::A` → `pkg::msg::B` (each names the next)"
+            ],
+        );
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef A A;"),
+            expect![
+                "line 2 of the definition of pkg/msg/S: typedef loop: `pkg::msg::A` → `pkg::msg::A` (each names the next)"
+            ],
+        );
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef B A;\ntypedef C B;\ntypedef A C;"),
+            expect![
+                "line 3 of the definition of pkg/msg/S: typedef loop: `pkg::msg::B` → `pkg::msg::C` → `pkg::msg::B` (each names the next)"
+            ],
+        );
+        // A typedef used before it is declared is still read.
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef B A;\ntypedef double B[3];"),
+            expect![[r#"
+                pkg/msg/S
+                  float64[3] value
+            "#]],
+        );
     }
 
     #[test]
