@@ -664,3 +664,89 @@ fn a_message_larger_than_the_cap_is_an_error_not_an_allocation() {
         ],
     );
 }
+
+#[test]
+fn a_type_of_many_fields_and_a_recording_of_many_topics_are_read_in_linear_time() {
+    // 80,000 fields in one type: `check` took 73 s (debug) through a
+    // quadratic duplicate check, `trace map` 67 s through words found per
+    // candidate per slot.
+    let dir = scratch("wide");
+    let mut text = String::from("string data\n");
+    for field in 0..80_000 {
+        text.push_str(&format!("float64 f{field}\n"));
+    }
+    let mut data = string_message("A");
+    data.resize(data.len() + 4 + 8 * 80_000, 0);
+    db3(
+        &dir.join("run.db3"),
+        &[(1, "/state", "big/msg/Big")],
+        &[("big/msg/Big", "ros2msg", &text)],
+        &[(1, 1_000_000_000, &data)],
+    );
+    state_project(&dir, "run.db3", "");
+    rewrite_inputs(&dir, "x = \"/state.f79999\"\n");
+    expect(&bounded(&["check", arg(&dir)]), 0, &["no problems found"]);
+    let alone = scratch("wide_machine");
+    std::fs::copy(dir.join("m.rsm"), alone.join("m.rsm")).expect("copies");
+    expect(
+        &bounded(&[
+            "trace",
+            "map",
+            arg(&alone.join("m.rsm")),
+            "--bag",
+            arg(&dir.join("run.db3")),
+        ]),
+        0,
+        &["tick = \"/state\""],
+    );
+
+    // 40,000 topics: `trace info` looked each definition up in an
+    // unindexed table and scanned `messages` once per topic (minutes).
+    let dir = scratch("topics");
+    let bag = dir.join("run.db3");
+    let mut connection = db3(&bag, &[], &[], &[]);
+    let transaction = connection.transaction().expect("begins");
+    let message = string_message("A");
+    for topic in 0..40_000i64 {
+        let type_name = format!("p/msg/T{topic}");
+        transaction
+            .execute(
+                "INSERT INTO topics VALUES (?1, ?2, ?3, 'cdr', '', '')",
+                rusqlite::params![topic + 1, format!("/t{topic}"), type_name],
+            )
+            .expect("inserts");
+        transaction
+            .execute(
+                "INSERT INTO message_definitions (topic_type, encoding, \
+                 encoded_message_definition, type_description_hash) \
+                 VALUES (?1, 'ros2msg', 'string data\n', '')",
+                rusqlite::params![type_name],
+            )
+            .expect("inserts");
+        transaction
+            .execute(
+                "INSERT INTO messages (topic_id, timestamp, data) VALUES (?1, ?2, ?3)",
+                rusqlite::params![topic + 1, (topic + 1) * 1000, message],
+            )
+            .expect("inserts");
+    }
+    transaction.commit().expect("commits");
+    drop(connection);
+    expect(
+        &bounded(&["trace", "info", arg(&bag)]),
+        0,
+        &["40000 on 40000 topics", "/t39999"],
+    );
+}
+
+/// Replaces the `[traces.run.inputs]` of `dir`'s srtr.toml with `inputs`.
+fn rewrite_inputs(dir: &Path, inputs: &str) {
+    crate::rewrite(&dir.join("srtr.toml"), |text| {
+        let head = text
+            .split("[traces.run.inputs]")
+            .next()
+            .unwrap_or_default()
+            .to_owned();
+        format!("{head}[traces.run.inputs]\n{inputs}")
+    });
+}

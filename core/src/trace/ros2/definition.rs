@@ -15,7 +15,7 @@
 //! bounded in depth. Constants and default values are read past, not kept:
 //! nothing downstream needs them.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::fmt;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -178,8 +178,6 @@ struct ParsedField {
     name: String,
     ty: ParsedType,
     arity: Arity,
-    /// The 1-based line of the definition text, for errors.
-    line: usize,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -433,7 +431,6 @@ fn builtin(name: &str) -> Option<Parsed> {
         name: name.to_owned(),
         ty: ParsedType::Builtin(ty),
         arity: Arity::Single,
-        line: 0,
     };
     match name {
         "builtin_interfaces/msg/Time" | "builtin_interfaces/msg/Duration" => Some(Parsed {
@@ -670,6 +667,9 @@ fn split_sections<'a>(
 fn parse_msg(full_name: &str, text: &str) -> Result<Parsed, DefinitionError> {
     let package = full_name.split('/').next().unwrap_or_default();
     let mut fields: Vec<ParsedField> = Vec::new();
+    // Each field's line by name, so that a type of many fields is read in
+    // linear time.
+    let mut lines: HashMap<&str, usize> = HashMap::new();
     for (index, raw) in text.lines().enumerate() {
         let number = index + 1;
         let error = |message: String| DefinitionError {
@@ -707,17 +707,15 @@ fn parse_msg(full_name: &str, text: &str) -> Result<Parsed, DefinitionError> {
             // A constant: `TYPE NAME=value`. It is not serialised.
             continue;
         }
-        if let Some(previous) = fields.iter().find(|field| field.name == name) {
+        if let Some(previous) = lines.insert(name, number) {
             return Err(error(format!(
-                "field `{name}` is already defined on line {}",
-                previous.line
+                "field `{name}` is already defined on line {previous}"
             )));
         }
         fields.push(ParsedField {
             name: name.to_owned(),
             ty,
             arity,
-            line: number,
         });
     }
     Ok(Parsed { fields })
@@ -1139,6 +1137,7 @@ impl<'a> IdlParser<'_, 'a> {
         })?;
         self.expect_symbol('{')?;
         let mut fields: Vec<ParsedField> = Vec::new();
+        let mut names: HashSet<&str> = HashSet::new();
         loop {
             self.annotations()?;
             if let Some(Token::Symbol('}')) = self.peek() {
@@ -1150,14 +1149,13 @@ impl<'a> IdlParser<'_, 'a> {
             loop {
                 let field_name = self.identifier("a member name")?;
                 let arity = self.dimensions(arity)?;
-                if fields.iter().any(|field| field.name == field_name) {
+                if !names.insert(field_name) {
                     return Err((line, format!("member `{field_name}` is defined twice")));
                 }
                 fields.push(ParsedField {
                     name: field_name.to_owned(),
                     ty: ty.clone(),
                     arity,
-                    line,
                 });
                 match self.next() {
                     Some(Token::Symbol(',')) => continue,

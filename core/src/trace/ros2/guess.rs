@@ -22,6 +22,11 @@ struct Candidate {
     /// After the topic: `pose.pose.position`; empty for the whole message.
     path: String,
     kind: Kind,
+    /// The words of the topic and the path, found once: a message of
+    /// many fields makes many candidates, each compared with every slot.
+    words: Vec<String>,
+    /// The path's parts.
+    parts: Vec<String>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,7 +57,7 @@ pub fn guess_mapping(
     let mut unreadable = Vec::new();
     for (topic, summary) in recording.topics().iter().zip(&summaries) {
         let mut definitions = Definitions::new();
-        let added = match &topic.definition {
+        let added = match topic.definition.as_deref() {
             Some((encoding, text)) => definitions
                 .add_schema(&topic.type_name, encoding, text)
                 .is_ok(),
@@ -288,16 +293,15 @@ fn best(
         .iter()
         .enumerate()
         .filter(|(i, c)| kinds.contains(&c.kind) && !used.contains(i))
-        .filter(|(_, c)| !avoid.iter().any(|a| c.path.split('.').any(|p| p == *a)))
+        .filter(|(_, c)| !avoid.iter().any(|a| c.parts.iter().any(|p| p == a)))
         .collect();
     let rank = |c: &Candidate| kinds.iter().position(|k| *k == c.kind);
     let mut best: Option<(usize, &Candidate, Vec<&str>)> = None;
     for &(index, c) in &fitting {
-        let have = words(&format!("{} {}", c.topic, c.path));
         let shared: Vec<&str> = wanted
             .iter()
             .copied()
-            .filter(|w| have.iter().any(|h| similar_word(w, h)))
+            .filter(|w| c.words.iter().any(|h| similar_word(w, h)))
             .collect();
         if shared.is_empty() {
             continue;
@@ -309,7 +313,7 @@ fn best(
                     || (shared.len() == b_shared.len() && rank(c) < rank(b))
                     || (shared.len() == b_shared.len()
                         && c.kind == b.kind
-                        && c.path.split('.').count() < b.path.split('.').count())
+                        && c.parts.len() < b.parts.len())
             }
         };
         if better {
@@ -386,6 +390,8 @@ fn collect(
         topic: summary.name.clone(),
         type_name: summary.type_name.clone(),
         rate_hz: summary.rate_hz,
+        words: words(&format!("{} {path}", summary.name)),
+        parts: path.split('.').map(str::to_owned).collect(),
         path,
         kind,
     };

@@ -14,6 +14,7 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use mcap::records::{Record, op};
 
@@ -32,7 +33,8 @@ pub struct Topic {
     pub serialization: String,
     /// The definition the recording carries: its encoding (`ros2msg`,
     /// `ros2idl`) and text. `None` for `.db3` files older than Iron.
-    pub definition: Option<(String, String)>,
+    /// Shared: many topics may have one type.
+    pub definition: Option<Arc<(String, String)>>,
     /// The topic's ids in each storage file (several when a file lists
     /// the topic more than once).
     ids: Vec<Vec<u64>>,
@@ -81,7 +83,7 @@ pub struct Recording {
 #[derive(Debug)]
 enum Storage {
     Mcap(Box<McapStorage>),
-    Sqlite(super::sqlite::SqliteStorage),
+    Sqlite(Box<super::sqlite::SqliteStorage>),
 }
 
 impl Recording {
@@ -203,26 +205,38 @@ impl Recording {
     }
 
     /// What `srtr trace info` shows of each topic, in the order the
-    /// recording lists them (reads every topic's index).
+    /// recording lists them: each topic's count, first and last log time
+    /// (from MCAP's message indexes; from one pass over a `.db3`'s
+    /// `messages` table for all its topics).
     pub fn summaries(&mut self) -> Result<Vec<TopicSummary>, TraceError> {
         let start = self.start_time()?.unwrap_or(0);
         let since = |time: u64| time.saturating_sub(start) as f64 / 1e9;
         let mut summaries = Vec::with_capacity(self.topics.len());
-        for index in 0..self.topics.len() {
-            let messages = self.messages(index)?;
-            let topic = &self.topics[index];
-            let first = messages.first().map(|m| since(m.log_time));
-            let last = messages.last().map(|m| since(m.log_time));
+        for topic in &self.topics {
+            let mut count = 0usize;
+            let mut range: Option<(u64, u64)> = None;
+            for (file, ids) in topic.ids.iter().enumerate() {
+                for &id in ids {
+                    let file_number = u32::try_from(file).unwrap_or(u32::MAX);
+                    if let Some((n, first, last)) = self.files[file].stats(id, file_number)? {
+                        count += n;
+                        range =
+                            Some(range.map_or((first, last), |(a, b)| (a.min(first), b.max(last))));
+                    }
+                }
+            }
+            let first = range.map(|r| since(r.0));
+            let last = range.map(|r| since(r.1));
             let rate = match (first, last) {
-                (Some(first), Some(last)) if messages.len() > 1 && last > first => {
-                    Some((messages.len() - 1) as f64 / (last - first))
+                (Some(first), Some(last)) if count > 1 && last > first => {
+                    Some((count - 1) as f64 / (last - first))
                 }
                 _ => None,
             };
             summaries.push(TopicSummary {
                 name: topic.name.clone(),
                 type_name: topic.type_name.clone(),
-                count: messages.len(),
+                count,
                 rate_hz: rate,
                 first_s: first,
                 last_s: last,
@@ -265,7 +279,7 @@ struct FoundTopic {
     name: String,
     type_name: String,
     serialization: String,
-    definition: Option<(String, String)>,
+    definition: Option<Arc<(String, String)>>,
 }
 
 impl Storage {
@@ -326,6 +340,23 @@ impl Storage {
         match self {
             Storage::Mcap(mcap) => mcap.data(message),
             Storage::Sqlite(sqlite) => sqlite.data(message.offset),
+        }
+    }
+
+    /// How many messages topic `id` has here, and its first and last log
+    /// times; `None` when it has none.
+    fn stats(&mut self, id: u64, file: u32) -> Result<Option<(usize, u64, u64)>, TraceError> {
+        match self {
+            Storage::Mcap(mcap) => {
+                let mut messages = Vec::new();
+                mcap.messages(id, file, &mut messages)?;
+                let first = messages.iter().map(|m| m.log_time).min();
+                let last = messages.iter().map(|m| m.log_time).max();
+                Ok(first
+                    .zip(last)
+                    .map(|(first, last)| (messages.len(), first, last)))
+            }
+            Storage::Sqlite(sqlite) => sqlite.stats(id),
         }
     }
 }
@@ -471,7 +502,9 @@ fn open_storage(file: &Path) -> Result<Storage, TraceError> {
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
     match extension.as_deref() {
         Some("mcap") => McapStorage::open(file).map(|m| Storage::Mcap(Box::new(m))),
-        Some("db3") => super::sqlite::SqliteStorage::open(file).map(Storage::Sqlite),
+        Some("db3") => {
+            super::sqlite::SqliteStorage::open(file).map(|s| Storage::Sqlite(Box::new(s)))
+        }
         _ => Err(error_at(
             file,
             "not a rosbag2 storage file: expected a `.mcap` or `.db3` file, or a rosbag2 folder",
@@ -511,8 +544,17 @@ impl std::fmt::Debug for McapStorage {
 #[derive(Clone, Debug)]
 struct SchemaRecord {
     name: String,
-    encoding: String,
-    data: String,
+    /// Its encoding and text, shared by the topics of its channels.
+    definition: Arc<(String, String)>,
+}
+
+impl SchemaRecord {
+    fn new(name: String, encoding: String, data: &[u8]) -> SchemaRecord {
+        SchemaRecord {
+            name,
+            definition: Arc::new((encoding, String::from_utf8_lossy(data).into_owned())),
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -590,11 +632,7 @@ impl McapStorage {
                 Record::Schema { header, data } => {
                     self.schemas.insert(
                         header.id,
-                        SchemaRecord {
-                            name: header.name,
-                            encoding: header.encoding,
-                            data: String::from_utf8_lossy(&data).into_owned(),
-                        },
+                        SchemaRecord::new(header.name, header.encoding, &data),
                     );
                 }
                 Record::Channel(channel) => {
@@ -657,8 +695,8 @@ impl McapStorage {
                     type_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
                     serialization: channel.message_encoding.clone(),
                     definition: schema
-                        .filter(|s| !s.data.trim().is_empty())
-                        .map(|s| (s.encoding.clone(), s.data.clone())),
+                        .filter(|s| !s.definition.1.trim().is_empty())
+                        .map(|s| s.definition.clone()),
                 }
             })
             .collect()
@@ -913,11 +951,7 @@ impl McapStorage {
                     Ok(Record::Schema { header, data }) => {
                         self.schemas.insert(
                             header.id,
-                            SchemaRecord {
-                                name: header.name,
-                                encoding: header.encoding,
-                                data: String::from_utf8_lossy(&data).into_owned(),
-                            },
+                            SchemaRecord::new(header.name, header.encoding, &data),
                         );
                     }
                     Ok(Record::Channel(channel)) => {

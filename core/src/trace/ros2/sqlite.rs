@@ -3,10 +3,12 @@
 //! rosbag2's own index (`timestamp_idx`) and by row id, and the
 //! `message_definitions` table that Iron and newer write.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use rusqlite::limits::Limit;
-use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
+use rusqlite::{Connection, OpenFlags, params};
 
 use super::super::TraceError;
 use super::super::mcap::error_at;
@@ -43,7 +45,7 @@ pub(super) struct SqliteTopic {
     pub(super) name: String,
     pub(super) type_name: String,
     pub(super) serialization: String,
-    pub(super) definition: Option<(String, String)>,
+    pub(super) definition: Option<Arc<(String, String)>>,
 }
 
 /// An open `.db3` file, read only.
@@ -53,6 +55,9 @@ pub(super) struct SqliteStorage {
     topics: Vec<SqliteTopic>,
     /// The bytes of the last message read.
     data: Vec<u8>,
+    /// Per topic id: how many messages, the first and the last timestamp;
+    /// read at the first [`SqliteStorage::stats`], all topics at once.
+    stats: Option<HashMap<u64, (usize, u64, u64)>>,
 }
 
 impl std::fmt::Debug for SqliteStorage {
@@ -131,20 +136,30 @@ impl SqliteStorage {
             })
             .map_err(|e| fail("cannot read the `topics` table", e))?;
         if tables.iter().any(|t| t == "message_definitions") {
+            // The table read once, not searched per topic: it has no index
+            // by type, and a recording may have tens of thousands of topics.
+            // The first row of a type counts, as rosbag2 writes one.
+            let mut by_type: HashMap<String, Option<Arc<(String, String)>>> = HashMap::new();
             let mut statement = connection
                 .prepare(
-                    "SELECT encoding, encoded_message_definition FROM message_definitions \
-                     WHERE topic_type = ?1 LIMIT 1",
+                    "SELECT topic_type, encoding, encoded_message_definition \
+                     FROM message_definitions ORDER BY rowid",
                 )
                 .map_err(|e| fail("cannot read the `message_definitions` table", e))?;
+            let rows = statement
+                .query_map([], |row| {
+                    Ok((row.get::<_, String>(0)?, row.get(1)?, row.get(2)?))
+                })
+                .map_err(|e| fail("cannot read the `message_definitions` table", e))?;
+            for row in rows {
+                let (type_name, encoding, text): (String, String, String) =
+                    row.map_err(|e| fail("cannot read the `message_definitions` table", e))?;
+                by_type.entry(type_name).or_insert_with(|| {
+                    (!text.trim().is_empty()).then(|| Arc::new((encoding, text)))
+                });
+            }
             for topic in &mut topics {
-                let found: Option<(String, String)> = statement
-                    .query_row(params![topic.type_name], |row| {
-                        Ok((row.get(0)?, row.get(1)?))
-                    })
-                    .optional()
-                    .map_err(|e| fail("cannot read the `message_definitions` table", e))?;
-                topic.definition = found.filter(|(_, text)| !text.trim().is_empty());
+                topic.definition = by_type.get(&topic.type_name).cloned().flatten();
             }
         }
         Ok(SqliteStorage {
@@ -152,6 +167,7 @@ impl SqliteStorage {
             connection,
             topics,
             data: Vec::new(),
+            stats: None,
         })
     }
 
@@ -170,6 +186,42 @@ impl SqliteStorage {
             })
             .map(|time| time.map(|t| t.max(0) as u64))
             .map_err(|e| error_at(&self.path, format!("cannot read the `messages` table: {e}")))
+    }
+
+    /// How many messages topic `id` has, and its first and last
+    /// timestamps: one pass over the table for every topic (it has no
+    /// index by topic), kept.
+    pub(super) fn stats(&mut self, id: u64) -> Result<Option<(usize, u64, u64)>, TraceError> {
+        if self.stats.is_none() {
+            let fail = |e: rusqlite::Error| {
+                error_at(&self.path, format!("cannot read the `messages` table: {e}"))
+            };
+            let mut statement = self
+                .connection
+                .prepare(
+                    "SELECT topic_id, COUNT(*), MIN(timestamp), MAX(timestamp) \
+                     FROM messages GROUP BY topic_id",
+                )
+                .map_err(fail)?;
+            let rows = statement
+                .query_map([], |row| {
+                    Ok((
+                        row.get::<_, i64>(0)? as u64,
+                        (
+                            row.get::<_, i64>(1)?.max(0) as usize,
+                            row.get::<_, i64>(2)?.max(0) as u64,
+                            row.get::<_, i64>(3)?.max(0) as u64,
+                        ),
+                    ))
+                })
+                .map_err(fail)?;
+            let stats = rows.collect::<Result<HashMap<_, _>, _>>().map_err(fail)?;
+            self.stats = Some(stats);
+        }
+        Ok(self
+            .stats
+            .as_ref()
+            .and_then(|stats| stats.get(&id).copied()))
     }
 
     /// The row id and timestamp of every message of topic `id`, in order

@@ -526,7 +526,7 @@ impl Opener<'_> {
         let type_name = topic.type_name.clone();
         let mut definitions = Definitions::new();
         let mut origin = "the recording".to_owned();
-        if let Some((encoding, text)) = &topic.definition {
+        if let Some((encoding, text)) = topic.definition.as_deref() {
             definitions
                 .add_schema(&type_name, encoding, text)
                 .map_err(|error| RosError::Mapping {
