@@ -20,6 +20,7 @@ mod depth;
 mod files;
 mod gate;
 mod paths;
+mod ros2;
 mod server;
 mod sizes;
 mod terminal;

@@ -15,7 +15,7 @@
 //! bounded in depth. Constants and default values are read past, not kept:
 //! nothing downstream needs them.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::{BTreeMap, BTreeSet, HashMap, HashSet};
 use std::fmt;
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -25,6 +25,14 @@ use std::sync::Arc;
 /// accepts. Real types nest a handful of levels; the cap bounds the work
 /// (and the decoder's recursion) for hostile definitions.
 pub(super) const MAX_DEPTH: usize = 64;
+
+/// The most fields one message type may expand to, nested messages counted
+/// in full wherever they recur (an array or sequence of messages counts its
+/// element type once). Resolved types share what recurs, but the field
+/// paths that `trace map` and the decoder's plan enumerate do not: without
+/// a cap, 24 types of two fields of the next type make 2^24 of them from a
+/// 3 KB definition. Real types have at most a few thousand.
+pub const MAX_FIELDS: usize = 200_000;
 
 /// The largest `.msg` file [`Definitions::load_from_roots`] reads.
 const MAX_MSG_FILE: u64 = 1 << 20;
@@ -170,8 +178,6 @@ struct ParsedField {
     name: String,
     ty: ParsedType,
     arity: Arity,
-    /// The 1-based line of the definition text, for errors.
-    line: usize,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -361,15 +367,16 @@ impl Definitions {
     }
 
     /// The fully resolved type `type_name` (`pkg/Type` or `pkg/msg/Type`).
-    /// A type that is not defined, a type that contains itself, or nesting
-    /// deeper than 64 levels is an error naming the chain of fields that
-    /// leads there.
+    /// A type that is not defined, a type that contains itself, nesting
+    /// deeper than 64 levels or a type of more than [`MAX_FIELDS`] fields
+    /// is an error naming the chain of fields that leads there.
     pub fn resolve(&self, type_name: &str) -> Result<Arc<MessageType>, DefinitionError> {
         let name = normalize_top(type_name)?;
         let mut resolver = Resolver {
             definitions: self,
             root: name.clone(),
             done: BTreeMap::new(),
+            sizes: BTreeMap::new(),
             stack: Vec::new(),
         };
         resolver.resolve(&name)
@@ -395,14 +402,14 @@ fn insert_new(
 
 /// Reads a `.msg` file: `None` when there is no file at `path`.
 fn read_msg_file(path: &Path) -> Result<Option<String>, String> {
-    let file = match std::fs::File::open(path) {
+    // Through the one reader that refuses what is not a regular file: a
+    // FIFO named `T.msg` would block the read forever.
+    let file = match crate::source_file::open_regular(path) {
         Ok(file) => file,
         Err(error) if error.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(_) if path.is_dir() => return Ok(None),
         Err(error) => return Err(error.to_string()),
     };
-    if path.is_dir() {
-        return Ok(None);
-    }
     let mut bytes = Vec::new();
     file.take(MAX_MSG_FILE + 1)
         .read_to_end(&mut bytes)
@@ -424,7 +431,6 @@ fn builtin(name: &str) -> Option<Parsed> {
         name: name.to_owned(),
         ty: ParsedType::Builtin(ty),
         arity: Arity::Single,
-        line: 0,
     };
     match name {
         "builtin_interfaces/msg/Time" | "builtin_interfaces/msg/Duration" => Some(Parsed {
@@ -445,9 +451,20 @@ struct Resolver<'a> {
     /// Types already resolved, shared wherever they recur so that the tree
     /// stays as small as the definitions.
     done: BTreeMap<String, Arc<MessageType>>,
+    /// The number of fields each type in `done` expands to (saturating),
+    /// for [`MAX_FIELDS`].
+    sizes: BTreeMap<String, usize>,
     /// The fields being resolved, outermost first, each with the name of
     /// the type that holds it.
     stack: Vec<(String, String)>,
+}
+
+/// The error for a type that expands to more than [`MAX_FIELDS`] fields.
+pub(super) fn too_many_fields(name: &str) -> String {
+    format!(
+        "{name} expands to more than {MAX_FIELDS} fields (its nested messages counted in full), \
+         more than srtr reads in one message"
+    )
 }
 
 impl Resolver<'_> {
@@ -485,13 +502,16 @@ impl Resolver<'_> {
             }
         };
         let mut fields = Vec::with_capacity(parsed.fields.len());
+        let mut size = 0usize;
         for field in &parsed.fields {
+            size = size.saturating_add(1);
             let ty = match &field.ty {
                 ParsedType::Builtin(ty) => ty.clone(),
                 ParsedType::Named(nested) => {
                     self.stack.push((name.to_owned(), field.name.clone()));
                     let resolved = self.resolve(nested);
                     self.stack.pop();
+                    size = size.saturating_add(self.sizes.get(nested).copied().unwrap_or(0));
                     FieldType::Message(resolved?)
                 }
             };
@@ -506,6 +526,11 @@ impl Resolver<'_> {
             fields,
         });
         self.done.insert(name.to_owned(), resolved.clone());
+        self.sizes.insert(name.to_owned(), size);
+        if size > MAX_FIELDS {
+            // Stop here rather than let every type above add to it.
+            return Err(self.error(too_many_fields(name)));
+        }
         Ok(resolved)
     }
 
@@ -642,6 +667,9 @@ fn split_sections<'a>(
 fn parse_msg(full_name: &str, text: &str) -> Result<Parsed, DefinitionError> {
     let package = full_name.split('/').next().unwrap_or_default();
     let mut fields: Vec<ParsedField> = Vec::new();
+    // Each field's line by name, so that a type of many fields is read in
+    // linear time.
+    let mut lines: HashMap<&str, usize> = HashMap::new();
     for (index, raw) in text.lines().enumerate() {
         let number = index + 1;
         let error = |message: String| DefinitionError {
@@ -679,17 +707,15 @@ fn parse_msg(full_name: &str, text: &str) -> Result<Parsed, DefinitionError> {
             // A constant: `TYPE NAME=value`. It is not serialised.
             continue;
         }
-        if let Some(previous) = fields.iter().find(|field| field.name == name) {
+        if let Some(previous) = lines.insert(name, number) {
             return Err(error(format!(
-                "field `{name}` is already defined on line {}",
-                previous.line
+                "field `{name}` is already defined on line {previous}"
             )));
         }
         fields.push(ParsedField {
             name: name.to_owned(),
             ty,
             arity,
-            line: number,
         });
     }
     Ok(Parsed { fields })
@@ -797,6 +823,7 @@ fn parse_idl(section_name: &str, text: &str) -> Result<Vec<(String, Parsed)>, De
         position: 0,
         scope: Vec::new(),
         typedefs: BTreeMap::new(),
+        via: None,
         structs: Vec::new(),
     };
     parser
@@ -805,6 +832,7 @@ fn parse_idl(section_name: &str, text: &str) -> Result<Vec<(String, Parsed)>, De
             None => Ok(()),
             Some(token) => Err(parser.unexpected("a definition", token)),
         })
+        .and_then(|()| parser.forward_typedefs())
         .map_err(|(line, message)| DefinitionError {
             type_name: section_name.to_owned(),
             line: Some(line),
@@ -918,8 +946,10 @@ struct IdlParser<'t, 'a> {
     position: usize,
     /// The enclosing modules, outermost first.
     scope: Vec<&'a str>,
-    /// Typedefs by scoped name (`pkg::msg::double__36`).
-    typedefs: BTreeMap<String, (ParsedType, Arity)>,
+    /// Typedefs by scoped name (`pkg::msg::double__36`), with their line.
+    typedefs: BTreeMap<String, (ParsedType, Arity, usize)>,
+    /// The last typedef a type named, for the error of a typedef loop.
+    via: Option<String>,
     /// The structs found, in order, by full name.
     structs: Vec<(String, Parsed)>,
 }
@@ -1050,13 +1080,25 @@ impl<'a> IdlParser<'_, 'a> {
                 }
                 "struct" => self.structure()?,
                 "typedef" => {
+                    let line = self.line();
+                    self.via = None;
                     let (ty, arity) = self.type_spec()?;
                     let name = self.identifier("a typedef name")?;
                     let arity = self.dimensions(arity)?;
                     self.expect_symbol(';')?;
                     let mut scoped = self.scope.clone();
                     scoped.push(name);
-                    self.typedefs.insert(scoped.join("::"), (ty, arity));
+                    if ty == ParsedType::Named(scoped.join("/")) {
+                        // `typedef A A;`, or `typedef B A; typedef A B;`.
+                        let mut names = vec![format!("`{}`", scoped.join("::"))];
+                        names.extend(self.via.take().map(|via| format!("`{via}`")));
+                        names.push(format!("`{}`", scoped.join("::")));
+                        return Err((
+                            line,
+                            format!("typedef loop: {} (each names the next)", names.join(" → ")),
+                        ));
+                    }
+                    self.typedefs.insert(scoped.join("::"), (ty, arity, line));
                 }
                 "const" => loop {
                     match self.next() {
@@ -1095,6 +1137,7 @@ impl<'a> IdlParser<'_, 'a> {
         })?;
         self.expect_symbol('{')?;
         let mut fields: Vec<ParsedField> = Vec::new();
+        let mut names: HashSet<&str> = HashSet::new();
         loop {
             self.annotations()?;
             if let Some(Token::Symbol('}')) = self.peek() {
@@ -1106,14 +1149,13 @@ impl<'a> IdlParser<'_, 'a> {
             loop {
                 let field_name = self.identifier("a member name")?;
                 let arity = self.dimensions(arity)?;
-                if fields.iter().any(|field| field.name == field_name) {
+                if !names.insert(field_name) {
                     return Err((line, format!("member `{field_name}` is defined twice")));
                 }
                 fields.push(ParsedField {
                     name: field_name.to_owned(),
                     ty: ty.clone(),
                     arity,
-                    line,
                 });
                 match self.next() {
                     Some(Token::Symbol(',')) => continue,
@@ -1131,6 +1173,49 @@ impl<'a> IdlParser<'_, 'a> {
             return Err((struct_line, format!("struct `{name}` is defined twice")));
         }
         self.structs.push((full, Parsed { fields }));
+        Ok(())
+    }
+
+    /// Resolves the names that were typedefs declared after their use
+    /// (`typedef B A; typedef double B;`), which a struct's members only
+    /// name as types; a typedef that leads back to itself is an error
+    /// naming the loop, not a missing type.
+    fn forward_typedefs(&mut self) -> Result<(), IdlError> {
+        // Typedefs by the full name a member's type would have.
+        let by_full: BTreeMap<String, (&str, &(ParsedType, Arity, usize))> = self
+            .typedefs
+            .iter()
+            .map(|(scoped, alias)| (scoped.replace("::", "/"), (scoped.as_str(), alias)))
+            .collect();
+        let mut structs = std::mem::take(&mut self.structs);
+        for (_, parsed) in &mut structs {
+            for field in &mut parsed.fields {
+                let mut chain: Vec<&str> = Vec::new();
+                while let ParsedType::Named(name) = &field.ty {
+                    let Some(&(scoped, (ty, arity, line))) = by_full.get(name.as_str()) else {
+                        break;
+                    };
+                    if chain.contains(&scoped) {
+                        chain.push(scoped);
+                        let names: Vec<String> =
+                            chain.iter().map(|name| format!("`{name}`")).collect();
+                        return Err((
+                            *line,
+                            format!("typedef loop: {} (each names the next)", names.join(" → ")),
+                        ));
+                    }
+                    chain.push(scoped);
+                    if *arity != Arity::Single && field.arity != Arity::Single {
+                        return Err((*line, "arrays of arrays are not supported".to_owned()));
+                    }
+                    if field.arity == Arity::Single {
+                        field.arity = *arity;
+                    }
+                    field.ty = ty.clone();
+                }
+            }
+        }
+        self.structs = structs;
         Ok(())
     }
 
@@ -1254,8 +1339,11 @@ impl<'a> IdlParser<'_, 'a> {
         for used in (0..=prefixes).rev() {
             let mut scoped: Vec<&str> = self.scope[..used].to_vec();
             scoped.extend(&parts);
-            if let Some(alias) = self.typedefs.get(&scoped.join("::")) {
-                return Ok(alias.clone());
+            let scoped = scoped.join("::");
+            if let Some((ty, arity, _)) = self.typedefs.get(&scoped) {
+                let found = (ty.clone(), *arity);
+                self.via = Some(scoped);
+                return Ok(found);
             }
         }
         let full = if parts.len() == 1 && !absolute {
@@ -1499,6 +1587,47 @@ mod tests {
                 include_str!("testdata/geometry_msgs_PointStamped.ros2msg"),
             )
             .expect("reads msg");
+    }
+
+    #[test]
+    fn idl_typedef_loops_are_named() {
+        let idl = |typedefs: &str| {
+            format!("module pkg {{ module msg {{\n{typedefs}\nstruct S {{ A value; }};\n}}; }};\n")
+        };
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef B A;\ntypedef A B;"),
+            expect![
+                "line 3 of the definition of pkg/msg/S: typedef loop: `pkg::msg::B` → `pkg::msg::A` → `pkg::msg::B` (each names the next)"
+            ],
+        );
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef A A;"),
+            expect![
+                "line 2 of the definition of pkg/msg/S: typedef loop: `pkg::msg::A` → `pkg::msg::A` (each names the next)"
+            ],
+        );
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef B A;\ntypedef C B;\ntypedef A C;"),
+            expect![
+                "line 3 of the definition of pkg/msg/S: typedef loop: `pkg::msg::B` → `pkg::msg::C` → `pkg::msg::B` (each names the next)"
+            ],
+        );
+        // A typedef used before it is declared is still read.
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef B A;\ntypedef double B[3];"),
+            expect![[r#"
+                pkg/msg/S
+                  float64[3] value
+            "#]],
+        );
     }
 
     #[test]

@@ -12,8 +12,9 @@
 //! checked before use and every failure is a [`TraceError`] naming the file
 //! and the record or row.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use mcap::records::{Record, op};
 
@@ -32,9 +33,11 @@ pub struct Topic {
     pub serialization: String,
     /// The definition the recording carries: its encoding (`ros2msg`,
     /// `ros2idl`) and text. `None` for `.db3` files older than Iron.
-    pub definition: Option<(String, String)>,
-    /// The topic's id in each storage file that has it.
-    ids: Vec<Option<u64>>,
+    /// Shared: many topics may have one type.
+    pub definition: Option<Arc<(String, String)>>,
+    /// The topic's ids in each storage file (several when a file lists
+    /// the topic more than once).
+    ids: Vec<Vec<u64>>,
 }
 
 /// One topic as `srtr trace info` shows it; times in seconds since the
@@ -73,12 +76,14 @@ pub struct Recording {
     path: PathBuf,
     files: Vec<Storage>,
     topics: Vec<Topic>,
+    /// The index of each topic in `topics`, by name.
+    by_name: HashMap<String, usize>,
 }
 
 #[derive(Debug)]
 enum Storage {
     Mcap(Box<McapStorage>),
-    Sqlite(super::sqlite::SqliteStorage),
+    Sqlite(Box<super::sqlite::SqliteStorage>),
 }
 
 impl Recording {
@@ -91,36 +96,44 @@ impl Recording {
             storages.push(open_storage(file)?);
         }
         let mut topics: Vec<Topic> = Vec::new();
+        let mut by_name: HashMap<String, usize> = HashMap::new();
         for (index, storage) in storages.iter().enumerate() {
             for found in storage.topics() {
-                let position = match topics.iter().position(|t| t.name == found.name) {
-                    Some(position) => position,
-                    None => {
-                        topics.push(Topic {
-                            name: found.name.clone(),
-                            type_name: found.type_name.clone(),
-                            serialization: found.serialization.clone(),
-                            definition: None,
-                            ids: vec![None; storages.len()],
-                        });
-                        topics.len() - 1
-                    }
-                };
+                let position = *by_name.entry(found.name.clone()).or_insert_with(|| {
+                    topics.push(Topic {
+                        name: found.name.clone(),
+                        type_name: found.type_name.clone(),
+                        serialization: found.serialization.clone(),
+                        definition: None,
+                        ids: vec![Vec::new(); storages.len()],
+                    });
+                    topics.len() - 1
+                });
                 let topic = &mut topics[position];
+                // One topic may be listed more than once (two rows of the
+                // `topics` table, two MCAP channels): its messages are
+                // merged when the types agree.
                 if topic.type_name != found.type_name {
+                    let first = topic
+                        .ids
+                        .iter()
+                        .position(|ids| !ids.is_empty())
+                        .unwrap_or(0);
+                    let there = if first == index {
+                        "here too".to_owned()
+                    } else {
+                        format!("in {}", files[first].display())
+                    };
                     return Err(error_at(
                         &files[index],
                         format!(
-                            "topic `{}` has type `{}` here but `{}` in {}",
-                            found.name,
-                            found.type_name,
-                            topic.type_name,
-                            files[topic.ids.iter().position(Option::is_some).unwrap_or(0)]
-                                .display()
+                            "topic `{}` is listed with type `{}` here but `{}` {there}; \
+                             expected one type per topic",
+                            found.name, found.type_name, topic.type_name
                         ),
                     ));
                 }
-                topic.ids[index] = Some(found.id);
+                topic.ids[index].push(found.id);
                 if topic.definition.is_none() {
                     topic.definition = found.definition.clone();
                 }
@@ -130,6 +143,7 @@ impl Recording {
             path: path.to_owned(),
             files: storages,
             topics,
+            by_name,
         })
     }
 
@@ -149,7 +163,7 @@ impl Recording {
 
     /// The index of the topic called `name`.
     pub fn topic(&self, name: &str) -> Option<usize> {
-        self.topics.iter().position(|t| t.name == name)
+        self.by_name.get(name).copied()
     }
 
     /// The log time of the recording's first message, of any topic (`None`
@@ -171,10 +185,11 @@ impl Recording {
             return Ok(Vec::new());
         };
         let mut all = Vec::new();
-        for (file, id) in ids.into_iter().enumerate() {
-            let Some(id) = id else { continue };
+        for (file, ids) in ids.into_iter().enumerate() {
             let file = u32::try_from(file).unwrap_or(u32::MAX);
-            self.files[file as usize].messages(id, file, &mut all)?;
+            for id in ids {
+                self.files[file as usize].messages(id, file, &mut all)?;
+            }
         }
         // Stable: a file's messages of equal time stay in file order.
         all.sort_by_key(|m| (m.log_time, m.file));
@@ -190,26 +205,38 @@ impl Recording {
     }
 
     /// What `srtr trace info` shows of each topic, in the order the
-    /// recording lists them (reads every topic's index).
+    /// recording lists them: each topic's count, first and last log time
+    /// (from MCAP's message indexes; from one pass over a `.db3`'s
+    /// `messages` table for all its topics).
     pub fn summaries(&mut self) -> Result<Vec<TopicSummary>, TraceError> {
         let start = self.start_time()?.unwrap_or(0);
         let since = |time: u64| time.saturating_sub(start) as f64 / 1e9;
         let mut summaries = Vec::with_capacity(self.topics.len());
-        for index in 0..self.topics.len() {
-            let messages = self.messages(index)?;
-            let topic = &self.topics[index];
-            let first = messages.first().map(|m| since(m.log_time));
-            let last = messages.last().map(|m| since(m.log_time));
+        for topic in &self.topics {
+            let mut count = 0usize;
+            let mut range: Option<(u64, u64)> = None;
+            for (file, ids) in topic.ids.iter().enumerate() {
+                for &id in ids {
+                    let file_number = u32::try_from(file).unwrap_or(u32::MAX);
+                    if let Some((n, first, last)) = self.files[file].stats(id, file_number)? {
+                        count += n;
+                        range =
+                            Some(range.map_or((first, last), |(a, b)| (a.min(first), b.max(last))));
+                    }
+                }
+            }
+            let first = range.map(|r| since(r.0));
+            let last = range.map(|r| since(r.1));
             let rate = match (first, last) {
-                (Some(first), Some(last)) if messages.len() > 1 && last > first => {
-                    Some((messages.len() - 1) as f64 / (last - first))
+                (Some(first), Some(last)) if count > 1 && last > first => {
+                    Some((count - 1) as f64 / (last - first))
                 }
                 _ => None,
             };
             summaries.push(TopicSummary {
                 name: topic.name.clone(),
                 type_name: topic.type_name.clone(),
-                count: messages.len(),
+                count,
                 rate_hz: rate,
                 first_s: first,
                 last_s: last,
@@ -221,8 +248,11 @@ impl Recording {
     /// Whether `path` is a ROS 2 recording rather than a trace of srtr's
     /// own: a folder, a `.db3`, or an MCAP file of `cdr` messages.
     pub fn is_recording(path: &Path) -> bool {
-        if path.is_dir() {
-            return true;
+        match std::fs::metadata(path) {
+            Ok(metadata) if metadata.is_dir() => return true,
+            // A symbolic link loop: opening it as a recording says so.
+            Err(error) if error.raw_os_error() == Some(libc::ELOOP) => return true,
+            _ => {}
         }
         let extension = path
             .extension()
@@ -249,7 +279,7 @@ struct FoundTopic {
     name: String,
     type_name: String,
     serialization: String,
-    definition: Option<(String, String)>,
+    definition: Option<Arc<(String, String)>>,
 }
 
 impl Storage {
@@ -312,48 +342,42 @@ impl Storage {
             Storage::Sqlite(sqlite) => sqlite.data(message.offset),
         }
     }
+
+    /// How many messages topic `id` has here, and its first and last log
+    /// times; `None` when it has none.
+    fn stats(&mut self, id: u64, file: u32) -> Result<Option<(usize, u64, u64)>, TraceError> {
+        match self {
+            Storage::Mcap(mcap) => {
+                let mut messages = Vec::new();
+                mcap.messages(id, file, &mut messages)?;
+                let first = messages.iter().map(|m| m.log_time).min();
+                let last = messages.iter().map(|m| m.log_time).max();
+                Ok(first
+                    .zip(last)
+                    .map(|(first, last)| (messages.len(), first, last)))
+            }
+            Storage::Sqlite(sqlite) => sqlite.stats(id),
+        }
+    }
 }
 
 /// The storage files of the recording at `path`, in order.
 fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
-    let metadata = std::fs::metadata(path)
-        .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
+    let metadata = std::fs::metadata(path).map_err(|io_error| {
+        error_at(
+            path,
+            format!(
+                "cannot read the recording: {}",
+                crate::source_file::describe_io_error(&io_error)
+            ),
+        )
+    })?;
     if !metadata.is_dir() {
         return Ok(vec![path.to_owned()]);
     }
     let listed = path.join("metadata.yaml");
     if listed.is_file() {
-        let names = super::metadata::relative_file_paths(&listed)?;
-        if names.is_empty() {
-            return Err(error_at(
-                &listed,
-                "`relative_file_paths` lists no storage file: the recording is empty",
-            ));
-        }
-        let mut files = Vec::with_capacity(names.len());
-        for name in names {
-            // rosbag2 older than Foxy wrote the paths with the folder in
-            // front; newer ones write them relative to it.
-            let file = path.join(&name);
-            let file = if file.is_file() {
-                file
-            } else {
-                match Path::new(&name).file_name().map(|n| path.join(n)) {
-                    Some(bare) if bare.is_file() => bare,
-                    _ => {
-                        return Err(error_at(
-                            &listed,
-                            format!(
-                                "`relative_file_paths` lists `{name}`, which is not in {}",
-                                path.display()
-                            ),
-                        ));
-                    }
-                }
-            };
-            files.push(file);
-        }
-        return Ok(files);
+        return listed_files(path, &listed);
     }
     // No metadata (a folder copied without it): the storage files by name,
     // `run_0.mcap` before `run_1.mcap` before `run_10.mcap`.
@@ -379,6 +403,87 @@ fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
     Ok(files)
 }
 
+/// The storage files that `metadata.yaml` (at `listed`) lists, each a
+/// regular file inside the recording's folder `folder`, none twice.
+fn listed_files(folder: &Path, listed: &Path) -> Result<Vec<PathBuf>, TraceError> {
+    let entries = super::metadata::relative_file_paths(listed)?;
+    if entries.is_empty() {
+        return Err(error_at(
+            listed,
+            "`relative_file_paths` lists no storage file: the recording is empty",
+        ));
+    }
+    let inside = std::fs::canonicalize(folder)
+        .map_err(|io_error| error_at(folder, format!("cannot read the recording: {io_error}")))?;
+    let mut files = Vec::with_capacity(entries.len());
+    // Each file as resolved, with the line that first listed it.
+    let mut seen: std::collections::HashMap<PathBuf, usize> = std::collections::HashMap::new();
+    for entry in entries {
+        let fail = |what: String| TraceError {
+            path: listed.to_owned(),
+            line: Some(entry.line),
+            message: format!("`relative_file_paths` lists `{}`, {what}", entry.name),
+        };
+        let name = Path::new(&entry.name);
+        if entry.name.is_empty() || name.has_root() {
+            return Err(fail(format!(
+                "which is not a file name; expected a storage file relative to {}",
+                folder.display()
+            )));
+        }
+        if name
+            .components()
+            .any(|c| matches!(c, std::path::Component::ParentDir))
+        {
+            return Err(fail(format!(
+                "which leaves the recording's folder through `..`; expected a storage file inside {}",
+                folder.display()
+            )));
+        }
+        // rosbag2 older than Foxy wrote the paths with the folder in front;
+        // newer ones write them relative to it.
+        let mut file = folder.join(name);
+        if std::fs::symlink_metadata(&file).is_err()
+            && let Some(bare) = name.file_name().map(|n| folder.join(n))
+            && std::fs::symlink_metadata(&bare).is_ok()
+        {
+            file = bare;
+        }
+        // The one reader says what the file is when it is not a regular one
+        // (a FIFO, a device, a folder, a symbolic link loop).
+        if let Err(io_error) = crate::source_file::open_regular(&file) {
+            return Err(fail(if io_error.kind() == std::io::ErrorKind::NotFound {
+                format!("which is not in {}", folder.display())
+            } else {
+                format!(
+                    "which cannot be read: {}",
+                    crate::source_file::describe_io_error(&io_error)
+                )
+            }));
+        }
+        let resolved = std::fs::canonicalize(&file).map_err(|io_error| {
+            fail(format!(
+                "which cannot be read: {}",
+                crate::source_file::describe_io_error(&io_error)
+            ))
+        })?;
+        if !resolved.starts_with(&inside) {
+            return Err(fail(format!(
+                "which is {} through a symbolic link, outside the recording; expected a storage file inside {}",
+                resolved.display(),
+                folder.display()
+            )));
+        }
+        if let Some(first) = seen.insert(resolved, entry.line) {
+            return Err(fail(format!(
+                "which line {first} lists already; expected each storage file once"
+            )));
+        }
+        files.push(file);
+    }
+    Ok(files)
+}
+
 /// A file name as text with its last run of digits as a number, for
 /// ordering split bags.
 fn natural_key(file: &Path) -> (String, u64) {
@@ -397,7 +502,9 @@ fn open_storage(file: &Path) -> Result<Storage, TraceError> {
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
     match extension.as_deref() {
         Some("mcap") => McapStorage::open(file).map(|m| Storage::Mcap(Box::new(m))),
-        Some("db3") => super::sqlite::SqliteStorage::open(file).map(Storage::Sqlite),
+        Some("db3") => {
+            super::sqlite::SqliteStorage::open(file).map(|s| Storage::Sqlite(Box::new(s)))
+        }
         _ => Err(error_at(
             file,
             "not a rosbag2 storage file: expected a `.mcap` or `.db3` file, or a rosbag2 folder",
@@ -437,8 +544,17 @@ impl std::fmt::Debug for McapStorage {
 #[derive(Clone, Debug)]
 struct SchemaRecord {
     name: String,
-    encoding: String,
-    data: String,
+    /// Its encoding and text, shared by the topics of its channels.
+    definition: Arc<(String, String)>,
+}
+
+impl SchemaRecord {
+    fn new(name: String, encoding: String, data: &[u8]) -> SchemaRecord {
+        SchemaRecord {
+            name,
+            definition: Arc::new((encoding, String::from_utf8_lossy(data).into_owned())),
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -516,11 +632,7 @@ impl McapStorage {
                 Record::Schema { header, data } => {
                     self.schemas.insert(
                         header.id,
-                        SchemaRecord {
-                            name: header.name,
-                            encoding: header.encoding,
-                            data: String::from_utf8_lossy(&data).into_owned(),
-                        },
+                        SchemaRecord::new(header.name, header.encoding, &data),
                     );
                 }
                 Record::Channel(channel) => {
@@ -583,8 +695,8 @@ impl McapStorage {
                     type_name: schema.map(|s| s.name.clone()).unwrap_or_default(),
                     serialization: channel.message_encoding.clone(),
                     definition: schema
-                        .filter(|s| !s.data.trim().is_empty())
-                        .map(|s| (s.encoding.clone(), s.data.clone())),
+                        .filter(|s| !s.definition.1.trim().is_empty())
+                        .map(|s| s.definition.clone()),
                 }
             })
             .collect()
@@ -839,11 +951,7 @@ impl McapStorage {
                     Ok(Record::Schema { header, data }) => {
                         self.schemas.insert(
                             header.id,
-                            SchemaRecord {
-                                name: header.name,
-                                encoding: header.encoding,
-                                data: String::from_utf8_lossy(&data).into_owned(),
-                            },
+                            SchemaRecord::new(header.name, header.encoding, &data),
                         );
                     }
                     Ok(Record::Channel(channel)) => {

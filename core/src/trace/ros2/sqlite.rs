@@ -3,12 +3,40 @@
 //! rosbag2's own index (`timestamp_idx`) and by row id, and the
 //! `message_definitions` table that Iron and newer write.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
+use rusqlite::limits::Limit;
+use rusqlite::{Connection, OpenFlags, params};
 
 use super::super::TraceError;
 use super::super::mcap::error_at;
+
+/// The largest value (a message's data, a definition's text) read from a
+/// `.db3`: 256 MiB, as SQLite's length limit.
+const VALUE_CAP: i32 = 256 << 20;
+
+/// The `file:` URI that opens `path` immutable, its bytes percent-encoded
+/// where a URI would read them otherwise (`?`, `#`, `%`, spaces, …).
+fn immutable_uri(path: &Path) -> String {
+    use std::os::unix::ffi::OsStrExt;
+    let mut uri = String::from("file:");
+    for &byte in path.as_os_str().as_bytes() {
+        if byte.is_ascii_alphanumeric() || b"/._-~".contains(&byte) {
+            uri.push(char::from(byte));
+        } else {
+            uri.push_str(&format!("%{byte:02X}"));
+        }
+    }
+    uri.push_str("?immutable=1");
+    uri
+}
+
+/// Whether `error` is SQLite's "string or blob too big" (the length limit).
+fn too_big(error: &rusqlite::Error) -> bool {
+    error.sqlite_error_code() == Some(rusqlite::ErrorCode::TooBig)
+}
 
 /// A topic as the `topics` table lists it.
 #[derive(Clone, Debug)]
@@ -17,7 +45,7 @@ pub(super) struct SqliteTopic {
     pub(super) name: String,
     pub(super) type_name: String,
     pub(super) serialization: String,
-    pub(super) definition: Option<(String, String)>,
+    pub(super) definition: Option<Arc<(String, String)>>,
 }
 
 /// An open `.db3` file, read only.
@@ -27,6 +55,9 @@ pub(super) struct SqliteStorage {
     topics: Vec<SqliteTopic>,
     /// The bytes of the last message read.
     data: Vec<u8>,
+    /// Per topic id: how many messages, the first and the last timestamp;
+    /// read at the first [`SqliteStorage::stats`], all topics at once.
+    stats: Option<HashMap<u64, (usize, u64, u64)>>,
 }
 
 impl std::fmt::Debug for SqliteStorage {
@@ -42,7 +73,9 @@ impl SqliteStorage {
     pub(super) fn open(path: &Path) -> Result<SqliteStorage, TraceError> {
         let fail = |what: &str, e: rusqlite::Error| error_at(path, format!("{what}: {e}"));
         let mut head = [0u8; 16];
-        let read = std::fs::File::open(path)
+        // The one reader that refuses a FIFO or a device, before SQLite
+        // opens the path on its own (and would block on a FIFO).
+        let read = crate::source_file::open_regular(path)
             .and_then(|mut file| std::io::Read::read(&mut file, &mut head))
             .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
         if read < 16 || &head != b"SQLite format 3\0" {
@@ -51,11 +84,25 @@ impl SqliteStorage {
                 "not a SQLite3 database: a `.db3` recording starts with `SQLite format 3`",
             ));
         }
+        // Immutable: SQLite then writes nothing beside the recording (no
+        // `-shm` for a WAL database) and ignores a hot journal instead of
+        // asking to roll it back, which a read-only open cannot.
         let connection = Connection::open_with_flags(
-            path,
-            OpenFlags::SQLITE_OPEN_READ_ONLY | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+            immutable_uri(path),
+            OpenFlags::SQLITE_OPEN_READ_ONLY
+                | OpenFlags::SQLITE_OPEN_URI
+                | OpenFlags::SQLITE_OPEN_NO_MUTEX,
         )
         .map_err(|e| fail("cannot open the database", e))?;
+        // The schema is the recording's, so untrusted: no functions with
+        // side effects in its views or generated columns, and no value
+        // (a `data` column of `zeroblob(900000000)`) past the cap.
+        connection
+            .pragma_update(None, "trusted_schema", "OFF")
+            .map_err(|e| fail("cannot open the database", e))?;
+        connection
+            .set_limit(Limit::SQLITE_LIMIT_LENGTH, VALUE_CAP)
+            .map_err(|e| fail("cannot open the database", e))?;
         let tables: Vec<String> = connection
             .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
             .and_then(|mut statement| {
@@ -89,20 +136,30 @@ impl SqliteStorage {
             })
             .map_err(|e| fail("cannot read the `topics` table", e))?;
         if tables.iter().any(|t| t == "message_definitions") {
+            // The table read once, not searched per topic: it has no index
+            // by type, and a recording may have tens of thousands of topics.
+            // The first row of a type counts, as rosbag2 writes one.
+            let mut by_type: HashMap<String, Option<Arc<(String, String)>>> = HashMap::new();
             let mut statement = connection
                 .prepare(
-                    "SELECT encoding, encoded_message_definition FROM message_definitions \
-                     WHERE topic_type = ?1 LIMIT 1",
+                    "SELECT topic_type, encoding, encoded_message_definition \
+                     FROM message_definitions ORDER BY rowid",
                 )
                 .map_err(|e| fail("cannot read the `message_definitions` table", e))?;
+            let rows = statement
+                .query_map([], |row| {
+                    Ok((row.get::<_, String>(0)?, row.get(1)?, row.get(2)?))
+                })
+                .map_err(|e| fail("cannot read the `message_definitions` table", e))?;
+            for row in rows {
+                let (type_name, encoding, text): (String, String, String) =
+                    row.map_err(|e| fail("cannot read the `message_definitions` table", e))?;
+                by_type.entry(type_name).or_insert_with(|| {
+                    (!text.trim().is_empty()).then(|| Arc::new((encoding, text)))
+                });
+            }
             for topic in &mut topics {
-                let found: Option<(String, String)> = statement
-                    .query_row(params![topic.type_name], |row| {
-                        Ok((row.get(0)?, row.get(1)?))
-                    })
-                    .optional()
-                    .map_err(|e| fail("cannot read the `message_definitions` table", e))?;
-                topic.definition = found.filter(|(_, text)| !text.trim().is_empty());
+                topic.definition = by_type.get(&topic.type_name).cloned().flatten();
             }
         }
         Ok(SqliteStorage {
@@ -110,6 +167,7 @@ impl SqliteStorage {
             connection,
             topics,
             data: Vec::new(),
+            stats: None,
         })
     }
 
@@ -128,6 +186,42 @@ impl SqliteStorage {
             })
             .map(|time| time.map(|t| t.max(0) as u64))
             .map_err(|e| error_at(&self.path, format!("cannot read the `messages` table: {e}")))
+    }
+
+    /// How many messages topic `id` has, and its first and last
+    /// timestamps: one pass over the table for every topic (it has no
+    /// index by topic), kept.
+    pub(super) fn stats(&mut self, id: u64) -> Result<Option<(usize, u64, u64)>, TraceError> {
+        if self.stats.is_none() {
+            let fail = |e: rusqlite::Error| {
+                error_at(&self.path, format!("cannot read the `messages` table: {e}"))
+            };
+            let mut statement = self
+                .connection
+                .prepare(
+                    "SELECT topic_id, COUNT(*), MIN(timestamp), MAX(timestamp) \
+                     FROM messages GROUP BY topic_id",
+                )
+                .map_err(fail)?;
+            let rows = statement
+                .query_map([], |row| {
+                    Ok((
+                        row.get::<_, i64>(0)? as u64,
+                        (
+                            row.get::<_, i64>(1)?.max(0) as usize,
+                            row.get::<_, i64>(2)?.max(0) as u64,
+                            row.get::<_, i64>(3)?.max(0) as u64,
+                        ),
+                    ))
+                })
+                .map_err(fail)?;
+            let stats = rows.collect::<Result<HashMap<_, _>, _>>().map_err(fail)?;
+            self.stats = Some(stats);
+        }
+        Ok(self
+            .stats
+            .as_ref()
+            .and_then(|stats| stats.get(&id).copied()))
     }
 
     /// The row id and timestamp of every message of topic `id`, in order
@@ -157,6 +251,15 @@ impl SqliteStorage {
     pub(super) fn data(&mut self, row: u64) -> Result<&[u8], TraceError> {
         let path = &self.path;
         let fail = |e: rusqlite::Error| {
+            if too_big(&e) {
+                return error_at(
+                    path,
+                    format!(
+                        "message row {row} of the `messages` table is larger than the {} MiB srtr reads in one message",
+                        VALUE_CAP >> 20
+                    ),
+                );
+            }
             error_at(
                 path,
                 format!("cannot read message row {row} of the `messages` table: {e}"),
