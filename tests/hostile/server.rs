@@ -298,11 +298,13 @@ fn hover_at(uri: &str, line: u32, character: u32) -> Value {
     json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } })
 }
 
-/// A project whose new trace never opens (a FIFO named `.db3`: SQLite
-/// blocks opening it), edited twice: reloads run off the request path, so
-/// a hover answers from the last good snapshot and `shutdown` is answered.
-/// Before, the edits' reloads held the transport's four request slots and
-/// nothing more was answered.
+/// A project whose new trace is a FIFO named `.db3` (SQLite blocked
+/// opening it, before every open went through `source_file`), edited six
+/// times: a hover answers and `shutdown` is answered. Before, the edits'
+/// reloads held the transport's four request slots and nothing more was
+/// answered. The reader now refuses the FIFO at once;
+/// [`a_project_slow_to_reload_does_not_hold_requests`] keeps a reload
+/// really slow.
 #[tokio::test]
 async fn a_project_that_never_reloads_does_not_hold_requests() {
     let (child, mut client, machine, dir) = start("server_stuck_reload").await;
@@ -332,6 +334,57 @@ async fn a_project_that_never_reloads_does_not_hold_requests() {
     .await;
     assert!(hover.get("result").is_some(), "{hover}");
     still_answers(&mut client, &machine).await;
+    let response = promptly(&mut client, "shutdown", Value::Null).await;
+    assert!(response.get("result").is_some(), "{response}");
+    client.notify("exit", Value::Null).await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// A project edited six times, each edit naming a 150,000-element JSON
+/// Lines trace anew, so that each reload indexes it again (seconds in a
+/// debug build): the hover, sent after the edits, is answered from the
+/// last good snapshot while they run, and `shutdown` too.
+#[tokio::test]
+async fn a_project_slow_to_reload_does_not_hold_requests() {
+    let (child, mut client, machine, dir) = start("server_slow_reload").await;
+    let line = std::fs::read_to_string(dir.join("traces/run1.jsonl"))
+        .expect("reads")
+        .lines()
+        .nth(1)
+        .expect("a second element")
+        .to_owned();
+    let mut big = String::new();
+    for t in 0..150_000 {
+        big += &line.replacen("\"t\": 1,", &format!("\"t\": {t},"), 1);
+        big.push('\n');
+    }
+    std::fs::write(dir.join("traces/big.jsonl"), big).expect("writes");
+    let toml = dir.join("srtr.toml");
+    let text = std::fs::read_to_string(&toml).expect("reads");
+    let project = client.open_text(&toml, "toml", &text).await;
+    for version in 2..=7 {
+        let edited = text.replace(
+            "[traces]\n",
+            &format!("[traces]\nbig{version} = \"traces/big.jsonl\"\n"),
+        );
+        client
+            .notify(
+                "textDocument/didChange",
+                json!({
+                    "textDocument": { "uri": project, "version": version },
+                    "contentChanges": [{ "text": edited }]
+                }),
+            )
+            .await;
+    }
+    let hover = promptly(
+        &mut client,
+        "textDocument/hover",
+        hover_at(&machine, 17, 12),
+    )
+    .await;
+    assert!(hover.get("result").is_some(), "{hover}");
     let response = promptly(&mut client, "shutdown", Value::Null).await;
     assert!(response.get("result").is_some(), "{response}");
     client.notify("exit", Value::Null).await;
@@ -410,20 +463,39 @@ async fn pictures_that_take_long_do_not_hold_requests() {
 
 /// The server's address space after `initialize` and a `didOpen`: a dozen
 /// idle threads each reserved core's 256 MiB stack (3.6 GB in all); the
-/// deep stacks now exist only while work runs.
+/// deep stacks now exist only while work runs (at most seven), and their
+/// threads end once idle for five seconds.
 #[tokio::test]
 async fn the_server_reserves_little_address_space() {
     let (child, mut client, machine, _dir) = start("server_address_space").await;
     still_answers(&mut client, &machine).await;
     let pid = child.id().expect("running");
-    let status = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("procfs");
-    let kib: u64 = status
-        .lines()
-        .find_map(|l| l.strip_prefix("VmSize:"))
-        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
-        .expect("a VmSize line");
-    let bound = 1_500_000;
-    assert!(kib < bound, "VmSize {kib} kB, over {bound} kB\n{status}");
+    let vm_size = || {
+        let status = std::fs::read_to_string(format!("/proc/{pid}/status")).expect("procfs");
+        let kib: u64 = status
+            .lines()
+            .find_map(|l| l.strip_prefix("VmSize:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+            .expect("a VmSize line");
+        (kib, status)
+    };
+    // Busy: the runtime and at most seven deep stacks.
+    let (busy, status) = vm_size();
+    assert!(busy < 2_600_000, "VmSize {busy} kB while busy\n{status}");
+    // Idle: the deep threads have ended.
+    let bound = 1_000_000;
+    let started = std::time::Instant::now();
+    let (idle, status) = loop {
+        let (kib, status) = vm_size();
+        if kib < bound || started.elapsed() > Duration::from_secs(20) {
+            break (kib, status);
+        }
+        tokio::time::sleep(Duration::from_millis(250)).await;
+    };
+    assert!(
+        idle < bound,
+        "VmSize {idle} kB when idle, over {bound} kB\n{status}"
+    );
     client.shutdown().await;
     let (code, stderr) = finish(child).await;
     assert_eq!(code, Some(0), "{stderr}");
