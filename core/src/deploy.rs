@@ -682,37 +682,32 @@ impl Binding {
             if bound.value == value || !value.is_finite() {
                 continue;
             }
+            let at_scalar = |message: String| DeployError {
+                place: Place::Parameters,
+                path: file.path.clone(),
+                span: Some(bound.scalar.span),
+                line_col: Some(
+                    LineIndex::new(&file.source).line_col(&file.source, bound.scalar.span.start),
+                ),
+                message,
+            };
             let Some(content) = bound.scalar.content else {
-                let index = LineIndex::new(&file.source);
-                return Err(DeployError {
-                    place: Place::Parameters,
-                    path: file.path.clone(),
-                    span: Some(bound.scalar.span),
-                    line_col: Some(index.line_col(&file.source, bound.scalar.span.start)),
-                    message: format!(
-                        "cannot rewrite `{}` in place: write it on one line, plain or quoted",
-                        bound.name
-                    ),
-                });
+                return Err(at_scalar(format!(
+                    "cannot rewrite `{}` in place: write it on one line, plain or quoted",
+                    bound.name
+                )));
             };
             if !fits(value, ros_type(&bound.scalar)) {
-                let index = LineIndex::new(&file.source);
-                return Err(DeployError {
-                    place: Place::Parameters,
-                    path: file.path.clone(),
-                    span: Some(bound.scalar.span),
-                    line_col: Some(index.line_col(&file.source, bound.scalar.span.start)),
-                    message: format!(
-                        "cannot write {} into `{}`: it is written as the integer `{}`, so ROS \
-                         loads it as an integer and a node that declares it so rejects a \
-                         fraction; write it as `{}.0` (and declare it a double in the node) \
-                         to let repairs change it",
-                        format_number(value),
-                        bound.name,
-                        bound.scalar.value,
-                        bound.scalar.value.trim(),
-                    ),
-                });
+                return Err(at_scalar(format!(
+                    "cannot write {} into `{}`: it is written as the integer `{}`, so ROS \
+                     loads it as an integer and a node that declares it so rejects a \
+                     fraction; write it as `{}.0` (and declare it a double in the node) \
+                     to let repairs change it",
+                    format_number(value),
+                    bound.name,
+                    bound.scalar.value,
+                    bound.scalar.value.trim(),
+                )));
             }
             edits.push(TextEdit {
                 span: content,

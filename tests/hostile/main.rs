@@ -45,7 +45,13 @@ pub fn bounded(args: &[&str]) -> Output {
 
 /// [`bounded`], run in `dir`.
 pub fn bounded_in(dir: &Path, args: &[&str]) -> Output {
-    let output = Command::new("prlimit")
+    bounded_with(dir, args, &[])
+}
+
+/// [`bounded_in`], with each of `env` set (`Some`) or removed (`None`).
+pub fn bounded_with(dir: &Path, args: &[&str], env: &[(&str, Option<&str>)]) -> Output {
+    let mut command = Command::new("prlimit");
+    command
         .arg(format!("--as={MEMORY_BOUND}"))
         .arg("--")
         .arg("timeout")
@@ -54,9 +60,14 @@ pub fn bounded_in(dir: &Path, args: &[&str]) -> Output {
         .arg(env!("CARGO_BIN_EXE_srtr"))
         .args(args)
         .current_dir(dir)
-        .stdin(Stdio::null())
-        .output()
-        .expect("prlimit and timeout run");
+        .stdin(Stdio::null());
+    for (name, value) in env {
+        match value {
+            Some(value) => command.env(name, value),
+            None => command.env_remove(name),
+        };
+    }
+    let output = command.output().expect("prlimit and timeout run");
     assert_ne!(
         output.status.code(),
         Some(137),

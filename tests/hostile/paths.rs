@@ -4,10 +4,10 @@
 //! quoted, even when allowed.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Output;
 
 use crate::common;
-use crate::{MEMORY_BOUND, TIME_BOUND, bounded_in, expect, rewrite};
+use crate::{bounded_in, bounded_with, expect, rewrite};
 
 /// A fig3 project that is a repository of its own (a `.git` folder in it),
 /// in a folder that holds a secret file beside it.
@@ -27,35 +27,17 @@ fn repository(name: &str) -> (PathBuf, PathBuf) {
 }
 
 /// `srtr ARGS…` in `dir` with `SRTR_ALLOW_OUTSIDE` set to `allow` (or
-/// removed), bounded like [`crate::bounded`].
+/// removed) and a secret in the environment, bounded like
+/// [`crate::bounded`].
 fn run(dir: &Path, args: &[&str], allow: Option<&str>) -> Output {
-    let mut command = Command::new("prlimit");
-    command
-        .arg(format!("--as={MEMORY_BOUND}"))
-        .arg("--")
-        .arg("timeout")
-        .arg("--signal=KILL")
-        .arg(TIME_BOUND.as_secs().to_string())
-        .arg(env!("CARGO_BIN_EXE_srtr"))
-        .args(args)
-        .current_dir(dir)
-        .stdin(Stdio::null())
-        .env("SECRET_TOKEN", "hunter2-from-the-environment");
-    match allow {
-        Some(value) => command.env("SRTR_ALLOW_OUTSIDE", value),
-        None => command.env_remove("SRTR_ALLOW_OUTSIDE"),
-    };
-    let output = command.output().expect("prlimit and timeout run");
-    assert!(
-        output
-            .status
-            .code()
-            .is_some_and(|code| code != 137 && code != 134),
-        "srtr {args:?}: {:?}\n{}",
-        output.status,
-        common::stderr(&output)
-    );
-    output
+    bounded_with(
+        dir,
+        args,
+        &[
+            ("SECRET_TOKEN", Some("hunter2-from-the-environment")),
+            ("SRTR_ALLOW_OUTSIDE", allow),
+        ],
+    )
 }
 
 fn text(output: &Output) -> String {

@@ -294,6 +294,16 @@ async fn promptly(client: &mut Client, method: &str, params: Value) -> Value {
     response
 }
 
+/// `shutdown` answered within [`PROMPT`], then `exit`, and the server ends
+/// with status 0.
+async fn shut_down_promptly(child: Child, client: &mut Client) {
+    let response = promptly(client, "shutdown", Value::Null).await;
+    assert!(response.get("result").is_some(), "{response}");
+    client.notify("exit", Value::Null).await;
+    let (code, stderr) = finish(child).await;
+    assert_eq!(code, Some(0), "{stderr}");
+}
+
 fn hover_at(uri: &str, line: u32, character: u32) -> Value {
     json!({ "textDocument": { "uri": uri }, "position": { "line": line, "character": character } })
 }
@@ -334,11 +344,7 @@ async fn a_project_that_never_reloads_does_not_hold_requests() {
     .await;
     assert!(hover.get("result").is_some(), "{hover}");
     still_answers(&mut client, &machine).await;
-    let response = promptly(&mut client, "shutdown", Value::Null).await;
-    assert!(response.get("result").is_some(), "{response}");
-    client.notify("exit", Value::Null).await;
-    let (code, stderr) = finish(child).await;
-    assert_eq!(code, Some(0), "{stderr}");
+    shut_down_promptly(child, &mut client).await;
 }
 
 /// A project edited six times, each edit naming a 150,000-element JSON
@@ -385,11 +391,7 @@ async fn a_project_slow_to_reload_does_not_hold_requests() {
     )
     .await;
     assert!(hover.get("result").is_some(), "{hover}");
-    let response = promptly(&mut client, "shutdown", Value::Null).await;
-    assert!(response.get("result").is_some(), "{response}");
-    client.notify("exit", Value::Null).await;
-    let (code, stderr) = finish(child).await;
-    assert_eq!(code, Some(0), "{stderr}");
+    shut_down_promptly(child, &mut client).await;
 }
 
 /// A machine of `states` states, each with `edges` transitions: its state
@@ -454,11 +456,7 @@ async fn pictures_that_take_long_do_not_hold_requests() {
         hovered < Duration::from_secs(2),
         "the hover took {hovered:?}"
     );
-    let response = promptly(&mut client, "shutdown", Value::Null).await;
-    assert!(response.get("result").is_some(), "{response}");
-    client.notify("exit", Value::Null).await;
-    let (code, stderr) = finish(child).await;
-    assert_eq!(code, Some(0), "{stderr}");
+    shut_down_promptly(child, &mut client).await;
 }
 
 /// The server's address space after `initialize` and a `didOpen`: a dozen
