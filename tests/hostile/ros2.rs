@@ -750,3 +750,28 @@ fn rewrite_inputs(dir: &Path, inputs: &str) {
         format!("{head}[traces.run.inputs]\n{inputs}")
     });
 }
+
+/// A recording copied without its metadata.yaml is read by listing its
+/// folder: a link there may not lead out of it either.
+#[test]
+fn a_folder_without_metadata_keeps_its_links_inside() {
+    let dir = scratch("no_metadata_link");
+    state_db3(&dir.join("outside.db3"), false);
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).expect("mkdir");
+    std::os::unix::fs::symlink(dir.join("outside.db3"), bag.join("run_0.db3")).expect("links");
+    let output = bounded(&["trace", "info", arg(&bag)]);
+    expect(
+        &output,
+        2,
+        &[
+            "run_0.db3",
+            "through a symbolic link, outside the recording",
+        ],
+    );
+    // The same file inside is read.
+    std::fs::remove_file(bag.join("run_0.db3")).expect("removes");
+    std::fs::rename(dir.join("outside.db3"), bag.join("run_0.db3")).expect("moves");
+    let output = bounded(&["trace", "info", arg(&bag)]);
+    assert_eq!(output.status.code(), Some(0), "{}", common::stderr(&output));
+}

@@ -400,6 +400,33 @@ fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
             "not a rosbag2 recording: the folder has no `metadata.yaml` and no `.mcap` or `.db3` file",
         ));
     }
+    // As for listed files: a link may not lead out of the recording.
+    let inside = std::fs::canonicalize(path)
+        .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
+    for file in &files {
+        match std::fs::canonicalize(file) {
+            Ok(resolved) if resolved.starts_with(&inside) => {}
+            Ok(resolved) => {
+                return Err(error_at(
+                    file,
+                    format!(
+                        "it is {} through a symbolic link, outside the recording; expected a storage file inside {}",
+                        resolved.display(),
+                        path.display()
+                    ),
+                ));
+            }
+            Err(io_error) => {
+                return Err(error_at(
+                    file,
+                    format!(
+                        "cannot read it: {}",
+                        crate::source_file::describe_io_error(&io_error)
+                    ),
+                ));
+            }
+        }
+    }
     Ok(files)
 }
 
