@@ -36,19 +36,6 @@ const MACHINE: &str = "machine M {
 }
 ";
 
-/// rosbag2's SQLite schema (Iron and newer).
-const SCHEMA: &str = "
-CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
-  serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL,
-  type_description_hash TEXT NOT NULL);
-CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
-  timestamp INTEGER NOT NULL, data BLOB NOT NULL);
-CREATE INDEX timestamp_idx ON messages (timestamp ASC);
-CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL,
-  encoding TEXT NOT NULL, encoded_message_definition TEXT NOT NULL,
-  type_description_hash TEXT NOT NULL);
-";
-
 /// A `string` holding `text`, then `padding` zero bytes, little-endian CDR.
 fn message(text: &str, padding: usize) -> Vec<u8> {
     let mut data = vec![0, 1, 0, 0];
@@ -64,7 +51,7 @@ fn message(text: &str, padding: usize) -> Vec<u8> {
 fn write_wide(path: &Path) {
     let mut connection = rusqlite::Connection::open(path).expect("creates the database");
     connection
-        .execute_batch(SCHEMA)
+        .execute_batch(fixtures::ROSBAG2_SCHEMA)
         .expect("creates the tables");
     let mut text = String::from("string data\n");
     for field in 0..FIELDS {
@@ -99,7 +86,7 @@ fn write_wide(path: &Path) {
 fn write_topics(path: &Path) {
     let mut connection = rusqlite::Connection::open(path).expect("creates the database");
     connection
-        .execute_batch(SCHEMA)
+        .execute_batch(fixtures::ROSBAG2_SCHEMA)
         .expect("creates the tables");
     let transaction = connection.transaction().expect("begins");
     let data = message("A", 0);

@@ -390,6 +390,11 @@ fn number(node: &Node) -> Result<(f64, RosType, &Scalar), String> {
     let Node::Scalar(scalar) = node else {
         return Err(node.kind().to_owned());
     };
+    scalar_number(scalar).map(|(value, ty)| (value, ty, scalar))
+}
+
+/// [`number`] of a scalar.
+fn scalar_number(scalar: &Scalar) -> Result<(f64, RosType), String> {
     let text = scalar.value.trim();
     let as_string = match &scalar.tag {
         Some(yaml::CoreTag::Str) => Some("tagged `!!str`"),
@@ -432,14 +437,14 @@ fn number(node: &Node) -> Result<(f64, RosType, &Scalar), String> {
         return Err(found());
     }
     match text.parse::<f64>() {
-        Ok(value) if value.is_finite() => Ok((value, ty, scalar)),
+        Ok(value) if value.is_finite() => Ok((value, ty)),
         _ => Err(found()),
     }
 }
 
 /// The type ROS loads the bound scalar `scalar` as.
 pub fn ros_type(scalar: &Scalar) -> RosType {
-    number(&Node::Scalar(scalar.clone())).map_or(RosType::Double, |(_, ty, _)| ty)
+    scalar_number(scalar).map_or(RosType::Double, |(_, ty)| ty)
 }
 
 /// Whether `value` can be written into a parameter that ROS loads as `ty`:

@@ -11,6 +11,8 @@
 
 #[path = "../common/mod.rs"]
 mod common;
+#[path = "../../core/benches/fixtures/mod.rs"]
+mod fixtures;
 #[path = "../common/lsp.rs"]
 mod lsp;
 #[path = "../../lsp/tests/support/mod.rs"]

@@ -6,7 +6,21 @@
 use std::path::{Path, PathBuf};
 
 use crate::common::{self, arg};
+use crate::fixtures;
 use crate::{bounded, expect, mkfifo};
+
+/// `srtr trace export` of trace `run` of the project in `dir` to `out`.
+fn export_run(dir: &Path, out: &Path) -> std::process::Output {
+    bounded(&[
+        "trace",
+        "export",
+        arg(dir),
+        "--trace",
+        "run",
+        "--output",
+        arg(out),
+    ])
+}
 
 /// A fresh folder for case `name`.
 fn scratch(name: &str) -> PathBuf {
@@ -15,19 +29,6 @@ fn scratch(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).expect("creates the scratch folder");
     dir
 }
-
-/// rosbag2's SQLite schema (Iron and newer), as sqlite.rs reads it.
-const SCHEMA: &str = "
-CREATE TABLE topics(id INTEGER PRIMARY KEY, name TEXT NOT NULL, type TEXT NOT NULL,
-  serialization_format TEXT NOT NULL, offered_qos_profiles TEXT NOT NULL,
-  type_description_hash TEXT NOT NULL);
-CREATE TABLE messages(id INTEGER PRIMARY KEY, topic_id INTEGER NOT NULL,
-  timestamp INTEGER NOT NULL, data BLOB NOT NULL);
-CREATE INDEX timestamp_idx ON messages (timestamp ASC);
-CREATE TABLE message_definitions(id INTEGER PRIMARY KEY, topic_type TEXT NOT NULL,
-  encoding TEXT NOT NULL, encoded_message_definition TEXT NOT NULL,
-  type_description_hash TEXT NOT NULL);
-";
 
 /// A `.db3` at `path` with `topics` (id, name, type), `definitions` (type,
 /// encoding, text) and `messages` (topic id, timestamp, data).
@@ -40,7 +41,7 @@ fn db3(
     let _ = std::fs::remove_file(path);
     let connection = rusqlite::Connection::open(path).expect("creates the database");
     connection
-        .execute_batch(SCHEMA)
+        .execute_batch(fixtures::ROSBAG2_SCHEMA)
         .expect("creates the tables");
     for (id, name, type_name) in topics {
         connection
@@ -476,15 +477,7 @@ fn a_topic_listed_twice_keeps_every_message_or_is_refused() {
     // The elements in log-time order, from both rows.
     state_project(&dir, "run.db3", "");
     let export = dir.join("run.jsonl");
-    let output = bounded(&[
-        "trace",
-        "export",
-        arg(&dir),
-        "--trace",
-        "run",
-        "--output",
-        arg(&export),
-    ]);
+    let output = export_run(&dir, &export);
     expect(&output, 0, &[]);
     let states: Vec<String> = std::fs::read_to_string(&export)
         .expect("reads the export")
@@ -646,15 +639,7 @@ fn a_message_larger_than_the_cap_is_an_error_not_an_allocation() {
     assert!(std::fs::metadata(&bag).expect("exists").len() < 64 << 10);
     state_project(&dir, "run.db3", "");
     let export = dir.join("run.jsonl");
-    let output = bounded(&[
-        "trace",
-        "export",
-        arg(&dir),
-        "--trace",
-        "run",
-        "--output",
-        arg(&export),
-    ]);
+    let output = export_run(&dir, &export);
     expect(
         &output,
         2,

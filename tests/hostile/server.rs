@@ -499,8 +499,8 @@ async fn the_server_reserves_little_address_space() {
     assert_eq!(code, Some(0), "{stderr}");
 }
 
-/// Thousands of machines open at once: opening them costs the same each
-/// (it was quadratic), and `workspace/symbol` answers at most
+/// Thousands of machines open at once: opening them stays within a guard
+/// bound, and `workspace/symbol` answers at most
 /// `MAX_SYMBOLS` (an empty query answered 210,000 symbols, 45 MB), the
 /// best matches first.
 #[tokio::test]
