@@ -18,8 +18,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use srtr_core::repair::CostMode;
-use srtr_core::session::{CorrectionSpec, TraceSpec};
+use srtr_core::repair::{CostMode, KeepWeight, Placement};
+use srtr_core::session::{CorrectionSpec, KeepSpec, TraceSpec};
 
 /// Repair the parameters of robot state machines from a few corrections.
 #[derive(Debug, Parser)]
@@ -256,6 +256,22 @@ struct RepairArgs {
     #[arg(long = "correct", value_name = "[NAME:]T=STATE")]
     corrections: Vec<CorrectionSpec>,
 
+    /// Keep what a run that went right did: every timestep of trace NAME,
+    /// or those from FROM to TO (inclusive); a repair that changes a kept
+    /// outcome pays for it (SPEC §4.2).
+    #[arg(long = "keep", value_name = "NAME[@FROM..TO]")]
+    keeps: Vec<KeepSpec>,
+
+    /// What a kept timestep that changes costs, as a fraction of the
+    /// penalty: `auto` (the default) or a number.
+    #[arg(long, value_name = "auto|W", allow_negative_numbers = true)]
+    keep_weight: Option<KeepWeight>,
+
+    /// Where the changed parameters go: `edge`, the least change (the
+    /// default), or `center`, the middle of where the same evidence holds.
+    #[arg(long, value_name = "edge|center")]
+    placement: Option<Placement>,
+
     /// H, what leaving one correction violated costs (default: srtr.toml's, or 1).
     #[arg(long, value_name = "H", value_parser = positive_number, allow_negative_numbers = true)]
     penalty: Option<f64>,
@@ -451,9 +467,12 @@ fn run(cli: Cli) -> Outcome {
             path: &args.path,
             traces: &args.traces,
             corrections: &args.corrections,
+            keeps: &args.keeps,
             penalty: args.penalty,
             cost: args.cost,
             timeout_ms: args.timeout_ms,
+            keep_weight: args.keep_weight,
+            placement: args.placement,
             output: if args.write {
                 repair::Output::Write
             } else if args.diff {

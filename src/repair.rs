@@ -5,18 +5,23 @@ use std::io::Write;
 use std::path::Path;
 
 use serde::Serialize;
-use srtr_core::deploy::{self, DeployError, ParamsFile};
+use srtr_core::deploy::DeployError;
 use srtr_core::edit;
-use srtr_core::machine::{Machine, ParamId};
+use srtr_core::machine::Machine;
 use srtr_core::number::format_number;
 use srtr_core::project::RepairSettings;
 use srtr_core::repair::Impact;
 use srtr_core::repair::policy::{self, short, why};
-use srtr_core::repair::{self, CostMode, Engine, Options, Repair, Status, Writable};
+use srtr_core::repair::{
+    CostMode, Engine, KeepWeight, Options, Placement, Repair, Status, Writable,
+};
 use srtr_core::repairability::{self, Repairabilities, Repairability};
-use srtr_core::session::{self, CorrectionSpec, Opened, Origin, TraceSpec};
-use srtr_core::span::{LineCol, LineIndex};
+use srtr_core::session::{
+    self, CorrectionSpec, ElementProblem, KeepSpec, LoadError, Opened, Origin, TraceSpec,
+};
 use srtr_core::timeline::Timeline;
+use srtr_core::view::repair::{DeployedEdits, RepairInput};
+use srtr_core::view::{self, RepairRefusal, RepairRequest};
 
 use crate::{ColorMode, Format, Outcome, load, render};
 
@@ -32,9 +37,12 @@ pub struct Args<'a> {
     pub path: &'a Path,
     pub traces: &'a [TraceSpec],
     pub corrections: &'a [CorrectionSpec],
+    pub keeps: &'a [KeepSpec],
     pub penalty: Option<f64>,
     pub cost: Option<CostMode>,
     pub timeout_ms: Option<u64>,
+    pub keep_weight: Option<KeepWeight>,
+    pub placement: Option<Placement>,
     pub output: Output,
     pub format: Format,
     pub color: ColorMode,
@@ -53,6 +61,11 @@ struct JsonRepair {
     solve_ms: f64,
     proven_optimal: bool,
     impact: Vec<JsonImpact>,
+    /// The kept timesteps (SPEC §4.2), per trace; empty without any.
+    keep: Vec<JsonKeep>,
+    /// The fraction of the penalty a kept timestep that changes costs.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    keep_weight: Option<f64>,
     written: bool,
     /// The bound values of the ROS 2 parameters file (`[deploy]`) that
     /// change with the machine's constants.
@@ -93,11 +106,26 @@ struct JsonChange {
 struct JsonCorrection {
     trace: String,
     t: u64,
-    expect: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    expect: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    expect_not: Option<Vec<String>>,
     before: String,
     after: String,
     satisfied: bool,
+    /// For a satisfied correction of a threshold problem: the distance, in
+    /// the cost's units, to the nearest edge of where it holds (SPEC §4.2);
+    /// `null` when no change of the repairable parameters breaks it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    margin: Option<Option<f64>>,
     reason: Option<String>,
+}
+
+#[derive(Serialize)]
+struct JsonKeep {
+    trace: String,
+    kept: usize,
+    changed: Vec<u64>,
 }
 
 #[derive(Serialize)]
@@ -108,41 +136,66 @@ struct JsonImpact {
 }
 
 pub fn run(args: &Args<'_>) -> Outcome {
-    let opened = match load::open(args.path, args.traces, args.corrections) {
+    let mut opened = match load::open(args.path, args.traces, args.corrections) {
         Ok(opened) => opened,
         Err(error) => return load::report(&error, args.color),
     };
+    for spec in args.keeps {
+        if let Err(error) = opened.session.add_keep(spec) {
+            return load::report(&error, args.color);
+        }
+    }
     let Ok(machine) = opened.machine() else {
         return Outcome::Failed;
     };
-    let request = RepairSettings {
-        penalty: args.penalty,
-        cost: args.cost,
-        timeout_ms: args.timeout_ms,
-    };
-    let project = opened.session.project().map(|p| p.repair);
-    let options = policy::options(request, project, RepairSettings::default());
-    let corrections = opened.session.corrections(machine);
-    if corrections.is_empty() {
-        eprintln!(
-            "error: no corrections: add `[[corrections]]` to srtr.toml or pass `--correct [TRACE:]T=STATE`"
-        );
-        return Outcome::Failed;
-    }
-    let inputs = match opened.correction_inputs() {
-        Ok(inputs) => inputs,
-        Err(error) => return load::report(&error, args.color),
-    };
     let analysis = repairability::analyze(machine);
-    let result = match repair::repair(machine, &analysis, &inputs, &options) {
-        Ok(result) => result,
-        Err(error) => {
+    let request = RepairRequest {
+        settings: RepairSettings {
+            penalty: args.penalty,
+            cost: args.cost,
+            timeout_ms: args.timeout_ms,
+            keep_weight: args.keep_weight,
+            placement: args.placement,
+        },
+        editor: RepairSettings::default(),
+    };
+    let input = RepairInput::opened(&opened, machine, &analysis);
+    let plan = match view::repair::repair(input, request, None) {
+        Ok(plan) => plan,
+        Err(RepairRefusal::NoCorrections) => {
+            eprintln!(
+                "error: no corrections: add `[[corrections]]` to srtr.toml or pass `--correct [TRACE:]T=STATE`"
+            );
+            return Outcome::Failed;
+        }
+        Err(RepairRefusal::Correction(failed)) => {
+            let (c, problem) = *failed;
+            let error = match problem {
+                ElementProblem::Trace(error) => LoadError::Trace(error),
+                ElementProblem::Eval(error) => opened.element_error(&c.trace, c.t, error),
+            };
+            return load::report(&error, args.color);
+        }
+        Err(RepairRefusal::Keep(failed)) => {
+            let error = opened.problem(&failed.trace, failed.t.unwrap_or_default(), failed.problem);
+            return load::report(&error, args.color);
+        }
+        Err(RepairRefusal::Solver(error)) => {
             return load::report(
                 &opened.element_error(&error.trace, error.t, error.error),
                 args.color,
             );
         }
+        // The machine runs and nothing cancels a command-line repair.
+        Err(
+            RepairRefusal::MachineHasErrors
+            | RepairRefusal::ProjectHasErrors
+            | RepairRefusal::Cancelled,
+        ) => {
+            return Outcome::Failed;
+        }
     };
+    let (result, options, corrections) = (&plan.repair, &plan.options, &plan.corrections);
     let impact = if result.changes.is_empty() {
         opened
             .session
@@ -166,22 +219,24 @@ pub fn run(args: &Args<'_>) -> Outcome {
     };
 
     if let Some(plot) = args.plot
-        && let Err(outcome) = write_plot(&opened, machine, &corrections, &result.values, plot)
+        && let Err(outcome) = write_plot(&opened, machine, corrections, &result.values, plot)
     {
         return outcome;
     }
 
-    let new_values: Vec<_> = result.changes.iter().map(|c| (c.param, c.new)).collect();
-    let edits = edit::param_edits(machine, &new_values);
-    let new_source = edit::apply(&opened.source, &edits);
+    let new_source = plan.machine.new_text();
     let shown = load::shown(&opened.machine_path);
-    let deployed = match deployed_rewrite(&opened, machine, &new_values) {
-        Ok(deployed) => deployed,
+    let deployed = match &plan.deployed {
+        None => None,
+        Some(Ok(deployed)) => Some(DeployedRewrite {
+            new_source: deployed.file.new_text(),
+            plan: deployed,
+        }),
         // Without the file's new text, --write and --diff would put the
         // .rsm and the robot's file out of step: they stop. The report
         // alone goes on, with a warning.
-        Err(errors) if args.output != Output::Report => {
-            for error in &errors {
+        Some(Err(errors)) if args.output != Output::Report => {
+            for error in errors {
                 eprintln!("error: {}", render::printable(&deploy_error(error)));
             }
             eprintln!(
@@ -189,8 +244,8 @@ pub fn run(args: &Args<'_>) -> Outcome {
             );
             return Outcome::Failed;
         }
-        Err(errors) => {
-            for error in &errors {
+        Some(Err(errors)) => {
+            for error in errors {
                 eprintln!("warning: {}", render::printable(&deploy_error(error)));
             }
             None
@@ -204,36 +259,34 @@ pub fn run(args: &Args<'_>) -> Outcome {
             &new_source,
         );
         if let Some(d) = &deployed {
-            let name = load::shown(&d.file.path);
+            let name = load::shown(d.plan.file.path);
             diff += &edit::unified_diff(
                 &format!("a/{name}"),
                 &format!("b/{name}"),
-                &d.file.source,
+                d.plan.file.source,
                 &d.new_source,
             );
         }
         diff
     });
     let mut written = false;
-    if args.output == Output::Write && result.writable() == Writable::Repaired && !edits.is_empty()
+    if args.output == Output::Write
+        && result.writable() == Writable::Repaired
+        && !plan.machine.edits.is_empty()
     {
-        // The robot's file first and the machine last: a run that stops
-        // between the two leaves the .rsm unrepaired, which `srtr check`
-        // reports as drift, rather than a repaired machine the robot
-        // does not run. Neither is written if either changed since read.
-        let mut changes = Vec::new();
-        if let Some(d) = deployed.as_ref().filter(|d| !d.values.is_empty()) {
-            changes.push(edit::FileChange {
-                path: &d.file.path,
-                expected: d.file.source.as_bytes(),
-                contents: d.new_source.as_bytes(),
-            });
-        }
-        changes.push(edit::FileChange {
-            path: &opened.machine_path,
-            expected: opened.source.as_bytes(),
-            contents: new_source.as_bytes(),
-        });
+        // In the plan's order (the robot's file first, the machine last);
+        // neither is written if either changed since read.
+        let files = plan.write_order().unwrap_or_default();
+        let texts: Vec<String> = files.iter().map(|f| f.new_text()).collect();
+        let changes: Vec<edit::FileChange<'_>> = files
+            .iter()
+            .zip(&texts)
+            .map(|(file, text)| edit::FileChange {
+                path: file.path,
+                expected: file.source.as_bytes(),
+                contents: text.as_bytes(),
+            })
+            .collect();
         if let Err((path, error)) = edit::replace_files(&changes) {
             eprintln!(
                 "error: cannot write {}: {error}",
@@ -247,7 +300,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
     let printed = match args.format {
         Format::Json => json(
             machine,
-            &result,
+            result,
             &impact,
             options.penalty,
             written,
@@ -259,13 +312,13 @@ pub fn run(args: &Args<'_>) -> Outcome {
                 &Shown {
                     opened: &opened,
                     machine,
-                    corrections: &corrections,
+                    corrections,
                     impact: &impact,
                     deployed: deployed.as_ref(),
                 },
                 &analysis,
-                &options,
-                &result,
+                options,
+                result,
                 args.output,
                 written,
             );
@@ -322,10 +375,17 @@ fn json(
             .map(|c| JsonCorrection {
                 trace: c.trace.clone(),
                 t: c.t,
-                expect: state(c.expected),
+                expect: c.expected.state().map(state),
+                expect_not: match &c.expected {
+                    srtr_core::repair::Expect::State(_) => None,
+                    srtr_core::repair::Expect::Not(states) => {
+                        Some(states.iter().map(|s| state(*s)).collect())
+                    }
+                },
                 before: state(c.before),
                 after: state(c.after),
                 satisfied: c.satisfied,
+                margin: c.margin.map(|m| m.is_finite().then(|| tidy(m))),
                 reason: c
                     .unsatisfied
                     .as_ref()
@@ -344,11 +404,22 @@ fn json(
                 changed: i.changed.clone(),
             })
             .collect(),
+        keep: result
+            .keeps
+            .iter()
+            .map(|k| JsonKeep {
+                trace: k.trace.clone(),
+                kept: k.kept,
+                changed: k.changed.clone(),
+            })
+            .collect(),
+        keep_weight: (!result.keeps.is_empty()).then(|| tidy(result.keep_weight)),
         written,
         deployed: deployed.map(|d| JsonDeployed {
-            file: load::shown(&d.file.path),
-            written: written && !d.values.is_empty(),
+            file: load::shown(d.plan.file.path),
+            written: written && !d.plan.values.is_empty(),
             values: d
+                .plan
                 .values
                 .iter()
                 .map(|v| JsonDeployedValue {
@@ -386,18 +457,8 @@ struct Shown<'a> {
 
 /// The ROS 2 parameters file of `[deploy]` with the machine's new values.
 struct DeployedRewrite<'a> {
-    file: &'a ParamsFile,
+    plan: &'a DeployedEdits<'a>,
     new_source: String,
-    /// The bound values that change, in the order of the changes.
-    values: Vec<DeployedValue>,
-}
-
-struct DeployedValue {
-    param: ParamId,
-    name: String,
-    old: String,
-    new: String,
-    at: LineCol,
 }
 
 /// `error` with its file as the user should see it.
@@ -412,42 +473,6 @@ fn deploy_error(error: &DeployError) -> String {
         ),
         None => format!("{}: {}", load::shown(&error.path), error.message),
     }
-}
-
-/// The parameters file rewritten with `new_values`, when the project has
-/// one; every problem binding it, otherwise.
-fn deployed_rewrite<'a>(
-    opened: &'a Opened,
-    machine: &Machine,
-    new_values: &[(ParamId, f64)],
-) -> Result<Option<DeployedRewrite<'a>>, Vec<DeployError>> {
-    let (Some(project), Some(file)) = (opened.session.project(), opened.session.deployed()) else {
-        return Ok(None);
-    };
-    let binding = deploy::bind(project, machine, file)?;
-    let edits = binding.edits(file, new_values).map_err(|e| vec![e])?;
-    let index = LineIndex::new(&file.source);
-    let values = edits
-        .iter()
-        .filter_map(|edit| {
-            let bound = binding
-                .bound
-                .iter()
-                .find(|b| b.scalar.content == Some(edit.span))?;
-            Some(DeployedValue {
-                param: bound.param,
-                name: bound.name.clone(),
-                old: bound.scalar.value.clone(),
-                new: edit.new_text.clone(),
-                at: index.line_col(&file.source, bound.scalar.span.start),
-            })
-        })
-        .collect();
-    Ok(Some(DeployedRewrite {
-        file,
-        new_source: edit::apply(&file.source, &edits),
-        values,
-    }))
 }
 
 fn human(
@@ -515,9 +540,9 @@ fn human(
             );
         }
     }
-    if let Some(d) = deployed.filter(|d| !d.values.is_empty()) {
-        let _ = writeln!(out, "Deployed ({}):", load::shown(&d.file.path));
-        for v in &d.values {
+    if let Some(d) = deployed.filter(|d| !d.plan.values.is_empty()) {
+        let _ = writeln!(out, "Deployed ({}):", load::shown(d.plan.file.path));
+        for v in &d.plan.values {
             let _ = writeln!(
                 out,
                 "  {}  {} → {}  (line {}, for {})",
@@ -570,18 +595,50 @@ fn human(
         } else {
             format!("{} → {}", state(c.before), state(c.after))
         };
+        let margin = match c.margin {
+            Some(m) if m.is_finite() => format!(" (margin {})", short(m)),
+            _ => String::new(),
+        };
         let _ = writeln!(
             out,
-            "  {mark} {} t={}{origin}: expect {}, {change}",
+            "  {mark} {} t={}{origin}: expect {}, {change}{margin}",
             c.trace,
             c.t,
-            state(c.expected)
+            policy::expectation(machine, &c.expected)
         );
         if let Some(note) = &info.note {
             let _ = writeln!(out, "      note: {note}");
         }
         if let Some(u) = &c.unsatisfied {
             let _ = writeln!(out, "      {}", why(machine, u, n, options.penalty));
+        }
+    }
+    if !result.keeps.is_empty() {
+        let _ = writeln!(out);
+        let _ = writeln!(
+            out,
+            "Kept timesteps whose outcome changes (each weighs {} of a correction):",
+            short(result.keep_weight)
+        );
+        for k in &result.keeps {
+            let shown: Vec<String> = k
+                .changed
+                .iter()
+                .take(10)
+                .map(|t| format!("t={t}"))
+                .collect();
+            let more = match k.changed.len() {
+                0 => String::new(),
+                n if n > 10 => format!(" ({}, … {} more)", shown.join(", "), n - 10),
+                _ => format!(" ({})", shown.join(", ")),
+            };
+            let _ = writeln!(
+                out,
+                "  {}: {} of {}{more}",
+                k.trace,
+                k.changed.len(),
+                k.kept
+            );
         }
     }
     if !impact.is_empty() && !result.changes.is_empty() {
@@ -629,9 +686,9 @@ fn human(
     );
     if result.status == Status::Repaired {
         match output {
-            Output::Write if written => match deployed.filter(|d| !d.values.is_empty()) {
+            Output::Write if written => match deployed.filter(|d| !d.plan.values.is_empty()) {
                 Some(d) => {
-                    let _ = writeln!(out, "wrote {} and {shown}", load::shown(&d.file.path));
+                    let _ = writeln!(out, "wrote {} and {shown}", load::shown(d.plan.file.path));
                 }
                 None => {
                     let _ = writeln!(out, "wrote {shown}");

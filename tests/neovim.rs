@@ -253,7 +253,8 @@ const FIG3_PROJECT: &str = include_str!("../samples/fig3/srtr.toml");
 
 /// The run passed; the file on disk is fig3 with only the `80` of
 /// `param maxDist = 80` replaced by a number in (80, 80.08]; srtr.toml has
-/// the correction the script added (run1 t=2: expect END) appended.
+/// what the script added appended: the correction run1 t=2: expect END,
+/// the correction run1 t=3: not KICK, and a keep of run1 t=0..1.
 fn assert_repaired(run: &Run, expect_in_log: &[&str]) {
     assert_passed(run);
     let report = run.report();
@@ -268,7 +269,11 @@ fn assert_repaired(run: &Run, expect_in_log: &[&str]) {
     let project = std::fs::read_to_string(run.project.join("srtr.toml")).expect("read back");
     assert_eq!(
         project,
-        format!("{FIG3_PROJECT}\n[[corrections]]\ntrace = \"run1\"\nt = 2\nexpect = \"END\"\n"),
+        format!(
+            "{FIG3_PROJECT}\n[[corrections]]\ntrace = \"run1\"\nt = 2\nexpect = \"END\"\n\
+             \n[[corrections]]\ntrace = \"run1\"\nt = 3\nexpect_not = \"KICK\"\n\
+             \n[[keep]]\ntrace = \"run1\"\nfrom = 0\nto = 1\n"
+        ),
         "srtr.toml\n{report}"
     );
     assert_eq!(

@@ -1138,3 +1138,134 @@ fn a_closed_stdout_is_not_an_error() {
         assert!(!err.contains("Broken pipe"), "--format {format}: {err}");
     }
 }
+
+/// An element of the fig3 attacker with the ball straight ahead at `d`:
+/// only `maxDist` decides between GOTO and KICK.
+fn ahead(t: u64, d: f64) -> String {
+    let bearing: f64 = 0.05235987755982988;
+    format!(
+        r#"{{"t": {t}, "state": "GOTO", "inputs": {{"ballLoc": [{}, {}], "robotLoc": [0, 0], "robotAng": 0, "targetAng": {bearing}, "time": 5}}, "vars": {{"lastKick": 2, "timeInKick": 0}}}}"#,
+        d * bearing.cos(),
+        d * bearing.sin()
+    ) + "\n"
+}
+
+/// The fig3 copy with a run that went right (`good`, the ball at 84, 86,
+/// 90 and 95) and a run to correct (`run2`: KICK at 85).
+fn fig3_with_good_run(name: &str, repair: &str) -> PathBuf {
+    let dir = fig3_copy(name);
+    let good: String = [84.0, 86.0, 90.0, 95.0]
+        .iter()
+        .enumerate()
+        .map(|(t, d)| ahead(t as u64, *d))
+        .collect();
+    write(&dir.join("traces/good.jsonl"), good);
+    write(
+        &dir.join("traces/run2.jsonl"),
+        ahead(0, 85.0) + &ahead(1, 50.0),
+    );
+    write(
+        &dir.join("srtr.toml"),
+        format!(
+            "machine = \"attacker.rsm\"\n[repair]\npenalty = 10\n{repair}\n\
+             [traces]\ngood = \"traces/good.jsonl\"\nrun2 = \"traces/run2.jsonl\"\n\
+             [[keep]]\ntrace = \"good\"\n\
+             [[corrections]]\ntrace = \"run2\"\nt = 0\nexpect = \"KICK\"\n"
+        ),
+    );
+    dir
+}
+
+#[test]
+fn kept_timesteps_are_weighed_and_reported() {
+    let dir = fig3_with_good_run("keep_report", "keep_weight = 0.2");
+    let out = srtr_in(&dir, &["repair", "--format", "json"]);
+    assert_status(&out, 0);
+    let json = json_of(&out);
+    // KICK at 85 needs maxDist above 85 (a change of 5, the correction is
+    // worth 10); kept GOTOs at 86 and beyond hold, the kept GOTO at 84
+    // cannot: it becomes a kick (costing 10 × 0.2), and the report says so.
+    assert_eq!(json["changes"][0]["param"], json!("maxDist"), "{json:#}");
+    let max_dist = number(&json["changes"][0]["new"], "new");
+    assert!(max_dist > 85.0 && max_dist <= 86.0, "{max_dist}");
+    assert_eq!(
+        json["keep"],
+        json!([{ "trace": "good", "kept": 4, "changed": [0] }])
+    );
+    assert_eq!(json["keep_weight"], json!(0.2));
+    let margin = number(&json["corrections"][0]["margin"], "margin");
+    assert!(margin > 0.0 && margin < 0.02, "{margin}");
+    // The human report has the same, in words.
+    let out = srtr_in(&dir, &["repair"]);
+    let text = stdout(&out);
+    assert!(
+        text.contains("Kept timesteps whose outcome changes (each weighs 0.2 of a correction):")
+            && text.contains("  good: 1 of 4 (t=0)"),
+        "{}",
+        both(&out)
+    );
+    assert!(
+        text.contains("expect KICK, GOTO → KICK (margin "),
+        "{}",
+        both(&out)
+    );
+}
+
+#[test]
+fn keep_expect_not_and_placement_from_the_command_line() {
+    let dir = fig3_with_good_run("keep_flags", "");
+    // Without the project's keep (the flag adds one more, of run2's second
+    // timestep), "not KICK" at t=1 of run2, where the machine kicks now.
+    let out = srtr_in(
+        &dir,
+        &[
+            "repair",
+            "--format",
+            "json",
+            "--keep",
+            "run2@1..1",
+            "--correct",
+            "run2:1!=KICK",
+            "--placement",
+            "center",
+            "--keep-weight",
+            "0.01",
+        ],
+    );
+    let json = json_of(&out);
+    let corrections = json["corrections"].as_array().expect("corrections");
+    let not_kick = corrections
+        .iter()
+        .find(|c| c["t"] == json!(1))
+        .expect("the --correct");
+    assert_eq!(not_kick["expect_not"], json!(["KICK"]), "{}", both(&out));
+    assert!(not_kick.get("expect").is_none());
+    assert_eq!(not_kick["before"], json!("KICK"));
+    // The correction replaces the keep at its own timestep: run2 keeps
+    // nothing, good its four.
+    let keeps = json["keep"].as_array().expect("keep");
+    assert!(
+        keeps.iter().all(|k| k["trace"] != json!("run2")),
+        "{keeps:?}"
+    );
+    assert_eq!(json["keep_weight"], json!(0.01));
+    // Bad specs are usage errors that say what was expected.
+    for (flag, value, says) in [
+        ("--keep", "good@9..3", "ends before it starts"),
+        (
+            "--keep",
+            "nosuch",
+            "--keep names trace `nosuch`, which is not loaded",
+        ),
+        ("--keep-weight", "-1", "positive finite number"),
+        ("--placement", "middle", "expected `edge` or `center`"),
+    ] {
+        let out = srtr_in(&dir, &["repair", flag, value]);
+        assert_status(&out, 2);
+        assert!(
+            stderr(&out).contains(says),
+            "{flag} {value}: {}",
+            both(&out)
+        );
+    }
+}

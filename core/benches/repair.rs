@@ -25,7 +25,7 @@ use std::time::{Duration, Instant};
 
 use srtr_core::eval::{self, Env};
 use srtr_core::machine::Machine;
-use srtr_core::repair::{self, CorrectionInput, ImpactCount, Options, Status};
+use srtr_core::repair::{self, CorrectionInput, ImpactCount, KeepInput, Options, Status};
 use srtr_core::repairability;
 use srtr_core::residual;
 use srtr_core::trace::{TraceElement, TraceValue};
@@ -116,7 +116,7 @@ fn labelled(machine: &Machine, better: &[f64], t: u64, element: &TraceElement) -
         trace: "generated".into(),
         t,
         env,
-        expected,
+        expected: expected.into(),
     }
 }
 
@@ -146,6 +146,30 @@ fn linear_families(only: Option<&str>) {
             let (time, r) = time_repair(machine, &rep, &inputs, runs);
             print_linear(family, n, runs, time, &r);
         }
+    }
+    // Issue 32: 400 corrections of each family with 10,000 kept timesteps
+    // (what the machine does now at generated elements), auto weight.
+    for (family, text) in [("maxDist + slack", SLACK), ("aim bias", AIM_BIAS)] {
+        let label = format!("{family} + 10000 kept");
+        if !picked(&label, 400) {
+            continue;
+        }
+        let analysis = srtr_core::analyze(text);
+        let machine = analysis.runnable().expect("the machine checks clean");
+        let rep = repairability::analyze(machine);
+        let inputs = corrections(machine, 400);
+        let mut rng = Rng(0x6b65_6570_0000_0002);
+        let keeps: Vec<KeepInput> = (0..10_000u64)
+            .map(|t| KeepInput {
+                trace: "good".into(),
+                t,
+                env: eval::bind(machine, &element(&mut rng, t)).expect("binds"),
+            })
+            .collect();
+        let start = Instant::now();
+        let r = repair::repair_keeping(machine, &rep, &inputs, &keeps, &Options::default(), None)
+            .expect("repair runs");
+        print_linear(&label, 400, 1, start.elapsed(), &r);
     }
     let text = twelve_parameters();
     let analysis = srtr_core::analyze(&text);
@@ -294,7 +318,11 @@ fn main() {
             let inputs = corrections(machine, n);
             let kicks = inputs
                 .iter()
-                .filter(|c| machine.state(c.expected).name == "KICK")
+                .filter(|c| {
+                    c.expected
+                        .state()
+                        .is_some_and(|s| machine.state(s).name == "KICK")
+                })
                 .count();
             let runs = match n {
                 0..=100 => 200,
@@ -316,6 +344,59 @@ fn main() {
                 time,
                 r.engine,
                 changes.join(", ")
+            );
+        }
+    }
+    if run("keep") {
+        // Issue 32: 40 corrections and a run that went right, kept whole
+        // (10,000 and 100,000 timesteps); "auto" weight, proven optimal.
+        // `-- keep 10000` runs one size.
+        let sizes: Vec<u64> = match std::env::args()
+            .skip(1)
+            .filter(|a| !a.starts_with('-'))
+            .nth(1)
+        {
+            Some(n) => vec![n.parse().expect("a number of kept timesteps")],
+            None => vec![10_000, 100_000],
+        };
+        let inputs = corrections(machine, 40);
+        for n in sizes {
+            let mut rng = Rng(0x6b65_6570_0000_0001);
+            let keeps: Vec<KeepInput> = (0..n)
+                .map(|t| KeepInput {
+                    trace: "good".into(),
+                    t,
+                    env: eval::bind(machine, &element(&mut rng, t)).expect("binds"),
+                })
+                .collect();
+            let runs = if n <= 10_000 { 10 } else { 3 };
+            let mut last = None;
+            let mut samples: Vec<Duration> = (0..runs)
+                .map(|_| {
+                    let start = Instant::now();
+                    let r = repair::repair_keeping(
+                        machine,
+                        &rep,
+                        black_box(&inputs),
+                        black_box(&keeps),
+                        &Options::default(),
+                        None,
+                    )
+                    .expect("repair runs");
+                    let elapsed = start.elapsed();
+                    last = Some(r);
+                    elapsed
+                })
+                .collect();
+            let r = last.expect("at least one run");
+            assert!(r.proven_optimal, "{n} kept: not proven optimal");
+            let changed: usize = r.keeps.iter().map(|k| k.changed.len()).sum();
+            let satisfied = r.corrections.iter().filter(|c| c.satisfied).count();
+            println!(
+                "{:<44} median {:>12?}   ({runs} runs; {satisfied}/40 hold, {changed} kept change; {:?})",
+                format!("repair, 40 corrections + {n} kept"),
+                median(&mut samples),
+                r.engine,
             );
         }
     }

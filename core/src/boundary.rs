@@ -30,6 +30,10 @@ pub fn allow_outside() {
 
 /// Whether paths outside the repository are allowed: [`allow_outside`] was
 /// called, or `SRTR_ALLOW_OUTSIDE` is `1` (or `true`, `yes`).
+#[allow(
+    clippy::disallowed_methods,
+    reason = "SRTR_ALLOW_OUTSIDE is the user's switch for paths outside the repository, for every front door alike"
+)]
 pub fn outside_allowed() -> bool {
     ALLOWED.load(Ordering::Relaxed)
         || std::env::var(ALLOW_ENV).is_ok_and(|value| {
@@ -168,6 +172,10 @@ fn resolve(path: &Path) -> PathBuf {
 
 /// `path` made absolute against the current directory, with `.` and `..`
 /// applied by name.
+#[allow(
+    clippy::disallowed_methods,
+    reason = "a relative path a user names is relative to the current directory"
+)]
 fn lexical(path: &Path) -> PathBuf {
     let absolute = if path.is_absolute() {
         path.to_owned()

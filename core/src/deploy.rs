@@ -30,42 +30,7 @@ use crate::project::Project;
 use crate::span::{LineCol, LineIndex, Span, TextEdit};
 use crate::yaml::{self, Node, Scalar};
 
-/// `[deploy]` of `srtr.toml`: where the robot's parameters are.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Deploy {
-    /// The parameters file, resolved against the project's directory.
-    pub file: PathBuf,
-    /// The value of `file`.
-    pub file_span: Span,
-    /// The node whose parameters these are, as written: `attacker`,
-    /// `/ns/attacker` or `/**`.
-    pub node: String,
-    /// The value of `node`.
-    pub node_span: Span,
-    /// `[deploy.names]`, in source order.
-    pub names: Vec<DeployName>,
-    /// The `[deploy]` header, or the inline table.
-    pub span: Span,
-}
-
-/// One entry of `[deploy.names]`: RSM name = dotted ROS parameter name.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DeployName {
-    pub param: String,
-    pub param_span: Span,
-    pub ros: String,
-    pub ros_span: Span,
-}
-
-impl Deploy {
-    /// The ROS name of the machine parameter `param`.
-    pub fn ros_name<'a>(&'a self, param: &'a str) -> &'a str {
-        self.names
-            .iter()
-            .find(|n| n.param == param)
-            .map_or(param, |n| n.ros.as_str())
-    }
-}
+pub use crate::project::{Deploy, DeployName};
 
 /// Which file a [`DeployError`] or a diagnostic is in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -166,6 +166,10 @@ fn print_line(out: &mut String, marker: char, line: &str) {
 /// with more than one hard link is rewritten in place, so that every link
 /// still names it (not atomically: that cannot keep links); any other is
 /// replaced atomically with [`write_atomic`].
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the atomic writer opens what it writes"
+)]
 pub fn replace_file(path: &Path, expected: &[u8], contents: &[u8]) -> io::Result<()> {
     let target = resolve_link(path)?;
     let metadata = fs::metadata(&target)?;
@@ -259,6 +263,10 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
 
 /// [`write_atomic`], with `check` run just before the rename: an error
 /// there leaves the target as it is.
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the atomic writer renames its temporary file over the target"
+)]
 fn write_atomic_checked(
     path: &Path,
     contents: &[u8],
@@ -332,6 +340,10 @@ fn resolve_link(path: &Path) -> io::Result<PathBuf> {
 /// names unique within the process, `create_new` against everyone else.
 /// Temporary files of this target left by a process that no longer runs (a
 /// `kill -9` mid-write) are removed first.
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the atomic writer makes its temporary file"
+)]
 fn create_temp(directory: &Path, name: &str) -> io::Result<(PathBuf, File)> {
     static COUNTER: AtomicU64 = AtomicU64::new(0);
     const ATTEMPTS: usize = 100;
@@ -358,6 +370,10 @@ fn create_temp(directory: &Path, name: &str) -> io::Result<(PathBuf, File)> {
 
 /// Removes `.{name}.srtr-tmp-{pid}-{n}` files in `directory` whose process
 /// is gone. Best effort: what cannot be removed stays.
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the atomic writer removes the temporary files of writers that died"
+)]
 fn remove_stale_temps(directory: &Path, name: &str) {
     let prefix = format!(".{name}.srtr-tmp-");
     let Ok(entries) = fs::read_dir(directory) else {

@@ -10,14 +10,11 @@
 //! runs here.
 
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
-use crate::check::analyze;
-use crate::deploy;
-use crate::diagnostic::{Code, Diagnostic};
-use crate::project::Project;
-use crate::session::{Session, read_project};
-use crate::source_file::{self, Kind};
-use crate::span::Span;
+use crate::diagnostic::Diagnostic;
+pub use crate::view::FileCheck;
+use crate::view::{MachineInput, ProjectHost, ProjectView};
 
 /// What the gate found in one project file.
 #[derive(Debug)]
@@ -41,117 +38,33 @@ pub struct ProjectCheck {
     pub machine_diagnostics: Vec<Diagnostic>,
 }
 
-/// A file other than `srtr.toml` and the `.rsm` that a project check
-/// reports on.
-#[derive(Debug)]
-pub struct FileCheck {
-    pub path: PathBuf,
-    /// Its text, which the spans point into.
-    pub source: String,
-    pub diagnostics: Vec<Diagnostic>,
-}
-
 /// Checks the project file at `path`: parses it, reads its machine and
-/// traces, and evaluates every correction. The machine's own diagnostics are
-/// not included: the caller checks the `.rsm` ([`ProjectCheck::machine`])
-/// for those. A machine with errors leaves the corrections unevaluated, and
-/// that is an error here too: the gate never passes what it did not check.
+/// traces, and evaluates every correction, as the project's
+/// [`ProjectView`] of the machine on disk says
+/// ([`ProjectView::project_diagnostics`], which the server publishes too).
+/// The machine's own diagnostics are not included: the caller checks the
+/// `.rsm` ([`ProjectCheck::machine`]) for those. A machine with errors
+/// leaves the corrections unevaluated, and that is an error here too: the
+/// gate never passes what it did not check.
 pub fn check_project(path: &Path) -> ProjectCheck {
-    let mut out = ProjectCheck {
+    let host = Arc::new(ProjectHost::load(path, None, None));
+    let view = ProjectView::new(host.clone(), MachineInput::Disk, None);
+    let said = view.project_diagnostics();
+    ProjectCheck {
         path: path.to_owned(),
-        source: String::new(),
-        machine: None,
-        diagnostics: Vec::new(),
-        corrections: 0,
-        deployed: None,
-        machine_diagnostics: Vec::new(),
-    };
-    let (source, project) = read_project(path);
-    out.source = source;
-    let project = match project {
-        Ok(project) => project,
-        Err(errors) => {
-            out.diagnostics.extend(
-                errors
-                    .into_iter()
-                    .map(|error| invalid(error.span.unwrap_or_default(), error.message)),
-            );
-            return out;
-        }
-    };
-    out.machine = Some(project.machine.clone());
-    evaluate(project, &mut out);
-    out
-}
-
-fn invalid(span: Span, message: impl Into<String>) -> Diagnostic {
-    Diagnostic::error(Code::InvalidProject, span, message)
-}
-
-/// The project's diagnostics against the machine it names, read from disk.
-fn evaluate(project: Project, out: &mut ProjectCheck) {
-    let source = match source_file::read_text(&project.machine, Kind::Machine) {
-        Ok(text) => text,
-        Err(error) => {
-            out.diagnostics = vec![invalid(
-                project.machine_span,
-                format!(
-                    "cannot read the machine `{}`: {error}",
-                    project.machine.display()
-                ),
-            )];
-            return;
-        }
-    };
-    let analysis = analyze(&source);
-    let machine_span = project.machine_span;
-    let directory = project.path.parent().unwrap_or(Path::new(""));
-    let machine_name = project
-        .machine
-        .strip_prefix(directory)
-        .unwrap_or(&project.machine)
-        .display()
-        .to_string();
-    let pending = project.corrections.len();
-    // The machine's errors are reported on the .rsm file; without a
-    // runnable machine only the traces are checked.
-    let machine = analysis.runnable();
-    let session = Session::open(project);
-    let (mut diagnostics, count) = session.diagnostics(machine);
-    out.corrections = count;
-    if let (Some(project), Some(file)) = (session.project(), session.deployed()) {
-        let check = deploy::check(project, file, machine.map(|m| (m, source.as_str())));
-        diagnostics.extend(check.project);
-        diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
-        out.machine_diagnostics = check.machine;
-        out.deployed = Some(FileCheck {
-            path: file.path.clone(),
-            source: file.source.clone(),
-            diagnostics: check.file,
-        });
+        machine: host.project().map(|p| p.machine.clone()),
+        diagnostics: said.project,
+        corrections: said.corrections,
+        deployed: said.deployed,
+        machine_diagnostics: said.machine,
+        source: host.source.clone(),
     }
-    if machine.is_none() {
-        diagnostics.insert(
-            0,
-            Diagnostic::error(
-                Code::UncheckedCorrections,
-                machine_span,
-                format!(
-                    "{} not checked: the machine `{machine_name}` has errors",
-                    match pending {
-                        1 => "the 1 correction was".to_owned(),
-                        n => format!("the {n} corrections were"),
-                    }
-                ),
-            ),
-        );
-    }
-    out.diagnostics = diagnostics;
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::diagnostic::Code;
 
     #[test]
     fn the_fig3_project_holds_after_its_repair_only() {

@@ -11,11 +11,21 @@
 //! Core renders nothing: diagnostics, reports and errors are data that the
 //! CLI and the language server present. [`session`] settles what a PATH
 //! means (machine, project, traces, corrections) for every command and the
-//! server. The only file system access is in [`session`] and the functions
-//! it calls ([`project::find`], the trace readers of [`trace`]), in
-//! [`gate`] (which reads a project's machine), and in [`edit`]'s atomic
-//! writes. Every file a user names is opened through [`source_file`]:
+//! server, and [`view`] is one project seen with one version of its machine:
+//! its diagnostics and its repair plan, for both. The only file system
+//! access is in [`session`] and the functions it calls ([`project::find`],
+//! the trace readers of [`trace`]), in [`view`] (which reads a project's
+//! machine when no version is given, and the stamps and canonical paths of
+//! the files a project reads), and in [`edit`]'s atomic writes. Every file a user names is opened through [`source_file`]:
 //! regular files only, within a size cap.
+//!
+//! These rules fail the build: `core/clippy.toml` lists what the library
+//! may not call (the clock, the environment, the terminal, opening and
+//! writing files), the attribute below turns the lists on outside tests,
+//! and each place allowed one names its reason (docs/architecture.md,
+//! "Invariants").
+
+#![cfg_attr(not(test), deny(clippy::disallowed_methods, clippy::disallowed_macros))]
 
 pub mod boundary;
 pub mod builtins;
@@ -42,6 +52,7 @@ pub mod syntax;
 pub mod timeline;
 pub mod trace;
 pub mod types;
+pub mod view;
 pub mod yaml;
 
 pub use check::{Analysis, analyze};

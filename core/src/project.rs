@@ -19,12 +19,13 @@ use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
 use crate::machine::Machine;
-use crate::repair::{CostMode, Options};
+use crate::repair::KeepWeight;
+pub use crate::repair::policy::RepairSettings;
 use crate::span::{LineCol, LineIndex, Span};
 
 pub(crate) mod mapping;
 
-pub use mapping::{Conversion, FieldMap, FieldSource, RosMapping, Spanned as SpannedText};
+pub use crate::trace::{Conversion, FieldMap, FieldSource, RosMapping, SpannedText};
 
 /// The name of the project file.
 pub const FILE_NAME: &str = "srtr.toml";
@@ -45,41 +46,12 @@ pub struct Project {
     pub traces: Vec<TraceRef>,
     /// In source order; no two name the same trace and `t`.
     pub corrections: Vec<Correction>,
+    /// `[[keep]]`, in source order: the stretches of traces whose outcomes
+    /// a repair should keep (SPEC §4.2).
+    pub keeps: Vec<Keep>,
     /// `[deploy]`: the ROS 2 parameters file the machine's parameters are
     /// bound to (SPEC §6.1).
-    pub deploy: Option<crate::deploy::Deploy>,
-}
-
-/// `[repair]`: what the file sets; the rest takes [`Options::default`].
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct RepairSettings {
-    /// H; positive and finite.
-    pub penalty: Option<f64>,
-    pub cost: Option<CostMode>,
-    /// Positive.
-    pub timeout_ms: Option<u64>,
-}
-
-impl RepairSettings {
-    /// These settings, with `fallback`'s for what these leave out (the
-    /// project file's over an editor's).
-    pub fn or(self, fallback: RepairSettings) -> RepairSettings {
-        RepairSettings {
-            penalty: self.penalty.or(fallback.penalty),
-            cost: self.cost.or(fallback.cost),
-            timeout_ms: self.timeout_ms.or(fallback.timeout_ms),
-        }
-    }
-
-    /// The settings with defaults for what the file leaves out.
-    pub fn options(&self) -> Options {
-        let defaults = Options::default();
-        Options {
-            penalty: self.penalty.unwrap_or(defaults.penalty),
-            cost: self.cost.unwrap_or(defaults.cost),
-            timeout_ms: self.timeout_ms.unwrap_or(defaults.timeout_ms),
-        }
-    }
+    pub deploy: Option<Deploy>,
 }
 
 /// One entry of `[traces]`: `name = "path"` or `name = { path, topic }`.
@@ -100,15 +72,19 @@ pub struct TraceRef {
 }
 
 /// One `[[corrections]]` table: at `t` of `trace` the machine should go to
-/// `expect`.
+/// `expect`, or anywhere but `expect_not`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Correction {
     /// A name of `[traces]`.
     pub trace: String,
     /// `t = …` or `time = …`.
     pub at: At,
-    /// The name of the state the machine should return.
+    /// The name of the state the machine should return; empty when the
+    /// correction has `expect_not` instead.
     pub expect: String,
+    /// `expect_not = "S"` or `["S", …]`: the states it should not return,
+    /// each with its string's span; empty for `expect`.
+    pub expect_not: Vec<(String, Span)>,
     pub note: Option<String>,
     /// The `[[corrections]]` header, or the inline table.
     pub span: Span,
@@ -119,7 +95,39 @@ pub struct Correction {
     pub trace_span: Span,
     /// The value of `t` or `time`.
     pub t_span: Span,
+    /// The value of `expect` (or `expect_not`).
     pub expect_span: Span,
+}
+
+impl Correction {
+    /// Every state name the correction names, with its span: `expect`'s,
+    /// or each of `expect_not`'s.
+    pub fn state_names(&self) -> Vec<(&str, Span)> {
+        if self.expect_not.is_empty() {
+            vec![(self.expect.as_str(), self.expect_span)]
+        } else {
+            self.expect_not
+                .iter()
+                .map(|(name, span)| (name.as_str(), *span))
+                .collect()
+        }
+    }
+}
+
+/// One `[[keep]]` table: the timesteps of `trace` from `from` to `to`
+/// (inclusive; the whole trace without them) whose outcomes a repair should
+/// keep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Keep {
+    /// A name of `[traces]`.
+    pub trace: String,
+    /// `from = T` or `from_time = SECONDS`.
+    pub from: Option<At>,
+    /// `to = T` or `to_time = SECONDS`.
+    pub to: Option<At>,
+    /// The `[[keep]]` header, or the inline table.
+    pub span: Span,
+    pub trace_span: Span,
 }
 
 /// Where in its trace a correction is.
@@ -308,19 +316,19 @@ impl Project {
                     errors.push(reader.error(correction.t_span.range(), why));
                 }
             }
-            if machine.state_named(&correction.expect).is_none() {
+            for (name, span) in correction.state_names() {
+                if machine.state_named(name).is_some() {
+                    continue;
+                }
                 let mut message = format!(
-                    "`{}` is not a state of `{}`; expected one of {}",
-                    correction.expect,
+                    "`{name}` is not a state of `{}`; expected one of {}",
                     machine.name,
                     quoted(&state_names)
                 );
-                if let Some(similar) =
-                    crate::check::similar(&correction.expect, state_names.iter().copied())
-                {
+                if let Some(similar) = crate::check::similar(name, state_names.iter().copied()) {
                     message += &format!("; did you mean `{similar}`?");
                 }
-                errors.push(reader.error(correction.expect_span.range(), message));
+                errors.push(reader.error(span.range(), message));
             }
         }
         errors
@@ -341,13 +349,24 @@ pub enum Timestep {
     NoTick(String),
 }
 
-const TOP_KEYS: [&str; 5] = ["machine", "repair", "traces", "corrections", "deploy"];
-pub(crate) const REPAIR_KEYS: [&str; 3] = ["penalty", "cost", "timeout_ms"];
+const TOP_KEYS: [&str; 6] = [
+    "machine",
+    "repair",
+    "traces",
+    "corrections",
+    "keep",
+    "deploy",
+];
+pub(crate) const REPAIR_KEYS: [&str; 5] =
+    ["penalty", "cost", "timeout_ms", "keep_weight", "placement"];
+pub(crate) const KEEP_KEYS: [&str; 5] = ["trace", "from", "to", "from_time", "to_time"];
 const TRACE_KEYS: [&str; 2] = ["path", "topic"];
-pub(crate) const CORRECTION_KEYS: [&str; 5] = ["trace", "t", "time", "expect", "note"];
+pub(crate) const CORRECTION_KEYS: [&str; 6] =
+    ["trace", "t", "time", "expect", "expect_not", "note"];
 
 /// `[deploy]`, read with this file's [`Reader`].
 pub(crate) mod deploy_section;
+pub use deploy_section::{Deploy, DeployName};
 
 type Key<'i> = Spanned<Cow<'i, str>>;
 type Value<'i> = Spanned<DeValue<'i>>;
@@ -395,6 +414,7 @@ impl<'a> Reader<'a> {
         let mut repair = RepairSettings::default();
         let mut traces = Vec::new();
         let mut corrections = None;
+        let mut keeps = None;
         let mut deploy = None;
         for (key, value) in in_source_order(root) {
             match key.get_ref().as_ref() {
@@ -406,6 +426,7 @@ impl<'a> Reader<'a> {
                 "repair" => repair = self.repair(value)?,
                 "traces" => traces = self.traces(value)?,
                 "corrections" => corrections = Some(value),
+                "keep" => keeps = Some(value),
                 "deploy" => deploy = Some(self.deploy(value)?),
                 _ => self.unknown_key(key, None, &TOP_KEYS),
             }
@@ -417,6 +438,10 @@ impl<'a> Reader<'a> {
             Some(value) => self.corrections(value, &traces)?,
             None => Vec::new(),
         };
+        let keeps = match keeps {
+            Some(value) => self.keeps(value, &traces)?,
+            None => Vec::new(),
+        };
         Ok(Project {
             path: self.path.to_owned(),
             source: self.source.to_owned(),
@@ -425,6 +450,7 @@ impl<'a> Reader<'a> {
             repair,
             traces,
             corrections,
+            keeps,
             deploy,
         })
     }
@@ -474,6 +500,38 @@ impl<'a> Reader<'a> {
                         ));
                     };
                     settings.timeout_ms = Some(timeout);
+                }
+                "keep_weight" => {
+                    let weight = match value.get_ref() {
+                        DeValue::String(s) if s.as_ref() == "auto" => Some(KeepWeight::Auto),
+                        other => number(other)
+                            .filter(|w| w.is_finite() && *w > 0.0)
+                            .map(KeepWeight::Fixed),
+                    };
+                    let Some(weight) = weight else {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`keep_weight` must be `\"auto\"` or a positive finite number \
+                                 (a fraction of `penalty`), found {}",
+                                self.found(value)
+                            ),
+                        ));
+                    };
+                    settings.keep_weight = Some(weight);
+                }
+                "placement" => {
+                    let placement = value.get_ref().as_str().and_then(|s| s.parse().ok());
+                    let Some(placement) = placement else {
+                        return Err(self.error(
+                            value.span(),
+                            format!(
+                                "`placement` must be `edge` or `center`, found {}",
+                                self.found(value)
+                            ),
+                        ));
+                    };
+                    settings.placement = Some(placement);
                 }
                 _ => self.unknown_key(key, Some("`[repair]`"), &REPAIR_KEYS),
             }
@@ -660,7 +718,10 @@ impl<'a> Reader<'a> {
         };
         let mut trace = None;
         let mut at: Option<(At, Span, &str)> = None;
-        let mut expect = None;
+        // (`expect`'s name, `expect_not`'s names, which key it was).
+        type Expectation<'k> = (String, Vec<(String, Span)>, &'k str);
+        let mut expect: Option<Expectation<'_>> = None;
+        let mut expect_span = Span::empty(0);
         let mut note = None;
         for (key, value) in in_source_order(table) {
             let span = Span::from(value.span());
@@ -702,9 +763,26 @@ impl<'a> Reader<'a> {
                     };
                     at = Some((parsed, span, if which == "t" { "t" } else { "time" }));
                 }
-                "expect" => {
-                    let text = self.non_empty_string(value, "`expect`", "the name of a state")?;
-                    expect = Some((text.to_owned(), span));
+                "expect" | "expect_not" => {
+                    let which = key.get_ref().as_ref();
+                    if let Some((_, _, first)) = &expect {
+                        return Err(self.error(
+                            key.span(),
+                            format!(
+                                "a correction has `expect` (the state it should return) or \
+                                 `expect_not` (states it should not), not both; this one has \
+                                 `{first}` already"
+                            ),
+                        ));
+                    }
+                    if which == "expect" {
+                        let text =
+                            self.non_empty_string(value, "`expect`", "the name of a state")?;
+                        expect = Some((text.to_owned(), Vec::new(), "expect"));
+                    } else {
+                        expect = Some((String::new(), self.expect_not(value)?, "expect_not"));
+                    }
+                    expect_span = span;
                 }
                 "note" => {
                     let DeValue::String(text) = value.get_ref() else {
@@ -731,17 +809,157 @@ impl<'a> Reader<'a> {
                 "missing key `t` (a timestep) or `time` (seconds) in `[[corrections]]`",
             )
         })?;
-        let (expect, expect_span) = expect.ok_or_else(|| missing("expect"))?;
+        let (expect, expect_not, _) = expect.ok_or_else(|| {
+            self.missing(
+                item.span(),
+                "missing key `expect` (the state it should return) or `expect_not` (states it \
+                 should not) in `[[corrections]]`",
+            )
+        })?;
         Ok(Correction {
             trace,
             at,
             expect,
+            expect_not,
             note,
             span: Span::from(item.span()),
             extent: Span::from(item.span()),
             trace_span,
             t_span,
             expect_span,
+        })
+    }
+
+    /// `expect_not`: a state's name or a non-empty array of them.
+    fn expect_not(&self, value: &Value<'_>) -> Result<Vec<(String, Span)>, ProjectError> {
+        let what = "the name of a state, or an array of them";
+        match value.get_ref() {
+            DeValue::Array(items) if !items.is_empty() => items
+                .iter()
+                .map(|item| {
+                    let text = self.non_empty_string(item, "each of `expect_not`", "a state")?;
+                    Ok((text.to_owned(), Span::from(item.span())))
+                })
+                .collect(),
+            DeValue::Array(_) => Err(self.error(
+                value.span(),
+                format!("`expect_not` must not be empty ({what})"),
+            )),
+            _ => {
+                let text = self.non_empty_string(value, "`expect_not`", what)?;
+                Ok(vec![(text.to_owned(), Span::from(value.span()))])
+            }
+        }
+    }
+
+    fn keeps(&self, value: &Value<'_>, traces: &[TraceRef]) -> Result<Vec<Keep>, ProjectError> {
+        let DeValue::Array(items) = value.get_ref() else {
+            return Err(self.error(
+                value.span(),
+                format!(
+                    "`keep` must be an array of tables (`[[keep]]`), found {}",
+                    self.found(value)
+                ),
+            ));
+        };
+        let trace_names: Vec<&str> = traces.iter().map(|trace| trace.name.as_str()).collect();
+        items
+            .iter()
+            .map(|item| {
+                let keep = self.keep(item)?;
+                if !trace_names.contains(&keep.trace.as_str()) {
+                    return Err(self.error(
+                        keep.trace_span.range(),
+                        unknown_trace_of("`[[keep]]`", &keep.trace, &trace_names),
+                    ));
+                }
+                Ok(keep)
+            })
+            .collect()
+    }
+
+    fn keep(&self, item: &Value<'_>) -> Result<Keep, ProjectError> {
+        let DeValue::Table(table) = item.get_ref() else {
+            return Err(self.error(
+                item.span(),
+                format!(
+                    "a `[[keep]]` must be a table with `trace` (and optionally `from` and `to`), \
+                     found {}",
+                    self.found(item)
+                ),
+            ));
+        };
+        let mut trace = None;
+        let mut ends: [Option<(At, &str)>; 2] = [None, None];
+        for (key, value) in in_source_order(table) {
+            let name = key.get_ref().as_ref();
+            match name {
+                "trace" => {
+                    let text = self.non_empty_string(value, "`trace`", "a name from `[traces]`")?;
+                    trace = Some((text.to_owned(), Span::from(value.span())));
+                }
+                "from" | "to" | "from_time" | "to_time" => {
+                    let end = usize::from(name.starts_with("to"));
+                    if let Some((_, first)) = ends[end] {
+                        return Err(self.error(
+                            key.span(),
+                            format!(
+                                "a `[[keep]]` has `{}` (a timestep) or `{}` (seconds), not \
+                                 both; this one has `{first}` already",
+                                ["from", "to"][end],
+                                ["from_time", "to_time"][end]
+                            ),
+                        ));
+                    }
+                    let at = if name.ends_with("_time") {
+                        number(value.get_ref())
+                            .filter(|s| s.is_finite() && *s >= 0.0)
+                            .map(At::Time)
+                    } else {
+                        integer(value.get_ref())
+                            .and_then(|t| u64::try_from(t).ok())
+                            .map(At::Timestep)
+                    };
+                    let Some(at) = at else {
+                        let expected = if name.ends_with("_time") {
+                            "a non-negative number of seconds"
+                        } else {
+                            "a non-negative integer timestep"
+                        };
+                        return Err(self.error(
+                            value.span(),
+                            format!("`{name}` must be {expected}, found {}", self.found(value)),
+                        ));
+                    };
+                    ends[end] = Some((at, name));
+                }
+                _ => self.unknown_key(key, Some("`[[keep]]`"), &KEEP_KEYS),
+            }
+        }
+        let (trace, trace_span) =
+            trace.ok_or_else(|| self.missing(item.span(), "missing key `trace` in `[[keep]]`"))?;
+        let [from, to] = ends.map(|end| end.map(|(at, _)| at));
+        let backwards = match (from, to) {
+            (Some(At::Timestep(a)), Some(At::Timestep(b))) => a > b,
+            (Some(At::Time(a)), Some(At::Time(b))) => a > b,
+            _ => false,
+        };
+        if backwards {
+            return Err(self.error(
+                item.span(),
+                format!(
+                    "this `[[keep]]` ends before it starts ({} > {})",
+                    from.map(|a| a.to_string()).unwrap_or_default(),
+                    to.map(|a| a.to_string()).unwrap_or_default()
+                ),
+            ));
+        }
+        Ok(Keep {
+            trace,
+            from,
+            to,
+            span: Span::from(item.span()),
+            trace_span,
         })
     }
 
@@ -858,11 +1076,16 @@ fn quoted(names: &[&str]) -> String {
 }
 
 fn unknown_trace(name: &str, defined: &[&str]) -> String {
+    unknown_trace_of("correction", name, defined)
+}
+
+/// [`unknown_trace`] for what `who` is (`correction`, `[[keep]]`).
+fn unknown_trace_of(who: &str, name: &str, defined: &[&str]) -> String {
     if defined.is_empty() {
-        format!("correction names trace `{name}`, but `[traces]` defines none")
+        format!("{who} names trace `{name}`, but `[traces]` defines none")
     } else {
         format!(
-            "correction names trace `{name}`, which `[traces]` does not define (defined: {})",
+            "{who} names trace `{name}`, which `[traces]` does not define (defined: {})",
             defined.join(", ")
         )
     }
@@ -919,6 +1142,7 @@ mod tests {
     use expect_test::{Expect, expect};
 
     use super::*;
+    use crate::repair::{CostMode, Options, Placement};
     use crate::trace::{Trace, TraceElement};
 
     /// The project of `text`, as if it were `project/srtr.toml`.
@@ -978,6 +1202,7 @@ note = "should have kicked: ball right in front"   # optional
                 penalty: Some(1.0),
                 cost: Some(CostMode::Absolute),
                 timeout_ms: Some(10_000),
+                ..RepairSettings::default()
             }
         );
         assert_eq!(
@@ -1037,6 +1262,7 @@ note = "should have kicked: ball right in front"   # optional
                 penalty: 10.0,
                 cost: CostMode::Range,
                 timeout_ms: Options::default().timeout_ms,
+                ..Options::default()
             }
         );
         let project = parse_ok("machine = \"m.rsm\"\nrepair = { timeout_ms = 1_000 }\n");
@@ -1291,14 +1517,14 @@ expect = "KICK"
         check_error(
             "machine = \"m.rsm\"\ntrace = {}\n",
             expect![[r#"
-                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`, `deploy`
+                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`, `keep`, `deploy`
                   at `trace`
             "#]],
         );
         check_error(
             "machine = \"m.rsm\"\n[repair]\npenalti = 2\n",
             expect![[r#"
-                srtr.toml:3:1: unknown key `penalti` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`
+                srtr.toml:3:1: unknown key `penalti` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`, `keep_weight`, `placement`
                   at `penalti`
             "#]],
         );
@@ -1312,7 +1538,7 @@ expect = "KICK"
         check_error(
             "machine = \"m.rsm\"\n[traces]\nr = \"r.jsonl\"\n[[corrections]]\ntrace = \"r\"\nt = 1\nexpected = \"A\"\n",
             expect![[r#"
-                srtr.toml:7:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `time`, `expect`, `note`
+                srtr.toml:7:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `time`, `expect`, `expect_not`, `note`
                   at `expected`
             "#]],
         );
@@ -1327,9 +1553,9 @@ expect = "KICK"
         assert_eq!(
             shown,
             [
-                "srtr.toml:3:1: unknown key `penalti` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`",
-                "srtr.toml:5:1: unknown key `timeout` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`",
-                "srtr.toml:11:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `time`, `expect`, `note`",
+                "srtr.toml:3:1: unknown key `penalti` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`, `keep_weight`, `placement`",
+                "srtr.toml:5:1: unknown key `timeout` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`, `keep_weight`, `placement`",
+                "srtr.toml:11:1: unknown key `expected` in `[[corrections]]`; expected one of `trace`, `t`, `time`, `expect`, `expect_not`, `note`",
             ],
             "the missing `expect` follows from the misspelt key and is not reported"
         );
@@ -1351,8 +1577,148 @@ expect = "KICK"
         check_error(
             "machine = \"m.rsm\"\n[repair]\nzeta = 1\nbeta = 2\n",
             expect![[r#"
-                srtr.toml:3:1: unknown key `zeta` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`
+                srtr.toml:3:1: unknown key `zeta` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`, `keep_weight`, `placement`
                   at `zeta`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn keeps_expect_not_and_the_generalising_settings() {
+        let project = parse_ok(
+            "machine = \"m.rsm\"\n[repair]\nkeep_weight = 0.2\nplacement = \"center\"\n\
+             [traces]\ngood = \"g.jsonl\"\nrun = \"r.jsonl\"\n\
+             [[keep]]\ntrace = \"good\"\n\
+             [[keep]]\ntrace = \"run\"\nfrom = 3\nto = 40\n\
+             [[keep]]\ntrace = \"run\"\nfrom_time = 1.5\n\
+             [[corrections]]\ntrace = \"run\"\nt = 12\nexpect_not = \"KICK\"\n\
+             [[corrections]]\ntrace = \"run\"\nt = 13\nexpect_not = [\"KICK\", \"GOTO\"]\n",
+        );
+        let options = project.repair.options();
+        assert_eq!(options.keep_weight, KeepWeight::Fixed(0.2));
+        assert_eq!(options.placement, Placement::Center);
+        let ends: Vec<(&str, Option<At>, Option<At>)> = project
+            .keeps
+            .iter()
+            .map(|k| (k.trace.as_str(), k.from, k.to))
+            .collect();
+        assert_eq!(
+            ends,
+            [
+                ("good", None, None),
+                ("run", Some(At::Timestep(3)), Some(At::Timestep(40))),
+                ("run", Some(At::Time(1.5)), None),
+            ]
+        );
+        let names = |i: usize| -> Vec<String> {
+            project.corrections[i]
+                .state_names()
+                .into_iter()
+                .map(|(name, span)| format!("{name} at {}", &project.source[span.range()]))
+                .collect()
+        };
+        assert_eq!(names(0), ["KICK at \"KICK\""]);
+        assert_eq!(names(1), ["KICK at \"KICK\"", "GOTO at \"GOTO\""]);
+        assert_eq!(project.corrections[0].expect, "");
+        let defaults = parse_ok("machine = \"m.rsm\"\n").repair.options();
+        assert_eq!(defaults.keep_weight, KeepWeight::Auto);
+        assert_eq!(defaults.placement, Placement::Edge);
+    }
+
+    #[test]
+    fn bad_keeps_and_expect_not() {
+        let head = "machine = \"m.rsm\"\n[traces]\nrun = \"r.jsonl\"\n";
+        check_error(
+            &format!("{head}[[keep]]\ntrace = \"other\"\n"),
+            expect![[r#"
+                srtr.toml:5:9: `[[keep]]` names trace `other`, which `[traces]` does not define (defined: run)
+                  at `"other"`
+            "#]],
+        );
+        check_error(
+            &format!("{head}[[keep]]\nfrom = 3\n"),
+            expect![[r#"
+            srtr.toml:4:1: missing key `trace` in `[[keep]]`
+              at `[[keep]]`
+        "#]],
+        );
+        check_error(
+            &format!("{head}[[keep]]\ntrace = \"run\"\nfrom = 9\nto = 3\n"),
+            expect![[r#"
+                srtr.toml:4:1: this `[[keep]]` ends before it starts (t=9 > t=3)
+                  at `[[keep]]`
+            "#]],
+        );
+        check_error(
+            &format!("{head}[[keep]]\ntrace = \"run\"\nfrom = 1\nfrom_time = 2.0\n"),
+            expect![[r#"
+                srtr.toml:7:1: a `[[keep]]` has `from` (a timestep) or `from_time` (seconds), not both; this one has `from` already
+                  at `from_time`
+            "#]],
+        );
+        check_error(
+            &format!("{head}[[keep]]\ntrace = \"run\"\nto_time = -1\n"),
+            expect![[r#"
+                srtr.toml:6:11: `to_time` must be a non-negative number of seconds, found -1
+                  at `-1`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\nkeep = 3\n",
+            expect![[r#"
+                srtr.toml:2:8: `keep` must be an array of tables (`[[keep]]`), found 3
+                  at `3`
+            "#]],
+        );
+        check_error(
+            &format!(
+                "{head}[[corrections]]\ntrace = \"run\"\nt = 1\nexpect = \"A\"\nexpect_not = \"B\"\n"
+            ),
+            expect![[r#"
+                srtr.toml:8:1: a correction has `expect` (the state it should return) or `expect_not` (states it should not), not both; this one has `expect` already
+                  at `expect_not`
+            "#]],
+        );
+        check_error(
+            &format!("{head}[[corrections]]\ntrace = \"run\"\nt = 1\nexpect_not = []\n"),
+            expect![[r#"
+                srtr.toml:7:14: `expect_not` must not be empty (the name of a state, or an array of them)
+                  at `[]`
+            "#]],
+        );
+        check_error(
+            &format!("{head}[[corrections]]\ntrace = \"run\"\nt = 1\nexpect_not = [\"A\", 3]\n"),
+            expect![[r#"
+                srtr.toml:7:20: each of `expect_not` must be a string (a state), found 3
+                  at `3`
+            "#]],
+        );
+        check_error(
+            &format!("{head}[[corrections]]\ntrace = \"run\"\nt = 1\n"),
+            expect![[r#"
+                srtr.toml:4:1: missing key `expect` (the state it should return) or `expect_not` (states it should not) in `[[corrections]]`
+                  at `[[corrections]]`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\nkeep_weight = \"heavy\"\n",
+            expect![[r#"
+                srtr.toml:3:15: `keep_weight` must be `"auto"` or a positive finite number (a fraction of `penalty`), found "heavy"
+                  at `"heavy"`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\nkeep_weight = 0\n",
+            expect![[r#"
+                srtr.toml:3:15: `keep_weight` must be `"auto"` or a positive finite number (a fraction of `penalty`), found 0
+                  at `0`
+            "#]],
+        );
+        check_error(
+            "machine = \"m.rsm\"\n[repair]\nplacement = \"middle\"\n",
+            expect![[r#"
+                srtr.toml:3:13: `placement` must be `edge` or `center`, found "middle"
+                  at `"middle"`
             "#]],
         );
     }
@@ -1572,7 +1938,7 @@ expect = "KICK"
         check_error(
             "# Größe\nmachine = \"m.rsm\" # π\n[repair]\n\"größe\" = 1\n",
             expect![[r#"
-                srtr.toml:4:1: unknown key `größe` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`
+                srtr.toml:4:1: unknown key `größe` in `[repair]`; expected one of `penalty`, `cost`, `timeout_ms`, `keep_weight`, `placement`
                   at `"größe"`
             "#]],
         );

@@ -1,41 +1,64 @@
 //! Edits of a project file's text that keep the rest of it as written:
 //! comments, order, spacing and quoting survive (toml_edit).
 //!
-//! The editor's "Add correction" and a state rename go through here. The
+//! The editor's "Add correction", "should not have been S" and "Keep this
+//! stretch" go through here. The
 //! result is new text; the caller checks it with [`crate::project::parse`]
 //! if it needs a [`crate::project::Project`].
 
-use toml_edit::{ArrayOfTables, DocumentMut, InlineTable, Item, Table, Value, value};
+use toml_edit::{
+    Array, ArrayOfTables, DocumentMut, InlineTable, Item, Key, Table, TableLike, Value,
+};
 
 /// Why the project text cannot be edited.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct EditError(pub String);
 
-/// `source` with a correction "at `t` of `trace` the machine should go to
-/// `expect`": an existing correction at the same trace and timestep is
-/// changed, otherwise a `[[corrections]]` table is appended (or an inline
-/// table, when the file writes `corrections = [ … ]`).
+/// What a correction written by [`with_correction`] says of its timestep.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Expectation<'a> {
+    /// `expect = "S"`: the machine should have returned S.
+    State(&'a str),
+    /// `expect_not = "S"`: it should not have returned S.
+    Not(&'a str),
+}
+
+/// `source` with a correction "at `t` of `trace` the machine should (or
+/// should not) go to" a state: an existing correction at the same trace and
+/// timestep is changed, otherwise a `[[corrections]]` table is appended (or
+/// an inline table, when the file writes `corrections = [ … ]`).
+///
+/// Changing a correction from `expect` to `expect_not` (or back) puts the
+/// new key where the old one was. "Not S" on a correction that already says
+/// not T makes it "neither T nor S", as one more piece of what the user
+/// knows; "S" replaces whatever it said.
 pub fn with_correction(
     source: &str,
     trace: &str,
     t: u64,
-    expect: &str,
+    expected: Expectation<'_>,
 ) -> Result<String, EditError> {
-    let mut document: DocumentMut = source.parse().map_err(|e: toml_edit::TomlError| {
-        EditError(format!(
-            "the project file is not valid TOML: {}",
-            e.message()
-        ))
-    })?;
+    let mut document = parse(source)?;
     let t_value =
         i64::try_from(t).map_err(|_| EditError(format!("t {t} is too large for TOML")))?;
     let same = |trace_of: Option<&str>, t_of: Option<i64>| {
         trace_of == Some(trace) && t_of == Some(t_value)
     };
+    let fields = |table: &mut dyn FieldSink| {
+        table.field("trace", trace.into());
+        table.field("t", t_value.into());
+        let (key, state) = match expected {
+            Expectation::State(state) => ("expect", state),
+            Expectation::Not(state) => ("expect_not", state),
+        };
+        table.field(key, state.into());
+    };
     match document.get_mut("corrections") {
         None => {
             let mut tables = ArrayOfTables::new();
-            tables.push(correction_table(trace, t_value, expect));
+            let mut table = Table::new();
+            fields(&mut table);
+            tables.push(table);
             document.insert("corrections", Item::ArrayOfTables(tables));
         }
         Some(Item::ArrayOfTables(tables)) => {
@@ -46,8 +69,15 @@ pub fn with_correction(
                 )
             });
             match existing.and_then(|i| tables.get_mut(i)) {
-                Some(existing) => existing["expect"] = value(expect),
-                None => tables.push(correction_table(trace, t_value, expect)),
+                Some(existing) => {
+                    let order = expect_in(existing, expected);
+                    existing.sort_values_by(|a, _, b, _| order(a).cmp(&order(b)));
+                }
+                None => {
+                    let mut table = Table::new();
+                    fields(&mut table);
+                    tables.push(table);
+                }
             }
         }
         Some(Item::Value(Value::Array(array))) => {
@@ -64,22 +94,13 @@ pub fn with_correction(
             });
             match existing {
                 Some(c) => {
-                    c.insert("expect", expect.into());
+                    let order = expect_in(c, expected);
+                    c.sort_values_by(|a, _, b, _| order(a).cmp(&order(b)));
                 }
                 None => {
                     let mut c = InlineTable::new();
-                    c.insert("trace", trace.into());
-                    c.insert("t", t_value.into());
-                    c.insert("expect", expect.into());
-                    array.push_formatted(Value::InlineTable(c));
-                    if array.len() > 1 {
-                        // One per line, as a list of corrections reads best.
-                        for item in array.iter_mut() {
-                            item.decor_mut().set_prefix("\n  ");
-                        }
-                        array.set_trailing("\n");
-                        array.set_trailing_comma(true);
-                    }
+                    fields(&mut c);
+                    push_inline(array, c);
                 }
             }
         }
@@ -92,12 +113,181 @@ pub fn with_correction(
     Ok(document.to_string())
 }
 
-fn correction_table(trace: &str, t: i64, expect: &str) -> Table {
-    let mut table = Table::new();
-    table.insert("trace", value(trace));
-    table.insert("t", value(t));
-    table.insert("expect", value(expect));
-    table
+/// `source` with a `[[keep]]` table "keep what `trace` did from `from` to
+/// `to`" (inclusive; the whole trace without either) appended, or an inline
+/// table when the file writes `keep = [ … ]`. A keep of the same stretch
+/// already there leaves the text as it is.
+pub fn with_keep(
+    source: &str,
+    trace: &str,
+    from: Option<u64>,
+    to: Option<u64>,
+) -> Result<String, EditError> {
+    if let (Some(from), Some(to)) = (from, to)
+        && from > to
+    {
+        return Err(EditError(format!(
+            "the stretch to keep is empty: `from` ({from}) is after `to` ({to})"
+        )));
+    }
+    let mut document = parse(source)?;
+    let integer = |t: Option<u64>| {
+        t.map(|t| i64::try_from(t).map_err(|_| EditError(format!("t {t} is too large for TOML"))))
+            .transpose()
+    };
+    let (from, to) = (integer(from)?, integer(to)?);
+    let fields = |table: &mut dyn FieldSink| {
+        table.field("trace", trace.into());
+        if let Some(from) = from {
+            table.field("from", from.into());
+        }
+        if let Some(to) = to {
+            table.field("to", to.into());
+        }
+    };
+    let same = |get: &dyn Fn(&str) -> Option<Value>| {
+        let text = |key| get(key).and_then(|v| v.as_str().map(str::to_owned));
+        let integer = |key| get(key).and_then(|v| v.as_integer());
+        text("trace").as_deref() == Some(trace)
+            && integer("from") == from
+            && integer("to") == to
+            && get("from_time").is_none()
+            && get("to_time").is_none()
+    };
+    match document.get_mut("keep") {
+        None => {
+            let mut tables = ArrayOfTables::new();
+            let mut table = Table::new();
+            fields(&mut table);
+            tables.push(table);
+            document.insert("keep", Item::ArrayOfTables(tables));
+        }
+        Some(Item::ArrayOfTables(tables)) => {
+            if !tables
+                .iter()
+                .any(|k| same(&|key| k.get(key).and_then(|i| i.as_value().cloned())))
+            {
+                let mut table = Table::new();
+                fields(&mut table);
+                tables.push(table);
+            }
+        }
+        Some(Item::Value(Value::Array(array))) => {
+            let present = array.iter().any(|v| match v {
+                Value::InlineTable(k) => same(&|key| k.get(key).cloned()),
+                _ => false,
+            });
+            if !present {
+                let mut k = InlineTable::new();
+                fields(&mut k);
+                push_inline(array, k);
+            }
+        }
+        Some(_) => {
+            return Err(EditError(
+                "`keep` is not a list of tables: expected `[[keep]]`".into(),
+            ));
+        }
+    }
+    Ok(document.to_string())
+}
+
+fn parse(source: &str) -> Result<DocumentMut, EditError> {
+    source.parse().map_err(|e: toml_edit::TomlError| {
+        EditError(format!(
+            "the project file is not valid TOML: {}",
+            e.message()
+        ))
+    })
+}
+
+/// A table a new entry's fields go into, standard or inline.
+trait FieldSink {
+    fn field(&mut self, key: &str, value: Value);
+}
+
+impl FieldSink for Table {
+    fn field(&mut self, key: &str, value: Value) {
+        self.insert(key, Item::Value(value));
+    }
+}
+
+impl FieldSink for InlineTable {
+    fn field(&mut self, key: &str, value: Value) {
+        self.insert(key, value);
+    }
+}
+
+/// `table` (a correction) made to say `expected`, and the order its keys
+/// should end in: the new key where the one it replaces was.
+fn expect_in(
+    table: &mut dyn TableLike,
+    expected: Expectation<'_>,
+) -> impl Fn(&Key) -> usize + use<> {
+    let keys: Vec<String> = table.iter().map(|(k, _)| k.to_owned()).collect();
+    match expected {
+        Expectation::State(state) => {
+            table.remove("expect_not");
+            set_value(table, "expect", state.into());
+        }
+        Expectation::Not(state) => {
+            let said: Option<Vec<String>> =
+                table.get("expect_not").map(|item| match item.as_value() {
+                    Some(Value::String(s)) => vec![s.value().clone()],
+                    Some(Value::Array(list)) => list
+                        .iter()
+                        .filter_map(|v| v.as_str().map(str::to_owned))
+                        .collect(),
+                    _ => Vec::new(),
+                });
+            match said {
+                Some(mut states) if !states.is_empty() => {
+                    if !states.iter().any(|s| s == state) {
+                        states.push(state.to_owned());
+                        let list: Array = states.iter().map(String::as_str).collect();
+                        set_value(table, "expect_not", Value::Array(list));
+                    }
+                }
+                _ => set_value(table, "expect_not", state.into()),
+            }
+            table.remove("expect");
+        }
+    }
+    let slot = |k: &str| matches!(k, "expect" | "expect_not");
+    move |key: &Key| {
+        let key = key.get();
+        // A key the table did not have goes last.
+        keys.iter()
+            .position(|k| if slot(key) { slot(k) } else { k == key })
+            .unwrap_or(usize::MAX)
+    }
+}
+
+/// Sets `key` to `new`, keeping the old value's surrounding spaces and
+/// comment when there was one.
+fn set_value(table: &mut dyn TableLike, key: &str, mut new: Value) {
+    if let Some(old) = table.get(key).and_then(Item::as_value) {
+        *new.decor_mut() = old.decor().clone();
+    }
+    match table.get_mut(key).and_then(Item::as_value_mut) {
+        Some(old) => *old = new,
+        None => {
+            table.insert(key, Item::Value(new));
+        }
+    }
+}
+
+/// `entry` appended to an inline list, one entry per line once there are
+/// two, as a list of corrections or keeps reads best.
+fn push_inline(array: &mut Array, entry: InlineTable) {
+    array.push_formatted(Value::InlineTable(entry));
+    if array.len() > 1 {
+        for item in array.iter_mut() {
+            item.decor_mut().set_prefix("\n  ");
+        }
+        array.set_trailing("\n");
+        array.set_trailing_comma(true);
+    }
 }
 
 #[cfg(test)]
@@ -121,7 +311,7 @@ note = "it should kick here"
 
     #[test]
     fn appends_a_table_and_keeps_the_rest() {
-        let out = with_correction(PROJECT, "run1", 7, "END").expect("edits");
+        let out = with_correction(PROJECT, "run1", 7, Expectation::State("END")).expect("edits");
         assert!(out.starts_with(PROJECT), "{out}");
         expect![[r#"
 
@@ -135,7 +325,7 @@ note = "it should kick here"
 
     #[test]
     fn changes_the_correction_at_the_same_moment() {
-        let out = with_correction(PROJECT, "run1", 5, "GOTO").expect("edits");
+        let out = with_correction(PROJECT, "run1", 5, Expectation::State("GOTO")).expect("edits");
         assert_eq!(
             out,
             PROJECT.replace("expect = \"KICK\"", "expect = \"GOTO\"")
@@ -145,7 +335,7 @@ note = "it should kick here"
     #[test]
     fn a_project_without_corrections_gets_its_first() {
         let source = "machine = \"m.rsm\"\n\n[traces]\nrun1 = \"run1.jsonl\"\n";
-        let out = with_correction(source, "run1", 0, "A").expect("edits");
+        let out = with_correction(source, "run1", 0, Expectation::State("A")).expect("edits");
         expect![[r#"
             machine = "m.rsm"
 
@@ -164,7 +354,7 @@ note = "it should kick here"
     #[test]
     fn inline_lists_stay_inline() {
         let source = "machine = \"m.rsm\"\ntraces = { r = \"r.jsonl\" }\ncorrections = [{ trace = \"r\", t = 1, expect = \"A\" }]\n";
-        let out = with_correction(source, "r", 2, "B").expect("edits");
+        let out = with_correction(source, "r", 2, Expectation::State("B")).expect("edits");
         expect![[r#"
             machine = "m.rsm"
             traces = { r = "r.jsonl" }
@@ -179,16 +369,115 @@ note = "it should kick here"
 
     #[test]
     fn broken_files_are_not_edited() {
-        let error = with_correction("machine = \n", "r", 1, "A").expect_err("invalid TOML");
+        let error = with_correction("machine = \n", "r", 1, Expectation::State("A"))
+            .expect_err("invalid TOML");
         assert!(
             error.0.starts_with("the project file is not valid TOML"),
             "{}",
             error.0
         );
-        let error = with_correction("corrections = 3\n", "r", 1, "A").expect_err("not a list");
+        let error = with_correction("corrections = 3\n", "r", 1, Expectation::State("A"))
+            .expect_err("not a list");
         assert_eq!(
             error.0,
             "`corrections` is not a list of tables: expected `[[corrections]]`"
+        );
+    }
+
+    #[test]
+    fn should_not_have_been_appends_expect_not() {
+        let out = with_correction(PROJECT, "run1", 7, Expectation::Not("KICK")).expect("edits");
+        expect![[r#"
+
+            [[corrections]]
+            trace = "run1"
+            t = 7
+            expect_not = "KICK"
+        "#]]
+        .assert_eq(&out[PROJECT.len()..]);
+        let project = crate::project::parse(std::path::Path::new("srtr.toml"), &out)
+            .expect("still a project");
+        let added = project.corrections.last().expect("a correction");
+        assert_eq!(added.state_names().len(), 1);
+        assert_eq!(added.state_names()[0].0, "KICK");
+    }
+
+    /// `expect` becomes `expect_not` in its place (the note stays after it),
+    /// a second "not" makes a list, and "expect" turns it back.
+    #[test]
+    fn a_correction_changes_between_expect_and_expect_not_in_place() {
+        let not = with_correction(PROJECT, "run1", 5, Expectation::Not("GOTO")).expect("edits");
+        assert_eq!(
+            not,
+            PROJECT.replace("expect = \"KICK\"", "expect_not = \"GOTO\"")
+        );
+        let neither = with_correction(&not, "run1", 5, Expectation::Not("END")).expect("edits");
+        assert_eq!(
+            neither,
+            PROJECT.replace("expect = \"KICK\"", "expect_not = [\"GOTO\", \"END\"]")
+        );
+        let same = with_correction(&neither, "run1", 5, Expectation::Not("END")).expect("edits");
+        assert_eq!(same, neither);
+        let back = with_correction(&neither, "run1", 5, Expectation::State("KICK")).expect("edits");
+        assert_eq!(back, PROJECT);
+        let source = "corrections = [{ trace = \"r\", t = 1, expect = \"A\", note = \"n\" }]\n";
+        let inline = with_correction(source, "r", 1, Expectation::Not("B")).expect("edits");
+        expect![[r#"
+            corrections = [{ trace = "r", t = 1, expect_not = "B", note = "n" }]
+        "#]]
+        .assert_eq(&inline);
+    }
+
+    #[test]
+    fn keeps_append_a_table_and_skip_a_stretch_already_kept() {
+        let out = with_keep(PROJECT, "run1", Some(0), Some(4)).expect("edits");
+        expect![[r#"
+
+            [[keep]]
+            trace = "run1"
+            from = 0
+            to = 4
+        "#]]
+        .assert_eq(&out[PROJECT.len()..]);
+        assert_eq!(
+            with_keep(&out, "run1", Some(0), Some(4)).expect("edits"),
+            out
+        );
+        let whole = with_keep(&out, "run1", None, None).expect("edits");
+        assert_eq!(&whole[out.len()..], "\n[[keep]]\ntrace = \"run1\"\n");
+        let project = crate::project::parse(std::path::Path::new("srtr.toml"), &whole)
+            .expect("still a project");
+        assert_eq!(project.keeps.len(), 2);
+        let tail = with_keep(PROJECT, "run1", Some(3), None).expect("edits");
+        assert!(
+            tail.ends_with("[[keep]]\ntrace = \"run1\"\nfrom = 3\n"),
+            "{tail}"
+        );
+    }
+
+    #[test]
+    fn inline_keeps_stay_inline_and_empty_stretches_are_refused() {
+        let source = "keep = [{ trace = \"r\" }]\n";
+        let out = with_keep(source, "r", Some(2), Some(9)).expect("edits");
+        expect![[r#"
+            keep = [
+              { trace = "r" },
+              { trace = "r", from = 2, to = 9 },
+            ]
+        "#]]
+        .assert_eq(&out);
+        assert_eq!(with_keep(source, "r", None, None).expect("edits"), source);
+        assert_eq!(
+            with_keep(source, "r", Some(9), Some(2))
+                .expect_err("empty")
+                .0,
+            "the stretch to keep is empty: `from` (9) is after `to` (2)"
+        );
+        assert_eq!(
+            with_keep("keep = 1\n", "r", None, None)
+                .expect_err("not a list")
+                .0,
+            "`keep` is not a list of tables: expected `[[keep]]`"
         );
     }
 }

@@ -62,6 +62,10 @@ pub const TRACE_LINE_CAP: u64 = 16 << 20;
 /// symbolic links); anything else is an error of kind
 /// [`io::ErrorKind::InvalidInput`] naming what it is. The open itself does
 /// not block on a FIFO.
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the one reader of a user's files"
+)]
 pub fn open_regular(path: &Path) -> io::Result<File> {
     let file = OpenOptions::new()
         .read(true)
@@ -237,102 +241,8 @@ mod tests {
         );
     }
 
-    /// Files of core that may open files themselves, and why.
-    const OWN_OPENS: &[(&str, &str)] = &[
-        ("source_file.rs", "the one reader"),
-        ("edit.rs", "the atomic writer: it opens what it writes"),
-    ];
-
-    /// The calls that open or read a file by path.
-    const OPENS: &[&str] = &[
-        "File::open(",
-        "fs::read(",
-        "fs::read_to_string(",
-        "OpenOptions",
-    ];
-
-    /// The part of `text` before its test module.
-    fn non_test(text: &str) -> &str {
-        let mut offset = 0;
-        let mut lines = text.split_inclusive('\n').peekable();
-        while let Some(line) = lines.next() {
-            if line.trim() == "#[cfg(test)]"
-                && lines
-                    .peek()
-                    .is_some_and(|next| next.trim_start().starts_with("mod "))
-            {
-                return &text[..offset];
-            }
-            offset += line.len();
-        }
-        text
-    }
-
-    /// Every use of [`OPENS`] in the non-test code of `text`, as `line: text`.
-    fn opens_in(text: &str) -> Vec<String> {
-        let code = non_test(text);
-        let mut found = Vec::new();
-        for (number, line) in code.lines().enumerate() {
-            let code_part = line.split("//").next().unwrap_or_default();
-            for open in OPENS {
-                for (at, _) in code_part.match_indices(open) {
-                    // `TraceFile::open(` is not `File::open(`.
-                    let before = code_part[..at].chars().next_back();
-                    if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
-                        continue;
-                    }
-                    found.push(format!("{}: {}", number + 1, line.trim()));
-                }
-            }
-        }
-        found
-    }
-
-    fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
-        for entry in std::fs::read_dir(dir).expect("reads core/src") {
-            let path = entry.expect("an entry").path();
-            if path.is_dir() {
-                rust_files(&path, out);
-            } else if path.extension().is_some_and(|e| e == "rs") {
-                out.push(path);
-            }
-        }
-    }
-
-    #[test]
-    fn every_read_of_a_users_file_in_core_goes_through_this_module() {
-        let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
-        let mut files = Vec::new();
-        rust_files(&src, &mut files);
-        files.sort();
-        assert!(files.len() > 20, "{files:?}");
-        let mut offenders = Vec::new();
-        for file in files {
-            let name = file
-                .file_name()
-                .and_then(|n| n.to_str())
-                .unwrap_or_default();
-            // Test modules in files of their own are test code.
-            if name == "tests.rs" || OWN_OPENS.iter().any(|(own, _)| *own == name) {
-                continue;
-            }
-            let text = std::fs::read_to_string(&file).expect("reads a source file");
-            for found in opens_in(&text) {
-                offenders.push(format!("{}:{found}", file.display()));
-            }
-        }
-        assert!(
-            offenders.is_empty(),
-            "open files through `source_file::open_regular` (or add the file to \
-             OWN_OPENS with a reason):\n{}",
-            offenders.join("\n")
-        );
-        // The scan itself finds what it should.
-        assert_eq!(
-            opens_in(
-                "let f = std::fs::File::open(p)?;\nTraceFile::open(p);\n#[cfg(test)]\nmod tests { fs::read(p); }\n"
-            ),
-            ["1: let f = std::fs::File::open(p)?;"]
-        );
-    }
+    // That every other file of core opens a user's file through this module is
+    // not a test here: clippy's `disallowed-methods` (core/clippy.toml) fails
+    // the build on `File::open`, `fs::read`, `OpenOptions::open` and the rest
+    // anywhere else in the library.
 }

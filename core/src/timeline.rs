@@ -65,7 +65,7 @@ pub fn timeline(
         .corrections(machine)
         .into_iter()
         .filter(|c| c.trace == name)
-        .map(|c| (c.t, c.expected))
+        .filter_map(|c| Some((c.t, c.expected.state()?)))
         .collect();
     let mut steps = Vec::new();
     session

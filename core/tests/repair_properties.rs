@@ -112,7 +112,10 @@ fn corrections(machine: &Machine, case: &Case) -> Vec<CorrectionInput> {
                 trace: "generated".into(),
                 t: t as u64,
                 env: eval::bind(machine, &element).expect("binds"),
-                expected: machine.state_named(STATES[expected]).expect("a state"),
+                expected: machine
+                    .state_named(STATES[expected])
+                    .expect("a state")
+                    .into(),
             }
         })
         .collect()
@@ -129,7 +132,7 @@ proptest! {
         let machine = analysis.machine.as_ref().expect("a machine");
         let rep = repairability::analyze(machine);
         let inputs = corrections(machine, &case);
-        let options = Options { penalty: case.penalty, cost: case.cost, timeout_ms: 10_000 };
+        let options = Options { penalty: case.penalty, cost: case.cost, timeout_ms: 10_000, ..Options::default() };
         let result = repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
 
         // Every correction called satisfied holds when the machine is
@@ -137,7 +140,7 @@ proptest! {
         for (outcome, input) in result.corrections.iter().zip(&inputs) {
             let after = eval::next_state(machine, &result.values, &input.env).expect("evaluates");
             prop_assert_eq!(after, outcome.after);
-            prop_assert_eq!(outcome.satisfied, after == input.expected, "{}", text);
+            prop_assert_eq!(outcome.satisfied, input.expected.accepts(after), "{}", text);
         }
         // Bounds hold.
         for (param, value) in machine.params.iter().zip(&result.values) {

@@ -48,7 +48,7 @@ fn slack_problem(n: usize) -> (Machine, Vec<CorrectionInput>) {
                 trace: "run".into(),
                 t: i as u64,
                 env: eval::bind(&machine, &element).expect("binds"),
-                expected: machine.state_named(expected).expect("a state"),
+                expected: machine.state_named(expected).expect("a state").into(),
             }
         })
         .collect();
@@ -64,7 +64,10 @@ fn check_incumbent(machine: &Machine, corrections: &[CorrectionInput], r: &Repai
     assert!(r.lower_bound >= 0.0 && r.lower_bound <= r.objective);
     for (c, outcome) in corrections.iter().zip(&r.corrections) {
         let state = eval::next_state(machine, &r.values, &c.env).ok();
-        assert_eq!(outcome.satisfied, state == Some(c.expected));
+        assert_eq!(
+            outcome.satisfied,
+            state.is_some_and(|s| c.expected.accepts(s))
+        );
     }
 }
 

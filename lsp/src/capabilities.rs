@@ -15,18 +15,22 @@ pub mod command {
     pub const SHOW_RESIDUAL: &str = "srtr.showResidual";
     /// `{uri}`: repair and apply the edit through `workspace/applyEdit`.
     pub const REPAIR: &str = "srtr.repair";
-    /// `{uri, expect}`: add a correction at the selected timestep.
+    /// `{uri, expect, expectNot?}`: add a correction at the selected
+    /// timestep ("should have been S", or with `expectNot` "should not").
     pub const ADD_CORRECTION: &str = "srtr.addCorrection";
+    /// `{uri, trace?, from?, to?}`: keep what a stretch of a trace did.
+    pub const ADD_KEEP: &str = "srtr.addKeep";
     /// `{uri, trace?}`: the state graph as SVG, with where each state is.
     pub const STATE_GRAPH: &str = "srtr.stateGraph";
     /// `{uri, trace?, repaired?}`: a trace's timeline as SVG.
     pub const TIMELINE: &str = "srtr.timeline";
-    pub const ALL: [&str; 7] = [
+    pub const ALL: [&str; 8] = [
         SELECT_TIMESTEP,
         LIST_TIMESTEPS,
         SHOW_RESIDUAL,
         REPAIR,
         ADD_CORRECTION,
+        ADD_KEEP,
         STATE_GRAPH,
         TIMELINE,
     ];
@@ -143,6 +147,8 @@ pub struct ClientSupport {
     pub register_formatting: bool,
     /// Completion items may be snippets.
     pub snippets: bool,
+    /// A `WorkspaceEdit` may carry versioned `documentChanges`.
+    pub document_changes: bool,
 }
 
 /// What the client can do, from its capabilities in `initialize`.
@@ -183,6 +189,10 @@ pub fn client_support(capabilities: &ClientCapabilities) -> ClientSupport {
             .and_then(|t| t.completion.as_ref())
             .and_then(|c| c.completion_item.as_ref())
             .and_then(|i| i.snippet_support)
+            .unwrap_or(false),
+        document_changes: workspace
+            .and_then(|w| w.workspace_edit.as_ref())
+            .and_then(|e| e.document_changes)
             .unwrap_or(false),
     }
 }

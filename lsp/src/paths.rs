@@ -3,9 +3,6 @@
 //! which is computed once, where a file is opened or loaded, and never
 //! under the world's lock.
 
-use std::path::{Path, PathBuf};
-
-/// `path` with links resolved, or as it is when it does not exist.
-pub fn canonical(path: &Path) -> PathBuf {
-    std::fs::canonicalize(path).unwrap_or_else(|_| path.to_owned())
-}
+/// `path` with links resolved, or as it is when it does not exist (core's,
+/// by which a project compares the files it reads).
+pub use srtr_core::view::canonical;

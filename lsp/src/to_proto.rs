@@ -7,8 +7,9 @@ use srtr_core::diagnostic::{self, Code, Severity};
 use srtr_core::span::Span;
 use srtr_core::span::TextEdit as CoreEdit;
 use tower_lsp_server::ls_types::{
-    Diagnostic, DiagnosticRelatedInformation, DiagnosticSeverity, DiagnosticTag, Location,
-    NumberOrString, Range, TextEdit, Uri, WorkspaceEdit,
+    Diagnostic, DiagnosticRelatedInformation, DiagnosticSeverity, DiagnosticTag, DocumentChanges,
+    Location, NumberOrString, OneOf, OptionalVersionedTextDocumentIdentifier, Range,
+    TextDocumentEdit, TextEdit, Uri, WorkspaceEdit,
 };
 
 use crate::position::LineIndex;
@@ -82,6 +83,29 @@ pub fn diagnostic(uri: &Uri, text: Text<'_>, d: &diagnostic::Diagnostic) -> Diag
 }
 
 /// `edits` of the document `uri` as a workspace edit.
+/// `edit` (of one file) as a `documentChanges` edit of `version` of the
+/// open document, which a client refuses once its text is newer: the
+/// edits' positions are those of that version.
+pub fn versioned(edit: WorkspaceEdit, version: i32) -> WorkspaceEdit {
+    let changes = edit
+        .changes
+        .unwrap_or_default()
+        .into_iter()
+        .map(|(uri, edits)| TextDocumentEdit {
+            text_document: OptionalVersionedTextDocumentIdentifier {
+                uri,
+                version: Some(version),
+            },
+            edits: edits.into_iter().map(OneOf::Left).collect(),
+        })
+        .collect();
+    WorkspaceEdit {
+        changes: None,
+        document_changes: Some(DocumentChanges::Edits(changes)),
+        change_annotations: None,
+    }
+}
+
 pub fn workspace_edit(uri: Uri, edits: Vec<TextEdit>) -> WorkspaceEdit {
     WorkspaceEdit {
         changes: Some(HashMap::from([(uri, edits)])),

@@ -1,31 +1,37 @@
 //! The server's state: open documents, the projects they belong to, and
 //! the selected trace timestep of each project.
 //!
+//! What a project is lives in core: a [`ProjectEntry`] is core's
+//! [`ProjectHost`] (session, stamps, last good load) with the version of
+//! the editor's document it was read from, and a snapshot's
+//! [`ProjectView`] is that host seen with the editor's machine and
+//! parameters file; this file keeps documents, URIs and versions.
+//!
 //! Handlers never work on the state itself. A state-changing handler takes
 //! the write lock, swaps in new `Arc`s and drops the lock; a read-only
 //! handler takes a [`MachineSnapshot`] or [`ProjectSnapshot`] (cheap `Arc`
 //! clones) under the read lock and drops the lock before doing any work.
 //! Nothing here is held across an `.await`.
 
-use std::borrow::Cow;
 use std::collections::HashMap;
+use std::ops::Deref;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, OnceLock};
 
 use srtr_core::check::{Analysis, analyze};
-use srtr_core::deploy::{self, ParamsFile};
 use srtr_core::ide::moment::{self, Moment, NoMoment};
 use srtr_core::machine::Machine;
-use srtr_core::project::{Project, ProjectError, RepairSettings};
-use srtr_core::repair::CostMode;
-use srtr_core::repairability::{self, Repairabilities};
-use srtr_core::session::{self, Session};
+use srtr_core::project::RepairSettings;
+use srtr_core::repair::{CostMode, Options, policy};
+use srtr_core::repairability::Repairabilities;
+use srtr_core::session::Session;
 use srtr_core::source_file::{self, Kind as FileKind};
+pub use srtr_core::view::{DeployCheck, Stamp, stamp};
+use srtr_core::view::{MachineInput, ProjectHost, ProjectView, SourceText, ViewMachine};
 use tower_lsp_server::ls_types::Uri;
 
 use crate::capabilities::ClientSupport;
 use crate::document::{Document, Kind};
-use crate::paths::canonical;
 
 /// A trace timestep: the selection of a project.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -34,148 +40,72 @@ pub struct Selection {
     pub t: u64,
 }
 
-/// One `srtr.toml` as the server last read it.
+/// One `srtr.toml` as the server last read it: core's [`ProjectHost`]
+/// (its session, the files it reads with their stamps, its last good
+/// load) and the version of the editor's document it was read from.
 #[derive(Debug)]
 pub struct ProjectEntry {
-    pub path: PathBuf,
-    /// Its text (the editor's, when the file is open), which spans point into.
-    pub source: String,
+    pub host: Arc<ProjectHost>,
     /// The version of the open document `source` is, if it is one.
     pub version: Option<i32>,
-    /// The project's machine, canonical, when the file parses.
-    pub machine: Option<PathBuf>,
-    /// The ROS 2 parameters file of its `[deploy]`, canonical, if any.
-    pub deployed: Option<PathBuf>,
-    /// Every file the project reads (its machine and traces), each as the
-    /// project names it and canonical.
-    reads: Vec<(PathBuf, PathBuf)>,
-    /// Every file on disk the project depends on (its project file, then
-    /// its machine, traces and parameters file, canonical), with its stamp
-    /// when the project read it.
-    pub stamps: Vec<(PathBuf, Stamp)>,
-    /// The session, or every error of the project file (at least one).
-    pub loaded: Result<Session, Vec<ProjectError>>,
-    /// While the file has errors (half typed), the newest version of it
-    /// that loaded: completion still offers its traces' timesteps and its
-    /// machine's names.
-    pub last_good: Option<Arc<ProjectEntry>>,
 }
 
-/// What a change of a file on disk changes: its time and length (`None`:
-/// no such file).
-pub type Stamp = Option<(std::time::SystemTime, u64)>;
+impl Deref for ProjectEntry {
+    type Target = ProjectHost;
 
-/// A file's [`Stamp`] now. Blocking.
-pub fn stamp(path: &Path) -> Stamp {
-    let meta = std::fs::metadata(path).ok()?;
-    Some((meta.modified().ok()?, meta.len()))
+    fn deref(&self) -> &ProjectHost {
+        &self.host
+    }
 }
 
 impl ProjectEntry {
     /// Reads (or takes) the project text and opens its traces, keeping the
-    /// readers of `previous` for traces that stay the same. Blocking.
+    /// readers of `reuse` for traces that stay the same, and `previous`
+    /// (the entry this one replaces) as the last good version while this
+    /// one has errors. Blocking.
     pub fn load(
         path: &Path,
         text: Option<(String, i32)>,
-        previous: Option<&Session>,
+        reuse: Option<&Session>,
+        previous: Option<&ProjectEntry>,
     ) -> ProjectEntry {
         let version = text.as_ref().map(|(_, v)| *v);
-        // Each file's stamp before it is read: a change after shows later.
-        let mut stamps = vec![(path.to_owned(), stamp(path))];
-        let (source, project) = match text {
-            Some((text, _)) => {
-                let project = session::parse_project(path, &text);
-                (text, project)
-            }
-            None => session::read_project(path),
-        };
-        let reads: Vec<(PathBuf, PathBuf)> = project
-            .iter()
-            .flat_map(|p| {
-                std::iter::once(&p.machine)
-                    .chain(p.traces.iter().map(|t| &t.path))
-                    .chain(p.deploy.iter().map(|d| &d.file))
-            })
-            .map(|path| (path.clone(), canonical(path)))
-            .collect();
-        stamps.extend(
-            reads
-                .iter()
-                .map(|(named, resolved)| (resolved.clone(), stamp(named))),
-        );
-        let loaded = project.map(|p| Session::reopen(p, previous));
-        let project = loaded.as_ref().ok().and_then(Session::project);
+        let mut host = ProjectHost::load(path, text.map(|(text, _)| text), reuse);
+        host.keep_last_good(previous.map(|p| &p.host));
         ProjectEntry {
-            path: path.to_owned(),
-            machine: project.map(|p| canonical(&p.machine)),
-            deployed: project
-                .and_then(|p| p.deploy.as_ref())
-                .map(|d| canonical(&d.file)),
-            reads,
-            stamps,
-            loaded,
-            source,
+            host: Arc::new(host),
             version,
-            last_good: None,
         }
     }
+}
 
-    /// Remembers `previous` (the entry this one replaces) as the last good
-    /// version while this one has errors.
-    pub fn keep_last_good(&mut self, previous: Option<&Arc<ProjectEntry>>) {
-        self.last_good = match (&self.loaded, previous) {
-            (Err(_), Some(previous)) if previous.loaded.is_ok() => Some(previous.clone()),
-            (Err(_), Some(previous)) => previous.last_good.clone(),
-            _ => None,
-        };
+/// An open document's text, for core's view.
+impl SourceText for Document {
+    fn text(&self) -> &str {
+        &self.text
     }
+}
 
-    /// This entry if it loaded, else the last good one, if any.
-    pub fn good(&self) -> Option<&ProjectEntry> {
-        match &self.loaded {
-            Ok(_) => Some(self),
-            Err(_) => self.last_good.as_deref(),
-        }
+/// An open machine document as core's view takes it.
+fn view_machine(doc: &Arc<Document>) -> ViewMachine {
+    match &doc.machine {
+        Some(syntax) => ViewMachine {
+            source: doc.clone(),
+            analysis: syntax.analysis.clone(),
+            repairability: syntax.repairability.clone(),
+        },
+        None => ViewMachine::analyze(doc.text.clone()),
     }
+}
 
-    pub fn session(&self) -> Option<&Session> {
-        self.loaded.as_ref().ok()
-    }
-
-    /// The project file as read, when it has no errors.
-    pub fn project(&self) -> Option<&Project> {
-        self.session()?.project()
-    }
-
-    /// Whether the project's machine is the file at `machine` (canonical).
-    pub fn is_for(&self, machine: &Path) -> bool {
-        self.machine.as_deref() == Some(machine)
-    }
-
-    /// Whether `[deploy]` binds the project to the file at `path`
-    /// (canonical).
-    pub fn deploys_to(&self, path: &Path) -> bool {
-        self.deployed.as_deref() == Some(path)
-    }
-
-    /// The parameters file as the editor has it (`open`, the document at
-    /// its path, if any) or as the session read it.
-    pub fn params_file(&self, open: Option<&Document>) -> Option<Cow<'_, ParamsFile>> {
-        let read = self.session()?.deployed()?;
-        Some(match open {
-            Some(doc) => Cow::Owned(ParamsFile::parse(&read.path, doc.text.clone())),
-            None => Cow::Borrowed(read),
-        })
-    }
-
-    /// Whether the project reads `path` (a trace, or its machine), given
-    /// as the client names it and `canonical`.
-    pub fn reads(&self, path: &Path, canonical: &Path) -> bool {
-        self.reads
-            .iter()
-            // A rosbag2 folder is read through the files in it.
-            .any(|(named, resolved)| path.starts_with(named) || canonical.starts_with(resolved))
-    }
+/// `entry` seen with `machine` and the open parameters file, if any.
+fn view(
+    entry: &ProjectEntry,
+    machine: MachineInput,
+    deployed_doc: Option<&Arc<Document>>,
+) -> ProjectView {
+    let params = deployed_doc.map(|d| d.clone() as Arc<dyn SourceText>);
+    ProjectView::new(entry.host.clone(), machine, params)
 }
 
 #[derive(Debug, Default)]
@@ -253,19 +183,9 @@ pub struct MachineSnapshot {
     pub moment: OnceLock<Result<Moment, NoMoment>>,
     /// The project's parameters file when the editor has it open.
     pub deployed_doc: Option<Arc<Document>>,
-    /// The deployed parameters checked against this machine, on first use.
-    pub deploy: OnceLock<Option<Box<DeployCheck>>>,
-}
-
-/// The deployed parameters of a project checked against a machine, with
-/// the texts their spans point into.
-#[derive(Clone, Debug)]
-pub struct DeployCheck {
-    pub check: deploy::Check,
-    /// The parameters file as checked (the editor's text, if open).
-    pub file: ParamsFile,
-    /// The document of the parameters file, if open (for its version).
-    pub version: Option<i32>,
+    /// The project seen with this version of the machine, when there is a
+    /// project.
+    pub view: Option<Arc<ProjectView>>,
 }
 
 /// A project file with the machine it names.
@@ -273,47 +193,15 @@ pub struct DeployCheck {
 pub struct ProjectSnapshot {
     pub entry: Arc<ProjectEntry>,
     pub selection: Option<Selection>,
-    /// The machine when the editor has it open, taken under the lock.
-    open_machine: Option<ProjectMachine>,
-    /// The machine: the editor's, else the file's, read on first use, off
-    /// the lock.
-    machine: OnceLock<Option<ProjectMachine>>,
+    /// The editor's repair settings.
+    pub editor_repair: RepairSettings,
+    /// The machine's document when the editor has it open.
+    open_machine: Option<Arc<Document>>,
     /// The project's parameters file when the editor has it open.
     pub deployed_doc: Option<Arc<Document>>,
-    deploy: OnceLock<Option<Box<DeployCheck>>>,
-}
-
-/// The machine a project names, analysed, as a project snapshot has it.
-#[derive(Clone, Debug)]
-pub struct ProjectMachine {
-    pub analysis: Arc<Analysis>,
-    /// `None` when the machine has errors.
-    repairability: Option<Arc<Repairabilities>>,
-    source: MachineSource,
-}
-
-/// The text a [`ProjectMachine`] was analysed from.
-#[derive(Clone, Debug)]
-enum MachineSource {
-    Open(Arc<Document>),
-    Read(Arc<String>),
-}
-
-impl ProjectMachine {
-    /// The URI of the editor's document, when the machine is open.
-    pub fn uri(&self) -> Option<Uri> {
-        match &self.source {
-            MachineSource::Open(doc) => Some(doc.uri.clone()),
-            MachineSource::Read(_) => None,
-        }
-    }
-
-    pub fn text(&self) -> &str {
-        match &self.source {
-            MachineSource::Open(doc) => &doc.text,
-            MachineSource::Read(text) => text,
-        }
-    }
+    /// The project seen with the editor's machine, else the file's (read
+    /// on first use, off the lock).
+    pub view: Arc<ProjectView>,
 }
 
 /// What a request works on, taken from the world under the read lock:
@@ -376,15 +264,10 @@ impl World {
             .as_ref()
             .and_then(|p| self.selections.get(&p.path).cloned());
         let deployed_doc = project.as_ref().and_then(|p| self.deployed_doc(p));
-        Some(MachineSnapshot {
-            doc,
-            project,
-            selection,
-            editor_repair: self.editor_repair,
-            moment: OnceLock::new(),
-            deployed_doc,
-            deploy: OnceLock::new(),
-        })
+        let mut snapshot = MachineSnapshot::new(doc, project, deployed_doc);
+        snapshot.selection = selection;
+        snapshot.editor_repair = self.editor_repair;
+        Some(snapshot)
     }
 
     /// The project file at `path` with the open document of its machine,
@@ -392,22 +275,23 @@ impl World {
     /// [`ProjectSnapshot::machine`], after the lock is dropped.
     pub fn project_snapshot(&self, path: &Path) -> Option<ProjectSnapshot> {
         let entry = self.projects.get(path)?.clone();
-        let open_machine = entry.machine.as_deref().and_then(|machine| {
-            let doc = self.document_at(machine)?;
-            let syntax = doc.machine.as_ref()?;
-            Some(ProjectMachine {
-                analysis: syntax.analysis.clone(),
-                repairability: syntax.repairability.clone(),
-                source: MachineSource::Open(doc.clone()),
-            })
-        });
+        let open_machine = entry
+            .machine
+            .as_deref()
+            .and_then(|machine| self.document_at(machine))
+            .filter(|doc| doc.machine.is_some());
+        let deployed_doc = self.deployed_doc(&entry);
+        let machine = match &open_machine {
+            Some(doc) => MachineInput::Open(view_machine(doc)),
+            None => MachineInput::Disk,
+        };
         Some(ProjectSnapshot {
             selection: self.selections.get(path).cloned(),
-            deployed_doc: self.deployed_doc(&entry),
+            editor_repair: self.editor_repair,
+            view: Arc::new(view(&entry, machine, deployed_doc.as_ref())),
+            deployed_doc,
             entry,
             open_machine,
-            machine: OnceLock::new(),
-            deploy: OnceLock::new(),
         })
     }
 
@@ -462,6 +346,28 @@ impl World {
 }
 
 impl MachineSnapshot {
+    /// The machine document `doc` with its project and the project's open
+    /// parameters file, no selection and the default repair settings.
+    pub fn new(
+        doc: Arc<Document>,
+        project: Option<Arc<ProjectEntry>>,
+        deployed_doc: Option<Arc<Document>>,
+    ) -> MachineSnapshot {
+        let view = project.as_ref().map(|p| {
+            let machine = MachineInput::Open(view_machine(&doc));
+            Arc::new(view(p, machine, deployed_doc.as_ref()))
+        });
+        MachineSnapshot {
+            doc,
+            project,
+            selection: None,
+            editor_repair: RepairSettings::default(),
+            moment: OnceLock::new(),
+            deployed_doc,
+            view,
+        }
+    }
+
     pub fn analysis(&self) -> Option<&Analysis> {
         self.doc.machine.as_ref().map(|m| &*m.analysis)
     }
@@ -501,6 +407,20 @@ impl MachineSnapshot {
         }
     }
 
+    /// What a repair of this machine runs with: the project's `[repair]`,
+    /// then the editor's settings. A margin is measured in its cost.
+    pub fn repair_options(&self) -> Options {
+        repair_options(self.session(), self.editor_repair)
+    }
+
+    /// The line a lens or status bar shows for the selected timestep
+    /// ([`Moment::summary`], with the margin of the correction there).
+    pub fn summary(&self) -> Option<String> {
+        let (moment, (machine, repairability)) = (self.moment()?, self.runnable()?);
+        let margin = moment.margin(machine, repairability, &self.repair_options());
+        Some(moment.summary(machine, margin))
+    }
+
     fn moment_or_why(&self) -> &Result<Moment, NoMoment> {
         self.moment.get_or_init(|| {
             let (machine, repairability) = self.runnable().ok_or(NoMoment::MachineHasErrors)?;
@@ -522,82 +442,42 @@ impl MachineSnapshot {
 }
 
 impl ProjectSnapshot {
+    /// What a repair of this project runs with (see
+    /// [`MachineSnapshot::repair_options`]).
+    pub fn repair_options(&self) -> Options {
+        repair_options(self.entry.session(), self.editor_repair)
+    }
+
     /// The machine: the editor's if it is open, else read from its file
     /// and analysed (once). Blocking: call it off the lock.
-    pub fn machine(&self) -> Option<&ProjectMachine> {
-        self.machine
-            .get_or_init(|| {
-                if let Some(open) = &self.open_machine {
-                    return Some(open.clone());
-                }
-                let (text, analysis) = read_machine(&self.entry.project()?.machine)?;
-                let analysis = Arc::new(analysis);
-                let repairability = analysis
-                    .runnable()
-                    .map(|machine| Arc::new(repairability::analyze(machine)));
-                Some(ProjectMachine {
-                    analysis,
-                    repairability,
-                    source: MachineSource::Read(Arc::new(text)),
-                })
-            })
-            .as_ref()
+    pub fn machine(&self) -> Option<&ViewMachine> {
+        self.view.machine()
+    }
+
+    /// The URI of the editor's document of the machine, when it is open.
+    pub fn machine_uri(&self) -> Option<Uri> {
+        self.open_machine.as_ref().map(|doc| doc.uri.clone())
     }
 
     pub fn runnable(&self) -> Option<(&Machine, &Repairabilities)> {
-        let machine = self.machine()?;
-        Some((
-            machine.analysis.runnable()?,
-            machine.repairability.as_deref()?,
-        ))
+        self.view.runnable()
     }
 
     /// The deployed parameters checked against the machine (the file
     /// alone while the machine has errors), once. Blocking: it may read
     /// the machine.
     pub fn deploy(&self) -> Option<&DeployCheck> {
-        self.deploy
-            .get_or_init(|| {
-                let machine = self.machine();
-                let runnable = machine.and_then(|m| Some((m.analysis.runnable()?, m.text())));
-                deploy_check(&self.entry, self.deployed_doc.as_deref(), runnable)
-            })
-            .as_deref()
+        self.view.deploy()
     }
 }
 
 impl MachineSnapshot {
     /// The deployed parameters checked against this version of the
-    /// machine, once.
+    /// machine, once; `None` while it has errors.
     pub fn deploy(&self) -> Option<&DeployCheck> {
-        self.deploy
-            .get_or_init(|| {
-                let project = self.project.as_ref()?;
-                let machine = self.analysis().and_then(Analysis::runnable)?;
-                deploy_check(
-                    project,
-                    self.deployed_doc.as_deref(),
-                    Some((machine, &self.doc.text)),
-                )
-            })
-            .as_deref()
+        self.analysis().and_then(Analysis::runnable)?;
+        self.view.as_ref()?.deploy()
     }
-}
-
-/// `entry`'s deployed parameters, as the editor has the file, checked
-/// against `machine` and its text.
-fn deploy_check(
-    entry: &ProjectEntry,
-    open: Option<&Document>,
-    machine: Option<(&Machine, &str)>,
-) -> Option<Box<DeployCheck>> {
-    let project = entry.project()?;
-    let file = entry.params_file(open)?;
-    Some(Box::new(DeployCheck {
-        check: deploy::check(project, &file, machine),
-        version: open.map(|d| d.version),
-        file: file.into_owned(),
-    }))
 }
 
 /// A parameters file open in the editor, with the project it belongs to.
@@ -620,6 +500,12 @@ impl Snapshot for DeployedSnapshot {
 }
 
 /// `machine` at `selection` of `session`, with the correction there.
+/// The options of a repair: the project's `[repair]` over the editor's.
+fn repair_options(session: Option<&Session>, editor: RepairSettings) -> Options {
+    let project = session.and_then(Session::project).map(|p| p.repair);
+    policy::options(RepairSettings::default(), project, editor)
+}
+
 pub fn moment_at(
     machine: &Machine,
     repairability: &Repairabilities,
@@ -659,6 +545,7 @@ mod tests {
                 penalty: Some(0.5),
                 cost: Some(CostMode::Range),
                 timeout_ms: Some(250),
+                ..RepairSettings::default()
             }
         );
         assert!(problems.is_empty());
@@ -682,6 +569,7 @@ mod tests {
             penalty: Some(0.5),
             cost: Some(CostMode::Relative),
             timeout_ms: None,
+            ..RepairSettings::default()
         });
         assert_eq!(merged.penalty, Some(2.0));
         assert_eq!(merged.cost, Some(CostMode::Relative));

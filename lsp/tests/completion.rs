@@ -304,6 +304,7 @@ async fn completion_in_the_project_file() {
             "t 5 the timestep → t = $0",
             "time 5 seconds since the recording's first message (instead of t) → time = $0",
             "expect 5 the state the machine should return → expect = $0",
+            "expect_not 5 a state (or a list) it should not return, instead of expect → expect_not = $0",
             "note 5 why, for the reader → note = $0",
         ]
     );
@@ -320,6 +321,115 @@ async fn completion_in_the_project_file() {
     assert!(
         items.contains(&"traces.run1 14 trace run1: the mapping → traces.run1".to_owned()),
         "{items:?}"
+    );
+}
+
+/// SPEC §4.2's keys: `[[keep]]` with its keys, its trace and its
+/// timesteps; `expect_not`'s states; `keep_weight` and `placement`.
+#[tokio::test]
+async fn completion_of_keeps_expect_not_and_the_repair_knobs() {
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(with_snippets(), &root).await;
+    let path = root.join("srtr.toml");
+    let original = std::fs::read_to_string(&path).expect("reads");
+    let project = client.open(&path, "toml").await;
+    client.diagnostics(&project).await;
+    let mut version = 1;
+    let mut at_end = async |client: &mut Client, typed: String| {
+        version += 1;
+        client
+            .notify(
+                "textDocument/didChange",
+                json!({
+                    "textDocument": { "uri": project, "version": version },
+                    "contentChanges": [{ "text": typed }],
+                }),
+            )
+            .await;
+        let last = typed.lines().last().unwrap_or("");
+        let end = if typed.ends_with('\n') {
+            json!({ "line": typed.lines().count(), "character": 0 })
+        } else {
+            json!({ "line": typed.lines().count() - 1, "character": last.encode_utf16().count() })
+        };
+        shown(&complete(client, &project, end).await).0
+    };
+
+    let items = at_end(&mut client, format!("{original}\n[[")).await;
+    assert_eq!(
+        items,
+        [
+            "corrections 14 a correction → corrections",
+            "keep 14 a run, or a stretch of one, whose outcomes to keep → keep",
+        ]
+    );
+    let items = at_end(
+        &mut client,
+        format!("{original}\n[[keep]]\ntrace = \"run1\"\n"),
+    )
+    .await;
+    assert_eq!(
+        items,
+        [
+            "from 5 the first timestep kept (the trace's first without it) → from = $0",
+            "to 5 the last timestep kept (the trace's last without it) → to = $0",
+            "from_time 5 seconds since the recording's first message (instead of from) → from_time = $0",
+            "to_time 5 seconds since the recording's first message (instead of to) → to_time = $0",
+        ]
+    );
+    let items = at_end(&mut client, format!("{original}\n[[keep]]\ntrace = \"")).await;
+    assert_eq!(items, ["run1 5 trace → run1\""]);
+    let items = at_end(
+        &mut client,
+        format!("{original}\n[[keep]]\ntrace = \"run1\"\nto = "),
+    )
+    .await;
+    assert_eq!(items.len(), 9, "{items:?}");
+    assert_eq!(items[8], "8 5 recorded GOTO → 8");
+    let items = at_end(
+        &mut client,
+        format!("{original}\n[[corrections]]\ntrace = \"run1\"\nt = 6\nexpect_not = \""),
+    )
+    .await;
+    assert_eq!(
+        items,
+        [
+            "START 20 state → START\"",
+            "GOTO 20 state → GOTO\"",
+            "KICK 20 state → KICK\"",
+            "END 20 state → END\""
+        ]
+    );
+    let repair = original.replace("timeout_ms = 10000\n", "timeout_ms = 10000\nplacement = ");
+    let typed = &repair[..repair.find("placement = ").expect("there") + 12];
+    let items = at_end(&mut client, typed.to_owned()).await;
+    assert_eq!(
+        items,
+        [
+            "edge 14 the least change (the paper's) → \"edge\"",
+            "center 14 the same evidence, parameters farthest from failing → \"center\"",
+        ]
+    );
+    let typed = original.replace(
+        "timeout_ms = 10000\n",
+        "timeout_ms = 10000\nkeep_weight = \"",
+    );
+    let typed = &typed[..typed.find("keep_weight = \"").expect("there") + 15];
+    let items = at_end(&mut client, typed.to_owned()).await;
+    assert_eq!(
+        items,
+        ["auto 14 weigh kept timesteps and corrections by the behaviour each stands for → auto\""]
+    );
+    let typed = original.replace("timeout_ms = 10000\n", "timeout_ms = 10000\n\n");
+    let typed = &typed[..typed.find("timeout_ms = 10000\n").expect("there") + 19];
+    let items = at_end(&mut client, typed.to_owned()).await;
+    assert_eq!(
+        items,
+        [
+            "keep_weight 5 \"auto\" or a number: a kept timestep that changes, as a fraction of penalty → keep_weight = $0",
+            "placement 5 \"edge\" (the least change) or \"center\" (farthest from failing) → placement = $0",
+        ]
     );
 }
 

@@ -99,6 +99,7 @@ async fn initialize_announces_the_capabilities() {
                 "srtr.showResidual",
                 "srtr.repair",
                 "srtr.addCorrection",
+                "srtr.addKeep",
                 "srtr.stateGraph",
                 "srtr.timeline"
               ]
@@ -806,7 +807,8 @@ async fn add_correction_edits_the_project_file_and_keeps_its_formatting() {
             "Repair parameters from 1 correction",
             "Add correction at t=7: expect START",
             "Add correction at t=7: expect KICK",
-            "Add correction at t=7: expect END"
+            "Add correction at t=7: expect END",
+            "Add correction at t=7: not GOTO"
         ]
     );
     let add = &actions[3];
@@ -838,6 +840,178 @@ async fn add_correction_edits_the_project_file_and_keeps_its_formatting() {
         error["error"]["message"],
         "`KIK` is not a state of `Attacker`; expected one of `START`, `GOTO`, `KICK`, `END`"
     );
+}
+
+/// The last `workspace/applyEdit` the server sent, applied to `text` of
+/// `uri`.
+fn applied_to(client: &Client, uri: &str, text: &str) -> String {
+    let request = client
+        .server_requests
+        .iter()
+        .rev()
+        .find(|r| r["method"] == "workspace/applyEdit")
+        .expect("an edit was sent");
+    let edits = request["params"]["edit"]["changes"][uri]
+        .as_array()
+        .expect("edits of the file");
+    apply_edits(text, edits)
+}
+
+/// "Should not have been S" and "keep this stretch" (SPEC §4.2) write
+/// srtr.toml through the client; the correction with `expect_not` then
+/// shows everywhere a correction does, with its margin where it holds.
+#[tokio::test]
+async fn expect_not_and_keep_edit_the_project_file_and_show_their_margin() {
+    let (mut client, _dir, root, machine, project) = fig3(full_capabilities()).await;
+    let path = root.join("srtr.toml");
+    let toml = std::fs::read_to_string(&path).expect("reads");
+    client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "t": 7 }] }),
+        )
+        .await;
+    let result = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.addCorrection", "arguments": [{ "uri": machine, "expect": "KICK", "expectNot": true }] }),
+        )
+        .await;
+    assert_eq!(result["applied"], true);
+    let corrected = applied_to(&client, &project, &toml);
+    assert_eq!(
+        &corrected[toml.len()..],
+        "\n[[corrections]]\ntrace = \"run1\"\nt = 7\nexpect_not = \"KICK\"\n"
+    );
+    // The stretch of the selected trace; then one named, to its end.
+    let result = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.addKeep", "arguments": [{ "uri": machine, "from": 0, "to": 4 }] }),
+        )
+        .await;
+    assert_eq!(result["applied"], true);
+    assert_eq!(
+        &applied_to(&client, &project, &toml)[toml.len()..],
+        "\n[[keep]]\ntrace = \"run1\"\nfrom = 0\nto = 4\n"
+    );
+    client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.addKeep", "arguments": [{ "project": path, "trace": "run1", "from": 6 }] }),
+        )
+        .await;
+    assert_eq!(
+        &applied_to(&client, &project, &toml)[toml.len()..],
+        "\n[[keep]]\ntrace = \"run1\"\nfrom = 6\n"
+    );
+    for (arguments, message) in [
+        (
+            json!({ "uri": machine, "trace": "run2" }),
+            "`run2` is not a trace of the project; expected one of `run1`",
+        ),
+        (
+            json!({ "uri": machine, "from": 20, "to": 30 }),
+            "trace `run1` runs from t=0 to t=8; the stretch t=20..=30 is outside it",
+        ),
+        (
+            json!({ "uri": machine, "from": 4, "to": 2 }),
+            "the stretch to keep is empty: `from` (4) is after `to` (2)",
+        ),
+    ] {
+        let error = client
+            .request_raw(
+                "workspace/executeCommand",
+                json!({ "command": "srtr.addKeep", "arguments": [arguments] }),
+            )
+            .await;
+        assert_eq!(error["error"]["message"], message, "{error}");
+    }
+
+    // The editor takes the edit; with `maxDist = 70` the robot at t=7 goes
+    // on to the ball until maxDist passes 80: the correction holds with a
+    // margin of 10.
+    let opened = client.open_text(&path, "toml", &corrected).await;
+    assert_eq!(opened, project);
+    client.diagnostics_of(&project, 1).await;
+    let machine_text = FIG3.replace("param maxDist = 80", "param maxDist = 70");
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": machine, "version": 2 },
+                "contentChanges": [{ "text": machine_text }],
+            }),
+        )
+        .await;
+    client.diagnostics_of(&machine, 2).await;
+    let lenses = client
+        .request(
+            "textDocument/codeLens",
+            json!({ "textDocument": { "uri": machine } }),
+        )
+        .await;
+    assert_eq!(
+        lenses[0]["command"]["title"],
+        "run1 t=7: GOTO → GOTO, expected not KICK ✓, margin 10"
+    );
+    let hover = client
+        .request(
+            "textDocument/hover",
+            at(&machine, &machine_text, "return KICK"),
+        )
+        .await;
+    assert!(
+        markdown(&hover).starts_with("**run1 t=7: GOTO → GOTO, expected not KICK ✓, margin 10**"),
+        "{hover}"
+    );
+    let lenses = client
+        .request(
+            "textDocument/codeLens",
+            json!({ "textDocument": { "uri": project } }),
+        )
+        .await;
+    let titles: Vec<&str> = lenses
+        .as_array()
+        .expect("lenses")
+        .iter()
+        .map(|l| l["command"]["title"].as_str().expect("a title"))
+        .collect();
+    // Only the selected correction's margin: each costs a small repair.
+    assert_eq!(
+        titles,
+        [
+            "run1 t=5: GOTO → GOTO, expected KICK ✗",
+            "run1 t=7: GOTO → GOTO, expected not KICK ✓, margin 10 (selected)"
+        ]
+    );
+    let hover = client
+        .request("textDocument/hover", at(&project, &corrected, "expect_not"))
+        .await;
+    assert!(
+        markdown(&hover).starts_with("**run1 t=7: GOTO → GOTO, expected not KICK ✓, margin 10**"),
+        "{hover}"
+    );
+    let listed = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.listTimesteps", "arguments": [{ "uri": machine }] }),
+        )
+        .await;
+    assert_eq!(listed["corrections"][0]["expect"], "KICK");
+    assert_eq!(
+        listed["corrections"][1],
+        json!({ "trace": "run1", "t": 7, "expect_not": ["KICK"], "state": "GOTO", "note": null })
+    );
+    // Renaming KICK renames it in `expect_not` too.
+    let mut params = at(&machine, &machine_text, "KICK;");
+    params["newName"] = json!("SHOOT");
+    let edit = client.request("textDocument/rename", params).await;
+    let renamed = apply_edits(
+        &corrected,
+        edit["changes"][&project].as_array().expect("project edits"),
+    );
+    assert_eq!(renamed, corrected.replace("\"KICK\"", "\"SHOOT\""));
 }
 
 #[tokio::test]
@@ -1144,7 +1318,7 @@ async fn the_editors_repair_settings_apply_where_the_project_sets_none() {
     assert_eq!(
         action["disabled"]["reason"],
         // The reason `srtr repair --penalty 1e-12` gives for the correction.
-        "changing nothing is the best repair (penalty 1e-12): run1 t=5: left violated: the change it needs costs 0.00000008, more than the penalty 1e-12"
+        "changing nothing is the best repair (penalty 1e-12): run1 t=5: left violated: the change it needs costs 8e-8, more than the penalty 1e-12"
     );
     // The editor's settings change.
     client

@@ -10,7 +10,16 @@ import type { Ctx } from "./ctx";
 import * as ext from "./lsp_ext";
 import { findProjectFile } from "./project";
 import { ResidualProvider } from "./residual";
-import { parseTimestep, stateItems, timestepItems, type PickItem } from "./timesteps";
+import {
+    correctionArguments,
+    correctionChoices,
+    keepArguments,
+    keepEnds,
+    parseTimestep,
+    timestepItems,
+    type KeepEnd,
+    type PickItem,
+} from "./timesteps";
 
 export type Factory = (ctx: Ctx) => (...args: unknown[]) => Promise<void>;
 
@@ -156,7 +165,34 @@ export const repairParameters: Factory = (ctx) => async () => {
     }
 };
 
-/** "SRTR: Add Correction at Selected Timestep": asks for the expected state. */
+/** The machine's srtr.toml on disk, found as the server finds it. */
+function projectFileOf(machine: vscode.Uri): string | undefined {
+    if (machine.scheme !== "file") return undefined;
+    return findProjectFile(machine.fsPath, (p) => {
+        try {
+            return fs.statSync(p).isFile();
+        } catch {
+            return false;
+        }
+    });
+}
+
+/**
+ * Runs `edit` (a server command that edits srtr.toml through the client) and
+ * leaves srtr.toml as the user would expect what they recorded to be: saved,
+ * unless they had unsaved changes of their own there. Whether it applied.
+ */
+async function editProjectFile(machine: vscode.Uri, edit: () => Promise<ext.AddCorrectionResult | null>): Promise<boolean> {
+    const project = projectFileOf(machine);
+    const wasDirty = vscode.workspace.textDocuments.find((d) => d.uri.fsPath === project)?.isDirty ?? false;
+    const result = await edit();
+    if (!result?.applied) return false;
+    const document = vscode.workspace.textDocuments.find((d) => d.uri.fsPath === project);
+    if (document && document.isDirty && !wasDirty) await document.save();
+    return true;
+}
+
+/** "SRTR: Add Correction at Selected Timestep": asks for the state it should (or should not) have gone to. */
 export const addCorrectionHere: Factory = (ctx) => async () => {
     const machine = machineOrSay(ctx);
     if (!machine) return;
@@ -174,37 +210,83 @@ export const addCorrectionHere: Factory = (ctx) => async () => {
             void vscode.window.showWarningMessage("SRTR: the machine has errors; fix them before adding a correction");
             return;
         }
-        const chosen = await vscode.window.showQuickPick(stateItems(states, status.state), {
+        const chosen = await vscode.window.showQuickPick(correctionChoices(states, status.state), {
             title: `SRTR: at ${status.trace} t=${status.t} the machine should return…`,
             placeHolder: status.summary ?? undefined,
         });
         if (!chosen) return;
-        const project =
-            machine.scheme === "file"
-                ? findProjectFile(machine.fsPath, (p) => {
-                      try {
-                          return fs.statSync(p).isFile();
-                      } catch {
-                          return false;
-                      }
-                  })
-                : undefined;
-        const wasDirty = vscode.workspace.textDocuments.find((d) => d.uri.fsPath === project)?.isDirty ?? false;
-        const result = await ctx.execute<ext.AddCorrectionResult>(ext.ADD_CORRECTION, { uri, expect: chosen.label });
-        if (!result?.applied) {
+        const applied = await editProjectFile(machine, () =>
+            ctx.execute<ext.AddCorrectionResult>(ext.ADD_CORRECTION, correctionArguments(uri, chosen)),
+        );
+        if (!applied) {
             void vscode.window.showWarningMessage("SRTR: the correction was not added");
             return;
         }
-        // The edit leaves srtr.toml open and modified; keep it as the user
-        // would expect a recorded correction to be: saved, unless they had
-        // unsaved changes of their own there.
-        const document = vscode.workspace.textDocuments.find((d) => d.uri.fsPath === project);
-        if (document && document.isDirty && !wasDirty) await document.save();
-        void vscode.window.showInformationMessage(
-            `SRTR: added a correction at ${status.trace} t=${status.t}: expect ${chosen.label}`,
-        );
+        const said = chosen.expectNot ? chosen.label : `expect ${chosen.label}`;
+        void vscode.window.showInformationMessage(`SRTR: added a correction at ${status.trace} t=${status.t}: ${said}`);
     } catch (error) {
         showError("adding a correction", error);
+    }
+};
+
+/**
+ * "SRTR: Keep This Stretch": keeps what the robot did (`[[keep]]`, SPEC
+ * §4.2) from the selected timestep to one picked after it, or the whole
+ * trace. Given `{trace, from?, to?}` (a caller that knows the stretch), it
+ * keeps that at once.
+ */
+export const keepStretch: Factory = (ctx) => async (given?: unknown) => {
+    const machine = machineOrSay(ctx);
+    if (!machine) return;
+    try {
+        const uri = ctx.protocolUri(machine);
+        let stretch = given as { trace?: string; from?: number; to?: number } | undefined;
+        if (!stretch?.trace) {
+            const status = await ctx.execute<ext.SelectionStatus>(ext.SELECT_TIMESTEP, { uri });
+            if (!status || status.trace === null || status.t === null) {
+                const choice = await vscode.window.showWarningMessage("SRTR: select a trace timestep first", "Select Trace Timestep");
+                if (choice) await vscode.commands.executeCommand("srtr.pickTimestep");
+                return;
+            }
+            const listing = await ctx.execute<ext.TimestepListing>(ext.LIST_TIMESTEPS, { uri });
+            const from = { trace: status.trace, t: status.t };
+            const whole = { row: "whole" as const, label: `${from.trace}: every timestep`, description: "the whole run" };
+            const rows: (KeepEnd | typeof whole)[] = [whole, ...(listing ? keepEnds(listing, from) : [])];
+            const chosen = await vscode.window.showQuickPick(rows, {
+                title: `SRTR: keep what ${from.trace} did from t=${from.t} to…`,
+            });
+            if (!chosen) return;
+            if (chosen.row === "whole") {
+                stretch = { trace: from.trace };
+            } else if (chosen.row === "ask") {
+                const { first, last } = chosen;
+                const typed = await vscode.window.showInputBox({
+                    title: `SRTR: keep ${from.trace} from t=${first} to`,
+                    prompt: `t=${first}–${last}`,
+                    validateInput: (input) => {
+                        const t = parseTimestep(input, first, last);
+                        return typeof t === "string" ? t : undefined;
+                    },
+                });
+                const to = typed === undefined ? undefined : parseTimestep(typed, first, last);
+                if (typeof to !== "number") return;
+                stretch = { trace: from.trace, from: from.t, to };
+            } else {
+                stretch = { trace: from.trace, from: from.t, to: chosen.to };
+            }
+        }
+        const { trace, from, to } = stretch as { trace: string; from?: number; to?: number };
+        const applied = await editProjectFile(machine, () =>
+            ctx.execute<ext.AddCorrectionResult>(ext.ADD_KEEP, keepArguments(uri, trace, from, to)),
+        );
+        if (!applied) {
+            void vscode.window.showWarningMessage("SRTR: the stretch was not kept");
+            return;
+        }
+        const what = from === undefined && to === undefined ? "every timestep" : `t=${from ?? ""}..${to ?? ""}`;
+        void vscode.window.showInformationMessage(`SRTR: keeping ${trace} ${what}`);
+    } catch (error) {
+        showError("keeping a stretch", error);
     }
 };
 

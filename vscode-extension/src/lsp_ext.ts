@@ -7,6 +7,7 @@ export const LIST_TIMESTEPS = "srtr.listTimesteps";
 export const SHOW_RESIDUAL = "srtr.showResidual";
 export const REPAIR = "srtr.repair";
 export const ADD_CORRECTION = "srtr.addCorrection";
+export const ADD_KEEP = "srtr.addKeep";
 export const STATE_GRAPH = "srtr.stateGraph";
 export const TIMELINE = "srtr.timeline";
 
@@ -47,7 +48,10 @@ export interface CorrectionListing {
     t: number | null;
     /** The correction's `time`, when it names one rather than a `t`. */
     time?: number;
-    expect: string;
+    /** The state it expects; absent with `expect_not`. */
+    expect?: string;
+    /** The states it rules out, instead of `expect` (SPEC §4.2). */
+    expect_not?: string[];
     state: string | null;
     note: string | null;
 }
@@ -73,9 +77,26 @@ export interface RepairResult {
     summary: string;
 }
 
-/** `srtr.addCorrection {uri, expect, trace?, t?}`. */
+/** `srtr.addCorrection {uri, expect, expectNot?, trace?, t?}`. */
+export interface AddCorrectionArguments {
+    uri: string;
+    /** The state it should have returned, or with `expectNot` the one it should not have. */
+    expect: string;
+    expectNot?: boolean;
+}
+
+/** Its answer; `srtr.addKeep`'s too. */
 export interface AddCorrectionResult {
     applied: boolean;
+}
+
+/** `srtr.addKeep {uri, trace?, from?, to?}`: keep what a stretch of a trace did (`[[keep]]`). */
+export interface AddKeepArguments {
+    uri: string;
+    trace: string;
+    /** The first and last timestep kept; the trace's ends when absent. */
+    from?: number;
+    to?: number;
 }
 
 /** An LSP range: 0-based lines and UTF-16 characters. */

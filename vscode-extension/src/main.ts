@@ -25,6 +25,7 @@ export async function activate(context: vscode.ExtensionContext): Promise<void> 
     register("srtr.selectCorrection", commands.selectCorrection);
     register("srtr.repairParameters", commands.repairParameters);
     register("srtr.addCorrectionHere", commands.addCorrectionHere);
+    register("srtr.keepStretch", commands.keepStretch);
     register("srtr.restartServer", commands.restartServer);
     register("srtr.openResidual", commands.openResidual);
     register("srtr.showStateGraph", commands.showStateGraph);

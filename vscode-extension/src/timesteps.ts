@@ -2,7 +2,14 @@
 // server's answers (lsp_ext.ts). Pure: no VS Code here, so the unit tests run
 // in plain Node; commands.ts turns these into quick pick items.
 
-import type { SelectionStatus, TimestepListing, Timestep } from "./lsp_ext";
+import type {
+    AddCorrectionArguments,
+    AddKeepArguments,
+    CorrectionListing,
+    SelectionStatus,
+    TimestepListing,
+    Timestep,
+} from "./lsp_ext";
 import { SELECT_TIMESTEP } from "./lsp_ext";
 
 /** A row of the "Select Trace Timestep" quick pick. */
@@ -48,6 +55,14 @@ function plural(n: number, one: string): string {
     return `${n} ${one}${n === 1 ? "" : "s"}`;
 }
 
+/** What a correction expects, as the server says it: `KICK`, `not KICK`, `neither KICK nor GOTO`. */
+export function expectation(c: Pick<CorrectionListing, "expect" | "expect_not">): string {
+    const not = c.expect_not ?? [];
+    if (not.length === 1) return `not ${not[0]}`;
+    if (not.length > 1) return `neither ${not.slice(0, -1).join(", ")} nor ${not[not.length - 1]}`;
+    return c.expect ?? "?";
+}
+
 /** Corrections first, then every trace's timesteps with the recorded state. */
 export function timestepItems(listing: TimestepListing): PickItem[] {
     const items: PickItem[] = [];
@@ -62,7 +77,7 @@ export function timestepItems(listing: TimestepListing): PickItem[] {
             items.push({
                 kind: "timestep",
                 label: momentLabel(c.trace, c.t),
-                description: `recorded ${recorded}, expected ${c.expect}${time}${selected ? " (selected)" : ""}`,
+                description: `recorded ${recorded}, expected ${expectation(c)}${time}${selected ? " (selected)" : ""}`,
                 ...(c.note ? { detail: c.note } : {}),
                 target: { trace: c.trace, t: c.t },
                 selected,
@@ -120,6 +135,73 @@ export function stateItems(
         label: state,
         description: state === recorded ? "the state recorded here" : "",
     }));
+}
+
+/** A row of "Add Correction at Selected Timestep", with the server command's arguments. */
+export interface CorrectionChoice {
+    label: string;
+    description: string;
+    expect: string;
+    expectNot: boolean;
+}
+
+/**
+ * The rows of "Add Correction at Selected Timestep": "it should have gone to
+ * S" for each state, then "it should not have gone to S" (`expect_not`),
+ * the recorded state first among those: what the user most often means.
+ */
+export function correctionChoices(states: string[], recorded: string | null): CorrectionChoice[] {
+    const should = stateItems(states, recorded).map((item) => ({ ...item, expect: item.label, expectNot: false }));
+    const order = [...states].sort((a, b) => Number(b === recorded) - Number(a === recorded));
+    const shouldNot = order.map((state) => ({
+        label: `not ${state}`,
+        description: state === recorded ? "should not have been the state recorded here" : "any state but this one",
+        expect: state,
+        expectNot: true,
+    }));
+    return [...should, ...shouldNot];
+}
+
+/** `srtr.addCorrection`'s argument object for a choice. */
+export function correctionArguments(uri: string, choice: CorrectionChoice): AddCorrectionArguments {
+    return choice.expectNot ? { uri, expect: choice.expect, expectNot: true } : { uri, expect: choice.expect };
+}
+
+/**
+ * A row of "Keep This Stretch": where the stretch from the selected
+ * timestep ends (`row`, not `kind`: a quick pick item's `kind` is VS Code's).
+ */
+export type KeepEnd =
+    | { row: "end"; label: string; description: string; to: number | undefined }
+    | { row: "ask"; label: string; description: string; first: number; last: number };
+
+/**
+ * Where a stretch kept from `from` may end: the trace's last timestep, or
+ * any listed timestep at or after `from`; for a trace too long to list, one
+ * row asking for t. The whole trace is the first row.
+ */
+export function keepEnds(listing: TimestepListing, from: Timestep): KeepEnd[] {
+    const trace = listing.traces.find((tr) => tr.name === from.trace);
+    if (!trace) return [];
+    const rows: KeepEnd[] = [
+        { row: "end", label: `${from.trace}: to its last timestep`, description: `from t=${from.t}`, to: undefined },
+    ];
+    if (trace.timesteps === null) {
+        if (trace.last !== null) {
+            rows.push({ row: "ask", label: `${from.trace}: enter the last timestep…`, description: range(from.t, trace.last), first: from.t, last: trace.last });
+        }
+        return rows;
+    }
+    for (const step of trace.timesteps) {
+        if (step.t < from.t) continue;
+        rows.push({ row: "end", label: `${momentLabel(from.trace, from.t)}–${step.t}`, description: `to ${step.state}${seconds(step.time)}`, to: step.t });
+    }
+    return rows;
+}
+
+/** `srtr.addKeep`'s argument object: `to` left out for the trace's end, `from` for its start. */
+export function keepArguments(uri: string, trace: string, from: number | undefined, to: number | undefined): AddKeepArguments {
+    return { uri, trace, ...(from === undefined ? {} : { from }), ...(to === undefined ? {} : { to }) };
 }
 
 /** The status bar item's text: `trace:t state`, with an icon. */

@@ -626,8 +626,10 @@ fn keyword_span(decl: Span, keyword: &str) -> Span {
     Span::new(decl.start, decl.start + keyword.len())
 }
 
-/// The reserved words of SPEC §1 (and the type names).
-pub(crate) const KEYWORDS: &[&str] = &[
+/// The reserved words of SPEC §1 (and the type names): the language's
+/// keywords, which every editor-side list is held to
+/// (`core/tests/editor_lists.rs`).
+pub const KEYWORDS: &[&str] = &[
     "machine",
     "states",
     "start",

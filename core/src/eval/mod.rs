@@ -234,7 +234,17 @@ fn mark_varying(stmts: &[Stmt], changed: &[bool], varies: &mut [bool]) {
         match &expr.kind {
             ExprKind::Param(id) => changed.get(id.index()).copied().unwrap_or(true),
             ExprKind::Let(id) => varies.get(id.index()).copied().unwrap_or(true),
-            _ => expr
+            ExprKind::Num(_)
+            | ExprKind::Bool(_)
+            | ExprKind::State(_)
+            | ExprKind::CurrentState
+            | ExprKind::Input(_)
+            | ExprKind::Var(_)
+            | ExprKind::Unary(..)
+            | ExprKind::Binary(..)
+            | ExprKind::Field(..)
+            | ExprKind::Call(..)
+            | ExprKind::Error => expr
                 .operands()
                 .any(|operand| reads(operand, changed, varies)),
         }
@@ -437,8 +447,17 @@ impl<'a> Evaluator<'a> {
                     BinaryOp::Add => a + b,
                     BinaryOp::Sub => a - b,
                     BinaryOp::Mul => a * b,
-                    _ if b == 0.0 => return Err(division_by_zero(right.span)),
-                    _ => a / b,
+                    BinaryOp::Div if b == 0.0 => return Err(division_by_zero(right.span)),
+                    BinaryOp::Div => a / b,
+                    // Not arithmetic: the pattern above lets none through.
+                    BinaryOp::Or
+                    | BinaryOp::And
+                    | BinaryOp::Eq
+                    | BinaryOp::Ne
+                    | BinaryOp::Lt
+                    | BinaryOp::Le
+                    | BinaryOp::Gt
+                    | BinaryOp::Ge => return Err(stop(span)),
                 };
                 finite_num(Value::Num(x), span)?
             }
@@ -456,7 +475,14 @@ impl<'a> Evaluator<'a> {
                     finite_num(self.call(*builtin, args, span)?, span)?
                 }
             }
-            _ => match self.value(expr)? {
+            // Not a number by their types, or operands of other types: the
+            // generic path checks them.
+            ExprKind::Bool(_)
+            | ExprKind::State(_)
+            | ExprKind::CurrentState
+            | ExprKind::Unary(..)
+            | ExprKind::Binary(..)
+            | ExprKind::Error => match self.value(expr)? {
                 Value::Num(x) => x,
                 _ => return Err(stop(span)),
             },
@@ -476,7 +502,13 @@ impl<'a> Evaluator<'a> {
                     BinaryOp::Eq => a == b,
                     BinaryOp::Ne => a != b,
                     BinaryOp::Lt | BinaryOp::Le | BinaryOp::Gt | BinaryOp::Ge => compare(*op, a, b),
-                    _ => return Err(stop(expr.span)),
+                    // `&&` and `||` on numbers, or arithmetic: not a truth value.
+                    BinaryOp::Or
+                    | BinaryOp::And
+                    | BinaryOp::Add
+                    | BinaryOp::Sub
+                    | BinaryOp::Mul
+                    | BinaryOp::Div => return Err(stop(expr.span)),
                 }
             }
             ExprKind::Binary(op @ (BinaryOp::Eq | BinaryOp::Ne), left, right)
@@ -485,7 +517,18 @@ impl<'a> Evaluator<'a> {
                 let equal = self.state(left)? == self.state(right)?;
                 equal == (*op == BinaryOp::Eq)
             }
-            _ => match self.value(expr)? {
+            ExprKind::Num(_)
+            | ExprKind::State(_)
+            | ExprKind::CurrentState
+            | ExprKind::Input(_)
+            | ExprKind::Var(_)
+            | ExprKind::Param(_)
+            | ExprKind::Let(_)
+            | ExprKind::Unary(UnaryOp::Neg, _)
+            | ExprKind::Binary(..)
+            | ExprKind::Field(..)
+            | ExprKind::Call(..)
+            | ExprKind::Error => match self.value(expr)? {
                 Value::Bool(b) => b,
                 _ => return Err(stop(expr.span)),
             },
@@ -517,7 +560,16 @@ impl<'a> Evaluator<'a> {
                 let (x, y) = (self.num(&args[0])?, self.num(&args[1])?);
                 finite_vec2(Value::Vec2(Vector2::new(x, y)), span)?
             }
-            _ => match self.value(expr)? {
+            ExprKind::Num(_)
+            | ExprKind::Bool(_)
+            | ExprKind::State(_)
+            | ExprKind::CurrentState
+            | ExprKind::Param(_)
+            | ExprKind::Unary(..)
+            | ExprKind::Binary(..)
+            | ExprKind::Field(..)
+            | ExprKind::Call(..)
+            | ExprKind::Error => match self.value(expr)? {
                 Value::Vec2(v) => v,
                 _ => return Err(stop(span)),
             },
@@ -529,7 +581,17 @@ impl<'a> Evaluator<'a> {
         match &expr.kind {
             ExprKind::State(id) => Ok(*id),
             ExprKind::CurrentState => Ok(self.env.state),
-            _ => match self.value(expr)? {
+            ExprKind::Num(_)
+            | ExprKind::Bool(_)
+            | ExprKind::Input(_)
+            | ExprKind::Var(_)
+            | ExprKind::Param(_)
+            | ExprKind::Let(_)
+            | ExprKind::Unary(..)
+            | ExprKind::Binary(..)
+            | ExprKind::Field(..)
+            | ExprKind::Call(..)
+            | ExprKind::Error => match self.value(expr)? {
                 Value::State(state) => Ok(state),
                 _ => Err(stop(expr.span)),
             },
@@ -707,7 +769,22 @@ pub(crate) fn apply_builtin(
             }
         }
         // A plain builtin on operands it does not take.
-        _ => return Err(not_runnable(span)),
+        Builtin::Abs
+        | Builtin::Min
+        | Builtin::Max
+        | Builtin::Dot
+        | Builtin::Cross
+        | Builtin::Exp
+        | Builtin::Sin
+        | Builtin::Cos
+        | Builtin::Tan
+        | Builtin::Atan
+        | Builtin::Atan2
+        | Builtin::Norm
+        | Builtin::Dist
+        | Builtin::AngleMod
+        | Builtin::Floor
+        | Builtin::Ceil => return Err(not_runnable(span)),
     });
     check_number(value, span)
 }
@@ -736,7 +813,20 @@ fn num_builtin(builtin: Builtin, a: f64) -> Option<f64> {
         Builtin::Floor => a.floor(),
         Builtin::Ceil => a.ceil(),
         Builtin::AngleMod => angle_mod(a),
-        _ => return None,
+        // Not of one number, or with a domain (`Evaluator::call`).
+        Builtin::Min
+        | Builtin::Max
+        | Builtin::Clamp
+        | Builtin::Dot
+        | Builtin::Cross
+        | Builtin::Vec2
+        | Builtin::Sqrt
+        | Builtin::Ln
+        | Builtin::Asin
+        | Builtin::Acos
+        | Builtin::Atan2
+        | Builtin::Norm
+        | Builtin::Dist => return None,
     })
 }
 
@@ -745,12 +835,55 @@ fn nums_builtin(builtin: Builtin, a: f64, b: f64) -> Option<f64> {
         Builtin::Min => a.min(b),
         Builtin::Max => a.max(b),
         Builtin::Atan2 => a.atan2(b),
-        _ => return None,
+        // Not of two numbers, or with a domain (`clamp`, `vec2`).
+        Builtin::Abs
+        | Builtin::Clamp
+        | Builtin::Dot
+        | Builtin::Cross
+        | Builtin::Vec2
+        | Builtin::Sqrt
+        | Builtin::Exp
+        | Builtin::Ln
+        | Builtin::Sin
+        | Builtin::Cos
+        | Builtin::Tan
+        | Builtin::Asin
+        | Builtin::Acos
+        | Builtin::Atan
+        | Builtin::Norm
+        | Builtin::Dist
+        | Builtin::AngleMod
+        | Builtin::Floor
+        | Builtin::Ceil => return None,
     })
 }
 
 fn vec_builtin(builtin: Builtin, v: Vector2<f64>) -> Option<f64> {
-    (builtin == Builtin::Norm).then(|| v.norm())
+    match builtin {
+        Builtin::Norm => Some(v.norm()),
+        // Not of one vector.
+        Builtin::Abs
+        | Builtin::Min
+        | Builtin::Max
+        | Builtin::Clamp
+        | Builtin::Dot
+        | Builtin::Cross
+        | Builtin::Vec2
+        | Builtin::Sqrt
+        | Builtin::Exp
+        | Builtin::Ln
+        | Builtin::Sin
+        | Builtin::Cos
+        | Builtin::Tan
+        | Builtin::Asin
+        | Builtin::Acos
+        | Builtin::Atan
+        | Builtin::Atan2
+        | Builtin::Dist
+        | Builtin::AngleMod
+        | Builtin::Floor
+        | Builtin::Ceil => None,
+    }
 }
 
 fn vecs_builtin(builtin: Builtin, a: Vector2<f64>, b: Vector2<f64>) -> Option<f64> {
@@ -758,7 +891,26 @@ fn vecs_builtin(builtin: Builtin, a: Vector2<f64>, b: Vector2<f64>) -> Option<f6
         Builtin::Dot => a.dot(&b),
         Builtin::Cross => a.x * b.y - a.y * b.x,
         Builtin::Dist => (a - b).norm(),
-        _ => return None,
+        // Not of two vectors.
+        Builtin::Abs
+        | Builtin::Min
+        | Builtin::Max
+        | Builtin::Clamp
+        | Builtin::Vec2
+        | Builtin::Sqrt
+        | Builtin::Exp
+        | Builtin::Ln
+        | Builtin::Sin
+        | Builtin::Cos
+        | Builtin::Tan
+        | Builtin::Asin
+        | Builtin::Acos
+        | Builtin::Atan
+        | Builtin::Atan2
+        | Builtin::Norm
+        | Builtin::AngleMod
+        | Builtin::Floor
+        | Builtin::Ceil => return None,
     })
 }
 
@@ -804,13 +956,22 @@ pub(crate) fn binary_values(
     Ok(value)
 }
 
-/// `a op b` for the ordering comparisons.
+/// `a op b` for the ordering comparisons (every caller passes one of the
+/// four; the others are answered as what they are, or false).
 pub(crate) fn compare(op: BinaryOp, a: f64, b: f64) -> bool {
     match op {
         BinaryOp::Lt => a < b,
         BinaryOp::Le => a <= b,
         BinaryOp::Gt => a > b,
-        _ => a >= b,
+        BinaryOp::Ge => a >= b,
+        BinaryOp::Eq => a == b,
+        BinaryOp::Ne => a != b,
+        BinaryOp::Or
+        | BinaryOp::And
+        | BinaryOp::Add
+        | BinaryOp::Sub
+        | BinaryOp::Mul
+        | BinaryOp::Div => false,
     }
 }
 

@@ -158,15 +158,17 @@ pub fn trace_path(
         .into_iter()
         .filter(|c| c.trace == name)
         .filter_map(|c| {
+            // A correction with `expect_not` names no edge to draw.
+            let expected = c.expected.state()?;
             let element = session.element(name, c.t).ok().flatten()?;
             let from = eval::bind(machine, &element).ok()?.state;
             let holds = eval::step(machine, &params, &element)
                 .ok()
-                .map(|next| next == c.expected);
+                .map(|next| next == expected);
             Some(CorrectionMark {
                 t: c.t,
                 from,
-                expected: c.expected,
+                expected,
                 holds,
             })
         })

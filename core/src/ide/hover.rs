@@ -16,6 +16,7 @@ use crate::check::{Analysis, Symbol};
 use crate::eval::Value;
 use crate::machine::{Machine, Slot, StateId};
 use crate::number::format_number;
+use crate::repair::Options;
 use crate::repairability::{Repairabilities, Repairability};
 use crate::span::Span;
 
@@ -37,6 +38,9 @@ pub struct HoverContext<'a> {
     pub moment: Option<&'a Moment>,
     /// Why there is no moment, shown instead of the residual.
     pub no_moment: &'a str,
+    /// The repair's settings for this project: the margin of the moment's
+    /// correction is measured in their cost.
+    pub repair_options: Options,
 }
 
 /// The hover at byte `offset`.
@@ -236,14 +240,17 @@ fn residual_section(cx: &HoverContext<'_>, machine: &Machine) -> String {
     let Some(moment) = cx.moment else {
         return cx.no_moment.to_owned();
     };
-    residual_markdown(machine, moment)
+    let margin = cx
+        .repairability
+        .and_then(|rep| moment.margin(machine, rep, &cx.repair_options));
+    residual_markdown(machine, moment, margin)
 }
 
 /// The residual at `moment` as markdown: a heading line with what the
-/// machine returns and the correction, then the residual as RSM. Also the
-/// hover of a correction in `srtr.toml`.
-pub fn residual_markdown(machine: &Machine, moment: &Moment) -> String {
-    let mut out = format!("**{}**", moment.summary(machine));
+/// machine returns and the correction (with its `margin`, when it holds),
+/// then the residual as RSM. Also the hover of a correction in `srtr.toml`.
+pub fn residual_markdown(machine: &Machine, moment: &Moment, margin: Option<f64>) -> String {
+    let mut out = format!("**{}**", moment.summary(machine, margin));
     if let Some(error) = moment.error() {
         out += &format!("\n\nThe machine cannot be evaluated here: {error}");
         return out;
@@ -275,7 +282,10 @@ mod tests {
         let trace = crate::trace::parse_jsonl(std::path::Path::new("run1.jsonl"), text)
             .expect("the sample parses");
         let element = trace.get(5).expect("t=5");
-        Moment::new(machine, rep, "run1", element, machine.state_named("KICK"))
+        let kick = machine
+            .state_named("KICK")
+            .map(crate::repair::Expect::State);
+        Moment::new(machine, rep, "run1", element, kick)
     }
 
     /// The hover at the `nth` occurrence of `needle` (plus `shift` bytes).
@@ -291,6 +301,7 @@ mod tests {
             repairability: Some(&rep),
             moment: with_moment.then_some(&moment),
             no_moment: "No trace timestep selected.",
+            repair_options: Options::default(),
         };
         let hover = hover(&cx, offset);
         let text = match hover {
@@ -467,5 +478,47 @@ mod tests {
             if
             No trace timestep selected."#]],
         );
+    }
+
+    /// A correction that holds shows its margin, in the CLI's words; one
+    /// with `expect_not` says what it rules out. With `maxDist = 70` the
+    /// robot at t=5 keeps going to the ball until `maxDist` passes 80
+    /// (`abs(relLocY) = 40 < maxDist * sin(pi / 6)`): a margin of 10.
+    #[test]
+    fn a_correction_that_holds_shows_its_margin() {
+        let source = FIG3.replace("param maxDist = 80", "param maxDist = 70");
+        let analysis = analyze(&source);
+        let machine = analysis.runnable().expect("valid");
+        let rep = repairability::analyze(machine);
+        let text = include_str!("../../../samples/fig3/traces/run1.jsonl");
+        let trace = crate::trace::parse_jsonl(std::path::Path::new("run1.jsonl"), text)
+            .expect("the sample parses");
+        let heading = |t: u64, expected: crate::repair::Expect| {
+            let element = trace.get(t).expect("in the sample");
+            let moment = Moment::new(machine, &rep, "run1", element, Some(expected));
+            let margin = moment.margin(machine, &rep, &Options::default());
+            residual_markdown(machine, &moment, margin)
+                .lines()
+                .next()
+                .unwrap_or_default()
+                .to_owned()
+        };
+        let state = |name| machine.state_named(name).expect("a state");
+        use crate::repair::Expect::{Not, State};
+        let shown = [
+            heading(5, State(state("GOTO"))),
+            heading(5, Not(vec![state("KICK")])),
+            heading(5, Not(vec![state("GOTO"), state("END")])),
+            heading(5, State(state("KICK"))),
+            // START always goes to GOTO: nothing breaks it, no margin.
+            heading(0, State(state("GOTO"))),
+        ];
+        expect![[r#"
+            **run1 t=5: GOTO → GOTO, expected GOTO ✓, margin 10**
+            **run1 t=5: GOTO → GOTO, expected not KICK ✓, margin 10**
+            **run1 t=5: GOTO → GOTO, expected neither GOTO nor END ✗**
+            **run1 t=5: GOTO → GOTO, expected KICK ✗**
+            **run1 t=0: START → GOTO, expected GOTO ✓**"#]]
+        .assert_eq(&shown.join("\n"));
     }
 }

@@ -1,5 +1,6 @@
 //! The machine at one selected trace element: what it does there with the
-//! current parameters, its residual, and the correction recorded there.
+//! current parameters, its residual, the correction recorded there and how
+//! far that correction is from failing (its margin, SPEC §4.2).
 //!
 //! A [`Moment`] is computed once per selection ([`at`]) and shared by the
 //! hover, the inlay hints, the code lens and the commands, so they agree.
@@ -9,6 +10,7 @@
 use crate::eval::{self, Env, EvalError, Explanation, Value};
 use crate::machine::{Machine, StateId};
 use crate::number::format_number;
+use crate::repair::{self, CorrectionInput, Expect, Options, Placement, policy};
 use crate::repairability::Repairabilities;
 use crate::residual::{self, Residual};
 use crate::session::Session;
@@ -88,7 +90,7 @@ pub fn at(
             });
         }
     };
-    let expected = session.expected_at(machine, &trace, t);
+    let expected = expectation_at(machine, session, &trace, t);
     Ok(Moment::new(
         machine,
         repairability,
@@ -97,6 +99,36 @@ pub fn at(
         expected,
     ))
 }
+
+/// What the correction at `trace`/`t` expects: the state of `expect` (the
+/// command line's over the project's), or the states `expect_not` rules
+/// out; `None` without a correction there or when it names a state the
+/// machine lacks (its diagnostic says so).
+fn expectation_at(machine: &Machine, session: &Session, trace: &str, t: u64) -> Option<Expect> {
+    if let Some(state) = session.expected_at(machine, trace, t) {
+        return Some(Expect::State(state));
+    }
+    // `expected_at` has no answer for `expect_not`: the last correction
+    // here decides, as it does for `expect`.
+    let last = session
+        .recorded_corrections()
+        .iter()
+        .rev()
+        .find(|c| c.trace == trace && session.timestep_of(c) == Some(t))?;
+    if last.expect_not.is_empty() {
+        return None;
+    }
+    last.expect_not
+        .iter()
+        .map(|(name, _)| machine.state_named(name))
+        .collect::<Option<Vec<StateId>>>()
+        .map(Expect::Not)
+}
+
+/// The longest a hover or lens waits for a margin: the repair that measures
+/// it is a single correction, which the threshold solver answers in
+/// microseconds; past this the margin is left out.
+const MARGIN_BUDGET_MS: u64 = 200;
 
 /// The machine evaluated at one trace element.
 #[derive(Clone, Debug)]
@@ -111,8 +143,8 @@ pub struct Moment {
     pub explanation: Option<Explanation>,
     /// The residual with the repairable parameters symbolic.
     pub residual: Option<Result<Residual, EvalError>>,
-    /// The state a correction at this element expects, if there is one.
-    pub expected: Option<StateId>,
+    /// What a correction at this element expects, if there is one.
+    pub expected: Option<Expect>,
 }
 
 impl Moment {
@@ -122,7 +154,7 @@ impl Moment {
         repairability: &Repairabilities,
         trace: &str,
         element: &TraceElement,
-        expected: Option<StateId>,
+        expected: Option<Expect>,
     ) -> Moment {
         let env = eval::bind(machine, element);
         let params = machine.param_values();
@@ -175,26 +207,74 @@ impl Moment {
 
     /// Whether the correction here holds: `None` without one.
     pub fn holds(&self) -> Option<bool> {
-        let expected = self.expected?;
-        Some(self.next() == Some(expected))
+        let expected = self.expected.as_ref()?;
+        Some(self.next().is_some_and(|state| expected.accepts(state)))
+    }
+
+    /// How far the current values are from breaking the correction here,
+    /// in the cost's units (SPEC §4.2): what `srtr repair` reports as its
+    /// margin at these values. `None` without a correction, while it is
+    /// violated, when no change of the repairable parameters breaks it
+    /// (the CLI shows nothing then either), or when its atoms do not each
+    /// bound one parameter.
+    ///
+    /// It runs the repair of this one correction at the least change
+    /// (`placement = "edge"`): the correction holds, so nothing moves and
+    /// the repair measures the margin at the current values, with the
+    /// project's cost (`options`).
+    pub fn margin(
+        &self,
+        machine: &Machine,
+        repairability: &Repairabilities,
+        options: &Options,
+    ) -> Option<f64> {
+        if self.holds() != Some(true) {
+            return None;
+        }
+        let input = CorrectionInput {
+            trace: self.trace.clone(),
+            t: self.t,
+            env: self.env.as_ref().ok()?.clone(),
+            expected: self.expected.clone()?,
+        };
+        let options = Options {
+            placement: Placement::Edge,
+            timeout_ms: options.timeout_ms.min(MARGIN_BUDGET_MS),
+            ..*options
+        };
+        let outcome = repair::repair(machine, repairability, &[input], &options).ok()?;
+        let correction = outcome.corrections.first()?;
+        correction
+            .satisfied
+            .then_some(correction.margin?)
+            .filter(|m| m.is_finite())
     }
 
     /// One line for a code lens or a status bar:
-    /// `run1 t=5: GOTO → GOTO, expected KICK ✗`.
-    pub fn summary(&self, machine: &Machine) -> String {
+    /// `run1 t=5: GOTO → GOTO, expected KICK ✗`, with the correction's
+    /// margin when it holds and one is given
+    /// (`run1 t=2: START → GOTO, expected GOTO ✓, margin 15`), in the words
+    /// of `srtr repair`.
+    pub fn summary(&self, machine: &Machine, margin: Option<f64>) -> String {
         let next = match (self.next(), self.error()) {
             (Some(state), _) => machine.state(state).name.clone(),
             (None, Some(error)) => format!("error ({error})"),
             (None, None) => "?".to_owned(),
         };
         let mut out = format!("{} t={}: {} → {}", self.trace, self.t, self.recorded, next);
-        if let Some(expected) = self.expected {
+        if let Some(expected) = &self.expected {
             let mark = if self.holds() == Some(true) {
                 "✓"
             } else {
                 "✗"
             };
-            out += &format!(", expected {} {mark}", machine.state(expected).name);
+            out += &format!(
+                ", expected {} {mark}",
+                policy::expectation(machine, expected)
+            );
+            if let (Some(true), Some(margin)) = (self.holds(), margin) {
+                out += &format!(", margin {}", policy::short(margin));
+            }
         }
         out
     }
@@ -244,13 +324,14 @@ mod tests {
         let analysis = analyze(FIG3);
         let machine = analysis.runnable().expect("the sample is valid");
         let rep = repairability::analyze(machine);
-        let kick = machine.state_named("KICK");
+        let kick = machine.state_named("KICK").map(Expect::State);
         let moment = Moment::new(machine, &rep, "run1", &element(), kick);
         assert_eq!(
-            moment.summary(machine),
+            moment.summary(machine, None),
             "run1 t=5: GOTO → GOTO, expected KICK ✗"
         );
         assert_eq!(moment.holds(), Some(false));
+        assert_eq!(moment.margin(machine, &rep, &Options::default()), None);
         let explanation = moment.explanation.as_ref().expect("evaluates");
         assert_eq!(explanation.lets.len(), 5);
         assert!(matches!(moment.residual, Some(Ok(_))));
@@ -267,7 +348,10 @@ mod tests {
         let session = &opened.session;
         let moment = at(machine, &rep, session, None).expect("the first correction");
         assert_eq!((moment.trace.as_str(), moment.t), ("run1", 5));
-        assert_eq!(moment.expected, machine.state_named("KICK"));
+        assert_eq!(
+            moment.expected,
+            machine.state_named("KICK").map(Expect::State)
+        );
         let moment = at(machine, &rep, session, Some(("run1", 2))).expect("t=2");
         assert_eq!((moment.t, moment.expected), (2, None));
         let missing = at(machine, &rep, session, Some(("run1", 99))).expect_err("no t=99");

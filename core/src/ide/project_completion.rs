@@ -1,8 +1,10 @@
 //! Completion in `srtr.toml` (SPEC §6, §8): the keys of the table the
 //! cursor is in, table headers, and the values that name something: trace
-//! names for a correction's `trace`, the machine's states for `expect`, the
-//! trace's timesteps (with the recorded state) for `t`, the cost modes, and
-//! the machine's inputs, vars and parameters as the keys of a mapping or of
+//! names for a correction's or a keep's `trace`, the machine's states for
+//! `expect` and `expect_not`, the trace's timesteps (with the recorded
+//! state) for `t` and for a keep's `from` and `to`, the words of `[repair]`
+//! (cost modes, `keep_weight = "auto"`, the placements), and the machine's
+//! inputs, vars and parameters as the keys of a mapping or of
 //! `[deploy.names]`.
 //!
 //! Like completion in a machine, this reads the text, not a parsed
@@ -12,7 +14,7 @@ use super::completion::{CompletionItem, Completions, ItemKind};
 use crate::machine::Machine;
 use crate::project::deploy_section::DEPLOY_KEYS;
 use crate::project::mapping::MAPPING_KEYS;
-use crate::project::{CORRECTION_KEYS, REPAIR_KEYS};
+use crate::project::{CORRECTION_KEYS, KEEP_KEYS, REPAIR_KEYS};
 use crate::span::Span;
 
 /// One timestep of a trace, as `t = ` offers it.
@@ -91,6 +93,11 @@ enum Table {
         /// Where the table's header ends and where the next header starts.
         extent: (usize, usize),
     },
+    /// A `[[keep]]` table.
+    Keep {
+        /// As for a correction.
+        extent: (usize, usize),
+    },
     Deploy,
     DeployNames,
     Unknown,
@@ -113,7 +120,7 @@ impl Table {
         let header = header.split('#').next().unwrap_or("").trim();
         if header.starts_with("[[") {
             let name = header.trim_matches(|c| c == '[' || c == ']').trim();
-            if name == "corrections" {
+            if name == "corrections" || name == "keep" {
                 let end = source[line_start..]
                     .split_inclusive('\n')
                     .scan(line_start, |at, line| {
@@ -123,8 +130,11 @@ impl Table {
                     })
                     .find(|(start, line)| *start > line_start && line.trim_start().starts_with('['))
                     .map_or(source.len(), |(start, _)| start);
-                return Table::Correction {
-                    extent: (body_start, end),
+                let extent = (body_start, end);
+                return if name == "keep" {
+                    Table::Keep { extent }
+                } else {
+                    Table::Correction { extent }
                 };
             }
             return Table::Unknown;
@@ -202,6 +212,10 @@ fn keys(
             .iter()
             .map(|k| key_item(k, correction_doc(k).map(str::to_owned)))
             .collect(),
+        Table::Keep { .. } => KEEP_KEYS
+            .iter()
+            .map(|k| key_item(k, keep_doc(k).map(str::to_owned)))
+            .collect(),
         Table::Deploy => DEPLOY_KEYS
             .iter()
             .filter(|k| **k != "names")
@@ -245,6 +259,10 @@ fn repair_doc(key: &str) -> Option<&'static str> {
         "penalty" => "H: what leaving a correction violated costs",
         "cost" => "\"absolute\", \"relative\" or \"range\"",
         "timeout_ms" => "the repair's time budget, in milliseconds",
+        "keep_weight" => {
+            "\"auto\" or a number: a kept timestep that changes, as a fraction of penalty"
+        }
+        "placement" => "\"edge\" (the least change) or \"center\" (farthest from failing)",
         _ => return None,
     })
 }
@@ -267,7 +285,19 @@ fn correction_doc(key: &str) -> Option<&'static str> {
         "t" => "the timestep",
         "time" => "seconds since the recording's first message (instead of t)",
         "expect" => "the state the machine should return",
+        "expect_not" => "a state (or a list) it should not return, instead of expect",
         "note" => "why, for the reader",
+        _ => return None,
+    })
+}
+
+fn keep_doc(key: &str) -> Option<&'static str> {
+    Some(match key {
+        "trace" => "the trace whose outcomes to keep, a name in [traces]",
+        "from" => "the first timestep kept (the trace's first without it)",
+        "to" => "the last timestep kept (the trace's last without it)",
+        "from_time" => "seconds since the recording's first message (instead of from)",
+        "to_time" => "seconds since the recording's first message (instead of to)",
         _ => return None,
     })
 }
@@ -325,11 +355,14 @@ fn trace_names(source: &str) -> Vec<String> {
 
 fn headers(source: &str, array: bool) -> Vec<CompletionItem> {
     if array {
-        return vec![header_item(
-            "corrections",
-            "[[corrections]]",
-            "a correction",
-        )];
+        return vec![
+            header_item("corrections", "[[corrections]]", "a correction"),
+            header_item(
+                "keep",
+                "[[keep]]",
+                "a run, or a stretch of one, whose outcomes to keep",
+            ),
+        ];
     }
     let mut items = vec![
         header_item(
@@ -399,17 +432,30 @@ fn values(
             .iter()
             .map(|c| string(c, ItemKind::Keyword, repair_cost_doc(c)))
             .collect(),
-        (Table::Correction { .. }, "trace") => trace_names(cx.source)
+        (Table::Repair, "placement") => ["edge", "center"]
+            .iter()
+            .map(|p| string(p, ItemKind::Keyword, placement_doc(p)))
+            .collect(),
+        (Table::Repair, "keep_weight") => vec![string(
+            "auto",
+            ItemKind::Keyword,
+            Some("weigh kept timesteps and corrections by the behaviour each stands for".into()),
+        )],
+        (Table::Correction { .. } | Table::Keep { .. }, "trace") => trace_names(cx.source)
             .iter()
             .map(|name| string(name, ItemKind::Field, Some("trace".to_owned())))
             .collect(),
-        (Table::Correction { .. }, "expect") => cx.machine.map_or_else(Vec::new, |m| {
-            m.states
-                .iter()
-                .map(|s| string(&s.name, ItemKind::State, Some("state".to_owned())))
-                .collect()
-        }),
-        (Table::Correction { extent }, "t") if !quoted => {
+        (Table::Correction { .. }, "expect" | "expect_not") => {
+            cx.machine.map_or_else(Vec::new, |m| {
+                m.states
+                    .iter()
+                    .map(|s| string(&s.name, ItemKind::State, Some("state".to_owned())))
+                    .collect()
+            })
+        }
+        (Table::Correction { extent }, "t") | (Table::Keep { extent }, "from" | "to")
+            if !quoted =>
+        {
             let Some(trace) = correction_trace(cx.source, *extent) else {
                 return Vec::new();
             };
@@ -432,6 +478,17 @@ fn values(
     }
 }
 
+fn placement_doc(placement: &str) -> Option<String> {
+    Some(
+        match placement {
+            "edge" => "the least change (the paper's)",
+            "center" => "the same evidence, parameters farthest from failing",
+            _ => return None,
+        }
+        .to_owned(),
+    )
+}
+
 fn repair_cost_doc(cost: &str) -> Option<String> {
     Some(
         match cost {
@@ -444,7 +501,7 @@ fn repair_cost_doc(cost: &str) -> Option<String> {
     )
 }
 
-/// The `trace = "NAME"` of the correction table spanning `extent`.
+/// The `trace = "NAME"` of the correction or keep table spanning `extent`.
 fn correction_trace(source: &str, (start, end): (usize, usize)) -> Option<String> {
     let body = source.get(start..end.min(source.len()))?;
     body.lines().find_map(|line| {

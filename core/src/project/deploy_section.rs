@@ -2,13 +2,51 @@
 //! node whose section holds the machine's parameters, and the ROS names of
 //! those whose names differ. Read with the project file's [`Reader`], so
 //! that its errors are like every other key's; what the names mean is
-//! [`crate::deploy`]'s business.
+//! [`crate::deploy`]'s business (which imports this, never the other way).
 
 use toml::de::DeValue;
 
+use std::path::PathBuf;
+
 use super::{ProjectError, Reader, Value, in_source_order};
-use crate::deploy::{Deploy, DeployName};
 use crate::span::Span;
+
+/// `[deploy]` of `srtr.toml`: where the robot's parameters are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Deploy {
+    /// The parameters file, resolved against the project's directory.
+    pub file: PathBuf,
+    /// The value of `file`.
+    pub file_span: Span,
+    /// The node whose parameters these are, as written: `attacker`,
+    /// `/ns/attacker` or `/**`.
+    pub node: String,
+    /// The value of `node`.
+    pub node_span: Span,
+    /// `[deploy.names]`, in source order.
+    pub names: Vec<DeployName>,
+    /// The `[deploy]` header, or the inline table.
+    pub span: Span,
+}
+
+/// One entry of `[deploy.names]`: RSM name = dotted ROS parameter name.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeployName {
+    pub param: String,
+    pub param_span: Span,
+    pub ros: String,
+    pub ros_span: Span,
+}
+
+impl Deploy {
+    /// The ROS name of the machine parameter `param`.
+    pub fn ros_name<'a>(&'a self, param: &'a str) -> &'a str {
+        self.names
+            .iter()
+            .find(|n| n.param == param)
+            .map_or(param, |n| n.ros.as_str())
+    }
+}
 
 pub(crate) const DEPLOY_KEYS: [&str; 3] = ["file", "node", "names"];
 

@@ -23,9 +23,9 @@ use crate::machine::ParamId;
 /// A closed interval `[lo, hi]` on one dimension of δ-space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Interval {
-    dim: usize,
-    lo: f64,
-    hi: f64,
+    pub(crate) dim: usize,
+    pub(crate) lo: f64,
+    pub(crate) hi: f64,
 }
 
 /// A conjunction of intervals on distinct dimensions, sorted by dimension.
@@ -231,6 +231,50 @@ fn clip(problem: &Problem, b: &mut Bx) -> bool {
     true
 }
 
+/// The boxes as far as an optimum can reach: no optimum costs more than
+/// `reach` (the objective of changing nothing), so none has |δ_p| above
+/// reach / w_p. Intervals are clipped to that region and boxes outside it
+/// dropped; a piece with a box holding the whole region holds at every
+/// optimum, and becomes one box that constrains nothing. Most kept
+/// timesteps are such pieces: far from any threshold a repair can move.
+pub(crate) fn within_reach(problem: &Problem, pieces: &[Vec<Bx>], reach: f64) -> Vec<Vec<Bx>> {
+    let far: Vec<f64> = problem
+        .params
+        .iter()
+        .map(|p| {
+            let r = reach / p.weight;
+            // A hair wider than exact: rounding never cuts an optimum off.
+            r + 1e-9 * r.abs().max(1.0)
+        })
+        .collect();
+    pieces
+        .iter()
+        .map(|boxes| {
+            let holds_all = boxes.iter().any(|b| {
+                b.iter()
+                    .all(|iv| iv.lo <= -far[iv.dim] && far[iv.dim] <= iv.hi)
+            });
+            if holds_all {
+                return vec![Vec::new()];
+            }
+            boxes
+                .iter()
+                .filter_map(|b| {
+                    let mut b = b.clone();
+                    for iv in &mut b {
+                        iv.lo = iv.lo.max(-far[iv.dim]);
+                        iv.hi = iv.hi.min(far[iv.dim]);
+                        if iv.lo > iv.hi {
+                            return None;
+                        }
+                    }
+                    Some(b)
+                })
+                .collect()
+        })
+        .collect()
+}
+
 /// Solves the problem exactly (or returns the best found when the budget
 /// is spent, with `Err(Timeout)`).
 pub(crate) fn solve(
@@ -259,8 +303,8 @@ fn solve_within(
     let mut deltas = vec![0.0; dims];
     let mut timed_out = false;
     // Each group's proven bound, and H for each correction that never holds.
-    let never = corrections.iter().filter(|boxes| boxes.is_empty()).count();
-    let mut lower_bound = problem.penalty * never as f64;
+    let never = (0..corrections.len()).filter(|&i| corrections[i].is_empty());
+    let mut lower_bound = problem.penalty_of(never);
     // The corrections of each group: those whose boxes constrain one of its
     // dimensions. Corrections with an unconstrained box always hold;
     // corrections without boxes never do.
@@ -410,7 +454,7 @@ impl MaxTree {
     }
 }
 
-fn contains(b: &Bx, point: &[f64]) -> bool {
+pub(crate) fn contains(b: &Bx, point: &[f64]) -> bool {
     b.iter()
         .all(|iv| iv.lo <= point[iv.dim] && point[iv.dim] <= iv.hi)
 }
@@ -438,7 +482,7 @@ struct Search<'a> {
     plane: Option<Plane>,
     tree: MaxTree,
     /// `rest[l]`: a lower bound on Σ w·|δ| over the dimensions from level
-    /// `l` on plus H for every correction violated, whatever the levels
+    /// `l` on plus H_i for every correction violated, whatever the levels
     /// before `l` chose (0 past the last level).
     rest: Vec<f64>,
 }
@@ -583,19 +627,26 @@ fn bits(mut mask: u64) -> impl Iterator<Item = u32> {
 }
 
 /// For the active corrections, the union of their live boxes' intervals on
-/// one dimension, as sorted ends: how many of them admit a value there.
+/// one dimension, as sorted ends with each one's H_i: what the corrections
+/// that admit a value there weigh.
 struct Coverage {
-    los: Vec<f64>,
-    his: Vec<f64>,
-    corrections: usize,
+    /// (end, H_i), sorted by end; `*_sums[k]` is Σ H_i of the first k.
+    los: Vec<(f64, f64)>,
+    his: Vec<(f64, f64)>,
+    lo_sums: Vec<f64>,
+    hi_sums: Vec<f64>,
+    total: f64,
 }
 
 impl Coverage {
-    fn new(corrections: &[Vec<Bx>], active: &[Active], dim: usize) -> Coverage {
+    fn new(problem: &Problem, corrections: &[Vec<Bx>], active: &[Active], dim: usize) -> Coverage {
         let mut los = Vec::with_capacity(active.len());
         let mut his = Vec::with_capacity(active.len());
+        let mut total = 0.0;
         let mut intervals: Vec<(f64, f64)> = Vec::new();
         for a in active {
+            let h = problem.penalty(a.correction);
+            total += h;
             intervals.clear();
             for b in bits(a.boxes) {
                 let iv = corrections[a.correction][b as usize]
@@ -607,36 +658,49 @@ impl Coverage {
             let mut merged: Option<(f64, f64)> = None;
             for &(lo, hi) in &intervals {
                 merged = match merged {
-                    Some((l, h)) if lo <= h => Some((l, h.max(hi))),
-                    Some((l, h)) => {
-                        los.push(l);
-                        his.push(h);
+                    Some((l, e)) if lo <= e => Some((l, e.max(hi))),
+                    Some((l, e)) => {
+                        los.push((l, h));
+                        his.push((e, h));
                         Some((lo, hi))
                     }
                     None => Some((lo, hi)),
                 };
             }
-            if let Some((l, h)) = merged {
-                los.push(l);
-                his.push(h);
+            if let Some((l, e)) = merged {
+                los.push((l, h));
+                his.push((e, h));
             }
         }
-        los.sort_unstable_by(f64::total_cmp);
-        his.sort_unstable_by(f64::total_cmp);
+        los.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+        his.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
+        let sums = |ends: &[(f64, f64)]| {
+            let mut sums = Vec::with_capacity(ends.len() + 1);
+            let mut sum = 0.0;
+            sums.push(sum);
+            for (_, h) in ends {
+                sum += h;
+                sums.push(sum);
+            }
+            sums
+        };
         Coverage {
+            lo_sums: sums(&los),
+            hi_sums: sums(&his),
             los,
             his,
-            corrections: active.len(),
+            total,
         }
     }
 
-    /// How many of the corrections admit no value `v` on the dimension
+    /// Σ H_i of the corrections that admit no value `v` on the dimension
     /// (each correction's merged intervals are disjoint, so at most one of
     /// them contains `v`).
-    fn missing(&self, v: f64) -> usize {
-        let started = self.los.partition_point(|&lo| lo <= v);
-        let ended = self.his.partition_point(|&hi| hi < v);
-        self.corrections - (started - ended)
+    fn missing(&self, v: f64) -> f64 {
+        let started = self.los.partition_point(|&(lo, _)| lo <= v);
+        let ended = self.his.partition_point(|&(hi, _)| hi < v);
+        // Clamped: the sums are of the same numbers in other orders.
+        (self.total - (self.lo_sums[started] - self.hi_sums[ended])).max(0.0)
     }
 }
 
@@ -745,7 +809,7 @@ impl<'a> Search<'a> {
                 },
             })
             .collect();
-        self.node(0, 0.0, 0, active)
+        self.node(0, 0.0, 0.0, active)
     }
 
     fn interval(&self, correction: usize, b: u32, dim: usize) -> Option<Interval> {
@@ -761,7 +825,8 @@ impl<'a> Search<'a> {
 
     /// Searches the subproblem below `level`; returns a lower bound on its
     /// optimum (exact when it beat the incumbent).
-    fn node(&mut self, level: usize, cost: f64, violated: usize, active: Vec<Active>) -> f64 {
+    /// `violated` is Σ H_i of the corrections already violated.
+    fn node(&mut self, level: usize, cost: f64, violated: f64, active: Vec<Active>) -> f64 {
         self.nodes += 1;
         // The flag costs nothing to read; the clock is read every 64 nodes.
         if self.budget.cancelled()
@@ -770,9 +835,8 @@ impl<'a> Search<'a> {
         {
             self.timed_out = true;
         }
-        let h = self.problem.penalty;
         if self.timed_out {
-            return cost + h * violated as f64;
+            return cost + violated;
         }
         if level + 1 == self.order.len() {
             return self.sweep(level, cost, violated, &active);
@@ -785,11 +849,13 @@ impl<'a> Search<'a> {
             return bound;
         }
         // Candidates with the number of boxes that come alive there.
-        let mut candidates: Vec<(f64, usize)> = vec![(0.0, 0)];
+        // Candidates with what the boxes that come alive there weigh.
+        let mut candidates: Vec<(f64, f64)> = vec![(0.0, 0.0)];
         for a in &active {
+            let h = self.problem.penalty(a.correction);
             for b in bits(a.boxes) {
                 if let Some(v) = self.interval(a.correction, b, dim).and_then(toward) {
-                    candidates.push((v, 1));
+                    candidates.push((v, h));
                 }
             }
         }
@@ -805,18 +871,18 @@ impl<'a> Search<'a> {
         // Moving from a solved candidate v to v' further out on the same
         // side costs w·(|v'| - |v|) more and can satisfy at most one more
         // correction per box that comes alive in between, so the optimum at
-        // v' is at least optimum(v) + w·(|v'| - |v|) - H·(boxes). Per side:
-        // (bound at the last solved candidate, its |v|, boxes since).
-        let mut sides = [(f64::NEG_INFINITY, 0.0_f64, 0usize); 2];
+        // v' is at least optimum(v) + w·(|v'| - |v|) - Σ H_i (boxes). Per
+        // side: (bound at the last solved candidate, its |v|, Σ H_i since).
+        let mut sides = [(f64::NEG_INFINITY, 0.0_f64, 0.0_f64); 2];
         let mut lower = f64::INFINITY;
         let rest = self.rest[level + 1];
-        let coverage = Coverage::new(self.corrections, &active, dim);
+        let coverage = Coverage::new(self.problem, self.corrections, &active, dim);
         // First the candidate with the smallest bound, for an incumbent
         // that prunes the rest (cheapest first, an early incumbent is
         // often far from the optimum).
         let bound_at = |v: f64| {
             let c = cost + w * v.abs();
-            (c + h * (violated + coverage.missing(v)) as f64).max(c + rest)
+            (c + violated + coverage.missing(v)).max(c + rest)
         };
         let dive = candidates
             .iter()
@@ -833,15 +899,13 @@ impl<'a> Search<'a> {
                 self.descend(level, v, cost + w * v.abs(), violated, &active),
             ));
             if self.timed_out {
-                return dived
-                    .map_or(f64::INFINITY, |d| d.1)
-                    .min(cost + h * violated as f64);
+                return dived.map_or(f64::INFINITY, |d| d.1).min(cost + violated);
             }
         }
         for (k, &(v, alive)) in candidates.iter().enumerate() {
             let c = cost + w * v.abs();
             // Both bounds grow with |v|: no later candidate can do better.
-            let bound = (c + h * violated as f64).max(c + rest);
+            let bound = (c + violated).max(c + rest);
             if !self.improves(bound) {
                 lower = lower.min(bound);
                 break;
@@ -850,7 +914,7 @@ impl<'a> Search<'a> {
             if v != 0.0 {
                 let (last, last_v, boxes) = &mut sides[side];
                 *boxes += alive;
-                let bound = *last + w * (v.abs() - *last_v) - h * *boxes as f64;
+                let bound = *last + w * (v.abs() - *last_v) - *boxes;
                 if !self.improves(bound) {
                     lower = lower.min(bound);
                     continue;
@@ -858,7 +922,7 @@ impl<'a> Search<'a> {
             }
             // The corrections no live box of which admits v are violated
             // below it, whatever the levels after this one choose.
-            let bound = c + h * (violated + coverage.missing(v)) as f64;
+            let bound = c + violated + coverage.missing(v);
             if !self.improves(bound) {
                 lower = lower.min(bound);
                 continue;
@@ -869,15 +933,15 @@ impl<'a> Search<'a> {
             };
             lower = lower.min(solved);
             if v == 0.0 {
-                sides = [(solved, 0.0, 0); 2];
+                sides = [(solved, 0.0, 0.0); 2];
             } else {
-                sides[side] = (solved, v.abs(), 0);
+                sides[side] = (solved, v.abs(), 0.0);
             }
             if self.timed_out {
                 // The candidates not reached lie further out: each costs
                 // at least the next one's move.
                 if let Some(&(next, _)) = candidates.get(k + 1) {
-                    lower = lower.min(cost + w * next.abs() + h * violated as f64);
+                    lower = lower.min(cost + w * next.abs() + violated);
                 }
                 break;
             }
@@ -887,9 +951,8 @@ impl<'a> Search<'a> {
 
     /// Sets this level's dimension to `v` (costing `c` in all) and solves
     /// what is left below it; a lower bound on that branch's optimum.
-    fn descend(&mut self, level: usize, v: f64, c: f64, violated: usize, active: &[Active]) -> f64 {
+    fn descend(&mut self, level: usize, v: f64, c: f64, violated: f64, active: &[Active]) -> f64 {
         let dim = self.order[level];
-        let h = self.problem.penalty;
         let mut next = Vec::with_capacity(active.len());
         let mut nv = violated;
         for a in active {
@@ -900,7 +963,7 @@ impl<'a> Search<'a> {
                 })
                 .fold(0u64, |mask, b| mask | 1 << b);
             if kept == 0 {
-                nv += 1;
+                nv += self.problem.penalty(a.correction);
             } else if kept & self.done[a.correction][level] != 0 {
                 // A box with nothing left to constrain: it holds.
             } else {
@@ -910,13 +973,13 @@ impl<'a> Search<'a> {
                 });
             }
         }
-        if !self.improves(c + h * nv as f64) {
-            c + h * nv as f64
+        if !self.improves(c + nv) {
+            c + nv
         } else if next.is_empty() {
             self.assign[dim] = v;
-            self.record(level, c + h * nv as f64);
+            self.record(level, c + nv);
             self.assign[dim] = 0.0;
-            c + h * nv as f64
+            c + nv
         } else {
             self.assign[dim] = v;
             let bound = self.node(level + 1, c, nv, next);
@@ -927,17 +990,11 @@ impl<'a> Search<'a> {
 
     /// The last two dimensions, exactly: a sweep over the candidates of the
     /// first with a segment tree over the candidates of the second holding,
-    /// for each, the number of corrections covered (by inclusion–exclusion
-    /// over each correction's boxes) times H, less the cost. Returns a lower
+    /// for each, Σ H_i of the corrections covered (by inclusion–exclusion
+    /// over each correction's boxes), less the cost. Returns a lower
     /// bound on the subproblem's optimum, or `None` when a correction has
     /// too many boxes for inclusion–exclusion (the caller then branches).
-    fn plane(
-        &mut self,
-        level: usize,
-        cost: f64,
-        violated: usize,
-        active: &[Active],
-    ) -> Option<f64> {
+    fn plane(&mut self, level: usize, cost: f64, violated: f64, active: &[Active]) -> Option<f64> {
         const MAX_BOXES: usize = 6;
         let plane = self.plane.as_ref()?;
         let (y_dim, z_dim) = (self.order[level], self.order[level + 1]);
@@ -945,10 +1002,13 @@ impl<'a> Search<'a> {
             self.problem.params[y_dim].weight,
             self.problem.params[z_dim].weight,
         );
-        let h = self.problem.penalty;
-        // (y index, z from, z to, sign): +sign from `y from`, -sign from `y to`.
-        let mut events: Vec<(u32, u32, u32, i32)> = Vec::with_capacity(active.len() * 4);
+        // (y index, z from, z to, ±H_i): added from `y from`, taken away
+        // from `y to`.
+        let mut events: Vec<(u32, u32, u32, f64)> = Vec::with_capacity(active.len() * 4);
+        let mut n = 0.0;
         for a in active {
+            let h = self.problem.penalty(a.correction);
+            n += h;
             let mut boxes = [[0u32; 4]; MAX_BOXES];
             let mut len = 0;
             for b in bits(a.boxes) {
@@ -989,7 +1049,7 @@ impl<'a> Search<'a> {
                     }
                 }
                 if r[0] < r[1] && r[2] < r[3] {
-                    let sign = if subset.count_ones() % 2 == 1 { 1 } else { -1 };
+                    let sign = if subset.count_ones() % 2 == 1 { h } else { -h };
                     events.push((r[0], r[2], r[3], sign));
                     if (r[1] as usize) < plane.ys.len() {
                         events.push((r[1], r[2], r[3], -sign));
@@ -1005,7 +1065,7 @@ impl<'a> Search<'a> {
         for i in 1..starts.len() {
             starts[i] += starts[i - 1];
         }
-        let mut sorted = vec![(0u32, 0u32, 0u32, 0i32); events.len()];
+        let mut sorted = vec![(0u32, 0u32, 0u32, 0.0); events.len()];
         for e in &events {
             let slot = &mut starts[e.0 as usize];
             sorted[*slot] = *e;
@@ -1022,10 +1082,10 @@ impl<'a> Search<'a> {
         while next < events.len() && events[next].0 == 0 {
             let (_, from, to, sign) = events[next];
             if from == 0 && to == kz {
-                flat += h * sign as f64;
+                flat += sign;
             } else {
-                diff[from as usize] += h * sign as f64;
-                diff[to as usize] -= h * sign as f64;
+                diff[from as usize] += sign;
+                diff[to as usize] -= sign;
             }
             next += 1;
         }
@@ -1037,20 +1097,19 @@ impl<'a> Search<'a> {
         }
         let tree = &mut self.tree;
         tree.reset(&initial);
-        let n = active.len() as f64;
         let mut best_here: Option<(f64, f64, f64)> = None;
         for (i, &y) in plane.ys.iter().enumerate() {
             while next < events.len() && events[next].0 as usize <= i {
                 let (_, from, to, sign) = events[next];
                 if from == 0 && to == kz {
-                    flat += h * sign as f64;
+                    flat += sign;
                 } else {
-                    tree.add(from as usize, to as usize, h * sign as f64);
+                    tree.add(from as usize, to as usize, sign);
                 }
                 next += 1;
             }
-            let base = cost + wy * y.abs() + h * (violated as f64 + n);
-            if !improves(incumbent, base - h * n) {
+            let base = cost + wy * y.abs() + violated + n;
+            if !improves(incumbent, base - n) {
                 continue;
             }
             let (gain, index) = tree.max();
@@ -1084,22 +1143,21 @@ impl<'a> Search<'a> {
     }
 
     /// The last dimension: every active box is now an interval on it.
-    fn sweep(&mut self, level: usize, cost: f64, violated: usize, active: &[Active]) -> f64 {
+    fn sweep(&mut self, level: usize, cost: f64, violated: f64, active: &[Active]) -> f64 {
         let dim = self.order[level];
         let w = self.problem.params[dim].weight;
-        let h = self.problem.penalty;
-        let coverage = Coverage::new(self.corrections, active, dim);
+        let coverage = Coverage::new(self.problem, self.corrections, active, dim);
         let candidates = std::iter::once(0.0).chain(
             coverage
                 .los
                 .iter()
                 .chain(&coverage.his)
-                .copied()
+                .map(|end| end.0)
                 .filter(|v| v.is_finite()),
         );
         let mut best_here: Option<(f64, f64)> = None;
         for v in candidates {
-            let objective = cost + w * v.abs() + h * (violated + coverage.missing(v)) as f64;
+            let objective = cost + w * v.abs() + violated + coverage.missing(v);
             let better = match best_here {
                 None => true,
                 Some((o, bv)) => {
@@ -1151,7 +1209,7 @@ mod tests {
                 weight: [1.0, 0.5, 2.0][rng.below(3) as usize],
             })
             .collect();
-        let corrections = (0..1 + rng.below(7))
+        let corrections: Vec<Vec<Bx>> = (0..1 + rng.below(7))
             .map(|_| {
                 (0..1 + rng.below(3))
                     .map(|_| {
@@ -1181,10 +1239,22 @@ mod tests {
                     .collect()
             })
             .collect();
+        // One penalty for all, or one each (corrections and kept timesteps).
+        let shared = [0.5, 1.0, 3.0][rng.below(3) as usize];
+        let each = rng.below(2) == 0;
+        let penalties = (0..corrections.len())
+            .map(|_| {
+                if each {
+                    [0.05, 0.5, 1.0, 3.0][rng.below(4) as usize]
+                } else {
+                    shared
+                }
+            })
+            .collect();
         let problem = Problem {
             params,
             corrections: Vec::new(),
-            penalty: [0.5, 1.0, 3.0][rng.below(3) as usize],
+            penalties,
         };
         (problem, corrections)
     }

@@ -13,6 +13,10 @@ pub(crate) struct Budget<'a> {
     cancel: Option<&'a AtomicBool>,
 }
 
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the budget is the one reader of the clock in core"
+)]
 impl<'a> Budget<'a> {
     /// `timeout` from now, and spent early once `cancel` is set.
     pub(crate) fn new(timeout: Duration, cancel: Option<&'a AtomicBool>) -> Budget<'a> {

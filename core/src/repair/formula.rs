@@ -119,6 +119,42 @@ impl Formula {
     /// Evaluates it at concrete parameter values (f64). Used to check the
     /// encodings against one another in tests and to count what a solution
     /// satisfies.
+    /// Whether it holds wherever every parameter it mentions lies in its
+    /// range (`range(p)`: the values p may take; `None` when unknown).
+    /// Sufficient, not necessary: an atom that is not linear, or a
+    /// disjunction none of whose parts holds throughout, answers `false`.
+    pub fn holds_throughout(&self, range: &dyn Fn(ParamId) -> Option<(f64, f64)>) -> bool {
+        match self {
+            Formula::Const(b) => *b,
+            Formula::And(parts) => parts.iter().all(|p| p.holds_throughout(range)),
+            Formula::Or(parts) => parts.iter().any(|p| p.holds_throughout(range)),
+            Formula::Atom(atom) => {
+                let Some(d) = atom.difference() else {
+                    return false;
+                };
+                // The difference's least and greatest value over the ranges.
+                let (mut lo, mut hi) = (d.constant, d.constant);
+                for &(id, a) in &d.coeffs {
+                    let Some((from, to)) = range(id) else {
+                        return false;
+                    };
+                    let (x, y) = (a * from, a * to);
+                    lo += x.min(y);
+                    hi += x.max(y);
+                }
+                if !(lo.is_finite() && hi.is_finite()) {
+                    return false;
+                }
+                match atom.op {
+                    Cmp::Lt => hi < 0.0,
+                    Cmp::Le => hi <= 0.0,
+                    Cmp::Eq => lo == 0.0 && hi == 0.0,
+                    Cmp::Ne => lo > 0.0 || hi < 0.0,
+                }
+            }
+        }
+    }
+
     pub fn holds(&self, params: &[f64]) -> bool {
         match self {
             Formula::Const(b) => *b,
@@ -180,17 +216,23 @@ pub(crate) fn value(sym: &Sym, params: &[f64]) -> Option<f64> {
 
 /// φ: the residual returns `expected`.
 pub fn returns(residual: &Residual, expected: StateId) -> Formula {
-    block(&residual.body, expected).0
+    returns_any(residual, &|state| state == expected)
 }
 
-/// (returns `expected`, falls through without returning).
-fn block(stmts: &[RStmt], expected: StateId) -> (Formula, Formula) {
+/// φ: the residual returns a state that `accept` accepts (for
+/// `expect_not`, any state but the ones named).
+pub fn returns_any(residual: &Residual, accept: &dyn Fn(StateId) -> bool) -> Formula {
+    block(&residual.body, accept).0
+}
+
+/// (returns a state `accept` accepts, falls through without returning).
+fn block(stmts: &[RStmt], accept: &dyn Fn(StateId) -> bool) -> (Formula, Formula) {
     let mut returns = Vec::new();
     // The condition under which control reaches the current statement.
     let mut reach = Vec::new();
     for stmt in stmts {
         let (r, through) = match stmt {
-            RStmt::Return(state) => (Formula::Const(*state == expected), Formula::Const(false)),
+            RStmt::Return(state) => (Formula::Const(accept(*state)), Formula::Const(false)),
             RStmt::Fail(_) => (Formula::Const(false), Formula::Const(false)),
             RStmt::If {
                 condition,
@@ -202,8 +244,8 @@ fn block(stmts: &[RStmt], expected: StateId) -> (Formula, Formula) {
                     when_false: f,
                     ..
                 } = truth(condition);
-                let (then_r, then_through) = block(then, expected);
-                let (else_r, else_through) = block(otherwise, expected);
+                let (then_r, then_through) = block(then, accept);
+                let (else_r, else_through) = block(otherwise, accept);
                 (
                     Formula::or(vec![
                         Formula::and(vec![t.clone(), then_r]),

@@ -657,12 +657,11 @@ pub(crate) fn solve(
             .collect::<Vec<usize>>()
     };
     let (groups, group_of) = groups(dims, corrections.iter().map(mentions));
-    let h = problem.penalty;
     let mut members: Vec<Vec<u32>> = vec![Vec::new(); groups.len()];
-    let mut never = 0usize;
+    let mut never = 0.0;
     for (i, polys) in corrections.iter().enumerate() {
         if polys.is_empty() {
-            never += 1;
+            never += problem.penalty(i);
         } else if polys.iter().any(|p| p.is_empty()) {
             // Holds everywhere.
         } else if let Some(&d) = mentions(polys).first() {
@@ -670,7 +669,7 @@ pub(crate) fn solve(
         }
     }
     let mut deltas = vec![0.0; dims];
-    let mut lower_bound = h * never as f64;
+    let mut lower_bound = never;
     let mut timed_out = false;
     let mut incomplete = false;
     for (group, members) in groups.iter().zip(&members) {
@@ -716,7 +715,8 @@ pub(crate) fn solve(
 struct Waiting {
     region: Region,
     undecided: Vec<u32>,
-    violated: usize,
+    /// Σ H_i of those violated in all of it.
+    violated: f64,
     floor: f64,
 }
 
@@ -820,19 +820,11 @@ impl<'a> Search<'a> {
     /// Searches the group; a lower bound on its optimum (the optimum itself
     /// unless the search was cut short).
     fn run(&mut self, members: &[u32]) -> f64 {
-        let h = self.problem.penalty;
         let zero = vec![0.0; self.problem.params.len()];
-        let violated = members
-            .iter()
-            .filter(|&&i| {
-                !self.corrections[i as usize]
-                    .iter()
-                    .any(|p| holds_at(p, &zero))
-            })
-            .count();
+        let violated = self.misses(members, &zero);
         // Changing nothing is the first incumbent.
-        self.best = h * violated as f64;
-        if violated == 0 {
+        self.best = violated;
+        if violated == 0.0 {
             return 0.0;
         }
         let mut region = bounds_box(self.problem, self.forms.len());
@@ -868,25 +860,26 @@ impl<'a> Search<'a> {
         }
     }
 
-    fn misses(&self, open: &[u32], point: &[f64]) -> usize {
+    /// Σ H_i of the corrections of `open` that `point` violates.
+    fn misses(&self, open: &[u32], point: &[f64]) -> f64 {
         open.iter()
             .filter(|&&i| {
                 !self.corrections[i as usize]
                     .iter()
                     .any(|p| holds_at(p, point))
             })
-            .count()
+            .map(|&i| self.problem.penalty(i as usize))
+            .sum()
     }
 
     /// Searches the boxes depth first; returns a lower bound on the
     /// optimum: the incumbent, or less when the search was cut short.
     fn search(&mut self, region: Region, undecided: Vec<u32>) -> f64 {
-        let h = self.problem.penalty;
         let mut frontier = Frontier::default();
         frontier.push(Waiting {
             region,
             undecided,
-            violated: 0,
+            violated: 0.0,
             floor: 0.0,
         });
         let mut lower = f64::INFINITY;
@@ -913,14 +906,13 @@ impl<'a> Search<'a> {
             if self.budget.spent() {
                 self.timed_out = true;
             }
-            let relaxed = floor.max(self.cost(&region.nearest()) + h * violated as f64);
+            let relaxed = floor.max(self.cost(&region.nearest()) + violated);
             if self.timed_out {
                 // What is left is bounded by its parents' bounds and its
                 // boxes' nearest points.
                 lower = lower.min(relaxed);
                 for waiting in frontier.boxes.values() {
-                    let relaxed =
-                        self.cost(&waiting.region.nearest()) + h * waiting.violated as f64;
+                    let relaxed = self.cost(&waiting.region.nearest()) + waiting.violated;
                     lower = lower.min(waiting.floor.max(relaxed));
                 }
                 break;
@@ -938,23 +930,24 @@ impl<'a> Search<'a> {
                     continue;
                 }
             };
-            if !self.improves(base + h * violated as f64) {
+            if !self.improves(base + violated) {
                 continue;
             }
             // Every open correction classified over the box, then measured
             // at its cheapest point: the work that grows with the
             // corrections, on every core when they are many.
             let corrections = self.corrections;
+            let problem = self.problem;
             let ranges = form_ranges(self.forms, &region);
             let mut open = Vec::with_capacity(undecided.len());
             let mut violated = violated;
             for (part, fails) in chunks::map(&undecided, SCAN_CHUNK, |chunk| {
                 let mut open = Vec::with_capacity(chunk.len());
-                let mut fails = 0;
+                let mut fails = 0.0;
                 for &i in chunk {
                     match classify(&corrections[i as usize], &ranges) {
                         Verdict::Holds => {}
-                        Verdict::Fails => fails += 1,
+                        Verdict::Fails => fails += problem.penalty(i as usize),
                         Verdict::Open => open.push(i),
                     }
                 }
@@ -963,7 +956,7 @@ impl<'a> Search<'a> {
                 open.extend(part);
                 violated += fails;
             }
-            let bound = base + h * violated as f64;
+            let bound = base + violated;
             if !self.improves(bound) {
                 continue;
             }
@@ -980,7 +973,8 @@ impl<'a> Search<'a> {
                     .collect::<Vec<_>>()
             })
             .concat();
-            self.record(&nearest, bound + h * missing.len() as f64);
+            let short: f64 = missing.iter().map(|m| problem.penalty(m.1 as usize)).sum();
+            self.record(&nearest, bound + short);
             if missing.is_empty() {
                 continue;
             }
@@ -988,15 +982,22 @@ impl<'a> Search<'a> {
             let missing: Vec<u32> = missing.into_iter().map(|(_, i)| i).collect();
             // Each of them is either satisfied, at no less than the
             // cheapest point of the box it holds at, or violated.
-            // Such a bound is at most base + H above the violated ones: when
+            // Such a bound is at most base + H_i above the violated ones: when
             // that cannot reach the incumbent, no linear program is worth it.
             let mut bound = bound;
             let mut alone = Vec::with_capacity(ALONE);
-            if !self.improves(base + h + h * violated as f64) {
+            let most = missing
+                .iter()
+                .take(ALONE)
+                .map(|&i| problem.penalty(i as usize))
+                .fold(0.0, f64::max);
+            if !self.improves(base + most + violated) {
                 for &i in missing.iter().take(ALONE) {
-                    let cost = self.alone(&region, i).min(base + h);
+                    let cost = self
+                        .alone(&region, i)
+                        .min(base + problem.penalty(i as usize));
                     alone.push((i, cost));
-                    bound = bound.max(cost + h * violated as f64);
+                    bound = bound.max(cost + violated);
                 }
                 if !self.improves(bound) {
                     continue;
@@ -1016,7 +1017,7 @@ impl<'a> Search<'a> {
                         Some(&(_, cost)) => cost,
                         None => self.alone(&region, i),
                     };
-                    if cost < base + h {
+                    if cost < base + problem.penalty(i as usize) {
                         (holds, fails)
                     } else {
                         (fails, holds)
@@ -1161,8 +1162,8 @@ impl<'a> Search<'a> {
 
     /// The open corrections `open[k..]` of a box, exactly: each satisfied
     /// by one of its polyhedra (its rows added to `rows`) or left violated.
-    /// `sure` corrections are violated in the whole box; `violated` counts
-    /// those and the ones left violated so far. A lower bound on the
+    /// `sure` is Σ H_i of the corrections violated in the whole box;
+    /// `violated` of those and the ones left violated so far. A lower bound on the
     /// branch's optimum, exact when it beat the incumbent.
     fn leaf(
         &mut self,
@@ -1170,24 +1171,23 @@ impl<'a> Search<'a> {
         open: &[u32],
         k: usize,
         rows: &mut Vec<&'a Row>,
-        sure: usize,
-        violated: usize,
+        sure: f64,
+        violated: f64,
     ) -> f64 {
-        let h = self.problem.penalty;
         // Up to LEAF_WAYS programs: the clock between them.
         if self.budget.spent() {
             self.timed_out = true;
-            return self.cost(&region.nearest()) + h * violated as f64;
+            return self.cost(&region.nearest()) + violated;
         }
         let (cost, point) = match self.cheapest(region, rows) {
             Lp::Optimal(cost, point) => (cost, point),
             Lp::Infeasible => return f64::INFINITY,
             Lp::Unknown => {
                 self.incomplete = true;
-                return self.cost(&region.nearest()) + h * violated as f64;
+                return self.cost(&region.nearest()) + violated;
             }
         };
-        let bound = cost + h * violated as f64;
+        let bound = cost + violated;
         if !self.improves(bound) {
             return bound;
         }
@@ -1196,8 +1196,8 @@ impl<'a> Search<'a> {
         let (before, after) = open.split_at(k);
         let left = self.misses(after, &point);
         let misses = self.misses(before, &point) + left;
-        self.record(&point, self.cost(&point) + h * (sure + misses) as f64);
-        if left == 0 {
+        self.record(&point, self.cost(&point) + sure + misses);
+        if left == 0.0 {
             return bound;
         }
         let corrections: &'a [Vec<Poly>] = self.corrections;
@@ -1211,7 +1211,8 @@ impl<'a> Search<'a> {
             lower = lower.min(self.leaf(region, open, k + 1, rows, sure, violated));
             rows.truncate(len);
         }
-        lower.min(self.leaf(region, open, k + 1, rows, sure, violated + 1))
+        let h = self.problem.penalty(open[k] as usize);
+        lower.min(self.leaf(region, open, k + 1, rows, sure, violated + h))
     }
 
     /// The cheapest point of the box where every row holds: rows on one
@@ -1435,12 +1436,26 @@ mod tests {
                 }
             })
             .collect();
+        let corrections: Vec<Formula> = (0..1 + rng.below(6))
+            .map(|_| formula(rng, dims, 2))
+            .collect();
+        // One penalty for all, or one each (corrections and kept timesteps).
+        let shared = [1.0, 3.0, 10.0][rng.below(3) as usize];
+        let each = rng.below(2) == 0;
+        let penalties = corrections
+            .iter()
+            .map(|_| {
+                if each {
+                    [0.1, 1.0, 3.0, 10.0][rng.below(4) as usize]
+                } else {
+                    shared
+                }
+            })
+            .collect();
         Problem {
             params,
-            corrections: (0..1 + rng.below(6))
-                .map(|_| formula(rng, dims, 2))
-                .collect(),
-            penalty: [1.0, 3.0, 10.0][rng.below(3) as usize],
+            corrections,
+            penalties,
         }
     }
 
@@ -1530,7 +1545,7 @@ mod tests {
                 let one = |bounded: bool| {
                     let mut one = Problem {
                         corrections: vec![problem.corrections[i].clone()],
-                        penalty: 1e6,
+                        penalties: vec![1e6],
                         ..problem.clone()
                     };
                     if !bounded {
@@ -1590,7 +1605,7 @@ mod tests {
                 let (left, right) = if rng.below(2) == 0 { (p, k) } else { (k, p) };
                 Formula::Atom(Atom { left, op, right })
             };
-            let corrections = (0..1 + rng.below(10))
+            let corrections: Vec<Formula> = (0..1 + rng.below(10))
                 .map(|_| {
                     let parts = (0..1 + rng.below(3)).map(|_| atom(&mut rng)).collect();
                     if rng.below(2) == 0 {
@@ -1600,10 +1615,15 @@ mod tests {
                     }
                 })
                 .collect();
+            let h = [1.0, 4.0][rng.below(2) as usize];
+            let penalties = corrections
+                .iter()
+                .map(|_| if rng.below(3) == 0 { h / 4.0 } else { h })
+                .collect();
             let problem = Problem {
                 params,
                 corrections,
-                penalty: [1.0, 4.0][rng.below(2) as usize],
+                penalties,
             };
             let boxes = boxes::boxes_of(&problem).expect("thresholds");
             let thresholds = boxes::solve(&problem, &boxes, far()).expect("solves");

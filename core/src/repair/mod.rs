@@ -45,6 +45,107 @@ impl FromStr for CostMode {
     }
 }
 
+/// What a kept timestep whose outcome changes costs, as a fraction of H
+/// (SPEC §4.2).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum KeepWeight {
+    /// Corrections and kept timesteps weigh by the share of the recorded
+    /// behaviour each stands for: see [`KeepWeight::resolve`].
+    #[default]
+    Auto,
+    /// This fraction of H for every kept timestep.
+    Fixed(f64),
+}
+
+impl KeepWeight {
+    /// The fraction of H one kept timestep costs, with `corrections`
+    /// corrections and `kept` kept timesteps. "auto": the kept timesteps
+    /// together weigh [`AUTO_KEEP_SHARE`] of what the corrections together
+    /// weigh, so that the weight of what worked grows with the evidence of
+    /// what went wrong and neither drowns the other however many of each
+    /// there are; no kept timestep weighs more than a correction.
+    /// docs/repair.md gives the measurements behind the rule.
+    pub fn resolve(self, corrections: usize, kept: usize) -> f64 {
+        match self {
+            KeepWeight::Fixed(w) => w,
+            KeepWeight::Auto if kept == 0 => 1.0,
+            KeepWeight::Auto => {
+                (AUTO_KEEP_SHARE * corrections.max(1) as f64 / kept as f64).min(1.0)
+            }
+        }
+    }
+}
+
+/// What the kept timesteps together weigh beside the corrections together
+/// under `keep_weight = "auto"`: of the shares measured on Figure 7 (3 %,
+/// 10 %, 30 %, 100 %, 300 %), 3 % was never worse than no keep at any
+/// number of corrections and the best at 30 and 40 (docs/results.md).
+pub const AUTO_KEEP_SHARE: f64 = 0.03;
+
+impl fmt::Display for KeepWeight {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            KeepWeight::Auto => f.write_str("auto"),
+            KeepWeight::Fixed(w) => write!(f, "{}", crate::number::format_number(*w)),
+        }
+    }
+}
+
+impl FromStr for KeepWeight {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        if s == "auto" {
+            return Ok(KeepWeight::Auto);
+        }
+        match s.parse::<f64>() {
+            Ok(w) if w.is_finite() && w > 0.0 => Ok(KeepWeight::Fixed(w)),
+            _ => Err(format!(
+                "expected `auto` or a positive finite number, found `{s}`"
+            )),
+        }
+    }
+}
+
+/// Where a repair puts the parameters it changes (SPEC §4.2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Placement {
+    /// The least change: the paper's.
+    #[default]
+    Edge,
+    /// The point of the region the least change found (the same evidence
+    /// satisfied) farthest from its boundary in the cost's metric.
+    Center,
+}
+
+impl Placement {
+    pub const ALL: [Placement; 2] = [Placement::Edge, Placement::Center];
+
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Placement::Edge => "edge",
+            Placement::Center => "center",
+        }
+    }
+}
+
+impl fmt::Display for Placement {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl FromStr for Placement {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Placement::ALL
+            .into_iter()
+            .find(|p| p.as_str() == s)
+            .ok_or_else(|| format!("expected `edge` or `center`, found `{s}`"))
+    }
+}
+
 /// The knobs of one repair, as `[repair]` in `srtr.toml` and the flags of
 /// `srtr repair` set them.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -53,6 +154,9 @@ pub struct Options {
     pub penalty: f64,
     pub cost: CostMode,
     pub timeout_ms: u64,
+    /// What a kept timestep that changes costs, as a fraction of H.
+    pub keep_weight: KeepWeight,
+    pub placement: Placement,
 }
 
 impl Default for Options {
@@ -61,6 +165,8 @@ impl Default for Options {
             penalty: 1.0,
             cost: CostMode::Absolute,
             timeout_ms: 10_000,
+            keep_weight: KeepWeight::Auto,
+            placement: Placement::Edge,
         }
     }
 }
@@ -71,6 +177,7 @@ mod chunks;
 pub mod formula;
 mod impact;
 mod linear;
+mod place;
 pub mod policy;
 pub mod problem;
 mod simplex;
@@ -90,14 +197,66 @@ pub use impact::{Impact, ImpactCount};
 pub use policy::Writable;
 use problem::{Problem, ProblemParam, Solution, SolveError};
 
+/// What a correction says the transition function should return.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Expect {
+    /// This state (`expect`).
+    State(StateId),
+    /// Any state but these (`expect_not`).
+    Not(Vec<StateId>),
+}
+
+impl Expect {
+    pub fn accepts(&self, state: StateId) -> bool {
+        match self {
+            Expect::State(s) => *s == state,
+            Expect::Not(not) => !not.contains(&state),
+        }
+    }
+
+    /// The state expected, for `expect`.
+    pub fn state(&self) -> Option<StateId> {
+        match self {
+            Expect::State(s) => Some(*s),
+            Expect::Not(_) => None,
+        }
+    }
+}
+
+impl From<StateId> for Expect {
+    fn from(state: StateId) -> Expect {
+        Expect::State(state)
+    }
+}
+
 /// One correction: at trace element `t` of `trace`, the transition function
-/// should return `expected`.
+/// should return what `expected` accepts.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CorrectionInput {
     pub trace: String,
     pub t: u64,
     pub env: Env,
-    pub expected: StateId,
+    pub expected: Expect,
+}
+
+/// One kept timestep (`[[keep]]`, SPEC §4.2): at trace element `t` of
+/// `trace` the machine did right, and should go on returning, with the new
+/// values, what it returns with the current ones.
+#[derive(Clone, Debug, PartialEq)]
+pub struct KeepInput {
+    pub trace: String,
+    pub t: u64,
+    pub env: Env,
+}
+
+/// For one trace, how many of its kept timesteps the repair weighed and how
+/// many of them return another state with the new values.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct KeepCount {
+    pub trace: String,
+    pub kept: usize,
+    /// The kept timesteps whose outcome changes, in order.
+    pub changed: Vec<u64>,
 }
 
 /// What came of a repair.
@@ -175,12 +334,17 @@ pub enum Unsatisfied {
 pub struct CorrectionOutcome {
     pub trace: String,
     pub t: u64,
-    pub expected: StateId,
+    pub expected: Expect,
     /// What the machine returns with the old values, and with the new.
     pub before: StateId,
     pub after: StateId,
     pub satisfied: bool,
     pub unsatisfied: Option<Unsatisfied>,
+    /// For a satisfied correction whose atoms bound one parameter each:
+    /// how far, in the cost's units (Σ w_p·|Δp| of the cheapest move), the
+    /// values are from the nearest edge of the region where it holds.
+    /// Infinite when no change of the repairable parameters breaks it.
+    pub margin: Option<f64>,
     /// The residual it was encoded from.
     pub residual: Residual,
 }
@@ -192,7 +356,12 @@ pub struct Repair {
     /// Every parameter's value after the repair, by [`ParamId`].
     pub values: Vec<f64>,
     pub corrections: Vec<CorrectionOutcome>,
-    /// Σ H·[violated] + Σ w_p·|δ_p| at the reported values.
+    /// The kept timesteps, per trace in the order first named.
+    pub keeps: Vec<KeepCount>,
+    /// The fraction of H a kept timestep that changes costs.
+    pub keep_weight: f64,
+    /// Σ H·[violated] + Σ H·keep_weight·[kept changes] + Σ w_p·|δ_p| at
+    /// the reported values.
     pub objective: f64,
     /// The objective of leaving everything unchanged.
     pub objective_unchanged: f64,
@@ -255,22 +424,56 @@ pub fn repair_cancellable(
     options: &Options,
     cancel: Option<&AtomicBool>,
 ) -> Result<Repair, RepairError> {
+    repair_keeping(machine, repairability, corrections, &[], options, cancel)
+}
+
+/// [`repair_cancellable`] with kept timesteps (SPEC §4.2): each is one more
+/// piece of evidence, worth H·keep_weight, that the machine goes on
+/// returning there what it returns now. A keep at a corrected timestep is
+/// dropped (the correction replaces it).
+pub fn repair_keeping(
+    machine: &Machine,
+    repairability: &Repairabilities,
+    corrections: &[CorrectionInput],
+    keeps: &[KeepInput],
+    options: &Options,
+    cancel: Option<&AtomicBool>,
+) -> Result<Repair, RepairError> {
     let budget = Budget::new(Duration::from_millis(options.timeout_ms), cancel);
-    let encoded = encode(machine, repairability, corrections, options)?;
-    // Verification evaluates every correction a few times after the
-    // solve: the engines stop early enough to leave it that.
-    let verification = VERIFY_PER_CORRECTION * corrections.len().min(u32::MAX as usize) as u32;
-    let solved = solve(&encoded, budget.reserve(verification));
-    let solve_ms = budget.elapsed().as_secs_f64() * 1000.0;
-    let verified = verify(machine, &encoded, &solved, corrections);
-    Ok(report(
-        &encoded,
-        &solved,
-        verified,
+    let encoded = encode(machine, repairability, corrections, keeps, options)?;
+    let evidence = Evidence {
         corrections,
-        solve_ms,
-        budget,
-    ))
+        keeps,
+        encoded: &encoded,
+    };
+    // Verification evaluates every piece of evidence a few times after the
+    // solve: the engines stop early enough to leave it that.
+    let pieces = encoded.problem.corrections.len().min(u32::MAX as usize) as u32;
+    let solved = solve(&encoded, budget.reserve(VERIFY_PER_CORRECTION * pieces));
+    let solve_ms = budget.elapsed().as_secs_f64() * 1000.0;
+    let mut verified = verify(machine, &evidence, &solved);
+    if options.placement == Placement::Center
+        && let Some(boxes) = &solved.boxes
+        && let Some(centered) = place::center(
+            &encoded.problem,
+            boxes,
+            &verified.satisfied,
+            &verified.values,
+            encoded.reach,
+        )
+    {
+        // The same evidence must hold in f64, or the edge stays.
+        let centered = assess(machine, &evidence, centered, verified.proven_optimal);
+        let keeps_all = verified
+            .satisfied
+            .iter()
+            .zip(&centered.satisfied)
+            .all(|(edge, center)| !edge || *center);
+        if keeps_all {
+            verified = centered;
+        }
+    }
+    Ok(report(&evidence, &solved, verified, solve_ms, budget))
 }
 
 /// What rounding and verifying the answer takes per correction, at most
@@ -281,7 +484,9 @@ const VERIFY_PER_CORRECTION: Duration = Duration::from_micros(10);
 /// microseconds; a thread costs tens).
 const ENCODE_CHUNK: usize = 2_000;
 
-/// The corrections as a [`Problem`], with what the machine does now.
+/// The corrections and the kept timesteps as a [`Problem`], with what the
+/// machine does now. The problem's evidence is the corrections, in order,
+/// then the kept timesteps that some change of the parameters could break.
 struct Encoded {
     /// The current value of every parameter, by id.
     old: Vec<f64>,
@@ -289,15 +494,59 @@ struct Encoded {
     before: Vec<StateId>,
     residuals: Vec<Residual>,
     problem: Problem,
+    /// For each kept timestep in the problem (after the corrections): its
+    /// index into the keeps and the state it keeps.
+    weighed: Vec<(usize, StateId)>,
+    /// Per trace, in the order first named: the kept timesteps counted.
+    kept: Vec<(String, usize)>,
+    /// The fraction of H a kept timestep costs.
+    keep_weight: f64,
+    /// How far (in the cost's units) the repair may move the parameters:
+    /// the kept timesteps left out of the problem hold within it.
+    reach: f64,
     nonlinear: bool,
     /// The objective of changing nothing.
     objective_unchanged: f64,
+}
+
+/// The evidence a repair weighs, by its index in the problem.
+struct Evidence<'a> {
+    corrections: &'a [CorrectionInput],
+    keeps: &'a [KeepInput],
+    encoded: &'a Encoded,
+}
+
+impl Evidence<'_> {
+    fn len(&self) -> usize {
+        self.encoded.problem.corrections.len()
+    }
+
+    fn env(&self, i: usize) -> &Env {
+        match i.checked_sub(self.corrections.len()) {
+            None => &self.corrections[i].env,
+            Some(k) => &self.keeps[self.encoded.weighed[k].0].env,
+        }
+    }
+
+    fn accepts(&self, i: usize, state: StateId) -> bool {
+        match i.checked_sub(self.corrections.len()) {
+            None => self.corrections[i].expected.accepts(state),
+            Some(k) => self.encoded.weighed[k].1 == state,
+        }
+    }
+
+    /// Whether piece `i` holds with `values`: a run-time error satisfies
+    /// nothing.
+    fn holds(&self, machine: &Machine, values: &[f64], i: usize) -> bool {
+        eval::next_state(machine, values, self.env(i)).is_ok_and(|s| self.accepts(i, s))
+    }
 }
 
 fn encode(
     machine: &Machine,
     repairability: &Repairabilities,
     corrections: &[CorrectionInput],
+    keeps: &[KeepInput],
     options: &Options,
 ) -> Result<Encoded, RepairError> {
     let old = machine.param_values();
@@ -314,7 +563,7 @@ fn encode(
             };
             let before = eval::next_state(machine, &old, &c.env).map_err(error)?;
             let residual = residual::residual(machine, &old, &symbolic, &c.env).map_err(error)?;
-            let formula = formula::returns(&residual, c.expected);
+            let formula = formula::returns_any(&residual, &|s| c.expected.accepts(s));
             out.push((before, residual, formula));
         }
         Ok(out)
@@ -329,15 +578,100 @@ fn encode(
             formulas.push(f);
         }
     }
-    // The parameters any correction mentions; the others keep δ = 0.
-    let mut ids: Vec<ParamId> = formulas.iter().flat_map(Formula::params).collect();
+    // The kept timesteps: a correction at the same timestep replaces the
+    // keep; one the machine fails at now keeps nothing; one that no change
+    // an optimum can make breaks is counted but not weighed. No optimum
+    // costs more than changing nothing, which keeps all of them and leaves
+    // the violated corrections violated, so none moves p further than
+    // reach / w_p (twice that for the center placement, which may move a
+    // parameter as far again; it stays within that).
+    let violated_now = before
+        .iter()
+        .zip(corrections)
+        .filter(|(b, c)| !c.expected.accepts(**b))
+        .count();
+    let reach = screening_reach(options, violated_now);
+    // Each parameter's reachable values, once, by id.
+    let ranges: Vec<(f64, f64)> = machine
+        .params
+        .iter()
+        .map(|p| {
+            let bounds = p.bounds.map(|b| (b.lo, b.hi));
+            let r = reach / weight(options.cost, p.value, bounds);
+            let r = r + 1e-9 * r.abs().max(1.0);
+            let (lo, hi) = bounds.unwrap_or((f64::NEG_INFINITY, f64::INFINITY));
+            ((p.value - r).max(lo), (p.value + r).min(hi))
+        })
+        .collect();
+    let range = |id: ParamId| ranges.get(id.index()).copied();
+    let corrected: std::collections::HashSet<(&str, u64)> = corrections
+        .iter()
+        .map(|c| (c.trace.as_str(), c.t))
+        .collect();
+    let indices: Vec<usize> = (0..keeps.len()).collect();
+    let encoded_keeps = chunks::map(&indices, ENCODE_CHUNK, |chunk| {
+        let mut out = Vec::with_capacity(chunk.len());
+        for &index in chunk {
+            let k = &keeps[index];
+            if corrected.contains(&(k.trace.as_str(), k.t)) {
+                continue;
+            }
+            let Ok(state) = eval::next_state(machine, &old, &k.env) else {
+                continue;
+            };
+            let Ok(residual) = residual::residual(machine, &old, &symbolic, &k.env) else {
+                continue;
+            };
+            let formula = formula::returns(&residual, state);
+            let formula = if formula.holds_throughout(&range) {
+                Formula::Const(true)
+            } else {
+                formula
+            };
+            // What the problem asks of it, here on every core: the
+            // parameters it mentions and whether it multiplies them.
+            let piece = (!matches!(formula, Formula::Const(_))).then(|| KeptPiece {
+                index,
+                state,
+                params: formula.params(),
+                nonlinear: is_nonlinear(&formula),
+                formula,
+            });
+            out.push((index, piece));
+        }
+        out
+    });
+    let mut kept: Vec<(String, usize)> = Vec::new();
+    let mut pieces: Vec<KeptPiece> = Vec::new();
+    for (index, piece) in encoded_keeps.into_iter().flatten() {
+        let trace = &keeps[index].trace;
+        match kept.iter_mut().rev().find(|(name, _)| name == trace) {
+            Some((_, n)) => *n += 1,
+            None => kept.push((trace.clone(), 1)),
+        }
+        pieces.extend(piece);
+    }
+    let kept_total: usize = kept.iter().map(|(_, n)| n).sum();
+    let keep_weight = options.keep_weight.resolve(corrections.len(), kept_total);
+    // Kept timesteps on parameters that no correction moves, directly or
+    // through other kept timesteps, hold where they are: they leave the
+    // problem (counted, never changed).
+    let correction_params: Vec<Vec<ParamId>> = formulas.iter().map(Formula::params).collect();
+    relevant_keeps(&correction_params, &mut pieces);
+    let mut penalties = vec![options.penalty; formulas.len()];
+    penalties.resize(formulas.len() + pieces.len(), options.penalty * keep_weight);
+    // The parameters any evidence mentions; the others keep δ = 0.
+    let mut ids: Vec<ParamId> = correction_params
+        .iter()
+        .chain(pieces.iter().map(|p| &p.params))
+        .flatten()
+        .copied()
+        .collect();
     ids.sort();
     ids.dedup();
-    let nonlinear = formulas.iter().any(|f| {
-        f.atoms()
-            .iter()
-            .any(|a| has_product(&a.left) || has_product(&a.right))
-    });
+    let nonlinear = pieces.iter().any(|p| p.nonlinear) || formulas.iter().any(is_nonlinear);
+    let weighed: Vec<(usize, StateId)> = pieces.iter().map(|p| (p.index, p.state)).collect();
+    formulas.extend(pieces.into_iter().map(|p| p.formula));
     let problem = Problem {
         params: ids
             .iter()
@@ -354,22 +688,105 @@ fn encode(
             })
             .collect(),
         corrections: formulas,
-        penalty: options.penalty,
+        penalties,
     };
-    let unchanged: Vec<bool> = before
+    let mut unchanged: Vec<bool> = before
         .iter()
         .zip(corrections)
-        .map(|(b, c)| *b == c.expected)
+        .map(|(b, c)| c.expected.accepts(*b))
         .collect();
+    unchanged.resize(problem.corrections.len(), true);
     let objective_unchanged = problem.objective(&vec![0.0; problem.params.len()], &unchanged);
     Ok(Encoded {
         old,
         before,
         residuals,
         problem,
+        weighed,
+        kept,
+        keep_weight,
+        reach,
         nonlinear,
         objective_unchanged,
     })
+}
+
+/// How far (in the cost's units) a repair may move the parameters, at
+/// most: the objective of changing nothing with `violated` corrections
+/// violated, twice that for the center placement.
+fn screening_reach(options: &Options, violated: usize) -> f64 {
+    let edge = options.penalty * violated as f64;
+    match options.placement {
+        Placement::Edge => edge,
+        Placement::Center => 2.0 * edge,
+    }
+}
+
+/// A kept timestep some change of the parameters could break, as the
+/// problem weighs it.
+struct KeptPiece {
+    /// Into the keeps.
+    index: usize,
+    /// What the machine returns there now, and must go on returning.
+    state: StateId,
+    formula: Formula,
+    /// The parameters `formula` mentions, and whether it multiplies them.
+    params: Vec<ParamId>,
+    nonlinear: bool,
+}
+
+/// Drops the kept timesteps whose parameters no correction reaches: of the
+/// groups of parameters that the evidence links, only those holding a
+/// parameter some correction mentions can move. `corrections` are the
+/// parameters each correction mentions.
+fn relevant_keeps(corrections: &[Vec<ParamId>], pieces: &mut Vec<KeptPiece>) {
+    let mut moved: Vec<ParamId> = corrections.iter().flatten().copied().collect();
+    moved.sort();
+    moved.dedup();
+    // The common case: every kept timestep is on parameters some
+    // correction mentions, and all of them count.
+    if pieces
+        .iter()
+        .flat_map(|p| &p.params)
+        .all(|id| moved.binary_search(id).is_ok())
+    {
+        return;
+    }
+    let mut ids: Vec<ParamId> = moved
+        .iter()
+        .chain(pieces.iter().flat_map(|p| &p.params))
+        .copied()
+        .collect();
+    ids.sort();
+    ids.dedup();
+    let dims = |params: &Vec<ParamId>| -> Vec<usize> {
+        params
+            .iter()
+            .filter_map(|id| ids.binary_search(id).ok())
+            .collect()
+    };
+    let links: Vec<Vec<usize>> = corrections
+        .iter()
+        .chain(pieces.iter().map(|p| &p.params))
+        .map(dims)
+        .collect();
+    let (groups, group_of) = problem::groups(ids.len(), links.iter().map(|l| l.iter().copied()));
+    let mut moves = vec![false; groups.len()];
+    for &d in links[..corrections.len()].iter().flatten() {
+        moves[group_of[d]] = true;
+    }
+    let mut relevant = links[corrections.len()..]
+        .iter()
+        .map(|link| link.iter().any(|&d| moves[group_of[d]]));
+    pieces.retain(|_| relevant.next().unwrap_or(false));
+}
+
+/// Whether a formula multiplies or divides parameters.
+fn is_nonlinear(formula: &Formula) -> bool {
+    formula
+        .atoms()
+        .iter()
+        .any(|a| has_product(&a.left) || has_product(&a.right))
 }
 
 /// What the solver claims.
@@ -378,6 +795,9 @@ struct Solved {
     /// `None` when the solver failed or timed out without an answer.
     solution: Option<Solution>,
     timed_out: bool,
+    /// The evidence as boxes, when every atom bounds one parameter: for
+    /// margins and the center placement.
+    boxes: Option<Vec<Vec<boxes::Bx>>>,
 }
 
 fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
@@ -398,7 +818,9 @@ fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
         };
         (Engine::None, Ok(solution))
     } else if let Some(boxes) = &boxes {
-        (Engine::Thresholds, boxes::solve(problem, boxes, budget))
+        let reach = encoded.objective_unchanged;
+        let within = boxes::within_reach(problem, boxes, reach);
+        (Engine::Thresholds, boxes::solve(problem, &within, budget))
     } else if let Some(polyhedra) = (!encoded.nonlinear)
         .then(|| linear::polyhedra_of(problem))
         .flatten()
@@ -418,6 +840,7 @@ fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
         engine,
         solution,
         timed_out,
+        boxes,
     }
 }
 
@@ -428,44 +851,62 @@ struct Verified {
     /// What the machine returns at each correction with `values` (`None`
     /// for a run-time error, which satisfies nothing).
     after: Vec<Option<StateId>>,
+    /// By piece of evidence in the problem (corrections, then kept
+    /// timesteps): whether it holds with `values`.
+    satisfied: Vec<bool>,
     objective: f64,
     proven_optimal: bool,
+}
+
+/// `values` checked by the evaluator against every piece of evidence.
+fn assess(
+    machine: &Machine,
+    evidence: &Evidence<'_>,
+    values: Vec<f64>,
+    proven_optimal: bool,
+) -> Verified {
+    let problem = &evidence.encoded.problem;
+    let after: Vec<Option<StateId>> = evidence
+        .corrections
+        .iter()
+        .map(|c| eval::next_state(machine, &values, &c.env).ok())
+        .collect();
+    let kept = evidence.corrections.len()..evidence.len();
+    let kept: Vec<usize> = kept.collect();
+    let held = chunks::map(&kept, ENCODE_CHUNK, |chunk| {
+        chunk
+            .iter()
+            .map(|&i| evidence.holds(machine, &values, i))
+            .collect::<Vec<bool>>()
+    });
+    let satisfied: Vec<bool> = after
+        .iter()
+        .zip(evidence.corrections)
+        .map(|(a, c)| a.is_some_and(|s| c.expected.accepts(s)))
+        .chain(held.into_iter().flatten())
+        .collect();
+    let deltas: Vec<f64> = problem
+        .params
+        .iter()
+        .map(|p| values[p.id.index()] - p.value)
+        .collect();
+    Verified {
+        objective: problem.objective(&deltas, &satisfied),
+        values,
+        after,
+        satisfied,
+        proven_optimal,
+    }
 }
 
 /// Rounds the solver's answer and re-checks it; never returns something
 /// worse than changing nothing (a claim that does not survive the concrete
 /// re-check falls back to the unrounded optimum, then to the current values).
-fn verify(
-    machine: &Machine,
-    encoded: &Encoded,
-    solved: &Solved,
-    corrections: &[CorrectionInput],
-) -> Verified {
+fn verify(machine: &Machine, evidence: &Evidence<'_>, solved: &Solved) -> Verified {
+    let encoded = evidence.encoded;
     let problem = &encoded.problem;
-    let assess = |values: Vec<f64>, proven_optimal: bool| {
-        let after: Vec<Option<StateId>> = corrections
-            .iter()
-            .map(|c| eval::next_state(machine, &values, &c.env).ok())
-            .collect();
-        let satisfied: Vec<bool> = after
-            .iter()
-            .zip(corrections)
-            .map(|(a, c)| *a == Some(c.expected))
-            .collect();
-        let deltas: Vec<f64> = problem
-            .params
-            .iter()
-            .map(|p| values[p.id.index()] - p.value)
-            .collect();
-        Verified {
-            objective: problem.objective(&deltas, &satisfied),
-            values,
-            after,
-            proven_optimal,
-        }
-    };
     let unchanged = || {
-        let mut v = assess(encoded.old.clone(), false);
+        let mut v = assess(machine, evidence, encoded.old.clone(), false);
         v.objective = v.objective.min(encoded.objective_unchanged);
         v
     };
@@ -473,7 +914,9 @@ fn verify(
         return unchanged();
     };
     let rounded = assess(
-        round_and_verify(machine, &encoded.old, problem, solution, corrections),
+        machine,
+        evidence,
+        round_and_verify(machine, evidence, solution),
         solution.proven_optimal,
     );
     if rounded.objective <= encoded.objective_unchanged {
@@ -484,7 +927,7 @@ fn verify(
     for (p, d) in problem.params.iter().zip(&solution.deltas) {
         exact[p.id.index()] = p.value + d;
     }
-    let exact = assess(exact, solution.proven_optimal);
+    let exact = assess(machine, evidence, exact, solution.proven_optimal);
     if exact.objective <= encoded.objective_unchanged {
         exact
     } else {
@@ -493,16 +936,18 @@ fn verify(
 }
 
 fn report(
-    encoded: &Encoded,
+    evidence: &Evidence<'_>,
     solved: &Solved,
     verified: Verified,
-    corrections: &[CorrectionInput],
     solve_ms: f64,
     budget: Budget<'_>,
 ) -> Repair {
+    let encoded = evidence.encoded;
+    let corrections = evidence.corrections;
     let Verified {
         values,
         after,
+        satisfied,
         objective,
         proven_optimal,
     } = verified;
@@ -513,11 +958,17 @@ fn report(
     } else {
         budget
     };
+    let deltas: Vec<f64> = encoded
+        .problem
+        .params
+        .iter()
+        .map(|p| values[p.id.index()] - p.value)
+        .collect();
     let outcomes: Vec<CorrectionOutcome> = corrections
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            let satisfied = after[i] == Some(c.expected);
+            let satisfied = satisfied[i];
             let unsatisfied = (!satisfied).then(|| {
                 explain(
                     &encoded.problem,
@@ -527,18 +978,45 @@ fn report(
                     explaining,
                 )
             });
+            let margin = satisfied
+                .then(|| {
+                    let boxes = solved.boxes.as_ref()?;
+                    Some(place::margin(&encoded.problem, &boxes[i], &deltas))
+                })
+                .flatten();
             CorrectionOutcome {
                 trace: c.trace.clone(),
                 t: c.t,
-                expected: c.expected,
+                expected: c.expected.clone(),
                 before: encoded.before[i],
                 after: after[i].unwrap_or(encoded.before[i]),
                 satisfied,
                 unsatisfied,
+                margin,
                 residual: encoded.residuals[i].clone(),
             }
         })
         .collect();
+    let mut keeps: Vec<KeepCount> = encoded
+        .kept
+        .iter()
+        .map(|(trace, kept)| KeepCount {
+            trace: trace.clone(),
+            kept: *kept,
+            changed: Vec::new(),
+        })
+        .collect();
+    for (k, &(index, _)) in encoded.weighed.iter().enumerate() {
+        if !satisfied[corrections.len() + k] {
+            let keep = &evidence.keeps[index];
+            if let Some(count) = keeps.iter_mut().find(|c| c.trace == keep.trace) {
+                count.changed.push(keep.t);
+            }
+        }
+    }
+    for count in &mut keeps {
+        count.changed.sort_unstable();
+    }
     let old = &encoded.old;
     let changes: Vec<Change> = encoded
         .problem
@@ -572,6 +1050,8 @@ fn report(
         changes,
         values,
         corrections: outcomes,
+        keeps,
+        keep_weight: encoded.keep_weight,
         objective,
         objective_unchanged: encoded.objective_unchanged,
         solve_ms,
@@ -615,13 +1095,9 @@ fn has_product(sym: &residual::Sym) -> bool {
 }
 
 /// The reported values: the shortest verified decimals (see [`verify`]).
-fn round_and_verify(
-    machine: &Machine,
-    old: &[f64],
-    problem: &Problem,
-    solution: &Solution,
-    corrections: &[CorrectionInput],
-) -> Vec<f64> {
+fn round_and_verify(machine: &Machine, evidence: &Evidence<'_>, solution: &Solution) -> Vec<f64> {
+    let problem = &evidence.encoded.problem;
+    let old = &evidence.encoded.old;
     let candidates: Vec<Vec<f64>> = problem
         .params
         .iter()
@@ -629,7 +1105,7 @@ fn round_and_verify(
         .map(|(p, d)| verify::candidates(p.value, *d, p.lo, p.hi))
         .collect();
     let mut choice = vec![0usize; candidates.len()];
-    let must_hold: Vec<usize> = (0..corrections.len())
+    let must_hold: Vec<usize> = (0..evidence.len())
         .filter(|&i| solution.satisfied.get(i).copied().unwrap_or(false))
         .collect();
     let mentions: Vec<Vec<usize>> = problem
@@ -652,14 +1128,14 @@ fn round_and_verify(
     let max_rounds: usize = candidates.iter().map(Vec::len).sum::<usize>() + 1;
     for _ in 0..max_rounds {
         let values = values_for(&choice);
-        let failing: Vec<usize> = must_hold
-            .iter()
-            .copied()
-            .filter(|&i| {
-                eval::next_state(machine, &values, &corrections[i].env).ok()
-                    != Some(corrections[i].expected)
-            })
-            .collect();
+        let failing: Vec<usize> = chunks::map(&must_hold, ENCODE_CHUNK, |chunk| {
+            chunk
+                .iter()
+                .copied()
+                .filter(|&i| !evidence.holds(machine, &values, i))
+                .collect::<Vec<usize>>()
+        })
+        .concat();
         if failing.is_empty() {
             return values;
         }
@@ -707,7 +1183,7 @@ fn explain(
         return match alone {
             boxes::Alone::Contradictory => impossible(),
             boxes::Alone::OutsideBounds => Unsatisfied::OutsideBounds,
-            boxes::Alone::Cost(cost) if cost >= problem.penalty => {
+            boxes::Alone::Cost(cost) if cost >= problem.penalty(i) => {
                 Unsatisfied::CostsMoreThanPenalty { cost }
             }
             boxes::Alone::Cost(cost) => Unsatisfied::Conflicts { cost },

@@ -2,11 +2,48 @@
 //! repair runs with, what of its result may be written, and why each
 //! correction it leaves violated stays so, in the words both show.
 
-use super::{Repair, Status, Unsatisfied};
-use crate::machine::Machine;
+use super::{CostMode, Expect, KeepWeight, Options, Placement, Repair, Status, Unsatisfied};
+use crate::machine::{Machine, StateId};
 use crate::number::format_number;
-use crate::project::RepairSettings;
-use crate::repair::Options;
+
+/// `[repair]`: what the file sets; the rest takes [`Options::default`] (`[repair]` of `srtr.toml`,
+/// the command line's flags, an editor's settings).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RepairSettings {
+    /// H; positive and finite.
+    pub penalty: Option<f64>,
+    pub cost: Option<CostMode>,
+    /// Positive.
+    pub timeout_ms: Option<u64>,
+    pub keep_weight: Option<KeepWeight>,
+    pub placement: Option<Placement>,
+}
+
+impl RepairSettings {
+    /// These settings, with `fallback`'s for what these leave out (the
+    /// project file's over an editor's).
+    pub fn or(self, fallback: RepairSettings) -> RepairSettings {
+        RepairSettings {
+            penalty: self.penalty.or(fallback.penalty),
+            cost: self.cost.or(fallback.cost),
+            timeout_ms: self.timeout_ms.or(fallback.timeout_ms),
+            keep_weight: self.keep_weight.or(fallback.keep_weight),
+            placement: self.placement.or(fallback.placement),
+        }
+    }
+
+    /// The settings with defaults for what the file leaves out.
+    pub fn options(&self) -> Options {
+        let defaults = Options::default();
+        Options {
+            penalty: self.penalty.unwrap_or(defaults.penalty),
+            cost: self.cost.unwrap_or(defaults.cost),
+            timeout_ms: self.timeout_ms.unwrap_or(defaults.timeout_ms),
+            keep_weight: self.keep_weight.unwrap_or(defaults.keep_weight),
+            placement: self.placement.unwrap_or(defaults.placement),
+        }
+    }
+}
 
 /// The settings a repair runs with: the request's (the command line's
 /// flags, or the editor's request), then the project's `[repair]`, then the
@@ -87,6 +124,24 @@ pub fn why(
     }
 }
 
+/// What a correction expects, in words: `KICK`, `not KICK`, `neither KICK
+/// nor GOTO`.
+pub fn expectation(machine: &Machine, expected: &Expect) -> String {
+    let name = |s: &StateId| machine.state(*s).name.as_str();
+    match expected {
+        Expect::State(s) => name(s).to_owned(),
+        Expect::Not(states) => match states.as_slice() {
+            [one] => format!("not {}", name(one)),
+            [init @ .., last] => format!(
+                "neither {} nor {}",
+                init.iter().map(name).collect::<Vec<_>>().join(", "),
+                name(last)
+            ),
+            [] => "any state".to_owned(),
+        },
+    }
+}
+
 /// Every violated correction of `repair` with [`why`] it stays so, one
 /// `TRACE t=T: reason` each.
 pub fn violated(machine: &Machine, repair: &Repair, penalty: f64) -> Vec<String> {
@@ -114,10 +169,17 @@ fn or_list(items: &[&str]) -> String {
     }
 }
 
-/// A number for reading: 4 significant digits.
+/// A number for reading: 4 significant digits; below 0.0001, in
+/// scientific notation (`1.421e-14`, not seventeen zeros).
 pub fn short(x: f64) -> String {
     if x == 0.0 {
         return "0".into();
+    }
+    if x.abs() < 1e-4 {
+        let text = format!("{x:.3e}");
+        let (mantissa, exponent) = text.split_once('e').unwrap_or((&text, "0"));
+        let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+        return format!("{mantissa}e{exponent}");
     }
     let digits = 4 - 1 - x.abs().log10().floor() as i32;
     if digits > 0 {
@@ -162,6 +224,8 @@ mod tests {
             penalty: Some(0.5),
             cost: Some(CostMode::Range),
             timeout_ms: Some(7),
+            placement: Some(crate::repair::Placement::Center),
+            ..RepairSettings::default()
         };
         let chosen = options(request, Some(project), editor);
         assert_eq!(chosen.timeout_ms, 5);
@@ -177,5 +241,8 @@ mod tests {
         assert_eq!(short(0.010000000000005116), "0.01");
         assert_eq!(short(12345.6), "12346");
         assert_eq!(short(1.23456), "1.235");
+        assert_eq!(short(1.4210854715202004e-14), "1.421e-14");
+        assert_eq!(short(-2e-7), "-2e-7");
+        assert_eq!(short(0.00012345), "0.0001234");
     }
 }

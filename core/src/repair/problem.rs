@@ -17,14 +17,17 @@ pub struct ProblemParam {
     pub weight: f64,
 }
 
-/// minimize Σ_i H·[φ_i violated] + Σ_p w_p·|δ_p| subject to the bounds.
+/// minimize Σ_i H_i·[φ_i violated] + Σ_p w_p·|δ_p| subject to the bounds.
+///
+/// Every φ_i is a piece of evidence: a correction (H_i = H) or a kept
+/// timestep (H_i = H·keep weight, SPEC §4.2); the solvers see no difference.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Problem {
     pub params: Vec<ProblemParam>,
     /// φ_i over the parameters (by id; each id is one of `params`).
     pub corrections: Vec<Formula>,
-    /// H.
-    pub penalty: f64,
+    /// H_i, by correction: positive and finite.
+    pub penalties: Vec<f64>,
 }
 
 /// An assignment of δ and what it satisfies, as a solver claims it.
@@ -67,10 +70,30 @@ impl Problem {
         1e-9 * p.value.abs().max((p.value + k).abs()).max(1.0)
     }
 
-    /// Σ H·[violated] + Σ w|δ|.
+    /// H_i: what leaving φ_i violated costs.
+    pub fn penalty(&self, i: usize) -> f64 {
+        self.penalties[i]
+    }
+
+    /// Σ H_i over the evidence `of`.
+    pub fn penalty_of(&self, of: impl IntoIterator<Item = usize>) -> f64 {
+        of.into_iter().map(|i| self.penalties[i]).sum()
+    }
+
+    /// The largest H_i.
+    pub fn max_penalty(&self) -> f64 {
+        self.penalties.iter().copied().fold(0.0, f64::max)
+    }
+
+    /// Σ H_i·[violated] + Σ w|δ|.
     pub fn objective(&self, deltas: &[f64], satisfied: &[bool]) -> f64 {
-        let violated = satisfied.iter().filter(|s| !**s).count() as f64;
-        self.penalty * violated
+        let violated: f64 = satisfied
+            .iter()
+            .zip(&self.penalties)
+            .filter(|(s, _)| !**s)
+            .map(|(_, h)| h)
+            .sum();
+        violated
             + self
                 .params
                 .iter()

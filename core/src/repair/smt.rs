@@ -195,7 +195,7 @@ pub(crate) fn satisfiable_alone(
     let alone = Problem {
         params: problem.params.clone(),
         corrections: vec![problem.corrections.get(correction)?.clone()],
-        penalty: problem.penalty,
+        penalties: vec![problem.penalty(correction)],
     };
     let encoding = Encoding::new(&alone, None).ok()??;
     let solver = Solver::new();
@@ -262,8 +262,10 @@ impl Encoding {
             phis.push(terms.formula(f)?);
         }
         let zero = rational(0.0)?;
-        let penalty = rational(problem.penalty)?;
-        let mut parts: Vec<Real> = phis.iter().map(|phi| phi.ite(&zero, &penalty)).collect();
+        let mut parts: Vec<Real> = Vec::with_capacity(phis.len() + problem.params.len() + 1);
+        for (phi, h) in phis.iter().zip(&problem.penalties) {
+            parts.push(phi.ite(&zero, &rational(*h)?));
+        }
         for (i, p) in problem.params.iter().enumerate() {
             parts.push(Real::mul(&[&rational(p.weight)?, &abs[i]]));
         }

@@ -4,6 +4,16 @@ use crate::trace::TraceElement;
 
 const FIG3: &str = include_str!("../../../samples/fig3/attacker.rsm");
 
+/// Three states and three parameters, every atom a threshold on one of
+/// them: small enough for Z3, rich enough to conflict.
+const THREE_THRESHOLDS: &str = "machine P { states A, B, C; input x: num; input y: num;
+  param p0 = 1 in [-4, 4]; param p1 = -1; param p2 = 2;
+  transition {
+    if (x <= p0 && y < p1) { return B; }
+    else if (x > p2 || y >= p0 + 1) { return C; }
+    return A;
+  } }";
+
 fn machine(text: &str) -> Machine {
     let analysis = crate::analyze(text);
     assert!(
@@ -20,7 +30,7 @@ fn correction(m: &Machine, t: u64, json: &str, expected: &str) -> CorrectionInpu
         trace: "run1".into(),
         t,
         env: eval::bind(m, &element).expect("element binds"),
-        expected: m.state_named(expected).expect("a state"),
+        expected: m.state_named(expected).expect("a state").into(),
     }
 }
 
@@ -66,7 +76,11 @@ fn the_thresholds_solver_agrees_with_z3_on_the_paper_example() {
     let c = correction(&m, 5, &tau([30.0, 40.0], 5.0, 2.0), "KICK");
     let r = residual::residual(&m, &m.param_values(), &|id| rep.is_repairable(id), &c.env)
         .expect("residual");
-    let problem = problem_of(&m, &[formula::returns(&r, c.expected)], 1.0);
+    let problem = problem_of(
+        &m,
+        &[formula::returns_any(&r, &|s| c.expected.accepts(s))],
+        1.0,
+    );
     let boxes = boxes::boxes_of(&problem).expect("thresholds");
     let far = Budget::new(Duration::from_secs(10), None);
     let exact = boxes::solve(&problem, &boxes, far).expect("solves");
@@ -96,8 +110,8 @@ fn problem_of(m: &Machine, formulas: &[Formula], penalty: f64) -> Problem {
                 }
             })
             .collect(),
+        penalties: vec![penalty; formulas.len()],
         corrections: formulas.to_vec(),
-        penalty,
     }
 }
 
@@ -278,14 +292,7 @@ fn the_report_counts_changed_timesteps() {
 fn the_thresholds_solver_and_z3_find_the_same_optimum() {
     // Random threshold corrections of a three-parameter machine: both
     // engines must reach the same objective (up to their margins).
-    let text = "machine P { states A, B, C; input x: num; input y: num;
-  param p0 = 1 in [-4, 4]; param p1 = -1; param p2 = 2;
-  transition {
-    if (x <= p0 && y < p1) { return B; }
-    else if (x > p2 || y >= p0 + 1) { return C; }
-    return A;
-  } }";
-    let m = machine(text);
+    let m = machine(THREE_THRESHOLDS);
     let rep = repairability::analyze(&m);
     let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
     let mut next = |n: u64| {
@@ -307,10 +314,17 @@ fn the_thresholds_solver_and_z3_find_the_same_optimum() {
             );
             let r = residual::residual(&m, &m.param_values(), &|id| rep.is_repairable(id), &c.env)
                 .expect("residual");
-            formulas.push(formula::returns(&r, c.expected));
+            formulas.push(formula::returns_any(&r, &|s| c.expected.accepts(s)));
         }
         let penalty = [0.5, 1.0, 3.0][next(3) as usize];
-        let problem = problem_of(&m, &formulas, penalty);
+        let mut problem = problem_of(&m, &formulas, penalty);
+        // Every other case weighs its evidence unevenly, as kept timesteps
+        // do beside corrections.
+        if case % 2 == 1 {
+            for h in &mut problem.penalties {
+                *h *= [0.1, 1.0, 2.5][next(3) as usize];
+            }
+        }
         if problem.params.is_empty() {
             continue;
         }
@@ -332,5 +346,375 @@ fn the_thresholds_solver_and_z3_find_the_same_optimum() {
             (exact.lower_bound - exact.objective).abs() < 1e-9,
             "case {case}"
         );
+    }
+}
+
+// Kept timesteps, `expect_not` and the placements (SPEC §4.2).
+
+/// A kept timestep of `run2` at `json`.
+fn keep(m: &Machine, t: u64, json: &str) -> KeepInput {
+    let element: TraceElement = serde_json::from_str(json).expect("element parses");
+    KeepInput {
+        trace: "run2".into(),
+        t,
+        env: eval::bind(m, &element).expect("element binds"),
+    }
+}
+
+fn run_keeping(
+    m: &Machine,
+    corrections: &[CorrectionInput],
+    keeps: &[KeepInput],
+    options: Options,
+) -> Repair {
+    let rep = repairability::analyze(m);
+    repair_keeping(m, &rep, corrections, keeps, &options, None).expect("repair runs")
+}
+
+/// The ball straight ahead at `d` (on the target's bearing), with the kick
+/// timeout long past: only `maxDist` decides between GOTO and KICK.
+fn ahead(d: f64) -> String {
+    let bearing: f64 = 0.05235987755982988;
+    tau([d * bearing.cos(), d * bearing.sin()], 5.0, 2.0)
+}
+
+#[test]
+fn expect_not_moves_the_machine_off_a_state() {
+    let m = machine(FIG3);
+    // At 50 the machine kicks; "not KICK" is satisfied by anything else.
+    let kick = m.state_named("KICK").expect("a state");
+    let mut c = correction(&m, 5, &ahead(50.0), "KICK");
+    c.expected = Expect::Not(vec![kick]);
+    let r = run(&m, &[c], Options::default());
+    assert_eq!(r.status, Status::Repaired, "{r:?}");
+    let outcome = &r.corrections[0];
+    assert_eq!(outcome.before, kick);
+    assert_ne!(outcome.after, kick);
+    assert!(outcome.satisfied);
+    assert_eq!(outcome.expected, Expect::Not(vec![kick]));
+}
+
+#[test]
+fn a_kept_timestep_weighs_against_a_correction() {
+    let m = machine(FIG3);
+    // Kicking at 86 needs maxDist > 86, which makes the kept GOTO at 85 a
+    // kick too.
+    let c = correction(&m, 5, &ahead(86.0), "KICK");
+    let k = keep(&m, 7, &ahead(85.0));
+    let heavy = Options {
+        keep_weight: KeepWeight::Fixed(2.0),
+        penalty: 20.0,
+        ..Options::default()
+    };
+    let r = run_keeping(
+        &m,
+        std::slice::from_ref(&c),
+        std::slice::from_ref(&k),
+        heavy,
+    );
+    assert_eq!(r.status, Status::Unchanged, "{r:?}");
+    assert!(!r.corrections[0].satisfied);
+    assert_eq!(r.keeps.len(), 1);
+    assert_eq!((r.keeps[0].kept, r.keeps[0].changed.clone()), (1, vec![]));
+    assert_eq!(r.keep_weight, 2.0);
+    let light = Options {
+        keep_weight: KeepWeight::Fixed(0.5),
+        penalty: 20.0,
+        ..Options::default()
+    };
+    let r = run_keeping(&m, &[c], &[k], light);
+    assert_eq!(r.status, Status::Repaired, "{r:?}");
+    assert!(r.corrections[0].satisfied);
+    assert_eq!(r.keeps[0].changed, vec![7]);
+    // H·0.5 for the kept timestep it changes, plus the change: the
+    // objective says so.
+    let max_dist = value(&m, &r, "maxDist");
+    assert!(
+        (r.objective - (10.0 + (max_dist - 80.0))).abs() < 1e-9,
+        "{}",
+        r.objective
+    );
+}
+
+#[test]
+fn kept_timesteps_hold_a_threshold_where_the_correction_leaves_room() {
+    let m = machine(FIG3);
+    // KICK at 85; a good run went on to the ball at 84.5, 86, 90 and 120:
+    // only 84.5 cannot be kept (it lies below what the correction needs).
+    let c = correction(&m, 5, &ahead(85.0), "KICK");
+    let keeps: Vec<KeepInput> = [84.5, 86.0, 90.0, 120.0]
+        .iter()
+        .enumerate()
+        .map(|(i, d)| keep(&m, i as u64, &ahead(*d)))
+        .collect();
+    let ten = Options {
+        penalty: 10.0,
+        ..Options::default()
+    };
+    let r = run_keeping(&m, &[c], &keeps, ten);
+    assert!(r.corrections[0].satisfied, "{r:?}");
+    let max_dist = value(&m, &r, "maxDist");
+    assert!(max_dist > 85.0 && max_dist <= 86.0, "{max_dist}");
+    assert_eq!(r.keeps[0].kept, 4);
+    assert_eq!(r.keeps[0].changed, vec![0]);
+    // auto: the kept timesteps together weigh AUTO_KEEP_SHARE of the
+    // corrections together.
+    assert!((r.keep_weight - AUTO_KEEP_SHARE / 4.0).abs() < 1e-15);
+}
+
+#[test]
+fn a_correction_replaces_the_keep_at_its_timestep() {
+    let m = machine(FIG3);
+    let mut c = correction(&m, 5, &ahead(85.0), "KICK");
+    c.trace = "run2".into();
+    let keeps = [keep(&m, 5, &ahead(85.0)), keep(&m, 6, &ahead(100.0))];
+    let ten = Options {
+        penalty: 10.0,
+        ..Options::default()
+    };
+    let r = run_keeping(&m, &[c], &keeps, ten);
+    assert!(r.corrections[0].satisfied);
+    assert_eq!(r.keeps[0].kept, 1);
+    assert!(r.keeps[0].changed.is_empty());
+}
+
+#[test]
+fn the_center_placement_takes_the_middle_of_the_evidence() {
+    let m = machine(FIG3);
+    // KICK at 85 and GOTO (what it does now) at 95: maxDist in (85, 95].
+    let corrections = [
+        correction(&m, 5, &ahead(85.0), "KICK"),
+        correction(&m, 6, &ahead(95.0), "GOTO"),
+    ];
+    let ten = Options {
+        penalty: 10.0,
+        ..Options::default()
+    };
+    let edge = run(&m, &corrections, ten);
+    assert_eq!(value(&m, &edge, "maxDist"), 85.01);
+    let center = Options {
+        placement: Placement::Center,
+        ..ten
+    };
+    let r = run(&m, &corrections, center);
+    assert!(r.corrections.iter().all(|c| c.satisfied), "{r:?}");
+    let max_dist = value(&m, &r, "maxDist");
+    assert!((max_dist - 90.0).abs() < 0.06, "{max_dist}");
+    // Only maxDist moves. The GOTO at 95 is 5 from its edge; the KICK at
+    // 85 is 5 from its edge in maxDist but nearer in aimMargin, which a
+    // change of 0.0105 would take below the ball's aim error.
+    assert_eq!(r.changes.len(), 1);
+    let margins: Vec<f64> = r
+        .corrections
+        .iter()
+        .map(|c| c.margin.expect("a threshold problem has margins"))
+        .collect();
+    let aim_room = std::f64::consts::PI / 50.0 - 0.05235987755982988;
+    assert!((margins[0] - aim_room).abs() < 1e-6, "{margins:?}");
+    assert!((margins[1] - 5.0).abs() < 0.06, "{margins:?}");
+    // A side no evidence closes is cut at the edge plus the edge's change.
+    let lone = run(&m, &[correction(&m, 5, &ahead(85.0), "KICK")], center);
+    let max_dist = value(&m, &lone, "maxDist");
+    let edge = 85.01;
+    let expected = edge + (edge - 80.0) / 2.0;
+    assert!(
+        (max_dist - expected).abs() < 0.03,
+        "{max_dist} vs {expected}"
+    );
+}
+
+/// One threshold `x < p` with random corrections (expect, or expect_not)
+/// and random kept timesteps: the edge placement's objective is the
+/// minimum of a brute-force scan of p, and the center placement sits in
+/// the middle of the stretch of p around the edge's value where the same
+/// evidence holds.
+#[test]
+fn placements_match_a_brute_force_scan_of_one_threshold() {
+    let text = "machine T { states A, B, C; input x: num; param p = 0;
+  transition { if (x < p) { return B; } return A; } }";
+    let m = machine(text);
+    let (a, b) = (
+        m.state_named("A").expect("A"),
+        m.state_named("B").expect("B"),
+    );
+    let element = |x: f64| format!(r#"{{"t":0,"state":"A","inputs":{{"x":{x}}}}}"#);
+    let mut rng = TestRng(0x0b7e_f0ce_0000_0032);
+    for case in 0..60 {
+        let corrections: Vec<CorrectionInput> = (0..1 + rng.below(4))
+            .map(|t| {
+                let x = rng.int(-10, 10) + 0.5;
+                let mut c = correction(&m, t, &element(x), "A");
+                c.expected = match rng.below(3) {
+                    0 => Expect::State(a),
+                    1 => Expect::State(b),
+                    _ => Expect::Not(vec![if rng.below(2) == 0 { a } else { b }]),
+                };
+                c
+            })
+            .collect();
+        let keeps: Vec<KeepInput> = (0..rng.below(6))
+            .map(|t| keep(&m, t, &element(rng.int(-10, 10) + 0.25)))
+            .collect();
+        let weight = [
+            KeepWeight::Auto,
+            KeepWeight::Fixed(0.3),
+            KeepWeight::Fixed(2.0),
+        ][rng.below(3) as usize];
+        let edge_options = Options {
+            keep_weight: weight,
+            penalty: [0.5, 3.0][rng.below(2) as usize],
+            ..Options::default()
+        };
+        let edge = run_keeping(&m, &corrections, &keeps, edge_options);
+        let center = run_keeping(
+            &m,
+            &corrections,
+            &keeps,
+            Options {
+                placement: Placement::Center,
+                ..edge_options
+            },
+        );
+        // The objective at p, by evaluation.
+        let kept_state: Vec<StateId> = keeps
+            .iter()
+            .map(|k| eval::next_state(&m, &[0.0], &k.env).expect("evaluates"))
+            .collect();
+        let h = edge_options.penalty;
+        let w = edge.keep_weight;
+        let satisfied = |p: f64| -> Vec<bool> {
+            corrections
+                .iter()
+                .map(|c| {
+                    c.expected
+                        .accepts(eval::next_state(&m, &[p], &c.env).expect("evaluates"))
+                })
+                .chain(
+                    keeps
+                        .iter()
+                        .zip(&kept_state)
+                        .map(|(k, s)| eval::next_state(&m, &[p], &k.env).ok() == Some(*s)),
+                )
+                .collect()
+        };
+        let objective = |p: f64| -> f64 {
+            let held = satisfied(p);
+            let (c, k) = held.split_at(corrections.len());
+            h * c.iter().filter(|s| !**s).count() as f64
+                + h * w * k.iter().filter(|s| !**s).count() as f64
+                + p.abs()
+        };
+        let step = 0.001;
+        let grid: Vec<f64> = (-12_000..=12_000).map(|i| i as f64 * step).collect();
+        let best = grid
+            .iter()
+            .map(|&p| objective(p))
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            edge.objective <= best + 0.02,
+            "case {case}: edge {} vs brute force {best}",
+            edge.objective
+        );
+        assert!(edge.objective >= best - 0.02, "case {case}");
+        let p_edge = edge.values[0];
+        if p_edge == 0.0 {
+            assert_eq!(center.values[0], 0.0, "case {case}");
+            continue;
+        }
+        // The stretch around the edge's value where all its evidence holds.
+        let held = satisfied(p_edge);
+        let keeps_all = |p: f64| {
+            satisfied(p)
+                .iter()
+                .zip(&held)
+                .all(|(now, then)| !then || *now)
+        };
+        // The evidence lies in [-10.5, 10.5] and the edge's change is at
+        // most that, so a scan to ±30 meets every side some evidence closes.
+        let mut lo = p_edge;
+        while lo - step >= -30.0 && keeps_all(lo - step) {
+            lo -= step;
+        }
+        let mut hi = p_edge;
+        while hi + step <= 30.0 && keeps_all(hi + step) {
+            hi += step;
+        }
+        // A side that nothing closes is cut at the edge plus the edge's own
+        // change.
+        let reach = p_edge.abs();
+        let lo = if lo - step < -30.0 {
+            p_edge - reach
+        } else {
+            lo
+        };
+        let hi = if hi + step > 30.0 { p_edge + reach } else { hi };
+        let middle = (lo + hi) / 2.0;
+        let p_center = center.values[0];
+        assert!(
+            (p_center - middle).abs() <= 0.02 * (hi - lo) + 2.0 * step,
+            "case {case}: center {p_center}, stretch [{lo}, {hi}] around the edge {p_edge}"
+        );
+        assert!(
+            keeps_all(p_center),
+            "case {case}: the center breaks evidence"
+        );
+    }
+}
+
+/// The objective with kept timesteps and `expect_not`, as the encoder
+/// builds it, solved by the threshold solver and by Z3: the same optimum.
+#[test]
+fn keeps_and_expect_not_reach_the_same_optimum_as_z3() {
+    let m = machine(THREE_THRESHOLDS);
+    let rep = repairability::analyze(&m);
+    let states = ["A", "B", "C"].map(|s| m.state_named(s).expect("a state"));
+    let element = |x: f64, y: f64| format!(r#"{{"t":0,"state":"A","inputs":{{"x":{x},"y":{y}}}}}"#);
+    let mut rng = TestRng(0x2e11_ca5e_0000_0032);
+    for case in 0..40 {
+        let mut point = || (rng.int(-8, 8) * 0.5, rng.int(-8, 8) * 0.5);
+        let corrections: Vec<CorrectionInput> = (0..1 + case % 5)
+            .map(|t| {
+                let (x, y) = point();
+                let mut c = correction(&m, t, &element(x, y), "A");
+                c.expected = if t % 2 == 0 {
+                    Expect::State(states[(t as usize + case as usize) % 3])
+                } else {
+                    Expect::Not(vec![states[case as usize % 3]])
+                };
+                c
+            })
+            .collect();
+        let keeps: Vec<KeepInput> = (0..case % 7)
+            .map(|t| {
+                let (x, y) = point();
+                keep(&m, t, &element(x, y))
+            })
+            .collect();
+        let options = Options {
+            keep_weight: [KeepWeight::Auto, KeepWeight::Fixed(0.4)][case as usize % 2],
+            penalty: [0.5, 1.0, 3.0][case as usize % 3],
+            ..Options::default()
+        };
+        let encoded = encode(&m, &rep, &corrections, &keeps, &options).expect("encodes");
+        let problem = &encoded.problem;
+        if problem.params.is_empty() {
+            continue;
+        }
+        let boxes = boxes::boxes_of(problem).expect("threshold atoms");
+        let far = Budget::new(Duration::from_secs(30), None);
+        let within = boxes::within_reach(problem, &boxes, encoded.objective_unchanged);
+        let exact = boxes::solve(problem, &within, far).expect("solves");
+        let z3 = smt::solve(problem, false, far).expect("z3 solves");
+        assert!(
+            (exact.objective - z3.objective).abs() < 1e-5,
+            "case {case}: thresholds {} vs z3 {}\n{problem:?}",
+            exact.objective,
+            z3.objective
+        );
+        // The whole repair reports what it verified: no worse than the
+        // optimum by more than the rounding's tolerance.
+        let r = repair_keeping(&m, &rep, &corrections, &keeps, &options, None).expect("runs");
+        assert!(r.objective <= z3.objective + 0.05, "case {case}");
+        assert!(r.objective <= r.objective_unchanged + 1e-12, "case {case}");
     }
 }

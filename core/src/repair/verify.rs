@@ -76,9 +76,38 @@ fn directed(t: f64, digits: i32, up: bool) -> Option<f64> {
     Some(v)
 }
 
+/// The decimal with the fewest significant digits within `tolerance` of
+/// `target` (the nearest of equally short ones); `target` itself when none.
+pub(crate) fn shortest_within(target: f64, tolerance: f64) -> f64 {
+    if !target.is_finite() || tolerance.is_nan() || tolerance <= 0.0 {
+        return target;
+    }
+    for digits in 1..=17 {
+        let below = directed(target, digits, false);
+        let above = directed(target, digits, true);
+        let best = [below, above]
+            .into_iter()
+            .flatten()
+            .filter(|v| (v - target).abs() <= tolerance)
+            .min_by(|a, b| (a - target).abs().total_cmp(&(b - target).abs()));
+        if let Some(v) = best {
+            return v;
+        }
+    }
+    target
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shortest_decimal_near_a_center() {
+        assert_eq!(shortest_within(85.04, 0.05), 85.0);
+        assert_eq!(shortest_within(85.04, 0.01), 85.04);
+        assert_eq!(shortest_within(0.123456, 0.001), 0.123);
+        assert_eq!(shortest_within(-2.49, 0.2), -2.5);
+    }
 
     #[test]
     fn the_papers_max_dist_rounds_to_80_01() {

@@ -25,12 +25,12 @@ use std::sync::{Arc, Mutex, MutexGuard};
 
 pub use error::{ElementError, LoadError};
 pub use open::{Opened, open, parse_project, read_project};
-pub use spec::{CorrectionSpec, TraceSpec};
+pub use spec::{CorrectionSpec, KeepSpec, TraceSpec};
 
 use crate::eval::{self, EvalError};
 use crate::machine::{Machine, StateId};
 use crate::project::{At, Project, RosMapping};
-use crate::repair::{CorrectionInput, Impact, ImpactCount};
+use crate::repair::{CorrectionInput, Expect, Impact, ImpactCount, KeepInput};
 use crate::span::Span;
 use crate::trace::{RosError, TraceElement, TraceError, TraceFile, ament_prefix_path};
 
@@ -44,6 +44,8 @@ pub struct Session {
     /// `--correct`s, in order; each replaces a correction of the project at
     /// the same trace and `t`.
     added: Vec<Added>,
+    /// `--keep`s, in order, after the project's `[[keep]]`s.
+    added_keeps: Vec<KeepSpec>,
     /// The parameters file of the project's `[deploy]`, read when the
     /// session is opened (SPEC §6.1).
     deployed: Option<crate::deploy::ParamsFile>,
@@ -69,6 +71,19 @@ struct Added {
     trace: String,
     t: u64,
     expect: String,
+    /// `T!=STATE`: any state but `expect`.
+    not: bool,
+}
+
+impl Added {
+    fn expected(&self, machine: &Machine) -> Option<Expect> {
+        let state = machine.state_named(&self.expect)?;
+        Some(if self.not {
+            Expect::Not(vec![state])
+        } else {
+            Expect::State(state)
+        })
+    }
 }
 
 /// Where a correction came from.
@@ -87,7 +102,7 @@ pub struct Correction {
     pub origin: Origin,
     pub trace: String,
     pub t: u64,
-    pub expected: StateId,
+    pub expected: Expect,
     pub note: Option<String>,
 }
 
@@ -121,6 +136,7 @@ impl Session {
             project: None,
             traces: Vec::new(),
             added: Vec::new(),
+            added_keeps: Vec::new(),
             deployed: None,
         }
     }
@@ -183,6 +199,7 @@ impl Session {
             project: Some(project),
             traces,
             added: Vec::new(),
+            added_keeps: Vec::new(),
             deployed,
         }
     }
@@ -265,19 +282,7 @@ impl Session {
             None => self.default_trace("say which one, as `TRACE:T=STATE`")?,
         };
         let Some(open) = self.traces.iter().find(|t| t.name == trace) else {
-            let names: Vec<String> = self
-                .traces
-                .iter()
-                .map(|t| format!("`{}`", t.name))
-                .collect();
-            return Err(LoadError::Usage(format!(
-                "--correct names trace `{trace}`, which is not loaded (traces: {})",
-                if names.is_empty() {
-                    "none".into()
-                } else {
-                    names.join(", ")
-                }
-            )));
+            return Err(self.not_loaded("--correct", &trace));
         };
         let t = match spec.at {
             At::Timestep(t) => t,
@@ -328,8 +333,112 @@ impl Session {
             trace,
             t,
             expect: spec.expect.clone(),
+            not: spec.not,
         });
         Ok(())
+    }
+
+    /// Adds a stretch of a trace to keep from the command line
+    /// (`--keep NAME[@FROM..TO]`); the trace must be loaded.
+    pub fn add_keep(&mut self, spec: &KeepSpec) -> Result<(), LoadError> {
+        if !self.traces.iter().any(|t| t.name == spec.trace) {
+            return Err(self.not_loaded("--keep", &spec.trace));
+        }
+        self.added_keeps.push(spec.clone());
+        Ok(())
+    }
+
+    /// `flag` names a trace the session does not have: the error, with
+    /// the traces it has.
+    fn not_loaded(&self, flag: &str, trace: &str) -> LoadError {
+        let names: Vec<String> = self
+            .traces
+            .iter()
+            .map(|t| format!("`{}`", t.name))
+            .collect();
+        LoadError::Usage(format!(
+            "{flag} names trace `{trace}`, which is not loaded (traces: {})",
+            if names.is_empty() {
+                "none".into()
+            } else {
+                names.join(", ")
+            }
+        ))
+    }
+
+    /// Every kept timestep (the project's `[[keep]]`s, then `--keep`s)
+    /// bound to its element, walking each kept trace once in order. A
+    /// stretch by time keeps the ticks from the last at or before `from`
+    /// to the last at or before `to`. The first element that cannot be read
+    /// or bound is the error, with its trace and `t`.
+    pub fn keep_inputs(&self, machine: &Machine) -> Result<Vec<KeepInput>, ImpactError> {
+        let mut stretches: Vec<(&str, Option<At>, Option<At>)> = self
+            .project
+            .iter()
+            .flat_map(|p| &p.keeps)
+            .map(|k| (k.trace.as_str(), k.from, k.to))
+            .collect();
+        stretches.extend(self.added_keeps.iter().map(|k| {
+            (
+                k.trace.as_str(),
+                k.from.map(At::Timestep),
+                k.to.map(At::Timestep),
+            )
+        }));
+        let mut out: Vec<KeepInput> = Vec::new();
+        let mut seen: std::collections::HashSet<(&str, u64)> = std::collections::HashSet::new();
+        for (name, from, to) in stretches {
+            let Some(Ok(mut file)) = self.file(name) else {
+                continue;
+            };
+            let fail = |t, problem| ImpactError {
+                trace: name.to_owned(),
+                t,
+                problem,
+            };
+            let bound = |at: Option<At>| -> Result<Option<u64>, ImpactError> {
+                Ok(match at {
+                    None => None,
+                    Some(At::Timestep(t)) => Some(t),
+                    Some(At::Time(seconds)) => Some(file.t_at_time(seconds).map_err(|why| {
+                        fail(
+                            None,
+                            ElementProblem::Trace(TraceError {
+                                path: PathBuf::new(),
+                                line: None,
+                                message: format!("[[keep]] of `{name}` at {seconds} s: {why}"),
+                            }),
+                        )
+                    })?),
+                })
+            };
+            let (lo, hi) = (bound(from)?, bound(to)?);
+            for position in 0..file.len() {
+                let element = match file.element_at(position) {
+                    Ok(Some(element)) => element,
+                    Ok(None) => break,
+                    Err(error) => return Err(fail(None, ElementProblem::Trace(error))),
+                };
+                let t = element.t;
+                if lo.is_some_and(|lo| t < lo) {
+                    continue;
+                }
+                if hi.is_some_and(|hi| t > hi) {
+                    break;
+                }
+                if !seen.insert((name, t)) {
+                    continue;
+                }
+                let env = eval::bind(machine, &element)
+                    .map_err(|error| fail(Some(t), ElementProblem::Eval(error)))?;
+                out.push(KeepInput {
+                    trace: name.to_owned(),
+                    t,
+                    env,
+                });
+            }
+        }
+        Ok(out)
     }
 
     /// The names of the traces that could be opened, in order.
@@ -450,7 +559,7 @@ impl Session {
                 origin: Origin::CommandLine,
                 trace: a.trace.clone(),
                 t: a.t,
-                expected: machine.state_named(&a.expect)?,
+                expected: a.expected(machine)?,
                 note: None,
             })
         }));
@@ -469,7 +578,16 @@ impl Session {
         if self.added.iter().any(|a| a.trace == c.trace && a.t == t) {
             return None;
         }
-        let expected = machine.state_named(&c.expect)?;
+        let expected = if c.expect_not.is_empty() {
+            Expect::State(machine.state_named(&c.expect)?)
+        } else {
+            Expect::Not(
+                c.expect_not
+                    .iter()
+                    .map(|(name, _)| machine.state_named(name))
+                    .collect::<Option<Vec<StateId>>>()?,
+            )
+        };
         matches!(self.element(&c.trace, t), Ok(Some(_))).then(|| Correction {
             origin: Origin::Project { index },
             trace: c.trace.clone(),
@@ -508,7 +626,8 @@ impl Session {
 
     /// The state the correction at `trace`/`t` expects, if there is one
     /// naming a state of `machine` (the command line's over the project's;
-    /// the last, if several).
+    /// the last, if several); `None` for one with `expect_not`, which
+    /// names no single state.
     pub fn expected_at(&self, machine: &Machine, trace: &str, t: u64) -> Option<StateId> {
         let added = self
             .added
@@ -516,16 +635,20 @@ impl Session {
             .rev()
             .find(|a| a.trace == trace && a.t == t);
         let expect = match added {
+            Some(a) if a.not => return None,
             Some(a) => &a.expect,
             None => {
-                &self
+                let c = self
                     .project
                     .as_ref()?
                     .corrections
                     .iter()
                     .rev()
-                    .find(|c| c.trace == trace && self.timestep_of(c) == Some(t))?
-                    .expect
+                    .find(|c| c.trace == trace && self.timestep_of(c) == Some(t))?;
+                if !c.expect_not.is_empty() {
+                    return None;
+                }
+                &c.expect
             }
         };
         machine.state_named(expect)
@@ -582,7 +705,7 @@ impl Session {
                     trace: c.trace.clone(),
                     t: c.t,
                     env,
-                    expected: c.expected,
+                    expected: c.expected.clone(),
                 }),
                 Err(problem) => Err(Box::new((c, problem))),
             })

@@ -169,7 +169,7 @@ impl Opened {
         }))
     }
 
-    fn problem(&self, trace: &str, t: u64, problem: ElementProblem) -> LoadError {
+    pub fn problem(&self, trace: &str, t: u64, problem: ElementProblem) -> LoadError {
         match problem {
             ElementProblem::Trace(error) => LoadError::Trace(error),
             ElementProblem::Eval(error) => self.element_error(trace, t, error),

@@ -4,8 +4,8 @@
 
 use std::path::Path;
 
+use super::ros2::RosMapping;
 use super::{JsonlTrace, McapTrace, RosError, RosTrace, TraceElement, TraceError, TraceFormat};
-use crate::project::RosMapping;
 
 /// A trace opened for random access by `t`: a file in either of srtr's
 /// formats, or a mapped ROS 2 recording.

@@ -24,9 +24,10 @@ mod writer;
 
 pub use self::mcap::{McapInfo, McapTrace, read_mcap, read_mcap_with_info};
 pub use self::ros2::{
-    Arity, CdrError, DefinitionError, Definitions, Extractor, Field, FieldType, LeafKind,
-    MessageType, PathError, Recording, RosError, RosTrace, Scalar, Step, Topic as RosTopic,
-    TopicSummary, ament_prefix_path, guess_mapping, parse_field_path,
+    Arity, CdrError, Conversion, DefinitionError, Definitions, Extractor, Field, FieldMap,
+    FieldSource, FieldType, LeafKind, MessageType, PathError, Recording, RosError, RosMapping,
+    RosTrace, Scalar, Spanned as SpannedText, Step, Topic as RosTopic, TopicSummary,
+    ament_prefix_path, guess_mapping, parse_field_path,
 };
 pub use chunk_list::DEFAULT_TOPIC;
 pub use element::{TraceElement, TraceValue};

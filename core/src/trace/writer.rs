@@ -127,6 +127,10 @@ impl TraceWriter {
         TraceWriter::create_with(path, format, topic, schema, McapLayout::default())
     }
 
+    #[allow(
+        clippy::disallowed_methods,
+        reason = "`trace export` and the recorder write a new trace where their caller says"
+    )]
     pub(crate) fn create_with(
         path: &Path,
         format: TraceFormat,

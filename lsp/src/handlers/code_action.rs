@@ -1,21 +1,30 @@
 //! `textDocument/codeAction` and `codeAction/resolve`: quick fixes from the
 //! diagnostics' fixes, "Repair parameters from N corrections", "Add
-//! correction at t=T: expect S" at the selected timestep, and for drift
+//! correction at t=T: expect S" and "…: not S" (S what it returns there) at
+//! the selected timestep, and for drift
 //! between the machine and its deployed parameters (SPEC §6.1), on either
 //! file, "Use the .rsm value (X) in FILE" and "Use the deployed value (Y)
 //! in FILE".
 //!
 //! The repair runs the solver, so the action carries only `data`; the
-//! server computes its edit with [`super::command::repair::edit`] in the long lane (`server/work.rs`), when
-//! the user picks it or, for clients that cannot resolve, right away.
+//! server computes its edit with [`super::command::repair::edit`] in the
+//! long lane (`server/work.rs`), when the user picks it ([`resolve`]) or,
+//! for clients that cannot resolve, right away ([`request`]).
 
 use serde::{Deserialize, Serialize};
-use srtr_core::project_edit::with_correction;
+use srtr_core::project_edit::{Expectation, with_correction};
+use srtr_core::repair::Expect;
 use srtr_core::span::Span;
-use tower_lsp_server::ls_types::{CodeAction, CodeActionKind, CodeActionOrCommand, Range, Uri};
+use tower_lsp_server::jsonrpc::Result;
+use tower_lsp_server::ls_types::{
+    CodeAction, CodeActionDisabled, CodeActionKind, CodeActionOrCommand, CodeActionParams,
+    CodeActionResponse, MessageType, Range, Uri,
+};
 
 use super::formatting::minimal_edit_of;
+use crate::document::Kind;
 use crate::position::LineIndex;
+use crate::server::Server;
 use crate::to_proto::{self, Text, workspace_edit};
 use crate::world::{DeployCheck, DeployedSnapshot, MachineSnapshot};
 
@@ -26,6 +35,76 @@ pub const REPAIR_KIND: &str = "refactor.rewrite.repair";
 pub struct RepairData {
     pub uri: Uri,
     pub version: i32,
+}
+
+/// `textDocument/codeAction`: the drift fixes of a parameters file, or
+/// the actions of a machine, with the repair's edit computed now for a
+/// client that cannot resolve it later.
+pub async fn request(
+    server: &Server,
+    params: CodeActionParams,
+) -> Result<Option<CodeActionResponse>> {
+    let range = params.range;
+    let uri = &params.text_document.uri;
+    if server.read(|w| w.document(uri).is_some_and(|d| d.kind == Kind::Other)) {
+        return server
+            .request("codeAction", uri, move |snapshot: DeployedSnapshot| {
+                Ok(Some(deployed(&snapshot, range)))
+            })
+            .await;
+    }
+    let Some((mut actions, snapshot)) = server
+        .request("codeAction", uri, move |snapshot: MachineSnapshot| {
+            Ok(Some((self::actions(&snapshot, range), snapshot)))
+        })
+        .await?
+    else {
+        return Ok(None);
+    };
+    if !server.read(|w| w.client.resolve_edit) {
+        let token = params.work_done_progress_params.work_done_token;
+        for action in &mut actions {
+            if let CodeActionOrCommand::CodeAction(action) = action
+                && action.kind.as_ref().map(|k| k.as_str()) == Some(REPAIR_KIND)
+            {
+                match server
+                    .repair_with_progress(snapshot.clone(), token.clone())
+                    .await?
+                {
+                    Ok((edit, _)) => action.edit = Some(edit),
+                    Err(reason) => action.disabled = Some(CodeActionDisabled { reason }),
+                }
+            }
+        }
+    }
+    Ok(Some(actions))
+}
+
+/// `codeAction/resolve`: the repair's edit, or why there is none (also
+/// shown as a warning).
+pub async fn resolve(server: &Server, mut action: CodeAction) -> Result<CodeAction> {
+    let is_repair = action.kind.as_ref().map(|k| k.as_str()) == Some(REPAIR_KIND);
+    let data: Option<RepairData> = action
+        .data
+        .clone()
+        .and_then(|d| serde_json::from_value(d).ok());
+    let (true, Some(data), None) = (is_repair, data, &action.edit) else {
+        return Ok(action);
+    };
+    let Some(snapshot) = server.take::<MachineSnapshot>(&data.uri).await else {
+        return Ok(action);
+    };
+    match server.repair_with_progress(snapshot, None).await? {
+        Ok((edit, _)) => action.edit = Some(edit),
+        Err(reason) => {
+            server
+                .client
+                .show_message(MessageType::WARNING, format!("srtr: {reason}"))
+                .await;
+            action.disabled = Some(CodeActionDisabled { reason });
+        }
+    }
+    Ok(action)
 }
 
 pub fn actions(snapshot: &MachineSnapshot, range: Range) -> Vec<CodeActionOrCommand> {
@@ -111,23 +190,19 @@ pub fn actions(snapshot: &MachineSnapshot, range: Range) -> Vec<CodeActionOrComm
         if let Some(uri) = Uri::from_file_path(&project.path) {
             let index = LineIndex::new(&project.source);
             let next = moment.next();
-            for (i, state) in machine.states.iter().enumerate() {
-                let id = srtr_core::machine::StateId(i as u32);
-                if moment.expected == Some(id) || (moment.expected.is_none() && next == Some(id)) {
-                    continue;
-                }
-                let Ok(new) =
-                    with_correction(&project.source, &moment.trace, moment.t, &state.name)
+            let expected_state = moment.expected.as_ref().and_then(Expect::state);
+            let verb = if moment.expected.is_some() {
+                "Change"
+            } else {
+                "Add"
+            };
+            let mut add = |title: String, expected: Expectation<'_>| {
+                let Ok(new) = with_correction(&project.source, &moment.trace, moment.t, expected)
                 else {
-                    continue;
-                };
-                let verb = if moment.expected.is_some() {
-                    "Change"
-                } else {
-                    "Add"
+                    return;
                 };
                 out.push(CodeActionOrCommand::CodeAction(CodeAction {
-                    title: format!("{verb} correction at t={}: expect {}", moment.t, state.name),
+                    title,
                     kind: Some(CodeActionKind::REFACTOR_REWRITE),
                     edit: Some(workspace_edit(
                         uri.clone(),
@@ -135,6 +210,27 @@ pub fn actions(snapshot: &MachineSnapshot, range: Range) -> Vec<CodeActionOrComm
                     )),
                     ..CodeAction::default()
                 }));
+            };
+            for (i, state) in machine.states.iter().enumerate() {
+                let id = srtr_core::machine::StateId(i as u32);
+                if expected_state == Some(id) || (moment.expected.is_none() && next == Some(id)) {
+                    continue;
+                }
+                add(
+                    format!("{verb} correction at t={}: expect {}", moment.t, state.name),
+                    Expectation::State(&state.name),
+                );
+            }
+            // "It should not have done what it does": the state it returns,
+            // unless the correction there already rules it out.
+            if let Some(next) = next
+                && moment.expected.as_ref().is_none_or(|e| e.accepts(next))
+            {
+                let name = &machine.state(next).name;
+                add(
+                    format!("{verb} correction at t={}: not {name}", moment.t),
+                    Expectation::Not(name),
+                );
             }
         }
     }
@@ -150,7 +246,7 @@ pub fn deployed(snapshot: &DeployedSnapshot, range: Range) -> Vec<CodeActionOrCo
     let Some(machine) = snapshot.project.machine() else {
         return Vec::new();
     };
-    let machine_uri = machine.uri().or_else(|| {
+    let machine_uri = snapshot.project.machine_uri().or_else(|| {
         let project = snapshot.project.entry.project()?;
         Uri::from_file_path(&project.machine)
     });

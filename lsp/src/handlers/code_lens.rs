@@ -1,6 +1,8 @@
 //! `textDocument/codeLens`: over `transition`, what the machine does at the
-//! selected timestep ("run1 t=5: GOTO → GOTO, expected KICK ✗"); over each
-//! correction in `srtr.toml`, the same for that correction, with the
+//! selected timestep ("run1 t=5: GOTO → GOTO, expected KICK ✗", and the
+//! correction's margin when it holds: "…, expected GOTO ✓, margin 15");
+//! over each correction in `srtr.toml`, the same for that correction (the
+//! margin for the selected one: each costs a small repair), with the
 //! command that selects it.
 
 use serde_json::json;
@@ -25,10 +27,7 @@ pub fn machine(snapshot: &MachineSnapshot) -> Vec<CodeLens> {
     let start = doc.index.position(&doc.text, machine.transition_span.start);
     let range = Range::new(start, start);
     let selection = snapshot.selection();
-    let title = match (snapshot.moment(), snapshot.runnable()) {
-        (Some(moment), Some((machine, _))) => moment.summary(machine),
-        _ => snapshot.no_moment(),
-    };
+    let title = snapshot.summary().unwrap_or_else(|| snapshot.no_moment());
     vec![CodeLens {
         range,
         command: Some(Command {
@@ -50,6 +49,7 @@ pub fn project(snapshot: &ProjectSnapshot) -> Vec<CodeLens> {
         return Vec::new();
     };
     let runnable = snapshot.runnable();
+    let options = snapshot.repair_options();
     let index = LineIndex::new(&entry.source);
     session
         .recorded_corrections()
@@ -62,16 +62,21 @@ pub fn project(snapshot: &ProjectSnapshot) -> Vec<CodeLens> {
                 trace: c.trace.clone(),
                 t,
             };
+            let selected = snapshot.selection.as_ref() == Some(&selection);
             let title = match &runnable {
                 Some((machine, repairability)) => {
                     match moment_at(machine, repairability, session, &selection) {
-                        Some(moment) => moment.summary(machine),
+                        Some(moment) => {
+                            let margin = selected
+                                .then(|| moment.margin(machine, repairability, &options))
+                                .flatten();
+                            moment.summary(machine, margin)
+                        }
                         None => format!("{} t={t}: no such element", c.trace),
                     }
                 }
                 None => format!("{} t={t}: the machine has errors", c.trace),
             };
-            let selected = snapshot.selection.as_ref() == Some(&selection);
             CodeLens {
                 range: Range::new(start, start),
                 command: Some(Command {

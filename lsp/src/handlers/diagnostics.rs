@@ -4,8 +4,8 @@
 //! parameters file a project deploys to (SPEC §6.1), open or not. Drift
 //! between that file and the machine shows on both.
 
-use srtr_core::diagnostic::{Code, Diagnostic as CoreDiagnostic};
-use srtr_core::span::Span;
+use srtr_core::diagnostic::Diagnostic as CoreDiagnostic;
+use srtr_core::view::FileCheck;
 use tower_lsp_server::ls_types::{Diagnostic, Uri};
 
 use crate::position::LineIndex;
@@ -29,66 +29,43 @@ pub fn machine(snapshot: &MachineSnapshot) -> Vec<Diagnostic> {
         .collect()
 }
 
-/// The diagnostics of the parameters file the project deploys to: its URI,
+/// The diagnostics of the parameters file a project deploys to: its URI,
 /// them, and the version of its open document.
-pub fn deployed(snapshot: &ProjectSnapshot) -> Option<(Uri, Vec<Diagnostic>, Option<i32>)> {
-    let deploy = snapshot.deploy()?;
-    let uri = Uri::from_file_path(&deploy.file.path)?;
-    let index = LineIndex::new(&deploy.file.source);
+pub type Deployed = (Uri, Vec<Diagnostic>, Option<i32>);
+
+/// The project file's diagnostics, as `srtr check` gives them (core's
+/// `ProjectView::project_diagnostics`), and those of its parameters file.
+pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> (Vec<Diagnostic>, Option<Deployed>) {
+    let said = snapshot.view.project_diagnostics();
+    let source = &snapshot.entry.source;
+    let index = LineIndex::new(source);
     let text = Text {
-        text: &deploy.file.source,
+        text: source,
         index: &index,
     };
-    let diagnostics = deploy
-        .check
-        .file
+    let project = said
+        .project
+        .iter()
+        .map(|d| to_proto::diagnostic(uri, text, d))
+        .collect();
+    let version = snapshot.deployed_doc.as_ref().map(|d| d.version);
+    (
+        project,
+        said.deployed.and_then(|file| deployed(&file, version)),
+    )
+}
+
+fn deployed(file: &FileCheck, version: Option<i32>) -> Option<Deployed> {
+    let uri = Uri::from_file_path(&file.path)?;
+    let index = LineIndex::new(&file.source);
+    let text = Text {
+        text: &file.source,
+        index: &index,
+    };
+    let diagnostics = file
+        .diagnostics
         .iter()
         .map(|d| to_proto::diagnostic(&uri, text, d))
         .collect();
-    Some((uri, diagnostics, deploy.version))
-}
-
-pub fn project(uri: &Uri, snapshot: &ProjectSnapshot) -> Vec<Diagnostic> {
-    let entry = &snapshot.entry;
-    let index = LineIndex::new(&entry.source);
-    let text = Text {
-        text: &entry.source,
-        index: &index,
-    };
-    let core: Vec<CoreDiagnostic> = match &entry.loaded {
-        Err(errors) => errors
-            .iter()
-            .map(|error| {
-                CoreDiagnostic::error(
-                    Code::InvalidProject,
-                    error.span.unwrap_or(Span::empty(0)),
-                    error.message.clone(),
-                )
-            })
-            .collect(),
-        Ok(session) => {
-            let machine = snapshot.machine().and_then(|m| m.analysis.runnable());
-            let mut out = session.diagnostics(machine).0;
-            if let Some(deploy) = snapshot.deploy() {
-                out.extend(deploy.check.project.iter().cloned());
-                out.sort_by_key(|d| (d.span.start, d.span.end));
-            }
-            if snapshot.machine().is_none()
-                && let Some(project) = session.project()
-            {
-                out.insert(
-                    0,
-                    CoreDiagnostic::error(
-                        Code::InvalidProject,
-                        project.machine_span,
-                        format!("cannot read the machine `{}`", project.machine.display()),
-                    ),
-                );
-            }
-            out
-        }
-    };
-    core.iter()
-        .map(|d| to_proto::diagnostic(uri, text, d))
-        .collect()
+    Some((uri, diagnostics, version))
 }

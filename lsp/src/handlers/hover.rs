@@ -1,6 +1,7 @@
 //! `textDocument/hover`: on a machine, core's hover (with the residual at
 //! the selected timestep inside `transition`); on a correction in
-//! `srtr.toml`, the residual at that correction.
+//! `srtr.toml`, the residual at that correction. Both head it with what the
+//! correction expects and, when it holds, its margin.
 
 use srtr_core::ide::hover::{self as core_hover, HoverContext, residual_markdown};
 use tower_lsp_server::ls_types::{Hover, HoverContents, MarkupContent, MarkupKind, Position};
@@ -22,6 +23,7 @@ pub fn machine(snapshot: &MachineSnapshot, position: Position) -> Option<Hover> 
         repairability: syntax.repairability.as_deref(),
         moment,
         no_moment: &no_moment,
+        repair_options: snapshot.repair_options(),
     };
     let hover = core_hover::hover(&cx, offset)?;
     Some(markdown(
@@ -60,7 +62,10 @@ pub fn project(snapshot: &ProjectSnapshot, position: Position) -> Option<Hover> 
         t,
     };
     let text = match moment_at(machine, repairability, session, &selection) {
-        Some(moment) => residual_markdown(machine, &moment),
+        Some(moment) => {
+            let margin = moment.margin(machine, repairability, &snapshot.repair_options());
+            residual_markdown(machine, &moment, margin)
+        }
         None => format!(
             "Trace `{}` has no element at t={} to evaluate.",
             selection.trace, selection.t

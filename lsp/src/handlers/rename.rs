@@ -1,5 +1,6 @@
 //! `textDocument/prepareRename` and `textDocument/rename`. Renaming a state
-//! also rewrites the corrections of the project that expect it.
+//! also rewrites the corrections of the project that expect it (or, with
+//! `expect_not`, that expect anything but it).
 
 use std::collections::HashMap;
 
@@ -66,10 +67,12 @@ pub fn rename(
         let edits: Vec<TextEdit> = session
             .recorded_corrections()
             .iter()
-            .filter(|c| &c.expect == old)
-            .map(|c| {
+            // `expect`, or each name of `expect_not`.
+            .flat_map(|c| c.state_names())
+            .filter(|(name, _)| name == old)
+            .map(|(_, span)| {
                 TextEdit::new(
-                    to_proto::range(&project.source, &index, c.expect_span),
+                    to_proto::range(&project.source, &index, span),
                     format!("\"{new_name}\""),
                 )
             })

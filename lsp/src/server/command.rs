@@ -121,15 +121,38 @@ impl Server {
                 let expect = args.expect.clone().ok_or_else(|| {
                     jsonrpc::Error::invalid_params("`expect` (a state) is missing")
                 })?;
+                let not = args.expect_not;
                 let mut snapshot = snapshot;
                 if let (Some(trace), Some(t)) = (args.trace.clone(), args.t) {
                     snapshot.selection = Some(Selection { trace, t });
                 }
+                self.project_text_is_current(&snapshot)?;
+                let version = snapshot.project.as_ref().and_then(|p| p.version);
                 let edit = self
                     .blocking("addCorrection", move || {
-                        handlers::command::add_correction::edit(&snapshot, &expect)
+                        handlers::command::add_correction::edit(&snapshot, &expect, not)
                     })
                     .await??;
+                let edit = self.for_version(edit, version);
+                Ok(Some(json!({ "applied": self.apply(edit).await })))
+            }
+            command::ADD_KEEP => {
+                let Some(snapshot) = snapshot else {
+                    return Ok(None);
+                };
+                self.project_text_is_current(&snapshot)?;
+                let version = snapshot.project.as_ref().and_then(|p| p.version);
+                let stretch = handlers::command::add_keep::Stretch {
+                    trace: args.trace.clone(),
+                    from: args.from,
+                    to: args.to,
+                };
+                let edit = self
+                    .blocking("addKeep", move || {
+                        handlers::command::add_keep::edit(&snapshot, &stretch)
+                    })
+                    .await??;
+                let edit = self.for_version(edit, version);
                 Ok(Some(json!({ "applied": self.apply(edit).await })))
             }
             command::STATE_GRAPH => {
@@ -185,6 +208,38 @@ impl Server {
         self.blocking(name, move || Some(answer(&snapshot))).await
     }
 
+    /// An edit of `srtr.toml` is computed from the text the project was
+    /// read from: refused while the editor holds a newer version of that
+    /// file (typed, not yet reloaded), whose text the edit would replace.
+    fn project_text_is_current(&self, snapshot: &MachineSnapshot) -> Result<()> {
+        let Some(project) = &snapshot.project else {
+            return Ok(());
+        };
+        let open = self.read(|w| w.document_at(&project.path).map(|d| d.version));
+        match open {
+            Some(version) if project.version != Some(version) => {
+                Err(jsonrpc::Error::invalid_params(format!(
+                    "`{}` changed since it was read; try again in a moment",
+                    srtr_core::project::FILE_NAME
+                )))
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// An edit of the open `srtr.toml` computed from its `version`: sent
+    /// as an edit of that version when the client can take one, so that a
+    /// change the server has not seen yet (a client debounces its
+    /// `didChange`) makes the client refuse it rather than misplace it.
+    fn for_version(&self, edit: WorkspaceEdit, version: Option<i32>) -> WorkspaceEdit {
+        match version {
+            Some(version) if self.read(|w| w.client.document_changes) => {
+                crate::to_proto::versioned(edit, version)
+            }
+            _ => edit,
+        }
+    }
+
     /// Sends `edit` to the client; whether it was applied.
     pub(super) async fn apply(&self, edit: WorkspaceEdit) -> bool {
         self.client
@@ -200,7 +255,7 @@ impl Server {
     }
 
     /// Runs the repair of `snapshot` off the main loop with `$/progress`.
-    pub(super) async fn repair_with_progress(
+    pub(crate) async fn repair_with_progress(
         &self,
         snapshot: MachineSnapshot,
         token: Option<ProgressToken>,

@@ -32,7 +32,7 @@ pub(crate) mod work;
 /// Cheap to clone: a handle on the one server, for the tasks it spawns.
 #[derive(Clone)]
 pub struct Server {
-    client: Client,
+    pub(crate) client: Client,
     world: Arc<RwLock<World>>,
     progress_tokens: Arc<AtomicU64>,
     /// Set by `shutdown`, read when the session ends.
@@ -59,7 +59,7 @@ impl Server {
         }
     }
 
-    fn read<T>(&self, f: impl FnOnce(&World) -> T) -> T {
+    pub(crate) fn read<T>(&self, f: impl FnOnce(&World) -> T) -> T {
         f(&self.world.read().unwrap_or_else(PoisonError::into_inner))
     }
 
@@ -144,7 +144,7 @@ impl Server {
 
     /// The snapshot a request on `uri` works on, taken under the read lock;
     /// `None`, logged once, when the document is not open.
-    async fn take<S: Snapshot>(&self, uri: &Uri) -> Option<S> {
+    pub(crate) async fn take<S: Snapshot>(&self, uri: &Uri) -> Option<S> {
         let snapshot = self.read(|w| S::take(w, uri));
         if snapshot.is_none() && self.document(uri).is_none() {
             self.not_open(uri).await;
@@ -155,7 +155,7 @@ impl Server {
     /// The one path of a read-only request on `uri`: the snapshot taken
     /// under the read lock (see [`Server::take`]), then `f` on it on the
     /// request lane (`work.rs`), a panic turned into an error response.
-    async fn request<S: Snapshot, R: Send + 'static>(
+    pub(crate) async fn request<S: Snapshot, R: Send + 'static>(
         &self,
         name: &str,
         uri: &Uri,
@@ -498,79 +498,11 @@ impl LanguageServer for Server {
     }
 
     async fn code_action(&self, params: CodeActionParams) -> Result<Option<CodeActionResponse>> {
-        let range = params.range;
-        let uri = &params.text_document.uri;
-        if self.read(|w| w.document(uri).is_some_and(|d| d.kind == Kind::Other)) {
-            // A parameters file: the quick fixes for its drift.
-            return self
-                .request(
-                    "codeAction",
-                    uri,
-                    move |snapshot: crate::world::DeployedSnapshot| {
-                        Ok(Some(handlers::code_action::deployed(&snapshot, range)))
-                    },
-                )
-                .await;
-        }
-        let Some((mut actions, snapshot)) = self
-            .request(
-                "codeAction",
-                &params.text_document.uri,
-                move |snapshot: MachineSnapshot| {
-                    Ok(Some((
-                        handlers::code_action::actions(&snapshot, range),
-                        snapshot,
-                    )))
-                },
-            )
-            .await?
-        else {
-            return Ok(None);
-        };
-        if !self.read(|w| w.client.resolve_edit) {
-            // This client cannot resolve edits later: compute the repair now.
-            let token = params.work_done_progress_params.work_done_token;
-            for action in &mut actions {
-                if let CodeActionOrCommand::CodeAction(action) = action
-                    && action.kind.as_ref().map(|k| k.as_str())
-                        == Some(handlers::code_action::REPAIR_KIND)
-                {
-                    match self
-                        .repair_with_progress(snapshot.clone(), token.clone())
-                        .await?
-                    {
-                        Ok((edit, _)) => action.edit = Some(edit),
-                        Err(reason) => action.disabled = Some(CodeActionDisabled { reason }),
-                    }
-                }
-            }
-        }
-        Ok(Some(actions))
+        handlers::code_action::request(self, params).await
     }
 
-    async fn code_action_resolve(&self, mut action: CodeAction) -> Result<CodeAction> {
-        let is_repair =
-            action.kind.as_ref().map(|k| k.as_str()) == Some(handlers::code_action::REPAIR_KIND);
-        let data: Option<handlers::code_action::RepairData> = action
-            .data
-            .clone()
-            .and_then(|d| serde_json::from_value(d).ok());
-        let (true, Some(data), None) = (is_repair, data, &action.edit) else {
-            return Ok(action);
-        };
-        let Some(snapshot) = self.take::<MachineSnapshot>(&data.uri).await else {
-            return Ok(action);
-        };
-        match self.repair_with_progress(snapshot, None).await? {
-            Ok((edit, _)) => action.edit = Some(edit),
-            Err(reason) => {
-                self.client
-                    .show_message(MessageType::WARNING, format!("srtr: {reason}"))
-                    .await;
-                action.disabled = Some(CodeActionDisabled { reason });
-            }
-        }
-        Ok(action)
+    async fn code_action_resolve(&self, action: CodeAction) -> Result<CodeAction> {
+        handlers::code_action::resolve(self, action).await
     }
 
     async fn code_lens(&self, params: CodeLensParams) -> Result<Option<Vec<CodeLens>>> {

@@ -87,9 +87,7 @@ impl Server {
             } else {
                 previous.as_ref().and_then(|p| p.session())
             };
-            let mut entry = ProjectEntry::load(&load_path, text, reuse);
-            entry.keep_last_good(previous.as_ref());
-            entry
+            ProjectEntry::load(&load_path, text, reuse, previous.as_deref())
         })
         .await;
         let took = started.elapsed();
@@ -173,10 +171,7 @@ impl Server {
         let for_uri = uri.clone();
         if let Ok((diagnostics, deployed)) = self
             .blocking("diagnostics", move || {
-                (
-                    handlers::diagnostics::project(&for_uri, &snapshot),
-                    handlers::diagnostics::deployed(&snapshot),
-                )
+                handlers::diagnostics::project(&for_uri, &snapshot)
             })
             .await
             && self.read(|w| w.project_publishes.get(path) == Some(&publish))

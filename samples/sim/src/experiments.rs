@@ -17,7 +17,8 @@ use std::time::Instant;
 use indicatif::ProgressBar;
 use rayon::prelude::*;
 use serde::Serialize;
-use srtr_core::repair::Options;
+use srtr_core::machine::ParamId;
+use srtr_core::repair::{KeepWeight, Options, Placement};
 
 use crate::attacker::Attacker;
 use crate::deflector::Deflector;
@@ -97,6 +98,35 @@ impl std::str::FromStr for MachineKind {
 /// Scenario streams: training and test scenarios never overlap.
 const TRAIN_STREAM: u64 = 1 << 40;
 const TEST_STREAM: u64 = 2 << 40;
+
+/// The runs that went right with `params` among the first `examined`
+/// training scenarios (those the oracle looked at), recorded whole, each
+/// named `train<i>` after its scenario.
+pub fn kept_runs<B: Behavior>(
+    runner: &Runner<B>,
+    params: &[f64],
+    seed: u64,
+    examined: usize,
+) -> Result<Vec<repair::Kept>, SimError> {
+    Ok((0..examined)
+        .into_par_iter()
+        .map(|i| {
+            let scenario = train_scenario(&runner.behavior, seed, i);
+            let record = crate::runner::Record {
+                steps: true,
+                worlds: false,
+            };
+            let episode = runner.run(params, &scenario, Gap::Test, record)?;
+            Ok(episode.success().then(|| repair::Kept {
+                trace: format!("train{i}"),
+                steps: episode.steps,
+            }))
+        })
+        .collect::<Result<Vec<_>, SimError>>()?
+        .into_iter()
+        .flatten()
+        .collect())
+}
 
 pub fn train_scenario<B: Behavior>(behavior: &B, seed: u64, i: usize) -> B::Scenario {
     behavior.scenario(&mut Rng::derive(seed, TRAIN_STREAM + i as u64))
@@ -203,6 +233,8 @@ pub struct Table2Config {
     pub pool: usize,
     /// Corrections per machine; `None` takes the paper's.
     pub corrections: Option<usize>,
+    /// Keep the training runs that went right (`[[keep]]`, SPEC §4.2).
+    pub keep: bool,
 }
 
 impl Table2Config {
@@ -212,6 +244,7 @@ impl Table2Config {
             scenarios: 100,
             pool: 40,
             corrections: None,
+            keep: false,
         }
     }
 
@@ -221,6 +254,7 @@ impl Table2Config {
             scenarios: 5000,
             pool: 200,
             corrections: None,
+            keep: false,
         }
     }
 }
@@ -276,7 +310,24 @@ fn table2_row<B: Behavior>(
     progress: Progress,
 ) -> Result<Table2Row, SimError> {
     let wanted = config.corrections.unwrap_or(kind.paper_corrections());
-    let repaired = repair_baseline(kind, &runner, config.seed, wanted, config.pool, progress)?;
+    let mut repaired = repair_baseline(kind, &runner, config.seed, wanted, config.pool, progress)?;
+    if config.keep {
+        let baseline = runner.baseline();
+        let examined = repaired
+            .corrections
+            .iter()
+            .map(|(i, _)| i + 1)
+            .max()
+            .unwrap_or(0);
+        let kept = kept_runs(&runner, &baseline, config.seed, examined)?;
+        let just: Vec<Correction> = repaired
+            .corrections
+            .iter()
+            .map(|(_, c)| c.clone())
+            .collect();
+        repaired.repair =
+            repair::repair_keeping(&runner, &baseline, &just, &kept, &kind.options()?)?;
+    }
     let tests = test_scenarios(&runner.behavior, config.seed, config.scenarios);
     let baseline = runner.baseline();
     let bar = progress.bar(
@@ -538,6 +589,25 @@ pub struct Fig7Config {
     /// Random subsets per number.
     pub subsets: usize,
     pub scenarios: usize,
+    /// Keep the training runs that went right (`[[keep]]`, SPEC §4.2):
+    /// every one of them, whatever the number of corrections.
+    pub keep: bool,
+    /// `keep_weight` and `placement` over the sample's `[repair]`.
+    pub keep_weight: Option<KeepWeight>,
+    pub placement: Option<Placement>,
+    /// Instead of `keep_weight`: every kept timestep weighs `share · N / K`
+    /// of a correction with N corrections and K kept timesteps (a family of
+    /// rules for "auto" to be chosen from; "auto" is share 1).
+    pub keep_share: Option<f64>,
+    /// The ceiling: the best success rate on the same test scenarios of a
+    /// grid of this many levels over Table 1's parameters.
+    pub ceiling: Option<usize>,
+    /// `penalty` and `cost` over the sample's `[repair]`.
+    pub penalty: Option<f64>,
+    pub cost: Option<srtr_core::repair::CostMode>,
+    /// Instead of `penalty`: each correction weighs SHARE / N with N
+    /// corrections (the corrections together weigh SHARE).
+    pub penalty_share: Option<f64>,
 }
 
 impl Fig7Config {
@@ -548,16 +618,23 @@ impl Fig7Config {
             counts: vec![1, 2, 4, 8, 16, 32, 40],
             subsets: 5,
             scenarios: 50,
+            keep: false,
+            keep_weight: None,
+            placement: None,
+            keep_share: None,
+            ceiling: None,
+            penalty: None,
+            cost: None,
+            penalty_share: None,
         }
     }
 
     pub fn full(seed: u64) -> Fig7Config {
         Fig7Config {
-            seed,
-            training: 40,
             counts: (1..=40).collect(),
             subsets: 50,
             scenarios: 150,
+            ..Fig7Config::quick(seed)
         }
     }
 }
@@ -568,6 +645,11 @@ pub struct Fig7Trial {
     pub corrections: usize,
     pub success: f64,
     pub solve_ms: f64,
+    /// The repair's changes, `name: old -> new`.
+    pub changes: Vec<String>,
+    /// How many corrections it satisfied, and kept timesteps it changed.
+    pub satisfied: usize,
+    pub kept_changed: usize,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -583,6 +665,13 @@ pub struct Fig7Summary {
 #[derive(Clone, Debug, Serialize)]
 pub struct Fig7 {
     pub training: usize,
+    /// The training runs that went right and were kept, and their steps.
+    pub kept_runs: usize,
+    pub kept_steps: usize,
+    pub keep_weight: String,
+    pub placement: String,
+    /// The grid's best success on the test scenarios, and its levels.
+    pub ceiling: Option<(usize, f64)>,
     pub subsets: usize,
     pub scenarios: usize,
     pub baseline: f64,
@@ -601,7 +690,19 @@ fn mean_ci99(values: &[f64]) -> (f64, (f64, f64)) {
 pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
     let kind = MachineKind::Attacker;
     let runner = Runner::new(Attacker)?;
-    let options = kind.options()?;
+    let mut options = kind.options()?;
+    if let Some(w) = config.keep_weight {
+        options.keep_weight = w;
+    }
+    if let Some(p) = config.placement {
+        options.placement = p;
+    }
+    if let Some(h) = config.penalty {
+        options.penalty = h;
+    }
+    if let Some(c) = config.cost {
+        options.cost = c;
+    }
     let baseline = runner.baseline();
     let (training, _) = collect_corrections(
         &runner,
@@ -612,6 +713,12 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
         &options,
         progress,
     )?;
+    let examined = training.iter().map(|(i, _)| i + 1).max().unwrap_or(0);
+    let kept: Vec<repair::Kept> = if config.keep {
+        kept_runs(&runner, &baseline, config.seed, examined)?
+    } else {
+        Vec::new()
+    };
     let training: Vec<Correction> = training.into_iter().map(|(_, c)| c).collect();
     let tests = test_scenarios(&runner.behavior, config.seed, config.scenarios);
     let available = training.len();
@@ -631,7 +738,16 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
                 .into_iter()
                 .map(|i| training[i].clone())
                 .collect();
-            let repaired = repair::repair(&runner, &baseline, &subset, &options)?;
+            let mut options = options;
+            if let Some(share) = config.penalty_share {
+                options.penalty = share / n.max(1) as f64;
+            }
+            if let Some(share) = config.keep_share {
+                let steps: usize = kept.iter().map(|k| k.steps.len()).sum();
+                options.keep_weight =
+                    KeepWeight::Fixed((share * n as f64 / steps.max(1) as f64).min(1.0));
+            }
+            let repaired = repair::repair_keeping(&runner, &baseline, &subset, &kept, &options)?;
             let success = cache.get_or_measure(&repaired.values, || {
                 runner.success_rate(&repaired.values, &tests, Gap::Test)
             })?;
@@ -640,6 +756,20 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
                 corrections: n,
                 success,
                 solve_ms: repaired.solve_ms,
+                changes: repaired
+                    .changes
+                    .iter()
+                    .map(|c| {
+                        format!(
+                            "{}: {} -> {}",
+                            runner.machine.param(c.param).name,
+                            c.old,
+                            c.new
+                        )
+                    })
+                    .collect(),
+                satisfied: repaired.corrections.iter().filter(|c| c.satisfied).count(),
+                kept_changed: repaired.keeps.iter().map(|k| k.changed.len()).sum(),
             })
         })
         .collect::<Result<Vec<_>, SimError>>()?;
@@ -670,6 +800,20 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
         .collect();
     Ok(Fig7 {
         training: training.len(),
+        kept_runs: kept.len(),
+        kept_steps: kept.iter().map(|k| k.steps.len()).sum(),
+        keep_weight: match config.keep_share {
+            Some(share) => format!("{share}·N/K"),
+            None => options.keep_weight.to_string(),
+        },
+        placement: options.placement.to_string(),
+        ceiling: match config.ceiling {
+            Some(levels) => Some((
+                levels,
+                grid_ceiling(&runner, &baseline, &tests, levels, progress)?,
+            )),
+            None => None,
+        },
         subsets: config.subsets,
         scenarios: tests.len(),
         baseline: success_rate(
@@ -771,6 +915,66 @@ impl Table1Config {
     }
 }
 
+/// Table 1's grid: [`KICK_PARAMS`] and, for each, `levels` values at the
+/// middles of equal parts of its bounds (of [0, 2·value] without bounds).
+fn kick_grid(
+    runner: &Runner<Attacker>,
+    levels: usize,
+) -> Result<(Vec<ParamId>, Vec<Vec<f64>>), SimError> {
+    let ids = KICK_PARAMS
+        .iter()
+        .map(|name| {
+            runner
+                .machine
+                .param_named(name)
+                .ok_or_else(|| SimError(format!("the attacker has no parameter `{name}`")))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    let axes = ids
+        .iter()
+        .map(|&id| {
+            let p = runner.machine.param(id);
+            let (lo, hi) = p.bounds.map_or((0.0, 2.0 * p.value), |b| (b.lo, b.hi));
+            (0..levels)
+                .map(|k| lo + (hi - lo) * (k as f64 + 0.5) / levels as f64)
+                .collect()
+        })
+        .collect();
+    Ok((ids, axes))
+}
+
+/// The best success rate on `tests` of every point of a grid of `levels`
+/// per parameter over [`KICK_PARAMS`] (Table 1's grid, measured on the test
+/// scenarios themselves: a ceiling no repair from training runs can beat
+/// but by the grid's coarseness).
+fn grid_ceiling(
+    runner: &Runner<Attacker>,
+    baseline: &[f64],
+    tests: &[<Attacker as Behavior>::Scenario],
+    levels: usize,
+    progress: Progress,
+) -> Result<f64, SimError> {
+    let (ids, axes) = kick_grid(runner, levels)?;
+    let points = axes.iter().map(Vec::len).product::<usize>();
+    let bar = progress.bar(points as u64, "attacker: grid ceiling");
+    let best = (0..points)
+        .into_par_iter()
+        .map(|index| {
+            let mut params = baseline.to_vec();
+            let mut rest = index;
+            for (axis, &id) in axes.iter().zip(&ids) {
+                params[id.index()] = axis[rest % axis.len()];
+                rest /= axis.len();
+            }
+            bar.inc(1);
+            runner.success_rate(&params, tests, Gap::Test)
+        })
+        .try_reduce(|| 0.0, |a, b| Ok(a.max(b)))?;
+    bar.finish_and_clear();
+    // The baseline is a point too.
+    Ok(best.max(runner.success_rate(baseline, tests, Gap::Test)?))
+}
+
 /// The attacker's parameters that decide transitions into Kick: the ones
 /// Table 1's grid search covers.
 pub const KICK_PARAMS: [&str; 6] = [
@@ -809,25 +1013,7 @@ pub fn table1(config: &Table1Config, progress: Progress) -> Result<Table1, SimEr
     let runner = Runner::new(Attacker)?;
     let baseline = runner.baseline();
     let tests = test_scenarios(&runner.behavior, config.seed, config.scenarios);
-    let ids = KICK_PARAMS
-        .iter()
-        .map(|name| {
-            runner
-                .machine
-                .param_named(name)
-                .ok_or_else(|| SimError(format!("the attacker has no parameter `{name}`")))
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    let axes: Vec<Vec<f64>> = ids
-        .iter()
-        .map(|&id| {
-            let p = runner.machine.param(id);
-            let (lo, hi) = p.bounds.map_or((0.0, 2.0 * p.value), |b| (b.lo, b.hi));
-            (0..config.levels)
-                .map(|k| lo + (hi - lo) * (k as f64 + 0.5) / config.levels as f64)
-                .collect()
-        })
-        .collect();
+    let (ids, axes) = kick_grid(&runner, config.levels)?;
     let points = axes.iter().map(Vec::len).product::<usize>();
     let training: Vec<_> = (0..config.training)
         .map(|i| train_scenario(&runner.behavior, config.seed, i))

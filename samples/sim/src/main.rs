@@ -69,6 +69,9 @@ enum Command {
         /// Test scenarios per machine (default: 100 quick, 5000 full).
         #[arg(long)]
         scenarios: Option<usize>,
+        /// Keep the training runs that went right (`[[keep]]`).
+        #[arg(long)]
+        keep: bool,
     },
     /// Figure 8: attacker success over initial ball positions, before and
     /// after the repair, as an SVG heat map.
@@ -93,6 +96,35 @@ enum Command {
         /// Test scenarios (default: 50 quick, 150 full).
         #[arg(long)]
         scenarios: Option<usize>,
+        /// Keep the training runs that went right (`[[keep]]`).
+        #[arg(long)]
+        keep: bool,
+        /// `keep_weight`: `auto` or a fraction of the penalty.
+        #[arg(long)]
+        keep_weight: Option<srtr_core::repair::KeepWeight>,
+        /// `placement`: `edge` or `center`.
+        #[arg(long)]
+        placement: Option<srtr_core::repair::Placement>,
+        /// The numbers of corrections to try, e.g. `1,3,10,40`.
+        #[arg(long, value_delimiter = ',')]
+        counts: Vec<usize>,
+        /// Weigh each kept timestep SHARE·N/K of a correction (N
+        /// corrections, K kept timesteps), overriding --keep-weight.
+        #[arg(long, value_name = "SHARE")]
+        keep_share: Option<f64>,
+        /// Also measure the ceiling: the best grid point (LEVELS per
+        /// parameter over Table 1's parameters) on the test scenarios.
+        #[arg(long, value_name = "LEVELS")]
+        ceiling: Option<usize>,
+        /// `penalty` over the sample's `[repair]`.
+        #[arg(long, value_name = "H")]
+        penalty: Option<f64>,
+        /// `cost` over the sample's `[repair]`.
+        #[arg(long)]
+        cost: Option<srtr_core::repair::CostMode>,
+        /// Each correction weighs SHARE / N (N corrections), over `penalty`.
+        #[arg(long, value_name = "SHARE")]
+        penalty_share: Option<f64>,
     },
     /// Table 1: SRTR versus exhaustive grid search over the attacker's
     /// kick-related parameters.
@@ -167,9 +199,11 @@ fn run(command: Command) -> Result<(), String> {
             machines,
             corrections,
             scenarios,
+            keep,
         } => {
             let mut config = common.config(Table2Config::quick, Table2Config::full);
             config.corrections = corrections;
+            config.keep = keep;
             if let Some(n) = scenarios {
                 config.scenarios = n;
             }
@@ -259,11 +293,31 @@ fn run(command: Command) -> Result<(), String> {
             out,
             subsets,
             scenarios,
+            keep,
+            keep_weight,
+            placement,
+            counts,
+            keep_share,
+            ceiling,
+            penalty,
+            cost,
+            penalty_share,
         } => {
             let mut config = common.config(
                 experiments::Fig7Config::quick,
                 experiments::Fig7Config::full,
             );
+            config.keep = keep;
+            config.keep_weight = keep_weight;
+            config.placement = placement;
+            config.keep_share = keep_share;
+            config.ceiling = ceiling;
+            config.penalty = penalty;
+            config.cost = cost;
+            config.penalty_share = penalty_share;
+            if !counts.is_empty() {
+                config.counts = counts;
+            }
             if let Some(n) = subsets {
                 config.subsets = n;
             }
@@ -284,6 +338,16 @@ fn run(command: Command) -> Result<(), String> {
                     fig.scenarios,
                     100.0 * fig.baseline
                 );
+                println!(
+                    "kept: {} runs, {} steps; keep_weight {}, placement {}",
+                    fig.kept_runs, fig.kept_steps, fig.keep_weight, fig.placement
+                );
+                if let Some((levels, rate)) = fig.ceiling {
+                    println!(
+                        "ceiling: {:.1}% (the best of a {levels}-level grid on the test scenarios)",
+                        100.0 * rate
+                    );
+                }
                 println!(
                     "{:>11} {:>9} {:>17} {:>12}",
                     "corrections", "success", "99% CI", "solver ms"

@@ -146,7 +146,7 @@ fn repairable<B: Behavior>(
         trace: "oracle".to_owned(),
         t: step.t,
         env: step.env.clone(),
-        expected,
+        expected: expected.into(),
     };
     let outcome = repair::repair(&machine, &runner.repairability, &[correction], &options)
         .map_err(|e| SimError(format!("{} oracle: {e}", runner.behavior.name())))?;

@@ -10,7 +10,7 @@
 //! in the machine it is given).
 
 use srtr_core::machine::Machine;
-use srtr_core::repair::{self, CorrectionInput, Options, Repair};
+use srtr_core::repair::{self, CorrectionInput, KeepInput, Options, Repair};
 
 use crate::oracle::Found;
 use crate::runner::{Behavior, Runner, SimError};
@@ -34,7 +34,7 @@ impl Correction {
             trace: self.trace.clone(),
             t: self.found.t,
             env: step.env.clone(),
-            expected: self.found.expected,
+            expected: self.found.expected.into(),
         })
     }
 }
@@ -54,13 +54,49 @@ pub fn repair<B: Behavior>(
     corrections: &[Correction],
     options: &Options,
 ) -> Result<Repair, SimError> {
+    repair_keeping(runner, params, corrections, &[], options)
+}
+
+/// A run that went right, kept whole (`[[keep]]`): every step of it.
+#[derive(Clone, Debug)]
+pub struct Kept {
+    pub trace: String,
+    pub steps: Vec<crate::runner::Step>,
+}
+
+/// Repairs `params` from `corrections`, keeping what the runs of `kept`
+/// did (SPEC §4.2).
+pub fn repair_keeping<B: Behavior>(
+    runner: &Runner<B>,
+    params: &[f64],
+    corrections: &[Correction],
+    kept: &[Kept],
+    options: &Options,
+) -> Result<Repair, SimError> {
     let machine = with_values(&runner.machine, params);
     let inputs = corrections
         .iter()
         .map(Correction::input)
         .collect::<Result<Vec<_>, _>>()?;
-    repair::repair(&machine, &runner.repairability, &inputs, options)
-        .map_err(|e| SimError(format!("{} repair: {e}", runner.behavior.name())))
+    let keeps: Vec<KeepInput> = kept
+        .iter()
+        .flat_map(|k| {
+            k.steps.iter().map(|s| KeepInput {
+                trace: k.trace.clone(),
+                t: s.t,
+                env: s.env.clone(),
+            })
+        })
+        .collect();
+    repair::repair_keeping(
+        &machine,
+        &runner.repairability,
+        &inputs,
+        &keeps,
+        options,
+        None,
+    )
+    .map_err(|e| SimError(format!("{} repair: {e}", runner.behavior.name())))
 }
 
 /// `machine` with its parameters at `values`.

@@ -100,7 +100,7 @@ local function check_help()
     tags[#tags + 1] = vim.split(line, '\t', { plain = true })[1]
   end
   for _, tag in ipairs({ 'srtr.txt', 'srtr.setup()', 'srtr-lspconfig', 'srtr-treesitter',
-      'srtr-highlights', ':SrtrSelectTimestep', ':SrtrRepair', ':SrtrAddCorrection',
+      'srtr-highlights', ':SrtrSelectTimestep', ':SrtrRepair', ':SrtrAddCorrection', ':SrtrKeep',
       ':SrtrShowResidual', ':SrtrGraph', ':SrtrTimeline', ':SrtrRestart', 'SrtrRepairable',
       'SrtrUnrepairable' }) do
     check(has(tags, tag), 'doc/srtr.txt has the tag ' .. tag, tags)
@@ -599,6 +599,59 @@ local function main()
       and vim.startswith(published[project_uri].diagnostics[1].message,
         'correction violated: at run1 t=2 the machine returns `GOTO`, not `END`'),
     'the last diagnostics of srtr.toml are those of its newest text', published[project_uri])
+
+  -- 10b. "Should not have been KICK" at run1 t=3, and keep run1 t=0..1
+  -- (SPEC §4.2), each through the server's edit of srtr.toml.
+  vim.cmd('SrtrSelectTimestep run1 3')
+  wait_for_message('srtr: run1 t=3: GOTO → GOTO')
+  if pick then
+    choose = function(labels)
+      return vim.fn.index(labels, 'KICK') + 1
+    end
+    vim.cmd('SrtrAddCorrection!')
+  else
+    vim.cmd('SrtrAddCorrection! KICK')
+  end
+  wait_for_message('srtr: correction at run1 t=3: not KICK')
+  -- The next edit of srtr.toml is computed from the text the server has:
+  -- wait until it has this one (Neovim debounces didChange).
+  wait_for('the server to see the correction at t=3', function()
+    return hover_markdown(buf, machine_uri):find('expected not KICK', 1, true) ~= nil
+  end)
+  if pick then
+    check(picks[#picks].prompt == 'State it should not have gone to at run1 t=3',
+      'the states it should not have gone to', picks[#picks])
+  end
+  if pick then
+    local starts = #picks + 1
+    choose = function(labels)
+      if #picks == starts then
+        check(labels[1] == 'run1: every timestep' and has(labels, 'run1 t=0: START'),
+          'the starts: a whole trace, then the picker', labels)
+        return vim.fn.index(labels, 'run1 t=0: START') + 1
+      end
+      check(labels[1] == 'run1: to its last timestep' and labels[2] == 'run1 t=0: START'
+          and #labels == 10,
+        'the ends: the trace\'s end, then its timesteps from the start', labels)
+      return vim.fn.index(labels, 'run1 t=1: GOTO') + 1
+    end
+    vim.cmd('SrtrKeep')
+  else
+    vim.cmd('SrtrKeep run1 0 1')
+  end
+  wait_for_message('srtr: keeping run1 t=0..1')
+  toml_text = table.concat(vim.api.nvim_buf_get_lines(toml, 0, -1, true), '\n')
+  check(toml_text:find('t = 3\nexpect_not = "KICK"\n\n[[keep]]\ntrace = "run1"\nfrom = 0\nto = 1', 1, true)
+    ~= nil, 'the correction with expect_not and the keep', toml_text)
+  vim.api.nvim_buf_call(toml, function()
+    vim.cmd('silent write')
+  end)
+  -- The lens and the hover say what it rules out and, as it holds, its
+  -- margin (fig3 is on the edge there: next to nothing).
+  wait_for('the hover to show the new correction and its margin', function()
+    markdown = hover_markdown(buf, machine_uri)
+    return markdown:find('run1 t=3: GOTO → GOTO, expected not KICK ✓, margin ', 1, true) ~= nil
+  end)
 
   -- 11. :SrtrRestart: the server exits cleanly and a new one attaches to
   -- both buffers.

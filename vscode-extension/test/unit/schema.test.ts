@@ -84,6 +84,10 @@ describe("what the reader accepts, the schema accepts", () => {
         ["a trace with an MCAP topic", project('[traces]\ngame3 = { path = "traces/game3.mcap", topic = "/attacker/trace" }\n')],
         ["trace names with `-`, `.` and letters beyond ASCII", project('[traces]\n"run-1.a" = "a.jsonl"\n"lauf_ü" = "b.jsonl"\n')],
         ["a correction at a time", project('[traces]\nrun1 = "r.jsonl"\n[[corrections]]\ntrace = "run1"\ntime = 12.35\nexpect = "KICK"\n')],
+        ["expect_not, one state or a list", project('[[corrections]]\ntrace = "r"\nt = 1\nexpect_not = "KICK"\n[[corrections]]\ntrace = "r"\nt = 2\nexpect_not = ["KICK", "END"]\n')],
+        ["keeps: a whole trace, a stretch, and by time", project('[[keep]]\ntrace = "good1"\n[[keep]]\ntrace = "run1"\nfrom = 0\nto = 400\n[[keep]]\ntrace = "game3"\nfrom_time = 1.5\n')],
+        ["keep_weight and placement", project('[repair]\nkeep_weight = "auto"\nplacement = "center"\n') + '[[keep]]\ntrace = "a"\n'],
+        ["a numeric keep_weight", project("[repair]\nkeep_weight = 0.05\nplacement = \"edge\"\n")],
         ["a ROS 2 mapping with every key", project(`${ROS}max_age_ms = 200\nmsg_path = ["../ros_ws/install"]\n[traces.game3.inputs]\nrobotAng = { field = "/odom.pose.pose.orientation", as = "yaw" }\ntime = "stamp"\nclock = { field = "stamp" }\n[traces.game3.vars]\nlastKick = "/attacker/last_kick.data"\n`)],
         ["a state read as a table", project('[traces.g]\npath = "b"\ntick = "/s"\nstate = { field = "/s.data" }\n')],
         ["deploy to every node", project('[deploy]\nfile = "config/a.yaml"\nnode = "/**"\n')],
@@ -112,6 +116,14 @@ describe("what the reader rejects, the schema rejects", () => {
         ["a correction without t or time", project('[[corrections]]\ntrace = "run1"\nexpect = "KICK"\n'), "/corrections/0"],
         ["a correction with both t and time", project('[[corrections]]\ntrace = "run1"\nt = 5\ntime = 5.0\nexpect = "KICK"\n'), "/corrections/0"],
         ["a negative t", project('[[corrections]]\ntrace = "run1"\nt = -1\nexpect = "KICK"\n'), "/corrections/0/t"],
+        ["a correction with expect and expect_not", project('[[corrections]]\ntrace = "run1"\nt = 5\nexpect = "KICK"\nexpect_not = "GOTO"\n'), "/corrections/0"],
+        ["an empty expect_not", project('[[corrections]]\ntrace = "run1"\nt = 5\nexpect_not = []\n'), "/corrections/0/expect_not"],
+        ["a keep without trace", project("[[keep]]\nfrom = 1\n"), "/keep/0"],
+        ["a keep with from and from_time", project('[[keep]]\ntrace = "r"\nfrom = 1\nfrom_time = 1.0\n'), "/keep/0"],
+        ["an unknown key in a keep", project('[[keep]]\ntrace = "r"\nuntil = 3\n'), "/keep/0"],
+        ["keep_weight = 0", project("[repair]\nkeep_weight = 0\n"), "/repair/keep_weight"],
+        ["keep_weight = \"some\"", project('[repair]\nkeep_weight = "some"\n'), "/repair/keep_weight"],
+        ["placement = \"middle\"", project('[repair]\nplacement = "middle"\n'), "/repair/placement"],
         ["an unknown key in a correction", project('[[corrections]]\ntrace = "run1"\nt = 5\nexpect = "KICK"\nwhy = "x"\n'), "/corrections/0"],
         ["a trace name with a space", project('[traces]\n"run 1" = "r.jsonl"\n'), "/traces"],
         ["a trace table without path", project('[traces]\nrun1 = { topic = "/t" }\n'), "/traces/run1"],
@@ -143,7 +155,7 @@ describe("what the reader rejects, the schema rejects", () => {
 /** The string literals of `const NAME: [&str; N] = [...]` in a Rust file of core/src/project/. */
 function readerKeys(file: string, name: string): string[] {
     const source = readFileSync(path.join(repoRoot, "core", "src", file), "utf8");
-    const match = new RegExp(`const ${name}: \\[&str; \\d+\\] = \\[([^\\]]*)\\]`).exec(source);
+    const match = new RegExp(`const ${name}: \\[&str; \\d+\\] =\\s*\\[([^\\]]*)\\]`).exec(source);
     assert.ok(match, `no ${name} in core/src/${file}`);
     return [...match[1].matchAll(/"([^"]*)"/g)].map((m) => m[1]).sort();
 }
@@ -168,6 +180,9 @@ describe("the schema's keys are the reader's", () => {
     });
     it("in [[corrections]] (CORRECTION_KEYS)", () => {
         assert.deepEqual(keysOf(definition("correction")), readerKeys("project.rs", "CORRECTION_KEYS"));
+    });
+    it("in [[keep]] (KEEP_KEYS)", () => {
+        assert.deepEqual(keysOf(definition("keep")), readerKeys("project.rs", "KEEP_KEYS"));
     });
     it("in a ROS 2 mapping (MAPPING_KEYS but `topic`, which the reader lists to reject it)", () => {
         const reader = readerKeys(path.join("project", "mapping.rs"), "MAPPING_KEYS").filter((k) => k !== "topic");

@@ -8,6 +8,11 @@ import { findProjectFile } from "../../src/project";
 import {
     parseTimestep,
     rewriteLensCommand,
+    correctionArguments,
+    correctionChoices,
+    expectation,
+    keepArguments,
+    keepEnds,
     stateItems,
     statusText,
     statusTooltip,
@@ -162,6 +167,76 @@ describe("stateItems", () => {
             { label: "KICK", description: "" },
             { label: "END", description: "" },
         ]);
+    });
+});
+
+describe("correctionChoices", () => {
+    it("offers each state, then each state it should not have gone to, the recorded one first", () => {
+        const choices = correctionChoices(["START", "GOTO", "KICK"], "GOTO");
+        assert.deepEqual(
+            choices.map((c) => `${c.label}: ${c.description}`),
+            [
+                "START: ",
+                "GOTO: the state recorded here",
+                "KICK: ",
+                "not GOTO: should not have been the state recorded here",
+                "not START: any state but this one",
+                "not KICK: any state but this one",
+            ],
+        );
+        assert.deepEqual(correctionArguments("file:///m.rsm", choices[2]), { uri: "file:///m.rsm", expect: "KICK" });
+        assert.deepEqual(correctionArguments("file:///m.rsm", choices[3]), {
+            uri: "file:///m.rsm",
+            expect: "GOTO",
+            expectNot: true,
+        });
+    });
+});
+
+describe("expectation", () => {
+    it("says what a correction expects, as the server does", () => {
+        assert.equal(expectation({ expect: "KICK" }), "KICK");
+        assert.equal(expectation({ expect_not: ["KICK"] }), "not KICK");
+        assert.equal(expectation({ expect_not: ["KICK", "GOTO", "END"] }), "neither KICK, GOTO nor END");
+    });
+    it("in the picker's rows", () => {
+        const listing: TimestepListing = {
+            ...FIG3,
+            corrections: [{ trace: "run1", t: 5, expect_not: ["GOTO"], state: "GOTO", note: null }],
+        };
+        const row = timestepItems(listing).find((i) => i.kind === "timestep");
+        assert.equal(row?.kind === "timestep" ? row.description : "", "recorded GOTO, expected not GOTO (selected)");
+    });
+});
+
+describe("keepEnds and keepArguments", () => {
+    it("end a stretch at the trace's end or at a timestep from the selected one on", () => {
+        const ends = keepEnds(FIG3, { trace: "run1", t: 5 });
+        assert.deepEqual(
+            ends.map((e) => `${e.label} (${e.description})`),
+            ["run1: to its last timestep (from t=5)", "run1 t=5–5 (to GOTO)", "run1 t=5–6 (to KICK)"],
+        );
+        assert.deepEqual(ends.map((e) => (e.row === "end" ? e.to : "ask")), [undefined, 5, 6]);
+        assert.deepEqual(keepEnds(FIG3, { trace: "other", t: 0 }), []);
+    });
+    it("ask for the end of a trace too long to list", () => {
+        const long: TimestepListing = {
+            ...FIG3,
+            traces: [{ name: "game3", len: 90_000, first: 0, last: 89_999, timesteps: null }],
+        };
+        const ends = keepEnds(long, { trace: "game3", t: 10 });
+        assert.deepEqual(ends[1], {
+            row: "ask",
+            label: "game3: enter the last timestep…",
+            description: "t=10–89999",
+            first: 10,
+            last: 89_999,
+        });
+    });
+    it("leave out the ends the server takes as the trace's", () => {
+        assert.deepEqual(keepArguments("u", "run1", 5, 6), { uri: "u", trace: "run1", from: 5, to: 6 });
+        assert.deepEqual(keepArguments("u", "run1", 5, undefined), { uri: "u", trace: "run1", from: 5 });
+        assert.deepEqual(keepArguments("u", "run1", undefined, undefined), { uri: "u", trace: "run1" });
     });
 });
 

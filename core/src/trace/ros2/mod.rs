@@ -11,6 +11,7 @@
 mod cdr;
 mod definition;
 mod guess;
+mod mapping;
 mod metadata;
 mod path;
 mod recording;
@@ -20,12 +21,17 @@ mod trace;
 pub use cdr::{CdrError, Extractor, Scalar};
 pub use definition::{Arity, DefinitionError, Definitions, Field, FieldType, MessageType};
 pub use guess::guess_mapping;
+pub use mapping::{Conversion, FieldMap, FieldSource, RosMapping, Spanned};
 pub use path::{LeafKind, PathError, Step, parse_field_path};
 pub use recording::{Recording, Topic, TopicSummary};
 pub use trace::{RosError, RosTrace};
 
 /// Where installed ROS 2 packages are: `AMENT_PREFIX_PATH`, as a sourced
 /// workspace sets it (the one variable of the environment that core reads).
+#[allow(
+    clippy::disallowed_methods,
+    reason = "where a ROS 2 workspace installs its message definitions, as every ROS 2 tool finds them"
+)]
 pub fn ament_prefix_path() -> Vec<std::path::PathBuf> {
     std::env::var_os("AMENT_PREFIX_PATH")
         .map(|paths| std::env::split_paths(&paths).collect())

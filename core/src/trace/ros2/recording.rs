@@ -362,6 +362,10 @@ impl Storage {
 }
 
 /// The storage files of the recording at `path`, in order.
+#[allow(
+    clippy::disallowed_methods,
+    reason = "a recording without metadata.yaml is the storage files its folder lists"
+)]
 fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
     let metadata = std::fs::metadata(path).map_err(|io_error| {
         error_at(

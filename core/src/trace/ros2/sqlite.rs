@@ -70,6 +70,10 @@ impl std::fmt::Debug for SqliteStorage {
 }
 
 impl SqliteStorage {
+    #[allow(
+        clippy::disallowed_methods,
+        reason = "SQLite opens the database itself, after open_regular has refused what is not a regular file"
+    )]
     pub(super) fn open(path: &Path) -> Result<SqliteStorage, TraceError> {
         let fail = |what: &str, e: rusqlite::Error| error_at(path, format!("{what}: {e}"));
         let mut head = [0u8; 16];

@@ -15,8 +15,8 @@ use std::sync::Arc;
 use super::super::mcap::error_at;
 use super::super::{TraceElement, TraceError, TraceValue};
 use super::recording::{MessageRef, Recording};
+use super::{Conversion, FieldMap, FieldSource, RosMapping};
 use super::{Definitions, Extractor, LeafKind, MessageType, Scalar, Step, parse_field_path};
-use crate::project::{Conversion, FieldMap, FieldSource, RosMapping};
 use crate::span::Span;
 
 /// Why a mapped recording cannot be opened.

@@ -99,6 +99,20 @@ function M.select(buf, trace, t, on_done)
   end)
 end
 
+--- What a correction of the server's list expects, in words: `KICK`, `not
+--- KICK`, `neither KICK nor GOTO` (as the server's summaries say it).
+function M.expectation(c)
+  if present(c.expect_not) then
+    local states = c.expect_not
+    if #states == 1 then
+      return 'not ' .. states[1]
+    end
+    return string.format('neither %s nor %s', table.concat(states, ', ', 1, #states - 1),
+      states[#states])
+  end
+  return present(c.expect) and c.expect or '?'
+end
+
 --- The picker's entries: the corrections first, then every timestep with
 --- its recorded state (or one entry asking for `t` for a trace too long to
 --- list).
@@ -115,7 +129,7 @@ function M.timestep_items(list, only_trace)
         trace = c.trace,
         t = c.t,
         label = string.format('%s t=%d: %s, expected %s%s%s', c.trace, c.t,
-          present(c.state) and c.state or '?', c.expect, mark(c.trace, c.t),
+          present(c.state) and c.state or '?', M.expectation(c), mark(c.trace, c.t),
           present(c.note) and ('  — ' .. c.note) or ''),
       }
     end
@@ -200,9 +214,11 @@ function M.repair(buf)
   end)
 end
 
---- `:SrtrAddCorrection [STATE]`: a correction at the selected timestep;
---- without STATE, picks one of the machine's states.
-function M.add_correction(buf, state)
+--- `:SrtrAddCorrection[!] [STATE]`: a correction at the selected timestep,
+--- "it should have gone to STATE", or with `!` (`not`) "it should not have
+--- gone to STATE" (`expect_not`); without STATE, picks one of the
+--- machine's states.
+function M.add_correction(buf, state, not_state)
   M.execute(buf, 'srtr.listTimesteps', {}, function(list)
     local selected = present(list.selected) and list.selected or nil
     if selected == nil then
@@ -210,10 +226,11 @@ function M.add_correction(buf, state)
       return
     end
     local function add(expect)
-      M.execute(buf, 'srtr.addCorrection', { expect = expect }, function(answer)
+      local arguments = { expect = expect, expectNot = not_state or nil }
+      M.execute(buf, 'srtr.addCorrection', arguments, function(answer)
         if answer.applied then
-          echo(string.format('correction at %s t=%d: expect %s (in srtr.toml; :wall saves it)',
-            selected.trace, selected.t, expect))
+          echo(string.format('correction at %s t=%d: %s %s (in srtr.toml; :wall saves it)',
+            selected.trace, selected.t, not_state and 'not' or 'expect', expect))
         else
           notify('Neovim did not apply the edit of srtr.toml')
         end
@@ -223,12 +240,125 @@ function M.add_correction(buf, state)
       add(state)
       return
     end
+    local prompt = not_state and 'State it should not have gone to at %s t=%d'
+      or 'Expected state at %s t=%d'
     vim.ui.select(list.states or {}, {
-      prompt = string.format('Expected state at %s t=%d', selected.trace, selected.t),
+      prompt = string.format(prompt, selected.trace, selected.t),
       kind = 'srtr.state',
     }, function(choice)
       if choice ~= nil then
         add(choice)
+      end
+    end)
+  end)
+end
+
+--- Asks the server to keep `trace` from `from` to `to` (either may be nil:
+--- the trace's end) and echoes what it kept.
+local function keep(buf, trace, from, to)
+  M.execute(buf, 'srtr.addKeep', { trace = trace, from = from, to = to }, function(answer)
+    if answer.applied then
+      local stretch = (from == nil and to == nil) and 'every timestep'
+        or string.format('t=%s..%s', from or '', to or '')
+      echo(string.format('keeping %s %s (in srtr.toml; :wall saves it)', trace, stretch))
+    else
+      notify('Neovim did not apply the edit of srtr.toml')
+    end
+  end)
+end
+
+--- A whole number from the command line, or nil with a message.
+local function timestep(text)
+  local number = tonumber(text)
+  if number == nil or number < 0 or number % 1 ~= 0 then
+    notify(string.format('t must be a whole number, not %q', text))
+    return nil
+  end
+  return number
+end
+
+--- `:SrtrKeep [trace [from [to]]]`: keep what a run did (SPEC §4.2,
+--- `[[keep]]`). `:SrtrKeep run1` keeps every timestep of run1, `:SrtrKeep
+--- run1 10 40` a stretch, `:SrtrKeep run1 10` from 10 to the end. Without
+--- arguments it picks from the timestep picker: where the stretch starts
+--- (or a whole trace), then where it ends.
+function M.keep(buf, trace, from, to)
+  if trace ~= nil then
+    local first = from and timestep(from)
+    local last = to and timestep(to)
+    if (from and first == nil) or (to and last == nil) then
+      return
+    end
+    keep(buf, trace, first, last)
+    return
+  end
+  M.execute(buf, 'srtr.listTimesteps', {}, function(list)
+    local starts = {}
+    for _, t in ipairs(list.traces or {}) do
+      starts[#starts + 1] = { trace = t.name, whole = true,
+        label = string.format('%s: every timestep', t.name) }
+    end
+    for _, item in ipairs(M.timestep_items(list)) do
+      starts[#starts + 1] = item
+    end
+    if #starts == 0 then
+      notify('the project has no traces', vim.log.levels.WARN)
+      return
+    end
+    local function pick_end(name, first)
+      local ends = { { trace = name, label = string.format('%s: to its last timestep', name) } }
+      local listed = false
+      -- The trace's timesteps from `first` on, without its corrections.
+      for _, item in ipairs(M.timestep_items({ traces = list.traces, selected = list.selected }, name)) do
+        if item.t ~= nil and item.t >= first then
+          listed = true
+          ends[#ends + 1] = item
+        end
+      end
+      if not listed then
+        vim.ui.input({ prompt = string.format('keep %s from t=%d to t (empty: its end): ', name,
+          first) }, function(text)
+          if text == nil then
+            return
+          end
+          M.keep(buf, name, tostring(first), text ~= '' and text or nil)
+        end)
+        return
+      end
+      vim.ui.select(ends, {
+        prompt = string.format('Keep %s from t=%d to', name, first),
+        kind = 'srtr.timestep',
+        format_item = function(item)
+          return item.label
+        end,
+      }, function(item)
+        if item ~= nil then
+          keep(buf, name, first, item.t)
+        end
+      end)
+    end
+    vim.ui.select(starts, {
+      prompt = 'Keep what the robot did: from',
+      kind = 'srtr.timestep',
+      format_item = function(item)
+        return item.label
+      end,
+    }, function(item)
+      if item == nil then
+        return
+      end
+      if item.whole then
+        keep(buf, item.trace)
+      elseif item.t ~= nil then
+        pick_end(item.trace, item.t)
+      else
+        vim.ui.input({ prompt = string.format('keep %s from t in %d…%d: ', item.trace,
+          item.first, item.last) }, function(text)
+          local first = text and text ~= '' and timestep(text)
+          if first then
+            pick_end(item.trace, first)
+          end
+        end)
       end
     end)
   end)
@@ -378,11 +508,19 @@ function M.setup()
     M.repair(vim.api.nvim_get_current_buf())
   end, { nargs = 0, desc = 'srtr: repair the parameters from the corrections' })
   command('SrtrAddCorrection', function(opts)
-    M.add_correction(vim.api.nvim_get_current_buf(), argument(opts, 1))
+    M.add_correction(vim.api.nvim_get_current_buf(), argument(opts, 1), opts.bang)
   end, {
     nargs = '?',
+    bang = true,
     complete = complete_state,
-    desc = 'srtr: add a correction at the selected timestep',
+    desc = 'srtr: add a correction at the selected timestep (with !: it should not have gone there)',
+  })
+  command('SrtrKeep', function(opts)
+    M.keep(vim.api.nvim_get_current_buf(), argument(opts, 1), argument(opts, 2), argument(opts, 3))
+  end, {
+    nargs = '*',
+    complete = complete_timestep,
+    desc = 'srtr: keep what a trace, or a stretch of it, did',
   })
   command('SrtrShowResidual', function(opts)
     M.show_residual(vim.api.nvim_get_current_buf(), opts.mods)

@@ -50,7 +50,14 @@ pub fn run(snapshot: &MachineSnapshot) -> Value {
             let recorded = t
                 .and_then(|t| session.element(&c.trace, t).ok().flatten())
                 .map(|e| e.state);
-            let mut entry = json!({ "trace": c.trace, "t": t, "expect": c.expect, "state": recorded, "note": c.note });
+            let mut entry = json!({ "trace": c.trace, "t": t, "state": recorded, "note": c.note });
+            // One or the other, as SPEC §4.2's JSON says it.
+            if c.expect_not.is_empty() {
+                entry["expect"] = json!(c.expect);
+            } else {
+                let not: Vec<&str> = c.expect_not.iter().map(|(s, _)| s.as_str()).collect();
+                entry["expect_not"] = json!(not);
+            }
             if let srtr_core::project::At::Time(seconds) = c.at {
                 entry["time"] = json!(seconds);
             }

@@ -1,14 +1,20 @@
 //! `workspace/executeCommand`: the arguments every command takes, and one
 //! module per command computing its answer from a snapshot. Selecting a
-//! timestep, repairing and adding a correction change the world or the
+//! timestep, repairing, adding a correction and keeping a stretch change the world or the
 //! client's files; the server does that with what these compute.
 
 use serde::Deserialize;
 use serde_json::Value;
 use tower_lsp_server::jsonrpc;
-use tower_lsp_server::ls_types::Uri;
+use tower_lsp_server::ls_types::{Uri, WorkspaceEdit};
+
+use crate::handlers::formatting::minimal_edit_of;
+use crate::position::LineIndex;
+use crate::to_proto::workspace_edit;
+use crate::world::ProjectEntry;
 
 pub mod add_correction;
+pub mod add_keep;
 pub mod list_timesteps;
 pub mod repair;
 pub mod select_timestep;
@@ -26,7 +32,15 @@ pub struct Arguments {
     pub project: Option<std::path::PathBuf>,
     pub trace: Option<String>,
     pub t: Option<u64>,
+    /// `srtr.addCorrection`: the state the machine should return there, or
+    /// with `expectNot` the one it should not have returned.
     pub expect: Option<String>,
+    #[serde(default, rename = "expectNot")]
+    pub expect_not: bool,
+    /// `srtr.addKeep`: the first and last timestep of the stretch to keep
+    /// (inclusive; the trace's ends when absent).
+    pub from: Option<u64>,
+    pub to: Option<u64>,
     /// `srtr.timeline`: run the repair and show before and after it.
     #[serde(default)]
     pub repaired: bool,
@@ -46,4 +60,15 @@ pub fn arguments(args: &[Value]) -> jsonrpc::Result<Arguments> {
             ))
         }),
     }
+}
+
+/// The edit of the project file from the text it was read from (the
+/// editor's, when it has it open) to `new`: the smallest replacement, so
+/// the client's cursor and undo history stay where they were.
+pub fn project_file_edit(project: &ProjectEntry, new: &str) -> jsonrpc::Result<WorkspaceEdit> {
+    let uri = Uri::from_file_path(&project.path)
+        .ok_or_else(|| jsonrpc::Error::invalid_params("the project file has no file URI"))?;
+    let index = LineIndex::new(&project.source);
+    let edit = minimal_edit_of(&project.source, &index, new);
+    Ok(workspace_edit(uri, vec![edit]))
 }

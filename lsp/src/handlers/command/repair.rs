@@ -2,15 +2,61 @@
 //! machine from its project's corrections as an edit of its constants, with
 //! the one-line report both show.
 
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 
-use srtr_core::edit::param_edits;
-use srtr_core::repair::{self, Options, Repair, Status, Writable, policy};
+use srtr_core::deploy::DeployError;
+use srtr_core::repair::{Options, Repair, Status, Writable, policy};
+use srtr_core::view::{RepairPlan, RepairRefusal, RepairRequest};
 use tower_lsp_server::ls_types::{Uri, WorkspaceEdit};
 
 use crate::position::LineIndex;
 use crate::to_proto::{Text, workspace_edit};
 use crate::world::MachineSnapshot;
+
+/// The repair plan of the snapshot's machine from its project's
+/// corrections (core's `ProjectView::repair`). Blocking (it runs the
+/// solver); stops early when `cancel` is set.
+pub fn plan<'a>(
+    snapshot: &'a MachineSnapshot,
+    cancel: Option<&AtomicBool>,
+) -> Result<RepairPlan<'a>, String> {
+    if snapshot.runnable().is_none() {
+        return Err(refused(RepairRefusal::MachineHasErrors));
+    }
+    let view = snapshot
+        .view
+        .as_ref()
+        .ok_or("no project names this machine")?;
+    let request = RepairRequest {
+        settings: Default::default(),
+        editor: snapshot.editor_repair,
+    };
+    view.repair(request, cancel).map_err(refused)
+}
+
+/// Why there is no plan, as the editor says it.
+fn refused(refusal: RepairRefusal) -> String {
+    match refusal {
+        RepairRefusal::MachineHasErrors => "the machine has errors; fix them first".into(),
+        RepairRefusal::ProjectHasErrors => "the project file has errors".into(),
+        RepairRefusal::NoCorrections => "the project has no corrections to repair from".into(),
+        RepairRefusal::Correction(failed) => {
+            let (c, problem) = *failed;
+            format!(
+                "cannot evaluate the correction at {} t={}: {problem}",
+                c.trace, c.t
+            )
+        }
+        RepairRefusal::Keep(failed) => format!(
+            "cannot evaluate the kept timesteps of `{}`{}: {}",
+            failed.trace,
+            failed.t.map(|t| format!(" at t={t}")).unwrap_or_default(),
+            failed.problem
+        ),
+        RepairRefusal::Solver(error) => error.to_string(),
+        RepairRefusal::Cancelled => "the repair was cancelled".into(),
+    }
+}
 
 /// The repair of the snapshot's machine from its project's corrections,
 /// with the options it ran with. Blocking (it runs the solver); stops
@@ -19,50 +65,25 @@ pub fn solve(
     snapshot: &MachineSnapshot,
     cancel: Option<&AtomicBool>,
 ) -> Result<(Repair, Options), String> {
-    let (machine, repairability) = snapshot
-        .runnable()
-        .ok_or("the machine has errors; fix them first")?;
-    let project = snapshot
-        .project
-        .as_ref()
-        .ok_or("no project names this machine")?;
-    let session = project.session().ok_or("the project file has errors")?;
-    let inputs = session.correction_inputs(machine).map_err(|failed| {
-        let (c, problem) = *failed;
-        format!(
-            "cannot evaluate the correction at {} t={}: {problem}",
-            c.trace, c.t
-        )
-    })?;
-    if inputs.is_empty() {
-        return Err("the project has no corrections to repair from".into());
-    }
-    let project = session.project().map(|p| p.repair);
-    let options = policy::options(Default::default(), project, snapshot.editor_repair);
-    let outcome = repair::repair_cancellable(machine, repairability, &inputs, &options, cancel)
-        .map_err(|e| e.to_string())?;
-    if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-        return Err("the repair was cancelled".into());
-    }
-    Ok((outcome, options))
+    let plan = plan(snapshot, cancel)?;
+    Ok((plan.repair, plan.options))
 }
 
-/// Runs the repair on the snapshot: the edit of the changed constants and a
-/// one-line report. Blocking (it runs the solver); stops early when
-/// `cancel` is set.
+/// Runs the repair on the snapshot: the edit of the changed constants (and
+/// of the deployed parameters file, SPEC §6.1) and a one-line report.
+/// Blocking (it runs the solver); stops early when `cancel` is set.
 pub fn edit(
     snapshot: &MachineSnapshot,
     cancel: Option<&AtomicBool>,
 ) -> Result<(WorkspaceEdit, String), String> {
     let doc = &snapshot.doc;
-    let (outcome, options) = solve(snapshot, cancel)?;
+    let plan = plan(snapshot, cancel)?;
     let (machine, _) = snapshot
         .runnable()
         .ok_or("the machine has errors; fix them first")?;
-    let new_values: Vec<_> = outcome.changes.iter().map(|c| (c.param, c.new)).collect();
-    let edits = param_edits(machine, &new_values);
+    let (outcome, options) = (&plan.repair, &plan.options);
     let satisfied = outcome.corrections.iter().filter(|c| c.satisfied).count();
-    let violated = policy::violated(machine, &outcome, options.penalty);
+    let violated = policy::violated(machine, outcome, options.penalty);
     let reasons = |lead: String| {
         if violated.is_empty() {
             lead
@@ -71,7 +92,7 @@ pub fn edit(
         }
     };
     let writable = outcome.writable();
-    if writable == Writable::Nothing || edits.is_empty() {
+    if writable == Writable::Nothing || plan.machine.edits.is_empty() {
         return Err(match outcome.status {
             Status::Unchanged if satisfied == outcome.corrections.len() => {
                 "every correction already holds: nothing to change".into()
@@ -101,7 +122,7 @@ pub fn edit(
         // `optimality` leads with a comma.
         format!(
             "; the best found before the timeout{}",
-            policy::optimality(&outcome)
+            policy::optimality(outcome)
         )
     } else {
         String::new()
@@ -110,44 +131,35 @@ pub fn edit(
         "{changes}; {satisfied} of {} corrections hold{best}",
         outcome.corrections.len()
     ));
-    let text = Text {
-        text: &doc.text,
-        index: &doc.index,
-    };
-    let edits = edits.iter().map(|e| text.edit(e)).collect();
-    let mut edit = workspace_edit(doc.uri.clone(), edits);
-    // The deployed parameters file, in the same edit (SPEC §6.1): the
-    // values the robot loads stay those of the machine.
-    if let (Some(deploy), Some(project)) = (
-        snapshot.deploy(),
-        snapshot.session().and_then(|s| s.project()),
-    ) {
-        let binding = srtr_core::deploy::bind(project, machine, &deploy.file)
-            .map_err(|errors| deploy_error(&errors))?;
-        let yaml_edits = binding
-            .edits(&deploy.file, &new_values)
-            .map_err(|error| deploy_error(&[error]))?;
-        let yaml_uri = snapshot
-            .deployed_doc
-            .as_ref()
-            .map(|d| d.uri.clone())
-            .or_else(|| Uri::from_file_path(&deploy.file.path));
-        if let (false, Some(uri), Some(map)) =
-            (yaml_edits.is_empty(), yaml_uri, edit.changes.as_mut())
-        {
-            let index = LineIndex::new(&deploy.file.source);
-            let yaml = Text {
-                text: &deploy.file.source,
-                index: &index,
-            };
-            map.insert(uri, yaml_edits.iter().map(|e| yaml.edit(e)).collect());
-        }
+    // Every file of the plan in the one edit: the values the robot loads
+    // (SPEC §6.1) stay those of the machine.
+    let files = plan.write_order().map_err(deploy_error)?;
+    let mut edit = workspace_edit(doc.uri.clone(), Vec::new());
+    for file in files {
+        let uri = if std::ptr::eq(file, &plan.machine) {
+            Some(doc.uri.clone())
+        } else {
+            snapshot
+                .deployed_doc
+                .as_ref()
+                .map(|d| d.uri.clone())
+                .or_else(|| Uri::from_file_path(file.path))
+        };
+        let (Some(uri), Some(map)) = (uri, edit.changes.as_mut()) else {
+            continue;
+        };
+        let index = LineIndex::new(file.source);
+        let text = Text {
+            text: file.source,
+            index: &index,
+        };
+        map.insert(uri, file.edits.iter().map(|e| text.edit(e)).collect());
     }
     Ok((edit, summary))
 }
 
 /// Why the deployed parameters cannot take the repair.
-fn deploy_error(errors: &[srtr_core::deploy::DeployError]) -> String {
+fn deploy_error(errors: &[DeployError]) -> String {
     let said: Vec<String> = errors.iter().map(|e| e.to_string()).collect();
     format!(
         "the repair cannot be written into the deployed parameters: {}",
@@ -174,19 +186,16 @@ mod tests {
         let path = root.join("attacker.rsm");
         let text = std::fs::read_to_string(&path).expect("reads");
         let uri = Uri::from_file_path(&path).expect("a file URI");
-        MachineSnapshot {
-            doc: Arc::new(Document::open(uri, Some("rsm"), 1, text)),
-            project: Some(Arc::new(ProjectEntry::load(
+        MachineSnapshot::new(
+            Arc::new(Document::open(uri, Some("rsm"), 1, text)),
+            Some(Arc::new(ProjectEntry::load(
                 &root.join("srtr.toml"),
                 None,
                 None,
+                None,
             ))),
-            selection: None,
-            editor_repair: Default::default(),
-            moment: Default::default(),
-            deployed_doc: None,
-            deploy: Default::default(),
-        }
+            None,
+        )
     }
 
     #[test]

@@ -41,10 +41,7 @@ pub fn check(snapshot: &MachineSnapshot, selection: &Selection) -> jsonrpc::Resu
 /// What the selection is now, for the client's status bar.
 pub fn status(snapshot: &MachineSnapshot) -> Value {
     let selection = snapshot.selection();
-    let summary = match (snapshot.moment(), snapshot.runnable()) {
-        (Some(moment), Some((machine, _))) => Some(moment.summary(machine)),
-        _ => None,
-    };
+    let summary = snapshot.summary();
     json!({
         "trace": selection.as_ref().map(|s| s.trace.clone()),
         "t": selection.as_ref().map(|s| s.t),

@@ -10,7 +10,8 @@ pub fn run(snapshot: &MachineSnapshot) -> Value {
     let (Some((machine, _)), Some(moment)) = (snapshot.runnable(), snapshot.moment()) else {
         return json!({ "text": format!("// {}\n", snapshot.no_moment()), "summary": null });
     };
-    let mut text = format!("// {}\n", moment.summary(machine));
+    let summary = snapshot.summary().unwrap_or_default();
+    let mut text = format!("// {summary}\n");
     match &moment.residual {
         Some(Ok(residual)) => {
             text += "// The residual transition function: inputs, vars and unrepairable\n";
@@ -24,5 +25,5 @@ pub fn run(snapshot: &MachineSnapshot) -> Value {
             }
         }
     }
-    json!({ "text": text, "summary": moment.summary(machine) })
+    json!({ "text": text, "summary": summary })
 }
