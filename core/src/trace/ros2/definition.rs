@@ -823,7 +823,7 @@ fn parse_idl(section_name: &str, text: &str) -> Result<Vec<(String, Parsed)>, De
         position: 0,
         scope: Vec::new(),
         typedefs: BTreeMap::new(),
-        via: None,
+        via: Vec::new(),
         structs: Vec::new(),
     };
     parser
@@ -940,16 +940,27 @@ fn scan(bytes: &[u8], start: usize, keep: impl Fn(u8) -> bool) -> usize {
     end
 }
 
+/// One IDL typedef: the type it names, resolved through the typedefs
+/// declared before it (`via`, in order), and its line.
+struct Typedef {
+    ty: ParsedType,
+    arity: Arity,
+    line: usize,
+    via: Vec<String>,
+}
+
 /// The private context of [`parse_idl`].
 struct IdlParser<'t, 'a> {
     tokens: &'t [Spanned<'a>],
     position: usize,
     /// The enclosing modules, outermost first.
     scope: Vec<&'a str>,
-    /// Typedefs by scoped name (`pkg::msg::double__36`), with their line.
-    typedefs: BTreeMap<String, (ParsedType, Arity, usize)>,
-    /// The last typedef a type named, for the error of a typedef loop.
-    via: Option<String>,
+    /// Typedefs by scoped name (`pkg::msg::double__36`), with their line
+    /// and the typedefs their own type was resolved through.
+    typedefs: BTreeMap<String, Typedef>,
+    /// The typedefs the last type named went through, in order, for the
+    /// error of a typedef loop.
+    via: Vec<String>,
     /// The structs found, in order, by full name.
     structs: Vec<(String, Parsed)>,
 }
@@ -1081,7 +1092,7 @@ impl<'a> IdlParser<'_, 'a> {
                 "struct" => self.structure()?,
                 "typedef" => {
                     let line = self.line();
-                    self.via = None;
+                    self.via.clear();
                     let (ty, arity) = self.type_spec()?;
                     let name = self.identifier("a typedef name")?;
                     let arity = self.dimensions(arity)?;
@@ -1091,14 +1102,23 @@ impl<'a> IdlParser<'_, 'a> {
                     if ty == ParsedType::Named(scoped.join("/")) {
                         // `typedef A A;`, or `typedef B A; typedef A B;`.
                         let mut names = vec![format!("`{}`", scoped.join("::"))];
-                        names.extend(self.via.take().map(|via| format!("`{via}`")));
+                        names.extend(self.via.iter().map(|via| format!("`{via}`")));
                         names.push(format!("`{}`", scoped.join("::")));
                         return Err((
                             line,
                             format!("typedef loop: {} (each names the next)", names.join(" → ")),
                         ));
                     }
-                    self.typedefs.insert(scoped.join("::"), (ty, arity, line));
+                    let via = std::mem::take(&mut self.via);
+                    self.typedefs.insert(
+                        scoped.join("::"),
+                        Typedef {
+                            ty,
+                            arity,
+                            line,
+                            via,
+                        },
+                    );
                 }
                 "const" => loop {
                     match self.next() {
@@ -1182,36 +1202,47 @@ impl<'a> IdlParser<'_, 'a> {
     /// naming the loop, not a missing type.
     fn forward_typedefs(&mut self) -> Result<(), IdlError> {
         // Typedefs by the full name a member's type would have.
-        let by_full: BTreeMap<String, (&str, &(ParsedType, Arity, usize))> = self
+        let by_full: BTreeMap<String, (&str, &Typedef)> = self
             .typedefs
             .iter()
-            .map(|(scoped, alias)| (scoped.replace("::", "/"), (scoped.as_str(), alias)))
+            .map(|(scoped, typedef)| (scoped.replace("::", "/"), (scoped.as_str(), typedef)))
             .collect();
         let mut structs = std::mem::take(&mut self.structs);
         for (_, parsed) in &mut structs {
             for field in &mut parsed.fields {
+                // The typedefs followed so far, each naming the next; a
+                // typedef's own `via` are the ones its declaration went
+                // through, so `typedef B A; typedef C B; typedef A C;` is
+                // named whole.
                 let mut chain: Vec<&str> = Vec::new();
                 while let ParsedType::Named(name) = &field.ty {
-                    let Some(&(scoped, (ty, arity, line))) = by_full.get(name.as_str()) else {
+                    let Some(&(scoped, typedef)) = by_full.get(name.as_str()) else {
                         break;
                     };
                     if chain.contains(&scoped) {
-                        chain.push(scoped);
-                        let names: Vec<String> =
-                            chain.iter().map(|name| format!("`{name}`")).collect();
+                        let start = chain.iter().position(|&name| name == scoped).unwrap_or(0);
+                        let names: Vec<String> = chain[start..]
+                            .iter()
+                            .chain(std::iter::once(&scoped))
+                            .map(|name| format!("`{name}`"))
+                            .collect();
                         return Err((
-                            *line,
+                            typedef.line,
                             format!("typedef loop: {} (each names the next)", names.join(" → ")),
                         ));
                     }
                     chain.push(scoped);
-                    if *arity != Arity::Single && field.arity != Arity::Single {
-                        return Err((*line, "arrays of arrays are not supported".to_owned()));
+                    chain.extend(typedef.via.iter().map(String::as_str));
+                    if typedef.arity != Arity::Single && field.arity != Arity::Single {
+                        return Err((
+                            typedef.line,
+                            "arrays of arrays are not supported".to_owned(),
+                        ));
                     }
                     if field.arity == Arity::Single {
-                        field.arity = *arity;
+                        field.arity = typedef.arity;
                     }
-                    field.ty = ty.clone();
+                    field.ty = typedef.ty.clone();
                 }
             }
         }
@@ -1340,9 +1371,10 @@ impl<'a> IdlParser<'_, 'a> {
             let mut scoped: Vec<&str> = self.scope[..used].to_vec();
             scoped.extend(&parts);
             let scoped = scoped.join("::");
-            if let Some((ty, arity, _)) = self.typedefs.get(&scoped) {
-                let found = (ty.clone(), *arity);
-                self.via = Some(scoped);
+            if let Some(typedef) = self.typedefs.get(&scoped) {
+                let found = (typedef.ty.clone(), typedef.arity);
+                self.via = typedef.via.clone();
+                self.via.push(scoped);
                 return Ok(found);
             }
         }
@@ -1615,7 +1647,15 @@ mod tests {
             "ros2idl",
             &idl("typedef B A;\ntypedef C B;\ntypedef A C;"),
             expect![
-                "line 3 of the definition of pkg/msg/S: typedef loop: `pkg::msg::B` → `pkg::msg::C` → `pkg::msg::B` (each names the next)"
+                "line 3 of the definition of pkg/msg/S: typedef loop: `pkg::msg::B` → `pkg::msg::C` → `pkg::msg::A` → `pkg::msg::B` (each names the next)"
+            ],
+        );
+        check_schema(
+            "pkg/msg/S",
+            "ros2idl",
+            &idl("typedef B A;\ntypedef C B;\ntypedef D C;\ntypedef A D;"),
+            expect![
+                "line 3 of the definition of pkg/msg/S: typedef loop: `pkg::msg::B` → `pkg::msg::C` → `pkg::msg::D` → `pkg::msg::A` → `pkg::msg::B` (each names the next)"
             ],
         );
         // A typedef used before it is declared is still read.
