@@ -607,9 +607,56 @@ fn a_wal_database_or_a_hot_journal_is_read_without_writing() {
     }
     transaction.rollback().expect("rolls back");
     let before = listing(&bag);
+    // Read as it stands, the file would count the 200 rolled-back
+    // messages: it is refused, with the fix.
     let output = bounded(&["trace", "info", arg(&bag)]);
     let text = format!("{}{}", common::stdout(&output), common::stderr(&output));
     assert!(!text.contains("readonly"), "{text}");
+    expect(
+        &output,
+        2,
+        &[
+            "run.db3",
+            "a hot journal, `run.db3-journal`",
+            "PRAGMA integrity_check",
+        ],
+    );
+    assert_eq!(listing(&bag), before, "srtr wrote into the recording");
+
+    // A write-ahead log with frames not yet folded in: a bag copied while
+    // it was being recorded. Its messages are not in `run.db3` alone.
+    let dir = scratch("live_wal");
+    let source = dir.join("source");
+    std::fs::create_dir_all(&source).expect("creates a folder");
+    let connection = state_db3(&source.join("run.db3"), false);
+    let mode: String = connection
+        .query_row("PRAGMA journal_mode=WAL", [], |row| row.get(0))
+        .expect("sets WAL mode");
+    assert_eq!(mode, "wal");
+    connection
+        .pragma_update(None, "wal_autocheckpoint", 0)
+        .expect("no checkpoint");
+    connection
+        .execute(
+            "INSERT INTO messages (topic_id, timestamp, data) VALUES (1, 3000000000, zeroblob(40))",
+            [],
+        )
+        .expect("inserts");
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).expect("creates the bag folder");
+    for name in ["run.db3", "run.db3-wal"] {
+        std::fs::copy(source.join(name), bag.join(name)).expect("copies while recording");
+    }
+    drop(connection);
+    let before = listing(&bag);
+    expect(
+        &bounded(&["trace", "info", arg(&bag)]),
+        2,
+        &[
+            "its write-ahead log `run.db3-wal` holds messages",
+            "wal_checkpoint(TRUNCATE)",
+        ],
+    );
     assert_eq!(listing(&bag), before, "srtr wrote into the recording");
 }
 

@@ -69,6 +69,80 @@ impl std::fmt::Debug for SqliteStorage {
     }
 }
 
+/// Refuses a database whose last writes are not in its file: a
+/// write-ahead log with frames (`run.db3-wal`: the recorder is still
+/// running, or stopped without closing the bag) or a rollback journal
+/// (`run.db3-journal`: a transaction was cut off, and the file may hold
+/// part of it). An immutable open would ignore either and read the file
+/// as it stands, silently missing messages or keeping rolled-back ones;
+/// a read-only open cannot replay or roll them back.
+/// The first bytes of a rollback journal that holds a transaction.
+const JOURNAL_MAGIC: [u8; 8] = [0xd9, 0xd5, 0x05, 0xf9, 0x20, 0xa1, 0x63, 0xd7];
+
+fn refuse_unfinished(path: &Path) -> Result<(), TraceError> {
+    for (suffix, what, fix) in [
+        (
+            "-wal",
+            "its write-ahead log NAME holds messages not yet in the database (the recorder is \
+             still running, or stopped without closing the bag)",
+            "let the recording finish, or fold the log in once with \
+             `sqlite3 FILE 'PRAGMA wal_checkpoint(TRUNCATE)'`",
+        ),
+        (
+            "-journal",
+            "it has a hot journal, NAME: a transaction was cut off and the database may hold \
+             part of it",
+            "roll it back once by opening the bag with a writer, e.g. \
+             `sqlite3 FILE 'PRAGMA integrity_check'`",
+        ),
+    ] {
+        let mut beside = path.as_os_str().to_owned();
+        beside.push(suffix);
+        let beside = PathBuf::from(beside);
+        let present = match crate::source_file::open_regular(&beside) {
+            Ok(mut file) => {
+                // A journal left by `journal_mode = PERSIST` starts with
+                // zeros, an emptied log has no frame: neither is pending.
+                let mut head = [0u8; 33];
+                let mut read = 0;
+                while read < head.len() {
+                    match std::io::Read::read(&mut file, &mut head[read..]) {
+                        Ok(0) => break,
+                        Ok(n) => read += n,
+                        Err(error) if error.kind() == std::io::ErrorKind::Interrupted => {}
+                        Err(_) => break,
+                    }
+                }
+                match suffix {
+                    "-wal" => read > 32 && matches!(head[..4], [0x37, 0x7f, 0x06, 0x82 | 0x83]),
+                    _ => read >= 8 && head[..8] == JOURNAL_MAGIC,
+                }
+            }
+            Err(error) => error.kind() != std::io::ErrorKind::NotFound,
+        };
+        if present {
+            let name = beside.file_name().map_or_else(
+                || beside.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            let file = path.file_name().map_or_else(
+                || path.display().to_string(),
+                |n| n.to_string_lossy().into_owned(),
+            );
+            return Err(error_at(
+                path,
+                format!(
+                    "{}; srtr reads a recording without writing to it, so it cannot take that in: \
+                     {}",
+                    what.replace("NAME", &format!("`{name}`")),
+                    fix.replace("FILE", &file)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
 impl SqliteStorage {
     #[allow(
         clippy::disallowed_methods,
@@ -88,6 +162,7 @@ impl SqliteStorage {
                 "not a SQLite3 database: a `.db3` recording starts with `SQLite format 3`",
             ));
         }
+        refuse_unfinished(path)?;
         // Immutable: SQLite then writes nothing beside the recording (no
         // `-shm` for a WAL database) and ignores a hot journal instead of
         // asking to roll it back, which a read-only open cannot.
