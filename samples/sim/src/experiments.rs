@@ -608,6 +608,9 @@ pub struct Fig7Config {
     /// Instead of `penalty`: each correction weighs SHARE / N with N
     /// corrections (the corrections together weigh SHARE).
     pub penalty_share: Option<f64>,
+    /// Instead of `penalty`: each correction weighs K times the median,
+    /// over the subset, of what satisfying it alone costs, over N.
+    pub penalty_calibrated: Option<f64>,
 }
 
 impl Fig7Config {
@@ -626,6 +629,7 @@ impl Fig7Config {
             penalty: None,
             cost: None,
             penalty_share: None,
+            penalty_calibrated: None,
         }
     }
 
@@ -720,6 +724,28 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
         Vec::new()
     };
     let training: Vec<Correction> = training.into_iter().map(|(_, c)| c).collect();
+    // What satisfying each correction alone costs (the change's weighted
+    // size), for `penalty_calibrated`.
+    let alone: Vec<f64> = if config.penalty_calibrated.is_some() {
+        let options = srtr_core::repair::Options {
+            penalty: 1e6,
+            ..options
+        };
+        training
+            .iter()
+            .map(|c| {
+                repair::repair(&runner, &baseline, std::slice::from_ref(c), &options).map(|r| {
+                    if r.corrections.iter().all(|c| c.satisfied) {
+                        r.objective
+                    } else {
+                        f64::NAN
+                    }
+                })
+            })
+            .collect::<Result<_, _>>()?
+    } else {
+        Vec::new()
+    };
     let tests = test_scenarios(&runner.behavior, config.seed, config.scenarios);
     let available = training.len();
     let jobs: Vec<(usize, usize)> = config
@@ -733,12 +759,20 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
         .par_iter()
         .map(|&(n, s)| {
             let mut rng = Rng::derive(config.seed, (3 << 40) + (n as u64) * 1000 + s as u64);
-            let subset: Vec<Correction> = rng
-                .subset(training.len(), n)
-                .into_iter()
-                .map(|i| training[i].clone())
-                .collect();
+            let chosen = rng.subset(training.len(), n);
+            let subset: Vec<Correction> = chosen.iter().map(|&i| training[i].clone()).collect();
             let mut options = options;
+            if let Some(k) = config.penalty_calibrated {
+                let mut costs: Vec<f64> = chosen
+                    .iter()
+                    .map(|&i| alone[i])
+                    .filter(|c| c.is_finite() && *c > 0.0)
+                    .collect();
+                costs.sort_by(f64::total_cmp);
+                if let Some(&median) = costs.get(costs.len() / 2) {
+                    options.penalty = k * median / n.max(1) as f64;
+                }
+            }
             if let Some(share) = config.penalty_share {
                 options.penalty = share / n.max(1) as f64;
             }

@@ -125,6 +125,10 @@ enum Command {
         /// Each correction weighs SHARE / N (N corrections), over `penalty`.
         #[arg(long, value_name = "SHARE")]
         penalty_share: Option<f64>,
+        /// Each correction weighs K times the median, over the subset, of
+        /// what satisfying one correction alone costs, divided by N.
+        #[arg(long, value_name = "K")]
+        penalty_calibrated: Option<f64>,
     },
     /// Table 1: SRTR versus exhaustive grid search over the attacker's
     /// kick-related parameters.
@@ -302,6 +306,7 @@ fn run(command: Command) -> Result<(), String> {
             penalty,
             cost,
             penalty_share,
+            penalty_calibrated,
         } => {
             let mut config = common.config(
                 experiments::Fig7Config::quick,
@@ -315,6 +320,7 @@ fn run(command: Command) -> Result<(), String> {
             config.penalty = penalty;
             config.cost = cost;
             config.penalty_share = penalty_share;
+            config.penalty_calibrated = penalty_calibrated;
             if !counts.is_empty() {
                 config.counts = counts;
             }
