@@ -115,9 +115,10 @@ enum Command {
         #[arg(long, value_name = "[NAME=]FILE")]
         trace: Option<TraceSpec>,
 
-        /// The timestep.
-        #[arg(long, value_name = "T")]
-        at: u64,
+        /// The timestep (`50`), or a time in seconds since a ROS 2
+        /// recording's first message (`5.0s`: the last tick at or before it).
+        #[arg(long, value_name = "T|SECONDSs")]
+        at: srtr_core::project::At,
 
         #[arg(long, value_enum, default_value_t = Format::Human)]
         format: Format,

@@ -5,6 +5,7 @@ use std::io::Write;
 use std::path::Path;
 
 use serde::Serialize;
+use srtr_core::project::At;
 use srtr_core::repairability;
 use srtr_core::residual;
 use srtr_core::session::TraceSpec;
@@ -22,10 +23,14 @@ struct JsonResidual {
 pub fn run(
     path: &Path,
     trace: Option<&TraceSpec>,
-    at: u64,
+    at: At,
     format: Format,
     color: ColorMode,
 ) -> Outcome {
+    let at_text = match at {
+        At::Timestep(t) => t.to_string(),
+        At::Time(seconds) => format!("{seconds}s"),
+    };
     let mut opened = match load::open(path, &[], &[]) {
         Ok(opened) => opened,
         Err(error) => return load::report(&error, color),
@@ -36,6 +41,10 @@ pub fn run(
     };
     let name = match name {
         Ok(name) => name,
+        Err(error) => return load::report(&error, color),
+    };
+    let at = match opened.timestep(&name, at, &format!("--at {at_text}")) {
+        Ok(t) => t,
         Err(error) => return load::report(&error, color),
     };
     let env = match opened.env(&name, at) {

@@ -959,6 +959,37 @@ fn residual_at_a_missing_timestep_names_the_range() {
 }
 
 #[test]
+fn residual_at_a_time_takes_the_last_tick_at_or_before_it() {
+    // samples/ros2 ticks once a second: 5.0 s is t = 5, and 5.9 s too.
+    for (at, t) in [("5.0s", 5), ("5.9s", 5), ("0s", 0), ("1s", 1)] {
+        let output = srtr(&["residual", "samples/ros2", "--at", at, "--format", "json"]);
+        assert_status(&output, 0);
+        assert_eq!(json_of(&output)["t"], t, "--at {at}");
+    }
+    let output = srtr(&["residual", "samples/ros2", "--at", "500s"]);
+    assert_status(&output, 2);
+    let err = stderr(&output);
+    assert!(
+        err.contains("--at 500s: trace `run1`")
+            && err.contains("is after the end of the recording (8.000 s)"),
+        "{err}"
+    );
+    // A number alone is a timestep; with a point it asks for the unit
+    // instead of "invalid digit found in string".
+    let output = srtr(&["residual", "samples/ros2", "--at", "5.0"]);
+    assert_status(&output, 2);
+    let err = stderr(&output);
+    assert!(err.contains("a time needs its unit, as in `5.0s`"), "{err}");
+    assert!(!err.contains("invalid digit"), "{err}");
+    // A trace of srtr's own has no times.
+    let output = srtr(&["residual", "samples/fig3", "--at", "5s"]);
+    assert_status(&output, 2);
+    let err = stderr(&output);
+    assert!(err.contains("samples/fig3/traces/run1.jsonl"), "{err}");
+    assert!(err.contains("name the timestep instead"), "{err}");
+}
+
+#[test]
 fn residual_with_an_explicit_trace_file() {
     // The same trace as the project's, but at t=5 the robot stands at
     // (-10, 0): 56.57 from the ball instead of 50.

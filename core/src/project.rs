@@ -150,6 +150,30 @@ impl At {
     }
 }
 
+impl std::str::FromStr for At {
+    type Err = String;
+
+    /// `--at` on the command line (SPEC §5.1): `50` is a timestep, `5.0s`
+    /// seconds since the recording's first message.
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let expected = "expected a timestep (`50`) or a time in seconds since the \
+                        recording's first message (`5.0s`)";
+        if let Some(seconds) = s.strip_suffix('s') {
+            return match seconds.parse::<f64>() {
+                Ok(x) if x.is_finite() && x >= 0.0 && !seconds.starts_with('+') => Ok(At::Time(x)),
+                _ => Err(format!("{expected}, found `{s}`")),
+            };
+        }
+        match s.parse::<u64>() {
+            Ok(t) if !s.starts_with('+') => Ok(At::Timestep(t)),
+            _ if s.parse::<f64>().is_ok_and(|x| x.is_finite() && x >= 0.0) => Err(format!(
+                "{expected}, found `{s}`: a time needs its unit, as in `{s}s`"
+            )),
+            _ => Err(format!("{expected}, found `{s}`")),
+        }
+    }
+}
+
 impl fmt::Display for At {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -1278,6 +1302,25 @@ note = "should have kicked: ball right in front"   # optional
         let project = parse(Path::new("/work/p/srtr.toml"), text).expect("parses");
         assert_eq!(project.machine, Path::new("/work/p/../m.rsm"));
         assert_eq!(project.traces[0].path, Path::new("/abs/a.jsonl"));
+    }
+
+    #[test]
+    fn at_reads_a_timestep_or_seconds() {
+        assert_eq!("50".parse::<At>(), Ok(At::Timestep(50)));
+        assert_eq!("5.0s".parse::<At>(), Ok(At::Time(5.0)));
+        assert_eq!("0s".parse::<At>(), Ok(At::Time(0.0)));
+        let unitless = "5.0".parse::<At>().unwrap_err();
+        assert!(
+            unitless.ends_with("found `5.0`: a time needs its unit, as in `5.0s`"),
+            "{unitless}"
+        );
+        for bad in ["-1", "-1s", "abc", "", "s", "infs", "NaNs", "+5", "1e400s"] {
+            let error = bad.parse::<At>().unwrap_err();
+            assert!(
+                error.starts_with("expected a timestep (`50`)"),
+                "{bad}: {error}"
+            );
+        }
     }
 
     #[test]

@@ -154,3 +154,32 @@ async fn the_repair_edits_the_machine_and_its_deployed_parameters_together() {
         "{repaired_yaml}"
     );
 }
+
+#[tokio::test]
+async fn a_timestep_is_selected_by_time_on_a_recording() {
+    let (_dir, root) = copy_of("samples/ros2");
+    let mut client = start();
+    client.initialize(full_capabilities(), &root).await;
+    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
+    client.diagnostics(&uri(&root.join("srtr.toml"))).await;
+    // samples/ros2 ticks once a second: 6.5 s is the tick at 6 s.
+    let status = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "time": 6.5 }] }),
+        )
+        .await;
+    assert_eq!(status["trace"], "run1", "{status}");
+    assert_eq!(status["t"], 6, "{status}");
+    let error = client
+        .request_raw(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "time": 500.0 }] }),
+        )
+        .await;
+    let message = error["error"]["message"].as_str().unwrap_or_default();
+    assert!(
+        message.contains("time 500 s is after the end of the recording (8.000 s)"),
+        "{error}"
+    );
+}

@@ -284,26 +284,14 @@ impl Session {
         let Some(open) = self.traces.iter().find(|t| t.name == trace) else {
             return Err(self.not_loaded("--correct", &trace));
         };
-        let t = match spec.at {
-            At::Timestep(t) => t,
-            At::Time(seconds) => {
-                let file = self.file(&trace).and_then(Result::ok);
-                match file.map(|file| file.t_at_time(seconds)) {
-                    Some(Ok(t)) => t,
-                    Some(Err(why)) => {
-                        return Err(LoadError::Usage(format!(
-                            "--correct {trace}@{seconds}: trace `{trace}` ({}): {why}",
-                            open.path.display()
-                        )));
-                    }
-                    None => {
-                        return Err(LoadError::Usage(format!(
-                            "--correct names trace `{trace}`, which could not be opened"
-                        )));
-                    }
-                }
-            }
-        };
+        let t = self.timestep(
+            &trace,
+            spec.at,
+            &match spec.at {
+                At::Time(seconds) => format!("--correct {trace}@{seconds}"),
+                At::Timestep(t) => format!("--correct {trace}:{t}"),
+            },
+        )?;
         let present = match self.element(&trace, t) {
             Ok(element) => element.is_some(),
             Err(error) => return Err(LoadError::Trace(error)),
@@ -652,6 +640,29 @@ impl Session {
             }
         };
         machine.state_named(expect)
+    }
+    /// The timestep `at` names in trace `name`: itself, or for a time the
+    /// last tick at or before it (SPEC §5.1); `what` is how the user wrote
+    /// it, for the error.
+    pub fn timestep(&self, name: &str, at: At, what: &str) -> Result<u64, LoadError> {
+        let seconds = match at {
+            At::Timestep(t) => return Ok(t),
+            At::Time(seconds) => seconds,
+        };
+        let Some(open) = self.traces.iter().find(|t| t.name == name) else {
+            return Err(self.not_loaded(what, name));
+        };
+        match self.file(name) {
+            Some(Ok(file)) => file.t_at_time(seconds).map_err(|why| {
+                LoadError::Usage(format!(
+                    "{what}: trace `{name}` ({}): {why}",
+                    open.path.display()
+                ))
+            }),
+            Some(Err(())) | None => Err(LoadError::Usage(format!(
+                "{what} names trace `{name}`, which could not be opened"
+            ))),
+        }
     }
 
     /// The element of `trace` at `t`, bound to `machine`.

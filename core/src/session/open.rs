@@ -176,6 +176,16 @@ impl Opened {
         }
     }
 
+    /// [`Session::timestep`]: the timestep `at` names in `trace`.
+    pub fn timestep(
+        &self,
+        trace: &str,
+        at: crate::project::At,
+        what: &str,
+    ) -> Result<u64, LoadError> {
+        self.session.timestep(trace, at, what)
+    }
+
     /// The element at `trace`/`t` bound to the machine; a missing one says
     /// which timesteps the trace has near `t`.
     pub fn env(&self, trace: &str, t: u64) -> Result<eval::Env, LoadError> {

@@ -89,8 +89,8 @@ impl TraceFile {
         match self {
             TraceFile::Ros(trace) => trace.t_at_time(seconds),
             TraceFile::Jsonl(_) | TraceFile::Mcap(_) => Err(format!(
-                "`time` names a tick of a ROS 2 recording, and {} is a trace file of srtr's own; \
-                 name the timestep with `t`",
+                "a time names a tick of a ROS 2 recording, and {} is a trace file of srtr's own, \
+                 whose elements have no time; name the timestep instead (`t = 5`, `--at 5`)",
                 self.path().display()
             )),
         }

@@ -63,7 +63,23 @@ impl Server {
                         project.display()
                     )));
                 }
-                if let (Some(trace), Some(t)) = (args.trace.clone(), args.t) {
+                let t = match (args.t, args.time, &args.trace, snapshot.clone()) {
+                    (Some(t), _, _, _) => Some(t),
+                    (None, Some(seconds), Some(trace), Some(snapshot)) => {
+                        // It reads the trace's ticks: off the loop.
+                        let trace = trace.clone();
+                        Some(
+                            self.blocking("selectTimestep", move || {
+                                handlers::command::select_timestep::at_time(
+                                    &snapshot, &trace, seconds,
+                                )
+                            })
+                            .await??,
+                        )
+                    }
+                    _ => None,
+                };
+                if let (Some(trace), Some(t)) = (args.trace.clone(), t) {
                     let selection = Selection { trace, t };
                     if let Some(snapshot) = snapshot.clone() {
                         // It reads the trace: off the loop.

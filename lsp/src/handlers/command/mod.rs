@@ -32,6 +32,9 @@ pub struct Arguments {
     pub project: Option<std::path::PathBuf>,
     pub trace: Option<String>,
     pub t: Option<u64>,
+    /// `srtr.selectTimestep`: instead of `t`, seconds since a ROS 2
+    /// recording's first message (the last tick at or before them).
+    pub time: Option<f64>,
     /// `srtr.addCorrection`: the state the machine should return there, or
     /// with `expectNot` the one it should not have returned.
     pub expect: Option<String>,

@@ -4,6 +4,8 @@
 use serde_json::{Value, json};
 use tower_lsp_server::jsonrpc;
 
+use srtr_core::project::At;
+
 use crate::world::{MachineSnapshot, Selection};
 
 /// Checks a selection against the project of `snapshot`.
@@ -36,6 +38,17 @@ pub fn check(snapshot: &MachineSnapshot, selection: &Selection) -> jsonrpc::Resu
         ))),
         Err(error) => Err(jsonrpc::Error::invalid_params(error.to_string())),
     }
+}
+
+/// The timestep that `seconds` since the recording's first message names
+/// in `trace`: the last tick at or before it (SPEC §5.1).
+pub fn at_time(snapshot: &MachineSnapshot, trace: &str, seconds: f64) -> jsonrpc::Result<u64> {
+    let session = snapshot.session().ok_or_else(|| {
+        jsonrpc::Error::invalid_params("no project with traces names this machine")
+    })?;
+    session
+        .timestep(trace, At::Time(seconds), &format!("time {seconds}"))
+        .map_err(|error| jsonrpc::Error::invalid_params(error.to_string()))
 }
 
 /// What the selection is now, for the client's status bar.
