@@ -1309,13 +1309,13 @@ note = "should have kicked: ball right in front"   # optional
         assert_eq!("50".parse::<At>(), Ok(At::Timestep(50)));
         assert_eq!("5.0s".parse::<At>(), Ok(At::Time(5.0)));
         assert_eq!("0s".parse::<At>(), Ok(At::Time(0.0)));
-        let unitless = "5.0".parse::<At>().unwrap_err();
+        let unitless = "5.0".parse::<At>().expect_err("a time needs its unit");
         assert!(
             unitless.ends_with("found `5.0`: a time needs its unit, as in `5.0s`"),
             "{unitless}"
         );
         for bad in ["-1", "-1s", "abc", "", "s", "infs", "NaNs", "+5", "1e400s"] {
-            let error = bad.parse::<At>().unwrap_err();
+            let error = bad.parse::<At>().expect_err("not a timestep or a time");
             assert!(
                 error.starts_with("expected a timestep (`50`)"),
                 "{bad}: {error}"
