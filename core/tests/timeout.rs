@@ -80,6 +80,23 @@ fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
     let (machine, corrections) = slack_problem(1_500);
     let repairability = repairability::analyze(&machine);
 
+    // What encoding and verifying alone take here and now (a repair
+    // cancelled before it starts searches nothing): the time allowed
+    // beyond the timeout, measured under the same load as the run it
+    // bounds, so that a busy machine does not fail the test and a search
+    // that overruns its budget still does.
+    let cancel = AtomicBool::new(true);
+    let started = Instant::now();
+    repair::repair_cancellable(
+        &machine,
+        &repairability,
+        &corrections,
+        &Options::default(),
+        Some(&cancel),
+    )
+    .expect("runs");
+    let overhead = started.elapsed();
+
     let options = Options {
         timeout_ms: 300,
         ..Options::default()
@@ -87,9 +104,11 @@ fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
     let started = Instant::now();
     let r = repair::repair(&machine, &repairability, &corrections, &options).expect("runs");
     let took = started.elapsed();
+    let allowed = Duration::from_millis(300 + 50) + overhead * 2;
     assert!(
-        took <= Duration::from_millis(300 + 100),
-        "the answer took {took:?} for a 300 ms timeout"
+        took <= allowed,
+        "the answer took {took:?} for a 300 ms timeout (encoding and verifying alone: \
+         {overhead:?}; allowed {allowed:?})"
     );
     check_incumbent(&machine, &corrections, &r);
 
@@ -104,7 +123,6 @@ fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
     // (not cancelled; 1,500 corrections take about 100 ms here, in a debug
     // build), so 400 of them.
     let some = &corrections[..400];
-    let cancel = AtomicBool::new(true);
     let started = Instant::now();
     let r = repair::repair_cancellable(
         &machine,
@@ -114,10 +132,13 @@ fn a_timeout_or_a_cancel_answers_in_time_with_verified_values_and_a_bound() {
         Some(&cancel),
     )
     .expect("runs");
-    let took = started.elapsed();
+    let cancelled = started.elapsed();
+    // A fraction of the 1,500 (which searched nothing either), and far
+    // from the timeout's search.
     assert!(
-        took <= Duration::from_millis(100),
-        "a cancelled repair took {took:?}"
+        cancelled <= overhead + Duration::from_millis(20) && cancelled < took / 2,
+        "a cancelled repair of 400 took {cancelled:?} (1,500 cancelled: {overhead:?}; \
+         the timed-out search: {took:?})"
     );
     check_incumbent(&machine, some, &r);
 }
