@@ -355,20 +355,32 @@ pub fn map(path: &Path, bag: &Path, name: &str, color: ColorMode) -> Outcome {
         Ok(recording) => recording,
         Err(error) => return load::report(&LoadError::Trace(error), color),
     };
-    // `path` as srtr.toml will say it: relative to the project's folder.
-    let project_dir = opened
-        .session
-        .project()
-        .and_then(|p| p.path.parent().map(Path::to_path_buf));
-    let bag_text = match project_dir.as_deref().map(|dir| relative_to(bag, dir)) {
+    // `path` as srtr.toml will say it: relative to the project's folder,
+    // or, with no srtr.toml yet, to the machine's, where one would go.
+    let project = opened.session.project();
+    let project_dir = match project {
+        Some(project) => project.path.parent().map(Path::to_path_buf),
+        None => opened.machine_path.parent().map(Path::to_path_buf),
+    }
+    .map(|dir| {
+        if dir.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            dir
+        }
+    });
+    let shown_from = |file: &Path| match project_dir.as_deref().map(|dir| relative_to(file, dir)) {
         Some(Some(relative)) => relative,
-        _ => bag.display().to_string(),
+        _ => file.display().to_string(),
     };
+    let bag_text = shown_from(bag);
+    let machine_text = project.is_none().then(|| shown_from(&opened.machine_path));
     match guess_mapping(
         machine,
         &mut recording,
         name,
         &bag_text,
+        machine_text.as_deref(),
         &ament_prefix_path(),
     ) {
         Ok(text) => {

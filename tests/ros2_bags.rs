@@ -462,6 +462,48 @@ fn trace_map_guesses_the_mapping_of_the_sample() {
 }
 
 #[test]
+fn trace_map_without_a_project_prints_a_srtr_toml_that_works_beside_the_machine() {
+    // A machine alone in its package, the bag elsewhere, srtr run from
+    // another folder (the repository's root): the text names the machine
+    // and the bag as a srtr.toml beside the machine will.
+    let dir = scratch("map_new_project");
+    let project = dir.join("pkg");
+    let bag = dir.join("bags/run1");
+    std::fs::create_dir_all(&project).expect("creates the package");
+    std::fs::create_dir_all(&bag).expect("creates the bag folder");
+    std::fs::copy(
+        common::root().join("samples/ros2/attacker.rsm"),
+        project.join("attacker.rsm"),
+    )
+    .expect("copies the machine");
+    for entry in std::fs::read_dir(common::root().join("samples/ros2/bags/run1")).expect("lists") {
+        let entry = entry.expect("an entry");
+        std::fs::copy(entry.path(), bag.join(entry.file_name())).expect("copies the bag");
+    }
+    let out = srtr(&[
+        "trace",
+        "map",
+        arg(&project.join("attacker.rsm")),
+        "--bag",
+        arg(&bag),
+    ]);
+    let mapping = common::stdout(&out);
+    ok(&out);
+    assert!(
+        mapping.contains("\nmachine = \"attacker.rsm\""),
+        "{mapping}"
+    );
+    assert!(mapping.contains("\npath = \"../bags/run1\"\n"), "{mapping}");
+    std::fs::write(project.join("srtr.toml"), &mapping).expect("writes srtr.toml");
+    let check = srtr(&["check", arg(&project)]);
+    assert_eq!(check.status.code(), Some(0), "{}\n{mapping}", text(&check));
+    // With a srtr.toml, the machine is already named there.
+    let again = common::stdout(&srtr(&["trace", "map", arg(&project), "--bag", arg(&bag)]));
+    assert!(!again.contains("machine ="), "{again}");
+    assert!(again.contains("\npath = \"../bags/run1\"\n"), "{again}");
+}
+
+#[test]
 fn export_refuses_to_overwrite_and_names_the_traces_it_has() {
     let dir = write_bag("export_errors", &["--writer", "mcap-ros2"]);
     let out = dir.join("export.jsonl");

@@ -170,7 +170,8 @@ fn main() {
         time(7, || {
             let mut recording = Recording::open(&wide).expect("opens");
             black_box(
-                guess_mapping(&machine, &mut recording, "run", "wide.db3", &[]).expect("guesses"),
+                guess_mapping(&machine, &mut recording, "run", "wide.db3", None, &[])
+                    .expect("guesses"),
             );
         }),
         Duration::from_millis(500),
@@ -196,7 +197,8 @@ fn main() {
         time(3, || {
             let mut recording = Recording::open(&topics).expect("opens");
             black_box(
-                guess_mapping(&machine, &mut recording, "run", "topics.db3", &[]).expect("guesses"),
+                guess_mapping(&machine, &mut recording, "run", "topics.db3", None, &[])
+                    .expect("guesses"),
             );
         }),
         Duration::from_secs(1),

@@ -44,12 +44,15 @@ enum Kind {
 const MAX_DEPTH: usize = 6;
 
 /// The mapping text for `machine` and the recording at `bag` (shown as
-/// `bag_text` in `path = …`), as trace `name`.
+/// `bag_text` in `path = …`), as trace `name`. `machine_text`, when there
+/// is no srtr.toml yet, is the machine's path as the new one will say it:
+/// the text then starts with its `machine = …` line.
 pub fn guess_mapping(
     machine: &Machine,
     recording: &mut Recording,
     name: &str,
     bag_text: &str,
+    machine_text: Option<&str>,
     roots: &[std::path::PathBuf],
 ) -> Result<String, TraceError> {
     let summaries = recording.summaries()?;
@@ -93,6 +96,15 @@ pub fn guess_mapping(
             "# Topics whose message definitions were found nowhere or cannot be read (not mapped): {}",
             unreadable.join(", ")
         );
+    }
+    if let Some(machine_text) = machine_text {
+        let _ = writeln!(
+            out,
+            "machine = {}{}",
+            toml_string(machine_text),
+            comment("no srtr.toml yet: this one goes beside the machine")
+        );
+        let _ = writeln!(out);
     }
     let _ = writeln!(out, "[traces.{name}]");
     let _ = writeln!(out, "path = {}", toml_string(bag_text));
