@@ -105,7 +105,17 @@ struct JsonRecording<'a> {
     path: String,
     format: &'static str,
     files: Vec<String>,
+    /// Each file-compressed storage file and its decompressed copy.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    decompressed: &'a [Decompressed],
     topics: &'a [TopicSummary],
+}
+
+/// A file-compressed storage file and where it was decompressed to.
+#[derive(Serialize)]
+struct Decompressed {
+    file: String,
+    copy: String,
 }
 
 /// `srtr trace info` of a ROS 2 recording: its storage files and topics.
@@ -116,9 +126,17 @@ fn recording_info(path: &Path, format: Format, color: ColorMode) -> Outcome {
             .iter()
             .map(|f| load::shown(f))
             .collect();
-        Ok((files, recording.summaries()?))
+        let decompressed: Vec<Decompressed> = recording
+            .decompressed_copies()
+            .into_iter()
+            .map(|(file, copy)| Decompressed {
+                file: load::shown(file),
+                copy: load::shown(copy),
+            })
+            .collect();
+        Ok((files, decompressed, recording.summaries()?))
     });
-    let (files, topics) = match summaries {
+    let (files, decompressed, topics) = match summaries {
         Ok(found) => found,
         Err(error) => return load::report(&LoadError::Trace(error), color),
     };
@@ -130,6 +148,7 @@ fn recording_info(path: &Path, format: Format, color: ColorMode) -> Outcome {
                 path: load::shown(path),
                 format: "rosbag2",
                 files,
+                decompressed: &decompressed,
                 topics: &topics,
             },
         )
@@ -139,6 +158,7 @@ fn recording_info(path: &Path, format: Format, color: ColorMode) -> Outcome {
             &mut crate::render::Printable(&mut out),
             path,
             &files,
+            &decompressed,
             &topics,
         ),
     };
@@ -149,11 +169,18 @@ fn human_recording(
     out: &mut dyn Write,
     path: &Path,
     files: &[String],
+    decompressed: &[Decompressed],
     topics: &[TopicSummary],
 ) -> std::io::Result<()> {
     writeln!(out, "{} (ROS 2 recording)", load::shown(path))?;
     if files.len() > 1 || files.first().is_some_and(|f| *f != load::shown(path)) {
         writeln!(out, "  files     {}", files.join(", "))?;
+    }
+    for Decompressed { file, copy } in decompressed {
+        writeln!(
+            out,
+            "  cached    {file} (zstd) decompressed once into {copy}"
+        )?;
     }
     let messages: usize = topics.iter().map(|t| t.count).sum();
     let end = topics

@@ -118,7 +118,13 @@ fn assert_elements_equal(got: &[serde_json::Value], expected: &[serde_json::Valu
 
 /// `srtr trace export` of the bag's project.
 fn export(dir: &Path) -> Vec<serde_json::Value> {
+    export_with(dir, &srtr)
+}
+
+/// `srtr trace export` of the bag's project, srtr run by `srtr`.
+fn export_with(dir: &Path, srtr: &dyn Fn(&[&str]) -> Output) -> Vec<serde_json::Value> {
     let out = dir.join("export.jsonl");
+    let _ = std::fs::remove_file(&out);
     ok(&srtr(&[
         "trace",
         "export",
@@ -129,6 +135,151 @@ fn export(dir: &Path) -> Vec<serde_json::Value> {
         arg(&out),
     ]));
     lines(&out)
+}
+
+/// `srtr ARGS…` with `cache` as its XDG cache folder (never the user's).
+fn srtr_cached(cache: &Path, args: &[&str]) -> Output {
+    std::process::Command::new(SRTR)
+        .args(args)
+        .current_dir(common::root())
+        .env("XDG_CACHE_HOME", cache)
+        .output()
+        .expect("srtr runs")
+}
+
+/// What `srtr trace info --format json` and `srtr check --format json`
+/// say of the bag in `dir` (its folder's name replaced by `DIR`), srtr run
+/// by `srtr`.
+fn info_and_check(dir: &Path, srtr: &dyn Fn(&[&str]) -> Output) -> (serde_json::Value, String) {
+    let info = ok(&srtr(&[
+        "trace",
+        "info",
+        arg(&dir.join("run")),
+        "--format",
+        "json",
+    ]));
+    let info: serde_json::Value = serde_json::from_str(info.trim()).expect("JSON");
+    let check = srtr(&["check", arg(dir), "--format", "json"]);
+    assert_eq!(check.status.code(), Some(1), "{}", text(&check));
+    let name = dir.file_name().and_then(|n| n.to_str()).expect("a name");
+    (
+        info["topics"].clone(),
+        common::stdout(&check).replace(name, "DIR"),
+    )
+}
+
+#[test]
+fn compressed_bags_read_as_the_uncompressed_ones() {
+    // `ros2 bag record --compression-mode message|file
+    // --compression-format zstd`, as rosbags writes it, for both storages:
+    // the same topics, check and elements as the bag written without.
+    for (writer, extension) in [("rosbags-mcap", "mcap"), ("rosbags-sqlite3", "db3")] {
+        let plain = write_bag(&format!("plain_{extension}"), &["--writer", writer]);
+        let expected = info_and_check(&plain, &srtr);
+        for compression in ["message", "file"] {
+            let dir = write_bag(
+                &format!("{compression}_{extension}"),
+                &["--writer", writer, "--compression", compression],
+            );
+            let metadata =
+                std::fs::read_to_string(dir.join("run/metadata.yaml")).expect("metadata");
+            assert!(
+                metadata.contains(&format!("compression_mode: {compression}")),
+                "{metadata}"
+            );
+            let cache = dir.join("cache");
+            let srtr = |args: &[&str]| srtr_cached(&cache, args);
+            assert_eq!(
+                info_and_check(&dir, &srtr),
+                expected,
+                "{compression} {writer}"
+            );
+            assert_elements_equal(
+                &export_with(&dir, &srtr),
+                &lines(&dir.join("expected.jsonl")),
+            );
+            let copies = |cache: &Path| -> Vec<PathBuf> {
+                match std::fs::read_dir(cache.join("srtr/rosbag2")) {
+                    Ok(entries) => entries.map(|e| e.expect("an entry").path()).collect(),
+                    Err(_) => Vec::new(),
+                }
+            };
+            if compression == "message" {
+                assert!(copies(&cache).is_empty(), "message mode caches nothing");
+                continue;
+            }
+            // File mode: one decompressed copy, made once and reused.
+            let made = copies(&cache);
+            assert_eq!(made.len(), 1, "{made:?}");
+            assert_eq!(
+                made[0].extension().and_then(|e| e.to_str()),
+                Some(extension)
+            );
+            let modified = || {
+                std::fs::metadata(&made[0])
+                    .expect("the copy")
+                    .modified()
+                    .ok()
+            };
+            let before = modified();
+            let human = ok(&srtr(&["trace", "info", arg(&dir.join("run"))]));
+            let copy_name = made[0]
+                .file_name()
+                .and_then(|n| n.to_str())
+                .expect("a name");
+            let line = human
+                .lines()
+                .find(|line| line.starts_with("  cached    "))
+                .unwrap_or_else(|| panic!("no cached line in:\n{human}"));
+            assert!(
+                line.contains(&format!(
+                    "/run/run.{extension}.zstd (zstd) decompressed once into "
+                )) && line.ends_with(&format!("cache/srtr/rosbag2/{copy_name}")),
+                "{human}"
+            );
+            assert_eq!(modified(), before, "the copy is reused");
+            assert_eq!(copies(&cache), made);
+            // Without a cache folder, the error says what to set.
+            let nowhere = std::process::Command::new(SRTR)
+                .args(["trace", "info", arg(&dir.join("run"))])
+                .env_remove("XDG_CACHE_HOME")
+                .env_remove("HOME")
+                .output()
+                .expect("srtr runs");
+            let said = text(&nowhere);
+            assert_eq!(nowhere.status.code(), Some(2), "{said}");
+            assert!(
+                said.contains(&format!(
+                    "run.{extension}.zstd: it is file-compressed (zstd)"
+                )) && said.contains("set XDG_CACHE_HOME or HOME"),
+                "{said}"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_split_file_compressed_bag_reads_every_file() {
+    let dir = write_bag(
+        "split_file",
+        &[
+            "--writer",
+            "rosbags-mcap",
+            "--split",
+            "--compression",
+            "file",
+        ],
+    );
+    let cache = dir.join("cache");
+    let srtr = |args: &[&str]| srtr_cached(&cache, args);
+    assert_elements_equal(
+        &export_with(&dir, &srtr),
+        &lines(&dir.join("expected.jsonl")),
+    );
+    let copies = std::fs::read_dir(cache.join("srtr/rosbag2"))
+        .expect("the cache")
+        .count();
+    assert_eq!(copies, 2);
 }
 
 #[test]

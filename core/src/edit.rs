@@ -261,15 +261,35 @@ pub fn write_atomic(path: &Path, contents: &[u8]) -> io::Result<()> {
     write_atomic_checked(path, contents, &|| Ok(()))
 }
 
+/// [`write_atomic`] of what `fill` writes to the temporary file, for
+/// contents too large to hold in memory (a decompressed recording): an
+/// error from `fill` leaves the target as it is.
+pub fn write_atomic_from(
+    path: &Path,
+    fill: &mut dyn FnMut(&mut File) -> io::Result<()>,
+) -> io::Result<()> {
+    write_atomic_with(path, fill, &|| Ok(()))
+}
+
 /// [`write_atomic`], with `check` run just before the rename: an error
 /// there leaves the target as it is.
+fn write_atomic_checked(
+    path: &Path,
+    contents: &[u8],
+    check: &dyn Fn() -> io::Result<()>,
+) -> io::Result<()> {
+    write_atomic_with(path, &mut |file| file.write_all(contents), check)
+}
+
+/// The atomic write: what `fill` writes goes to a temporary file next to
+/// the target, `check` runs, then the rename.
 #[allow(
     clippy::disallowed_methods,
     reason = "the atomic writer renames its temporary file over the target"
 )]
-fn write_atomic_checked(
+fn write_atomic_with(
     path: &Path,
-    contents: &[u8],
+    fill: &mut dyn FnMut(&mut File) -> io::Result<()>,
     check: &dyn Fn() -> io::Result<()>,
 ) -> io::Result<()> {
     let target = resolve_link(path)?;
@@ -291,7 +311,7 @@ fn write_atomic_checked(
 
     let (temp_path, mut file) = create_temp(directory, &name.to_string_lossy())?;
     let written = (|| {
-        file.write_all(contents)?;
+        fill(&mut file)?;
         if let Some(original) = &original {
             keep_owner(&file, original);
             file.set_permissions(original.permissions())?;

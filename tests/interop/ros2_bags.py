@@ -4,7 +4,7 @@ written, never by reading the recording back.
 
     ros2_bags.py write DIR --writer {rosbags-mcap,rosbags-sqlite3,mcap-ros2}
                  [--split] [--no-tick] [--drop-schema] [--bag-version {8,9}]
-                 [--humble-db3]
+                 [--humble-db3] [--compression {message,file}]
     ros2_bags.py info DIR            print DIR/expected_info.json
     ros2_bags.py verify DIR          read DIR's recording back and compare
     ros2_bags.py msgs PREFIX         PREFIX/share/PKG/msg/NAME.msg of every type used
@@ -63,7 +63,11 @@ definitions would; the definitions are then only in `msgs PREFIX`.
 --humble-db3 (rosbags-sqlite3) rewrites the .db3 files as rosbag2 in
 Humble writes them (schema version 3: no message_definitions table, no
 type_description_hash column) and metadata.yaml as its version 5, so the
-definitions again come only from .msg files.
+definitions again come only from .msg files. --compression (rosbags
+writers) compresses as `ros2 bag record --compression-mode message|file
+--compression-format zstd` does, through rosbags' Writer.set_compression:
+each message's data one zstd frame, or each storage file one zstd stream
+(`run.mcap.zstd`, `run.db3.zstd`); the elements are the same.
 
 Run by srtr's Rust integration tests; scripts/test installs rosbags and
 mcap-ros2-support into $SRTR_PYTHON_TARGET and puts it on PYTHONPATH.
@@ -545,7 +549,7 @@ def to_rosbags(ts, msgtype, value):
     return ts.types[msgtype](**kwargs)
 
 
-def write_rosbags_bag(path, storage, messages, version, drop_schema):
+def write_rosbags_bag(path, storage, messages, version, drop_schema, compression=None):
     """One rosbag2 folder with one storage file, by rosbags' Writer."""
     from rosbags.rosbag2 import StoragePlugin, Writer
     from rosbags.rosbag2.enums import CompressionFormat, CompressionMode
@@ -554,7 +558,12 @@ def write_rosbags_bag(path, storage, messages, version, drop_schema):
     ts = get_typestore(Stores.ROS2_HUMBLE)
     plugin = StoragePlugin.MCAP if storage == "mcap" else StoragePlugin.SQLITE3
     writer = Writer(path, version=version, storage_plugin=plugin)
-    if storage == "mcap":
+    if compression is not None:
+        # rosbag2's own compression, named in metadata.yaml (zstd is the one
+        # format rosbag2 and rosbags offer).
+        mode = CompressionMode.MESSAGE if compression == "message" else CompressionMode.FILE
+        writer.set_compression(mode, CompressionFormat.ZSTD)
+    elif storage == "mcap":
         # Chunk compression with zstd, as ros2 bag record's MCAP writer does by
         # default (rosbags calls it storage compression; metadata.yaml then
         # names no compression, the chunks do).
@@ -572,14 +581,15 @@ def write_rosbags_bag(path, storage, messages, version, drop_schema):
     writer.close()
 
 
-def write_rosbags(out, storage, series, split, version, drop_schema):
+def write_rosbags(out, storage, series, split, version, drop_schema, compression=None):
     from ruamel.yaml import YAML
 
     messages = messages_in_order(series)
     bag = out / "run"
     if not split:
-        write_rosbags_bag(bag, storage, messages, version, drop_schema)
-        return ["run/run." + ("mcap" if storage == "mcap" else "db3")]
+        write_rosbags_bag(bag, storage, messages, version, drop_schema, compression)
+        suffix = ".zstd" if compression == "file" else ""
+        return ["run/run." + ("mcap" if storage == "mcap" else "db3") + suffix]
     # A split bag: each half by its own Writer, then one metadata.yaml.
     halves = [[m for m in messages if m[0] < SPLIT_NS], [m for m in messages if m[0] >= SPLIT_NS]]
     bag.mkdir()
@@ -588,7 +598,7 @@ def write_rosbags(out, storage, series, split, version, drop_schema):
     infos = []
     for i, half in enumerate(halves):
         part = out / f"run_{i}"
-        write_rosbags_bag(part, storage, half, version, drop_schema)
+        write_rosbags_bag(part, storage, half, version, drop_schema, compression)
         info = yaml.load((part / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
         for f in info["relative_file_paths"]:
             shutil.move(str(part / f), str(bag / f))
@@ -788,6 +798,10 @@ def write(args):
         sys.exit("ros2_bags.py: --split needs a rosbags writer (a rosbag2 folder)")
     if args.humble_db3 and args.writer != "rosbags-sqlite3":
         sys.exit("ros2_bags.py: --humble-db3 needs --writer rosbags-sqlite3")
+    if args.compression and args.writer == "mcap-ros2":
+        sys.exit("ros2_bags.py: --compression needs a rosbags writer (a rosbag2 folder)")
+    if args.compression and args.humble_db3:
+        sys.exit("ros2_bags.py: --compression and --humble-db3 do not go together")
     series, elements, incomplete = build(no_tick=args.no_tick)
     if args.writer == "mcap-ros2":
         files = write_mcap_ros2(out, series, args.drop_schema)
@@ -795,7 +809,8 @@ def write(args):
     else:
         storage = "mcap" if args.writer == "rosbags-mcap" else "sqlite3"
         version = 8 if args.humble_db3 else args.bag_version
-        files = write_rosbags(out, storage, series, args.split, version, args.drop_schema)
+        files = write_rosbags(out, storage, series, args.split, version, args.drop_schema,
+                              args.compression)
         path = "run"
         if args.humble_db3:
             humble_db3(out, files)
@@ -989,6 +1004,8 @@ def main():
                    help="rosbag2 metadata version (rosbags writers; default 9)")
     p.add_argument("--humble-db3", action="store_true",
                    help="rosbags-sqlite3: the .db3 layout of Humble (no message definitions)")
+    p.add_argument("--compression", choices=["message", "file"],
+                   help="rosbags writers: rosbag2's zstd compression of each message or file")
     p.set_defaults(run=write)
     p = sub.add_parser("info", help="print DIR/expected_info.json")
     p.add_argument("dir")

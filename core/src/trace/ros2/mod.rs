@@ -9,6 +9,7 @@
 //! zero-order hold.
 
 mod cdr;
+mod compression;
 mod definition;
 mod guess;
 mod mapping;
@@ -36,4 +37,27 @@ pub fn ament_prefix_path() -> Vec<std::path::PathBuf> {
     std::env::var_os("AMENT_PREFIX_PATH")
         .map(|paths| std::env::split_paths(&paths).collect())
         .unwrap_or_default()
+}
+
+/// Where srtr keeps what it makes once and reuses (a file-compressed
+/// recording, decompressed): `$XDG_CACHE_HOME/srtr`, else
+/// `$HOME/.cache/srtr`, as the XDG base directories say; `None` when
+/// neither is set.
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the user's cache folder, as the XDG base directory specification finds it"
+)]
+pub fn cache_dir() -> Option<std::path::PathBuf> {
+    let absolute = |v: std::ffi::OsString| {
+        let path = std::path::PathBuf::from(v);
+        path.is_absolute().then_some(path)
+    };
+    std::env::var_os("XDG_CACHE_HOME")
+        .and_then(absolute)
+        .or_else(|| {
+            std::env::var_os("HOME")
+                .and_then(absolute)
+                .map(|home| home.join(".cache"))
+        })
+        .map(|cache| cache.join("srtr"))
 }

@@ -11,6 +11,10 @@
 //! scanned once at open instead. Everything read is untrusted: lengths are
 //! checked before use and every failure is a [`TraceError`] naming the file
 //! and the record or row.
+//!
+//! A compressed recording (`ros2 bag record --compression-mode`) is read
+//! through [`super::compression`]: message by message, or from a cached
+//! decompressed copy of each file-compressed storage file.
 
 use std::collections::{BTreeMap, HashMap};
 use std::path::{Path, PathBuf};
@@ -22,6 +26,7 @@ use super::super::TraceError;
 use super::super::mcap::{
     MessageRecord, Source, crc32, describe, error_at, le_u32, le_u64, read_footer, records_fit,
 };
+use super::metadata::Compression;
 
 /// One topic of a recording, over all its storage files.
 #[derive(Clone, Debug, PartialEq)]
@@ -75,6 +80,13 @@ pub struct Recording {
     /// What was opened: the folder or the file.
     path: PathBuf,
     files: Vec<Storage>,
+    /// Each storage file as the recording names it, and the decompressed
+    /// copy read instead of a file-compressed one.
+    originals: Vec<(PathBuf, Option<PathBuf>)>,
+    /// Whether `metadata.yaml` says `compression_mode: message`.
+    message_compression: bool,
+    /// The last message decompressed.
+    decompressed: Vec<u8>,
     topics: Vec<Topic>,
     /// The index of each topic in `topics`, by name.
     by_name: HashMap<String, usize>,
@@ -88,12 +100,50 @@ enum Storage {
 
 impl Recording {
     /// Opens the recording at `path`: a rosbag2 folder, an `.mcap` or a
-    /// `.db3` file.
+    /// `.db3` file (or either file-compressed, `.mcap.zstd`), with
+    /// file-compressed storage decompressed into `rosbag2/` of the user's
+    /// cache folder ([`super::cache_dir`]).
     pub fn open(path: &Path) -> Result<Recording, TraceError> {
-        let files = storage_files(path)?;
+        let cache = super::cache_dir().map(|srtr| srtr.join("rosbag2"));
+        Recording::open_with_cache(path, cache.as_deref())
+    }
+
+    /// [`Recording::open`], with file-compressed storage files decompressed
+    /// into `cache` (`None`: a file-compressed recording is an error).
+    pub fn open_with_cache(path: &Path, cache: Option<&Path>) -> Result<Recording, TraceError> {
+        let (files, compression) = storage_files(path)?;
         let mut storages = Vec::with_capacity(files.len());
+        let mut originals = Vec::with_capacity(files.len());
         for file in &files {
-            storages.push(open_storage(file)?);
+            let compressed =
+                compression == Compression::File || super::compression::inner_name(file).is_some();
+            let copy = if compressed {
+                Some(super::compression::decompressed(file, cache)?)
+            } else {
+                None
+            };
+            let name = match &copy {
+                Some(_) => super::compression::inner_name(file).map(PathBuf::from),
+                None => None,
+            };
+            let storage = open_storage(
+                copy.as_deref().unwrap_or(file),
+                name.as_deref().unwrap_or(file),
+            )
+            .map_err(|error| match &copy {
+                // The copy is srtr's; the user knows the file they named.
+                Some(copy) => error_at(
+                    file,
+                    format!(
+                        "in its decompressed copy {}: {}",
+                        copy.display(),
+                        error.message
+                    ),
+                ),
+                None => error,
+            })?;
+            storages.push(storage);
+            originals.push((file.clone(), copy));
         }
         let mut topics: Vec<Topic> = Vec::new();
         let mut by_name: HashMap<String, usize> = HashMap::new();
@@ -142,6 +192,9 @@ impl Recording {
         Ok(Recording {
             path: path.to_owned(),
             files: storages,
+            originals,
+            message_compression: compression == Compression::Message,
+            decompressed: Vec::new(),
             topics,
             by_name,
         })
@@ -152,9 +205,21 @@ impl Recording {
         &self.path
     }
 
-    /// The storage files, in order.
+    /// The storage files, in order, as the recording names them.
     pub fn file_paths(&self) -> Vec<&Path> {
-        self.files.iter().map(Storage::path).collect()
+        self.originals
+            .iter()
+            .map(|(file, _)| file.as_path())
+            .collect()
+    }
+
+    /// Each file-compressed storage file and the decompressed copy in the
+    /// cache that is read instead.
+    pub fn decompressed_copies(&self) -> Vec<(&Path, &Path)> {
+        self.originals
+            .iter()
+            .filter_map(|(file, copy)| Some((file.as_path(), copy.as_deref()?)))
+            .collect()
     }
 
     pub fn topics(&self) -> &[Topic] {
@@ -196,12 +261,45 @@ impl Recording {
         Ok(all)
     }
 
-    /// The serialized bytes of message `message`.
-    pub fn data(&mut self, message: &MessageRef) -> Result<&[u8], TraceError> {
-        match self.files.get_mut(message.file as usize) {
-            Some(storage) => storage.data(message),
-            None => Err(error_at(&self.path, "internal error: no such storage file")),
+    /// The serialized bytes of message `message` of topic `topic` (its
+    /// name, for errors), decompressed when the recording is
+    /// message-compressed (or, without `metadata.yaml`, when the data is a
+    /// zstd frame: no CDR message starts as one does).
+    pub fn data(&mut self, topic: &str, message: &MessageRef) -> Result<&[u8], TraceError> {
+        let Some(storage) = self.files.get_mut(message.file as usize) else {
+            return Err(error_at(&self.path, "internal error: no such storage file"));
+        };
+        let data = storage.data(message)?;
+        if !self.message_compression && !super::compression::is_zstd(data) {
+            return Ok(data);
         }
+        let path = match self.originals.get(message.file as usize) {
+            Some((file, _)) => file.as_path(),
+            None => &self.path,
+        };
+        let place = || {
+            format!(
+                "topic `{topic}`, the message at log time {}",
+                message.log_time
+            )
+        };
+        if !super::compression::is_zstd(data) {
+            return Err(error_at(
+                path,
+                format!(
+                    "{}: its data is not a zstd frame, but `metadata.yaml` says \
+                     `compression_mode: message`",
+                    place()
+                ),
+            ));
+        }
+        super::compression::decompress_message(
+            data,
+            super::compression::MESSAGE_CAP,
+            &mut self.decompressed,
+        )
+        .map_err(|m| error_at(path, format!("{}: {m}", place())))?;
+        Ok(&self.decompressed)
     }
 
     /// What `srtr trace info` shows of each topic, in the order the
@@ -261,15 +359,20 @@ impl Recording {
             Some("db3") => true,
             Some("mcap") => McapStorage::open(path)
                 .is_ok_and(|m| m.channels.values().any(|c| c.message_encoding == "cdr")),
+            // A file-compressed storage file: srtr's own traces never are.
+            Some("zstd") => super::compression::inner_name(path).is_some_and(|inner| {
+                let inner = inner.to_ascii_lowercase();
+                inner.ends_with(".mcap") || inner.ends_with(".db3")
+            }),
             _ => false,
         }
     }
 
-    /// The storage file of `message`, for errors.
+    /// The storage file of `message` as the recording names it, for errors.
     pub fn file_of(&self, message: &MessageRef) -> &Path {
-        self.files
+        self.originals
             .get(message.file as usize)
-            .map_or(&self.path, Storage::path)
+            .map_or(&self.path, |(file, _)| file.as_path())
     }
 }
 
@@ -283,13 +386,6 @@ struct FoundTopic {
 }
 
 impl Storage {
-    fn path(&self) -> &Path {
-        match self {
-            Storage::Mcap(mcap) => &mcap.source.path,
-            Storage::Sqlite(sqlite) => sqlite.path(),
-        }
-    }
-
     fn topics(&self) -> Vec<FoundTopic> {
         match self {
             Storage::Mcap(mcap) => mcap.topics(),
@@ -366,7 +462,7 @@ impl Storage {
     clippy::disallowed_methods,
     reason = "a recording without metadata.yaml is the storage files its folder lists"
 )]
-fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
+fn storage_files(path: &Path) -> Result<(Vec<PathBuf>, Compression), TraceError> {
     let metadata = std::fs::metadata(path).map_err(|io_error| {
         error_at(
             path,
@@ -377,7 +473,7 @@ fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
         )
     })?;
     if !metadata.is_dir() {
-        return Ok(vec![path.to_owned()]);
+        return Ok((vec![path.to_owned()], Compression::None));
     }
     let listed = path.join("metadata.yaml");
     if listed.is_file() {
@@ -391,17 +487,22 @@ fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
         .filter_map(Result::ok)
         .map(|entry| entry.path())
         .filter(|file| {
+            let name = file
+                .file_name()
+                .map(|n| n.to_string_lossy().to_ascii_lowercase())
+                .unwrap_or_default();
             file.is_file()
-                && file.extension().is_some_and(|e| {
-                    e.eq_ignore_ascii_case("mcap") || e.eq_ignore_ascii_case("db3")
-                })
+                && [".mcap", ".db3", ".mcap.zstd", ".db3.zstd"]
+                    .iter()
+                    .any(|suffix| name.ends_with(suffix))
         })
         .collect();
     files.sort_by_key(|file| natural_key(file));
     if files.is_empty() {
         return Err(error_at(
             path,
-            "not a rosbag2 recording: the folder has no `metadata.yaml` and no `.mcap` or `.db3` file",
+            "not a rosbag2 recording: the folder has no `metadata.yaml` and no `.mcap` or `.db3` file \
+             (nor a file-compressed `.mcap.zstd` or `.db3.zstd`)",
         ));
     }
     // As for listed files: a link may not lead out of the recording.
@@ -431,13 +532,17 @@ fn storage_files(path: &Path) -> Result<Vec<PathBuf>, TraceError> {
             }
         }
     }
-    Ok(files)
+    Ok((files, Compression::None))
 }
 
 /// The storage files that `metadata.yaml` (at `listed`) lists, each a
-/// regular file inside the recording's folder `folder`, none twice.
-fn listed_files(folder: &Path, listed: &Path) -> Result<Vec<PathBuf>, TraceError> {
-    let entries = super::metadata::relative_file_paths(listed)?;
+/// regular file inside the recording's folder `folder`, none twice, and
+/// their compression.
+fn listed_files(folder: &Path, listed: &Path) -> Result<(Vec<PathBuf>, Compression), TraceError> {
+    let super::metadata::Metadata {
+        files: entries,
+        compression,
+    } = super::metadata::read(listed)?;
     if entries.is_empty() {
         return Err(error_at(
             listed,
@@ -512,13 +617,14 @@ fn listed_files(folder: &Path, listed: &Path) -> Result<Vec<PathBuf>, TraceError
         }
         files.push(file);
     }
-    Ok(files)
+    Ok((files, compression))
 }
 
 /// A file name as text with its last run of digits as a number, for
 /// ordering split bags.
 fn natural_key(file: &Path) -> (String, u64) {
-    let stem = file
+    let name = super::compression::inner_name(file).map_or_else(|| file.to_owned(), PathBuf::from);
+    let stem = name
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_default();
@@ -527,8 +633,11 @@ fn natural_key(file: &Path) -> (String, u64) {
     (prefix.to_owned(), number.parse().unwrap_or(0))
 }
 
-fn open_storage(file: &Path) -> Result<Storage, TraceError> {
-    let extension = file
+/// Opens the storage file at `file`, whose kind is `name`'s extension
+/// (`name` is `file` but for a decompressed copy, which is named as the
+/// file it was decompressed from, without `.zstd`).
+fn open_storage(file: &Path, name: &Path) -> Result<Storage, TraceError> {
+    let extension = name
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase());
     match extension.as_deref() {
@@ -538,7 +647,8 @@ fn open_storage(file: &Path) -> Result<Storage, TraceError> {
         }
         _ => Err(error_at(
             file,
-            "not a rosbag2 storage file: expected a `.mcap` or `.db3` file, or a rosbag2 folder",
+            "not a rosbag2 storage file: expected a `.mcap` or `.db3` file (or one \
+             file-compressed, `.mcap.zstd` or `.db3.zstd`), or a rosbag2 folder",
         )),
     }
 }

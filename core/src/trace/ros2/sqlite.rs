@@ -175,10 +175,6 @@ impl SqliteStorage {
         })
     }
 
-    pub(super) fn path(&self) -> &Path {
-        &self.path
-    }
-
     pub(super) fn topics(&self) -> &[SqliteTopic] {
         &self.topics
     }

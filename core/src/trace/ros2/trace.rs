@@ -347,7 +347,7 @@ impl RosTrace {
                 values.push(Vec::new());
                 continue;
             };
-            let data = self.recording.data(&message)?;
+            let data = self.recording.data(&reader.topic, &message)?;
             let extracted = reader.extractor.extract(data).map_err(|error| {
                 error_at(
                     self.recording.file_of(&message),
