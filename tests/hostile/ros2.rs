@@ -760,3 +760,119 @@ fn a_folder_without_metadata_keeps_its_links_inside() {
     let output = bounded(&["trace", "info", arg(&bag)]);
     assert_eq!(output.status.code(), Some(0), "{}", common::stderr(&output));
 }
+
+/// A rosbag2 folder `bag` in `dir` whose `metadata.yaml` says
+/// `compression_mode`/`compression_format` `compression` and whose
+/// `run.db3` holds `/state` messages `A` (one zstd frame, when message
+/// compressed) and `second`.
+fn compressed_bag(dir: &Path, compression: Option<&str>, second: &[u8]) -> PathBuf {
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).expect("mkdir");
+    let first = match compression {
+        Some("message") => zstd::bulk::compress(&string_message("A"), 3).expect("compresses"),
+        _ => string_message("A"),
+    };
+    db3(
+        &bag.join("run.db3"),
+        &[(1, "/state", "std_msgs/msg/String")],
+        &[("std_msgs/msg/String", "ros2msg", "string data\n")],
+        &[(1, 1_000_000_000, &first), (1, 2_000_000_000, second)],
+    );
+    let mut metadata =
+        "rosbag2_bagfile_information:\n  relative_file_paths: [run.db3]\n".to_owned();
+    if let Some(mode) = compression {
+        metadata += &format!("  compression_mode: {mode}\n  compression_format: zstd\n");
+    }
+    std::fs::write(bag.join("metadata.yaml"), metadata).expect("writes the metadata");
+    state_project(dir, "bag", "");
+    bag
+}
+
+#[test]
+fn a_zstd_bomb_or_a_corrupt_frame_in_a_message_is_a_bounded_error() {
+    // 256 frames of 64 MiB of zeros each, a few hundred KiB in all: 16 GiB
+    // decompressed, four times the memory srtr may have here.
+    let frame = zstd::bulk::compress(&vec![0u8; 64 << 20], 1).expect("compresses");
+    let bomb = frame.repeat(256);
+    assert!(bomb.len() < 4 << 20, "{}", bomb.len());
+    let dir = scratch("zstd_bomb");
+    compressed_bag(&dir, Some("message"), &bomb);
+    expect(
+        &export_run(&dir, &dir.join("run.jsonl")),
+        2,
+        &[
+            "run.db3",
+            "topic `/state`, the message at log time 2000000000",
+            "it decompresses to more than 256 MiB, the most srtr reads in one message",
+        ],
+    );
+
+    // A frame cut short, found by its magic in a bag whose metadata says
+    // nothing of compression.
+    let whole = zstd::bulk::compress(&string_message("B"), 3).expect("compresses");
+    let dir = scratch("zstd_corrupt");
+    compressed_bag(&dir, None, &whole[..whole.len() - 3]);
+    expect(
+        &export_run(&dir, &dir.join("run.jsonl")),
+        2,
+        &[
+            "run.db3",
+            "topic `/state`",
+            "its zstd frame cannot be decompressed",
+        ],
+    );
+    // Without the magic, where metadata.yaml promises compressed messages.
+    let dir = scratch("zstd_missing");
+    compressed_bag(&dir, Some("message"), &string_message("B"));
+    expect(
+        &export_run(&dir, &dir.join("run.jsonl")),
+        2,
+        &[
+            "run.db3",
+            "topic `/state`",
+            "its data is not a zstd frame, but `metadata.yaml` says `compression_mode: message`",
+        ],
+    );
+}
+
+#[test]
+fn a_file_compressed_storage_file_that_is_not_zstd_is_refused() {
+    let dir = scratch("zstd_file");
+    let bag = compressed_bag(&dir, Some("file"), &string_message("B"));
+    let db3 = std::fs::read(bag.join("run.db3")).expect("reads");
+    std::fs::remove_file(bag.join("run.db3")).expect("removes");
+    let metadata = std::fs::read_to_string(bag.join("metadata.yaml")).expect("reads");
+    std::fs::write(
+        bag.join("metadata.yaml"),
+        metadata.replace("run.db3", "run.db3.zstd"),
+    )
+    .expect("writes");
+    let cache = dir.join("cache");
+    let cache_env = [("XDG_CACHE_HOME", Some(cache.to_str().expect("UTF-8")))];
+    let info = || crate::bounded_with(&common::root(), &["trace", "info", arg(&bag)], &cache_env);
+    // Not compressed at all, then cut short: the file and what it is not.
+    std::fs::write(bag.join("run.db3.zstd"), &db3).expect("writes");
+    expect(
+        &info(),
+        2,
+        &["run.db3.zstd", "it is not a whole zstd stream"],
+    );
+    let whole = zstd::encode_all(&db3[..], 3).expect("compresses");
+    std::fs::write(bag.join("run.db3.zstd"), &whole[..whole.len() / 2]).expect("writes");
+    expect(
+        &info(),
+        2,
+        &["run.db3.zstd", "it is not a whole zstd stream"],
+    );
+    // Nothing is left in the cache of a copy that failed; the whole file
+    // reads.
+    let copies = || {
+        std::fs::read_dir(cache.join("srtr/rosbag2"))
+            .map(|entries| entries.count())
+            .unwrap_or(0)
+    };
+    assert_eq!(copies(), 0);
+    std::fs::write(bag.join("run.db3.zstd"), &whole).expect("writes");
+    expect(&info(), 0, &["/state", "decompressed once into"]);
+    assert_eq!(copies(), 1);
+}

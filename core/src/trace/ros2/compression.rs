@@ -26,8 +26,12 @@ pub(super) const ZSTD_MAGIC: [u8; 4] = [0x28, 0xb5, 0x2f, 0xfd];
 pub(super) const MESSAGE_CAP: usize = 256 << 20;
 
 /// The most bytes one file-compressed storage file decompresses to into
-/// the cache: 64 GiB.
-pub(super) const FILE_CAP: u64 = 64 << 30;
+/// the cache: 1024 times its size (zstd makes a recording of CDR
+/// messages a few times smaller, not a thousand), at least 1 GiB and at
+/// most 64 GiB, so that a zstd bomb fills neither the disk nor the time.
+pub(super) fn file_cap(compressed: u64) -> u64 {
+    compressed.saturating_mul(1024).clamp(1 << 30, 64 << 30)
+}
 
 /// Whether `bytes` start as a zstd frame does.
 pub(super) fn is_zstd(bytes: &[u8]) -> bool {
@@ -73,13 +77,13 @@ pub(super) fn inner_name(file: &Path) -> Option<String> {
 /// (same path, size and modification time). `None` for `cache` is an
 /// error: there is nowhere to put it.
 pub(super) fn decompressed(file: &Path, cache: Option<&Path>) -> Result<PathBuf, TraceError> {
-    decompressed_within(file, cache, FILE_CAP)
+    decompressed_within(file, cache, file_cap)
 }
 
 fn decompressed_within(
     file: &Path,
     cache: Option<&Path>,
-    limit: u64,
+    cap: fn(u64) -> u64,
 ) -> Result<PathBuf, TraceError> {
     let fail = |what: String| error_at(file, what);
     let Some(cache) = cache else {
@@ -127,38 +131,52 @@ fn decompressed_within(
             cache.display()
         ))
     })?;
-    let mut decoder = zstd::stream::read::Decoder::new(source)
-        .map_err(|e| fail(format!("cannot decompress it: {e}")))?;
-    let mut over = false;
+    let limit = cap(metadata.len());
+    let not_zstd = |e: &dyn std::fmt::Display| {
+        fail(format!(
+            "it is not a whole zstd stream (cannot decompress it: {e}); a file-compressed \
+             recording's storage files are zstd streams"
+        ))
+    };
+    let mut decoder = zstd::stream::read::Decoder::new(source).map_err(|e| not_zstd(&e))?;
+    // What went wrong while filling the copy: reading the stream (`Ok`),
+    // or its size (`Err`); without it, writing the copy.
+    let mut broken: Option<Result<io::Error, ()>> = None;
     let written = crate::edit::write_atomic_from(&target, &mut |out| {
-        let copied = io::copy(&mut (&mut decoder).take(limit + 1), out)?;
-        if copied > limit {
-            over = true;
-            return Err(io::Error::other("over the limit"));
+        let mut buffer = vec![0u8; 1 << 20];
+        let mut total = 0u64;
+        loop {
+            let n = match decoder.read(&mut buffer) {
+                Ok(0) => return Ok(()),
+                Ok(n) => n,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                Err(e) => {
+                    broken = Some(Ok(e));
+                    return Err(io::Error::other("the stream"));
+                }
+            };
+            total += n as u64;
+            if total > limit {
+                broken = Some(Err(()));
+                return Err(io::Error::other("the size"));
+            }
+            io::Write::write_all(out, &buffer[..n])?;
         }
-        Ok(())
     });
-    written.map_err(|e| {
-        if over {
-            fail(format!(
-                "it decompresses to more than {} GiB, the most srtr decompresses into its cache \
-                 ({})",
-                limit >> 30,
-                cache.display()
-            ))
-        } else if e.kind() == io::ErrorKind::Other || e.kind() == io::ErrorKind::InvalidData {
-            fail(format!(
-                "it is not a whole zstd stream (cannot decompress it: {e}); a file-compressed \
-                 recording's storage files are zstd streams"
-            ))
-        } else {
-            fail(format!(
-                "cannot decompress it into {}: {e}",
-                target.display()
-            ))
-        }
-    })?;
-    Ok(target)
+    match (written, broken) {
+        (Ok(()), _) => Ok(target),
+        (Err(_), Some(Ok(e))) => Err(not_zstd(&e)),
+        (Err(_), Some(Err(()))) => Err(fail(format!(
+            "it decompresses to more than {} MiB (1024 times its size, at least 1 GiB), the most \
+             srtr decompresses into its cache {}",
+            limit >> 20,
+            cache.display()
+        ))),
+        (Err(e), None) => Err(fail(format!(
+            "cannot decompress it into {}: {e}",
+            target.display()
+        ))),
+    }
 }
 
 /// Makes the cache folder and its parents.
@@ -256,12 +274,12 @@ mod tests {
         assert_ne!(again, made);
         assert_eq!(std::fs::read(&again).expect("reads"), b"second!");
 
-        let error = decompressed_within(&file, Some(&dir.path().join("small")), 3)
+        let error = decompressed_within(&file, Some(&dir.path().join("small")), |_| 3)
             .expect_err("over the limit");
         assert!(
             error
                 .message
-                .starts_with("it decompresses to more than 0 GiB"),
+                .starts_with("it decompresses to more than 0 MiB"),
             "{error}"
         );
         assert_eq!(
@@ -271,6 +289,16 @@ mod tests {
             0,
             "nothing is left of a copy over the limit"
         );
+        let whole = zstd::encode_all(&[5u8; 100_000][..], 3).expect("compresses");
+        std::fs::write(&file, &whole[..whole.len() / 2]).expect("writes");
+        let error = decompressed(&file, Some(&cache)).expect_err("truncated");
+        assert!(
+            error.message.starts_with("it is not a whole zstd stream"),
+            "{error}"
+        );
+        assert_eq!(file_cap(10), 1 << 30);
+        assert_eq!(file_cap(10 << 20), 10 << 30);
+        assert_eq!(file_cap(1 << 40), 64 << 30);
         std::fs::write(&file, b"not zstd").expect("writes");
         let error = decompressed(&file, Some(&cache)).expect_err("not zstd");
         assert!(
