@@ -244,6 +244,34 @@ fn pre_commit_hook_is_declared() {
     assert!(hooks.contains("id: srtr-check"), "{hooks}");
     assert!(hooks.contains("entry: srtr check"), "{hooks}");
     assert!(hooks.contains("pass_filenames: false"), "{hooks}");
+    // `files` is an alternation of literal suffixes: it matches every file a
+    // project reads, so that a commit changing one runs the gate.
+    let pattern = hooks
+        .lines()
+        .find_map(|line| line.trim().strip_prefix("files: ("))
+        .and_then(|rest| rest.strip_suffix(")$"))
+        .expect("a `files: (…)$` pattern");
+    let suffixes: Vec<String> = pattern.split('|').map(|s| s.replace("\\.", ".")).collect();
+    for file in [
+        "attacker.rsm",
+        "srtr.toml",
+        "traces/run1.jsonl",
+        "traces/run1.mcap",
+        "bags/run1/run1_0.mcap",
+        "bags/run1/run1_0.db3",
+        "bags/run1/run1_0.mcap.zstd",
+        "bags/run1/run1_0.db3.zstd",
+        "bags/run1/metadata.yaml",
+        "config/attacker.yaml",
+        "config/attacker.yml",
+    ] {
+        assert!(
+            suffixes
+                .iter()
+                .any(|suffix| file.ends_with(suffix.as_str())),
+            "the hook does not run for {file}: {pattern}"
+        );
+    }
 }
 
 /// A colcon workspace: the package's machine under `src/`, and the copies
