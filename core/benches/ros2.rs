@@ -5,6 +5,11 @@
 //! opening it ≤ 1 s; one element at a random `t` ≤ 5 ms after opening; the
 //! residual at a random `t` (what the server's hover computes) ≤ 10 ms;
 //! exporting every element ≥ 200,000 recorded messages a second.
+//! The same recording compressed as `ros2 bag record --compression-mode
+//! message` writes it (each message a zstd frame, chunks uncompressed)
+//! keeps the open and element targets; as `--compression-mode file`
+//! (`run.mcap.zstd`) its first open decompresses it into the cache and
+//! later opens cost as the uncompressed one.
 //!
 //! `cargo bench -p srtr-core --bench ros2` writes the recording to a
 //! temporary folder (or to `$SRTR_BENCH_DIR`, kept for `srtr check`
@@ -18,7 +23,7 @@ use std::time::{Duration, Instant};
 
 use mcap::records::MessageHeader;
 use mcap::{Compression, WriteOptions, Writer};
-use srtr_core::trace::TraceFile;
+use srtr_core::trace::{Recording, TraceFile};
 
 mod fixtures;
 
@@ -145,14 +150,16 @@ fn message(kind: Kind, ns: u64, k: u64) -> Vec<u8> {
     c.0
 }
 
-/// Writes the recording; the number of messages.
-fn write_recording(path: &Path) -> u64 {
+/// Writes the recording; the number of messages. `per_message`: each
+/// message's data one zstd frame (rosbag2's message compression, level 1
+/// as its default) in uncompressed chunks, instead of zstd chunks.
+fn write_recording(path: &Path, per_message: bool) -> u64 {
     let file = std::io::BufWriter::new(std::fs::File::create(path).expect("creates"));
     let mut writer = Writer::with_options(
         file,
         WriteOptions::new()
             .profile("ros2")
-            .compression(Some(Compression::Zstd))
+            .compression((!per_message).then_some(Compression::Zstd))
             .chunk_size(Some(768 * 1024)),
     )
     .expect("a writer");
@@ -184,6 +191,12 @@ fn write_recording(path: &Path) -> u64 {
     events.sort_unstable();
     for &(ns, index, k) in &events {
         let (channel, kind, _) = channels[index];
+        let data = message(kind, ns, k);
+        let data = if per_message {
+            zstd::bulk::compress(&data, 1).expect("compresses")
+        } else {
+            data
+        };
         writer
             .write_to_known_channel(
                 &MessageHeader {
@@ -192,7 +205,7 @@ fn write_recording(path: &Path) -> u64 {
                     log_time: ns,
                     publish_time: ns,
                 },
-                &message(kind, ns, k),
+                &data,
             )
             .expect("writes");
     }
@@ -219,6 +232,102 @@ lastKick = "/attacker/last_kick.data"
 timeInKick = "/attacker/time_in_kick.data"
 "#;
 
+/// The open and element-at-a-random-t timings of the recording at `path`.
+fn open_and_element(label: &str, path: &Path, mapping: &srtr_core::trace::RosMapping) {
+    let open = || TraceFile::open_ros(path, mapping, &[]).expect("opens");
+    let samples: Vec<Duration> = (0..15)
+        .map(|_| {
+            let started = Instant::now();
+            black_box(open());
+            started.elapsed()
+        })
+        .collect();
+    report(&format!("{label}: open"), samples, Duration::from_secs(1));
+    let mut trace = open();
+    let steps = trace.timesteps().expect("lists");
+    let mut random = Random(7);
+    let samples: Vec<Duration> = (0..200)
+        .map(|_| {
+            let t = steps[random.below(steps.len() as u64) as usize];
+            let started = Instant::now();
+            black_box(trace.get(t).expect("reads"));
+            started.elapsed()
+        })
+        .collect();
+    report(
+        &format!("{label}: element at a random t"),
+        samples,
+        Duration::from_millis(5),
+    );
+}
+
+/// The recording compressed as rosbag2's two modes do it, in folders of
+/// `dir` with their `metadata.yaml`: the open and element timings of each,
+/// and the first (decompressing) open of the file-compressed one.
+fn compressed(dir: &Path, plain: &Path, mapping: &srtr_core::trace::RosMapping) {
+    let metadata = |file: &str, mode: &str| {
+        format!(
+            "rosbag2_bagfile_information:\n  version: 9\n  storage_identifier: mcap\n  \
+             relative_file_paths:\n    - {file}\n  compression_mode: {mode}\n  \
+             compression_format: zstd\n"
+        )
+    };
+    let message = dir.join("message");
+    std::fs::create_dir_all(&message).expect("a folder");
+    write_recording(&message.join("run.mcap"), true);
+    std::fs::write(
+        message.join("metadata.yaml"),
+        metadata("run.mcap", "message"),
+    )
+    .expect("writes");
+    open_and_element("message-compressed (zstd per message)", &message, mapping);
+
+    let file = dir.join("file");
+    std::fs::create_dir_all(&file).expect("a folder");
+    let compressed = zstd::encode_all(
+        std::io::BufReader::new(std::fs::File::open(plain).expect("opens")),
+        3,
+    )
+    .expect("compresses");
+    std::fs::write(file.join("run.mcap.zstd"), compressed).expect("writes");
+    std::fs::write(
+        file.join("metadata.yaml"),
+        metadata("run.mcap.zstd", "file"),
+    )
+    .expect("writes");
+    // The recording layer, with a cache in the bench's folder (never the
+    // user's): what file compression changes; the trace above it is the
+    // uncompressed one's.
+    let cache = dir.join("cache");
+    let _ = std::fs::remove_dir_all(&cache);
+    let started = Instant::now();
+    black_box(Recording::open_with_cache(&file, Some(&cache)).expect("opens"));
+    report(
+        "file-compressed (.mcap.zstd): first open, decompressing",
+        vec![started.elapsed()],
+        Duration::from_secs(10),
+    );
+    let opens = |path: &Path| -> Vec<Duration> {
+        (0..15)
+            .map(|_| {
+                let started = Instant::now();
+                black_box(Recording::open_with_cache(path, Some(&cache)).expect("opens"));
+                started.elapsed()
+            })
+            .collect()
+    };
+    report(
+        "uncompressed: the recording's open",
+        opens(plain),
+        Duration::from_secs(1),
+    );
+    report(
+        "file-compressed (.mcap.zstd): later opens, from the cache",
+        opens(&file),
+        Duration::from_secs(1),
+    );
+}
+
 fn main() {
     let temp = tempfile::tempdir().expect("a temporary directory");
     let dir = std::env::var_os("SRTR_BENCH_DIR")
@@ -227,7 +336,7 @@ fn main() {
     std::fs::create_dir_all(&dir).expect("a folder");
     let path = dir.join("run.mcap");
     let begun = Instant::now();
-    let messages = write_recording(&path);
+    let messages = write_recording(&path, false);
     let size = std::fs::metadata(&path).expect("written").len();
     println!(
         "wrote {messages} messages on 20 topics in {:.2?}: {:.1} MB",
@@ -322,6 +431,7 @@ fn main() {
         "  = {:.0} recorded messages a second",
         messages as f64 / median.as_secs_f64()
     );
+    compressed(&dir, &path, &mapping);
     if std::env::var_os("SRTR_BENCH_DIR").is_some() {
         println!("kept the recording and its project in {}", dir.display());
     }

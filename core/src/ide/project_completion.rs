@@ -269,7 +269,9 @@ fn repair_doc(key: &str) -> Option<&'static str> {
 
 fn mapping_doc(key: &str) -> Option<&'static str> {
     Some(match key {
-        "path" => "the trace file: .jsonl, .mcap, a rosbag2 folder or .db3",
+        "path" => {
+            "the trace file: .jsonl, .mcap, a rosbag2 folder or .db3 (compressed too: .mcap.zstd, .db3.zstd)"
+        }
         "topic" => "the MCAP channel of the trace elements",
         "tick" => "a ROS 2 topic: one trace element per message",
         "state" => "the field holding the state (name or index)",

@@ -196,6 +196,9 @@ fn watch_registration() -> Registration {
         "**/*.mcap",
         // ROS 2 recordings: SQLite3 storage and a rosbag2 folder's list.
         "**/*.db3",
+        // File-compressed storage (`ros2 bag record --compression-mode file`).
+        "**/*.mcap.zstd",
+        "**/*.db3.zstd",
         "**/metadata.yaml",
         "**/*.rsm",
         // ROS 2 parameters files of `[deploy]`.

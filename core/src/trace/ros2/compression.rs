@@ -109,19 +109,23 @@ fn decompressed_within(
         .and_then(|t| t.duration_since(std::time::UNIX_EPOCH).ok())
         .map_or(0, |d| d.as_nanos());
     let resolved = std::fs::canonicalize(file).unwrap_or_else(|_| file.to_owned());
-    let key = {
+    // The copy's name: the file's, then which file (its path) and which
+    // version of it (size and modification time), so that a new version
+    // replaces the copy of the old one.
+    let mut which = Fnv::default();
+    {
         use std::os::unix::ffi::OsStrExt;
-        let mut key = Fnv::default();
-        key.write(resolved.as_os_str().as_bytes());
-        key.write(&metadata.len().to_le_bytes());
-        key.write(&modified.to_le_bytes());
-        key.0
-    };
+        which.write(resolved.as_os_str().as_bytes());
+    }
+    let mut version = Fnv::default();
+    version.write(&metadata.len().to_le_bytes());
+    version.write(&modified.to_le_bytes());
     let (stem, extension) = match inner.rsplit_once('.') {
         Some((stem, extension)) => (stem, format!(".{extension}")),
         None => (inner.as_str(), String::new()),
     };
-    let target = cache.join(format!("{stem}-{key:016x}{extension}"));
+    let prefix = format!("{stem}-{:016x}-", which.0);
+    let target = cache.join(format!("{prefix}{:016x}{extension}", version.0));
     if std::fs::metadata(&target).is_ok_and(|m| m.is_file()) {
         return Ok(target);
     }
@@ -139,9 +143,12 @@ fn decompressed_within(
         ))
     };
     let mut decoder = zstd::stream::read::Decoder::new(source).map_err(|e| not_zstd(&e))?;
-    // What went wrong while filling the copy: reading the stream (`Ok`),
-    // or its size (`Err`); without it, writing the copy.
-    let mut broken: Option<Result<io::Error, ()>> = None;
+    // What went wrong while filling the copy, when it was not writing it.
+    enum Broken {
+        Stream(io::Error),
+        TooLarge,
+    }
+    let mut broken: Option<Broken> = None;
     let written = crate::edit::write_atomic_from(&target, &mut |out| {
         let mut buffer = vec![0u8; 1 << 20];
         let mut total = 0u64;
@@ -151,22 +158,25 @@ fn decompressed_within(
                 Ok(n) => n,
                 Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
                 Err(e) => {
-                    broken = Some(Ok(e));
+                    broken = Some(Broken::Stream(e));
                     return Err(io::Error::other("the stream"));
                 }
             };
             total += n as u64;
             if total > limit {
-                broken = Some(Err(()));
+                broken = Some(Broken::TooLarge);
                 return Err(io::Error::other("the size"));
             }
             io::Write::write_all(out, &buffer[..n])?;
         }
     });
     match (written, broken) {
-        (Ok(()), _) => Ok(target),
-        (Err(_), Some(Ok(e))) => Err(not_zstd(&e)),
-        (Err(_), Some(Err(()))) => Err(fail(format!(
+        (Ok(()), _) => {
+            remove_older_copies(cache, &prefix, &target);
+            Ok(target)
+        }
+        (Err(_), Some(Broken::Stream(e))) => Err(not_zstd(&e)),
+        (Err(_), Some(Broken::TooLarge)) => Err(fail(format!(
             "it decompresses to more than {} MiB (1024 times its size, at least 1 GiB), the most \
              srtr decompresses into its cache {}",
             limit >> 20,
@@ -176,6 +186,29 @@ fn decompressed_within(
             "cannot decompress it into {}: {e}",
             target.display()
         ))),
+    }
+}
+
+/// Removes the copies in `cache` named `prefix…` but `current`: those of
+/// older versions of the same file. Best effort: another srtr may be
+/// reading one (it keeps its open file), and what cannot be removed stays.
+#[allow(
+    clippy::disallowed_methods,
+    reason = "the cache of decompressed recordings keeps one copy per file"
+)]
+fn remove_older_copies(cache: &Path, prefix: &str, current: &Path) {
+    let Ok(entries) = std::fs::read_dir(cache) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let path = entry.path();
+        let older = entry
+            .file_name()
+            .to_str()
+            .is_some_and(|name| name.starts_with(prefix));
+        if older && path != current {
+            let _ = std::fs::remove_file(path);
+        }
     }
 }
 
@@ -273,6 +306,14 @@ mod tests {
         let again = decompressed(&file, Some(&cache)).expect("decompresses");
         assert_ne!(again, made);
         assert_eq!(std::fs::read(&again).expect("reads"), b"second!");
+        assert!(!made.exists(), "the copy of the old version is removed");
+        // Another file of the same name keeps its own copy.
+        let other = dir.path().join("other");
+        std::fs::create_dir_all(&other).expect("mkdir");
+        std::fs::copy(&file, other.join("run_0.mcap.zstd")).expect("copies");
+        let its = decompressed(&other.join("run_0.mcap.zstd"), Some(&cache)).expect("decompresses");
+        assert_ne!(its, again);
+        assert!(again.exists() && its.exists());
 
         let error = decompressed_within(&file, Some(&dir.path().join("small")), |_| 3)
             .expect_err("over the limit");

@@ -347,7 +347,18 @@ impl RosTrace {
                 values.push(Vec::new());
                 continue;
             };
-            let data = self.recording.data(&reader.topic, &message)?;
+            let start = self.start;
+            let data = self
+                .recording
+                .data(&reader.topic, &message)
+                .map_err(|mut error| {
+                    error.message = format!(
+                        "{} ({:.3} s, for t={k})",
+                        error.message,
+                        seconds(message.log_time.saturating_sub(start))
+                    );
+                    error
+                })?;
             let extracted = reader.extractor.extract(data).map_err(|error| {
                 error_at(
                     self.recording.file_of(&message),
