@@ -2,6 +2,9 @@
 //! stdio. Included (with `#[path]`) by the tests that also include the
 //! client, `lsp/tests/support`, as `crate::support`.
 
+// Each test binary uses its own subset.
+#![allow(dead_code)]
+
 use std::process::Stdio;
 
 use tokio::process::{Child, ChildStdin, ChildStdout};
@@ -13,8 +16,14 @@ pub type Client = TestClient<ChildStdout, ChildStdin>;
 /// The server started, and a client on it; `stderr` is where its log goes.
 /// The process is killed when the returned child is dropped.
 pub fn start(stderr: Stdio) -> (Child, Client) {
+    start_with(stderr, &[])
+}
+
+/// [`start`], with each of `env` set in the server's environment.
+pub fn start_with(stderr: Stdio, env: &[(&str, &std::path::Path)]) -> (Child, Client) {
     let mut child = tokio::process::Command::new(env!("CARGO_BIN_EXE_srtr"))
         .arg("lsp")
+        .envs(env.iter().copied())
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(stderr)
