@@ -36,7 +36,9 @@ fn split(data: &[u8]) -> Vec<&[u8]> {
 }
 
 fn read(folder: &Path) {
-    let Ok(mut recording) = Recording::open(folder) else {
+    // No cache folder: a file-compressed storage file is an error, not a
+    // decompression onto the disk.
+    let Ok(mut recording) = Recording::open_with_cache(folder, None) else {
         return;
     };
     let _ = recording.start_time();
@@ -58,7 +60,7 @@ fn read(folder: &Path) {
             continue;
         };
         for message in messages.iter().take(4) {
-            if let Ok(data) = recording.data(message)
+            if let Ok(data) = recording.data(&topic.name, message)
                 && let Some(extractor) = &extractor
             {
                 let _ = extractor.extract(data);
