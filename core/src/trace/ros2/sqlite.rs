@@ -250,10 +250,6 @@ impl SqliteStorage {
         })
     }
 
-    pub(super) fn path(&self) -> &Path {
-        &self.path
-    }
-
     pub(super) fn topics(&self) -> &[SqliteTopic] {
         &self.topics
     }
