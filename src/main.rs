@@ -4,6 +4,7 @@
 //! status (SPEC §7): 0 nothing to report, 1 findings, 2 usage or I/O error.
 
 mod check;
+mod eval;
 mod files;
 mod fmt;
 mod graph;
@@ -147,6 +148,41 @@ enum Command {
         /// A trace of srtr.toml to draw over the graph.
         #[arg(long, value_name = "NAME")]
         trace: Option<String>,
+    },
+
+    /// Run the machine over a trace: the state it returns at each timestep.
+    ///
+    /// Each timestep gives one line: the recorded state and the state the
+    /// transition function returns, or the run-time error (division by
+    /// zero, a domain error, NaN, an input missing from the element). The
+    /// trace is read as a stream. Exits 1 when any timestep fails.
+    Eval {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        /// The trace: `[NAME=]FILE`, or the name of a trace of srtr.toml
+        /// (default: the project's only trace).
+        #[arg(long, value_name = "[NAME=]FILE")]
+        trace: Option<TraceSpec>,
+
+        /// Run with PARAM at VALUE instead of its value in the machine.
+        #[arg(
+            long = "set",
+            value_name = "PARAM=VALUE",
+            allow_negative_numbers = true
+        )]
+        set: Vec<eval::ParamSetting>,
+
+        /// The first timestep to run (inclusive).
+        #[arg(long, value_name = "T")]
+        from: Option<u64>,
+
+        /// The last timestep to run (inclusive).
+        #[arg(long, value_name = "T")]
+        to: Option<u64>,
+
+        #[arg(long, value_enum, default_value_t = Format::Human)]
+        format: Format,
     },
 
     /// Summarise a trace, print a machine's trace-element schema, or
@@ -428,6 +464,22 @@ fn run(cli: Cli) -> Outcome {
             at,
             format,
         } => residual::run(&path, trace.as_ref(), at, format, cli.color),
+        Command::Eval {
+            path,
+            trace,
+            set,
+            from,
+            to,
+            format,
+        } => eval::run(&eval::Args {
+            path: &path,
+            trace: trace.as_ref(),
+            set: &set,
+            from,
+            to,
+            format,
+            color: cli.color,
+        }),
         Command::Trace(TraceCommand::Info {
             file,
             topic,

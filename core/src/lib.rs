@@ -30,6 +30,7 @@
 pub mod boundary;
 pub mod builtins;
 pub mod check;
+pub mod codegen;
 pub mod deploy;
 pub mod diagnostic;
 pub mod edit;
