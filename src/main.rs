@@ -4,6 +4,7 @@
 //! status (SPEC §7): 0 nothing to report, 1 findings, 2 usage or I/O error.
 
 mod check;
+mod codegen;
 mod eval;
 mod files;
 mod fmt;
@@ -183,6 +184,23 @@ enum Command {
 
         #[arg(long, value_enum, default_value_t = Format::Human)]
         format: Format,
+    },
+
+    /// Write the transition function as code the robot runs (SPEC §9).
+    ///
+    /// C++: one C++17 header, standard library only. Python: one module,
+    /// Python 3.9+, standard library only. Both behave exactly as `srtr
+    /// eval`, and take their parameters' ROS names from `[deploy.names]`.
+    Codegen {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        #[arg(long, value_enum)]
+        lang: codegen::CodegenLang,
+
+        /// Write the code to FILE, atomically (default: stdout).
+        #[arg(short = 'o', long = "output", value_name = "FILE")]
+        output: Option<PathBuf>,
     },
 
     /// Summarise a trace, print a machine's trace-element schema, or
@@ -464,6 +482,9 @@ fn run(cli: Cli) -> Outcome {
             at,
             format,
         } => residual::run(&path, trace.as_ref(), at, format, cli.color),
+        Command::Codegen { path, lang, output } => {
+            codegen::run(&path, lang, output.as_deref(), cli.color)
+        }
         Command::Eval {
             path,
             trace,

@@ -220,6 +220,14 @@ inline double angle_mod(double a) {
   return a - whole;
 }
 
+// Comparisons of an expression with itself, which g++ would warn of.
+template <class T> bool eq(T a, T b) { return a == b; }
+template <class T> bool ne(T a, T b) { return a != b; }
+template <class T> bool lt(T a, T b) { return a < b; }
+template <class T> bool le(T a, T b) { return a <= b; }
+template <class T> bool gt(T a, T b) { return a > b; }
+template <class T> bool ge(T a, T b) { return a >= b; }
+
 inline bool finite(double x) { return std::isfinite(x); }
 inline bool finite(srtr::Vec2 v) { return std::isfinite(v.x) && std::isfinite(v.y); }
 inline bool finite(bool) { return true; }
@@ -324,9 +332,12 @@ fn transition(out: &mut String, machine: &Machine) {
     out.push_str("  [[maybe_unused]] detail::Check machine;\n");
     let mut writer = Writer { machine, out };
     writer.block(&machine.transition, 1);
-    writer
-        .out
-        .push_str("  return machine.finish(state, state);\n}\n\n");
+    if !matches!(machine.transition.last(), Some(Stmt::Return { .. })) {
+        writer
+            .out
+            .push_str("  return machine.finish(state, state);\n");
+    }
+    writer.out.push_str("}\n\n");
 }
 
 fn footer(out: &mut String, machine: &Machine) {
@@ -450,6 +461,27 @@ impl Writer<'_> {
     fn binary(&self, op: BinaryOp, left: &Expr, right: &Expr) -> String {
         let (a, b) = (self.expr(left), self.expr(right));
         let (lt, rt) = (left.ty, right.ty);
+        // g++ warns at `x == x` of a bool or a state, which a machine may
+        // well write: the same comparison through a function.
+        if a == b {
+            let name = match op {
+                BinaryOp::Eq => Some("eq"),
+                BinaryOp::Ne => Some("ne"),
+                BinaryOp::Lt => Some("lt"),
+                BinaryOp::Le => Some("le"),
+                BinaryOp::Gt => Some("gt"),
+                BinaryOp::Ge => Some("ge"),
+                BinaryOp::And
+                | BinaryOp::Or
+                | BinaryOp::Add
+                | BinaryOp::Sub
+                | BinaryOp::Mul
+                | BinaryOp::Div => None,
+            };
+            if let Some(name) = name {
+                return format!("detail::{name}({a}, {b})");
+            }
+        }
         match op {
             BinaryOp::And => format!("({a} && {b})"),
             BinaryOp::Or => format!("({a} || {b})"),
