@@ -64,31 +64,11 @@ pub fn run(path: &Path, lang: CodegenLang, output: Option<&Path>, color: ColorMo
     }
 }
 
-/// The code for the opened machine: its file named by its file name
-/// alone, so the output does not depend on where srtr runs, and the ROS
-/// names of the project's `[deploy.names]`.
+/// The code for the opened machine, as every front door generates it
+/// ([`codegen::Source::of`]).
 fn generate(opened: &Opened, lang: Lang) -> Result<String, String> {
     let machine = opened.machine().map_err(|e| e.to_string())?;
-    let file = opened
-        .machine_path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let ros_names = opened
-        .session
-        .project()
-        .and_then(|p| p.deploy.as_ref())
-        .map(|d| {
-            d.names
-                .iter()
-                .map(|n| (n.param.clone(), n.ros.clone()))
-                .collect()
-        })
-        .unwrap_or_default();
-    let source = codegen::Source {
-        file: &file,
-        text: &opened.source,
-        ros_names,
-    };
+    let file = codegen::file_name(&opened.machine_path);
+    let source = codegen::Source::of(&file, &opened.source, opened.session.project());
     codegen::generate(lang, machine, &source).map_err(|e| e.to_string())
 }

@@ -278,7 +278,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
         // neither is written if either changed since read.
         let files = plan.write_order().unwrap_or_default();
         let texts: Vec<String> = files.iter().map(|f| f.new_text()).collect();
-        let changes: Vec<edit::FileChange<'_>> = files
+        let mut changes: Vec<edit::FileChange<'_>> = files
             .iter()
             .zip(&texts)
             .map(|(file, text)| edit::FileChange {
@@ -287,6 +287,32 @@ pub fn run(args: &Args<'_>) -> Outcome {
                 contents: text.as_bytes(),
             })
             .collect();
+        // The generated code of [codegen] goes before the machine, like the
+        // robot's parameters: a write cut short leaves the .rsm unrepaired,
+        // which `srtr check` reports (`codegen-stale`). Files that do not
+        // exist yet are created first, each atomically.
+        let machine_change = if plan.machine.edits.is_empty() {
+            None
+        } else {
+            changes.pop()
+        };
+        changes.extend(plan.generated.iter().filter_map(|generated| {
+            Some(edit::FileChange {
+                path: &generated.path,
+                expected: generated.old.as_ref()?.as_bytes(),
+                contents: generated.new.as_bytes(),
+            })
+        }));
+        changes.extend(machine_change);
+        for generated in plan.generated.iter().filter(|g| g.old.is_none()) {
+            if let Err(error) = edit::write_atomic(&generated.path, generated.new.as_bytes()) {
+                eprintln!(
+                    "error: cannot write {}: {error}; nothing else written",
+                    render::printable(&load::shown(&generated.path))
+                );
+                return Outcome::Failed;
+            }
+        }
         if let Err((path, error)) = edit::replace_files(&changes) {
             eprintln!(
                 "error: cannot write {}: {error}",
@@ -308,7 +334,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
             diff,
         ),
         Format::Human => {
-            let report = human(
+            let mut report = human(
                 &Shown {
                     opened: &opened,
                     machine,
@@ -322,6 +348,14 @@ pub fn run(args: &Args<'_>) -> Outcome {
                 args.output,
                 written,
             );
+            if written {
+                for generated in &plan.generated {
+                    report += &format!(
+                        "regenerated {} from the repaired machine\n",
+                        render::printable(&load::shown(&generated.path))
+                    );
+                }
+            }
             match diff {
                 // The diff alone on stdout, so that it can be piped to
                 // `git apply`; the report goes to stderr.

@@ -130,6 +130,12 @@ pub fn confine(project: &Project) -> Vec<ProjectError> {
             .iter()
             .map(|deploy| (deploy.file.as_path(), deploy.file_span)),
     );
+    named.extend(
+        project
+            .codegen
+            .iter()
+            .map(|file| (file.path.as_path(), file.span)),
+    );
     let index = LineIndex::new(&project.source);
     named
         .into_iter()

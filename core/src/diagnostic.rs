@@ -124,6 +124,9 @@ codes! {
     /// A deployed parameter (`[deploy]` of `srtr.toml`) whose value in the
     /// ROS 2 parameters file differs from the machine's constant.
     ParamDrift = "param-drift",
+    /// A file of `[codegen]` in `srtr.toml` whose content is not what
+    /// `srtr codegen` writes now for the machine (or that is missing).
+    CodegenStale = "codegen-stale",
     /// Nesting deeper than srtr analyses: blocks, `else if`s and operands,
     /// or `let`s built on `let`s once substituted.
     TooDeep = "too-deep",

@@ -52,6 +52,9 @@ pub struct Project {
     /// `[deploy]`: the ROS 2 parameters file the machine's parameters are
     /// bound to (SPEC §6.1).
     pub deploy: Option<Deploy>,
+    /// `[codegen]`: the files generated from the machine, in source order
+    /// (SPEC §9).
+    pub codegen: Vec<GeneratedFile>,
 }
 
 /// One entry of `[traces]`: `name = "path"` or `name = { path, topic }`.
@@ -349,13 +352,14 @@ pub enum Timestep {
     NoTick(String),
 }
 
-const TOP_KEYS: [&str; 6] = [
+const TOP_KEYS: [&str; 7] = [
     "machine",
     "repair",
     "traces",
     "corrections",
     "keep",
     "deploy",
+    "codegen",
 ];
 pub(crate) const REPAIR_KEYS: [&str; 5] =
     ["penalty", "cost", "timeout_ms", "keep_weight", "placement"];
@@ -367,6 +371,10 @@ pub(crate) const CORRECTION_KEYS: [&str; 6] =
 /// `[deploy]`, read with this file's [`Reader`].
 pub(crate) mod deploy_section;
 pub use deploy_section::{Deploy, DeployName};
+
+/// `[codegen]`, read with this file's [`Reader`].
+pub(crate) mod codegen_section;
+pub use codegen_section::GeneratedFile;
 
 type Key<'i> = Spanned<Cow<'i, str>>;
 type Value<'i> = Spanned<DeValue<'i>>;
@@ -416,6 +424,7 @@ impl<'a> Reader<'a> {
         let mut corrections = None;
         let mut keeps = None;
         let mut deploy = None;
+        let mut codegen = Vec::new();
         for (key, value) in in_source_order(root) {
             match key.get_ref().as_ref() {
                 "machine" => {
@@ -428,6 +437,7 @@ impl<'a> Reader<'a> {
                 "corrections" => corrections = Some(value),
                 "keep" => keeps = Some(value),
                 "deploy" => deploy = Some(self.deploy(value)?),
+                "codegen" => codegen = self.codegen(value)?,
                 _ => self.unknown_key(key, None, &TOP_KEYS),
             }
         }
@@ -452,6 +462,7 @@ impl<'a> Reader<'a> {
             corrections,
             keeps,
             deploy,
+            codegen,
         })
     }
 
@@ -1517,7 +1528,7 @@ expect = "KICK"
         check_error(
             "machine = \"m.rsm\"\ntrace = {}\n",
             expect![[r#"
-                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`, `keep`, `deploy`
+                srtr.toml:2:1: unknown key `trace`; expected one of `machine`, `repair`, `traces`, `corrections`, `keep`, `deploy`, `codegen`
                   at `trace`
             "#]],
         );

@@ -29,6 +29,8 @@ pub enum Kind {
     BagMetadata,
     /// A ROS 2 parameters file of `[deploy]`: the project file's cap.
     Parameters,
+    /// A file of `[codegen]`, generated from a machine.
+    Generated,
 }
 
 impl Kind {
@@ -37,6 +39,7 @@ impl Kind {
         match self {
             Kind::Machine => MACHINE_CAP,
             Kind::Project | Kind::BagMetadata | Kind::Parameters => PROJECT_CAP,
+            Kind::Generated => GENERATED_CAP,
         }
     }
 
@@ -46,6 +49,7 @@ impl Kind {
             Kind::Project => "a project file",
             Kind::BagMetadata => "a recording's metadata",
             Kind::Parameters => "a parameters file",
+            Kind::Generated => "a generated file",
         }
     }
 }
@@ -53,6 +57,9 @@ impl Kind {
 /// The largest machine read: 16 MiB (a generated 10,000-line machine is
 /// about 0.3 MiB).
 pub const MACHINE_CAP: u64 = 16 << 20;
+/// The largest generated file of `[codegen]` read: 64 MiB (the code of
+/// the largest machine read).
+pub const GENERATED_CAP: u64 = 64 << 20;
 /// The largest `srtr.toml` read: 4 MiB.
 pub const PROJECT_CAP: u64 = 4 << 20;
 /// The longest line of a JSON Lines trace, one element: 16 MiB.

@@ -13,8 +13,10 @@
 
 use std::collections::BTreeMap;
 use std::fmt;
+use std::path::Path;
 
 use crate::machine::Machine;
+use crate::project::{GeneratedFile, Project};
 
 mod cpp;
 mod python;
@@ -36,7 +38,29 @@ pub struct Source<'a> {
     pub ros_names: BTreeMap<String, String>,
 }
 
-impl Source<'_> {
+impl<'a> Source<'a> {
+    /// The source of the machine `text`, named `file` (its file name
+    /// alone, so that what is generated does not depend on where srtr
+    /// runs), with the ROS names of `project`'s `[deploy.names]`. Every
+    /// front door generates through this, so that `srtr codegen`, `srtr
+    /// repair --write` and `codegen-stale` agree byte for byte.
+    pub fn of(file: &'a str, text: &'a str, project: Option<&Project>) -> Source<'a> {
+        let ros_names = project
+            .and_then(|p| p.deploy.as_ref())
+            .map(|d| {
+                d.names
+                    .iter()
+                    .map(|n| (n.param.clone(), n.ros.clone()))
+                    .collect()
+            })
+            .unwrap_or_default();
+        Source {
+            file,
+            text,
+            ros_names,
+        }
+    }
+
     fn ros_name<'b>(&'b self, param: &'b str) -> &'b str {
         self.ros_names.get(param).map_or(param, String::as_str)
     }
@@ -68,6 +92,30 @@ pub fn generate(
         Lang::Cpp => cpp(machine, source),
         Lang::Python => python(machine, source),
     }
+}
+
+/// The name a generated file gives the machine's file: its file name.
+pub fn file_name(machine_path: &Path) -> String {
+    machine_path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+/// What `srtr codegen` writes now for each file of `project`'s
+/// `[codegen]`, for the machine `text` (checked as `machine`).
+pub fn project_files<'p>(
+    project: &'p Project,
+    machine: &Machine,
+    text: &str,
+) -> Vec<(&'p GeneratedFile, Result<String, CodegenError>)> {
+    let file = file_name(&project.machine);
+    let source = Source::of(&file, text, Some(project));
+    project
+        .codegen
+        .iter()
+        .map(|generated| (generated, generate(generated.lang, machine, &source)))
+        .collect()
 }
 
 /// Why a machine cannot be written in a language: names that it reserves.

@@ -6,7 +6,11 @@
 use std::path::{Path, PathBuf};
 
 use super::ProjectView;
+use crate::codegen;
 use crate::diagnostic::{Code, Diagnostic};
+use crate::machine::Machine;
+use crate::project::Project;
+use crate::source_file;
 use crate::span::Span;
 
 /// Everything a project says, by the file it is said in.
@@ -86,8 +90,11 @@ impl ProjectView {
         out.corrections = count;
         if let Some(more) = deployed(&mut out) {
             diagnostics.extend(more);
-            diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
         }
+        if let Some(runnable) = runnable {
+            diagnostics.extend(generated(project, runnable, machine.text()));
+        }
+        diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
         if runnable.is_none() {
             let directory = project.path.parent().unwrap_or(Path::new(""));
             let name = project
@@ -111,6 +118,60 @@ impl ProjectView {
         out.project = diagnostics;
         out
     }
+}
+
+/// `codegen-stale` at each file of `[codegen]` that is not what `srtr
+/// codegen` writes now (SPEC §9), on its entry in `srtr.toml`; a machine
+/// the language cannot take is an `invalid-project` error there. Reads
+/// each generated file.
+fn generated(project: &Project, machine: &Machine, text: &str) -> Vec<Diagnostic> {
+    let directory = project.path.parent().unwrap_or(Path::new(""));
+    let shown = |path: &Path| {
+        path.strip_prefix(directory)
+            .unwrap_or(path)
+            .display()
+            .to_string()
+    };
+    let machine_name = shown(&project.machine);
+    let mut out = Vec::new();
+    for (file, code) in codegen::project_files(project, machine, text) {
+        let name = shown(&file.path);
+        let lang = match file.lang {
+            codegen::Lang::Cpp => "cpp",
+            codegen::Lang::Python => "python",
+        };
+        let regenerate = format!(
+            "`srtr codegen {machine_name} --lang {lang} -o {name}` writes it, and `srtr repair \
+             --write` keeps it in step"
+        );
+        let code = match code {
+            Ok(code) => code,
+            Err(error) => {
+                out.push(invalid(
+                    file.span,
+                    format!("cannot generate `{name}` from {machine_name}: {error}"),
+                ));
+                continue;
+            }
+        };
+        let message = match source_file::read_text(&file.path, source_file::Kind::Generated) {
+            Ok(now) if now == code => continue,
+            Ok(_) => format!(
+                "`{name}` is not what `srtr codegen` writes for {machine_name} now: the robot \
+                 would not run this machine"
+            ),
+            Err(error) if error.kind() == std::io::ErrorKind::NotFound => {
+                format!("`{name}` does not exist: it is generated from {machine_name}")
+            }
+            Err(error) => format!("cannot read `{name}`: {error}"),
+        };
+        out.push(
+            Diagnostic::error(Code::CodegenStale, file.span, message)
+                .with_span_label("generated from the machine")
+                .with_note(regenerate),
+        );
+    }
+    out
 }
 
 fn invalid(span: Span, message: impl Into<String>) -> Diagnostic {

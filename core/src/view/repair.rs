@@ -17,6 +17,7 @@ use crate::project::{Project, RepairSettings};
 use crate::repair::{self, Options, Repair, RepairError, policy};
 use crate::repairability::Repairabilities;
 use crate::session::{Correction, ElementProblem, ImpactError, Opened, Session};
+use crate::source_file;
 use crate::span::{LineCol, LineIndex, TextEdit};
 
 /// What a repair is asked with, besides the project's `[repair]`.
@@ -90,6 +91,20 @@ pub struct RepairPlan<'a> {
     /// The parameters file of `[deploy]` with the machine's new values, or
     /// every problem binding it; `None` without `[deploy]`.
     pub deployed: Option<Result<DeployedEdits<'a>, Vec<DeployError>>>,
+    /// The files of `[codegen]` generated again from the repaired machine
+    /// (SPEC §9); only those whose content changes. A file that cannot be
+    /// read, or a machine the language cannot take, is left out: `srtr
+    /// check` reports it.
+    pub generated: Vec<GeneratedCode>,
+}
+
+/// One file of `[codegen]` as it is and as the repair regenerates it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GeneratedCode {
+    pub path: std::path::PathBuf,
+    /// Its text now; `None` when it does not exist yet.
+    pub old: Option<String>,
+    pub new: String,
 }
 
 /// Edits of one file's text.
@@ -187,18 +202,55 @@ pub fn repair<'a>(
         (Some(project), Some(file)) => Some(deployed(project, machine, file, &new_values)),
         _ => None,
     };
+    let machine_edits = FileEdits {
+        path: machine_path,
+        source,
+        edits: edit::param_edits(machine, &new_values),
+    };
+    let generated = match session.project() {
+        Some(project) if !machine_edits.edits.is_empty() => {
+            regenerated(project, &machine_edits.new_text())
+        }
+        _ => Vec::new(),
+    };
     Ok(RepairPlan {
-        machine: FileEdits {
-            path: machine_path,
-            source,
-            edits: edit::param_edits(machine, &new_values),
-        },
+        machine: machine_edits,
+        generated,
         repair: outcome,
         options,
         corrections,
         new_values,
         deployed,
     })
+}
+
+/// The files of `project`'s `[codegen]` whose content changes for the
+/// machine `text` (the repaired one). Reads each file.
+fn regenerated(project: &Project, text: &str) -> Vec<GeneratedCode> {
+    if project.codegen.is_empty() {
+        return Vec::new();
+    }
+    let analysis = crate::analyze(text);
+    let Some(machine) = analysis.runnable() else {
+        return Vec::new();
+    };
+    crate::codegen::project_files(project, machine, text)
+        .into_iter()
+        .filter_map(|(file, code)| {
+            let new = code.ok()?;
+            let old = match source_file::read_text(&file.path, source_file::Kind::Generated) {
+                Ok(old) if old == new => return None,
+                Ok(old) => Some(old),
+                Err(error) if error.kind() == std::io::ErrorKind::NotFound => None,
+                Err(_) => return None,
+            };
+            Some(GeneratedCode {
+                path: file.path.clone(),
+                old,
+                new,
+            })
+        })
+        .collect()
 }
 
 /// `file` bound to `machine` and rewritten with `new_values`.

@@ -199,6 +199,9 @@ describe("the schema's keys are the reader's", () => {
     it("in [deploy] (DEPLOY_KEYS)", () => {
         assert.deepEqual(keysOf(definition("deploy")), readerKeys(path.join("project", "deploy_section.rs"), "DEPLOY_KEYS"));
     });
+    it("in [codegen] (CODEGEN_KEYS)", () => {
+        assert.deepEqual(keysOf(definition("codegen")), readerKeys(path.join("project", "codegen_section.rs"), "CODEGEN_KEYS"));
+    });
 });
 
 describe("every key has a description", () => {
