@@ -191,6 +191,8 @@ enum Command {
     /// C++: one C++17 header, standard library only. Python: one module,
     /// Python 3.9+, standard library only. Both behave exactly as `srtr
     /// eval`, and take their parameters' ROS names from `[deploy.names]`.
+    /// Exits 1 when the machine has errors or names something the language
+    /// reserves (a C++ keyword, say).
     Codegen {
         #[arg(value_name = "PATH", default_value = ".")]
         path: PathBuf,
