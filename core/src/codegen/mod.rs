@@ -194,10 +194,27 @@ fn refused_names(
     names
 }
 
-/// A comment's text on lines of at most one sentence each, as written.
-fn doc_lines(docs: Option<&str>) -> Vec<&str> {
-    docs.map(|d| d.lines().map(str::trim_end).collect())
+/// A doc comment as lines for a comment of the generated code: each as
+/// [`comment_text`] makes it.
+fn doc_lines(docs: Option<&str>) -> Vec<String> {
+    docs.map(|d| d.lines().map(comment_text).collect())
         .unwrap_or_default()
+}
+
+/// `text` made safe inside a one-line comment of either language: control
+/// characters (a lone carriage return ends a line for Python and C++) as
+/// spaces, and no backslash at the end (which would continue a C++
+/// comment onto the next line of code).
+fn comment_text(text: &str) -> String {
+    let spaced: String = text
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect();
+    spaced
+        .trim_end()
+        .trim_end_matches('\\')
+        .trim_end()
+        .to_owned()
 }
 
 #[cfg(test)]

@@ -93,3 +93,32 @@ fn reserved_names_are_refused_with_what_they_name() {
         "Python reserves the name of parameter `lambda`; rename it in the machine"
     );
 }
+
+#[test]
+fn comments_cannot_end_in_code() {
+    // A lone carriage return ends a line in both languages, and a trailing
+    // backslash continues a C++ comment onto the next line.
+    // (A machine cannot hold a lone carriage return: `line-endings`.)
+    let text = "/// Ends in a backslash \\\nmachine M {\n  states A;\n  /// back\\slash \"\"\" \\\n  param k = 1;\n  transition {\n    if (k > 0) { return A; }\n  }\n}\n";
+    let analysis = crate::analyze(text);
+    let machine = analysis.runnable().expect("runs");
+    let source = Source {
+        file: "odd\\\rname\"\"\".rsm\\",
+        text,
+        ros_names: Default::default(),
+    };
+    let code = cpp(machine, &source).expect("generates");
+    for line in code.lines().filter(|l| l.trim_start().starts_with("//")) {
+        assert!(!line.ends_with('\\') && !line.contains('\r'), "{line:?}");
+    }
+    assert!(code.contains("  /// back\\slash \"\"\"\n"), "{code}");
+    let code = python(machine, &source).expect("generates");
+    assert!(!code.contains('\r'));
+    // The module docstring closes where it should: after its last line.
+    let docstring = code.split("\"\"\"").nth(1).unwrap_or_default();
+    assert!(
+        docstring.ends_with("(raised as EvalError).\n"),
+        "{docstring}"
+    );
+    assert!(docstring.contains("Ends in a backslash"), "{docstring}");
+}
