@@ -4,6 +4,8 @@
 //! status (SPEC §7): 0 nothing to report, 1 findings, 2 usage or I/O error.
 
 mod check;
+mod codegen;
+mod eval;
 mod files;
 mod fmt;
 mod graph;
@@ -148,6 +150,60 @@ enum Command {
         /// A trace of srtr.toml to draw over the graph.
         #[arg(long, value_name = "NAME")]
         trace: Option<String>,
+    },
+
+    /// Run the machine over a trace: the state it returns at each timestep.
+    ///
+    /// Each timestep gives one line: the recorded state and the state the
+    /// transition function returns, or the run-time error (division by
+    /// zero, a domain error, NaN, an input missing from the element). The
+    /// trace is read as a stream. Exits 1 when any timestep fails.
+    Eval {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        /// The trace: `[NAME=]FILE`, or the name of a trace of srtr.toml
+        /// (default: the project's only trace).
+        #[arg(long, value_name = "[NAME=]FILE")]
+        trace: Option<TraceSpec>,
+
+        /// Run with PARAM at VALUE instead of its value in the machine.
+        #[arg(
+            long = "set",
+            value_name = "PARAM=VALUE",
+            allow_negative_numbers = true
+        )]
+        set: Vec<eval::ParamSetting>,
+
+        /// The first timestep to run (inclusive).
+        #[arg(long, value_name = "T")]
+        from: Option<u64>,
+
+        /// The last timestep to run (inclusive).
+        #[arg(long, value_name = "T")]
+        to: Option<u64>,
+
+        #[arg(long, value_enum, default_value_t = Format::Human)]
+        format: Format,
+    },
+
+    /// Write the transition function as code the robot runs (SPEC §9).
+    ///
+    /// C++: one C++17 header, standard library only. Python: one module,
+    /// Python 3.9+, standard library only. Both behave exactly as `srtr
+    /// eval`, and take their parameters' ROS names from `[deploy.names]`.
+    /// Exits 1 when the machine has errors or names something the language
+    /// reserves (a C++ keyword, say).
+    Codegen {
+        #[arg(value_name = "PATH", default_value = ".")]
+        path: PathBuf,
+
+        #[arg(long, value_enum)]
+        lang: codegen::CodegenLang,
+
+        /// Write the code to FILE, atomically (default: stdout).
+        #[arg(short = 'o', long = "output", value_name = "FILE")]
+        output: Option<PathBuf>,
     },
 
     /// Summarise a trace, print a machine's trace-element schema, or
@@ -429,6 +485,25 @@ fn run(cli: Cli) -> Outcome {
             at,
             format,
         } => residual::run(&path, trace.as_ref(), at, format, cli.color),
+        Command::Codegen { path, lang, output } => {
+            codegen::run(&path, lang, output.as_deref(), cli.color)
+        }
+        Command::Eval {
+            path,
+            trace,
+            set,
+            from,
+            to,
+            format,
+        } => eval::run(&eval::Args {
+            path: &path,
+            trace: trace.as_ref(),
+            set: &set,
+            from,
+            to,
+            format,
+            color: cli.color,
+        }),
         Command::Trace(TraceCommand::Info {
             file,
             topic,
