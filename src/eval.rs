@@ -14,6 +14,7 @@ use std::str::FromStr;
 use serde::Serialize;
 use srtr_core::eval::{self, EvalError};
 use srtr_core::machine::Machine;
+use srtr_core::project::At;
 use srtr_core::session::{LoadError, TraceSpec};
 use srtr_core::span::LineIndex;
 use srtr_core::trace::{TraceElement, TraceError};
@@ -55,8 +56,8 @@ pub struct Args<'a> {
     pub path: &'a Path,
     pub trace: Option<&'a TraceSpec>,
     pub set: &'a [ParamSetting],
-    pub from: Option<u64>,
-    pub to: Option<u64>,
+    pub from: Option<At>,
+    pub to: Option<At>,
     pub format: Format,
     pub color: ColorMode,
 }
@@ -90,7 +91,21 @@ pub fn run(args: &Args<'_>) -> Outcome {
         Ok(name) => name,
         Err(error) => return load::report(&error, args.color),
     };
-    if let (Some(from), Some(to)) = (args.from, args.to)
+    let resolve = |at: Option<At>, flag: &str| -> Result<Option<u64>, LoadError> {
+        at.map(|at| {
+            let written = match at {
+                At::Timestep(t) => t.to_string(),
+                At::Time(seconds) => format!("{seconds}s"),
+            };
+            opened.timestep(&name, at, &format!("{flag} {written}"))
+        })
+        .transpose()
+    };
+    let (from, to) = match (resolve(args.from, "--from"), resolve(args.to, "--to")) {
+        (Ok(from), Ok(to)) => (from, to),
+        (Err(error), _) | (_, Err(error)) => return load::report(&error, args.color),
+    };
+    if let (Some(from), Some(to)) = (from, to)
         && from > to
     {
         let message = format!("`--from {from}` is after `--to {to}`: no timestep between them");
@@ -117,9 +132,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
     // machine, and nothing more can be said on a broken stdout.
     let mut output_error: Option<std::io::Error> = None;
     let mut visit = |element: &TraceElement| -> Result<(), TraceError> {
-        if args.from.is_some_and(|from| element.t < from)
-            || args.to.is_some_and(|to| element.t > to)
-        {
+        if from.is_some_and(|from| element.t < from) || to.is_some_and(|to| element.t > to) {
             return Ok(());
         }
         let result = eval::step(machine, &params, element);
@@ -191,7 +204,7 @@ pub fn run(args: &Args<'_>) -> Outcome {
     if written == 0 && args.format == Format::Human {
         eprintln!(
             "note: trace `{name}` has no timestep{}",
-            match (args.from, args.to) {
+            match (from, to) {
                 (None, None) => String::new(),
                 (from, to) => format!(
                     " in {}..={}",

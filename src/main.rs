@@ -175,13 +175,14 @@ enum Command {
         )]
         set: Vec<eval::ParamSetting>,
 
-        /// The first timestep to run (inclusive).
-        #[arg(long, value_name = "T")]
-        from: Option<u64>,
+        /// The first timestep to run (inclusive): `50`, or `5.0s` on a ROS 2
+        /// recording (the last tick at or before it).
+        #[arg(long, value_name = "T|SECONDSs")]
+        from: Option<srtr_core::project::At>,
 
-        /// The last timestep to run (inclusive).
-        #[arg(long, value_name = "T")]
-        to: Option<u64>,
+        /// The last timestep to run (inclusive), as `--from`.
+        #[arg(long, value_name = "T|SECONDSs")]
+        to: Option<srtr_core::project::At>,
 
         #[arg(long, value_enum, default_value_t = Format::Human)]
         format: Format,

@@ -137,3 +137,30 @@ fn a_malformed_trace_names_its_line_and_exits_2() {
         stderr(&output)
     );
 }
+
+#[test]
+fn from_and_to_take_times_on_a_recording() {
+    // samples/ros2 ticks once a second: 2.5 s is t = 2, 5 s is t = 5.
+    let output = srtr(&["eval", "samples/ros2", "--from", "2.5s", "--to", "5s"]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let ts: Vec<String> = stdout(&output)
+        .lines()
+        .map(|l| l.split(' ').next().unwrap_or_default().to_owned())
+        .collect();
+    assert_eq!(ts, ["t=2", "t=3", "t=4", "t=5"]);
+    let output = srtr(&["eval", "samples/ros2", "--from", "99s"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stdout(&output));
+    assert!(
+        stderr(&output).contains("--from 99s: trace `run1`"),
+        "{}",
+        stderr(&output)
+    );
+    // A trace of srtr's own has no times.
+    let output = srtr(&["eval", "samples/fig3", "--to", "3s"]);
+    assert_eq!(output.status.code(), Some(2), "{}", stdout(&output));
+    assert!(
+        stderr(&output).contains("name the timestep instead"),
+        "{}",
+        stderr(&output)
+    );
+}
