@@ -923,3 +923,53 @@ fn a_file_compressed_storage_file_that_is_not_zstd_is_refused() {
     expect(&info(), 0, &["/state", "decompressed once into"]);
     assert_eq!(copies(), 1);
 }
+
+#[test]
+fn a_recording_of_many_storage_files_is_read_with_few_handles() {
+    // 300 split files, read by a process that may open 100: every file is
+    // read, the least recently used closed and opened again when needed.
+    let dir = scratch("many_files");
+    let bag = dir.join("bag");
+    std::fs::create_dir_all(&bag).expect("creates the bag folder");
+    const FILES: i64 = 300;
+    for i in 0..FILES {
+        let state = if i % 2 == 0 { "A" } else { "B" };
+        db3(
+            &bag.join(format!("run_{i}.db3")),
+            &[(1, "/state", "std_msgs/msg/String")],
+            &[("std_msgs/msg/String", "ros2msg", "string data\n")],
+            &[(1, (i + 1) * 1_000_000_000, &string_message(state))],
+        );
+    }
+    state_project(&dir, "bag", "");
+    let limited = |args: &[&str]| {
+        std::process::Command::new("prlimit")
+            .arg("--nofile=100")
+            .arg("--")
+            .arg(env!("CARGO_BIN_EXE_srtr"))
+            .args(args)
+            .stdin(std::process::Stdio::null())
+            .output()
+            .expect("prlimit runs")
+    };
+    let output = limited(&["trace", "info", arg(&bag)]);
+    expect(&output, 0, &["/state", "300"]);
+    let out = dir.join("all.jsonl");
+    let output = limited(&[
+        "trace",
+        "export",
+        arg(&dir),
+        "--trace",
+        "run",
+        "-o",
+        arg(&out),
+    ]);
+    expect(&output, 0, &["300 elements"]);
+    let text = std::fs::read_to_string(&out).expect("exported");
+    assert_eq!(text.lines().count(), 300);
+    assert!(
+        text.lines().last().is_some_and(|l| l.contains("\"B\"")),
+        "{text}"
+    );
+    expect(&limited(&["check", arg(&dir)]), 0, &[]);
+}

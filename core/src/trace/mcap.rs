@@ -855,11 +855,10 @@ fn probe_first_t(
     let place = format!("chunk at byte {}", chunk.chunk_start_offset);
     let path = source.path.clone();
     let limit = source.record_limit();
-    source
-        .file
-        .seek(SeekFrom::Start(chunk.chunk_start_offset))
-        .map_err(|io_error| source.io_error(io_error))?;
-    let mut input = BufReader::with_capacity(16 * 1024, &mut source.file);
+    let file = reopened(&mut source.file, &path, source.len)?;
+    file.seek(SeekFrom::Start(chunk.chunk_start_offset))
+        .map_err(|io_error| error_at(&path, format!("cannot read the trace: {io_error}")))?;
+    let mut input = BufReader::with_capacity(16 * 1024, file);
     let mut reader = block_reader(limit, false);
     let mut first: Option<Result<u64, TraceError>> = None;
     drive(
@@ -1001,11 +1000,10 @@ fn stream_file(
     let length = source.len;
     let limit = source.record_limit();
     let file_limit = usize::try_from(length).unwrap_or(usize::MAX);
-    source
-        .file
-        .seek(SeekFrom::Start(0))
-        .map_err(|io_error| source.io_error(io_error))?;
-    let mut input = BufReader::with_capacity(1 << 20, &mut source.file);
+    let file = reopened(&mut source.file, &path, length)?;
+    file.seek(SeekFrom::Start(0))
+        .map_err(|io_error| error_at(&path, format!("cannot read the trace: {io_error}")))?;
+    let mut input = BufReader::with_capacity(1 << 20, file);
     let mut top = LinearReader::new_with_options(
         LinearReaderOptions::default()
             .with_emit_chunks(true)
@@ -1403,11 +1401,37 @@ fn unknown_topic<'c>(topic: &str, channels: impl Iterator<Item = &'c ChannelInfo
 }
 
 /// An open MCAP file: the handle, its length and its path for messages.
+/// The handle may be closed ([`Source::close`]) and is opened again at the
+/// next read, so that a recording of many files holds few of them open.
 #[derive(Debug)]
 pub(super) struct Source {
     pub(super) path: PathBuf,
-    file: File,
+    file: Option<File>,
     pub(super) len: u64,
+}
+
+/// `file`, opened again if it was closed; a file that is no longer the
+/// length it had is an error, not a misread.
+fn reopened<'f>(
+    file: &'f mut Option<File>,
+    path: &Path,
+    len: u64,
+) -> Result<&'f mut File, TraceError> {
+    if file.is_none() {
+        let error =
+            |io_error: io::Error| error_at(path, format!("cannot read the trace: {io_error}"));
+        let opened = crate::source_file::open_regular(path).map_err(error)?;
+        let now = opened.metadata().map_err(error)?.len();
+        if now != len {
+            return Err(error_at(
+                path,
+                format!("the file changed while it was read: it was {len} bytes, now {now}"),
+            ));
+        }
+        *file = Some(opened);
+    }
+    file.as_mut()
+        .ok_or_else(|| error_at(path, "cannot read the trace: the file is not open"))
 }
 
 impl Source {
@@ -1418,9 +1442,14 @@ impl Source {
         let len = file.metadata().map_err(error)?.len();
         Ok(Source {
             path: path.to_owned(),
-            file,
+            file: Some(file),
             len,
         })
+    }
+
+    /// Closes the handle; the next read opens the file again.
+    pub(super) fn close(&mut self) {
+        self.file = None;
     }
 
     pub(super) fn error(&self, message: impl Into<String>) -> TraceError {
@@ -1440,10 +1469,11 @@ impl Source {
                 self.len
             )));
         }
-        self.file
+        let file = reopened(&mut self.file, &self.path, self.len)?;
+        let read = file
             .seek(SeekFrom::Start(offset))
-            .and_then(|_| self.file.read_exact(buf))
-            .map_err(|io_error| self.io_error(io_error))
+            .and_then(|_| file.read_exact(buf));
+        read.map_err(|io_error| self.io_error(io_error))
     }
 
     /// The largest decompressed chunk or record this reader agrees to

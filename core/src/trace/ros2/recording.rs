@@ -79,7 +79,7 @@ const NO_CHUNK: u32 = u32::MAX;
 pub struct Recording {
     /// What was opened: the folder or the file.
     path: PathBuf,
-    files: Vec<Storage>,
+    files: Storages,
     /// Each storage file as the recording names it, and the decompressed
     /// copy read instead of a file-compressed one.
     originals: Vec<(PathBuf, Option<PathBuf>)>,
@@ -112,7 +112,7 @@ impl Recording {
     /// into `cache` (`None`: a file-compressed recording is an error).
     pub fn open_with_cache(path: &Path, cache: Option<&Path>) -> Result<Recording, TraceError> {
         let (files, compression) = storage_files(path)?;
-        let mut storages = Vec::with_capacity(files.len());
+        let mut storages = Storages::with_capacity(files.len());
         let mut originals = Vec::with_capacity(files.len());
         for file in &files {
             let compressed =
@@ -144,10 +144,13 @@ impl Recording {
             })?;
             storages.push(storage);
             originals.push((file.clone(), copy));
+            // Opened one after another, never more than a few at once.
+            let last = storages.len() - 1;
+            storages.used(last);
         }
         let mut topics: Vec<Topic> = Vec::new();
         let mut by_name: HashMap<String, usize> = HashMap::new();
-        for (index, storage) in storages.iter().enumerate() {
+        for (index, storage) in storages.list.iter().enumerate() {
             for found in storage.topics() {
                 let position = *by_name.entry(found.name.clone()).or_insert_with(|| {
                     topics.push(Topic {
@@ -235,7 +238,10 @@ impl Recording {
     /// when it has none): what "seconds since the start" counts from.
     pub fn start_time(&mut self) -> Result<Option<u64>, TraceError> {
         let mut first: Option<u64> = None;
-        for storage in &mut self.files {
+        for index in 0..self.files.list.len() {
+            let Some(storage) = self.files.get(index) else {
+                continue;
+            };
             if let Some(time) = storage.start_time()? {
                 first = Some(first.map_or(time, |f| f.min(time)));
             }
@@ -253,7 +259,9 @@ impl Recording {
         for (file, ids) in ids.into_iter().enumerate() {
             let file = u32::try_from(file).unwrap_or(u32::MAX);
             for id in ids {
-                self.files[file as usize].messages(id, file, &mut all)?;
+                if let Some(storage) = self.files.get(file as usize) {
+                    storage.messages(id, file, &mut all)?;
+                }
             }
         }
         // Stable: a file's messages of equal time stay in file order.
@@ -266,7 +274,7 @@ impl Recording {
     /// message-compressed (or, without `metadata.yaml`, when the data is a
     /// zstd frame: no CDR message starts as one does).
     pub fn data(&mut self, topic: &str, message: &MessageRef) -> Result<&[u8], TraceError> {
-        let Some(storage) = self.files.get_mut(message.file as usize) else {
+        let Some(storage) = self.files.get(message.file as usize) else {
             return Err(error_at(&self.path, "internal error: no such storage file"));
         };
         let data = storage.data(message)?;
@@ -316,7 +324,10 @@ impl Recording {
             for (file, ids) in topic.ids.iter().enumerate() {
                 for &id in ids {
                     let file_number = u32::try_from(file).unwrap_or(u32::MAX);
-                    if let Some((n, first, last)) = self.files[file].stats(id, file_number)? {
+                    let Some(storage) = self.files.get(file) else {
+                        continue;
+                    };
+                    if let Some((n, first, last)) = storage.stats(id, file_number)? {
                         count += n;
                         range =
                             Some(range.map_or((first, last), |(a, b)| (a.min(first), b.max(last))));
@@ -385,7 +396,69 @@ struct FoundTopic {
     definition: Option<Arc<(String, String)>>,
 }
 
+/// How many storage files a recording keeps open at once: a split bag of
+/// thousands of files is read with a few handles (the least recently used
+/// closed, and opened again when read), not one per file.
+const OPEN_STORAGES: usize = 64;
+
+/// The storage files of a recording, the most recently used kept open.
+#[derive(Debug)]
+struct Storages {
+    list: Vec<Storage>,
+    /// The indexes of the open ones, least recently used first.
+    open: std::collections::VecDeque<usize>,
+}
+
+impl Storages {
+    fn with_capacity(n: usize) -> Storages {
+        Storages {
+            list: Vec::with_capacity(n),
+            open: std::collections::VecDeque::new(),
+        }
+    }
+
+    fn push(&mut self, storage: Storage) {
+        self.list.push(storage);
+    }
+
+    fn len(&self) -> usize {
+        self.list.len()
+    }
+
+    /// Storage `index`, marked as used: it will be open when read, and the
+    /// least recently used one beyond [`OPEN_STORAGES`] is closed.
+    fn get(&mut self, index: usize) -> Option<&mut Storage> {
+        self.used(index);
+        self.list.get_mut(index)
+    }
+
+    fn used(&mut self, index: usize) {
+        if index >= self.list.len() {
+            return;
+        }
+        if let Some(at) = self.open.iter().rposition(|&i| i == index) {
+            self.open.remove(at);
+        }
+        self.open.push_back(index);
+        while self.open.len() > OPEN_STORAGES {
+            if let Some(oldest) = self.open.pop_front()
+                && let Some(storage) = self.list.get_mut(oldest)
+            {
+                storage.close();
+            }
+        }
+    }
+}
+
 impl Storage {
+    /// Closes the file; it is opened again when next read.
+    fn close(&mut self) {
+        match self {
+            Storage::Mcap(mcap) => mcap.source.close(),
+            Storage::Sqlite(sqlite) => sqlite.close(),
+        }
+    }
+
     fn topics(&self) -> Vec<FoundTopic> {
         match self {
             Storage::Mcap(mcap) => mcap.topics(),

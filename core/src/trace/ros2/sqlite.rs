@@ -51,7 +51,9 @@ pub(super) struct SqliteTopic {
 /// An open `.db3` file, read only.
 pub(super) struct SqliteStorage {
     path: PathBuf,
-    connection: Connection,
+    /// `None` once closed ([`SqliteStorage::close`]): opened again at the
+    /// next read, so that a recording of many files holds few open.
+    connection: Option<Connection>,
     topics: Vec<SqliteTopic>,
     /// The bytes of the last message read.
     data: Vec<u8>,
@@ -143,45 +145,63 @@ fn refuse_unfinished(path: &Path) -> Result<(), TraceError> {
     Ok(())
 }
 
+/// The open connection in `slot`, opened again (as at first, with the
+/// same checks) after [`SqliteStorage::close`].
+fn live<'c>(slot: &'c mut Option<Connection>, path: &Path) -> Result<&'c Connection, TraceError> {
+    if slot.is_none() {
+        *slot = Some(connect(path)?);
+    }
+    slot.as_ref()
+        .ok_or_else(|| error_at(path, "cannot read the recording: the database is not open"))
+}
+
+/// Opens the database at `path` read only and immutable, with the limits
+/// an untrusted schema needs; again after [`SqliteStorage::close`].
+#[allow(
+    clippy::disallowed_methods,
+    reason = "SQLite opens the database itself, after open_regular has refused what is not a regular file"
+)]
+fn connect(path: &Path) -> Result<Connection, TraceError> {
+    let fail = |what: &str, e: rusqlite::Error| error_at(path, format!("{what}: {e}"));
+    let mut head = [0u8; 16];
+    // The one reader that refuses a FIFO or a device, before SQLite
+    // opens the path on its own (and would block on a FIFO).
+    let read = crate::source_file::open_regular(path)
+        .and_then(|mut file| std::io::Read::read(&mut file, &mut head))
+        .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
+    if read < 16 || &head != b"SQLite format 3\0" {
+        return Err(error_at(
+            path,
+            "not a SQLite3 database: a `.db3` recording starts with `SQLite format 3`",
+        ));
+    }
+    refuse_unfinished(path)?;
+    // Immutable: SQLite then writes nothing beside the recording (no
+    // `-shm` for a WAL database) and ignores a hot journal instead of
+    // asking to roll it back, which a read-only open cannot.
+    let connection = Connection::open_with_flags(
+        immutable_uri(path),
+        OpenFlags::SQLITE_OPEN_READ_ONLY
+            | OpenFlags::SQLITE_OPEN_URI
+            | OpenFlags::SQLITE_OPEN_NO_MUTEX,
+    )
+    .map_err(|e| fail("cannot open the database", e))?;
+    // The schema is the recording's, so untrusted: no functions with
+    // side effects in its views or generated columns, and no value
+    // (a `data` column of `zeroblob(900000000)`) past the cap.
+    connection
+        .pragma_update(None, "trusted_schema", "OFF")
+        .map_err(|e| fail("cannot open the database", e))?;
+    connection
+        .set_limit(Limit::SQLITE_LIMIT_LENGTH, VALUE_CAP)
+        .map_err(|e| fail("cannot open the database", e))?;
+    Ok(connection)
+}
+
 impl SqliteStorage {
-    #[allow(
-        clippy::disallowed_methods,
-        reason = "SQLite opens the database itself, after open_regular has refused what is not a regular file"
-    )]
     pub(super) fn open(path: &Path) -> Result<SqliteStorage, TraceError> {
         let fail = |what: &str, e: rusqlite::Error| error_at(path, format!("{what}: {e}"));
-        let mut head = [0u8; 16];
-        // The one reader that refuses a FIFO or a device, before SQLite
-        // opens the path on its own (and would block on a FIFO).
-        let read = crate::source_file::open_regular(path)
-            .and_then(|mut file| std::io::Read::read(&mut file, &mut head))
-            .map_err(|io_error| error_at(path, format!("cannot read the recording: {io_error}")))?;
-        if read < 16 || &head != b"SQLite format 3\0" {
-            return Err(error_at(
-                path,
-                "not a SQLite3 database: a `.db3` recording starts with `SQLite format 3`",
-            ));
-        }
-        refuse_unfinished(path)?;
-        // Immutable: SQLite then writes nothing beside the recording (no
-        // `-shm` for a WAL database) and ignores a hot journal instead of
-        // asking to roll it back, which a read-only open cannot.
-        let connection = Connection::open_with_flags(
-            immutable_uri(path),
-            OpenFlags::SQLITE_OPEN_READ_ONLY
-                | OpenFlags::SQLITE_OPEN_URI
-                | OpenFlags::SQLITE_OPEN_NO_MUTEX,
-        )
-        .map_err(|e| fail("cannot open the database", e))?;
-        // The schema is the recording's, so untrusted: no functions with
-        // side effects in its views or generated columns, and no value
-        // (a `data` column of `zeroblob(900000000)`) past the cap.
-        connection
-            .pragma_update(None, "trusted_schema", "OFF")
-            .map_err(|e| fail("cannot open the database", e))?;
-        connection
-            .set_limit(Limit::SQLITE_LIMIT_LENGTH, VALUE_CAP)
-            .map_err(|e| fail("cannot open the database", e))?;
+        let connection = connect(path)?;
         let tables: Vec<String> = connection
             .prepare("SELECT name FROM sqlite_master WHERE type = 'table'")
             .and_then(|mut statement| {
@@ -243,7 +263,7 @@ impl SqliteStorage {
         }
         Ok(SqliteStorage {
             path: path.to_owned(),
-            connection,
+            connection: Some(connection),
             topics,
             data: Vec::new(),
             stats: None,
@@ -254,8 +274,13 @@ impl SqliteStorage {
         &self.topics
     }
 
+    /// Closes the database; the next read opens it again.
+    pub(super) fn close(&mut self) {
+        self.connection = None;
+    }
+
     pub(super) fn start_time(&mut self) -> Result<Option<u64>, TraceError> {
-        self.connection
+        live(&mut self.connection, &self.path)?
             .query_row("SELECT MIN(timestamp) FROM messages", [], |row| {
                 row.get::<_, Option<i64>>(0)
             })
@@ -271,8 +296,7 @@ impl SqliteStorage {
             let fail = |e: rusqlite::Error| {
                 error_at(&self.path, format!("cannot read the `messages` table: {e}"))
             };
-            let mut statement = self
-                .connection
+            let mut statement = live(&mut self.connection, &self.path)?
                 .prepare(
                     "SELECT topic_id, COUNT(*), MIN(timestamp), MAX(timestamp) \
                      FROM messages GROUP BY topic_id",
@@ -305,8 +329,7 @@ impl SqliteStorage {
         let fail = |e: rusqlite::Error| {
             error_at(&self.path, format!("cannot read the `messages` table: {e}"))
         };
-        let mut statement = self
-            .connection
+        let mut statement = live(&mut self.connection, &self.path)?
             .prepare(
                 "SELECT id, timestamp FROM messages WHERE topic_id = ?1 ORDER BY timestamp, id",
             )
@@ -340,8 +363,7 @@ impl SqliteStorage {
                 format!("cannot read message row {row} of the `messages` table: {e}"),
             )
         };
-        let data: Vec<u8> = self
-            .connection
+        let data: Vec<u8> = live(&mut self.connection, path)?
             .prepare_cached("SELECT data FROM messages WHERE id = ?1")
             .and_then(|mut statement| statement.query_row(params![row as i64], |r| r.get(0)))
             .map_err(fail)?;
