@@ -473,6 +473,188 @@ fn corrections_by_time_on_the_command_line() {
     assert!(said.contains("after the end of the recording"), "{said}");
 }
 
+#[test]
+fn a_late_topic_takes_its_initial_value() {
+    // /m/flag starts at 0.5 s: without `initial` t = 0..4 are incomplete
+    // (they are not exported), with `initial = false` they are complete
+    // and hold it until the first message.
+    let plain = export(&write_bag("late_plain", &["--writer", "rosbags-mcap"]));
+    assert_eq!(plain.first().map(|e| e["t"].clone()), Some(5.into()));
+    let dir = write_bag(
+        "late_initial",
+        &["--writer", "rosbags-mcap", "--variant", "late-initial"],
+    );
+    let toml = std::fs::read_to_string(dir.join("srtr.toml")).expect("read");
+    assert!(toml.contains("initial = false"), "{toml}");
+    let expected = lines(&dir.join("expected.jsonl"));
+    let got = export(&dir);
+    assert_elements_equal(&got, &expected);
+    let early: Vec<(u64, bool)> = got
+        .iter()
+        .take(5)
+        .map(|e| {
+            (
+                e["t"].as_u64().expect("t"),
+                e["inputs"]["enabled"].as_bool().expect("a bool"),
+            )
+        })
+        .collect();
+    assert_eq!(
+        early,
+        [(0, false), (1, false), (2, false), (3, false), (4, false)]
+    );
+    assert_eq!(got.len(), plain.len() + 5);
+}
+
+#[test]
+fn an_initial_of_the_wrong_type_names_its_line() {
+    let variant = ["--writer", "rosbags-mcap", "--variant", "late-initial"];
+    check_says(
+        "initial_vec2_for_bool",
+        &variant,
+        &|t| t.replace("initial = false", "initial = [0, 0]"),
+        &[
+            "srtr.toml:17",
+            "`initial` of `enabled` is the vec2 [0, 0], but `/m/flag.data` gives bool values: \
+             write `true` or `false`",
+        ],
+    );
+    check_says(
+        "initial_not_a_value",
+        &variant,
+        &|t| t.replace("initial = false", "initial = { x = 1 }"),
+        &[
+            "srtr.toml:17",
+            "`initial` of `enabled` in `inputs` of trace `run` must be",
+        ],
+    );
+    check_says(
+        "initial_state_unknown",
+        &variant,
+        &|t| {
+            t.replace(
+                "state = \"/m/state.data\"",
+                "state = { field = \"/m/state.data\", initial = \"WAT\" }",
+            )
+        },
+        &[
+            "srtr.toml:8",
+            "the `initial` state `WAT` is not a state of the machine (its states are WAIT, FOLLOW, HOLD); \
+             did you mean `WAIT`?",
+        ],
+    );
+    check_says(
+        "initial_state_of_a_bool",
+        &variant,
+        &|t| {
+            t.replace(
+                "state = \"/m/state.data\"",
+                "state = { field = \"/m/state.data\", initial = true }",
+            )
+        },
+        &[
+            "srtr.toml:8",
+            "gives a state: write a state's name (or its index in `states`)",
+        ],
+    );
+    check_says(
+        "initial_of_a_stamp",
+        &["--writer", "rosbags-mcap"],
+        &|t| {
+            t.replace(
+                "time = \"stamp\"",
+                "time = { field = \"stamp\", initial = 0 }",
+            )
+        },
+        &["srtr.toml:18", "takes no `initial`"],
+    );
+}
+
+#[test]
+fn a_field_s_own_max_age_keeps_a_slow_topic_under_a_small_global_one() {
+    // `max_age_ms = 200` for the trace, 600 for the ball (a 1 s gap), the
+    // 2 Hz goal and the 3 Hz flag: the elements are those of 600 for all.
+    let dir = write_bag(
+        "field_max_age",
+        &["--writer", "rosbags-mcap", "--variant", "field-max-age"],
+    );
+    let expected = lines(&dir.join("expected.jsonl"));
+    assert_elements_equal(&export(&dir), &expected);
+    let plain = lines(
+        &write_bag("field_max_age_plain", &["--writer", "rosbags-mcap"]).join("expected.jsonl"),
+    );
+    assert_elements_equal(&expected, &plain);
+    // Without the fields' own, the 2 Hz goal is too old at most ticks.
+    let toml = std::fs::read_to_string(dir.join("srtr.toml")).expect("read");
+    std::fs::write(
+        dir.join("srtr.toml"),
+        toml.replace(", max_age_ms = 600", ""),
+    )
+    .expect("write");
+    let global = export(&dir);
+    assert!(
+        global.len() < expected.len() / 2,
+        "{} elements",
+        global.len()
+    );
+    let out = srtr(&["residual", arg(&dir), "--trace", "run", "--at", "8"]);
+    let said = text(&out);
+    assert!(
+        said.contains("older than `max_age_ms` (200 ms)") && said.contains("`/m/goal`"),
+        "{said}"
+    );
+}
+
+#[test]
+fn header_stamps_read_as_seconds() {
+    // `time` is the ball's header stamp, a builtin_interfaces/Time: since
+    // the recording's first message (negative before it: the camera's
+    // latency), or since the epoch.
+    for (name, variant) in [
+        ("stamp_seconds", "stamp-seconds"),
+        ("stamp_unix", "stamp-unix"),
+    ] {
+        let dir = write_bag(name, &["--writer", "rosbags-mcap", "--variant", variant]);
+        let expected = lines(&dir.join("expected.jsonl"));
+        let got = export(&dir);
+        assert_elements_equal(&got, &expected);
+        let time = got[0]["inputs"]["time"].as_f64().expect("a number");
+        if variant == "stamp-unix" {
+            assert!(time > 1.7e9, "{time}");
+        } else {
+            assert!(time < 1.0, "{time}");
+        }
+    }
+    let sqlite = write_bag(
+        "stamp_seconds_sqlite3",
+        &["--writer", "rosbags-sqlite3", "--variant", "stamp-seconds"],
+    );
+    assert_elements_equal(&export(&sqlite), &lines(&sqlite.join("expected.jsonl")));
+    let seconds = ["--writer", "rosbags-mcap", "--variant", "stamp-seconds"];
+    check_says(
+        "seconds_of_a_point",
+        &seconds,
+        &|t| t.replace("/vision/ball.header.stamp", "/vision/ball.point"),
+        &[
+            "srtr.toml:18",
+            "`as = \"seconds\"` takes a time",
+            "geometry_msgs/msg/Point",
+        ],
+    );
+    check_says(
+        "stamp_without_as",
+        &seconds,
+        &|t| t.replace(", as = \"seconds\"", ""),
+        &["srtr.toml:18", "as = \"seconds\""],
+    );
+    check_says(
+        "unknown_as",
+        &seconds,
+        &|t| t.replace("as = \"seconds\"", "as = \"secs\""),
+        &["srtr.toml:18", "\"unix_seconds\"", "found \"secs\""],
+    );
+}
+
 /// `srtr check` of the bag's project after `edit` of its srtr.toml: exit
 /// 1 with a message containing each of `wanted`, and the srtr.toml line.
 fn check_says(name: &str, writer_args: &[&str], edit: &dyn Fn(&str) -> String, wanted: &[&str]) {

@@ -25,7 +25,7 @@ use crate::span::{LineCol, LineIndex, Span};
 
 pub(crate) mod mapping;
 
-pub use crate::trace::{Conversion, FieldMap, FieldSource, RosMapping, SpannedText};
+pub use crate::trace::{Conversion, FieldMap, FieldSource, Initial, RosMapping, SpannedText};
 
 /// The name of the project file.
 pub const FILE_NAME: &str = "srtr.toml";
@@ -1470,7 +1470,7 @@ expect = "KICK"
                 "{head}tick = \"/s\"\nstate = \"/s.data\"\n[traces.g.inputs]\na = {{ field = \"/o.q\", as = \"roll\" }}\n"
             ),
             expect![[r#"
-                srtr.toml:7:28: `as` of `a` in `inputs` of trace `g` must be "yaw" (the yaw of a quaternion), found "roll"
+                srtr.toml:7:28: `as` of `a` in `inputs` of trace `g` must be "yaw" (the yaw of a quaternion), "seconds" (a header stamp, since the recording's first message) or "unix_seconds" (a header stamp, since the Unix epoch), found "roll"
                   at `"roll"`
             "#]],
         );
@@ -1497,6 +1497,99 @@ expect = "KICK"
             expect![[r#"
                 srtr.toml:8:8: `time` must be a non-negative number of seconds, found -2.0
                   at `-2.0`
+            "#]],
+        );
+    }
+
+    #[test]
+    fn fields_may_have_an_initial_value_their_own_max_age_and_read_times() {
+        let text = r#"machine = "m.rsm"
+[traces.g]
+path = "b"
+tick = "/s"
+state = { field = "/s.data", initial = "WAIT" }
+max_age_ms = 200
+[traces.g.inputs]
+ballLoc = { field = "/vision/ball.pose.position", initial = [0, 0.5], max_age_ms = 500 }
+kicked = { field = "/k.data", initial = false }
+seen = { field = "/b.header.stamp", as = "seconds", initial = -1 }
+wall = { field = "/b.header.stamp", as = "unix_seconds" }
+"#;
+        let project = parse_ok(text);
+        let ros = project.traces[0].ros.as_ref().expect("a mapping");
+        let initial = |map: &FieldMap| map.initial.as_ref().map(|i| i.value.clone());
+        assert_eq!(initial(&ros.state), Some(Initial::Str("WAIT".to_owned())));
+        let fields: Vec<(&str, Option<Initial>, Option<u64>)> = ros
+            .inputs
+            .iter()
+            .map(|f| (f.name.as_str(), initial(f), f.max_age_ms))
+            .collect();
+        assert_eq!(
+            fields,
+            [
+                ("ballLoc", Some(Initial::Vec2([0.0, 0.5])), Some(500)),
+                ("kicked", Some(Initial::Bool(false)), None),
+                ("seen", Some(Initial::Num(-1.0)), None),
+                ("wall", None, None),
+            ]
+        );
+        let span = ros.inputs[0].initial.as_ref().expect("initial").span;
+        assert_eq!(&text[span.range()], "[0, 0.5]");
+        let conversions: Vec<Conversion> = ros
+            .inputs
+            .iter()
+            .filter_map(|f| match &f.source {
+                FieldSource::Field { conversion, .. } => Some(*conversion),
+                FieldSource::Stamp => None,
+            })
+            .collect();
+        assert_eq!(
+            conversions,
+            [
+                Conversion::Value,
+                Conversion::Value,
+                Conversion::Seconds,
+                Conversion::UnixSeconds
+            ]
+        );
+    }
+
+    #[test]
+    fn bad_initial_values_and_field_ages() {
+        let head = "machine = \"m.rsm\"\n[traces.g]\npath = \"b\"\ntick = \"/s\"\nstate = \"/s.data\"\n[traces.g.inputs]\n";
+        check_error(
+            &format!("{head}b = {{ field = \"/b.p\", initial = [0, 0, 0] }}\n"),
+            expect![[r#"
+                srtr.toml:7:33: `initial` of `b` in `inputs` of trace `g` must be a number, a bool, a state's name or `[x, y]` (the value before the topic's first message), found an array
+                  at `[0, 0, 0]`
+            "#]],
+        );
+        check_error(
+            &format!("{head}b = {{ field = \"/b.p\", initial = nan }}\n"),
+            expect![[r#"
+                srtr.toml:7:33: `initial` of `b` in `inputs` of trace `g` must be a number, a bool, a state's name or `[x, y]` (the value before the topic's first message), found nan
+                  at `nan`
+            "#]],
+        );
+        check_error(
+            &format!("{head}b = {{ field = \"/b.p\", max_age_ms = -5 }}\n"),
+            expect![[r#"
+                srtr.toml:7:36: `max_age_ms` must be a positive integer (milliseconds), found -5
+                  at `-5`
+            "#]],
+        );
+        check_error(
+            &format!("{head}t = {{ field = \"stamp\", initial = 0 }}\n"),
+            expect![[r#"
+                srtr.toml:7:34: `t` in `inputs` of trace `g` is `stamp`, the tick's time, which every element has: it takes no `initial`
+                  at `0`
+            "#]],
+        );
+        check_error(
+            &format!("{head}b = {{ field = \"/b.p\", inital = 0 }}\n"),
+            expect![[r#"
+                srtr.toml:7:23: unknown key `inital` in `b` in `inputs` of trace `g`; expected one of `field`, `as`, `initial`, `max_age_ms`
+                  at `inital`
             "#]],
         );
     }

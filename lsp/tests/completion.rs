@@ -324,6 +324,60 @@ async fn completion_in_the_project_file() {
     );
 }
 
+/// In a field written as an inline table (SPEC §5.1): the keys not set
+/// yet, and the words of `as`.
+#[tokio::test]
+async fn completion_in_a_field_table_of_a_ros_2_mapping() {
+    let (_dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(with_snippets(), &root).await;
+    let path = root.join("srtr.toml");
+    let original = std::fs::read_to_string(&path).expect("reads");
+    let project = client.open(&path, "toml").await;
+    client.diagnostics(&project).await;
+    let head = format!(
+        "{original}\n[traces.bag]\npath = \"bag\"\ntick = \"/s\"\nstate = \"/s.data\"\n[traces.bag.inputs]\n"
+    );
+    let typed = format!("{head}ballLoc = {{ field = \"/b.point\", ");
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": project, "version": 2 },
+                "contentChanges": [{ "text": typed }],
+            }),
+        )
+        .await;
+    let (items, _) = shown(&complete(&mut client, &project, after(&typed, "\", ")).await);
+    assert_eq!(
+        items,
+        [
+            "as 5 \"yaw\", \"seconds\" or \"unix_seconds\": what to take of the field → as = $0",
+            "initial 5 the value before the topic's first message (a number, bool, state or [x, y]) → initial = $0",
+            "max_age_ms 5 this field's own max_age_ms: older samples make an element incomplete → max_age_ms = $0",
+        ]
+    );
+    let typed = format!("{head}seen = {{ field = \"/b.header.stamp\", as = \"");
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": project, "version": 3 },
+                "contentChanges": [{ "text": typed }],
+            }),
+        )
+        .await;
+    let (items, _) = shown(&complete(&mut client, &project, after(&typed, "as = \"")).await);
+    assert_eq!(
+        items,
+        [
+            "yaw 14 the yaw of a geometry_msgs/Quaternion → yaw\"",
+            "seconds 14 a builtin_interfaces/Time (a header stamp), seconds since the recording's first message → seconds\"",
+            "unix_seconds 14 a builtin_interfaces/Time (a header stamp), seconds since the Unix epoch → unix_seconds\"",
+        ]
+    );
+}
+
 /// SPEC §4.2's keys: `[[keep]]` with its keys, its trace and its
 /// timesteps; `expect_not`'s states; `keep_weight` and `placement`.
 #[tokio::test]

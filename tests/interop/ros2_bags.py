@@ -5,6 +5,7 @@ written, never by reading the recording back.
     ros2_bags.py write DIR --writer {rosbags-mcap,rosbags-sqlite3,mcap-ros2}
                  [--split] [--no-tick] [--drop-schema] [--bag-version {8,9}]
                  [--humble-db3] [--compression {message,file}]
+                 [--variant {plain,late-initial,field-max-age,stamp-seconds,stamp-unix}]
     ros2_bags.py info DIR            print DIR/expected_info.json
     ros2_bags.py verify DIR          read DIR's recording back and compare
     ros2_bags.py msgs PREFIX         PREFIX/share/PKG/msg/NAME.msg of every type used
@@ -68,6 +69,10 @@ writers) compresses as `ros2 bag record --compression-mode message|file
 --compression-format zstd` does, through rosbags' Writer.set_compression:
 each message's data one zstd frame, or each storage file one zstd stream
 (`run.mcap.zstd`, `run.db3.zstd`); the elements are the same.
+--variant maps the same topics another way (VARIANTS: an `initial` for the
+late /m/flag, per-field `max_age_ms` under a small global one, `time` from
+the ball's header stamp `as` seconds or unix_seconds), and expected.jsonl
+follows it.
 
 Run by srtr's Rust integration tests; scripts/test installs rosbags and
 mcap-ros2-support into $SRTR_PYTHON_TARGET and puts it on PYTHONPATH.
@@ -324,20 +329,50 @@ def held(series, tau):
     return best
 
 
-def element_at(k, tau, series, state):
+# --variant: how srtr.toml maps the same recording (SPEC 5.1, second part).
+# "plain" is the mapping above; each other one changes a few fields:
+# max_age_ms (the trace's), and per input an `initial` and its own
+# `max_age_ms`; `time` is "stamp" or a header stamp `as` seconds.
+VARIANTS = {
+    "plain": {"max_age_ms": MAX_AGE_MS, "fields": {}, "time": "stamp"},
+    # /m/flag starts at 0.5 s: with `initial` t = 0..4 are complete.
+    "late-initial": {"max_age_ms": MAX_AGE_MS, "fields": {"enabled": {"initial": False}},
+                     "time": "stamp"},
+    # A small max_age_ms for the trace, the slow topics their own.
+    "field-max-age": {"max_age_ms": 200, "time": "stamp",
+                      "fields": {name: {"max_age_ms": MAX_AGE_MS} for name in ["ball", "goal", "enabled"]}},
+    # time is the ball's header stamp, since the first message or the epoch.
+    "stamp-seconds": {"max_age_ms": MAX_AGE_MS, "fields": {}, "time": "seconds"},
+    "stamp-unix": {"max_age_ms": MAX_AGE_MS, "fields": {}, "time": "unix_seconds"},
+}
+TIME_TOPIC = "/vision/ball"
+
+
+def element_at(k, tau, series, state, variant=VARIANTS["plain"]):
     """The SPEC 5 element at tick k (log time tau), or (None, why)."""
     fields = {}
     for name, (topic, path, kind) in MAPPING.items():
+        own = variant["fields"].get(name, {})
+        limit = own.get("max_age_ms", variant["max_age_ms"])
         found = held(series[topic], tau)
         if found is None:
+            if "initial" in own:
+                fields[name] = own["initial"]
+                continue
             return None, f"{name}: no {topic} message yet"
         age = tau - found[0]
-        assert age != MAX_AGE_MS * MS, f"t={k}: {name} exactly max_age_ms old"
-        if age > MAX_AGE_MS * MS:
+        assert age != limit * MS, f"t={k}: {name} exactly max_age_ms old"
+        if age > limit * MS:
             return None, f"{name}: {topic} is {age / MS:g} ms old"
         fields[name] = field(found[1], path, kind)
     stamp = tau / 1e9  # tau is an int of ns since the first message
-    fields["time"] = stamp
+    if variant["time"] == "stamp":
+        fields["time"] = stamp
+    else:
+        # The ball's header stamp: the same topic as `ball`, so as old.
+        rel, msg = held(series[TIME_TOPIC], tau)
+        ns = msg["header"]["stamp"]["sec"] * 10**9 + msg["header"]["stamp"]["nanosec"]
+        fields["time"] = (ns - FIRST_NS if variant["time"] == "seconds" else ns) / 1e9
     return {
         "t": k,
         "state": state,
@@ -347,7 +382,7 @@ def element_at(k, tau, series, state):
     }, None
 
 
-def build(no_tick=False):
+def build(no_tick=False, variant=VARIANTS["plain"]):
     """Every topic's messages and the expected elements."""
     ticks = BY_NAME[TICK].times()
     series = {}
@@ -360,7 +395,7 @@ def build(no_tick=False):
     state = "WAIT"
     for k, tau in enumerate(ticks):
         states.append(state)
-        element, why = element_at(k, tau, series, state)
+        element, why = element_at(k, tau, series, state, variant)
         if element is None:
             incomplete.append((k, why))
         else:
@@ -722,7 +757,7 @@ def toml_string(s):
     return json.dumps(s)
 
 
-def srtr_toml(path, writer):
+def srtr_toml(path, writer, variant=VARIANTS["plain"]):
     lines = [
         f"# Written by tests/interop/ros2_bags.py (--writer {writer}): the machine",
         "# m.rsm over the ROS 2 recording beside it (SPEC 5.1).",
@@ -732,18 +767,24 @@ def srtr_toml(path, writer):
         f"path = {toml_string(path)}",
         f'tick = "{TICK}"',
         f'state = "{TICK}.data"',
-        f"max_age_ms = {MAX_AGE_MS}",
+        f"max_age_ms = {variant['max_age_ms']}",
         "",
         "[traces.run.inputs]",
     ]
     for name in INPUTS:
         if name == "time":
-            lines.append('time = "stamp"')
+            if variant["time"] == "stamp":
+                lines.append('time = "stamp"')
+            else:
+                lines.append(f'time = {{ field = "{TIME_TOPIC}.header.stamp", as = "{variant["time"]}" }}')
             continue
         topic, fields, kind = MAPPING[name]
         spec = topic + "." + ".".join(fields)
-        if kind == "yaw":
-            lines.append(f'{name} = {{ field = "{spec}", as = "yaw" }}')
+        extra = [f"as = \"{kind}\""] if kind == "yaw" else []
+        for key, value in variant["fields"].get(name, {}).items():
+            extra.append(f"{key} = {json.dumps(value)}")
+        if extra:
+            lines.append(f'{name} = {{ field = "{spec}", {", ".join(extra)} }}')
         else:
             lines.append(f'{name} = "{spec}"')
     lines += ["", "[traces.run.vars]"]
@@ -802,7 +843,8 @@ def write(args):
         sys.exit("ros2_bags.py: --compression needs a rosbags writer (a rosbag2 folder)")
     if args.compression and args.humble_db3:
         sys.exit("ros2_bags.py: --compression and --humble-db3 do not go together")
-    series, elements, incomplete = build(no_tick=args.no_tick)
+    variant = VARIANTS[args.variant]
+    series, elements, incomplete = build(no_tick=args.no_tick, variant=variant)
     if args.writer == "mcap-ros2":
         files = write_mcap_ros2(out, series, args.drop_schema)
         path = "run.mcap"
@@ -815,7 +857,7 @@ def write(args):
         if args.humble_db3:
             humble_db3(out, files)
     (out / "m.rsm").write_text(MACHINE)
-    (out / "srtr.toml").write_text(srtr_toml(path, args.writer))
+    (out / "srtr.toml").write_text(srtr_toml(path, args.writer, variant))
     with open(out / "expected.jsonl", "w") as f:
         for e in elements:
             f.write(json.dumps(e) + "\n")
@@ -998,6 +1040,8 @@ def main():
     p.add_argument("dir")
     p.add_argument("--writer", required=True, choices=["rosbags-mcap", "rosbags-sqlite3", "mcap-ros2"])
     p.add_argument("--split", action="store_true", help="two storage files (rosbags writers)")
+    p.add_argument("--variant", choices=sorted(VARIANTS), default="plain",
+                   help="how srtr.toml maps the recording (see VARIANTS)")
     p.add_argument("--no-tick", action="store_true", help="no message on the tick topic")
     p.add_argument("--drop-schema", action="store_true", help="empty message definitions")
     p.add_argument("--bag-version", type=int, choices=[8, 9], default=9,

@@ -13,7 +13,7 @@
 use super::completion::{CompletionItem, Completions, ItemKind};
 use crate::machine::Machine;
 use crate::project::deploy_section::DEPLOY_KEYS;
-use crate::project::mapping::MAPPING_KEYS;
+use crate::project::mapping::{FIELD_KEYS, MAPPING_KEYS};
 use crate::project::{CORRECTION_KEYS, KEEP_KEYS, REPAIR_KEYS};
 use crate::span::Span;
 
@@ -60,6 +60,8 @@ pub fn complete(cx: &ProjectCompletionContext<'_>, offset: usize) -> Completions
         Vec::new()
     } else if trimmed.is_empty() {
         keys(cx, &table, cx.source, line_start)
+    } else if let Some(inline) = field_table(&table, trimmed) {
+        field_table_items(inline)
     } else if trimmed == "[" || trimmed == "[[" {
         headers(cx.source, trimmed == "[[")
     } else if let Some((key, rest)) = trimmed.split_once('=') {
@@ -74,6 +76,81 @@ pub fn complete(cx: &ProjectCompletionContext<'_>, offset: usize) -> Completions
         Vec::new()
     };
     Completions { replace, items }
+}
+
+/// In a mapping's table, the text after the `{` of a field written as an
+/// inline table (`ballLoc = { field = "…", `) that is not closed yet.
+fn field_table<'s>(table: &Table, before_word: &'s str) -> Option<&'s str> {
+    if !matches!(
+        table,
+        Table::Trace(_) | Table::TraceInputs | Table::TraceVars
+    ) {
+        return None;
+    }
+    let (_, inline) = before_word.rsplit_once('{')?;
+    (!inline.contains('}')).then_some(inline)
+}
+
+/// Inside `{ … }` of a field: its keys not yet set, or the words of `as`.
+fn field_table_items(inline: &str) -> Vec<CompletionItem> {
+    let entries: Vec<&str> = inline.split(',').collect();
+    let current = entries.last().copied().unwrap_or("").trim_start();
+    if current.is_empty() {
+        let present: Vec<&str> = entries
+            .iter()
+            .filter_map(|entry| Some(entry.split_once('=')?.0.trim()))
+            .collect();
+        return FIELD_KEYS
+            .iter()
+            .filter(|key| !present.contains(key))
+            .map(|key| key_item(key, field_key_doc(key).map(str::to_owned)))
+            .collect();
+    }
+    let Some((key, rest)) = current.split_once('=') else {
+        return Vec::new();
+    };
+    let quoted = match rest.trim_start() {
+        "" => false,
+        "\"" => true,
+        _ => return Vec::new(),
+    };
+    if key.trim() != "as" {
+        return Vec::new();
+    }
+    [
+        ("yaw", "the yaw of a geometry_msgs/Quaternion"),
+        (
+            "seconds",
+            "a builtin_interfaces/Time (a header stamp), seconds since the recording's first message",
+        ),
+        (
+            "unix_seconds",
+            "a builtin_interfaces/Time (a header stamp), seconds since the Unix epoch",
+        ),
+    ]
+    .iter()
+    .map(|(word, doc)| CompletionItem {
+        label: (*word).to_owned(),
+        kind: ItemKind::Keyword,
+        detail: Some((*doc).to_owned()),
+        documentation: None,
+        snippet: Some(if quoted {
+            format!("{word}\"")
+        } else {
+            format!("\"{word}\"")
+        }),
+    })
+    .collect()
+}
+
+fn field_key_doc(key: &str) -> Option<&'static str> {
+    Some(match key {
+        "field" => "a topic, then `.` and the field: \"/odom.pose.pose.position\"",
+        "as" => "\"yaw\", \"seconds\" or \"unix_seconds\": what to take of the field",
+        "initial" => "the value before the topic's first message (a number, bool, state or [x, y])",
+        "max_age_ms" => "this field's own max_age_ms: older samples make an element incomplete",
+        _ => return None,
+    })
 }
 
 fn is_key_char(c: char) -> bool {

@@ -6,9 +6,11 @@
 
 use toml::de::DeValue;
 
-use super::{Key, ProjectError, Reader, Value, in_source_order, integer};
+use super::{Key, ProjectError, Reader, Value, in_source_order, integer, number};
 use crate::span::Span;
-use crate::trace::{Conversion, FieldMap, FieldSource, RosMapping, SpannedText as Spanned};
+use crate::trace::{
+    Conversion, FieldMap, FieldSource, Initial, RosMapping, SpannedText as Spanned,
+};
 
 pub(crate) const MAPPING_KEYS: [&str; 8] = [
     "path",
@@ -20,6 +22,9 @@ pub(crate) const MAPPING_KEYS: [&str; 8] = [
     "vars",
     "topic",
 ];
+
+/// The keys of a field written as a table.
+pub(crate) const FIELD_KEYS: [&str; 4] = ["field", "as", "initial", "max_age_ms"];
 
 impl Reader<'_> {
     /// The mapping of trace `name`, whose table has `tick`; `path` is read
@@ -69,21 +74,7 @@ impl Reader<'_> {
                     });
                 }
                 "state" => state = Some(self.field_map(name, "state", key, value, false)?),
-                "max_age_ms" => {
-                    let Some(ms) = integer(value.get_ref())
-                        .filter(|&ms| ms > 0)
-                        .and_then(|ms| u64::try_from(ms).ok())
-                    else {
-                        return Err(self.error(
-                            value.span(),
-                            format!(
-                                "`max_age_ms` must be a positive integer (milliseconds), found {}",
-                                self.found(value)
-                            ),
-                        ));
-                    };
-                    max_age_ms = Some(ms);
-                }
+                "max_age_ms" => max_age_ms = Some(self.max_age_ms(value)?),
                 "msg_path" => {
                     let DeValue::Array(items) = value.get_ref() else {
                         return Err(self.error(
@@ -156,6 +147,8 @@ impl Reader<'_> {
         } else {
             format!("`{name}` in `{section}` of trace `{trace}`")
         };
+        let mut initial = None;
+        let mut max_age_ms = None;
         let (text, text_span, conversion) = match value.get_ref() {
             DeValue::String(_) => {
                 let text = self.non_empty_string(value, &what, "a topic and a field")?;
@@ -177,18 +170,30 @@ impl Reader<'_> {
                         "as" => {
                             conversion = match entry.get_ref().as_str() {
                                 Some("yaw") => Conversion::Yaw,
+                                Some("seconds") => Conversion::Seconds,
+                                Some("unix_seconds") => Conversion::UnixSeconds,
                                 _ => {
                                     return Err(self.error(
                                         entry.span(),
                                         format!(
-                                            "`as` of {what} must be \"yaw\" (the yaw of a quaternion), found {}",
+                                            "`as` of {what} must be \"yaw\" (the yaw of a quaternion), \
+                                             \"seconds\" (a header stamp, since the recording's first \
+                                             message) or \"unix_seconds\" (a header stamp, since the \
+                                             Unix epoch), found {}",
                                             self.found(entry)
                                         ),
                                     ));
                                 }
                             };
                         }
-                        _ => self.unknown_key(entry_key, Some(&what), &["field", "as"]),
+                        "initial" => {
+                            initial = Some(Spanned {
+                                value: self.initial(entry, &what)?,
+                                span: Span::from(entry.span()),
+                            });
+                        }
+                        "max_age_ms" => max_age_ms = Some(self.max_age_ms(entry)?),
+                        _ => self.unknown_key(entry_key, Some(&what), &FIELD_KEYS),
                     }
                 }
                 let Some((text, span)) = field else {
@@ -219,10 +224,20 @@ impl Reader<'_> {
                     ),
                 ));
             }
+            if let Some(initial) = &initial {
+                return Err(self.error(
+                    initial.span.range(),
+                    format!(
+                        "{what} is `stamp`, the tick's time, which every element has: it takes no `initial`"
+                    ),
+                ));
+            }
             return Ok(FieldMap {
                 name,
                 source: FieldSource::Stamp,
                 span,
+                initial: None,
+                max_age_ms: None,
             });
         }
         if !text.starts_with('/') {
@@ -244,6 +259,52 @@ impl Reader<'_> {
                 conversion,
             },
             span,
+            initial,
+            max_age_ms,
+        })
+    }
+
+    /// A `max_age_ms`, of a trace or of one field.
+    fn max_age_ms(&self, value: &Value<'_>) -> Result<u64, ProjectError> {
+        integer(value.get_ref())
+            .filter(|&ms| ms > 0)
+            .and_then(|ms| u64::try_from(ms).ok())
+            .ok_or_else(|| {
+                self.error(
+                    value.span(),
+                    format!(
+                        "`max_age_ms` must be a positive integer (milliseconds), found {}",
+                        self.found(value)
+                    ),
+                )
+            })
+    }
+
+    /// An `initial` value: a number, a bool, a string (a state's name) or
+    /// `[x, y]`; which of them the field takes is checked against the
+    /// recording.
+    fn initial(&self, value: &Value<'_>, what: &str) -> Result<Initial, ProjectError> {
+        let finite = |value: &DeValue<'_>| number(value).filter(|n| n.is_finite());
+        let initial = match value.get_ref() {
+            DeValue::Boolean(b) => Some(Initial::Bool(*b)),
+            DeValue::String(text) => Some(Initial::Str(text.to_string())),
+            DeValue::Array(items) if items.len() == 2 => {
+                match (finite(items[0].get_ref()), finite(items[1].get_ref())) {
+                    (Some(x), Some(y)) => Some(Initial::Vec2([x, y])),
+                    _ => None,
+                }
+            }
+            other => finite(other).map(Initial::Num),
+        };
+        initial.ok_or_else(|| {
+            self.error(
+                value.span(),
+                format!(
+                    "`initial` of {what} must be a number, a bool, a state's name or `[x, y]` \
+                     (the value before the topic's first message), found {}",
+                    self.found(value)
+                ),
+            )
         })
     }
 }

@@ -10,6 +10,7 @@ use crate::eval;
 use crate::machine::Machine;
 use crate::project::{At, ProjectError, Timestep};
 use crate::span::Span;
+use crate::trace::Initial;
 use crate::{repairability, residual};
 
 impl Session {
@@ -209,6 +210,9 @@ impl Session {
             let Some(mapping) = &reference.ros else {
                 continue;
             };
+            if let Some(initial) = &mapping.state.initial {
+                diagnostics.extend(initial_state(machine, &reference.name, initial));
+            }
             let Some(Ok(file)) = self.file(&reference.name) else {
                 continue;
             };
@@ -259,6 +263,39 @@ impl Session {
         }
         diagnostics
     }
+}
+
+/// The `initial` of a trace's state names a state of the machine (by name
+/// or by its index in `states`).
+fn initial_state(
+    machine: &Machine,
+    trace: &str,
+    initial: &crate::trace::SpannedText<Initial>,
+) -> Option<Diagnostic> {
+    let names: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
+    let message = match &initial.value {
+        Initial::Str(name) if names.contains(&name.as_str()) => return None,
+        Initial::Str(name) => format!(
+            "trace `{trace}`: the `initial` state `{name}` is not a state of the machine (its states are {}){}",
+            names.join(", "),
+            crate::check::similar(name, names.iter().copied())
+                .map(|similar| format!("; did you mean `{similar}`?"))
+                .unwrap_or_default()
+        ),
+        Initial::Num(index)
+            if index.fract() == 0.0 && *index >= 0.0 && (*index as usize) < names.len() =>
+        {
+            return None;
+        }
+        Initial::Num(index) => format!(
+            "trace `{trace}`: the `initial` state {index} is no index in `states`, which has {} states (0 to {})",
+            names.len(),
+            names.len().saturating_sub(1)
+        ),
+        // The recording says that a bool or a vec2 is not a state.
+        Initial::Bool(_) | Initial::Vec2(_) => return None,
+    };
+    Some(invalid(initial.span, message))
 }
 
 fn invalid(span: Span, message: impl Into<String>) -> Diagnostic {

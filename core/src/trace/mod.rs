@@ -25,8 +25,8 @@ mod writer;
 pub use self::mcap::{McapInfo, McapTrace, read_mcap, read_mcap_with_info};
 pub use self::ros2::{
     Arity, CdrError, Conversion, DefinitionError, Definitions, Extractor, Field, FieldMap,
-    FieldSource, FieldType, LeafKind, MessageType, PathError, Recording, RosError, RosMapping,
-    RosTrace, Scalar, Spanned as SpannedText, Step, Topic as RosTopic, TopicSummary,
+    FieldSource, FieldType, Initial, LeafKind, MessageType, PathError, Recording, RosError,
+    RosMapping, RosTrace, Scalar, Spanned as SpannedText, Step, Topic as RosTopic, TopicSummary,
     ament_prefix_path, guess_mapping, parse_field_path,
 };
 pub use chunk_list::DEFAULT_TOPIC;

@@ -90,6 +90,8 @@ describe("what the reader accepts, the schema accepts", () => {
         ["a numeric keep_weight", project("[repair]\nkeep_weight = 0.05\nplacement = \"edge\"\n")],
         ["a ROS 2 mapping with every key", project(`${ROS}max_age_ms = 200\nmsg_path = ["../ros_ws/install"]\n[traces.game3.inputs]\nrobotAng = { field = "/odom.pose.pose.orientation", as = "yaw" }\ntime = "stamp"\nclock = { field = "stamp" }\n[traces.game3.vars]\nlastKick = "/attacker/last_kick.data"\n`)],
         ["a state read as a table", project('[traces.g]\npath = "b"\ntick = "/s"\nstate = { field = "/s.data" }\n')],
+        ["fields with initial, their own max_age_ms and header stamps as seconds", project(`${ROS}[traces.game3.inputs]\nballLoc = { field = "/vision/ball.pose.position", initial = [0, 0], max_age_ms = 500 }\nkicked = { field = "/k.data", initial = false }\nt0 = { field = "/b.header.stamp", as = "seconds", initial = -1.5 }\nwall = { field = "/b.header.stamp", as = "unix_seconds" }\n`)],
+        ["a state with an initial name", project('[traces.g]\npath = "b"\ntick = "/t"\nstate = { field = "/s.data", initial = "WAIT", max_age_ms = 1000 }\n')],
         ["deploy to every node", project('[deploy]\nfile = "config/a.yaml"\nnode = "/**"\n')],
         ["deploy to a namespaced node", project('[deploy]\nfile = "config/a.yaml"\nnode = "/ns/attacker"\n[deploy.names]\nmaxDist = "kick.max_dist"\n')],
     ];
@@ -134,6 +136,9 @@ describe("what the reader rejects, the schema rejects", () => {
         ["the state as stamp", project('[traces.g]\npath = "b"\ntick = "/s"\nstate = "stamp"\n'), "/traces/g/state"],
         ["as = \"pitch\"", project(`${ROS}[traces.game3.inputs]\nrobotAng = { field = "/odom.pose.pose.orientation", as = "pitch" }\n`), "/traces/game3/inputs/robotAng/as"],
         ["the yaw of stamp", project(`${ROS}[traces.game3.inputs]\nt = { field = "stamp", as = "yaw" }\n`), "/traces/game3/inputs/t/field"],
+        ["an initial for stamp", project(`${ROS}[traces.game3.inputs]\nt = { field = "stamp", initial = 0 }\n`), "/traces/game3/inputs/t/field"],
+        ["an initial of three numbers", project(`${ROS}[traces.game3.inputs]\nb = { field = "/b.point", initial = [0, 0, 0] }\n`), "/traces/game3/inputs/b/initial"],
+        ["a field's max_age_ms of 0", project(`${ROS}[traces.game3.inputs]\nb = { field = "/b.point", max_age_ms = 0 }\n`), "/traces/game3/inputs/b/max_age_ms"],
         ["msg_path as a string", project(`${ROS}msg_path = "../ros_ws/install"\n`), "/traces/game3/msg_path"],
         ["deploy without node", project('[deploy]\nfile = "config/a.yaml"\n'), "/deploy"],
         ["a node with a space", project('[deploy]\nfile = "config/a.yaml"\nnode = "my node"\n'), "/deploy/node"],
@@ -187,6 +192,10 @@ describe("the schema's keys are the reader's", () => {
     it("in a ROS 2 mapping (MAPPING_KEYS but `topic`, which the reader lists to reject it)", () => {
         const reader = readerKeys(path.join("project", "mapping.rs"), "MAPPING_KEYS").filter((k) => k !== "topic");
         assert.deepEqual(keysOf(definition("rosMapping")), reader);
+    });
+    it("in a field written as a table (FIELD_KEYS)", () => {
+        const fieldTable = (definition("fieldOrStamp")["anyOf"] as Schema[])[1];
+        assert.deepEqual(keysOf(fieldTable), readerKeys(path.join("project", "mapping.rs"), "FIELD_KEYS"));
     });
     it("that make a trace a ROS 2 mapping (is_ros_mapping)", () => {
         const source = readFileSync(path.join(repoRoot, "core", "src", "project.rs"), "utf8");

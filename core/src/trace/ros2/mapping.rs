@@ -42,6 +42,35 @@ pub struct FieldMap {
     pub source: FieldSource,
     /// The value in `srtr.toml`, for errors.
     pub span: Span,
+    /// `initial`: the value before the topic's first message, so that
+    /// the elements before it are complete.
+    pub initial: Option<Spanned<Initial>>,
+    /// The field's own `max_age_ms`, in place of the trace's.
+    pub max_age_ms: Option<u64>,
+}
+
+/// An `initial` value as `srtr.toml` writes it; whether it has the type
+/// of the field is the recording's question, whether it is a state of the
+/// machine the evaluator's.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Initial {
+    Num(f64),
+    Bool(bool),
+    /// A state's name.
+    Str(String),
+    Vec2([f64; 2]),
+}
+
+impl Initial {
+    /// What it is, in RSM's words (`num`, `bool`, `vec2`) or `string`.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Initial::Num(_) => "num",
+            Initial::Bool(_) => "bool",
+            Initial::Str(_) => "string",
+            Initial::Vec2(_) => "vec2",
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -65,4 +94,9 @@ pub enum Conversion {
     Value,
     /// The yaw of a `geometry_msgs/Quaternion`.
     Yaw,
+    /// A `builtin_interfaces/Time` (`sec`, `nanosec`) as seconds since
+    /// the recording's first message, like `stamp`.
+    Seconds,
+    /// A `builtin_interfaces/Time` as seconds since the Unix epoch.
+    UnixSeconds,
 }

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use super::super::mcap::error_at;
 use super::super::{TraceElement, TraceError, TraceValue};
 use super::recording::{MessageRef, Recording};
-use super::{Conversion, FieldMap, FieldSource, RosMapping};
+use super::{Conversion, FieldMap, FieldSource, Initial, RosMapping};
 use super::{Definitions, Extractor, LeafKind, MessageType, Scalar, Step, parse_field_path};
 use crate::span::Span;
 
@@ -42,8 +42,6 @@ pub struct RosTrace {
     readers: Vec<Reader>,
     /// The state, then the inputs, then the vars.
     fields: Vec<Mapped>,
-    /// In nanoseconds.
-    max_age: Option<u64>,
     /// Per tick: `None` when complete, else the first field it lacks.
     missing: Vec<Option<Missing>>,
     /// The `t` of every complete element, in order.
@@ -67,6 +65,12 @@ struct Mapped {
     /// What its values are: `num`, `bool` or `vec2` (RSM's names).
     value_type: &'static str,
     source: Source,
+    /// The value before its topic's first message, of `value_type` (a
+    /// state's name or index for the state).
+    initial: Option<Initial>,
+    /// Older samples make the element incomplete: the field's own
+    /// `max_age_ms`, else the trace's, in nanoseconds.
+    max_age: Option<u64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -99,6 +103,9 @@ enum Shape {
     Vec2,
     /// A quaternion's `x`, `y`, `z`, `w`.
     Yaw,
+    /// A `builtin_interfaces/Time`'s `sec` and `nanosec`, as seconds since
+    /// the recording's first message (`relative`) or since the epoch.
+    Time { relative: bool },
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -106,7 +113,7 @@ enum Missing {
     /// Field `field` has no message at or before the tick.
     NoMessage { field: usize },
     /// Field `field`'s newest message is `age` ns old.
-    TooOld { field: usize, age: u64 },
+    TooOld { field: usize, age: u64, max: u64 },
 }
 
 impl RosTrace {
@@ -131,13 +138,14 @@ impl RosTrace {
         };
         let tick_topic = opener.topic(&mapping.tick.value, mapping.tick.span)?;
         opener.topics[tick_topic].is_tick = true;
+        let max_age = mapping.max_age_ms;
         let mut fields = Vec::new();
-        fields.push(opener.field(&mapping.state, Section::State)?);
+        fields.push(opener.field(&mapping.state, Section::State, max_age)?);
         for input in &mapping.inputs {
-            fields.push(opener.field(input, Section::Input)?);
+            fields.push(opener.field(input, Section::Input, max_age)?);
         }
         for var in &mapping.vars {
-            fields.push(opener.field(var, Section::Var)?);
+            fields.push(opener.field(var, Section::Var, max_age)?);
         }
         let topics = std::mem::take(&mut opener.topics);
         let mut readers = Vec::with_capacity(topics.len());
@@ -173,8 +181,7 @@ impl RosTrace {
             .map(|m| m.log_time)
             .max()
             .unwrap_or(start);
-        let max_age = mapping.max_age_ms.map(|ms| ms.saturating_mul(1_000_000));
-        let missing = completeness(&ticks, &readers, &fields, max_age);
+        let missing = completeness(&ticks, &readers, &fields);
         let complete = missing
             .iter()
             .enumerate()
@@ -188,7 +195,6 @@ impl RosTrace {
             ticks,
             readers,
             fields,
-            max_age,
             missing,
             complete,
         })
@@ -317,13 +323,13 @@ impl RosTrace {
                     "the element at t={k} ({time:.3} s) is incomplete: {what} has no message on `{topic}` yet"
                 )
             }
-            Missing::TooOld { field, age } => {
+            Missing::TooOld { field, age, max } => {
                 let (what, topic) = describe(field);
                 format!(
                     "the element at t={k} ({time:.3} s) is incomplete: the newest message on `{topic}` for {what} \
                      is {:.3} s old, older than `max_age_ms` ({} ms)",
                     seconds(age),
-                    self.max_age.unwrap_or(0) / 1_000_000
+                    max / 1_000_000
                 )
             }
         };
@@ -333,7 +339,9 @@ impl RosTrace {
     /// Builds element `k`, which is complete.
     fn build(&mut self, k: usize) -> Result<TraceElement, TraceError> {
         let tick = self.ticks[k];
-        let mut values: Vec<Vec<Option<Scalar>>> = Vec::with_capacity(self.readers.len());
+        // Per reader, what its newest message holds; `None` before its
+        // first message (the fields it feeds take their `initial`).
+        let mut values: Vec<Option<Vec<Option<Scalar>>>> = Vec::with_capacity(self.readers.len());
         for reader in &self.readers {
             let index = if reader.is_tick {
                 Some(k)
@@ -344,7 +352,7 @@ impl RosTrace {
                     .checked_sub(1)
             };
             let Some(message) = index.and_then(|i| reader.messages.get(i)).copied() else {
-                values.push(Vec::new());
+                values.push(None);
                 continue;
             };
             let start = self.start;
@@ -370,7 +378,7 @@ impl RosTrace {
                     ),
                 )
             })?;
-            values.push(extracted);
+            values.push(Some(extracted));
         }
         let mut element = TraceElement {
             t: k as u64,
@@ -379,7 +387,7 @@ impl RosTrace {
             vars: Default::default(),
             stamp: Some(seconds(tick.log_time.saturating_sub(self.start))),
         };
-        for mapped in &self.fields {
+        for (field, mapped) in self.fields.iter().enumerate() {
             let value = match &mapped.source {
                 Source::Stamp => TraceValue::Num(seconds(tick.log_time.saturating_sub(self.start))),
                 Source::Field {
@@ -387,49 +395,78 @@ impl RosTrace {
                     path,
                     leaves,
                     shape,
-                } => {
-                    let got: Option<Vec<&Scalar>> = leaves
-                        .iter()
-                        .map(|&leaf| values[*reader].get(leaf).and_then(Option::as_ref))
-                        .collect();
-                    let Some(got) = got else {
-                        return Err(error_at(
-                            self.recording.path(),
-                            format!(
-                                "the element at t={k} lacks `{}`: the message on `{}` has no element `{path}`",
-                                mapped.name, self.readers[*reader].topic
-                            ),
-                        ));
-                    };
-                    match shape {
-                        Shape::Scalar => match got[0] {
-                            Scalar::Bool(b) => TraceValue::Bool(*b),
-                            other => TraceValue::Num(other.as_f64().unwrap_or(f64::NAN)),
-                        },
-                        Shape::State => {
-                            element.state = match got[0] {
-                                Scalar::Str(name) => name.clone(),
-                                other => match other.as_f64() {
-                                    Some(index) => format!("{index}"),
-                                    None => String::new(),
-                                },
-                            };
+                } => match &values[*reader] {
+                    // No message yet, and complete: `initial` stands in.
+                    None => match &mapped.initial {
+                        Some(Initial::Str(name)) => {
+                            element.state = name.clone();
                             continue;
                         }
-                        Shape::Vec2 => TraceValue::Vec2([
-                            got[0].as_f64().unwrap_or(f64::NAN),
-                            got[1].as_f64().unwrap_or(f64::NAN),
-                        ]),
-                        Shape::Yaw => {
-                            let q: Vec<f64> =
-                                got.iter().map(|s| s.as_f64().unwrap_or(f64::NAN)).collect();
-                            let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
-                            TraceValue::Num(
-                                (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z)),
-                            )
+                        Some(Initial::Num(index)) if mapped.section == Section::State => {
+                            element.state = format!("{index}");
+                            continue;
+                        }
+                        Some(Initial::Num(n)) => TraceValue::Num(*n),
+                        Some(Initial::Bool(b)) => TraceValue::Bool(*b),
+                        Some(Initial::Vec2(v)) => TraceValue::Vec2(*v),
+                        None => return Err(self.incomplete(k, Missing::NoMessage { field })),
+                    },
+                    Some(held) => {
+                        let got: Option<Vec<&Scalar>> = leaves
+                            .iter()
+                            .map(|&leaf| held.get(leaf).and_then(Option::as_ref))
+                            .collect();
+                        let Some(got) = got else {
+                            return Err(error_at(
+                                self.recording.path(),
+                                format!(
+                                    "the element at t={k} lacks `{}`: the message on `{}` has no element `{path}`",
+                                    mapped.name, self.readers[*reader].topic
+                                ),
+                            ));
+                        };
+                        match shape {
+                            Shape::Scalar => match got[0] {
+                                Scalar::Bool(b) => TraceValue::Bool(*b),
+                                other => TraceValue::Num(other.as_f64().unwrap_or(f64::NAN)),
+                            },
+                            Shape::State => {
+                                element.state = match got[0] {
+                                    Scalar::Str(name) => name.clone(),
+                                    other => match other.as_f64() {
+                                        Some(index) => format!("{index}"),
+                                        None => String::new(),
+                                    },
+                                };
+                                continue;
+                            }
+                            Shape::Vec2 => TraceValue::Vec2([
+                                got[0].as_f64().unwrap_or(f64::NAN),
+                                got[1].as_f64().unwrap_or(f64::NAN),
+                            ]),
+                            Shape::Yaw => {
+                                let q: Vec<f64> =
+                                    got.iter().map(|s| s.as_f64().unwrap_or(f64::NAN)).collect();
+                                let (x, y, z, w) = (q[0], q[1], q[2], q[3]);
+                                TraceValue::Num(
+                                    (2.0 * (w * z + x * y)).atan2(1.0 - 2.0 * (y * y + z * z)),
+                                )
+                            }
+                            Shape::Time { relative } => {
+                                let whole = |s: &Scalar| match s {
+                                    Scalar::Int(i) => i128::from(*i),
+                                    Scalar::UInt(u) => i128::from(*u),
+                                    _ => 0,
+                                };
+                                let nanoseconds = whole(got[0]) * 1_000_000_000 + whole(got[1]);
+                                let since = if *relative { i128::from(self.start) } else { 0 };
+                                // The difference in integer nanoseconds, then one
+                                // rounding, as `stamp` is taken.
+                                TraceValue::Num((nanoseconds - since) as f64 / 1e9)
+                            }
                         }
                     }
-                }
+                },
             };
             match mapped.section {
                 Section::State => {}
@@ -450,45 +487,55 @@ fn seconds(nanoseconds: u64) -> f64 {
 }
 
 /// Which ticks lack a field, from the indexes alone: per topic, the newest
-/// message at each tick, walking both in order.
+/// message at each tick, walking both in order; then each field it feeds,
+/// with its own `initial` and `max_age_ms`. The first field lacking (in
+/// mapping order) is the one named.
 fn completeness(
     ticks: &[MessageRef],
     readers: &[Reader],
     fields: &[Mapped],
-    max_age: Option<u64>,
 ) -> Vec<Option<Missing>> {
-    // The first field that each reader feeds, for naming it.
-    let first_field = |reader: usize| {
-        fields
-            .iter()
-            .position(|f| matches!(f.source, Source::Field { reader: r, .. } if r == reader))
-    };
     let mut missing = vec![None; ticks.len()];
     for (r, reader) in readers.iter().enumerate() {
-        let Some(field) = first_field(r) else {
-            continue;
-        };
         if reader.is_tick {
             continue;
         }
+        let fed: Vec<(usize, &Mapped)> = fields
+            .iter()
+            .enumerate()
+            .filter(|(_, f)| matches!(f.source, Source::Field { reader, .. } if reader == r))
+            .collect();
         let mut next = 0;
         for (k, tick) in ticks.iter().enumerate() {
             while next < reader.messages.len() && reader.messages[next].log_time <= tick.log_time {
                 next += 1;
             }
-            if missing[k].is_some() {
-                continue;
-            }
-            missing[k] = match next.checked_sub(1).map(|i| reader.messages[i].log_time) {
-                None => Some(Missing::NoMessage { field }),
-                Some(time) => {
-                    let age = tick.log_time - time;
-                    match max_age {
-                        Some(max) if age > max => Some(Missing::TooOld { field, age }),
-                        _ => None,
+            let newest = next.checked_sub(1).map(|i| reader.messages[i].log_time);
+            for &(field, mapped) in &fed {
+                let lacks = match newest {
+                    None if mapped.initial.is_some() => None,
+                    None => Some(Missing::NoMessage { field }),
+                    Some(time) => {
+                        let age = tick.log_time - time;
+                        match mapped.max_age {
+                            Some(max) if age > max => Some(Missing::TooOld { field, age, max }),
+                            _ => None,
+                        }
                     }
+                };
+                if let Some(lacks) = lacks {
+                    let first = match missing[k] {
+                        Some(
+                            Missing::NoMessage { field: f } | Missing::TooOld { field: f, .. },
+                        ) => f < field,
+                        None => false,
+                    };
+                    if !first {
+                        missing[k] = Some(lacks);
+                    }
+                    break;
                 }
-            };
+            }
         }
     }
     missing
@@ -608,8 +655,13 @@ impl Opener<'_> {
         Ok(self.topics.len() - 1)
     }
 
-    /// Resolves one entry of the mapping.
-    fn field(&mut self, map: &FieldMap, section: Section) -> Result<Mapped, RosError> {
+    /// Resolves one entry of the mapping; `max_age_ms` is the trace's.
+    fn field(
+        &mut self,
+        map: &FieldMap,
+        section: Section,
+        max_age_ms: Option<u64>,
+    ) -> Result<Mapped, RosError> {
         let mapping_error = |message: String| RosError::Mapping {
             span: map.span,
             message,
@@ -621,6 +673,8 @@ impl Opener<'_> {
                     section,
                     value_type: "num",
                     source: Source::Stamp,
+                    initial: None,
+                    max_age: None,
                 });
             }
             FieldSource::Field {
@@ -647,7 +701,7 @@ impl Opener<'_> {
             format!("`{topic}.{path}`")
         };
         let value_type = match (&leaf, conversion) {
-            (LeafKind::Bool, _) => "bool",
+            (LeafKind::Bool, Conversion::Value) => "bool",
             (LeafKind::Message(_), Conversion::Value) => "vec2",
             _ => "num",
         };
@@ -673,6 +727,28 @@ impl Opener<'_> {
                     leaf_noun(&leaf)
                 )));
             }
+            (_, Conversion::Seconds | Conversion::UnixSeconds, LeafKind::Message(ty))
+                if has_integer(ty, &["sec", "nanosec"]) =>
+            {
+                (
+                    Shape::Time {
+                        relative: conversion == Conversion::Seconds,
+                    },
+                    &["sec", "nanosec"],
+                )
+            }
+            (_, Conversion::Seconds | Conversion::UnixSeconds, _) => {
+                return Err(mapping_error(format!(
+                    "`as = \"{}\"` takes a time (a `builtin_interfaces/msg/Time`, with integer `sec` \
+                     and `nanosec`, such as `header.stamp`); {what} is {}",
+                    if conversion == Conversion::Seconds {
+                        "seconds"
+                    } else {
+                        "unix_seconds"
+                    },
+                    leaf_noun(&leaf)
+                )));
+            }
             (_, Conversion::Value, LeafKind::Bool | LeafKind::Integer | LeafKind::Float) => {
                 (Shape::Scalar, &[])
             }
@@ -686,12 +762,56 @@ impl Opener<'_> {
                     leaf_noun(&leaf),
                     match &leaf {
                         LeafKind::Array => "; name one element with `[i]`",
+                        LeafKind::Message(ty) if has_integer(ty, &["sec", "nanosec"]) => {
+                            "; a time (a header stamp) is read with `as = \"seconds\"` or \
+                             `as = \"unix_seconds\"`"
+                        }
                         LeafKind::Message(_) => "; name one of its fields",
                         _ => "",
                     }
                 )));
             }
         };
+        if let Some(initial) = &map.initial {
+            let fits = match (&initial.value, shape) {
+                (Initial::Str(_), Shape::State) => true,
+                (Initial::Num(n), Shape::State) => n.fract() == 0.0 && *n >= 0.0,
+                (Initial::Num(_), _) => value_type == "num",
+                (Initial::Bool(_), _) => value_type == "bool",
+                (Initial::Vec2(_), _) => value_type == "vec2",
+                (Initial::Str(_), _) => false,
+            };
+            if !fits {
+                let (field_gives, wanted) = if shape == Shape::State {
+                    (
+                        "a state".to_owned(),
+                        "a state's name (or its index in `states`)".to_owned(),
+                    )
+                } else {
+                    (
+                        format!("{value_type} values"),
+                        match value_type {
+                            "vec2" => "`[x, y]`".to_owned(),
+                            "bool" => "`true` or `false`".to_owned(),
+                            _ => "a number".to_owned(),
+                        },
+                    )
+                };
+                return Err(RosError::Mapping {
+                    span: initial.span,
+                    message: format!(
+                        "`initial` of `{}` is {}, but {what} gives {field_gives}: write {wanted}",
+                        map.name,
+                        match &initial.value {
+                            Initial::Num(n) => format!("the number {n}"),
+                            Initial::Bool(b) => format!("the bool {b}"),
+                            Initial::Str(text) => format!("the string \"{text}\""),
+                            Initial::Vec2([x, y]) => format!("the vec2 [{x}, {y}]"),
+                        }
+                    ),
+                });
+            }
+        }
         let pending = &mut self.topics[reader];
         let mut leaves = Vec::new();
         let mut add = |steps: Vec<Step>| {
@@ -723,8 +843,21 @@ impl Opener<'_> {
                 leaves,
                 shape,
             },
+            initial: map.initial.as_ref().map(|i| i.value.clone()),
+            max_age: map
+                .max_age_ms
+                .or(max_age_ms)
+                .map(|ms| ms.saturating_mul(1_000_000)),
         })
     }
+}
+
+/// Whether `ty` has integer fields called `names`.
+fn has_integer(ty: &MessageType, names: &[&str]) -> bool {
+    names.iter().all(|name| {
+        ty.leaf(&[Step::Field((*name).to_owned())])
+            .is_ok_and(|leaf| matches!(leaf, LeafKind::Integer))
+    })
 }
 
 /// Whether `ty` has numeric fields called `names`.
