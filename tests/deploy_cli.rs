@@ -266,6 +266,88 @@ fn repair_write_refuses_when_the_yaml_cannot_be_bound() {
 }
 
 #[test]
+fn check_warns_of_values_only_under_a_wildcard_and_of_quoted_numbers() {
+    let dir = project("warnings");
+    // kick.timeout only under `/**`; kick.max_dist quoted.
+    edit(
+        &dir,
+        YAML,
+        "use_sim_time: false",
+        "use_sim_time: false\n    kick.timeout: 2.0",
+    );
+    edit(
+        &dir,
+        YAML,
+        "kick: {max_dist: 80.0, timeout: 2.0}",
+        "kick: {max_dist: \"80.0\"}",
+    );
+    let output = srtr_in(&dir, &["check", ".", "--format", "json"]);
+    let all: Vec<Value> = serde_json::from_slice(&output.stdout).expect("JSON");
+    let warnings: Vec<String> = all
+        .iter()
+        .filter(|d| d["severity"] == "warning")
+        .map(|d| {
+            format!(
+                "{}:{}:{} {}: {}",
+                d["file"].as_str().unwrap_or("?"),
+                d["line"],
+                d["column"],
+                d["code"].as_str().unwrap_or("?"),
+                d["message"].as_str().unwrap_or("?")
+            )
+        })
+        .collect();
+    assert_eq!(
+        warnings,
+        [
+            "config/attacker.yaml:9:22 param-quoted: `kick.max_dist` is the string \"80.0\" (quoted), \
+             which ROS loads as a string, not a number: it is not bound to the parameter `maxDist` of \
+             `Attacker`, and repairs do not rewrite it",
+            "config/attacker.yaml:5:19 param-wildcard: `kick.timeout` of node `attacker` is found only \
+             under `/**`, which applies to every node it matches: `srtr repair --write` rewrites it for \
+             all of them",
+        ],
+        "{}",
+        both(&output)
+    );
+    // The quoted value is never rewritten as a number: the repair writes
+    // the .rsm's maxDist, and the YAML keeps its string.
+    let yaml_before = read(&dir.join(YAML));
+    let output = srtr_in(&dir, &["repair", ".", "--write"]);
+    assert_eq!(output.status.code(), Some(0), "{}", both(&output));
+    assert!(
+        read(&dir.join("attacker.rsm")).contains("maxDist = 80.01 in"),
+        "{}",
+        both(&output)
+    );
+    assert_eq!(read(&dir.join(YAML)), yaml_before);
+    // Written plain, it is bound again: drift, and no param-quoted.
+    edit(&dir, YAML, "max_dist: \"80.0\"", "max_dist: 80.0");
+    let text = both(&srtr_in(&dir, &["check", "."]));
+    assert!(text.contains("error[param-drift]"), "{text}");
+    assert!(!text.contains("param-quoted"), "{text}");
+}
+
+#[test]
+fn a_node_in_a_namespace_is_suggested_for_the_plain_name() {
+    // The fixture's file has `/**` too, which applies to `attacker`: the
+    // node's own section is what is missing.
+    let dir = project("namespaced");
+    edit(&dir, YAML, "\nattacker:\n", "\n/robot1/attacker:\n");
+    let output = srtr_in(&dir, &["check", "."]);
+    assert_eq!(output.status.code(), Some(1), "{}", both(&output));
+    let text = both(&output);
+    assert!(
+        text.contains(
+            "config/attacker.yaml has no section of node `attacker` (/attacker) of its own, only \
+             `/**` for every node; did you mean `node = \"/robot1/attacker\"`?"
+        ),
+        "{text}"
+    );
+    assert!(text.contains("srtr.toml:14:8"), "{text}");
+}
+
+#[test]
 fn params_prints_a_ros2_parameters_file_for_the_node() {
     let dir = project("params");
     let output = srtr_in(&dir, &["params", ".", "--format", "ros2"]);

@@ -136,6 +136,9 @@ pub struct Bound {
 #[derive(Clone, Debug, PartialEq)]
 pub struct Binding {
     pub bound: Vec<Bound>,
+    /// Values bound, or left unbound, in a way the user should know of:
+    /// `param-wildcard` and `param-quoted` warnings in the parameters file.
+    pub warnings: Vec<Diagnostic>,
 }
 
 /// A bound value that differs from the machine's constant.
@@ -250,7 +253,10 @@ pub fn bind(
     file: &ParamsFile,
 ) -> Result<Binding, Vec<DeployError>> {
     let Some(deploy) = &project.deploy else {
-        return Ok(Binding { bound: Vec::new() });
+        return Ok(Binding {
+            bound: Vec::new(),
+            warnings: Vec::new(),
+        });
     };
     let cx = Context {
         project,
@@ -277,22 +283,67 @@ pub fn bind(
         }
     }
     let mut bound = Vec::new();
+    let mut warnings = Vec::new();
+    let node_is_wildcard = deploy.node.contains('*');
     for (i, param) in machine.params.iter().enumerate() {
         let listed = deploy.names.iter().find(|n| n.param == param.name);
         let ros = listed.map_or(param.name.as_str(), |n| n.ros.as_str());
-        let Some(value) = params.get(ros) else {
+        let Some((value, section)) = params.get(ros) else {
             if let Some(listed) = listed {
                 errors.push(cx.at_project(listed.ros_span, missing(&cx, ros, &params)));
             }
             continue;
         };
+        if let Some((scalar, how)) = string_scalar(value) {
+            // ROS hands the node a string: not the machine's number, so not
+            // bound (never drift, never rewritten), but most likely a slip.
+            warnings.push(
+                Diagnostic::warning(
+                    Code::ParamQuoted,
+                    scalar.span,
+                    format!(
+                        "`{ros}` is the string \"{}\" ({how}), which ROS loads as a string, not a \
+                         number: it is not bound to the parameter `{}` of `{}`, and repairs \
+                         do not rewrite it",
+                        scalar.value, param.name, machine.name
+                    ),
+                )
+                .with_note(format!(
+                    "write it plain (`{}`) to bind it; a node that declares `{ros}` a double \
+                     rejects a string",
+                    scalar.value.trim()
+                )),
+            );
+            continue;
+        }
         match number(value) {
-            Ok((value, _, scalar)) => bound.push(Bound {
-                param: ParamId(i as u32),
-                name: ros.to_owned(),
-                value,
-                scalar: scalar.clone(),
-            }),
+            Ok((number, _, scalar)) => {
+                if section.contains('*') && !node_is_wildcard {
+                    warnings.push(
+                        Diagnostic::warning(
+                            Code::ParamWildcard,
+                            scalar.span,
+                            format!(
+                                "`{ros}` of node `{}` is found only under `{section}`, which applies \
+                                 to every node it matches: `srtr repair --write` rewrites it for all \
+                                 of them",
+                                deploy.node
+                            ),
+                        )
+                        .with_note(format!(
+                            "to change `{ros}` for this node alone, give it in the node's own \
+                             section (`{}: {{ros__parameters: …}}`), whose values win over `{section}`'s",
+                            qualified(&[deploy.node.as_str()])
+                        )),
+                    );
+                }
+                bound.push(Bound {
+                    param: ParamId(i as u32),
+                    name: ros.to_owned(),
+                    value: number,
+                    scalar: scalar.clone(),
+                });
+            }
             Err(found) => {
                 errors.push(cx.at_file(
                     value.span(),
@@ -306,7 +357,7 @@ pub fn bind(
         }
     }
     if errors.is_empty() {
-        Ok(Binding { bound })
+        Ok(Binding { bound, warnings })
     } else {
         errors.sort_by_key(|e| (e.place == Place::Parameters, e.span.map(|s| s.start)));
         Err(errors)
@@ -315,7 +366,7 @@ pub fn bind(
 
 /// Why `ros`, which `[deploy.names]` names, is not in the file: with the
 /// closest parameter the node has.
-fn missing(cx: &Context<'_>, ros: &str, params: &BTreeMap<String, &Node>) -> String {
+fn missing(cx: &Context<'_>, ros: &str, params: &BTreeMap<String, (&Node, String)>) -> String {
     let node = &cx.deploy.node;
     let mut message = format!(
         "`{ros}` is not a parameter of node `{node}` in {}",
@@ -358,16 +409,36 @@ fn number(node: &Node) -> Result<(f64, RosType, &Scalar), String> {
     scalar_number(scalar).map(|(value, ty)| (value, ty, scalar))
 }
 
-/// [`number`] of a scalar.
-fn scalar_number(scalar: &Scalar) -> Result<(f64, RosType), String> {
-    let text = scalar.value.trim();
-    let as_string = match &scalar.tag {
+/// A scalar that ROS loads as a string whatever its text: quoted, or
+/// tagged `!!str`; with how it says so.
+fn as_string(scalar: &Scalar) -> Option<&'static str> {
+    match &scalar.tag {
         Some(yaml::CoreTag::Str) => Some("tagged `!!str`"),
         Some(_) => None,
         None if scalar.style.is_quoted() => Some("quoted"),
         None => None,
+    }
+}
+
+/// `node` if it is a scalar that reads as a number but that ROS loads as
+/// a string (`"2.0"`, `!!str 2.0`), with how it says so.
+fn string_scalar(node: &Node) -> Option<(&Scalar, &'static str)> {
+    let Node::Scalar(scalar) = node else {
+        return None;
     };
-    if let Some(how) = as_string {
+    let how = as_string(scalar)?;
+    let plain = Scalar {
+        tag: None,
+        style: yaml::Style::Plain,
+        ..scalar.clone()
+    };
+    scalar_number(&plain).is_ok().then_some((scalar, how))
+}
+
+/// [`number`] of a scalar.
+fn scalar_number(scalar: &Scalar) -> Result<(f64, RosType), String> {
+    let text = scalar.value.trim();
+    if let Some(how) = as_string(scalar) {
         return Err(format!(
             "the string \"{}\" ({how}, so ROS loads it as a string, not a number; \
              write it plain to make it one)",
@@ -426,7 +497,8 @@ fn fits(value: f64, ty: RosType) -> bool {
 /// The parameters the file holds for the node, by dotted name: the
 /// wildcard sections' first, then the node's own, a later value replacing
 /// an earlier one of the same name (as rclcpp applies them).
-fn parameters<'t>(cx: &Context<'t>) -> Result<BTreeMap<String, &'t Node>, DeployError> {
+/// With each value, the name of the section it comes from.
+fn parameters<'t>(cx: &Context<'t>) -> Result<BTreeMap<String, (&'t Node, String)>, DeployError> {
     let expected = "a ROS 2 parameters file: node names mapping to `ros__parameters` \
                     (`attacker: {ros__parameters: {max_dist: 80.0}}`)";
     let root = match &cx.file.tree {
@@ -461,15 +533,37 @@ fn parameters<'t>(cx: &Context<'t>) -> Result<BTreeMap<String, &'t Node>, Deploy
     if chosen.is_empty() {
         let mut names: Vec<&str> = sections.iter().map(|s| s.name.as_str()).collect();
         names.dedup();
-        return Err(cx.at_project(
-            cx.deploy.node_span,
-            format!(
-                "{} has no section for node `{}` ({wanted}); it has {}",
-                cx.file_name(),
-                cx.deploy.node,
-                quoted(&names)
-            ),
-        ));
+        let mut message = format!(
+            "{} has no section for node `{}` ({wanted}); it has {}",
+            cx.file_name(),
+            cx.deploy.node,
+            quoted(&names)
+        );
+        if let Some(similar) = similar_node(&wanted, &names) {
+            message += &format!("; did you mean `node = \"{similar}\"`?");
+        }
+        return Err(cx.at_project(cx.deploy.node_span, message));
+    }
+    // Only wildcards for a node that the file has in another namespace
+    // (`/**` and `/robot1/attacker` for `attacker`): the node the robot
+    // runs is that one, and binding the wildcard's values alone would
+    // check nothing of it.
+    let own = chosen.iter().any(|s| !s.name.contains('*'));
+    if !own && !wanted.contains('*') {
+        let names: Vec<&str> = sections.iter().map(|s| s.name.as_str()).collect();
+        if let Some(similar) = similar_node(&wanted, &names) {
+            let wildcards: Vec<&str> = chosen.iter().map(|s| s.name.as_str()).collect();
+            return Err(cx.at_project(
+                cx.deploy.node_span,
+                format!(
+                    "{} has no section of node `{}` ({wanted}) of its own, only {} for every \
+                     node; did you mean `node = \"{similar}\"`?",
+                    cx.file_name(),
+                    cx.deploy.node,
+                    quoted(&wildcards)
+                ),
+            ));
+        }
     }
     // Wildcards first, so that the node's own values win.
     chosen.sort_by_key(|s| !s.name.contains('*'));
@@ -478,10 +572,30 @@ fn parameters<'t>(cx: &Context<'t>) -> Result<BTreeMap<String, &'t Node>, Deploy
         let mut leaves = Vec::new();
         flatten(section.parameters, &mut Vec::new(), &mut leaves);
         for leaf in leaves {
-            params.insert(leaf.name, leaf.value);
+            params.insert(leaf.name, (leaf.value, section.name.clone()));
         }
     }
     Ok(params)
+}
+
+/// The section most likely meant for the node `wanted` (fully qualified):
+/// the one node of that name in another namespace (`/robot1/attacker` for
+/// `/attacker`), else a name spelled alike. Wildcards are never suggested:
+/// a wildcard's values already apply.
+fn similar_node<'n>(wanted: &str, names: &[&'n str]) -> Option<&'n str> {
+    let base = wanted.rsplit('/').next().unwrap_or(wanted);
+    let concrete: Vec<&str> = names.iter().copied().filter(|n| !n.contains('*')).collect();
+    let same_base: Vec<&str> = concrete
+        .iter()
+        .copied()
+        .filter(|n| n.rsplit('/').next() == Some(base))
+        .collect();
+    match same_base.as_slice() {
+        [only] => Some(only),
+        [] => crate::check::similar(wanted, concrete.iter().copied()),
+        // In several namespaces: which one is the user's to say.
+        _ => None,
+    }
 }
 
 /// Every `ros__parameters` mapping below `mapping`, whose keys so far are
@@ -825,8 +939,9 @@ pub struct Check {
 
 /// Checks `file` against `machine` (with its text `machine_source`, whose
 /// file is `project.machine`): every problem of the file or of
-/// `[deploy.names]` as an `invalid-project` error where it is, and every
-/// drift as a `param-drift` error at both places. Without a runnable
+/// `[deploy.names]` as an `invalid-project` error where it is, every
+/// drift as a `param-drift` error at both places, and the binding's
+/// `param-wildcard` and `param-quoted` warnings at their values. Without a runnable
 /// machine only the file itself is checked.
 pub fn check(project: &Project, file: &ParamsFile, machine: Option<(&Machine, &str)>) -> Check {
     let mut out = Check::default();
@@ -844,7 +959,10 @@ pub fn check(project: &Project, file: &ParamsFile, machine: Option<(&Machine, &s
                 file_index: LineIndex::new(&file.source),
             };
             parameters(&cx)
-                .map(|_| Binding { bound: Vec::new() })
+                .map(|_| Binding {
+                    bound: Vec::new(),
+                    warnings: Vec::new(),
+                })
                 .map_err(|e| vec![e])
         }
     };
@@ -872,6 +990,7 @@ pub fn check(project: &Project, file: &ParamsFile, machine: Option<(&Machine, &s
             return out;
         }
     };
+    out.file.extend(binding.warnings.iter().cloned());
     let Some((machine, machine_source)) = machine else {
         return out;
     };

@@ -124,6 +124,12 @@ codes! {
     /// A deployed parameter (`[deploy]` of `srtr.toml`) whose value in the
     /// ROS 2 parameters file differs from the machine's constant.
     ParamDrift = "param-drift",
+    /// A deployed parameter whose value comes only from a wildcard section
+    /// (`/**`) of the ROS 2 parameters file: rewriting it changes every node.
+    ParamWildcard = "param-wildcard",
+    /// A deployed parameter written as a quoted or `!!str` number, which
+    /// ROS loads as a string: it is not bound and never rewritten.
+    ParamQuoted = "param-quoted",
     /// A file of `[codegen]` in `srtr.toml` whose content is not what
     /// `srtr codegen` writes now for the machine (or that is missing).
     CodegenStale = "codegen-stale",

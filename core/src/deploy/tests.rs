@@ -40,27 +40,40 @@ fn file(yaml: &str) -> ParamsFile {
 const NODE: &str = "file = \"config/attacker.yaml\"\nnode = \"attacker\"\n";
 
 /// What `yaml` binds for the project of `deploy`: each bound parameter
-/// with its value and the text of its scalar, or every error with the text
-/// its span covers.
+/// with its value and the text of its scalar, then the warnings, or every
+/// error with the text its span covers.
 fn check_bind(deploy: &str, yaml: &str, expect: Expect) {
     let project = project(deploy);
     let file = file(yaml);
     let machine = machine();
     let shown = match bind(&project, &machine, &file) {
-        Ok(binding) if binding.bound.is_empty() => "nothing bound\n".to_owned(),
-        Ok(binding) => binding
-            .bound
-            .iter()
-            .map(|b| {
-                format!(
-                    "{} = {} as `{}` at {:?}\n",
-                    machine.param(b.param).name,
-                    b.value,
-                    b.name,
-                    &yaml[b.scalar.span.range()]
-                )
-            })
-            .collect(),
+        Ok(binding) => {
+            let mut shown: String = binding
+                .bound
+                .iter()
+                .map(|b| {
+                    format!(
+                        "{} = {} as `{}` at {:?}\n",
+                        machine.param(b.param).name,
+                        b.value,
+                        b.name,
+                        &yaml[b.scalar.span.range()]
+                    )
+                })
+                .collect();
+            if shown.is_empty() {
+                shown = "nothing bound\n".to_owned();
+            }
+            for warning in &binding.warnings {
+                shown += &format!(
+                    "warning[{}]: {}\n  at `{}`\n",
+                    warning.code,
+                    warning.message,
+                    &yaml[warning.span.range()]
+                );
+            }
+            shown
+        }
         Err(errors) => errors
             .iter()
             .map(|e| {
@@ -118,6 +131,8 @@ fn the_wildcard_applies_to_every_node_and_the_nodes_own_values_win() {
         expect![[r#"
             maxDist = 82 as `maxDist` at "82.0"
             kickTimeout = 3 as `kickTimeout` at "3"
+            warning[param-wildcard]: `kickTimeout` of node `attacker` is found only under `/**`, which applies to every node it matches: `srtr repair --write` rewrites it for all of them
+              at `3`
         "#]],
     );
     // `node = "/**"` is the wildcard's section itself.
@@ -135,6 +150,8 @@ fn the_wildcard_applies_to_every_node_and_the_nodes_own_values_win() {
         "/*/attacker:\n  ros__parameters:\n    maxDist: 83.0\n",
         expect![[r#"
             maxDist = 83 as `maxDist` at "83.0"
+            warning[param-wildcard]: `maxDist` of node `/robot1/attacker` is found only under `/*/attacker`, which applies to every node it matches: `srtr repair --write` rewrites it for all of them
+              at `83.0`
         "#]],
     );
 }
@@ -168,7 +185,8 @@ fn only_the_parameters_the_file_holds_are_bound() {
         NODE,
         "attacker:\n  ros__parameters:\n    aimMargin: '0.07'\n    speed: fast\n",
         expect![[r#"
-            config/attacker.yaml:3:16: `aimMargin` is the string "0.07" (quoted, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `aimMargin` of `Attacker`
+            nothing bound
+            warning[param-quoted]: `aimMargin` is the string "0.07" (quoted), which ROS loads as a string, not a number: it is not bound to the parameter `aimMargin` of `Attacker`, and repairs do not rewrite it
               at `'0.07'`
         "#]],
     );
@@ -235,11 +253,38 @@ fn not_a_parameters_file() {
 
 #[test]
 fn no_section_for_the_node_lists_the_nodes() {
+    // Misspelt: the name spelled alike.
+    check_bind(
+        "file = \"config/attacker.yaml\"\nnode = \"atacker\"\n",
+        "attacker:\n  ros__parameters: {maxDist: 1.0}\n",
+        expect![[r#"
+            srtr.toml:5:8: config/attacker.yaml has no section for node `atacker` (/atacker); it has `/attacker`; did you mean `node = "/attacker"`?
+              at `"atacker"`
+        "#]],
+    );
+    // In two namespaces: which one is the user's to say.
+    check_bind(
+        NODE,
+        "/robot1/attacker:\n  ros__parameters: {maxDist: 1.0}\n/robot2/attacker:\n  ros__parameters: {maxDist: 1.0}\n",
+        expect![[r#"
+            srtr.toml:5:8: config/attacker.yaml has no section for node `attacker` (/attacker); it has `/robot1/attacker`, `/robot2/attacker`
+              at `"attacker"`
+        "#]],
+    );
+    // Only a wildcard of its own: the namespaced node is the one meant.
+    check_bind(
+        NODE,
+        "/**:\n  ros__parameters: {use_sim_time: true}\n/robot1/attacker:\n  ros__parameters: {maxDist: 1.0}\n",
+        expect![[r#"
+            srtr.toml:5:8: config/attacker.yaml has no section of node `attacker` (/attacker) of its own, only `/**` for every node; did you mean `node = "/robot1/attacker"`?
+              at `"attacker"`
+        "#]],
+    );
     check_bind(
         NODE,
         "defender:\n  ros__parameters: {maxDist: 1.0}\n/robot1/attacker:\n  ros__parameters: {maxDist: 1.0}\n",
         expect![[r#"
-            srtr.toml:5:8: config/attacker.yaml has no section for node `attacker` (/attacker); it has `/defender`, `/robot1/attacker`
+            srtr.toml:5:8: config/attacker.yaml has no section for node `attacker` (/attacker); it has `/defender`, `/robot1/attacker`; did you mean `node = "/robot1/attacker"`?
               at `"attacker"`
         "#]],
     );
@@ -370,7 +415,7 @@ fn equal_values_within_the_tolerance_do_not_drift() {
         NODE,
         "attacker:\n  ros__parameters:\n    aimMargin: 0.062831853071795865\n    kickTimeout: 2.0\n    maxDist: \"80\"\n",
         expect![[r#"
-            config/attacker.yaml:5:14 error[invalid-project]: `maxDist` is the string "80" (quoted, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `maxDist` of `Attacker`
+            config/attacker.yaml:5:14 warning[param-quoted]: `maxDist` is the string "80" (quoted), which ROS loads as a string, not a number: it is not bound to the parameter `maxDist` of `Attacker`, and repairs do not rewrite it
               at `"80"`
         "#]],
     );
@@ -496,10 +541,11 @@ fn quoted_and_str_tagged_values_are_strings_as_ros_loads_them() {
         NODE,
         "attacker:\n  ros__parameters:\n    maxDist: \"80.0\"\n    aimMargin: !!str 0.06\n    kickTimeout: !!int 2\n",
         expect![[r#"
-            config/attacker.yaml:3:14: `maxDist` is the string "80.0" (quoted, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `maxDist` of `Attacker`
-              at `"80.0"`
-            config/attacker.yaml:4:22: `aimMargin` is the string "0.06" (tagged `!!str`, so ROS loads it as a string, not a number; write it plain to make it one), not a finite number; it is bound to the parameter `aimMargin` of `Attacker`
+            kickTimeout = 2 as `kickTimeout` at "2"
+            warning[param-quoted]: `aimMargin` is the string "0.06" (tagged `!!str`), which ROS loads as a string, not a number: it is not bound to the parameter `aimMargin` of `Attacker`, and repairs do not rewrite it
               at `0.06`
+            warning[param-quoted]: `maxDist` is the string "80.0" (quoted), which ROS loads as a string, not a number: it is not bound to the parameter `maxDist` of `Attacker`, and repairs do not rewrite it
+              at `"80.0"`
         "#]],
     );
     check_bind(
