@@ -1586,6 +1586,13 @@ wall = { field = "/b.header.stamp", as = "unix_seconds" }
             "#]],
         );
         check_error(
+            &format!("{head}t = {{ field = \"stamp\", max_age_ms = 10 }}\n"),
+            expect![[r#"
+                srtr.toml:7:37: `t` in `inputs` of trace `g` is `stamp`, the tick's time, which is never old: it takes no `max_age_ms`
+                  at `10`
+            "#]],
+        );
+        check_error(
             &format!("{head}b = {{ field = \"/b.p\", inital = 0 }}\n"),
             expect![[r#"
                 srtr.toml:7:23: unknown key `inital` in `b` in `inputs` of trace `g`; expected one of `field`, `as`, `initial`, `max_age_ms`

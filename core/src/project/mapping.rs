@@ -192,7 +192,9 @@ impl Reader<'_> {
                                 span: Span::from(entry.span()),
                             });
                         }
-                        "max_age_ms" => max_age_ms = Some(self.max_age_ms(entry)?),
+                        "max_age_ms" => {
+                            max_age_ms = Some((self.max_age_ms(entry)?, entry.span()));
+                        }
                         _ => self.unknown_key(entry_key, Some(&what), &FIELD_KEYS),
                     }
                 }
@@ -232,6 +234,14 @@ impl Reader<'_> {
                     ),
                 ));
             }
+            if let Some((_, span)) = max_age_ms {
+                return Err(self.error(
+                    span,
+                    format!(
+                        "{what} is `stamp`, the tick's time, which is never old: it takes no `max_age_ms`"
+                    ),
+                ));
+            }
             return Ok(FieldMap {
                 name,
                 source: FieldSource::Stamp,
@@ -260,7 +270,7 @@ impl Reader<'_> {
             },
             span,
             initial,
-            max_age_ms,
+            max_age_ms: max_age_ms.map(|(ms, _)| ms),
         })
     }
 
