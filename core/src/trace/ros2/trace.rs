@@ -1,6 +1,8 @@
 //! A ROS 2 recording as a trace (SPEC §5.1): one element per message on
 //! the tick topic, each field the newest message on its topic at the
-//! tick's log time (zero-order hold).
+//! tick's log time (zero-order hold), or its `initial` before the topic's
+//! first message. Each field has its own age limit (its `max_age_ms`, else
+//! the trace's), so completeness is decided field by field.
 //!
 //! Opening resolves the mapping against the recording (topics, message
 //! definitions, field paths) and reads the indexes of the topics it uses;
