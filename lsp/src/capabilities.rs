@@ -24,7 +24,10 @@ pub mod command {
     pub const STATE_GRAPH: &str = "srtr.stateGraph";
     /// `{uri, trace?, repaired?}`: a trace's timeline as SVG.
     pub const TIMELINE: &str = "srtr.timeline";
-    pub const ALL: [&str; 8] = [
+    /// `{uri}` or `{project}`: write the files of the project's
+    /// `[codegen]` as `srtr codegen` would, through `workspace/applyEdit`.
+    pub const GENERATE_CODE: &str = "srtr.generateCode";
+    pub const ALL: [&str; 9] = [
         SELECT_TIMESTEP,
         LIST_TIMESTEPS,
         SHOW_RESIDUAL,
@@ -33,6 +36,7 @@ pub mod command {
         ADD_KEEP,
         STATE_GRAPH,
         TIMELINE,
+        GENERATE_CODE,
     ];
 }
 
@@ -149,6 +153,9 @@ pub struct ClientSupport {
     pub snippets: bool,
     /// A `WorkspaceEdit` may carry versioned `documentChanges`.
     pub document_changes: bool,
+    /// A `WorkspaceEdit` may create files (`documentChanges` with the
+    /// `create` resource operation).
+    pub create_files: bool,
 }
 
 /// What the client can do, from its capabilities in `initialize`.
@@ -194,6 +201,14 @@ pub fn client_support(capabilities: &ClientCapabilities) -> ClientSupport {
             .and_then(|w| w.workspace_edit.as_ref())
             .and_then(|e| e.document_changes)
             .unwrap_or(false),
+        create_files: workspace
+            .and_then(|w| w.workspace_edit.as_ref())
+            .is_some_and(|e| {
+                e.document_changes == Some(true)
+                    && e.resource_operations
+                        .as_ref()
+                        .is_some_and(|ops| ops.contains(&ResourceOperationKind::Create))
+            }),
     }
 }
 

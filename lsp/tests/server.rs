@@ -101,7 +101,8 @@ async fn initialize_announces_the_capabilities() {
                 "srtr.addCorrection",
                 "srtr.addKeep",
                 "srtr.stateGraph",
-                "srtr.timeline"
+                "srtr.timeline",
+                "srtr.generateCode"
               ]
             },
             "foldingRangeProvider": true,

@@ -39,9 +39,12 @@ pub struct ProjectHost {
     /// Every file the project reads (its machine, traces and parameters
     /// file), each as the project names it and canonical.
     reads: Vec<(PathBuf, PathBuf)>,
+    /// The files of its `[codegen]`, canonical: their changes on disk
+    /// change `codegen-stale`, and nothing the project reads.
+    pub generated: Vec<PathBuf>,
     /// Every file on disk the project depends on (its project file, then
-    /// its machine, traces and parameters file, canonical), with its stamp
-    /// when the project read it.
+    /// its machine, traces, parameters file and generated files,
+    /// canonical), with its stamp when the project read it.
     pub stamps: Vec<(PathBuf, Stamp)>,
     /// The session, or every error of the project file (at least one).
     pub loaded: Result<Session, Vec<ProjectError>>,
@@ -79,6 +82,11 @@ impl ProjectHost {
                 .iter()
                 .map(|(named, resolved)| (resolved.clone(), stamp(named))),
         );
+        let generated: Vec<PathBuf> = project
+            .iter()
+            .flat_map(|p| p.codegen.iter().map(|g| canonical(&g.path)))
+            .collect();
+        stamps.extend(generated.iter().map(|path| (path.clone(), stamp(path))));
         let loaded = project.map(|p| Session::reopen(p, previous));
         let project = loaded.as_ref().ok().and_then(Session::project);
         ProjectHost {
@@ -88,6 +96,7 @@ impl ProjectHost {
                 .and_then(|p| p.deploy.as_ref())
                 .map(|d| canonical(&d.file)),
             reads,
+            generated,
             stamps,
             loaded,
             source,
@@ -131,6 +140,11 @@ impl ProjectHost {
     /// (canonical).
     pub fn deploys_to(&self, path: &Path) -> bool {
         self.deployed.as_deref() == Some(path)
+    }
+
+    /// Whether the file at `path` (canonical) is one of `[codegen]`.
+    pub fn generates(&self, path: &Path) -> bool {
+        self.generated.iter().any(|g| g == path)
     }
 
     /// Whether the project reads `path` (a trace, or its machine), given

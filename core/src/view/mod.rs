@@ -13,6 +13,7 @@
 //! through [`crate::edit::replace_files`], the server sends it as an edit.
 
 mod diagnostics;
+pub mod generate;
 mod host;
 pub mod repair;
 
@@ -20,6 +21,7 @@ use std::fmt;
 use std::sync::{Arc, OnceLock};
 
 pub use diagnostics::{FileCheck, ProjectDiagnostics};
+pub use generate::{GenerateRefusal, stale_files};
 pub use host::{ProjectHost, Stamp, canonical, stamp};
 pub use repair::{RepairPlan, RepairRefusal, RepairRequest};
 

@@ -102,6 +102,7 @@ pub struct RepairPlan<'a> {
 #[derive(Clone, Debug, PartialEq)]
 pub struct GeneratedCode {
     pub path: std::path::PathBuf,
+    pub lang: crate::codegen::Lang,
     /// Its text now; `None` when it does not exist yet.
     pub old: Option<String>,
     pub new: String,
@@ -246,6 +247,7 @@ fn regenerated(project: &Project, text: &str) -> Vec<GeneratedCode> {
             };
             Some(GeneratedCode {
                 path: file.path.clone(),
+                lang: file.lang,
                 old,
                 new,
             })

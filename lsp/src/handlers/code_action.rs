@@ -12,13 +12,14 @@
 //! for clients that cannot resolve, right away ([`request`]).
 
 use serde::{Deserialize, Serialize};
+use srtr_core::diagnostic::Code;
 use srtr_core::project_edit::{Expectation, with_correction};
 use srtr_core::repair::Expect;
 use srtr_core::span::Span;
 use tower_lsp_server::jsonrpc::Result;
 use tower_lsp_server::ls_types::{
     CodeAction, CodeActionDisabled, CodeActionKind, CodeActionOrCommand, CodeActionParams,
-    CodeActionResponse, MessageType, Range, Uri,
+    CodeActionResponse, Command, Diagnostic, MessageType, NumberOrString, Range, Uri,
 };
 
 use super::formatting::minimal_edit_of;
@@ -52,6 +53,15 @@ pub async fn request(
                 Ok(Some(deployed(&snapshot, range)))
             })
             .await;
+    }
+    // `srtr.toml`, open or not (a client may ask of a file it shows
+    // without having sent it).
+    let project_path = crate::from_proto::file_path(uri).filter(|p| {
+        p.file_name()
+            .is_some_and(|n| n == srtr_core::project::FILE_NAME)
+    });
+    if let Some(path) = project_path {
+        return Ok(Some(codegen_fixes(&path, &params.context.diagnostics)));
     }
     let Some((mut actions, snapshot)) = server
         .request("codeAction", uri, move |snapshot: MachineSnapshot| {
@@ -351,4 +361,31 @@ fn drift_fixes(deploy: &DeployCheck, span: Span, sides: &Sides<'_>) -> Vec<CodeA
         }));
     }
     out
+}
+
+/// The quick fix of each `codegen-stale` diagnostic the client gives in
+/// `srtr.toml` (at `project`): the command `srtr.generateCode`, which
+/// computes the edit when it runs, since it reads the generated files.
+fn codegen_fixes(project: &std::path::Path, diagnostics: &[Diagnostic]) -> CodeActionResponse {
+    let stale: Vec<Diagnostic> = diagnostics
+        .iter()
+        .filter(|d| d.code == Some(NumberOrString::String(Code::CodegenStale.as_str().into())))
+        .cloned()
+        .collect();
+    if stale.is_empty() {
+        return Vec::new();
+    }
+    let title = "Generate code: write the files of [codegen] from the machine".to_owned();
+    vec![CodeActionOrCommand::CodeAction(CodeAction {
+        title: title.clone(),
+        kind: Some(CodeActionKind::QUICKFIX),
+        diagnostics: Some(stale),
+        command: Some(Command {
+            title,
+            command: crate::capabilities::command::GENERATE_CODE.to_owned(),
+            arguments: Some(vec![serde_json::json!({ "project": project })]),
+        }),
+        is_preferred: Some(true),
+        ..CodeAction::default()
+    })]
 }

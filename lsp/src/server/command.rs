@@ -203,6 +203,34 @@ impl Server {
                     .await?;
                 answer.map(Some).map_err(jsonrpc::Error::invalid_params)
             }
+            command::GENERATE_CODE => {
+                let Some(project) = project_path else {
+                    return Err(jsonrpc::Error::invalid_params(match &snapshot {
+                        Some(_) => "no srtr.toml names this machine (or it is still loading)",
+                        None => {
+                            "say which machine: pass `uri` (an open .rsm of a project) or `project`"
+                        }
+                    }));
+                };
+                let Some(view) = self.read(|w| w.project_snapshot(&project).map(|s| s.view)) else {
+                    return Err(jsonrpc::Error::invalid_params(format!(
+                        "no project `{}` is loaded: open a machine it names first",
+                        project.display()
+                    )));
+                };
+                let create_files = self.read(|w| w.client.create_files);
+                let (edit, summary) = self
+                    .blocking("generateCode", move || {
+                        handlers::command::generate_code::edit(&view, create_files)
+                    })
+                    .await?
+                    .map_err(jsonrpc::Error::invalid_params)?;
+                let applied = match edit {
+                    Some(edit) => self.apply(edit).await,
+                    None => false,
+                };
+                Ok(Some(json!({ "applied": applied, "summary": summary })))
+            }
             other => Err(jsonrpc::Error::invalid_params(format!(
                 "unknown command `{other}`; the commands are {}",
                 command::ALL.join(", ")

@@ -204,6 +204,13 @@ fn watch_registration() -> Registration {
         // ROS 2 parameters files of `[deploy]`.
         "**/*.yaml",
         "**/*.yml",
+        // Generated code of `[codegen]` (`codegen-stale`), by the
+        // extensions its files take.
+        "**/*.hpp",
+        "**/*.hh",
+        "**/*.hxx",
+        "**/*.h",
+        "**/*.py",
     ]
     .iter()
     .map(|glob| FileSystemWatcher {
@@ -407,17 +414,23 @@ impl LanguageServer for Server {
             let projects: Vec<(PathBuf, bool)> = self.read(|w| {
                 w.projects
                     .values()
-                    .filter(|p| p.path == path || p.reads(&path, &canonical))
-                    .map(|p| (p.path.clone(), p.deploys_to(&canonical)))
+                    .filter(|p| {
+                        p.path == path || p.reads(&path, &canonical) || p.generates(&canonical)
+                    })
+                    .map(|p| {
+                        let traces_unchanged = p.deploys_to(&canonical) || p.generates(&canonical);
+                        (p.path.clone(), traces_unchanged)
+                    })
                     .collect()
             });
             if is_project && !projects.iter().any(|(p, _)| *p == path) {
                 affected.push((path.clone(), false));
             }
-            // A new session re-reads the parameters file: only a trace
+            // A new session re-reads the parameters file, and
+            // `codegen-stale` reads the generated files again: only a trace
             // needs its reader opened afresh.
-            for (project, deployed) in projects {
-                let traces_changed = project != path && !deployed;
+            for (project, traces_unchanged) in projects {
+                let traces_changed = project != path && !traces_unchanged;
                 affected.push((project, traces_changed));
             }
         }

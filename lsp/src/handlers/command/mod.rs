@@ -15,6 +15,7 @@ use crate::world::ProjectEntry;
 
 pub mod add_correction;
 pub mod add_keep;
+pub mod generate_code;
 pub mod list_timesteps;
 pub mod repair;
 pub mod select_timestep;
