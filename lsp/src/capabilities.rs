@@ -25,7 +25,8 @@ pub mod command {
     /// `{uri, trace?, repaired?}`: a trace's timeline as SVG.
     pub const TIMELINE: &str = "srtr.timeline";
     /// `{uri}` or `{project}`: write the files of the project's
-    /// `[codegen]` as `srtr codegen` would, through `workspace/applyEdit`.
+    /// `[codegen]` as `srtr codegen` would, through `workspace/applyEdit`;
+    /// answers `{applied, summary, files}` (the URIs written, to save).
     pub const GENERATE_CODE: &str = "srtr.generateCode";
     pub const ALL: [&str; 9] = [
         SELECT_TIMESTEP,

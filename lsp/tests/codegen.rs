@@ -125,6 +125,7 @@ async fn a_stale_generated_file_is_fixed_by_the_command_and_seen_on_disk() {
     assert_eq!(answer["summary"], "generated `attacker.hpp`", "{answer}");
     let apply = client.server_request("workspace/applyEdit").await;
     let hpp = uri(&root.join("attacker.hpp"));
+    assert_eq!(answer["files"], json!([hpp]), "{answer}");
     let edits = apply["params"]["edit"]["changes"][&hpp]
         .as_array()
         .cloned()

@@ -219,17 +219,21 @@ impl Server {
                     )));
                 };
                 let create_files = self.read(|w| w.client.create_files);
-                let (edit, summary) = self
+                let generated = self
                     .blocking("generateCode", move || {
                         handlers::command::generate_code::edit(&view, create_files)
                     })
                     .await?
                     .map_err(jsonrpc::Error::invalid_params)?;
-                let applied = match edit {
+                let applied = match generated.edit {
                     Some(edit) => self.apply(edit).await,
                     None => false,
                 };
-                Ok(Some(json!({ "applied": applied, "summary": summary })))
+                Ok(Some(json!({
+                    "applied": applied,
+                    "summary": generated.summary,
+                    "files": generated.files,
+                })))
             }
             other => Err(jsonrpc::Error::invalid_params(format!(
                 "unknown command `{other}`; the commands are {}",

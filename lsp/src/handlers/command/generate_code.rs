@@ -17,16 +17,29 @@ use tower_lsp_server::ls_types::{
 use crate::position::LineIndex;
 use crate::to_proto::Text;
 
-/// What the command does for `view`'s project: `Ok(None)` with the
-/// summary when every file is current. `create_files`: the client can
-/// create files through an edit. Blocking (it reads the generated files).
-pub fn edit(
-    view: &ProjectView,
-    create_files: bool,
-) -> Result<(Option<WorkspaceEdit>, String), String> {
+/// What the command does for `view`'s project.
+#[derive(Debug)]
+pub struct Generated {
+    /// `None` when every file is current.
+    pub edit: Option<WorkspaceEdit>,
+    /// "generated `attacker.hpp`", or that every file is current.
+    pub summary: String,
+    /// The files the edit writes, for the client to save: `codegen-stale`
+    /// compares the files on disk.
+    pub files: Vec<Uri>,
+}
+
+/// The edit writing every stale file of `view`'s project. `create_files`:
+/// the client can create files through an edit. Blocking (it reads the
+/// generated files).
+pub fn edit(view: &ProjectView, create_files: bool) -> Result<Generated, String> {
     let stale = stale_files(view).map_err(|refusal| refusal.to_string())?;
     if stale.is_empty() {
-        return Ok((None, "every generated file is up to date".into()));
+        return Ok(Generated {
+            edit: None,
+            summary: "every generated file is up to date".into(),
+            files: Vec::new(),
+        });
     }
     let directory = view
         .host()
@@ -43,6 +56,7 @@ pub fn edit(
     let mut operations = Vec::new();
     let mut changes = HashMap::new();
     let mut names = Vec::new();
+    let mut files = Vec::new();
     let mut missing = Vec::new();
     for file in &stale {
         let uri = Uri::from_file_path(&file.path)
@@ -92,6 +106,7 @@ pub fn edit(
             },
             edits: vec![OneOf::Left(edit.clone())],
         }));
+        files.push(uri.clone());
         changes.insert(uri, vec![edit]);
     }
     if !missing.is_empty() {
@@ -129,5 +144,9 @@ pub fn edit(
             change_annotations: None,
         }
     };
-    Ok((Some(edit), format!("generated {}", names.join(", "))))
+    Ok(Generated {
+        edit: Some(edit),
+        summary: format!("generated {}", names.join(", ")),
+        files,
+    })
 }
