@@ -8,6 +8,7 @@ import { ErrorCodes, ResponseError } from "vscode-languageclient/node";
 
 import type { Ctx } from "./ctx";
 import * as ext from "./lsp_ext";
+import { generateOutcome, refusalMessage } from "./generate";
 import { findProjectFile } from "./project";
 import { ResidualProvider } from "./residual";
 import {
@@ -161,6 +162,34 @@ export const repairParameters: Factory = (ctx) => async () => {
             void vscode.window.showWarningMessage(`SRTR: no repair: ${error.message}`);
         } else {
             showError("repair", error);
+        }
+    }
+};
+
+/**
+ * "SRTR: Generate Code" (`srtr.generateCodeFiles`: the language client
+ * registers the server's `srtr.generateCode` under that name itself): the
+ * server writes the files of the project's `[codegen]`, and they are saved
+ * here, since the `codegen-stale` diagnostic compares the files on disk.
+ */
+export const generateCode: Factory = (ctx) => async () => {
+    const machine = machineOrSay(ctx);
+    if (!machine) return;
+    try {
+        const result = await ctx.execute<ext.GenerateResult>(ext.GENERATE_CODE, { uri: ctx.protocolUri(machine) });
+        const outcome = generateOutcome(result);
+        for (const file of outcome.save) {
+            const uri = ctx.codeUri(file);
+            const document = vscode.workspace.textDocuments.find((d) => d.uri.toString() === uri.toString());
+            if (document?.isDirty) await document.save();
+        }
+        if (outcome.level === "info") void vscode.window.showInformationMessage(outcome.message);
+        else void vscode.window.showWarningMessage(outcome.message);
+    } catch (error) {
+        if (error instanceof ResponseError && error.code === ErrorCodes.InvalidParams) {
+            void vscode.window.showWarningMessage(refusalMessage(error.message));
+        } else {
+            showError("generating code", error);
         }
     }
 };

@@ -10,6 +10,7 @@ export const ADD_CORRECTION = "srtr.addCorrection";
 export const ADD_KEEP = "srtr.addKeep";
 export const STATE_GRAPH = "srtr.stateGraph";
 export const TIMELINE = "srtr.timeline";
+export const GENERATE_CODE = "srtr.generateCode";
 
 /** A trace timestep: what `srtr.selectTimestep` selects. */
 export interface Timestep {
@@ -75,6 +76,18 @@ export interface Residual {
 export interface RepairResult {
     applied: boolean;
     summary: string;
+}
+
+/**
+ * `srtr.generateCode {uri}` or `{project}`: the server writes the files of the
+ * project's `[codegen]` through `workspace/applyEdit`. `files` are the URIs
+ * the edit wrote (empty when every file was up to date), for the client to
+ * save: `codegen-stale` compares the files on disk.
+ */
+export interface GenerateResult {
+    applied: boolean;
+    summary: string;
+    files: string[];
 }
 
 /** `srtr.addCorrection {uri, expect, expectNot?, trace?, t?}`. */

@@ -30,6 +30,7 @@ export async function activate(context: vscode.ExtensionContext): Promise<void> 
     register("srtr.openResidual", commands.openResidual);
     register("srtr.showStateGraph", commands.showStateGraph);
     register("srtr.showTimeline", commands.showTimeline);
+    register("srtr.generateCodeFiles", commands.generateCode);
     context.subscriptions.push(
         associateTomlSchema(context, current.config, current.output),
         vscode.workspace.registerTextDocumentContentProvider(RESIDUAL_SCHEME, current.residuals),
