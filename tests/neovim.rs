@@ -388,6 +388,43 @@ fn neovim_0_11_repairs_the_ros2_sample_and_its_parameters_file() {
     repairs_the_ros2_sample(&nvim, "neovim-ros2-0-11");
 }
 
+/// `:SrtrGenerate` (issue 28) on fig3 with a stale `attacker.hpp` named in
+/// `[codegen]`: the diagnostic, the command writing the file, the
+/// diagnostic gone. On disk: what `srtr codegen` writes.
+#[test]
+fn debian_neovim_generates_code_with_the_command() {
+    let (nvim, version) = debian_nvim();
+    eprintln!("Neovim {version:?} at {}", nvim.display());
+    let project = common::fig3_copy("neovim-generate");
+    let toml = project.join("srtr.toml");
+    let text = std::fs::read_to_string(&toml).expect("reads");
+    std::fs::write(
+        &toml,
+        format!("{text}\n[codegen]\ncpp = \"attacker.hpp\"\n"),
+    )
+    .expect("writes");
+    std::fs::write(
+        project.join("attacker.hpp"),
+        "// an old port kept by hand\n",
+    )
+    .expect("writes");
+    let run = run_script(&nvim, "generate.lua", project, "neovim-generate", &[]);
+    assert_passed(&run);
+    let analysis = srtr_core::analyze(FIG3);
+    let machine = analysis.runnable().expect("fig3 checks clean");
+    let expected = srtr_core::codegen::cpp(
+        machine,
+        &srtr_core::codegen::Source::of("attacker.rsm", FIG3, None),
+    )
+    .expect("generates");
+    let written = std::fs::read_to_string(run.project.join("attacker.hpp")).expect("read back");
+    assert!(
+        written == expected,
+        "attacker.hpp is not what srtr codegen writes\n{}",
+        run.report()
+    );
+}
+
 /// The tree-sitter parser of `grammar/` built as Neovim loads one:
 /// `parser/rsm.so` in a folder to put on the runtimepath (what
 /// nvim-treesitter's install does with `src/parser.c`).

@@ -101,7 +101,8 @@ local function check_help()
   end
   for _, tag in ipairs({ 'srtr.txt', 'srtr.setup()', 'srtr-lspconfig', 'srtr-treesitter',
       'srtr-highlights', ':SrtrSelectTimestep', ':SrtrRepair', ':SrtrAddCorrection', ':SrtrKeep',
-      ':SrtrShowResidual', ':SrtrGraph', ':SrtrTimeline', ':SrtrRestart', 'SrtrRepairable',
+      ':SrtrShowResidual', ':SrtrGraph', ':SrtrTimeline', ':SrtrGenerate', ':SrtrRestart',
+      'SrtrRepairable',
       'SrtrUnrepairable' }) do
     check(has(tags, tag), 'doc/srtr.txt has the tag ' .. tag, tags)
   end
@@ -153,7 +154,7 @@ local function main()
   check(vim.fn.exists(':SrtrSelectTimestep') == 2 and vim.fn.exists(':SrtrRepair') == 2
       and vim.fn.exists(':SrtrAddCorrection') == 2 and vim.fn.exists(':SrtrShowResidual') == 2
       and vim.fn.exists(':SrtrRestart') == 2 and vim.fn.exists(':SrtrGraph') == 2
-      and vim.fn.exists(':SrtrTimeline') == 2,
+      and vim.fn.exists(':SrtrTimeline') == 2 and vim.fn.exists(':SrtrGenerate') == 2,
     'setup defines the commands')
   check_lspconfig(machine_path)
   check_help()

@@ -5,7 +5,9 @@
 --- The server does the work: it keeps the selected trace timestep, computes
 --- the repair and the edit of srtr.toml, and sends the edits back through
 --- `workspace/applyEdit`, which Neovim applies to the buffers. Nothing here
---- writes a file; `:write` (or `:wall`) saves what a command changed.
+--- writes a file but `:SrtrGenerate`'s generated files (`codegen-stale`
+--- compares the files on disk); `:write` (or `:wall`) saves what the other
+--- commands changed.
 
 local M = {}
 
@@ -211,6 +213,28 @@ function M.repair(buf)
     else
       notify(answer.summary .. ' (Neovim did not apply the edit)', vim.log.levels.WARN)
     end
+  end)
+end
+
+--- `:SrtrGenerate`: the server writes the files of the project's
+--- `[codegen]` as `srtr codegen` does (creating a missing one); the buffers
+--- it edited are written, since `codegen-stale` compares the files on disk.
+function M.generate(buf)
+  M.execute(buf, 'srtr.generateCode', {}, function(answer)
+    local files = present(answer.files) and answer.files or {}
+    if not answer.applied and #files > 0 then
+      notify(answer.summary .. ' (Neovim did not apply the edit)', vim.log.levels.WARN)
+      return
+    end
+    for _, uri in ipairs(files) do
+      local generated = vim.uri_to_bufnr(uri)
+      if vim.api.nvim_buf_is_loaded(generated) and vim.bo[generated].modified then
+        vim.api.nvim_buf_call(generated, function()
+          vim.cmd('silent write')
+        end)
+      end
+    end
+    echo(answer.summary)
   end)
 end
 
@@ -507,6 +531,9 @@ function M.setup()
   command('SrtrRepair', function()
     M.repair(vim.api.nvim_get_current_buf())
   end, { nargs = 0, desc = 'srtr: repair the parameters from the corrections' })
+  command('SrtrGenerate', function()
+    M.generate(vim.api.nvim_get_current_buf())
+  end, { nargs = 0, desc = "srtr: write the files of the project's [codegen] from the machine" })
   command('SrtrAddCorrection', function(opts)
     M.add_correction(vim.api.nvim_get_current_buf(), argument(opts, 1), opts.bang)
   end, {
