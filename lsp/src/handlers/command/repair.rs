@@ -157,8 +157,8 @@ pub fn edit(
     }
     // The files of [codegen] that exist, regenerated whole from the
     // repaired machine (SPEC §9). A plain edit cannot create a file: one
-    // that does not exist yet stays `codegen-stale` until `srtr codegen`
-    // or `srtr repair --write` writes it.
+    // that does not exist yet stays `codegen-stale` until `srtr codegen`,
+    // `srtr repair --write` or `srtr.generateCode` writes it.
     for generated in &plan.generated {
         let (Some(old), Some(uri), Some(map)) = (
             generated.old.as_deref(),
