@@ -1,12 +1,14 @@
 // The language client: how `srtr lsp` is started, which documents it gets,
 // what it is told at start (the repair settings), and the one piece of
 // middleware — code lenses whose `srtr.selectTimestep` becomes a client-side
-// command (timesteps.ts says why).
+// command (timesteps.ts says why), and code actions whose `srtr.generateCode`
+// becomes the extension's, which saves the generated files (generate.ts).
 
 import * as vscode from "vscode";
 import * as lc from "vscode-languageclient/node";
 
 import { Config, SECTION } from "./config";
+import { rewriteGenerateCommand } from "./generate";
 import { rewriteLensCommand } from "./timesteps";
 
 export interface ClientHooks {
@@ -46,7 +48,7 @@ export function createClient(
         synchronize: {
             configurationSection: SECTION,
             fileEvents: vscode.workspace.createFileSystemWatcher(
-                "**/{srtr.toml,*.jsonl,*.ndjson,*.mcap,*.db3,*.yaml,*.yml}",
+                "**/{srtr.toml,*.jsonl,*.ndjson,*.mcap,*.db3,*.yaml,*.yml,*.hpp,*.hh,*.hxx,*.h,*.py}",
             ),
         },
         outputChannel,
@@ -60,6 +62,17 @@ export function createClient(
                 }
                 hooks.onLenses(document);
                 return lenses;
+            },
+            provideCodeActions: async (document, range, context, token, next) => {
+                const actions = await next(document, range, context, token);
+                if (!actions) return actions;
+                return actions.map((action) => {
+                    if (action instanceof vscode.CodeAction) {
+                        if (action.command) action.command = rewriteGenerateCommand(action.command);
+                        return action;
+                    }
+                    return rewriteGenerateCommand(action);
+                });
             },
         },
     };

@@ -8,7 +8,7 @@ import { ErrorCodes, ResponseError } from "vscode-languageclient/node";
 
 import type { Ctx } from "./ctx";
 import * as ext from "./lsp_ext";
-import { generateOutcome, refusalMessage } from "./generate";
+import { generateArgument, generateOutcome, refusalMessage } from "./generate";
 import { findProjectFile } from "./project";
 import { ResidualProvider } from "./residual";
 import {
@@ -172,11 +172,15 @@ export const repairParameters: Factory = (ctx) => async () => {
  * server writes the files of the project's `[codegen]`, and they are saved
  * here, since the `codegen-stale` diagnostic compares the files on disk.
  */
-export const generateCode: Factory = (ctx) => async () => {
-    const machine = machineOrSay(ctx);
-    if (!machine) return;
+export const generateCode: Factory = (ctx) => async (given?: unknown) => {
+    let argument: object | undefined = generateArgument(given);
+    if (!argument) {
+        const machine = machineOrSay(ctx);
+        if (!machine) return;
+        argument = { uri: ctx.protocolUri(machine) };
+    }
     try {
-        const result = await ctx.execute<ext.GenerateResult>(ext.GENERATE_CODE, { uri: ctx.protocolUri(machine) });
+        const result = await ctx.execute<ext.GenerateResult>(ext.GENERATE_CODE, argument);
         const outcome = generateOutcome(result);
         for (const file of outcome.save) {
             const uri = ctx.codeUri(file);

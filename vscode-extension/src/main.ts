@@ -9,6 +9,7 @@ import * as vscode from "vscode";
 import * as commands from "./commands";
 import { Config } from "./config";
 import { Ctx } from "./ctx";
+import { GENERATE_CODE_FILES } from "./generate";
 import { RESIDUAL_SCHEME } from "./residual";
 import { associateTomlSchema } from "./toml_schema";
 
@@ -30,7 +31,7 @@ export async function activate(context: vscode.ExtensionContext): Promise<void> 
     register("srtr.openResidual", commands.openResidual);
     register("srtr.showStateGraph", commands.showStateGraph);
     register("srtr.showTimeline", commands.showTimeline);
-    register("srtr.generateCodeFiles", commands.generateCode);
+    register(GENERATE_CODE_FILES, commands.generateCode);
     context.subscriptions.push(
         associateTomlSchema(context, current.config, current.output),
         vscode.workspace.registerTextDocumentContentProvider(RESIDUAL_SCHEME, current.residuals),

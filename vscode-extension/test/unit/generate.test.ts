@@ -8,7 +8,13 @@ import { readFileSync } from "node:fs";
 import * as path from "node:path";
 import { describe, it } from "node:test";
 
-import { generateOutcome, refusalMessage } from "../../src/generate";
+import {
+    GENERATE_CODE_FILES,
+    generateArgument,
+    generateOutcome,
+    refusalMessage,
+    rewriteGenerateCommand,
+} from "../../src/generate";
 import { GENERATE_CODE } from "../../src/lsp_ext";
 
 // test/unit/ here, out/test/ once bundled: both two folders below the extension.
@@ -61,8 +67,27 @@ describe("the Generate Code command", () => {
     });
     it("is registered, under a name other than the server's command", () => {
         const main = readFileSync(path.join(extensionRoot, "src", "main.ts"), "utf8");
-        assert.match(main, /register\("srtr\.generateCodeFiles", commands\.generateCode\)/);
+        assert.match(main, /register\(GENERATE_CODE_FILES, commands\.generateCode\)/);
+        assert.equal(GENERATE_CODE_FILES, "srtr.generateCodeFiles");
         assert.equal(GENERATE_CODE, "srtr.generateCode");
         assert.ok(!manifest.contributes.commands.some((c) => c.command === GENERATE_CODE));
+    });
+});
+
+describe("the quick fix of codegen-stale", () => {
+    const fix = { title: "Generate code", command: "srtr.generateCode", arguments: [{ project: "/p/srtr.toml" }] };
+    it("runs the extension's command, which saves, with the server's argument", () => {
+        assert.deepEqual(rewriteGenerateCommand(fix), {
+            title: "Generate code",
+            command: "srtr.generateCodeFiles",
+            arguments: [{ project: "/p/srtr.toml" }],
+        });
+        assert.deepEqual(generateArgument(fix.arguments[0]), { project: "/p/srtr.toml" });
+    });
+    it("leaves every other command alone", () => {
+        const repair = { title: "Repair", command: "srtr.repair", arguments: [] };
+        assert.equal(rewriteGenerateCommand(repair), repair);
+        assert.equal(generateArgument(undefined), undefined);
+        assert.equal(generateArgument({ project: 3 }), undefined);
     });
 });
