@@ -14,6 +14,10 @@
 //!   `textDocument/completion` only converts), asked at the places each word
 //!   may be typed.
 //!
+//! The server's `workspace/executeCommand` commands are held the same way to
+//! the ones each editor calls (VS Code's `src/lsp_ext.ts`, Neovim's
+//! `lua/srtr/commands.lua`).
+//!
 //! It reads the files as text and does not run an editor: what each editor
 //! makes of them is tested in `tests/neovim.rs` and
 //! `vscode-extension/test/grammar/`.
@@ -54,11 +58,23 @@ struct Report(Vec<String>);
 
 impl Report {
     fn compare(&mut self, file: &str, list: &str, found: &Names, expected: &Names) {
+        self.compare_with(file, list, found, expected, "core");
+    }
+
+    /// As [`Report::compare`], against the lists of `owner`.
+    fn compare_with(
+        &mut self,
+        file: &str,
+        list: &str,
+        found: &Names,
+        expected: &Names,
+        owner: &str,
+    ) {
         let missing: Vec<&str> = expected.difference(found).map(String::as_str).collect();
         let extra: Vec<&str> = found.difference(expected).map(String::as_str).collect();
         if !missing.is_empty() || !extra.is_empty() {
             self.0.push(format!(
-                "{file}: its {list} lack {missing:?} and have {extra:?} that core does not"
+                "{file}: its {list} lack {missing:?} and have {extra:?} that {owner} does not"
             ));
         }
     }
@@ -330,4 +346,55 @@ fn the_parsers_of_this_test_find_what_they_should() {
     );
     assert_eq!(builtins, Names::from(["abs".to_owned(), "min".to_owned()]));
     assert_eq!(keywords, Names::from(["if".to_owned(), "pi".to_owned()]));
+}
+
+/// The names in `'…'` (or `"…"`) right after each `lead` in `text`.
+fn after(text: &str, lead: &str, quote: char) -> Names {
+    text.match_indices(lead)
+        .filter_map(|(i, _)| {
+            let rest = text[i + lead.len()..].strip_prefix(quote)?;
+            Some(rest[..rest.find(quote)?].to_owned())
+        })
+        .collect()
+}
+
+/// The server's `workspace/executeCommand` commands (`lsp/src/capabilities.rs`,
+/// `pub const NAME: &str = "srtr.…";`) are the ones each editor calls:
+/// the VS Code extension names them in `src/lsp_ext.ts`
+/// (`export const NAME = "srtr.…";`), the Neovim plugin passes them to
+/// `M.execute` or as `command =` in `lua/srtr/commands.lua`. A new server
+/// command (issue 28's `srtr.generateCode`) fails here until both editors
+/// offer it; an editor calling a command the server dropped fails too.
+#[test]
+fn every_editor_calls_every_server_command() {
+    let server = after(&read("lsp/src/capabilities.rs"), ": &str = ", '"');
+    assert!(
+        server.contains("srtr.repair") && server.contains("srtr.generateCode"),
+        "{server:?}"
+    );
+    let lsp_ext = read("vscode-extension/src/lsp_ext.ts");
+    let vscode: Names = after(&lsp_ext, " = ", '"')
+        .into_iter()
+        .filter(|c| c.starts_with("srtr."))
+        .collect();
+    let lua = read("editors/neovim/lua/srtr/commands.lua");
+    let mut neovim = after(&lua, "M.execute(buf, ", '\'');
+    neovim.extend(after(&lua, "command = ", '\''));
+    let mut report = Report::default();
+    let owner = "the server (lsp/src/capabilities.rs)";
+    report.compare_with(
+        "vscode-extension/src/lsp_ext.ts",
+        "server commands",
+        &vscode,
+        &server,
+        owner,
+    );
+    report.compare_with(
+        "editors/neovim/lua/srtr/commands.lua",
+        "server commands",
+        &neovim,
+        &server,
+        owner,
+    );
+    assert!(report.0.is_empty(), "{}", report.0.join("\n"));
 }
