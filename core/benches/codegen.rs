@@ -86,7 +86,8 @@ fn main() {
             target,
         );
         report(
-            &format!("analyze + codegen::{name} (srtr codegen), {lines} lines"),
+            // What `srtr codegen` does between reading and writing.
+            &format!("analyze + codegen::{name}, {lines} lines"),
             samples(30, || {
                 let analysis = srtr_core::analyze(black_box(&big));
                 let machine = analysis.runnable().expect("checks clean");
