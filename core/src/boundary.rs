@@ -132,6 +132,12 @@ pub fn confine(project: &Project) -> Vec<ProjectError> {
     );
     named.extend(
         project
+            .corrections_file
+            .iter()
+            .map(|file| (file.path.as_path(), file.span)),
+    );
+    named.extend(
+        project
             .codegen
             .iter()
             .map(|file| (file.path.as_path(), file.span)),

@@ -25,6 +25,10 @@ use crate::span::{LineCol, LineIndex, Span};
 
 pub(crate) mod mapping;
 
+/// `corrections = "corrections.jsonl"`: corrections from a file of JSON Lines.
+pub mod corrections_file;
+pub use corrections_file::CorrectionsFile;
+
 pub use crate::trace::{Conversion, FieldMap, FieldSource, Initial, RosMapping, SpannedText};
 
 /// The name of the project file.
@@ -44,8 +48,12 @@ pub struct Project {
     pub repair: RepairSettings,
     /// In source order.
     pub traces: Vec<TraceRef>,
-    /// In source order; no two name the same trace and `t`.
+    /// In source order, then those of `corrections_file` in its order; no
+    /// two name the same trace and `t`.
     pub corrections: Vec<Correction>,
+    /// `corrections = "…"`: the file of JSON Lines the corrections come
+    /// from, read by [`corrections_file::read`] (the session does it).
+    pub corrections_file: Option<CorrectionsFile>,
     /// `[[keep]]`, in source order: the stretches of traces whose outcomes
     /// a repair should keep (SPEC §4.2).
     pub keeps: Vec<Keep>,
@@ -100,9 +108,21 @@ pub struct Correction {
     pub t_span: Span,
     /// The value of `expect` (or `expect_not`).
     pub expect_span: Span,
+    /// For a correction of the corrections file: its line there (every
+    /// span is then the `corrections` value of `srtr.toml`).
+    pub line: Option<u64>,
 }
 
 impl Correction {
+    /// Where a message should say the correction is, beyond its span:
+    /// ` (corrections.jsonl line 12)` for one of the corrections file.
+    pub fn origin_suffix(&self, project: &Project) -> String {
+        match (self.line, &project.corrections_file) {
+            (Some(line), Some(file)) => format!(" ({} line {line})", file.written),
+            _ => String::new(),
+        }
+    }
+
     /// Every state name the correction names, with its span: `expect`'s,
     /// or each of `expect_not`'s.
     pub fn state_names(&self) -> Vec<(&str, Span)> {
@@ -324,14 +344,24 @@ impl Project {
         let state_names: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
         let mut errors = Vec::new();
         for correction in &self.corrections {
+            // A correction of the corrections file says its line first.
+            let error = |span: Span, message: String| {
+                let message = match (correction.line, &self.corrections_file) {
+                    (Some(line), Some(file)) => {
+                        format!("`{}` line {line}: {message}", file.written)
+                    }
+                    _ => message,
+                };
+                reader.error(span.range(), message)
+            };
             match lookup(&correction.trace, correction.at) {
-                None => errors.push(reader.error(
-                    correction.trace_span.range(),
+                None => errors.push(error(
+                    correction.trace_span,
                     unknown_trace(&correction.trace, &trace_names),
                 )),
                 Some(Timestep::Present) => {}
-                Some(Timestep::Missing { range, nearest }) => errors.push(reader.error(
-                    correction.t_span.range(),
+                Some(Timestep::Missing { range, nearest }) => errors.push(error(
+                    correction.t_span,
                     missing_timestep(
                         &correction.trace,
                         range,
@@ -340,7 +370,7 @@ impl Project {
                     ),
                 )),
                 Some(Timestep::NoTick(why)) => {
-                    errors.push(reader.error(correction.t_span.range(), why));
+                    errors.push(error(correction.t_span, why));
                 }
             }
             for (name, span) in correction.state_names() {
@@ -355,7 +385,7 @@ impl Project {
                 if let Some(similar) = crate::check::similar(name, state_names.iter().copied()) {
                     message += &format!("; did you mean `{similar}`?");
                 }
-                errors.push(reader.error(span.range(), message));
+                errors.push(error(span, message));
             }
         }
         errors
@@ -446,6 +476,7 @@ impl<'a> Reader<'a> {
         let mut repair = RepairSettings::default();
         let mut traces = Vec::new();
         let mut corrections = None;
+        let mut corrections_file = None;
         let mut keeps = None;
         let mut deploy = None;
         let mut codegen = Vec::new();
@@ -458,7 +489,21 @@ impl<'a> Reader<'a> {
                 }
                 "repair" => repair = self.repair(value)?,
                 "traces" => traces = self.traces(value)?,
-                "corrections" => corrections = Some(value),
+                "corrections" => match value.get_ref() {
+                    DeValue::String(_) => {
+                        let written = self.non_empty_string(
+                            value,
+                            "`corrections`",
+                            "the path of a file of JSON Lines, or `[[corrections]]` tables",
+                        )?;
+                        corrections_file = Some(CorrectionsFile {
+                            path: self.directory.join(written),
+                            written: written.to_owned(),
+                            span: Span::from(value.span()),
+                        });
+                    }
+                    _ => corrections = Some(value),
+                },
                 "keep" => keeps = Some(value),
                 "deploy" => deploy = Some(self.deploy(value)?),
                 "codegen" => codegen = self.codegen(value)?,
@@ -484,6 +529,7 @@ impl<'a> Reader<'a> {
             repair,
             traces,
             corrections,
+            corrections_file,
             keeps,
             deploy,
             codegen,
@@ -862,6 +908,7 @@ impl<'a> Reader<'a> {
             trace_span,
             t_span,
             expect_span,
+            line: None,
         })
     }
 

@@ -104,6 +104,17 @@ pub fn with_correction(
                 }
             }
         }
+        Some(Item::Value(Value::String(file))) => {
+            let (key, state) = match expected {
+                Expectation::State(state) => ("expect", state),
+                Expectation::Not(state) => ("expect_not", state),
+            };
+            let line = serde_json::json!({ "trace": trace, "t": t, key: state });
+            return Err(EditError(format!(
+                "this project's corrections are in `{}`; add the line {line} there",
+                file.value()
+            )));
+        }
         Some(_) => {
             return Err(EditError(
                 "`corrections` is not a list of tables: expected `[[corrections]]`".into(),

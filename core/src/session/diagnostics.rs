@@ -8,7 +8,8 @@ use super::{ElementProblem, Session};
 use crate::diagnostic::{Code, Diagnostic};
 use crate::eval;
 use crate::machine::Machine;
-use crate::project::{At, ProjectError, Timestep};
+use crate::project::{At, Correction, ProjectError, Timestep};
+use crate::repair::Expect;
 use crate::span::Span;
 use crate::trace::Initial;
 use crate::{repairability, residual};
@@ -74,10 +75,15 @@ impl Session {
                 correction.t_span,
                 correction.expect_span,
             ];
-            if !readable(&correction.trace) || spans.iter().any(|s| broken.contains(s)) {
+            // The spans of a correction of the corrections file are all the
+            // `corrections` value: its own problems stopped it below.
+            let from_file = correction.line.is_some();
+            if !readable(&correction.trace)
+                || (!from_file && spans.iter().any(|s| broken.contains(s)))
+            {
                 continue;
             }
-            let Some(expected) = machine.state_named(&correction.expect) else {
+            let Some(expected) = expectation(machine, correction) else {
                 continue;
             };
             let Some(t) = self.timestep_of(correction) else {
@@ -86,7 +92,7 @@ impl Session {
             let at = match correction.at {
                 At::Timestep(_) => format!("{} t={t}", correction.trace),
                 At::Time(seconds) => format!("{} time={seconds} (t={t})", correction.trace),
-            };
+            } + &correction.origin_suffix(project);
             let env = self.env(machine, &correction.trace, t);
             let result = match &env {
                 Ok(env) => eval::next_state(machine, &params, env).map_err(ElementProblem::Eval),
@@ -94,16 +100,23 @@ impl Session {
             };
             evaluated += 1;
             match result {
-                Ok(actual) if actual == expected => {}
+                Ok(actual) if expected.accepts(actual) => {}
                 Ok(actual) => {
                     let mut d = Diagnostic::error(
                         Code::ViolatedCorrection,
                         correction.expect_span,
-                        format!(
-                            "correction violated: at {at} the machine returns `{}`, not `{}`",
-                            machine.state(actual).name,
-                            correction.expect
-                        ),
+                        match &expected {
+                            Expect::State(_) => format!(
+                                "correction violated: at {at} the machine returns `{}`, not `{}`",
+                                machine.state(actual).name,
+                                correction.expect
+                            ),
+                            Expect::Not(_) => format!(
+                                "correction violated: at {at} the machine returns `{}`, which the correction rules out ({})",
+                                machine.state(actual).name,
+                                crate::repair::policy::expectation(machine, &expected)
+                            ),
+                        },
                     )
                     .with_span_label(format!(
                         "expected here; the machine returns `{}`",
@@ -121,14 +134,25 @@ impl Session {
                         Some(residual.returnable_states())
                     });
                     diagnostics.push(d.with_note(match can_return {
-                        Some(can_return) if !can_return.contains(&expected) => {
+                        Some(can_return) if !can_return.iter().any(|s| expected.accepts(*s)) => {
                             let states: Vec<String> = can_return
                                 .iter()
                                 .map(|&s| format!("`{}`", machine.state(s).name))
                                 .collect();
                             format!(
-                                "no values of the repairable parameters make the machine return `{}` here: it can return only {}",
-                                correction.expect,
+                                "no values of the repairable parameters make the machine return {} here: it can return only {}",
+                                match &expected {
+                                    Expect::State(_) => format!("`{}`", correction.expect),
+                                    Expect::Not(_) => format!(
+                                        "anything but {}",
+                                        correction
+                                            .expect_not
+                                            .iter()
+                                            .map(|(n, _)| format!("`{n}`"))
+                                            .collect::<Vec<_>>()
+                                            .join(", ")
+                                    ),
+                                },
                                 states.join(", ")
                             )
                         }
@@ -162,6 +186,21 @@ impl Session {
         }
         diagnostics.sort_by_key(|d| (d.span.start, d.span.end));
         (diagnostics, evaluated)
+    }
+}
+
+/// What `correction` accepts, by `machine`'s states (`None` when it names
+/// a state the machine lacks: reported by the check of the corrections).
+fn expectation(machine: &Machine, correction: &Correction) -> Option<Expect> {
+    if correction.expect_not.is_empty() {
+        Some(Expect::State(machine.state_named(&correction.expect)?))
+    } else {
+        correction
+            .expect_not
+            .iter()
+            .map(|(name, _)| machine.state_named(name))
+            .collect::<Option<Vec<_>>>()
+            .map(Expect::Not)
     }
 }
 

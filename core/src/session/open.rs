@@ -46,16 +46,17 @@ pub fn read_project(path: &Path) -> (String, Result<Project, Vec<ProjectError>>)
     }
 }
 
-/// Parses `text`, the project file at `path`, and checks that every path
-/// it names stays inside its repository ([`boundary::confine`]). Blocking.
+/// Parses `text`, the project file at `path`, checks that every path it
+/// names stays inside its repository ([`boundary::confine`]), and reads
+/// its corrections file, if it names one. Blocking.
 pub fn parse_project(path: &Path, text: &str) -> Result<Project, Vec<ProjectError>> {
-    let project = project::parse_all(path, text)?;
+    let mut project = project::parse_all(path, text)?;
     let outside = boundary::confine(&project);
-    if outside.is_empty() {
-        Ok(project)
-    } else {
-        Err(outside)
+    if !outside.is_empty() {
+        return Err(outside);
     }
+    project::corrections_file::read(&mut project).map_err(|error| vec![error])?;
+    Ok(project)
 }
 
 fn project_at(path: &Path) -> Result<Project, LoadError> {

@@ -74,6 +74,7 @@ impl ProjectHost {
                 std::iter::once(&p.machine)
                     .chain(p.traces.iter().map(|t| &t.path))
                     .chain(p.deploy.iter().map(|d| &d.file))
+                    .chain(p.corrections_file.iter().map(|c| &c.path))
             })
             .map(|path| (path.clone(), canonical(path)))
             .collect();
