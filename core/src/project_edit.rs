@@ -301,6 +301,82 @@ fn push_inline(array: &mut Array, entry: InlineTable) {
     }
 }
 
+/// `text`, a corrections file of JSON Lines (`corrections = "…"`), with a
+/// correction "at `t` of `trace` the machine should (or should not) go to"
+/// a state, as [`with_correction`] does it for `[[corrections]]`: the line
+/// of a correction at the same trace and `t` is rewritten, otherwise a line
+/// is appended. Lines that are not such a correction stay as they are.
+pub fn with_correction_line(text: &str, trace: &str, t: u64, expected: Expectation<'_>) -> String {
+    let mut offset = 0;
+    for line in text.split_inclusive('\n') {
+        let start = offset;
+        offset += line.len();
+        let Ok(serde_json::Value::Object(object)) = serde_json::from_str(line) else {
+            continue;
+        };
+        let same = object.get("trace").and_then(serde_json::Value::as_str) == Some(trace)
+            && object.get("t").and_then(serde_json::Value::as_u64) == Some(t);
+        if !same {
+            continue;
+        }
+        let mut not: Vec<String> = match (object.get("expect_not"), expected) {
+            (Some(serde_json::Value::String(s)), Expectation::Not(_)) => vec![s.clone()],
+            (Some(serde_json::Value::Array(items)), Expectation::Not(_)) => items
+                .iter()
+                .filter_map(|i| i.as_str().map(str::to_owned))
+                .collect(),
+            _ => Vec::new(),
+        };
+        let note = object.get("note").and_then(serde_json::Value::as_str);
+        let expectation = match expected {
+            Expectation::State(state) => format!("\"expect\": {}", json_string(state)),
+            Expectation::Not(state) => {
+                if !not.iter().any(|s| s == state) {
+                    not.push(state.to_owned());
+                }
+                match not.as_slice() {
+                    [one] => format!("\"expect_not\": {}", json_string(one)),
+                    many => format!(
+                        "\"expect_not\": [{}]",
+                        many.iter()
+                            .map(|s| json_string(s))
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                }
+            }
+        };
+        let ending = if line.ends_with('\n') { "\n" } else { "" };
+        let new = correction_line(trace, t, &expectation, note) + ending;
+        return format!("{}{new}{}", &text[..start], &text[offset..]);
+    }
+    let expectation = match expected {
+        Expectation::State(state) => format!("\"expect\": {}", json_string(state)),
+        Expectation::Not(state) => format!("\"expect_not\": {}", json_string(state)),
+    };
+    let separator = if text.is_empty() || text.ends_with('\n') {
+        ""
+    } else {
+        "\n"
+    };
+    format!(
+        "{text}{separator}{}\n",
+        correction_line(trace, t, &expectation, None)
+    )
+}
+
+fn correction_line(trace: &str, t: u64, expectation: &str, note: Option<&str>) -> String {
+    let note = note.map_or(String::new(), |n| format!(", \"note\": {}", json_string(n)));
+    format!(
+        "{{\"trace\": {}, \"t\": {t}, {expectation}{note}}}",
+        json_string(trace)
+    )
+}
+
+fn json_string(s: &str) -> String {
+    serde_json::Value::String(s.to_owned()).to_string()
+}
+
 #[cfg(test)]
 mod tests {
     use expect_test::expect;
@@ -489,6 +565,39 @@ note = "it should kick here"
                 .expect_err("not a list")
                 .0,
             "`keep` is not a list of tables: expected `[[keep]]`"
+        );
+    }
+    #[test]
+    fn a_correction_line_is_appended_or_rewritten_in_place() {
+        let text = "{\"trace\": \"run1\", \"t\": 5, \"expect\": \"KICK\", \"note\": \"a\"}\n";
+        let added = with_correction_line(text, "run1", 7, Expectation::State("END"));
+        assert_eq!(
+            added,
+            format!("{text}{{\"trace\": \"run1\", \"t\": 7, \"expect\": \"END\"}}\n")
+        );
+        // No newline at the end: one is added before the new line.
+        let added = with_correction_line(text.trim_end(), "run1", 7, Expectation::Not("END"));
+        assert_eq!(
+            added,
+            format!(
+                "{}\n{{\"trace\": \"run1\", \"t\": 7, \"expect_not\": \"END\"}}\n",
+                text.trim_end()
+            )
+        );
+        // The same timestep: its line changes, its note stays.
+        let changed = with_correction_line(text, "run1", 5, Expectation::Not("KICK"));
+        assert_eq!(
+            changed,
+            "{\"trace\": \"run1\", \"t\": 5, \"expect_not\": \"KICK\", \"note\": \"a\"}\n"
+        );
+        let twice = with_correction_line(&changed, "run1", 5, Expectation::Not("GOTO"));
+        assert_eq!(
+            twice,
+            "{\"trace\": \"run1\", \"t\": 5, \"expect_not\": [\"KICK\", \"GOTO\"], \"note\": \"a\"}\n"
+        );
+        assert_eq!(
+            with_correction_line("", "r", 0, Expectation::State("S")),
+            "{\"trace\": \"r\", \"t\": 0, \"expect\": \"S\"}\n"
         );
     }
 }

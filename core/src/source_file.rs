@@ -31,6 +31,9 @@ pub enum Kind {
     Parameters,
     /// A file of `[codegen]`, generated from a machine.
     Generated,
+    /// A project's corrections file (`corrections = "…"`), read whole to
+    /// edit it.
+    Corrections,
 }
 
 impl Kind {
@@ -40,6 +43,7 @@ impl Kind {
             Kind::Machine => MACHINE_CAP,
             Kind::Project | Kind::BagMetadata | Kind::Parameters => PROJECT_CAP,
             Kind::Generated => GENERATED_CAP,
+            Kind::Corrections => CORRECTIONS_CAP,
         }
     }
 
@@ -50,10 +54,14 @@ impl Kind {
             Kind::BagMetadata => "a recording's metadata",
             Kind::Parameters => "a parameters file",
             Kind::Generated => "a generated file",
+            Kind::Corrections => "a corrections file",
         }
     }
 }
 
+/// The largest corrections file read whole (to edit it): 256 MiB, some
+/// two million corrections; the check streams any size.
+pub const CORRECTIONS_CAP: u64 = 256 << 20;
 /// The largest machine read: 16 MiB (a generated 10,000-line machine is
 /// about 0.3 MiB).
 pub const MACHINE_CAP: u64 = 16 << 20;

@@ -858,6 +858,60 @@ fn applied_to(client: &Client, uri: &str, text: &str) -> String {
     apply_edits(text, edits)
 }
 
+/// With `corrections = "corrections.jsonl"` (SPEC §6), the file's
+/// corrections are checked where the file is named, and "Add correction"
+/// writes its line into the file, not into srtr.toml.
+#[tokio::test]
+async fn a_corrections_file_is_checked_and_gets_the_added_line() {
+    let (dir, root) = fig3_copy();
+    let toml = std::fs::read_to_string(root.join("srtr.toml")).expect("reads");
+    let head = toml.split("[[corrections]]").next().expect("a head");
+    std::fs::write(
+        root.join("srtr.toml"),
+        head.replace(
+            "machine = \"attacker.rsm\"",
+            "machine = \"attacker.rsm\"\ncorrections = \"corrections.jsonl\"",
+        ),
+    )
+    .expect("writes");
+    let lines = "{\"trace\": \"run1\", \"t\": 5, \"expect\": \"KICK\"}\n";
+    std::fs::write(root.join("corrections.jsonl"), lines).expect("writes");
+    let mut client = start();
+    client.initialize(full_capabilities(), &root).await;
+    let machine = client.open(&root.join("attacker.rsm"), "rsm").await;
+    let project = uri(&root.join("srtr.toml"));
+    let diagnostics = client.diagnostics(&project).await;
+    let messages: Vec<&str> = diagnostics
+        .iter()
+        .filter_map(|d| d["message"].as_str())
+        .collect();
+    assert!(
+        messages.iter().any(|m| m.contains(
+            "at run1 t=5 (corrections.jsonl line 1) the machine returns `GOTO`, not `KICK`"
+        )),
+        "{messages:?}"
+    );
+    client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.selectTimestep", "arguments": [{ "uri": machine, "trace": "run1", "t": 7 }] }),
+        )
+        .await;
+    let result = client
+        .request(
+            "workspace/executeCommand",
+            json!({ "command": "srtr.addCorrection", "arguments": [{ "uri": machine, "expect": "END" }] }),
+        )
+        .await;
+    assert_eq!(result["applied"], true);
+    let file = uri(&root.join("corrections.jsonl"));
+    assert_eq!(
+        applied_to(&client, &file, lines),
+        format!("{lines}{{\"trace\": \"run1\", \"t\": 7, \"expect\": \"END\"}}\n")
+    );
+    drop(dir);
+}
+
 /// "Should not have been S" and "keep this stretch" (SPEC §4.2) write
 /// srtr.toml through the client; the correction with `expect_not` then
 /// shows everywhere a correction does, with its margin where it holds.

@@ -112,6 +112,28 @@ pub fn read(project: &mut Project) -> Result<(), ProjectError> {
     Ok(())
 }
 
+/// The corrections file's text, and that text with a correction "at `t`
+/// of `trace` the machine should (or should not) go to" a state
+/// ([`crate::project_edit::with_correction_line`]): what the editor's
+/// "Add correction" writes when the corrections are in a file.
+pub fn with_correction(
+    file: &CorrectionsFile,
+    trace: &str,
+    t: u64,
+    expected: crate::project_edit::Expectation<'_>,
+) -> Result<(String, String), crate::project_edit::EditError> {
+    let old = crate::source_file::read_text(&file.path, crate::source_file::Kind::Corrections)
+        .map_err(|error| {
+            crate::project_edit::EditError(format!(
+                "cannot read the corrections file `{}`: {}",
+                file.written,
+                crate::source_file::describe_io_error(&error)
+            ))
+        })?;
+    let new = crate::project_edit::with_correction_line(&old, trace, t, expected);
+    Ok((old, new))
+}
+
 /// One line's object as a correction, or what is wrong with it.
 fn correction(value: &Value, file: &CorrectionsFile, line: u64) -> Result<Correction, String> {
     let Value::Object(object) = value else {

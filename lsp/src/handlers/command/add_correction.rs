@@ -2,11 +2,12 @@
 //! selected timestep, "should have been S" (`expect`) or "should not have
 //! been S" (`expect_not`).
 
+use srtr_core::project::corrections_file;
 use srtr_core::project_edit::{Expectation, with_correction};
 use tower_lsp_server::jsonrpc;
 use tower_lsp_server::ls_types::WorkspaceEdit;
 
-use super::project_file_edit;
+use super::{file_edit, project_file_edit};
 use crate::world::MachineSnapshot;
 
 /// The edit of `srtr.toml` adding a correction at the selected timestep:
@@ -39,6 +40,13 @@ pub fn edit(snapshot: &MachineSnapshot, state: &str, not: bool) -> jsonrpc::Resu
     } else {
         Expectation::State(state)
     };
+    // Corrections kept in a file of JSON Lines get their line there.
+    if let Some(file) = project.project().and_then(|p| p.corrections_file.as_ref()) {
+        let (old, new) =
+            corrections_file::with_correction(file, &selection.trace, selection.t, expected)
+                .map_err(|e| jsonrpc::Error::invalid_params(e.0))?;
+        return file_edit(&file.path, &old, &new);
+    }
     let new = with_correction(&project.source, &selection.trace, selection.t, expected)
         .map_err(|e| jsonrpc::Error::invalid_params(e.0))?;
     project_file_edit(project, &new)

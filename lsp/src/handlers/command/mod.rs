@@ -70,9 +70,15 @@ pub fn arguments(args: &[Value]) -> jsonrpc::Result<Arguments> {
 /// editor's, when it has it open) to `new`: the smallest replacement, so
 /// the client's cursor and undo history stay where they were.
 pub fn project_file_edit(project: &ProjectEntry, new: &str) -> jsonrpc::Result<WorkspaceEdit> {
-    let uri = Uri::from_file_path(&project.path)
-        .ok_or_else(|| jsonrpc::Error::invalid_params("the project file has no file URI"))?;
-    let index = LineIndex::new(&project.source);
-    let edit = minimal_edit_of(&project.source, &index, new);
+    file_edit(&project.path, &project.source, new)
+}
+
+/// The edit of the file at `path` from `old`, the text it was read from,
+/// to `new`: the smallest replacement.
+pub fn file_edit(path: &std::path::Path, old: &str, new: &str) -> jsonrpc::Result<WorkspaceEdit> {
+    let uri = Uri::from_file_path(path)
+        .ok_or_else(|| jsonrpc::Error::invalid_params("the file has no file URI"))?;
+    let index = LineIndex::new(old);
+    let edit = minimal_edit_of(old, &index, new);
     Ok(workspace_edit(uri, vec![edit]))
 }
