@@ -7,6 +7,10 @@
 //! values) linear in steps + corrections: 25,000 and 200,000 corrections in a
 //! trace of twice as many steps.
 //!
+//! Issue 31's conflicting threshold family (`-- conflicting`): fig3
+//! corrections with random expected states, 10,000 ≤ 300 ms and 100,000 ≤
+//! 5 s end to end.
+//!
 //! Then issue 14's linear families (two parameters in the distance atom,
 //! two in the aim atom through `abs`, a generated machine of 12
 //! parameters): time, status and the gap still open.
@@ -118,6 +122,36 @@ fn labelled(machine: &Machine, better: &[f64], t: u64, element: &TraceElement) -
         env,
         expected: expected.into(),
     }
+}
+
+/// Issue 31's conflicting threshold family: fig3 corrections at uniform
+/// random inputs, each expecting a state drawn uniformly from those its
+/// residual can return, so that about half of them pull against the other
+/// half. Every atom still bounds one parameter: the threshold solver's.
+fn conflicting(
+    machine: &Machine,
+    rep: &repairability::Repairabilities,
+    n: usize,
+) -> Vec<CorrectionInput> {
+    let mut rng = Rng(0xc0f1_1c75_0000_0031);
+    let values = machine.param_values();
+    let symbolic = |id| rep.is_repairable(id);
+    (0..n as u64)
+        .map(|t| {
+            let element = element(&mut rng, t);
+            let env = eval::bind(machine, &element).expect("binds");
+            let residual =
+                residual::residual(machine, &values, &symbolic, &env).expect("a residual");
+            let states = residual.returnable_states();
+            let pick = ((rng.next() * states.len() as f64) as usize).min(states.len() - 1);
+            CorrectionInput {
+                trace: "generated".into(),
+                t,
+                env,
+                expected: states[pick].into(),
+            }
+        })
+        .collect()
 }
 
 /// Issue 14's families, which the threshold solver cannot take: the fig3
@@ -288,7 +322,8 @@ fn median(samples: &mut [Duration]) -> Duration {
 
 fn main() {
     // `cargo bench -p srtr-core --bench repair -- NAME` runs the sections
-    // whose name contains NAME: residual, thresholds, linear, impact.
+    // whose name contains NAME: residual, thresholds, conflicting, keep,
+    // linear, impact.
     let only: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
     let run = |section: &str| only.as_deref().is_none_or(|o| section.contains(o));
     let analysis = srtr_core::analyze(FIG3);
@@ -344,6 +379,40 @@ fn main() {
                 time,
                 r.engine,
                 changes.join(", ")
+            );
+        }
+    }
+    if run("conflicting") {
+        // Issue 31: the threshold path when corrections conflict (random
+        // expected states), whole process. `-- conflicting 10000` runs one
+        // size.
+        let sizes: Vec<usize> = match std::env::args()
+            .skip(1)
+            .filter(|a| !a.starts_with('-'))
+            .nth(1)
+        {
+            Some(n) => vec![n.parse().expect("a number of corrections")],
+            None => vec![1_000, 10_000, 100_000],
+        };
+        for n in sizes {
+            let inputs = conflicting(machine, &rep, n);
+            let runs = match n {
+                0..=1_000 => 20,
+                1_001..=10_000 => 5,
+                _ => 1,
+            };
+            let (time, r) = time_repair(machine, &rep, &inputs, runs);
+            let satisfied = r.corrections.iter().filter(|c| c.satisfied).count();
+            println!(
+                "{:<44} median {:>12?}   ({runs} runs; {satisfied}/{n} hold; {:?} {:?}{}, objective {:.4}, lower bound {:.4}, unchanged {:.4})",
+                format!("repair, conflicting, {n} corrections"),
+                time,
+                r.engine,
+                r.status,
+                if r.proven_optimal { " optimal" } else { "" },
+                r.objective,
+                r.lower_bound,
+                r.objective_unchanged
             );
         }
     }

@@ -844,7 +844,7 @@ impl<'a> Search<'a> {
         let dim = self.order[level];
         let w = self.problem.params[dim].weight;
         if level + 2 == self.order.len()
-            && let Some(bound) = self.plane(level, cost, violated, &active)
+            && let Some(bound) = self.plane(level, cost, violated, &active, true)
         {
             return bound;
         }
@@ -868,6 +868,9 @@ impl<'a> Search<'a> {
                 false
             }
         });
+        if level + 3 == self.order.len() && self.plane.is_some() {
+            return self.ranges(level, cost, violated, &active, &candidates);
+        }
         // Moving from a solved candidate v to v' further out on the same
         // side costs w·(|v'| - |v|) more and can satisfy at most one more
         // correction per box that comes alive in between, so the optimum at
@@ -949,6 +952,150 @@ impl<'a> Search<'a> {
         lower.min(self.best)
     }
 
+    /// The level above the plane, best first over ranges of its candidates:
+    /// a range's bound is the plane of the relaxation that lets every box
+    /// whose interval on this dimension meets the range hold anywhere in
+    /// it (a correction holding at a point of the range holds there), plus
+    /// the cheapest move into the range. Ranges are split in halves until
+    /// one candidate is left, which is solved exactly; a range whose bound
+    /// cannot beat the incumbent goes whole. Narrow ranges relax little,
+    /// so only the candidates near the optimum are solved one by one.
+    fn ranges(
+        &mut self,
+        level: usize,
+        cost: f64,
+        violated: f64,
+        active: &[Active],
+        candidates: &[(f64, f64)],
+    ) -> f64 {
+        use std::cmp::Reverse;
+        let w = self.problem.params[self.order[level]].weight;
+        // Each side of 0 outward (cheapest first); 0 alone.
+        let mut sides: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        for &(v, _) in candidates {
+            if v > 0.0 {
+                sides[0].push(v);
+            } else if v < 0.0 {
+                sides[1].push(v);
+            }
+        }
+        let mut lower = f64::INFINITY;
+        if candidates.iter().any(|&(v, _)| v == 0.0) {
+            lower = lower.min(self.descend(level, 0.0, cost, violated, active));
+        }
+        /// A range `lo..hi` of a side's candidates and its bound, ordered
+        /// by the bound.
+        #[derive(PartialEq)]
+        struct Range(f64, usize, usize, usize);
+        impl Eq for Range {}
+        impl PartialOrd for Range {
+            fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(other))
+            }
+        }
+        impl Ord for Range {
+            fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+                self.0
+                    .total_cmp(&other.0)
+                    .then((self.1, self.2).cmp(&(other.1, other.2)))
+            }
+        }
+        let mut queue: std::collections::BinaryHeap<Reverse<Range>> =
+            std::collections::BinaryHeap::new();
+        let mut pending: Vec<(usize, usize, usize)> = (0..2)
+            .filter(|&side| !sides[side].is_empty())
+            .map(|side| (side, 0, sides[side].len()))
+            .collect();
+        loop {
+            for (side, lo, hi) in pending.drain(..) {
+                let values = &sides[side][lo..hi];
+                let near = values[0];
+                let c = cost + w * near.abs();
+                if hi - lo == 1 {
+                    let solved = self.descend(level, near, c, violated, active);
+                    lower = lower.min(solved);
+                    continue;
+                }
+                let far = values[values.len() - 1];
+                let bound = self.relaxed(level, near.min(far), near.max(far), c, violated, active);
+                if self.improves(bound) {
+                    queue.push(Reverse(Range(bound, side, lo, hi)));
+                } else {
+                    lower = lower.min(bound);
+                }
+            }
+            if self.timed_out {
+                // Every range still queued is bounded by the smallest.
+                if let Some(Reverse(Range(bound, ..))) = queue.peek() {
+                    lower = lower.min(*bound);
+                }
+                return lower.min(self.best).min(cost + violated);
+            }
+            let Some(Reverse(Range(bound, side, lo, hi))) = queue.pop() else {
+                break;
+            };
+            if !self.improves(bound) {
+                // The smallest bound left: no range does better.
+                lower = lower.min(bound);
+                break;
+            }
+            self.nodes += 1;
+            if self.budget.cancelled()
+                || self.nodes > self.node_limit
+                || (self.nodes.is_multiple_of(64) && self.budget.spent())
+            {
+                self.timed_out = true;
+                lower = lower.min(bound);
+                return lower.min(self.best).min(cost + violated);
+            }
+            let mid = lo + (hi - lo) / 2;
+            pending.push((side, lo, mid));
+            pending.push((side, mid, hi));
+        }
+        lower.min(self.best)
+    }
+
+    /// A lower bound on every branch that sets this level's dimension to a
+    /// value in `[from, to]` (costing at least `c` in all): the plane of
+    /// the relaxation described at [`Search::ranges`].
+    fn relaxed(
+        &mut self,
+        level: usize,
+        from: f64,
+        to: f64,
+        c: f64,
+        violated: f64,
+        active: &[Active],
+    ) -> f64 {
+        let dim = self.order[level];
+        let mut next = Vec::with_capacity(active.len());
+        let mut nv = violated;
+        for a in active {
+            let kept = bits(a.boxes)
+                .filter(|&b| {
+                    self.interval(a.correction, b, dim)
+                        .is_none_or(|iv| iv.lo <= to && from <= iv.hi)
+                })
+                .fold(0u64, |mask, b| mask | 1 << b);
+            if kept == 0 {
+                nv += self.problem.penalty(a.correction);
+            } else if kept & self.done[a.correction][level] != 0 {
+                // A box with nothing left to constrain: it holds.
+            } else {
+                next.push(Active {
+                    correction: a.correction,
+                    boxes: kept,
+                });
+            }
+        }
+        let floor = (c + nv).max(c + self.rest[level + 1]);
+        if !self.improves(floor) || next.is_empty() {
+            return floor;
+        }
+        self.plane(level + 1, c, nv, &next, false)
+            .map_or(floor, |bound| bound.max(floor))
+    }
+
     /// Sets this level's dimension to `v` (costing `c` in all) and solves
     /// what is left below it; a lower bound on that branch's optimum.
     fn descend(&mut self, level: usize, v: f64, c: f64, violated: f64, active: &[Active]) -> f64 {
@@ -994,7 +1141,16 @@ impl<'a> Search<'a> {
     /// over each correction's boxes), less the cost. Returns a lower
     /// bound on the subproblem's optimum, or `None` when a correction has
     /// too many boxes for inclusion–exclusion (the caller then branches).
-    fn plane(&mut self, level: usize, cost: f64, violated: f64, active: &[Active]) -> Option<f64> {
+    /// With `record` false the active boxes are a relaxation's: the bound
+    /// is returned and nothing is recorded.
+    fn plane(
+        &mut self,
+        level: usize,
+        cost: f64,
+        violated: f64,
+        active: &[Active],
+        record: bool,
+    ) -> Option<f64> {
         const MAX_BOXES: usize = 6;
         let plane = self.plane.as_ref()?;
         let (y_dim, z_dim) = (self.order[level], self.order[level + 1]);
@@ -1129,7 +1285,8 @@ impl<'a> Search<'a> {
             }
         }
         let entry_best = self.best;
-        if let Some((objective, y, z)) = best_here
+        if record
+            && let Some((objective, y, z)) = best_here
             && self.improves(objective)
         {
             self.assign[y_dim] = y;
@@ -1308,6 +1465,68 @@ mod tests {
             assert!(
                 (found.objective - expected).abs() < 1e-9,
                 "case {case}: search {} vs exhaustive {expected}\n{problem:?}\n{corrections:?}\n{found:?}",
+                found.objective
+            );
+        }
+    }
+
+    /// Corrections shaped like fig3's with random expected states, over
+    /// three parameters: "kick" is one box bounding all three (two from
+    /// below, one from above), "don't" the union of the three complements.
+    fn conflicting_problem(rng: &mut Rng, n: u64) -> (Problem, Vec<Vec<Bx>>) {
+        let params = (0..3)
+            .map(|d| ProblemParam {
+                id: ParamId(d as u32),
+                value: 0.0,
+                lo: f64::NEG_INFINITY,
+                hi: f64::INFINITY,
+                weight: [1.0, 0.25, 0.1][rng.below(3) as usize],
+            })
+            .collect();
+        let below = |dim, hi| Interval {
+            dim,
+            lo: f64::NEG_INFINITY,
+            hi,
+        };
+        let above = |dim, lo| Interval {
+            dim,
+            lo,
+            hi: f64::INFINITY,
+        };
+        let corrections = (0..n)
+            .map(|_| {
+                let p: Vec<f64> = (0..3).map(|_| rng.int(-12, 12) / 4.0).collect();
+                if rng.below(2) == 0 {
+                    vec![vec![above(0, p[0]), above(1, p[1]), below(2, p[2])]]
+                } else {
+                    vec![
+                        vec![below(0, p[0] - 0.125)],
+                        vec![below(1, p[1] - 0.125)],
+                        vec![above(2, p[2] + 0.125)],
+                    ]
+                }
+            })
+            .collect();
+        let problem = Problem {
+            params,
+            corrections: Vec::new(),
+            penalties: vec![1.0; n as usize],
+        };
+        (problem, corrections)
+    }
+
+    #[test]
+    fn conflicting_corrections_reach_the_exhaustive_optimum() {
+        let mut rng = Rng(0xc0f1_1c75_0000_0031);
+        for case in 0..40 {
+            let n = 5 + rng.below(30);
+            let (problem, corrections) = conflicting_problem(&mut rng, n);
+            let far = Budget::new(Duration::from_secs(60), None);
+            let found = solve(&problem, &corrections, far).expect("no timeout");
+            let expected = brute_force(&problem, &corrections);
+            assert!(
+                (found.objective - expected).abs() < 1e-9 && found.proven_optimal,
+                "case {case}: search {} vs exhaustive {expected}\n{corrections:?}",
                 found.objective
             );
         }
