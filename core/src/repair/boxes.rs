@@ -481,6 +481,8 @@ struct Search<'a> {
     /// The last two dimensions' candidates, for [`Search::plane`].
     plane: Option<Plane>,
     tree: MaxTree,
+    /// Scratch space of [`Search::plane`], kept between planes.
+    buffers: PlaneBuffers,
     /// `rest[l]`: a lower bound on Σ w·|δ| over the dimensions from level
     /// `l` on plus H_i for every correction violated, whatever the levels
     /// before `l` chose (0 past the last level).
@@ -538,6 +540,19 @@ fn rest_bounds(
         rest[level] = sub.run();
     }
     rest
+}
+
+/// What [`Search::plane`] builds and throws away each time, kept.
+#[derive(Default)]
+struct PlaneBuffers {
+    /// (y index, z from, z to, ±H_i), as made and then sorted by y.
+    events: Vec<(u32, u32, u32, f64)>,
+    sorted: Vec<(u32, u32, u32, f64)>,
+    /// Where each y index's events start in `sorted`.
+    starts: Vec<usize>,
+    /// The difference array and the tree's initial values.
+    diff: Vec<f64>,
+    initial: Vec<f64>,
 }
 
 /// Candidates of the last two dimensions and every box as index ranges
@@ -782,6 +797,7 @@ impl<'a> Search<'a> {
             order,
             plane,
             tree: MaxTree::new(&[]),
+            buffers: PlaneBuffers::default(),
             done,
             members,
             best: f64::INFINITY,
@@ -1160,7 +1176,11 @@ impl<'a> Search<'a> {
         );
         // (y index, z from, z to, ±H_i): added from `y from`, taken away
         // from `y to`.
-        let mut events: Vec<(u32, u32, u32, f64)> = Vec::with_capacity(active.len() * 4);
+        // The buffers of the last plane, for this one: a search solves
+        // thousands of planes over the same candidates.
+        let mut buffers = std::mem::take(&mut self.buffers);
+        let events = &mut buffers.events;
+        events.clear();
         let mut n = 0.0;
         for a in active {
             let h = self.problem.penalty(a.correction);
@@ -1187,6 +1207,7 @@ impl<'a> Search<'a> {
                 }
                 len = kept;
                 if len == MAX_BOXES {
+                    self.buffers = buffers;
                     return None;
                 }
                 boxes[len] = r;
@@ -1214,26 +1235,32 @@ impl<'a> Search<'a> {
             }
         }
         // Counting sort by y index: linear in the events.
-        let mut starts = vec![0usize; plane.ys.len() + 1];
-        for e in &events {
+        let starts = &mut buffers.starts;
+        starts.clear();
+        starts.resize(plane.ys.len() + 1, 0);
+        for e in events.iter() {
             starts[e.0 as usize + 1] += 1;
         }
         for i in 1..starts.len() {
             starts[i] += starts[i - 1];
         }
-        let mut sorted = vec![(0u32, 0u32, 0u32, 0.0); events.len()];
-        for e in &events {
+        let sorted = &mut buffers.sorted;
+        sorted.clear();
+        sorted.resize(events.len(), (0, 0, 0, 0.0));
+        for e in events.iter() {
             let slot = &mut starts[e.0 as usize];
             sorted[*slot] = *e;
             *slot += 1;
         }
-        let events = sorted;
+        let events = &buffers.sorted;
         let incumbent = self.best;
         let kz = plane.zs.len() as u32;
         // Events at the first y build the tree's initial values through a
         // difference array; events over every z are a scalar, not a range.
         let mut flat = 0.0;
-        let mut diff = vec![0.0; plane.zs.len() + 1];
+        let diff = &mut buffers.diff;
+        diff.clear();
+        diff.resize(plane.zs.len() + 1, 0.0);
         let mut next = 0;
         while next < events.len() && events[next].0 == 0 {
             let (_, from, to, sign) = events[next];
@@ -1245,14 +1272,16 @@ impl<'a> Search<'a> {
             }
             next += 1;
         }
-        let mut initial = plane.z_costs.clone();
+        let initial = &mut buffers.initial;
+        initial.clear();
+        initial.extend_from_slice(&plane.z_costs);
         let mut running = 0.0;
-        for (value, d) in initial.iter_mut().zip(&diff) {
+        for (value, d) in initial.iter_mut().zip(diff.iter()) {
             running += d;
             *value += running;
         }
         let tree = &mut self.tree;
-        tree.reset(&initial);
+        tree.reset(initial);
         let mut best_here: Option<(f64, f64, f64)> = None;
         for (i, &y) in plane.ys.iter().enumerate() {
             while next < events.len() && events[next].0 as usize <= i {
@@ -1296,6 +1325,7 @@ impl<'a> Search<'a> {
             self.assign[z_dim] = 0.0;
         }
         // Values of y skipped could not beat the incumbent at entry.
+        self.buffers = buffers;
         Some(best_here.map_or(entry_best, |(o, ..)| o.min(entry_best)))
     }
 
@@ -1528,6 +1558,18 @@ mod tests {
                 (found.objective - expected).abs() < 1e-9 && found.proven_optimal,
                 "case {case}: search {} vs exhaustive {expected}\n{corrections:?}",
                 found.objective
+            );
+            // Cut short among the ranges: the bound still holds.
+            let limit = 2 + rng.below(6);
+            let cut = match solve_within(&problem, &corrections, far, limit) {
+                Ok(found) | Err(SolveError::Timeout(Some(found))) => found,
+                Err(other) => panic!("case {case}: {other:?}"),
+            };
+            assert!(
+                cut.lower_bound <= expected + 1e-9 && expected <= cut.objective + 1e-9,
+                "case {case}: bound {} optimum {expected} found {}",
+                cut.lower_bound,
+                cut.objective
             );
         }
     }
