@@ -481,6 +481,8 @@ struct Search<'a> {
     /// The last two dimensions' candidates, for [`Search::plane`].
     plane: Option<Plane>,
     tree: MaxTree,
+    /// Scratch space of [`Search::plane`], kept between planes.
+    buffers: PlaneBuffers,
     /// `rest[l]`: a lower bound on Σ w·|δ| over the dimensions from level
     /// `l` on plus H_i for every correction violated, whatever the levels
     /// before `l` chose (0 past the last level).
@@ -538,6 +540,19 @@ fn rest_bounds(
         rest[level] = sub.run();
     }
     rest
+}
+
+/// What [`Search::plane`] builds and throws away each time, kept.
+#[derive(Default)]
+struct PlaneBuffers {
+    /// (y index, z from, z to, ±H_i), as made and then sorted by y.
+    events: Vec<(u32, u32, u32, f64)>,
+    sorted: Vec<(u32, u32, u32, f64)>,
+    /// Where each y index's events start in `sorted`.
+    starts: Vec<usize>,
+    /// The difference array and the tree's initial values.
+    diff: Vec<f64>,
+    initial: Vec<f64>,
 }
 
 /// Candidates of the last two dimensions and every box as index ranges
@@ -782,6 +797,7 @@ impl<'a> Search<'a> {
             order,
             plane,
             tree: MaxTree::new(&[]),
+            buffers: PlaneBuffers::default(),
             done,
             members,
             best: f64::INFINITY,
@@ -844,7 +860,7 @@ impl<'a> Search<'a> {
         let dim = self.order[level];
         let w = self.problem.params[dim].weight;
         if level + 2 == self.order.len()
-            && let Some(bound) = self.plane(level, cost, violated, &active)
+            && let Some(bound) = self.plane(level, cost, violated, &active, true)
         {
             return bound;
         }
@@ -868,6 +884,9 @@ impl<'a> Search<'a> {
                 false
             }
         });
+        if level + 3 == self.order.len() && self.plane.is_some() {
+            return self.ranges(level, cost, violated, &active, &candidates);
+        }
         // Moving from a solved candidate v to v' further out on the same
         // side costs w·(|v'| - |v|) more and can satisfy at most one more
         // correction per box that comes alive in between, so the optimum at
@@ -949,6 +968,150 @@ impl<'a> Search<'a> {
         lower.min(self.best)
     }
 
+    /// The level above the plane, best first over ranges of its candidates:
+    /// a range's bound is the plane of the relaxation that lets every box
+    /// whose interval on this dimension meets the range hold anywhere in
+    /// it (a correction holding at a point of the range holds there), plus
+    /// the cheapest move into the range. Ranges are split in halves until
+    /// one candidate is left, which is solved exactly; a range whose bound
+    /// cannot beat the incumbent goes whole. Narrow ranges relax little,
+    /// so only the candidates near the optimum are solved one by one.
+    fn ranges(
+        &mut self,
+        level: usize,
+        cost: f64,
+        violated: f64,
+        active: &[Active],
+        candidates: &[(f64, f64)],
+    ) -> f64 {
+        use std::cmp::Reverse;
+        let w = self.problem.params[self.order[level]].weight;
+        // Each side of 0 outward (cheapest first); 0 alone.
+        let mut sides: [Vec<f64>; 2] = [Vec::new(), Vec::new()];
+        for &(v, _) in candidates {
+            if v > 0.0 {
+                sides[0].push(v);
+            } else if v < 0.0 {
+                sides[1].push(v);
+            }
+        }
+        let mut lower = f64::INFINITY;
+        if candidates.iter().any(|&(v, _)| v == 0.0) {
+            lower = lower.min(self.descend(level, 0.0, cost, violated, active));
+        }
+        /// A range `lo..hi` of a side's candidates and its bound, ordered
+        /// by the bound.
+        #[derive(PartialEq)]
+        struct Range(f64, usize, usize, usize);
+        impl Eq for Range {}
+        impl PartialOrd for Range {
+            fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(other))
+            }
+        }
+        impl Ord for Range {
+            fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+                self.0
+                    .total_cmp(&other.0)
+                    .then((self.1, self.2).cmp(&(other.1, other.2)))
+            }
+        }
+        let mut queue: std::collections::BinaryHeap<Reverse<Range>> =
+            std::collections::BinaryHeap::new();
+        let mut pending: Vec<(usize, usize, usize)> = (0..2)
+            .filter(|&side| !sides[side].is_empty())
+            .map(|side| (side, 0, sides[side].len()))
+            .collect();
+        loop {
+            for (side, lo, hi) in pending.drain(..) {
+                let values = &sides[side][lo..hi];
+                let near = values[0];
+                let c = cost + w * near.abs();
+                if hi - lo == 1 {
+                    let solved = self.descend(level, near, c, violated, active);
+                    lower = lower.min(solved);
+                    continue;
+                }
+                let far = values[values.len() - 1];
+                let bound = self.relaxed(level, near.min(far), near.max(far), c, violated, active);
+                if self.improves(bound) {
+                    queue.push(Reverse(Range(bound, side, lo, hi)));
+                } else {
+                    lower = lower.min(bound);
+                }
+            }
+            if self.timed_out {
+                // Every range still queued is bounded by the smallest.
+                if let Some(Reverse(Range(bound, ..))) = queue.peek() {
+                    lower = lower.min(*bound);
+                }
+                return lower.min(self.best).min(cost + violated);
+            }
+            let Some(Reverse(Range(bound, side, lo, hi))) = queue.pop() else {
+                break;
+            };
+            if !self.improves(bound) {
+                // The smallest bound left: no range does better.
+                lower = lower.min(bound);
+                break;
+            }
+            self.nodes += 1;
+            if self.budget.cancelled()
+                || self.nodes > self.node_limit
+                || (self.nodes.is_multiple_of(64) && self.budget.spent())
+            {
+                self.timed_out = true;
+                lower = lower.min(bound);
+                return lower.min(self.best).min(cost + violated);
+            }
+            let mid = lo + (hi - lo) / 2;
+            pending.push((side, lo, mid));
+            pending.push((side, mid, hi));
+        }
+        lower.min(self.best)
+    }
+
+    /// A lower bound on every branch that sets this level's dimension to a
+    /// value in `[from, to]` (costing at least `c` in all): the plane of
+    /// the relaxation described at [`Search::ranges`].
+    fn relaxed(
+        &mut self,
+        level: usize,
+        from: f64,
+        to: f64,
+        c: f64,
+        violated: f64,
+        active: &[Active],
+    ) -> f64 {
+        let dim = self.order[level];
+        let mut next = Vec::with_capacity(active.len());
+        let mut nv = violated;
+        for a in active {
+            let kept = bits(a.boxes)
+                .filter(|&b| {
+                    self.interval(a.correction, b, dim)
+                        .is_none_or(|iv| iv.lo <= to && from <= iv.hi)
+                })
+                .fold(0u64, |mask, b| mask | 1 << b);
+            if kept == 0 {
+                nv += self.problem.penalty(a.correction);
+            } else if kept & self.done[a.correction][level] != 0 {
+                // A box with nothing left to constrain: it holds.
+            } else {
+                next.push(Active {
+                    correction: a.correction,
+                    boxes: kept,
+                });
+            }
+        }
+        let floor = (c + nv).max(c + self.rest[level + 1]);
+        if !self.improves(floor) || next.is_empty() {
+            return floor;
+        }
+        self.plane(level + 1, c, nv, &next, false)
+            .map_or(floor, |bound| bound.max(floor))
+    }
+
     /// Sets this level's dimension to `v` (costing `c` in all) and solves
     /// what is left below it; a lower bound on that branch's optimum.
     fn descend(&mut self, level: usize, v: f64, c: f64, violated: f64, active: &[Active]) -> f64 {
@@ -994,7 +1157,16 @@ impl<'a> Search<'a> {
     /// over each correction's boxes), less the cost. Returns a lower
     /// bound on the subproblem's optimum, or `None` when a correction has
     /// too many boxes for inclusion–exclusion (the caller then branches).
-    fn plane(&mut self, level: usize, cost: f64, violated: f64, active: &[Active]) -> Option<f64> {
+    /// With `record` false the active boxes are a relaxation's: the bound
+    /// is returned and nothing is recorded.
+    fn plane(
+        &mut self,
+        level: usize,
+        cost: f64,
+        violated: f64,
+        active: &[Active],
+        record: bool,
+    ) -> Option<f64> {
         const MAX_BOXES: usize = 6;
         let plane = self.plane.as_ref()?;
         let (y_dim, z_dim) = (self.order[level], self.order[level + 1]);
@@ -1004,7 +1176,11 @@ impl<'a> Search<'a> {
         );
         // (y index, z from, z to, ±H_i): added from `y from`, taken away
         // from `y to`.
-        let mut events: Vec<(u32, u32, u32, f64)> = Vec::with_capacity(active.len() * 4);
+        // The buffers of the last plane, for this one: a search solves
+        // thousands of planes over the same candidates.
+        let mut buffers = std::mem::take(&mut self.buffers);
+        let events = &mut buffers.events;
+        events.clear();
         let mut n = 0.0;
         for a in active {
             let h = self.problem.penalty(a.correction);
@@ -1031,6 +1207,7 @@ impl<'a> Search<'a> {
                 }
                 len = kept;
                 if len == MAX_BOXES {
+                    self.buffers = buffers;
                     return None;
                 }
                 boxes[len] = r;
@@ -1058,26 +1235,32 @@ impl<'a> Search<'a> {
             }
         }
         // Counting sort by y index: linear in the events.
-        let mut starts = vec![0usize; plane.ys.len() + 1];
-        for e in &events {
+        let starts = &mut buffers.starts;
+        starts.clear();
+        starts.resize(plane.ys.len() + 1, 0);
+        for e in events.iter() {
             starts[e.0 as usize + 1] += 1;
         }
         for i in 1..starts.len() {
             starts[i] += starts[i - 1];
         }
-        let mut sorted = vec![(0u32, 0u32, 0u32, 0.0); events.len()];
-        for e in &events {
+        let sorted = &mut buffers.sorted;
+        sorted.clear();
+        sorted.resize(events.len(), (0, 0, 0, 0.0));
+        for e in events.iter() {
             let slot = &mut starts[e.0 as usize];
             sorted[*slot] = *e;
             *slot += 1;
         }
-        let events = sorted;
+        let events = &buffers.sorted;
         let incumbent = self.best;
         let kz = plane.zs.len() as u32;
         // Events at the first y build the tree's initial values through a
         // difference array; events over every z are a scalar, not a range.
         let mut flat = 0.0;
-        let mut diff = vec![0.0; plane.zs.len() + 1];
+        let diff = &mut buffers.diff;
+        diff.clear();
+        diff.resize(plane.zs.len() + 1, 0.0);
         let mut next = 0;
         while next < events.len() && events[next].0 == 0 {
             let (_, from, to, sign) = events[next];
@@ -1089,14 +1272,16 @@ impl<'a> Search<'a> {
             }
             next += 1;
         }
-        let mut initial = plane.z_costs.clone();
+        let initial = &mut buffers.initial;
+        initial.clear();
+        initial.extend_from_slice(&plane.z_costs);
         let mut running = 0.0;
-        for (value, d) in initial.iter_mut().zip(&diff) {
+        for (value, d) in initial.iter_mut().zip(diff.iter()) {
             running += d;
             *value += running;
         }
         let tree = &mut self.tree;
-        tree.reset(&initial);
+        tree.reset(initial);
         let mut best_here: Option<(f64, f64, f64)> = None;
         for (i, &y) in plane.ys.iter().enumerate() {
             while next < events.len() && events[next].0 as usize <= i {
@@ -1129,7 +1314,8 @@ impl<'a> Search<'a> {
             }
         }
         let entry_best = self.best;
-        if let Some((objective, y, z)) = best_here
+        if record
+            && let Some((objective, y, z)) = best_here
             && self.improves(objective)
         {
             self.assign[y_dim] = y;
@@ -1139,6 +1325,7 @@ impl<'a> Search<'a> {
             self.assign[z_dim] = 0.0;
         }
         // Values of y skipped could not beat the incumbent at entry.
+        self.buffers = buffers;
         Some(best_here.map_or(entry_best, |(o, ..)| o.min(entry_best)))
     }
 
@@ -1309,6 +1496,80 @@ mod tests {
                 (found.objective - expected).abs() < 1e-9,
                 "case {case}: search {} vs exhaustive {expected}\n{problem:?}\n{corrections:?}\n{found:?}",
                 found.objective
+            );
+        }
+    }
+
+    /// Corrections shaped like fig3's with random expected states, over
+    /// three parameters: "kick" is one box bounding all three (two from
+    /// below, one from above), "don't" the union of the three complements.
+    fn conflicting_problem(rng: &mut Rng, n: u64) -> (Problem, Vec<Vec<Bx>>) {
+        let params = (0..3)
+            .map(|d| ProblemParam {
+                id: ParamId(d as u32),
+                value: 0.0,
+                lo: f64::NEG_INFINITY,
+                hi: f64::INFINITY,
+                weight: [1.0, 0.25, 0.1][rng.below(3) as usize],
+            })
+            .collect();
+        let below = |dim, hi| Interval {
+            dim,
+            lo: f64::NEG_INFINITY,
+            hi,
+        };
+        let above = |dim, lo| Interval {
+            dim,
+            lo,
+            hi: f64::INFINITY,
+        };
+        let corrections = (0..n)
+            .map(|_| {
+                let p: Vec<f64> = (0..3).map(|_| rng.int(-12, 12) / 4.0).collect();
+                if rng.below(2) == 0 {
+                    vec![vec![above(0, p[0]), above(1, p[1]), below(2, p[2])]]
+                } else {
+                    vec![
+                        vec![below(0, p[0] - 0.125)],
+                        vec![below(1, p[1] - 0.125)],
+                        vec![above(2, p[2] + 0.125)],
+                    ]
+                }
+            })
+            .collect();
+        let problem = Problem {
+            params,
+            corrections: Vec::new(),
+            penalties: vec![1.0; n as usize],
+        };
+        (problem, corrections)
+    }
+
+    #[test]
+    fn conflicting_corrections_reach_the_exhaustive_optimum() {
+        let mut rng = Rng(0xc0f1_1c75_0000_0031);
+        for case in 0..40 {
+            let n = 5 + rng.below(30);
+            let (problem, corrections) = conflicting_problem(&mut rng, n);
+            let far = Budget::new(Duration::from_secs(60), None);
+            let found = solve(&problem, &corrections, far).expect("no timeout");
+            let expected = brute_force(&problem, &corrections);
+            assert!(
+                (found.objective - expected).abs() < 1e-9 && found.proven_optimal,
+                "case {case}: search {} vs exhaustive {expected}\n{corrections:?}",
+                found.objective
+            );
+            // Cut short among the ranges: the bound still holds.
+            let limit = 2 + rng.below(6);
+            let cut = match solve_within(&problem, &corrections, far, limit) {
+                Ok(found) | Err(SolveError::Timeout(Some(found))) => found,
+                Err(other) => panic!("case {case}: {other:?}"),
+            };
+            assert!(
+                cut.lower_bound <= expected + 1e-9 && expected <= cut.objective + 1e-9,
+                "case {case}: bound {} optimum {expected} found {}",
+                cut.lower_bound,
+                cut.objective
             );
         }
     }
