@@ -43,13 +43,7 @@ pub fn run(path: &Path, format: GraphFormat, trace: Option<&str>, color: ColorMo
     let text = match format {
         GraphFormat::Dot => state_graph.to_dot(),
         GraphFormat::Mermaid => state_graph.to_mermaid(),
-        GraphFormat::Svg => match state_graph.to_svg() {
-            Ok(svg) => svg,
-            Err(error) => {
-                eprintln!("error: {error} (this is a bug; `--format dot` still works)");
-                return Outcome::Failed;
-            }
-        },
+        GraphFormat::Svg => state_graph.to_svg(),
     };
     let mut out = std::io::stdout().lock();
     match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {

@@ -3,14 +3,17 @@
 //! path from the start reaches flagged; one edge per transition the
 //! `transition` block can take, labelled with its condition as written
 //! (shortened); over it, optionally, the path a trace took and its
-//! corrections. Written as Graphviz DOT, as Mermaid, or as SVG laid out by
-//! `layout-rs` ([`svg`]).
+//! corrections. Written as Graphviz DOT, as Mermaid, or as SVG ([`svg`])
+//! laid out by core's own layered layout ([`layout`]). Every label is the
+//! condition of its own branch, so each format's size is linear in the
+//! machine's.
 //!
 //! The edges come from the `state == S` guards: a `return T` reached with
 //! the states that its enclosing conditions allow is one edge from each of
 //! them to `T`, labelled with those conditions that do not test the state.
 //! `return state` and falling off the end (the state stays) are not drawn.
 
+mod layout;
 mod svg;
 
 use std::collections::{BTreeSet, VecDeque};
@@ -21,8 +24,6 @@ use crate::session::Session;
 use crate::span::Span;
 use crate::syntax::ast::BinaryOp;
 use crate::trace::TraceError;
-
-pub use svg::GraphError;
 
 /// The longest edge label drawn, in characters; longer ones end in `…`.
 pub const LABEL_CHARS: usize = 40;
@@ -55,14 +56,12 @@ pub struct StateNode {
 pub struct Edge {
     pub from: StateId,
     pub to: StateId,
-    /// The conditions that lead to it (other than the state tests), as
-    /// written, joined by `&&`; `None` when it is taken whenever the state
-    /// is `from`.
+    /// The conditions of the branches that lead to it (other than the
+    /// state tests), as written, joined by `&&`; never the negations of the
+    /// branches before it, which would make an else-if chain's labels grow
+    /// with its length. `otherwise` when only such negations lead here;
+    /// `None` when it is taken whenever the state is `from`.
     pub condition: Option<String>,
-    /// The conditions that hold on the way, leaving out the negations of
-    /// the branches not taken: what a picture shows. `otherwise` when only
-    /// such negations lead here.
-    pub summary: Option<String>,
     /// The `return` statement.
     pub span: Span,
     /// How many steps of the trace went from `from` to `to` (with a trace).
@@ -70,9 +69,9 @@ pub struct Edge {
 }
 
 impl Edge {
-    /// The summary shortened to [`LABEL_CHARS`], for a picture.
+    /// The condition shortened to [`LABEL_CHARS`], for a picture.
     pub fn label(&self) -> Option<String> {
-        self.summary.as_deref().map(shorten)
+        self.condition.as_deref().map(shorten)
     }
 }
 
@@ -261,7 +260,7 @@ impl StateGraph {
     /// Graphviz DOT.
     pub fn to_dot(&self) -> String {
         let mut out = format!("digraph {} {{\n", dot_id(&self.machine));
-        out.push_str("  rankdir=LR;\n  node [shape=box, style=rounded];\n");
+        out.push_str("  node [shape=box, style=rounded];\n");
         if self.states.iter().any(|s| s.start) {
             out.push_str("  __start [shape=point, label=\"\"];\n");
         }
@@ -299,8 +298,11 @@ impl StateGraph {
             if !label.is_empty() {
                 attrs.insert(0, format!("label={}", dot_string(&label)));
             }
-            if let Some(condition) = &edge.condition {
-                attrs.push(format!("tooltip={}", dot_string(condition)));
+            // The whole condition on hover, where the label is shortened.
+            if let Some(condition) = &edge.condition
+                && edge.label().as_deref() != Some(flat(condition).as_str())
+            {
+                attrs.push(format!("tooltip={}", dot_string(&flat(condition))));
             }
             out.push_str(&format!(
                 "  {} -> {}{};\n",
@@ -332,7 +334,7 @@ impl StateGraph {
 
     /// A Mermaid `stateDiagram-v2`.
     pub fn to_mermaid(&self) -> String {
-        let mut out = String::from("stateDiagram-v2\n    direction LR\n");
+        let mut out = String::from("stateDiagram-v2\n    direction TB\n");
         for state in &self.states {
             let mut notes = Vec::new();
             if state.unreachable {
@@ -399,10 +401,10 @@ impl StateGraph {
         )
     }
 
-    /// SVG, laid out by `layout-rs`; each state's shape carries
-    /// `data-state="NAME"` and each edge `data-from`/`data-to`, for an
-    /// editor to make them clickable.
-    pub fn to_svg(&self) -> Result<String, GraphError> {
+    /// SVG, top to bottom, in the theme's colours; each state's group
+    /// carries `data-state="NAME"` and each edge's `data-from`/`data-to`,
+    /// for an editor to make them clickable.
+    pub fn to_svg(&self) -> String {
         svg::render(self)
     }
 }
@@ -440,9 +442,14 @@ fn mermaid_label(label: &str) -> String {
     format!(" : {}", cleaned.trim())
 }
 
+/// `text` on one line.
+fn flat(text: &str) -> String {
+    text.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
 /// `text` on one line, at most [`LABEL_CHARS`] characters.
 fn shorten(text: &str) -> String {
-    let flat = text.split_whitespace().collect::<Vec<_>>().join(" ");
+    let flat = flat(text);
     if flat.chars().count() <= LABEL_CHARS {
         return flat;
     }
@@ -586,14 +593,12 @@ fn walk_block(
             }
             Stmt::Return { value, span } => {
                 if let ExprKind::State(to) = &value.kind {
-                    let all: Vec<&str> = conditions.iter().map(|c| c.text.as_str()).collect();
                     let held: Vec<&str> = conditions
                         .iter()
                         .filter(|c| !c.negated)
                         .map(|c| c.text.as_str())
                         .collect();
-                    let condition = (!all.is_empty()).then(|| conjunction(&all));
-                    let summary = match (held.is_empty(), all.is_empty()) {
+                    let condition = match (held.is_empty(), conditions.is_empty()) {
                         (false, _) => Some(conjunction(&held)),
                         (true, false) => Some("otherwise".to_owned()),
                         (true, true) => None,
@@ -603,7 +608,6 @@ fn walk_block(
                             from: *from,
                             to: *to,
                             condition: condition.clone(),
-                            summary: summary.clone(),
                             span: *span,
                             taken: 0,
                         });
@@ -620,7 +624,7 @@ fn walk_block(
 #[derive(Clone)]
 struct Condition {
     text: String,
-    /// The `!( … )` of a branch not taken.
+    /// A branch not taken (its text is left empty).
     negated: bool,
 }
 
@@ -708,8 +712,9 @@ impl Guard {
                 text: text(condition),
                 negated: false,
             }),
+            // Only counted: a label never spells a branch not taken.
             else_condition: Some(Condition {
-                text: format!("!({})", text(condition)),
+                text: String::new(),
                 negated: true,
             }),
         }

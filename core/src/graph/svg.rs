@@ -1,266 +1,372 @@
-//! The state graph as SVG, laid out by `layout-rs` (a Rust port of the
-//! Graphviz `dot` layout: ranks, crossing minimisation, spline edges), so
-//! that no Graphviz install is needed. Each state's box carries
-//! `data-state`, each edge `data-from` and `data-to`, which the editors use
-//! to make the picture clickable.
+//! The state graph as SVG, laid out by [`super::layout`] (no Graphviz
+//! needed). Each state is a `<g class="srtr-state" data-state="NAME">` and
+//! each edge a `<g class="srtr-edge" data-from data-to>` holding its line,
+//! its arrowhead and its label, which the editors use to make the picture
+//! clickable; an edge's whole condition is its `<title>` (a tooltip), its
+//! label the condition shortened.
+//!
+//! No colour is written out: strokes and text are `currentColor`, set from
+//! the CSS variables a VS Code webview takes from the theme (light, dark or
+//! high contrast), with fallbacks that read well in a plain browser. Text is
+//! in the editor's monospace font, so that a label's width is its length
+//! times a known advance, which the layout and the tests rely on.
 
-use std::panic::{AssertUnwindSafe, catch_unwind};
+use std::fmt::Write as _;
 
-use layout::backends::svg::SVGWriter;
-use layout::core::base::Orientation;
-use layout::core::color::Color;
-use layout::core::style::{LineStyleKind, StyleAttr};
-use layout::std_shapes::render::get_shape_size;
-use layout::std_shapes::shapes::{Arrow, Element, LineEndKind, ShapeKind};
-use layout::topo::layout::VisualGraph;
+use super::layout::{self, EdgeSpec, Graph, Point, Size};
+use super::{CorrectionMark, StateGraph};
 
-use super::StateGraph;
+/// Font sizes of states and of labels, in SVG units.
+pub(super) const STATE_FONT: f64 = 13.0;
+pub(super) const LABEL_FONT: f64 = 12.0;
+/// A monospace font's advance, and its line height, in ems.
+pub(super) const ADVANCE: f64 = 0.6;
+pub(super) const LINE: f64 = 1.25;
+/// A label longer than this is broken onto two lines.
+const LINE_CHARS: usize = 24;
+/// Padding inside a state's box.
+const PAD_X: f64 = 12.0;
+const PAD_Y: f64 = 7.0;
 
-/// The layout library failed on a graph: a bug, reported rather than
-/// passed on as a panic.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct GraphError(pub String);
+const STYLE: &str = "\
+.srtr-graph { color: #1f2328; color: var(--vscode-editor-foreground, #1f2328); \
+font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace; font-family: var(--vscode-editor-font-family, ui-monospace, SFMono-Regular, Menlo, Consolas, monospace); }
+.srtr-graph .srtr-background { fill: #ffffff; fill: var(--vscode-editor-background, #ffffff); }
+.srtr-graph text { fill: currentColor; stroke: none; }
+.srtr-graph .srtr-box { fill: #ffffff; fill: var(--vscode-editor-background, #ffffff); stroke: currentColor; stroke-width: 1.5; }
+.srtr-graph .start .srtr-box { stroke-width: 2.5; }
+.srtr-graph .visited .srtr-box { stroke: #0969da; stroke: var(--vscode-charts-blue, #0969da); stroke-width: 2.5; }
+.srtr-graph .unreachable { opacity: 0.6; }
+.srtr-graph .unreachable .srtr-box { stroke-dasharray: 5 4; }
+.srtr-graph .srtr-line { fill: none; stroke: currentColor; stroke-width: 1.2; }
+.srtr-graph .srtr-arrow, .srtr-graph .srtr-start-mark { fill: currentColor; stroke: currentColor; }
+.srtr-graph .taken { color: #0969da; color: var(--vscode-charts-blue, #0969da); }
+.srtr-graph .taken .srtr-line { stroke-width: 2.4; }
+.srtr-graph .srtr-correction .srtr-line { stroke-width: 2; stroke-dasharray: 6 4; }
+.srtr-graph .srtr-correction.holds { color: #1a7f37; color: var(--vscode-charts-green, #1a7f37); }
+.srtr-graph .srtr-correction.violated { color: #cf222e; color: var(--vscode-errorForeground, #cf222e); }
+.srtr-graph .srtr-correction.unknown { color: #6e7781; color: var(--vscode-disabledForeground, #6e7781); }
+";
 
-impl std::fmt::Display for GraphError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "the graph layout failed: {}", self.0)
-    }
+// Each variable is preceded by its fallback alone, for the renderers that
+// do not read `var()` (librsvg, Inkscape) and drop that declaration.
+
+/// An edge as drawn: its label's lines, its tooltip and its look.
+struct Drawn {
+    from: usize,
+    to: usize,
+    lines: Vec<String>,
+    title: Option<String>,
+    /// The group's attributes after its class.
+    class: String,
+    data: String,
 }
 
-impl std::error::Error for GraphError {}
-
-const FONT: usize = 14;
-
-pub(super) fn render(graph: &StateGraph) -> Result<String, GraphError> {
-    // layout-rs asserts its invariants; a graph it cannot lay out must not
-    // take the server down with it.
-    catch_unwind(AssertUnwindSafe(|| lay_out(graph))).map_err(|panic| {
-        GraphError(
-            panic
-                .downcast_ref::<&str>()
-                .map(|s| (*s).to_owned())
-                .or_else(|| panic.downcast_ref::<String>().cloned())
-                .unwrap_or_else(|| "a panic in layout-rs".to_owned()),
-        )
-    })
-}
-
-fn lay_out(graph: &StateGraph) -> String {
-    let dir = Orientation::LeftToRight;
-    let mut vg = VisualGraph::new(dir);
+pub(super) fn render(graph: &StateGraph) -> String {
     let tracing = graph.trace.is_some();
-    let handles: Vec<_> = graph
+    let nodes: Vec<Vec<String>> = graph
         .states
         .iter()
         .map(|state| {
-            let mut label = state.name.clone();
-            if state.start {
-                label = format!("▶ {label}");
-            }
+            let mut lines = vec![state.name.clone()];
             if state.unreachable {
-                label.push_str("\n(unreachable)");
+                lines.push("(unreachable)".to_owned());
             }
             if tracing && state.visits > 0 {
-                label.push_str(&format!("\n{}", super::visits(state.visits)));
+                lines.push(super::visits(state.visits));
             }
-            let (line, fill) = if state.unreachable {
-                ("gray", "#eeeeee")
-            } else if state.start {
-                ("black", "#e3f2e1")
-            } else {
-                ("black", "white")
+            lines
+        })
+        .collect();
+    let drawn = drawn_edges(graph);
+    let count = graph.states.len();
+    let spec = Graph {
+        nodes: nodes.iter().map(|lines| state_size(lines)).collect(),
+        edges: drawn
+            .iter()
+            .map(|d| EdgeSpec {
+                from: d.from,
+                to: d.to,
+                label: label_size(&d.lines),
+            })
+            .collect(),
+        first: graph.states.iter().position(|s| s.start),
+        last: (0..count).filter(|i| graph.states[*i].is_final).collect(),
+    };
+    let laid = layout::lay_out(&spec);
+    let (width, height) = (laid.width, laid.height);
+    let mut out = String::with_capacity(512 + 400 * (count + drawn.len()));
+    let _ = write!(
+        out,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"srtr-graph\" width=\"{width:.0}\" height=\"{height:.0}\" \
+         viewBox=\"0 0 {width:.0} {height:.0}\" role=\"img\" aria-label=\"{}\">\n<style>\n{STYLE}</style>\n\
+         <rect class=\"srtr-background\" x=\"0\" y=\"0\" width=\"{width:.0}\" height=\"{height:.0}\"/>\n",
+        escape(&format!("State graph of {}", graph.machine))
+    );
+    for (route, edge) in laid.edges.iter().zip(&drawn) {
+        let _ = write!(out, "<g class=\"{}\"{}>", edge.class, edge.data);
+        if let Some(title) = &edge.title {
+            let _ = write!(out, "<title>{}</title>", escape(title));
+        }
+        let _ = write!(out, "<path class=\"srtr-line\" d=\"M{}", point(route.start));
+        for [c1, c2, end] in &route.curves {
+            let _ = write!(out, " C{} {} {}", point(*c1), point(*c2), point(*end));
+        }
+        out.push_str("\"/>");
+        if let Some([_, c2, end]) = route.curves.last() {
+            arrow(&mut out, *c2, *end);
+        }
+        label_text(&mut out, route.label, &edge.lines);
+        out.push_str("</g>\n");
+    }
+    for (index, state) in graph.states.iter().enumerate() {
+        let centre = laid.nodes[index];
+        let size = spec.nodes[index];
+        let (x, y) = (centre.x - size.width / 2.0, centre.y - size.height / 2.0);
+        let mut class = String::from("srtr-state");
+        for (on, name) in [
+            (state.start, " start"),
+            (state.is_final, " final"),
+            (state.unreachable, " unreachable"),
+            (tracing && state.visits > 0, " visited"),
+        ] {
+            if on {
+                class.push_str(name);
+            }
+        }
+        let _ = write!(
+            out,
+            "<g class=\"{class}\" data-state=\"{}\"><title>{}</title>",
+            escape(&state.name),
+            escape(&nodes[index].join(", "))
+        );
+        if state.start {
+            // A dot above the start, with an arrow into it.
+            let top = Point { x: centre.x, y };
+            let dot = Point {
+                x: centre.x,
+                y: y - 16.0,
             };
-            let width = if state.is_final || (tracing && state.visits > 0) {
-                3
-            } else {
-                1
-            };
-            let look = StyleAttr::new(Color::fast(line), width, Some(Color::fast(fill)), 8, FONT);
-            // The shape is flipped for left-to-right graphs, as layout-rs's
-            // own builder does.
-            let shape = ShapeKind::Box(label);
-            let size = get_shape_size(dir.flip(), &shape, FONT, false);
-            let properties = format!(
-                "class=\"srtr-state{}{}\" data-state=\"{}\"",
-                if state.is_final { " final" } else { "" },
-                if state.unreachable {
-                    " unreachable"
+            let _ = write!(
+                out,
+                "<circle class=\"srtr-start-mark\" cx=\"{:.1}\" cy=\"{:.1}\" r=\"3.5\"/>\
+                 <path class=\"srtr-line\" d=\"M{} L{}\"/>",
+                dot.x,
+                dot.y,
+                point(dot),
+                point(top)
+            );
+            arrow(&mut out, dot, top);
+        }
+        let _ = write!(
+            out,
+            "<rect class=\"srtr-box\" x=\"{x:.1}\" y=\"{y:.1}\" width=\"{:.1}\" height=\"{:.1}\" rx=\"8\"/>",
+            size.width, size.height
+        );
+        if state.is_final {
+            let _ = write!(
+                out,
+                "<rect class=\"srtr-box\" x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"{:.1}\" rx=\"6\"/>",
+                x + 3.0,
+                y + 3.0,
+                size.width - 6.0,
+                size.height - 6.0
+            );
+        }
+        for (line, text) in nodes[index].iter().enumerate() {
+            let baseline = y + PAD_Y + STATE_FONT * (LINE * line as f64 + 0.95);
+            let _ = write!(
+                out,
+                "<text x=\"{:.1}\" y=\"{baseline:.1}\" font-size=\"{}\" text-anchor=\"middle\"{}>{}</text>",
+                centre.x,
+                if line == 0 { STATE_FONT } else { LABEL_FONT },
+                if line == 0 {
+                    " font-weight=\"600\""
                 } else {
                     ""
                 },
-                state.name
+                escape(text)
             );
-            vg.add_node(Element::create_with_properties(
-                shape,
-                look,
-                dir.flip(),
-                size,
-                properties,
-            ))
-        })
-        .collect();
-    let arrow =
-        |text: String, color: &str, width: usize, style: LineStyleKind, props: String| Arrow {
-            start: LineEndKind::None,
-            end: LineEndKind::Arrow,
-            line_style: style,
-            text,
-            look: StyleAttr::new(Color::fast(color), width, None, 0, FONT - 2),
-            properties: Some(props),
-            src_port: None,
-            dst_port: None,
-        };
-    let mut edges = Vec::new();
+        }
+        out.push_str("</g>\n");
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
+/// The edges and the corrections, as drawn.
+fn drawn_edges(graph: &StateGraph) -> Vec<Drawn> {
+    let tracing = graph.trace.is_some();
+    let count = graph.states.len();
+    let data = |from, to| {
+        format!(
+            " data-from=\"{}\" data-to=\"{}\"",
+            escape(graph.state_name(from)),
+            escape(graph.state_name(to))
+        )
+    };
+    let mut drawn = Vec::new();
     for edge in &graph.edges {
-        let mut text = edge.label().unwrap_or_default();
-        let (color, width) = if tracing && edge.taken > 0 {
-            text = super::join_label(&text, &format!("×{}", edge.taken));
-            ("blue", 2)
-        } else {
-            ("black", 1)
-        };
-        let props = format!(
-            "class=\"srtr-edge\" data-from=\"{}\" data-to=\"{}\"",
-            graph.state_name(edge.from),
-            graph.state_name(edge.to)
-        );
-        edges.push((
-            arrow(text, color, width, LineStyleKind::Normal, props),
-            edge.from,
-            edge.to,
-        ));
-    }
-    for mark in &graph.corrections {
-        let color = match mark.holds {
-            Some(true) => "darkgreen",
-            Some(false) => "red",
-            None => "gray",
-        };
-        let props = format!(
-            "class=\"srtr-correction\" data-t=\"{}\" data-from=\"{}\" data-to=\"{}\"",
-            mark.t,
-            graph.state_name(mark.from),
-            graph.state_name(mark.expected)
-        );
-        edges.push((
-            arrow(
-                graph.correction_label(mark),
-                color,
-                2,
-                LineStyleKind::Dashed,
-                props,
-            ),
-            mark.from,
-            mark.expected,
-        ));
-    }
-    for (arrow, from, to) in edges {
-        if let (Some(from), Some(to)) = (handles.get(from.index()), handles.get(to.index())) {
-            vg.add_edge(arrow, *from, *to);
+        if edge.from.index() >= count || edge.to.index() >= count {
+            continue;
         }
-    }
-    let mut svg = SVGWriter::new();
-    vg.do_it(false, false, false, &mut svg);
-    tighten(&svg.finalize())
-}
-
-/// Room around the drawing, in SVG units.
-const MARGIN: f64 = 16.0;
-
-/// `svg` with its canvas cropped to what is drawn. layout-rs grows the
-/// canvas by ten units of height per character of every label, so a graph
-/// with long conditions comes out mostly empty below the drawing (and an
-/// editor that scales it to a panel's width draws it tiny). The extent is
-/// taken from the boxes, paths and text positions; unchanged if the
-/// document does not parse or holds nothing.
-fn tighten(svg: &str) -> String {
-    let Ok(document) = roxmltree::Document::parse(svg) else {
-        return svg.to_owned();
-    };
-    let mut extent = Extent::default();
-    let number = |node: roxmltree::Node<'_, '_>, name: &str| {
-        node.attribute(name)
-            .and_then(|v| v.trim().parse::<f64>().ok())
-    };
-    for node in document.descendants().filter(roxmltree::Node::is_element) {
-        match node.tag_name().name() {
-            "rect" => {
-                if let (Some(x), Some(y), Some(w), Some(h)) = (
-                    number(node, "x"),
-                    number(node, "y"),
-                    number(node, "width"),
-                    number(node, "height"),
-                ) {
-                    extent.add(x, y);
-                    extent.add(x + w, y + h);
-                }
-            }
-            "path" => {
-                for (x, y) in path_points(node.attribute("d").unwrap_or("")) {
-                    extent.add(x, y);
-                }
-            }
-            "text" => {
-                if let (Some(x), Some(y)) = (number(node, "x"), number(node, "y")) {
-                    // Centred on x; about 0.6 em a character, two lines.
-                    let chars = node
-                        .descendants()
-                        .filter_map(|n| n.text())
-                        .map(|t| t.chars().count())
-                        .max()
-                        .unwrap_or(0) as f64;
-                    extent.add(x - chars * 4.5, y - 16.0);
-                    extent.add(x + chars * 4.5, y + 36.0);
-                }
-            }
-            _ => {}
+        let mut label = edge.label().unwrap_or_default();
+        let taken = tracing && edge.taken > 0;
+        if taken {
+            label = super::join_label(&label, &format!("×{}", edge.taken));
         }
-    }
-    let Some((x0, y0, x1, y1)) = extent.bounds() else {
-        return svg.to_owned();
-    };
-    let (x0, y0) = ((x0 - MARGIN).max(0.0), (y0 - MARGIN).max(0.0));
-    let (width, height) = (x1 + MARGIN - x0, y1 + MARGIN - y0);
-    let Some(start) = svg.find("<svg ") else {
-        return svg.to_owned();
-    };
-    let Some(end) = svg[start..].find('>').map(|e| start + e) else {
-        return svg.to_owned();
-    };
-    format!(
-        "{}<svg width=\"{width:.0}\" height=\"{height:.0}\" viewBox=\"{x0:.0} {y0:.0} {width:.0} {height:.0}\" xmlns=\"http://www.w3.org/2000/svg\"{}",
-        &svg[..start],
-        &svg[end..]
-    )
-}
-
-#[derive(Default)]
-struct Extent {
-    bounds: Option<(f64, f64, f64, f64)>,
-}
-
-impl Extent {
-    fn add(&mut self, x: f64, y: f64) {
-        if !x.is_finite() || !y.is_finite() {
-            return;
-        }
-        self.bounds = Some(match self.bounds {
-            None => (x, y, x, y),
-            Some((x0, y0, x1, y1)) => (x0.min(x), y0.min(y), x1.max(x), y1.max(y)),
+        drawn.push(Drawn {
+            from: edge.from.index(),
+            to: edge.to.index(),
+            lines: lines(&label),
+            title: edge.condition.as_deref().map(super::flat),
+            class: if taken {
+                "srtr-edge taken".to_owned()
+            } else {
+                "srtr-edge".to_owned()
+            },
+            data: data(edge.from, edge.to),
         });
     }
+    for mark in &graph.corrections {
+        if mark.from.index() >= count || mark.expected.index() >= count {
+            continue;
+        }
+        drawn.push(correction(graph, mark, &data));
+    }
+    drawn
+}
 
-    fn bounds(&self) -> Option<(f64, f64, f64, f64)> {
-        self.bounds
+fn correction(
+    graph: &StateGraph,
+    mark: &CorrectionMark,
+    data: &dyn Fn(crate::machine::StateId, crate::machine::StateId) -> String,
+) -> Drawn {
+    let look = match mark.holds {
+        Some(true) => "holds",
+        Some(false) => "violated",
+        None => "unknown",
+    };
+    let label = graph.correction_label(mark);
+    Drawn {
+        from: mark.from.index(),
+        to: mark.expected.index(),
+        lines: lines(&label),
+        title: Some(label),
+        class: format!("srtr-correction {look}"),
+        data: format!(" data-t=\"{}\"{}", mark.t, data(mark.from, mark.expected)),
     }
 }
 
-/// The points of a path's `d`: its numbers taken in pairs, as the crop of
-/// the canvas reads them (and its test checks them).
-pub(super) fn path_points(d: &str) -> Vec<(f64, f64)> {
-    let numbers: Vec<f64> = d
-        .split(|c: char| !(c.is_ascii_digit() || c == '.' || c == '-'))
-        .filter_map(|n| n.parse().ok())
-        .collect();
-    numbers.chunks_exact(2).map(|p| (p[0], p[1])).collect()
+/// `label` on one line, or two when it is long, broken at the space
+/// nearest its middle.
+fn lines(label: &str) -> Vec<String> {
+    if label.is_empty() {
+        return Vec::new();
+    }
+    let chars: Vec<char> = label.chars().collect();
+    if chars.len() <= LINE_CHARS {
+        return vec![label.to_owned()];
+    }
+    let middle = chars.len() / 2;
+    let split = (0..chars.len())
+        .filter(|i| chars[*i] == ' ')
+        .min_by_key(|i| i.abs_diff(middle))
+        .unwrap_or(middle);
+    let first: String = chars[..split].iter().collect();
+    let second: String = chars[split..].iter().collect();
+    vec![first.trim().to_owned(), second.trim().to_owned()]
 }
+
+fn text_width(text: &str, font: f64) -> f64 {
+    text.chars().count() as f64 * font * ADVANCE
+}
+
+fn state_size(lines: &[String]) -> Size {
+    let widest = lines
+        .iter()
+        .enumerate()
+        .map(|(i, l)| text_width(l, if i == 0 { STATE_FONT } else { LABEL_FONT }))
+        .fold(0.0, f64::max);
+    Size {
+        width: (widest + 2.0 * PAD_X).max(56.0),
+        height: STATE_FONT * LINE * lines.len() as f64 + 2.0 * PAD_Y,
+    }
+}
+
+fn label_size(lines: &[String]) -> Size {
+    if lines.is_empty() {
+        return Size::default();
+    }
+    Size {
+        width: lines
+            .iter()
+            .map(|l| text_width(l, LABEL_FONT))
+            .fold(0.0, f64::max),
+        height: LABEL_FONT * LINE * lines.len() as f64,
+    }
+}
+
+/// A label's lines, from the top left corner of its box.
+fn label_text(out: &mut String, at: Point, lines: &[String]) {
+    for (line, text) in lines.iter().enumerate() {
+        let baseline = at.y + LABEL_FONT * (LINE * line as f64 + 0.95);
+        let _ = write!(
+            out,
+            "<text class=\"srtr-label\" x=\"{:.1}\" y=\"{baseline:.1}\" font-size=\"{LABEL_FONT}\">{}</text>",
+            at.x,
+            escape(text)
+        );
+    }
+}
+
+/// An arrowhead at `tip`, pointing away from `from`.
+fn arrow(out: &mut String, from: Point, tip: Point) {
+    let (dx, dy) = (tip.x - from.x, tip.y - from.y);
+    let length = dx.hypot(dy);
+    let (ux, uy) = if length > 1e-9 {
+        (dx / length, dy / length)
+    } else {
+        (0.0, 1.0)
+    };
+    let back = Point {
+        x: tip.x - 8.0 * ux,
+        y: tip.y - 8.0 * uy,
+    };
+    let left = Point {
+        x: back.x - 3.5 * uy,
+        y: back.y + 3.5 * ux,
+    };
+    let right = Point {
+        x: back.x + 3.5 * uy,
+        y: back.y - 3.5 * ux,
+    };
+    let _ = write!(
+        out,
+        "<path class=\"srtr-arrow\" d=\"M{} L{} L{} Z\"/>",
+        point(tip),
+        point(left),
+        point(right)
+    );
+}
+
+fn point(p: Point) -> String {
+    format!("{:.1},{:.1}", p.x, p.y)
+}
+
+fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests;

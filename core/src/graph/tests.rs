@@ -28,7 +28,6 @@ fn fig3_dot() {
         FIG3,
         expect![[r#"
         digraph Attacker {
-          rankdir=LR;
           node [shape=box, style=rounded];
           __start [shape=point, label=""];
           START [label="START"];
@@ -38,8 +37,8 @@ fn fig3_dot() {
           __start -> START;
           START -> GOTO;
           GOTO -> KICK [label="aimErr < aimMargin && norm(relLoc) < ma…", tooltip="aimErr < aimMargin && norm(relLoc) < maxDist && abs(relLocY) < maxYLoc && time > lastKick + kickTimeout"];
-          GOTO -> GOTO [label="otherwise", tooltip="!(aimErr < aimMargin && norm(relLoc) < maxDist && abs(relLocY) < maxYLoc && time > lastKick + kickTimeout)"];
-          KICK -> END [label="timeInKick > kickTimeout", tooltip="timeInKick > kickTimeout"];
+          GOTO -> GOTO [label="otherwise"];
+          KICK -> END [label="timeInKick > kickTimeout"];
         }
     "#]],
     );
@@ -51,7 +50,7 @@ fn fig3_mermaid() {
         FIG3,
         expect![[r#"
         stateDiagram-v2
-            direction LR
+            direction TB
             [*] --> START
             START --> GOTO
             GOTO --> KICK : aimErr < aimMargin && norm(relLoc) < ma…
@@ -68,7 +67,6 @@ fn the_papers_machines_dot() {
         ATTACKER,
         expect![[r#"
         digraph Attacker {
-          rankdir=LR;
           node [shape=box, style=rounded];
           __start [shape=point, label=""];
           Start [label="Start"];
@@ -78,23 +76,23 @@ fn the_papers_machines_dot() {
           Kick [label="Kick"];
           End [label="End", peripheries=2];
           __start -> Start;
-          Start -> GoTo [label="ballSpeed < stillSpeed", tooltip="ballSpeed < stillSpeed"];
-          Start -> Catch [label="approaching", tooltip="!(ballSpeed < stillSpeed) && approaching"];
-          Start -> Intercept [label="otherwise", tooltip="!(ballSpeed < stillSpeed) && !(approaching)"];
+          Start -> GoTo [label="ballSpeed < stillSpeed"];
+          Start -> Catch [label="approaching"];
+          Start -> Intercept [label="otherwise"];
           GoTo -> Kick [label="dist < kickDist && aimErr < aimMargin &…", tooltip="dist < kickDist && aimErr < aimMargin && abs(lateral) < kickWidth && abs(robotTurnRate) < maxTurnRate"];
-          GoTo -> Catch [label="!hasBall && ballSpeed > movingSpeed &&…", tooltip="!(dist < kickDist && aimErr < aimMargin && abs(lateral) < kickWidth && abs(robotTurnRate) < maxTurnRate) && !hasBall && ballSpeed > movingSpeed && approaching"];
-          GoTo -> Intercept [label="!hasBall && ballSpeed > movingSpeed", tooltip="!(dist < kickDist && aimErr < aimMargin && abs(lateral) < kickWidth && abs(robotTurnRate) < maxTurnRate) && !hasBall && ballSpeed > movingSpeed && !(approaching)"];
-          GoTo -> GoTo [label="otherwise", tooltip="!(dist < kickDist && aimErr < aimMargin && abs(lateral) < kickWidth && abs(robotTurnRate) < maxTurnRate) && !(!hasBall && ballSpeed > movingSpeed)"];
+          GoTo -> Catch [label="!hasBall && ballSpeed > movingSpeed &&…", tooltip="!hasBall && ballSpeed > movingSpeed && approaching"];
+          GoTo -> Intercept [label="!hasBall && ballSpeed > movingSpeed"];
+          GoTo -> GoTo [label="otherwise"];
           Intercept -> Kick [label="dist < interceptKickDist && aimErr < in…", tooltip="dist < interceptKickDist && aimErr < interceptAimMargin && abs(lateral) < kickWidth && relSpeed < maxRelSpeed"];
-          Intercept -> GoTo [label="hasBall || ballSpeed < stillSpeed", tooltip="!(dist < interceptKickDist && aimErr < interceptAimMargin && abs(lateral) < kickWidth && relSpeed < maxRelSpeed) && (hasBall || ballSpeed < stillSpeed)"];
-          Intercept -> Catch [label="approaching", tooltip="!(dist < interceptKickDist && aimErr < interceptAimMargin && abs(lateral) < kickWidth && relSpeed < maxRelSpeed) && !(hasBall || ballSpeed < stillSpeed) && approaching"];
-          Intercept -> Intercept [label="otherwise", tooltip="!(dist < interceptKickDist && aimErr < interceptAimMargin && abs(lateral) < kickWidth && relSpeed < maxRelSpeed) && !(hasBall || ballSpeed < stillSpeed) && !(approaching)"];
+          Intercept -> GoTo [label="hasBall || ballSpeed < stillSpeed"];
+          Intercept -> Catch [label="approaching"];
+          Intercept -> Intercept [label="otherwise"];
           Catch -> Kick [label="dist < catchDist && aimErr < catchAimMa…", tooltip="dist < catchDist && aimErr < catchAimMargin && abs(lateral) < kickWidth"];
-          Catch -> GoTo [label="hasBall || ballSpeed < stillSpeed", tooltip="!(dist < catchDist && aimErr < catchAimMargin && abs(lateral) < kickWidth) && (hasBall || ballSpeed < stillSpeed)"];
-          Catch -> Intercept [label="!approaching && ballSpeed > movingSpeed", tooltip="!(dist < catchDist && aimErr < catchAimMargin && abs(lateral) < kickWidth) && !(hasBall || ballSpeed < stillSpeed) && !approaching && ballSpeed > movingSpeed"];
-          Catch -> Catch [label="otherwise", tooltip="!(dist < catchDist && aimErr < catchAimMargin && abs(lateral) < kickWidth) && !(hasBall || ballSpeed < stillSpeed) && !(!approaching && ballSpeed > movingSpeed)"];
-          Kick -> End [label="kicked || timeInKick > kickTimeout", tooltip="kicked || timeInKick > kickTimeout"];
-          Kick -> Kick [label="otherwise", tooltip="!(kicked || timeInKick > kickTimeout)"];
+          Catch -> GoTo [label="hasBall || ballSpeed < stillSpeed"];
+          Catch -> Intercept [label="!approaching && ballSpeed > movingSpeed"];
+          Catch -> Catch [label="otherwise"];
+          Kick -> End [label="kicked || timeInKick > kickTimeout"];
+          Kick -> Kick [label="otherwise"];
         }
     "#]],
     );
@@ -102,7 +100,6 @@ fn the_papers_machines_dot() {
         DEFLECTOR,
         expect![[r#"
         digraph Deflector {
-          rankdir=LR;
           node [shape=box, style=rounded];
           __start [shape=point, label=""];
           Setup [label="Setup"];
@@ -111,11 +108,11 @@ fn the_papers_machines_dot() {
           End [label="End", peripheries=2];
           __start -> Setup;
           Setup -> Wait [label="dist(robotLoc, receiveLoc) < setupDist…", tooltip="dist(robotLoc, receiveLoc) < setupDist && abs(angle_mod(robotAng - receiveAng)) < setupAim"];
-          Setup -> Setup [label="otherwise", tooltip="!(dist(robotLoc, receiveLoc) < setupDist && abs(angle_mod(robotAng - receiveAng)) < setupAim)"];
+          Setup -> Setup [label="otherwise"];
           Wait -> Kick [label="closing > minClosingSpeed && gap < clos…", tooltip="closing > minClosingSpeed && gap < closing * kickLeadTime"];
-          Wait -> Wait [label="otherwise", tooltip="!(closing > minClosingSpeed && gap < closing * kickLeadTime)"];
-          Kick -> End [label="kicked || timeInKick > kickTimeout", tooltip="kicked || timeInKick > kickTimeout"];
-          Kick -> Kick [label="otherwise", tooltip="!(kicked || timeInKick > kickTimeout)"];
+          Wait -> Wait [label="otherwise"];
+          Kick -> End [label="kicked || timeInKick > kickTimeout"];
+          Kick -> Kick [label="otherwise"];
         }
     "#]],
     );
@@ -123,7 +120,6 @@ fn the_papers_machines_dot() {
         DOCKER,
         expect![[r#"
         digraph Docker {
-          rankdir=LR;
           node [shape=box, style=rounded];
           __start [shape=point, label=""];
           Start [label="Start"];
@@ -135,39 +131,39 @@ fn the_papers_machines_dot() {
           S2Right [label="S2Right"];
           End [label="End", peripheries=2];
           __start -> Start;
-          Start -> S1Forward [label="abs(e1) < startAlign", tooltip="abs(e1) < startAlign"];
-          Start -> S1Left [label="e1 > 0", tooltip="!(abs(e1) < startAlign) && e1 > 0"];
-          Start -> S1Right [label="otherwise", tooltip="!(abs(e1) < startAlign) && !(e1 > 0)"];
+          Start -> S1Forward [label="abs(e1) < startAlign"];
+          Start -> S1Left [label="e1 > 0"];
+          Start -> S1Right [label="otherwise"];
           S1Left -> S2Left [label="norm(toWaypoint) < stage2Dist && e2 > s…", tooltip="norm(toWaypoint) < stage2Dist && e2 > s2Align"];
           S1Forward -> S2Left [label="norm(toWaypoint) < stage2Dist && e2 > s…", tooltip="norm(toWaypoint) < stage2Dist && e2 > s2Align"];
           S1Right -> S2Left [label="norm(toWaypoint) < stage2Dist && e2 > s…", tooltip="norm(toWaypoint) < stage2Dist && e2 > s2Align"];
-          S1Left -> S2Right [label="norm(toWaypoint) < stage2Dist && e2 < -…", tooltip="norm(toWaypoint) < stage2Dist && !(e2 > s2Align) && e2 < -s2Align"];
-          S1Forward -> S2Right [label="norm(toWaypoint) < stage2Dist && e2 < -…", tooltip="norm(toWaypoint) < stage2Dist && !(e2 > s2Align) && e2 < -s2Align"];
-          S1Right -> S2Right [label="norm(toWaypoint) < stage2Dist && e2 < -…", tooltip="norm(toWaypoint) < stage2Dist && !(e2 > s2Align) && e2 < -s2Align"];
-          S1Left -> S2Forward [label="norm(toWaypoint) < stage2Dist", tooltip="norm(toWaypoint) < stage2Dist && !(e2 > s2Align) && !(e2 < -s2Align)"];
-          S1Forward -> S2Forward [label="norm(toWaypoint) < stage2Dist", tooltip="norm(toWaypoint) < stage2Dist && !(e2 > s2Align) && !(e2 < -s2Align)"];
-          S1Right -> S2Forward [label="norm(toWaypoint) < stage2Dist", tooltip="norm(toWaypoint) < stage2Dist && !(e2 > s2Align) && !(e2 < -s2Align)"];
-          S1Forward -> S1Left [label="e1 > s1Drift", tooltip="!(norm(toWaypoint) < stage2Dist) && e1 > s1Drift"];
-          S1Forward -> S1Right [label="e1 < -s1Drift", tooltip="!(norm(toWaypoint) < stage2Dist) && !(e1 > s1Drift) && e1 < -s1Drift"];
-          S1Forward -> S1Forward [label="otherwise", tooltip="!(norm(toWaypoint) < stage2Dist) && !(e1 > s1Drift) && !(e1 < -s1Drift)"];
-          S1Left -> S1Forward [label="abs(e1) < s1Align", tooltip="!(norm(toWaypoint) < stage2Dist) && abs(e1) < s1Align"];
-          S1Right -> S1Forward [label="abs(e1) < s1Align", tooltip="!(norm(toWaypoint) < stage2Dist) && abs(e1) < s1Align"];
-          S1Left -> S1Left [label="e1 > 0", tooltip="!(norm(toWaypoint) < stage2Dist) && !(abs(e1) < s1Align) && e1 > 0"];
-          S1Right -> S1Left [label="e1 > 0", tooltip="!(norm(toWaypoint) < stage2Dist) && !(abs(e1) < s1Align) && e1 > 0"];
-          S1Left -> S1Right [label="otherwise", tooltip="!(norm(toWaypoint) < stage2Dist) && !(abs(e1) < s1Align) && !(e1 > 0)"];
-          S1Right -> S1Right [label="otherwise", tooltip="!(norm(toWaypoint) < stage2Dist) && !(abs(e1) < s1Align) && !(e1 > 0)"];
-          S2Left -> End [label="along < dockDist", tooltip="along < dockDist"];
-          S2Forward -> End [label="along < dockDist", tooltip="along < dockDist"];
-          S2Right -> End [label="along < dockDist", tooltip="along < dockDist"];
-          S2Forward -> S2Left [label="e2 > s2Drift", tooltip="!(along < dockDist) && e2 > s2Drift"];
-          S2Forward -> S2Right [label="e2 < -s2Drift", tooltip="!(along < dockDist) && !(e2 > s2Drift) && e2 < -s2Drift"];
-          S2Forward -> S2Forward [label="otherwise", tooltip="!(along < dockDist) && !(e2 > s2Drift) && !(e2 < -s2Drift)"];
-          S2Left -> S2Forward [label="abs(e2) < s2Align", tooltip="!(along < dockDist) && abs(e2) < s2Align"];
-          S2Right -> S2Forward [label="abs(e2) < s2Align", tooltip="!(along < dockDist) && abs(e2) < s2Align"];
-          S2Left -> S2Left [label="e2 > 0", tooltip="!(along < dockDist) && !(abs(e2) < s2Align) && e2 > 0"];
-          S2Right -> S2Left [label="e2 > 0", tooltip="!(along < dockDist) && !(abs(e2) < s2Align) && e2 > 0"];
-          S2Left -> S2Right [label="otherwise", tooltip="!(along < dockDist) && !(abs(e2) < s2Align) && !(e2 > 0)"];
-          S2Right -> S2Right [label="otherwise", tooltip="!(along < dockDist) && !(abs(e2) < s2Align) && !(e2 > 0)"];
+          S1Left -> S2Right [label="norm(toWaypoint) < stage2Dist && e2 < -…", tooltip="norm(toWaypoint) < stage2Dist && e2 < -s2Align"];
+          S1Forward -> S2Right [label="norm(toWaypoint) < stage2Dist && e2 < -…", tooltip="norm(toWaypoint) < stage2Dist && e2 < -s2Align"];
+          S1Right -> S2Right [label="norm(toWaypoint) < stage2Dist && e2 < -…", tooltip="norm(toWaypoint) < stage2Dist && e2 < -s2Align"];
+          S1Left -> S2Forward [label="norm(toWaypoint) < stage2Dist"];
+          S1Forward -> S2Forward [label="norm(toWaypoint) < stage2Dist"];
+          S1Right -> S2Forward [label="norm(toWaypoint) < stage2Dist"];
+          S1Forward -> S1Left [label="e1 > s1Drift"];
+          S1Forward -> S1Right [label="e1 < -s1Drift"];
+          S1Forward -> S1Forward [label="otherwise"];
+          S1Left -> S1Forward [label="abs(e1) < s1Align"];
+          S1Right -> S1Forward [label="abs(e1) < s1Align"];
+          S1Left -> S1Left [label="e1 > 0"];
+          S1Right -> S1Left [label="e1 > 0"];
+          S1Left -> S1Right [label="otherwise"];
+          S1Right -> S1Right [label="otherwise"];
+          S2Left -> End [label="along < dockDist"];
+          S2Forward -> End [label="along < dockDist"];
+          S2Right -> End [label="along < dockDist"];
+          S2Forward -> S2Left [label="e2 > s2Drift"];
+          S2Forward -> S2Right [label="e2 < -s2Drift"];
+          S2Forward -> S2Forward [label="otherwise"];
+          S2Left -> S2Forward [label="abs(e2) < s2Align"];
+          S2Right -> S2Forward [label="abs(e2) < s2Align"];
+          S2Left -> S2Left [label="e2 > 0"];
+          S2Right -> S2Left [label="e2 > 0"];
+          S2Left -> S2Right [label="otherwise"];
+          S2Right -> S2Right [label="otherwise"];
         }
     "#]],
     );
@@ -179,7 +175,7 @@ fn the_papers_machines_mermaid() {
         ATTACKER,
         expect![[r#"
         stateDiagram-v2
-            direction LR
+            direction TB
             [*] --> Start
             Start --> GoTo : ballSpeed < stillSpeed
             Start --> Catch : approaching
@@ -205,7 +201,7 @@ fn the_papers_machines_mermaid() {
         DEFLECTOR,
         expect![[r#"
         stateDiagram-v2
-            direction LR
+            direction TB
             [*] --> Setup
             Setup --> Wait : dist(robotLoc, receiveLoc) < setupDist…
             Setup --> Setup : otherwise
@@ -220,7 +216,7 @@ fn the_papers_machines_mermaid() {
         DOCKER,
         expect![[r#"
         stateDiagram-v2
-            direction LR
+            direction TB
             [*] --> Start
             Start --> S1Forward : abs(e1) < startAlign
             Start --> S1Left : e1 > 0
@@ -283,7 +279,7 @@ fn unreachable_states_are_flagged_and_self_loops_drawn() {
         source,
         expect![[r#"
         stateDiagram-v2
-            direction LR
+            direction TB
             C: C (unreachable)
             D: D (unreachable)
             [*] --> A
@@ -316,7 +312,6 @@ fn a_trace_and_its_corrections_drawn_over_the_graph() {
     );
     expect![[r#"
         digraph Attacker {
-          rankdir=LR;
           node [shape=box, style=rounded];
           __start [shape=point, label=""];
           START [label="START\n1 visit", penwidth=2];
@@ -326,73 +321,54 @@ fn a_trace_and_its_corrections_drawn_over_the_graph() {
           __start -> START;
           START -> GOTO [label="×1", penwidth=2, color=blue];
           GOTO -> KICK [label="aimErr < aimMargin && norm(relLoc) < ma… ×1", penwidth=2, color=blue, tooltip="aimErr < aimMargin && norm(relLoc) < maxDist && abs(relLocY) < maxYLoc && time > lastKick + kickTimeout"];
-          GOTO -> GOTO [label="otherwise ×2", penwidth=2, color=blue, tooltip="!(aimErr < aimMargin && norm(relLoc) < maxDist && abs(relLocY) < maxYLoc && time > lastKick + kickTimeout)"];
-          KICK -> END [label="timeInKick > kickTimeout", tooltip="timeInKick > kickTimeout"];
+          GOTO -> GOTO [label="otherwise ×2", penwidth=2, color=blue];
+          KICK -> END [label="timeInKick > kickTimeout"];
           GOTO -> KICK [label="✗ t=5: expect KICK", style=dashed, color=red];
         }
     "#]].assert_eq(&graph.to_dot());
-    let svg = graph.to_svg().expect("lays out");
+    let svg = graph.to_svg();
     assert!(svg.contains("✗ t=5: expect KICK"), "{svg}");
 }
 
-/// The canvas is cropped to the drawing: every box and every point of
-/// every edge lies inside the view box, and fig3's four states in a row
-/// (layout-rs alone gives it a canvas hundreds of units tall) get a strip.
+/// An else-if chain's labels are each branch's own condition and the last
+/// one `otherwise`, never the negations of the branches before it, so the
+/// DOT grows linearly with the chain.
 #[test]
-fn the_svg_canvas_fits_the_drawing() {
-    for source in [FIG3, ATTACKER, DEFLECTOR, DOCKER] {
-        let svg = graph_of(source).to_svg().expect("lays out");
-        let document = roxmltree::Document::parse(&svg).expect("well-formed XML");
-        let view: Vec<f64> = document
-            .root_element()
-            .attribute("viewBox")
-            .expect("a view box")
-            .split(' ')
-            .map(|n| n.parse().expect("a number"))
-            .collect();
-        let inside = |x: f64, y: f64| {
-            x >= view[0] && y >= view[1] && x <= view[0] + view[2] && y <= view[1] + view[3]
-        };
-        for node in document.descendants() {
-            let at = |name: &str| node.attribute(name).and_then(|v| v.parse::<f64>().ok());
-            if node.has_tag_name("rect")
-                && let (Some(x), Some(y), Some(w), Some(h)) =
-                    (at("x"), at("y"), at("width"), at("height"))
-            {
-                assert!(
-                    inside(x, y) && inside(x + w, y + h),
-                    "a box outside:\n{svg}"
-                );
-            }
-            if node.has_tag_name("path") {
-                for (x, y) in svg::path_points(node.attribute("d").unwrap_or("")) {
-                    assert!(inside(x, y), "an edge outside:\n{svg}");
-                }
-            }
+fn an_else_if_chain_labels_each_branch_by_its_own_condition() {
+    let chain = |branches: usize| {
+        let mut text =
+            String::from("machine M {\n  states Idle, Go;\n  input x: num;\n  transition {\n    ");
+        for i in 0..branches {
+            text += &format!("if (x < {i}) {{ return Go; }} else ");
         }
-        if source == FIG3 {
-            assert!(view[3] < 200.0, "fig3 is {} units tall:\n{svg}", view[3]);
+        text += "{ return Idle; }\n  }\n}\n";
+        text
+    };
+    let dot = graph_of(&chain(3)).to_dot();
+    expect![[r#"
+        digraph M {
+          node [shape=box, style=rounded];
+          __start [shape=point, label=""];
+          Idle [label="Idle"];
+          Go [label="Go"];
+          __start -> Idle;
+          Idle -> Go [label="x < 0"];
+          Go -> Go [label="x < 0"];
+          Idle -> Go [label="x < 1"];
+          Go -> Go [label="x < 1"];
+          Idle -> Go [label="x < 2"];
+          Go -> Go [label="x < 2"];
+          Idle -> Idle [label="otherwise"];
+          Go -> Idle [label="otherwise"];
+        }
+    "#]]
+    .assert_eq(&dot);
+    let (short, long) = (graph_of(&chain(100)), graph_of(&chain(200)));
+    for graph in [&short, &long] {
+        for text in [graph.to_dot(), graph.to_mermaid(), graph.to_svg()] {
+            assert!(!text.contains("!("), "a negation in a label:\n{text}");
         }
     }
-}
-
-/// Every state of every sample is a box in the SVG, with its name, and
-/// the SVG is well-formed XML.
-#[test]
-fn the_svg_has_every_state() {
-    for source in [FIG3, ATTACKER, DEFLECTOR, DOCKER] {
-        let graph = graph_of(source);
-        let svg = graph.to_svg().expect("lays out");
-        let document = roxmltree::Document::parse(&svg).expect("well-formed XML");
-        for state in &graph.states {
-            let group = document
-                .descendants()
-                .find(|n| n.attribute("data-state") == Some(state.name.as_str()));
-            assert!(group.is_some(), "{} has no shape:\n{svg}", state.name);
-            let named = document
-                .descendants()
-                .any(|n| n.is_text() && n.text().is_some_and(|t| t.trim().ends_with(&state.name)));
-            assert!(named, "{} has no label:\n{svg}", state.name);
-        }
-    }
+    let ratio = long.to_dot().len() as f64 / short.to_dot().len() as f64;
+    assert!(ratio < 2.2, "the DOT grows {ratio}× for twice the branches");
 }

@@ -25,7 +25,7 @@ pub fn run(snapshot: &MachineSnapshot, trace: Option<&str>) -> Result<Value, Str
             graph::trace_path(machine, session, name).map_err(|e| e.to_string())?;
         state_graph = state_graph.with_trace(name, &recorded, corrections);
     }
-    let svg = state_graph.to_svg().map_err(|e| e.to_string())?;
+    let svg = state_graph.to_svg();
     let states: Vec<Value> = state_graph
         .states
         .iter()
