@@ -6,7 +6,8 @@
 //! chart (one row per state, one column per timestep) needs no layout.
 //!
 //! Each column is a `<g class="srtr-step" data-t="T">`, for an editor to
-//! select the timestep on a click.
+//! select the timestep on a click. Its colours are classes in the picture's
+//! own `<style>`, from the theme's CSS variables (as the state graph's).
 
 use std::collections::HashMap;
 use std::fmt::Write as _;
@@ -107,6 +108,24 @@ pub fn timeline(
     })
 }
 
+/// The colours, from the CSS variables a VS Code webview sets from its
+/// theme; each is preceded by its fallback alone, for renderers that do
+/// not read `var()`.
+const STYLE: &str = "\
+.srtr-timeline { color: #1f2328; color: var(--vscode-editor-foreground, #1f2328); }
+.srtr-timeline text { fill: currentColor; }
+.srtr-timeline .srtr-background { fill: #ffffff; fill: var(--vscode-editor-background, #ffffff); }
+.srtr-timeline .srtr-row { stroke: currentColor; stroke-opacity: 0.15; }
+.srtr-timeline .srtr-recorded { fill: none; stroke: currentColor; stroke-opacity: 0.35; }
+.srtr-timeline .srtr-changed { fill: rgba(212, 167, 44, 0.3); }
+.srtr-timeline .srtr-now { fill: #1f6feb; fill: var(--vscode-charts-blue, #1f6feb); }
+.srtr-timeline .srtr-before { fill: currentColor; fill-opacity: 0.45; }
+.srtr-timeline .srtr-after { fill: none; stroke: #1f6feb; stroke: var(--vscode-charts-blue, #1f6feb); stroke-width: 2; }
+.srtr-timeline .srtr-holds { fill: #1a7f37; fill: var(--vscode-charts-green, #1a7f37); }
+.srtr-timeline .srtr-fails { fill: #cf222e; fill: var(--vscode-errorForeground, #cf222e); }
+.srtr-timeline .srtr-muted { fill-opacity: 0.7; }
+";
+
 const ROW: f64 = 26.0;
 const LEFT: f64 = 110.0;
 const TOP: f64 = 48.0;
@@ -122,9 +141,9 @@ impl Timeline {
         let body = self.svg_body(0.0);
         let (width, height) = self.size();
         format!(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{height:.0}\" \
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"srtr-timeline\" width=\"{width:.0}\" height=\"{height:.0}\" \
              viewBox=\"0 0 {width:.0} {height:.0}\" font-family=\"sans-serif\" font-size=\"12\">\n\
-             <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n{body}</svg>\n"
+             <style>\n{STYLE}</style>\n<rect class=\"srtr-background\" width=\"100%\" height=\"100%\"/>\n{body}</svg>\n"
         )
     }
 
@@ -140,9 +159,9 @@ impl Timeline {
             y += h;
         }
         format!(
-            "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width:.0}\" height=\"{y:.0}\" \
+            "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"srtr-timeline\" width=\"{width:.0}\" height=\"{y:.0}\" \
              viewBox=\"0 0 {width:.0} {y:.0}\" font-family=\"sans-serif\" font-size=\"12\">\n\
-             <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n{body}</svg>\n"
+             <style>\n{STYLE}</style>\n<rect class=\"srtr-background\" width=\"100%\" height=\"100%\"/>\n{body}</svg>\n"
         )
     }
 
@@ -192,7 +211,7 @@ impl Timeline {
             let _ = writeln!(
                 out,
                 "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\" dominant-baseline=\"middle\" class=\"srtr-state\" data-state=\"{}\">{}</text>\n\
-                 <line x1=\"{LEFT:.1}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" stroke=\"#dddddd\"/>",
+                 <line x1=\"{LEFT:.1}\" y1=\"{y:.1}\" x2=\"{:.1}\" y2=\"{y:.1}\" class=\"srtr-row\"/>",
                 LEFT - 8.0,
                 y,
                 escape(state),
@@ -212,7 +231,7 @@ impl Timeline {
         }
         let _ = writeln!(
             out,
-            "<polyline points=\"{}\" fill=\"none\" stroke=\"#bbbbbb\" stroke-width=\"1\"/>",
+            "<polyline class=\"srtr-recorded\" points=\"{}\"/>",
             points.trim_end()
         );
         let radius = (w / 3.0).clamp(1.5, 5.0);
@@ -240,20 +259,25 @@ impl Timeline {
             }
             let _ = write!(
                 out,
-                "</title><rect x=\"{x:.1}\" y=\"{:.1}\" width=\"{w:.1}\" height=\"{:.1}\" fill=\"{}\"/>",
+                "</title><rect x=\"{x:.1}\" y=\"{:.1}\" width=\"{w:.1}\" height=\"{:.1}\"{}/>",
                 y0 + TOP,
                 ROW * rows,
+                // The webview's hover and selection fill the others.
                 if step.changed() {
-                    "#fff3b0"
+                    " class=\"srtr-changed\""
                 } else {
-                    "transparent"
+                    " fill=\"transparent\""
                 }
             );
             if let Some(before) = step.before {
-                let color = if self.repaired { "#999999" } else { "#1f6feb" };
+                let class = if self.repaired {
+                    "srtr-before"
+                } else {
+                    "srtr-now"
+                };
                 let _ = write!(
                     out,
-                    "<circle cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"{radius:.1}\" fill=\"{color}\"/>",
+                    "<circle class=\"{class}\" cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"{radius:.1}\"/>",
                     row_y(before)
                 );
             }
@@ -262,7 +286,7 @@ impl Timeline {
             {
                 let _ = write!(
                     out,
-                    "<circle cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"{:.1}\" fill=\"none\" stroke=\"#1f6feb\" stroke-width=\"2\"/>",
+                    "<circle class=\"srtr-after\" cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"{:.1}\"/>",
                     row_y(after),
                     radius + 1.5
                 );
@@ -271,10 +295,10 @@ impl Timeline {
                 let holds = held(step, step.after) == Some(true);
                 let _ = write!(
                     out,
-                    "<text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\" dominant-baseline=\"middle\" font-size=\"16\" font-weight=\"bold\" fill=\"{}\">{}</text>",
+                    "<text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\" dominant-baseline=\"middle\" font-size=\"16\" font-weight=\"bold\" class=\"{}\">{}</text>",
                     // Above the dots of the row.
                     row_y(expected) - ROW * 0.5,
-                    if holds { "#1a7f37" } else { "#cf222e" },
+                    if holds { "srtr-holds" } else { "srtr-fails" },
                     if holds { "✓" } else { "✗" }
                 );
             }
@@ -287,7 +311,7 @@ impl Timeline {
             if i == 0 || i == last || step.expected.is_some() {
                 let _ = writeln!(
                     out,
-                    "<text x=\"{:.1}\" y=\"{axis_y:.1}\" text-anchor=\"middle\" fill=\"#555555\">t={}</text>",
+                    "<text x=\"{:.1}\" y=\"{axis_y:.1}\" text-anchor=\"middle\" class=\"srtr-muted\">t={}</text>",
                     LEFT + w * (i as f64 + 0.5),
                     step.t
                 );
@@ -300,7 +324,7 @@ impl Timeline {
         };
         let _ = writeln!(
             out,
-            "<text x=\"8\" y=\"{:.1}\" fill=\"#555555\">{legend}</text>",
+            "<text x=\"8\" y=\"{:.1}\" class=\"srtr-muted\">{legend}</text>",
             axis_y + 22.0
         );
         out
@@ -371,5 +395,21 @@ mod tests {
         assert_eq!(now.changed().count(), 0);
         let unknown = super::timeline(machine, &opened.session, "run9", &old, None);
         assert!(matches!(unknown, Err(TracePathError::Unknown { .. })));
+        // The theme's colours, nothing written in black or white: the
+        // body names classes, the style the variables.
+        for svg in [svg, now.to_svg()] {
+            let (style, body) = svg.split_once("</style>").expect("a style");
+            for colour in ["black", "white", "fill=\"#", "stroke=\"#"] {
+                assert!(!body.contains(colour), "{colour} in\n{body}");
+            }
+            assert!(
+                style.contains("var(--vscode-editor-foreground, #"),
+                "{style}"
+            );
+            assert!(
+                style.contains("var(--vscode-editor-background, #"),
+                "{style}"
+            );
+        }
     }
 }

@@ -94,12 +94,12 @@ h1 { font-size: 1.1em; font-weight: 600; margin: 0 0 4px; }
 button { color: var(--vscode-button-secondaryForeground); background: var(--vscode-button-secondaryBackground);
     border: 1px solid var(--vscode-button-border, transparent); padding: 3px 10px; cursor: pointer; }
 button[aria-pressed="true"] { color: var(--vscode-button-foreground); background: var(--vscode-button-background); }
-.picture { display: inline-block; background: #ffffff; color: #000000; padding: 8px; border-radius: 4px; }
+.picture { display: inline-block; padding: 8px; }
 .picture svg { display: block; }
 .picture.fit { display: block; }
 .picture.fit svg { max-width: 100%; height: auto; }
 .picture .srtr-state, .picture .srtr-state + text, .picture .srtr-step { cursor: pointer; }
-.picture .srtr-state:hover rect { stroke: #1f6feb; stroke-width: 2; }
+.picture .srtr-state:hover rect { stroke: var(--vscode-focusBorder, #1f6feb); stroke-width: 2.5; }
 .picture .srtr-step:hover > rect { fill: rgba(31, 111, 235, 0.08); }
 .error { color: var(--vscode-errorForeground); white-space: pre-wrap; }
 `;
