@@ -394,8 +394,10 @@ async fn a_project_slow_to_reload_does_not_hold_requests() {
     shut_down_promptly(child, &mut client).await;
 }
 
-/// A machine of `states` states, each with `edges` transitions: its state
-/// graph's layout grows steeply with both (20 and 3 take seconds).
+/// A machine of `states` states, each with `edges` transitions: with
+/// layout-rs its state graph's layout grew steeply with both (20 and 3 took
+/// seconds); core's layered layout takes milliseconds, so the test below
+/// now asks only that the hover is answered among the graphs.
 fn dense_machine(states: usize, edges: usize) -> String {
     let names: Vec<String> = (0..states).map(|i| format!("S{i}")).collect();
     let mut text = format!(

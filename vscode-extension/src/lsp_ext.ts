@@ -128,9 +128,11 @@ export interface GraphState {
 }
 
 /**
- * `srtr.stateGraph {uri, trace?}`. In `svg` each state's box is a
- * `<g class="srtr-state" data-state="NAME">` with its label a `<text>`
- * drawn after it; edges are `<g class="srtr-edge" data-from data-to>`.
+ * `srtr.stateGraph {uri, trace?}`. In `svg` each state is a
+ * `<g class="srtr-state" data-state="NAME">` holding its box and its name (a
+ * `<text>`); edges are `<g class="srtr-edge" data-from data-to>` holding the
+ * line, the arrowhead and the label, corrections `<g class="srtr-correction"
+ * data-t data-from data-to>`. Colours come from the theme's CSS variables.
  */
 export interface StateGraph {
     svg: string;
