@@ -8,8 +8,9 @@
 //! Every edge spans at least two layers, and its label is a box in the
 //! middle one, laid out like a node beside its edge's line: so no label
 //! overlaps a node or another label, and each sits on its own edge. A
-//! self-loop is a small loop on the right of its node, its label beside it,
-//! and the node's box is counted that much wider.
+//! self-loop is a small lobe on the right of its node, reaching to its label
+//! (a node's loops' labels stand in a column), and the node's box is
+//! counted that much wider.
 //!
 //! Each stage costs time linear in the layered graph (nodes, edges and the
 //! dummy nodes of long edges), times a log for sorting and a fixed number of
@@ -128,10 +129,8 @@ enum Chain {
     Loop { node: usize, index: usize },
 }
 
-/// A self-loop reaches this far right of its node, plus [`LOOP_STEP`] for
-/// each loop before it.
+/// A self-loop reaches this far right of its node.
 const LOOP_REACH: f64 = 18.0;
-const LOOP_STEP: f64 = 10.0;
 /// The gap between a line and its label.
 const LABEL_GAP: f64 = 5.0;
 
@@ -156,9 +155,8 @@ impl Layered {
             let mut right = size.width / 2.0;
             let mut height = size.height;
             if !labels.is_empty() {
-                let reach = LOOP_REACH + LOOP_STEP * (labels.len() - 1) as f64;
                 let widest = labels.iter().map(|l| l.width).fold(0.0, f64::max);
-                right += reach + LABEL_GAP + widest;
+                right += LOOP_REACH + LABEL_GAP + widest;
                 height = height.max(labels.iter().map(|l| l.height).sum());
             }
             layered.push(Item {

@@ -5,9 +5,7 @@
 //! not cross as they leave. A self-loop bulges out of its node's right side
 //! and its label stands beside it. Linear in the layered graph.
 
-use super::{
-    Chain, Graph, LABEL_GAP, LOOP_REACH, LOOP_STEP, Layered, Layout, MARGIN, Point, Route,
-};
+use super::{Chain, Graph, LABEL_GAP, LOOP_REACH, Layered, Layout, MARGIN, Point, Route};
 
 /// The most room between two edges at a node's border.
 const PORT_STEP: f64 = 10.0;
@@ -76,40 +74,40 @@ pub(super) fn routes(graph: &Graph, layered: &Layered) -> Layout {
                 let c = centre(*node);
                 let size = graph.nodes[*node];
                 let right = c.x + size.width / 2.0;
+                // The node's loops' labels stand in a column centred on it;
+                // each loop's lobe reaches to the middle of its own.
                 let own = &loops[*node];
-                let reach = LOOP_REACH + LOOP_STEP * *index as f64;
-                let widest = LOOP_REACH + LOOP_STEP * (own.len() - 1) as f64;
+                let height = |e: &usize| graph.edges[*e].label.height;
+                let top = c.y - own.iter().map(height).sum::<f64>() / 2.0;
+                let above: f64 = own[..*index].iter().map(height).sum();
+                let level = top + above + height(&own[*index]) / 2.0;
+                let room = (size.height / 2.0 - 6.0).max(0.0);
+                let attach = c.y + (level - c.y).clamp(-room, room);
                 // A cubic with both control points at `right + pull` reaches
                 // three quarters of the way to them.
-                let pull = reach / 0.75;
-                let attach = (size.height / 4.0).min(8.0) + 2.0 * *index as f64;
-                let stacked: f64 = own.iter().map(|e| graph.edges[*e].label.height).sum();
-                let above: f64 = own[..*index]
-                    .iter()
-                    .map(|e| graph.edges[*e].label.height)
-                    .sum();
+                let pull = LOOP_REACH / 0.75;
                 Route {
                     start: Point {
                         x: right,
-                        y: c.y - attach,
+                        y: attach - 4.0,
                     },
                     curves: vec![[
                         Point {
                             x: right + pull,
-                            y: c.y - attach - 6.0,
+                            y: level - 8.0,
                         },
                         Point {
                             x: right + pull,
-                            y: c.y + attach + 6.0,
+                            y: level + 8.0,
                         },
                         Point {
                             x: right,
-                            y: c.y + attach,
+                            y: attach + 4.0,
                         },
                     ]],
                     label: Point {
-                        x: right + widest + LABEL_GAP,
-                        y: c.y - stacked / 2.0 + above,
+                        x: right + LOOP_REACH + LABEL_GAP,
+                        y: top + above,
                     },
                 }
             }

@@ -378,3 +378,64 @@ fn the_picture_takes_its_colours_from_the_theme() {
         assert!(style.contains(variable), "{variable} not in\n{style}");
     }
 }
+
+/// The start state is at the top of every sample's picture and its final
+/// states at the bottom.
+#[test]
+fn the_start_comes_first_and_the_final_states_last() {
+    for (name, source) in samples() {
+        let graph = graph_of(&source);
+        let picture = picture(&graph.to_svg());
+        let top = |state: &str| {
+            picture
+                .states
+                .iter()
+                .find(|(n, _)| n == state)
+                .map(|(_, r)| r.y0)
+                .expect("drawn")
+        };
+        let highest = picture
+            .states
+            .iter()
+            .map(|(_, r)| r.y0)
+            .fold(f64::INFINITY, f64::min);
+        let lowest = picture.states.iter().map(|(_, r)| r.y0).fold(0.0, f64::max);
+        for state in &graph.states {
+            if state.start {
+                assert_eq!(top(&state.name), highest, "{name}: {}", state.name);
+            }
+            if state.is_final {
+                assert_eq!(top(&state.name), lowest, "{name}: {}", state.name);
+            }
+        }
+    }
+}
+
+/// Shapes the samples lack: unreachable states and a final one with no way
+/// in, a state with three self-loops, two states that loop into each other,
+/// and a correction that expects the state to stay.
+#[test]
+fn hand_made_machines_are_readable() {
+    let machines = [
+        "machine M {\n  states A, B, C, D;\n  final C;\n  input go: bool;\n  transition {\n    if (state == A && go) { return B; }\n    if (state == B) { return B; }\n    if (state == D) { return C; }\n  }\n}\n",
+        "machine M {\n  states A, B;\n  input x: num;\n  transition {\n    if (state == A) {\n      if (x < 1) { return A; }\n      if (x < 2) { return A; }\n      if (x < 3) { return A; }\n      return B;\n    }\n    if (x > 10) { return A; }\n    return B;\n  }\n}\n",
+        "machine M {\n  states A, B, C;\n  final C;\n  input x: num;\n  transition {\n    if (state == A && x > 1) { return B; }\n    if (state == B && x > 2) { return A; }\n    if (state == B && x > 3) { return C; }\n    if (state == C) { return A; }\n    return state;\n  }\n}\n",
+    ];
+    for source in machines {
+        let graph = graph_of(source);
+        let stays = graph.states.len() - 1;
+        let graph = graph.with_trace(
+            "t",
+            &[],
+            vec![CorrectionMark {
+                t: 3,
+                from: crate::machine::StateId(stays as u32),
+                expected: crate::machine::StateId(stays as u32),
+                holds: None,
+            }],
+        );
+        let svg = graph.to_svg();
+        let problems = problems(&picture(&svg));
+        assert!(problems.is_empty(), "{}\n{svg}", problems.join("\n"));
+    }
+}
