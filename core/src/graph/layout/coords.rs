@@ -15,7 +15,7 @@ const SWEEPS: usize = 8;
 const NODE_GAP: f64 = 28.0;
 const GAP: f64 = 12.0;
 /// The space between layers.
-const LAYER_GAP: f64 = 18.0;
+const LAYER_GAP: f64 = 24.0;
 /// Room above the top layer for the start's arrow.
 pub(super) const TOP: f64 = MARGIN + 22.0;
 

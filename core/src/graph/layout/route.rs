@@ -1,6 +1,6 @@
 //! Edge routing: each edge's line as cubic Béziers through the places its
-//! dummy items were given, leaving each point vertically so the curve is
-//! smooth there and runs straight past its label; the edges at a node's
+//! dummy items were given, straight down through each layer (past its
+//! label, between the boxes beside it) and bending only between layers; the edges at a node's
 //! top or bottom spread along it in the order of where they go, so they do
 //! not cross as they leave. A self-loop bulges out of its node's right side
 //! and its label stands beside it. Linear in the layered graph.
@@ -12,6 +12,16 @@ const PORT_STEP: f64 = 10.0;
 
 pub(super) fn routes(graph: &Graph, layered: &Layered) -> Layout {
     let ports = Ports::new(graph, layered);
+    let half_heights: Vec<f64> = layered
+        .layers
+        .iter()
+        .map(|layer| {
+            layer
+                .iter()
+                .map(|id| layered.items[*id].height / 2.0)
+                .fold(0.0, f64::max)
+        })
+        .collect();
     let mut loops: Vec<Vec<usize>> = vec![Vec::new(); graph.nodes.len()];
     for (edge, spec) in graph.edges.iter().enumerate() {
         if spec.from == spec.to {
@@ -47,23 +57,31 @@ pub(super) fn routes(graph: &Graph, layered: &Layered) -> Layout {
                             x: item.x + ports.above[edge],
                             y: item.y - graph.nodes[node].height / 2.0,
                         },
-                        None => Point {
-                            x: item.x,
-                            y: item.y,
-                        },
+                        // Straight down through its layer, so that it bends
+                        // only between layers, clear of boxes and labels.
+                        None => {
+                            let half = half_heights[item.layer];
+                            if half > 0.0 {
+                                points.push(Point {
+                                    x: item.x,
+                                    y: item.y - half,
+                                });
+                            }
+                            Point {
+                                x: item.x,
+                                y: item.y + half,
+                            }
+                        }
                     };
                     points.push(point);
                 }
-                // The label's point, where the line runs vertically.
-                let mut at_label = items.iter().position(|id| id == label);
                 if *reversed {
                     points.reverse();
-                    at_label = at_label.map(|i| items.len() - 1 - i);
                 }
                 let label = &layered.items[*label];
                 Route {
                     start: points[0],
-                    curves: curves(&points, at_label),
+                    curves: curves(&points),
                     label: Point {
                         x: label.x + LABEL_GAP,
                         y: label.y - label.height / 2.0,
@@ -133,34 +151,24 @@ pub(super) fn routes(graph: &Graph, layered: &Layered) -> Layout {
     }
 }
 
-/// Cubic Béziers through `points`: vertical at both ends and at
-/// `vertical`, elsewhere along the line from the point before to the point
-/// after (Catmull-Rom), so that a long edge bends once, not at every layer.
-fn curves(points: &[Point], vertical: Option<usize>) -> Vec<[Point; 3]> {
-    let last = points.len() - 1;
-    // The control point after (`sign` 1) or before (-1) point `i`, towards
-    // neighbour `j`.
-    let control = |i: usize, j: usize, sign: f64| {
-        let (p, q) = (points[i], points[j]);
-        if i == 0 || i == last || Some(i) == vertical {
-            Point {
-                x: p.x,
-                y: p.y + (q.y - p.y) / 2.0,
-            }
-        } else {
-            let (before, after) = (points[i - 1], points[i + 1]);
-            Point {
-                x: p.x + sign * (after.x - before.x) / 6.0,
-                y: p.y + sign * (after.y - before.y) / 6.0,
-            }
-        }
-    };
-    (0..last)
-        .map(|i| {
+/// Cubic Béziers through `points`, leaving and reaching each vertically:
+/// straight where two points are one above the other, an S between layers.
+fn curves(points: &[Point]) -> Vec<[Point; 3]> {
+    points
+        .windows(2)
+        .map(|pair| {
+            let (p, q) = (pair[0], pair[1]);
+            let half = (q.y - p.y) / 2.0;
             [
-                control(i, i + 1, 1.0),
-                control(i + 1, i, -1.0),
-                points[i + 1],
+                Point {
+                    x: p.x,
+                    y: p.y + half,
+                },
+                Point {
+                    x: q.x,
+                    y: q.y - half,
+                },
+                q,
             ]
         })
         .collect()
