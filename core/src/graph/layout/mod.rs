@@ -14,7 +14,8 @@
 //!
 //! Each stage costs time linear in the layered graph (nodes, edges and the
 //! dummy nodes of long edges), times a log for sorting and a fixed number of
-//! sweeps. The layout knows sizes, not text: what the boxes hold and how
+//! sweeps; an edge has at most [`LONG_EDGE`] dummies, so the layered graph
+//! is linear in the graph. The layout knows sizes, not text: what the boxes hold and how
 //! they are drawn is the SVG writer's.
 
 mod coords;
@@ -131,6 +132,9 @@ enum Chain {
 
 /// A self-loop reaches this far right of its node.
 const LOOP_REACH: f64 = 18.0;
+/// An edge across more layers than this is a long edge (see
+/// [`Layered::new`]): the paper's machines have none.
+const LONG_EDGE: usize = 16;
 /// The gap between a line and its label.
 const LABEL_GAP: f64 = 5.0;
 
@@ -185,11 +189,25 @@ impl Layered {
                 (spec.from, spec.to)
             };
             let (top, bottom) = (2 * ranks[upper], 2 * ranks[lower]);
-            // The label goes in the odd layer in the middle of the edge.
-            let label_layer = top + 1 + 2 * (((bottom - top) / 2 - 1) / 2);
+            // The label goes in the odd layer in the middle of the edge; a
+            // long edge has only a dummy below its upper end (the label's)
+            // and one above its lower end, and crosses the layers between
+            // in one curve, so that a graph of many layers does not get a
+            // dummy for every layer every edge crosses.
+            let long = bottom - top > LONG_EDGE;
+            let label_layer = if long {
+                top + 1
+            } else {
+                top + 1 + 2 * (((bottom - top) / 2 - 1) / 2)
+            };
+            let through: Vec<usize> = if long {
+                vec![top + 1, bottom - 1]
+            } else {
+                (top + 1..bottom).collect()
+            };
             let mut items = vec![upper];
             let mut label = upper;
-            for layer in top + 1..bottom {
+            for layer in through {
                 let has_label = layer == label_layer;
                 let id = layered.push(Item {
                     node: None,

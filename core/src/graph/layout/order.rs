@@ -124,8 +124,12 @@ fn crossings(layered: &Layered) -> u64 {
         pairs.clear();
         for &id in layer {
             let item = &layered.items[id];
+            // A long edge's two dummies are joined across layers; the
+            // curve between them is not counted.
             for &next in &item.down {
-                pairs.push((item.position, layered.items[next].position));
+                if layered.items[next].layer == index + 1 {
+                    pairs.push((item.position, layered.items[next].position));
+                }
             }
         }
         pairs.sort_unstable();
