@@ -173,11 +173,14 @@ pub(super) fn render(graph: &StateGraph) -> String {
                 size.height - 6.0
             );
         }
+        // One `<text>`, a `<tspan>` a line: the editors take the first
+        // line of a clicked label as the state's name.
+        let _ = write!(out, "<text text-anchor=\"middle\">");
         for (line, text) in nodes[index].iter().enumerate() {
             let baseline = y + PAD_Y + STATE_FONT * (LINE * line as f64 + 0.95);
             let _ = write!(
                 out,
-                "<text x=\"{:.1}\" y=\"{baseline:.1}\" font-size=\"{}\" text-anchor=\"middle\"{}>{}</text>",
+                "<tspan x=\"{:.1}\" y=\"{baseline:.1}\" font-size=\"{}\"{}>{}</tspan>",
                 centre.x,
                 if line == 0 { STATE_FONT } else { LABEL_FONT },
                 if line == 0 {
@@ -188,6 +191,7 @@ pub(super) fn render(graph: &StateGraph) -> String {
                 escape(text)
             );
         }
+        out.push_str("</text>");
         out.push_str("</g>\n");
     }
     out.push_str("</svg>\n");
