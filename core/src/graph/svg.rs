@@ -17,17 +17,21 @@ use super::layout::{self, EdgeSpec, Graph, Point, Size};
 use super::{CorrectionMark, StateGraph};
 
 /// Font sizes of states and of labels, in SVG units.
-pub(super) const STATE_FONT: f64 = 13.0;
-pub(super) const LABEL_FONT: f64 = 12.0;
+const STATE_FONT: f64 = 13.0;
+const LABEL_FONT: f64 = 12.0;
 /// A monospace font's advance, and its line height, in ems.
-pub(super) const ADVANCE: f64 = 0.6;
-pub(super) const LINE: f64 = 1.25;
+const ADVANCE: f64 = 0.6;
+const LINE: f64 = 1.25;
 /// A label longer than this is broken onto two lines.
 const LINE_CHARS: usize = 24;
 /// Padding inside a state's box.
 const PAD_X: f64 = 12.0;
 const PAD_Y: f64 = 7.0;
 
+/// The colours, from the CSS variables a VS Code webview sets from its
+/// theme. Each variable is preceded by its fallback alone, for the
+/// renderers that do not read `var()` (librsvg, Inkscape) and drop that
+/// declaration.
 const STYLE: &str = "\
 .srtr-graph { color: #1f2328; color: var(--vscode-editor-foreground, #1f2328); \
 font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace; font-family: var(--vscode-editor-font-family, ui-monospace, SFMono-Regular, Menlo, Consolas, monospace); }
@@ -47,9 +51,6 @@ font-family: ui-monospace, SFMono-Regular, Menlo, Consolas, monospace; font-fami
 .srtr-graph .srtr-correction.violated { color: #cf222e; color: var(--vscode-errorForeground, #cf222e); }
 .srtr-graph .srtr-correction.unknown { color: #6e7781; color: var(--vscode-disabledForeground, #6e7781); }
 ";
-
-// Each variable is preceded by its fallback alone, for the renderers that
-// do not read `var()` (librsvg, Inkscape) and drop that declaration.
 
 /// An edge as drawn: its label's lines, its tooltip and its look.
 struct Drawn {
