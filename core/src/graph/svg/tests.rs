@@ -439,3 +439,42 @@ fn hand_made_machines_are_readable() {
         assert!(problems.is_empty(), "{}\n{svg}", problems.join("\n"));
     }
 }
+
+/// A machine too tangled to read still makes a picture with no overlap: 80
+/// states with five transitions each, half of them to states far away
+/// (long edges, which cross the layers between in one curve).
+#[test]
+fn a_dense_machine_still_has_no_overlaps() {
+    let states = 80;
+    let mut seed: u64 = 0x2545_f491_4f6c_dd1d;
+    let mut next = |bound: usize| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed % bound as u64) as usize
+    };
+    let names: Vec<String> = (0..states).map(|i| format!("S{i}")).collect();
+    let mut source = format!(
+        "machine Dense {{\n  states {};\n  input x: num;\n  transition {{\n",
+        names.join(", ")
+    );
+    for i in 0..states {
+        source += &format!("    if (state == S{i}) {{\n");
+        for k in 0..5 {
+            let to = if k % 2 == 0 {
+                (i + 1 + next(3)) % states
+            } else {
+                next(states)
+            };
+            source += &format!("      if (x > {k}) {{ return S{to}; }}\n");
+        }
+        source += "    }\n";
+    }
+    source += "    return state;\n  }\n}\n";
+    let graph = graph_of(&source);
+    let svg = graph.to_svg();
+    let picture = picture(&svg);
+    assert_eq!(picture.edges.len(), graph.edges.len());
+    let problems = problems(&picture);
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
