@@ -8,10 +8,19 @@
 // staging folder, removed afterwards, so a stale binary never shadows the one
 // on PATH when the extension runs from source. It builds no Rust.
 //
-// Usage: node scripts/package-platform.mjs [TARGET]   (TARGET: linux-x64)
+// The shared libraries the binary needs beyond the C and C++ runtimes (libz3)
+// go beside it in server/. A release binary (scripts/release) finds them there
+// through its run path `$ORIGIN`; `--self-contained` insists on that, failing
+// when any of them would resolve elsewhere without LD_LIBRARY_PATH. Without
+// it a debug build linked to the system's libz3 is also accepted, and the
+// extension's LD_LIBRARY_PATH (src/server_path.ts, `bundledEnv`) finds the
+// copy.
+//
+// Usage: node scripts/package-platform.mjs [TARGET] [--self-contained] [--out FILE]
+//        (TARGET: linux-x64; FILE defaults to srtr-TARGET.vsix here)
 
 import { execFileSync } from "node:child_process";
-import { chmodSync, copyFileSync, existsSync, mkdirSync, mkdtempSync, openSync, readFileSync, readSync, closeSync, rmSync, writeFileSync } from "node:fs";
+import { chmodSync, copyFileSync, existsSync, mkdirSync, mkdtempSync, openSync, readFileSync, readSync, realpathSync, closeSync, rmSync, writeFileSync } from "node:fs";
 import { tmpdir } from "node:os";
 import { dirname, join, resolve } from "node:path";
 import { fileURLToPath } from "node:url";
@@ -79,7 +88,19 @@ function extraLibraries(file, env = process.env) {
         .filter(({ name }) => name && !name.startsWith("/") && !runtime.test(name));
 }
 
-const target = process.argv[2] ?? "linux-x64";
+/** TARGET, --self-contained and --out FILE, in any order. */
+function parseArguments(args) {
+    const parsed = { target: "linux-x64", selfContained: false, out: undefined };
+    for (let i = 0; i < args.length; i++) {
+        if (args[i] === "--self-contained") parsed.selfContained = true;
+        else if (args[i] === "--out" && i + 1 < args.length) parsed.out = resolve(args[++i]);
+        else if (!args[i].startsWith("--")) parsed.target = args[i];
+        else fail(`unknown argument ${args[i]} (usage: package-platform.mjs [TARGET] [--self-contained] [--out FILE])`);
+    }
+    return parsed;
+}
+
+const { target, selfContained, out: outArgument } = parseArguments(process.argv.slice(2));
 const spec = TARGETS[target];
 if (!spec) fail(`unsupported target ${target}; supported: ${Object.keys(TARGETS).join(", ")}`);
 
@@ -106,7 +127,7 @@ if (missing.length > 0) fail(`the binary needs ${missing.map((l) => l.name).join
 
 const serverDir = join(extensionRoot, "server");
 const staging = mkdtempSync(join(tmpdir(), "srtr-vsix-"));
-const out = `srtr-${target}.vsix`;
+const out = outArgument ?? join(extensionRoot, `srtr-${target}.vsix`);
 try {
     rmSync(serverDir, { recursive: true, force: true });
     mkdirSync(serverDir);
@@ -121,6 +142,16 @@ try {
     const resolved = extraLibraries(bundled, { ...process.env, LD_LIBRARY_PATH: serverDir });
     const elsewhere = resolved.filter((l) => !l.path || dirname(l.path) !== serverDir);
     if (elsewhere.length > 0) fail(`with server/ on LD_LIBRARY_PATH, ${elsewhere.map((l) => `${l.name} => ${l.path}`).join(", ")} still resolves elsewhere`);
+    if (selfContained) {
+        // As a user's machine starts it: no LD_LIBRARY_PATH, so only the
+        // binary's run path can find server/.
+        const withoutPath = { ...process.env };
+        delete withoutPath.LD_LIBRARY_PATH;
+        const alone = extraLibraries(bundled, withoutPath);
+        const outside = alone.filter((l) => !l.path || dirname(realpathSync(l.path)) !== realpathSync(serverDir));
+        if (outside.length > 0) fail(`--self-contained: without LD_LIBRARY_PATH, ${outside.map((l) => `${l.name} => ${l.path ?? "not found"}`).join(", ")} resolves outside server/ (is the binary's run path $ORIGIN?)`);
+        console.log(`package-platform: ${alone.map((l) => l.name).join(", ") || "no extra library"} found in server/ through the binary's run path`);
+    }
 
     // .vscodeignore plus the files the platform package adds.
     const ignoreFile = join(staging, "vscodeignore");
@@ -141,4 +172,4 @@ try {
     rmSync(serverDir, { recursive: true, force: true });
     rmSync(staging, { recursive: true, force: true });
 }
-console.log(`package-platform: wrote ${join(extensionRoot, out)}`);
+console.log(`package-platform: wrote ${out}`);
