@@ -244,6 +244,25 @@ fn pre_commit_hook_is_declared() {
     assert!(hooks.contains("id: srtr-check"), "{hooks}");
     assert!(hooks.contains("entry: srtr check"), "{hooks}");
     assert!(hooks.contains("pass_filenames: false"), "{hooks}");
+    // The default hook installs the wheel (pyproject.toml depends on it);
+    // the other runs the srtr on PATH. scripts/release-test runs both.
+    let hook = |id: &str| {
+        hooks
+            .split("\n- ")
+            .find(|block| block.starts_with(&format!("id: {id}\n")))
+            .unwrap_or_else(|| panic!("no hook {id}: {hooks}"))
+            .to_owned()
+    };
+    assert!(hook("srtr-check").contains("language: python"), "{hooks}");
+    assert!(
+        hook("srtr-check-system").contains("language: system"),
+        "{hooks}"
+    );
+    let pyproject = std::fs::read_to_string(root().join("pyproject.toml")).expect("pyproject.toml");
+    assert!(
+        pyproject.contains(&format!("\"srtr=={}\"", env!("CARGO_PKG_VERSION"))),
+        "{pyproject}"
+    );
     // `files` is an alternation of literal suffixes: it matches every file a
     // project reads, so that a commit changing one runs the gate.
     let pattern = hooks

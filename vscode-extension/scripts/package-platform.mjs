@@ -148,7 +148,7 @@ try {
         const withoutPath = { ...process.env };
         delete withoutPath.LD_LIBRARY_PATH;
         const alone = extraLibraries(bundled, withoutPath);
-        const outside = alone.filter((l) => !l.path || dirname(realpathSync(l.path)) !== realpathSync(serverDir));
+        const outside = alone.filter((l) => !l.path || !existsSync(l.path) || dirname(realpathSync(l.path)) !== realpathSync(serverDir));
         if (outside.length > 0) fail(`--self-contained: without LD_LIBRARY_PATH, ${outside.map((l) => `${l.name} => ${l.path ?? "not found"}`).join(", ")} resolves outside server/ (is the binary's run path $ORIGIN?)`);
         console.log(`package-platform: ${alone.map((l) => l.name).join(", ") || "no extra library"} found in server/ through the binary's run path`);
     }
