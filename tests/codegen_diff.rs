@@ -1,10 +1,11 @@
 //! The generated code behaves as `srtr eval`, bit for bit (SPEC §9).
 //!
-//! Machines (every sample, and a few hundred random ones from the
+//! Machines (every sample, and 3,000 random ones from the
 //! evaluator's generator: lets, nested branches, every builtin, run-time
 //! errors) are generated as C++ and as Python; the C++ is compiled with the
-//! real g++ (and clang++ when there is one) and the Python run with the
-//! real python3, and each is fed the same rows: a state, the inputs and
+//! real g++ in parts of 300 machines side by side (and the first part again
+//! with FMA contraction allowed, and with clang++ when there is one) and
+//! the Python run with the real python3, and each is fed the same rows: a state, the inputs and
 //! vars and the parameters, every double as its bits. Each answers the
 //! next state and whether it failed, which must be what the evaluator
 //! answers. The rows are the samples' trace elements (which `srtr eval`
@@ -430,7 +431,8 @@ fn number() -> impl Strategy<Value = f64> {
     ]
 }
 
-const RANDOM_MACHINES: usize = 300;
+/// As many as the evaluator's reference test draws (core/src/eval/tests.rs).
+const RANDOM_MACHINES: usize = 3000;
 const ROWS_PER_MACHINE: usize = 24;
 const THRESHOLD_ROWS_FROM: usize = 4;
 
@@ -485,53 +487,88 @@ fn random_cases() -> Vec<Case> {
 // ---------------------------------------------------------------------------
 // The drivers.
 
-/// A C++ program that includes every case's header and answers each row
-/// on stdin with `next ok`.
-fn cpp_driver(cases: &[Case], names: &[String]) -> String {
-    let mut out = String::new();
-    for name in names {
-        let _ = writeln!(out, "#include \"{name}.hpp\"");
-    }
-    out.push_str(
-        "#include <cstdint>\n#include <cstdio>\n#include <cstring>\n#include <iostream>\n#include <sstream>\n#include <string>\n\n\
-         static double num(std::istream& s) {\n  unsigned long long bits = 0;\n  s >> bits;\n  double x;\n  std::memcpy(&x, &bits, sizeof x);\n  return x;\n}\n\
-         static bool boolean(std::istream& s) {\n  int b = 0;\n  s >> b;\n  return b != 0;\n}\n\
-         static srtr::Vec2 vec(std::istream& s) {\n  const double x = num(s);\n  const double y = num(s);\n  return srtr::Vec2{x, y};\n}\n\n",
-    );
-    for (case, name) in cases.iter().zip(names) {
-        let m = &case.machine;
-        let _ = writeln!(out, "static void run_{name}(std::istream& s, int state) {{");
-        let _ = writeln!(
-            out,
-            "  {name}::Inputs in;\n  {name}::Vars var;\n  {name}::Params param;"
-        );
-        for (what, slots) in [("in", &m.inputs), ("var", &m.vars)] {
-            for slot in slots {
-                let reader = match slot.ty {
-                    Type::Vec2 => "vec",
-                    Type::Bool => "boolean",
-                    Type::Num | Type::State | Type::Error => "num",
-                };
-                let _ = writeln!(out, "  {what}.{} = {reader}(s);", slot.name);
+/// How many machines one C++ translation unit includes: the parts compile
+/// side by side, and the compilers that check only the first part (see
+/// [`differential`]) compile this many.
+const CASES_PER_PART: usize = 300;
+
+/// The C++ driver as translation units: `part{k}.cpp` includes the headers
+/// of its cases and defines `run_part{k}`, which answers one row; `main.cpp`
+/// reads the rows on stdin and answers each with `next ok`, calling the
+/// first `SRTR_PARTS` parts. A header included by several units must link,
+/// as it does in a robot's program of several files.
+fn cpp_driver(cases: &[Case], names: &[String]) -> Vec<(String, String)> {
+    const PRELUDE: &str = "#include <cstdint>\n#include <cstdio>\n#include <cstring>\n#include <istream>\n\n\
+         [[maybe_unused]] static double num(std::istream& s) {\n  unsigned long long bits = 0;\n  s >> bits;\n  double x;\n  std::memcpy(&x, &bits, sizeof x);\n  return x;\n}\n\
+         [[maybe_unused]] static bool boolean(std::istream& s) {\n  int b = 0;\n  s >> b;\n  return b != 0;\n}\n\
+         [[maybe_unused]] static srtr::Vec2 vec(std::istream& s) {\n  const double x = num(s);\n  const double y = num(s);\n  return srtr::Vec2{x, y};\n}\n\n";
+    let mut files = Vec::new();
+    let parts = cases.len().div_ceil(CASES_PER_PART).max(1);
+    for part in 0..parts {
+        let range = part * CASES_PER_PART..((part + 1) * CASES_PER_PART).min(cases.len());
+        let mut out = String::new();
+        for name in &names[range.clone()] {
+            let _ = writeln!(out, "#include \"{name}.hpp\"");
+        }
+        out.push_str(PRELUDE);
+        for (case, name) in cases[range.clone()].iter().zip(&names[range.clone()]) {
+            let m = &case.machine;
+            let _ = writeln!(out, "static void run_{name}(std::istream& s, int state) {{");
+            let _ = writeln!(
+                out,
+                "  {name}::Inputs in;\n  {name}::Vars var;\n  {name}::Params param;"
+            );
+            for (what, slots) in [("in", &m.inputs), ("var", &m.vars)] {
+                for slot in slots {
+                    let reader = match slot.ty {
+                        Type::Vec2 => "vec",
+                        Type::Bool => "boolean",
+                        Type::Num | Type::State | Type::Error => "num",
+                    };
+                    let _ = writeln!(out, "  {what}.{} = {reader}(s);", slot.name);
+                }
             }
-        }
-        for param in &m.params {
-            let _ = writeln!(out, "  param.{} = num(s);", param.name);
+            for param in &m.params {
+                let _ = writeln!(out, "  param.{} = num(s);", param.name);
+            }
+            let _ = writeln!(
+                out,
+                "  const {name}::Result r = {name}::transition(static_cast<{name}::State>(state), in, var, param);\n  \
+                 std::printf(\"%d %d\\n\", static_cast<int>(r.state), r.ok ? 1 : 0);\n}}\n"
+            );
         }
         let _ = writeln!(
             out,
-            "  const {name}::Result r = {name}::transition(static_cast<{name}::State>(state), in, var, param);\n  \
-             std::printf(\"%d %d\\n\", static_cast<int>(r.state), r.ok ? 1 : 0);\n}}\n"
+            "bool run_part{part}(int machine, std::istream& s, int state);\n\
+             bool run_part{part}(int machine, std::istream& s, int state) {{\n  switch (machine) {{"
+        );
+        for (i, name) in range.clone().zip(&names[range.clone()]) {
+            let _ = writeln!(out, "    case {i}: run_{name}(s, state); return true;");
+        }
+        out.push_str("    default: return false;\n  }\n}\n");
+        files.push((format!("part{part}.cpp"), out));
+    }
+    let mut main = String::from(
+        "#include <cstdio>\n#include <iostream>\n#include <sstream>\n#include <string>\n\n",
+    );
+    for part in 0..parts {
+        let _ = writeln!(
+            main,
+            "#if SRTR_PARTS > {part}\nbool run_part{part}(int machine, std::istream& s, int state);\n#endif"
         );
     }
-    out.push_str(
-        "int main() {\n  std::string line;\n  while (std::getline(std::cin, line)) {\n    std::istringstream s(line);\n    int machine = 0, state = 0;\n    s >> machine >> state;\n    switch (machine) {\n",
+    main.push_str(
+        "\nint main() {\n  std::string line;\n  while (std::getline(std::cin, line)) {\n    std::istringstream s(line);\n    int machine = 0, state = 0;\n    s >> machine >> state;\n    bool answered = false;\n",
     );
-    for (i, name) in names.iter().enumerate() {
-        let _ = writeln!(out, "      case {i}: run_{name}(s, state); break;");
+    for part in 0..parts {
+        let _ = writeln!(
+            main,
+            "#if SRTR_PARTS > {part}\n    answered = answered || run_part{part}(machine, s, state);\n#endif"
+        );
     }
-    out.push_str("      default: std::printf(\"? 0\\n\");\n    }\n  }\n  return 0;\n}\n");
-    out
+    main.push_str("    if (!answered) std::printf(\"? 0\\n\");\n  }\n  return 0;\n}\n");
+    files.push(("main.cpp".to_owned(), main));
+    files
 }
 
 /// A Python program that imports every case's module and answers each row
@@ -640,46 +677,121 @@ fn differential(label: &str, cases: &[Case]) {
             whose.push((i, row));
         }
     }
-    std::fs::write(dir.join("driver.cpp"), cpp_driver(&renamed_cases, &names)).expect("driver");
+    let units = cpp_driver(&renamed_cases, &names);
+    for (file, text) in &units {
+        std::fs::write(dir.join(file), text).expect("driver");
+    }
     std::fs::write(dir.join("driver.py"), python_driver(&renamed_cases, &names)).expect("driver");
 
-    let mut compilers = vec![("g++", vec!["-O1", "-ffp-contract=off"])];
+    // Python, which takes as long as the compilers, answers meanwhile.
+    let python = std::thread::spawn({
+        let dir = dir.clone();
+        let input = input.clone();
+        move || {
+            let mut python = common::python3();
+            python.arg(dir.join("driver.py")).arg(&dir);
+            run_with_input(python, &input, "python3")
+        }
+    });
+
+    // (compiler, flags, every part or only the first): the first checks
+    // every case; the others, the first part's cases.
+    let mut compilers = vec![("g++", vec!["-O1", "-ffp-contract=off"], true)];
     // The header must keep its own arithmetic unfused whatever the build
     // says: the same program with contraction allowed, on a CPU with FMA.
     if cfg!(target_arch = "x86_64") {
-        compilers.push(("g++", vec!["-O2", "-ffp-contract=fast", "-mfma"]));
+        compilers.push(("g++", vec!["-O2", "-ffp-contract=fast", "-mfma"], false));
     }
     if Command::new("clang++").arg("--version").output().is_ok() {
-        compilers.push(("clang++", vec!["-O1"]));
+        compilers.push(("clang++", vec!["-O1"], false));
     }
-    for (n, (compiler, flags)) in compilers.iter().enumerate() {
+    let parts = units.len() - 1;
+    for (n, (compiler, flags, all)) in compilers.iter().enumerate() {
+        let used = if *all { parts } else { 1 };
+        let sources: Vec<String> = (0..used)
+            .map(|k| format!("part{k}.cpp"))
+            .chain(["main.cpp".to_owned()])
+            .collect();
+        let objects = compile_side_by_side(&dir, compiler, flags, used, &sources, n);
         let binary = dir.join(format!("driver{n}"));
         let output = Command::new(compiler)
-            .args(["-std=c++17", "-Wall", "-Wextra", "-Werror"])
-            .args(flags)
             .arg("-o")
             .arg(&binary)
-            .arg(dir.join("driver.cpp"))
+            .args(&objects)
             .output()
-            .unwrap_or_else(|e| panic!("run {compiler} (scripts/test installs g++): {e}"));
+            .unwrap_or_else(|e| panic!("run {compiler}: {e}"));
         assert!(
             output.status.success(),
-            "{compiler} {flags:?} refuses the generated code:\n{}",
+            "{compiler} cannot link the generated code:\n{}",
             String::from_utf8_lossy(&output.stderr)
         );
+        // The rows of the parts compiled: a prefix, as rows go by case.
+        let rows = if *all {
+            want.len()
+        } else {
+            whose
+                .iter()
+                .take_while(|(case, _)| *case < CASES_PER_PART)
+                .count()
+        };
+        let input: String = input.lines().take(rows).flat_map(|l| [l, "\n"]).collect();
         let got = run_with_input(Command::new(&binary), &input, "the C++ driver");
         compare(
             &format!("{compiler} {flags:?}"),
             &got,
-            &want,
-            &whose,
+            &want[..rows],
+            &whose[..rows],
             &renamed_cases,
         );
     }
-    let mut python = common::python3();
-    python.arg(dir.join("driver.py")).arg(&dir);
-    let got = run_with_input(python, &input, "python3");
+    let got = python.join().expect("the Python run");
     compare("python3", &got, &want, &whose, &renamed_cases);
+}
+
+/// Compiles `sources` of `dir` to objects, as many at a time as there are
+/// cores, and returns the objects' paths. Warnings are errors.
+fn compile_side_by_side(
+    dir: &Path,
+    compiler: &str,
+    flags: &[&str],
+    parts: usize,
+    sources: &[String],
+    n: usize,
+) -> Vec<PathBuf> {
+    let objects: Vec<PathBuf> = sources
+        .iter()
+        .map(|source| dir.join(format!("{source}.{n}.o")))
+        .collect();
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let workers = std::thread::available_parallelism().map_or(2, |n| n.get());
+    std::thread::scope(|scope| {
+        for _ in 0..workers.min(sources.len()) {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let Some(source) = sources.get(i) else { break };
+                    let output = Command::new(compiler)
+                        .args(["-std=c++17", "-Wall", "-Wextra", "-Werror"])
+                        .args(flags)
+                        .arg(format!("-DSRTR_PARTS={parts}"))
+                        .arg("-c")
+                        .arg("-o")
+                        .arg(&objects[i])
+                        .arg(dir.join(source))
+                        .output()
+                        .unwrap_or_else(|e| {
+                            panic!("run {compiler} (scripts/test installs g++): {e}")
+                        });
+                    assert!(
+                        output.status.success(),
+                        "{compiler} {flags:?} refuses the generated code ({source}):\n{}",
+                        String::from_utf8_lossy(&output.stderr)
+                    );
+                }
+            });
+        }
+    });
+    objects
 }
 
 fn compare(what: &str, got: &str, want: &[String], whose: &[(usize, &Row)], cases: &[Case]) {
