@@ -888,3 +888,69 @@ fn export_refuses_to_overwrite_and_names_the_traces_it_has() {
     let info = ok(&srtr(&["trace", "info", arg(&mcap)]));
     assert!(info.contains("elements  51"), "{info}");
 }
+
+/// `(t, front)` of each exported element.
+fn fronts(elements: &[serde_json::Value]) -> Vec<(u64, f64)> {
+    elements
+        .iter()
+        .map(|e| {
+            (
+                e["t"].as_u64().expect("t"),
+                e["inputs"]["front"].as_f64().expect("front"),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn an_index_past_a_sequence_s_end_makes_the_element_incomplete() {
+    // Every fourth scan has 360 readings, `front` maps ranges[400]: those
+    // ticks are incomplete (not exported, not an error of the whole
+    // trace), and asking for one names the field and the path. With
+    // /scan as the tick, its own short messages are incomplete too.
+    let dir = scratch("short_sequence");
+    let made = common::python3()
+        .args(["tests/interop/ros2_short_sequence.py", arg(&dir)])
+        .output()
+        .expect("python3 runs");
+    assert!(made.status.success(), "{}", text(&made));
+    let expected: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).expect("read"))
+            .expect("JSON");
+    let wanted = |key: &str| -> Vec<(u64, f64)> {
+        expected[key]
+            .as_array()
+            .expect("a list")
+            .iter()
+            .map(|e| {
+                (
+                    e["t"].as_u64().expect("t"),
+                    e["front"].as_f64().expect("front"),
+                )
+            })
+            .collect()
+    };
+    assert_eq!(fronts(&export(&dir)), wanted("state"));
+    let said = ok(&srtr(&["check", arg(&dir)]));
+    assert!(said.contains("no problems found"), "{said}");
+    for short in expected["short"].as_array().expect("a list") {
+        let t = short.as_u64().expect("t").to_string();
+        let out = srtr(&["residual", "--at", &t, arg(&dir)]);
+        let said = text(&out);
+        assert_eq!(out.status.code(), Some(2), "{said}");
+        assert!(
+            said.contains(&format!("the element at t={t} "))
+                && said.contains("is incomplete")
+                && said.contains("`/scan` for input `front` has no element `ranges[400]`"),
+            "{said}"
+        );
+    }
+    let toml = dir.join("srtr.toml");
+    let text_of = std::fs::read_to_string(&toml).expect("read");
+    std::fs::write(
+        &toml,
+        text_of.replace("tick = \"/m/state\"", "tick = \"/scan\""),
+    )
+    .expect("write");
+    assert_eq!(fronts(&export(&dir)), wanted("scan"));
+}

@@ -5,8 +5,9 @@
 //! the trace's), so completeness is decided field by field.
 //!
 //! Opening resolves the mapping against the recording (topics, message
-//! definitions, field paths) and reads the indexes of the topics it uses;
-//! from those alone it knows which elements are complete. An element is
+//! definitions, field paths) and reads the indexes of the topics it uses
+//! (and, of a topic whose paths index into sequences, each message, for
+//! its lengths); from those it knows which elements are complete. An element is
 //! built on demand from one message per topic, read through the indexes.
 //! Incomplete elements are not elements of the trace: walks skip them, and
 //! asking for one by `t` says which field is missing and why.
@@ -58,6 +59,10 @@ struct Reader {
     is_tick: bool,
     messages: Vec<MessageRef>,
     extractor: Extractor,
+    /// For a topic whose paths index into sequences: per message, the
+    /// leaves it lacks (an index past its sequence's end), read at open;
+    /// empty for every other topic, whose messages lack nothing.
+    absent: Vec<Box<[usize]>>,
 }
 
 #[derive(Debug)]
@@ -116,6 +121,27 @@ enum Missing {
     NoMessage { field: usize },
     /// Field `field`'s newest message is `age` ns old.
     TooOld { field: usize, age: u64, max: u64 },
+    /// Field `field`'s newest message has no element at its path's index:
+    /// the sequence is shorter.
+    Short { field: usize },
+}
+
+impl Missing {
+    fn field(self) -> usize {
+        match self {
+            Missing::NoMessage { field }
+            | Missing::TooOld { field, .. }
+            | Missing::Short { field } => field,
+        }
+    }
+
+    /// Records this at a tick, unless a field earlier in mapping order
+    /// already lacks there.
+    fn note(self, at: &mut Option<Missing>) {
+        if at.is_none_or(|known| known.field() > self.field()) {
+            *at = Some(self);
+        }
+    }
 }
 
 impl RosTrace {
@@ -160,11 +186,21 @@ impl RosTrace {
             let messages = recording
                 .messages(pending.index)
                 .map_err(RosError::Recording)?;
+            let indexed = pending
+                .paths
+                .iter()
+                .any(|path| path.iter().any(|step| matches!(step, Step::Index(_))));
+            let absent = if indexed {
+                absent_leaves(&mut recording, &pending.name, &messages, &extractor)
+            } else {
+                Vec::new()
+            };
             readers.push(Reader {
                 topic: pending.name,
                 is_tick: pending.is_tick,
                 messages,
                 extractor,
+                absent,
             });
         }
         let ticks = readers[tick_topic].messages.clone();
@@ -334,6 +370,17 @@ impl RosTrace {
                     max / 1_000_000
                 )
             }
+            Missing::Short { field } => {
+                let (what, topic) = describe(field);
+                let path = match &self.fields[field].source {
+                    Source::Field { path, .. } => path.as_str(),
+                    Source::Stamp => "",
+                };
+                format!(
+                    "the element at t={k} ({time:.3} s) is incomplete: the newest message on `{topic}` for {what} \
+                     has no element `{path}`: the sequence is shorter"
+                )
+            }
         };
         error_at(self.recording.path(), message)
     }
@@ -488,9 +535,10 @@ fn seconds(nanoseconds: u64) -> f64 {
     nanoseconds as f64 / 1e9
 }
 
-/// Which ticks lack a field, from the indexes alone: per topic, the newest
-/// message at each tick, walking both in order; then each field it feeds,
-/// with its own `initial` and `max_age_ms`. The first field lacking (in
+/// Which ticks lack a field, from the indexes (and, for paths that index
+/// into sequences, each message's lengths): per topic, the newest message
+/// at each tick, walking both in order; then each field it feeds, with its
+/// own `initial` and `max_age_ms`, and whether that message is too short. The first field lacking (in
 /// mapping order) is the one named.
 fn completeness(
     ticks: &[MessageRef],
@@ -499,48 +547,83 @@ fn completeness(
 ) -> Vec<Option<Missing>> {
     let mut missing = vec![None; ticks.len()];
     for (r, reader) in readers.iter().enumerate() {
-        if reader.is_tick {
-            continue;
-        }
         let fed: Vec<(usize, &Mapped)> = fields
             .iter()
             .enumerate()
             .filter(|(_, f)| matches!(f.source, Source::Field { reader, .. } if reader == r))
             .collect();
+        if reader.is_tick {
+            // Each tick's own message: complete unless it is short.
+            for (k, absent) in reader.absent.iter().enumerate() {
+                let short = fed.iter().find(|(_, mapped)| {
+                    matches!(&mapped.source, Source::Field { leaves, .. }
+                        if leaves.iter().any(|leaf| absent.contains(leaf)))
+                });
+                if let Some(&(field, _)) = short {
+                    Missing::Short { field }.note(&mut missing[k]);
+                }
+            }
+            continue;
+        }
         let mut next = 0;
         for (k, tick) in ticks.iter().enumerate() {
             while next < reader.messages.len() && reader.messages[next].log_time <= tick.log_time {
                 next += 1;
             }
-            let newest = next.checked_sub(1).map(|i| reader.messages[i].log_time);
+            let newest = next.checked_sub(1);
             for &(field, mapped) in &fed {
                 let lacks = match newest {
                     None if mapped.initial.is_some() => None,
                     None => Some(Missing::NoMessage { field }),
-                    Some(time) => {
-                        let age = tick.log_time - time;
+                    Some(i) => {
+                        let age = tick.log_time - reader.messages[i].log_time;
+                        let short = || match (&mapped.source, reader.absent.get(i)) {
+                            (Source::Field { leaves, .. }, Some(absent)) => {
+                                leaves.iter().any(|leaf| absent.contains(leaf))
+                            }
+                            _ => false,
+                        };
                         match mapped.max_age {
                             Some(max) if age > max => Some(Missing::TooOld { field, age, max }),
+                            _ if short() => Some(Missing::Short { field }),
                             _ => None,
                         }
                     }
                 };
                 if let Some(lacks) = lacks {
-                    let first = match missing[k] {
-                        Some(
-                            Missing::NoMessage { field: f } | Missing::TooOld { field: f, .. },
-                        ) => f < field,
-                        None => false,
-                    };
-                    if !first {
-                        missing[k] = Some(lacks);
-                    }
+                    lacks.note(&mut missing[k]);
                     break;
                 }
             }
         }
     }
     missing
+}
+
+/// Per message of a topic whose paths index into sequences, the leaves it
+/// lacks. A message that cannot be read here lacks nothing: building the
+/// element reads it again and says what is wrong with it.
+fn absent_leaves(
+    recording: &mut Recording,
+    topic: &str,
+    messages: &[MessageRef],
+    extractor: &Extractor,
+) -> Vec<Box<[usize]>> {
+    messages
+        .iter()
+        .map(|message| match recording.data(topic, message) {
+            Ok(data) => match extractor.extract(data) {
+                Ok(values) => values
+                    .iter()
+                    .enumerate()
+                    .filter(|(_, value)| value.is_none())
+                    .map(|(leaf, _)| leaf)
+                    .collect(),
+                Err(_) => Box::default(),
+            },
+            Err(_) => Box::default(),
+        })
+        .collect()
 }
 
 /// The topics a mapping reads, gathered while its fields are resolved.
