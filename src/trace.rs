@@ -8,7 +8,7 @@ use serde::Serialize;
 use srtr_core::session::{self, LoadError};
 use srtr_core::trace::{
     Recording, Summary, TopicSummary, TraceElement, TraceError, TraceFile, TraceFormat,
-    TraceWriter, ament_prefix_path, guess_mapping,
+    TraceWriter, ament_prefix_path, guess_mapping, how_to_define, undefined_types,
 };
 
 use crate::{ColorMode, Format, Outcome, load};
@@ -109,6 +109,10 @@ struct JsonRecording<'a> {
     #[serde(skip_serializing_if = "<[_]>::is_empty")]
     decompressed: &'a [Decompressed],
     topics: &'a [TopicSummary],
+    /// Message types defined neither in the recording nor in `.msg` files
+    /// under AMENT_PREFIX_PATH.
+    #[serde(skip_serializing_if = "<[_]>::is_empty")]
+    undefined_types: &'a [String],
 }
 
 /// A file-compressed storage file and where it was decompressed to.
@@ -134,9 +138,10 @@ fn recording_info(path: &Path, format: Format, color: ColorMode) -> Outcome {
                 copy: load::shown(copy),
             })
             .collect();
-        Ok((files, decompressed, recording.summaries()?))
+        let undefined = undefined_types(&recording, &ament_prefix_path());
+        Ok((files, decompressed, recording.summaries()?, undefined))
     });
-    let (files, decompressed, topics) = match summaries {
+    let (files, decompressed, topics, undefined) = match summaries {
         Ok(found) => found,
         Err(error) => return load::report(&LoadError::Trace(error), color),
     };
@@ -150,6 +155,7 @@ fn recording_info(path: &Path, format: Format, color: ColorMode) -> Outcome {
                 files,
                 decompressed: &decompressed,
                 topics: &topics,
+                undefined_types: &undefined,
             },
         )
         .map_err(std::io::Error::from)
@@ -162,6 +168,13 @@ fn recording_info(path: &Path, format: Format, color: ColorMode) -> Outcome {
             &topics,
         ),
     };
+    if written.is_ok() && !undefined.is_empty() && format == Format::Human {
+        // Not an error: the topics are listed; mapping them needs this.
+        eprintln!(
+            "note: {}",
+            how_to_define(&undefined, &ament_prefix_path()).replace('\n', "\n      ")
+        );
+    }
     finish(written)
 }
 
@@ -370,11 +383,13 @@ fn write_atomically(
 /// recording for the machine at PATH, printed for the user to check and
 /// paste into srtr.toml.
 pub fn map(path: &Path, bag: &Path, name: &str, color: ColorMode) -> Outcome {
-    let opened = match session::open(path) {
-        Ok(opened) => opened,
+    // The project's traces are not opened: a broken one does not stop the
+    // mapping of a new recording.
+    let located = match session::locate(path) {
+        Ok(located) => located,
         Err(error) => return load::report(&error, color),
     };
-    let machine = match opened.machine() {
+    let machine = match located.machine() {
         Ok(m) => m,
         Err(error) => return load::report(&error, color),
     };
@@ -384,10 +399,10 @@ pub fn map(path: &Path, bag: &Path, name: &str, color: ColorMode) -> Outcome {
     };
     // `path` as srtr.toml will say it: relative to the project's folder,
     // or, with no srtr.toml yet, to the machine's, where one would go.
-    let project = opened.session.project();
+    let project = located.project.as_ref();
     let project_dir = match project {
         Some(project) => project.path.parent().map(Path::to_path_buf),
-        None => opened.machine_path.parent().map(Path::to_path_buf),
+        None => located.machine_path.parent().map(Path::to_path_buf),
     }
     .map(|dir| {
         if dir.as_os_str().is_empty() {
@@ -401,14 +416,24 @@ pub fn map(path: &Path, bag: &Path, name: &str, color: ColorMode) -> Outcome {
         _ => file.display().to_string(),
     };
     let bag_text = shown_from(bag);
-    let machine_text = project.is_none().then(|| shown_from(&opened.machine_path));
+    let machine_text = project.is_none().then(|| shown_from(&located.machine_path));
+    // `.msg` files where the project's traces find theirs, then where the
+    // installed packages are.
+    let mut roots: Vec<PathBuf> = project
+        .into_iter()
+        .flat_map(|p| &p.traces)
+        .filter_map(|t| t.ros.as_ref())
+        .flat_map(|ros| ros.msg_path.iter().cloned())
+        .collect();
+    roots.extend(ament_prefix_path());
+    roots.dedup();
     match guess_mapping(
         machine,
         &mut recording,
         name,
         &bag_text,
         machine_text.as_deref(),
-        &ament_prefix_path(),
+        &roots,
     ) {
         Ok(text) => {
             let mut out = std::io::stdout().lock();

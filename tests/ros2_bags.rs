@@ -309,6 +309,52 @@ fn definitions_come_from_msg_files_when_the_recording_has_none() {
     assert_eq!(check.status.code(), Some(1), "{said}");
     assert!(said.contains("std_msgs/msg/String"), "{said}");
     assert!(said.contains("msg_path"), "{said}");
+    // `trace info` lists the topics and says how to give the definitions;
+    // `trace map` says the same in its comments.
+    let without_ros = |args: &[&str]| {
+        std::process::Command::new(SRTR)
+            .args(args)
+            .current_dir(common::root())
+            .env_remove("AMENT_PREFIX_PATH")
+            .output()
+            .expect("srtr runs")
+    };
+    let info = without_ros(&["trace", "info", arg(&dir.join("run"))]);
+    let said = text(&info);
+    assert_eq!(info.status.code(), Some(0), "{said}");
+    assert!(
+        common::stdout(&info).contains("/m/state")
+            && common::stderr(&info).contains("No definition of")
+            && common::stderr(&info).contains("std_msgs/msg/String")
+            && common::stderr(&info).contains("msg_path = ["),
+        "{said}"
+    );
+    let json = without_ros(&["trace", "info", arg(&dir.join("run")), "--format", "json"]);
+    let json: serde_json::Value = serde_json::from_str(&common::stdout(&json)).expect("JSON");
+    assert!(
+        json["undefined_types"]
+            .as_array()
+            .is_some_and(|types| types.iter().any(|t| t == "std_msgs/msg/String")),
+        "{json}"
+    );
+    let map = |dir: &Path| {
+        let out = without_ros(&[
+            "trace",
+            "map",
+            arg(&dir.join("m.rsm")),
+            "--bag",
+            arg(&dir.join("run")),
+        ]);
+        ok(&out);
+        common::stdout(&out)
+    };
+    let unmapped = map(&dir);
+    assert!(
+        unmapped.contains("# No definition of")
+            && unmapped.contains("source /opt/ros/")
+            && unmapped.contains("# tick = "),
+        "{unmapped}"
+    );
     let prefix = dir.join("install");
     let made = common::python3()
         .args([SCRIPT, "msgs", arg(&prefix)])
@@ -325,6 +371,12 @@ fn definitions_come_from_msg_files_when_the_recording_has_none() {
     .expect("write");
     let expected = lines(&dir.join("expected.jsonl"));
     assert_elements_equal(&export(&dir), &expected);
+    // The project's msg_path serves `trace map` too.
+    let mapped = map(&dir);
+    assert!(
+        !mapped.contains("No definition") && mapped.contains("\ntick = \"/m/state\""),
+        "{mapped}"
+    );
 }
 
 #[test]
@@ -889,6 +941,52 @@ fn export_refuses_to_overwrite_and_names_the_traces_it_has() {
     assert!(info.contains("elements  51"), "{info}");
 }
 
+/// A fresh `tests/interop/ros2_scan_bag.py` project.
+fn scan_bag(name: &str) -> PathBuf {
+    let dir = scratch(name);
+    let made = common::python3()
+        .args(["tests/interop/ros2_scan_bag.py", arg(&dir)])
+        .output()
+        .expect("python3 runs");
+    assert!(made.status.success(), "{}", text(&made));
+    dir
+}
+
+#[test]
+fn trace_map_finds_the_state_topic_by_its_values_not_its_name() {
+    // `/mode` carries the machine's state names; `/health/state` says
+    // state in its name but carries "OK". Beside a srtr.toml whose trace
+    // is broken (its bag is gone), `trace map` still maps the new bag.
+    let dir = scan_bag("map_by_values");
+    let toml = dir.join("srtr.toml");
+    let text_of = std::fs::read_to_string(&toml).expect("read");
+    std::fs::write(&toml, text_of.replace("path = \"run\"", "path = \"gone\"")).expect("write");
+    let broken = srtr(&["check", arg(&dir)]);
+    assert_eq!(broken.status.code(), Some(1), "{}", text(&broken));
+    let out = ok(&srtr(&[
+        "trace",
+        "map",
+        arg(&dir.join("m.rsm")),
+        "--bag",
+        arg(&dir.join("run")),
+    ]));
+    let guessed = assignments(&out);
+    assert!(
+        guessed.contains(&("tick".to_owned(), "\"/mode\"".to_owned()))
+            && guessed.contains(&("state".to_owned(), "\"/mode.data\"".to_owned())),
+        "{out}"
+    );
+    assert!(
+        out.contains("all 20 of the messages read hold one of GO, STOP"),
+        "{out}"
+    );
+    assert!(
+        guessed.contains(&("path".to_owned(), "\"run\"".to_owned())),
+        "{out}"
+    );
+    assert!(!out.contains("machine ="), "the project names it: {out}");
+}
+
 /// `(t, front)` of each exported element.
 fn fronts(elements: &[serde_json::Value]) -> Vec<(u64, f64)> {
     elements
@@ -908,12 +1006,7 @@ fn an_index_past_a_sequence_s_end_makes_the_element_incomplete() {
     // ticks are incomplete (not exported, not an error of the whole
     // trace), and asking for one names the field and the path. With
     // /scan as the tick, its own short messages are incomplete too.
-    let dir = scratch("short_sequence");
-    let made = common::python3()
-        .args(["tests/interop/ros2_short_sequence.py", arg(&dir)])
-        .output()
-        .expect("python3 runs");
-    assert!(made.status.success(), "{}", text(&made));
+    let dir = scan_bag("short_sequence");
     let expected: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).expect("read"))
             .expect("JSON");
@@ -949,7 +1042,7 @@ fn an_index_past_a_sequence_s_end_makes_the_element_incomplete() {
     let text_of = std::fs::read_to_string(&toml).expect("read");
     std::fs::write(
         &toml,
-        text_of.replace("tick = \"/m/state\"", "tick = \"/scan\""),
+        text_of.replace("tick = \"/mode\"", "tick = \"/scan\""),
     )
     .expect("write");
     assert_eq!(fronts(&export(&dir)), wanted("scan"));

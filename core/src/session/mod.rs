@@ -24,7 +24,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard};
 
 pub use error::{ElementError, LoadError};
-pub use open::{Opened, open, parse_project, read_project};
+pub use open::{Located, Opened, locate, open, parse_project, read_project};
 pub use spec::{CorrectionSpec, KeepSpec, TraceSpec};
 
 use crate::eval::{self, EvalError};

@@ -63,9 +63,58 @@ fn project_at(path: &Path) -> Result<Project, LoadError> {
     read_project(path).1.map_err(LoadError::Project)
 }
 
+/// PATH's machine, read and analysed, and its project, found as [`open`]
+/// finds them, with the project's traces not opened nor its corrections
+/// checked: what `srtr trace map` needs to map a new recording beside
+/// traces that may be broken.
+#[derive(Debug)]
+pub struct Located {
+    pub machine_path: PathBuf,
+    pub source: String,
+    pub analysis: Analysis,
+    pub project: Option<Project>,
+}
+
+impl Located {
+    /// The machine, if it has no errors.
+    pub fn machine(&self) -> Result<&Machine, LoadError> {
+        runnable(&self.machine_path, &self.source, &self.analysis)
+    }
+}
+
 /// Opens PATH: the machine, its project (when there is one) and the
 /// project's traces, with the corrections checked when the machine runs.
 pub fn open(path: &Path) -> Result<Opened, LoadError> {
+    let Located {
+        machine_path,
+        source,
+        analysis,
+        project,
+    } = locate(path)?;
+    let session = match project {
+        Some(project) => Session::open(project),
+        None => Session::bare(),
+    };
+    if let Some(error) = session.unreadable_trace() {
+        return Err(LoadError::Trace(error.clone()));
+    }
+    let opened = Opened {
+        machine_path,
+        source,
+        analysis,
+        session,
+    };
+    if let Some(machine) = opened.analysis.runnable() {
+        let errors = opened.session.check_corrections(machine);
+        if !errors.is_empty() {
+            return Err(LoadError::Project(errors));
+        }
+    }
+    Ok(opened)
+}
+
+/// Finds and reads PATH's machine and project ([`Located`]).
+pub fn locate(path: &Path) -> Result<Located, LoadError> {
     let io = |message: String| LoadError::Io {
         path: path.to_owned(),
         message,
@@ -108,26 +157,30 @@ pub fn open(path: &Path) -> Result<Opened, LoadError> {
     };
     let source = read_machine(&machine_path)?;
     let analysis = analyze(&source);
-    let session = match project {
-        Some(project) => Session::open(project),
-        None => Session::bare(),
-    };
-    if let Some(error) = session.unreadable_trace() {
-        return Err(LoadError::Trace(error.clone()));
-    }
-    let opened = Opened {
+    Ok(Located {
         machine_path,
         source,
         analysis,
-        session,
-    };
-    if let Some(machine) = opened.analysis.runnable() {
-        let errors = opened.session.check_corrections(machine);
-        if !errors.is_empty() {
-            return Err(LoadError::Project(errors));
-        }
-    }
-    Ok(opened)
+        project,
+    })
+}
+
+/// The analysed machine at `path`, or its errors.
+fn runnable<'a>(
+    path: &Path,
+    source: &str,
+    analysis: &'a Analysis,
+) -> Result<&'a Machine, LoadError> {
+    analysis.runnable().ok_or_else(|| LoadError::Machine {
+        path: path.to_owned(),
+        source: source.to_owned(),
+        diagnostics: analysis
+            .diagnostics
+            .iter()
+            .filter(|d| d.is_error())
+            .cloned()
+            .collect(),
+    })
 }
 
 /// The machine's text: a regular UTF-8 file within the size cap.
@@ -141,17 +194,7 @@ pub fn read_machine(path: &Path) -> Result<String, LoadError> {
 impl Opened {
     /// The machine, if it has no errors.
     pub fn machine(&self) -> Result<&Machine, LoadError> {
-        self.analysis.runnable().ok_or_else(|| LoadError::Machine {
-            path: self.machine_path.clone(),
-            source: self.source.clone(),
-            diagnostics: self
-                .analysis
-                .diagnostics
-                .iter()
-                .filter(|d| d.is_error())
-                .cloned()
-                .collect(),
-        })
+        runnable(&self.machine_path, &self.source, &self.analysis)
     }
 
     /// `error` of the machine at `trace`/`t`, with the places to show.

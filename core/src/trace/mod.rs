@@ -27,7 +27,7 @@ pub use self::ros2::{
     Arity, CdrError, Conversion, DefinitionError, Definitions, Extractor, Field, FieldMap,
     FieldSource, FieldType, Initial, LeafKind, MessageType, PathError, Recording, RosError,
     RosMapping, RosTrace, Scalar, Spanned as SpannedText, Step, Topic as RosTopic, TopicSummary,
-    ament_prefix_path, guess_mapping, parse_field_path,
+    ament_prefix_path, guess_mapping, how_to_define, parse_field_path, undefined_types,
 };
 pub use chunk_list::DEFAULT_TOPIC;
 pub use element::{TraceElement, TraceValue};

@@ -27,6 +27,8 @@ struct Candidate {
     words: Vec<String>,
     /// The path's parts.
     parts: Vec<String>,
+    /// The topic's message type, to read a few values of a string field.
+    ty: Arc<MessageType>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -58,26 +60,17 @@ pub fn guess_mapping(
     let summaries = recording.summaries()?;
     let mut candidates = Vec::new();
     let mut unreadable = Vec::new();
+    let mut undefined = Vec::new();
     for (topic, summary) in recording.topics().iter().zip(&summaries) {
-        let mut definitions = Definitions::new();
-        let added = match topic.definition.as_deref() {
-            Some((encoding, text)) => definitions
-                .add_schema(&topic.type_name, encoding, text)
-                .is_ok(),
-            None => false,
-        };
-        if !added {
-            let _ = definitions.want(&topic.type_name);
-        }
-        if !definitions.missing().is_empty() {
-            definitions.load_from_roots(roots);
-        }
-        match definitions.resolve(&topic.type_name) {
-            Ok(ty) => collect(&ty, summary, String::new(), 0, &mut candidates),
-            Err(error) if definitions.missing().is_empty() => {
-                unreadable.push(format!("{} ({error})", topic.name));
+        match topic_type(topic, roots) {
+            TopicType::Resolved(ty) => {
+                collect(&ty, &ty, summary, String::new(), 0, &mut candidates)
             }
-            Err(_) => unreadable.push(format!("{} ({})", topic.name, topic.type_name)),
+            TopicType::Unreadable(error) => unreadable.push(format!("{} ({error})", topic.name)),
+            TopicType::Undefined(missing) => {
+                unreadable.push(format!("{} ({})", topic.name, topic.type_name));
+                undefined.extend(missing);
+            }
         }
     }
     let mut out = String::new();
@@ -97,6 +90,13 @@ pub fn guess_mapping(
             unreadable.join(", ")
         );
     }
+    if !undefined.is_empty() {
+        undefined.sort();
+        undefined.dedup();
+        for line in how_to_define(&undefined, roots).lines() {
+            let _ = writeln!(out, "# {line}");
+        }
+    }
     if let Some(machine_text) = machine_text {
         let _ = writeln!(
             out,
@@ -109,10 +109,10 @@ pub fn guess_mapping(
     let _ = writeln!(out, "[traces.{name}]");
     let _ = writeln!(out, "path = {}", toml_string(bag_text));
     let states: Vec<&str> = machine.states.iter().map(|s| s.name.as_str()).collect();
-    let tick = best(&candidates, &["state"], &[Kind::Text], &[], &[]);
+    let tick = tick_guess(recording, &candidates, &states);
     let chosen = assign(machine, &candidates);
     match tick {
-        Some((index, why, _)) => {
+        Some((index, why)) => {
             let candidate = &candidates[index];
             let _ = writeln!(
                 out,
@@ -128,16 +128,21 @@ pub fn guess_mapping(
                 out,
                 "state = {}{}",
                 toml_string(&field_text(candidate)),
-                comment(&format!(
-                    "the state's name, one of {}; {why}",
-                    states.join(", ")
-                ))
+                comment(&format!("the state's name: {why}"))
             );
         }
         None => {
+            let why = if candidates.iter().any(|c| c.kind == Kind::Text) {
+                format!(
+                    "no string field of the recording holds a state name ({})",
+                    states.join(", ")
+                )
+            } else {
+                "the recording has no string field".to_owned()
+            };
             let _ = writeln!(
                 out,
-                "# tick = \"/…\"            # no string topic found: the topic of the machine's state"
+                "# tick = \"/…\"            # {why}: the topic the machine's state is published on"
             );
             let _ = writeln!(out, "# state = \"/….data\"");
         }
@@ -160,6 +165,170 @@ pub fn guess_mapping(
         }
     }
     Ok(out)
+}
+
+/// A topic's message type, as far as its definitions can be found.
+enum TopicType {
+    Resolved(Arc<MessageType>),
+    /// A definition was found but cannot be read or resolved.
+    Unreadable(super::DefinitionError),
+    /// These types are defined neither in the recording nor in `.msg`
+    /// files under the roots.
+    Undefined(Vec<String>),
+}
+
+/// `topic`'s type from the recording's definition, else from `.msg` files
+/// under `roots` (install prefixes, a project's `msg_path`).
+fn topic_type(topic: &super::Topic, roots: &[std::path::PathBuf]) -> TopicType {
+    let mut definitions = Definitions::new();
+    let added = match topic.definition.as_deref() {
+        Some((encoding, text)) => definitions
+            .add_schema(&topic.type_name, encoding, text)
+            .is_ok(),
+        None => false,
+    };
+    if !added {
+        let _ = definitions.want(&topic.type_name);
+    }
+    if !definitions.missing().is_empty() {
+        definitions.load_from_roots(roots);
+    }
+    match definitions.resolve(&topic.type_name) {
+        Ok(ty) => TopicType::Resolved(ty),
+        Err(error) if definitions.missing().is_empty() => TopicType::Unreadable(error),
+        Err(_) => TopicType::Undefined(definitions.missing()),
+    }
+}
+
+/// The message types of `recording`'s topics that are defined neither in
+/// the recording (a `.db3` of Humble or older has no definitions) nor in
+/// `.msg` files under `roots`, sorted, each once.
+pub fn undefined_types(recording: &Recording, roots: &[std::path::PathBuf]) -> Vec<String> {
+    let mut undefined: Vec<String> = recording
+        .topics()
+        .iter()
+        .filter_map(|topic| match topic_type(topic, roots) {
+            TopicType::Undefined(missing) => Some(missing),
+            _ => None,
+        })
+        .flatten()
+        .collect();
+    undefined.sort();
+    undefined.dedup();
+    undefined
+}
+
+/// What to do when `types` are defined nowhere that srtr looked: one or
+/// more lines of plain text, for `trace map` and `trace info`.
+pub fn how_to_define(types: &[String], roots: &[std::path::PathBuf]) -> String {
+    let mut packages: Vec<&str> = types.iter().filter_map(|t| t.split('/').next()).collect();
+    packages.sort_unstable();
+    packages.dedup();
+    let looked = if roots.is_empty() {
+        "AMENT_PREFIX_PATH names no folder, nor does a `msg_path`".to_owned()
+    } else {
+        let shown: Vec<String> = roots.iter().map(|r| r.display().to_string()).collect();
+        format!("not under {}", shown.join(", "))
+    };
+    format!(
+        "No definition of {} was found: not in the recording (a `.db3` of Humble or older \
+         carries none), and {looked}.\n\
+         Source the ROS 2 workspace that installs {} (`source /opt/ros/$ROS_DISTRO/setup.bash`, \
+         or your workspace's `install/setup.bash`) so that AMENT_PREFIX_PATH names it,\n\
+         or add its install folder to the trace's mapping in srtr.toml: \
+         `msg_path = [\"../ros_ws/install\"]` (`.msg` files under `share/PKG/msg/`); then run this again.",
+        types.join(", "),
+        packages.join(", ")
+    )
+}
+
+/// How many messages of each string field [`tick_guess`] reads.
+const TICK_SAMPLES: usize = 32;
+
+/// The tick and the state: the string field whose values are most often
+/// one of the machine's state names, read from up to [`TICK_SAMPLES`]
+/// messages spread over its topic (then the field whose name says
+/// `state`, then the shallowest, then the first). A field none of whose
+/// values is a state name is not the state, whatever its name; `None` when
+/// there is no such field. Its index and why.
+fn tick_guess(
+    recording: &mut Recording,
+    candidates: &[Candidate],
+    states: &[&str],
+) -> Option<(usize, String)> {
+    let mut best: Option<(usize, (usize, usize), bool)> = None;
+    for (index, candidate) in candidates.iter().enumerate() {
+        if candidate.kind != Kind::Text {
+            continue;
+        }
+        let Some((named, read)) = state_names(recording, candidate, states) else {
+            continue;
+        };
+        if named == 0 {
+            continue;
+        }
+        let says_state = candidate.words.iter().any(|w| similar_word("state", w));
+        // More of its values state names (as a share of those read), then
+        // a name that says `state`, then the shallower field.
+        let better = match &best {
+            None => true,
+            Some((b, (b_named, b_read), b_says)) => {
+                let (ours, theirs) = (named * b_read, b_named * read);
+                ours > theirs
+                    || (ours == theirs && says_state && !b_says)
+                    || (ours == theirs
+                        && says_state == *b_says
+                        && candidate.parts.len() < candidates[*b].parts.len())
+            }
+        };
+        if better {
+            best = Some((index, (named, read), says_state));
+        }
+    }
+    let (index, (named, read), _) = best?;
+    let of = if named == read {
+        format!("all {read} of the messages read hold one")
+    } else {
+        format!("{named} of the {read} messages read hold one")
+    };
+    Some((index, format!("{of} of {}", states.join(", "))))
+}
+
+/// How many of the messages read of `candidate`'s topic hold one of
+/// `states` at its path, and how many were read; `None` when none can be.
+fn state_names(
+    recording: &mut Recording,
+    candidate: &Candidate,
+    states: &[&str],
+) -> Option<(usize, usize)> {
+    let topic = recording.topic(&candidate.topic)?;
+    let messages = recording.messages(topic).ok()?;
+    if messages.is_empty() {
+        return None;
+    }
+    let steps = if candidate.path.is_empty() {
+        Vec::new()
+    } else {
+        super::parse_field_path(&candidate.path).ok()?
+    };
+    let extractor = super::Extractor::new(&candidate.ty, &[steps]).ok()?;
+    let step = messages.len().div_ceil(TICK_SAMPLES).max(1);
+    let (mut named, mut read) = (0, 0);
+    for message in messages.iter().step_by(step) {
+        let Ok(data) = recording.data(&candidate.topic, message) else {
+            continue;
+        };
+        let Ok(values) = extractor.extract(data) else {
+            continue;
+        };
+        read += 1;
+        if let Some(Some(super::Scalar::Str(text))) = values.first()
+            && states.contains(&text.as_str())
+        {
+            named += 1;
+        }
+    }
+    (read > 0).then_some((named, read))
 }
 
 /// What a slot is mapped to: `stamp`, a candidate (its index, why), or
@@ -390,8 +559,10 @@ fn words(name: &str) -> Vec<String> {
     words
 }
 
-/// Every field of `ty` (below `prefix`) that could feed a slot.
+/// Every field of `ty` (below `prefix` of the topic's type `root`) that
+/// could feed a slot.
 fn collect(
+    root: &Arc<MessageType>,
     ty: &Arc<MessageType>,
     summary: &TopicSummary,
     prefix: String,
@@ -406,6 +577,7 @@ fn collect(
         parts: path.split('.').map(str::to_owned).collect(),
         path,
         kind,
+        ty: Arc::clone(root),
     };
     let numeric = |name: &str| {
         ty.fields
@@ -434,7 +606,7 @@ fn collect(
         match &field.ty {
             FieldType::Bool => out.push(candidate(path, Kind::Bool)),
             FieldType::String { .. } => out.push(candidate(path, Kind::Text)),
-            FieldType::Message(inner) => collect(inner, summary, path, depth + 1, out),
+            FieldType::Message(inner) => collect(root, inner, summary, path, depth + 1, out),
             other if is_number(other) => out.push(candidate(path, Kind::Number)),
             _ => {}
         }

@@ -21,7 +21,7 @@ mod trace;
 
 pub use cdr::{CdrError, Extractor, Scalar};
 pub use definition::{Arity, DefinitionError, Definitions, Field, FieldType, MessageType};
-pub use guess::guess_mapping;
+pub use guess::{guess_mapping, how_to_define, undefined_types};
 pub use mapping::{Conversion, FieldMap, FieldSource, Initial, RosMapping, Spanned};
 pub use path::{LeafKind, PathError, Step, parse_field_path};
 pub use recording::{Recording, Topic, TopicSummary};

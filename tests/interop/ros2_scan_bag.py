@@ -1,18 +1,22 @@
 #!/usr/bin/env python3
-"""Write a rosbag2 bag whose sequence field is sometimes shorter than the
-index srtr.toml maps, with the `rosbags` library.
+"""Write a rosbag2 bag of a laser scanner's robot with the `rosbags`
+library: a sequence field that is sometimes shorter than the index
+srtr.toml maps, and a state topic that only its values tell apart.
 
-    ros2_short_sequence.py DIR
+    ros2_scan_bag.py DIR
 
-DIR/run is a rosbag2 folder (MCAP storage) of two topics over 2 s:
-/m/state (std_msgs/String, the tick, 10 Hz from 20 ms) and /scan
-(sensor_msgs/LaserScan, 10 Hz from 5 ms) whose `ranges` has 720 readings,
-except every fourth scan from the second (a driver that sent half a
-sweep), which has 360. srtr.toml maps `front = "/scan.ranges[400]"`: the
-ticks whose newest scan is a short one are incomplete (SPEC 5.1), never
-an error of the whole trace. DIR/expected.json lists the complete ticks
-and the `front` each has, for the tick /m/state and for the tick /scan
-(where the first scan, before any /m/state message, is incomplete too).
+DIR/run is a rosbag2 folder (MCAP storage) of three topics over 2 s:
+/mode (std_msgs/String, the machine's state, the tick, 10 Hz from 20 ms),
+/health/state (std_msgs/String, "OK": a name that says state, values that
+are no state of the machine) and /scan (sensor_msgs/LaserScan, 10 Hz from
+5 ms) whose `ranges` has 720 readings, except every fourth scan from the
+second (a driver that sent half a sweep), which has 360. srtr.toml maps
+`front = "/scan.ranges[400]"`: the ticks whose newest scan is a short one
+are incomplete (SPEC 5.1), never an error of the whole trace.
+DIR/expected.json lists the complete ticks and the `front` each has, for
+the tick /mode and for the tick /scan (where the first scan, before any
+/mode message, is incomplete too). `srtr trace map` must take /mode as the
+tick, by its values.
 
 Run by srtr's Rust integration tests (tests/ros2_bags.rs); scripts/test
 installs rosbags into $SRTR_PYTHON_TARGET and puts it on PYTHONPATH.
@@ -50,8 +54,8 @@ machine = "m.rsm"
 
 [traces.run]
 path = "run"
-tick = "/m/state"
-state = "/m/state.data"
+tick = "/mode"
+state = "/mode.data"
 
 [traces.run.inputs]
 front = "/scan.ranges[{INDEX}]"
@@ -84,7 +88,8 @@ def main():
     writer = Writer(out / "run", version=9, storage_plugin=StoragePlugin.MCAP)
     writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
     writer.open()
-    state = writer.add_connection("/m/state", "std_msgs/msg/String", typestore=ts)
+    state = writer.add_connection("/mode", "std_msgs/msg/String", typestore=ts)
+    health = writer.add_connection("/health/state", "std_msgs/msg/String", typestore=ts)
     scan = writer.add_connection("/scan", "sensor_msgs/msg/LaserScan", typestore=ts)
     messages = []
     for k in range(TICKS):
@@ -101,13 +106,14 @@ def main():
         messages.append((at, scan, ts.serialize_cdr(msg, "sensor_msgs/msg/LaserScan")))
         at = FIRST_NS + (20 + 100 * k) * MS
         messages.append((at, state, ts.serialize_cdr(String(data="GO"), "std_msgs/msg/String")))
+        messages.append((at + MS, health, ts.serialize_cdr(String(data="OK"), "std_msgs/msg/String")))
     for at, connection, data in sorted(messages, key=lambda m: m[0]):
         writer.write(connection, at, bytes(data))
     writer.close()
     (out / "m.rsm").write_text(MACHINE)
     (out / "srtr.toml").write_text(TOML)
-    # Tick /m/state: tick k's newest scan is scan k. Tick /scan: tick k is
-    # scan k, and /m/state has no message before scan 0.
+    # Tick /mode: tick k's newest scan is scan k. Tick /scan: tick k is
+    # scan k, and /mode has no message before scan 0.
     expected = {
         "state": [{"t": k, "front": reading(k)} for k in range(TICKS) if not is_short(k)],
         "scan": [{"t": k, "front": reading(k)} for k in range(1, TICKS) if not is_short(k)],
