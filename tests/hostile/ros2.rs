@@ -23,7 +23,7 @@ fn export_run(dir: &Path, out: &Path) -> std::process::Output {
 }
 
 /// A fresh folder for case `name`.
-fn scratch(name: &str) -> PathBuf {
+pub fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("hostile_ros2_{name}"));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("creates the scratch folder");
@@ -92,7 +92,7 @@ fn deep_types(levels: usize) -> Vec<(String, String)> {
 }
 
 /// [`deep_types`] as one `ros2msg` schema.
-fn deep_ros2msg(levels: usize) -> String {
+pub fn deep_ros2msg(levels: usize) -> String {
     let types = deep_types(levels);
     let mut text = types[0].1.clone();
     for (name, body) in &types[1..] {
@@ -127,7 +127,7 @@ fn deep_ros2idl(levels: usize) -> String {
 
 /// A project over the recording at `bag` (relative to `dir`) whose every
 /// slot reads `/deep` of [`deep_types`] `levels` deep.
-fn deep_project(dir: &Path, bag: &str, levels: usize, msg_path: Option<&str>) {
+pub fn deep_project(dir: &Path, bag: &str, levels: usize, msg_path: Option<&str>) {
     std::fs::copy(
         common::root().join("samples/ros2/attacker.rsm"),
         dir.join("attacker.rsm"),
@@ -150,7 +150,7 @@ fn deep_project(dir: &Path, bag: &str, levels: usize, msg_path: Option<&str>) {
 
 /// An MCAP recording at `path` of one `/deep` message, its schema
 /// `encoding` and `text`.
-fn deep_mcap(path: &Path, encoding: &str, text: &str) {
+pub fn deep_mcap(path: &Path, encoding: &str, text: &str) {
     let file = std::io::BufWriter::new(std::fs::File::create(path).expect("creates the file"));
     let mut writer = mcap::Writer::new(file).expect("starts the MCAP file");
     let schema = writer
@@ -182,8 +182,10 @@ fn expect_too_many_fields(dir: &Path, bag: &Path) {
     expect(&output, 1, &["srtr.toml", "deep/msg/T0", limit]);
     let output = bounded(&["trace", "info", arg(bag)]);
     expect(&output, 0, &["/deep", "deep/msg/T0"]);
+    // trace map does not open the project's traces: it maps the bag and
+    // says why its one topic cannot be mapped.
     let output = bounded(&["trace", "map", arg(dir), "--bag", arg(bag)]);
-    expect(&output, 2, &["srtr.toml", "deep/msg/T0", limit]);
+    expect(&output, 0, &["/deep", "deep/msg/T0", limit]);
     let alone = dir.join("alone");
     std::fs::create_dir_all(&alone).expect("creates a folder");
     std::fs::copy(dir.join("attacker.rsm"), alone.join("attacker.rsm")).expect("copies");

@@ -9,7 +9,7 @@ use serde_json::{Value, json};
 use tokio::process::Child;
 
 use crate::lsp::Client;
-use crate::support::full_capabilities;
+use crate::support::{full_capabilities, uri};
 
 /// The binary started on a copy of fig3, initialized, with the machine open.
 async fn start(name: &str) -> (Child, Client, String, std::path::PathBuf) {
@@ -544,4 +544,38 @@ async fn thousands_of_open_machines_stay_cheap() {
     client.shutdown().await;
     let (code, stderr) = finish(child).await;
     assert_eq!(code, Some(0), "{stderr}");
+}
+
+/// A project whose trace's message type doubles per level (24 levels of
+/// two fields of the next, a 3 KB schema): the server aborted about 4 s
+/// after the machine was opened, the field plan expanded as a tree. Now
+/// the project gets the limit's error at the trace's line, and the server
+/// answers and shuts down cleanly.
+#[tokio::test]
+async fn a_definition_that_doubles_per_level_does_not_bring_the_server_down() {
+    let dir = crate::ros2::scratch("server_deep_definition");
+    crate::ros2::deep_mcap(
+        &dir.join("deep.mcap"),
+        "ros2msg",
+        &crate::ros2::deep_ros2msg(24),
+    );
+    crate::ros2::deep_project(&dir, "deep.mcap", 24, None);
+    let (child, mut client) = crate::lsp::start(Stdio::piped());
+    client.initialize(full_capabilities(), &dir).await;
+    let machine = client.open(&dir.join("attacker.rsm"), "rsm").await;
+    let diagnostics = client.diagnostics(&uri(&dir.join("srtr.toml"))).await;
+    assert!(
+        diagnostics.iter().any(|d| d["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("deep/msg/T0") && m.contains("more than 200000 fields"))),
+        "{diagnostics:?}"
+    );
+    let symbols = promptly(
+        &mut client,
+        "textDocument/documentSymbol",
+        json!({ "textDocument": { "uri": machine } }),
+    )
+    .await;
+    assert_eq!(symbols["result"][0]["name"], "Attacker", "{symbols}");
+    shut_down_promptly(child, &mut client).await;
 }

@@ -63,3 +63,46 @@ fn fmt_check_of_a_reindented_large_file_answers() {
         "and its new indentation"
     );
 }
+
+/// A `[deploy]` parameters file of 200,000 keys besides the machine's
+/// (3.5 MiB, under the 4 MiB cap): reading and binding it took 43–58 s in
+/// a release build (a search per key); `check` and `repair --write` now
+/// answer within the suite's bound in a debug build, the repair changing
+/// the one bound value and no other line.
+#[test]
+fn a_parameters_file_of_200_000_keys_is_checked_and_rewritten() {
+    use std::fmt::Write as _;
+    let dir = crate::fig3("deploy_200k");
+    let mut yaml = String::from("attacker:\n  ros__parameters:\n    maxDist: 80.0\n");
+    for key in 0..200_000 {
+        let _ = writeln!(yaml, "    k{key}: {}.5", key % 100);
+    }
+    assert!(yaml.len() < 4 << 20, "{} bytes", yaml.len());
+    std::fs::write(dir.join("params.yaml"), &yaml).expect("writes the parameters");
+    crate::rewrite(&dir.join("srtr.toml"), |text| {
+        format!("{text}\n[deploy]\nfile = \"params.yaml\"\nnode = \"attacker\"\n")
+    });
+    let output = bounded(&["check", arg(&dir), "--color", "never"]);
+    // The one correction is violated; the parameters file holds no drift.
+    expect(&output, 1, &["violated-correction"]);
+    let said = format!("{}{}", common::stdout(&output), common::stderr(&output));
+    assert!(!said.contains("param-drift"), "{said}");
+    let output = bounded(&["repair", arg(&dir), "--write", "--color", "never"]);
+    expect(&output, 0, &["params.yaml"]);
+    let written = std::fs::read_to_string(dir.join("params.yaml")).expect("reads");
+    let (old, new): (Vec<&str>, Vec<&str>) = (yaml.lines().collect(), written.lines().collect());
+    assert_eq!(old.len(), new.len());
+    let changed: Vec<(&str, &str)> = old
+        .iter()
+        .zip(&new)
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    assert_eq!(changed.len(), 1, "{changed:?}");
+    assert!(
+        changed[0].0 == "    maxDist: 80.0" && changed[0].1.starts_with("    maxDist: "),
+        "{changed:?}"
+    );
+    let output = bounded(&["check", arg(&dir), "--color", "never"]);
+    expect(&output, 0, &[]);
+}
