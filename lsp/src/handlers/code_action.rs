@@ -8,24 +8,21 @@
 //!
 //! The repair runs the solver, so the action carries only `data`; the
 //! server computes its edit with [`super::command::repair::edit`] in the
-//! long lane (`server/work.rs`), when the user picks it ([`resolve`]) or,
-//! for clients that cannot resolve, right away ([`request`]).
+//! long lane (`server/work.rs`), when the user picks it or, for clients
+//! that cannot resolve, right away (`server/code_action.rs`).
 
 use serde::{Deserialize, Serialize};
 use srtr_core::diagnostic::Code;
 use srtr_core::project_edit::{Expectation, with_correction};
 use srtr_core::repair::Expect;
 use srtr_core::span::Span;
-use tower_lsp_server::jsonrpc::Result;
 use tower_lsp_server::ls_types::{
-    CodeAction, CodeActionDisabled, CodeActionKind, CodeActionOrCommand, CodeActionParams,
-    CodeActionResponse, Command, Diagnostic, MessageType, NumberOrString, Range, Uri,
+    CodeAction, CodeActionKind, CodeActionOrCommand, CodeActionResponse, Command, Diagnostic,
+    NumberOrString, Range, Uri,
 };
 
 use super::formatting::minimal_edit_of;
-use crate::document::Kind;
 use crate::position::LineIndex;
-use crate::server::Server;
 use crate::to_proto::{self, Text, workspace_edit};
 use crate::world::{DeployCheck, DeployedSnapshot, MachineSnapshot};
 
@@ -36,85 +33,6 @@ pub const REPAIR_KIND: &str = "refactor.rewrite.repair";
 pub struct RepairData {
     pub uri: Uri,
     pub version: i32,
-}
-
-/// `textDocument/codeAction`: the drift fixes of a parameters file, or
-/// the actions of a machine, with the repair's edit computed now for a
-/// client that cannot resolve it later.
-pub async fn request(
-    server: &Server,
-    params: CodeActionParams,
-) -> Result<Option<CodeActionResponse>> {
-    let range = params.range;
-    let uri = &params.text_document.uri;
-    if server.read(|w| w.document(uri).is_some_and(|d| d.kind == Kind::Other)) {
-        return server
-            .request("codeAction", uri, move |snapshot: DeployedSnapshot| {
-                Ok(Some(deployed(&snapshot, range)))
-            })
-            .await;
-    }
-    // `srtr.toml`, open or not (a client may ask of a file it shows
-    // without having sent it).
-    let project_path = crate::from_proto::file_path(uri).filter(|p| {
-        p.file_name()
-            .is_some_and(|n| n == srtr_core::project::FILE_NAME)
-    });
-    if let Some(path) = project_path {
-        return Ok(Some(codegen_fixes(&path, &params.context.diagnostics)));
-    }
-    let Some((mut actions, snapshot)) = server
-        .request("codeAction", uri, move |snapshot: MachineSnapshot| {
-            Ok(Some((self::actions(&snapshot, range), snapshot)))
-        })
-        .await?
-    else {
-        return Ok(None);
-    };
-    if !server.read(|w| w.client.resolve_edit) {
-        let token = params.work_done_progress_params.work_done_token;
-        for action in &mut actions {
-            if let CodeActionOrCommand::CodeAction(action) = action
-                && action.kind.as_ref().map(|k| k.as_str()) == Some(REPAIR_KIND)
-            {
-                match server
-                    .repair_with_progress(snapshot.clone(), token.clone())
-                    .await?
-                {
-                    Ok((edit, _)) => action.edit = Some(edit),
-                    Err(reason) => action.disabled = Some(CodeActionDisabled { reason }),
-                }
-            }
-        }
-    }
-    Ok(Some(actions))
-}
-
-/// `codeAction/resolve`: the repair's edit, or why there is none (also
-/// shown as a warning).
-pub async fn resolve(server: &Server, mut action: CodeAction) -> Result<CodeAction> {
-    let is_repair = action.kind.as_ref().map(|k| k.as_str()) == Some(REPAIR_KIND);
-    let data: Option<RepairData> = action
-        .data
-        .clone()
-        .and_then(|d| serde_json::from_value(d).ok());
-    let (true, Some(data), None) = (is_repair, data, &action.edit) else {
-        return Ok(action);
-    };
-    let Some(snapshot) = server.take::<MachineSnapshot>(&data.uri).await else {
-        return Ok(action);
-    };
-    match server.repair_with_progress(snapshot, None).await? {
-        Ok((edit, _)) => action.edit = Some(edit),
-        Err(reason) => {
-            server
-                .client
-                .show_message(MessageType::WARNING, format!("srtr: {reason}"))
-                .await;
-            action.disabled = Some(CodeActionDisabled { reason });
-        }
-    }
-    Ok(action)
 }
 
 pub fn actions(snapshot: &MachineSnapshot, range: Range) -> Vec<CodeActionOrCommand> {
@@ -366,7 +284,7 @@ fn drift_fixes(deploy: &DeployCheck, span: Span, sides: &Sides<'_>) -> Vec<CodeA
 /// The quick fix of each `codegen-stale` diagnostic the client gives in
 /// `srtr.toml` (at `project`): the command `srtr.generateCode`, which
 /// computes the edit when it runs, since it reads the generated files.
-fn codegen_fixes(project: &std::path::Path, diagnostics: &[Diagnostic]) -> CodeActionResponse {
+pub fn codegen_fixes(project: &std::path::Path, diagnostics: &[Diagnostic]) -> CodeActionResponse {
     let stale: Vec<Diagnostic> = diagnostics
         .iter()
         .filter(|d| d.code == Some(NumberOrString::String(Code::CodegenStale.as_str().into())))
