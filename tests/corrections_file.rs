@@ -195,17 +195,44 @@ fn a_file_outside_the_repository_is_not_read() {
     assert!(out.contains("srtr.toml:3:15"), "{out}");
 }
 
+/// 100,000 corrections (6 MiB, over the 4 MiB a `srtr.toml` may be, which
+/// is why the file exists) over a trace of as many elements: the gate
+/// reads and evaluates every one, and names a bad one by its line.
 #[test]
-fn many_corrections_load() {
+fn a_hundred_thousand_corrections_load_from_the_file() {
     use std::fmt::Write;
+    const N: usize = 100_000;
     let mut lines = String::new();
-    for t in 0..9 {
+    let mut trace = String::new();
+    for t in 0..N {
+        // The robot 10..60 from the ball, facing it: the machine goes to it.
+        let x = -(10.0 + (t % 50) as f64);
+        let _ = writeln!(
+            trace,
+            "{{\"t\": {t}, \"state\": \"GOTO\", \"inputs\": {{\"ballLoc\": [30, 40], \"robotLoc\": [{x}, 0], \"robotAng\": 0, \"targetAng\": 0.05, \"time\": {t}}}, \"vars\": {{\"lastKick\": 2, \"timeInKick\": 0}}}}"
+        );
         let _ = writeln!(
             lines,
-            "{{\"trace\": \"run1\", \"t\": {t}, \"expect_not\": \"START\"}}"
+            "{{\"trace\": \"run1\", \"t\": {t}, \"expect_not\": \"START\", \"note\": \"correction number {t} of many\"}}"
         );
     }
+    assert!(lines.len() > 4 << 20, "{} bytes", lines.len());
     let dir = project("many", &lines);
-    let (_, out) = check(&dir);
-    assert!(out.contains("(9 corrections)"), "{out}");
+    std::fs::write(dir.join("traces/run1.jsonl"), &trace).expect("write");
+    let (code, out) = check(&dir);
+    assert_eq!(code, Some(0), "{out}");
+    assert!(out.contains(&format!("({N} corrections)")), "{out}");
+    // One line broken near the end: named by its number.
+    let broken = lines.replacen(
+        "{\"trace\": \"run1\", \"t\": 99998,",
+        "{\"trace\": \"run1\", \"t\": \"99998\",",
+        1,
+    );
+    std::fs::write(dir.join("corrections.jsonl"), broken).expect("write");
+    let (code, out) = check(&dir);
+    assert_eq!(code, Some(1), "{out}");
+    assert!(
+        out.contains("`corrections.jsonl` line 99999: `t` must be a non-negative integer"),
+        "{out}"
+    );
 }
