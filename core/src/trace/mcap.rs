@@ -1277,11 +1277,13 @@ impl<'t> Channels<'t> {
     fn add(&mut self, opcode: u8, body: &[u8]) -> Result<(), String> {
         lengths_fit(opcode, body)?;
         match mcap::parse_record(opcode, body) {
-            Ok(Record::Schema { header, .. }) => {
+            Ok(Record::Schema { header, data }) => {
                 self.schemas.insert(
                     header.id,
                     SchemaInfo {
+                        name: header.name,
                         encoding: header.encoding,
+                        data: data.into_owned(),
                     },
                 );
             }
@@ -1312,11 +1314,11 @@ impl<'t> Channels<'t> {
 }
 
 #[derive(Clone, Debug)]
-struct ChannelInfo {
-    id: u16,
-    topic: String,
-    message_encoding: String,
-    schema_id: u16,
+pub(super) struct ChannelInfo {
+    pub(super) id: u16,
+    pub(super) topic: String,
+    pub(super) message_encoding: String,
+    pub(super) schema_id: u16,
 }
 
 impl From<records::Channel> for ChannelInfo {
@@ -1331,8 +1333,11 @@ impl From<records::Channel> for ChannelInfo {
 }
 
 #[derive(Clone, Debug)]
-struct SchemaInfo {
-    encoding: String,
+pub(super) struct SchemaInfo {
+    pub(super) name: String,
+    pub(super) encoding: String,
+    /// The schema's text (a ROS 2 recording's message definition).
+    pub(super) data: Vec<u8>,
 }
 
 /// The id of the one channel with `topic`, checked to carry trace elements.
@@ -1547,20 +1552,26 @@ pub(super) fn read_footer(source: &mut Source) -> Result<Footer, TraceError> {
     })
 }
 
-/// The summary records srtr uses.
+/// The summary records srtr uses, for [`McapTrace`] and the ROS 2
+/// recordings' MCAP storage alike.
 #[derive(Debug, Default)]
-struct SummaryData {
-    schemas: BTreeMap<u16, SchemaInfo>,
-    channels: BTreeMap<u16, ChannelInfo>,
+pub(super) struct SummaryData {
+    pub(super) schemas: BTreeMap<u16, SchemaInfo>,
+    pub(super) channels: BTreeMap<u16, ChannelInfo>,
     /// In file order.
-    chunk_indexes: Vec<ChunkIndex>,
-    statistics: Option<records::Statistics>,
-    metadata_indexes: Vec<records::MetadataIndex>,
+    pub(super) chunk_indexes: Vec<ChunkIndex>,
+    pub(super) statistics: Option<records::Statistics>,
+    pub(super) metadata_indexes: Vec<records::MetadataIndex>,
     /// Where the data section ends: indexed records lie before it.
-    data_end: u64,
+    pub(super) data_end: u64,
 }
 
-fn read_summary(source: &mut Source, footer: &Footer) -> Result<Option<SummaryData>, TraceError> {
+/// The summary section that `footer` points to, its CRC checked; `None`
+/// when there is none.
+pub(super) fn read_summary(
+    source: &mut Source,
+    footer: &Footer,
+) -> Result<Option<SummaryData>, TraceError> {
     if footer.summary_start == 0 {
         return Ok(None);
     }
@@ -1598,11 +1609,13 @@ fn read_summary(source: &mut Source, footer: &Footer) -> Result<Option<SummaryDa
             ))
         })?;
         match record {
-            Record::Schema { header, .. } => {
+            Record::Schema { header, data } => {
                 summary.schemas.insert(
                     header.id,
                     SchemaInfo {
+                        name: header.name,
                         encoding: header.encoding,
+                        data: data.into_owned(),
                     },
                 );
             }
@@ -1620,6 +1633,66 @@ fn read_summary(source: &mut Source, footer: &Footer) -> Result<Option<SummaryDa
         .chunk_indexes
         .sort_by_key(|chunk| chunk.chunk_start_offset);
     Ok(Some(summary))
+}
+
+/// A chunk record's body: its records, decompressed and checked. Start
+/// time (8), end time (8), uncompressed size (8), uncompressed CRC (4),
+/// compression (a string), records (8-byte length, then the bytes).
+pub(super) fn decompress_chunk(body: &[u8], limit: usize) -> Result<Vec<u8>, String> {
+    let short = || "the chunk record is shorter than its fields".to_owned();
+    let uncompressed_size = le_u64(body, 16).ok_or_else(short)?;
+    let crc = le_u32(body, 24).ok_or_else(short)?;
+    let name_length = le_u32(body, 28).ok_or_else(short)? as usize;
+    let name = body.get(32..32 + name_length).ok_or_else(short)?;
+    let records_at = 32 + name_length;
+    let records_length = le_u64(body, records_at).ok_or_else(short)?;
+    let compressed = usize::try_from(records_length)
+        .ok()
+        .and_then(|n| body.get(records_at + 8..(records_at + 8).checked_add(n)?))
+        .ok_or_else(short)?;
+    let size = usize::try_from(uncompressed_size)
+        .ok()
+        .filter(|&n| n <= limit)
+        .ok_or_else(|| {
+            format!("its uncompressed size {uncompressed_size} is more than this reader accepts")
+        })?;
+    let records = match name {
+        b"" => compressed.to_vec(),
+        b"zstd" => zstd::bulk::decompress(compressed, size)
+            .map_err(|e| format!("it cannot be decompressed: {e}"))?,
+        b"lz4" => {
+            use std::io::Read;
+            let mut out = Vec::with_capacity(size.min(64 << 20));
+            let decoder = lz4::Decoder::new(compressed)
+                .map_err(|e| format!("it cannot be decompressed: {e}"))?;
+            decoder
+                .take(size as u64 + 1)
+                .read_to_end(&mut out)
+                .map_err(|e| format!("it cannot be decompressed: {e}"))?;
+            out
+        }
+        other => {
+            return Err(format!(
+                "it is compressed with `{}`, which srtr cannot read (it reads zstd and lz4)",
+                String::from_utf8_lossy(other)
+            ));
+        }
+    };
+    if records.len() != size {
+        return Err(format!(
+            "it decompresses to {} bytes, but says {size}",
+            records.len()
+        ));
+    }
+    if crc != 0 {
+        let computed = crc32(&records);
+        if computed != crc {
+            return Err(format!(
+                "corrupt chunk: CRC mismatch (stored {crc:08x}, computed {computed:08x})"
+            ));
+        }
+    }
+    Ok(records)
 }
 
 /// Why [`drive`] stopped early.

@@ -54,6 +54,54 @@ function webview() {
     return page.locator("iframe.webview").filter({ visible: true }).contentFrame().locator("#active-frame").contentFrame();
 }
 
+/** The WCAG relative luminance of a CSS `rgb()` or `rgba()` colour. */
+function luminance(colour) {
+    const [r, g, b] = colour
+        .match(/[\d.]+/g)
+        .slice(0, 3)
+        .map((c) => {
+            const s = Number(c) / 255;
+            return s <= 0.03928 ? s / 12.92 : ((s + 0.055) / 1.055) ** 2.4;
+        });
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b;
+}
+
+/** The WCAG contrast ratio of two colours (1 to 21). */
+function contrast(a, b) {
+    const [light, dark] = [luminance(a), luminance(b)].sort((x, y) => y - x);
+    return (light + 0.05) / (dark + 0.05);
+}
+
+/**
+ * The colours of the picture in front, as the theme resolves them: its
+ * background and each text's fill, with the text.
+ */
+async function pictureColours() {
+    return webview()
+        .locator(".picture svg")
+        .evaluate((svg) => ({
+            background: getComputedStyle(svg.querySelector(".srtr-background")).fill,
+            texts: [...svg.querySelectorAll("text")].map((t) => ({ text: t.textContent, fill: getComputedStyle(t).fill })),
+        }));
+}
+
+/**
+ * Every text of the picture in front reads on its background: WCAG's 4.5:1
+ * for the names and labels in the theme's foreground, 3:1 for the
+ * coloured marks (trace, corrections). `dark` says which theme it is.
+ */
+async function assertReadable(dark, what) {
+    const { background, texts } = await pictureColours();
+    assert.equal(luminance(background) < 0.2, dark, `${what}: background ${background}`);
+    assert.ok(texts.length > 0, what);
+    const foreground = texts.map((t) => t.fill).sort((a, b) => texts.filter((t) => t.fill === b).length - texts.filter((t) => t.fill === a).length)[0];
+    for (const { text, fill } of texts) {
+        const ratio = contrast(fill, background);
+        const needed = fill === foreground ? 4.5 : 3;
+        assert.ok(ratio >= needed, `${what}: "${text}" in ${fill} on ${background}: contrast ${ratio.toFixed(2)} < ${needed}`);
+    }
+}
+
 describe("VS Code with srtr: the state graph and the timeline", { timeout: 300_000 }, () => {
     before(async () => {
         vscode = await launch({
@@ -155,6 +203,30 @@ describe("VS Code with srtr: the state graph and the timeline", { timeout: 300_0
         assert.ok((await changed.count()) > 0);
         await webview().locator(".caption", { hasText: "before and after the repair (repaired)" }).waitFor();
         await ui.shot("timeline-repaired");
+    });
+
+    it("reads in a dark and a light theme", async () => {
+        for (const [dark, theme] of [
+            [true, "Dark Modern"],
+            [false, "Light Modern"],
+        ]) {
+            if (!dark) {
+                await ui.runCommand("Preferences: Color Theme");
+                await page.locator(".quick-input-widget input").fill(theme);
+                await page.locator(".quick-input-widget .monaco-list-row", { hasText: `${theme}` }).first().click();
+                await page.locator(".monaco-workbench.vs").waitFor();
+            }
+            const name = dark ? "dark" : "light";
+            await page.locator(".tab", { hasText: "Timeline: attacker.rsm" }).click();
+            await webview().locator('.picture g.srtr-step[data-t="5"]').waitFor();
+            await assertReadable(dark, `the timeline, ${theme}`);
+            await ui.shot(`timeline-${name}`);
+            await page.locator(".tab", { hasText: "State Graph: attacker.rsm" }).click();
+            await webview().locator('.picture g.srtr-state[data-state="GOTO"]').waitFor();
+            await assertReadable(dark, `the state graph, ${theme}`);
+            await ui.shot(`graph-${name}`);
+        }
+        await page.locator(".tab", { hasText: "Timeline: attacker.rsm" }).click();
     });
 
     it("shows the server's message instead of a picture while the machine has errors", async () => {

@@ -7,8 +7,10 @@
 //! read one at a time ([`Recording::data`]); for MCAP that decompresses
 //! its chunk, and the last few chunks stay decompressed.
 //!
-//! An MCAP file without a summary, or whose summary indexes no messages, is
-//! scanned once at open instead. Everything read is untrusted: lengths are
+//! The MCAP file format (footer, summary section, chunk decompression and
+//! its checks) is [`super::super::mcap`]'s, which `McapTrace` reads with
+//! too. An MCAP file without a summary, or whose summary indexes no
+//! messages, is scanned once at open instead. Everything read is untrusted: lengths are
 //! checked before use and every failure is a [`TraceError`] naming the file
 //! and the record or row.
 //!
@@ -24,7 +26,8 @@ use mcap::records::{Record, op};
 
 use super::super::TraceError;
 use super::super::mcap::{
-    MessageRecord, Source, crc32, describe, error_at, le_u32, le_u64, read_footer, records_fit,
+    Footer, MessageRecord, Source, decompress_chunk, describe, error_at, le_u32, le_u64,
+    read_footer, read_summary, records_fit,
 };
 use super::metadata::Compression;
 
@@ -810,86 +813,63 @@ impl McapStorage {
             cache: Vec::new(),
             loose: Vec::new(),
         };
-        let indexed = footer.summary_start != 0
-            && storage.read_summary(footer.summary_start, footer.summary_crc)?;
+        let indexed = storage.read_summary(&footer)?;
         if !indexed {
             storage.scan()?;
         }
         Ok(storage)
     }
 
-    /// Reads the summary section; whether it indexes the messages (chunk
-    /// indexes with message indexes, or no messages at all).
-    fn read_summary(&mut self, start: u64, crc: u32) -> Result<bool, TraceError> {
-        let end = self.source.len - mcap::MAGIC.len() as u64;
-        let length = usize::try_from(end.saturating_sub(start)).map_err(|_| {
-            self.source
-                .error("the summary section is too large to read")
-        })?;
-        let mut bytes = vec![0; length];
-        self.source.read_at(start, &mut bytes)?;
-        if crc != 0 {
-            let computed = crc32(&bytes[..length.saturating_sub(4)]);
-            if computed != crc {
+    /// Takes what the summary section says (read by the MCAP layer);
+    /// whether it indexes the messages (chunk indexes with message
+    /// indexes, or no messages at all).
+    fn read_summary(&mut self, footer: &Footer) -> Result<bool, TraceError> {
+        let Some(summary) = read_summary(&mut self.source, footer)? else {
+            return Ok(false);
+        };
+        for (id, schema) in summary.schemas {
+            self.schemas.insert(
+                id,
+                SchemaRecord::new(schema.name, schema.encoding, &schema.data),
+            );
+        }
+        for (id, channel) in summary.channels {
+            self.channels.insert(
+                id,
+                ChannelRecord {
+                    topic: channel.topic,
+                    schema_id: channel.schema_id,
+                    message_encoding: channel.message_encoding,
+                },
+            );
+        }
+        let place = format!("corrupt summary section (at byte {})", footer.summary_start);
+        for index in &summary.chunk_indexes {
+            let message_index_end = index
+                .chunk_start_offset
+                .saturating_add(index.chunk_length)
+                .saturating_add(index.message_index_length);
+            if message_index_end > self.source.len {
                 return Err(self.source.error(format!(
-                    "corrupt summary section: CRC mismatch (stored {crc:08x}, computed {computed:08x})"
+                    "{place}: a chunk index points past the end of the file (byte {message_index_end})"
                 )));
             }
+            self.start_time = Some(self.start_time.map_or(index.message_start_time, |t| {
+                t.min(index.message_start_time)
+            }));
+            self.chunks.push(ChunkPlace {
+                offset: index.chunk_start_offset,
+                length: index.chunk_length,
+                message_indexes: index.message_index_offsets.clone(),
+                message_index_end,
+            });
         }
-        let place = format!("corrupt summary section (at byte {start})");
-        records_fit(&bytes).map_err(|m| self.source.error(format!("{place}: {m}")))?;
-        let mut statistics_messages = None;
-        for record in mcap::read::LinearReader::sans_magic(&bytes) {
-            let record =
-                record.map_err(|e| self.source.error(format!("{place}: {}", describe(&e))))?;
-            match record {
-                Record::Schema { header, data } => {
-                    self.schemas.insert(
-                        header.id,
-                        SchemaRecord::new(header.name, header.encoding, &data),
-                    );
-                }
-                Record::Channel(channel) => {
-                    self.channels.insert(
-                        channel.id,
-                        ChannelRecord {
-                            topic: channel.topic,
-                            schema_id: channel.schema_id,
-                            message_encoding: channel.message_encoding,
-                        },
-                    );
-                }
-                Record::ChunkIndex(index) => {
-                    let message_index_end = index
-                        .chunk_start_offset
-                        .saturating_add(index.chunk_length)
-                        .saturating_add(index.message_index_length);
-                    if message_index_end > self.source.len {
-                        return Err(self.source.error(format!(
-                            "{place}: a chunk index points past the end of the file (byte {message_index_end})"
-                        )));
-                    }
-                    self.start_time = Some(self.start_time.map_or(index.message_start_time, |t| {
-                        t.min(index.message_start_time)
-                    }));
-                    self.chunks.push(ChunkPlace {
-                        offset: index.chunk_start_offset,
-                        length: index.chunk_length,
-                        message_indexes: index.message_index_offsets.clone(),
-                        message_index_end,
-                    });
-                }
-                Record::Statistics(statistics) => {
-                    if statistics.message_count > 0 {
-                        self.start_time = Some(statistics.message_start_time);
-                    }
-                    statistics_messages = Some(statistics.message_count);
-                }
-                Record::Footer(_) => break,
-                _ => {}
+        let statistics_messages = summary.statistics.map(|statistics| {
+            if statistics.message_count > 0 {
+                self.start_time = Some(statistics.message_start_time);
             }
-        }
-        self.chunks.sort_by_key(|chunk| chunk.offset);
+            statistics.message_count
+        });
         let indexed = !self.chunks.is_empty()
             && self
                 .chunks
@@ -1187,64 +1167,4 @@ impl McapStorage {
         }
         Ok(())
     }
-}
-
-/// A chunk record's body: its records, decompressed and checked. Start
-/// time (8), end time (8), uncompressed size (8), uncompressed CRC (4),
-/// compression (a string), records (8-byte length, then the bytes).
-fn decompress_chunk(body: &[u8], limit: usize) -> Result<Vec<u8>, String> {
-    let short = || "the chunk record is shorter than its fields".to_owned();
-    let uncompressed_size = le_u64(body, 16).ok_or_else(short)?;
-    let crc = le_u32(body, 24).ok_or_else(short)?;
-    let name_length = le_u32(body, 28).ok_or_else(short)? as usize;
-    let name = body.get(32..32 + name_length).ok_or_else(short)?;
-    let records_at = 32 + name_length;
-    let records_length = le_u64(body, records_at).ok_or_else(short)?;
-    let compressed = usize::try_from(records_length)
-        .ok()
-        .and_then(|n| body.get(records_at + 8..(records_at + 8).checked_add(n)?))
-        .ok_or_else(short)?;
-    let size = usize::try_from(uncompressed_size)
-        .ok()
-        .filter(|&n| n <= limit)
-        .ok_or_else(|| {
-            format!("its uncompressed size {uncompressed_size} is more than this reader accepts")
-        })?;
-    let records = match name {
-        b"" => compressed.to_vec(),
-        b"zstd" => zstd::bulk::decompress(compressed, size)
-            .map_err(|e| format!("it cannot be decompressed: {e}"))?,
-        b"lz4" => {
-            use std::io::Read;
-            let mut out = Vec::with_capacity(size.min(64 << 20));
-            let decoder = lz4::Decoder::new(compressed)
-                .map_err(|e| format!("it cannot be decompressed: {e}"))?;
-            decoder
-                .take(size as u64 + 1)
-                .read_to_end(&mut out)
-                .map_err(|e| format!("it cannot be decompressed: {e}"))?;
-            out
-        }
-        other => {
-            return Err(format!(
-                "it is compressed with `{}`, which srtr cannot read (it reads zstd and lz4)",
-                String::from_utf8_lossy(other)
-            ));
-        }
-    };
-    if records.len() != size {
-        return Err(format!(
-            "it decompresses to {} bytes, but says {size}",
-            records.len()
-        ));
-    }
-    if crc != 0 {
-        let computed = crc32(&records);
-        if computed != crc {
-            return Err(format!(
-                "corrupt chunk: CRC mismatch (stored {crc:08x}, computed {computed:08x})"
-            ));
-        }
-    }
-    Ok(records)
 }
