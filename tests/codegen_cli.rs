@@ -54,6 +54,80 @@ fn ros_names_come_from_deploy_names() {
     assert!(stdout(&output).contains("\"maxDist\": \"kick.max_dist\""));
 }
 
+/// The generated `Params.from_node` against a node with rclpy's parameter
+/// API (`has_parameter`, `declare_parameter`, `get_parameter(..).value`):
+/// a parameter the node already has (from a launch file's YAML, by its ROS
+/// name) is read, every other one is declared with the machine's value.
+#[test]
+fn python_params_come_from_an_rclpy_node() {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let module = dir.path().join("attacker.py");
+    let output = srtr(&[
+        "codegen",
+        "samples/ros2",
+        "--lang",
+        "python",
+        "-o",
+        path(&module),
+    ]);
+    assert_eq!(output.status.code(), Some(0), "{}", stderr(&output));
+    let script = r#"
+import sys
+sys.path.insert(0, sys.argv[1])
+import attacker
+
+class Parameter:
+    def __init__(self, value):
+        self.value = value
+
+class Node:
+    """rclpy.node.Node's parameter calls: declaring one twice raises."""
+    def __init__(self, given):
+        self.values = dict(given)
+        self.declared = []
+    def has_parameter(self, name):
+        return name in self.values
+    def declare_parameter(self, name, value):
+        if name in self.values:
+            raise RuntimeError("ParameterAlreadyDeclaredException: " + name)
+        self.values[name] = value
+        self.declared.append(name)
+        return Parameter(value)
+    def get_parameter(self, name):
+        return Parameter(self.values[name])
+
+node = Node({"kick.max_dist": 95})
+params = attacker.Attacker.Params.from_node(node)
+defaults = attacker.Attacker.Params()
+print(params.maxDist, type(params.maxDist).__name__)
+print(sorted(node.declared))
+print(params.aimMargin == defaults.aimMargin, params.viewAng == defaults.viewAng)
+again = attacker.Attacker.Params.from_node(node)
+print(again.maxDist)
+"#;
+    let run = common::python3()
+        .args(["-c", script, path(dir.path())])
+        .output()
+        .expect("python3 runs");
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let printed = String::from_utf8_lossy(&run.stdout);
+    let lines: Vec<&str> = printed.lines().collect();
+    assert_eq!(lines[0], "95.0 float", "{printed}");
+    assert!(
+        lines[1].contains("'kick.aim_margin'")
+            && lines[1].contains("'kick.timeout'")
+            && lines[1].contains("'viewAng'")
+            && !lines[1].contains("max_dist"),
+        "{printed}"
+    );
+    assert_eq!(lines[2], "True True", "{printed}");
+    assert_eq!(lines[3], "95.0", "declared once, read again: {printed}");
+}
+
 #[test]
 fn reserved_names_and_broken_machines_are_refused() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("codegen-refused");
