@@ -79,10 +79,13 @@ function contrast(a, b) {
 async function pictureColours() {
     return webview()
         .locator(".picture svg")
-        .evaluate((svg) => ({
-            background: getComputedStyle(svg.querySelector(".srtr-background")).fill,
-            texts: [...svg.querySelectorAll("text")].map((t) => ({ text: t.textContent, fill: getComputedStyle(t).fill })),
-        }));
+        .evaluate((svg) => {
+            const style = (element) => svg.ownerDocument.defaultView.getComputedStyle(element);
+            return {
+                background: style(svg.querySelector(".srtr-background")).fill,
+                texts: [...svg.querySelectorAll("text")].map((t) => ({ text: t.textContent, fill: style(t).fill })),
+            };
+        });
 }
 
 /**
