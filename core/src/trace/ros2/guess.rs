@@ -245,10 +245,17 @@ pub fn how_to_define(types: &[String], roots: &[std::path::PathBuf]) -> String {
 /// How many messages of each string field [`tick_guess`] reads.
 const TICK_SAMPLES: usize = 32;
 
+/// How many string fields [`tick_guess`] reads values of: those whose
+/// names say `state` or `mode` first, then the others in topic order.
+/// Finding a topic's messages can cost a pass over a `.db3`'s whole
+/// `messages` table (it has no index by topic), so a recording of 40,000
+/// string topics is not read 40,000 times.
+const TICK_PROBES: usize = 32;
+
 /// The tick and the state: the string field whose values are most often
 /// one of the machine's state names, read from up to [`TICK_SAMPLES`]
-/// messages spread over its topic (then the field whose name says
-/// `state`, then the shallowest, then the first). A field none of whose
+/// messages spread over its topic, of up to [`TICK_PROBES`] fields (then
+/// the field whose name says `state`, then the shallowest, then the first). A field none of whose
 /// values is a state name is not the state, whatever its name; `None` when
 /// there is no such field. Its index and why.
 fn tick_guess(
@@ -256,18 +263,24 @@ fn tick_guess(
     candidates: &[Candidate],
     states: &[&str],
 ) -> Option<(usize, String)> {
+    let says =
+        |candidate: &Candidate, word: &str| candidate.words.iter().any(|w| similar_word(word, w));
+    let mut probed: Vec<usize> = (0..candidates.len())
+        .filter(|&i| candidates[i].kind == Kind::Text)
+        .collect();
+    // Stable: topic order within each group.
+    probed.sort_by_key(|&i| !(says(&candidates[i], "state") || says(&candidates[i], "mode")));
+    probed.truncate(TICK_PROBES);
     let mut best: Option<(usize, (usize, usize), bool)> = None;
-    for (index, candidate) in candidates.iter().enumerate() {
-        if candidate.kind != Kind::Text {
-            continue;
-        }
+    for index in probed {
+        let candidate = &candidates[index];
         let Some((named, read)) = state_names(recording, candidate, states) else {
             continue;
         };
         if named == 0 {
             continue;
         }
-        let says_state = candidate.words.iter().any(|w| similar_word("state", w));
+        let says_state = says(candidate, "state");
         // More of its values state names (as a share of those read), then
         // a name that says `state`, then the shallower field.
         let better = match &best {
