@@ -26,15 +26,7 @@ fn scratch(name: &str) -> PathBuf {
 /// folder and returns it.
 fn write_bag(name: &str, args: &[&str]) -> PathBuf {
     let dir = scratch(name);
-    let mut all = vec![SCRIPT, "write", arg(&dir)];
-    all.extend_from_slice(args);
-    let output = common::python3().args(&all).output().expect("python3 runs");
-    assert!(
-        output.status.success(),
-        "{} {}",
-        common::stdout(&output),
-        common::stderr(&output)
-    );
+    common::write_ros2_bag(&dir, args);
     dir
 }
 

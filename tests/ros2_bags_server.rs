@@ -19,23 +19,10 @@ use std::process::Stdio;
 use serde_json::{Value, json};
 use support::{full_capabilities, uri};
 
-const SCRIPT: &str = "tests/interop/ros2_bags.py";
-
-/// `ros2_bags.py write DIR ARGS…` into a fresh folder.
+/// A recording of `ros2_bags.py write ARGS…` in a fresh folder.
 fn write_bag(name: &str, args: &[&str]) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ros2_server_{name}"));
-    let _ = std::fs::remove_dir_all(&dir);
-    let output = common::python3()
-        .args([SCRIPT, "write", common::arg(&dir)])
-        .args(args)
-        .output()
-        .expect("python3 runs");
-    assert!(
-        output.status.success(),
-        "{}{}",
-        common::stdout(&output),
-        common::stderr(&output)
-    );
+    common::write_ros2_bag(&dir, args);
     dir
 }
 

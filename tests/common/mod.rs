@@ -107,3 +107,21 @@ pub fn shown(path: &Path) -> String {
 pub fn arg(path: &Path) -> &str {
     path.to_str().expect("UTF-8 path")
 }
+
+/// `tests/interop/ros2_bags.py write DIR ARGS…`: a ROS 2 recording written
+/// by `rosbags` or `mcap-ros2-support` into the fresh folder `dir`, with the
+/// elements srtr must read from it (expected.jsonl).
+pub fn write_ros2_bag(dir: &Path, args: &[&str]) {
+    let _ = std::fs::remove_dir_all(dir);
+    let output = python3()
+        .args(["tests/interop/ros2_bags.py", "write", arg(dir)])
+        .args(args)
+        .output()
+        .expect("python3 runs");
+    assert!(
+        output.status.success(),
+        "{}{}",
+        stdout(&output),
+        stderr(&output)
+    );
+}

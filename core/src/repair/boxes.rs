@@ -1083,6 +1083,28 @@ impl<'a> Search<'a> {
         violated: f64,
         active: &[Active],
     ) -> f64 {
+        let (next, nv) = self.narrow(level, from, to, violated, active);
+        let floor = (c + nv).max(c + self.rest[level + 1]);
+        if !self.improves(floor) || next.is_empty() {
+            return floor;
+        }
+        self.plane(level + 1, c, nv, &next, false)
+            .map_or(floor, |bound| bound.max(floor))
+    }
+
+    /// The corrections still active once this level's dimension is known
+    /// to lie in `[from, to]`: each keeps the boxes that reach that range;
+    /// one with none left is violated (its penalty added to `violated`),
+    /// one with a box that has nothing left to constrain holds. The rest,
+    /// and the violated penalty in all.
+    fn narrow(
+        &self,
+        level: usize,
+        from: f64,
+        to: f64,
+        violated: f64,
+        active: &[Active],
+    ) -> (Vec<Active>, f64) {
         let dim = self.order[level];
         let mut next = Vec::with_capacity(active.len());
         let mut nv = violated;
@@ -1095,47 +1117,21 @@ impl<'a> Search<'a> {
                 .fold(0u64, |mask, b| mask | 1 << b);
             if kept == 0 {
                 nv += self.problem.penalty(a.correction);
-            } else if kept & self.done[a.correction][level] != 0 {
-                // A box with nothing left to constrain: it holds.
-            } else {
+            } else if kept & self.done[a.correction][level] == 0 {
                 next.push(Active {
                     correction: a.correction,
                     boxes: kept,
                 });
             }
         }
-        let floor = (c + nv).max(c + self.rest[level + 1]);
-        if !self.improves(floor) || next.is_empty() {
-            return floor;
-        }
-        self.plane(level + 1, c, nv, &next, false)
-            .map_or(floor, |bound| bound.max(floor))
+        (next, nv)
     }
 
     /// Sets this level's dimension to `v` (costing `c` in all) and solves
     /// what is left below it; a lower bound on that branch's optimum.
     fn descend(&mut self, level: usize, v: f64, c: f64, violated: f64, active: &[Active]) -> f64 {
         let dim = self.order[level];
-        let mut next = Vec::with_capacity(active.len());
-        let mut nv = violated;
-        for a in active {
-            let kept = bits(a.boxes)
-                .filter(|&b| {
-                    self.interval(a.correction, b, dim)
-                        .is_none_or(|iv| iv.lo <= v && v <= iv.hi)
-                })
-                .fold(0u64, |mask, b| mask | 1 << b);
-            if kept == 0 {
-                nv += self.problem.penalty(a.correction);
-            } else if kept & self.done[a.correction][level] != 0 {
-                // A box with nothing left to constrain: it holds.
-            } else {
-                next.push(Active {
-                    correction: a.correction,
-                    boxes: kept,
-                });
-            }
-        }
+        let (next, nv) = self.narrow(level, v, v, violated, active);
         if !self.improves(c + nv) {
             c + nv
         } else if next.is_empty() {

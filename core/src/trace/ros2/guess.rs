@@ -202,11 +202,14 @@ fn topic_type(topic: &super::Topic, roots: &[std::path::PathBuf]) -> TopicType {
 
 /// The message types of `recording`'s topics that are defined neither in
 /// the recording (a `.db3` of Humble or older has no definitions) nor in
-/// `.msg` files under `roots`, sorted, each once.
+/// `.msg` files under `roots`, sorted, each once. Each type is looked up
+/// once, however many topics carry it.
 pub fn undefined_types(recording: &Recording, roots: &[std::path::PathBuf]) -> Vec<String> {
+    let mut seen = std::collections::HashSet::new();
     let mut undefined: Vec<String> = recording
         .topics()
         .iter()
+        .filter(|topic| seen.insert(topic.type_name.as_str()))
         .filter_map(|topic| match topic_type(topic, roots) {
             TopicType::Undefined(missing) => Some(missing),
             _ => None,

@@ -555,10 +555,7 @@ fn completeness(
         if reader.is_tick {
             // Each tick's own message: complete unless it is short.
             for (k, absent) in reader.absent.iter().enumerate() {
-                let short = fed.iter().find(|(_, mapped)| {
-                    matches!(&mapped.source, Source::Field { leaves, .. }
-                        if leaves.iter().any(|leaf| absent.contains(leaf)))
-                });
+                let short = fed.iter().find(|(_, mapped)| lacks_a_leaf(mapped, absent));
                 if let Some(&(field, _)) = short {
                     Missing::Short { field }.note(&mut missing[k]);
                 }
@@ -577,11 +574,11 @@ fn completeness(
                     None => Some(Missing::NoMessage { field }),
                     Some(i) => {
                         let age = tick.log_time - reader.messages[i].log_time;
-                        let short = || match (&mapped.source, reader.absent.get(i)) {
-                            (Source::Field { leaves, .. }, Some(absent)) => {
-                                leaves.iter().any(|leaf| absent.contains(leaf))
-                            }
-                            _ => false,
+                        let short = || {
+                            reader
+                                .absent
+                                .get(i)
+                                .is_some_and(|absent| lacks_a_leaf(mapped, absent))
                         };
                         match mapped.max_age {
                             Some(max) if age > max => Some(Missing::TooOld { field, age, max }),
@@ -598,6 +595,12 @@ fn completeness(
         }
     }
     missing
+}
+
+/// Whether `mapped` reads one of the leaves a message lacks (`absent`).
+fn lacks_a_leaf(mapped: &Mapped, absent: &[usize]) -> bool {
+    matches!(&mapped.source, Source::Field { leaves, .. }
+        if leaves.iter().any(|leaf| absent.contains(leaf)))
 }
 
 /// Per message of a topic whose paths index into sequences, the leaves it
