@@ -293,9 +293,11 @@ async fn state_graph(dir: &std::path::Path) {
 }
 
 /// 5,000 `didOpen`s of small machines, timed to the diagnostics of the
-/// last; then `workspace/symbol` with an empty query and with a short one.
+/// last (three servers, each started afresh); then `workspace/symbol` with
+/// an empty query and with a short one.
 async fn many_files(dir: &std::path::Path) {
     const FILES: usize = 5_000;
+    const RUNS: usize = 3;
     for with_project in [false, true] {
         let folder = dir.join(if with_project { "many-project" } else { "many" });
         std::fs::create_dir_all(&folder).expect("creates");
@@ -304,18 +306,46 @@ async fn many_files(dir: &std::path::Path) {
             std::fs::write(folder.join("srtr.toml"), "machine = \"attacker.rsm\"\n")
                 .expect("writes");
         }
-        let mut client = start();
-        client.initialize(full_capabilities(), &folder).await;
-        let started = Instant::now();
-        let mut last = String::new();
-        for i in 0..FILES {
-            let text = FIG3.replace("machine Attacker", &format!("machine Attacker{i}"));
-            last = client
-                .open_text(&folder.join(format!("m{i}.rsm")), "rsm", &text)
-                .await;
+        let texts: Vec<String> = (0..FILES)
+            .map(|i| FIG3.replace("machine Attacker", &format!("machine Attacker{i}")))
+            .collect();
+        let mut samples = Vec::new();
+        for run in 0..RUNS {
+            let mut client = start();
+            client.initialize(full_capabilities(), &folder).await;
+            let started = Instant::now();
+            let mut last = String::new();
+            for (i, text) in texts.iter().enumerate() {
+                last = client
+                    .open_text(&folder.join(format!("m{i}.rsm")), "rsm", text)
+                    .await;
+            }
+            client.diagnostics_of(&last, 1).await;
+            samples.push(started.elapsed());
+            client.forget();
+            if with_project || run + 1 < RUNS {
+                client.shutdown().await;
+                continue;
+            }
+            for (query, target) in [("", 50), ("kick", 50)] {
+                let mut samples = Vec::new();
+                let mut count = 0;
+                for _ in 0..10 {
+                    let start = Instant::now();
+                    let result = client
+                        .request("workspace/symbol", json!({ "query": query }))
+                        .await;
+                    samples.push(start.elapsed());
+                    count = result.as_array().map_or(0, Vec::len);
+                }
+                report(
+                    &format!("workspace/symbol `{query}` over {FILES} machines ({count} symbols)"),
+                    samples,
+                    Duration::from_millis(target),
+                );
+            }
+            client.shutdown().await;
         }
-        client.diagnostics_of(&last, 1).await;
-        let opened = started.elapsed();
         report(
             &format!(
                 "open {FILES} machines, to the last one's diagnostics{}",
@@ -325,32 +355,9 @@ async fn many_files(dir: &std::path::Path) {
                     ""
                 }
             ),
-            vec![opened],
+            samples,
             Duration::from_secs(1),
         );
-        client.forget();
-        if with_project {
-            client.shutdown().await;
-            continue;
-        }
-        for (query, target) in [("", 50), ("kick", 50)] {
-            let mut samples = Vec::new();
-            let mut count = 0;
-            for _ in 0..10 {
-                let start = Instant::now();
-                let result = client
-                    .request("workspace/symbol", json!({ "query": query }))
-                    .await;
-                samples.push(start.elapsed());
-                count = result.as_array().map_or(0, Vec::len);
-            }
-            report(
-                &format!("workspace/symbol `{query}` over {FILES} machines ({count} symbols)"),
-                samples,
-                Duration::from_millis(target),
-            );
-        }
-        client.shutdown().await;
     }
 }
 

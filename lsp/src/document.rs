@@ -7,7 +7,7 @@
 
 use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 use srtr_core::check::{self, Analysis};
 use srtr_core::ide;
@@ -17,6 +17,7 @@ use srtr_core::syntax;
 use tower_lsp_server::ls_types::{TextDocumentContentChangeEvent, Uri};
 use tree_sitter::{InputEdit, Point};
 
+use crate::handlers::workspace_symbol::{Searchable, searchable};
 use crate::paths::canonical;
 use crate::position::LineIndex;
 
@@ -71,6 +72,9 @@ pub struct MachineSyntax {
     /// Whether each parameter, by name, was repairable when the machine
     /// last had no errors: what highlighting shows while it has some.
     pub last_repairable: Arc<HashMap<String, bool>>,
+    /// Its declarations as `workspace/symbol` searches them, made by the
+    /// first search.
+    symbols: OnceLock<Vec<Searchable>>,
 }
 
 impl MachineSyntax {
@@ -85,6 +89,17 @@ impl MachineSyntax {
 }
 
 impl Document {
+    /// A machine's declarations as `workspace/symbol` searches them;
+    /// `None` for other kinds.
+    pub fn symbols(&self) -> Option<&[Searchable]> {
+        let machine = self.machine.as_ref()?;
+        Some(
+            machine
+                .symbols
+                .get_or_init(|| searchable(&machine.analysis, &self.text)),
+        )
+    }
+
     pub fn open(uri: Uri, language_id: Option<&str>, version: i32, text: String) -> Document {
         let kind = Kind::of(&uri, language_id);
         let machine = (kind == Kind::Machine).then(|| analyse(&text, None, None));
@@ -178,6 +193,7 @@ fn analyse(
             analysis: Arc::new(ide::too_large_to_analyse(text.len())),
             repairability: None,
             last_repairable: previous.unwrap_or_default(),
+            symbols: OnceLock::new(),
         };
     }
     let tree = syntax::parse_tree(&mut syntax::parser(), text, old);
@@ -202,6 +218,7 @@ fn analyse(
         analysis: Arc::new(analysis),
         repairability,
         last_repairable,
+        symbols: OnceLock::new(),
     }
 }
 

@@ -43,7 +43,10 @@ const EXIT_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 pub async fn serve(input: impl AsyncRead + Unpin, output: impl AsyncWrite) -> bool {
     let shutdown = Arc::new(AtomicBool::new(false));
     let flag = shutdown.clone();
-    let (service, socket) = LspService::new(move |client| Server::new(client, flag));
+    let order = Arc::new(server::order::Order::default());
+    let for_server = order.clone();
+    let (service, socket) = LspService::new(move |client| Server::new(client, flag, for_server));
+    let service = server::order::Ordered::new(service, order);
     let (checked_in, checked_out) = tokio::io::duplex(1 << 16);
     let guard = framing::forward_logging_to_stderr(input, checked_in);
     // Requests that wait (a picture, a repair) must not take every slot of

@@ -1485,3 +1485,95 @@ async fn list_timesteps_answers_at_once_on_a_sparse_trace() {
     client.shutdown().await;
     drop(dir);
 }
+
+/// Opens run side by side; every message after them still sees each
+/// document opened before it, and changes apply in the order they came.
+#[tokio::test]
+async fn messages_after_many_opens_see_every_opened_document() {
+    let (dir, root) = fig3_copy();
+    let mut client = start();
+    client.initialize(full_capabilities(), &root).await;
+    const OPENS: usize = 200;
+    // The last one is big: its parse is still under way when the messages
+    // after it come.
+    let padding: String = (0..3_000)
+        .map(|i| format!("  param pad{i} = {i};\n"))
+        .collect();
+    let machine = |name: &str, i: usize| {
+        let text = FIG3.replace("machine Attacker", &format!("machine {name}"));
+        if i == OPENS - 1 {
+            text.replacen("{\n", &format!("{{\n{padding}"), 1)
+        } else {
+            text
+        }
+    };
+    let mut uris = Vec::new();
+    for i in 0..OPENS {
+        let text = machine(&format!("Attacker{i}"), i);
+        uris.push(
+            client
+                .open_text(&dir.path().join(format!("m{i}.rsm")), "rsm", &text)
+                .await,
+        );
+    }
+    let last = OPENS - 1;
+    // At once, with the opens still under way: a change of the last, then
+    // requests on it and on the first.
+    client
+        .notify(
+            "textDocument/didChange",
+            json!({
+                "textDocument": { "uri": uris[last], "version": 2 },
+                "contentChanges": [{ "text": machine("Changed", last) }],
+            }),
+        )
+        .await;
+    let machines = |symbols: &Value| -> Vec<String> {
+        symbols
+            .as_array()
+            .map(|s| {
+                s.iter()
+                    .filter(|s| s["kind"] == json!(5))
+                    .filter_map(|s| s["name"].as_str().map(str::to_owned))
+                    .collect()
+            })
+            .unwrap_or_default()
+    };
+    let changed = client
+        .request(
+            "textDocument/documentSymbol",
+            json!({ "textDocument": { "uri": uris[last] } }),
+        )
+        .await;
+    assert_eq!(machines(&changed), ["Changed"], "{changed}");
+    let first = client
+        .request(
+            "textDocument/documentSymbol",
+            json!({ "textDocument": { "uri": uris[0] } }),
+        )
+        .await;
+    assert_eq!(machines(&first), ["Attacker0"], "{first}");
+    let found = client
+        .request("workspace/symbol", json!({ "query": "Attacker" }))
+        .await;
+    assert_eq!(
+        machines(&found).len(),
+        OPENS - 1,
+        "every machine but the renamed one: {found}"
+    );
+    // Every document got its diagnostics, the changed one at version 2.
+    client.diagnostics_of(&uris[0], 1).await;
+    client.diagnostics_of(&uris[last], 2).await;
+    let complaints: Vec<&Value> = client
+        .notifications
+        .iter()
+        .filter(|n| n["method"] == "window/logMessage")
+        .filter(|n| {
+            n["params"]["message"]
+                .as_str()
+                .is_some_and(|m| m.contains("not open"))
+        })
+        .collect();
+    assert!(complaints.is_empty(), "{complaints:?}");
+    client.shutdown().await;
+}

@@ -25,11 +25,57 @@ use crate::world::read_machine;
 /// The most symbols one answer holds (rust-analyzer's default is 128).
 pub const MAX_SYMBOLS: usize = 500;
 
-/// One machine to search: where it is, its text and its analysis.
+/// One declaration as `workspace/symbol` searches it: the outline
+/// flattened, each name also in lowercase. An open document keeps its own
+/// ([`Document::symbols`]), so a query does not walk every machine again.
+#[derive(Debug)]
+pub struct Searchable {
+    name: String,
+    lower: String,
+    /// The name's length in characters.
+    length: usize,
+    kind: SymbolKind,
+    container: Option<String>,
+    selection: Span,
+}
+
+/// The declarations of a machine that `workspace/symbol` answers, in
+/// outline order.
+pub fn searchable(analysis: &Analysis, text: &str) -> Vec<Searchable> {
+    let mut out = Vec::new();
+    for item in outline::outline(analysis, text) {
+        flatten(&item, None, &mut out);
+    }
+    out
+}
+
+fn flatten(item: &OutlineItem, container: Option<&str>, out: &mut Vec<Searchable>) {
+    // `transition` is not a name anyone looks for; its lets are.
+    if item.kind != OutlineKind::Transition {
+        out.push(Searchable {
+            name: item.name.clone(),
+            lower: item.name.to_lowercase(),
+            length: item.name.chars().count(),
+            kind: symbol_kind(item.kind),
+            container: container.map(str::to_owned),
+            selection: item.selection,
+        });
+    }
+    let inner = if item.kind == OutlineKind::Machine {
+        Some(item.name.as_str())
+    } else {
+        container
+    };
+    for child in &item.children {
+        flatten(child, inner, out);
+    }
+}
+
+/// One machine to search: where it is, its text and its declarations.
 struct Machine<'a> {
     uri: Uri,
     text: &'a str,
-    analysis: &'a Analysis,
+    symbols: &'a [Searchable],
     /// The open document's line index; built for a read machine when one
     /// of its symbols is answered.
     index: Option<&'a LineIndex>,
@@ -38,14 +84,10 @@ struct Machine<'a> {
 /// A declaration that matched, before it is converted.
 struct Found {
     rank: Rank,
-    /// Which machine, and the declaration's place in its outline: ties are
-    /// answered in the order the machines and their declarations come.
+    /// Which machine, and the declaration's place in it: ties are answered
+    /// in the order the machines and their declarations come.
     machine: usize,
     order: usize,
-    name: String,
-    kind: SymbolKind,
-    container: Option<String>,
-    selection: Span,
 }
 
 /// How well a name matches, best first: the whole name, a prefix, a
@@ -66,12 +108,13 @@ pub fn workspace_symbols(
     unopened: &[PathBuf],
     query: &str,
 ) -> Vec<WorkspaceSymbol> {
-    let read: Vec<(Uri, String, Analysis)> = unopened
+    let read: Vec<(Uri, String, Vec<Searchable>)> = unopened
         .iter()
         .filter_map(|path| {
             let uri = Uri::from_file_path(path)?;
             let (text, analysis) = read_machine(path)?;
-            Some((uri, text, analysis))
+            let symbols = searchable(&analysis, &text);
+            Some((uri, text, symbols))
         })
         .collect();
     let machines: Vec<Machine<'_>> = open
@@ -80,23 +123,33 @@ pub fn workspace_symbols(
             Some(Machine {
                 uri: doc.uri.clone(),
                 text: &doc.text,
-                analysis: &doc.machine.as_ref()?.analysis,
+                symbols: doc.symbols()?,
                 index: Some(&doc.index),
             })
         })
-        .chain(read.iter().map(|(uri, text, analysis)| Machine {
+        .chain(read.iter().map(|(uri, text, symbols)| Machine {
             uri: uri.clone(),
             text,
-            analysis,
+            symbols,
             index: None,
         }))
         .collect();
     let query = query.to_lowercase();
     let mut found = Vec::new();
-    for (number, machine) in machines.iter().enumerate() {
-        let mut order = 0;
-        for item in outline::outline(machine.analysis, machine.text) {
-            collect(number, &mut order, &item, None, &query, &mut found);
+    'machines: for (number, machine) in machines.iter().enumerate() {
+        for (order, symbol) in machine.symbols.iter().enumerate() {
+            if let Some(rank) = rank(&symbol.lower, symbol.length, &query) {
+                found.push(Found {
+                    rank,
+                    machine: number,
+                    order,
+                });
+                // Every name ranks alike for an empty query: the first
+                // ones found are the answer.
+                if query.is_empty() && found.len() == MAX_SYMBOLS {
+                    break 'machines;
+                }
+            }
         }
     }
     if found.len() > MAX_SYMBOLS {
@@ -109,18 +162,19 @@ pub fn workspace_symbols(
         .into_iter()
         .map(|f| {
             let machine = &machines[f.machine];
+            let symbol = &machine.symbols[f.order];
             let index = match machine.index {
                 Some(index) => index,
                 None => built[f.machine].get_or_insert_with(|| LineIndex::new(machine.text)),
             };
             WorkspaceSymbol {
-                name: f.name,
-                kind: f.kind,
+                name: symbol.name.clone(),
+                kind: symbol.kind,
                 tags: None,
-                container_name: f.container,
+                container_name: symbol.container.clone(),
                 location: OneOf::Left(Location::new(
                     machine.uri.clone(),
-                    to_proto::range(machine.text, index, f.selection),
+                    to_proto::range(machine.text, index, symbol.selection),
                 )),
                 data: None,
             }
@@ -128,42 +182,10 @@ pub fn workspace_symbols(
         .collect()
 }
 
-fn collect(
-    machine: usize,
-    order: &mut usize,
-    item: &OutlineItem,
-    container: Option<&str>,
-    query: &str,
-    out: &mut Vec<Found>,
-) {
-    // `transition` is not a name anyone looks for; its lets are.
-    if item.kind != OutlineKind::Transition
-        && let Some(rank) = rank(&item.name, query)
-    {
-        out.push(Found {
-            rank,
-            machine,
-            order: *order,
-            name: item.name.clone(),
-            kind: symbol_kind(item.kind),
-            container: container.map(str::to_owned),
-            selection: item.selection,
-        });
-    }
-    *order += 1;
-    let inner = if item.kind == OutlineKind::Machine {
-        Some(item.name.as_str())
-    } else {
-        container
-    };
-    for child in &item.children {
-        collect(machine, order, child, inner, query, out);
-    }
-}
-
-/// How `name` matches `query` (lowercase), if it does: the query's
-/// characters must come in order, ignoring case.
-fn rank(name: &str, query: &str) -> Option<Rank> {
+/// How a name, `lower` in lowercase and `length` characters long, matches
+/// `query` (lowercase), if it does: the query's characters must come in
+/// order, ignoring case.
+fn rank(lower: &str, length: usize, query: &str) -> Option<Rank> {
     if query.is_empty() {
         // Everything, in the order it comes.
         return Some(Rank {
@@ -172,8 +194,6 @@ fn rank(name: &str, query: &str) -> Option<Rank> {
             length: 0,
         });
     }
-    let lower = name.to_lowercase();
-    let length = name.chars().count();
     let (class, at) = if lower == query {
         (0, 0)
     } else if let Some(at) = lower.find(query) {
@@ -201,7 +221,7 @@ mod tests {
         let mut matched: Vec<(Rank, usize, &str)> = names
             .iter()
             .enumerate()
-            .filter_map(|(i, n)| Some((rank(n, query)?, i, *n)))
+            .filter_map(|(i, n)| Some((rank(&n.to_lowercase(), n.chars().count(), query)?, i, *n)))
             .collect();
         matched.sort();
         matched.into_iter().map(|(_, _, n)| n.to_owned()).collect()

@@ -25,6 +25,7 @@ use crate::world::{FileSnapshot, MachineSnapshot, Snapshot, World};
 
 mod code_action;
 mod command;
+pub(crate) mod order;
 mod poll;
 mod project;
 mod sync;
@@ -40,6 +41,8 @@ pub struct Server {
     shut_down: Arc<AtomicBool>,
     /// Where handlers, pictures and repairs run (`work.rs`).
     workers: Arc<work::Workers>,
+    /// The opens under way, which later messages wait for (`order.rs`).
+    order: Arc<order::Order>,
 }
 
 impl std::fmt::Debug for Server {
@@ -50,13 +53,19 @@ impl std::fmt::Debug for Server {
 
 impl Server {
     /// A server for `client`, which sets `shut_down` when asked to.
-    pub fn new(client: Client, shut_down: Arc<AtomicBool>) -> Server {
+    /// Its service is wrapped in [`order::Ordered`] with `order`.
+    pub(crate) fn new(
+        client: Client,
+        shut_down: Arc<AtomicBool>,
+        order: Arc<order::Order>,
+    ) -> Server {
         Server {
             client,
             world: Arc::new(RwLock::new(World::default())),
             progress_tokens: Arc::new(AtomicU64::new(0)),
             shut_down,
             workers: Arc::default(),
+            order,
         }
     }
 
@@ -578,7 +587,8 @@ mod tests {
 
     #[tokio::test]
     async fn a_panicking_handler_becomes_an_error_and_the_server_lives_on() {
-        let (service, socket) = LspService::new(|client| Server::new(client, Arc::default()));
+        let (service, socket) =
+            LspService::new(|client| Server::new(client, Arc::default(), Arc::default()));
         // Take what the server sends (its log lines), as a client would.
         let logs = tokio::spawn(futures::StreamExt::collect::<Vec<_>>(socket));
         let server = service.inner();

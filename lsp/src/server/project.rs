@@ -11,14 +11,14 @@
 //! one thread and no queue.
 
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, PoisonError, RwLock};
 
 use tower_lsp_server::ls_types::Uri;
 
 use super::{Server, work};
 use crate::document::Document;
 use crate::handlers;
-use crate::world::ProjectEntry;
+use crate::world::{ProjectEntry, World};
 
 /// A reload that takes longer than this is logged.
 const SLOW_RELOAD: std::time::Duration = std::time::Duration::from_secs(1);
@@ -118,36 +118,55 @@ impl Server {
         }
     }
 
-    /// Finds the project of the machine at `path` (as the client names it;
-    /// `canonical` with links resolved), if not loaded, and has it loaded.
-    pub(super) async fn discover_project(&self, path: &Path, canonical: &Path) {
-        if self.read(|w| w.project_of(canonical).is_some()) {
-            return;
+    /// The project file that a machine at `path` (as the client names it;
+    /// `canonical` with links resolved) belongs to when no loaded project
+    /// claims it: a few `stat`s, so it runs where the document was parsed,
+    /// off the runtime. `None` when a loaded project has it or none is found.
+    pub(super) fn find_project(
+        world: &RwLock<World>,
+        path: &Path,
+        canonical: &Path,
+    ) -> Option<PathBuf> {
+        // What `find` would find first, and loaded already: the project in
+        // the machine's own folder (when no link is in the way).
+        let beside = path
+            .parent()
+            .filter(|&folder| canonical.parent() == Some(folder))
+            .map(|folder| folder.join(srtr_core::project::FILE_NAME));
+        let known = {
+            let w = world.read().unwrap_or_else(PoisonError::into_inner);
+            w.project_of(canonical).is_some() || beside.is_some_and(|p| w.projects.contains_key(&p))
+        };
+        if known {
+            return None;
         }
-        let start = path.to_owned();
-        // A few `stat`s: the runtime's blocking pool will do.
-        let found = tokio::task::spawn_blocking(move || srtr_core::project::find(&start))
-            .await
-            .ok()
-            .flatten();
-        if let Some(toml) = found
-            && !self.read(|w| w.projects.contains_key(&toml))
-        {
-            self.reload_project(toml, true);
+        srtr_core::project::find(path)
+    }
+
+    /// Has the project file `found` loaded unless it is already.
+    pub(super) fn discovered_project(&self, found: PathBuf) {
+        if !self.read(|w| w.projects.contains_key(&found)) {
+            self.reload_project(found, true);
         }
     }
 
+    /// The diagnostics of the machine `uri` as it is now, computed in the
+    /// request lane without holding the next message back; not published
+    /// when a newer version came meanwhile (its own publish follows).
     pub(super) async fn publish_machine(&self, uri: &Uri) {
         let Some(snapshot) = self.machine(uri) else {
             return;
         };
         let version = snapshot.doc.version;
-        if let Ok(diagnostics) = self
-            .guarded("diagnostics", move || {
+        let Ok(diagnostics) = self
+            .blocking("diagnostics", move || {
                 handlers::diagnostics::machine(&snapshot)
             })
             .await
-        {
+        else {
+            return;
+        };
+        if self.read(|w| w.document(uri).map(|d| d.version)) == Some(version) {
             self.client
                 .publish_diagnostics(uri.clone(), diagnostics, Some(version))
                 .await;

@@ -7,34 +7,44 @@ use std::sync::Arc;
 
 use tower_lsp_server::ls_types::*;
 
-use super::Server;
+use super::{Server, work};
 use crate::document::{Document, Kind};
 
 impl Server {
-    /// A document opened: kept, published, and its project found and loaded.
+    /// A document opened: parsed beside other opens (`order.rs`), kept,
+    /// published, and its project found and loaded.
     pub(super) async fn opened(&self, params: DidOpenTextDocumentParams) {
         let item = params.text_document;
         let uri = item.uri.clone();
+        let world = self.world.clone();
         let opened = self
-            .guarded("didOpen", move || {
-                Arc::new(Document::open(
-                    item.uri,
-                    Some(&item.language_id),
-                    item.version,
-                    item.text,
-                ))
+            .in_lane(work::Lane::Document, "didOpen", move || {
+                let doc =
+                    Document::open(item.uri, Some(&item.language_id), item.version, item.text);
+                let project = match (doc.kind, &doc.path, &doc.canonical) {
+                    (Kind::Machine, Some(path), Some(canonical)) => {
+                        Server::find_project(&world, path, canonical)
+                    }
+                    _ => None,
+                };
+                (Arc::new(doc), project)
             })
             .await;
-        let Ok(doc) = opened else { return };
+        let Ok((doc, project)) = opened else {
+            self.order.opened(&uri);
+            return;
+        };
         self.write(|w| w.documents.insert(uri.clone(), doc.clone()));
+        // The messages that came after the open may go on.
+        self.order.opened(&uri);
         match (doc.kind, doc.path.clone()) {
             (Kind::Machine, _) => {
                 self.publish_machine(&uri).await;
-                if let (Some(path), Some(canonical)) = (&doc.path, &doc.canonical) {
-                    self.discover_project(path, canonical).await;
-                    if let Some(project) = self.project_of_machine(&uri) {
-                        self.project_changed(&project).await;
-                    }
+                if let Some(found) = project {
+                    self.discovered_project(found);
+                }
+                if let Some(project) = self.project_of_machine(&uri) {
+                    self.project_changed(&project).await;
                 }
             }
             (Kind::Project, Some(path)) => self.project_edited(path),

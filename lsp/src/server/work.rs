@@ -32,8 +32,7 @@ pub const RUNTIME_STACK: usize = 16 << 20;
 /// How long a pool's thread waits for work before it ends.
 const KEEP_ALIVE: Duration = Duration::from_secs(5);
 
-/// The kind of work a job is, each with its own threads; a third pool
-/// parses and analyses documents ([`Workers::now`]).
+/// The kind of work a job is, each with its own threads.
 #[derive(Clone, Copy, Debug)]
 pub enum Lane {
     /// Answering a request or computing diagnostics: quick, from a snapshot.
@@ -41,6 +40,9 @@ pub enum Lane {
     /// Work whose cost the input decides: `srtr.stateGraph`,
     /// `srtr.timeline`, a repair.
     Long,
+    /// Parsing and analysing an opened document (`order.rs` keeps the
+    /// messages after it waiting).
+    Document,
 }
 
 /// Why a job gave no value.
@@ -63,9 +65,10 @@ pub struct Workers {
 impl Default for Workers {
     fn default() -> Self {
         Workers {
-            // Notifications wait for it one at a time in effect: a second
-            // thread would mostly be a second 256 MiB reserved.
-            document: Pool::new(1),
+            // Opened documents are parsed side by side (`order.rs`), one
+            // per core of a small machine; changes wait for it one at a
+            // time.
+            document: Pool::new(2),
             request: Pool::new(4),
             long: Pool::new(2),
         }
@@ -114,6 +117,7 @@ impl Workers {
         match lane {
             Lane::Request => &self.request,
             Lane::Long => &self.long,
+            Lane::Document => &self.document,
         }
     }
 }
