@@ -98,8 +98,8 @@ impl Workers {
 
     /// Runs `f` in the document lane and waits for it here, blocking this
     /// thread: for the work a notification must finish before the next
-    /// message is looked at (a document parsed before its first change
-    /// applies).
+    /// message is looked at (a change applied before the request after
+    /// it).
     pub fn now<T: Send + 'static>(
         &self,
         f: impl FnOnce() -> T + Send + 'static,
