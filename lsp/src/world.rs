@@ -506,21 +506,6 @@ fn repair_options(session: Option<&Session>, editor: RepairSettings) -> Options 
     policy::options(RepairSettings::default(), project, editor)
 }
 
-pub fn moment_at(
-    machine: &Machine,
-    repairability: &Repairabilities,
-    session: &Session,
-    selection: &Selection,
-) -> Option<Moment> {
-    moment::at(
-        machine,
-        repairability,
-        session,
-        Some((&selection.trace, selection.t)),
-    )
-    .ok()
-}
-
 /// The machine at `path` read from disk and analysed; `None` when it does
 /// not read. Blocking: call it off the lock.
 pub fn read_machine(path: &Path) -> Option<(String, Analysis)> {

@@ -246,6 +246,50 @@ fn residual_section(cx: &HoverContext<'_>, machine: &Machine) -> String {
     residual_markdown(machine, moment, margin)
 }
 
+/// The hover of the correction in the project file whose text holds
+/// `offset` (`session` read from that text): the residual at the
+/// correction's timestep, headed by what it expects and its margin; or why
+/// there is none. `runnable` is the machine when it has no errors.
+pub fn correction(
+    session: &crate::session::Session,
+    runnable: Option<(&Machine, &Repairabilities)>,
+    options: &Options,
+    offset: usize,
+) -> Option<Hover> {
+    let correction = session
+        .recorded_corrections()
+        .iter()
+        .find(|c| c.extent.start <= offset && offset <= c.extent.end)?;
+    let span = correction.extent;
+    let markdown = match (runnable, session.timestep_of(correction)) {
+        (None, _) => {
+            "The machine has errors; fix them to see the residual of this correction.".to_owned()
+        }
+        (Some(_), None) => format!(
+            "Trace `{}` has no tick at {} to evaluate.",
+            correction.trace, correction.at
+        ),
+        (Some((machine, repairability)), Some(t)) => {
+            match super::moment::at(
+                machine,
+                repairability,
+                session,
+                Some((&correction.trace, t)),
+            ) {
+                Ok(moment) => {
+                    let margin = moment.margin(machine, repairability, options);
+                    residual_markdown(machine, &moment, margin)
+                }
+                Err(_) => format!(
+                    "Trace `{}` has no element at t={t} to evaluate.",
+                    correction.trace
+                ),
+            }
+        }
+    };
+    Some(Hover { span, markdown })
+}
+
 /// The residual at `moment` as markdown: a heading line with what the
 /// machine returns and the correction (with its `margin`, when it holds),
 /// then the residual as RSM. Also the hover of a correction in `srtr.toml`.

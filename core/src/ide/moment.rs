@@ -280,6 +280,63 @@ impl Moment {
     }
 }
 
+/// What one correction of the project file does now: the line its code
+/// lens shows.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CorrectionLine {
+    /// Where the correction is in the project file.
+    pub span: crate::span::Span,
+    pub trace: String,
+    /// The timestep it is at.
+    pub t: u64,
+    /// "run1 t=5: GOTO → GOTO, expected KICK ✗", with the margin when the
+    /// correction is the `selected` one and holds.
+    pub title: String,
+    pub selected: bool,
+}
+
+/// A [`CorrectionLine`] for each correction of `session` whose timestep
+/// exists (a `time` that names no tick has none: its diagnostic says why);
+/// `runnable` is the machine when it has no errors, `selected` the selected
+/// timestep. Only the selected one's margin is computed: each costs a small
+/// repair.
+pub fn correction_lines(
+    session: &Session,
+    runnable: Option<(&Machine, &Repairabilities)>,
+    options: &crate::repair::Options,
+    selected: Option<(&str, u64)>,
+) -> Vec<CorrectionLine> {
+    session
+        .recorded_corrections()
+        .iter()
+        .filter_map(|c| Some((c, session.timestep_of(c)?)))
+        .map(|(c, t)| {
+            let is_selected = selected == Some((c.trace.as_str(), t));
+            let title = match runnable {
+                Some((machine, repairability)) => {
+                    match at(machine, repairability, session, Some((&c.trace, t))) {
+                        Ok(moment) => {
+                            let margin = is_selected
+                                .then(|| moment.margin(machine, repairability, options))
+                                .flatten();
+                            moment.summary(machine, margin)
+                        }
+                        Err(_) => format!("{} t={t}: no such element", c.trace),
+                    }
+                }
+                None => format!("{} t={t}: the machine has errors", c.trace),
+            };
+            CorrectionLine {
+                span: c.span,
+                trace: c.trace.clone(),
+                t,
+                title,
+                selected: is_selected,
+            }
+        })
+        .collect()
+}
+
 /// A value as the editor shows it: `3.5`, `true`, `(1, -2)`, `KICK`.
 pub fn show_value(machine: &Machine, value: Value) -> String {
     match value {

@@ -6,11 +6,12 @@
 //! command that selects it.
 
 use serde_json::json;
+use srtr_core::ide::moment;
 use tower_lsp_server::ls_types::{CodeLens, Command, Range};
 
 use crate::capabilities::command;
 use crate::position::LineIndex;
-use crate::world::{MachineSnapshot, ProjectSnapshot, Selection, moment_at};
+use crate::world::{MachineSnapshot, ProjectSnapshot};
 
 pub fn machine(snapshot: &MachineSnapshot) -> Vec<CodeLens> {
     let doc = &snapshot.doc;
@@ -48,52 +49,34 @@ pub fn project(snapshot: &ProjectSnapshot) -> Vec<CodeLens> {
     let Some(session) = entry.session() else {
         return Vec::new();
     };
-    let runnable = snapshot.runnable();
-    let options = snapshot.repair_options();
+    let selected = snapshot.selection.as_ref().map(|s| (s.trace.as_str(), s.t));
     let index = LineIndex::new(&entry.source);
-    session
-        .recorded_corrections()
-        .iter()
-        // A `time` that names no tick has no lens: its diagnostic says why.
-        .filter_map(|c| Some((c, session.timestep_of(c)?)))
-        .map(|(c, t)| {
-            let start = index.position(&entry.source, c.span.start);
-            let selection = Selection {
-                trace: c.trace.clone(),
-                t,
-            };
-            let selected = snapshot.selection.as_ref() == Some(&selection);
-            let title = match &runnable {
-                Some((machine, repairability)) => {
-                    match moment_at(machine, repairability, session, &selection) {
-                        Some(moment) => {
-                            let margin = selected
-                                .then(|| moment.margin(machine, repairability, &options))
-                                .flatten();
-                            moment.summary(machine, margin)
-                        }
-                        None => format!("{} t={t}: no such element", c.trace),
-                    }
-                }
-                None => format!("{} t={t}: the machine has errors", c.trace),
-            };
-            CodeLens {
-                range: Range::new(start, start),
-                command: Some(Command {
-                    title: if selected {
-                        format!("{title} (selected)")
-                    } else {
-                        title
-                    },
-                    command: command::SELECT_TIMESTEP.to_owned(),
-                    arguments: Some(vec![json!({
-                        "project": entry.path,
-                        "trace": c.trace,
-                        "t": t,
-                    })]),
-                }),
-                data: None,
-            }
-        })
-        .collect()
+    moment::correction_lines(
+        session,
+        snapshot.runnable(),
+        &snapshot.repair_options(),
+        selected,
+    )
+    .into_iter()
+    .map(|line| {
+        let start = index.position(&entry.source, line.span.start);
+        CodeLens {
+            range: Range::new(start, start),
+            command: Some(Command {
+                title: if line.selected {
+                    format!("{} (selected)", line.title)
+                } else {
+                    line.title
+                },
+                command: command::SELECT_TIMESTEP.to_owned(),
+                arguments: Some(vec![json!({
+                    "project": entry.path,
+                    "trace": line.trace,
+                    "t": line.t,
+                })]),
+            }),
+            data: None,
+        }
+    })
+    .collect()
 }

@@ -3,13 +3,13 @@
 //! `srtr.toml`, the residual at that correction. Both head it with what the
 //! correction expects and, when it holds, its margin.
 
-use srtr_core::ide::hover::{self as core_hover, HoverContext, residual_markdown};
+use srtr_core::ide::hover::{self as core_hover, HoverContext};
 use tower_lsp_server::ls_types::{Hover, HoverContents, MarkupContent, MarkupKind, Position};
 
 use crate::from_proto;
 use crate::position::LineIndex;
 use crate::to_proto;
-use crate::world::{MachineSnapshot, ProjectSnapshot, Selection, moment_at};
+use crate::world::{MachineSnapshot, ProjectSnapshot};
 
 pub fn machine(snapshot: &MachineSnapshot, position: Position) -> Option<Hover> {
     let doc = &snapshot.doc;
@@ -34,44 +34,18 @@ pub fn machine(snapshot: &MachineSnapshot, position: Position) -> Option<Hover> 
 
 pub fn project(snapshot: &ProjectSnapshot, position: Position) -> Option<Hover> {
     let entry = &snapshot.entry;
-    let session = entry.session()?;
     let index = LineIndex::new(&entry.source);
     let offset = from_proto::offset(&entry.source, &index, position);
-    let corrections = session.recorded_corrections();
-    let correction = corrections
-        .iter()
-        .find(|c| c.extent.start <= offset && offset <= c.extent.end)?;
-    let range = Some(to_proto::range(&entry.source, &index, correction.extent));
-    let Some((machine, repairability)) = snapshot.runnable() else {
-        return Some(markdown(
-            "The machine has errors; fix them to see the residual of this correction.".into(),
-            range,
-        ));
-    };
-    let Some(t) = session.timestep_of(correction) else {
-        return Some(markdown(
-            format!(
-                "Trace `{}` has no tick at {} to evaluate.",
-                correction.trace, correction.at
-            ),
-            range,
-        ));
-    };
-    let selection = Selection {
-        trace: correction.trace.clone(),
-        t,
-    };
-    let text = match moment_at(machine, repairability, session, &selection) {
-        Some(moment) => {
-            let margin = moment.margin(machine, repairability, &snapshot.repair_options());
-            residual_markdown(machine, &moment, margin)
-        }
-        None => format!(
-            "Trace `{}` has no element at t={} to evaluate.",
-            selection.trace, selection.t
-        ),
-    };
-    Some(markdown(text, range))
+    let hover = core_hover::correction(
+        entry.session()?,
+        snapshot.runnable(),
+        &snapshot.repair_options(),
+        offset,
+    )?;
+    Some(markdown(
+        hover.markdown,
+        Some(to_proto::range(&entry.source, &index, hover.span)),
+    ))
 }
 
 fn markdown(value: String, range: Option<tower_lsp_server::ls_types::Range>) -> Hover {

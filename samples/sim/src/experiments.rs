@@ -611,6 +611,8 @@ pub struct Fig7Config {
     /// Instead of `penalty`: each correction weighs K times the median,
     /// over the subset, of what satisfying it alone costs, over N.
     pub penalty_calibrated: Option<f64>,
+    /// Subset `s` of every N is the first N of the same random order.
+    pub nested: bool,
 }
 
 impl Fig7Config {
@@ -630,6 +632,7 @@ impl Fig7Config {
             cost: None,
             penalty_share: None,
             penalty_calibrated: None,
+            nested: false,
         }
     }
 
@@ -758,7 +761,10 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
     let trials = jobs
         .par_iter()
         .map(|&(n, s)| {
-            let mut rng = Rng::derive(config.seed, (3 << 40) + (n as u64) * 1000 + s as u64);
+            // A partial shuffle: the first N of order `s` are the first N
+            // of the whole order.
+            let stream = if config.nested { 999 } else { n as u64 };
+            let mut rng = Rng::derive(config.seed, (3 << 40) + stream * 1000 + s as u64);
             let chosen = rng.subset(training.len(), n);
             let subset: Vec<Correction> = chosen.iter().map(|&i| training[i].clone()).collect();
             let mut options = options;

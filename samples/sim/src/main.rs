@@ -129,6 +129,11 @@ enum Command {
         /// what satisfying one correction alone costs, divided by N.
         #[arg(long, value_name = "K")]
         penalty_calibrated: Option<f64>,
+        /// Subset `s` of N corrections is the first N of one random order
+        /// of the training set: each N adds corrections to the same
+        /// subsets, as a user who corrects again does.
+        #[arg(long)]
+        nested: bool,
     },
     /// Table 1: SRTR versus exhaustive grid search over the attacker's
     /// kick-related parameters.
@@ -307,6 +312,7 @@ fn run(command: Command) -> Result<(), String> {
             cost,
             penalty_share,
             penalty_calibrated,
+            nested,
         } => {
             let mut config = common.config(
                 experiments::Fig7Config::quick,
@@ -321,6 +327,7 @@ fn run(command: Command) -> Result<(), String> {
             config.cost = cost;
             config.penalty_share = penalty_share;
             config.penalty_calibrated = penalty_calibrated;
+            config.nested = nested;
             if !counts.is_empty() {
                 config.counts = counts;
             }
