@@ -15,6 +15,7 @@ mod element;
 mod file;
 mod jsonl;
 mod mcap;
+mod mcap_file;
 mod ros2;
 pub(crate) mod scan;
 mod schema;

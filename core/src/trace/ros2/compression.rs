@@ -16,7 +16,7 @@ use std::io::{self, Read};
 use std::path::{Path, PathBuf};
 
 use super::super::TraceError;
-use super::super::mcap::error_at;
+use super::super::mcap_file::error_at;
 
 /// zstd's frame magic number, as the first bytes of a frame.
 pub(super) const ZSTD_MAGIC: [u8; 4] = [0x28, 0xb5, 0x2f, 0xfd];

@@ -4,7 +4,7 @@
 use std::path::Path;
 
 use super::super::TraceError;
-use super::super::mcap::error_at;
+use super::super::mcap_file::error_at;
 use crate::yaml::{self, Node};
 
 /// One entry of `relative_file_paths`: the name as written and its

@@ -25,7 +25,7 @@ use std::sync::Arc;
 use mcap::records::{Record, op};
 
 use super::super::TraceError;
-use super::super::mcap::{
+use super::super::mcap_file::{
     Footer, MessageRecord, Source, decompress_chunk, describe, error_at, le_u32, le_u64,
     read_footer, read_summary, records_fit,
 };

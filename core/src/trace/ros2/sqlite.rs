@@ -11,7 +11,7 @@ use rusqlite::limits::Limit;
 use rusqlite::{Connection, OpenFlags, params};
 
 use super::super::TraceError;
-use super::super::mcap::error_at;
+use super::super::mcap_file::error_at;
 
 /// The largest value (a message's data, a definition's text) read from a
 /// `.db3`: 256 MiB, as SQLite's length limit.

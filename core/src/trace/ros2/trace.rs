@@ -15,7 +15,7 @@
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
-use super::super::mcap::error_at;
+use super::super::mcap_file::error_at;
 use super::super::{TraceElement, TraceError, TraceValue};
 use super::recording::{MessageRef, Recording};
 use super::{Conversion, FieldMap, FieldSource, Initial, RosMapping};
