@@ -11,13 +11,13 @@ use std::sync::{Arc, OnceLock};
 
 use srtr_core::check::{self, Analysis};
 use srtr_core::ide;
+use srtr_core::ide::symbols::{self, Searchable};
 use srtr_core::machine::ParamId;
 use srtr_core::repairability::{self, Repairabilities};
 use srtr_core::syntax;
 use tower_lsp_server::ls_types::{TextDocumentContentChangeEvent, Uri};
 use tree_sitter::{InputEdit, Point};
 
-use crate::handlers::workspace_symbol::{Searchable, searchable};
 use crate::paths::canonical;
 use crate::position::LineIndex;
 
@@ -96,7 +96,7 @@ impl Document {
         Some(
             machine
                 .symbols
-                .get_or_init(|| searchable(&machine.analysis, &self.text)),
+                .get_or_init(|| symbols::index(&machine.analysis, &self.text)),
         )
     }
 

@@ -4,7 +4,8 @@
 //! Each submodule answers one kind of question: [`highlight`] classifies
 //! every token (with the repairability of parameters), [`navigate`] finds
 //! definitions, references and rename edits, [`outline`] gives the symbol
-//! tree and folding ranges, [`moment`] evaluates the machine at a selected
+//! tree and folding ranges, [`symbols`] finds declarations by name across
+//! machines, [`moment`] evaluates the machine at a selected
 //! trace element, and [`hover`] and [`inlay`] describe what is under the
 //! cursor and what each `let` holds at that moment. [`completion`] offers
 //! what may be typed next in a machine (and signature help in builtin
@@ -20,6 +21,7 @@ pub mod moment;
 pub mod navigate;
 pub mod outline;
 pub mod project_completion;
+pub mod symbols;
 
 use crate::check::Analysis;
 use crate::diagnostic::{Code, Diagnostic};
