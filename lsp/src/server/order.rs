@@ -15,7 +15,7 @@
 //! [`Ordered`] wraps the service; [`Order`] is what it and the `didOpen`
 //! handler share.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeSet, HashMap};
 use std::future::Future;
 use std::pin::Pin;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -37,8 +37,9 @@ pub struct Order {
 struct State {
     /// The next open's number.
     next_open: u64,
-    /// The opens under way, by number, with their documents.
-    opening: BTreeMap<u64, String>,
+    /// The opens under way, by number, and the document of each.
+    opening: BTreeSet<u64>,
+    opening_uris: HashMap<String, u64>,
     /// The next waiting message's number, and the one whose turn it is.
     next_ticket: u64,
     turn: u64,
@@ -61,12 +62,13 @@ impl Order {
     /// two keep their order).
     fn begin_open(&self, uri: &str) -> Option<u64> {
         let mut state = self.lock();
-        if state.opening.values().any(|u| u == uri) {
+        if state.opening_uris.contains_key(uri) {
             return None;
         }
         let number = state.next_open;
         state.next_open += 1;
-        state.opening.insert(number, uri.to_owned());
+        state.opening.insert(number);
+        state.opening_uris.insert(uri.to_owned(), number);
         Some(number)
     }
 
@@ -75,13 +77,18 @@ impl Order {
     /// soon as the document is in, and again when the open ends.
     pub fn opened(&self, uri: &Uri) {
         let mut state = self.lock();
-        state.opening.retain(|_, u| u != uri.as_str());
+        if let Some(number) = state.opening_uris.remove(uri.as_str()) {
+            state.opening.remove(&number);
+        }
         drop(state);
         self.changed.notify_waiters();
     }
 
     fn end_open(&self, number: u64) {
-        if self.lock().opening.remove(&number).is_some() {
+        let mut state = self.lock();
+        if state.opening.remove(&number) {
+            state.opening_uris.retain(|_, n| *n != number);
+            drop(state);
             self.changed.notify_waiters();
         }
     }
@@ -106,8 +113,8 @@ impl Order {
         state.turn == ticket.number
             && state
                 .opening
-                .first_key_value()
-                .is_none_or(|(&first, _)| first >= ticket.opens_before)
+                .first()
+                .is_none_or(|&first| first >= ticket.opens_before)
     }
 
     async fn wait_for_turn(&self, ticket: Ticket) {
