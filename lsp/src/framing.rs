@@ -477,15 +477,19 @@ fn check_body(body: &[u8]) -> Result<bool, String> {
     let Ok(text) = std::str::from_utf8(body) else {
         return Err("the body is not UTF-8".to_owned());
     };
-    if let Err(error) = serde_json::from_str::<serde::de::IgnoredAny>(text) {
-        return Err(format!("the body is not JSON: {error}"));
+    // Requests and notifications are most frames: one parse for them. The
+    // transport takes a body that is both a response and a request for a
+    // response, which matters only for telling `exit`.
+    if let Ok(request) = serde_json::from_str::<Request>(text) {
+        let exit = request.method() == "exit" && request.id().is_none();
+        return Ok(exit && serde_json::from_str::<Response>(text).is_err());
     }
     if serde_json::from_str::<Response>(text).is_ok() {
-        Ok(false)
-    } else if let Ok(request) = serde_json::from_str::<Request>(text) {
-        Ok(request.method() == "exit" && request.id().is_none())
-    } else {
-        Err("the body is not a JSON-RPC 2.0 request, notification or response".to_owned())
+        return Ok(false);
+    }
+    match serde_json::from_str::<serde::de::IgnoredAny>(text) {
+        Err(error) => Err(format!("the body is not JSON: {error}")),
+        Ok(_) => Err("the body is not a JSON-RPC 2.0 request, notification or response".to_owned()),
     }
 }
 
