@@ -549,6 +549,55 @@ mod tests {
 
     const PING: &str = r#"{"jsonrpc":"2.0","id":1,"method":"shutdown"}"#;
 
+    /// What the body check said when it parsed every body three times:
+    /// JSON first, then a response, then a request.
+    fn three_parses(body: &str) -> Result<bool, ()> {
+        serde_json::from_str::<serde::de::IgnoredAny>(body).map_err(|_| ())?;
+        if serde_json::from_str::<Response>(body).is_ok() {
+            Ok(false)
+        } else if let Ok(request) = serde_json::from_str::<Request>(body) {
+            Ok(request.method() == "exit" && request.id().is_none())
+        } else {
+            Err(())
+        }
+    }
+
+    #[test]
+    fn one_parse_tells_bodies_apart_as_three_did() {
+        for body in [
+            r#"{"jsonrpc":"2.0","method":"exit"}"#,
+            r#"{"jsonrpc":"2.0","method":"exit","id":1}"#,
+            r#"{"jsonrpc":"2.0","method":"exit","id":null}"#,
+            r#"{"jsonrpc":"2.0","method":"exit","result":null,"id":null}"#,
+            r#"{"jsonrpc":"2.0","method":"exit","result":1,"id":1}"#,
+            r#"{"jsonrpc":"2.0","method":"exit","error":{"code":1,"message":"x"},"id":2}"#,
+            r#"{"jsonrpc":"2.0","method":"initialized","params":{}}"#,
+            r#"{"jsonrpc":"2.0","result":{},"id":3}"#,
+            r#"{"jsonrpc":"2.0","method":"exit","method":"exit"}"#,
+            r#"{"jsonrpc":"1.0","method":"exit"}"#,
+            r#"{"method":"exit"}"#,
+            r#"[1,2]"#,
+            r#"{"jsonrpc":"2.0","method":"exit""#,
+            "42",
+        ] {
+            assert_eq!(
+                check_body(body.as_bytes()).map_err(|_| ()),
+                three_parses(body),
+                "{body}"
+            );
+        }
+        assert!(
+            check_body(b"{")
+                .expect_err("not JSON")
+                .starts_with("the body is not JSON"),
+        );
+        assert!(
+            check_body(b"[1]")
+                .expect_err("not JSON-RPC")
+                .starts_with("the body is not a JSON-RPC 2.0"),
+        );
+    }
+
     #[test]
     fn well_formed_frames_pass_unchanged() {
         let mut input = frame(PING);
