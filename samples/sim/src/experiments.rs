@@ -608,6 +608,8 @@ pub struct Fig7Config {
     /// Instead of `penalty`: each correction weighs SHARE / N with N
     /// corrections (the corrections together weigh SHARE).
     pub penalty_share: Option<f64>,
+    /// With `penalty_share`: each correction weighs SHARE / N^POWER.
+    pub penalty_power: f64,
     /// Instead of `penalty`: each correction weighs K times the median,
     /// over the subset, of what satisfying it alone costs, over N.
     pub penalty_calibrated: Option<f64>,
@@ -631,6 +633,7 @@ impl Fig7Config {
             penalty: None,
             cost: None,
             penalty_share: None,
+            penalty_power: 1.0,
             penalty_calibrated: None,
             nested: false,
         }
@@ -780,7 +783,7 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
                 }
             }
             if let Some(share) = config.penalty_share {
-                options.penalty = share / n.max(1) as f64;
+                options.penalty = share / (n.max(1) as f64).powf(config.penalty_power);
             }
             if let Some(share) = config.keep_share {
                 let steps: usize = kept.iter().map(|k| k.steps.len()).sum();

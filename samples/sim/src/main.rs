@@ -125,6 +125,9 @@ enum Command {
         /// Each correction weighs SHARE / N (N corrections), over `penalty`.
         #[arg(long, value_name = "SHARE")]
         penalty_share: Option<f64>,
+        /// With --penalty-share: each correction weighs SHARE / N^POWER.
+        #[arg(long, value_name = "POWER", default_value_t = 1.0)]
+        penalty_power: f64,
         /// Each correction weighs K times the median, over the subset, of
         /// what satisfying one correction alone costs, divided by N.
         #[arg(long, value_name = "K")]
@@ -311,6 +314,7 @@ fn run(command: Command) -> Result<(), String> {
             penalty,
             cost,
             penalty_share,
+            penalty_power,
             penalty_calibrated,
             nested,
         } => {
@@ -326,6 +330,7 @@ fn run(command: Command) -> Result<(), String> {
             config.penalty = penalty;
             config.cost = cost;
             config.penalty_share = penalty_share;
+            config.penalty_power = penalty_power;
             config.penalty_calibrated = penalty_calibrated;
             config.nested = nested;
             if !counts.is_empty() {
