@@ -14,7 +14,7 @@ import { existsSync, readdirSync, readFileSync, statSync } from "node:fs";
 import { delimiter, join } from "node:path";
 import { after, before, describe, it } from "node:test";
 
-import { extensionRoot, launch, quietSettings, repoRoot, srtrBinary, workbench } from "./harness.mjs";
+import { extensionRoot, launchWorkbench, quietSettings, repoRoot, srtrBinary, stopWorkbench } from "./harness.mjs";
 
 const sample = join(repoRoot, "samples", "fig3");
 const vsixPath = join(extensionRoot, "srtr-linux-x64.vsix");
@@ -78,26 +78,21 @@ describe("VS Code with the srtr bundled in the linux-x64 package", { timeout: 42
         const path = pathWithoutSrtr();
         for (const dir of path.split(delimiter)) assert.ok(!existsSync(join(dir, "srtr")), `srtr is still on PATH in ${dir}`);
         // No srtr.server.path; launch passes no $SRTR_SERVER_PATH on.
-        vscode = await launch({
+        ({ vscode, page, ui } = await launchWorkbench({
             sampleDir: sample,
             vsix,
             settings: { ...quietSettings },
             env: { PATH: path },
             artifactsName: "bundled",
-        });
-        page = vscode.page;
-        ui = workbench(vscode);
-        await page.locator(".monaco-workbench").waitFor({ timeout: 60_000 });
+        }));
     });
 
     after(async () => {
-        if (page) await ui.shot("zz-last").catch(() => undefined);
-        await vscode?.stop();
+        await stopWorkbench(vscode, ui);
     });
 
     it("opens attacker.rsm and the bundled server answers", async () => {
-        await page.locator(".explorer-folders-view .monaco-list-row", { hasText: "attacker.rsm" }).click();
-        await page.locator(".monaco-editor .view-lines", { hasText: "machine Attacker" }).waitFor();
+        await ui.openMachine();
         // The lens over `transition` is the server's: it is up and has the project.
         await page.locator(".codelens-decoration", { hasText: "run1 t=5: GOTO → GOTO, expected KICK ✗" }).waitFor({ timeout: 60_000 });
         await ui.shot("01-opened");

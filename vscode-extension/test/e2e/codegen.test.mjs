@@ -12,7 +12,7 @@ import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { after, before, describe, it } from "node:test";
 
-import { extensionRoot, launch, quietSettings, repoRoot, srtrBinary, where, workbench } from "./harness.mjs";
+import { extensionRoot, launchWorkbench, quietSettings, repoRoot, serverSettings, srtrBinary, stopWorkbench, where } from "./harness.mjs";
 
 const sample = join(repoRoot, "samples", "fig3");
 const machine = readFileSync(join(sample, "attacker.rsm"), "utf8");
@@ -39,26 +39,21 @@ async function problems() {
 
 describe("VS Code with srtr: Generate Code", { timeout: 300_000 }, () => {
     before(async () => {
-        vscode = await launch({
+        ({ vscode, page, ui } = await launchWorkbench({
             sampleDir: sampleWithCodegen(),
             artifactsName: "codegen",
             vsix: join(extensionRoot, "srtr.vsix"),
-            settings: { "srtr.server.path": srtrBinary(), "srtr.trace.server": "verbose", ...quietSettings },
-        });
-        page = vscode.page;
-        ui = workbench(vscode);
-        await page.locator(".monaco-workbench").waitFor({ timeout: 60_000 });
+            settings: { ...serverSettings(), ...quietSettings },
+        }));
     });
 
     after(async () => {
-        if (page) await ui.shot("zz-last").catch(() => undefined);
-        await vscode?.stop();
+        await stopWorkbench(vscode, ui);
         if (copies) rmSync(copies, { recursive: true, force: true });
     });
 
     it("shows the missing generated file as codegen-stale", async () => {
-        await page.locator(".explorer-folders-view .monaco-list-row", { hasText: "attacker.rsm" }).click();
-        await page.locator(".monaco-editor .view-lines", { hasText: "machine Attacker" }).waitFor();
+        await ui.openMachine();
         await page.locator(".codelens-decoration", { hasText: "run1 t=5" }).waitFor({ timeout: 60_000 });
         await ui.runCommand("View: Focus Problems (Errors, Warnings, Infos)");
         await page.locator(".markers-panel .monaco-list-row", { hasText: "does not exist" }).waitFor({ timeout: 60_000 });

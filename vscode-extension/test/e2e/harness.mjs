@@ -262,6 +262,11 @@ export function workbench(vscode) {
             await row.waitFor({ state: "visible" });
             await row.click();
         },
+        /** Opens `attacker.rsm` from the explorer and waits for its text. */
+        async openMachine() {
+            await page.locator(".explorer-folders-view .monaco-list-row", { hasText: "attacker.rsm" }).click();
+            await page.locator(".monaco-editor .view-lines", { hasText: "machine Attacker" }).waitFor();
+        },
         /** Opens the code actions at the cursor (Ctrl+.) and applies the one titled `title`. */
         async applyCodeAction(title, beforeApplying) {
             await page.keyboard.press("Control+.");
@@ -277,6 +282,34 @@ export function workbench(vscode) {
         },
     };
     return ui;
+}
+
+/** The settings that point the extension at the `srtr` under test, logging its traffic. */
+export function serverSettings() {
+    return { "srtr.server.path": srtrBinary(), "srtr.trace.server": "verbose" };
+}
+
+/**
+ * `launch(options)`, then its workbench loaded: `{ vscode, page, ui }`.
+ * `stopWorkbench` takes the last screenshot and stops it.
+ */
+export async function launchWorkbench(options) {
+    const vscode = await launch(options);
+    const ui = workbench(vscode);
+    try {
+        await vscode.page.locator(".monaco-workbench").waitFor({ timeout: 60_000 });
+    } catch (error) {
+        // Nothing is returned for the suite's `after` to stop.
+        await stopWorkbench(vscode, ui);
+        throw error;
+    }
+    return { vscode, page: vscode.page, ui };
+}
+
+/** The end of a suite: a last screenshot, if there is a page, then VS Code stopped. */
+export async function stopWorkbench(vscode, ui) {
+    if (vscode?.page && ui) await ui.shot("zz-last").catch(() => undefined);
+    await vscode?.stop();
 }
 
 /** The 1-based line and column of `needle` (its `occurrence`th) in `text`. */

@@ -14,7 +14,7 @@ import { tmpdir } from "node:os";
 import { join } from "node:path";
 import { after, before, describe, it } from "node:test";
 
-import { extensionRoot, launch, quietSettings, repoRoot, srtrBinary, where, workbench } from "./harness.mjs";
+import { extensionRoot, launchWorkbench, quietSettings, repoRoot, serverSettings, stopWorkbench, where } from "./harness.mjs";
 
 const sample = join(repoRoot, "samples", "fig3");
 const machine = readFileSync(join(sample, "attacker.rsm"), "utf8");
@@ -107,26 +107,21 @@ async function assertReadable(dark, what) {
 
 describe("VS Code with srtr: the state graph and the timeline", { timeout: 300_000 }, () => {
     before(async () => {
-        vscode = await launch({
+        ({ vscode, page, ui } = await launchWorkbench({
             sampleDir: sampleWithRun2(),
             artifactsName: "pictures",
             vsix: join(extensionRoot, "srtr.vsix"),
-            settings: { "srtr.server.path": srtrBinary(), "srtr.trace.server": "verbose", ...quietSettings },
-        });
-        page = vscode.page;
-        ui = workbench(vscode);
-        await page.locator(".monaco-workbench").waitFor({ timeout: 60_000 });
+            settings: { ...serverSettings(), ...quietSettings },
+        }));
     });
 
     after(async () => {
-        if (page) await ui.shot("zz-last").catch(() => undefined);
-        await vscode?.stop();
+        await stopWorkbench(vscode, ui);
         if (copies) rmSync(copies, { recursive: true, force: true });
     });
 
     it("opens attacker.rsm and the server answers", async () => {
-        await page.locator(".explorer-folders-view .monaco-list-row", { hasText: "attacker.rsm" }).click();
-        await page.locator(".monaco-editor .view-lines", { hasText: "machine Attacker" }).waitFor();
+        await ui.openMachine();
         await page.locator(".codelens-decoration", { hasText: "run1 t=5: GOTO → GOTO, expected KICK ✗" }).waitFor({ timeout: 60_000 });
     });
 

@@ -14,7 +14,7 @@ import { readFileSync } from "node:fs";
 import { join } from "node:path";
 import { after, before, describe, it } from "node:test";
 
-import { extensionRoot, launch, quietSettings, repoRoot, srtrBinary, where, workbench } from "./harness.mjs";
+import { extensionRoot, launchWorkbench, quietSettings, repoRoot, serverSettings, srtrBinary, stopWorkbench, where } from "./harness.mjs";
 
 const sample = join(repoRoot, "samples", "ros2");
 const machine = readFileSync(join(sample, "attacker.rsm"), "utf8");
@@ -26,24 +26,19 @@ let ui;
 
 describe("VS Code with srtr on a ROS 2 recording", { timeout: 300_000 }, () => {
     before(async () => {
-        vscode = await launch({
+        ({ vscode, page, ui } = await launchWorkbench({
             sampleDir: sample,
             vsix: join(extensionRoot, "srtr.vsix"),
-            settings: { "srtr.server.path": srtrBinary(), "srtr.trace.server": "verbose", ...quietSettings },
-        });
-        page = vscode.page;
-        ui = workbench(vscode);
-        await page.locator(".monaco-workbench").waitFor({ timeout: 60_000 });
+            settings: { ...serverSettings(), ...quietSettings },
+        }));
     });
 
     after(async () => {
-        if (page) await ui.shot("zz-last").catch(() => undefined);
-        await vscode?.stop();
+        await stopWorkbench(vscode, ui);
     });
 
     it("opens attacker.rsm and answers from the bag", async () => {
-        await page.locator(".explorer-folders-view .monaco-list-row", { hasText: "attacker.rsm" }).click();
-        await page.locator(".monaco-editor .view-lines", { hasText: "machine Attacker" }).waitFor();
+        await ui.openMachine();
         // The correction by time (5.0 s) is the tick t=5 of the recording.
         await page.locator(".codelens-decoration", { hasText: "run1 t=5: GOTO → GOTO, expected KICK ✗" }).waitFor({ timeout: 60_000 });
         await ui.goTo(where(machine, "return KICK"));
