@@ -58,8 +58,8 @@ impl Order {
     }
 
     /// An open of `uri` begins: its number, or `None` when `uri` is being
-    /// opened already (the second open then waits like any message, so the
-    /// two keep their order).
+    /// opened already (the second open then waits its turn, and nothing
+    /// after it starts until it is done: the two keep their order).
     fn begin_open(&self, uri: &str) -> Option<u64> {
         let mut state = self.lock();
         if state.opening_uris.contains_key(uri) {
@@ -129,6 +129,15 @@ impl Order {
         }
     }
 
+    /// Runs `message` when `ticket`'s turn comes, all of it before the
+    /// next message's turn.
+    async fn whole_in_turn<F: Future>(&self, ticket: Ticket, message: F) -> F::Output {
+        self.wait_for_turn(ticket).await;
+        let output = message.await;
+        self.next_turn();
+        output
+    }
+
     fn next_turn(&self) {
         self.lock().turn += 1;
         self.changed.notify_waiters();
@@ -177,21 +186,27 @@ where
     }
 
     fn call(&mut self, request: Request) -> Self::Future {
-        let opening = opened_uri(&request).and_then(|uri| self.order.begin_open(&uri));
+        let uri = opened_uri(&request);
+        let opening = uri.as_deref().and_then(|uri| self.order.begin_open(uri));
         // The handler's future is made here, in the order messages come;
         // it does nothing until polled.
         let message = self.inner.call(request);
         let order = self.order.clone();
-        match opening {
-            Some(number) => Box::pin(async move {
+        if let Some(number) = opening {
+            return Box::pin(async move {
                 let answer = message.await;
                 order.end_open(number);
                 answer
-            }),
-            None => match order.ticket() {
-                None => Box::pin(message),
-                Some(ticket) => Box::pin(async move { order.in_turn(ticket, message).await }),
-            },
+            });
+        }
+        match order.ticket() {
+            None => Box::pin(message),
+            // A second open of a document being opened: nothing after it
+            // starts until it is done, as before opens ran side by side.
+            Some(ticket) if uri.is_some() => {
+                Box::pin(async move { order.whole_in_turn(ticket, message).await })
+            }
+            Some(ticket) => Box::pin(async move { order.in_turn(ticket, message).await }),
         }
     }
 }
@@ -255,6 +270,32 @@ mod tests {
         assert!(order.begin_open("file:///w/a.rsm").is_some());
         assert!(order.begin_open("file:///w/a.rsm").is_none());
         assert!(order.begin_open("file:///w/b.rsm").is_some());
+    }
+
+    #[tokio::test]
+    async fn a_whole_turn_holds_the_next_message_until_it_ends() {
+        let order = Arc::new(Order::default());
+        let open = order.begin_open("file:///w/a.rsm").expect("a number");
+        let again = order.ticket().expect("waits");
+        let after = order.ticket().expect("waits");
+        let (release, released) = tokio::sync::oneshot::channel::<()>();
+        let second_open = tokio::spawn({
+            let order = order.clone();
+            async move {
+                order
+                    .whole_in_turn(again, async move {
+                        released.await.expect("released");
+                    })
+                    .await;
+            }
+        });
+        order.end_open(open);
+        tokio::task::yield_now().await;
+        // The second open has its turn but has not ended: `after` waits.
+        assert!(!order.may_start(after));
+        release.send(()).expect("sends");
+        second_open.await.expect("ends");
+        assert!(order.may_start(after));
     }
 
     #[tokio::test]
