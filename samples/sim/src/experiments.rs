@@ -615,6 +615,10 @@ pub struct Fig7Config {
     pub penalty_calibrated: Option<f64>,
     /// Subset `s` of every N is the first N of the same random order.
     pub nested: bool,
+    /// With `nested`: the repair at each N starts from the values the
+    /// repair at the previous N gave (the robot as deployed after the
+    /// previous round), not from the baseline.
+    pub rounds: bool,
 }
 
 impl Fig7Config {
@@ -636,6 +640,7 @@ impl Fig7Config {
             penalty_power: 1.0,
             penalty_calibrated: None,
             nested: false,
+            rounds: false,
         }
     }
 
@@ -754,68 +759,95 @@ pub fn fig7(config: &Fig7Config, progress: Progress) -> Result<Fig7, SimError> {
     };
     let tests = test_scenarios(&runner.behavior, config.seed, config.scenarios);
     let available = training.len();
-    let jobs: Vec<(usize, usize)> = config
-        .counts
-        .iter()
-        .flat_map(|&n| (0..config.subsets).map(move |s| (n.min(available), s)))
-        .collect();
+    let mut counts: Vec<usize> = config.counts.iter().map(|&n| n.min(available)).collect();
+    if config.rounds {
+        counts.sort_unstable();
+        counts.dedup();
+    }
     let cache = RateCache::default();
-    let bar = progress.bar(jobs.len() as u64, "attacker: Figure 7 trials");
-    let trials = jobs
-        .par_iter()
-        .map(|&(n, s)| {
-            // A partial shuffle: the first N of order `s` are the first N
-            // of the whole order.
-            let stream = if config.nested { 999 } else { n as u64 };
-            let mut rng = Rng::derive(config.seed, (3 << 40) + stream * 1000 + s as u64);
-            let chosen = rng.subset(training.len(), n);
-            let subset: Vec<Correction> = chosen.iter().map(|&i| training[i].clone()).collect();
-            let mut options = options;
-            if let Some(k) = config.penalty_calibrated {
-                let mut costs: Vec<f64> = chosen
-                    .iter()
-                    .map(|&i| alone[i])
-                    .filter(|c| c.is_finite() && *c > 0.0)
-                    .collect();
-                costs.sort_by(f64::total_cmp);
-                if let Some(&median) = costs.get(costs.len() / 2) {
-                    options.penalty = k * median / n.max(1) as f64;
+    let bar = progress.bar(
+        (counts.len() * config.subsets) as u64,
+        "attacker: Figure 7 trials",
+    );
+    let nested = config.nested || config.rounds;
+    let trial = |n: usize, s: usize, start: &[f64]| -> Result<(Fig7Trial, Vec<f64>), SimError> {
+        // A partial shuffle: the first N of order `s` are the first N
+        // of the whole order.
+        let stream = if nested { 999 } else { n as u64 };
+        let mut rng = Rng::derive(config.seed, (3 << 40) + stream * 1000 + s as u64);
+        let chosen = rng.subset(training.len(), n);
+        let subset: Vec<Correction> = chosen.iter().map(|&i| training[i].clone()).collect();
+        let mut options = options;
+        if let Some(k) = config.penalty_calibrated {
+            let mut costs: Vec<f64> = chosen
+                .iter()
+                .map(|&i| alone[i])
+                .filter(|c| c.is_finite() && *c > 0.0)
+                .collect();
+            costs.sort_by(f64::total_cmp);
+            if let Some(&median) = costs.get(costs.len() / 2) {
+                options.penalty = k * median / n.max(1) as f64;
+            }
+        }
+        if let Some(share) = config.penalty_share {
+            options.penalty = share / (n.max(1) as f64).powf(config.penalty_power);
+        }
+        if let Some(share) = config.keep_share {
+            let steps: usize = kept.iter().map(|k| k.steps.len()).sum();
+            options.keep_weight =
+                KeepWeight::Fixed((share * n as f64 / steps.max(1) as f64).min(1.0));
+        }
+        let repaired = repair::repair_keeping(&runner, start, &subset, &kept, &options)?;
+        let success = cache.get_or_measure(&repaired.values, || {
+            runner.success_rate(&repaired.values, &tests, Gap::Test)
+        })?;
+        bar.inc(1);
+        let trial = Fig7Trial {
+            corrections: n,
+            success,
+            solve_ms: repaired.solve_ms,
+            changes: repaired
+                .changes
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{}: {} -> {}",
+                        runner.machine.param(c.param).name,
+                        c.old,
+                        c.new
+                    )
+                })
+                .collect(),
+            satisfied: repaired.corrections.iter().filter(|c| c.satisfied).count(),
+            kept_changed: repaired.keeps.iter().map(|k| k.changed.len()).sum(),
+        };
+        Ok((trial, repaired.values))
+    };
+    let trials: Vec<Fig7Trial> = if config.rounds {
+        // Each order is one robot corrected round after round.
+        let orders = (0..config.subsets)
+            .into_par_iter()
+            .map(|s| {
+                let mut values = baseline.clone();
+                let mut trials = Vec::with_capacity(counts.len());
+                for &n in &counts {
+                    let (trial, next) = trial(n, s, &values)?;
+                    trials.push(trial);
+                    values = next;
                 }
-            }
-            if let Some(share) = config.penalty_share {
-                options.penalty = share / (n.max(1) as f64).powf(config.penalty_power);
-            }
-            if let Some(share) = config.keep_share {
-                let steps: usize = kept.iter().map(|k| k.steps.len()).sum();
-                options.keep_weight =
-                    KeepWeight::Fixed((share * n as f64 / steps.max(1) as f64).min(1.0));
-            }
-            let repaired = repair::repair_keeping(&runner, &baseline, &subset, &kept, &options)?;
-            let success = cache.get_or_measure(&repaired.values, || {
-                runner.success_rate(&repaired.values, &tests, Gap::Test)
-            })?;
-            bar.inc(1);
-            Ok(Fig7Trial {
-                corrections: n,
-                success,
-                solve_ms: repaired.solve_ms,
-                changes: repaired
-                    .changes
-                    .iter()
-                    .map(|c| {
-                        format!(
-                            "{}: {} -> {}",
-                            runner.machine.param(c.param).name,
-                            c.old,
-                            c.new
-                        )
-                    })
-                    .collect(),
-                satisfied: repaired.corrections.iter().filter(|c| c.satisfied).count(),
-                kept_changed: repaired.keeps.iter().map(|k| k.changed.len()).sum(),
+                Ok(trials)
             })
-        })
-        .collect::<Result<Vec<_>, SimError>>()?;
+            .collect::<Result<Vec<_>, SimError>>()?;
+        orders.into_iter().flatten().collect()
+    } else {
+        let jobs: Vec<(usize, usize)> = counts
+            .iter()
+            .flat_map(|&n| (0..config.subsets).map(move |s| (n, s)))
+            .collect();
+        jobs.par_iter()
+            .map(|&(n, s)| trial(n, s, &baseline).map(|(trial, _)| trial))
+            .collect::<Result<Vec<_>, SimError>>()?
+    };
     bar.finish_and_clear();
     let mut counts: Vec<usize> = trials.iter().map(|t| t.corrections).collect();
     counts.sort();

@@ -137,6 +137,10 @@ enum Command {
         /// subsets, as a user who corrects again does.
         #[arg(long)]
         nested: bool,
+        /// Like --nested, and each N's repair starts from the values the
+        /// previous N's repair gave: the robot corrected round by round.
+        #[arg(long)]
+        rounds: bool,
     },
     /// Table 1: SRTR versus exhaustive grid search over the attacker's
     /// kick-related parameters.
@@ -317,6 +321,7 @@ fn run(command: Command) -> Result<(), String> {
             penalty_power,
             penalty_calibrated,
             nested,
+            rounds,
         } => {
             let mut config = common.config(
                 experiments::Fig7Config::quick,
@@ -333,6 +338,7 @@ fn run(command: Command) -> Result<(), String> {
             config.penalty_power = penalty_power;
             config.penalty_calibrated = penalty_calibrated;
             config.nested = nested;
+            config.rounds = rounds;
             if !counts.is_empty() {
                 config.counts = counts;
             }
