@@ -221,6 +221,79 @@ fn linear_families(only: Option<&str>) {
     }
 }
 
+/// `inputs` with each correction expecting a state drawn uniformly from
+/// those its residual can return (issue 31's conflicting families).
+fn at_random(
+    machine: &Machine,
+    rep: &repairability::Repairabilities,
+    mut inputs: Vec<CorrectionInput>,
+    seed: u64,
+) -> Vec<CorrectionInput> {
+    let mut rng = Rng(seed);
+    let values = machine.param_values();
+    let symbolic = |id| rep.is_repairable(id);
+    for c in &mut inputs {
+        let residual = residual::residual(machine, &values, &symbolic, &c.env).expect("a residual");
+        let states = residual.returnable_states();
+        let pick = ((rng.next() * states.len() as f64) as usize).min(states.len() - 1);
+        c.expected = states[pick].into();
+    }
+    inputs
+}
+
+/// Issue 31: the linear families with conflicting corrections. Each size
+/// is solved with the default 10 s timeout, then again with 300 ms (the
+/// anytime answer) up to 4,000: its objective against the first's.
+fn conflicting_linear(only: Option<&str>) {
+    let picked = |family: &str, n: usize| match only.map(|o| o.split_once(", ").unwrap_or((o, "")))
+    {
+        None => true,
+        Some((name, "")) => family.contains(name),
+        Some((name, size)) => family.contains(name) && size == n.to_string(),
+    };
+    let twelve = twelve_parameters();
+    for (family, text) in [
+        ("conflicting maxDist + slack", SLACK),
+        ("conflicting aim bias", AIM_BIAS),
+        ("conflicting 12 parameters", twelve.as_str()),
+    ] {
+        let analysis = srtr_core::analyze(text);
+        let machine = analysis.runnable().expect("the machine checks clean");
+        let rep = repairability::analyze(machine);
+        for (n, runs) in [(40, 10), (400, 3), (4_000, 1), (40_000, 1)] {
+            if !picked(family, n) {
+                continue;
+            }
+            let inputs = if family.contains("12") {
+                twelve_corrections(machine, n)
+            } else {
+                corrections(machine, n)
+            };
+            let inputs = at_random(machine, &rep, inputs, 0xc0f1_1c75_0000_0131);
+            let (time, r) = time_repair(machine, &rep, &inputs, runs);
+            print_linear(family, n, runs, time, &r);
+            if n <= 4_000 {
+                let options = Options {
+                    timeout_ms: 300,
+                    ..Options::default()
+                };
+                let start = Instant::now();
+                let quick =
+                    repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
+                let elapsed = start.elapsed();
+                println!(
+                    "{:<44} answered in {elapsed:>9?}   (objective {:.4}, {:+.2} % of the 10 s answer's {:.4}; {:?})",
+                    format!("  the same in 300 ms"),
+                    quick.objective,
+                    100.0 * (quick.objective - r.objective) / r.objective.max(1e-9),
+                    r.objective,
+                    quick.status
+                );
+            }
+        }
+    }
+}
+
 fn print_linear(family: &str, n: usize, runs: usize, time: Duration, r: &repair::Repair) {
     println!(
         "{:<44} median {:>12?}   ({runs} runs; {:?} {:?}{}, objective {:.4}, lower bound {:.4}, unchanged {:.4})",
@@ -323,7 +396,7 @@ fn median(samples: &mut [Duration]) -> Duration {
 fn main() {
     // `cargo bench -p srtr-core --bench repair -- NAME` runs the sections
     // whose name contains NAME: residual, thresholds, conflicting, keep,
-    // linear, impact.
+    // budget, hard (the conflicting linear families), linear, impact.
     let only: Option<String> = std::env::args().skip(1).find(|a| !a.starts_with('-'));
     let run = |section: &str| only.as_deref().is_none_or(|o| section.contains(o));
     let analysis = srtr_core::analyze(FIG3);
@@ -468,6 +541,57 @@ fn main() {
                 r.engine,
             );
         }
+    }
+    if run("budget") {
+        // Issue 31: a repair answers within 100 ms of its timeout and of a
+        // cancel, whatever its size: 100,000 corrections with a short
+        // timeout, and cancelled before it starts.
+        let inputs = corrections(machine, 100_000);
+        let conflicting = conflicting(machine, &rep, 100_000);
+        for (label, inputs) in [("agreeing", &inputs), ("conflicting", &conflicting)] {
+            for timeout_ms in [0, 10, 300, 2_000] {
+                let options = Options {
+                    timeout_ms,
+                    ..Options::default()
+                };
+                let start = Instant::now();
+                let r = repair::repair(machine, &rep, black_box(inputs), &options)
+                    .expect("repair runs");
+                println!(
+                    "{:<44} answered in {:>12?}   ({:?}, objective {:.1}, unchanged {:.1})",
+                    format!("100000 {label} corrections, timeout {timeout_ms} ms"),
+                    start.elapsed(),
+                    r.status,
+                    r.objective,
+                    r.objective_unchanged
+                );
+            }
+            let cancel = std::sync::atomic::AtomicBool::new(true);
+            let start = Instant::now();
+            let r = repair::repair_cancellable(
+                machine,
+                &rep,
+                black_box(inputs),
+                &Options::default(),
+                Some(&cancel),
+            )
+            .expect("repair runs");
+            println!(
+                "{:<44} answered in {:>12?}   ({:?})",
+                format!("100000 {label} corrections, cancelled"),
+                start.elapsed(),
+                r.status
+            );
+        }
+    }
+    if run("hard") {
+        // Issue 31's conflicting linear families: `-- hard slack` runs one
+        // family, `-- hard "slack, 400"` one size.
+        let family: Option<String> = std::env::args()
+            .skip(1)
+            .filter(|a| !a.starts_with('-'))
+            .nth(1);
+        conflicting_linear(family.as_deref());
     }
     if run("linear") {
         // A second word picks families and sizes: `-- linear 12` runs the

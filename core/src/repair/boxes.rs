@@ -39,17 +39,37 @@ const MAX_BOXES: usize = 64;
 
 /// The boxes of each correction, if every atom bounds one parameter and the
 /// expansion stays small. Boxes are clipped to the bounds.
+#[cfg(test)]
 pub(crate) fn boxes_of(problem: &Problem) -> Option<Vec<Vec<Bx>>> {
-    problem
-        .corrections
-        .iter()
-        .map(|formula| {
-            let mut boxes = dnf(problem, formula)?;
-            boxes.retain_mut(|b| clip(problem, b));
-            let boxes = without_subsumed(boxes);
-            (boxes.len() <= MAX_BOXES).then_some(boxes)
-        })
-        .collect()
+    boxes_of_one_by_one(problem, || false).flatten()
+}
+
+/// [`boxes_of`] while the budget lasts (looking at it every 1,024
+/// corrections): `None` once it is spent.
+pub(crate) fn boxes_within(problem: &Problem, budget: Budget<'_>) -> Option<Option<Vec<Vec<Bx>>>> {
+    boxes_of_one_by_one(problem, || budget.spent())
+}
+
+fn boxes_of_one_by_one(
+    problem: &Problem,
+    spent: impl Fn() -> bool,
+) -> Option<Option<Vec<Vec<Bx>>>> {
+    let mut out = Vec::with_capacity(problem.corrections.len());
+    for (i, formula) in problem.corrections.iter().enumerate() {
+        if i % 1_024 == 0 && spent() {
+            return None;
+        }
+        let Some(mut boxes) = dnf(problem, formula) else {
+            return Some(None);
+        };
+        boxes.retain_mut(|b| clip(problem, b));
+        let boxes = without_subsumed(boxes);
+        if boxes.len() > MAX_BOXES {
+            return Some(None);
+        }
+        out.push(boxes);
+    }
+    Some(Some(out))
 }
 
 /// What correction `i` needs on its own.
@@ -459,6 +479,10 @@ pub(crate) fn contains(b: &Bx, point: &[f64]) -> bool {
         .all(|iv| iv.lo <= point[iv.dim] && point[iv.dim] <= iv.hi)
 }
 
+/// Corrections a search works through between two readings of the clock:
+/// about a millisecond.
+const LOOK_WORK: u64 = 4_096;
+
 /// Branch and bound over one group of dimensions.
 struct Search<'a> {
     problem: &'a Problem,
@@ -475,6 +499,8 @@ struct Search<'a> {
     assign: Vec<f64>,
     budget: Budget<'a>,
     nodes: u64,
+    /// Corrections worked through since the clock was last read.
+    work: u64,
     /// The search stops after this many nodes, as on a timeout.
     node_limit: u64,
     timed_out: bool,
@@ -805,6 +831,7 @@ impl<'a> Search<'a> {
             assign: vec![0.0; dims],
             budget,
             nodes: 0,
+            work: 0,
             node_limit,
             rest,
             timed_out: false,
@@ -839,19 +866,28 @@ impl<'a> Search<'a> {
         improves(self.best, objective)
     }
 
+    /// Counts a node that works through `active` corrections and says
+    /// whether the search must stop. The flag is read at every node; the
+    /// clock once the work since its last reading passes [`LOOK_WORK`], so
+    /// that a node over many corrections (a plane over 100,000 of them
+    /// takes tens of milliseconds) is never far from a look.
+    fn stops(&mut self, active: usize) -> bool {
+        self.nodes += 1;
+        self.work += active as u64 + 1;
+        if self.budget.cancelled() || self.nodes > self.node_limit {
+            self.timed_out = true;
+        } else if self.work >= LOOK_WORK {
+            self.work = 0;
+            self.timed_out |= self.budget.spent();
+        }
+        self.timed_out
+    }
+
     /// Searches the subproblem below `level`; returns a lower bound on its
     /// optimum (exact when it beat the incumbent).
     /// `violated` is Σ H_i of the corrections already violated.
     fn node(&mut self, level: usize, cost: f64, violated: f64, active: Vec<Active>) -> f64 {
-        self.nodes += 1;
-        // The flag costs nothing to read; the clock is read every 64 nodes.
-        if self.budget.cancelled()
-            || self.nodes > self.node_limit
-            || (self.nodes.is_multiple_of(64) && self.budget.spent())
-        {
-            self.timed_out = true;
-        }
-        if self.timed_out {
+        if self.stops(active.len()) {
             return cost + violated;
         }
         if level + 1 == self.order.len() {
@@ -1055,12 +1091,7 @@ impl<'a> Search<'a> {
                 lower = lower.min(bound);
                 break;
             }
-            self.nodes += 1;
-            if self.budget.cancelled()
-                || self.nodes > self.node_limit
-                || (self.nodes.is_multiple_of(64) && self.budget.spent())
-            {
-                self.timed_out = true;
+            if self.stops(active.len()) {
                 lower = lower.min(bound);
                 return lower.min(self.best).min(cost + violated);
             }
@@ -1373,8 +1404,10 @@ impl<'a> Search<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::sync::atomic::AtomicBool;
+    use std::sync::atomic::{AtomicBool, Ordering};
     use std::time::Duration;
+
+    use crate::repair::budget::Looks;
 
     use crate::repair::problem::ProblemParam;
 
@@ -1618,6 +1651,45 @@ mod tests {
         let found =
             solve(&problem, &corrections, Budget::new(far, Some(&unset))).expect("not cancelled");
         assert!((found.objective - brute_force(&problem, &corrections)).abs() < 1e-9);
+    }
+
+    /// A search reads the clock once per [`LOOK_WORK`] corrections worked
+    /// through, however few nodes that is, and stops at the first reading
+    /// that finds the budget spent: each of its searches (one bound per
+    /// level but the first, then the search itself) looks once more at
+    /// most.
+    #[test]
+    fn a_search_stops_at_the_first_look_that_finds_the_budget_spent() {
+        let mut rng = Rng(0x5ee5_0000_0000_0031);
+        let (problem, corrections) = conflicting_problem(&mut rng, 3_000);
+        let unlimited = Looks {
+            limit: u64::MAX,
+            ..Looks::default()
+        };
+        let found =
+            solve(&problem, &corrections, Budget::after_looks(&unlimited)).expect("finishes");
+        let whole = unlimited.count.load(Ordering::Relaxed);
+        assert!(whole >= 8, "3,000 corrections, {whole} looks");
+        let searches = problem.params.len() as u64;
+        for limit in [1, 2, 3, whole / 2] {
+            let looks = Looks {
+                limit,
+                ..Looks::default()
+            };
+            let best = match solve(&problem, &corrections, Budget::after_looks(&looks)) {
+                Err(SolveError::Timeout(best)) => best,
+                other => panic!("limit {limit}: {other:?}"),
+            };
+            let seen = looks.count.load(Ordering::Relaxed);
+            assert!(
+                seen <= limit + searches,
+                "limit {limit}: {seen} looks of {whole}"
+            );
+            if let Some(best) = best {
+                assert!(best.lower_bound <= found.objective + 1e-9, "limit {limit}");
+                assert!(found.objective <= best.objective + 1e-9, "limit {limit}");
+            }
+        }
     }
 
     #[test]

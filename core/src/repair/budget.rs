@@ -11,6 +11,19 @@ pub(crate) struct Budget<'a> {
     started: Instant,
     deadline: Instant,
     cancel: Option<&'a AtomicBool>,
+    /// For tests, a clock of looks instead of time: the budget is spent
+    /// from the look that brings the count to the limit on.
+    #[cfg(test)]
+    looks: Option<&'a Looks>,
+}
+
+/// How many times a test's budget was asked whether it is spent, and from
+/// which ask on it is.
+#[cfg(test)]
+#[derive(Debug, Default)]
+pub(crate) struct Looks {
+    pub(crate) count: std::sync::atomic::AtomicU64,
+    pub(crate) limit: u64,
 }
 
 #[allow(
@@ -21,10 +34,26 @@ impl<'a> Budget<'a> {
     /// `timeout` from now, and spent early once `cancel` is set.
     pub(crate) fn new(timeout: Duration, cancel: Option<&'a AtomicBool>) -> Budget<'a> {
         let started = Instant::now();
+        // A timeout the clock cannot count to is no deadline at all: a
+        // century stands for it (and an instant a century ahead exists).
+        let century = Duration::from_secs(100 * 365 * 24 * 3600);
         Budget {
             started,
-            deadline: started + timeout,
+            deadline: started.checked_add(timeout.min(century)).unwrap_or(started),
             cancel,
+            #[cfg(test)]
+            looks: None,
+        }
+    }
+
+    /// A budget with no deadline that is spent from its `limit`-th look on
+    /// (counted in `looks`): what a stage does after the budget runs out,
+    /// counted instead of timed.
+    #[cfg(test)]
+    pub(crate) fn after_looks(looks: &'a Looks) -> Budget<'a> {
+        Budget {
+            looks: Some(looks),
+            ..Budget::new(Duration::from_secs(3600), None)
         }
     }
 
@@ -35,6 +64,11 @@ impl<'a> Budget<'a> {
 
     /// Whether the time is up or the caller has cancelled.
     pub(crate) fn spent(&self) -> bool {
+        #[cfg(test)]
+        if let Some(looks) = self.looks {
+            let seen = looks.count.fetch_add(1, Ordering::Relaxed) + 1;
+            return seen >= looks.limit;
+        }
         self.cancelled() || Instant::now() >= self.deadline
     }
 
@@ -48,9 +82,8 @@ impl<'a> Budget<'a> {
     pub(crate) fn share(&self, fraction: f64) -> Budget<'a> {
         let now = Instant::now();
         Budget {
-            started: self.started,
             deadline: now + self.remaining().mul_f64(fraction.clamp(0.0, 1.0)),
-            cancel: self.cancel,
+            ..*self
         }
     }
 
@@ -59,9 +92,8 @@ impl<'a> Budget<'a> {
     pub(crate) fn reserve(&self, reserve: Duration) -> Budget<'a> {
         let now = Instant::now();
         Budget {
-            started: self.started,
             deadline: self.deadline.checked_sub(reserve).unwrap_or(now).max(now),
-            cancel: self.cancel,
+            ..*self
         }
     }
 

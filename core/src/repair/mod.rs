@@ -345,8 +345,9 @@ pub struct CorrectionOutcome {
     /// values are from the nearest edge of the region where it holds.
     /// Infinite when no change of the repairable parameters breaks it.
     pub margin: Option<f64>,
-    /// The residual it was encoded from.
-    pub residual: Residual,
+    /// The residual it was encoded from; `None` when the budget ran out
+    /// before it was formed (the repair then changes nothing).
+    pub residual: Option<Residual>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -440,7 +441,9 @@ pub fn repair_keeping(
     cancel: Option<&AtomicBool>,
 ) -> Result<Repair, RepairError> {
     let budget = Budget::new(Duration::from_millis(options.timeout_ms), cancel);
-    let encoded = encode(machine, repairability, corrections, keeps, options)?;
+    let mut encoded = encode(machine, repairability, corrections, keeps, options, budget)?;
+    // The report owns them: moved, not copied, into its outcomes.
+    let residuals = std::mem::take(&mut encoded.residuals);
     let evidence = Evidence {
         corrections,
         keeps,
@@ -449,6 +452,21 @@ pub fn repair_keeping(
     // Verification evaluates every piece of evidence a few times after the
     // solve: the engines stop early enough to leave it that.
     let pieces = encoded.problem.corrections.len().min(u32::MAX as usize) as u32;
+    if !encoded.complete {
+        // The budget ran out while the evidence was being encoded: nothing
+        // is solved, and the current values are what the report gives.
+        let solved = Solved {
+            engine: Engine::None,
+            solution: None,
+            timed_out: true,
+            boxes: None,
+        };
+        let verified = encoded.unchanged();
+        let solve_ms = budget.elapsed().as_secs_f64() * 1000.0;
+        return Ok(report(
+            &evidence, residuals, &solved, verified, solve_ms, budget,
+        ));
+    }
     let solved = solve(&encoded, budget.reserve(VERIFY_PER_CORRECTION * pieces));
     let solve_ms = budget.elapsed().as_secs_f64() * 1000.0;
     let mut verified = verify(machine, &evidence, &solved);
@@ -473,7 +491,9 @@ pub fn repair_keeping(
             verified = centered;
         }
     }
-    Ok(report(&evidence, &solved, verified, solve_ms, budget))
+    Ok(report(
+        &evidence, residuals, &solved, verified, solve_ms, budget,
+    ))
 }
 
 /// What rounding and verifying the answer takes per correction, at most
@@ -484,6 +504,43 @@ const VERIFY_PER_CORRECTION: Duration = Duration::from_micros(10);
 /// microseconds; a thread costs tens).
 const ENCODE_CHUNK: usize = 2_000;
 
+/// Residuals formed between two looks at the budget while encoding (a few
+/// hundred microseconds).
+const ENCODE_LOOK: usize = 64;
+
+/// Encodes `items` on every core: `form` for each while the budget lasts
+/// (looking at it every [`ENCODE_LOOK`] items), `rest` for each once it is
+/// spent. With how many were formed, and whether all were.
+fn encode_within<T: Sync, R: Send>(
+    items: &[T],
+    budget: Budget<'_>,
+    form: impl Fn(&T) -> R + Sync,
+    rest: impl Fn(&T) -> R + Sync,
+) -> (Vec<Vec<R>>, usize) {
+    let chunks = chunks::map(items, ENCODE_CHUNK, |chunk| {
+        let mut out = Vec::with_capacity(chunk.len());
+        let mut formed = 0;
+        for (k, item) in chunk.iter().enumerate() {
+            if formed == k && k % ENCODE_LOOK == 0 && budget.spent() {
+                out.extend(chunk[k..].iter().map(&rest));
+                break;
+            }
+            out.push(form(item));
+            formed += 1;
+        }
+        (out, formed)
+    });
+    let mut formed = 0;
+    let out = chunks
+        .into_iter()
+        .map(|(out, n)| {
+            formed += n;
+            out
+        })
+        .collect();
+    (out, formed)
+}
+
 /// The corrections and the kept timesteps as a [`Problem`], with what the
 /// machine does now. The problem's evidence is the corrections, in order,
 /// then the kept timesteps that some change of the parameters could break.
@@ -492,8 +549,16 @@ struct Encoded {
     old: Vec<f64>,
     /// What the machine returns at each correction with `old`.
     before: Vec<StateId>,
-    residuals: Vec<Residual>,
+    /// By correction; `None` for those the budget left unencoded.
+    residuals: Vec<Option<Residual>>,
     problem: Problem,
+    /// Whether every piece of evidence was encoded before the budget ran
+    /// out; when not, `problem` is incomplete and must not be solved.
+    complete: bool,
+    /// How many residuals (of corrections and kept timesteps) were formed:
+    /// the budget's own account of how promptly encoding stopped.
+    #[cfg_attr(not(test), expect(dead_code, reason = "read by the tests"))]
+    formed: usize,
     /// For each kept timestep in the problem (after the corrections): its
     /// index into the keeps and the state it keeps.
     weighed: Vec<(usize, StateId)>,
@@ -505,8 +570,23 @@ struct Encoded {
     /// the kept timesteps left out of the problem hold within it.
     reach: f64,
     nonlinear: bool,
-    /// The objective of changing nothing.
+    /// The objective of changing nothing, and which evidence holds then.
     objective_unchanged: f64,
+    holds_now: Vec<bool>,
+}
+
+impl Encoded {
+    /// The current values, as the evaluator found them while encoding:
+    /// what a repair whose budget ran out before its solve reports.
+    fn unchanged(&self) -> Verified {
+        Verified {
+            values: self.old.clone(),
+            after: self.before.iter().copied().map(Some).collect(),
+            satisfied: self.holds_now.clone(),
+            objective: self.objective_unchanged,
+            proven_optimal: false,
+        }
+    }
 }
 
 /// The evidence a repair weighs, by its index in the problem.
@@ -548,35 +628,44 @@ fn encode(
     corrections: &[CorrectionInput],
     keeps: &[KeepInput],
     options: &Options,
+    budget: Budget<'_>,
 ) -> Result<Encoded, RepairError> {
     let old = machine.param_values();
     let symbolic = |id: ParamId| repairability.is_repairable(id);
-    // A residual each, on every core; the first error in the corrections'
-    // order is the one reported.
-    let encoded = chunks::map(corrections, ENCODE_CHUNK, |chunk| {
-        let mut out = Vec::with_capacity(chunk.len());
-        for c in chunk {
-            let error = |error| RepairError {
-                trace: c.trace.clone(),
-                t: c.t,
-                error,
-            };
-            let before = eval::next_state(machine, &old, &c.env).map_err(error)?;
-            let residual = residual::residual(machine, &old, &symbolic, &c.env).map_err(error)?;
-            let formula = formula::returns_any(&residual, &|s| c.expected.accepts(s));
-            out.push((before, residual, formula));
+    // A residual each, on every core, while the budget lasts; what the
+    // machine does now at each in any case. The first error in the
+    // corrections' order is the one reported.
+    fn error(c: &CorrectionInput) -> impl Fn(EvalError) -> RepairError + '_ {
+        move |error| RepairError {
+            trace: c.trace.clone(),
+            t: c.t,
+            error,
         }
-        Ok(out)
-    });
+    }
+    let (encoded, mut formed) = encode_within(
+        corrections,
+        budget,
+        |c| {
+            let before = eval::next_state(machine, &old, &c.env).map_err(error(c))?;
+            let residual =
+                residual::residual(machine, &old, &symbolic, &c.env).map_err(error(c))?;
+            let formula = formula::returns_any(&residual, &|s| c.expected.accepts(s));
+            Ok((before, Some(residual), formula))
+        },
+        |c| {
+            let before = eval::next_state(machine, &old, &c.env).map_err(error(c))?;
+            Ok((before, None, Formula::Const(false)))
+        },
+    );
+    let mut complete = formed == corrections.len();
     let mut residuals = Vec::with_capacity(corrections.len());
     let mut before = Vec::with_capacity(corrections.len());
     let mut formulas: Vec<Formula> = Vec::with_capacity(corrections.len());
-    for chunk in encoded {
-        for (b, r, f) in chunk? {
-            before.push(b);
-            residuals.push(r);
-            formulas.push(f);
-        }
+    for result in encoded.into_iter().flatten() {
+        let (b, r, f) = result?;
+        before.push(b);
+        residuals.push(r);
+        formulas.push(f);
     }
     // The kept timesteps: a correction at the same timestep replaces the
     // keep; one the machine fails at now keeps nothing; one that no change
@@ -609,19 +698,24 @@ fn encode(
         .map(|c| (c.trace.as_str(), c.t))
         .collect();
     let indices: Vec<usize> = (0..keeps.len()).collect();
-    let encoded_keeps = chunks::map(&indices, ENCODE_CHUNK, |chunk| {
-        let mut out = Vec::with_capacity(chunk.len());
-        for &index in chunk {
+    // Once the budget is spent a kept timestep is only counted: with the
+    // current values, which are then the answer, it holds.
+    let count = |&index: &usize| {
+        let k = &keeps[index];
+        let counted = !corrected.contains(&(k.trace.as_str(), k.t))
+            && eval::next_state(machine, &old, &k.env).is_ok();
+        counted.then_some((index, None))
+    };
+    let (encoded_keeps, formed_keeps) = encode_within(
+        &indices,
+        if complete { budget } else { budget.share(0.0) },
+        |&index| {
             let k = &keeps[index];
             if corrected.contains(&(k.trace.as_str(), k.t)) {
-                continue;
+                return None;
             }
-            let Ok(state) = eval::next_state(machine, &old, &k.env) else {
-                continue;
-            };
-            let Ok(residual) = residual::residual(machine, &old, &symbolic, &k.env) else {
-                continue;
-            };
+            let state = eval::next_state(machine, &old, &k.env).ok()?;
+            let residual = residual::residual(machine, &old, &symbolic, &k.env).ok()?;
             let formula = formula::returns(&residual, state);
             let formula = if formula.holds_throughout(&range) {
                 Formula::Const(true)
@@ -637,10 +731,16 @@ fn encode(
                 nonlinear: is_nonlinear(&formula),
                 formula,
             });
-            out.push((index, piece));
-        }
-        out
-    });
+            Some((index, piece))
+        },
+        count,
+    );
+    complete &= formed_keeps == keeps.len();
+    formed += formed_keeps;
+    let encoded_keeps: Vec<Vec<(usize, Option<KeptPiece>)>> = encoded_keeps
+        .into_iter()
+        .map(|chunk| chunk.into_iter().flatten().collect())
+        .collect();
     let mut kept: Vec<(String, usize)> = Vec::new();
     let mut pieces: Vec<KeptPiece> = Vec::new();
     for (index, piece) in encoded_keeps.into_iter().flatten() {
@@ -656,7 +756,13 @@ fn encode(
     // Kept timesteps on parameters that no correction moves, directly or
     // through other kept timesteps, hold where they are: they leave the
     // problem (counted, never changed).
-    let correction_params: Vec<Vec<ParamId>> = formulas.iter().map(Formula::params).collect();
+    // Spent while encoding: the problem is never solved, so what it would
+    // ask of the parameters is not worked out.
+    let correction_params: Vec<Vec<ParamId>> = if complete {
+        formulas.iter().map(Formula::params).collect()
+    } else {
+        Vec::new()
+    };
     relevant_keeps(&correction_params, &mut pieces);
     let mut penalties = vec![options.penalty; formulas.len()];
     penalties.resize(formulas.len() + pieces.len(), options.penalty * keep_weight);
@@ -669,7 +775,8 @@ fn encode(
         .collect();
     ids.sort();
     ids.dedup();
-    let nonlinear = pieces.iter().any(|p| p.nonlinear) || formulas.iter().any(is_nonlinear);
+    let nonlinear =
+        complete && (pieces.iter().any(|p| p.nonlinear) || formulas.iter().any(is_nonlinear));
     let weighed: Vec<(usize, StateId)> = pieces.iter().map(|p| (p.index, p.state)).collect();
     formulas.extend(pieces.into_iter().map(|p| p.formula));
     let problem = Problem {
@@ -698,10 +805,13 @@ fn encode(
     unchanged.resize(problem.corrections.len(), true);
     let objective_unchanged = problem.objective(&vec![0.0; problem.params.len()], &unchanged);
     Ok(Encoded {
+        holds_now: unchanged,
         old,
         before,
         residuals,
         problem,
+        complete,
+        formed,
         weighed,
         kept,
         keep_weight,
@@ -802,11 +912,24 @@ struct Solved {
 
 fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
     let problem = &encoded.problem;
+    // Spent before the engine could start: nothing is solved.
+    let spent = || Solved {
+        engine: Engine::None,
+        solution: None,
+        timed_out: true,
+        boxes: None,
+    };
     let boxes = if encoded.nonlinear {
         None
     } else {
-        boxes::boxes_of(problem)
+        match boxes::boxes_within(problem, budget) {
+            Some(boxes) => boxes,
+            None => return spent(),
+        }
     };
+    if budget.spent() {
+        return spent();
+    }
     let (engine, result) = if problem.params.is_empty() {
         let satisfied = problem.corrections.iter().map(|f| f.holds(&[])).collect();
         let solution = Solution {
@@ -937,6 +1060,7 @@ fn verify(machine: &Machine, evidence: &Evidence<'_>, solved: &Solved) -> Verifi
 
 fn report(
     evidence: &Evidence<'_>,
+    residuals: Vec<Option<Residual>>,
     solved: &Solved,
     verified: Verified,
     solve_ms: f64,
@@ -966,17 +1090,16 @@ fn report(
         .collect();
     let outcomes: Vec<CorrectionOutcome> = corrections
         .iter()
+        .zip(residuals)
         .enumerate()
-        .map(|(i, c)| {
+        .map(|(i, (c, residual))| {
             let satisfied = satisfied[i];
-            let unsatisfied = (!satisfied).then(|| {
-                explain(
-                    &encoded.problem,
-                    solved.engine,
-                    i,
-                    &encoded.residuals[i],
-                    explaining,
-                )
+            let unsatisfied = (!satisfied).then(|| match &residual {
+                // Spent while encoding: nothing was weighed, so nothing
+                // explains why it stays violated.
+                Some(_) if !encoded.complete => Unsatisfied::Unexplained,
+                Some(residual) => explain(&encoded.problem, solved.engine, i, residual, explaining),
+                None => Unsatisfied::Unexplained,
             });
             let margin = satisfied
                 .then(|| {
@@ -993,7 +1116,7 @@ fn report(
                 satisfied,
                 unsatisfied,
                 margin,
-                residual: encoded.residuals[i].clone(),
+                residual,
             }
         })
         .collect();

@@ -695,7 +695,8 @@ fn keeps_and_expect_not_reach_the_same_optimum_as_z3() {
             penalty: [0.5, 1.0, 3.0][case as usize % 3],
             ..Options::default()
         };
-        let encoded = encode(&m, &rep, &corrections, &keeps, &options).expect("encodes");
+        let far = Budget::new(Duration::from_secs(30), None);
+        let encoded = encode(&m, &rep, &corrections, &keeps, &options, far).expect("encodes");
         let problem = &encoded.problem;
         if problem.params.is_empty() {
             continue;
@@ -716,5 +717,114 @@ fn keeps_and_expect_not_reach_the_same_optimum_as_z3() {
         let r = repair_keeping(&m, &rep, &corrections, &keeps, &options, None).expect("runs");
         assert!(r.objective <= z3.objective + 0.05, "case {case}");
         assert!(r.objective <= r.objective_unchanged + 1e-12, "case {case}");
+    }
+}
+
+/// Corrections of the fig3 attacker at `n` approaches, a third of them
+/// asking for a kick: enough to spread over every core's chunk.
+fn many_corrections(m: &Machine, n: u64) -> Vec<CorrectionInput> {
+    (0..n)
+        .map(|t| {
+            let ball = [20.0 + (t % 97) as f64, (t % 13) as f64 * 4.0];
+            let expected = if t % 3 == 0 { "KICK" } else { "GOTO" };
+            correction(m, t, &tau(ball, 5.0 + (t % 7) as f64, 2.0), expected)
+        })
+        .collect()
+}
+
+/// Encoding looks at the budget every [`ENCODE_LOOK`] residuals and forms
+/// none once a look finds it spent, while still learning what the machine
+/// does now at every correction (what the report needs).
+#[test]
+fn encoding_stops_at_the_look_that_finds_the_budget_spent() {
+    let m = machine(FIG3);
+    let rep = repairability::analyze(&m);
+    let corrections = many_corrections(&m, 5_000);
+    let keeps: Vec<KeepInput> = (0..3_000)
+        .map(|t| {
+            keep(
+                &m,
+                10_000 + t,
+                &tau([30.0 + (t % 50) as f64, 0.0], 5.0, 2.0),
+            )
+        })
+        .collect();
+    let options = Options::default();
+    let unlimited = budget::Looks {
+        limit: u64::MAX,
+        ..Default::default()
+    };
+    let whole = encode(
+        &m,
+        &rep,
+        &corrections,
+        &keeps,
+        &options,
+        Budget::after_looks(&unlimited),
+    )
+    .expect("encodes");
+    assert!(whole.complete);
+    assert_eq!(whole.formed, corrections.len() + keeps.len());
+    for limit in [1, 2, 10, 60, 120] {
+        let looks = budget::Looks {
+            limit,
+            ..Default::default()
+        };
+        let cut = encode(
+            &m,
+            &rep,
+            &corrections,
+            &keeps,
+            &options,
+            Budget::after_looks(&looks),
+        )
+        .expect("encodes");
+        assert!(!cut.complete, "limit {limit}");
+        // Every look that found budget left let one stretch be formed.
+        let most = (limit as usize - 1) * ENCODE_LOOK;
+        assert!(
+            cut.formed <= most,
+            "limit {limit}: {} formed, at most {most}",
+            cut.formed
+        );
+        let formed = cut.residuals.iter().filter(|r| r.is_some()).count();
+        assert!(formed <= cut.formed, "limit {limit}");
+        assert_eq!(cut.before, whole.before, "limit {limit}");
+        assert_eq!(
+            cut.holds_now[..corrections.len()],
+            whole.holds_now[..corrections.len()]
+        );
+        assert_eq!(
+            cut.objective_unchanged, whole.objective_unchanged,
+            "limit {limit}"
+        );
+        assert_eq!(cut.kept, whole.kept, "limit {limit}: every keep counted");
+    }
+}
+
+/// Cancelled before it starts, a repair of thousands of corrections answers
+/// at once with the current values and says that nothing explains the
+/// violated ones.
+#[test]
+fn a_repair_cancelled_before_it_starts_changes_nothing_and_says_so() {
+    let m = machine(FIG3);
+    let rep = repairability::analyze(&m);
+    let corrections = many_corrections(&m, 5_000);
+    let cancel = AtomicBool::new(true);
+    let r = repair_cancellable(&m, &rep, &corrections, &Options::default(), Some(&cancel))
+        .expect("repair runs");
+    assert_eq!(r.status, Status::Timeout);
+    assert!(r.changes.is_empty());
+    assert_eq!(r.values, m.param_values());
+    assert_eq!(r.objective, r.objective_unchanged);
+    assert_eq!(r.lower_bound, 0.0);
+    assert!(r.corrections.iter().any(|o| !o.satisfied));
+    for o in &r.corrections {
+        assert!(o.residual.is_none(), "t={}: no residual was formed", o.t);
+        assert_eq!(o.before, o.after);
+        assert_eq!(o.satisfied, o.expected.accepts(o.before));
+        if !o.satisfied {
+            assert_eq!(o.unsatisfied, Some(Unsatisfied::Unexplained), "t={}", o.t);
+        }
     }
 }
