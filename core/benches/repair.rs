@@ -37,6 +37,8 @@ use srtr_core::trace::{TraceElement, TraceValue};
 const FIG3: &str = include_str!("../../samples/fig3/attacker.rsm");
 const SLACK: &str = include_str!("../../tests/fixtures/repair/attacker_slack.rsm");
 const AIM_BIAS: &str = include_str!("../../tests/fixtures/repair/attacker_aim_bias.rsm");
+/// Twelve parameters whose atoms each take two or three of them.
+const TWELVE: &str = include_str!("../../tests/fixtures/repair/twelve.rsm");
 
 /// xorshift64*: a fixed, dependency-free stream of numbers.
 struct Rng(u64);
@@ -205,8 +207,7 @@ fn linear_families(only: Option<&str>) {
             .expect("repair runs");
         print_linear(&label, 400, 1, start.elapsed(), &r);
     }
-    let text = twelve_parameters();
-    let analysis = srtr_core::analyze(&text);
+    let analysis = srtr_core::analyze(TWELVE);
     let machine = analysis
         .runnable()
         .expect("the 12-parameter machine checks clean");
@@ -251,11 +252,10 @@ fn conflicting_linear(only: Option<&str>) {
         Some((name, "")) => family.contains(name),
         Some((name, size)) => family.contains(name) && size == n.to_string(),
     };
-    let twelve = twelve_parameters();
     for (family, text) in [
         ("conflicting maxDist + slack", SLACK),
         ("conflicting aim bias", AIM_BIAS),
-        ("conflicting 12 parameters", twelve.as_str()),
+        ("conflicting 12 parameters", TWELVE),
     ] {
         let analysis = srtr_core::analyze(text);
         let machine = analysis.runnable().expect("the machine checks clean");
@@ -278,8 +278,7 @@ fn conflicting_linear(only: Option<&str>) {
                     ..Options::default()
                 };
                 let start = Instant::now();
-                let quick =
-                    repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
+                let quick = repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
                 let elapsed = start.elapsed();
                 println!(
                     "{:<44} answered in {elapsed:>9?}   (objective {:.4}, {:+.2} % of the 10 s answer's {:.4}; {:?})",
@@ -306,39 +305,6 @@ fn print_linear(family: &str, n: usize, runs: usize, time: Duration, r: &repair:
         r.lower_bound,
         r.objective_unchanged
     );
-}
-
-/// Twelve parameters, six inputs, four states; every atom compares an
-/// input with a sum of two or three parameters.
-fn twelve_parameters() -> String {
-    let params: String = (0..12)
-        .map(|i| format!("  param p{i} = {} in [-20, 20];\n", 1 + i % 4))
-        .collect();
-    format!(
-        "machine Twelve {{
-  states A, B, C, D;
-  input x0: num;
-  input x1: num;
-  input x2: num;
-  input x3: num;
-  input x4: num;
-  input x5: num;
-{params}
-  transition {{
-    if (x0 < p0 + p1 && x1 > p2 - p3) {{
-      return B;
-    }} else if (x2 < p4 - p5 + p6 || x3 > p7 + p8) {{
-      return C;
-    }} else if (x4 + x5 < p9 + p10 + p11 && x0 > p11 - p1) {{
-      return D;
-    }} else if (x1 - x3 < p2 + p6 && x5 > p8 - p10) {{
-      return B;
-    }}
-    return A;
-  }}
-}}
-"
-    )
 }
 
 /// Corrections for the 12-parameter machine: random inputs, each labelled

@@ -33,9 +33,10 @@ use super::boxes;
 use super::budget::Budget;
 use super::chunks;
 use super::formula::{self, Cmp, Formula, Linear};
-use super::problem::{Problem, Solution, SolveError, groups};
+use super::problem::{Problem, ProblemParam, Solution, SolveError, groups};
 use super::simplex::{self, Lp};
 use crate::builtins::Builtin;
+use crate::machine::ParamId;
 use crate::residual::Sym;
 use crate::syntax::ast::BinaryOp;
 
@@ -85,6 +86,10 @@ const BEST_FIRST_STORED: usize = 1 << 24;
 
 /// Open corrections few enough to scan on one thread.
 const SCAN_CHUNK: usize = 4_000;
+
+/// Most forms a group's rows may bound for [`Search::relax`] to try the
+/// thresholds relaxation.
+const RELAXED_FORMS: usize = 4;
 
 /// One box in this many is the newest rather than the least bound.
 const DIVE_EVERY: u64 = 4;
@@ -779,6 +784,19 @@ impl Frontier {
     }
 }
 
+/// How [`Search::relax`] shares a parameter's weight among the forms
+/// that hold it.
+#[derive(Clone, Copy)]
+enum Split {
+    /// Evenly among all of them.
+    Even,
+    /// All to its own coordinate, when a row bounds it.
+    ToCoordinates,
+    /// All to the combinations of it with other parameters, when a row
+    /// bounds one.
+    ToCombinations,
+}
+
 /// Branch and bound over one group of dimensions.
 struct Search<'a> {
     problem: &'a Problem,
@@ -794,6 +812,11 @@ struct Search<'a> {
     /// A linear program gave no answer: the bound stands, the optimum is
     /// not proven.
     incomplete: bool,
+    /// A lower bound on the group's optimum found before the search (the
+    /// thresholds relaxation, [`Search::relax`]): every box's optimum is at
+    /// least the group's, so no box whose bound is below it needs
+    /// more than it.
+    floor: f64,
 }
 
 impl<'a> Search<'a> {
@@ -814,6 +837,7 @@ impl<'a> Search<'a> {
             nodes: 0,
             timed_out: false,
             incomplete: false,
+            floor: 0.0,
         }
     }
 
@@ -827,6 +851,15 @@ impl<'a> Search<'a> {
         if violated == 0.0 {
             return 0.0;
         }
+        let region = self.start();
+        self.search(region, members.to_vec())
+            .max(self.floor)
+            .min(self.best)
+    }
+
+    /// The box an optimum lies in: within the bounds, and no further from
+    /// the current values than the incumbent's objective can pay for.
+    fn start(&self) -> Region {
         let mut region = bounds_box(self.problem, self.forms.len());
         let in_group = |d: usize| self.group.contains(&d);
         for d in 0..self.problem.params.len() {
@@ -839,11 +872,183 @@ impl<'a> Search<'a> {
                 region.hi[d] = 0.0;
             }
         }
-        self.search(region, members.to_vec())
+        region
     }
 
+    /// Whether a bound (or an objective) could beat the incumbent: nothing
+    /// is below the floor.
     fn improves(&self, objective: f64) -> bool {
-        objective < self.best - 1e-12 * self.best.abs().max(1.0)
+        objective.max(self.floor) < self.best - 1e-12 * self.best.abs().max(1.0)
+    }
+
+    /// The thresholds relaxation of the group, solved exactly by the
+    /// threshold solver with a quarter of the budget; its optimum (or the
+    /// bound it proved) becomes the floor, and its point, made a point of
+    /// δ by a linear program, an incumbent.
+    ///
+    /// Every row bounds one form, so in the space of the forms the members'
+    /// rows bound, each polyhedron is a box, cut to the region's ranges.
+    /// The relaxation treats those forms as independent coordinates and
+    /// weighs each `c_f = min_p w_p / (|a_fp| · n_p)` over the parameters p
+    /// of its direction `a_f` (n_p: how many of the forms hold p). By the
+    /// triangle inequality `Σ_f c_f·|y_f(δ)| ≤ Σ_p w_p·|δ_p|`, and every
+    /// polyhedron that holds at δ holds as a box at y(δ), so each point
+    /// of the region costs at least as much as its image in the relaxation:
+    /// the relaxation's optimum bounds the group's from below.
+    fn relax(&mut self, members: &[u32], region: &Region) {
+        // Each way of sharing the weights gives a bound; the one that
+        // cannot prove its own point optimal tries the others.
+        for (split, share) in [
+            (Split::Even, 0.25),
+            (Split::ToCoordinates, 0.1),
+            (Split::ToCombinations, 0.1),
+        ] {
+            let proven = self.relax_with(members, region, split, share);
+            if !proven || !self.improves(self.floor) {
+                return;
+            }
+        }
+    }
+
+    /// [`Search::relax`] with one way of sharing each parameter's weight
+    /// among the forms that hold it; whether the relaxation was solved to
+    /// its optimum.
+    fn relax_with(&mut self, members: &[u32], region: &Region, split: Split, share: f64) -> bool {
+        let ranges = form_ranges(self.forms, region);
+        let mut dim_of = vec![usize::MAX; self.forms.len()];
+        let mut used: Vec<usize> = Vec::new();
+        for &i in members {
+            for row in self.corrections[i as usize].iter().flatten() {
+                if dim_of[row.form] == usize::MAX {
+                    dim_of[row.form] = used.len();
+                    used.push(row.form);
+                }
+            }
+        }
+        // For each parameter, how many of the used forms take a share of
+        // its weight: all that hold it, or only its own coordinate, or only
+        // the combinations (its coordinate then weighs nothing).
+        let dims = self.problem.params.len();
+        let takes = |f: usize, d: usize| match split {
+            Split::Even => true,
+            Split::ToCoordinates => f == d || dim_of[d] == usize::MAX,
+            Split::ToCombinations => {
+                f >= dims
+                    || !used
+                        .iter()
+                        .any(|&g| g >= dims && self.forms[g].iter().any(|c| c.0 == d))
+            }
+        };
+        let mut shares = vec![0usize; dims];
+        for &f in &used {
+            for &(d, _) in &self.forms[f] {
+                shares[d] += usize::from(takes(f, d));
+            }
+        }
+        let params: Vec<ProblemParam> = used
+            .iter()
+            .enumerate()
+            .map(|(k, &f)| ProblemParam {
+                id: ParamId(k as u32),
+                value: 0.0,
+                lo: ranges[f].0,
+                hi: ranges[f].1,
+                weight: self.forms[f]
+                    .iter()
+                    .map(|&(d, a)| {
+                        if takes(f, d) {
+                            self.problem.params[d].weight / (a.abs() * shares[d] as f64)
+                        } else {
+                            0.0
+                        }
+                    })
+                    .fold(f64::INFINITY, f64::min),
+            })
+            .collect();
+        // The threshold solver branches on all but the last two of its
+        // dimensions: past a few, the relaxation costs more than it saves.
+        if params.len() > RELAXED_FORMS
+            || params
+                .iter()
+                .any(|p| !(p.weight.is_finite() && p.weight >= 0.0) || p.lo > p.hi)
+        {
+            return false;
+        }
+        let boxes: Vec<Vec<boxes::Bx>> = members
+            .iter()
+            .map(|&i| {
+                self.corrections[i as usize]
+                    .iter()
+                    .filter_map(|poly| {
+                        let mut b: boxes::Bx = Vec::with_capacity(poly.len());
+                        for row in poly {
+                            let dim = dim_of[row.form];
+                            let at = match b.iter().position(|iv| iv.dim == dim) {
+                                Some(at) => at,
+                                None => {
+                                    let (lo, hi) = ranges[row.form];
+                                    b.push(boxes::Interval { dim, lo, hi });
+                                    b.len() - 1
+                                }
+                            };
+                            let k = row.rhs / row.scale;
+                            let iv = &mut b[at];
+                            if row.scale > 0.0 {
+                                iv.hi = iv.hi.min(k);
+                            } else {
+                                iv.lo = iv.lo.max(k);
+                            }
+                            // Empty only beyond what the division rounds:
+                            // a relaxation may keep too much, never too
+                            // little.
+                            if iv.lo > iv.hi {
+                                if iv.lo - iv.hi > 1e-12 * iv.lo.abs().max(iv.hi.abs()).max(1.0) {
+                                    return None;
+                                }
+                                iv.hi = iv.lo;
+                            }
+                        }
+                        b.sort_by_key(|iv| iv.dim);
+                        Some(b)
+                    })
+                    .collect()
+            })
+            .collect();
+        let relaxed = Problem {
+            params,
+            corrections: Vec::new(),
+            penalties: members
+                .iter()
+                .map(|&i| self.problem.penalty(i as usize))
+                .collect(),
+        };
+        let (solution, proven) = match boxes::solve(&relaxed, &boxes, self.budget.share(share)) {
+            Ok(solution) => (solution, true),
+            Err(SolveError::Timeout(Some(solution))) => (solution, false),
+            Err(_) => return false,
+        };
+        self.floor = self.floor.max(solution.lower_bound);
+        // Its point as a point of δ: the cheapest one inside the boxes it
+        // satisfies, on every form.
+        let mut inside = region.clone();
+        for (j, held) in solution.satisfied.iter().enumerate() {
+            let Some(b) = boxes[j]
+                .iter()
+                .find(|b| *held && boxes::contains(b, &solution.deltas))
+            else {
+                continue;
+            };
+            for iv in b {
+                let f = used[iv.dim];
+                inside.lo[f] = inside.lo[f].max(iv.lo);
+                inside.hi[f] = inside.hi[f].min(iv.hi);
+            }
+        }
+        if let Lp::Optimal(cost, point) = self.cheapest(&inside, &[]) {
+            let objective = cost + self.misses(members, &point);
+            self.record(&point, objective);
+        }
+        proven
     }
 
     fn cost(&self, point: &[f64]) -> f64 {
@@ -875,6 +1080,14 @@ impl<'a> Search<'a> {
     /// Searches the boxes depth first; returns a lower bound on the
     /// optimum: the incumbent, or less when the search was cut short.
     fn search(&mut self, region: Region, undecided: Vec<u32>) -> f64 {
+        // The thresholds relaxation waits until the search has scanned
+        // its corrections this many times: the easy problems are solved
+        // before, and would only pay for it.
+        const RELAX_AFTER_SCANS: usize = 128;
+        let members = undecided.clone();
+        let start = region.clone();
+        let mut scanned = 0;
+        let mut relaxed = false;
         let mut frontier = Frontier::default();
         frontier.push(Waiting {
             region,
@@ -884,6 +1097,10 @@ impl<'a> Search<'a> {
         });
         let mut lower = f64::INFINITY;
         loop {
+            if !relaxed && scanned > RELAX_AFTER_SCANS * members.len() {
+                relaxed = true;
+                self.relax(&members, &start);
+            }
             // The box with the least bound first (the deepest of equal
             // ones), so that the search examines no box whose bound is above
             // the optimum, whatever the incumbent; every few boxes, and
@@ -901,6 +1118,7 @@ impl<'a> Search<'a> {
                 break;
             };
             self.nodes += 1;
+            scanned += undecided.len();
             // A node costs as much as its open corrections: the clock is
             // cheap beside it.
             if self.budget.spent() {
@@ -1528,6 +1746,56 @@ mod tests {
             compared += 1;
         }
         assert!(compared > 250, "only {compared} problems were linear");
+    }
+
+    /// The thresholds relaxation's floor never exceeds Z3's optimum, and
+    /// its incumbent is a real point: no better than that optimum.
+    #[test]
+    fn the_thresholds_relaxation_bounds_the_optimum_from_below() {
+        let mut rng = Rng(0x7e1a_5ed0_0000_0031);
+        let mut floors = 0;
+        for case in 0..400 {
+            let problem = random_problem(&mut rng);
+            let Some(polyhedra) = polyhedra_of(&problem) else {
+                continue;
+            };
+            // As `solve` sorts them: never satisfied, everywhere, or open.
+            let never: f64 = (0..problem.corrections.len())
+                .filter(|&i| polyhedra.corrections[i].is_empty())
+                .map(|i| problem.penalty(i))
+                .sum();
+            let members: Vec<u32> = (0..problem.corrections.len())
+                .filter(|&i| {
+                    let polys = &polyhedra.corrections[i];
+                    !polys.is_empty() && !polys.iter().any(|p| p.is_empty())
+                })
+                .map(|i| i as u32)
+                .collect();
+            if members.is_empty() {
+                continue;
+            }
+            let group: Vec<usize> = (0..problem.params.len()).collect();
+            let mut search = Search::new(&problem, &polyhedra, &group, far());
+            search.best = search.misses(&members, &vec![0.0; group.len()]);
+            let start = search.start();
+            search.relax(&members, &start);
+            let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
+            let tolerance = 1e-6 * z3.objective.abs().max(1.0);
+            assert!(
+                search.floor + never <= z3.objective + tolerance,
+                "case {case}: floor {} + {never} above Z3's {}\n{problem:?}",
+                search.floor,
+                z3.objective
+            );
+            assert!(
+                search.best + never >= z3.objective - tolerance,
+                "case {case}: incumbent {} + {never} below Z3's {}",
+                search.best,
+                z3.objective
+            );
+            floors += usize::from(search.floor > 0.0);
+        }
+        assert!(floors > 40, "only {floors} relaxations raised a floor");
     }
 
     /// What a correction needs alone, against Z3: satisfiable within the

@@ -828,3 +828,93 @@ fn a_repair_cancelled_before_it_starts_changes_nothing_and_says_so() {
         }
     }
 }
+
+/// Issue 31's conflicting families, small enough for Z3: corrections of
+/// the fig3 attacker (thresholds), the same with `slack` and with an aim
+/// bias (two parameters in one atom), and the 12-parameter machine, at
+/// random inputs, each expecting a state drawn from those its residual can
+/// return. srtr's engine and Z3 reach the same optimum, both proven.
+#[test]
+fn conflicting_families_reach_the_same_optimum_as_z3() {
+    const SLACK: &str = include_str!("../../../tests/fixtures/repair/attacker_slack.rsm");
+    const AIM_BIAS: &str = include_str!("../../../tests/fixtures/repair/attacker_aim_bias.rsm");
+    const TWELVE: &str = include_str!("../../../tests/fixtures/repair/twelve.rsm");
+    let mut rng = TestRng(0xc0f1_1c75_0000_0231);
+    let mut engines = Vec::new();
+    for (family, text) in [
+        ("fig3", FIG3),
+        ("slack", SLACK),
+        ("aim bias", AIM_BIAS),
+        ("twelve", TWELVE),
+    ] {
+        let m = machine(text);
+        let rep = repairability::analyze(&m);
+        let values = m.param_values();
+        for case in 0..6 {
+            let n = 4 + 4 * (case % 3);
+            let corrections: Vec<CorrectionInput> = (0..n)
+                .map(|t| {
+                    let json = if family == "twelve" {
+                        let x: Vec<f64> = (0..6).map(|_| rng.int(-8, 20) * 0.5).collect();
+                        format!(
+                            r#"{{"t":{t},"state":"A","inputs":{{"x0":{},"x1":{},"x2":{},"x3":{},"x4":{},"x5":{}}}}}"#,
+                            x[0], x[1], x[2], x[3], x[4], x[5]
+                        )
+                    } else {
+                        let distance = rng.int(20, 130);
+                        let bearing = rng.int(-30, 30) * 0.01;
+                        let ball = [distance * bearing.cos(), distance * bearing.sin()];
+                        let angle = rng.int(-10, 10) * 0.01;
+                        format!(
+                            r#"{{"t":{t},"state":"GOTO","inputs":{{"ballLoc":[{},{}],"robotLoc":[0,0],"robotAng":{angle},"targetAng":0.05,"time":{}}},"vars":{{"lastKick":2,"timeInKick":0}}}}"#,
+                            ball[0],
+                            ball[1],
+                            rng.int(30, 60) * 0.1
+                        )
+                    };
+                    let mut c = correction(&m, t, &json, m.state(StateId(0)).name.as_str());
+                    let r = residual::residual(&m, &values, &|id| rep.is_repairable(id), &c.env)
+                        .expect("a residual");
+                    let states = r.returnable_states();
+                    c.expected = states[rng.below(states.len() as u64) as usize].into();
+                    c
+                })
+                .collect();
+            let options = Options {
+                penalty: [0.5, 1.0, 3.0][case as usize % 3],
+                ..Options::default()
+            };
+            let far = Budget::new(Duration::from_secs(60), None);
+            let encoded = encode(&m, &rep, &corrections, &[], &options, far).expect("encodes");
+            if encoded.problem.params.is_empty() {
+                continue;
+            }
+            let ours = solve(&encoded, far);
+            let found = ours.solution.expect("an answer");
+            assert!(found.proven_optimal, "{family} case {case}");
+            let z3 = smt::solve(&encoded.problem, false, far).expect("Z3 solves");
+            assert!(z3.proven_optimal, "{family} case {case}");
+            let tolerance = 1e-5 * z3.objective.abs().max(1.0);
+            assert!(
+                (found.objective - z3.objective).abs() <= tolerance,
+                "{family} case {case}: {:?} {} vs Z3 {}\n{:?}",
+                ours.engine,
+                found.objective,
+                z3.objective,
+                encoded.problem
+            );
+            engines.push((family, ours.engine));
+        }
+    }
+    for (family, engine) in [
+        ("fig3", Engine::Thresholds),
+        ("slack", Engine::Linear),
+        ("aim bias", Engine::Linear),
+        ("twelve", Engine::Linear),
+    ] {
+        assert!(
+            engines.contains(&(family, engine)),
+            "{family} never took the {engine:?} engine: {engines:?}"
+        );
+    }
+}
