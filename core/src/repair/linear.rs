@@ -1080,10 +1080,13 @@ impl<'a> Search<'a> {
     /// Searches the boxes depth first; returns a lower bound on the
     /// optimum: the incumbent, or less when the search was cut short.
     fn search(&mut self, region: Region, undecided: Vec<u32>) -> f64 {
-        // The thresholds relaxation waits until the search has scanned
-        // its corrections this many times: the easy problems are solved
-        // before, and would only pay for it.
-        const RELAX_AFTER_SCANS: usize = 128;
+        // The thresholds relaxation waits until the search has scanned its
+        // corrections 16 times and still leaves more than half the penalty
+        // of changing nothing (the corrections conflict), or 1,024 times: the
+        // easy problems are solved before, and would only pay for it.
+        const RELAX_CONFLICTING: usize = 16;
+        const RELAX_ANYWAY: usize = 1_024;
+        let unchanged = self.best;
         let members = undecided.clone();
         let start = region.clone();
         let mut scanned = 0;
@@ -1097,7 +1100,11 @@ impl<'a> Search<'a> {
         });
         let mut lower = f64::INFINITY;
         loop {
-            if !relaxed && scanned > RELAX_AFTER_SCANS * members.len() {
+            let conflicting = self.best > 0.5 * unchanged;
+            if !relaxed
+                && (scanned > RELAX_ANYWAY * members.len()
+                    || (conflicting && scanned > RELAX_CONFLICTING * members.len()))
+            {
                 relaxed = true;
                 self.relax(&members, &start);
             }
