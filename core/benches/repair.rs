@@ -243,8 +243,9 @@ fn at_random(
 }
 
 /// Issue 31: the linear families with conflicting corrections. Each size
-/// is solved with the default 10 s timeout, then again with 300 ms (the
-/// anytime answer) up to 4,000: its objective against the first's.
+/// is solved with the default 10 s timeout (40,000 with 60 s), then again
+/// with 300 ms (the anytime answer) up to 4,000: its objective against the
+/// first's.
 fn conflicting_linear(only: Option<&str>) {
     let picked = |family: &str, n: usize| match only.map(|o| o.split_once(", ").unwrap_or((o, "")))
     {
@@ -270,7 +271,18 @@ fn conflicting_linear(only: Option<&str>) {
                 corrections(machine, n)
             };
             let inputs = at_random(machine, &rep, inputs, 0xc0f1_1c75_0000_0131);
-            let (time, r) = time_repair(machine, &rep, &inputs, runs);
+            let (time, r) = if n == 40_000 {
+                // Issue 31 asks for the best values and bound at 60 s.
+                let options = Options {
+                    timeout_ms: 60_000,
+                    ..Options::default()
+                };
+                let start = Instant::now();
+                let r = repair::repair(machine, &rep, &inputs, &options).expect("repair runs");
+                (start.elapsed(), r)
+            } else {
+                time_repair(machine, &rep, &inputs, runs)
+            };
             print_linear(family, n, runs, time, &r);
             if n <= 4_000 {
                 let options = Options {
@@ -290,6 +302,42 @@ fn conflicting_linear(only: Option<&str>) {
                 );
             }
         }
+    }
+}
+
+/// Issue 31 with issue 32's kept timesteps: 400 conflicting corrections of
+/// the fig3 attacker and of the slack family, with 10,000 kept timesteps
+/// (what the machine does now at generated elements), auto weight.
+fn conflicting_kept(only: Option<&str>) {
+    for (family, text) in [
+        ("conflicting fig3", FIG3),
+        ("conflicting maxDist + slack", SLACK),
+    ] {
+        let label = format!("{family} + 10000 kept");
+        if only.is_some_and(|o| !label.contains(o)) {
+            continue;
+        }
+        let analysis = srtr_core::analyze(text);
+        let machine = analysis.runnable().expect("the machine checks clean");
+        let rep = repairability::analyze(machine);
+        let inputs = at_random(
+            machine,
+            &rep,
+            corrections(machine, 400),
+            0xc0f1_1c75_0000_0132,
+        );
+        let mut rng = Rng(0x6b65_6570_0000_0031);
+        let keeps: Vec<KeepInput> = (0..10_000u64)
+            .map(|t| KeepInput {
+                trace: "good".into(),
+                t,
+                env: eval::bind(machine, &element(&mut rng, t)).expect("binds"),
+            })
+            .collect();
+        let start = Instant::now();
+        let r = repair::repair_keeping(machine, &rep, &inputs, &keeps, &Options::default(), None)
+            .expect("repair runs");
+        print_linear(&label, 400, 1, start.elapsed(), &r);
     }
 }
 
@@ -558,6 +606,7 @@ fn main() {
             .filter(|a| !a.starts_with('-'))
             .nth(1);
         conflicting_linear(family.as_deref());
+        conflicting_kept(family.as_deref());
     }
     if run("linear") {
         // A second word picks families and sizes: `-- linear 12` runs the

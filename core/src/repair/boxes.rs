@@ -16,6 +16,7 @@
 //! result with exhaustive enumeration and with Z3.
 
 use super::budget::Budget;
+use super::chunks;
 use super::formula::{Cmp, Formula};
 use super::problem::{Problem, Solution, SolveError, groups};
 use crate::machine::ParamId;
@@ -395,6 +396,7 @@ fn toward(iv: Interval) -> Option<f64> {
 /// with its position (the leftmost on ties). Bottom-up, without pushing
 /// adds down: each node holds the maximum of its subtree including the adds
 /// applied to the whole subtree.
+#[derive(Default)]
 struct MaxTree {
     size: usize,
     /// (maximum of the subtree, position of a leaf reaching it).
@@ -404,6 +406,7 @@ struct MaxTree {
 }
 
 impl MaxTree {
+    #[cfg(test)]
     fn new(initial: &[f64]) -> MaxTree {
         let mut tree = MaxTree {
             size: 0,
@@ -483,6 +486,14 @@ pub(crate) fn contains(b: &Bx, point: &[f64]) -> bool {
 /// about a millisecond.
 const LOOK_WORK: u64 = 4_096;
 
+/// Open corrections from which two planes of [`Search::ranges`] are worth
+/// a second core (a plane over them takes about a millisecond).
+const PARALLEL_PLANE: usize = 2_000;
+
+/// Open corrections from which [`Search::ranges`] dives for an incumbent
+/// first.
+const DIVE_FROM: usize = 1_000;
+
 /// Branch and bound over one group of dimensions.
 struct Search<'a> {
     problem: &'a Problem,
@@ -506,9 +517,10 @@ struct Search<'a> {
     timed_out: bool,
     /// The last two dimensions' candidates, for [`Search::plane`].
     plane: Option<Plane>,
-    tree: MaxTree,
-    /// Scratch space of [`Search::plane`], kept between planes.
+    /// Scratch space of [`Search::plane`], kept between planes, and a
+    /// second one for a plane solved beside it on another core.
     buffers: PlaneBuffers,
+    spare: PlaneBuffers,
     /// `rest[l]`: a lower bound on Σ w·|δ| over the dimensions from level
     /// `l` on plus H_i for every correction violated, whatever the levels
     /// before `l` chose (0 past the last level).
@@ -571,6 +583,8 @@ fn rest_bounds(
 /// What [`Search::plane`] builds and throws away each time, kept.
 #[derive(Default)]
 struct PlaneBuffers {
+    /// Over the second dimension's candidates.
+    tree: MaxTree,
     /// (y index, z from, z to, ±H_i), as made and then sorted by y.
     events: Vec<(u32, u32, u32, f64)>,
     sorted: Vec<(u32, u32, u32, f64)>,
@@ -822,8 +836,8 @@ impl<'a> Search<'a> {
             corrections,
             order,
             plane,
-            tree: MaxTree::new(&[]),
             buffers: PlaneBuffers::default(),
+            spare: PlaneBuffers::default(),
             done,
             members,
             best: f64::INFINITY,
@@ -1035,6 +1049,16 @@ impl<'a> Search<'a> {
         if candidates.iter().any(|&(v, _)| v == 0.0) {
             lower = lower.min(self.descend(level, 0.0, cost, violated, active));
         }
+        // An incumbent before the first range is split, so that the ranges
+        // far from the optimum go whole: see [`Search::dive`]. Few
+        // corrections are solved sooner without.
+        if active.len() >= DIVE_FROM
+            && let Some(v) = self.dive(level, cost, violated, active, candidates)
+            && v != 0.0
+        {
+            let c = cost + w * v.abs();
+            lower = lower.min(self.descend(level, v, c, violated, active));
+        }
         /// A range `lo..hi` of a side's candidates and its bound, ordered
         /// by the bound.
         #[derive(PartialEq)]
@@ -1059,17 +1083,53 @@ impl<'a> Search<'a> {
             .map(|side| (side, 0, sides[side].len()))
             .collect();
         loop {
+            // Single candidates are solved; wider ranges bounded, two at a
+            // time on two cores when they are over many corrections.
+            let mut wide: Vec<(usize, usize, usize)> = Vec::with_capacity(2);
             for (side, lo, hi) in pending.drain(..) {
-                let values = &sides[side][lo..hi];
-                let near = values[0];
-                let c = cost + w * near.abs();
                 if hi - lo == 1 {
+                    let near = sides[side][lo];
+                    let c = cost + w * near.abs();
                     let solved = self.descend(level, near, c, violated, active);
                     lower = lower.min(solved);
-                    continue;
+                } else {
+                    wide.push((side, lo, hi));
                 }
-                let far = values[values.len() - 1];
-                let bound = self.relaxed(level, near.min(far), near.max(far), c, violated, active);
+            }
+            let bound_of =
+                |this: &Self, buffers: &mut PlaneBuffers, (side, lo, hi): (usize, usize, usize)| {
+                    let values = &sides[side][lo..hi];
+                    let (near, far) = (values[0], values[values.len() - 1]);
+                    let c = cost + w * near.abs();
+                    this.relaxed(
+                        buffers,
+                        level,
+                        near.min(far),
+                        near.max(far),
+                        c,
+                        violated,
+                        active,
+                    )
+                };
+            let mut buffers = std::mem::take(&mut self.buffers);
+            let mut spare = std::mem::take(&mut self.spare);
+            let bounds: Vec<f64> = match wide[..] {
+                [a, b] if active.len() >= PARALLEL_PLANE => {
+                    let this = &*self;
+                    let (x, y) = chunks::both(
+                        || bound_of(this, &mut buffers, a),
+                        || bound_of(this, &mut spare, b),
+                    );
+                    vec![x, y]
+                }
+                _ => wide
+                    .iter()
+                    .map(|&range| bound_of(self, &mut buffers, range))
+                    .collect(),
+            };
+            self.buffers = buffers;
+            self.spare = spare;
+            for ((side, lo, hi), bound) in wide.into_iter().zip(bounds) {
                 if self.improves(bound) {
                     queue.push(Reverse(Range(bound, side, lo, hi)));
                 } else {
@@ -1102,11 +1162,74 @@ impl<'a> Search<'a> {
         lower.min(self.best)
     }
 
+    /// The candidate of this level worth solving first: the plane of the
+    /// relaxation over all of them gives a point (y, z) of the last two
+    /// dimensions; the candidate at which, with (y, z), the corrections
+    /// weigh least is where an optimum is likely to be. A guess, for an
+    /// incumbent: nothing is proven by it.
+    fn dive(
+        &mut self,
+        level: usize,
+        cost: f64,
+        violated: f64,
+        active: &[Active],
+        candidates: &[(f64, f64)],
+    ) -> Option<f64> {
+        let (from, to) = candidates
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &(v, _)| {
+                (lo.min(v), hi.max(v))
+            });
+        if from > to {
+            return None;
+        }
+        let (next, nv) = self.narrow(level, from, to, violated, active);
+        let mut buffers = std::mem::take(&mut self.buffers);
+        let found = self.plane_best(&mut buffers, level + 1, cost, nv, &next);
+        self.buffers = buffers;
+        let (_, y, z) = found??;
+        let (x_dim, y_dim, z_dim) = (
+            self.order[level],
+            self.order[level + 1],
+            self.order[level + 2],
+        );
+        let at = |iv: Option<Interval>, v: f64| iv.is_none_or(|iv| iv.lo <= v && v <= iv.hi);
+        // Each correction's boxes that hold at (y, z): only their
+        // intervals on this level's dimension are left.
+        let mut lost = violated;
+        let mut left = Vec::with_capacity(active.len());
+        for a in active {
+            let boxes = bits(a.boxes)
+                .filter(|&b| {
+                    at(self.interval(a.correction, b, y_dim), y)
+                        && at(self.interval(a.correction, b, z_dim), z)
+                })
+                .fold(0u64, |mask, b| mask | 1 << b);
+            if boxes == 0 {
+                lost += self.problem.penalty(a.correction);
+            } else {
+                left.push(Active {
+                    correction: a.correction,
+                    boxes,
+                });
+            }
+        }
+        let w = self.problem.params[x_dim].weight;
+        let coverage = Coverage::new(self.problem, self.corrections, &left, x_dim);
+        candidates
+            .iter()
+            .map(|&(v, _)| (v, cost + w * v.abs() + lost + coverage.missing(v)))
+            .min_by(|a, b| a.1.total_cmp(&b.1).then(a.0.abs().total_cmp(&b.0.abs())))
+            .map(|(v, _)| v)
+    }
+
     /// A lower bound on every branch that sets this level's dimension to a
     /// value in `[from, to]` (costing at least `c` in all): the plane of
     /// the relaxation described at [`Search::ranges`].
+    #[allow(clippy::too_many_arguments)]
     fn relaxed(
-        &mut self,
+        &self,
+        buffers: &mut PlaneBuffers,
         level: usize,
         from: f64,
         to: f64,
@@ -1119,8 +1242,12 @@ impl<'a> Search<'a> {
         if !self.improves(floor) || next.is_empty() {
             return floor;
         }
-        self.plane(level + 1, c, nv, &next, false)
-            .map_or(floor, |bound| bound.max(floor))
+        match self.plane_best(buffers, level + 1, c, nv, &next) {
+            None => floor,
+            Some(best_here) => best_here
+                .map_or(self.best, |(o, ..)| o.min(self.best))
+                .max(floor),
+        }
     }
 
     /// The corrections still active once this level's dimension is known
@@ -1194,6 +1321,39 @@ impl<'a> Search<'a> {
         active: &[Active],
         record: bool,
     ) -> Option<f64> {
+        // The buffers of the last plane, for this one: a search solves
+        // thousands of planes over the same candidates.
+        let mut buffers = std::mem::take(&mut self.buffers);
+        let found = self.plane_best(&mut buffers, level, cost, violated, active);
+        self.buffers = buffers;
+        let best_here = found?;
+        let (y_dim, z_dim) = (self.order[level], self.order[level + 1]);
+        let entry_best = self.best;
+        if record
+            && let Some((objective, y, z)) = best_here
+            && self.improves(objective)
+        {
+            self.assign[y_dim] = y;
+            self.assign[z_dim] = z;
+            self.record(level + 1, objective);
+            self.assign[y_dim] = 0.0;
+            self.assign[z_dim] = 0.0;
+        }
+        // Values of y skipped could not beat the incumbent at entry.
+        Some(best_here.map_or(entry_best, |(o, ..)| o.min(entry_best)))
+    }
+
+    /// [`Search::plane`]'s sweep, in `buffers`: the best objective of the
+    /// plane with its y and z (`None` inside when no y could beat the
+    /// incumbent), or `None` when a correction has too many boxes.
+    fn plane_best(
+        &self,
+        buffers: &mut PlaneBuffers,
+        level: usize,
+        cost: f64,
+        violated: f64,
+        active: &[Active],
+    ) -> Option<Option<(f64, f64, f64)>> {
         const MAX_BOXES: usize = 6;
         let plane = self.plane.as_ref()?;
         let (y_dim, z_dim) = (self.order[level], self.order[level + 1]);
@@ -1203,9 +1363,6 @@ impl<'a> Search<'a> {
         );
         // (y index, z from, z to, ±H_i): added from `y from`, taken away
         // from `y to`.
-        // The buffers of the last plane, for this one: a search solves
-        // thousands of planes over the same candidates.
-        let mut buffers = std::mem::take(&mut self.buffers);
         let events = &mut buffers.events;
         events.clear();
         let mut n = 0.0;
@@ -1234,7 +1391,6 @@ impl<'a> Search<'a> {
                 }
                 len = kept;
                 if len == MAX_BOXES {
-                    self.buffers = buffers;
                     return None;
                 }
                 boxes[len] = r;
@@ -1307,7 +1463,7 @@ impl<'a> Search<'a> {
             running += d;
             *value += running;
         }
-        let tree = &mut self.tree;
+        let tree = &mut buffers.tree;
         tree.reset(initial);
         let mut best_here: Option<(f64, f64, f64)> = None;
         for (i, &y) in plane.ys.iter().enumerate() {
@@ -1340,20 +1496,7 @@ impl<'a> Search<'a> {
                 best_here = Some((objective, y, z));
             }
         }
-        let entry_best = self.best;
-        if record
-            && let Some((objective, y, z)) = best_here
-            && self.improves(objective)
-        {
-            self.assign[y_dim] = y;
-            self.assign[z_dim] = z;
-            self.record(level + 1, objective);
-            self.assign[y_dim] = 0.0;
-            self.assign[z_dim] = 0.0;
-        }
-        // Values of y skipped could not beat the incumbent at entry.
-        self.buffers = buffers;
-        Some(best_here.map_or(entry_best, |(o, ..)| o.min(entry_best)))
+        Some(best_here)
     }
 
     /// The last dimension: every active box is now an interval on it.

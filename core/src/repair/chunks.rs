@@ -10,6 +10,33 @@ use std::thread;
 /// Most threads a loop is split across.
 const MOST_THREADS: usize = 4;
 
+/// How many cores this process may use. Asking reads cgroup files: once,
+/// and only when it matters.
+fn cores() -> usize {
+    static CORES: OnceLock<usize> = OnceLock::new();
+    *CORES.get_or_init(|| thread::available_parallelism().map_or(1, NonZeroUsize::get))
+}
+
+/// `a()` and `b()`, side by side on two cores when there are two, else one
+/// after the other on this thread.
+pub(crate) fn both<A: Send, B: Send>(
+    a: impl FnOnce() -> A + Send,
+    b: impl FnOnce() -> B + Send,
+) -> (A, B) {
+    if cores() < 2 {
+        return (a(), b());
+    }
+    thread::scope(|scope| {
+        let other = scope.spawn(b);
+        let here = a();
+        // A panic there is a panic here, as on one thread.
+        let there = other
+            .join()
+            .unwrap_or_else(|panic| std::panic::resume_unwind(panic));
+        (here, there)
+    })
+}
+
 /// `f` of consecutive chunks of `items`, in order: one chunk per core (at
 /// most [`MOST_THREADS`]), each of at least `min` items; one chunk, on this
 /// thread, when there are fewer.
@@ -19,15 +46,10 @@ pub(crate) fn map<T: Sync, R: Send>(
     f: impl Fn(&[T]) -> R + Sync,
 ) -> Vec<R> {
     let most = items.len() / min.max(1);
-    // Asking for the cores reads cgroup files: once, and only when it
-    // matters.
-    static CORES: OnceLock<usize> = OnceLock::new();
     let threads = if most < 2 {
         1
     } else {
-        let cores =
-            *CORES.get_or_init(|| thread::available_parallelism().map_or(1, NonZeroUsize::get));
-        cores.min(MOST_THREADS).min(most)
+        cores().min(MOST_THREADS).min(most)
     };
     if threads == 1 {
         return vec![f(items)];

@@ -915,20 +915,39 @@ impl<'a> Search<'a> {
     /// its optimum.
     fn relax_with(&mut self, members: &[u32], region: &Region, split: Split, share: f64) -> bool {
         let ranges = form_ranges(self.forms, region);
-        let mut dim_of = vec![usize::MAX; self.forms.len()];
-        let mut used: Vec<usize> = Vec::new();
+        let dims = self.problem.params.len();
+        let mut bounded = vec![false; self.forms.len()];
         for &i in members {
             for row in self.corrections[i as usize].iter().flatten() {
-                if dim_of[row.form] == usize::MAX {
-                    dim_of[row.form] = used.len();
-                    used.push(row.form);
-                }
+                bounded[row.form] = true;
             }
+        }
+        // Too many forms: the rows on the coordinates of parameters that
+        // combinations also hold are left out (a polyhedron without some of
+        // its rows is larger, so the relaxation stays one).
+        let combined: Vec<bool> = (0..dims)
+            .map(|d| {
+                (dims..self.forms.len())
+                    .any(|g| bounded[g] && self.forms[g].iter().any(|c| c.0 == d))
+            })
+            .collect();
+        for d in 0..dims {
+            if bounded.iter().filter(|&&b| b).count() <= RELAXED_FORMS {
+                break;
+            }
+            if combined[d] {
+                bounded[d] = false;
+            }
+        }
+        let mut dim_of = vec![usize::MAX; self.forms.len()];
+        let mut used: Vec<usize> = Vec::new();
+        for (f, _) in bounded.iter().enumerate().filter(|(_, b)| **b) {
+            dim_of[f] = used.len();
+            used.push(f);
         }
         // For each parameter, how many of the used forms take a share of
         // its weight: all that hold it, or only its own coordinate, or only
         // the combinations (its coordinate then weighs nothing).
-        let dims = self.problem.params.len();
         let takes = |f: usize, d: usize| match split {
             Split::Even => true,
             Split::ToCoordinates => f == d || dim_of[d] == usize::MAX,
@@ -983,6 +1002,9 @@ impl<'a> Search<'a> {
                         let mut b: boxes::Bx = Vec::with_capacity(poly.len());
                         for row in poly {
                             let dim = dim_of[row.form];
+                            if dim == usize::MAX {
+                                continue;
+                            }
                             let at = match b.iter().position(|iv| iv.dim == dim) {
                                 Some(at) => at,
                                 None => {

@@ -519,16 +519,14 @@ fn encode_within<T: Sync, R: Send>(
 ) -> (Vec<Vec<R>>, usize) {
     let chunks = chunks::map(items, ENCODE_CHUNK, |chunk| {
         let mut out = Vec::with_capacity(chunk.len());
-        let mut formed = 0;
         for (k, item) in chunk.iter().enumerate() {
-            if formed == k && k % ENCODE_LOOK == 0 && budget.spent() {
+            if k % ENCODE_LOOK == 0 && budget.spent() {
                 out.extend(chunk[k..].iter().map(&rest));
-                break;
+                return (out, k);
             }
             out.push(form(item));
-            formed += 1;
         }
-        (out, formed)
+        (out, chunk.len())
     });
     let mut formed = 0;
     let out = chunks
