@@ -164,12 +164,7 @@ fn conflicting(
 /// open (objective − lower bound) for 40 to 40,000 corrections, with the
 /// default 10 s timeout.
 fn linear_families(only: Option<&str>) {
-    let picked = |family: &str, n: usize| match only.map(|o| o.split_once(", ").unwrap_or((o, "")))
-    {
-        None => true,
-        Some((name, "")) => family.contains(name),
-        Some((name, size)) => family.contains(name) && size == n.to_string(),
-    };
+    let picked = |family: &str, n: usize| picked(only, family, n);
     for (family, text) in [("maxDist + slack", SLACK), ("aim bias", AIM_BIAS)] {
         let analysis = srtr_core::analyze(text);
         let machine = analysis.runnable().expect("the machine checks clean");
@@ -194,18 +189,8 @@ fn linear_families(only: Option<&str>) {
         let machine = analysis.runnable().expect("the machine checks clean");
         let rep = repairability::analyze(machine);
         let inputs = corrections(machine, 400);
-        let mut rng = Rng(0x6b65_6570_0000_0002);
-        let keeps: Vec<KeepInput> = (0..10_000u64)
-            .map(|t| KeepInput {
-                trace: "good".into(),
-                t,
-                env: eval::bind(machine, &element(&mut rng, t)).expect("binds"),
-            })
-            .collect();
-        let start = Instant::now();
-        let r = repair::repair_keeping(machine, &rep, &inputs, &keeps, &Options::default(), None)
-            .expect("repair runs");
-        print_linear(&label, 400, 1, start.elapsed(), &r);
+        let keeps = generated_keeps(machine, 0x6b65_6570_0000_0002, 10_000);
+        repair_kept(&label, machine, &rep, &inputs, &keeps);
     }
     let analysis = srtr_core::analyze(TWELVE);
     let machine = analysis
@@ -247,12 +232,7 @@ fn at_random(
 /// with 300 ms (the anytime answer) up to 4,000: its objective against the
 /// first's.
 fn conflicting_linear(only: Option<&str>) {
-    let picked = |family: &str, n: usize| match only.map(|o| o.split_once(", ").unwrap_or((o, "")))
-    {
-        None => true,
-        Some((name, "")) => family.contains(name),
-        Some((name, size)) => family.contains(name) && size == n.to_string(),
-    };
+    let picked = |family: &str, n: usize| picked(only, family, n);
     for (family, text) in [
         ("conflicting maxDist + slack", SLACK),
         ("conflicting aim bias", AIM_BIAS),
@@ -326,19 +306,47 @@ fn conflicting_kept(only: Option<&str>) {
             corrections(machine, 400),
             0xc0f1_1c75_0000_0132,
         );
-        let mut rng = Rng(0x6b65_6570_0000_0031);
-        let keeps: Vec<KeepInput> = (0..10_000u64)
-            .map(|t| KeepInput {
-                trace: "good".into(),
-                t,
-                env: eval::bind(machine, &element(&mut rng, t)).expect("binds"),
-            })
-            .collect();
-        let start = Instant::now();
-        let r = repair::repair_keeping(machine, &rep, &inputs, &keeps, &Options::default(), None)
-            .expect("repair runs");
-        print_linear(&label, 400, 1, start.elapsed(), &r);
+        let keeps = generated_keeps(machine, 0x6b65_6570_0000_0031, 10_000);
+        repair_kept(&label, machine, &rep, &inputs, &keeps);
     }
+}
+
+/// Whether `-- linear ONLY` (or `-- hard ONLY`) asks for this family and
+/// size: ONLY is a family's name or part of it, with `, SIZE` for one size.
+fn picked(only: Option<&str>, family: &str, n: usize) -> bool {
+    match only.map(|o| o.split_once(", ").unwrap_or((o, ""))) {
+        None => true,
+        Some((name, "")) => family.contains(name),
+        Some((name, size)) => family.contains(name) && size == n.to_string(),
+    }
+}
+
+/// `n` kept timesteps at generated elements (what the machine does now
+/// there), from the stream `seed`.
+fn generated_keeps(machine: &Machine, seed: u64, n: u64) -> Vec<KeepInput> {
+    let mut rng = Rng(seed);
+    (0..n)
+        .map(|t| KeepInput {
+            trace: "good".into(),
+            t,
+            env: eval::bind(machine, &element(&mut rng, t)).expect("binds"),
+        })
+        .collect()
+}
+
+/// One repair with kept timesteps, auto weight, printed as the linear
+/// families are.
+fn repair_kept(
+    label: &str,
+    machine: &Machine,
+    rep: &repairability::Repairabilities,
+    inputs: &[CorrectionInput],
+    keeps: &[KeepInput],
+) {
+    let start = Instant::now();
+    let r = repair::repair_keeping(machine, rep, inputs, keeps, &Options::default(), None)
+        .expect("repair runs");
+    print_linear(label, inputs.len(), 1, start.elapsed(), &r);
 }
 
 fn print_linear(family: &str, n: usize, runs: usize, time: Duration, r: &repair::Repair) {
@@ -517,14 +525,7 @@ fn main() {
         };
         let inputs = corrections(machine, 40);
         for n in sizes {
-            let mut rng = Rng(0x6b65_6570_0000_0001);
-            let keeps: Vec<KeepInput> = (0..n)
-                .map(|t| KeepInput {
-                    trace: "good".into(),
-                    t,
-                    env: eval::bind(machine, &element(&mut rng, t)).expect("binds"),
-                })
-                .collect();
+            let keeps = generated_keeps(machine, 0x6b65_6570_0000_0001, n);
             let runs = if n <= 10_000 { 10 } else { 3 };
             let mut last = None;
             let mut samples: Vec<Duration> = (0..runs)
