@@ -33,6 +33,35 @@ pub(crate) struct Interval {
 /// Empty means "everywhere".
 pub(crate) type Bx = Vec<Interval>;
 
+/// Two dimensions of a search whose costs are coupled: the linear engine's
+/// change of coordinates (`linear::thresholds_in_forms`) makes `z` a form
+/// over two parameters and `y` the coordinate of one of them, so that the
+/// other's change is `z - y`. The objective adds `c·|z - y|` (dimension
+/// `z` itself weighs nothing) and the other's bounds hold `z - y` inside
+/// `window`, which contains 0. Every atom stays a threshold on one
+/// dimension; only the plane of the last two levels sees the coupling.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Coupling {
+    pub(crate) y: usize,
+    pub(crate) z: usize,
+    pub(crate) c: f64,
+    pub(crate) window: (f64, f64),
+}
+
+impl Coupling {
+    /// What the other parameter's change costs at (y, z).
+    pub(crate) fn cost(&self, y: f64, z: f64) -> f64 {
+        self.c * (z - y).abs()
+    }
+
+    /// The shifts that put `z - y` on 0 or on an end of the window.
+    fn shifts(self) -> impl Iterator<Item = f64> {
+        [0.0, self.window.0, self.window.1]
+            .into_iter()
+            .filter(|s| s.is_finite())
+    }
+}
+
 /// Largest number of boxes a single correction may expand to before the
 /// problem is handed to the SMT solver instead (the search keeps a
 /// correction's live boxes as a 64-bit mask).
@@ -303,7 +332,20 @@ pub(crate) fn solve(
     corrections: &[Vec<Bx>],
     budget: Budget<'_>,
 ) -> Result<Solution, SolveError> {
-    solve_within(problem, corrections, budget, u64::MAX)
+    solve_within(problem, corrections, None, budget, u64::MAX)
+}
+
+/// [`solve`] with two dimensions' costs coupled (see [`Coupling`]); the
+/// solution's objective includes the coupled cost. `seed`, a point and its
+/// objective, is the first incumbent when the dimensions make one group.
+pub(crate) fn solve_coupled(
+    problem: &Problem,
+    corrections: &[Vec<Bx>],
+    coupling: Coupling,
+    seed: Option<(Vec<f64>, f64)>,
+    budget: Budget<'_>,
+) -> Result<Solution, SolveError> {
+    solve_seeded(problem, corrections, Some(coupling), seed, budget, u64::MAX)
 }
 
 /// [`solve`], stopping each group's search after `node_limit` nodes as a
@@ -311,15 +353,30 @@ pub(crate) fn solve(
 fn solve_within(
     problem: &Problem,
     corrections: &[Vec<Bx>],
+    coupling: Option<Coupling>,
+    budget: Budget<'_>,
+    node_limit: u64,
+) -> Result<Solution, SolveError> {
+    solve_seeded(problem, corrections, coupling, None, budget, node_limit)
+}
+
+fn solve_seeded(
+    problem: &Problem,
+    corrections: &[Vec<Bx>],
+    coupling: Option<Coupling>,
+    seed: Option<(Vec<f64>, f64)>,
     budget: Budget<'_>,
     node_limit: u64,
 ) -> Result<Solution, SolveError> {
     let dims = problem.params.len();
+    // The coupled dimensions share a cost: one group, whatever links them.
+    let linked = coupling.map(|c| vec![c.y, c.z]);
     let (groups, group_of) = groups(
         dims,
         corrections
             .iter()
-            .map(|boxes| boxes.iter().flatten().map(|iv| iv.dim)),
+            .map(|boxes| boxes.iter().flatten().map(|iv| iv.dim).collect::<Vec<_>>())
+            .chain(linked),
     );
     let mut deltas = vec![0.0; dims];
     let mut timed_out = false;
@@ -338,11 +395,27 @@ fn solve_within(
             members[group_of[iv.dim]].push(i);
         }
     }
+    let searched = members.iter().filter(|m| !m.is_empty()).count();
+    let mut seed = seed.filter(|(point, _)| searched == 1 && point.len() == dims);
     for (group, members) in groups.iter().zip(&members) {
         if members.is_empty() {
             continue;
         }
-        let mut search = Search::new(problem, corrections, group, members, budget, node_limit);
+        let mut search = Search::new(
+            problem,
+            corrections,
+            group,
+            members,
+            coupling,
+            budget,
+            node_limit,
+        );
+        if let Some((point, objective)) = seed.take() {
+            search.best = objective;
+            for &d in group {
+                search.best_assign[d] = point[d];
+            }
+        }
         lower_bound += search.run();
         timed_out |= search.timed_out;
         for &d in group {
@@ -353,7 +426,8 @@ fn solve_within(
         .iter()
         .map(|boxes| boxes.iter().any(|b| contains(b, &deltas)))
         .collect();
-    let objective = problem.objective(&deltas, &satisfied);
+    let objective = problem.objective(&deltas, &satisfied)
+        + coupling.map_or(0.0, |c| c.cost(deltas[c.y], deltas[c.z]));
     let solution = Solution {
         deltas,
         satisfied,
@@ -475,6 +549,44 @@ impl MaxTree {
         let (v, i) = self.best[1];
         (v, i as usize)
     }
+
+    /// The maximum over the leaves `from..to` with its position, `None`
+    /// when the range is empty.
+    fn max_in(&self, from: usize, to: usize) -> Option<(f64, usize)> {
+        let to = to.min(self.size);
+        if from >= to {
+            return None;
+        }
+        if from == 0 && to == self.size {
+            return Some(self.max());
+        }
+        Some(self.max_below(1, 0, self.size, from, to))
+    }
+
+    /// [`MaxTree::max_in`] within the subtree of `node`, which spans
+    /// `lo..hi` and meets `from..to`: what its ancestors added is not in.
+    fn max_below(&self, node: usize, lo: usize, hi: usize, from: usize, to: usize) -> (f64, usize) {
+        if from <= lo && hi <= to {
+            let (v, i) = self.best[node];
+            return (v, i as usize);
+        }
+        let mid = (lo + hi) / 2;
+        let left = (from < mid).then(|| self.max_below(2 * node, lo, mid, from, to));
+        let right = (mid < to).then(|| self.max_below(2 * node + 1, mid, hi, from, to));
+        let (v, i) = match (left, right) {
+            (Some(l), Some(r)) => {
+                if r.0 > l.0 {
+                    r
+                } else {
+                    l
+                }
+            }
+            (Some(l), None) => l,
+            (None, Some(r)) => r,
+            (None, None) => (f64::NEG_INFINITY, 0),
+        };
+        (v + self.added[node], i)
+    }
 }
 
 pub(crate) fn contains(b: &Bx, point: &[f64]) -> bool {
@@ -525,6 +637,8 @@ struct Search<'a> {
     /// `l` on plus H_i for every correction violated, whatever the levels
     /// before `l` chose (0 past the last level).
     rest: Vec<f64>,
+    /// Set when the last two levels are a coupling's y and z.
+    coupling: Option<Coupling>,
 }
 
 /// For each level `l ≥ 1` of `order`, the optimum of the relaxation that
@@ -533,11 +647,15 @@ struct Search<'a> {
 /// bound a search cut short proves) bounds from below what any branch
 /// through level `l - 1` can still reach. Solved from the deepest level up,
 /// each relaxation using the bounds of the ones below it.
+///
+/// With a coupling the relaxation of the last level alone forgets `y`, and
+/// with it the coupled cost: `z` weighs nothing there, which bounds it.
 fn rest_bounds(
     problem: &Problem,
     corrections: &[Vec<Bx>],
     members: &[usize],
     order: &[usize],
+    coupling: Option<Coupling>,
     budget: Budget<'_>,
     node_limit: u64,
 ) -> Vec<f64> {
@@ -571,6 +689,7 @@ fn rest_bounds(
             &projected,
             order[level..].to_vec(),
             &relaxed_members,
+            coupling,
             budget,
             rest[level..].to_vec(),
             node_limit,
@@ -593,6 +712,10 @@ struct PlaneBuffers {
     /// The difference array and the tree's initial values.
     diff: Vec<f64>,
     initial: Vec<f64>,
+    /// With a coupling, `tree` holds the z at or above y (gain less
+    /// `c·z`) and this one those at or below (gain plus `c·z`).
+    below: MaxTree,
+    initial_below: Vec<f64>,
 }
 
 /// Candidates of the last two dimensions and every box as index ranges
@@ -615,15 +738,45 @@ impl Plane {
         members: &[usize],
         y_dim: usize,
         z_dim: usize,
+        coupling: Option<Coupling>,
     ) -> Plane {
         let mut ys = vec![0.0];
         let mut zs = vec![0.0];
-        for &i in members {
-            for iv in corrections[i].iter().flatten() {
-                if iv.dim == y_dim {
-                    ys.extend(toward(*iv));
-                } else if iv.dim == z_dim {
-                    zs.extend(toward(*iv));
+        match coupling {
+            None => {
+                for &i in members {
+                    for iv in corrections[i].iter().flatten() {
+                        if iv.dim == y_dim {
+                            ys.extend(toward(*iv));
+                        } else if iv.dim == z_dim {
+                            zs.extend(toward(*iv));
+                        }
+                    }
+                }
+            }
+            Some(coupling) => {
+                // The cost is no longer the sum of one per dimension, so an
+                // optimum is a vertex of the arrangement of every interval's
+                // ends, y's bounds, and the lines z = y + s for the shifts
+                // of the window: each vertex has a y among the ends of y
+                // (and 0) or z's ends shifted back, and a z among z's ends
+                // or those y's shifted.
+                let ends = |iv: &Interval| [iv.lo, iv.hi].into_iter().filter(|v| v.is_finite());
+                let (lo, hi) = problem.delta_bounds(y_dim);
+                ys.extend([lo, hi].into_iter().filter(|v| v.is_finite()));
+                for &i in members {
+                    for iv in corrections[i].iter().flatten() {
+                        if iv.dim == y_dim {
+                            ys.extend(ends(iv));
+                        } else if iv.dim == z_dim {
+                            zs.extend(ends(iv));
+                        }
+                    }
+                }
+                let (ys0, zs0) = (ys.clone(), zs.clone());
+                for s in coupling.shifts() {
+                    ys.extend(zs0.iter().map(|z| z - s).filter(|y| lo <= *y && *y <= hi));
+                    zs.extend(ys0.iter().map(|y| y + s));
                 }
             }
         }
@@ -765,12 +918,14 @@ impl<'a> Search<'a> {
         corrections: &'a [Vec<Bx>],
         group: &[usize],
         members: &'a [usize],
+        coupling: Option<Coupling>,
         budget: Budget<'a>,
         node_limit: u64,
     ) -> Self {
         let dims = problem.params.len();
         // Branch on the dimensions with the fewest candidates; the plane
-        // and the sweep at the end handle many candidates at once.
+        // and the sweep at the end handle many candidates at once. A
+        // coupling's dimensions are the plane, which alone prices them.
         let mut endpoints = vec![0usize; dims];
         for &i in members {
             for iv in corrections[i].iter().flatten() {
@@ -780,13 +935,26 @@ impl<'a> Search<'a> {
             }
         }
         let mut order = group.to_vec();
-        order.sort_by_key(|&d| (endpoints[d], d));
-        let rest = rest_bounds(problem, corrections, members, &order, budget, node_limit);
+        let coupled = |d: usize| coupling.is_some_and(|c| d == c.y || d == c.z);
+        order.sort_by_key(|&d| {
+            let last = coupling.map_or(0, |c| usize::from(d == c.y) + 2 * usize::from(d == c.z));
+            (coupled(d), last, endpoints[d], d)
+        });
+        let rest = rest_bounds(
+            problem,
+            corrections,
+            members,
+            &order,
+            coupling,
+            budget,
+            node_limit,
+        );
         Search::ordered(
             problem,
             corrections,
             order,
             members,
+            coupling,
             budget,
             rest,
             node_limit,
@@ -795,16 +963,20 @@ impl<'a> Search<'a> {
 
     /// A search over the dimensions `order`, in that order, with `rest[l]`
     /// a lower bound on what the dimensions from level `l` on add (see
-    /// [`rest_bounds`]).
+    /// [`rest_bounds`]). The coupling applies when `order` ends with its
+    /// y and z.
+    #[allow(clippy::too_many_arguments)]
     fn ordered(
         problem: &'a Problem,
         corrections: &'a [Vec<Bx>],
         order: Vec<usize>,
         members: &'a [usize],
+        coupling: Option<Coupling>,
         budget: Budget<'a>,
         rest: Vec<f64>,
         node_limit: u64,
     ) -> Self {
+        let coupling = coupling.filter(|c| order.ends_with(&[c.y, c.z]));
         let dims = problem.params.len();
         let mut level_of = vec![usize::MAX; dims];
         for (level, &d) in order.iter().enumerate() {
@@ -829,7 +1001,14 @@ impl<'a> Search<'a> {
             .collect();
         let plane = (order.len() >= 2).then(|| {
             let n = order.len();
-            Plane::new(problem, corrections, members, order[n - 2], order[n - 1])
+            Plane::new(
+                problem,
+                corrections,
+                members,
+                order[n - 2],
+                order[n - 1],
+                coupling,
+            )
         });
         Search {
             problem,
@@ -849,6 +1028,7 @@ impl<'a> Search<'a> {
             node_limit,
             rest,
             timed_out: false,
+            coupling,
         }
     }
 
@@ -866,7 +1046,10 @@ impl<'a> Search<'a> {
                 },
             })
             .collect();
-        self.node(0, 0.0, 0.0, active)
+        // Whatever the first level chooses, the levels below it cost at
+        // least `rest[1]`: a bound for a search cut short early.
+        let floor = self.rest.get(1).copied().unwrap_or(0.0);
+        self.node(0, 0.0, 0.0, active).max(floor)
     }
 
     fn interval(&self, correction: usize, b: u32, dim: usize) -> Option<Interval> {
@@ -914,14 +1097,23 @@ impl<'a> Search<'a> {
         {
             return bound;
         }
-        // Candidates with the number of boxes that come alive there.
-        // Candidates with what the boxes that come alive there weigh.
+        // Candidates with what the boxes that come alive there weigh. A
+        // coupling's y (its plane had too many boxes) takes the plane's
+        // candidates, which hold every vertex; the bound between
+        // candidates of one side does not hold for it (moving y can lower
+        // the coupled cost), so their weights stay 0 and it is skipped.
+        let coupled_y = self.coupling.is_some_and(|c| c.y == dim);
         let mut candidates: Vec<(f64, f64)> = vec![(0.0, 0.0)];
-        for a in &active {
-            let h = self.problem.penalty(a.correction);
-            for b in bits(a.boxes) {
-                if let Some(v) = self.interval(a.correction, b, dim).and_then(toward) {
-                    candidates.push((v, h));
+        if coupled_y {
+            let ys = self.plane.as_ref().map_or(&[][..], |p| &p.ys[..]);
+            candidates.extend(ys.iter().map(|&v| (v, 0.0)));
+        } else {
+            for a in &active {
+                let h = self.problem.penalty(a.correction);
+                for b in bits(a.boxes) {
+                    if let Some(v) = self.interval(a.correction, b, dim).and_then(toward) {
+                        candidates.push((v, h));
+                    }
                 }
             }
         }
@@ -980,7 +1172,7 @@ impl<'a> Search<'a> {
                 break;
             }
             let side = usize::from(v < 0.0);
-            if v != 0.0 {
+            if v != 0.0 && !coupled_y {
                 let (last, last_v, boxes) = &mut sides[side];
                 *boxes += alive;
                 let bound = *last + w * (v.abs() - *last_v) - *boxes;
@@ -1294,7 +1486,15 @@ impl<'a> Search<'a> {
             c + nv
         } else if next.is_empty() {
             self.assign[dim] = v;
-            self.record(level, c + nv);
+            match self.coupling {
+                // z = y costs nothing more (0 is in the window).
+                Some(coupling) if coupling.y == dim => {
+                    self.assign[coupling.z] = v;
+                    self.record(level + 1, c + nv);
+                    self.assign[coupling.z] = 0.0;
+                }
+                _ => self.record(level, c + nv),
+            }
             self.assign[dim] = 0.0;
             c + nv
         } else {
@@ -1455,9 +1655,13 @@ impl<'a> Search<'a> {
             }
             next += 1;
         }
+        let coupling = self.coupling;
         let initial = &mut buffers.initial;
         initial.clear();
-        initial.extend_from_slice(&plane.z_costs);
+        match coupling {
+            None => initial.extend_from_slice(&plane.z_costs),
+            Some(c) => initial.extend(plane.zs.iter().map(|z| -c.c * z)),
+        }
         let mut running = 0.0;
         for (value, d) in initial.iter_mut().zip(diff.iter()) {
             running += d;
@@ -1465,6 +1669,25 @@ impl<'a> Search<'a> {
         }
         let tree = &mut buffers.tree;
         tree.reset(initial);
+        let below = &mut buffers.below;
+        if let Some(c) = coupling {
+            // The same gains, priced from below: `c·z` where the other
+            // tree has `-c·z`.
+            let initial_below = &mut buffers.initial_below;
+            initial_below.clear();
+            initial_below.extend(
+                buffers
+                    .initial
+                    .iter()
+                    .zip(&plane.zs)
+                    .map(|(v, z)| v + 2.0 * c.c * z),
+            );
+            below.reset(initial_below);
+        }
+        let cost_at = |y: f64, z: f64| match coupling {
+            None => wy * y.abs() + wz * z.abs(),
+            Some(c) => wy * y.abs() + c.cost(y, z),
+        };
         let mut best_here: Option<(f64, f64, f64)> = None;
         for (i, &y) in plane.ys.iter().enumerate() {
             while next < events.len() && events[next].0 as usize <= i {
@@ -1473,6 +1696,9 @@ impl<'a> Search<'a> {
                     flat += sign;
                 } else {
                     tree.add(from as usize, to as usize, sign);
+                    if coupling.is_some() {
+                        below.add(from as usize, to as usize, sign);
+                    }
                 }
                 next += 1;
             }
@@ -1480,16 +1706,50 @@ impl<'a> Search<'a> {
             if !improves(incumbent, base - n) {
                 continue;
             }
-            let (gain, index) = tree.max();
+            let found = match coupling {
+                None => Some(tree.max()),
+                // Each tree's maximum bounds its side's: when even that
+                // cannot beat the incumbent or this plane's best, no query.
+                Some(c)
+                    if {
+                        let gain = (tree.max().0 + c.c * y).max(below.max().0 - c.c * y);
+                        let bound = base - gain - flat;
+                        !improves(incumbent, bound)
+                            || best_here.is_some_and(|(o, ..)| bound > o + 1e-12 * o.abs().max(1.0))
+                    } =>
+                {
+                    continue;
+                }
+                Some(c) => {
+                    // z - y inside the window (a hair wider, for the
+                    // rounding of the shifted candidates), each side of y
+                    // from its own tree.
+                    let eps = 1e-12 * y.abs().max(1.0);
+                    let (lo, hi) = (y + c.window.0 - eps, y + c.window.1 + eps);
+                    let at = |v: f64| plane.zs.partition_point(|&z| z < v);
+                    let after = |v: f64| plane.zs.partition_point(|&z| z <= v);
+                    let above = tree
+                        .max_in(at(lo.max(y)), after(hi))
+                        .map(|(g, k)| (g + c.c * y, k));
+                    let under = below
+                        .max_in(at(lo), after(hi.min(y)))
+                        .map(|(g, k)| (g - c.c * y, k));
+                    match (above, under) {
+                        (Some(a), Some(b)) => Some(if b.0 > a.0 { b } else { a }),
+                        (a, b) => a.or(b),
+                    }
+                }
+            };
+            let Some((gain, index)) = found else {
+                continue;
+            };
             let objective = base - gain - flat;
             let z = plane.zs[index];
             let better = match best_here {
                 None => true,
                 Some((o, by, bz)) => {
                     let eps = 1e-12 * o.abs().max(1.0);
-                    objective < o - eps
-                        || (objective <= o + eps
-                            && wy * y.abs() + wz * z.abs() < wy * by.abs() + wz * bz.abs())
+                    objective < o - eps || (objective <= o + eps && cost_at(y, z) < cost_at(by, bz))
                 }
             };
             if better {
@@ -1504,7 +1764,13 @@ impl<'a> Search<'a> {
         let dim = self.order[level];
         let w = self.problem.params[dim].weight;
         let coverage = Coverage::new(self.problem, self.corrections, active, dim);
-        let candidates = std::iter::once(0.0).chain(
+        // Coupled, this is z with y set: z = y + s for the window's shifts
+        // are candidates too, and z - y must stay in the window.
+        let coupled = self.coupling.map(|c| (c, self.assign[c.y]));
+        let shifted = coupled
+            .into_iter()
+            .flat_map(|(c, y)| c.shifts().map(move |s| y + s));
+        let candidates = std::iter::once(0.0).chain(shifted).chain(
             coverage
                 .los
                 .iter()
@@ -1514,7 +1780,17 @@ impl<'a> Search<'a> {
         );
         let mut best_here: Option<(f64, f64)> = None;
         for v in candidates {
-            let objective = cost + w * v.abs() + violated + coverage.missing(v);
+            let move_cost = match coupled {
+                None => w * v.abs(),
+                Some((c, y)) => {
+                    let eps = 1e-12 * y.abs().max(1.0);
+                    if v - y < c.window.0 - eps || v - y > c.window.1 + eps {
+                        continue;
+                    }
+                    c.cost(y, v)
+                }
+            };
+            let objective = cost + move_cost + violated + coverage.missing(v);
             let better = match best_here {
                 None => true,
                 Some((o, bv)) => {
@@ -1733,7 +2009,7 @@ mod tests {
             );
             // Cut short among the ranges: the bound still holds.
             let limit = 2 + rng.below(6);
-            let cut = match solve_within(&problem, &corrections, far, limit) {
+            let cut = match solve_within(&problem, &corrections, None, far, limit) {
                 Ok(found) | Err(SolveError::Timeout(Some(found))) => found,
                 Err(other) => panic!("case {case}: {other:?}"),
             };
@@ -1755,7 +2031,7 @@ mod tests {
             let far = Budget::new(Duration::from_secs(60), None);
             let optimum = brute_force(&problem, &corrections);
             let limit = 1 + rng.below(3);
-            let found = match solve_within(&problem, &corrections, far, limit) {
+            let found = match solve_within(&problem, &corrections, None, far, limit) {
                 Ok(found) => found,
                 Err(SolveError::Timeout(Some(found))) => {
                     cut += 1;
@@ -1859,5 +2135,37 @@ mod tests {
         assert_eq!(tree.max(), (0.5, 1));
         tree.add(4, 5, 10.0);
         assert_eq!(tree.max(), (4.0, 4));
+    }
+
+    /// The maximum over a range, against a scan, after random range adds.
+    #[test]
+    fn the_tree_finds_the_maximum_of_a_range() {
+        let mut rng = Rng(0x7ee_4a11);
+        for _ in 0..200 {
+            let n = 1 + rng.below(40) as usize;
+            let mut values: Vec<f64> = (0..n).map(|_| rng.int(-5, 5)).collect();
+            let mut tree = MaxTree::new(&values);
+            for _ in 0..20 {
+                let (a, b) = (
+                    rng.below(n as u64 + 1) as usize,
+                    rng.below(n as u64 + 1) as usize,
+                );
+                let v = rng.int(-3, 3);
+                tree.add(a.min(b), a.max(b), v);
+                for x in &mut values[a.min(b)..a.max(b)] {
+                    *x += v;
+                }
+                let (from, to) = (
+                    rng.below(n as u64 + 1) as usize,
+                    rng.below(n as u64 + 1) as usize,
+                );
+                let (from, to) = (from.min(to), from.max(to));
+                let scan = (from..to).fold(None, |best: Option<(f64, usize)>, i| match best {
+                    Some((b, _)) if b >= values[i] => best,
+                    _ => Some((values[i], i)),
+                });
+                assert_eq!(tree.max_in(from, to), scan, "{values:?} {from}..{to}");
+            }
+        }
     }
 }

@@ -681,6 +681,26 @@ pub(crate) fn solve(
         if members.is_empty() {
             continue;
         }
+        if let Some(thresholds) = Thresholds::of(problem, polyhedra, group, members) {
+            // The thresholds relaxation's point (see [`Search::relax`]) is
+            // the threshold search's first incumbent, its bound a floor.
+            let mut search = Search::new(problem, polyhedra, group, budget);
+            search.best = search.misses(members, &vec![0.0; dims]);
+            let start = search.start();
+            search.relax(members, &start);
+            let seed = thresholds.local(&search.best_point);
+            let (point, _, bound, finished) = thresholds.solve(seed, budget);
+            for &d in group {
+                deltas[d] = point[d];
+            }
+            lower_bound += if finished {
+                bound
+            } else {
+                bound.max(search.floor)
+            };
+            timed_out |= !finished;
+            continue;
+        }
         let mut search = Search::new(problem, polyhedra, group, budget);
         lower_bound += search.run(members);
         timed_out |= search.timed_out;
@@ -712,6 +732,245 @@ pub(crate) fn solve(
         Err(SolveError::Timeout(Some(solution)))
     } else {
         Ok(solution)
+    }
+}
+
+/// A group whose rows bound coordinates and one form over two parameters,
+/// `δ_p + β·δ_q`, where at most one of the two has rows of its own (issue
+/// 31's `maxDist + slack` beside `maxDist`). With that form as a coordinate
+/// in place of the parameter without rows, every polyhedron is a box: the
+/// threshold search solves the group exactly, the other parameter's change
+/// being the difference of the two coupled coordinates
+/// ([`boxes::Coupling`]).
+struct Thresholds {
+    /// The original dimension of each coordinate but the form (`z`).
+    dims: Vec<usize>,
+    /// `y = scale·δ` of the parameter with rows (or of p when neither has).
+    y: usize,
+    scale: f64,
+    /// The form's coordinate, and the other parameter: δ = factor·(z - y).
+    z: usize,
+    other: usize,
+    factor: f64,
+    coupling: boxes::Coupling,
+    /// The group's problem in these coordinates, and its evidence as boxes.
+    problem: Problem,
+    boxes: Vec<Vec<boxes::Bx>>,
+    /// How many dimensions δ has.
+    all: usize,
+}
+
+impl Thresholds {
+    fn of(
+        problem: &Problem,
+        polyhedra: &Polyhedra,
+        group: &[usize],
+        members: &[u32],
+    ) -> Option<Thresholds> {
+        let dims = problem.params.len();
+        let mut used = vec![false; polyhedra.forms.len()];
+        for &i in members {
+            for row in polyhedra.corrections[i as usize].iter().flatten() {
+                used[row.form] = true;
+            }
+        }
+        let combinations: Vec<usize> = (dims..used.len()).filter(|&f| used[f]).collect();
+        let &[form] = &combinations[..] else {
+            return None;
+        };
+        let &[(p, one), (q, beta)] = &polyhedra.forms[form][..] else {
+            return None;
+        };
+        if one != 1.0 || used[p] && used[q] {
+            return None;
+        }
+        let sorted = |a: f64, b: f64| (a.min(b), a.max(b));
+        let (lp, hp) = problem.delta_bounds(p);
+        let (lq, hq) = problem.delta_bounds(q);
+        let (lq, hq) = sorted(beta * lq, beta * hq);
+        let w = |d: usize| problem.params[d].weight;
+        // (the parameter with rows, y's scale, y's weight and bounds, the
+        // other, its factor, its weight in z - y, the window)
+        let (alone, scale, wy, (ly, hy), other, factor, c, window) = if used[q] {
+            (q, beta, w(q) / beta.abs(), (lq, hq), p, 1.0, w(p), (lp, hp))
+        } else {
+            (
+                p,
+                1.0,
+                w(p),
+                (lp, hp),
+                q,
+                1.0 / beta,
+                w(q) / beta.abs(),
+                (lq, hq),
+            )
+        };
+        let holds_zero = |(lo, hi): (f64, f64)| lo <= 0.0 && 0.0 <= hi;
+        if !holds_zero((ly, hy))
+            || !holds_zero(window)
+            || c.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater)
+            || !c.is_finite()
+        {
+            return None;
+        }
+        let mut local_dims: Vec<usize> = group
+            .iter()
+            .copied()
+            .filter(|&d| d != p && d != q)
+            .collect();
+        let y = local_dims.len();
+        local_dims.push(alone);
+        let z = y + 1;
+        let mut params: Vec<ProblemParam> = local_dims
+            .iter()
+            .map(|&d| {
+                let (lo, hi) = problem.delta_bounds(d);
+                ProblemParam {
+                    id: problem.params[d].id,
+                    value: 0.0,
+                    lo,
+                    hi,
+                    weight: w(d),
+                }
+            })
+            .collect();
+        params[y].lo = ly;
+        params[y].hi = hy;
+        params[y].weight = wy;
+        params.push(ProblemParam {
+            id: problem.params[other].id,
+            value: 0.0,
+            lo: lp + lq,
+            hi: hp + hq,
+            weight: 0.0,
+        });
+        // Each row as a bound on one coordinate: k·x ≤ rhs.
+        let local_of = |f: usize| -> Option<(usize, f64)> {
+            if f == form {
+                Some((z, 1.0))
+            } else if f == alone {
+                Some((y, 1.0 / scale))
+            } else {
+                local_dims[..y]
+                    .iter()
+                    .position(|&d| d == f)
+                    .map(|j| (j, 1.0))
+            }
+        };
+        let mut corrections = Vec::with_capacity(members.len());
+        for &i in members {
+            let mut out: Vec<boxes::Bx> = Vec::new();
+            'poly: for poly in &polyhedra.corrections[i as usize] {
+                let mut lo: Vec<f64> = params.iter().map(|p| p.lo).collect();
+                let mut hi: Vec<f64> = params.iter().map(|p| p.hi).collect();
+                let mut constrained = vec![false; params.len()];
+                for row in poly {
+                    let (j, k) = local_of(row.form)?;
+                    let k = k * row.scale;
+                    let bound = row.rhs / k;
+                    if !bound.is_finite() {
+                        return None;
+                    }
+                    if k > 0.0 {
+                        hi[j] = hi[j].min(bound);
+                    } else {
+                        lo[j] = lo[j].max(bound);
+                    }
+                    constrained[j] = true;
+                    if lo[j] > hi[j] {
+                        continue 'poly;
+                    }
+                }
+                out.push(
+                    (0..params.len())
+                        .filter(|&j| constrained[j])
+                        .map(|j| boxes::Interval {
+                            dim: j,
+                            lo: lo[j],
+                            hi: hi[j],
+                        })
+                        .collect(),
+                );
+            }
+            corrections.push(out);
+        }
+        let problem = Problem {
+            params,
+            corrections: vec![Formula::Const(true); members.len()],
+            penalties: members
+                .iter()
+                .map(|&i| problem.penalty(i as usize))
+                .collect(),
+        };
+        let boxes = corrections;
+        Some(Thresholds {
+            dims: local_dims,
+            y,
+            scale,
+            z,
+            other,
+            factor,
+            coupling: boxes::Coupling { y, z, c, window },
+            problem,
+            boxes,
+            all: dims,
+        })
+    }
+
+    /// A point of δ in these coordinates, with its objective.
+    fn local(&self, deltas: &[f64]) -> (Vec<f64>, f64) {
+        let mut x: Vec<f64> = self.dims.iter().map(|&d| deltas[d]).collect();
+        let alone = self.dims[self.y];
+        x[self.y] = self.scale * deltas[alone];
+        x.push(x[self.y] + deltas[self.other] / self.factor);
+        let objective = self.objective(&x);
+        (x, objective)
+    }
+
+    /// The objective at a point of these coordinates.
+    fn objective(&self, x: &[f64]) -> f64 {
+        let violated = self.problem.penalty_of(
+            (0..self.boxes.len()).filter(|&i| !self.boxes[i].iter().any(|b| boxes::contains(b, x))),
+        );
+        let cost: f64 = self
+            .problem
+            .params
+            .iter()
+            .zip(x)
+            .map(|(p, v)| p.weight * v.abs())
+            .sum();
+        violated + cost + self.coupling.cost(x[self.y], x[self.z])
+    }
+
+    /// Solves the group from the incumbent `seed` (a point of these
+    /// coordinates and its objective): δ over every dimension (0 outside
+    /// the group), its objective, the bound proven and whether the search
+    /// finished.
+    fn solve(&self, seed: (Vec<f64>, f64), budget: Budget<'_>) -> (Vec<f64>, f64, f64, bool) {
+        let zero = vec![0.0; self.problem.params.len()];
+        // No optimum costs more than changing nothing.
+        let within = boxes::within_reach(&self.problem, &self.boxes, self.objective(&zero));
+        let (solution, done) =
+            match boxes::solve_coupled(&self.problem, &within, self.coupling, Some(seed), budget) {
+                Ok(solution) => (solution, true),
+                Err(SolveError::Timeout(Some(solution))) => (solution, false),
+                Err(_) => return (vec![0.0; self.all], f64::INFINITY, 0.0, false),
+            };
+        let x = &solution.deltas;
+        let mut deltas = vec![0.0; self.all];
+        for (j, &d) in self.dims.iter().enumerate() {
+            deltas[d] = x[j];
+        }
+        let alone = self.dims[self.y];
+        deltas[alone] = x[self.y] / self.scale;
+        let (lo, hi) = self.coupling.window;
+        deltas[self.other] = self.factor * (x[self.z] - x[self.y]).clamp(lo, hi);
+        let bound = if done {
+            solution.objective
+        } else {
+            solution.lower_bound
+        };
+        (deltas, solution.objective, bound, done)
     }
 }
 
@@ -1775,6 +2034,126 @@ mod tests {
             compared += 1;
         }
         assert!(compared > 250, "only {compared} problems were linear");
+    }
+
+    /// A problem the change of coordinates takes (issue 31): thresholds on
+    /// every parameter but the last, and atoms on one form over the first
+    /// and the last (`p + β·q`), in random nests of `and` and `or`; the
+    /// roles of the two swapped now and then (the form's first parameter
+    /// without rows of its own).
+    fn coupled_problem(rng: &mut Rng) -> Problem {
+        let mut problem = random_problem(rng);
+        let dims = problem.params.len();
+        let (p, q) = if rng.below(3) == 0 {
+            (dims - 1, 0)
+        } else {
+            (0, dims - 1)
+        };
+        let beta = [1.0, -1.0, 2.0, 0.5][rng.below(4) as usize];
+        // The form's other parameter mostly bounded, and tightly: its
+        // bounds are a window on the difference of the two coordinates.
+        if rng.below(3) != 0 {
+            let v = problem.params[q].value;
+            problem.params[q].lo = v - rng.int(0, 2) - 0.5;
+            problem.params[q].hi = v + rng.int(0, 2) + 0.5;
+        }
+        let param = |d: usize| Arc::new(Sym::Param(ParamId(d as u32)));
+        fn atom(rng: &mut Rng, left: Arc<Sym>) -> Formula {
+            let op = [Cmp::Lt, Cmp::Le][rng.below(2) as usize];
+            let k = num(rng.int(-8, 8));
+            let (left, right) = if rng.below(2) == 0 {
+                (left, k)
+            } else {
+                (k, left)
+            };
+            Formula::Atom(Atom { left, op, right })
+        }
+        fn nest(rng: &mut Rng, depth: u32, leaf: &mut dyn FnMut(&mut Rng) -> Formula) -> Formula {
+            if depth == 0 || rng.below(3) == 0 {
+                return leaf(rng);
+            }
+            let parts = (0..2 + rng.below(2))
+                .map(|_| nest(rng, depth - 1, leaf))
+                .collect();
+            if rng.below(2) == 0 {
+                Formula::And(parts)
+            } else {
+                Formula::Or(parts)
+            }
+        }
+        let mut leaf = |rng: &mut Rng| {
+            if rng.below(3) == 0 {
+                let scaled = Arc::new(Sym::Binary(BinaryOp::Mul, num(beta), param(q)));
+                atom(rng, Arc::new(Sym::Binary(BinaryOp::Add, param(p), scaled)))
+            } else {
+                let mut d = rng.below(dims as u64 - 1) as usize;
+                if d == q {
+                    d = p;
+                }
+                atom(rng, param(d))
+            }
+        };
+        let n = 1 + rng.below(8) as usize;
+        problem.corrections = (0..n).map(|_| nest(rng, 2, &mut leaf)).collect();
+        let h = problem.penalties[0];
+        problem.penalties = (0..n)
+            .map(|i| if i % 3 == 2 { 0.5 * h } else { h })
+            .collect();
+        problem
+    }
+
+    /// Problems whose forms are a change of coordinates go to the
+    /// threshold search with a coupled cost, and it reaches Z3's optimum.
+    #[test]
+    fn coupled_coordinates_reach_z3s_optimum() {
+        let mut rng = Rng(0xc0_0b1e_d5ea_2031);
+        let mut coupled = 0;
+        for case in 0..300 {
+            let problem = coupled_problem(&mut rng);
+            let Some(polyhedra) = polyhedra_of(&problem) else {
+                continue;
+            };
+            let everyone: Vec<u32> = (0..problem.corrections.len() as u32)
+                .filter(|&i| {
+                    let polys = &polyhedra.corrections[i as usize];
+                    !polys.is_empty() && !polys.iter().any(|p| p.is_empty())
+                })
+                .collect();
+            let dims: Vec<usize> = (0..problem.params.len()).collect();
+            if Thresholds::of(&problem, &polyhedra, &dims, &everyone).is_some() {
+                coupled += 1;
+            }
+            let found = solve(&problem, &polyhedra, far()).expect("no timeout");
+            assert!(found.proven_optimal, "case {case}");
+            let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
+            let tolerance = 1e-6 * z3.objective.abs().max(1.0);
+            assert!(
+                (found.objective - z3.objective).abs() <= tolerance,
+                "case {case}: engine {} vs Z3 {}\n{problem:?}\n{found:?}\n{z3:?}",
+                found.objective,
+                z3.objective
+            );
+            let values = problem.values(&found.deltas);
+            for (p, v) in problem.params.iter().zip(&values) {
+                assert!(p.lo <= *v && *v <= p.hi, "case {case}: bounds");
+            }
+            let mut by_id = vec![0.0; problem.params.len()];
+            for (p, v) in problem.params.iter().zip(&values) {
+                by_id[p.id.index()] = *v;
+            }
+            for (i, f) in problem.corrections.iter().enumerate() {
+                if found.satisfied[i] {
+                    assert!(
+                        holds_in_f64(f, &by_id),
+                        "case {case}: correction {i} claimed"
+                    );
+                }
+            }
+        }
+        assert!(
+            coupled > 100,
+            "only {coupled} problems took the change of coordinates"
+        );
     }
 
     /// The thresholds relaxation's floor never exceeds Z3's optimum, and
