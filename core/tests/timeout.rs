@@ -18,10 +18,18 @@ use srtr_core::trace::TraceElement;
 /// take and the linear engine does.
 const SLACK: &str = include_str!("../../tests/fixtures/repair/attacker_slack.rsm");
 
-/// The slack machine and `n` corrections at scattered ball positions, half
-/// of them expecting a kick.
+/// The slack machine with `slack` in the timeout atom too (two forms over
+/// two parameters each, which no change of coordinates turns back into
+/// thresholds: the linear engine's box search, which is slow enough here
+/// to run out of time), and `n` corrections at scattered ball positions,
+/// half of them expecting a kick.
 fn slack_problem(n: usize) -> (Machine, Vec<CorrectionInput>) {
-    let analysis = srtr_core::analyze(SLACK);
+    let text = SLACK.replace(
+        "time > lastKick + kickTimeout",
+        "time > lastKick + kickTimeout - slack",
+    );
+    assert_ne!(text, SLACK, "the fixture has the timeout atom");
+    let analysis = srtr_core::analyze(&text);
     let machine = analysis
         .runnable()
         .expect("the machine has no errors")
