@@ -681,11 +681,18 @@ pub(crate) fn solve(
         if members.is_empty() {
             continue;
         }
-        if let Some(thresholds) = Thresholds::of(problem, polyhedra, group, members) {
+        // A group the threshold search can take in other coordinates goes
+        // to it once the box search finds its corrections conflict (where
+        // it would relax them): the easy ones it solves sooner itself.
+        let thresholds = Thresholds::of(problem, polyhedra, group, members);
+        let mut search = Search::new(problem, polyhedra, group, budget);
+        search.hand_over = thresholds.is_some();
+        let bound = search.run(members);
+        if search.handed_over
+            && let Some(thresholds) = thresholds
+        {
             // The thresholds relaxation's point (see [`Search::relax`]) is
             // the threshold search's first incumbent, its bound a floor.
-            let mut search = Search::new(problem, polyhedra, group, budget);
-            search.best = search.misses(members, &vec![0.0; dims]);
             let start = search.start();
             search.relax(members, &start);
             let seed = thresholds.local(&search.best_point);
@@ -701,8 +708,7 @@ pub(crate) fn solve(
             timed_out |= !finished;
             continue;
         }
-        let mut search = Search::new(problem, polyhedra, group, budget);
-        lower_bound += search.run(members);
+        lower_bound += bound;
         timed_out |= search.timed_out;
         incomplete |= search.incomplete;
         for &d in group {
@@ -1076,6 +1082,11 @@ struct Search<'a> {
     /// least the group's, so no box whose bound is below it needs
     /// more than it.
     floor: f64,
+    /// Stop where the search would relax the corrections, for the
+    /// threshold search in other coordinates ([`Thresholds`]) to take over;
+    /// `handed_over` says it did.
+    hand_over: bool,
+    handed_over: bool,
 }
 
 impl<'a> Search<'a> {
@@ -1097,6 +1108,8 @@ impl<'a> Search<'a> {
             timed_out: false,
             incomplete: false,
             floor: 0.0,
+            hand_over: false,
+            handed_over: false,
         }
     }
 
@@ -1386,6 +1399,10 @@ impl<'a> Search<'a> {
                 && (scanned > RELAX_ANYWAY * members.len()
                     || (conflicting && scanned > RELAX_CONFLICTING * members.len()))
             {
+                if self.hand_over {
+                    self.handed_over = true;
+                    return lower.min(self.best);
+                }
                 relaxed = true;
                 self.relax(&members, &start);
             }
@@ -2120,13 +2137,36 @@ mod tests {
                 })
                 .collect();
             let dims: Vec<usize> = (0..problem.params.len()).collect();
-            if Thresholds::of(&problem, &polyhedra, &dims, &everyone).is_some() {
+            let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
+            let tolerance = 1e-6 * z3.objective.abs().max(1.0);
+            // The threshold search in the new coordinates, on its own (the
+            // engine hands over to it only once the corrections conflict).
+            if let Some(thresholds) = Thresholds::of(&problem, &polyhedra, &dims, &everyone) {
                 coupled += 1;
+                let seed = thresholds.local(&vec![0.0; dims.len()]);
+                let (point, objective, _, finished) = thresholds.solve(seed, far());
+                assert!(finished, "case {case}");
+                let never = problem.penalty_of(
+                    (0..problem.corrections.len()).filter(|&i| polyhedra.corrections[i].is_empty()),
+                );
+                assert!(
+                    (objective + never - z3.objective).abs() <= tolerance,
+                    "case {case}: coupled {} vs Z3 {}\n{problem:?}",
+                    objective + never,
+                    z3.objective
+                );
+                let satisfied: Vec<bool> = polyhedra
+                    .corrections
+                    .iter()
+                    .map(|polys| polys.iter().any(|p| holds_at(p, &point)))
+                    .collect();
+                assert!(
+                    (problem.objective(&point, &satisfied) - z3.objective).abs() <= tolerance,
+                    "case {case}: the coupled point's objective"
+                );
             }
             let found = solve(&problem, &polyhedra, far()).expect("no timeout");
             assert!(found.proven_optimal, "case {case}");
-            let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
-            let tolerance = 1e-6 * z3.objective.abs().max(1.0);
             assert!(
                 (found.objective - z3.objective).abs() <= tolerance,
                 "case {case}: engine {} vs Z3 {}\n{problem:?}\n{found:?}\n{z3:?}",
