@@ -557,8 +557,10 @@ impl MaxTree {
         if from >= to {
             return None;
         }
-        if from == 0 && to == self.size {
-            return Some(self.max());
+        // The maximum of all is the range's when it lies inside.
+        let (v, i) = self.max();
+        if from <= i && i < to {
+            return Some((v, i));
         }
         Some(self.max_below(1, 0, self.size, from, to))
     }

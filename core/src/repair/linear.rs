@@ -692,9 +692,12 @@ pub(crate) fn solve(
             && let Some(thresholds) = thresholds
         {
             // The thresholds relaxation's point (see [`Search::relax`]) is
-            // the threshold search's first incumbent, its bound a floor.
+            // the threshold search's first incumbent, its bound a floor. It
+            // may take half of what is left: its point is what a short
+            // budget answers (4,000 conflicting corrections in 300 ms:
+            // +0.13 % with half, +2.2 % with a quarter).
             let start = search.start();
-            search.relax(members, &start);
+            search.relax_with(members, &start, Split::Even, 0.5);
             let seed = thresholds.local(&search.best_point);
             let (point, _, bound, finished) = thresholds.solve(seed, budget);
             for &d in group {
