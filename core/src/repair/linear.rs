@@ -100,23 +100,39 @@ const ALONE: usize = 4;
 
 /// The polyhedra of each correction, when every atom is piecewise linear
 /// and the expansion stays small. `None` sends the problem elsewhere.
+#[cfg(test)]
 pub(crate) fn polyhedra_of(problem: &Problem) -> Option<Polyhedra> {
+    polyhedra_one_by_one(problem, || false).flatten()
+}
+
+/// [`polyhedra_of`] while the budget lasts (looking at it every 1,024
+/// corrections): `None` once it is spent.
+pub(crate) fn polyhedra_within(problem: &Problem, budget: Budget<'_>) -> Option<Option<Polyhedra>> {
+    polyhedra_one_by_one(problem, || budget.spent())
+}
+
+fn polyhedra_one_by_one(problem: &Problem, spent: impl Fn() -> bool) -> Option<Option<Polyhedra>> {
     let current = current_values(problem);
     let encoder = Encoder {
         problem,
         current: &current,
     };
-    let mut corrections: Vec<Vec<Poly>> = problem
-        .corrections
-        .iter()
-        .map(|f| encoder.dnf(f))
-        .collect::<Option<_>>()?;
+    let mut corrections: Vec<Vec<Poly>> = Vec::with_capacity(problem.corrections.len());
+    for (i, f) in problem.corrections.iter().enumerate() {
+        if i % 1_024 == 0 && spent() {
+            return None;
+        }
+        let Some(polys) = encoder.dnf(f) else {
+            return Some(None);
+        };
+        corrections.push(polys);
+    }
     let forms = assign_forms(problem.params.len(), &mut corrections);
     let bounds = bounds_box(problem, forms.len());
     for polys in &mut corrections {
         polys.retain(|poly| meets(poly, &bounds));
     }
-    Some(Polyhedra { corrections, forms })
+    Some(Some(Polyhedra { corrections, forms }))
 }
 
 /// The current values by parameter id, for the margins.
@@ -2054,6 +2070,46 @@ mod tests {
             compared += 1;
         }
         assert!(compared > 250, "only {compared} problems were linear");
+    }
+
+    /// Turning formulas into polyhedra looks at the budget every 1,024
+    /// corrections and stops at the first look that finds it spent.
+    #[test]
+    fn polyhedra_stop_at_the_look_that_finds_the_budget_spent() {
+        use crate::repair::budget::Looks;
+        let mut rng = Rng(0x5ee_b0d9);
+        let mut problem = random_problem(&mut rng);
+        let p = |d: u32| Arc::new(Sym::Param(ParamId(d)));
+        let sum = Arc::new(Sym::Binary(BinaryOp::Add, p(0), p(1)));
+        problem.corrections = (0..5_000)
+            .map(|k| {
+                Formula::Atom(Atom {
+                    left: sum.clone(),
+                    op: Cmp::Lt,
+                    right: num((k % 7) as f64),
+                })
+            })
+            .collect();
+        problem.penalties = vec![1.0; 5_000];
+        // Looks at corrections 0, 1,024, …, 4,096: five in all.
+        for limit in [1, 2, 5] {
+            let looks = Looks {
+                limit,
+                ..Default::default()
+            };
+            assert!(polyhedra_within(&problem, Budget::after_looks(&looks)).is_none());
+            assert_eq!(
+                looks.count.load(std::sync::atomic::Ordering::Relaxed),
+                limit
+            );
+        }
+        let looks = Looks {
+            limit: 6,
+            ..Default::default()
+        };
+        let whole = polyhedra_within(&problem, Budget::after_looks(&looks));
+        assert_eq!(whole, Some(polyhedra_of(&problem)));
+        assert_eq!(looks.count.load(std::sync::atomic::Ordering::Relaxed), 5);
     }
 
     /// A problem the change of coordinates takes (issue 31): thresholds on

@@ -925,6 +925,15 @@ fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
             None => return spent(),
         }
     };
+    // The polyhedra when the boxes do not do, within the budget too.
+    let polyhedra = if boxes.is_some() || encoded.nonlinear || problem.params.is_empty() {
+        None
+    } else {
+        match linear::polyhedra_within(problem, budget) {
+            Some(polyhedra) => polyhedra,
+            None => return spent(),
+        }
+    };
     if budget.spent() {
         return spent();
     }
@@ -942,11 +951,8 @@ fn solve(encoded: &Encoded, budget: Budget<'_>) -> Solved {
         let reach = encoded.objective_unchanged;
         let within = boxes::within_reach(problem, boxes, reach);
         (Engine::Thresholds, boxes::solve(problem, &within, budget))
-    } else if let Some(polyhedra) = (!encoded.nonlinear)
-        .then(|| linear::polyhedra_of(problem))
-        .flatten()
-    {
-        (Engine::Linear, linear::solve(problem, &polyhedra, budget))
+    } else if let Some(polyhedra) = &polyhedra {
+        (Engine::Linear, linear::solve(problem, polyhedra, budget))
     } else if encoded.nonlinear {
         (Engine::Z3Bisection, smt::solve(problem, true, budget))
     } else {
