@@ -718,10 +718,17 @@ struct PlaneBuffers {
     /// `c·z`) and this one those at or below (gain plus `c·z`).
     below: MaxTree,
     initial_below: Vec<f64>,
+    /// The plane's candidates, and `-w_z·|z|` for each z.
+    ys: Vec<f64>,
+    zs: Vec<f64>,
+    z_costs: Vec<f64>,
 }
 
 /// Candidates of the last two dimensions and every box as index ranges
-/// into them, computed once per search.
+/// into them, computed once per search. A plane over fewer open
+/// corrections than there are candidates of y takes the candidates of
+/// those corrections alone (an optimum of the plane is a vertex of their
+/// live boxes), so that its sweep is over what is left.
 struct Plane {
     /// Sorted, with 0: every value either dimension's optimum can take.
     ys: Vec<f64>,
@@ -733,6 +740,80 @@ struct Plane {
     rects: Vec<Vec<[u32; 4]>>,
 }
 
+/// Every value an optimum of the last two dimensions can take over the
+/// boxes whose intervals are `intervals`, sorted and without repeats, into
+/// `ys` and `zs` (see [`Plane`]).
+fn plane_candidates<'b>(
+    problem: &Problem,
+    intervals: impl Iterator<Item = &'b Interval>,
+    (y_dim, z_dim): (usize, usize),
+    coupling: Option<Coupling>,
+    (ys, zs): (&mut Vec<f64>, &mut Vec<f64>),
+) {
+    ys.clear();
+    zs.clear();
+    ys.push(0.0);
+    zs.push(0.0);
+    match coupling {
+        None => {
+            for iv in intervals {
+                if iv.dim == y_dim {
+                    ys.extend(toward(*iv));
+                } else if iv.dim == z_dim {
+                    zs.extend(toward(*iv));
+                }
+            }
+        }
+        Some(coupling) => {
+            // The cost is no longer the sum of one per dimension, so an
+            // optimum is a vertex of the arrangement of every interval's
+            // ends, y's bounds, and the lines z = y + s for the shifts of
+            // the window: each vertex has a y among the ends of y (and 0)
+            // or z's ends shifted back, and a z among z's ends or those
+            // y's shifted.
+            let ends = |iv: &Interval| [iv.lo, iv.hi].into_iter().filter(|v| v.is_finite());
+            let (lo, hi) = problem.delta_bounds(y_dim);
+            ys.extend([lo, hi].into_iter().filter(|v| v.is_finite()));
+            for iv in intervals {
+                if iv.dim == y_dim {
+                    ys.extend(ends(iv));
+                } else if iv.dim == z_dim {
+                    zs.extend(ends(iv));
+                }
+            }
+            let (y_ends, z_ends) = (ys.len(), zs.len());
+            for s in coupling.shifts() {
+                ys.extend(
+                    zs[..z_ends]
+                        .iter()
+                        .map(|z| z - s)
+                        .filter(|y| lo <= *y && *y <= hi),
+                );
+                zs.extend(ys[..y_ends].iter().map(|y| y + s));
+            }
+        }
+    }
+    for v in [ys, zs] {
+        v.sort_unstable_by(f64::total_cmp);
+        v.dedup();
+    }
+}
+
+/// A box as half-open ranges of the candidates `ys` and `zs` it holds:
+/// `[y from, y to, z from, z to]`.
+fn rect(b: &Bx, ys: &[f64], zs: &[f64], y_dim: usize, z_dim: usize) -> [u32; 4] {
+    let range = |values: &[f64], dim: usize| match b.iter().find(|iv| iv.dim == dim) {
+        None => (0, values.len() as u32),
+        Some(iv) => (
+            values.partition_point(|&v| v < iv.lo) as u32,
+            values.partition_point(|&v| v <= iv.hi) as u32,
+        ),
+    };
+    let (y0, y1) = range(ys, y_dim);
+    let (z0, z1) = range(zs, z_dim);
+    [y0, y1, z0, z1]
+}
+
 impl Plane {
     fn new(
         problem: &Problem,
@@ -742,67 +823,22 @@ impl Plane {
         z_dim: usize,
         coupling: Option<Coupling>,
     ) -> Plane {
-        let mut ys = vec![0.0];
-        let mut zs = vec![0.0];
-        match coupling {
-            None => {
-                for &i in members {
-                    for iv in corrections[i].iter().flatten() {
-                        if iv.dim == y_dim {
-                            ys.extend(toward(*iv));
-                        } else if iv.dim == z_dim {
-                            zs.extend(toward(*iv));
-                        }
-                    }
-                }
-            }
-            Some(coupling) => {
-                // The cost is no longer the sum of one per dimension, so an
-                // optimum is a vertex of the arrangement of every interval's
-                // ends, y's bounds, and the lines z = y + s for the shifts
-                // of the window: each vertex has a y among the ends of y
-                // (and 0) or z's ends shifted back, and a z among z's ends
-                // or those y's shifted.
-                let ends = |iv: &Interval| [iv.lo, iv.hi].into_iter().filter(|v| v.is_finite());
-                let (lo, hi) = problem.delta_bounds(y_dim);
-                ys.extend([lo, hi].into_iter().filter(|v| v.is_finite()));
-                for &i in members {
-                    for iv in corrections[i].iter().flatten() {
-                        if iv.dim == y_dim {
-                            ys.extend(ends(iv));
-                        } else if iv.dim == z_dim {
-                            zs.extend(ends(iv));
-                        }
-                    }
-                }
-                let (ys0, zs0) = (ys.clone(), zs.clone());
-                for s in coupling.shifts() {
-                    ys.extend(zs0.iter().map(|z| z - s).filter(|y| lo <= *y && *y <= hi));
-                    zs.extend(ys0.iter().map(|y| y + s));
-                }
-            }
-        }
-        for v in [&mut ys, &mut zs] {
-            v.sort_unstable_by(f64::total_cmp);
-            v.dedup();
-        }
-        let range = |values: &[f64], b: &Bx, dim: usize| match b.iter().find(|iv| iv.dim == dim) {
-            None => (0, values.len() as u32),
-            Some(iv) => (
-                values.partition_point(|&v| v < iv.lo) as u32,
-                values.partition_point(|&v| v <= iv.hi) as u32,
-            ),
-        };
+        let (mut ys, mut zs) = (Vec::new(), Vec::new());
+        plane_candidates(
+            problem,
+            members
+                .iter()
+                .flat_map(|&i| corrections[i].iter().flatten()),
+            (y_dim, z_dim),
+            coupling,
+            (&mut ys, &mut zs),
+        );
         let rects = corrections
             .iter()
             .map(|boxes| {
                 boxes
                     .iter()
-                    .map(|b| {
-                        let (y0, y1) = range(&ys, b, y_dim);
-                        let (z0, z1) = range(&zs, b, z_dim);
-                        [y0, y1, z0, z1]
-                    })
+                    .map(|b| rect(b, &ys, &zs, y_dim, z_dim))
                     .collect()
             })
             .collect();
@@ -1563,6 +1599,46 @@ impl<'a> Search<'a> {
             self.problem.params[y_dim].weight,
             self.problem.params[z_dim].weight,
         );
+        // Few corrections open: the candidates of their live boxes (see
+        // [`Plane`]), and the cost of each z.
+        let local = active.len() < plane.ys.len();
+        let (mut local_ys, mut local_zs, mut local_costs) = (
+            std::mem::take(&mut buffers.ys),
+            std::mem::take(&mut buffers.zs),
+            std::mem::take(&mut buffers.z_costs),
+        );
+        if local {
+            plane_candidates(
+                self.problem,
+                active.iter().flat_map(|a| {
+                    bits(a.boxes)
+                        .flat_map(move |b| self.corrections[a.correction][b as usize].iter())
+                }),
+                (y_dim, z_dim),
+                self.coupling,
+                (&mut local_ys, &mut local_zs),
+            );
+            local_costs.clear();
+            local_costs.extend(local_zs.iter().map(|z| -wz * z.abs()));
+        }
+        let (ys, zs, z_costs) = if local {
+            (&local_ys[..], &local_zs[..], &local_costs[..])
+        } else {
+            (&plane.ys[..], &plane.zs[..], &plane.z_costs[..])
+        };
+        let rect_of = |correction: usize, b: u32| {
+            if local {
+                rect(
+                    &self.corrections[correction][b as usize],
+                    ys,
+                    zs,
+                    y_dim,
+                    z_dim,
+                )
+            } else {
+                plane.rects[correction][b as usize]
+            }
+        };
         // (y index, z from, z to, ±H_i): added from `y from`, taken away
         // from `y to`.
         let events = &mut buffers.events;
@@ -1574,7 +1650,7 @@ impl<'a> Search<'a> {
             let mut boxes = [[0u32; 4]; MAX_BOXES];
             let mut len = 0;
             for b in bits(a.boxes) {
-                let r = plane.rects[a.correction][b as usize];
+                let r = rect_of(a.correction, b);
                 if r[0] >= r[1] || r[2] >= r[3] {
                     continue;
                 }
@@ -1613,7 +1689,7 @@ impl<'a> Search<'a> {
                 if r[0] < r[1] && r[2] < r[3] {
                     let sign = if subset.count_ones() % 2 == 1 { h } else { -h };
                     events.push((r[0], r[2], r[3], sign));
-                    if (r[1] as usize) < plane.ys.len() {
+                    if (r[1] as usize) < ys.len() {
                         events.push((r[1], r[2], r[3], -sign));
                     }
                 }
@@ -1622,7 +1698,7 @@ impl<'a> Search<'a> {
         // Counting sort by y index: linear in the events.
         let starts = &mut buffers.starts;
         starts.clear();
-        starts.resize(plane.ys.len() + 1, 0);
+        starts.resize(ys.len() + 1, 0);
         for e in events.iter() {
             starts[e.0 as usize + 1] += 1;
         }
@@ -1639,13 +1715,13 @@ impl<'a> Search<'a> {
         }
         let events = &buffers.sorted;
         let incumbent = self.best;
-        let kz = plane.zs.len() as u32;
+        let kz = zs.len() as u32;
         // Events at the first y build the tree's initial values through a
         // difference array; events over every z are a scalar, not a range.
         let mut flat = 0.0;
         let diff = &mut buffers.diff;
         diff.clear();
-        diff.resize(plane.zs.len() + 1, 0.0);
+        diff.resize(zs.len() + 1, 0.0);
         let mut next = 0;
         while next < events.len() && events[next].0 == 0 {
             let (_, from, to, sign) = events[next];
@@ -1661,8 +1737,8 @@ impl<'a> Search<'a> {
         let initial = &mut buffers.initial;
         initial.clear();
         match coupling {
-            None => initial.extend_from_slice(&plane.z_costs),
-            Some(c) => initial.extend(plane.zs.iter().map(|z| -c.c * z)),
+            None => initial.extend_from_slice(z_costs),
+            Some(c) => initial.extend(zs.iter().map(|z| -c.c * z)),
         }
         let mut running = 0.0;
         for (value, d) in initial.iter_mut().zip(diff.iter()) {
@@ -1681,7 +1757,7 @@ impl<'a> Search<'a> {
                 buffers
                     .initial
                     .iter()
-                    .zip(&plane.zs)
+                    .zip(zs)
                     .map(|(v, z)| v + 2.0 * c.c * z),
             );
             below.reset(initial_below);
@@ -1691,7 +1767,7 @@ impl<'a> Search<'a> {
             Some(c) => wy * y.abs() + c.cost(y, z),
         };
         let mut best_here: Option<(f64, f64, f64)> = None;
-        for (i, &y) in plane.ys.iter().enumerate() {
+        for (i, &y) in ys.iter().enumerate() {
             while next < events.len() && events[next].0 as usize <= i {
                 let (_, from, to, sign) = events[next];
                 if from == 0 && to == kz {
@@ -1728,8 +1804,8 @@ impl<'a> Search<'a> {
                     // from its own tree.
                     let eps = 1e-12 * y.abs().max(1.0);
                     let (lo, hi) = (y + c.window.0 - eps, y + c.window.1 + eps);
-                    let at = |v: f64| plane.zs.partition_point(|&z| z < v);
-                    let after = |v: f64| plane.zs.partition_point(|&z| z <= v);
+                    let at = |v: f64| zs.partition_point(|&z| z < v);
+                    let after = |v: f64| zs.partition_point(|&z| z <= v);
                     let above = tree
                         .max_in(at(lo.max(y)), after(hi))
                         .map(|(g, k)| (g + c.c * y, k));
@@ -1746,7 +1822,7 @@ impl<'a> Search<'a> {
                 continue;
             };
             let objective = base - gain - flat;
-            let z = plane.zs[index];
+            let z = zs[index];
             let better = match best_here {
                 None => true,
                 Some((o, by, bz)) => {
@@ -1758,6 +1834,9 @@ impl<'a> Search<'a> {
                 best_here = Some((objective, y, z));
             }
         }
+        buffers.ys = local_ys;
+        buffers.zs = local_zs;
+        buffers.z_costs = local_costs;
         Some(best_here)
     }
 
