@@ -700,13 +700,20 @@ pub(crate) fn solve(
         // A group the threshold search can take in other coordinates goes
         // to it once the box search finds its corrections conflict (where
         // it would relax them): the easy ones it solves sooner itself.
-        let thresholds = Thresholds::of(problem, polyhedra, group, members);
+        let shape = Thresholds::shape(problem, polyhedra, members);
         let mut search = Search::new(problem, polyhedra, group, budget);
-        search.hand_over = thresholds.is_some();
-        let bound = search.run(members);
-        if search.handed_over
-            && let Some(thresholds) = thresholds
-        {
+        search.hand_over = shape.is_some();
+        let mut bound = search.run(members);
+        let thresholds = shape
+            .filter(|_| search.handed_over)
+            .and_then(|shape| Thresholds::of(problem, polyhedra, group, members, &shape));
+        if search.handed_over && thresholds.is_none() {
+            // A row the coordinates could not take: the box search after
+            // all, from the start.
+            search = Search::new(problem, polyhedra, group, budget);
+            bound = search.run(members);
+        }
+        if let Some(thresholds) = thresholds {
             // The thresholds relaxation's point (see [`Search::relax`]) is
             // the threshold search's first incumbent, its bound a floor. It
             // may take half of what is left: its point is what a short
@@ -785,13 +792,27 @@ struct Thresholds {
     all: usize,
 }
 
+/// What [`Thresholds::shape`] finds: the form, the parameter with rows
+/// (`alone`, whose coordinate y is `scale·δ`), the other (`δ = factor·(z −
+/// y)`, costing `c·|z − y|` with `z − y` in `window`), y's weight and
+/// bounds, and z's bounds.
+struct Shape {
+    form: usize,
+    alone: usize,
+    scale: f64,
+    wy: f64,
+    y_bounds: (f64, f64),
+    other: usize,
+    factor: f64,
+    c: f64,
+    window: (f64, f64),
+    z_bounds: (f64, f64),
+}
+
 impl Thresholds {
-    fn of(
-        problem: &Problem,
-        polyhedra: &Polyhedra,
-        group: &[usize],
-        members: &[u32],
-    ) -> Option<Thresholds> {
+    /// Whether the group's rows allow the change of coordinates, and how:
+    /// a scan of its rows, without building anything.
+    fn shape(problem: &Problem, polyhedra: &Polyhedra, members: &[u32]) -> Option<Shape> {
         let dims = problem.params.len();
         let mut used = vec![false; polyhedra.forms.len()];
         for &i in members {
@@ -838,6 +859,44 @@ impl Thresholds {
         {
             return None;
         }
+        Some(Shape {
+            form,
+            alone,
+            scale,
+            wy,
+            y_bounds: (ly, hy),
+            other,
+            factor,
+            c,
+            window,
+            z_bounds: (lp + lq, hp + hq),
+        })
+    }
+
+    /// The group in the coordinates `shape` says, its evidence as boxes;
+    /// `None` when a row cannot be one.
+    fn of(
+        problem: &Problem,
+        polyhedra: &Polyhedra,
+        group: &[usize],
+        members: &[u32],
+        shape: &Shape,
+    ) -> Option<Thresholds> {
+        let &Shape {
+            form,
+            alone,
+            scale,
+            wy,
+            y_bounds: (ly, hy),
+            other,
+            factor,
+            c,
+            window,
+            z_bounds: (lz, hz),
+        } = shape;
+        let all = problem.params.len();
+        let w = |d: usize| problem.params[d].weight;
+        let (p, q) = (alone.min(other), alone.max(other));
         let mut local_dims: Vec<usize> = group
             .iter()
             .copied()
@@ -865,8 +924,8 @@ impl Thresholds {
         params.push(ProblemParam {
             id: problem.params[other].id,
             value: 0.0,
-            lo: lp + lq,
-            hi: hp + hq,
+            lo: lz,
+            hi: hz,
             weight: 0.0,
         });
         // Each row as a bound on one coordinate: k·x ≤ rhs.
@@ -938,7 +997,7 @@ impl Thresholds {
             coupling: boxes::Coupling { y, z, c, window },
             problem,
             boxes,
-            all: dims,
+            all,
         })
     }
 
@@ -2200,7 +2259,10 @@ mod tests {
             let tolerance = 1e-6 * z3.objective.abs().max(1.0);
             // The threshold search in the new coordinates, on its own (the
             // engine hands over to it only once the corrections conflict).
-            if let Some(thresholds) = Thresholds::of(&problem, &polyhedra, &dims, &everyone) {
+            let shape = Thresholds::shape(&problem, &polyhedra, &everyone);
+            if let Some(thresholds) = shape
+                .and_then(|shape| Thresholds::of(&problem, &polyhedra, &dims, &everyone, &shape))
+            {
                 coupled += 1;
                 let seed = thresholds.local(&vec![0.0; dims.len()]);
                 let (point, objective, _, finished) = thresholds.solve(seed, far());
