@@ -88,7 +88,8 @@ const BEST_FIRST_STORED: usize = 1 << 24;
 const SCAN_CHUNK: usize = 4_000;
 
 /// Most forms a group's rows may bound for [`Search::relax`] to try the
-/// thresholds relaxation.
+/// thresholds relaxation, and most parameters a group may have for the
+/// change of coordinates ([`Thresholds`]).
 const RELAXED_FORMS: usize = 4;
 
 /// One box in this many is the newest rather than the least bound.
@@ -700,7 +701,7 @@ pub(crate) fn solve(
         // A group the threshold search can take in other coordinates goes
         // to it once the box search finds its corrections conflict (where
         // it would relax them): the easy ones it solves sooner itself.
-        let shape = Thresholds::shape(problem, polyhedra, members);
+        let shape = Thresholds::shape(problem, polyhedra, group, members);
         let mut search = Search::new(problem, polyhedra, group, budget);
         search.hand_over = shape.is_some();
         let mut bound = search.run(members);
@@ -812,7 +813,17 @@ struct Shape {
 impl Thresholds {
     /// Whether the group's rows allow the change of coordinates, and how:
     /// a scan of its rows, without building anything.
-    fn shape(problem: &Problem, polyhedra: &Polyhedra, members: &[u32]) -> Option<Shape> {
+    fn shape(
+        problem: &Problem,
+        polyhedra: &Polyhedra,
+        group: &[usize],
+        members: &[u32],
+    ) -> Option<Shape> {
+        // The threshold search branches on all but the last two of its
+        // dimensions: past a few, it costs more than the box search.
+        if group.len() > RELAXED_FORMS {
+            return None;
+        }
         let dims = problem.params.len();
         let mut used = vec![false; polyhedra.forms.len()];
         for &i in members {
@@ -2259,7 +2270,7 @@ mod tests {
             let tolerance = 1e-6 * z3.objective.abs().max(1.0);
             // The threshold search in the new coordinates, on its own (the
             // engine hands over to it only once the corrections conflict).
-            let shape = Thresholds::shape(&problem, &polyhedra, &everyone);
+            let shape = Thresholds::shape(&problem, &polyhedra, &dims, &everyone);
             if let Some(thresholds) = shape
                 .and_then(|shape| Thresholds::of(&problem, &polyhedra, &dims, &everyone, &shape))
             {
