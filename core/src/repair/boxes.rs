@@ -34,7 +34,7 @@ pub(crate) struct Interval {
 pub(crate) type Bx = Vec<Interval>;
 
 /// Two dimensions of a search whose costs are coupled: the linear engine's
-/// change of coordinates (`linear::thresholds_in_forms`) makes `z` a form
+/// change of coordinates (`linear::Thresholds`) makes `z` a form
 /// over two parameters and `y` the coordinate of one of them, so that the
 /// other's change is `z - y`. The objective adds `c·|z - y|` (dimension
 /// `z` itself weighs nothing) and the other's bounds hold `z - y` inside
