@@ -370,13 +370,24 @@ fn solve_seeded(
 ) -> Result<Solution, SolveError> {
     let dims = problem.params.len();
     // The coupled dimensions share a cost: one group, whatever links them.
-    let linked = coupling.map(|c| vec![c.y, c.z]);
+    // One more link for a coupling, as a box over its two dimensions.
+    let linked: Vec<Bx> = coupling.map_or_else(Vec::new, |c| {
+        vec![
+            [c.y, c.z]
+                .map(|dim| Interval {
+                    dim,
+                    lo: 0.0,
+                    hi: 0.0,
+                })
+                .to_vec(),
+        ]
+    });
     let (groups, group_of) = groups(
         dims,
         corrections
             .iter()
-            .map(|boxes| boxes.iter().flatten().map(|iv| iv.dim).collect::<Vec<_>>())
-            .chain(linked),
+            .chain(std::iter::once(&linked))
+            .map(|boxes| boxes.iter().flatten().map(|iv| iv.dim)),
     );
     let mut deltas = vec![0.0; dims];
     let mut timed_out = false;

@@ -707,7 +707,7 @@ pub(crate) fn solve(
         let mut bound = search.run(members);
         let thresholds = shape
             .filter(|_| search.handed_over)
-            .and_then(|shape| Thresholds::of(problem, polyhedra, group, members, &shape));
+            .and_then(|shape| Thresholds::of(problem, polyhedra, group, members, shape));
         if search.handed_over && thresholds.is_none() {
             // A row the coordinates could not take: the box search after
             // all, from the start.
@@ -776,16 +776,13 @@ pub(crate) fn solve(
 /// being the difference of the two coupled coordinates
 /// ([`boxes::Coupling`]).
 struct Thresholds {
+    shape: Shape,
     /// The original dimension of each coordinate but the form (`z`).
     dims: Vec<usize>,
-    /// `y = scale·δ` of the parameter with rows (or of p when neither has).
+    /// The coordinates `y = scale·δ` of the parameter with rows and `z` of
+    /// the form.
     y: usize,
-    scale: f64,
-    /// The form's coordinate, and the other parameter: δ = factor·(z - y).
     z: usize,
-    other: usize,
-    factor: f64,
-    coupling: boxes::Coupling,
     /// The group's problem in these coordinates, and its evidence as boxes.
     problem: Problem,
     boxes: Vec<Vec<boxes::Bx>>,
@@ -797,6 +794,7 @@ struct Thresholds {
 /// (`alone`, whose coordinate y is `scale·δ`), the other (`δ = factor·(z −
 /// y)`, costing `c·|z − y|` with `z − y` in `window`), y's weight and
 /// bounds, and z's bounds.
+#[derive(Clone, Copy)]
 struct Shape {
     form: usize,
     alone: usize,
@@ -891,19 +889,17 @@ impl Thresholds {
         polyhedra: &Polyhedra,
         group: &[usize],
         members: &[u32],
-        shape: &Shape,
+        shape: Shape,
     ) -> Option<Thresholds> {
-        let &Shape {
+        let Shape {
             form,
             alone,
             scale,
             wy,
             y_bounds: (ly, hy),
             other,
-            factor,
-            c,
-            window,
             z_bounds: (lz, hz),
+            ..
         } = shape;
         let all = problem.params.len();
         let w = |d: usize| problem.params[d].weight;
@@ -999,25 +995,38 @@ impl Thresholds {
         };
         let boxes = corrections;
         Some(Thresholds {
+            shape,
             dims: local_dims,
             y,
-            scale,
             z,
-            other,
-            factor,
-            coupling: boxes::Coupling { y, z, c, window },
             problem,
             boxes,
             all,
         })
     }
 
+    /// The cost the coordinates y and z share.
+    fn coupling(&self) -> boxes::Coupling {
+        boxes::Coupling {
+            y: self.y,
+            z: self.z,
+            c: self.shape.c,
+            window: self.shape.window,
+        }
+    }
+
     /// A point of δ in these coordinates, with its objective.
     fn local(&self, deltas: &[f64]) -> (Vec<f64>, f64) {
         let mut x: Vec<f64> = self.dims.iter().map(|&d| deltas[d]).collect();
-        let alone = self.dims[self.y];
-        x[self.y] = self.scale * deltas[alone];
-        x.push(x[self.y] + deltas[self.other] / self.factor);
+        let Shape {
+            alone,
+            scale,
+            other,
+            factor,
+            ..
+        } = self.shape;
+        x[self.y] = scale * deltas[alone];
+        x.push(x[self.y] + deltas[other] / factor);
         let objective = self.objective(&x);
         (x, objective)
     }
@@ -1034,7 +1043,7 @@ impl Thresholds {
             .zip(x)
             .map(|(p, v)| p.weight * v.abs())
             .sum();
-        violated + cost + self.coupling.cost(x[self.y], x[self.z])
+        violated + cost + self.coupling().cost(x[self.y], x[self.z])
     }
 
     /// Solves the group from the incumbent `seed` (a point of these
@@ -1046,7 +1055,8 @@ impl Thresholds {
         // No optimum costs more than changing nothing.
         let within = boxes::within_reach(&self.problem, &self.boxes, self.objective(&zero));
         let (solution, done) =
-            match boxes::solve_coupled(&self.problem, &within, self.coupling, Some(seed), budget) {
+            match boxes::solve_coupled(&self.problem, &within, self.coupling(), Some(seed), budget)
+            {
                 Ok(solution) => (solution, true),
                 Err(SolveError::Timeout(Some(solution))) => (solution, false),
                 Err(_) => return (vec![0.0; self.all], f64::INFINITY, 0.0, false),
@@ -1056,10 +1066,16 @@ impl Thresholds {
         for (j, &d) in self.dims.iter().enumerate() {
             deltas[d] = x[j];
         }
-        let alone = self.dims[self.y];
-        deltas[alone] = x[self.y] / self.scale;
-        let (lo, hi) = self.coupling.window;
-        deltas[self.other] = self.factor * (x[self.z] - x[self.y]).clamp(lo, hi);
+        let Shape {
+            alone,
+            scale,
+            other,
+            factor,
+            window: (lo, hi),
+            ..
+        } = self.shape;
+        deltas[alone] = x[self.y] / scale;
+        deltas[other] = factor * (x[self.z] - x[self.y]).clamp(lo, hi);
         let bound = if done {
             solution.objective
         } else {
@@ -2272,7 +2288,7 @@ mod tests {
             // engine hands over to it only once the corrections conflict).
             let shape = Thresholds::shape(&problem, &polyhedra, &dims, &everyone);
             if let Some(thresholds) = shape
-                .and_then(|shape| Thresholds::of(&problem, &polyhedra, &dims, &everyone, &shape))
+                .and_then(|shape| Thresholds::of(&problem, &polyhedra, &dims, &everyone, shape))
             {
                 coupled += 1;
                 let seed = thresholds.local(&vec![0.0; dims.len()]);
