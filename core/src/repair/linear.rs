@@ -699,8 +699,9 @@ pub(crate) fn solve(
             continue;
         }
         // A group the threshold search can take in other coordinates goes
-        // to it once the box search finds its corrections conflict (where
-        // it would relax them): the easy ones it solves sooner itself.
+        // to it where the box search would relax its corrections, if they
+        // still conflict once relaxed: the easy ones it solves sooner
+        // itself.
         let shape = Thresholds::shape(problem, polyhedra, group, members);
         let mut search = Search::new(problem, polyhedra, group, budget);
         search.hand_over = shape.is_some();
@@ -715,13 +716,9 @@ pub(crate) fn solve(
             bound = search.run(members);
         }
         if let Some(thresholds) = thresholds {
-            // The thresholds relaxation's point (see [`Search::relax`]) is
-            // the threshold search's first incumbent, its bound a floor. It
-            // may take half of what is left: its point is what a short
-            // budget answers (4,000 conflicting corrections in 300 ms:
-            // +0.13 % with half, +2.2 % with a quarter).
-            let start = search.start();
-            search.relax_with(members, &start, Split::Even, 0.5);
+            // The thresholds relaxation's point (see [`Search::relax`],
+            // solved before the hand-over) is the threshold search's first
+            // incumbent, its bound a floor.
             let seed = thresholds.local(&search.best_point);
             let (point, _, bound, finished) = thresholds.solve(seed, budget);
             for &d in group {
@@ -1154,6 +1151,19 @@ impl Frontier {
     }
 }
 
+/// Corrections (and kept timesteps) up to which a group that agrees once
+/// relaxed stays with the box search rather than going to the threshold
+/// search in other coordinates (see [`Search::search`]).
+const FEW_TO_HAND_OVER: usize = 1_000;
+
+/// The ways [`Search::relax`] tries, in order, each with its share of
+/// what is left of the budget.
+const RELAXATIONS: [(Split, f64); 3] = [
+    (Split::Even, 0.25),
+    (Split::ToCoordinates, 0.1),
+    (Split::ToCombinations, 0.1),
+];
+
 /// How [`Search::relax`] shares a parameter's weight among the forms
 /// that hold it.
 #[derive(Clone, Copy)]
@@ -1259,7 +1269,7 @@ impl<'a> Search<'a> {
     }
 
     /// The thresholds relaxation of the group, solved exactly by the
-    /// threshold solver with a quarter of the budget; its optimum (or the
+    /// threshold solver with a share of the budget; its optimum (or the
     /// bound it proved) becomes the floor, and its point, made a point of
     /// δ by a linear program, an incumbent.
     ///
@@ -1272,19 +1282,19 @@ impl<'a> Search<'a> {
     /// polyhedron that holds at δ holds as a box at y(δ), so each point
     /// of the region costs at least as much as its image in the relaxation:
     /// the relaxation's optimum bounds the group's from below.
-    fn relax(&mut self, members: &[u32], region: &Region) {
-        // Each way of sharing the weights gives a bound; the one that
-        // cannot prove its own point optimal tries the others.
-        for (split, share) in [
-            (Split::Even, 0.25),
-            (Split::ToCoordinates, 0.1),
-            (Split::ToCombinations, 0.1),
-        ] {
+    ///
+    /// Each of `splits` (a way of sharing the weights, with its share of
+    /// the budget, see [`RELAXATIONS`]) gives a bound; while each proves
+    /// its optimum and still leaves the incumbent unproven, the next is
+    /// tried. Whether each of them did (so that another is worth trying).
+    fn relax(&mut self, members: &[u32], region: &Region, splits: &[(Split, f64)]) -> bool {
+        for &(split, share) in splits {
             let proven = self.relax_with(members, region, split, share);
             if !proven || !self.improves(self.floor) {
-                return;
+                return false;
             }
         }
+        true
     }
 
     /// [`Search::relax`] with one way of sharing each parameter's weight
@@ -1504,12 +1514,31 @@ impl<'a> Search<'a> {
                 && (scanned > RELAX_ANYWAY * members.len()
                     || (conflicting && scanned > RELAX_CONFLICTING * members.len()))
             {
-                if self.hand_over {
-                    self.handed_over = true;
-                    return lower.min(self.best);
-                }
                 relaxed = true;
-                self.relax(&members, &start);
+                if self.hand_over {
+                    // The thresholds relaxation first, with half of what is
+                    // left: its point is what a short budget answers (4,000
+                    // conflicting corrections in 300 ms: +0.13 % with half,
+                    // +2.2 % with a quarter). Unless it proves the
+                    // incumbent, or the corrections are few and agree once
+                    // relaxed (400 easy `maxDist + slack` corrections: 13 ms
+                    // here against 18 ms), the threshold search in other
+                    // coordinates takes the group over (400 conflicting: 0.8
+                    // s against more than 10; 400 easy with 10,000 kept
+                    // timesteps: 0.8 s against more than 10).
+                    let go_on = self.relax(&members, &start, &[(Split::Even, 0.5)]);
+                    let settled = !self.improves(self.floor);
+                    let agree = self.best <= 0.5 * unchanged && members.len() <= FEW_TO_HAND_OVER;
+                    if !settled && !agree {
+                        self.handed_over = true;
+                        return lower.min(self.best);
+                    }
+                    if go_on {
+                        self.relax(&members, &start, &RELAXATIONS[1..]);
+                    }
+                } else {
+                    self.relax(&members, &start, &RELAXATIONS);
+                }
             }
             // The box with the least bound first (the deepest of equal
             // ones), so that the search examines no box whose bound is above
@@ -2374,7 +2403,7 @@ mod tests {
             let mut search = Search::new(&problem, &polyhedra, &group, far());
             search.best = search.misses(&members, &vec![0.0; group.len()]);
             let start = search.start();
-            search.relax(&members, &start);
+            search.relax(&members, &start, &RELAXATIONS);
             let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
             let tolerance = 1e-6 * z3.objective.abs().max(1.0);
             assert!(
