@@ -477,15 +477,16 @@ fn toward(iv: Interval) -> Option<f64> {
     }
 }
 
-/// A segment tree over candidate values: range add, and the global maximum
-/// with its position (the leftmost on ties). Bottom-up, without pushing
-/// adds down: each node holds the maximum of its subtree including the adds
-/// applied to the whole subtree.
+/// A segment tree over candidate values: range add, and the maximum of
+/// all or of a range, with its position (the leftmost on ties) found only
+/// when asked for. Bottom-up, without pushing adds down: each node holds
+/// the maximum of its subtree including the adds applied to the whole
+/// subtree, so a node is one number and the maximum of all is the root's.
 #[derive(Default)]
 struct MaxTree {
     size: usize,
-    /// (maximum of the subtree, position of a leaf reaching it).
-    best: Vec<(f64, u32)>,
+    /// The maximum of each subtree.
+    best: Vec<f64>,
     /// What was added to the whole subtree of each node.
     added: Vec<f64>,
 }
@@ -493,11 +494,7 @@ struct MaxTree {
 impl MaxTree {
     #[cfg(test)]
     fn new(initial: &[f64]) -> MaxTree {
-        let mut tree = MaxTree {
-            size: 0,
-            best: Vec::new(),
-            added: Vec::new(),
-        };
+        let mut tree = MaxTree::default();
         tree.reset(initial);
         tree
     }
@@ -506,21 +503,17 @@ impl MaxTree {
         let size = initial.len().max(1).next_power_of_two();
         self.size = size;
         self.best.clear();
-        self.best.resize(2 * size, (f64::NEG_INFINITY, 0));
+        self.best.resize(2 * size, f64::NEG_INFINITY);
         self.added.clear();
         self.added.resize(2 * size, 0.0);
-        for (i, v) in initial.iter().enumerate() {
-            self.best[size + i] = (*v, i as u32);
-        }
+        self.best[size..size + initial.len()].copy_from_slice(initial);
         for i in (1..size).rev() {
             self.pull(i);
         }
     }
 
     fn pull(&mut self, i: usize) {
-        let (a, b) = (self.best[2 * i], self.best[2 * i + 1]);
-        let m = if b.0 > a.0 { b } else { a };
-        self.best[i] = (m.0 + self.added[i], m.1);
+        self.best[i] = self.best[2 * i].max(self.best[2 * i + 1]) + self.added[i];
     }
 
     /// Adds `v` to the leaves `from..to`.
@@ -533,13 +526,13 @@ impl MaxTree {
         let (l0, r0) = (l, r - 1);
         while l < r {
             if l & 1 == 1 {
-                self.best[l].0 += v;
+                self.best[l] += v;
                 self.added[l] += v;
                 l += 1;
             }
             if r & 1 == 1 {
                 r -= 1;
-                self.best[r].0 += v;
+                self.best[r] += v;
                 self.added[r] += v;
             }
             l >>= 1;
@@ -556,36 +549,72 @@ impl MaxTree {
         }
     }
 
-    fn max(&self) -> (f64, usize) {
-        let (v, i) = self.best[1];
-        (v, i as usize)
+    fn max(&self) -> f64 {
+        self.best[1]
     }
 
-    /// The maximum over the leaves `from..to` with its position, `None`
-    /// when the range is empty.
-    fn max_in(&self, from: usize, to: usize) -> Option<(f64, usize)> {
+    /// Where [`MaxTree::max`] is reached.
+    fn position(&self) -> usize {
+        self.leaf_below(1)
+    }
+
+    /// The leftmost leaf reaching the maximum of the subtree of `node`.
+    fn leaf_below(&self, mut node: usize) -> usize {
+        while node < self.size {
+            node = 2 * node + usize::from(self.best[2 * node + 1] > self.best[2 * node]);
+        }
+        node - self.size
+    }
+
+    /// The maximum over the leaves `from..to`, `None` when the range is
+    /// empty.
+    fn max_in(&self, from: usize, to: usize) -> Option<f64> {
         let to = to.min(self.size);
-        if from >= to {
-            return None;
-        }
-        // The maximum of all is the range's when it lies inside.
-        let (v, i) = self.max();
-        if from <= i && i < to {
-            return Some((v, i));
-        }
-        Some(self.max_below(1, 0, self.size, from, to))
+        (from < to).then(|| self.max_below(1, 0, self.size, from, to))
     }
 
-    /// [`MaxTree::max_in`] within the subtree of `node`, which spans
-    /// `lo..hi` and meets `from..to`: what its ancestors added is not in.
-    fn max_below(&self, node: usize, lo: usize, hi: usize, from: usize, to: usize) -> (f64, usize) {
+    /// [`MaxTree::max_in`]'s maximum within the subtree of `node`, which
+    /// spans `lo..hi` and meets `from..to`: what its ancestors added is not
+    /// in.
+    fn max_below(&self, node: usize, lo: usize, hi: usize, from: usize, to: usize) -> f64 {
         if from <= lo && hi <= to {
-            let (v, i) = self.best[node];
-            return (v, i as usize);
+            return self.best[node];
         }
         let mid = (lo + hi) / 2;
-        let left = (from < mid).then(|| self.max_below(2 * node, lo, mid, from, to));
-        let right = (mid < to).then(|| self.max_below(2 * node + 1, mid, hi, from, to));
+        let left = if from < mid {
+            self.max_below(2 * node, lo, mid, from, to)
+        } else {
+            f64::NEG_INFINITY
+        };
+        let right = if mid < to {
+            self.max_below(2 * node + 1, mid, hi, from, to)
+        } else {
+            f64::NEG_INFINITY
+        };
+        left.max(right) + self.added[node]
+    }
+
+    /// Where [`MaxTree::max_in`] is reached over `from..to`, which must
+    /// not be empty.
+    fn position_in(&self, from: usize, to: usize) -> usize {
+        self.position_below(1, 0, self.size, from, to.min(self.size))
+            .1
+    }
+
+    fn position_below(
+        &self,
+        node: usize,
+        lo: usize,
+        hi: usize,
+        from: usize,
+        to: usize,
+    ) -> (f64, usize) {
+        if from <= lo && hi <= to {
+            return (self.best[node], self.leaf_below(node));
+        }
+        let mid = (lo + hi) / 2;
+        let left = (from < mid).then(|| self.position_below(2 * node, lo, mid, from, to));
+        let right = (mid < to).then(|| self.position_below(2 * node + 1, mid, hi, from, to));
         let (v, i) = match (left, right) {
             (Some(l), Some(r)) => {
                 if r.0 > l.0 {
@@ -1611,8 +1640,11 @@ impl<'a> Search<'a> {
             self.problem.params[z_dim].weight,
         );
         // Few corrections open: the candidates of their live boxes (see
-        // [`Plane`]), and the cost of each z.
-        let local = active.len() < plane.ys.len();
+        // [`Plane`]), and the cost of each z. Their sort costs more than a
+        // sweep over all of them until they are a quarter of those (fig3,
+        // 10,000 conflicting corrections: 185 ms of search against 200-250
+        // ms when local below all of them).
+        let local = 4 * active.len() < plane.ys.len();
         let (mut local_ys, mut local_zs, mut local_costs) = (
             std::mem::take(&mut buffers.ys),
             std::mem::take(&mut buffers.zs),
@@ -1795,13 +1827,15 @@ impl<'a> Search<'a> {
             if !improves(incumbent, base - n) {
                 continue;
             }
-            let found = match coupling {
-                None => Some(tree.max()),
+            // The best gain at this y, and (found only when it may be
+            // recorded) where: the z index.
+            let (gain, at_z) = match coupling {
+                None => (tree.max(), None),
                 // Each tree's maximum bounds its side's: when even that
                 // cannot beat the incumbent or this plane's best, no query.
                 Some(c)
                     if {
-                        let gain = (tree.max().0 + c.c * y).max(below.max().0 - c.c * y);
+                        let gain = (tree.max() + c.c * y).max(below.max() - c.c * y);
                         let bound = base - gain - flat;
                         !improves(incumbent, bound)
                             || best_here.is_some_and(|(o, ..)| bound > o + 1e-12 * o.abs().max(1.0))
@@ -1817,28 +1851,41 @@ impl<'a> Search<'a> {
                     let (lo, hi) = (y + c.window.0 - eps, y + c.window.1 + eps);
                     let at = |v: f64| zs.partition_point(|&z| z < v);
                     let after = |v: f64| zs.partition_point(|&z| z <= v);
+                    let above_range = (at(lo.max(y)), after(hi));
+                    let under_range = (at(lo), after(hi.min(y)));
                     let above = tree
-                        .max_in(at(lo.max(y)), after(hi))
-                        .map(|(g, k)| (g + c.c * y, k));
+                        .max_in(above_range.0, above_range.1)
+                        .map(|g| g + c.c * y);
                     let under = below
-                        .max_in(at(lo), after(hi.min(y)))
-                        .map(|(g, k)| (g - c.c * y, k));
+                        .max_in(under_range.0, under_range.1)
+                        .map(|g| g - c.c * y);
                     match (above, under) {
-                        (Some(a), Some(b)) => Some(if b.0 > a.0 { b } else { a }),
-                        (a, b) => a.or(b),
+                        (Some(a), Some(b)) if b > a => (b, Some((false, under_range))),
+                        (Some(a), _) => (a, Some((true, above_range))),
+                        (None, Some(b)) => (b, Some((false, under_range))),
+                        (None, None) => continue,
                     }
                 }
             };
-            let Some((gain, index)) = found else {
-                continue;
-            };
             let objective = base - gain - flat;
-            let z = zs[index];
-            let better = match best_here {
-                None => true,
+            // (Above y or not, the range of z.)
+            let position = || match at_z {
+                None => tree.position(),
+                Some((true, (from, to))) => tree.position_in(from, to),
+                Some((false, (from, to))) => below.position_in(from, to),
+            };
+            let (better, z) = match best_here {
+                None => (true, zs[position()]),
                 Some((o, by, bz)) => {
                     let eps = 1e-12 * o.abs().max(1.0);
-                    objective < o - eps || (objective <= o + eps && cost_at(y, z) < cost_at(by, bz))
+                    if objective < o - eps {
+                        (true, zs[position()])
+                    } else if objective <= o + eps {
+                        let z = zs[position()];
+                        (cost_at(y, z) < cost_at(by, bz), z)
+                    } else {
+                        (false, 0.0)
+                    }
                 }
             };
             if better {
@@ -2220,13 +2267,14 @@ mod tests {
     #[test]
     fn the_tree_adds_ranges_and_finds_the_maximum() {
         let mut tree = MaxTree::new(&[-3.0, -1.0, 0.0, -2.0, -5.0]);
-        assert_eq!(tree.max(), (0.0, 2));
+        let max = |tree: &MaxTree| (tree.max(), tree.position());
+        assert_eq!(max(&tree), (0.0, 2));
         tree.add(0, 2, 2.5);
-        assert_eq!(tree.max(), (1.5, 1));
+        assert_eq!(max(&tree), (1.5, 1));
         tree.add(1, 5, -1.0);
-        assert_eq!(tree.max(), (0.5, 1));
+        assert_eq!(max(&tree), (0.5, 1));
         tree.add(4, 5, 10.0);
-        assert_eq!(tree.max(), (4.0, 4));
+        assert_eq!(max(&tree), (4.0, 4));
     }
 
     /// The maximum over a range, against a scan, after random range adds.
@@ -2256,7 +2304,10 @@ mod tests {
                     Some((b, _)) if b >= values[i] => best,
                     _ => Some((values[i], i)),
                 });
-                assert_eq!(tree.max_in(from, to), scan, "{values:?} {from}..{to}");
+                let found = tree
+                    .max_in(from, to)
+                    .map(|v| (v, tree.position_in(from, to)));
+                assert_eq!(found, scan, "{values:?} {from}..{to}");
             }
         }
     }
