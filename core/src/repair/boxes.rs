@@ -658,6 +658,12 @@ struct Search<'a> {
     /// For each correction and level, the boxes that constrain nothing
     /// below that level: one of them alive means the correction holds.
     done: Vec<Vec<u64>>,
+    /// `spans[level][first[i] + b]`: the interval of correction `i`'s box
+    /// `b` on the dimension of `level` (all of it when the box does not
+    /// bound it), for the levels above the last, which
+    /// [`Search::narrow`] reads for every open correction.
+    spans: Vec<Vec<(f64, f64)>>,
+    first: Vec<u32>,
     members: &'a [usize],
     best: f64,
     best_assign: Vec<f64>,
@@ -1088,11 +1094,34 @@ impl<'a> Search<'a> {
                 coupling,
             )
         });
+        let mut first = Vec::with_capacity(corrections.len() + 1);
+        let mut boxes = 0u32;
+        for b in corrections {
+            first.push(boxes);
+            boxes = boxes.saturating_add(b.len().min(64) as u32);
+        }
+        first.push(boxes);
+        let spans = order[..order.len().saturating_sub(1)]
+            .iter()
+            .map(|&dim| {
+                corrections
+                    .iter()
+                    .flat_map(|boxes| boxes.iter().take(64))
+                    .map(|b| {
+                        b.iter()
+                            .find(|iv| iv.dim == dim)
+                            .map_or((f64::NEG_INFINITY, f64::INFINITY), |iv| (iv.lo, iv.hi))
+                    })
+                    .collect()
+            })
+            .collect();
         Search {
             problem,
             corrections,
             order,
             plane,
+            spans,
+            first,
             buffers: PlaneBuffers::default(),
             spare: PlaneBuffers::default(),
             done,
@@ -1533,14 +1562,15 @@ impl<'a> Search<'a> {
         violated: f64,
         active: &[Active],
     ) -> (Vec<Active>, f64) {
-        let dim = self.order[level];
         let mut next = Vec::with_capacity(active.len());
         let mut nv = violated;
+        let spans = &self.spans[level];
         for a in active {
+            let first = self.first[a.correction] as usize;
             let kept = bits(a.boxes)
                 .filter(|&b| {
-                    self.interval(a.correction, b, dim)
-                        .is_none_or(|iv| iv.lo <= to && from <= iv.hi)
+                    let (lo, hi) = spans[first + b as usize];
+                    lo <= to && from <= hi
                 })
                 .fold(0u64, |mask, b| mask | 1 << b);
             if kept == 0 {
