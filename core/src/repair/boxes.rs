@@ -768,6 +768,8 @@ struct PlaneBuffers {
     ys: Vec<f64>,
     zs: Vec<f64>,
     z_costs: Vec<f64>,
+    /// The open corrections of a range, for [`Search::relaxed`].
+    narrowed: Vec<Active>,
 }
 
 /// Candidates of the last two dimensions and every box as index ranges
@@ -1482,7 +1484,8 @@ impl<'a> Search<'a> {
         if from > to {
             return None;
         }
-        let (next, nv) = self.narrow(level, from, to, violated, active);
+        let mut next = Vec::with_capacity(active.len());
+        let nv = self.narrow(level, from, to, violated, active, &mut next);
         let mut buffers = std::mem::take(&mut self.buffers);
         let found = self.plane_best(&mut buffers, level + 1, cost, nv, &next);
         self.buffers = buffers;
@@ -1536,24 +1539,30 @@ impl<'a> Search<'a> {
         violated: f64,
         active: &[Active],
     ) -> f64 {
-        let (next, nv) = self.narrow(level, from, to, violated, active);
+        // Into the buffers: a range over 100,000 open corrections would
+        // otherwise allocate (and the allocator map) 1.6 MB each time.
+        let mut next = std::mem::take(&mut buffers.narrowed);
+        let nv = self.narrow(level, from, to, violated, active, &mut next);
         let floor = (c + nv).max(c + self.rest[level + 1]);
-        if !self.improves(floor) || next.is_empty() {
-            return floor;
-        }
-        match self.plane_best(buffers, level + 1, c, nv, &next) {
-            None => floor,
-            Some(best_here) => best_here
-                .map_or(self.best, |(o, ..)| o.min(self.best))
-                .max(floor),
-        }
+        let bound = if !self.improves(floor) || next.is_empty() {
+            floor
+        } else {
+            match self.plane_best(buffers, level + 1, c, nv, &next) {
+                None => floor,
+                Some(best_here) => best_here
+                    .map_or(self.best, |(o, ..)| o.min(self.best))
+                    .max(floor),
+            }
+        };
+        buffers.narrowed = next;
+        bound
     }
 
     /// The corrections still active once this level's dimension is known
     /// to lie in `[from, to]`: each keeps the boxes that reach that range;
     /// one with none left is violated (its penalty added to `violated`),
-    /// one with a box that has nothing left to constrain holds. The rest,
-    /// and the violated penalty in all.
+    /// one with a box that has nothing left to constrain holds. The rest
+    /// into `next`; the violated penalty in all.
     fn narrow(
         &self,
         level: usize,
@@ -1561,8 +1570,9 @@ impl<'a> Search<'a> {
         to: f64,
         violated: f64,
         active: &[Active],
-    ) -> (Vec<Active>, f64) {
-        let mut next = Vec::with_capacity(active.len());
+        next: &mut Vec<Active>,
+    ) -> f64 {
+        next.clear();
         let mut nv = violated;
         let spans = &self.spans[level];
         for a in active {
@@ -1582,14 +1592,15 @@ impl<'a> Search<'a> {
                 });
             }
         }
-        (next, nv)
+        nv
     }
 
     /// Sets this level's dimension to `v` (costing `c` in all) and solves
     /// what is left below it; a lower bound on that branch's optimum.
     fn descend(&mut self, level: usize, v: f64, c: f64, violated: f64, active: &[Active]) -> f64 {
         let dim = self.order[level];
-        let (next, nv) = self.narrow(level, v, v, violated, active);
+        let mut next = Vec::with_capacity(active.len());
+        let nv = self.narrow(level, v, v, violated, active, &mut next);
         if !self.improves(c + nv) {
             c + nv
         } else if next.is_empty() {
