@@ -485,10 +485,11 @@ fn toward(iv: Interval) -> Option<f64> {
 #[derive(Default)]
 struct MaxTree {
     size: usize,
-    /// The maximum of each subtree.
-    best: Vec<f64>,
-    /// What was added to the whole subtree of each node.
-    added: Vec<f64>,
+    /// For each node, the maximum of its subtree and what was added to the
+    /// whole subtree, side by side: a pull reads a node's two children
+    /// and writes it, two cache lines where separate arrays took three
+    /// (the tree of a plane over 100,000 corrections is megabytes).
+    nodes: Vec<Node>,
 }
 
 impl MaxTree {
@@ -502,18 +503,26 @@ impl MaxTree {
     fn reset(&mut self, initial: &[f64]) {
         let size = initial.len().max(1).next_power_of_two();
         self.size = size;
-        self.best.clear();
-        self.best.resize(2 * size, f64::NEG_INFINITY);
-        self.added.clear();
-        self.added.resize(2 * size, 0.0);
-        self.best[size..size + initial.len()].copy_from_slice(initial);
+        self.nodes.clear();
+        self.nodes.resize(
+            2 * size,
+            Node {
+                best: f64::NEG_INFINITY,
+                added: 0.0,
+            },
+        );
+        for (node, &v) in self.nodes[size..].iter_mut().zip(initial) {
+            node.best = v;
+        }
         for i in (1..size).rev() {
             self.pull(i);
         }
     }
 
     fn pull(&mut self, i: usize) {
-        self.best[i] = self.best[2 * i].max(self.best[2 * i + 1]) + self.added[i];
+        let best = self.nodes[2 * i].best.max(self.nodes[2 * i + 1].best);
+        let node = &mut self.nodes[i];
+        node.best = best + node.added;
     }
 
     /// Adds `v` to the leaves `from..to`.
@@ -526,14 +535,14 @@ impl MaxTree {
         let (l0, r0) = (l, r - 1);
         while l < r {
             if l & 1 == 1 {
-                self.best[l] += v;
-                self.added[l] += v;
+                self.nodes[l].best += v;
+                self.nodes[l].added += v;
                 l += 1;
             }
             if r & 1 == 1 {
                 r -= 1;
-                self.best[r] += v;
-                self.added[r] += v;
+                self.nodes[r].best += v;
+                self.nodes[r].added += v;
             }
             l >>= 1;
             r >>= 1;
@@ -550,7 +559,7 @@ impl MaxTree {
     }
 
     fn max(&self) -> f64 {
-        self.best[1]
+        self.nodes[1].best
     }
 
     /// Where [`MaxTree::max`] is reached.
@@ -561,7 +570,8 @@ impl MaxTree {
     /// The leftmost leaf reaching the maximum of the subtree of `node`.
     fn leaf_below(&self, mut node: usize) -> usize {
         while node < self.size {
-            node = 2 * node + usize::from(self.best[2 * node + 1] > self.best[2 * node]);
+            node =
+                2 * node + usize::from(self.nodes[2 * node + 1].best > self.nodes[2 * node].best);
         }
         node - self.size
     }
@@ -578,7 +588,7 @@ impl MaxTree {
     /// in.
     fn max_below(&self, node: usize, lo: usize, hi: usize, from: usize, to: usize) -> f64 {
         if from <= lo && hi <= to {
-            return self.best[node];
+            return self.nodes[node].best;
         }
         let mid = (lo + hi) / 2;
         let left = if from < mid {
@@ -591,7 +601,7 @@ impl MaxTree {
         } else {
             f64::NEG_INFINITY
         };
-        left.max(right) + self.added[node]
+        left.max(right) + self.nodes[node].added
     }
 
     /// Where [`MaxTree::max_in`] is reached over `from..to`, which must
@@ -610,7 +620,7 @@ impl MaxTree {
         to: usize,
     ) -> (f64, usize) {
         if from <= lo && hi <= to {
-            return (self.best[node], self.leaf_below(node));
+            return (self.nodes[node].best, self.leaf_below(node));
         }
         let mid = (lo + hi) / 2;
         let left = (from < mid).then(|| self.position_below(2 * node, lo, mid, from, to));
@@ -627,8 +637,15 @@ impl MaxTree {
             (None, Some(r)) => r,
             (None, None) => (f64::NEG_INFINITY, 0),
         };
-        (v + self.added[node], i)
+        (v + self.nodes[node].added, i)
     }
+}
+
+/// A node of a [`MaxTree`].
+#[derive(Clone, Copy)]
+struct Node {
+    best: f64,
+    added: f64,
 }
 
 pub(crate) fn contains(b: &Bx, point: &[f64]) -> bool {
