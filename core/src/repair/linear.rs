@@ -1474,6 +1474,158 @@ impl<'a> Search<'a> {
         }
     }
 
+    /// Line searches from the incumbent: along each parameter of the group
+    /// and, for each combination form over two or more of them, along the
+    /// directions that keep the form or move it alone with a pair of its
+    /// parameters (aim bias: `aimMargin ± aimBias` moves with one fixed).
+    /// Each line goes to its best point, exactly on that line (every
+    /// polyhedron meets it in an interval, and the cost is piecewise
+    /// linear), while that lowers the objective. A heuristic for
+    /// incumbents; nothing is proven by it.
+    fn descend_coordinates(&mut self, members: &[u32]) {
+        const ROUNDS: usize = 16;
+        let dims = self.problem.params.len();
+        let mut directions: Vec<Vec<(usize, f64)>> =
+            self.group.iter().map(|&d| vec![(d, 1.0)]).collect();
+        let in_group = |form: &&Vec<(usize, f64)>| form.iter().all(|c| self.group.contains(&c.0));
+        for form in self.forms[dims..].iter().filter(in_group) {
+            for (k, &(d1, a1)) in form.iter().enumerate() {
+                for &(d2, a2) in &form[k + 1..] {
+                    if a1 != 0.0 && a2 != 0.0 {
+                        directions.push(vec![(d1, 1.0 / a1), (d2, -1.0 / a2)]);
+                        directions.push(vec![(d1, 1.0 / a1), (d2, 1.0 / a2)]);
+                    }
+                }
+            }
+        }
+        directions.sort_by(|x, y| {
+            x.iter()
+                .map(|c| (c.0, c.1.to_bits()))
+                .cmp(y.iter().map(|c| (c.0, c.1.to_bits())))
+        });
+        directions.dedup();
+        let mut point = self.best_point.clone();
+        let mut intervals: Vec<(f64, f64)> = Vec::new();
+        let mut covered: Vec<(f64, f64, f64)> = Vec::new();
+        let mut ends: Vec<f64> = Vec::new();
+        let mut gain: Vec<f64> = Vec::new();
+        for _ in 0..ROUNDS {
+            let start = self.best;
+            for direction in &directions {
+                if self.budget.spent() {
+                    return;
+                }
+                // The line p + t·u within the bounds.
+                let (mut lo, mut hi) = (f64::NEG_INFINITY, f64::INFINITY);
+                for &(d, u) in direction {
+                    let (l, h) = self.problem.delta_bounds(d);
+                    let (a, b) = ((l - point[d]) / u, (h - point[d]) / u);
+                    lo = lo.max(a.min(b));
+                    hi = hi.min(a.max(b));
+                }
+                if lo > hi || lo.is_nan() || hi.is_nan() {
+                    continue;
+                }
+                // Each member's union of intervals of t, merged, with H.
+                covered.clear();
+                for &i in members {
+                    intervals.clear();
+                    for poly in &self.corrections[i as usize] {
+                        let (mut from, mut to) = (lo, hi);
+                        for row in poly {
+                            let (mut a, mut at) = (0.0, 0.0);
+                            for &(k, c) in &row.coeffs {
+                                at += c * point[k];
+                                if let Some(&(_, u)) = direction.iter().find(|e| e.0 == k) {
+                                    a += c * u;
+                                }
+                            }
+                            let room = row.rhs - at;
+                            if a > 0.0 {
+                                to = to.min(room / a);
+                            } else if a < 0.0 {
+                                from = from.max(room / a);
+                            } else if room < -1e-10 * row.rhs.abs().max(1.0) {
+                                to = f64::NEG_INFINITY;
+                            }
+                        }
+                        if from <= to {
+                            intervals.push((from, to));
+                        }
+                    }
+                    intervals.sort_by(|x, y| x.0.total_cmp(&y.0));
+                    let h = self.problem.penalty(i as usize);
+                    let mut merged: Option<(f64, f64)> = None;
+                    for &(from, to) in &intervals {
+                        merged = match merged {
+                            Some((l, e)) if from <= e => Some((l, e.max(to))),
+                            Some((l, e)) => {
+                                covered.push((l, e, h));
+                                Some((from, to))
+                            }
+                            None => Some((from, to)),
+                        };
+                    }
+                    if let Some((l, e)) = merged {
+                        covered.push((l, e, h));
+                    }
+                }
+                // The best t is where the cost bends (a parameter at its
+                // current value), a bound, or an end of an interval.
+                ends.clear();
+                ends.push(0.0);
+                ends.extend(direction.iter().map(|&(d, u)| -point[d] / u));
+                ends.extend([lo, hi]);
+                for &(l, e, _) in &covered {
+                    ends.extend([l, e]);
+                }
+                ends.retain(|v| v.is_finite() && lo <= *v && *v <= hi);
+                ends.sort_by(f64::total_cmp);
+                ends.dedup();
+                gain.clear();
+                gain.resize(ends.len() + 1, 0.0);
+                for &(l, e, h) in &covered {
+                    gain[ends.partition_point(|&v| v < l)] += h;
+                    gain[ends.partition_point(|&v| v <= e)] -= h;
+                }
+                let moved = |t: f64| {
+                    direction
+                        .iter()
+                        .map(|&(d, u)| {
+                            let w = self.problem.params[d].weight;
+                            w * ((point[d] + t * u).abs() - point[d].abs())
+                        })
+                        .sum::<f64>()
+                };
+                let (mut running, mut best) = (0.0, None::<(f64, f64)>);
+                for (k, &t) in ends.iter().enumerate() {
+                    running += gain[k];
+                    let score = moved(t) - running;
+                    if best.is_none_or(|(b, _)| score < b) {
+                        best = Some((score, t));
+                    }
+                }
+                let Some((_, t)) = best.filter(|&(_, t)| t != 0.0) else {
+                    continue;
+                };
+                // Kept only if the exact objective says so.
+                let old = point.clone();
+                for &(d, u) in direction {
+                    point[d] += t * u;
+                }
+                let objective = self.cost(&point) + self.misses(members, &point);
+                if self.improves(objective) {
+                    self.record(&point, objective);
+                } else {
+                    point = old;
+                }
+            }
+            if self.best >= start - 1e-12 * start.abs().max(1.0) {
+                return;
+            }
+        }
+    }
+
     /// Σ H_i of the corrections of `open` that `point` violates.
     fn misses(&self, open: &[u32], point: &[f64]) -> f64 {
         open.iter()
@@ -1500,6 +1652,9 @@ impl<'a> Search<'a> {
         let start = region.clone();
         let mut scanned = 0;
         let mut relaxed = false;
+        // The incumbent the last coordinate descent ended at, once there
+        // was one.
+        let mut descended = None;
         let mut frontier = Frontier::default();
         frontier.push(Waiting {
             region,
@@ -1538,7 +1693,27 @@ impl<'a> Search<'a> {
                     }
                 } else {
                     self.relax(&members, &start, &RELAXATIONS);
+                    // Where the relaxation's point is no point of δ (more
+                    // forms than parameters), the incumbent is still what
+                    // the search found: when the corrections conflict, a
+                    // descent from it and from every later incumbent, for
+                    // what a short budget answers (aim bias, 400: 180.26 in
+                    // 300 ms, where it had found nothing; 188.49 in 10 s
+                    // before). The easy families find incumbents often and
+                    // would pay for each (aim bias, 4,000: 0.9 s against
+                    // 0.1).
+                    if self.best > 0.5 * unchanged {
+                        self.descend_coordinates(&members);
+                        descended = Some(self.best);
+                    }
                 }
+            }
+            // And from each incumbent the search finds after.
+            if let Some(from) = descended
+                && self.best < from - 1e-12 * from.abs().max(1.0)
+            {
+                self.descend_coordinates(&members);
+                descended = Some(self.best);
             }
             // The box with the least bound first (the deepest of equal
             // ones), so that the search examines no box whose bound is above
@@ -2291,6 +2466,69 @@ mod tests {
             .map(|i| if i % 3 == 2 { 0.5 * h } else { h })
             .collect();
         problem
+    }
+
+    /// The line searches from changing nothing only ever improve the
+    /// incumbent, to a point within the bounds whose objective is what
+    /// they recorded and no better than Z3's optimum; they reach that
+    /// optimum on most small problems.
+    #[test]
+    fn line_searches_improve_the_incumbent_within_the_optimum() {
+        let mut rng = Rng(0x11e_5ea2_c4e5_0031);
+        let (mut improved, mut optimal, mut cases) = (0, 0, 0);
+        for case in 0..300 {
+            let problem = random_problem(&mut rng);
+            let Some(polyhedra) = polyhedra_of(&problem) else {
+                continue;
+            };
+            let members: Vec<u32> = (0..problem.corrections.len() as u32)
+                .filter(|&i| {
+                    let polys = &polyhedra.corrections[i as usize];
+                    !polys.is_empty() && !polys.iter().any(|p| p.is_empty())
+                })
+                .collect();
+            let never = problem.penalty_of(
+                (0..problem.corrections.len()).filter(|&i| polyhedra.corrections[i].is_empty()),
+            );
+            let group: Vec<usize> = (0..problem.params.len()).collect();
+            let mut search = Search::new(&problem, &polyhedra, &group, far());
+            let zero = vec![0.0; group.len()];
+            let unchanged = search.misses(&members, &zero);
+            search.best = unchanged;
+            search.descend_coordinates(&members);
+            let point = search.best_point.clone();
+            let objective = search.cost(&point) + search.misses(&members, &point);
+            let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
+            let tolerance = 1e-6 * z3.objective.abs().max(1.0);
+            assert!(search.best <= unchanged, "case {case}: worse than nothing");
+            assert!(
+                (objective - search.best).abs() <= tolerance,
+                "case {case}: recorded {} but the point's objective is {objective}",
+                search.best
+            );
+            assert!(
+                search.best + never >= z3.objective - tolerance,
+                "case {case}: {} + {never} below Z3's optimum {}\n{problem:?}",
+                search.best,
+                z3.objective
+            );
+            for (d, p) in problem.params.iter().enumerate() {
+                let (lo, hi) = problem.delta_bounds(d);
+                assert!(
+                    lo <= point[d] && point[d] <= hi,
+                    "case {case}: {p:?} out of bounds"
+                );
+            }
+            // Only where changing nothing is not already optimal.
+            if z3.objective + tolerance < unchanged + never {
+                cases += 1;
+                improved += usize::from(search.best < unchanged - tolerance);
+                optimal += usize::from(search.best + never <= z3.objective + tolerance);
+            }
+        }
+        eprintln!("line searches: {improved} improved, {optimal} optimal of {cases}");
+        assert!(improved * 10 >= cases * 9, "{improved} of {cases} improved");
+        assert!(optimal * 3 >= cases * 2, "{optimal} of {cases} optimal");
     }
 
     /// Problems whose forms are a change of coordinates go to the
