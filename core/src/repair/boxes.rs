@@ -562,11 +562,6 @@ impl MaxTree {
         self.nodes[1].best
     }
 
-    /// Where [`MaxTree::max`] is reached.
-    fn position(&self) -> usize {
-        self.leaf_below(1)
-    }
-
     /// The leftmost leaf reaching the maximum of the subtree of `node`.
     fn leaf_below(&self, mut node: usize) -> usize {
         while node < self.size {
@@ -646,6 +641,111 @@ impl MaxTree {
 struct Node {
     best: f64,
     added: f64,
+}
+
+/// The tree of a plane without a coupling: the values `initial[z] +
+/// Σ_{k ≤ z} d[k]` of a difference array `d`, whose maximum is the root's.
+/// A range add is one or two point changes of `d`, each one path to the
+/// root; one that starts at 0 is a shift of all (kept apart) and one
+/// change, as is one that runs to the end, the plane's commonest ranges
+/// (half planes). [`MaxTree`]'s range add walks two paths and the nodes
+/// between them.
+#[derive(Default)]
+struct SumTree {
+    size: usize,
+    len: usize,
+    nodes: Vec<SumNode>,
+    /// What was added to every value.
+    shift: f64,
+}
+
+/// A node of a [`SumTree`]: Σ d over its leaves, and the maximum over them
+/// of `initial[z]` plus Σ d from its first leaf to z.
+#[derive(Clone, Copy)]
+struct SumNode {
+    sum: f64,
+    best: f64,
+}
+
+impl SumTree {
+    #[cfg(test)]
+    fn new(initial: &[f64]) -> SumTree {
+        let mut tree = SumTree::default();
+        tree.reset(initial);
+        tree
+    }
+
+    fn reset(&mut self, initial: &[f64]) {
+        let size = initial.len().max(1).next_power_of_two();
+        self.size = size;
+        self.len = initial.len();
+        self.shift = 0.0;
+        self.nodes.clear();
+        self.nodes.resize(
+            2 * size,
+            SumNode {
+                sum: 0.0,
+                best: f64::NEG_INFINITY,
+            },
+        );
+        for (node, &v) in self.nodes[size..].iter_mut().zip(initial) {
+            node.best = v;
+        }
+        for i in (1..size).rev() {
+            self.join(i);
+        }
+    }
+
+    fn join(&mut self, i: usize) {
+        let (l, r) = (self.nodes[2 * i], self.nodes[2 * i + 1]);
+        self.nodes[i] = SumNode {
+            sum: l.sum + r.sum,
+            best: l.best.max(l.sum + r.best),
+        };
+    }
+
+    /// Adds `v` to `d[at]`: to every value from `at` on.
+    fn bump(&mut self, at: usize, v: f64) {
+        if at >= self.len {
+            return;
+        }
+        let mut i = at + self.size;
+        self.nodes[i].sum += v;
+        self.nodes[i].best += v;
+        i >>= 1;
+        while i > 0 {
+            self.join(i);
+            i >>= 1;
+        }
+    }
+
+    /// Adds `v` to the values `from..to`.
+    fn add(&mut self, from: usize, to: usize, v: f64) {
+        let to = to.min(self.len);
+        if from >= to {
+            return;
+        }
+        if from == 0 {
+            self.shift += v;
+        } else {
+            self.bump(from, v);
+        }
+        self.bump(to, -v);
+    }
+
+    fn max(&self) -> f64 {
+        self.nodes[1].best + self.shift
+    }
+
+    /// Where [`SumTree::max`] is reached, the leftmost on ties.
+    fn position(&self) -> usize {
+        let mut i = 1;
+        while i < self.size {
+            let (l, r) = (self.nodes[2 * i], self.nodes[2 * i + 1]);
+            i = 2 * i + usize::from(l.sum + r.best > l.best);
+        }
+        i - self.size
+    }
 }
 
 pub(crate) fn contains(b: &Bx, point: &[f64]) -> bool {
@@ -767,7 +867,9 @@ fn rest_bounds(
 /// What [`Search::plane`] builds and throws away each time, kept.
 #[derive(Default)]
 struct PlaneBuffers {
-    /// Over the second dimension's candidates.
+    /// Over the second dimension's candidates: `sums` without a coupling,
+    /// `tree` with one (its reads are of ranges).
+    sums: SumTree,
     tree: MaxTree,
     /// (y index, z from, z to, ±H_i), as made and then sorted by y.
     events: Vec<(u32, u32, u32, f64)>,
@@ -1847,8 +1949,13 @@ impl<'a> Search<'a> {
             *value += running;
         }
         let tree = &mut buffers.tree;
-        tree.reset(initial);
+        let sums = &mut buffers.sums;
         let below = &mut buffers.below;
+        if coupling.is_none() {
+            sums.reset(initial);
+        } else {
+            tree.reset(initial);
+        }
         if let Some(c) = coupling {
             // The same gains, priced from below: `c·z` where the other
             // tree has `-c·z`.
@@ -1873,11 +1980,11 @@ impl<'a> Search<'a> {
                 let (_, from, to, sign) = events[next];
                 if from == 0 && to == kz {
                     flat += sign;
+                } else if coupling.is_none() {
+                    sums.add(from as usize, to as usize, sign);
                 } else {
                     tree.add(from as usize, to as usize, sign);
-                    if coupling.is_some() {
-                        below.add(from as usize, to as usize, sign);
-                    }
+                    below.add(from as usize, to as usize, sign);
                 }
                 next += 1;
             }
@@ -1888,7 +1995,7 @@ impl<'a> Search<'a> {
             // The best gain at this y, and (found only when it may be
             // recorded) where: the z index.
             let (gain, at_z) = match coupling {
-                None => (tree.max(), None),
+                None => (sums.max(), None),
                 // Each tree's maximum bounds its side's: when even that
                 // cannot beat the incumbent or this plane's best, no query.
                 Some(c)
@@ -1928,7 +2035,7 @@ impl<'a> Search<'a> {
             let objective = base - gain - flat;
             // (Above y or not, the range of z.)
             let position = || match at_z {
-                None => tree.position(),
+                None => sums.position(),
                 Some((true, (from, to))) => tree.position_in(from, to),
                 Some((false, (from, to))) => below.position_in(from, to),
             };
@@ -2325,7 +2432,7 @@ mod tests {
     #[test]
     fn the_tree_adds_ranges_and_finds_the_maximum() {
         let mut tree = MaxTree::new(&[-3.0, -1.0, 0.0, -2.0, -5.0]);
-        let max = |tree: &MaxTree| (tree.max(), tree.position());
+        let max = |tree: &MaxTree| (tree.max(), tree.position_in(0, 5));
         assert_eq!(max(&tree), (0.0, 2));
         tree.add(0, 2, 2.5);
         assert_eq!(max(&tree), (1.5, 1));
@@ -2333,6 +2440,42 @@ mod tests {
         assert_eq!(max(&tree), (0.5, 1));
         tree.add(4, 5, 10.0);
         assert_eq!(max(&tree), (4.0, 4));
+    }
+
+    /// The maximum of all and its position, against a scan, after random
+    /// range adds (from 0, to the end, and between).
+    #[test]
+    fn the_sum_tree_finds_the_maximum_after_range_adds() {
+        let mut rng = Rng(0x5a3_7ee);
+        for _ in 0..200 {
+            let n = 1 + rng.below(40) as usize;
+            let mut values: Vec<f64> = (0..n).map(|_| rng.int(-5, 5)).collect();
+            let mut tree = SumTree::new(&values);
+            for _ in 0..20 {
+                let (a, b) = (
+                    rng.below(n as u64 + 1) as usize,
+                    rng.below(n as u64 + 1) as usize,
+                );
+                let (from, to) = match rng.below(4) {
+                    0 => (0, a.max(b)),
+                    1 => (a.min(b), n),
+                    _ => (a.min(b), a.max(b)),
+                };
+                let v = rng.int(-3, 3);
+                tree.add(from, to, v);
+                for x in &mut values[from..to] {
+                    *x += v;
+                }
+                let scan = (0..n).fold((f64::NEG_INFINITY, 0), |best, i| {
+                    if values[i] > best.0 {
+                        (values[i], i)
+                    } else {
+                        best
+                    }
+                });
+                assert_eq!((tree.max(), tree.position()), scan, "{values:?}");
+            }
+        }
     }
 
     /// The maximum over a range, against a scan, after random range adds.
