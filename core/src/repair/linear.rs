@@ -1482,7 +1482,7 @@ impl<'a> Search<'a> {
     /// polyhedron meets it in an interval, and the cost is piecewise
     /// linear), while that lowers the objective. A heuristic for
     /// incumbents; nothing is proven by it.
-    fn descend_coordinates(&mut self, members: &[u32]) {
+    fn line_searches(&mut self, members: &[u32]) {
         const ROUNDS: usize = 16;
         let dims = self.problem.params.len();
         let mut directions: Vec<Vec<(usize, f64)>> =
@@ -1703,7 +1703,7 @@ impl<'a> Search<'a> {
                     // would pay for each (aim bias, 4,000: 0.9 s against
                     // 0.1).
                     if self.best > 0.5 * unchanged {
-                        self.descend_coordinates(&members);
+                        self.line_searches(&members);
                         descended = Some(self.best);
                     }
                 }
@@ -1712,7 +1712,7 @@ impl<'a> Search<'a> {
             if let Some(from) = descended
                 && self.best < from - 1e-12 * from.abs().max(1.0)
             {
-                self.descend_coordinates(&members);
+                self.line_searches(&members);
                 descended = Some(self.best);
             }
             // The box with the least bound first (the deepest of equal
@@ -2495,7 +2495,7 @@ mod tests {
             let zero = vec![0.0; group.len()];
             let unchanged = search.misses(&members, &zero);
             search.best = unchanged;
-            search.descend_coordinates(&members);
+            search.line_searches(&members);
             let point = search.best_point.clone();
             let objective = search.cost(&point) + search.misses(&members, &point);
             let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
