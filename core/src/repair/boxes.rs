@@ -1039,6 +1039,26 @@ fn bits(mut mask: u64) -> impl Iterator<Item = u32> {
     })
 }
 
+/// The union of `intervals` as disjoint intervals, each passed to `each`
+/// in order (the intervals are sorted in place).
+pub(crate) fn merged(intervals: &mut [(f64, f64)], mut each: impl FnMut(f64, f64)) {
+    intervals.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut open: Option<(f64, f64)> = None;
+    for &(lo, hi) in intervals.iter() {
+        open = match open {
+            Some((l, e)) if lo <= e => Some((l, e.max(hi))),
+            Some((l, e)) => {
+                each(l, e);
+                Some((lo, hi))
+            }
+            None => Some((lo, hi)),
+        };
+    }
+    if let Some((l, e)) = open {
+        each(l, e);
+    }
+}
+
 /// For the active corrections, the union of their live boxes' intervals on
 /// one dimension, as sorted ends with each one's H_i: what the corrections
 /// that admit a value there weigh.
@@ -1067,23 +1087,10 @@ impl Coverage {
                     .find(|iv| iv.dim == dim);
                 intervals.push(iv.map_or((f64::NEG_INFINITY, f64::INFINITY), |iv| (iv.lo, iv.hi)));
             }
-            intervals.sort_by(|x, y| x.0.total_cmp(&y.0));
-            let mut merged: Option<(f64, f64)> = None;
-            for &(lo, hi) in &intervals {
-                merged = match merged {
-                    Some((l, e)) if lo <= e => Some((l, e.max(hi))),
-                    Some((l, e)) => {
-                        los.push((l, h));
-                        his.push((e, h));
-                        Some((lo, hi))
-                    }
-                    None => Some((lo, hi)),
-                };
-            }
-            if let Some((l, e)) = merged {
+            merged(&mut intervals, |l, e| {
                 los.push((l, h));
                 his.push((e, h));
-            }
+            });
         }
         los.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));
         his.sort_unstable_by(|x, y| x.0.total_cmp(&y.0));

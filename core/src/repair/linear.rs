@@ -1553,22 +1553,8 @@ impl<'a> Search<'a> {
                             intervals.push((from, to));
                         }
                     }
-                    intervals.sort_by(|x, y| x.0.total_cmp(&y.0));
                     let h = self.problem.penalty(i as usize);
-                    let mut merged: Option<(f64, f64)> = None;
-                    for &(from, to) in &intervals {
-                        merged = match merged {
-                            Some((l, e)) if from <= e => Some((l, e.max(to))),
-                            Some((l, e)) => {
-                                covered.push((l, e, h));
-                                Some((from, to))
-                            }
-                            None => Some((from, to)),
-                        };
-                    }
-                    if let Some((l, e)) = merged {
-                        covered.push((l, e, h));
-                    }
+                    boxes::merged(&mut intervals, |l, e| covered.push((l, e, h)));
                 }
                 // The best t is where the cost bends (a parameter at its
                 // current value), a bound, or an end of an interval.
@@ -2468,6 +2454,21 @@ mod tests {
         problem
     }
 
+    /// The corrections as `solve` sorts them: the open ones (neither never
+    /// nor everywhere satisfied), and the penalty of those never satisfied.
+    fn sorted(problem: &Problem, polyhedra: &Polyhedra) -> (Vec<u32>, f64) {
+        let open = (0..problem.corrections.len() as u32)
+            .filter(|&i| {
+                let polys = &polyhedra.corrections[i as usize];
+                !polys.is_empty() && !polys.iter().any(|p| p.is_empty())
+            })
+            .collect();
+        let never = problem.penalty_of(
+            (0..problem.corrections.len()).filter(|&i| polyhedra.corrections[i].is_empty()),
+        );
+        (open, never)
+    }
+
     /// The line searches from changing nothing only ever improve the
     /// incumbent, to a point within the bounds whose objective is what
     /// they recorded and no better than Z3's optimum; they reach that
@@ -2481,15 +2482,7 @@ mod tests {
             let Some(polyhedra) = polyhedra_of(&problem) else {
                 continue;
             };
-            let members: Vec<u32> = (0..problem.corrections.len() as u32)
-                .filter(|&i| {
-                    let polys = &polyhedra.corrections[i as usize];
-                    !polys.is_empty() && !polys.iter().any(|p| p.is_empty())
-                })
-                .collect();
-            let never = problem.penalty_of(
-                (0..problem.corrections.len()).filter(|&i| polyhedra.corrections[i].is_empty()),
-            );
+            let (members, never) = sorted(&problem, &polyhedra);
             let group: Vec<usize> = (0..problem.params.len()).collect();
             let mut search = Search::new(&problem, &polyhedra, &group, far());
             let zero = vec![0.0; group.len()];
@@ -2526,7 +2519,6 @@ mod tests {
                 optimal += usize::from(search.best + never <= z3.objective + tolerance);
             }
         }
-        eprintln!("line searches: {improved} improved, {optimal} optimal of {cases}");
         assert!(improved * 10 >= cases * 9, "{improved} of {cases} improved");
         assert!(optimal * 3 >= cases * 2, "{optimal} of {cases} optimal");
     }
@@ -2542,12 +2534,7 @@ mod tests {
             let Some(polyhedra) = polyhedra_of(&problem) else {
                 continue;
             };
-            let everyone: Vec<u32> = (0..problem.corrections.len() as u32)
-                .filter(|&i| {
-                    let polys = &polyhedra.corrections[i as usize];
-                    !polys.is_empty() && !polys.iter().any(|p| p.is_empty())
-                })
-                .collect();
+            let (everyone, never) = sorted(&problem, &polyhedra);
             let dims: Vec<usize> = (0..problem.params.len()).collect();
             let z3 = smt::solve(&problem, false, far()).expect("Z3 solves");
             let tolerance = 1e-6 * z3.objective.abs().max(1.0);
@@ -2561,9 +2548,6 @@ mod tests {
                 let seed = thresholds.local(&vec![0.0; dims.len()]);
                 let (point, objective, _, finished) = thresholds.solve(seed, far());
                 assert!(finished, "case {case}");
-                let never = problem.penalty_of(
-                    (0..problem.corrections.len()).filter(|&i| polyhedra.corrections[i].is_empty()),
-                );
                 assert!(
                     (objective + never - z3.objective).abs() <= tolerance,
                     "case {case}: coupled {} vs Z3 {}\n{problem:?}",
@@ -2622,18 +2606,7 @@ mod tests {
             let Some(polyhedra) = polyhedra_of(&problem) else {
                 continue;
             };
-            // As `solve` sorts them: never satisfied, everywhere, or open.
-            let never: f64 = (0..problem.corrections.len())
-                .filter(|&i| polyhedra.corrections[i].is_empty())
-                .map(|i| problem.penalty(i))
-                .sum();
-            let members: Vec<u32> = (0..problem.corrections.len())
-                .filter(|&i| {
-                    let polys = &polyhedra.corrections[i];
-                    !polys.is_empty() && !polys.iter().any(|p| p.is_empty())
-                })
-                .map(|i| i as u32)
-                .collect();
+            let (members, never) = sorted(&problem, &polyhedra);
             if members.is_empty() {
                 continue;
             }
